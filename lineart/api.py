@@ -1,0 +1,191 @@
+"""The Python API: a mesh in, a :class:`~lineart.drawing.Drawing` out.
+
+``render(mesh_or_path, ...)`` runs the whole pipeline once. :class:`Renderer` keeps a cleaned
+mesh and its Embree scene so that many cameras reuse them (the scene is the most expensive
+single step on big meshes).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from . import chains
+from .camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, Camera, named_view
+from .drawing import Drawing, Layer
+from .edges import LINE_LAYERS, EdgeSet, classify
+from .errors import CameraError, OptionError
+from .mesh import Mesh, Tolerances, load
+from .visibility import Occluder, Strokes, resolve
+
+ProgressFn = Callable[[str], None]
+
+
+def make_camera(mesh: Mesh, camera: Camera | dict | str | None = None, *, view: str = "iso",
+                ortho: bool = False, size: tuple[int, int] | None = None,
+                fov_deg: float | None = None, up_axis: str | None = None) -> Camera:
+    """The camera for a drawing: ``camera`` (a :class:`Camera`, a ``CAMERA.md`` dict or a JSON
+    file path) if given, else the named ``view`` auto-framed on the mesh. ``size`` is
+    ``(width, height)`` in pixels; ``up_axis`` overrides the file format's world up."""
+    if camera is not None:
+        if isinstance(camera, Camera):
+            cam = camera
+        elif isinstance(camera, dict):
+            cam = Camera.from_dict(camera)
+        else:
+            cam = Camera.from_file(camera)
+        if size is not None:
+            cam = Camera(cam.eye, cam.target, cam.up, cam.fov_deg, cam.ortho_height, size[0], size[1])
+        return cam
+    w, h = size if size is not None else DEFAULT_SIZE
+    return named_view(view, mesh.vertices[np.unique(mesh.faces)], up_axis=up_axis or mesh.up_axis,
+                      ortho=ortho, width=w, height=h,
+                      fov_deg=DEFAULT_FOV_DEG if fov_deg is None else fov_deg)
+
+
+class Renderer:
+    """A cleaned mesh with its Embree scene, ready to draw from any camera.
+
+    ``source``: a path, ``trimesh.Trimesh``, ``trimesh.Scene`` or :class:`~lineart.mesh.Mesh`
+    (used as is). ``up_axis`` overrides the format's world up; ``tolerances`` the cleaning.
+    """
+
+    def __init__(self, source: Any, *, up_axis: str | None = None,
+                 tolerances: Tolerances = Tolerances(), progress: ProgressFn | None = None) -> None:
+        self.timings: dict[str, float] = {}
+        self._progress = progress
+        t = time.perf_counter()
+        if isinstance(source, Mesh):
+            self.mesh = source
+        else:
+            self._say("loading and cleaning mesh")
+            self.mesh = load(source, up_axis=up_axis, tolerances=tolerances)
+        self.timings["load_clean"] = time.perf_counter() - t
+        self._occluder: Occluder | None = None
+
+    def _say(self, msg: str) -> None:
+        if self._progress is not None:
+            self._progress(msg)
+
+    @property
+    def occluder(self) -> Occluder:
+        """The Embree scene (built on first use, then reused)."""
+        if self._occluder is None:
+            self._say("building ray-tracing scene")
+            t = time.perf_counter()
+            self._occluder = Occluder(self.mesh)
+            self.timings["embree_scene"] = time.perf_counter() - t
+        return self._occluder
+
+    def camera(self, camera: Camera | dict | str | None = None, **kwargs: Any) -> Camera:
+        """See :func:`make_camera`."""
+        return make_camera(self.mesh, camera, **kwargs)
+
+    def render(self, camera: Camera | dict | str | None = None, *, view: str = "iso",
+               ortho: bool = False, size: tuple[int, int] | None = None,
+               fov_deg: float | None = None, up_axis: str | None = None,
+               crease_deg: float = 60.0, hidden: bool = False, max_qi: int | None = None) -> Drawing:
+        """Draw the mesh. ``crease_deg``: crease threshold, degrees between face normals.
+        ``hidden``: also return hidden pieces in a ``hidden`` layer (QI >= 1; with ``max_qi``
+        only those with QI <= max_qi). Returns a :class:`Drawing` in image pixels."""
+        if not (0.0 <= float(crease_deg) <= 180.0):
+            raise OptionError(f"crease angle must be between 0 and 180 degrees, got {crease_deg}")
+        if max_qi is not None and int(max_qi) < 0:
+            raise OptionError(f"max-qi must be 0 or more, got {max_qi}")
+        cam = make_camera(self.mesh, camera, view=view, ortho=ortho, size=size, fov_deg=fov_deg,
+                          up_axis=up_axis)
+        timings: dict[str, float] = dict(self.timings)
+        occluder = self.occluder
+        timings["embree_scene"] = self.timings.get("embree_scene", 0.0)
+
+        t = time.perf_counter()
+        self._say("classifying edges")
+        edges = classify(self.mesh, cam, crease_deg, cull=not hidden)
+        timings["classify"] = time.perf_counter() - t
+
+        t = time.perf_counter()
+        self._say(f"resolving visibility of {len(edges)} edges")
+        depth = int(max_qi) if (hidden and max_qi) else 0
+        strokes = resolve(self.mesh, edges, cam, occluder, max_qi=depth, timings=timings)
+        timings["visibility"] = time.perf_counter() - t
+
+        t = time.perf_counter()
+        self._say("chaining")
+        layers = build_layers(strokes, hidden=hidden, max_qi=max_qi)
+        timings["chain"] = time.perf_counter() - t
+
+        drawing = Drawing(
+            camera=cam,
+            layers=layers,
+            settings={
+                "mesh": self.mesh.name,
+                "crease_deg": float(crease_deg),
+                "hidden": bool(hidden),
+                "max_qi": None if max_qi is None else int(max_qi),
+            },
+            stats={
+                "faces": self.mesh.n_faces,
+                "candidate_edges": len(edges),
+                "edge_counts": _edge_counts(edges),
+                "pieces": len(strokes),
+                "paths": {layer.name: len(layer.paths) for layer in layers},
+                "seconds": timings,
+            },
+        )
+        if all(len(layer.paths) == 0 for layer in layers):
+            drawing.warnings.append("nothing of the mesh is visible from this camera (empty drawing)")
+        return drawing
+
+
+def _edge_counts(edges: EdgeSet) -> dict[str, int]:
+    from .edges import EdgeType
+
+    return {name.lower(): edges.count(flag) for name, flag in EdgeType.__members__.items()}
+
+
+def build_layers(strokes: Strokes, *, hidden: bool = False, max_qi: int | None = None) -> list[Layer]:
+    """Chain visible pieces per line layer (and hidden ones into ``hidden``); empty layers are
+    kept here and left out by the SVG writer."""
+    layers: list[Layer] = []
+    visible = strokes.qi == 0
+    for index, (name, _flag) in enumerate(LINE_LAYERS):
+        sel = visible & (strokes.layer == index)
+        paths = chains.join(strokes.nodes[sel], strokes.px[sel])
+        layers.append(Layer(name, chains.merge_collinear(paths)))
+    if hidden:
+        sel = strokes.qi >= 1
+        if max_qi is not None and max_qi > 0:
+            sel &= strokes.qi <= max_qi
+        # one hidden layer; pieces of different types chain separately (types stay apart)
+        parts = []
+        for index in range(len(LINE_LAYERS)):
+            s = sel & (strokes.layer == index)
+            parts.append(chains.merge_collinear(chains.join(strokes.nodes[s], strokes.px[s])))
+        layers.append(Layer("hidden", chains.Paths.concatenate(parts)))
+    return layers
+
+
+def render(source: Any, camera: Camera | dict | str | None = None, *, view: str = "iso",
+           ortho: bool = False, size: tuple[int, int] | None = None, fov_deg: float | None = None,
+           up_axis: str | None = None, crease_deg: float = 60.0, hidden: bool = False,
+           max_qi: int | None = None, tolerances: Tolerances = Tolerances(),
+           progress: ProgressFn | None = None) -> Drawing:
+    """Render ``source`` (path, ``trimesh.Trimesh``/``Scene`` or :class:`Mesh`) to a drawing.
+
+    ``camera``: a :class:`Camera`, a ``CAMERA.md`` dict or JSON path; otherwise ``view``
+    (``front back left right top bottom iso``, perspective with ``fov_deg`` = 30 unless
+    ``ortho``) auto-framed at ``size`` = (width, height) pixels, default 1024x1024.
+    See :meth:`Renderer.render` for the rest.
+    """
+    t = time.perf_counter()
+    renderer = Renderer(source, up_axis=up_axis, tolerances=tolerances, progress=progress)
+    drawing = renderer.render(camera, view=view, ortho=ortho, size=size, fov_deg=fov_deg,
+                              up_axis=up_axis, crease_deg=crease_deg, hidden=hidden, max_qi=max_qi)
+    drawing.stats["seconds"]["total"] = time.perf_counter() - t
+    return drawing
+
+
+__all__ = ["render", "Renderer", "make_camera", "build_layers", "CameraError"]

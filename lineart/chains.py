@@ -1,0 +1,280 @@
+"""Stage 5: join visible pieces into maximal polylines.
+
+Pieces join through shared end points (mesh vertices or split points, by id: exact topology).
+Where more than two pieces meet, the straightest pairs continue and the others end there.
+Free ends closer than a small image-space tolerance are joined too (mends what topology cannot,
+e.g. seams of separate parts). Ordering is done by list ranking with pointer jumping, so there
+is no Python loop per piece; the output is deterministic.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Paths:
+    """Ragged polylines: path ``i`` is ``vertices[offsets[i]:offsets[i+1]]``.
+
+    * ``vertices`` (P, 2) float64, pixels (image convention of ``CAMERA.md``);
+    * ``offsets`` (n + 1,) int64;
+    * ``closed`` (n,) bool: the path returns to its first vertex (not repeated in ``vertices``).
+    """
+
+    vertices: np.ndarray
+    offsets: np.ndarray
+    closed: np.ndarray
+
+    @staticmethod
+    def empty() -> "Paths":
+        return Paths(np.zeros((0, 2)), np.zeros(1, dtype=np.int64), np.zeros(0, dtype=bool))
+
+    def __len__(self) -> int:
+        return len(self.offsets) - 1
+
+    def __getitem__(self, i: int) -> np.ndarray:
+        return self.vertices[self.offsets[i]:self.offsets[i + 1]]
+
+    def __iter__(self):
+        for i in range(len(self)):
+            yield self[i]
+
+    def as_list(self, close: bool = False) -> list[np.ndarray]:
+        """Per-path (k, 2) arrays; with ``close`` closed paths repeat their first vertex."""
+        out = []
+        for i in range(len(self)):
+            p = self[i]
+            if close and self.closed[i]:
+                p = np.vstack([p, p[:1]])
+            out.append(p)
+        return out
+
+    def segment_count(self) -> int:
+        """Number of straight segments drawn."""
+        return int(len(self.vertices) - len(self) + self.closed.sum())
+
+    def length(self) -> float:
+        """Total drawn length in the vertices' unit."""
+        if len(self.vertices) < 2:
+            return 0.0
+        d = np.linalg.norm(np.diff(self.vertices, axis=0), axis=1)
+        inside = np.ones(len(d), dtype=bool)
+        inside[self.offsets[1:-1] - 1] = False  # no jump from one path to the next
+        total = float(d[inside].sum())
+        firsts = self.vertices[self.offsets[:-1][self.closed]]
+        lasts = self.vertices[self.offsets[1:][self.closed] - 1]
+        return total + float(np.linalg.norm(firsts - lasts, axis=1).sum())
+
+    @staticmethod
+    def concatenate(items: "list[Paths]") -> "Paths":
+        items = [p for p in items if len(p)]
+        if not items:
+            return Paths.empty()
+        verts = np.concatenate([p.vertices for p in items])
+        offs = [np.zeros(1, dtype=np.int64)]
+        base = 0
+        for p in items:
+            offs.append(p.offsets[1:] + base)
+            base += len(p.vertices)
+        return Paths(verts, np.concatenate(offs), np.concatenate([p.closed for p in items]))
+
+
+def _pair_ends(node: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """Pair up piece ends meeting at a node: (2N,) node id per end slot, (2N, 2) outgoing image
+    direction per end slot. Returns ``partner`` (2N,) int64 (-1: the end is free)."""
+    n = len(node)
+    partner = np.full(n, -1, dtype=np.int64)
+    order = np.lexsort((np.arange(n), node))
+    sn = node[order]
+    start = np.ones(n, dtype=bool)
+    start[1:] = sn[1:] != sn[:-1]
+    first = np.flatnonzero(start)
+    deg = np.diff(np.append(first, n))
+    # degree 2: the two ends continue each other
+    two = first[deg == 2]
+    partner[order[two]] = order[two + 1]
+    partner[order[two + 1]] = order[two]
+    # degree 3: the straightest pair of the three continues (vectorised)
+    three = first[deg == 3]
+    if len(three):
+        s = order[np.stack([three, three + 1, three + 2], axis=1)]  # (M, 3) slots
+        d = direction[s]
+        pairs = np.array([[0, 1], [0, 2], [1, 2]])
+        # straight continuation: outgoing directions opposite, dot close to -1
+        score = np.stack([(d[:, i] * d[:, j]).sum(1) for i, j in pairs], axis=1)
+        best = np.argmin(score, axis=1)
+        i, j = pairs[best, 0], pairs[best, 1]
+        si, sj = s[np.arange(len(s)), i], s[np.arange(len(s)), j]
+        partner[si] = sj
+        partner[sj] = si
+    # degree 4 and more (rare): greedy straightest pairs, node by node
+    for f, k in zip(first[deg >= 4].tolist(), deg[deg >= 4].tolist()):
+        s = order[f:f + k]
+        d = direction[s]
+        score = d @ d.T
+        iu, ju = np.triu_indices(k, 1)
+        cand = np.argsort(score[iu, ju], kind="stable")
+        used = np.zeros(k, dtype=bool)
+        for c in cand.tolist():
+            i, j = iu[c], ju[c]
+            if not used[i] and not used[j]:
+                used[i] = used[j] = True
+                partner[s[i]] = s[j]
+                partner[s[j]] = s[i]
+    return partner
+
+
+def _mend(partner: np.ndarray, points: np.ndarray, tol: float) -> None:
+    """Join free end slots whose points are mutual nearest neighbours within ``tol`` (in place)."""
+    from scipy.spatial import cKDTree
+
+    free = np.flatnonzero(partner < 0)
+    if len(free) < 2 or tol <= 0:
+        return
+    tree = cKDTree(points[free])
+    dist, nn = tree.query(points[free], k=2, distance_upper_bound=tol)
+    cand = np.isfinite(dist[:, 1])
+    other = np.where(cand, nn[:, 1], -1)
+    # mutual nearest neighbours, and never the two ends of one piece
+    i = np.flatnonzero(cand)
+    j = other[i]
+    mutual = other[j] == i
+    a, b = free[i[mutual]], free[j[mutual]]
+    ok = (a < b) & ((a >> 1) != (b >> 1))
+    a, b = a[ok], b[ok]
+    partner[a] = b
+    partner[b] = a
+
+
+def _rank(succ: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """List ranking over ``succ`` (n,) (-1 ends a list). Returns ``(terminal, distance, cyclic)``:
+    the last slot reached, the number of steps to it, and whether the slot lies on a cycle."""
+    n = len(succ)
+    idx = np.arange(n)
+    ptr = np.where(succ >= 0, succ, idx)
+    dist = (succ >= 0).astype(np.int64)
+    for _ in range(max(1, int(np.ceil(np.log2(max(n, 2)))) + 1)):
+        dist = dist + dist[ptr]
+        ptr = ptr[ptr]
+    cyclic = succ[ptr] >= 0
+    return ptr, dist, cyclic
+
+
+def join(nodes: np.ndarray, px: np.ndarray, mend_px: float = 1e-3) -> Paths:
+    """Chain pieces into polylines.
+
+    ``nodes`` (N, 2) int64 end-point ids (equal ids join exactly); ``px`` (N, 2, 2) float64 end
+    points in pixels; ``mend_px``: free ends closer than this (pixels) join as well.
+    Returns :class:`Paths` ordered by their smallest piece index, each starting at a free end
+    (open paths) or at its smallest piece (closed paths).
+    """
+    n = len(nodes)
+    if n == 0:
+        return Paths.empty()
+    # end slot 2p is the start of piece p, 2p + 1 its end
+    node = nodes.reshape(-1)
+    pts = px.reshape(-1, 2)
+    vec = px[:, 1] - px[:, 0]
+    unit = vec / np.maximum(np.linalg.norm(vec, axis=1, keepdims=True), 1e-300)
+    direction = np.empty((2 * n, 2))
+    direction[0::2] = unit  # leaving the node into the piece
+    direction[1::2] = -unit
+    partner = _pair_ends(node, direction)
+    _mend(partner, pts, mend_px)
+    slots = np.arange(2 * n)
+    # entering a piece at slot x, we leave it at x ^ 1 and enter the next one at partner[x ^ 1]
+    succ = partner[slots ^ 1]
+    term, dist, cyclic = _rank(succ)
+    closed_slot = cyclic.copy()
+    if cyclic.any():
+        # break every directed cycle at its smallest slot: min over the cycle by pointer jumping
+        cyc = np.flatnonzero(cyclic)
+        m = slots.copy()
+        ptr = np.where(succ >= 0, succ, slots)
+        for _ in range(max(1, int(np.ceil(np.log2(max(2 * n, 2)))) + 1)):
+            m = np.minimum(m, m[ptr])
+            ptr = ptr[ptr]
+        heads = cyc[m[cyc] == cyc]
+        # cut the edge entering each head: the slot whose successor is the head
+        pred = np.full(2 * n, -1, dtype=np.int64)
+        has = succ >= 0
+        pred[succ[has]] = slots[has]
+        succ = succ.copy()
+        succ[pred[heads]] = -1
+        term, dist, _ = _rank(succ)
+        keep_cycle = (m % 2) == 0  # of the two directions of a cycle, the one through an even minimum
+    else:
+        keep_cycle = np.zeros(2 * n, dtype=bool)
+    # of the two directions of an open path keep the one whose start slot is smaller
+    start = term[slots ^ 1] ^ 1
+    keep_path = start < (term ^ 1)
+    keep = np.where(closed_slot, keep_cycle, keep_path)
+    ks = slots[keep]
+    # a path is named by its terminal; slots run from the start (largest distance) to it
+    order = np.lexsort((-dist[ks], term[ks]))
+    ks = ks[order]
+    chain_term = term[ks]
+    new_chain = np.ones(len(ks), dtype=bool)
+    new_chain[1:] = chain_term[1:] != chain_term[:-1]
+    chain_id = np.cumsum(new_chain) - 1
+    piece = ks >> 1
+    reverse = (ks & 1) == 1  # entered at its end: traverse the piece backwards
+    entry = np.where(reverse[:, None], px[piece, 1], px[piece, 0])
+    exitp = np.where(reverse[:, None], px[piece, 0], px[piece, 1])
+    first_idx = np.flatnonzero(new_chain)
+    n_chain = len(first_idx)
+    is_closed = closed_slot[ks[first_idx]]
+    # vertices: the entry of each chain's first piece, then every piece's exit point
+    # (a closed chain's last exit is its first entry again, and is left out)
+    last_idx = np.append(first_idx[1:], len(ks)) - 1
+    count = (last_idx - first_idx + 1) + 1 - is_closed.astype(np.int64)
+    offsets = np.zeros(n_chain + 1, dtype=np.int64)
+    offsets[1:] = np.cumsum(count)
+    verts = np.empty((offsets[-1], 2))
+    verts[offsets[:-1]] = entry[first_idx]
+    pos_in_chain = np.arange(len(ks)) - first_idx[chain_id]
+    target = offsets[chain_id] + 1 + pos_in_chain
+    keep_exit = ~(is_closed[chain_id] & (np.arange(len(ks)) == last_idx[chain_id]))
+    verts[target[keep_exit]] = exitp[keep_exit]
+    # order chains by their smallest piece index, for stable output
+    min_piece = np.full(n_chain, np.iinfo(np.int64).max)
+    np.minimum.at(min_piece, chain_id, piece)
+    corder = np.argsort(min_piece, kind="stable")
+    return _reorder(Paths(verts, offsets, is_closed), corder)
+
+
+def _reorder(paths: Paths, order: np.ndarray) -> Paths:
+    counts = np.diff(paths.offsets)[order]
+    starts = paths.offsets[:-1][order]
+    idx = np.repeat(starts - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts) + np.arange(counts.sum())
+    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    return Paths(paths.vertices[idx], offsets, paths.closed[order])
+
+
+def merge_collinear(paths: Paths, tol_px: float = 1e-6) -> Paths:
+    """Drop interior vertices where the path goes straight on (within ``tol_px`` pixels of the
+    line through their neighbours). Exact for pieces of one straight edge split for visibility."""
+    if len(paths.vertices) < 3:
+        return paths
+    v = paths.vertices
+    n = len(v)
+    idx = np.arange(n)
+    path_of = np.repeat(np.arange(len(paths)), np.diff(paths.offsets))
+    first = paths.offsets[:-1][path_of]
+    last = paths.offsets[1:][path_of] - 1
+    interior = (idx > first) & (idx < last)
+    prv = np.clip(idx - 1, 0, n - 1)
+    nxt = np.clip(idx + 1, 0, n - 1)
+    d = v[nxt] - v[prv]
+    w = v - v[prv]
+    cross = np.abs(d[:, 0] * w[:, 1] - d[:, 1] * w[:, 0])
+    length = np.linalg.norm(d, axis=1)
+    along = (w * d).sum(1)
+    straight = interior & (cross <= tol_px * np.maximum(length, 1e-300)) & (along > 0) & (along < length * length)
+    keep = ~straight
+    # vertices kept per path
+    counts = np.bincount(path_of[keep], minlength=len(paths))
+    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    return Paths(v[keep], offsets, paths.closed.copy())

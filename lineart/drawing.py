@@ -1,0 +1,98 @@
+"""The end of the pipeline: a document of ordered layers, tied to its camera.
+
+A :class:`Drawing` is what :func:`lineart.render` returns: image size and camera, an ordered
+list of :class:`Layer` (each a ragged array of polylines in pixels, plus a style), the render
+settings and per-stage timings. It writes itself as SVG (:meth:`Drawing.to_svg`) and shows
+itself inline in Jupyter.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .camera import Camera
+from .chains import Paths
+
+#: Default stroke style per layer: width in pixels (pixel mode) and millimetres (page mode).
+DEFAULT_STYLES: dict[str, dict[str, Any]] = {
+    "silhouette": {"stroke": "#000000", "width_px": 1.5, "width_mm": 0.35},
+    "border": {"stroke": "#000000", "width_px": 1.2, "width_mm": 0.3},
+    "crease": {"stroke": "#000000", "width_px": 1.0, "width_mm": 0.25},
+    "material": {"stroke": "#000000", "width_px": 1.0, "width_mm": 0.25},
+    "hidden": {"stroke": "#808080", "width_px": 0.8, "width_mm": 0.18, "dash_px": (4.0, 3.0), "dash_mm": (1.0, 0.75)},
+}
+
+
+@dataclass
+class Layer:
+    """One layer: ``name`` (also its Inkscape label), ``kind`` (``lines``), its polylines in
+    pixels (:class:`~lineart.chains.Paths`) and a style dict (see :data:`DEFAULT_STYLES`)."""
+
+    name: str
+    paths: Paths
+    kind: str = "lines"
+    style: dict[str, Any] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.paths)
+
+
+@dataclass
+class Drawing:
+    """A finished drawing: ``camera``, ordered ``layers``, ``settings`` (what was asked, for the
+    SVG metadata), ``stats`` (counts and per-stage seconds) and ``warnings``."""
+
+    camera: Camera
+    layers: list[Layer]
+    settings: dict[str, Any] = field(default_factory=dict)
+    stats: dict[str, Any] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def width(self) -> int:
+        return self.camera.width
+
+    @property
+    def height(self) -> int:
+        return self.camera.height
+
+    @property
+    def layer_names(self) -> list[str]:
+        return [layer.name for layer in self.layers]
+
+    def layer(self, name: str) -> Layer:
+        """The layer called ``name``; ``KeyError`` if the drawing has none."""
+        for layer in self.layers:
+            if layer.name == name:
+                return layer
+        raise KeyError(name)
+
+    def paths(self, name: str) -> Paths:
+        """Polylines of one layer as a ragged array (empty if the layer is absent)."""
+        try:
+            return self.layer(name).paths
+        except KeyError:
+            return Paths.empty()
+
+    def polylines(self, name: str, close: bool = False) -> list[np.ndarray]:
+        """Polylines of one layer as a list of (k, 2) float64 pixel arrays."""
+        return self.paths(name).as_list(close=close)
+
+    def svg_string(self, **options: Any) -> str:
+        """The SVG document as text; ``options`` as for :func:`lineart.svg.to_svg`."""
+        from .svg import to_svg
+
+        return to_svg(self, **options)
+
+    def to_svg(self, path: str | Path, **options: Any) -> None:
+        """Write the SVG atomically (a temporary file, then a rename)."""
+        from ._io import atomic_write_text
+
+        atomic_write_text(Path(path), self.svg_string(**options))
+
+    def _repr_svg_(self) -> str:
+        return self.svg_string()

@@ -1,0 +1,221 @@
+"""Stage 3: classify mesh edges for one camera.
+
+Types (a bitmask, an edge can be several): ``BORDER`` (one face), ``SILHOUETTE`` (one face
+front-facing, the other back-facing, tested against the eye so perspective is exact),
+``CREASE`` (angle between the two face normals >= the crease angle, degrees; that is
+180 degrees minus the dihedral angle), ``MATERIAL`` (faces of different materials), and
+``NON_MANIFOLD`` (3+ faces, a flag only).
+
+Non-manifold edges are classified by the two faces that bound the wedge of space the camera
+looks into: the faces around the edge are sorted by angle and the pair on either side of the
+direction to the eye is used, so an internal wall meeting a floor slab draws no line across
+the slab while a real fold still does.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntFlag
+
+import numpy as np
+
+from .camera import Camera
+from .mesh import Mesh
+
+
+class EdgeType(IntFlag):
+    """Bit flags of edge types."""
+
+    BORDER = 1
+    SILHOUETTE = 2
+    CREASE = 4
+    MATERIAL = 8
+    NON_MANIFOLD = 16
+
+
+#: Line layers in draw order: an edge of several types is drawn once, in the first of these.
+LINE_LAYERS: tuple[tuple[str, EdgeType], ...] = (
+    ("silhouette", EdgeType.SILHOUETTE),
+    ("border", EdgeType.BORDER),
+    ("crease", EdgeType.CREASE),
+    ("material", EdgeType.MATERIAL),
+)
+DRAWN_TYPES = EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.CREASE | EdgeType.MATERIAL
+#: Edges that can hide what lies behind them in the image (visibility changes where others cross).
+OCCLUDING_TYPES = EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.NON_MANIFOLD
+
+
+def primary_layer(types: np.ndarray) -> np.ndarray:
+    """(K,) uint8 type masks -> (K,) int8 index into :data:`LINE_LAYERS` (-1: not drawn)."""
+    out = np.full(len(types), -1, dtype=np.int8)
+    for i, (_, flag) in reversed(list(enumerate(LINE_LAYERS))):
+        out[(types & int(flag)) != 0] = i
+    return out
+
+
+@dataclass(frozen=True)
+class EdgeSet:
+    """Classified candidate edges for one camera.
+
+    * ``edge`` (K,) int64 mesh edge ids, ascending;
+    * ``types`` (K,) uint8 :class:`EdgeType` bitmask (full type set kept);
+    * ``wedge`` (K, 2) int64 the two faces that decide the edge (second is -1 for a border);
+    * ``front`` (F,) bool per-face front-facing flag for this camera;
+    * ``crease_deg`` the crease threshold used, degrees.
+    """
+
+    edge: np.ndarray
+    types: np.ndarray
+    wedge: np.ndarray
+    front: np.ndarray
+    crease_deg: float
+
+    def __len__(self) -> int:
+        return len(self.edge)
+
+    def count(self, flag: EdgeType) -> int:
+        """Number of candidate edges having ``flag``."""
+        return int(((self.types & int(flag)) != 0).sum())
+
+
+def front_facing(mesh: Mesh, camera: Camera) -> np.ndarray:
+    """(F,) bool: ``n . (eye - p) > eps`` per face (``-f`` instead of ``eye - p`` for ortho).
+
+    Exactly edge-on faces count as back-facing. ``eps`` is relative: ``1e-9`` of the scene
+    diagonal (perspective) or ``1e-9`` (unit vectors, orthographic)."""
+    p = mesh.vertices[mesh.faces[:, 0]]
+    view = camera.view_vectors(p)
+    dot = np.einsum("ij,ij->i", mesh.face_normals, view)
+    eps = 1e-9 * (mesh.scale if camera.perspective else 1.0)
+    return dot > eps
+
+
+def _wedge_pairs(mesh: Mesh, camera: Camera, edge_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For non-manifold edges: the two faces bounding the wedge the eye looks into.
+
+    Returns ``(pair (N, 2) int64, wedge_angle (N,) radians, silhouette (N,) bool)``: the wedge
+    angle is the free-space angle between the two faces through the eye's side; the edge is a
+    silhouette when one face is more than 180 degrees away from the eye direction (both faces
+    then lie on one side of the plane through the edge and the eye)."""
+    off = mesh.edge_face_offsets
+    counts = off[edge_ids + 1] - off[edge_ids]
+    inc = np.repeat(off[edge_ids] - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())
+    owner = np.repeat(np.arange(len(edge_ids)), counts)
+    faces = mesh.edge_faces[inc]
+    e = mesh.edges[edge_ids]
+    a = mesh.vertices[e[:, 0]]
+    b = mesh.vertices[e[:, 1]]
+    t = b - a
+    t /= np.linalg.norm(t, axis=1, keepdims=True)
+    # third vertex of each incident face: the one that is neither edge end
+    fv = mesh.faces[faces]
+    ea, eb = e[owner, 0], e[owner, 1]
+    third_slot = np.argmax((fv != ea[:, None]) & (fv != eb[:, None]), axis=1)
+    c = mesh.vertices[fv[np.arange(len(fv)), third_slot]]
+    w = c - a[owner]
+    w -= (w * t[owner]).sum(axis=1, keepdims=True) * t[owner]
+    # local frame per edge: x along the first face's direction
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    x = w[first] / np.maximum(np.linalg.norm(w[first], axis=1, keepdims=True), 1e-300)
+    y = np.cross(t, x)
+    theta = np.mod(np.arctan2((w * y[owner]).sum(1), (w * x[owner]).sum(1)), 2 * math.pi)
+    view = camera.view_vectors(a)
+    we = view - (view * t).sum(axis=1, keepdims=True) * t
+    theta_e = np.mod(np.arctan2((we * y).sum(1), (we * x).sum(1)), 2 * math.pi)
+    # sort incidences by (edge, angle); locate the eye's angle in each edge's run
+    key = owner * 8.0 + theta
+    order = np.argsort(key, kind="stable")
+    skey = key[order]
+    pos = np.searchsorted(skey, np.arange(len(edge_ids)) * 8.0 + theta_e)
+    start = first
+    end = first + counts
+    nxt = np.where(pos >= end, start, pos)
+    prv = np.where(pos - 1 < start, end - 1, pos - 1)
+    th_n = theta[order[nxt]]
+    th_p = theta[order[prv]]
+    d_next = np.mod(th_n - theta_e, 2 * math.pi)  # angle from the eye to the next face
+    d_prev = np.mod(theta_e - th_p, 2 * math.pi)
+    pair = np.stack([faces[order[prv]], faces[order[nxt]]], axis=1)
+    wedge = d_next + d_prev
+    silhouette = np.maximum(d_next, d_prev) >= math.pi - 1e-9
+    return pair, wedge, silhouette
+
+
+def classify(mesh: Mesh, camera: Camera, crease_deg: float = 60.0, *, cull: bool = True) -> EdgeSet:
+    """Classify every edge of ``mesh`` for ``camera``; keep those of a drawn type.
+
+    ``crease_deg``: crease threshold in degrees, the angle between the two face normals
+    (Blender's crease setting is 180 minus this). ``cull``: drop edges whose deciding faces are
+    both back-facing on a closed, consistently wound component whose bounding box does not hold
+    the eye (they cannot be visible); pass ``False`` to keep them (``--hidden``).
+    """
+    n_edges = len(mesh.edges)
+    off = mesh.edge_face_offsets
+    val = mesh.edge_valence
+    front = front_facing(mesh, camera)
+    normals = mesh.face_normals
+    fw = mesh.edge_face_forward
+    types = np.zeros(n_edges, dtype=np.uint8)
+    wedge = np.full((n_edges, 2), -1, dtype=np.int64)
+    cos_crease = math.cos(math.radians(crease_deg))
+
+    border = np.flatnonzero(val == 1)
+    types[border] |= np.uint8(EdgeType.BORDER)
+    wedge[border, 0] = mesh.edge_faces[off[border]]
+
+    manifold = np.flatnonzero(val == 2)
+    i0 = off[manifold]
+    f0, f1 = mesh.edge_faces[i0], mesh.edge_faces[i0 + 1]
+    wedge[manifold, 0], wedge[manifold, 1] = f0, f1
+    consistent = fw[i0] != fw[i0 + 1]  # faces traverse the edge in opposite directions
+    cosang = np.einsum("ij,ij->i", normals[f0], normals[f1])
+    cosang = np.where(consistent, cosang, -cosang)
+    sil = np.where(consistent, front[f0] != front[f1], front[f0] == front[f1])
+    types[manifold[sil]] |= np.uint8(EdgeType.SILHOUETTE)
+    # a small slack keeps exact threshold angles (a cube at 90 with --crease 90) deterministic
+    types[manifold[cosang <= cos_crease + 1e-12]] |= np.uint8(EdgeType.CREASE)
+
+    nonman = np.flatnonzero(val >= 3)
+    if len(nonman):
+        pair, wangle, nsil = _wedge_pairs(mesh, camera, nonman)
+        wedge[nonman] = pair
+        types[nonman] |= np.uint8(EdgeType.NON_MANIFOLD)
+        types[nonman[nsil]] |= np.uint8(EdgeType.SILHOUETTE)
+        between = np.degrees(np.abs(math.pi - wangle))
+        types[nonman[between >= crease_deg - 1e-9]] |= np.uint8(EdgeType.CREASE)
+
+    two = wedge[:, 1] >= 0
+    mat = mesh.face_material
+    diff_mat = np.zeros(n_edges, dtype=bool)
+    diff_mat[two] = mat[wedge[two, 0]] != mat[wedge[two, 1]]
+    types[diff_mat] |= np.uint8(EdgeType.MATERIAL)
+
+    keep = (types & int(DRAWN_TYPES)) != 0
+    if cull:
+        keep &= ~_cullable(mesh, camera, wedge, front)
+    ids = np.flatnonzero(keep)
+    return EdgeSet(edge=ids, types=types[ids], wedge=wedge[ids], front=front,
+                   crease_deg=float(crease_deg))
+
+
+def _cullable(mesh: Mesh, camera: Camera, wedge: np.ndarray, front: np.ndarray) -> np.ndarray:
+    """(E,) bool: both deciding faces back-facing on a closed component the eye is outside of."""
+    closed = mesh.face_closed
+    comp = mesh.face_component
+    lo, hi = mesh.component_bounds
+    if camera.perspective:
+        eye = camera.eye
+        outside = np.any((eye < lo) | (eye > hi), axis=1)
+    else:
+        # an orthographic eye sees along a line: culling is safe when the eye plane is in front
+        # of the component, i.e. the whole box lies at positive depth
+        corners = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), -1).reshape(-1, 3)
+        box = np.where(corners[None, :, :] == 0, lo[:, None, :], hi[:, None, :])
+        depth = (box - camera.eye) @ camera.forward
+        outside = depth.min(axis=1) > 0
+    f0 = wedge[:, 0]
+    f1 = np.where(wedge[:, 1] >= 0, wedge[:, 1], wedge[:, 0])
+    ok0 = closed[f0] & outside[comp[f0]] & ~front[f0]
+    ok1 = closed[f1] & outside[comp[f1]] & ~front[f1]
+    return ok0 & ok1 & (wedge[:, 1] >= 0)

@@ -1,0 +1,705 @@
+"""Stage 1: load any mesh or scene trimesh reads, flatten it, clean it, and build its topology.
+
+The result is a :class:`Mesh`: plain read-only arrays (vertices, faces, per-face material and
+part ids) plus the derived topology every later stage needs (unique edges and an edge->faces
+table in CSR form, so borders, manifold edges, non-manifold edges and stitched seams all fit).
+
+Cleaning is explicit and reported (:class:`CleanReport`): welding by position within each part,
+dropping degenerate and duplicate faces, stitching coincident border edges (seams between CAD
+patches or between parts, T-junctions included) and making the winding consistent. Every
+tolerance is relative to the model's bounding-box diagonal (:class:`Tolerances`).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import MeshError
+
+#: Base colour of faces that have no material, linear RGB in [0, 1].
+DEFAULT_COLOR = (0.8, 0.8, 0.8)
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Every length tolerance of the pipeline, as fractions of the bounding-box diagonal.
+
+    ``weld``: vertices closer than this (within one part) are one vertex.
+    ``seam``: border vertices and edges of different pieces closer than this are stitched.
+    """
+
+    weld: float = 1e-7
+    seam: float = 5e-4
+
+
+@dataclass(frozen=True)
+class Material:
+    """A material: its name and base colour (linear RGB, each in [0, 1])."""
+
+    name: str
+    color: tuple[float, float, float] = DEFAULT_COLOR
+
+
+@dataclass
+class CleanReport:
+    """What cleaning changed, in counts. ``str()`` gives a one-line summary."""
+
+    welded_vertices: int = 0
+    degenerate_faces: int = 0
+    duplicate_faces: int = 0
+    stitched_vertices: int = 0
+    t_junctions: int = 0
+    flipped_faces: int = 0
+    inverted_components: int = 0
+    notes: list[str] = field(default_factory=list)
+
+    def __str__(self) -> str:
+        parts = [
+            f"{v} {k.replace('_', ' ')}"
+            for k, v in self.__dict__.items()
+            if k != "notes" and v
+        ]
+        return ", ".join(parts + self.notes) if parts or self.notes else "nothing to clean"
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Mesh:
+    """A flattened, cleaned triangle mesh with its topology.
+
+    Arrays (all read-only):
+
+    * ``vertices`` (V, 3) float64, world units;
+    * ``faces`` (F, 3) int64 indices into ``vertices``, counter-clockwise seen from outside
+      where the winding could be made consistent;
+    * ``face_material`` (F,) int32 index into ``materials``;
+    * ``part`` (F,) int32: which scene node (geometry instance) the face came from.
+
+    ``up_axis`` is the file format's world up (``"z"`` for STL/PLY/OFF, ``"y"`` for OBJ/glTF).
+    Derived topology is computed on first use and cached.
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    face_material: np.ndarray
+    part: np.ndarray
+    materials: tuple[Material, ...]
+    up_axis: str = "z"
+    name: str = "mesh"
+    report: CleanReport = field(default_factory=CleanReport)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "vertices", _readonly(np.asarray(self.vertices, dtype=np.float64)))
+        object.__setattr__(self, "faces", _readonly(np.asarray(self.faces, dtype=np.int64).reshape(-1, 3)))
+        object.__setattr__(self, "face_material", _readonly(np.asarray(self.face_material, dtype=np.int32)))
+        object.__setattr__(self, "part", _readonly(np.asarray(self.part, dtype=np.int32)))
+
+    # ------------------------------------------------------------ sizes
+    @property
+    def n_faces(self) -> int:
+        return int(self.faces.shape[0])
+
+    @cached_property
+    def bounds(self) -> np.ndarray:
+        """(2, 3) float64: min and max corner of the bounding box of the used vertices."""
+        used = self.vertices[np.unique(self.faces)] if self.n_faces else self.vertices
+        if len(used) == 0:
+            return _readonly(np.zeros((2, 3)))
+        return _readonly(np.stack([used.min(axis=0), used.max(axis=0)]))
+
+    @cached_property
+    def scale(self) -> float:
+        """Bounding-box diagonal in world units: the unit of every relative tolerance (> 0)."""
+        d = float(np.linalg.norm(self.bounds[1] - self.bounds[0]))
+        return d if d > 0 else 1.0
+
+    # ------------------------------------------------------------ geometry
+    @cached_property
+    def face_normals(self) -> np.ndarray:
+        """(F, 3) float64 unit face normals (right-hand rule on the winding)."""
+        v = self.vertices[self.faces]
+        n = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+        length = np.linalg.norm(n, axis=1, keepdims=True)
+        return _readonly(n / np.where(length > 0, length, 1.0))
+
+    @cached_property
+    def face_areas(self) -> np.ndarray:
+        """(F,) float64 face areas, world units squared."""
+        v = self.vertices[self.faces]
+        return _readonly(0.5 * np.linalg.norm(np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), axis=1))
+
+    @cached_property
+    def vertex_normals(self) -> np.ndarray:
+        """(V, 3) float64 area-weighted unit vertex normals."""
+        n = self.face_normals * self.face_areas[:, None]
+        acc = np.zeros_like(self.vertices)
+        for k in range(3):
+            np.add.at(acc, self.faces[:, k], n)
+        length = np.linalg.norm(acc, axis=1, keepdims=True)
+        return _readonly(acc / np.where(length > 0, length, 1.0))
+
+    # ------------------------------------------------------------ topology
+    @cached_property
+    def _topology(self) -> "Topology":
+        return build_topology(self.faces, len(self.vertices))
+
+    @property
+    def edges(self) -> np.ndarray:
+        """(E, 2) int64 unique edges, ``edges[:, 0] < edges[:, 1]``, sorted."""
+        return self._topology.edges
+
+    @property
+    def edge_face_offsets(self) -> np.ndarray:
+        """(E + 1,) int64 CSR offsets: faces of edge e are ``edge_faces[off[e]:off[e+1]]``."""
+        return self._topology.offsets
+
+    @property
+    def edge_faces(self) -> np.ndarray:
+        """(sum,) int64 face ids per edge (CSR values, ascending face id within an edge)."""
+        return self._topology.faces
+
+    @property
+    def edge_face_forward(self) -> np.ndarray:
+        """(sum,) bool, aligned with ``edge_faces``: the face traverses the edge from
+        ``edges[e, 0]`` to ``edges[e, 1]``."""
+        return self._topology.forward
+
+    @property
+    def face_edges(self) -> np.ndarray:
+        """(F, 3) int64 edge id of face edges (v0 v1), (v1 v2), (v2 v0)."""
+        return self._topology.face_edges
+
+    @cached_property
+    def edge_valence(self) -> np.ndarray:
+        """(E,) int64 number of faces on each edge (1 border, 2 manifold, 3+ non-manifold)."""
+        return _readonly(np.diff(self.edge_face_offsets))
+
+    @cached_property
+    def _components(self) -> tuple[np.ndarray, np.ndarray]:
+        return components(self._topology, self.n_faces)
+
+    @property
+    def face_component(self) -> np.ndarray:
+        """(F,) int64 component label: faces joined through manifold edges."""
+        return self._components[0]
+
+    @property
+    def face_closed(self) -> np.ndarray:
+        """(F,) bool: the face's component is closed (no border or non-manifold edge) and
+        consistently wound, so its back faces are hidden from any eye outside it."""
+        return self._components[1]
+
+    @cached_property
+    def component_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per-component bounding boxes: ``(lo (C, 3), hi (C, 3))`` world units."""
+        comp = self.face_component
+        n = int(comp.max()) + 1 if len(comp) else 0
+        v = self.vertices[self.faces]
+        lo = np.full((n, 3), np.inf)
+        hi = np.full((n, 3), -np.inf)
+        np.minimum.at(lo, comp, v.min(axis=1))
+        np.maximum.at(hi, comp, v.max(axis=1))
+        return _readonly(lo), _readonly(hi)
+
+    def summary(self) -> dict[str, Any]:
+        """Facts about the mesh for ``lineart info`` (plain Python types)."""
+        val = self.edge_valence
+        return {
+            "name": self.name,
+            "faces": self.n_faces,
+            "vertices": int(len(np.unique(self.faces))) if self.n_faces else 0,
+            "edges": int(len(val)),
+            "bounds": self.bounds.tolist(),
+            "border_edges": int((val == 1).sum()),
+            "non_manifold_edges": int((val >= 3).sum()),
+            "watertight": bool(self.n_faces > 0 and (val == 2).all() and self._winding_consistent()),
+            "parts": int(len(np.unique(self.part))) if self.n_faces else 0,
+            "materials": [{"name": m.name, "color": list(m.color)} for m in self.materials],
+            "up_axis": self.up_axis,
+            "cleaning": str(self.report),
+        }
+
+    def _winding_consistent(self) -> bool:
+        off = self.edge_face_offsets
+        manifold = np.flatnonzero(self.edge_valence == 2)
+        fw = self.edge_face_forward
+        return bool(np.all(fw[off[manifold]] != fw[off[manifold] + 1]))
+
+
+@dataclass(frozen=True)
+class Topology:
+    """Unique edges and the edge->face CSR table of a face array (see :class:`Mesh`)."""
+
+    edges: np.ndarray
+    offsets: np.ndarray
+    faces: np.ndarray
+    forward: np.ndarray
+    face_edges: np.ndarray
+
+
+def build_topology(faces: np.ndarray, n_vertices: int) -> Topology:
+    """Unique edges and the edge -> faces CSR table of ``faces`` (F, 3) int.
+
+    One sort of the 3F half-edges by their undirected key; runs of equal keys are edges.
+    """
+    faces = np.asarray(faces, dtype=np.int64)
+    n_faces = len(faces)
+    he = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)  # half-edge k of face f is row 3f + k
+    lo = np.minimum(he[:, 0], he[:, 1])
+    hi = np.maximum(he[:, 0], he[:, 1])
+    key = lo * np.int64(max(n_vertices, 1)) + hi
+    order = np.argsort(key, kind="stable")  # stable: faces ascend within an edge
+    skey = key[order]
+    start = np.ones(len(skey), dtype=bool)
+    start[1:] = skey[1:] != skey[:-1]
+    run_id = np.cumsum(start) - 1
+    first = np.flatnonzero(start)
+    edges = np.stack([lo[order[first]], hi[order[first]]], axis=1)
+    offsets = np.append(first, len(skey)).astype(np.int64)
+    edge_faces = order // 3
+    forward = he[order, 0] < he[order, 1]
+    face_edges = np.empty(3 * n_faces, dtype=np.int64)
+    face_edges[order] = run_id
+    return Topology(
+        edges=_readonly(edges),
+        offsets=_readonly(offsets),
+        faces=_readonly(edge_faces),
+        forward=_readonly(forward),
+        face_edges=_readonly(face_edges.reshape(n_faces, 3)),
+    )
+
+
+def components(topo: "Topology", n_faces: int) -> tuple[np.ndarray, np.ndarray]:
+    """Face components through manifold edges and whether each is closed.
+
+    Returns ``(labels (F,) int64, closed (F,) bool)``: a component is closed when none of its
+    faces touches a border or non-manifold edge and every manifold edge is traversed in
+    opposite directions by its two faces (consistent winding)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    val = np.diff(topo.offsets)
+    i0 = topo.offsets[np.flatnonzero(val == 2)]
+    adj = coo_matrix((np.ones(len(i0), np.int8), (topo.faces[i0], topo.faces[i0 + 1])),
+                     shape=(n_faces, n_faces))
+    ncomp, labels = connected_components(adj, directed=False)
+    open_face = np.zeros(n_faces, dtype=bool)
+    bad_edges = np.flatnonzero(val != 2)
+    if len(bad_edges):  # faces on a border or non-manifold edge belong to open components
+        counts = val[bad_edges]
+        ids = np.repeat(topo.offsets[bad_edges] - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())
+        open_face[topo.faces[ids]] = True
+    inconsistent = topo.forward[i0] == topo.forward[i0 + 1]
+    open_face[topo.faces[i0[inconsistent]]] = True
+    comp_open = np.zeros(ncomp, dtype=bool)
+    np.logical_or.at(comp_open, labels, open_face)
+    return _readonly(labels.astype(np.int64)), _readonly(~comp_open[labels])
+
+
+# ====================================================================== loading
+
+_FORMAT_UP = {"obj": "y", "gltf": "y", "glb": "y"}
+
+
+def _material_of(geom: Any, fallback_name: str) -> Material:
+    visual = getattr(geom, "visual", None)
+    mat = getattr(visual, "material", None)
+    color = None
+    name = None
+    if mat is not None:
+        name = getattr(mat, "name", None)
+        for attr in ("baseColorFactor", "diffuse"):
+            c = getattr(mat, attr, None)
+            if c is not None:
+                color = np.asarray(c, dtype=np.float64).reshape(-1)[:3]
+                break
+        if color is None:
+            try:
+                color = np.asarray(mat.main_color, dtype=np.float64).reshape(-1)[:3]
+            except Exception:  # noqa: BLE001 - trimesh materials vary; fall back to grey
+                color = None
+    if color is not None and color.size == 3:
+        if color.max() > 1.0:
+            color = color / 255.0
+        rgb = tuple(round(float(c), 6) for c in np.clip(color, 0.0, 1.0))
+    else:
+        rgb = DEFAULT_COLOR
+    if mat is None:
+        return Material("default", DEFAULT_COLOR)
+    return Material(str(name) if name else fallback_name, rgb)  # type: ignore[arg-type]
+
+
+def _flatten_scene(scene: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple[Material, ...]]:
+    import trimesh
+
+    verts: list[np.ndarray] = []
+    faces: list[np.ndarray] = []
+    mats: list[np.ndarray] = []
+    parts: list[np.ndarray] = []
+    materials: dict[Material, int] = {}
+    offset = 0
+    part_id = 0
+    for node in scene.graph.nodes_geometry:
+        transform, geom_name = scene.graph[node]
+        geom = scene.geometry.get(geom_name)
+        if not isinstance(geom, trimesh.Trimesh) or len(geom.faces) == 0:
+            continue
+        v = np.asarray(geom.vertices, dtype=np.float64)
+        f = np.asarray(geom.faces, dtype=np.int64)
+        T = np.asarray(transform, dtype=np.float64)
+        if not np.allclose(T, np.eye(4)):
+            v = v @ T[:3, :3].T + T[:3, 3]
+            if np.linalg.det(T[:3, :3]) < 0:  # a mirroring transform flips the winding
+                f = f[:, ::-1]
+        mat = _material_of(geom, str(geom_name))
+        mid = materials.setdefault(mat, len(materials))
+        verts.append(v)
+        faces.append(f + offset)
+        mats.append(np.full(len(f), mid, dtype=np.int32))
+        parts.append(np.full(len(f), part_id, dtype=np.int32))
+        offset += len(v)
+        part_id += 1
+    if not faces:
+        return (np.zeros((0, 3)), np.zeros((0, 3), np.int64), np.zeros(0, np.int32),
+                np.zeros(0, np.int32), (Material("default"),))
+    return (np.concatenate(verts), np.concatenate(faces), np.concatenate(mats),
+            np.concatenate(parts), tuple(materials))
+
+
+def read(source: Any, *, up_axis: str | None = None) -> Mesh:
+    """Read ``source`` (a path, a ``trimesh.Trimesh`` or a ``trimesh.Scene``) into a raw,
+    uncleaned :class:`Mesh`: every geometry instance flattened with its transform.
+
+    Raises :class:`MeshError` for missing, unreadable or non-mesh input.
+    """
+    import trimesh
+
+    file_up = "z"
+    name = "mesh"
+    if isinstance(source, trimesh.Trimesh):
+        scene = trimesh.Scene(source)
+    elif isinstance(source, trimesh.Scene):
+        scene = source
+    elif isinstance(source, (str, os.PathLike)):
+        path = Path(source)
+        name = path.name
+        if not path.exists():
+            raise MeshError(f"{path}: no such file")
+        if path.is_dir():
+            raise MeshError(f"{path}: is a directory, not a mesh file")
+        if not os.access(path, os.R_OK):
+            raise MeshError(f"{path}: permission denied")
+        if path.stat().st_size == 0:
+            raise MeshError(f"{path}: file is empty")
+        ext = path.suffix.lower().lstrip(".")
+        file_up = _FORMAT_UP.get(ext, "z")
+        try:
+            scene = trimesh.load_scene(str(path), process=False)
+        except Exception as exc:  # noqa: BLE001 - loaders raise anything on bad files
+            msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise MeshError(f"{path}: cannot read as a mesh ({msg[:200]})") from None
+    else:
+        raise MeshError(f"cannot read a mesh from a {type(source).__name__}")
+    vertices, faces, face_material, part, materials = _flatten_scene(scene)
+    if len(faces) == 0:
+        raise MeshError(f"{name}: contains no triangle faces (point cloud, lines or empty scene?)")
+    bad = ~np.isfinite(vertices).all(axis=1)
+    if bad.any():
+        used_bad = int(bad[faces].any(axis=1).sum())
+        raise MeshError(
+            f"{name}: {int(bad.sum())} vertices have NaN or infinite coordinates "
+            f"({used_bad} faces use them)"
+        )
+    if faces.min() < 0 or faces.max() >= len(vertices):
+        raise MeshError(f"{name}: face indices out of range")
+    return Mesh(vertices, faces, face_material, part, materials,
+                up_axis=(up_axis or file_up), name=name)
+
+
+def load(source: Any, *, up_axis: str | None = None, clean: bool = True,
+         tolerances: Tolerances = Tolerances()) -> Mesh:
+    """Read and (by default) clean a mesh. See :func:`read` and :func:`clean`."""
+    mesh = read(source, up_axis=up_axis)
+    return clean_mesh(mesh, tolerances) if clean else mesh
+
+
+# ====================================================================== cleaning
+
+
+def _union_find_pairs(n: int, pairs: np.ndarray) -> np.ndarray:
+    """Representative (smallest index) of each of ``n`` items joined by ``pairs`` (P, 2)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    if len(pairs) == 0:
+        return np.arange(n, dtype=np.int64)
+    g = coo_matrix((np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    _, labels = connected_components(g, directed=False)
+    rep = np.full(labels.max() + 1, n, dtype=np.int64)
+    np.minimum.at(rep, labels, np.arange(n, dtype=np.int64))
+    return rep[labels]
+
+
+def _weld(vertices: np.ndarray, faces: np.ndarray, group: np.ndarray, tol: float) -> tuple[np.ndarray, int]:
+    """Weld vertices closer than ``tol`` that are used by faces of the same ``group``.
+
+    Returns the new faces (indices of representative vertices, the lowest original index of each
+    cluster) and the number of vertices merged away. ``group`` (F,) gives each face's part.
+    """
+    from scipy.spatial import cKDTree
+
+    # a vertex used by several parts is split into one copy per part (welding is per part)
+    vid = faces.reshape(-1)
+    fgroup = np.repeat(group.astype(np.int64), 3)
+    key = fgroup * np.int64(len(vertices)) + vid
+    ukey, inverse = np.unique(key, return_inverse=True)
+    uv = ukey % len(vertices)
+    ug = ukey // len(vertices)
+    pts = vertices[uv]
+    # exact duplicates first (cheap), then near ones by a KD-tree over the distinct positions
+    rows = np.concatenate([ug[:, None].astype(np.float64), pts], axis=1)
+    _, first_idx, inv_exact = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+    inv_exact = inv_exact.reshape(-1)
+    rep = first_idx[inv_exact]  # item -> first item with the same (group, position)
+    distinct = np.sort(first_idx)
+    if tol > 0 and len(distinct) > 1:
+        tree = cKDTree(pts[distinct])
+        pairs = tree.query_pairs(tol, output_type="ndarray")
+        if len(pairs):
+            pairs = pairs[ug[distinct[pairs[:, 0]]] == ug[distinct[pairs[:, 1]]]]
+            root = _union_find_pairs(len(distinct), pairs)
+            lookup = np.empty(len(ug), dtype=np.int64)
+            lookup[distinct] = distinct[root]
+            rep = lookup[rep]
+    new_vid = uv[rep][inverse]
+    merged = int(len(np.unique(key)) - len(np.unique(rep)))
+    return new_vid.reshape(-1, 3), merged
+
+
+def _drop_bad_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float) -> tuple[np.ndarray, int, int]:
+    """Indices of faces to keep: not degenerate (repeated vertex or area <= area_tol) and not a
+    duplicate of an earlier face (same vertex set). Returns (keep, n_degenerate, n_duplicate)."""
+    f = faces
+    repeated = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 2] == f[:, 0])
+    v = vertices[f]
+    area2 = np.linalg.norm(np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), axis=1)
+    degenerate = repeated | (area2 <= 2.0 * area_tol)
+    keep = np.flatnonzero(~degenerate)
+    s = np.sort(f[keep], axis=1)
+    _, first = np.unique(s, axis=0, return_index=True)
+    unique_keep = keep[np.sort(first)]
+    return unique_keep, int(degenerate.sum()), int(len(keep) - len(unique_keep))
+
+
+def _stitch(vertices: np.ndarray, faces: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int]:
+    """Stitch coincident border edges (within ``tol``, world units) across pieces and parts.
+
+    1. Border vertices closer than ``tol`` that share no edge are merged (lowest index wins).
+    2. A border vertex lying within ``tol`` of the interior of a border edge (a T-junction) splits
+       the face of that edge: the face becomes a fan around its centroid through every such
+       vertex on its sides, so both pieces then share real edges.
+    Returns ``(vertices, faces, parent, n_stitched_vertices, n_t_junctions)``: ``vertices`` may
+    gain centroids; ``parent`` (F',) gives each output face's input face.
+    """
+    from scipy.spatial import cKDTree
+
+    parent = np.arange(len(faces), dtype=np.int64)
+    topo = build_topology(faces, len(vertices))
+    border = np.flatnonzero(np.diff(topo.offsets) == 1)
+    if len(border) == 0:
+        return vertices, faces, parent, 0, 0
+    nv = np.int64(len(vertices))
+    bverts = np.unique(topo.edges[border])
+    tree = cKDTree(vertices[bverts])
+    pairs = tree.query_pairs(tol, output_type="ndarray")
+    n_stitched = 0
+    if len(pairs):
+        a, b = bverts[pairs[:, 0]], bverts[pairs[:, 1]]
+        # never merge the two ends of an existing edge (that would collapse it)
+        pk = np.minimum(a, b) * nv + np.maximum(a, b)
+        ok = ~np.isin(pk, topo.edges[:, 0] * nv + topo.edges[:, 1])
+        if ok.any():
+            root = _union_find_pairs(len(bverts), pairs[ok])
+            mapping = np.arange(len(vertices), dtype=np.int64)
+            mapping[bverts] = bverts[root]
+            n_stitched = int((mapping[bverts] != bverts).sum())
+            faces = mapping[faces]
+            keep, _, _ = _drop_bad_faces(vertices, faces, 0.0)
+            faces, parent = faces[keep], parent[keep]
+            topo = build_topology(faces, len(vertices))
+            border = np.flatnonzero(np.diff(topo.offsets) == 1)
+            if len(border) == 0:
+                return vertices, faces, parent, n_stitched, 0
+            bverts = np.unique(topo.edges[border])
+            tree = cKDTree(vertices[bverts])
+
+    # ---- T-junctions: border vertices on the interior of border edges
+    e = topo.edges[border]
+    pa, pb = vertices[e[:, 0]], vertices[e[:, 1]]
+    mid = 0.5 * (pa + pb)
+    half = 0.5 * np.linalg.norm(pb - pa, axis=1)
+    cand = tree.query_ball_point(mid, half + tol)
+    counts = np.fromiter((len(c) for c in cand), dtype=np.int64, count=len(cand))
+    if counts.sum() == 0:
+        return vertices, faces, parent, n_stitched, 0
+    edge_idx = np.repeat(np.arange(len(border)), counts)
+    vert_idx = bverts[np.concatenate([np.asarray(c, dtype=np.int64) for c in cand if len(c)])]
+    d = pb[edge_idx] - pa[edge_idx]
+    length2 = (d * d).sum(axis=1)
+    t = ((vertices[vert_idx] - pa[edge_idx]) * d).sum(axis=1) / np.where(length2 > 0, length2, 1.0)
+    closest = pa[edge_idx] + t[:, None] * d
+    dist = np.linalg.norm(vertices[vert_idx] - closest, axis=1)
+    seg_len = np.sqrt(length2)
+    inner = (t * seg_len > tol) & ((1.0 - t) * seg_len > tol) & (dist <= tol)
+    f_of = topo.faces[topo.offsets[border]][edge_idx]  # the one face of each border edge
+    not_own = ~(faces[f_of] == vert_idx[:, None]).any(axis=1)
+    sel = inner & not_own
+    if not sel.any():
+        return vertices, faces, parent, n_stitched, 0
+    edge_idx, vert_idx, t, f_of = edge_idx[sel], vert_idx[sel], t[sel], f_of[sel]
+    # side slot k of the face holding this border edge, and the parameter from faces[f, k]
+    slot = np.argmax(topo.face_edges[f_of] == border[edge_idx][:, None], axis=1)
+    start_v = faces[f_of, slot]
+    t_from_start = np.where(start_v == topo.edges[border[edge_idx], 0], t, 1.0 - t)
+    split_faces = np.unique(f_of)
+    # polygon of each split face: corners (param 0 at their slot) and T-points, in cyclic order
+    corner_f = np.repeat(split_faces, 3)
+    corner_slot = np.tile(np.arange(3), len(split_faces))
+    poly_f = np.concatenate([corner_f, f_of])
+    poly_slot = np.concatenate([corner_slot, slot])
+    poly_t = np.concatenate([np.zeros(len(corner_f)), t_from_start])
+    poly_v = np.concatenate([faces[corner_f, corner_slot], vert_idx])
+    order = np.lexsort((poly_t, poly_slot, poly_f))
+    poly_f, poly_v = poly_f[order], poly_v[order]
+    # a vertex found twice on one side appears once
+    dup = np.zeros(len(poly_f), dtype=bool)
+    dup[1:] = (poly_f[1:] == poly_f[:-1]) & (poly_v[1:] == poly_v[:-1])
+    poly_f, poly_v = poly_f[~dup], poly_v[~dup]
+    first = np.ones(len(poly_f), dtype=bool)
+    first[1:] = poly_f[1:] != poly_f[:-1]
+    start_idx = np.flatnonzero(first)
+    nxt = np.arange(1, len(poly_f) + 1)
+    nxt[np.append(start_idx[1:], len(poly_f)) - 1] = start_idx  # close each polygon
+    centroid_id = len(vertices) + np.searchsorted(split_faces, poly_f)
+    centroids = vertices[faces[split_faces]].mean(axis=1)
+    new_faces = np.stack([poly_v, poly_v[nxt], centroid_id], axis=1)
+    keep_mask = np.ones(len(faces), dtype=bool)
+    keep_mask[split_faces] = False
+    vertices = np.concatenate([vertices, centroids])
+    faces_out = np.concatenate([faces[keep_mask], new_faces])
+    parent_out = np.concatenate([parent[keep_mask], parent[poly_f]])
+    return vertices, faces_out, parent_out, n_stitched, int(sel.sum())
+
+
+def _orient(faces: np.ndarray, n_vertices: int, vertices: np.ndarray) -> tuple[np.ndarray, int, int]:
+    """Make the winding consistent across manifold edges, component by component, and turn
+    closed components outward (positive volume). Returns ``(faces, n_flipped, n_inverted)``."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import breadth_first_order, connected_components
+
+    topo = build_topology(faces, n_vertices)
+    val = np.diff(topo.offsets)
+    manifold = np.flatnonzero(val == 2)
+    i0 = topo.offsets[manifold]
+    fa, fb = topo.faces[i0], topo.faces[i0 + 1]
+    same_dir = topo.forward[i0] == topo.forward[i0 + 1]  # inconsistent pair: one must flip
+    n_faces = len(faces)
+    flip = np.zeros(n_faces, dtype=bool)
+    if same_dir.any():
+        # weights 1 (keep) / 2 (flip relative to neighbour); a super-root links every component
+        w = np.where(same_dir, 2, 1).astype(np.int8)
+        g = coo_matrix((w, (fa, fb)), shape=(n_faces, n_faces)).tocsr()
+        g = g + g.T
+        _, labels = connected_components(g, directed=False)
+        _, roots = np.unique(labels, return_index=True)
+        root = n_faces
+        rows = np.concatenate([g.tocoo().row, np.full(len(roots), root), roots])
+        cols = np.concatenate([g.tocoo().col, roots, np.full(len(roots), root)])
+        vals = np.concatenate([g.tocoo().data, np.ones(2 * len(roots), dtype=np.int8)])
+        big = coo_matrix((vals, (rows, cols)), shape=(n_faces + 1, n_faces + 1)).tocsr()
+        _, pred = breadth_first_order(big, root, directed=False, return_predecessors=True)
+        pred = pred.astype(np.int64)
+        pred[root] = root
+        pred[pred < 0] = root
+        child = np.arange(n_faces + 1)
+        rel = np.zeros(n_faces + 1, dtype=bool)
+        real = (child < n_faces) & (pred < n_faces)
+        rel[real] = np.asarray(big[child[real], pred[real]]).reshape(-1) == 2
+        # list ranking by pointer jumping: parity relative to the root of each tree
+        anc = pred.copy()
+        par = rel.copy()
+        for _ in range(64):
+            if np.all(anc == root):
+                break
+            par = par ^ par[anc]
+            anc = anc[anc]
+        flip = par[:n_faces]
+        faces = np.where(flip[:, None], faces[:, ::-1], faces)
+    n_flipped = int(flip.sum())
+    # closed components seen from outside: make their signed volume positive
+    n_inverted = 0
+    topo = build_topology(faces, n_vertices) if n_flipped else topo
+    labels, closed = components(topo, n_faces)
+    ncomp = int(labels.max()) + 1
+    comp_open = np.ones(ncomp, dtype=bool)
+    comp_open[labels[closed]] = False
+    v = vertices[faces] - vertices[faces].mean(axis=(0, 1))  # about the centre: no cancellation
+    vol = np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2]))
+    comp_vol = np.bincount(labels, weights=vol, minlength=ncomp)
+    invert = (~comp_open) & (comp_vol < 0)
+    if invert.any():
+        fl = invert[labels]
+        faces = np.where(fl[:, None], faces[:, ::-1], faces)
+        n_inverted = int(invert.sum())
+    return faces, n_flipped, n_inverted
+
+
+def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
+    """Return a cleaned copy of ``mesh`` and what changed in ``mesh.report`` (see module doc).
+
+    Steps: weld within parts (``tolerances.weld``); drop degenerate and duplicate faces; stitch
+    coincident border edges and T-junctions across pieces and parts (``tolerances.seam``); make
+    the winding consistent and closed components outward. Raises :class:`MeshError` when nothing
+    is left.
+    """
+    report = CleanReport()
+    vertices = np.asarray(mesh.vertices, dtype=np.float64)
+    faces = np.asarray(mesh.faces, dtype=np.int64)
+    mat = np.asarray(mesh.face_material)
+    part = np.asarray(mesh.part)
+    used = vertices[np.unique(faces)]
+    diag = float(np.linalg.norm(used.max(axis=0) - used.min(axis=0)))
+    if not diag > 0:
+        raise MeshError(f"{mesh.name}: all vertices coincide (zero-size mesh)")
+    weld_tol = tolerances.weld * diag
+    faces, report.welded_vertices = _weld(vertices, faces, part, weld_tol)
+    area_tol = (1e-6 * weld_tol) ** 2 if weld_tol > 0 else 0.0
+    keep, report.degenerate_faces, report.duplicate_faces = _drop_bad_faces(vertices, faces, area_tol)
+    faces, mat, part = faces[keep], mat[keep], part[keep]
+    if len(faces) == 0:
+        raise MeshError(f"{mesh.name}: nothing left after cleaning (all faces are degenerate)")
+    if tolerances.seam > 0:
+        vertices, faces, parent, report.stitched_vertices, report.t_junctions = _stitch(
+            vertices, faces, tolerances.seam * diag)
+        mat, part = mat[parent], part[parent]
+        keep, deg2, dup2 = _drop_bad_faces(vertices, faces, area_tol)
+        report.degenerate_faces += deg2
+        report.duplicate_faces += dup2
+        faces, mat, part = faces[keep], mat[keep], part[keep]
+    faces, report.flipped_faces, report.inverted_components = _orient(faces, len(vertices), vertices)
+    # compact vertices (drop the unused ones), keeping order for determinism
+    used_ids, new_faces = np.unique(faces, return_inverse=True)
+    return Mesh(vertices[used_ids], new_faces.reshape(-1, 3), mat, part, mesh.materials,
+                up_axis=mesh.up_axis, name=mesh.name, report=report)
