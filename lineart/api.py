@@ -18,7 +18,7 @@ from .camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, Camera, named_view
 from .drawing import Drawing, Layer
 from .edges import LINE_LAYERS, EdgeSet, classify
 from .errors import CameraError, OptionError
-from .mesh import Mesh, Tolerances, load
+from .mesh import Mesh, Tolerances, clean_mesh, read
 from .visibility import Occluder, Strokes, resolve
 
 ProgressFn = Callable[[str], None]
@@ -61,9 +61,13 @@ class Renderer:
         if isinstance(source, Mesh):
             self.mesh = source
         else:
-            self._say("loading and cleaning mesh")
-            self.mesh = load(source, up_axis=up_axis, tolerances=tolerances)
-        self.timings["load_clean"] = time.perf_counter() - t
+            self._say("loading mesh")
+            raw = read(source, up_axis=up_axis)
+            self.timings["load"] = time.perf_counter() - t
+            t = time.perf_counter()
+            self._say("cleaning mesh")
+            self.mesh = clean_mesh(raw, tolerances)
+            self.timings["clean"] = time.perf_counter() - t
         self._occluder: Occluder | None = None
 
     def _say(self, msg: str) -> None:

@@ -47,6 +47,8 @@ class Occluder:
         v = ((mesh.vertices - self.centre) * self.unit).astype(np.float32)
         self._scene = rtcore_scene.EmbreeScene()
         TriangleMesh(scene=self._scene, vertices=v, indices=mesh.faces.astype(np.int32))
+        # Embree builds its BVH on the first query: do it now, so the cost is paid (and timed) here
+        self._scene.run(np.zeros((1, 3), np.float32), np.array([[0.0, 0.0, 1.0]], np.float32))
         self._threads = max(1, min(4, os.cpu_count() or 1))
 
     def _run(self, o: np.ndarray, d: np.ndarray, dist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
