@@ -19,7 +19,8 @@ from .drawing import Drawing, Layer
 from .edges import LINE_LAYERS, EdgeSet, classify
 from .errors import CameraError, OptionError
 from .mesh import Mesh, Tolerances, clean_mesh, read
-from .visibility import Occluder, Strokes, resolve
+from .intersections import IntersectionSegments, PierceEvents, intersection_segments, pierce_events
+from .visibility import Candidates, Occluder, Strokes, perceptible, resolve
 
 ProgressFn = Callable[[str], None]
 
@@ -69,6 +70,7 @@ class Renderer:
             self.mesh = clean_mesh(raw, tolerances)
             self.timings["clean"] = time.perf_counter() - t
         self._occluder: Occluder | None = None
+        self._intersections: tuple[PierceEvents, IntersectionSegments] | None = None
 
     def _say(self, msg: str) -> None:
         if self._progress is not None:
@@ -84,6 +86,19 @@ class Renderer:
             self.timings["embree_scene"] = time.perf_counter() - t
         return self._occluder
 
+    @property
+    def intersections(self) -> tuple[PierceEvents, IntersectionSegments]:
+        """Pierce points of every mesh edge and the intersection segments they bound (computed
+        once per mesh, view-independent)."""
+        if self._intersections is None:
+            occluder = self.occluder
+            self._say("finding self-intersections")
+            t = time.perf_counter()
+            events = pierce_events(self.mesh, occluder)
+            self._intersections = (events, intersection_segments(self.mesh, events))
+            self.timings["intersections"] = time.perf_counter() - t
+        return self._intersections
+
     def camera(self, camera: Camera | dict | str | None = None, **kwargs: Any) -> Camera:
         """See :func:`make_camera`."""
         return make_camera(self.mesh, camera, **kwargs)
@@ -91,10 +106,14 @@ class Renderer:
     def render(self, camera: Camera | dict | str | None = None, *, view: str = "iso",
                ortho: bool = False, size: tuple[int, int] | None = None,
                fov_deg: float | None = None, up_axis: str | None = None,
-               crease_deg: float = 60.0, hidden: bool = False, max_qi: int | None = None) -> Drawing:
+               crease_deg: float = 60.0, hidden: bool = False, max_qi: int | None = None,
+               intersections: bool = True, perceptual: bool = True) -> Drawing:
         """Draw the mesh. ``crease_deg``: crease threshold, degrees between face normals.
         ``hidden``: also return hidden pieces in a ``hidden`` layer (QI >= 1; with ``max_qi``
-        only those with QI <= max_qi). Returns a :class:`Drawing` in image pixels."""
+        only those with QI <= max_qi). ``intersections``: draw the curves where surfaces pass
+        through each other (``intersection`` layer). ``perceptual``: drop visible pieces the
+        image does not show as a line (see :func:`lineart.visibility.perceptible`).
+        Returns a :class:`Drawing` in image pixels."""
         if not (0.0 <= float(crease_deg) <= 180.0):
             raise OptionError(f"crease angle must be between 0 and 180 degrees, got {crease_deg}")
         if max_qi is not None and int(max_qi) < 0:
@@ -110,11 +129,19 @@ class Renderer:
         edges = classify(self.mesh, cam, crease_deg, cull=not hidden)
         timings["classify"] = time.perf_counter() - t
 
+        events, segments = self.intersections
+        timings["intersections"] = self.timings.get("intersections", 0.0)
+        cands = Candidates.build(self.mesh, edges, segments if intersections else None, len(events))
+
         t = time.perf_counter()
-        self._say(f"resolving visibility of {len(edges)} edges")
+        self._say(f"resolving visibility of {len(cands)} lines")
         depth = int(max_qi) if (hidden and max_qi) else 0
-        strokes = resolve(self.mesh, edges, cam, occluder, max_qi=depth, timings=timings)
+        strokes = resolve(self.mesh, cands, cam, occluder, events=events, max_qi=depth, timings=timings)
         timings["visibility"] = time.perf_counter() - t
+        if perceptual:
+            t = time.perf_counter()
+            strokes = perceptible(self.mesh, cam, occluder, strokes, crease_deg)
+            timings["perceptual"] = time.perf_counter() - t
 
         t = time.perf_counter()
         self._say("chaining")
@@ -129,10 +156,13 @@ class Renderer:
                 "crease_deg": float(crease_deg),
                 "hidden": bool(hidden),
                 "max_qi": None if max_qi is None else int(max_qi),
+                "intersections": bool(intersections),
+                "perceptual": bool(perceptual),
             },
             stats={
                 "faces": self.mesh.n_faces,
                 "candidate_edges": len(edges),
+                "intersection_segments": len(segments),
                 "edge_counts": _edge_counts(edges),
                 "pieces": len(strokes),
                 "paths": {layer.name: len(layer.paths) for layer in layers},
@@ -175,8 +205,8 @@ def build_layers(strokes: Strokes, *, hidden: bool = False, max_qi: int | None =
 def render(source: Any, camera: Camera | dict | str | None = None, *, view: str = "iso",
            ortho: bool = False, size: tuple[int, int] | None = None, fov_deg: float | None = None,
            up_axis: str | None = None, crease_deg: float = 60.0, hidden: bool = False,
-           max_qi: int | None = None, tolerances: Tolerances = Tolerances(),
-           progress: ProgressFn | None = None) -> Drawing:
+           max_qi: int | None = None, intersections: bool = True, perceptual: bool = True,
+           tolerances: Tolerances = Tolerances(), progress: ProgressFn | None = None) -> Drawing:
     """Render ``source`` (path, ``trimesh.Trimesh``/``Scene`` or :class:`Mesh`) to a drawing.
 
     ``camera``: a :class:`Camera`, a ``CAMERA.md`` dict or JSON path; otherwise ``view``
@@ -187,7 +217,8 @@ def render(source: Any, camera: Camera | dict | str | None = None, *, view: str 
     t = time.perf_counter()
     renderer = Renderer(source, up_axis=up_axis, tolerances=tolerances, progress=progress)
     drawing = renderer.render(camera, view=view, ortho=ortho, size=size, fov_deg=fov_deg,
-                              up_axis=up_axis, crease_deg=crease_deg, hidden=hidden, max_qi=max_qi)
+                              up_axis=up_axis, crease_deg=crease_deg, hidden=hidden, max_qi=max_qi,
+                              intersections=intersections, perceptual=perceptual)
     drawing.stats["seconds"]["total"] = time.perf_counter() - t
     return drawing
 

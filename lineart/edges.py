@@ -4,7 +4,10 @@ Types (a bitmask, an edge can be several): ``BORDER`` (one face), ``SILHOUETTE``
 front-facing, the other back-facing, tested against the eye so perspective is exact),
 ``CREASE`` (angle between the two face normals >= the crease angle, degrees; that is
 180 degrees minus the dihedral angle), ``MATERIAL`` (faces of different materials), and
-``NON_MANIFOLD`` (3+ faces, a flag only).
+``NON_MANIFOLD`` (3+ faces, a flag only), and ``FOLD``: an edge between two front faces seen
+so obliquely that the image shows a depth jump across it (the rays half a pixel to either side
+hit the two face planes more than 6 pixel footprints apart, tested both ways, as the per-pixel
+reference does); it continues silhouettes past cusps and is drawn in the silhouette layer.
 
 Non-manifold edges are classified by the two faces that bound the wedge of space the camera
 looks into: the faces around the edge are sorted by angle and the pair on either side of the
@@ -32,16 +35,21 @@ class EdgeType(IntFlag):
     CREASE = 4
     MATERIAL = 8
     NON_MANIFOLD = 16
+    INTERSECTION = 32
+    FOLD = 64
 
 
 #: Line layers in draw order: an edge of several types is drawn once, in the first of these.
+#: A fold (a front-front edge across which depth jumps at image scale) is drawn as a silhouette.
 LINE_LAYERS: tuple[tuple[str, EdgeType], ...] = (
-    ("silhouette", EdgeType.SILHOUETTE),
+    ("silhouette", EdgeType.SILHOUETTE | EdgeType.FOLD),
     ("border", EdgeType.BORDER),
     ("crease", EdgeType.CREASE),
     ("material", EdgeType.MATERIAL),
+    ("intersection", EdgeType.INTERSECTION),
 )
-DRAWN_TYPES = EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.CREASE | EdgeType.MATERIAL
+DRAWN_TYPES = (EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.CREASE | EdgeType.MATERIAL
+               | EdgeType.FOLD)
 #: Edges that can hide what lies behind them in the image (visibility changes where others cross).
 OCCLUDING_TYPES = EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.NON_MANIFOLD
 
@@ -185,6 +193,11 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = 60.0, *, cull: bool
         between = np.degrees(np.abs(math.pi - wangle))
         types[nonman[between >= crease_deg - 1e-9]] |= np.uint8(EdgeType.CREASE)
 
+    # folds: both faces front-facing, at least one seen at a grazing angle, depth jump at 1 px
+    ff = manifold[front[f0] & front[f1] & ~sil]
+    if len(ff):
+        types[ff[_folds(mesh, camera, ff, wedge[ff])]] |= np.uint8(EdgeType.FOLD)
+
     two = wedge[:, 1] >= 0
     mat = mesh.face_material
     diff_mat = np.zeros(n_edges, dtype=bool)
@@ -197,6 +210,62 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = 60.0, *, cull: bool
     ids = np.flatnonzero(keep)
     return EdgeSet(edge=ids, types=types[ids], wedge=wedge[ids], front=front,
                    crease_deg=float(crease_deg))
+
+
+#: Faces seen more obliquely than this (cosine between normal and view) may show a fold.
+FOLD_GRAZING_COS = 0.25
+#: Depth jump, in pixel footprints between the two sides at 1 px apart, that shows as a line.
+FOLD_FOOTPRINTS = 6.0
+
+
+def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -> np.ndarray:
+    """(N,) bool: front-front edges whose image shows a depth jump (see module docstring)."""
+    normals = mesh.face_normals
+    e = mesh.edges[edge_ids]
+    a, b = mesh.vertices[e[:, 0]], mesh.vertices[e[:, 1]]
+    mid = 0.5 * (a + b)
+    view = camera.view_vectors(mid)
+    vn = view / np.linalg.norm(view, axis=1, keepdims=True)
+    c0 = np.abs(np.einsum("ij,ij->i", normals[pair[:, 0]], vn))
+    c1 = np.abs(np.einsum("ij,ij->i", normals[pair[:, 1]], vn))
+    out = np.zeros(len(edge_ids), dtype=bool)
+    idx = np.flatnonzero(np.minimum(c0, c1) < FOLD_GRAZING_COS)
+    if len(idx) == 0:
+        return out
+    e, a, b, mid, f = e[idx], a[idx], b[idx], mid[idx], pair[idx]
+    pa, depth = camera.project(a)
+    pb, _ = camera.project(b)
+    pm, dm = camera.project(mid)
+    ok = (dm > 0) & np.isfinite(pa).all(1) & np.isfinite(pb).all(1)
+    t = pb - pa
+    t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-300)
+    nrm = np.stack([-t[:, 1], t[:, 0]], axis=1)
+    # the side of the image line each face lies on: its third vertex, projected
+    fv = mesh.faces[f[:, 0]]
+    third = np.where((fv != e[:, 0:1]) & (fv != e[:, 1:2]), fv, -1).max(axis=1)
+    p3, _ = camera.project(mesh.vertices[third])
+    side = np.sign(((p3 - pm) * nrm).sum(1))
+    side = np.where(side == 0, 1.0, side)
+    o0, d0 = camera.pixel_rays(pm + 0.5 * side[:, None] * nrm)   # ray on face 0's side
+    o1, d1 = camera.pixel_rays(pm - 0.5 * side[:, None] * nrm)   # ray on face 1's side
+    n0, n1 = normals[f[:, 0]], normals[f[:, 1]]
+
+    def hit(o, d, n, q):
+        den = np.einsum("ij,ij->i", n, d)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = np.einsum("ij,ij->i", n, q - o) / den
+        return s, o + s[:, None] * d
+
+    s0, h0 = hit(o0, d0, n0, mid)
+    s1, h1 = hit(o1, d1, n1, mid)
+    foot0 = np.asarray(camera.footprint(np.abs(camera.camera_coords(h0)[:, 2])))
+    foot1 = np.asarray(camera.footprint(np.abs(camera.camera_coords(h1)[:, 2])))
+    x0, _ = hit(o1, d1, n0, mid)  # face 0's plane along ray 1
+    x1, _ = hit(o0, d0, n1, mid)
+    cont = (np.abs(x0 - s1) <= FOLD_FOOTPRINTS * foot1) | (np.abs(x1 - s0) <= FOLD_FOOTPRINTS * foot0)
+    valid = ok & np.isfinite(s0) & np.isfinite(s1) & (s0 > 0) & (s1 > 0)
+    out[idx] = valid & ~cont
+    return out
 
 
 def _cullable(mesh: Mesh, camera: Camera, wedge: np.ndarray, front: np.ndarray) -> np.ndarray:

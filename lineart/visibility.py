@@ -28,6 +28,7 @@ import numpy as np
 
 from .camera import Camera
 from .edges import OCCLUDING_TYPES, EdgeSet, primary_layer
+from .intersections import PierceEvents
 from .mesh import Mesh
 
 #: Rays are cast in batches of this many (bounded memory).
@@ -82,11 +83,60 @@ class Occluder:
 
 
 @dataclass(frozen=True)
+class Candidates:
+    """Line candidates for one camera: classified mesh edges and intersection segments.
+
+    * ``world`` (K, 2, 3) float64 end points;
+    * ``types`` (K,) uint8 :class:`~lineart.edges.EdgeType` mask;
+    * ``edge`` (K,) int64 mesh edge id (-1 for an intersection segment); mesh edges come first,
+      in ascending edge order;
+    * ``verts`` (K, 2) int64 mesh vertex ids of the ends (-1 where an end is not a vertex);
+    * ``own`` (K, 2) int64 faces the line lies on (-1: none), never counted as occluders;
+    * ``nodes`` (K, 2) int64 end-point ids for chaining (vertex ids, or ids >= V of events);
+    * ``node_base`` first id free for split points.
+    """
+
+    world: np.ndarray
+    types: np.ndarray
+    edge: np.ndarray
+    verts: np.ndarray
+    own: np.ndarray
+    nodes: np.ndarray
+    node_base: int
+
+    def __len__(self) -> int:
+        return len(self.types)
+
+    @staticmethod
+    def build(mesh: Mesh, edges: EdgeSet, segments=None, events_count: int = 0) -> "Candidates":
+        """Candidates from classified mesh edges and (optionally) intersection segments."""
+        from .edges import EdgeType
+
+        ev = mesh.edges[edges.edge]
+        world = mesh.vertices[ev]
+        types = edges.types
+        edge = edges.edge
+        verts = ev
+        own = edges.wedge
+        nodes = ev
+        n_v = len(mesh.vertices)
+        if segments is not None and len(segments):
+            s = len(segments)
+            world = np.concatenate([world, segments.world])
+            types = np.concatenate([types, np.full(s, int(EdgeType.INTERSECTION), dtype=np.uint8)])
+            edge = np.concatenate([edge, np.full(s, -1, dtype=np.int64)])
+            verts = np.concatenate([verts, np.full((s, 2), -1, dtype=np.int64)])
+            own = np.concatenate([own, segments.faces])
+            nodes = np.concatenate([nodes, n_v + segments.events])
+        return Candidates(world, types, edge, verts, own, nodes, n_v + int(events_count))
+
+
+@dataclass(frozen=True)
 class Strokes:
     """Pieces of candidate edges with their visibility, for one camera.
 
-    * ``source`` (N,) int64 index into the :class:`EdgeSet` rows;
-    * ``edge`` (N,) int64 mesh edge id; ``types`` (N,) uint8 type mask; ``layer`` (N,) int8
+    * ``source`` (N,) int64 index into the :class:`Candidates` rows;
+    * ``edge`` (N,) int64 mesh edge id (-1: intersection segment); ``types`` (N,) uint8 type mask; ``layer`` (N,) int8
       index into :data:`lineart.edges.LINE_LAYERS`;
     * ``lam`` (N, 2) float64 piece range as the parameter along the edge (0 at ``edges[e, 0]``);
     * ``world`` (N, 2, 3) float64 end points; ``px`` (N, 2, 2) float64 end points in pixels;
@@ -138,18 +188,18 @@ def _liang_barsky(q0: np.ndarray, q1: np.ndarray, w: float, h: float) -> tuple[n
     return mu0, mu1
 
 
-def resolve(mesh: Mesh, edges: EdgeSet, camera: Camera, occluder: Occluder, *,
-            max_qi: int = 0, timings: dict[str, float] | None = None) -> Strokes:
-    """Split candidate edges where visibility can change and decide every piece by rays.
+def resolve(mesh: Mesh, cands: Candidates, camera: Camera, occluder: Occluder, *,
+            events: PierceEvents | None = None, max_qi: int = 0,
+            timings: dict[str, float] | None = None) -> Strokes:
+    """Split candidates where visibility can change and decide every piece by rays.
 
-    ``max_qi``: 0 decides visible / hidden only (hidden pieces get ``qi = 1``); ``N > 0`` counts
-    the sheets in front up to ``N + 1`` (so pieces with ``1 <= qi <= N`` are known exactly).
-    ``timings``: if given, seconds per sub-step are added to it (``split``, ``pierce``, ``rays``).
+    ``events``: pierce points of mesh edges (:func:`lineart.intersections.pierce_events`); mesh
+    edge candidates are split there. ``max_qi``: 0 decides visible / hidden only (hidden pieces
+    get ``qi = 1``); ``N > 0`` counts the sheets in front up to ``N + 1``. ``timings``: if given,
+    seconds per sub-step are added to it (``split``, ``pieces``, ``rays``).
     """
     clock = _Clock(timings)
-    V = mesh.vertices
-    ev = mesh.edges[edges.edge]
-    a, b = V[ev[:, 0]], V[ev[:, 1]]
+    a, b = cands.world[:, 0], cands.world[:, 1]
     ca, cb = camera.camera_coords(a), camera.camera_coords(b)
     _, radius = _bounding(mesh)
     near = 1e-4 * 2.0 * radius
@@ -178,18 +228,17 @@ def resolve(mesh: Mesh, edges: EdgeSet, camera: Camera, occluder: Occluder, *,
     l1 = lo + _lam_from_image(mu1, c0[:, 2], c1[:, 2], persp) * (hi - lo)
     cand = np.flatnonzero(alive & (l1 > l0))
     L0, L1 = l0[cand], l1[cand]
-    # projected clipped segments
     P0 = camera.project_camera(ca[cand] + L0[:, None] * (cb[cand] - ca[cand]))
     P1 = camera.project_camera(ca[cand] + L1[:, None] * (cb[cand] - ca[cand]))
     Z0 = ca[cand, 2] + L0 * dz[cand]
     Z1 = ca[cand, 2] + L1 * dz[cand]
+    cv = cands.verts[cand]
 
     # ---- 3. image-space crossings with occluding contours
-    split_c, split_l = _crossings(edges, cand, ev[cand], P0, P1, Z0, Z1, L0, L1, persp)
+    split_c, split_l = _crossings(cands.types[cand], cv, P0, P1, Z0, Z1, L0, L1, persp)
+    # ---- 4. pierce points of the mesh edges among the candidates
+    pc, pl = _event_splits(cands.edge[cand], events, L0, L1)
     clock("split")
-    # ---- 4. pierce points along the edges
-    pc, pl = _pierce(mesh, occluder, cand, ev[cand], a[cand], b[cand], L0, L1)
-    clock("pierce")
     # ---- 5. pieces between consecutive split parameters
     all_c = np.concatenate([np.arange(len(cand)), np.arange(len(cand)), split_c, pc])
     all_l = np.concatenate([L0, L1, split_l, pl])
@@ -210,38 +259,51 @@ def resolve(mesh: Mesh, edges: EdgeSet, camera: Camera, occluder: Occluder, *,
     piece_from = np.flatnonzero(~np.append(start[1:], True))  # index i where i and i+1 share an edge
     pcand = all_c[piece_from]
     pl0, pl1 = all_l[piece_from], all_l[piece_from + 1]
-    point_id = np.arange(len(all_c), dtype=np.int64)  # split node ids, before merging
     # ---- 6. one ray per piece, at the image midpoint (perspective-correct parameter)
     src = cand[pcand]
-    ea, eb = a[src], b[src]
     zi = ca[src, 2] + pl0 * dz[src]
     zj = ca[src, 2] + pl1 * dz[src]
     lm = pl0 + _lam_from_image(np.full(len(pl0), 0.5), zi, zj, persp) * (pl1 - pl0)
-    mid = ea + lm[:, None] * (eb - ea)
+    mid = a[src] + lm[:, None] * (b[src] - a[src])
     clock("pieces")
-    qi = _qi(mesh, occluder, camera, mid, ev[src], max_qi)
+    qi = _qi(mesh, occluder, camera, mid, cands.verts[src], cands.own[src], max_qi)
     clock("rays")
-    # ---- 7. merge consecutive pieces of one edge with equal qi
+    # ---- 7. merge consecutive pieces of one candidate with equal qi
     brk = np.ones(len(pcand), dtype=bool)
     brk[1:] = (pcand[1:] != pcand[:-1]) | (qi[1:] != qi[:-1]) | (piece_from[1:] != piece_from[:-1] + 1)
     first = np.flatnonzero(brk)
     lastp = np.append(first[1:], len(pcand)) - 1
-    rc = pcand[first]
+    rsrc = cand[pcand[first]]
     r_l0, r_l1 = pl0[first], pl1[lastp]
-    r_qi = qi[first]
-    n_v = np.int64(len(V))
-    node0 = np.where(r_l0 <= 0.0, ev[cand[rc], 0], n_v + point_id[piece_from[first]])
-    node1 = np.where(r_l1 >= 1.0, ev[cand[rc], 1], n_v + point_id[piece_from[lastp] + 1])
-    rsrc = cand[rc]
+    base = np.int64(cands.node_base)
+    node0 = np.where(r_l0 <= 0.0, cands.nodes[rsrc, 0], base + piece_from[first])
+    node1 = np.where(r_l1 >= 1.0, cands.nodes[rsrc, 1], base + piece_from[lastp] + 1)
     wa = a[rsrc] + r_l0[:, None] * (b[rsrc] - a[rsrc])
     wb = a[rsrc] + r_l1[:, None] * (b[rsrc] - a[rsrc])
-    world = np.stack([wa, wb], axis=1)
     px = np.stack([camera.project(wa)[0], camera.project(wb)[0]], axis=1)
     return Strokes(
-        source=rsrc, edge=edges.edge[rsrc], types=edges.types[rsrc],
-        layer=primary_layer(edges.types[rsrc]), lam=np.stack([r_l0, r_l1], axis=1),
-        world=world, px=px, qi=r_qi.astype(np.int16), nodes=np.stack([node0, node1], axis=1),
+        source=rsrc, edge=cands.edge[rsrc], types=cands.types[rsrc],
+        layer=primary_layer(cands.types[rsrc]), lam=np.stack([r_l0, r_l1], axis=1),
+        world=np.stack([wa, wb], axis=1), px=px, qi=qi[first].astype(np.int16),
+        nodes=np.stack([node0, node1], axis=1),
     )
+
+
+def _event_splits(edge: np.ndarray, events: PierceEvents | None, L0: np.ndarray,
+                  L1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pierce events on the (clipped) candidates: ``(candidate index (M,), parameter (M,))``."""
+    if events is None or len(events) == 0 or len(edge) == 0:
+        return np.zeros(0, np.int64), np.zeros(0)
+    is_mesh = edge >= 0
+    idx = np.flatnonzero(is_mesh)
+    keys = edge[idx]  # ascending: mesh edges come first and sorted
+    pos = np.searchsorted(keys, events.edge)
+    pos_c = np.minimum(pos, max(len(keys) - 1, 0))
+    found = (len(keys) > 0) & (keys[pos_c] == events.edge)
+    c = idx[pos_c[found]]
+    lam = events.lam[found]
+    inside = (lam > L0[c]) & (lam < L1[c])
+    return c[inside], lam[inside]
 
 
 class _Clock:
@@ -267,16 +329,17 @@ def _bounding(mesh: Mesh) -> tuple[np.ndarray, float]:
     return bounding_sphere(mesh.vertices)
 
 
-def _crossings(edges: EdgeSet, cand: np.ndarray, ev: np.ndarray, P0: np.ndarray, P1: np.ndarray,
+def _crossings(types: np.ndarray, ev: np.ndarray, P0: np.ndarray, P1: np.ndarray,
                Z0: np.ndarray, Z1: np.ndarray, L0: np.ndarray, L1: np.ndarray,
                persp: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Crossings of candidate images with occluding-contour images.
+    """Crossings of candidate images with occluding-contour images (STR-tree over bounding boxes,
+    then an exact segment test with a 1e-6 px tolerance; a contour ending on a candidate counts).
 
     Returns ``(candidate index (M,), edge parameter (M,))`` of interior split points."""
     import shapely
 
-    occ = np.flatnonzero((edges.types[cand] & int(OCCLUDING_TYPES)) != 0)
-    if len(occ) == 0 or len(cand) == 0:
+    occ = np.flatnonzero((types & int(OCCLUDING_TYPES)) != 0)
+    if len(occ) == 0 or len(types) == 0:
         return np.zeros(0, np.int64), np.zeros(0)
     segs = np.stack([P0, P1], axis=1)
     tree = shapely.STRtree(shapely.linestrings(segs[occ]))
@@ -284,7 +347,8 @@ def _crossings(edges: EdgeSet, cand: np.ndarray, ev: np.ndarray, P0: np.ndarray,
     ti = occ[ti]
     keep = qi != ti
     # segments sharing a mesh vertex meet only there (unless collinear): skip them
-    sv = (ev[qi, 0] == ev[ti, 0]) | (ev[qi, 0] == ev[ti, 1]) | (ev[qi, 1] == ev[ti, 0]) | (ev[qi, 1] == ev[ti, 1])
+    sv = ((ev[qi, 0] == ev[ti, 0]) | (ev[qi, 0] == ev[ti, 1]) | (ev[qi, 1] == ev[ti, 0])
+          | (ev[qi, 1] == ev[ti, 1])) & (ev[qi, 0] >= 0)
     keep &= ~sv
     qi, ti = qi[keep], ti[keep]
     p, r = P0[qi], P1[qi] - P0[qi]
@@ -304,49 +368,15 @@ def _crossings(edges: EdgeSet, cand: np.ndarray, ev: np.ndarray, P0: np.ndarray,
     return qi, lam
 
 
-def _pierce(mesh: Mesh, occluder: Occluder, cand: np.ndarray, ev: np.ndarray, a: np.ndarray,
-            b: np.ndarray, L0: np.ndarray, L1: np.ndarray, rounds: int = 16) -> tuple[np.ndarray, np.ndarray]:
-    """Points where candidate edges pass through a surface: rays along each edge, bounded by its
-    length, continued past every hit. Hits on faces holding the edge are not piercings.
-    Returns ``(candidate index (M,), edge parameter (M,))``."""
-    d = b - a
-    length = np.linalg.norm(d, axis=1)
-    dirs = d / np.maximum(length, 1e-300)[:, None]
-    eps = 1e-6 * mesh.scale
-    idx = np.flatnonzero((L1 - L0) * length > 4 * eps)
-    t0 = L0[idx] * length[idx] + eps
-    out_c: list[np.ndarray] = []
-    out_l: list[np.ndarray] = []
-    F = mesh.faces
-    for _ in range(rounds):
-        if len(idx) == 0:
-            break
-        tmax = L1[idx] * length[idx] - eps
-        live = tmax > t0
-        idx, t0, tmax = idx[live], t0[live], tmax[live]
-        origins = a[idx] + t0[:, None] * dirs[idx]
-        face, th = occluder.intersect(origins, dirs[idx], tmax - t0)
-        hit = face >= 0
-        idx, t0, face, th = idx[hit], t0[hit], face[hit], th[hit]
-        fv = F[face]
-        own = ((fv == ev[idx, 0:1]).any(1) & (fv == ev[idx, 1:2]).any(1))
-        t_hit = t0 + th
-        real = ~own
-        out_c.append(idx[real])
-        out_l.append(t_hit[real] / length[idx[real]])
-        t0 = t_hit + eps
-    if not out_c:
-        return np.zeros(0, np.int64), np.zeros(0)
-    return np.concatenate(out_c), np.concatenate(out_l)
-
-
 def _qi(mesh: Mesh, occluder: Occluder, camera: Camera, points: np.ndarray, ev: np.ndarray,
-        max_qi: int, rounds: int = 64) -> np.ndarray:
-    """Quantitative invisibility of ``points`` (N, 3) lying on edges ``ev`` (N, 2).
+        own: np.ndarray, max_qi: int, rounds: int = 64) -> np.ndarray:
+    """Quantitative invisibility of ``points`` (N, 3) lying on lines with end vertices ``ev``
+    (N, 2; -1 where none) and own faces ``own`` (N, 2; -1 where none).
 
-    A hit is ignored when its face holds the edge, or when it lies on a face around one of the
-    edge's ends within two pixel footprints of the point (grazing hits at a silhouette), or when
-    it is within the depth tolerance of the point. With ``max_qi == 0`` the result is 0 or 1."""
+    A hit is ignored when its face holds the line (both end vertices, or an own face), or when
+    it lies on a face around one of the line's end vertices within two pixel footprints of the
+    point (grazing hits at a silhouette), or when it is within the depth tolerance of the point.
+    With ``max_qi == 0`` the result is 0 or 1."""
     n = len(points)
     qi = np.zeros(n, dtype=np.int64)
     if n == 0:
@@ -383,9 +413,10 @@ def _qi(mesh: Mesh, occluder: Occluder, camera: Camera, points: np.ndarray, ev: 
         idx, t0, face, th = idx[hit], t0[hit], face[hit], th[hit]
         t_hit = t0 + th
         fv = F[face]
-        has0 = (fv == ev[idx, 0:1]).any(1)
-        has1 = (fv == ev[idx, 1:2]).any(1)
-        ignored = (has0 & has1) | ((has0 | has1) & (dist[idx] - t_hit < graze[idx]))
+        has0 = (fv == ev[idx, 0:1]).any(1) & (ev[idx, 0] >= 0)
+        has1 = (fv == ev[idx, 1:2]).any(1) & (ev[idx, 1] >= 0)
+        is_own = (face == own[idx, 0]) | (face == own[idx, 1])
+        ignored = (has0 & has1) | is_own | ((has0 | has1) & (dist[idx] - t_hit < graze[idx]))
         counted = ~ignored
         # front-facing sheets of closed solids count; every sheet of an open surface counts
         facing = np.einsum("ij,ij->i", normals[face], -dirs[idx]) > 0
@@ -397,3 +428,149 @@ def _qi(mesh: Mesh, occluder: Occluder, camera: Camera, points: np.ndarray, ev: 
         return occluded.astype(np.int64)
     # a point behind only back faces of a closed solid (eye inside it) is still hidden
     return np.minimum(np.where(occluded & (qi == 0), 1, qi), need)
+
+
+#: A line is seen where the surfaces on its two sides are discontinuous by more than this many
+#: pixel footprints (depth measured between one side's plane and the other side's hit).
+CONTINUITY_FOOTPRINTS = 6.0
+#: Normals closer than this (degrees) are coplanar for the overlapping-copies rule.
+COPLANAR_DEG = 0.8
+
+
+def _pair_line(mesh: Mesh, camera: Camera, fa: np.ndarray, pa: np.ndarray, da: np.ndarray,
+               fb: np.ndarray, pb: np.ndarray, db: np.ndarray, cos_crease: float,
+               discontinuity_only: bool = False) -> np.ndarray:
+    """Whether two neighbouring image samples show a line between them.
+
+    ``f*`` (N,) hit face (-1: background), ``p*`` (N, 3) hit points, ``d*`` (N, 3) unit ray
+    directions. The image shows a line at an outline (one side background), at a depth
+    discontinuity (each side's hit is more than :data:`CONTINUITY_FOOTPRINTS` footprints off
+    the other side's face plane along its ray), at a normal jump of at least the crease angle
+    (normals turned towards the viewer), or at a material change, except between coplanar
+    overlapping copies that share no vertex and between back-to-back coincident faces.
+    ``discontinuity_only``: only outlines and depth discontinuities count."""
+    n = len(fa)
+    line = np.zeros(n, dtype=bool)
+    bga, bgb = fa < 0, fb < 0
+    line |= bga ^ bgb
+    both = ~bga & ~bgb & (fa != fb)
+    i = np.flatnonzero(both)
+    if len(i) == 0:
+        return line
+    N = mesh.face_normals
+    na, nb = N[fa[i]], N[fb[i]]
+    V = mesh.vertices
+    qa = V[mesh.faces[fa[i], 0]]
+    qb = V[mesh.faces[fb[i], 0]]
+
+    def plane_gap(n_plane, q_plane, p_hit, d_ray):
+        # distance along ray (through p_hit, direction d_ray) from the hit to the other plane
+        den = np.einsum("ij,ij->i", n_plane, d_ray)
+        num = np.einsum("ij,ij->i", n_plane, q_plane - p_hit)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = num / den
+        return np.where(np.abs(den) > 1e-12, np.abs(t), np.inf)
+
+    depth_a = np.abs(camera.camera_coords(pa[i])[:, 2])
+    depth_b = np.abs(camera.camera_coords(pb[i])[:, 2])
+    foot_a = np.asarray(camera.footprint(depth_a), dtype=np.float64)
+    foot_b = np.asarray(camera.footprint(depth_b), dtype=np.float64)
+    cont = (plane_gap(na, qa, pb[i], db[i]) <= CONTINUITY_FOOTPRINTS * foot_b) | (
+        plane_gap(nb, qb, pa[i], da[i]) <= CONTINUITY_FOOTPRINTS * foot_a)
+    # two-sided normals, turned towards the viewer
+    sa = np.where(np.einsum("ij,ij->i", na, da[i]) > 0, -1.0, 1.0)
+    sb = np.where(np.einsum("ij,ij->i", nb, db[i]) > 0, -1.0, 1.0)
+    cos2 = np.einsum("ij,ij->i", na * sa[:, None], nb * sb[:, None])
+    crease = cos2 <= cos_crease + 1e-12
+    mat = mesh.face_material
+    diff_mat = mat[fa[i]] != mat[fb[i]]
+    cos_cop = np.cos(np.radians(COPLANAR_DEG))
+    coplanar = cos2 >= cos_cop
+    fva, fvb = mesh.faces[fa[i]], mesh.faces[fb[i]]
+    share = (fva[:, :, None] == fvb[:, None, :]).any(axis=(1, 2))
+    copies = coplanar & ~share
+    back_to_back = np.einsum("ij,ij->i", na, nb) <= -cos_cop
+    mat_line = diff_mat & ~copies & ~back_to_back
+    line[i] = ~cont if discontinuity_only else (~cont | crease | mat_line)
+    return line
+
+
+def perceptible(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes, crease_deg: float,
+                *, step_px: float = 16.0, probe_px: float = 0.5) -> Strokes:
+    """Keep the parts of visible pieces that the image actually shows as a line.
+
+    An exactly visible edge is not always a visible line: a tiny fold of a scanned surface
+    whose back sheet lies within a few pixel footprints of the front one, or a crease of a part
+    that lies flush on another surface (its second face buried), show nothing in the image.
+    Each visible piece is cut into sub-pieces of at most ``step_px`` pixels; at each sub-piece's
+    image midpoint rays are cast ``probe_px`` to either side of the line, and the sub-piece is
+    kept when those two samples show a line by the rules of :func:`_pair_line`, or when a ray on
+    the line itself is discontinuous (depth or outline) from a ray one probe further out on
+    either side: the widest pixel pair that can straddle the line, which catches thin features
+    and folds whose gap opens just beyond the probes.
+    Kept neighbours merge again; hidden pieces are returned unchanged."""
+    vis = np.flatnonzero(strokes.qi == 0)
+    if len(vis) == 0:
+        return strokes
+    px = strokes.px[vis]
+    world = strokes.world[vis]
+    seg = px[:, 1] - px[:, 0]
+    length = np.linalg.norm(seg, axis=1)
+    nsub = np.maximum(1, np.ceil(length / step_px)).astype(np.int64)
+    owner = np.repeat(np.arange(len(vis)), nsub)
+    k = np.arange(nsub.sum()) - np.repeat(np.cumsum(nsub) - nsub, nsub)
+    mu0 = k / nsub[owner]
+    mu1 = (k + 1) / nsub[owner]
+    mum = (k + 0.5) / nsub[owner]
+    unit = seg / np.maximum(length, 1e-300)[:, None]
+    normal = np.stack([-unit[:, 1], unit[:, 0]], axis=1)
+    centre = px[owner, 0] + mum[:, None] * seg[owner]
+    off = normal[owner]
+    samples = np.concatenate([centre, centre + probe_px * off, centre - probe_px * off,
+                              centre + 2 * probe_px * off, centre - 2 * probe_px * off])
+    o, d = camera.pixel_rays(samples)
+    far = np.full(len(o), 1e3 * mesh.scale + float(np.linalg.norm(camera.eye - occluder.centre)))
+    face, t = occluder.intersect(o, d, far)
+    p = o + np.where(np.isfinite(t), t, 0.0)[:, None] * d
+    m = len(centre)
+    f5, p5, d5 = (face.reshape(5, m), p.reshape(5, m, 3), d.reshape(5, m, 3))
+    cc = float(np.cos(np.radians(crease_deg)))
+
+    def line(i: int, j: int, disc: bool = False) -> np.ndarray:
+        return _pair_line(mesh, camera, f5[i], p5[i], d5[i], f5[j], p5[j], d5[j], cc, discontinuity_only=disc)
+
+    # samples: 0 on the line, 1 / 2 at +-probe, 3 / 4 at +-2 probe (one pixel from the line)
+    keep = line(1, 2) | ((f5[0] >= 0) & (line(0, 3, True) | line(0, 4, True)))
+    # runs of kept sub-pieces become pieces again
+    brk = np.ones(m, dtype=bool)
+    brk[1:] = (owner[1:] != owner[:-1]) | (keep[1:] != keep[:-1])
+    first = np.flatnonzero(brk)
+    last = np.append(first[1:], m) - 1
+    run_keep = keep[first]
+    first, last = first[run_keep], last[run_keep]
+    ro = owner[first]
+    r_mu0, r_mu1 = mu0[first], mu1[last]
+    # image parameter -> 3D parameter on the piece (perspective-correct), then to edge parameter
+    z = camera.camera_coords(world.reshape(-1, 3))[:, 2].reshape(-1, 2)
+    persp = camera.perspective
+    t0 = _lam_from_image(r_mu0, z[ro, 0], z[ro, 1], persp)
+    t1 = _lam_from_image(r_mu1, z[ro, 0], z[ro, 1], persp)
+    lam = strokes.lam[vis][ro]
+    new_lam = np.stack([lam[:, 0] + t0 * (lam[:, 1] - lam[:, 0]), lam[:, 0] + t1 * (lam[:, 1] - lam[:, 0])], axis=1)
+    wa = world[ro, 0] + t0[:, None] * (world[ro, 1] - world[ro, 0])
+    wb = world[ro, 0] + t1[:, None] * (world[ro, 1] - world[ro, 0])
+    nodes = strokes.nodes[vis][ro].copy()
+    # a cut inside a piece gets a fresh node id (never shared, so chains end there)
+    fresh = int(strokes.nodes.max()) + 1 if len(strokes.nodes) else 0
+    cut0 = r_mu0 > 0
+    cut1 = r_mu1 < 1
+    nodes[cut0, 0] = fresh + 2 * np.flatnonzero(cut0)
+    nodes[cut1, 1] = fresh + 2 * np.flatnonzero(cut1) + 1
+    kept = Strokes(
+        source=strokes.source[vis][ro], edge=strokes.edge[vis][ro], types=strokes.types[vis][ro],
+        layer=strokes.layer[vis][ro], lam=new_lam, world=np.stack([wa, wb], axis=1),
+        px=np.stack([camera.project(wa)[0], camera.project(wb)[0]], axis=1),
+        qi=np.zeros(len(ro), dtype=np.int16), nodes=nodes,
+    )
+    hidden = strokes.select(strokes.qi != 0)
+    return Strokes(**{f: np.concatenate([getattr(kept, f), getattr(hidden, f)]) for f in Strokes.__dataclass_fields__})
