@@ -12,6 +12,19 @@ together and :mod:`lineart.cli` is the command line over it.
 
 __version__ = "0.1.0"
 
+import os as _os
+
+import numpy as _np
+
+# numpy asks the kernel for transparent huge pages on large arrays; on virtual machines the first
+# touch of such pages is slow (measured here: 5x slower allocation of the large temporary arrays
+# the pipeline makes). Turn it off unless the user chose explicitly with NUMPY_MADVISE_HUGEPAGE.
+if "NUMPY_MADVISE_HUGEPAGE" not in _os.environ:
+    try:
+        _np._core.multiarray._set_madvise_hugepage(False)
+    except AttributeError:  # pragma: no cover - other numpy layouts
+        pass
+
 from .api import Renderer, make_camera, render
 from .camera import Camera, named_view
 from .chains import Paths

@@ -20,7 +20,7 @@ from .edges import LINE_LAYERS, EdgeSet, classify
 from .errors import CameraError, OptionError
 from .mesh import Mesh, Tolerances, clean_mesh, read
 from .intersections import IntersectionSegments, PierceEvents, intersection_segments, pierce_events
-from .visibility import Candidates, Occluder, Strokes, perceptible, resolve
+from .visibility import Candidates, Occluder, Strokes, drop_redundant_folds, perceptible, resolve
 
 ProgressFn = Callable[[str], None]
 
@@ -42,7 +42,7 @@ def make_camera(mesh: Mesh, camera: Camera | dict | str | None = None, *, view: 
             cam = Camera(cam.eye, cam.target, cam.up, cam.fov_deg, cam.ortho_height, size[0], size[1])
         return cam
     w, h = size if size is not None else DEFAULT_SIZE
-    return named_view(view, mesh.vertices[np.unique(mesh.faces)], up_axis=up_axis or mesh.up_axis,
+    return named_view(view, mesh.used_vertices, up_axis=up_axis or mesh.up_axis,
                       ortho=ortho, width=w, height=h,
                       fov_deg=DEFAULT_FOV_DEG if fov_deg is None else fov_deg)
 
@@ -107,17 +107,30 @@ class Renderer:
                ortho: bool = False, size: tuple[int, int] | None = None,
                fov_deg: float | None = None, up_axis: str | None = None,
                crease_deg: float = 60.0, hidden: bool = False, max_qi: int | None = None,
-               intersections: bool = True, perceptual: bool = True) -> Drawing:
+               intersections: bool = True, perceptual: bool = True,
+               tones: Any = None, light: Any = None, light_camera: Any = None, thresholds: Any = None,
+               ramp: Any = None, smooth_tones: bool = False, hatch: Any = None,
+               fill_tones: bool = True, lines: bool = True) -> Drawing:
         """Draw the mesh. ``crease_deg``: crease threshold, degrees between face normals.
         ``hidden``: also return hidden pieces in a ``hidden`` layer (QI >= 1; with ``max_qi``
         only those with QI <= max_qi). ``intersections``: draw the curves where surfaces pass
         through each other (``intersection`` layer). ``perceptual``: drop visible pieces the
         image does not show as a line (see :func:`lineart.visibility.perceptible`).
+        Tones (:mod:`lineart.tones`): ``tones`` 2 or 3 (or a :class:`~lineart.tones.ToneOptions`),
+        ``light`` world / ``light_camera`` camera-frame direction towards the light,
+        ``thresholds``, ``ramp`` (a 1D texture file), ``smooth_tones``; ``hatch`` (True, a
+        ``{tone: HatchStyle}`` dict or a :class:`~lineart.hatch.HatchSpec`) adds
+        ``hatch-<tone>`` layers; ``fill_tones=False`` leaves the filled ``tones`` layer out and
+        ``lines=False`` the line layers. Regions: ``drawing.regions``.
         Returns a :class:`Drawing` in image pixels."""
         if not (0.0 <= float(crease_deg) <= 180.0):
             raise OptionError(f"crease angle must be between 0 and 180 degrees, got {crease_deg}")
         if max_qi is not None and int(max_qi) < 0:
             raise OptionError(f"max-qi must be 0 or more, got {max_qi}")
+        from .tones import ToneOptions
+
+        tone_opts = ToneOptions.build(tones, light=light, light_camera=light_camera, thresholds=thresholds,
+                                      ramp=ramp, smooth=smooth_tones, fill=fill_tones, hatch=hatch)
         cam = make_camera(self.mesh, camera, view=view, ortho=ortho, size=size, fov_deg=fov_deg,
                           up_axis=up_axis)
         timings: dict[str, float] = dict(self.timings)
@@ -142,11 +155,24 @@ class Renderer:
             t = time.perf_counter()
             strokes = perceptible(self.mesh, cam, occluder, strokes, crease_deg)
             timings["perceptual"] = time.perf_counter() - t
+        strokes = drop_redundant_folds(strokes)
 
         t = time.perf_counter()
         self._say("chaining")
         layers = build_layers(strokes, hidden=hidden, max_qi=max_qi)
         timings["chain"] = time.perf_counter() - t
+        regions = None
+        if tone_opts is not None:
+            from .tones import tone_layers
+
+            t = time.perf_counter()
+            self._say("tone regions")
+            extra, regions = tone_layers(self.mesh, cam, occluder, tone_opts, segments=segments,
+                                         line_layers=layers, timings=timings)
+            layers = extra + layers  # the tones layer lies below the line layers
+            timings["tones"] = time.perf_counter() - t
+        if not lines:
+            layers = [layer for layer in layers if layer.kind != "lines"]
 
         drawing = Drawing(
             camera=cam,
@@ -169,7 +195,13 @@ class Renderer:
                 "seconds": timings,
             },
         )
-        if all(len(layer.paths) == 0 for layer in layers):
+        drawing.strokes = strokes
+        if tone_opts is not None:
+            drawing.settings["tones"] = tone_opts.settings(cam)
+            drawing.stats["regions"] = regions.stats
+        if not lines:
+            drawing.settings["lines"] = False
+        if all(len(layer) == 0 for layer in layers):
             drawing.warnings.append("nothing of the mesh is visible from this camera (empty drawing)")
         return drawing
 
@@ -206,19 +238,24 @@ def render(source: Any, camera: Camera | dict | str | None = None, *, view: str 
            ortho: bool = False, size: tuple[int, int] | None = None, fov_deg: float | None = None,
            up_axis: str | None = None, crease_deg: float = 60.0, hidden: bool = False,
            max_qi: int | None = None, intersections: bool = True, perceptual: bool = True,
-           tolerances: Tolerances = Tolerances(), progress: ProgressFn | None = None) -> Drawing:
+           tolerances: Tolerances = Tolerances(), progress: ProgressFn | None = None,
+           tones: Any = None, light: Any = None, light_camera: Any = None, thresholds: Any = None,
+           ramp: Any = None, smooth_tones: bool = False, hatch: Any = None, fill_tones: bool = True,
+           lines: bool = True) -> Drawing:
     """Render ``source`` (path, ``trimesh.Trimesh``/``Scene`` or :class:`Mesh`) to a drawing.
 
     ``camera``: a :class:`Camera`, a ``CAMERA.md`` dict or JSON path; otherwise ``view``
     (``front back left right top bottom iso``, perspective with ``fov_deg`` = 30 unless
     ``ortho``) auto-framed at ``size`` = (width, height) pixels, default 1024x1024.
-    See :meth:`Renderer.render` for the rest.
+    See :meth:`Renderer.render` for the rest (tones, hatching).
     """
     t = time.perf_counter()
     renderer = Renderer(source, up_axis=up_axis, tolerances=tolerances, progress=progress)
     drawing = renderer.render(camera, view=view, ortho=ortho, size=size, fov_deg=fov_deg,
                               up_axis=up_axis, crease_deg=crease_deg, hidden=hidden, max_qi=max_qi,
-                              intersections=intersections, perceptual=perceptual)
+                              intersections=intersections, perceptual=perceptual, tones=tones, light=light,
+                              light_camera=light_camera, thresholds=thresholds, ramp=ramp,
+                              smooth_tones=smooth_tones, hatch=hatch, fill_tones=fill_tones, lines=lines)
     drawing.stats["seconds"]["total"] = time.perf_counter() - t
     return drawing
 

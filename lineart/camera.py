@@ -170,7 +170,8 @@ class Camera:
 
     def camera_coords(self, points: np.ndarray) -> np.ndarray:
         """(N, 3) world points -> (N, 3) camera coordinates ``(x, y, z)``, z = depth."""
-        return (np.asarray(points, dtype=np.float64) - self.eye) @ self.rotation.T
+        # einsum, not @: BLAS threads on skinny (N, 3) products are slow and erratic here
+        return np.einsum("ij,kj->ik", np.asarray(points, dtype=np.float64) - self.eye, self.rotation)
 
     def project(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Project (N, 3) world points. Returns ``(px (N, 2) float64 pixels, depth (N,) float64)``.
@@ -203,11 +204,11 @@ class Camera:
         y = (self.height / 2.0 - px[:, 1]) / s
         R = self.rotation
         if self.perspective:
-            d = np.stack([x, y, np.ones_like(x)], axis=1) @ R
+            d = np.einsum("ij,jk->ik", np.stack([x, y, np.ones_like(x)], axis=1), R)
             d /= np.linalg.norm(d, axis=1, keepdims=True)
             o = np.broadcast_to(self.eye, d.shape).copy()
         else:
-            o = self.eye + np.stack([x, y, np.zeros_like(x)], axis=1) @ R
+            o = self.eye + np.einsum("ij,jk->ik", np.stack([x, y, np.zeros_like(x)], axis=1), R)
             d = np.broadcast_to(self.forward, o.shape).copy()
         return o, d
 

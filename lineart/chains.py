@@ -254,27 +254,36 @@ def _reorder(paths: Paths, order: np.ndarray) -> Paths:
 
 
 def merge_collinear(paths: Paths, tol_px: float = 1e-6) -> Paths:
-    """Drop interior vertices where the path goes straight on (within ``tol_px`` pixels of the
-    line through their neighbours). Exact for pieces of one straight edge split for visibility."""
+    """Drop vertices where the path goes straight on (within ``tol_px`` pixels of the line
+    through their neighbours, and between them). Exact for pieces of one straight edge split
+    for visibility. Closed paths are treated cyclically; open paths keep their end points."""
     if len(paths.vertices) < 3:
         return paths
     v = paths.vertices
     n = len(v)
     idx = np.arange(n)
-    path_of = np.repeat(np.arange(len(paths)), np.diff(paths.offsets))
+    counts = np.diff(paths.offsets)
+    path_of = np.repeat(np.arange(len(paths)), counts)
     first = paths.offsets[:-1][path_of]
     last = paths.offsets[1:][path_of] - 1
-    interior = (idx > first) & (idx < last)
-    prv = np.clip(idx - 1, 0, n - 1)
-    nxt = np.clip(idx + 1, 0, n - 1)
+    closed = paths.closed[path_of]
+    # neighbours, wrapping around closed paths
+    prv = np.where(idx > first, idx - 1, np.where(closed, last, idx))
+    nxt = np.where(idx < last, idx + 1, np.where(closed, first, idx))
+    candidate = (idx != prv) & (idx != nxt) & (counts[path_of] >= 3)
+    candidate &= closed | ((idx > first) & (idx < last))
     d = v[nxt] - v[prv]
     w = v - v[prv]
     cross = np.abs(d[:, 0] * w[:, 1] - d[:, 1] * w[:, 0])
     length = np.linalg.norm(d, axis=1)
     along = (w * d).sum(1)
-    straight = interior & (cross <= tol_px * np.maximum(length, 1e-300)) & (along > 0) & (along < length * length)
+    straight = candidate & (cross <= tol_px * np.maximum(length, 1e-300)) & (along > 0) & (along < length * length)
+    # an open path keeps at least its two ends; a closed one at least three vertices
     keep = ~straight
-    # vertices kept per path
-    counts = np.bincount(path_of[keep], minlength=len(paths))
-    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    kept = np.bincount(path_of[keep], minlength=len(paths))
+    short = paths.closed & (kept < 3)
+    if short.any():
+        keep |= short[path_of]
+        kept = np.bincount(path_of[keep], minlength=len(paths))
+    offsets = np.concatenate([[0], np.cumsum(kept)]).astype(np.int64)
     return Paths(v[keep], offsets, paths.closed.copy())

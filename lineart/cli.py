@@ -138,6 +138,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     renderer = Renderer(args.mesh, up_axis=args.up_axis, tolerances=tol, progress=progress)
     cam = _camera_from_args(renderer, args)
     drawing = renderer.render(cam, crease_deg=args.crease, hidden=args.hidden, max_qi=args.max_qi)
+    drawing.settings["job_hash"] = _render_job_hash(args, cam)  # the hash `lineart batch` writes too
     progress("writing SVG")
     drawing.to_svg(args.output, page=page, precision=args.precision, stroke_widths=widths)
     if args.save_camera:
@@ -150,6 +151,61 @@ def cmd_render(args: argparse.Namespace) -> int:
         stats["seconds"] = dict(stats["seconds"], total=time.perf_counter() - t)
         print(json.dumps(stats, indent=2, sort_keys=True))
     return 0
+
+
+def _render_job_hash(args: argparse.Namespace, cam: Any) -> str:
+    """The batch job hash of a `lineart render` call (see :func:`lineart.batch.job_hash`)."""
+    from . import batch
+
+    if args.camera or args.eye:
+        view = batch.View.explicit(cam)
+    else:
+        view = batch.View.named(args.view, ortho=args.ortho, size=_size(args.size) if args.size else None,
+                                fov_deg=args.fov)
+    style = batch.Style(crease_deg=args.crease, hidden=args.hidden, max_qi=args.max_qi, page=args.page,
+                        landscape=args.landscape, margin_mm=args.margin, fit=args.fit,
+                        stroke_widths=tuple(_widths(args.stroke_width).items()) if args.stroke_width else (),
+                        precision=args.precision)
+    job = batch.Job(args.mesh, args.output, view, style, up_axis=args.up_axis, seam_tol=args.seam_tol)
+    return batch.job_hash(job)
+
+
+def cmd_batch(args: argparse.Namespace) -> int:
+    import glob
+    import os
+
+    from . import batch
+
+    spec = batch.load_spec(args.jobs) if args.jobs else {}
+    # command-line paths are relative to the current folder, the file's to the file's folder
+    def here(path: str | None, escape: bool = False) -> str | None:
+        if not (args.jobs and path):
+            return path
+        return os.path.join(glob.escape(os.getcwd()) if escape else os.getcwd(), path)
+
+    overrides = {k: getattr(args, k, None) for k in batch.SETTINGS}
+    overrides.update(meshes=[here(g, escape=True) for g in args.glob or []] or None, views=args.views,
+                     turntable=args.turntable, elevation=args.elevation, fps=args.fps,
+                     output=here(args.output), preview=here(args.preview))
+    plan = batch.plan(spec, os.path.dirname(args.jobs) if args.jobs else ".", overrides)
+    bar = batch.ProgressBar(len(plan.jobs), enabled=not args.quiet)
+    try:
+        report = batch.run(plan.jobs, workers=args.workers, dask=args.dask, resume=args.resume,
+                           results=args.results, on_result=bar)
+    finally:
+        bar.close()
+    batch.write_previews(plan, report)
+    if args.manifest:
+        report.write_manifest(args.manifest)
+    for r in report.results:
+        for w in r.warnings:
+            print(f"lineart: warning: {r.job.output}: {w}", file=sys.stderr)
+    for r in report.failed:
+        print(f"lineart: failed: {r.job.output} ({r.job.mesh}, {r.job.view.label}): {r.reason}", file=sys.stderr)
+    for path, why in report.previews.items():
+        print(f"lineart: preview {path}: {why or 'written'}", file=sys.stderr)
+    print(f"lineart batch: {report.summary()}", file=sys.stderr)
+    return 1 if report.failed else 0
 
 
 def cmd_info(args: argparse.Namespace) -> int:
@@ -204,6 +260,40 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--stats", action="store_true", help="print counts and per-stage timings as JSON")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress display")
     r.set_defaults(func=cmd_render)
+
+    b = sub.add_parser("batch", help="render many meshes x views x styles, in parallel")
+    b.add_argument("jobs", nargs="?", help="jobs file (.toml or .json): meshes, views, cameras, styles, output")
+    b.add_argument("--glob", action="append", metavar="PATTERN", help="mesh files, e.g. 'parts/*.stl' (repeatable)")
+    b.add_argument("--views", help="comma-separated named views or camera names (default iso)")
+    b.add_argument("--turntable", type=int, metavar="N", help="N views around the up axis, one framing for all")
+    b.add_argument("--elevation", type=float, metavar="DEG", help="turntable camera height above the horizon, degrees (default 30)")
+    b.add_argument("--preview", metavar="PATTERN", help="animated SVG of each turntable, e.g. 'out/{stem}-turn.svg'")
+    b.add_argument("--fps", type=float, help="preview frames per second (default 12)")
+    b.add_argument("-o", "--output", metavar="PATTERN", help="output SVG pattern (default {stem}-{view}.svg): "
+                   "{stem} {name} {parent} {view} {style} {index}")
+    b.add_argument("--workers", type=int, help="local worker processes, or size of --dask local (default: all cores)")
+    b.add_argument("--dask", metavar="ADDRESS", help="run on Dask: 'local' (a LocalCluster) or tcp://host:8786")
+    b.add_argument("--results", choices=("write", "stream"), default="write",
+                   help="workers write the SVGs (default), or stream them back to be written here")
+    b.add_argument("--resume", action="store_true", help="skip outputs already made from the same input, camera and settings")
+    b.add_argument("--manifest", metavar="OUT.json|OUT.csv", help="write a manifest of every job")
+    b.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    g = b.add_argument_group("settings (override the jobs file's top level)")
+    g.add_argument("--size", help="image size WIDTHxHEIGHT in pixels (default 1024x1024)")
+    g.add_argument("--ortho", action="store_true", default=None, help="orthographic named views")
+    g.add_argument("--fov", type=float, help="vertical field of view, degrees (default 30)")
+    g.add_argument("--up-axis", help="world up axis: x y z -x -y -z")
+    g.add_argument("--crease", type=float, help="crease angle between face normals, degrees (default 60)")
+    g.add_argument("--hidden", action="store_true", default=None, help="also draw hidden lines")
+    g.add_argument("--max-qi", type=int, help="with --hidden: only lines behind at most N surfaces")
+    g.add_argument("--page", help="page mode: A4 A3 A5 letter legal or WxHmm")
+    g.add_argument("--landscape", action="store_true", default=None, help="landscape page")
+    g.add_argument("--margin", type=float, help="page margin, mm (default 10)")
+    g.add_argument("--fit", choices=("image", "content"), help="fit the image rectangle or the drawing's bounds")
+    g.add_argument("--stroke-width", help="per-layer widths, e.g. silhouette=1.5,crease=0.7")
+    g.add_argument("--precision", type=int, help="decimals of coordinates (default 3)")
+    g.add_argument("--seam-tol", type=float, help="stitching tolerance, fraction of the bounding-box diagonal")
+    b.set_defaults(func=cmd_batch)
 
     i = sub.add_parser("info", help="facts about a mesh, and its edge counts for a view")
     i.add_argument("mesh")

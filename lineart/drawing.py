@@ -29,28 +29,39 @@ DEFAULT_STYLES: dict[str, dict[str, Any]] = {
 
 @dataclass
 class Layer:
-    """One layer: ``name`` (also its Inkscape label), ``kind`` (``lines``), its polylines in
-    pixels (:class:`~lineart.chains.Paths`) and a style dict (see :data:`DEFAULT_STYLES`)."""
+    """One layer: ``name`` (also its Inkscape label), ``kind`` (``lines``, ``regions`` or
+    ``hatch``), its polylines in pixels (:class:`~lineart.chains.Paths`; empty for ``regions``)
+    and a style dict (see :data:`DEFAULT_STYLES`). ``regions`` layers (and ``hatch`` layers,
+    for reference) carry the :class:`lineart.tones.Regions` they show in ``regions``."""
 
     name: str
     paths: Paths
     kind: str = "lines"
     style: dict[str, Any] = field(default_factory=dict)
+    regions: Any = None
 
     def __len__(self) -> int:
+        if self.kind == "regions":
+            return 0 if self.regions is None else len(self.regions)
         return len(self.paths)
 
 
 @dataclass
 class Drawing:
     """A finished drawing: ``camera``, ordered ``layers``, ``settings`` (what was asked, for the
-    SVG metadata), ``stats`` (counts and per-stage seconds) and ``warnings``."""
+    SVG metadata), ``stats`` (counts and per-stage seconds) and ``warnings``. ``page``: set when
+    the layers are already laid out in millimetres on that page (:mod:`lineart.plot`,
+    :mod:`lineart.sheet`); None (the default) when they are in image pixels."""
 
     camera: Camera
     layers: list[Layer]
     settings: dict[str, Any] = field(default_factory=dict)
     stats: dict[str, Any] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
+    page: Any = None
+    #: The pieces the layers were chained from (:class:`lineart.visibility.Strokes`, world and
+    #: pixel end points, type, QI), for the 3D preview; None for drawings made otherwise.
+    strokes: Any = field(default=None, repr=False, compare=False)
 
     @property
     def width(self) -> int:
@@ -70,6 +81,15 @@ class Drawing:
             if layer.name == name:
                 return layer
         raise KeyError(name)
+
+    @property
+    def regions(self) -> Any:
+        """The tone regions (:class:`lineart.tones.Regions`: shapely geometries per
+        (material, tone), pixels), or None when the drawing has no tones."""
+        for layer in self.layers:
+            if layer.regions is not None:
+                return layer.regions
+        return None
 
     def paths(self, name: str) -> Paths:
         """Polylines of one layer as a ragged array (empty if the layer is absent)."""

@@ -87,16 +87,28 @@ class EdgeSet:
         return int(((self.types & int(flag)) != 0).sum())
 
 
+def _facing_dots(mesh: Mesh, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
+    """Per face: ``n . (eye - p)`` (``n . -f`` for ortho) and the length of ``eye - p`` (1 for
+    ortho), with ``p`` the face's first vertex."""
+    p = mesh.vertices[mesh.faces[:, 0]]
+    N = mesh.face_normals
+    if camera.perspective:
+        v = camera.eye - p
+        dot = (N * v).sum(axis=1)
+        dist = np.sqrt((v * v).sum(axis=1))
+    else:
+        dot = np.einsum("ij,j->i", N, -camera.forward)
+        dist = np.ones(len(dot))
+    return dot, dist
+
+
 def front_facing(mesh: Mesh, camera: Camera) -> np.ndarray:
     """(F,) bool: ``n . (eye - p) > eps`` per face (``-f`` instead of ``eye - p`` for ortho).
 
     Exactly edge-on faces count as back-facing. ``eps`` is relative: ``1e-9`` of the scene
     diagonal (perspective) or ``1e-9`` (unit vectors, orthographic)."""
-    p = mesh.vertices[mesh.faces[:, 0]]
-    view = camera.view_vectors(p)
-    dot = np.einsum("ij,ij->i", mesh.face_normals, view)
-    eps = 1e-9 * (mesh.scale if camera.perspective else 1.0)
-    return dot > eps
+    dot, _ = _facing_dots(mesh, camera)
+    return dot > 1e-9 * (mesh.scale if camera.perspective else 1.0)
 
 
 def _wedge_pairs(mesh: Mesh, camera: Camera, edge_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -157,58 +169,50 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = 60.0, *, cull: bool
     (Blender's crease setting is 180 minus this). ``cull``: drop edges whose deciding faces are
     both back-facing on a closed, consistently wound component whose bounding box does not hold
     the eye (they cannot be visible); pass ``False`` to keep them (``--hidden``).
+    The view-independent part (face pairs, normal angles, materials) is cached on the mesh.
     """
-    n_edges = len(mesh.edges)
-    off = mesh.edge_face_offsets
+    pairs = mesh.edge_pairs
     val = mesh.edge_valence
-    front = front_facing(mesh, camera)
-    normals = mesh.face_normals
-    fw = mesh.edge_face_forward
-    types = np.zeros(n_edges, dtype=np.uint8)
-    wedge = np.full((n_edges, 2), -1, dtype=np.int64)
+    dot, dist = _facing_dots(mesh, camera)
+    front = dot > 1e-9 * (mesh.scale if camera.perspective else 1.0)
+    f0, f1 = pairs.f0, pairs.f1
+    two = f1 >= 0
+    g1 = np.where(two, f1, f0)
+    fr0, fr1 = front[f0], front[g1]
     cos_crease = math.cos(math.radians(crease_deg))
-
-    border = np.flatnonzero(val == 1)
-    types[border] |= np.uint8(EdgeType.BORDER)
-    wedge[border, 0] = mesh.edge_faces[off[border]]
-
-    manifold = np.flatnonzero(val == 2)
-    i0 = off[manifold]
-    f0, f1 = mesh.edge_faces[i0], mesh.edge_faces[i0 + 1]
-    wedge[manifold, 0], wedge[manifold, 1] = f0, f1
-    consistent = fw[i0] != fw[i0 + 1]  # faces traverse the edge in opposite directions
-    cosang = np.einsum("ij,ij->i", normals[f0], normals[f1])
-    cosang = np.where(consistent, cosang, -cosang)
-    sil = np.where(consistent, front[f0] != front[f1], front[f0] == front[f1])
-    types[manifold[sil]] |= np.uint8(EdgeType.SILHOUETTE)
-    # a small slack keeps exact threshold angles (a cube at 90 with --crease 90) deterministic
-    types[manifold[cosang <= cos_crease + 1e-12]] |= np.uint8(EdgeType.CREASE)
-
+    # manifold: silhouette where facing differs (same facing if the winding is inconsistent)
+    sil = two & ((fr0 != fr1) == pairs.consistent)
+    crease = two & (pairs.cos <= cos_crease + 1e-12)  # slack: exact threshold angles are stable
+    border = val == 1
+    # folds need a grazing face: test only front-front edges with one
+    grazing = front & (np.abs(dot) < FOLD_GRAZING_COS * dist)
+    maybe_fold = two & fr0 & fr1 & ~sil & (grazing[f0] | grazing[g1])
     nonman = np.flatnonzero(val >= 3)
+    cand = np.flatnonzero(sil | crease | border | pairs.diff_material | maybe_fold | (val >= 3))
+    types = np.zeros(len(cand), dtype=np.uint8)
+    types[border[cand]] |= np.uint8(EdgeType.BORDER)
+    types[sil[cand]] |= np.uint8(EdgeType.SILHOUETTE)
+    types[crease[cand]] |= np.uint8(EdgeType.CREASE)
+    types[pairs.diff_material[cand]] |= np.uint8(EdgeType.MATERIAL)
+    wedge = np.stack([f0[cand], f1[cand]], axis=1)
+    mf = np.flatnonzero(maybe_fold[cand])
+    if len(mf):
+        is_fold = _folds(mesh, camera, cand[mf], wedge[mf])
+        types[mf[is_fold]] |= np.uint8(EdgeType.FOLD)
     if len(nonman):
+        pos = np.searchsorted(cand, nonman)
         pair, wangle, nsil = _wedge_pairs(mesh, camera, nonman)
-        wedge[nonman] = pair
-        types[nonman] |= np.uint8(EdgeType.NON_MANIFOLD)
-        types[nonman[nsil]] |= np.uint8(EdgeType.SILHOUETTE)
-        between = np.degrees(np.abs(math.pi - wangle))
-        types[nonman[between >= crease_deg - 1e-9]] |= np.uint8(EdgeType.CREASE)
-
-    # folds: both faces front-facing, at least one seen at a grazing angle, depth jump at 1 px
-    ff = manifold[front[f0] & front[f1] & ~sil]
-    if len(ff):
-        types[ff[_folds(mesh, camera, ff, wedge[ff])]] |= np.uint8(EdgeType.FOLD)
-
-    two = wedge[:, 1] >= 0
-    mat = mesh.face_material
-    diff_mat = np.zeros(n_edges, dtype=bool)
-    diff_mat[two] = mat[wedge[two, 0]] != mat[wedge[two, 1]]
-    types[diff_mat] |= np.uint8(EdgeType.MATERIAL)
-
+        wedge[pos] = pair
+        t = np.full(len(nonman), int(EdgeType.NON_MANIFOLD), dtype=np.uint8)
+        t[nsil] |= np.uint8(EdgeType.SILHOUETTE)
+        t[np.degrees(np.abs(math.pi - wangle)) >= crease_deg - 1e-9] |= np.uint8(EdgeType.CREASE)
+        mat = mesh.face_material
+        t[mat[pair[:, 0]] != mat[pair[:, 1]]] |= np.uint8(EdgeType.MATERIAL)
+        types[pos] = t
     keep = (types & int(DRAWN_TYPES)) != 0
     if cull:
         keep &= ~_cullable(mesh, camera, wedge, front)
-    ids = np.flatnonzero(keep)
-    return EdgeSet(edge=ids, types=types[ids], wedge=wedge[ids], front=front,
+    return EdgeSet(edge=cand[keep], types=types[keep], wedge=wedge[keep], front=front,
                    crease_deg=float(crease_deg))
 
 
@@ -281,7 +285,7 @@ def _cullable(mesh: Mesh, camera: Camera, wedge: np.ndarray, front: np.ndarray) 
         # of the component, i.e. the whole box lies at positive depth
         corners = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), -1).reshape(-1, 3)
         box = np.where(corners[None, :, :] == 0, lo[:, None, :], hi[:, None, :])
-        depth = (box - camera.eye) @ camera.forward
+        depth = np.einsum("ijk,k->ij", box - camera.eye, camera.forward)
         outside = depth.min(axis=1) > 0
     f0 = wedge[:, 0]
     f1 = np.where(wedge[:, 1] >= 0, wedge[:, 1], wedge[:, 0])

@@ -42,48 +42,65 @@ class PierceEvents:
 def pierce_events(mesh: Mesh, occluder, edge_ids: np.ndarray | None = None, rounds: int = 32) -> PierceEvents:
     """Every point where an edge (all of them, or ``edge_ids``) passes through a face.
 
-    ``occluder``: the mesh's :class:`lineart.visibility.Occluder`."""
-    E = mesh.edges if edge_ids is None else mesh.edges[edge_ids]
-    ids = np.arange(len(mesh.edges)) if edge_ids is None else np.asarray(edge_ids)
-    a = mesh.vertices[E[:, 0]]
-    b = mesh.vertices[E[:, 1]]
-    d = b - a
-    length = np.linalg.norm(d, axis=1)
-    dirs = d / np.maximum(length, 1e-300)[:, None]
-    eps = 1e-6 * mesh.scale
-    idx = np.flatnonzero(length > 4 * eps)
-    t0 = np.full(len(idx), eps)
+    ``occluder``: the mesh's :class:`lineart.visibility.Occluder`. Each edge's ray runs a hair
+    (4e-6 of the model size) above its own faces, along their mean normal, so it is not in
+    their plane: in-plane rays make Embree report hits on the edge's own fan. Hits are refined
+    in float64 against the pierced face's plane."""
+    ids = np.arange(len(mesh.edges)) if edge_ids is None else np.asarray(edge_ids, dtype=np.int64)
+    E = mesh.edges[ids]
+    # rays in Embree's normalized frame, float32 throughout (2 rays' worth of memory per edge)
+    vn = occluder.vertices32
+    a32 = vn[E[:, 0]]
+    d32 = vn[E[:, 1]] - a32
+    len32 = np.sqrt((d32 * d32).sum(axis=1))
+    d32 /= np.maximum(len32, np.float32(1e-30))[:, None]
+    eps = np.float32(1e-6)  # normalized units: 1e-6 of the bounding-box diagonal
+    off = mesh.edge_face_offsets[ids]
+    val = mesh.edge_face_offsets[ids + 1] - off
+    N32 = mesh.face_normals.astype(np.float32)
+    n0 = N32[mesh.edge_faces[off]]
+    lift = n0 + np.where((val == 2)[:, None], N32[mesh.edge_faces[np.minimum(off + 1, len(mesh.edge_faces) - 1)]], np.float32(0))
+    lift_len = np.sqrt((lift * lift).sum(axis=1))
+    lift = np.where((lift_len > 1e-3)[:, None], lift / np.maximum(lift_len, np.float32(1e-30))[:, None], n0)
+    a32 += (4 * eps) * lift
+    idx = np.flatnonzero(len32 > 4 * eps)
+    t0 = np.full(len(idx), eps, dtype=np.float32)
     F = mesh.faces
     out_i: list[np.ndarray] = []
     out_f: list[np.ndarray] = []
-    out_t: list[np.ndarray] = []
     for _ in range(rounds):
-        tmax = length[idx] - eps
+        tmax = len32[idx] - eps
         live = tmax > t0
-        idx, t0, tmax = idx[live], t0[live], tmax[live]
+        if not live.all():
+            idx, t0, tmax = idx[live], t0[live], tmax[live]
         if len(idx) == 0:
             break
-        face, th = occluder.intersect(a[idx] + t0[:, None] * dirs[idx], dirs[idx], tmax - t0)
-        hit = face >= 0
-        idx, t0, face, th = idx[hit], t0[hit], face[hit], th[hit]
+        prim, th = occluder.cast_normalized(a32[idx] + t0[:, None] * d32[idx], d32[idx], tmax - t0)
+        hit = prim >= 0
+        idx, t0, face, th = idx[hit], t0[hit], prim[hit].astype(np.int64), th[hit]
         fv = F[face]
         touches = (fv == E[idx, 0:1]).any(1) | (fv == E[idx, 1:2]).any(1)
-        t_hit = t0 + th
-        real = ~touches
-        out_i.append(idx[real])
-        out_f.append(face[real])
-        out_t.append(t_hit[real])
-        t0 = t_hit + eps
-    if not out_i:
+        out_i.append(idx[~touches])
+        out_f.append(face[~touches])
+        t0 = t0 + th + eps
+    if not out_i or sum(len(x) for x in out_i) == 0:
         z = np.zeros(0, dtype=np.int64)
         return PierceEvents(z, z, np.zeros(0), np.zeros((0, 3)))
     i = np.concatenate(out_i)
     f = np.concatenate(out_f)
-    t = np.concatenate(out_t)
-    order = np.lexsort((t, ids[i]))
-    i, f, t = i[order], f[order], t[order]
-    lam = t / length[i]
-    return PierceEvents(ids[i], f, lam, a[i] + t[:, None] * dirs[i])
+    # exact, in float64: the edge's line against the pierced face's plane
+    V = mesh.vertices
+    a = V[E[i, 0]]
+    d = V[E[i, 1]] - a
+    n = mesh.face_normals[f]
+    den = np.einsum("ij,ij->i", n, d)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam = np.einsum("ij,ij->i", n, V[F[f, 0]] - a) / den
+    ok = np.isfinite(lam) & (lam > 0) & (lam < 1)
+    i, f, lam = i[ok], f[ok], lam[ok]
+    order = np.lexsort((lam, ids[i]))
+    i, f, lam = i[order], f[order], lam[order]
+    return PierceEvents(ids[i], f, lam, V[E[i, 0]] + lam[:, None] * (V[E[i, 1]] - V[E[i, 0]]))
 
 
 @dataclass(frozen=True)

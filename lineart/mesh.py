@@ -69,6 +69,23 @@ class CleanReport:
         return ", ".join(parts + self.notes) if parts or self.notes else "nothing to clean"
 
 
+def face_cross(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(F, 3) float64 ``(v1 - v0) x (v2 - v0)`` per face: twice the area along the normal."""
+    v0 = vertices[faces[:, 0]]
+    e1 = vertices[faces[:, 1]] - v0
+    e2 = vertices[faces[:, 2]] - v0
+    out = np.empty_like(e1)
+    out[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
+    out[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
+    out[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    return out
+
+
+def _norms(v: np.ndarray) -> np.ndarray:
+    """(N,) Euclidean norms of (N, 3) rows (faster than ``np.linalg.norm`` for this shape)."""
+    return np.sqrt(v[:, 0] * v[:, 0] + v[:, 1] * v[:, 1] + v[:, 2] * v[:, 2])
+
+
 def _readonly(a: np.ndarray) -> np.ndarray:
     a = np.ascontiguousarray(a)
     a.setflags(write=False)
@@ -112,9 +129,16 @@ class Mesh:
         return int(self.faces.shape[0])
 
     @cached_property
+    def used_vertices(self) -> np.ndarray:
+        """(U, 3) float64: the vertices some face uses (all of them after cleaning)."""
+        used = np.zeros(len(self.vertices), dtype=bool)
+        used[self.faces.reshape(-1)] = True
+        return self.vertices if used.all() else _readonly(self.vertices[used])
+
+    @cached_property
     def bounds(self) -> np.ndarray:
         """(2, 3) float64: min and max corner of the bounding box of the used vertices."""
-        used = self.vertices[np.unique(self.faces)] if self.n_faces else self.vertices
+        used = self.used_vertices
         if len(used) == 0:
             return _readonly(np.zeros((2, 3)))
         return _readonly(np.stack([used.min(axis=0), used.max(axis=0)]))
@@ -127,18 +151,20 @@ class Mesh:
 
     # ------------------------------------------------------------ geometry
     @cached_property
+    def _face_cross(self) -> np.ndarray:
+        return face_cross(self.vertices, self.faces)
+
+    @cached_property
     def face_normals(self) -> np.ndarray:
         """(F, 3) float64 unit face normals (right-hand rule on the winding)."""
-        v = self.vertices[self.faces]
-        n = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
-        length = np.linalg.norm(n, axis=1, keepdims=True)
-        return _readonly(n / np.where(length > 0, length, 1.0))
+        n = self._face_cross
+        length = _norms(n)
+        return _readonly(n / np.where(length > 0, length, 1.0)[:, None])
 
     @cached_property
     def face_areas(self) -> np.ndarray:
         """(F,) float64 face areas, world units squared."""
-        v = self.vertices[self.faces]
-        return _readonly(0.5 * np.linalg.norm(np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), axis=1))
+        return _readonly(0.5 * _norms(self._face_cross))
 
     @cached_property
     def vertex_normals(self) -> np.ndarray:
@@ -204,14 +230,40 @@ class Mesh:
     @cached_property
     def component_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Per-component bounding boxes: ``(lo (C, 3), hi (C, 3))`` world units."""
+        from scipy import ndimage
+
         comp = self.face_component
         n = int(comp.max()) + 1 if len(comp) else 0
+        if n <= 1:
+            return _readonly(self.bounds[:1].copy()), _readonly(self.bounds[1:].copy())
         v = self.vertices[self.faces]
-        lo = np.full((n, 3), np.inf)
-        hi = np.full((n, 3), -np.inf)
-        np.minimum.at(lo, comp, v.min(axis=1))
-        np.maximum.at(hi, comp, v.max(axis=1))
-        return _readonly(lo), _readonly(hi)
+        vmin, vmax = v.min(axis=1), v.max(axis=1)
+        index = np.arange(n)
+        lo = np.stack([ndimage.minimum(vmin[:, k], comp, index) for k in range(3)], axis=1)
+        hi = np.stack([ndimage.maximum(vmax[:, k], comp, index) for k in range(3)], axis=1)
+        return _readonly(np.asarray(lo, dtype=np.float64)), _readonly(np.asarray(hi, dtype=np.float64))
+
+    @cached_property
+    def edge_pairs(self) -> "EdgePairs":
+        """View-independent per-edge data for classification (see :class:`EdgePairs`)."""
+        off = self.edge_face_offsets
+        val = self.edge_valence
+        n = len(val)
+        f0 = self.edge_faces[off[:-1]]
+        has2 = val == 2
+        f1 = np.where(has2, self.edge_faces[np.minimum(off[:-1] + 1, len(self.edge_faces) - 1)], -1)
+        fw = self.edge_face_forward
+        consistent = np.zeros(n, dtype=bool)
+        i0 = off[:-1][has2]
+        consistent[has2] = fw[i0] != fw[i0 + 1]
+        N = self.face_normals
+        cos = np.ones(n)
+        g0, g1 = f0[has2], f1[has2]
+        c = (N[g0] * N[g1]).sum(axis=1)
+        cos[has2] = np.where(consistent[has2], c, -c)
+        diff_mat = np.zeros(n, dtype=bool)
+        diff_mat[has2] = self.face_material[g0] != self.face_material[g1]
+        return EdgePairs(*(_readonly(x) for x in (f0, f1, consistent, cos, diff_mat)))
 
     def summary(self) -> dict[str, Any]:
         """Facts about the mesh for ``lineart info`` (plain Python types)."""
@@ -219,7 +271,7 @@ class Mesh:
         return {
             "name": self.name,
             "faces": self.n_faces,
-            "vertices": int(len(np.unique(self.faces))) if self.n_faces else 0,
+            "vertices": int(len(self.used_vertices)),
             "edges": int(len(val)),
             "bounds": self.bounds.tolist(),
             "border_edges": int((val == 1).sum()),
@@ -236,6 +288,22 @@ class Mesh:
         manifold = np.flatnonzero(self.edge_valence == 2)
         fw = self.edge_face_forward
         return bool(np.all(fw[off[manifold]] != fw[off[manifold] + 1]))
+
+
+@dataclass(frozen=True)
+class EdgePairs:
+    """Per-edge face pairs, view-independent (arrays of length E, read-only).
+
+    ``f0`` first face; ``f1`` second face of a manifold edge (-1 for border and non-manifold
+    edges); ``consistent`` the two faces traverse the edge in opposite directions; ``cos`` the
+    cosine of the angle between the (consistently oriented) normals, 1 where there is no pair;
+    ``diff_material`` the two faces have different materials."""
+
+    f0: np.ndarray
+    f1: np.ndarray
+    consistent: np.ndarray
+    cos: np.ndarray
+    diff_material: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -360,7 +428,7 @@ def _flatten_scene(scene: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
         f = np.asarray(geom.faces, dtype=np.int64)
         T = np.asarray(transform, dtype=np.float64)
         if not np.allclose(T, np.eye(4)):
-            v = v @ T[:3, :3].T + T[:3, 3]
+            v = np.einsum("ij,kj->ik", v, T[:3, :3]) + T[:3, 3]
             if np.linalg.det(T[:3, :3]) < 0:  # a mirroring transform flips the winding
                 f = f[:, ::-1]
         mat = _material_of(geom, str(geom_name))
@@ -452,40 +520,76 @@ def _union_find_pairs(n: int, pairs: np.ndarray) -> np.ndarray:
     return rep[labels]
 
 
-def _weld(vertices: np.ndarray, faces: np.ndarray, group: np.ndarray, tol: float) -> tuple[np.ndarray, int]:
-    """Weld vertices closer than ``tol`` that are used by faces of the same ``group``.
+def _row_hash(rows: np.ndarray) -> np.ndarray:
+    """(N, k) float64 -> (N,) uint64 hash of the exact bit patterns (-0.0 counts as 0.0)."""
+    bits = np.ascontiguousarray(rows + 0.0).view(np.uint64)
+    h = np.full(len(rows), np.uint64(0x9E3779B97F4A7C15))
+    mult = np.uint64(0xBF58476D1CE4E5B9)
+    for k in range(bits.shape[1]):
+        h = (h ^ bits[:, k]) * mult
+        h ^= h >> np.uint64(31)
+    return h
 
-    Returns the new faces (indices of representative vertices, the lowest original index of each
-    cluster) and the number of vertices merged away. ``group`` (F,) gives each face's part.
+
+def _weld(vertices: np.ndarray, faces: np.ndarray, group: np.ndarray, tol: float) -> tuple[np.ndarray, int]:
+    """Weld vertices closer than ``tol`` (world units) that are used by faces of one ``group``.
+
+    Returns the new faces (each cluster's lowest original vertex index) and the number of
+    vertices merged away. ``group`` (F,) gives each face's part: a vertex shared by two parts
+    is welded separately in each. Exact duplicates are found by hashing, near ones by a sweep
+    along x (only points within ``tol`` in x can be within ``tol``), checked with a KD-tree.
     """
     from scipy.spatial import cKDTree
 
-    # a vertex used by several parts is split into one copy per part (welding is per part)
+    n_v = np.int64(len(vertices))
     vid = faces.reshape(-1)
-    fgroup = np.repeat(group.astype(np.int64), 3)
-    key = fgroup * np.int64(len(vertices)) + vid
-    ukey, inverse = np.unique(key, return_inverse=True)
-    uv = ukey % len(vertices)
-    ug = ukey // len(vertices)
+    if group.min() == group.max():
+        used = np.zeros(len(vertices), dtype=bool)
+        used[vid] = True
+        uv = np.flatnonzero(used)
+        ug = np.zeros(len(uv), dtype=np.int64)
+        lookup = np.full(len(vertices), -1, dtype=np.int64)
+        lookup[uv] = np.arange(len(uv))
+        inverse = lookup[vid]
+    else:
+        key = np.repeat(group.astype(np.int64), 3) * n_v + vid
+        ukey, inverse = np.unique(key, return_inverse=True)
+        uv, ug = ukey % n_v, ukey // n_v
     pts = vertices[uv]
-    # exact duplicates first (cheap), then near ones by a KD-tree over the distinct positions
-    rows = np.concatenate([ug[:, None].astype(np.float64), pts], axis=1)
-    _, first_idx, inv_exact = np.unique(rows, axis=0, return_index=True, return_inverse=True)
-    inv_exact = inv_exact.reshape(-1)
-    rep = first_idx[inv_exact]  # item -> first item with the same (group, position)
-    distinct = np.sort(first_idx)
-    if tol > 0 and len(distinct) > 1:
-        tree = cKDTree(pts[distinct])
-        pairs = tree.query_pairs(tol, output_type="ndarray")
-        if len(pairs):
-            pairs = pairs[ug[distinct[pairs[:, 0]]] == ug[distinct[pairs[:, 1]]]]
-            root = _union_find_pairs(len(distinct), pairs)
-            lookup = np.empty(len(ug), dtype=np.int64)
-            lookup[distinct] = distinct[root]
-            rep = lookup[rep]
-    new_vid = uv[rep][inverse]
-    merged = int(len(np.unique(key)) - len(np.unique(rep)))
+    n = len(uv)
+    # exact duplicates (same part, same bits): consecutive after sorting by hash
+    rows = np.concatenate([pts, ug[:, None].astype(np.float64)], axis=1)
+    h = _row_hash(rows)
+    order = np.argsort(h, kind="stable")
+    same = (h[order[1:]] == h[order[:-1]]) & (rows[order[1:]] == rows[order[:-1]]).all(axis=1)
+    pairs = [np.stack([order[:-1][same], order[1:][same]], axis=1)]
+    # near duplicates among distinct points: sweep along x
+    if tol > 0:
+        distinct = np.ones(n, dtype=bool)
+        distinct[order[1:][same]] = False
+        d_idx = np.flatnonzero(distinct)
+        xo = d_idx[np.argsort(pts[d_idx, 0], kind="stable")]
+        close = np.diff(pts[xo, 0]) <= tol
+        if close.any():
+            members = np.unique(np.concatenate([xo[:-1][close], xo[1:][close]]))
+            tree = cKDTree(pts[members])
+            near = tree.query_pairs(tol, output_type="ndarray")
+            if len(near):
+                a, b = members[near[:, 0]], members[near[:, 1]]
+                pairs.append(np.stack([a, b], axis=1)[ug[a] == ug[b]])
+    pairs = np.concatenate(pairs)
+    root = _union_find_pairs(n, pairs) if len(pairs) else np.arange(n, dtype=np.int64)
+    new_vid = uv[root][inverse]
+    merged = int(n - len(np.unique(root))) if len(pairs) else 0
     return new_vid.reshape(-1, 3), merged
+
+
+def _face_keys(faces: np.ndarray, n_vertices: int) -> np.ndarray:
+    """(F,) int64/uint64 key of each face's vertex set (order-independent)."""
+    s = np.sort(faces, axis=1).astype(np.int64)
+    if n_vertices < (1 << 21):
+        return (s[:, 0] << 42) | (s[:, 1] << 21) | s[:, 2]
+    return _row_hash(s.astype(np.float64))
 
 
 def _drop_bad_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float) -> tuple[np.ndarray, int, int]:
@@ -493,17 +597,17 @@ def _drop_bad_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float) ->
     duplicate of an earlier face (same vertex set). Returns (keep, n_degenerate, n_duplicate)."""
     f = faces
     repeated = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 2] == f[:, 0])
-    v = vertices[f]
-    area2 = np.linalg.norm(np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), axis=1)
+    area2 = _norms(face_cross(vertices, f))
     degenerate = repeated | (area2 <= 2.0 * area_tol)
     keep = np.flatnonzero(~degenerate)
-    s = np.sort(f[keep], axis=1)
-    _, first = np.unique(s, axis=0, return_index=True)
+    key = _face_keys(f[keep], len(vertices))
+    _, first = np.unique(key, return_index=True)
     unique_keep = keep[np.sort(first)]
     return unique_keep, int(degenerate.sum()), int(len(keep) - len(unique_keep))
 
 
-def _stitch(vertices: np.ndarray, faces: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int]:
+def _stitch(vertices: np.ndarray, faces: np.ndarray, tol: float,
+            topo: "Topology") -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int]:
     """Stitch coincident border edges (within ``tol``, world units) across pieces and parts.
 
     1. Border vertices closer than ``tol`` that share no edge are merged (lowest index wins).
@@ -516,7 +620,6 @@ def _stitch(vertices: np.ndarray, faces: np.ndarray, tol: float) -> tuple[np.nda
     from scipy.spatial import cKDTree
 
     parent = np.arange(len(faces), dtype=np.int64)
-    topo = build_topology(faces, len(vertices))
     border = np.flatnonzero(np.diff(topo.offsets) == 1)
     if len(border) == 0:
         return vertices, faces, parent, 0, 0
@@ -603,13 +706,14 @@ def _stitch(vertices: np.ndarray, faces: np.ndarray, tol: float) -> tuple[np.nda
     return vertices, faces_out, parent_out, n_stitched, int(sel.sum())
 
 
-def _orient(faces: np.ndarray, n_vertices: int, vertices: np.ndarray) -> tuple[np.ndarray, int, int]:
+def _orient(faces: np.ndarray, n_vertices: int, vertices: np.ndarray,
+            topo: "Topology") -> tuple[np.ndarray, int, int, "Topology", tuple[np.ndarray, np.ndarray]]:
     """Make the winding consistent across manifold edges, component by component, and turn
-    closed components outward (positive volume). Returns ``(faces, n_flipped, n_inverted)``."""
+    closed components outward (positive volume). Returns ``(faces, n_flipped, n_inverted,
+    topology, (component labels, closed flags))`` for the returned faces."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import breadth_first_order, connected_components
 
-    topo = build_topology(faces, n_vertices)
     val = np.diff(topo.offsets)
     manifold = np.flatnonzero(val == 2)
     i0 = topo.offsets[manifold]
@@ -655,15 +759,19 @@ def _orient(faces: np.ndarray, n_vertices: int, vertices: np.ndarray) -> tuple[n
     ncomp = int(labels.max()) + 1
     comp_open = np.ones(ncomp, dtype=bool)
     comp_open[labels[closed]] = False
-    v = vertices[faces] - vertices[faces].mean(axis=(0, 1))  # about the centre: no cancellation
-    vol = np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2]))
+    # signed volume about the centre (no cancellation far from the origin): v0 . (v1 x v2)
+    # equals v0 . ((v1 - v0) x (v2 - v0))
+    centred = vertices - vertices[faces[:, 0]].mean(axis=0)
+    vol = np.einsum("ij,ij->i", centred[faces[:, 0]], face_cross(centred, faces))
     comp_vol = np.bincount(labels, weights=vol, minlength=ncomp)
     invert = (~comp_open) & (comp_vol < 0)
     if invert.any():
         fl = invert[labels]
         faces = np.where(fl[:, None], faces[:, ::-1], faces)
         n_inverted = int(invert.sum())
-    return faces, n_flipped, n_inverted
+        topo = build_topology(faces, n_vertices)
+        labels, closed = components(topo, n_faces)
+    return faces, n_flipped, n_inverted, topo, (labels, closed)
 
 
 def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
@@ -671,15 +779,16 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
 
     Steps: weld within parts (``tolerances.weld``); drop degenerate and duplicate faces; stitch
     coincident border edges and T-junctions across pieces and parts (``tolerances.seam``); make
-    the winding consistent and closed components outward. Raises :class:`MeshError` when nothing
-    is left.
+    the winding consistent and closed components outward; drop unused vertices. The topology is
+    built once (again only where a step changed the faces) and handed to the new mesh.
+    Raises :class:`MeshError` when nothing is left.
     """
     report = CleanReport()
     vertices = np.asarray(mesh.vertices, dtype=np.float64)
     faces = np.asarray(mesh.faces, dtype=np.int64)
     mat = np.asarray(mesh.face_material)
     part = np.asarray(mesh.part)
-    used = vertices[np.unique(faces)]
+    used = mesh.used_vertices
     diag = float(np.linalg.norm(used.max(axis=0) - used.min(axis=0)))
     if not diag > 0:
         raise MeshError(f"{mesh.name}: all vertices coincide (zero-size mesh)")
@@ -687,19 +796,37 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
     faces, report.welded_vertices = _weld(vertices, faces, part, weld_tol)
     area_tol = (1e-6 * weld_tol) ** 2 if weld_tol > 0 else 0.0
     keep, report.degenerate_faces, report.duplicate_faces = _drop_bad_faces(vertices, faces, area_tol)
-    faces, mat, part = faces[keep], mat[keep], part[keep]
+    if len(keep) != len(faces):
+        faces, mat, part = faces[keep], mat[keep], part[keep]
     if len(faces) == 0:
         raise MeshError(f"{mesh.name}: nothing left after cleaning (all faces are degenerate)")
+    topo = build_topology(faces, len(vertices))
     if tolerances.seam > 0:
-        vertices, faces, parent, report.stitched_vertices, report.t_junctions = _stitch(
-            vertices, faces, tolerances.seam * diag)
-        mat, part = mat[parent], part[parent]
-        keep, deg2, dup2 = _drop_bad_faces(vertices, faces, area_tol)
-        report.degenerate_faces += deg2
-        report.duplicate_faces += dup2
-        faces, mat, part = faces[keep], mat[keep], part[keep]
-    faces, report.flipped_faces, report.inverted_components = _orient(faces, len(vertices), vertices)
-    # compact vertices (drop the unused ones), keeping order for determinism
-    used_ids, new_faces = np.unique(faces, return_inverse=True)
-    return Mesh(vertices[used_ids], new_faces.reshape(-1, 3), mat, part, mesh.materials,
-                up_axis=mesh.up_axis, name=mesh.name, report=report)
+        n_before = len(vertices)
+        vertices, new_faces, parent, report.stitched_vertices, report.t_junctions = _stitch(
+            vertices, faces, tolerances.seam * diag, topo)
+        if report.stitched_vertices or report.t_junctions or len(vertices) != n_before:
+            faces, mat, part = new_faces, mat[parent], part[parent]
+            keep, deg2, dup2 = _drop_bad_faces(vertices, faces, area_tol)
+            report.degenerate_faces += deg2
+            report.duplicate_faces += dup2
+            faces, mat, part = faces[keep], mat[keep], part[keep]
+            topo = build_topology(faces, len(vertices))
+    faces, report.flipped_faces, report.inverted_components, topo, comps = _orient(
+        faces, len(vertices), vertices, topo)
+    # compact vertices (drop the unused ones); the renumbering keeps order, so the topology's
+    # sorted edges stay sorted and only need their ids mapped
+    used_mask = np.zeros(len(vertices), dtype=bool)
+    used_mask[faces.reshape(-1)] = True
+    if used_mask.all():
+        new_vertices, new_faces = vertices, faces
+    else:
+        remap = np.cumsum(used_mask) - 1
+        new_vertices, new_faces = vertices[used_mask], remap[faces]
+        topo = Topology(edges=_readonly(remap[topo.edges]), offsets=topo.offsets, faces=topo.faces,
+                        forward=topo.forward, face_edges=topo.face_edges)
+    out = Mesh(new_vertices, new_faces, mat, part, mesh.materials,
+               up_axis=mesh.up_axis, name=mesh.name, report=report)
+    out.__dict__["_topology"] = topo  # pre-fill the cached properties
+    out.__dict__["_components"] = comps
+    return out

@@ -99,10 +99,14 @@ def path_data(vertices: np.ndarray, offsets: np.ndarray, closed: np.ndarray, pre
 
 def _transform(drawing: "Drawing", page: Page | None) -> tuple[float, float, float, float, float]:
     """(scale, tx, ty, doc_w, doc_h): document coordinates = scale * pixel + (tx, ty)."""
+    if getattr(drawing, "page", None) is not None:  # already in mm on its page (plot, sheet)
+        return 1.0, 0.0, 0.0, drawing.page.width_mm, drawing.page.height_mm
     if page is None:
         return 1.0, 0.0, 0.0, float(drawing.width), float(drawing.height)
     if page.fit == "content":
         allv = [layer.paths.vertices for layer in drawing.layers if len(layer.paths.vertices)]
+        allv += [layer.regions.bounds for layer in drawing.layers
+                 if layer.kind == "regions" and layer.regions is not None and layer.regions.bounds is not None]
         if allv:
             v = np.concatenate(allv)
             x0, y0 = v.min(axis=0)
@@ -159,6 +163,8 @@ def to_svg(drawing: "Drawing", *, page: Page | str | None = None, landscape: boo
 
     if isinstance(page, str):
         page = Page.parse(page, landscape=landscape, margin_mm=margin_mm, fit=fit)
+    if getattr(drawing, "page", None) is not None:
+        page = drawing.page
     if precision is None:
         precision = 3
     if not (0 <= int(precision) <= 9):
@@ -189,7 +195,14 @@ def to_svg(drawing: "Drawing", *, page: Page | str | None = None, landscape: boo
     for layer in drawing.layers:
         if layers is not None and layer.name not in layers:
             continue
-        if len(layer.paths) == 0 or layer.kind != "lines":
+        if layer.kind == "regions":  # filled tone regions (lineart.tones), below the lines
+            from .tones import svg_group
+
+            group = svg_group(dwg, layer, s, tx, ty, mm, precision)
+            if group is not None:
+                dwg.add(group)
+            continue
+        if len(layer.paths) == 0 or layer.kind not in ("lines", "hatch"):
             continue
         g = dwg.g(id=f"layer-{layer.name}")
         g.attribs["inkscape:groupmode"] = "layer"

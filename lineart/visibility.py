@@ -36,7 +36,10 @@ RAY_BATCH = 1 << 20
 
 
 class Occluder:
-    """One Embree scene over a mesh, in a normalized frame (centre 0, diagonal 1)."""
+    """One Embree scene over a mesh, in a normalized frame (centre 0, diagonal 1).
+
+    ``vertices32`` (V, 3) float32 are the mesh vertices in that frame; ``to_unit(p)`` maps world
+    points into it. Queries are split over threads (embreex releases the GIL while tracing)."""
 
     def __init__(self, mesh: Mesh) -> None:
         from embreex import rtcore_scene
@@ -45,9 +48,9 @@ class Occluder:
         self.mesh = mesh
         self.centre = (mesh.bounds[0] + mesh.bounds[1]) / 2.0
         self.unit = 1.0 / mesh.scale  # world -> normalized
-        v = ((mesh.vertices - self.centre) * self.unit).astype(np.float32)
+        self.vertices32 = ((mesh.vertices - self.centre) * self.unit).astype(np.float32)
         self._scene = rtcore_scene.EmbreeScene()
-        TriangleMesh(scene=self._scene, vertices=v, indices=mesh.faces.astype(np.int32))
+        TriangleMesh(scene=self._scene, vertices=self.vertices32, indices=mesh.faces.astype(np.int32))
         # Embree builds its BVH on the first query: do it now, so the cost is paid (and timed) here
         self._scene.run(np.zeros((1, 3), np.float32), np.array([[0.0, 0.0, 1.0]], np.float32))
         self._threads = max(1, min(4, os.cpu_count() or 1))
@@ -56,29 +59,35 @@ class Occluder:
         res = self._scene.run(o, d, dists=dist, output=1)
         return res["primID"], res["tfar"]
 
+    def cast_normalized(self, o: np.ndarray, d: np.ndarray,
+                        dist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """First hits in the normalized frame: ``o``, ``d`` (N, 3) float32 (``d`` unit), ``dist``
+        (N,) float32 limits. Returns ``(prim (N,) int32, -1 for none; tfar (N,) float32)``."""
+        n = len(o)
+        if n == 0:
+            return np.zeros(0, np.int32), np.zeros(0, np.float32)
+        o = np.ascontiguousarray(o, dtype=np.float32)
+        d = np.ascontiguousarray(d, dtype=np.float32)
+        dist = np.ascontiguousarray(dist, dtype=np.float32)
+        parts = self._threads if n >= 65536 else 1
+        bounds = np.linspace(0, n, parts + 1).astype(np.int64)
+        chunks = list(zip(bounds[:-1], bounds[1:]))
+        if len(chunks) > 1:
+            with ThreadPoolExecutor(len(chunks)) as pool:
+                results = list(pool.map(lambda c: self._run(o[c[0]:c[1]], d[c[0]:c[1]], dist[c[0]:c[1]]), chunks))
+            return np.concatenate([r[0] for r in results]), np.concatenate([r[1] for r in results])
+        return self._run(o, d, dist)
+
     def intersect(self, origins: np.ndarray, directions: np.ndarray,
                   tfar: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """First hits of rays. ``origins`` (N, 3) world, ``directions`` (N, 3) unit, ``tfar``
         (N,) world distance limit. Returns ``(face (N,) int64, -1 for none; t (N,) world)``."""
-        n = len(origins)
-        face = np.full(n, -1, dtype=np.int64)
-        t = np.full(n, np.inf)
-        if n == 0:
-            return face, t
-        o = ((np.asarray(origins, dtype=np.float64) - self.centre) * self.unit).astype(np.float32)
-        d = np.asarray(directions, dtype=np.float32)
-        dist = (np.asarray(tfar, dtype=np.float64) * self.unit).astype(np.float32)
-        chunks = [(s, min(n, s + RAY_BATCH // 4)) for s in range(0, n, RAY_BATCH // 4)]
-        if len(chunks) > 1 and self._threads > 1:
-            # embreex releases the GIL while tracing: batches run in parallel threads
-            with ThreadPoolExecutor(self._threads) as pool:
-                results = list(pool.map(lambda c: self._run(o[c[0]:c[1]], d[c[0]:c[1]], dist[c[0]:c[1]]), chunks))
-        else:
-            results = [self._run(o[a:b], d[a:b], dist[a:b]) for a, b in chunks]
-        for (a, b), (prim, tf) in zip(chunks, results):
-            hit = prim >= 0
-            face[a:b][hit] = prim[hit]
-            t[a:b][hit] = tf[hit].astype(np.float64) / self.unit
+        o = (np.asarray(origins, dtype=np.float64) - self.centre) * self.unit
+        dist = np.minimum(np.asarray(tfar, dtype=np.float64) * self.unit, 3.0e38)
+        prim, tf = self.cast_normalized(o, directions, dist)
+        hit = prim >= 0
+        face = np.where(hit, prim, -1).astype(np.int64)
+        t = np.where(hit, tf.astype(np.float64) / self.unit, np.inf)
         return face, t
 
 
@@ -272,7 +281,7 @@ def resolve(mesh: Mesh, cands: Candidates, camera: Camera, occluder: Occluder, *
     brk = np.ones(len(pcand), dtype=bool)
     brk[1:] = (pcand[1:] != pcand[:-1]) | (qi[1:] != qi[:-1]) | (piece_from[1:] != piece_from[:-1] + 1)
     first = np.flatnonzero(brk)
-    lastp = np.append(first[1:], len(pcand)) - 1
+    lastp = (np.append(first[1:], len(pcand)) - 1)[:len(first)].astype(np.int64)
     rsrc = cand[pcand[first]]
     r_l0, r_l1 = pl0[first], pl1[lastp]
     base = np.int64(cands.node_base)
@@ -388,7 +397,7 @@ def _qi(mesh: Mesh, occluder: Occluder, camera: Camera, points: np.ndarray, ev: 
         origins = np.broadcast_to(camera.eye, points.shape).copy()
     else:
         dirs = np.broadcast_to(camera.forward, points.shape).copy()
-        dist = (points - camera.eye) @ camera.forward
+        dist = np.einsum("ij,j->i", points - camera.eye, camera.forward)
         origins = points - dist[:, None] * dirs
     depth = dist if camera.perspective else np.abs(dist)
     foot = np.asarray(camera.footprint(depth), dtype=np.float64)
@@ -574,3 +583,35 @@ def perceptible(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
     )
     hidden = strokes.select(strokes.qi != 0)
     return Strokes(**{f: np.concatenate([getattr(kept, f), getattr(hidden, f)]) for f in Strokes.__dataclass_fields__})
+
+
+def drop_redundant_folds(strokes: Strokes, tol_px: float = 3.0) -> Strokes:
+    """Drop visible fold pieces that run alongside a visible silhouette within ``tol_px``.
+
+    On a finely tessellated smooth surface the faces next to the outline are seen so obliquely
+    that their edges pass the fold test too; drawn, they would double the outline a pixel
+    inside it. A fold that continues a silhouette (past a cusp) touches it only at one end and
+    is kept: the test is on the piece's midpoint and both ends."""
+    import shapely
+
+    from .edges import EdgeType
+
+    fold = (strokes.qi == 0) & ((strokes.types & int(EdgeType.FOLD)) != 0) & \
+        ((strokes.types & int(EdgeType.SILHOUETTE | EdgeType.BORDER)) == 0)
+    sil = (strokes.qi == 0) & ((strokes.types & int(EdgeType.SILHOUETTE | EdgeType.BORDER)) != 0)
+    fi, si = np.flatnonzero(fold), np.flatnonzero(sil)
+    if len(fi) == 0 or len(si) == 0:
+        return strokes
+    tree = shapely.STRtree(shapely.linestrings(strokes.px[si]))
+    close = np.zeros(len(fi), dtype=bool)
+    probes = (strokes.px[fi, 0], 0.5 * (strokes.px[fi, 0] + strokes.px[fi, 1]), strokes.px[fi, 1])
+    hits = []
+    for pt in probes:
+        q, _ = tree.query(shapely.points(pt), predicate="dwithin", distance=tol_px)
+        h = np.zeros(len(fi), dtype=bool)
+        h[q] = True
+        hits.append(h)
+    close = hits[0] & hits[1] & hits[2]
+    keep = np.ones(len(strokes), dtype=bool)
+    keep[fi[close]] = False
+    return strokes.select(keep)

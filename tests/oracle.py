@@ -692,3 +692,110 @@ def overlay(drawn: np.ndarray, reference: np.ndarray, tol: float = 1.5) -> np.nd
     img[miss] = (255, 0, 0)
     img[extra] = (0, 0, 255)
     return img
+
+
+# --------------------------------------------------------------------------------------------
+# Tones (ORACLE.md, "Tones")
+# --------------------------------------------------------------------------------------------
+
+
+def camera_direction(camera: Camera | Mapping[str, Any], v: Iterable[float]) -> np.ndarray:
+    """A direction in CAMERA.md's camera frame (x = r right, y = u up, z = -f towards the
+    viewer) -> (3,) unit world vector."""
+    cam = camera_from_dict(camera)
+    x, y, z = (float(c) for c in v)
+    return _normalize(x * cam.right + y * cam.true_up - z * cam.forward)
+
+
+def reference_tones(
+    mesh: MeshSource,
+    camera: Camera | Mapping[str, Any],
+    light: Iterable[float],
+    thresholds: Iterable[float],
+    hits: PixelHits | None = None,
+) -> np.ndarray:
+    """The reference tone image: (H, W) int64, -1 for background, else the tone of the pixel's
+    hit face: its normal turned towards the viewer (two-sided, as in :class:`PixelHits`),
+    ``i = clip(n . L, 0, 1)`` with ``L`` the unit world direction ``light`` towards the light,
+    tone = how many ``thresholds`` lie at or below ``i`` (0 = darkest)."""
+    m = load_mesh(mesh)
+    cam = camera_from_dict(camera)
+    if hits is None:
+        hits = cast_pixels(m, cam)
+    L = _normalize(np.asarray(list(light), dtype=np.float64))
+    th = np.sort(np.asarray(list(thresholds), dtype=np.float64))
+    i = np.clip(hits.normal @ L, 0.0, 1.0)
+    tone = (i[..., None] >= th).sum(axis=-1).astype(np.int64)
+    return np.where(hits.face >= 0, tone, -1)
+
+
+def rasterize_fill(svg_text: str, width: int, height: int, label: str) -> np.ndarray:
+    """The filled area of the layer(s) labelled ``label`` (at any nesting depth, e.g. a tone
+    sub-layer of the ``tones`` layer) as a (height, width) bool image: everything else is
+    removed, every kept shape is filled black with its own ``fill-rule`` and no stroke, resvg
+    renders at ``width`` x ``height`` and a pixel is filled when its alpha is at least 50 %."""
+    import resvg_py
+    from PIL import Image
+
+    ET.register_namespace("", _SVG_NS)
+    ET.register_namespace("inkscape", _INKSCAPE_NS)
+    root = ET.fromstring(svg_text)
+    keep = [el for el in root.iter() if _is_layer(el) and el.get(f"{{{_INKSCAPE_NS}}}label") == label]
+    out = ET.Element(f"{{{_SVG_NS}}}svg", {k: v for k, v in root.attrib.items() if k in ("viewBox",)})
+    out.set("width", str(int(width)))
+    out.set("height", str(int(height)))
+    for el in keep:
+        g = ET.SubElement(out, f"{{{_SVG_NS}}}g")
+        for child in el.iter():
+            if _local(child.tag) in _SHAPES:
+                shape = ET.SubElement(g, child.tag, {k: v for k, v in child.attrib.items() if k in ("d", "points", "x", "y", "width", "height", "cx", "cy", "r", "rx", "ry", "x1", "y1", "x2", "y2")})
+                shape.set("fill", "black")
+                shape.set("fill-rule", child.get("fill-rule", "nonzero"))
+                shape.set("stroke", "none")
+    text = ET.tostring(out, encoding="unicode")
+    png = resvg_py.svg_to_bytes(svg_string=text, width=int(width), height=int(height))
+    alpha = np.asarray(Image.open(io.BytesIO(bytes(png))).convert("RGBA"), dtype=np.uint8)[..., 3]
+    if alpha.shape != (height, width):
+        raise ValueError(f"resvg produced {alpha.shape[::-1]}, expected {(width, height)}")
+    return alpha >= 128
+
+
+def compare_tones(reference: np.ndarray, masks: list[np.ndarray], margin_px: float = 2.0) -> dict[str, float]:
+    """Agreement of drawn tone masks with the reference tone image (ORACLE.md, "Tones").
+
+    ``reference``: (H, W) int64 from :func:`reference_tones`; ``masks[k]``: (H, W) bool filled
+    area of tone ``k``'s layer. Only pixels more than ``margin_px`` from a reference boundary
+    (a pixel with a 4-neighbour of another tone, or of background: the outline) are counted.
+    Returns ``agreement`` (share of counted object pixels that are filled by their own tone's
+    layer and by no other), ``object_px`` (counted object pixels), ``background_px`` (counted
+    background pixels), ``background_filled`` (share of those filled by any layer) and
+    ``overlap_px`` (counted pixels filled by two or more layers)."""
+    ref = np.asarray(reference)
+    h, w = ref.shape
+    boundary = np.zeros((h, w), dtype=bool)
+    dh = ref[:, 1:] != ref[:, :-1]
+    dv = ref[1:, :] != ref[:-1, :]
+    boundary[:, 1:] |= dh
+    boundary[:, :-1] |= dh
+    boundary[1:, :] |= dv
+    boundary[:-1, :] |= dv
+    counted = _distance_to(boundary) > margin_px
+    stack = np.stack([np.asarray(m, dtype=bool) for m in masks]) if masks else np.zeros((0, h, w), bool)
+    n_filled = stack.sum(axis=0)
+    obj = counted & (ref >= 0)
+    bg = counted & (ref < 0)
+    own = np.zeros((h, w), dtype=bool)
+    for k in range(len(masks)):
+        own |= (ref == k) & stack[k]
+    good = obj & own & (n_filled == 1)
+    n_obj, n_bg = int(obj.sum()), int(bg.sum())
+    return {
+        "agreement": float(good.sum() / n_obj) if n_obj else 1.0,
+        "object_px": float(n_obj),
+        "background_px": float(n_bg),
+        "background_filled": float((bg & (n_filled > 0)).sum() / n_bg) if n_bg else 0.0,
+        "overlap_px": float((counted & (n_filled > 1)).sum()),
+    }
+
+
+__all__ += ["camera_direction", "reference_tones", "rasterize_fill", "compare_tones"]

@@ -1,0 +1,31 @@
+"""Helpers shared by the benchmark scripts (standard library only: the parents stay small)."""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.metadata
+import subprocess
+from pathlib import Path
+
+#: The repository root (``bench/..``).
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def lineart_version() -> str:
+    """Which lineart is measured: version, git commit, uncommitted changes in ``lineart/`` and
+    a fingerprint of its sources (so results taken while the code moves can be told apart)."""
+    text = f"lineart {importlib.metadata.version('lineart')}"
+    src = sorted((ROOT / "lineart").glob("**/*.py"))
+    if src:
+        digest = hashlib.sha1()
+        for f in src:
+            digest.update(f.relative_to(ROOT).as_posix().encode() + b"\0" + f.read_bytes())
+        text += f" (sources {digest.hexdigest()[:10]})"
+    try:
+        head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
+                              capture_output=True, text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain", "--", "lineart"],
+                               capture_output=True, text=True, check=True).stdout.splitlines()
+    except (OSError, subprocess.CalledProcessError):
+        return text
+    return text + f" at {head}" + (f" + uncommitted changes in {len(dirty)} file(s) of lineart/" if dirty else "")

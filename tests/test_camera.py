@@ -1,0 +1,162 @@
+"""Camera: the projection and pixel convention, named views and framing, validation."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from lineart.camera import Camera, bounding_sphere, named_view, up_axis_rotation
+from lineart.errors import CameraError
+
+
+def cam(**kw):
+    base = dict(eye=[4.0, -6.0, 3.0], target=[0.0, 0.0, 0.0], up=[0.0, 0.0, 1.0], fov_deg=35.0,
+                ortho_height=None, width=1024, height=768)
+    base.update(kw)
+    return Camera(**base)
+
+
+def test_projection_formulas_perspective():
+    c = cam()
+    p = np.array([[0.3, 0.2, -0.4], [0.0, 0.0, 0.0]])
+    f = np.array([-4.0, 6.0, -3.0]) / np.linalg.norm([-4.0, 6.0, -3.0])
+    r = np.cross(f, [0, 0, 1.0])
+    r /= np.linalg.norm(r)
+    u = np.cross(r, f)
+    d = p - c.eye
+    x, y, z = d @ r, d @ u, d @ f
+    s = 384.0 / math.tan(math.radians(17.5))
+    expect = np.stack([512 + s * x / z, 384 - s * y / z], axis=1)
+    px, depth = c.project(p)
+    np.testing.assert_allclose(px, expect, atol=1e-9)
+    np.testing.assert_allclose(depth, z, atol=1e-12)
+    # the target projects on the principal point, the image centre
+    np.testing.assert_allclose(px[1], [512.0, 384.0], atol=1e-9)
+
+
+def test_projection_formulas_ortho_and_pixel_rays_roundtrip():
+    c = cam(fov_deg=None, ortho_height=5.0)
+    pts = np.random.default_rng(1).normal(size=(20, 3))
+    px, depth = c.project(pts)
+    s = 768 / 5.0
+    cc = c.camera_coords(pts)
+    np.testing.assert_allclose(px[:, 0], 512 + s * cc[:, 0])
+    np.testing.assert_allclose(px[:, 1], 384 - s * cc[:, 1])
+    o, d = c.pixel_rays(px)
+    back = o + (depth - (o - c.eye) @ c.forward)[:, None] * d
+    np.testing.assert_allclose(back, pts, atol=1e-9)
+    # perspective rays through projected points pass through the points
+    c2 = cam()
+    px2, _ = c2.project(pts)
+    o2, d2 = c2.pixel_rays(px2)
+    v = pts - o2
+    np.testing.assert_allclose(np.linalg.norm(np.cross(v, d2), axis=1), 0, atol=1e-9)
+
+
+def test_camera_frame_directions():
+    c = cam()
+    # x right, y up, z towards the viewer
+    np.testing.assert_allclose(c.camera_direction([1, 0, 0]), c.right)
+    np.testing.assert_allclose(c.camera_direction([0, 1, 0]), c.true_up)
+    np.testing.assert_allclose(c.camera_direction([0, 0, 1]), -c.forward)
+
+
+def test_json_roundtrip(tmp_path):
+    c = cam()
+    p = tmp_path / "cam.json"
+    c.save(p)
+    data = json.loads(p.read_text())
+    assert set(data) == {"eye", "target", "up", "fov_deg", "ortho_height", "width", "height"}
+    c2 = Camera.from_file(p)
+    assert c2.to_dict() == c.to_dict()
+
+
+@pytest.mark.parametrize("kw, msg", [
+    (dict(eye=[0, 0, 0]), "eye equals its target"),
+    (dict(up=[4.0, -6.0, 3.0]), "parallel"),
+    (dict(up=[0, 0, 0]), "zero"),
+    (dict(fov_deg=0.0), "fov"),
+    (dict(fov_deg=180.0), "fov"),
+    (dict(fov_deg=-5.0), "fov"),
+    (dict(width=0), "width"),
+    (dict(height=-3), "height"),
+    (dict(width=10.5), "width"),
+    (dict(fov_deg=None, ortho_height=None), "exactly one"),
+    (dict(fov_deg=None, ortho_height=-1.0), "ortho_height"),
+    (dict(eye=[float("nan"), 0, 0]), "finite"),
+])
+def test_invalid_cameras(kw, msg):
+    with pytest.raises(CameraError, match=msg):
+        cam(**kw)
+
+
+def test_bad_camera_files(tmp_path):
+    p = tmp_path / "c.json"
+    p.write_text("{not json")
+    with pytest.raises(CameraError, match="not valid JSON"):
+        Camera.from_file(p)
+    p.write_text(json.dumps({"eye": [1, 2, 3]}))
+    with pytest.raises(CameraError, match="missing"):
+        Camera.from_file(p)
+    with pytest.raises(CameraError, match="cannot read"):
+        Camera.from_file(tmp_path / "absent.json")
+
+
+@pytest.mark.parametrize("view", ["front", "back", "left", "right", "top", "bottom", "iso"])
+@pytest.mark.parametrize("ortho", [False, True])
+@pytest.mark.parametrize("size", [(1024, 1024), (800, 400), (300, 600)])
+def test_named_view_framing(view, ortho, size):
+    """The bounding sphere fills the shorter image side with a 5% margin on each side."""
+    rng = np.random.default_rng(3)
+    verts = rng.normal(size=(200, 3)) * [3.0, 1.0, 0.5] + [10.0, -2.0, 5.0]
+    c = named_view(view, verts, ortho=ortho, width=size[0], height=size[1])
+    centre, radius = bounding_sphere(verts)
+    np.testing.assert_allclose(c.target, centre)
+    short = min(size)
+    if ortho:
+        world_short = c.ortho_height * (short / size[1])
+        assert world_short * 0.9 == pytest.approx(2 * radius)
+    else:
+        dist = np.linalg.norm(c.eye - centre)
+        # the tangent cone's half-angle tangent is 90% of the shorter side's
+        half_short = math.tan(math.radians(15.0)) * short / size[1]
+        assert radius / math.sqrt(dist ** 2 - radius ** 2) == pytest.approx(0.9 * half_short)
+    # all vertices land inside the image
+    px, depth = c.project(verts)
+    assert (depth > 0).all()
+    assert (px >= 0).all() and (px[:, 0] <= size[0]).all() and (px[:, 1] <= size[1]).all()
+
+
+def test_named_view_directions_z_and_y_up():
+    verts = np.array([[-1.0, -1, -1], [1, 1, 1]])
+    c = named_view("front", verts)
+    np.testing.assert_allclose(c.forward, [0, 1, 0], atol=1e-12)
+    np.testing.assert_allclose(c.true_up, [0, 0, 1], atol=1e-12)
+    c = named_view("top", verts)
+    np.testing.assert_allclose(c.forward, [0, 0, -1], atol=1e-12)
+    np.testing.assert_allclose(c.true_up, [0, 1, 0], atol=1e-12)
+    # +Y up (glTF/OBJ): front looks from +Z, up is +Y
+    c = named_view("front", verts, up_axis="y")
+    np.testing.assert_allclose(c.forward, [0, 0, -1], atol=1e-12)
+    np.testing.assert_allclose(c.true_up, [0, 1, 0], atol=1e-12)
+    c = named_view("iso", verts, up_axis="y")
+    np.testing.assert_allclose(c.forward, -np.array([1, 1, 1]) / math.sqrt(3), atol=1e-12)
+
+
+@pytest.mark.parametrize("axis", ["x", "y", "z", "-x", "-y", "-z"])
+def test_up_axis_rotations_are_proper(axis):
+    R = up_axis_rotation(axis)
+    np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
+    assert np.linalg.det(R) == pytest.approx(1.0)
+    target = {"x": [1, 0, 0], "y": [0, 1, 0], "z": [0, 0, 1], "-x": [-1, 0, 0], "-y": [0, -1, 0], "-z": [0, 0, -1]}[axis]
+    np.testing.assert_allclose(R @ [0, 0, 1.0], target, atol=1e-12)
+
+
+def test_unknown_view_and_axis():
+    with pytest.raises(CameraError, match="unknown view"):
+        named_view("sideways", np.zeros((3, 3)) + np.eye(3))
+    with pytest.raises(CameraError, match="up axis"):
+        up_axis_rotation("w")
