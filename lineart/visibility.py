@@ -448,7 +448,7 @@ COPLANAR_DEG = 0.8
 
 def _pair_line(mesh: Mesh, camera: Camera, fa: np.ndarray, pa: np.ndarray, da: np.ndarray,
                fb: np.ndarray, pb: np.ndarray, db: np.ndarray, cos_crease: float,
-               discontinuity_only: bool = False) -> np.ndarray:
+               discontinuity_only: bool = False, surface_only: bool = False) -> np.ndarray:
     """Whether two neighbouring image samples show a line between them.
 
     ``f*`` (N,) hit face (-1: background), ``p*`` (N, 3) hit points, ``d*`` (N, 3) unit ray
@@ -457,11 +457,13 @@ def _pair_line(mesh: Mesh, camera: Camera, fa: np.ndarray, pa: np.ndarray, da: n
     the other side's face plane along its ray), at a normal jump of at least the crease angle
     (normals turned towards the viewer), or at a material change, except between coplanar
     overlapping copies that share no vertex and between back-to-back coincident faces.
-    ``discontinuity_only``: only outlines and depth discontinuities count."""
+    ``discontinuity_only``: only outlines and depth discontinuities count; ``surface_only``:
+    only creases and material changes on a continuous surface count."""
     n = len(fa)
     line = np.zeros(n, dtype=bool)
     bga, bgb = fa < 0, fb < 0
-    line |= bga ^ bgb
+    if not surface_only:
+        line |= bga ^ bgb
     both = ~bga & ~bgb & (fa != fb)
     i = np.flatnonzero(both)
     if len(i) == 0:
@@ -500,56 +502,20 @@ def _pair_line(mesh: Mesh, camera: Camera, fa: np.ndarray, pa: np.ndarray, da: n
     copies = coplanar & ~share
     back_to_back = np.einsum("ij,ij->i", na, nb) <= -cos_cop
     mat_line = diff_mat & ~copies & ~back_to_back
-    line[i] = ~cont if discontinuity_only else (~cont | crease | mat_line)
+    if discontinuity_only:
+        line[i] = ~cont
+    elif surface_only:
+        line[i] = cont & (crease | mat_line)
+    else:
+        line[i] = ~cont | crease | mat_line
     return line
 
 
-def perceptible(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes, crease_deg: float,
-                *, step_px: float = 16.0, probe_px: float = 0.5) -> Strokes:
-    """Keep the parts of visible pieces that the image actually shows as a line.
-
-    An exactly visible edge is not always a visible line: a tiny fold of a scanned surface
-    whose back sheet lies within a few pixel footprints of the front one, or a crease of a part
-    that lies flush on another surface (its second face buried), show nothing in the image.
-    Each visible piece is cut into sub-pieces of at most ``step_px`` pixels; at each sub-piece's
-    image midpoint rays are cast ``probe_px`` to either side of the line, and the sub-piece is
-    kept when those two samples show a line by the rules of :func:`_pair_line`, or when a ray on
-    the line itself is discontinuous (depth or outline) from a ray one probe further out on
-    either side: the widest pixel pair that can straddle the line, which catches thin features
-    and folds whose gap opens just beyond the probes.
-    Kept neighbours merge again; hidden pieces are returned unchanged."""
-    vis = np.flatnonzero(strokes.qi == 0)
-    if len(vis) == 0:
-        return strokes
-    px = strokes.px[vis]
-    world = strokes.world[vis]
-    seg = px[:, 1] - px[:, 0]
-    length = np.linalg.norm(seg, axis=1)
-    nsub = np.maximum(1, np.ceil(length / step_px)).astype(np.int64)
-    owner = np.repeat(np.arange(len(vis)), nsub)
-    k = np.arange(nsub.sum()) - np.repeat(np.cumsum(nsub) - nsub, nsub)
-    mu0 = k / nsub[owner]
-    mu1 = (k + 1) / nsub[owner]
-    mum = (k + 0.5) / nsub[owner]
-    unit = seg / np.maximum(length, 1e-300)[:, None]
-    normal = np.stack([-unit[:, 1], unit[:, 0]], axis=1)
-    centre = px[owner, 0] + mum[:, None] * seg[owner]
-    off = normal[owner]
-    samples = np.concatenate([centre, centre + probe_px * off, centre - probe_px * off,
-                              centre + 2 * probe_px * off, centre - 2 * probe_px * off])
-    o, d = camera.pixel_rays(samples)
-    far = np.full(len(o), 1e3 * mesh.scale + float(np.linalg.norm(camera.eye - occluder.centre)))
-    face, t = occluder.intersect(o, d, far)
-    p = o + np.where(np.isfinite(t), t, 0.0)[:, None] * d
-    m = len(centre)
-    f5, p5, d5 = (face.reshape(5, m), p.reshape(5, m, 3), d.reshape(5, m, 3))
-    cc = float(np.cos(np.radians(crease_deg)))
-
-    def line(i: int, j: int, disc: bool = False) -> np.ndarray:
-        return _pair_line(mesh, camera, f5[i], p5[i], d5[i], f5[j], p5[j], d5[j], cc, discontinuity_only=disc)
-
-    # samples: 0 on the line, 1 / 2 at +-probe, 3 / 4 at +-2 probe (one pixel from the line)
-    keep = line(1, 2) | ((f5[0] >= 0) & (line(0, 3, True) | line(0, 4, True)))
+def _rebuild(strokes: Strokes, vis: np.ndarray, owner: np.ndarray, mu0: np.ndarray, mu1: np.ndarray,
+             keep: np.ndarray, camera: Camera, world: np.ndarray) -> Strokes:
+    """Visible pieces cut into sub-pieces (image parameters ``mu0``..``mu1`` of piece
+    ``owner``), of which ``keep`` survive: merge kept neighbours back into pieces."""
+    m = len(owner)
     # runs of kept sub-pieces become pieces again
     brk = np.ones(m, dtype=bool)
     brk[1:] = (owner[1:] != owner[:-1]) | (keep[1:] != keep[:-1])
@@ -615,3 +581,94 @@ def drop_redundant_folds(strokes: Strokes, tol_px: float = 3.0) -> Strokes:
     keep = np.ones(len(strokes), dtype=bool)
     keep[fi[close]] = False
     return strokes.select(keep)
+
+
+def _pixel_pairs(px: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Pixel-centre pairs straddled by image segments ``px`` (N, 2, 2).
+
+    A segment straddles the horizontal pair ``(i, j)-(i+1, j)`` where it crosses the row
+    ``y = j + 0.5`` between the two centres, and the vertical pair ``(i, j)-(i, j+1)`` where it
+    crosses the column ``x = i + 0.5``. Returns ``(segment (M,), pixel a (M, 2) int, pixel b
+    (M, 2) int, parameter along the segment (M,))``."""
+    p0, p1 = px[:, 0], px[:, 1]
+    out_s, out_a, out_b, out_t = [], [], [], []
+    for axis in (1, 0):  # crossing rows (horizontal pairs), then columns (vertical pairs)
+        lo = np.minimum(p0[:, axis], p1[:, axis])
+        hi = np.maximum(p0[:, axis], p1[:, axis])
+        first = np.ceil(lo - 0.5)
+        last = np.floor(hi - 0.5)
+        count = np.maximum(0, (last - first + 1)).astype(np.int64)
+        seg = np.repeat(np.arange(len(px)), count)
+        k = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+        line = np.repeat(first, count) + k  # the row (or column) index j
+        c = line + 0.5
+        d = p1[seg, axis] - p0[seg, axis]
+        t = np.where(d != 0, (c - p0[seg, axis]) / np.where(d != 0, d, 1.0), 0.5)
+        other = 1 - axis
+        x = p0[seg, other] + t * (p1[seg, other] - p0[seg, other])
+        i = np.floor(x - 0.5).astype(np.int64)
+        a = np.empty((len(seg), 2), dtype=np.int64)
+        a[:, other] = i
+        a[:, axis] = line.astype(np.int64)
+        b = a.copy()
+        b[:, other] += 1
+        out_s.append(seg)
+        out_a.append(a)
+        out_b.append(b)
+        out_t.append(t)
+    return np.concatenate(out_s), np.concatenate(out_a), np.concatenate(out_b), np.concatenate(out_t)
+
+
+def perceptible(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes, crease_deg: float,
+                *, step_px: float = 4.0, min_share: float = 0.3) -> Strokes:
+    """Keep the parts of visible pieces that the image actually shows as a line.
+
+    An exactly visible edge is not always a visible line at the drawing's resolution: a tiny
+    fold of a scanned surface whose back sheet lies within a few pixel footprints of the front
+    one, a crease of a part that lies flush on another surface (its second face buried), or an
+    edge between coplanar overlapping copies show nothing in the image. The test is the one of
+    the per-pixel reference (``ORACLE.md``): each visible piece is cut into sub-pieces of at most
+    ``step_px`` pixels; for every pair of horizontally or vertically adjacent pixel centres the
+    sub-piece passes between, one ray per pixel centre, and the pair shows a line by the rules of
+    :func:`_pair_line` (outline, depth discontinuity, crease, material change). A sub-piece is
+    kept when at least ``min_share`` of its pairs show a line; one too short to pass between any
+    pair follows its neighbours. Kept neighbours merge again; hidden pieces are unchanged."""
+    vis = np.flatnonzero(strokes.qi == 0)
+    if len(vis) == 0:
+        return strokes
+    px = strokes.px[vis]
+    world = strokes.world[vis]
+    seg = px[:, 1] - px[:, 0]
+    length = np.linalg.norm(seg, axis=1)
+    nsub = np.maximum(1, np.ceil(length / step_px)).astype(np.int64)
+    owner = np.repeat(np.arange(len(vis)), nsub)
+    k = np.arange(nsub.sum()) - np.repeat(np.cumsum(nsub) - nsub, nsub)
+    mu0 = k / nsub[owner]
+    mu1 = (k + 1) / nsub[owner]
+    sp, pa, pb, tt = _pixel_pairs(px)
+    W, H = camera.width, camera.height
+    inside = (pa >= 0).all(1) & (pb >= 0).all(1) & (pa[:, 0] < W) & (pb[:, 0] < W) & (pa[:, 1] < H) & (pb[:, 1] < H)
+    sp, pa, pb, tt = sp[inside], pa[inside], pb[inside], tt[inside]
+    flat = np.concatenate([pa[:, 1] * W + pa[:, 0], pb[:, 1] * W + pb[:, 0]])
+    upix, inv = np.unique(flat, return_inverse=True)
+    centres = np.stack([upix % W + 0.5, upix // W + 0.5], axis=1).astype(np.float64)
+    o, d = camera.pixel_rays(centres)
+    far = np.full(len(o), 1e3 * mesh.scale + float(np.linalg.norm(camera.eye - occluder.centre)))
+    face, t = occluder.intersect(o, d, far)
+    p = o + np.where(np.isfinite(t), t, 0.0)[:, None] * d
+    ia, ib = inv[:len(sp)], inv[len(sp):]
+    cc = float(np.cos(np.radians(crease_deg)))
+    ok = _pair_line(mesh, camera, face[ia], p[ia], d[ia], face[ib], p[ib], d[ib], cc)
+    # each pair belongs to the sub-piece holding its parameter
+    sub_of = np.repeat(np.cumsum(nsub) - nsub, 1)[sp] + np.minimum((tt * nsub[sp]).astype(np.int64), nsub[sp] - 1)
+    n_sub = int(nsub.sum())
+    tot = np.bincount(sub_of, minlength=n_sub)
+    good = np.bincount(sub_of, weights=ok.astype(np.float64), minlength=n_sub)
+    keep = np.where(tot > 0, good >= min_share * np.maximum(tot, 1), False)
+    # a sub-piece straddling no pair (shorter than a pixel) follows its neighbours
+    none = tot == 0
+    if none.any():
+        prev_keep = np.roll(keep, 1)
+        next_keep = np.roll(keep, -1)
+        keep[none] = prev_keep[none] | next_keep[none]
+    return _rebuild(strokes, vis, owner, mu0, mu1, keep, camera, world)

@@ -137,6 +137,14 @@ def test_resume_does_no_work_the_second_time(tmp_path):
     assert report.backend == "local" and report.done == []
     assert {p.name: (p.stat().st_mtime_ns, p.read_bytes()) for p in out.iterdir()} == before
 
+    # an incomplete output (cut short by anything but lineart) is made again
+    cut = out / "nut-front.svg"
+    cut.write_bytes(before["nut-front.svg"][1][:500])
+    report = batch.run(plan.jobs, workers=2, resume=True)
+    assert [(Path(r.job.output).name, r.status) for r in report.results if r.status != "skipped"] == [
+        ("nut-front.svg", "done")]
+    assert cut.read_bytes() == before["nut-front.svg"][1]
+
     # a changed input re-renders its own jobs only; a changed setting re-renders everything
     with open(parts / "pinion.off", "a") as fh:
         fh.write("\n")
@@ -145,6 +153,17 @@ def test_resume_does_no_work_the_second_time(tmp_path):
     assert main(argv + ["--crease", "45"]) == 0
     after = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
     assert all(after[k] != before[k][0] for k in before)
+
+
+def test_unwritable_output_fails_its_jobs_only(tmp_path):
+    (tmp_path / "pinion").write_text("a file where a folder should be")
+    plan = batch.plan({"meshes": [str(DATA / "nut.ply"), str(DATA / "pinion.off")], "views": ["iso", "top"],
+                       "size": SIZE, "output": str(tmp_path / "{stem}" / "{view}.svg")})
+    report = batch.run(plan.jobs, workers=1)
+    assert [(Path(r.job.mesh).name, r.status) for r in report.results] == [
+        ("nut.ply", "done"), ("nut.ply", "done"), ("pinion.off", "failed"), ("pinion.off", "failed")]
+    assert report.failed[0].reason.startswith(f"cannot create the folder of {tmp_path / 'pinion' / 'iso.svg'}")
+    assert sorted(p.name for p in (tmp_path / "nut").iterdir()) == ["iso.svg", "top.svg"]
 
 
 def _crash_on_pinion_top(task, mode, emit):

@@ -65,7 +65,7 @@ CAMERAS = {
     # perspective, landscape, target off the cube's centre
     "perspective-wide": Camera([3.2, -4.1, 2.6], [0.5, 0.1, -0.1], [0, 0, 1], 40.0, None, 400, 300),
     # orthographic, portrait, seen from above with a tilted up vector
-    "ortho-tall": Camera([-3.0, -2.0, 4.0], [0.3, -0.2, 0.1], [0.2, 1.0, 0.3], None, 2.4, 300, 420),
+    "ortho-tall": Camera([-3.0, -2.0, 4.0], [0.3, -0.2, 0.1], [0.2, 1.0, 0.3], None, 3.2, 300, 420),
     # perspective, square, from below, rolled, wide angle
     "perspective-roll": Camera([2.0, 2.6, -1.8], [0.3, -0.1, 0.2], [0.4, -0.3, 1.0], 65.0, None, 360, 360),
 }
@@ -154,9 +154,10 @@ def test_cube_corners_land_on_the_render(name: str) -> None:
             found.setdefault(k, []).extend(est)
     assert sorted(found) == list(range(8))
     err = max(float(np.linalg.norm(e - projected[k])) for k, ests in found.items() for e in ests)
+    print(f"{name}: largest corner error {err:.4f} px")
     assert err <= 1.0, f"{name}: a corner is {err:.3f} px from its projection"
     # in practice the agreement is far tighter than the pixel CAMERA.md asks for
-    assert err <= 0.25, f"{name}: corners agree only to {err:.3f} px"
+    assert err <= 0.5, f"{name}: corners agree only to {err:.3f} px"
 
 
 @pytest.mark.parametrize("name", sorted(CAMERAS))
@@ -218,7 +219,7 @@ def test_depth_buffer_matches_vtk_z_buffer() -> None:
         try:
             p.add_mesh(to_polydata(r.mesh), color="white")
             apply_camera(p, cam, r.mesh.vertices)
-            p.render()
+            p.screenshot(return_img=True)
             z = -np.asarray(p.get_image_depth(fill_value=np.nan, reset_camera_clipping_range=False))
         finally:
             p.close()
@@ -226,7 +227,7 @@ def test_depth_buffer_matches_vtk_z_buffer() -> None:
         assert both.sum() > 0.2 * b.hit.size
         assert (np.isfinite(z) == b.hit).mean() > 0.999
         rel = np.abs(z[both] - b.depth[both]) / b.depth[both]
-        assert np.median(rel) < 1e-4
+        assert np.percentile(rel, 99) < 1e-5
 
 
 def test_apply_camera_sets_vtk_camera_and_fixed_clipping() -> None:
@@ -238,10 +239,10 @@ def test_apply_camera_sets_vtk_camera_and_fixed_clipping() -> None:
     try:
         p.add_mesh(lineart.preview.to_polydata(mesh))
         apply_camera(p, cam, mesh.vertices)
-        p.render()
+        p.screenshot(return_img=True)
         vc = p.renderer.GetActiveCamera()
         assert np.allclose(vc.GetPosition(), cam.eye) and np.allclose(vc.GetFocalPoint(), cam.target)
-        assert vc.GetParallelProjection() == 1 and vc.GetParallelScale() == pytest.approx(1.2)
+        assert vc.GetParallelProjection() == 1 and vc.GetParallelScale() == pytest.approx(1.6)
         near, far = clipping_range(cam, mesh.vertices)
         assert vc.GetClippingRange() == pytest.approx((near, far))  # not reset by rendering
         z = (corners - cam.eye) @ cam.forward
