@@ -1,7 +1,7 @@
 """Independent per-pixel reference ("oracle") for lineart's line drawings.
 
-This module implements ``/work/shared/ORACLE.md`` with the camera convention of
-``/work/shared/CAMERA.md``. It shares **no** code with the ``lineart`` package: it loads the mesh
+This module implements ``ORACLE.md (the project brief)`` with the camera convention of
+``CAMERA.md``. It shares **no** code with the ``lineart`` package: it loads the mesh
 with trimesh itself, casts one ray per pixel centre with Embree (``embreex``), and decides per pair
 of adjacent pixels whether a person would see a line between them.
 

@@ -8,7 +8,7 @@ MESH names are paths relative to tests/data (e.g. ``nut.ply``, ``regr01/regr01.o
 mesh path; without them every shared mesh is used. For each mesh lineart renders an auto-framed
 iso view; the oracle builds the reference for the same camera. Prints a table of precision,
 recall, F1, reference pixels, drawn pixels and seconds (lineart / oracle), and writes into DIR
-(default /tmp/oracle_report) ``<mesh>_overlay.png``: on white, reference-only pixels red,
+(default: oracle_report/ in the system temp folder) ``<mesh>_overlay.png``: on white, reference-only pixels red,
 drawn-only pixels blue, agreement black; plus ``<mesh>_reference.png``, ``<mesh>_drawn.png``
 and the SVG.
 """
@@ -16,6 +16,7 @@ and the SVG.
 from __future__ import annotations
 
 import argparse
+import tempfile
 import sys
 import time
 from pathlib import Path
@@ -43,7 +44,7 @@ def shared_meshes() -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("meshes", nargs="*", help="mesh names under tests/data, or paths")
-    parser.add_argument("--out", default="/tmp/oracle_report", help="directory for overlay PNGs")
+    parser.add_argument("--out", default=str(Path(tempfile.gettempdir()) / "oracle_report"), help="directory for overlay PNGs")
     parser.add_argument("--size", nargs=2, type=int, default=(1024, 1024), metavar=("W", "H"))
     parser.add_argument("--crease", type=float, default=60.0, help="crease angle, degrees")
     parser.add_argument("--tol", type=float, default=1.5, help="distance tolerance, pixels")
