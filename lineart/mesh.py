@@ -592,12 +592,14 @@ def _face_keys(faces: np.ndarray, n_vertices: int) -> np.ndarray:
     return _row_hash(s.astype(np.float64))
 
 
-def _drop_bad_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float) -> tuple[np.ndarray, int, int]:
+def _drop_bad_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float,
+                    cross: np.ndarray | None = None) -> tuple[np.ndarray, int, int]:
     """Indices of faces to keep: not degenerate (repeated vertex or area <= area_tol) and not a
-    duplicate of an earlier face (same vertex set). Returns (keep, n_degenerate, n_duplicate)."""
+    duplicate of an earlier face (same vertex set). Returns (keep, n_degenerate, n_duplicate).
+    ``cross``: the faces' :func:`face_cross`, if already known."""
     f = faces
     repeated = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 2] == f[:, 0])
-    area2 = _norms(face_cross(vertices, f))
+    area2 = _norms(face_cross(vertices, f) if cross is None else cross)
     degenerate = repeated | (area2 <= 2.0 * area_tol)
     keep = np.flatnonzero(~degenerate)
     key = _face_keys(f[keep], len(vertices))
@@ -706,11 +708,12 @@ def _stitch(vertices: np.ndarray, faces: np.ndarray, tol: float,
     return vertices, faces_out, parent_out, n_stitched, int(sel.sum())
 
 
-def _orient(faces: np.ndarray, n_vertices: int, vertices: np.ndarray,
-            topo: "Topology") -> tuple[np.ndarray, int, int, "Topology", tuple[np.ndarray, np.ndarray]]:
+def _orient(faces: np.ndarray, n_vertices: int, vertices: np.ndarray, topo: "Topology",
+            cross: np.ndarray) -> tuple[np.ndarray, int, int, "Topology", tuple[np.ndarray, np.ndarray], np.ndarray]:
     """Make the winding consistent across manifold edges, component by component, and turn
     closed components outward (positive volume). Returns ``(faces, n_flipped, n_inverted,
-    topology, (component labels, closed flags))`` for the returned faces."""
+    topology, (component labels, closed flags), cross)`` for the returned faces; ``cross`` is
+    the faces' :func:`face_cross` (negated where a face is flipped)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import breadth_first_order, connected_components
 
@@ -751,6 +754,7 @@ def _orient(faces: np.ndarray, n_vertices: int, vertices: np.ndarray,
             anc = anc[anc]
         flip = par[:n_faces]
         faces = np.where(flip[:, None], faces[:, ::-1], faces)
+        cross = np.where(flip[:, None], -cross, cross)
     n_flipped = int(flip.sum())
     # closed components seen from outside: make their signed volume positive
     n_inverted = 0
@@ -761,17 +765,19 @@ def _orient(faces: np.ndarray, n_vertices: int, vertices: np.ndarray,
     comp_open[labels[closed]] = False
     # signed volume about the centre (no cancellation far from the origin): v0 . (v1 x v2)
     # equals v0 . ((v1 - v0) x (v2 - v0))
-    centred = vertices - vertices[faces[:, 0]].mean(axis=0)
-    vol = np.einsum("ij,ij->i", centred[faces[:, 0]], face_cross(centred, faces))
+    # (the cross product does not change with the centring)
+    centre = vertices[faces[:, 0]].mean(axis=0)
+    vol = np.einsum("ij,ij->i", vertices[faces[:, 0]] - centre, cross)
     comp_vol = np.bincount(labels, weights=vol, minlength=ncomp)
     invert = (~comp_open) & (comp_vol < 0)
     if invert.any():
         fl = invert[labels]
         faces = np.where(fl[:, None], faces[:, ::-1], faces)
+        cross = np.where(fl[:, None], -cross, cross)
         n_inverted = int(invert.sum())
         topo = build_topology(faces, n_vertices)
         labels, closed = components(topo, n_faces)
-    return faces, n_flipped, n_inverted, topo, (labels, closed)
+    return faces, n_flipped, n_inverted, topo, (labels, closed), cross
 
 
 def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
@@ -795,9 +801,10 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
     weld_tol = tolerances.weld * diag
     faces, report.welded_vertices = _weld(vertices, faces, part, weld_tol)
     area_tol = (1e-6 * weld_tol) ** 2 if weld_tol > 0 else 0.0
-    keep, report.degenerate_faces, report.duplicate_faces = _drop_bad_faces(vertices, faces, area_tol)
+    cross = face_cross(vertices, faces)
+    keep, report.degenerate_faces, report.duplicate_faces = _drop_bad_faces(vertices, faces, area_tol, cross)
     if len(keep) != len(faces):
-        faces, mat, part = faces[keep], mat[keep], part[keep]
+        faces, mat, part, cross = faces[keep], mat[keep], part[keep], cross[keep]
     if len(faces) == 0:
         raise MeshError(f"{mesh.name}: nothing left after cleaning (all faces are degenerate)")
     topo = build_topology(faces, len(vertices))
@@ -807,13 +814,14 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
             vertices, faces, tolerances.seam * diag, topo)
         if report.stitched_vertices or report.t_junctions or len(vertices) != n_before:
             faces, mat, part = new_faces, mat[parent], part[parent]
-            keep, deg2, dup2 = _drop_bad_faces(vertices, faces, area_tol)
+            cross = face_cross(vertices, faces)
+            keep, deg2, dup2 = _drop_bad_faces(vertices, faces, area_tol, cross)
             report.degenerate_faces += deg2
             report.duplicate_faces += dup2
-            faces, mat, part = faces[keep], mat[keep], part[keep]
+            faces, mat, part, cross = faces[keep], mat[keep], part[keep], cross[keep]
             topo = build_topology(faces, len(vertices))
-    faces, report.flipped_faces, report.inverted_components, topo, comps = _orient(
-        faces, len(vertices), vertices, topo)
+    faces, report.flipped_faces, report.inverted_components, topo, comps, cross = _orient(
+        faces, len(vertices), vertices, topo, cross)
     # compact vertices (drop the unused ones); the renumbering keeps order, so the topology's
     # sorted edges stay sorted and only need their ids mapped
     used_mask = np.zeros(len(vertices), dtype=bool)
@@ -829,4 +837,5 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
                up_axis=mesh.up_axis, name=mesh.name, report=report)
     out.__dict__["_topology"] = topo  # pre-fill the cached properties
     out.__dict__["_components"] = comps
+    out.__dict__["_face_cross"] = _readonly(cross)
     return out
