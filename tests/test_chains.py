@@ -1,0 +1,118 @@
+"""Chaining pieces into polylines, and quantitative invisibility."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+import lineart
+from lineart.camera import Camera
+from lineart.chains import Paths, join, merge_collinear
+
+
+def pieces(points: dict[int, tuple[float, float]], pairs: list[tuple[int, int]]):
+    nodes = np.array(pairs, dtype=np.int64)
+    px = np.array([[points[a], points[b]] for a, b in pairs], dtype=float)
+    return nodes, px
+
+
+def test_chain_of_shuffled_pieces_is_one_path():
+    pts = {i: (float(i), float(i % 2)) for i in range(10)}
+    pairs = [(i, i + 1) for i in range(9)]
+    rng = np.random.default_rng(0)
+    order = rng.permutation(9)
+    pairs = [pairs[k] if k % 2 else pairs[k][::-1] for k in order]
+    nodes, px = pieces(pts, pairs)
+    p = join(nodes, px)
+    assert len(p) == 1 and not p.closed[0]
+    xs = p[0][:, 0]
+    assert list(xs) == list(range(10)) or list(xs) == list(range(9, -1, -1))
+
+
+def test_closed_loop():
+    ang = np.linspace(0, 2 * np.pi, 13)[:-1]
+    pts = {i: (np.cos(a), np.sin(a)) for i, a in enumerate(ang)}
+    pairs = [(i, (i + 1) % 12) for i in range(12)]
+    p = join(*pieces(pts, pairs))
+    assert len(p) == 1 and p.closed[0] and len(p[0]) == 12
+
+
+def test_junction_continues_straight():
+    # a straight line through node 0 with a branch leaving at 60 degrees
+    pts = {0: (0.0, 0.0), 1: (-1.0, 0.0), 2: (1.0, 0.0), 3: (0.5, 0.866)}
+    p = join(*pieces(pts, [(1, 0), (0, 3), (0, 2)]))
+    assert len(p) == 2
+    long = max(p.as_list(), key=len)
+    assert len(long) == 3
+    np.testing.assert_allclose(sorted(long[:, 0]), [-1, 0, 1])
+
+
+def test_crossing_makes_two_straight_paths():
+    pts = {0: (0.0, 0.0), 1: (-1.0, 0.0), 2: (1.0, 0.0), 3: (0.0, -1.0), 4: (0.0, 1.0)}
+    p = join(*pieces(pts, [(1, 0), (0, 3), (2, 0), (0, 4)]))
+    assert len(p) == 2
+    for poly in p.as_list():
+        assert len(poly) == 3
+        assert np.allclose(poly[:, 0], 0) or np.allclose(poly[:, 1], 0)
+
+
+def test_mend_joins_free_ends_closer_than_tolerance():
+    pts = {0: (0.0, 0.0), 1: (1.0, 0.0), 2: (1.0 + 1e-5, 0.0), 3: (2.0, 0.0)}
+    nodes, px = pieces(pts, [(0, 1), (2, 3)])
+    assert len(join(nodes, px)) == 1
+    assert len(join(nodes, px, mend_px=0.0)) == 2
+
+
+def test_merge_collinear_keeps_corners_and_wraps_closed_paths():
+    square = np.array([[0, 0], [1, 0], [2, 0], [2, 2], [0, 2], [0, 1]], dtype=float)
+    p = merge_collinear(Paths(square, np.array([0, 6]), np.array([True])))
+    assert len(p[0]) == 4
+    open_line = np.array([[0, 0], [1, 0], [2, 0], [2, 1]], dtype=float)
+    p = merge_collinear(Paths(open_line, np.array([0, 4]), np.array([False])))
+    np.testing.assert_allclose(p[0], [[0, 0], [2, 0], [2, 1]])
+
+
+def test_paths_length_and_segments():
+    p = Paths(np.array([[0, 0], [3, 0], [3, 4], [10, 10], [10, 11]], float), np.array([0, 3, 5]), np.array([True, False]))
+    assert p.segment_count() == 4
+    assert p.length() == pytest.approx(3 + 4 + 5 + 1)
+
+
+def test_quantitative_invisibility_counts_sheets():
+    """An edge behind three parallel open sheets has QI 3: --max-qi 2 leaves it out."""
+    target = trimesh.creation.box(extents=[0.2, 0.2, 0.2])
+    target.apply_translation([0, 3.0, 0])
+    sheets = []
+    for y in (0.0, 1.0, 2.0):
+        s = trimesh.Trimesh([[-2, y, -2], [2, y, -2], [2, y, 2], [-2, y, 2]], [[0, 1, 2], [0, 2, 3]], process=False)
+        sheets.append(s)
+    mesh = trimesh.util.concatenate([target] + sheets)
+    cam = Camera(eye=[0, -5, 0], target=[0, 0, 0], up=[0, 0, 1], fov_deg=30.0, ortho_height=None, width=300, height=300)
+    d3 = lineart.render(mesh, cam, hidden=True, max_qi=3)
+    d2 = lineart.render(mesh, cam, hidden=True, max_qi=2)
+    h3 = d3.paths("hidden")
+    h2 = d2.paths("hidden")
+    assert len(h3) >= 1
+    # the small box's outline projects inside the image centre; only QI <= 3 includes it
+    centre = np.array([150.0, 150.0])
+    near3 = np.linalg.norm(h3.vertices - centre, axis=1).min()
+    near2 = np.linalg.norm(h2.vertices - centre, axis=1).min() if len(h2.vertices) else np.inf
+    assert near3 < 20 and near2 > 20
+
+
+@pytest.mark.parametrize("offset, scale", [((1e6, -2e6, 5e5), 1.0), ((0, 0, 0), 1e-6), ((0, 0, 0), 1e6)])
+def test_far_from_origin_and_scaled_meshes_draw_the_same(offset, scale):
+    base = trimesh.load(str(__import__("pathlib").Path(__file__).parent / "data" / "pinion.off"), process=False)
+    ref = lineart.render(base, view="iso", size=(400, 400))
+    moved = trimesh.Trimesh(base.vertices * scale + np.array(offset), base.faces, process=False)
+    c = ref.camera
+    cam = Camera(eye=c.eye * scale + offset, target=c.target * scale + offset, up=c.up, fov_deg=c.fov_deg,
+                 ortho_height=None, width=400, height=400)
+    d = lineart.render(moved, cam)
+    for name in ("silhouette", "crease"):
+        a, b = ref.paths(name), d.paths(name)
+        assert len(a) == len(b)
+        if len(a.vertices):
+            dist = np.linalg.norm(a.vertices[:, None] - b.vertices[None], axis=2).min(axis=1)
+            assert dist.max() < 0.01
