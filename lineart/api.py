@@ -11,7 +11,6 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-import numpy as np
 
 from . import chains
 from .camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, Camera, named_view
@@ -168,7 +167,7 @@ class Renderer:
             t = time.perf_counter()
             self._say("tone regions")
             extra, regions = tone_layers(self.mesh, cam, occluder, tone_opts, segments=segments,
-                                         line_layers=layers, timings=timings)
+                                         events=events, line_layers=layers, timings=timings)
             layers = extra + layers  # the tones layer lies below the line layers
             timings["tones"] = time.perf_counter() - t
         if not lines:

@@ -12,7 +12,6 @@ tolerance is relative to the model's bounding-box diagonal (:class:`Tolerances`)
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass, field
 from functools import cached_property

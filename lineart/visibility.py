@@ -13,13 +13,16 @@ The visibility of an edge can only change where its image crosses an occluding c
 4. counts, where asked, the sheets in front of a piece (quantitative invisibility, QI): hits on
    front-facing faces of closed components and on any face of open components.
 
+Then :func:`perceptible` keeps what the image shows as a line at the drawing's resolution (the
+test of the per-pixel reference, on the pixel-centre pairs each piece passes between), and
+:func:`drop_redundant_folds` removes image-space folds that only double an outline.
+
 All rays go through one :class:`Occluder` (one Embree scene per mesh, in a normalized frame so
 float32 precision is relative to the model, reused for every test and every view).
 """
 
 from __future__ import annotations
 
-import math
 import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -30,10 +33,6 @@ from .camera import Camera
 from .edges import OCCLUDING_TYPES, EdgeSet, primary_layer
 from .intersections import PierceEvents
 from .mesh import Mesh
-
-#: Rays are cast in batches of this many (bounded memory).
-RAY_BATCH = 1 << 20
-
 
 class Occluder:
     """One Embree scene over a mesh, in a normalized frame (centre 0, diagonal 1).
@@ -447,8 +446,7 @@ COPLANAR_DEG = 0.8
 
 
 def _pair_line(mesh: Mesh, camera: Camera, fa: np.ndarray, pa: np.ndarray, da: np.ndarray,
-               fb: np.ndarray, pb: np.ndarray, db: np.ndarray, cos_crease: float,
-               discontinuity_only: bool = False, surface_only: bool = False) -> np.ndarray:
+               fb: np.ndarray, pb: np.ndarray, db: np.ndarray, cos_crease: float) -> np.ndarray:
     """Whether two neighbouring image samples show a line between them.
 
     ``f*`` (N,) hit face (-1: background), ``p*`` (N, 3) hit points, ``d*`` (N, 3) unit ray
@@ -456,14 +454,11 @@ def _pair_line(mesh: Mesh, camera: Camera, fa: np.ndarray, pa: np.ndarray, da: n
     discontinuity (each side's hit is more than :data:`CONTINUITY_FOOTPRINTS` footprints off
     the other side's face plane along its ray), at a normal jump of at least the crease angle
     (normals turned towards the viewer), or at a material change, except between coplanar
-    overlapping copies that share no vertex and between back-to-back coincident faces.
-    ``discontinuity_only``: only outlines and depth discontinuities count; ``surface_only``:
-    only creases and material changes on a continuous surface count."""
+    overlapping copies that share no vertex and between back-to-back coincident faces."""
     n = len(fa)
     line = np.zeros(n, dtype=bool)
     bga, bgb = fa < 0, fb < 0
-    if not surface_only:
-        line |= bga ^ bgb
+    line |= bga ^ bgb
     both = ~bga & ~bgb & (fa != fb)
     i = np.flatnonzero(both)
     if len(i) == 0:
@@ -502,12 +497,7 @@ def _pair_line(mesh: Mesh, camera: Camera, fa: np.ndarray, pa: np.ndarray, da: n
     copies = coplanar & ~share
     back_to_back = np.einsum("ij,ij->i", na, nb) <= -cos_cop
     mat_line = diff_mat & ~copies & ~back_to_back
-    if discontinuity_only:
-        line[i] = ~cont
-    elif surface_only:
-        line[i] = cont & (crease | mat_line)
-    else:
-        line[i] = ~cont | crease | mat_line
+    line[i] = ~cont | crease | mat_line
     return line
 
 
