@@ -327,14 +327,25 @@ def build_topology(faces: np.ndarray, n_vertices: int) -> Topology:
     lo = np.minimum(he[:, 0], he[:, 1])
     hi = np.maximum(he[:, 0], he[:, 1])
     key = lo * np.int64(max(n_vertices, 1)) + hi
-    order = np.argsort(key, kind="stable")  # stable: faces ascend within an edge
+    order = np.argsort(key)  # quicksort; faces are put in ascending order within edges below
     skey = key[order]
     start = np.ones(len(skey), dtype=bool)
     start[1:] = skey[1:] != skey[:-1]
     run_id = np.cumsum(start) - 1
     first = np.flatnonzero(start)
-    edges = np.stack([lo[order[first]], hi[order[first]]], axis=1)
     offsets = np.append(first, len(skey)).astype(np.int64)
+    # deterministic and documented: ascending half-edge (so face) order within every edge
+    count = np.diff(offsets)
+    pair = first[count == 2]
+    swap = pair[order[pair] > order[pair + 1]]
+    order[swap], order[swap + 1] = order[swap + 1], order[swap].copy()
+    many = np.flatnonzero(count > 2)
+    if len(many):
+        idx = np.repeat(first[many], count[many]) + (np.arange(count[many].sum())
+                                                      - np.repeat(np.cumsum(count[many]) - count[many], count[many]))
+        grp = np.repeat(np.arange(len(many)), count[many])
+        order[idx] = order[idx][np.lexsort((order[idx], grp))]
+    edges = np.stack([lo[order[first]], hi[order[first]]], axis=1)
     edge_faces = order // 3
     forward = he[order, 0] < he[order, 1]
     face_edges = np.empty(3 * n_faces, dtype=np.int64)
@@ -370,8 +381,7 @@ def components(topo: "Topology", n_faces: int) -> tuple[np.ndarray, np.ndarray]:
         open_face[topo.faces[ids]] = True
     inconsistent = topo.forward[i0] == topo.forward[i0 + 1]
     open_face[topo.faces[i0[inconsistent]]] = True
-    comp_open = np.zeros(ncomp, dtype=bool)
-    np.logical_or.at(comp_open, labels, open_face)
+    comp_open = np.bincount(labels, weights=open_face, minlength=ncomp) > 0
     return _readonly(labels.astype(np.int64)), _readonly(~comp_open[labels])
 
 
@@ -559,7 +569,7 @@ def _weld(vertices: np.ndarray, faces: np.ndarray, group: np.ndarray, tol: float
     # exact duplicates (same part, same bits): consecutive after sorting by hash
     rows = np.concatenate([pts, ug[:, None].astype(np.float64)], axis=1)
     h = _row_hash(rows)
-    order = np.argsort(h, kind="stable")
+    order = np.argsort(h)
     same = (h[order[1:]] == h[order[:-1]]) & (rows[order[1:]] == rows[order[:-1]]).all(axis=1)
     pairs = [np.stack([order[:-1][same], order[1:][same]], axis=1)]
     # near duplicates among distinct points: sweep along x
@@ -567,7 +577,7 @@ def _weld(vertices: np.ndarray, faces: np.ndarray, group: np.ndarray, tol: float
         distinct = np.ones(n, dtype=bool)
         distinct[order[1:][same]] = False
         d_idx = np.flatnonzero(distinct)
-        xo = d_idx[np.argsort(pts[d_idx, 0], kind="stable")]
+        xo = d_idx[np.argsort(pts[d_idx, 0])]
         close = np.diff(pts[xo, 0]) <= tol
         if close.any():
             members = np.unique(np.concatenate([xo[:-1][close], xo[1:][close]]))
@@ -602,8 +612,16 @@ def _drop_bad_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float,
     degenerate = repeated | (area2 <= 2.0 * area_tol)
     keep = np.flatnonzero(~degenerate)
     key = _face_keys(f[keep], len(vertices))
-    _, first = np.unique(key, return_index=True)
-    unique_keep = keep[np.sort(first)]
+    order = np.argsort(key)
+    sk = key[order]
+    dup = np.zeros(len(sk), dtype=bool)
+    dup[1:] = sk[1:] == sk[:-1]
+    if not dup.any():
+        return keep, int(degenerate.sum()), 0
+    # of each run of equal faces keep the earliest
+    run_start = np.flatnonzero(~dup)
+    earliest = np.minimum.reduceat(order, run_start)
+    unique_keep = keep[np.sort(earliest)]
     return unique_keep, int(degenerate.sum()), int(len(keep) - len(unique_keep))
 
 
