@@ -1,13 +1,14 @@
 """Batch rendering: throughput with 1 vs N local workers, and what reusing one Embree scene saves.
 
     python bench/bench_batch.py [--views front,back,left,right,top,iso] [--size 1024x1024]
-                                [--workers 1,2] [--dask] [--repeat 2] [--json OUT]
+                                [--workers 1,2] [--dask] [--repeat 3] [--json OUT]
 
 Two measurements, nothing asserted:
 
 * **throughput**: every mesh (the shared test meshes of ``tests/data`` plus the ``bumpy_sphere_80k``
   and ``cad_100k`` benchmark meshes) x every view, run by :func:`lineart.batch.run` with each
-  worker count (wall time of the whole call, pool start-up included; best of ``--repeat``);
+  worker count (wall time of the whole call, pool start-up included; runs interleaved, best of
+  ``--repeat``, since other load on the machine slows every configuration alike);
   drawings per second and the speed-up over 1 worker. ``--dask`` adds a ``LocalCluster`` run with
   the largest worker count.
 * **scene reuse**: for each large mesh, all views drawn with one :class:`lineart.Renderer` (mesh
@@ -50,11 +51,10 @@ def throughput(meshes: dict[str, Path], views: list[str], size: str, workers: li
                repeat: int) -> list[dict[str, Any]]:
     from lineart import batch
 
-    rows = []
     runs: list[tuple[str, int]] = [("local", w) for w in workers] + ([("dask", max(workers))] if dask else [])
-    for backend, w in runs:
-        best = None
-        for _ in range(repeat):
+    best: dict[tuple[str, int], dict[str, Any]] = {}
+    for _ in range(repeat):  # interleaved, best wall time kept: other load on the machine hurts all alike
+        for backend, w in runs:
             with tempfile.TemporaryDirectory() as tmp:
                 plan = batch.plan({"meshes": [str(p) for p in meshes.values()], "views": views, "size": size,
                                    "output": os.path.join(tmp, "{parent}-{stem}-{view}.svg")})
@@ -63,14 +63,17 @@ def throughput(meshes: dict[str, Path], views: list[str], size: str, workers: li
                 wall = time.perf_counter() - t
             if report.failed:
                 raise SystemExit(f"benchmark job failed: {report.failed[0].reason}")
-            if best is None or wall < best["wall_s"]:
-                loads = sum(1 for r in report.results if r.mesh_seconds)
-                best = {"backend": backend, "workers": w, "drawings": len(report.done), "wall_s": wall,
-                        "drawings_per_s": len(report.done) / wall, "mesh_loads": loads,
-                        "cpu_s_in_jobs": sum(r.seconds.get("total", 0.0) for r in report.results)}
-        rows.append(best)
-        print(f"  {backend:5s} {w} worker(s): {best['drawings']} drawings in {best['wall_s']:.2f} s = "
-              f"{best['drawings_per_s']:.2f} drawings/s ({best['mesh_loads']} mesh loads)", flush=True)
+            row = {"backend": backend, "workers": w, "drawings": len(report.done), "wall_s": wall,
+                   "drawings_per_s": len(report.done) / wall,
+                   "mesh_loads": sum(1 for r in report.results if r.mesh_seconds),
+                   "job_seconds_sum": sum(r.seconds.get("total", 0.0) for r in report.results),
+                   "loadavg_1min": os.getloadavg()[0]}
+            if (backend, w) not in best or wall < best[backend, w]["wall_s"]:
+                best[backend, w] = row
+    rows = [best[k] for k in runs]
+    for r in rows:
+        print(f"  {r['backend']:5s} {r['workers']} worker(s): {r['drawings']} drawings in {r['wall_s']:.2f} s = "
+              f"{r['drawings_per_s']:.2f} drawings/s ({r['mesh_loads']} mesh loads)", flush=True)
     base = next((r for r in rows if r["backend"] == "local" and r["workers"] == 1), None)
     for r in rows:
         r["speedup_vs_1"] = (r["drawings_per_s"] / base["drawings_per_s"]) if base else None
@@ -84,7 +87,7 @@ def scene_reuse(meshes: dict[str, Path], views: list[str], size: tuple[int, int]
     for name in REUSE_MESHES:
         path = meshes[name]
         lineart.render(path, view="iso", size=size)  # warm imports and the page cache
-        best_reuse = best_fresh = float("inf")
+        best_reuse = best_fresh = float("inf")  # the two alternate; best of each kept
         once: dict[str, float] = {}
         for _ in range(repeat):
             t = time.perf_counter()
@@ -117,20 +120,22 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--size", default="1024x1024")
     p.add_argument("--workers", default="1,2", help="comma-separated worker counts")
     p.add_argument("--dask", action="store_true", help="also time a Dask LocalCluster")
-    p.add_argument("--repeat", type=int, default=2)
+    p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--json", help="write the figures as JSON")
     args = p.parse_args(argv)
     views = [v for v in args.views.split(",") if v]
     w, h = (int(x) for x in args.size.lower().split("x"))
     meshes = _meshes()
     print(f"{benchutil.lineart_version()}; {platform.processor() or platform.machine()}, "
-          f"{os.cpu_count()} cores; {len(meshes)} meshes x {len(views)} views at {args.size}", flush=True)
+          f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}; {len(meshes)} meshes x {len(views)} "
+          f"views at {args.size}", flush=True)
     print("throughput (lineart.batch.run):", flush=True)
     tp = throughput(meshes, views, args.size, [int(x) for x in args.workers.split(",")], args.dask, args.repeat)
     print("scene reuse (one Renderer for all views vs lineart.render per view):", flush=True)
     reuse = scene_reuse(meshes, views, (w, h), args.repeat)
     if args.json:
         Path(args.json).write_text(json.dumps({"version": benchutil.lineart_version(), "cores": os.cpu_count(),
+                                               "loadavg_1min_end": os.getloadavg()[0],
                                                "views": views, "size": args.size, "meshes": list(meshes),
                                                "throughput": tp, "scene_reuse": reuse}, indent=2) + "\n")
     return 0

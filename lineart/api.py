@@ -17,9 +17,10 @@ from .camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, Camera, named_view
 from .drawing import Drawing, Layer
 from .edges import LINE_LAYERS, EdgeSet, classify
 from .errors import CameraError, OptionError
-from .mesh import Mesh, Tolerances, clean_mesh, read
+from .mesh import MAX_FACES, Mesh, Tolerances, check_max_faces, clean_mesh, read
 from .intersections import IntersectionSegments, PierceEvents, intersection_segments, pierce_events
-from .visibility import Candidates, Occluder, Strokes, drop_redundant_folds, perceptible, resolve
+from .visibility import (Candidates, Occluder, Strokes, add_bevels, drop_redundant_bevels, drop_redundant_folds,
+                         perceptible, resolve)
 
 ProgressFn = Callable[[str], None]
 
@@ -51,18 +52,26 @@ class Renderer:
 
     ``source``: a path, ``trimesh.Trimesh``, ``trimesh.Scene`` or :class:`~lineart.mesh.Mesh`
     (used as is). ``up_axis`` overrides the format's world up; ``tolerances`` the cleaning.
+    ``max_faces``: refuse inputs with more triangles (None: no limit), checked before the heavy
+    work; ``drop_nan``: drop faces using NaN/inf vertices (a warning) instead of refusing.
+    ``warnings``: what loading dropped, repeated in every drawing's ``warnings``.
     """
 
     def __init__(self, source: Any, *, up_axis: str | None = None,
-                 tolerances: Tolerances = Tolerances(), progress: ProgressFn | None = None) -> None:
+                 tolerances: Tolerances = Tolerances(), progress: ProgressFn | None = None,
+                 max_faces: int | None = MAX_FACES, drop_nan: bool = False) -> None:
         self.timings: dict[str, float] = {}
         self._progress = progress
+        self.warnings: list[str] = []
         t = time.perf_counter()
         if isinstance(source, Mesh):
+            check_max_faces(source.name, source.n_faces, max_faces)
             self.mesh = source
+            self.warnings = [f"{source.name}: {note}" for note in source.report.notes]
         else:
             self._say("loading mesh")
-            raw = read(source, up_axis=up_axis)
+            raw = read(source, up_axis=up_axis, max_faces=max_faces, drop_nan=drop_nan)
+            self.warnings = [f"{raw.name}: {note}" for note in raw.report.notes]
             self.timings["load"] = time.perf_counter() - t
             t = time.perf_counter()
             self._say("cleaning mesh")
@@ -109,7 +118,8 @@ class Renderer:
                intersections: bool = True, perceptual: bool = True,
                tones: Any = None, light: Any = None, light_camera: Any = None, thresholds: Any = None,
                ramp: Any = None, smooth_tones: bool = False, hatch: Any = None,
-               fill_tones: bool = True, lines: bool = True) -> Drawing:
+               fill_tones: bool = True, lines: bool = True, contours: str = "mesh",
+               suggestive: Any = False, terminator: Any = False, style: Any = None) -> Drawing:
         """Draw the mesh. ``crease_deg``: crease threshold, degrees between face normals.
         ``hidden``: also return hidden pieces in a ``hidden`` layer (QI >= 1; with ``max_qi``
         only those with QI <= max_qi). ``intersections``: draw the curves where surfaces pass
@@ -121,6 +131,12 @@ class Renderer:
         ``{tone: HatchStyle}`` dict or a :class:`~lineart.hatch.HatchSpec`) adds
         ``hatch-<tone>`` layers; ``fill_tones=False`` leaves the filled ``tones`` layer out and
         ``lines=False`` the line layers. Regions: ``drawing.regions``.
+        Smooth-surface curves (:mod:`lineart.contours`): ``contours="smooth"`` draws the smooth
+        contour (``contour`` layer) instead of the mesh silhouettes; ``suggestive`` (True or a
+        threshold) suggestive contours; ``terminator`` (True: the tone thresholds, or levels) the
+        ``n . L`` iso-lines for the tones' light (``terminator`` and ``suggestive`` layers).
+        ``style``: the line style the drawing writes itself with (:mod:`lineart.styles`: a preset
+        name, a ``.toml`` path, a dict or a Style; ``drawing.style``).
         Returns a :class:`Drawing` in image pixels."""
         if not (0.0 <= float(crease_deg) <= 180.0):
             raise OptionError(f"crease angle must be between 0 and 180 degrees, got {crease_deg}")
@@ -130,6 +146,12 @@ class Renderer:
 
         tone_opts = ToneOptions.build(tones, light=light, light_camera=light_camera, thresholds=thresholds,
                                       ramp=ramp, smooth=smooth_tones, fill=fill_tones, hatch=hatch)
+        from .contours import CurveOptions, finish_layers
+
+        curve_opts = CurveOptions.build(contours, suggestive, terminator)
+        from . import styles
+
+        line_style = None if style is None else styles.load(style)
         cam = make_camera(self.mesh, camera, view=view, ortho=ortho, size=size, fov_deg=fov_deg,
                           up_axis=up_axis)
         timings: dict[str, float] = dict(self.timings)
@@ -139,6 +161,8 @@ class Renderer:
         t = time.perf_counter()
         self._say("classifying edges")
         edges = classify(self.mesh, cam, crease_deg, cull=not hidden)
+        if perceptual:
+            edges = add_bevels(self.mesh, cam, occluder, edges, crease_deg)
         timings["classify"] = time.perf_counter() - t
 
         events, segments = self.intersections
@@ -155,10 +179,18 @@ class Renderer:
             strokes = perceptible(self.mesh, cam, occluder, strokes, crease_deg)
             timings["perceptual"] = time.perf_counter() - t
         strokes = drop_redundant_folds(strokes)
+        strokes = drop_redundant_bevels(self.mesh, strokes)
+        if curve_opts is not None:
+            self._say("smooth-surface curves")
+            strokes, curve_layers, curve_stats = curve_opts.draw(
+                self.mesh, cam, occluder, strokes, cands, crease_deg=crease_deg, tone_options=tone_opts,
+                light=light, light_camera=light_camera, max_qi=depth, hidden=hidden, timings=timings)
 
         t = time.perf_counter()
         self._say("chaining")
         layers = build_layers(strokes, hidden=hidden, max_qi=max_qi)
+        if curve_opts is not None:
+            layers = finish_layers(layers, curve_layers, curve_opts.smooth)
         timings["chain"] = time.perf_counter() - t
         regions = None
         if tone_opts is not None:
@@ -167,7 +199,8 @@ class Renderer:
             t = time.perf_counter()
             self._say("tone regions")
             extra, regions = tone_layers(self.mesh, cam, occluder, tone_opts, segments=segments,
-                                         events=events, line_layers=layers, timings=timings)
+                                         events=events, line_layers=layers if lines else [],
+                                         timings=timings)
             layers = extra + layers  # the tones layer lies below the line layers
             timings["tones"] = time.perf_counter() - t
         if not lines:
@@ -195,6 +228,18 @@ class Renderer:
             },
         )
         drawing.strokes = strokes
+        if lines:  # silhouette pieces with background beyond them, for styles' outer widths
+            from .brush import outer_pieces
+
+            t = time.perf_counter()
+            drawing.outer = outer_pieces(cam, occluder, strokes)
+            timings["outer"] = time.perf_counter() - t
+        if line_style is not None:
+            drawing.style = line_style
+            drawing.settings["style"] = line_style.name
+        if curve_opts is not None:
+            drawing.settings.update(curve_opts.settings(tone_opts, crease_deg))
+            drawing.stats["curves"] = curve_stats
         if tone_opts is not None:
             drawing.settings["tones"] = tone_opts.settings(cam)
             drawing.stats["regions"] = regions.stats
@@ -202,6 +247,7 @@ class Renderer:
             drawing.settings["lines"] = False
         if all(len(layer) == 0 for layer in layers):
             drawing.warnings.append("nothing of the mesh is visible from this camera (empty drawing)")
+        drawing.warnings[:0] = self.warnings
         return drawing
 
 
@@ -240,21 +286,27 @@ def render(source: Any, camera: Camera | dict | str | None = None, *, view: str 
            tolerances: Tolerances = Tolerances(), progress: ProgressFn | None = None,
            tones: Any = None, light: Any = None, light_camera: Any = None, thresholds: Any = None,
            ramp: Any = None, smooth_tones: bool = False, hatch: Any = None, fill_tones: bool = True,
-           lines: bool = True) -> Drawing:
+           lines: bool = True, max_faces: int | None = MAX_FACES, drop_nan: bool = False,
+           contours: str = "mesh", suggestive: Any = False, terminator: Any = False,
+           style: Any = None) -> Drawing:
     """Render ``source`` (path, ``trimesh.Trimesh``/``Scene`` or :class:`Mesh`) to a drawing.
 
     ``camera``: a :class:`Camera`, a ``CAMERA.md`` dict or JSON path; otherwise ``view``
     (``front back left right top bottom iso``, perspective with ``fov_deg`` = 30 unless
     ``ortho``) auto-framed at ``size`` = (width, height) pixels, default 1024x1024.
-    See :meth:`Renderer.render` for the rest (tones, hatching).
+    See :meth:`Renderer.render` for the rest (tones, hatching), :class:`Renderer` for
+    ``max_faces`` and ``drop_nan``.
     """
     t = time.perf_counter()
-    renderer = Renderer(source, up_axis=up_axis, tolerances=tolerances, progress=progress)
+    renderer = Renderer(source, up_axis=up_axis, tolerances=tolerances, progress=progress,
+                        max_faces=max_faces, drop_nan=drop_nan)
     drawing = renderer.render(camera, view=view, ortho=ortho, size=size, fov_deg=fov_deg,
                               up_axis=up_axis, crease_deg=crease_deg, hidden=hidden, max_qi=max_qi,
                               intersections=intersections, perceptual=perceptual, tones=tones, light=light,
                               light_camera=light_camera, thresholds=thresholds, ramp=ramp,
-                              smooth_tones=smooth_tones, hatch=hatch, fill_tones=fill_tones, lines=lines)
+                              smooth_tones=smooth_tones, hatch=hatch, fill_tones=fill_tones, lines=lines,
+                              contours=contours, suggestive=suggestive, terminator=terminator,
+                              style=style)
     drawing.stats["seconds"]["total"] = time.perf_counter() - t
     return drawing
 

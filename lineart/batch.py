@@ -37,7 +37,7 @@ import os
 import threading
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -395,18 +395,22 @@ def file_digest(path: str | os.PathLike[str]) -> str:
     return h.hexdigest()
 
 
-def job_hash(job: Job, digest: str | None = None) -> str:
+def job_hash(job: Job, digest: str | None = None, extra: Mapping[str, Any] | None = None) -> str:
     """The hash kept in a job's SVG metadata (``settings.job_hash``): SHA-256 (hex) of the input
     file's bytes (``digest``, else read now) and name, the camera asked for, the mesh and style
-    settings and the lineart version. Equal hashes mean the same SVG bytes."""
-    payload = {
+    settings and the lineart version. Equal hashes mean the same SVG bytes. ``extra``: further
+    options that shaped the output (``lineart render`` passes its options that a batch job
+    cannot have, so that such a drawing is never taken for a batch output)."""
+    payload: dict[str, Any] = {
         "lineart": __version__,
         "input": {"sha256": digest or file_digest(job.mesh), "name": Path(job.mesh).name},
         "mesh": {"up_axis": job.up_axis, "seam_tol": job.seam_tol},
         "camera": job.view.request(),
         "style": job.style.key(),
     }
-    text = json.dumps(payload, sort_keys=True, separators=(",", ":"))
+    if extra:
+        payload["extra"] = dict(extra)
+    text = json.dumps(payload, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
@@ -605,17 +609,17 @@ def plan(spec: Mapping[str, Any], base_dir: str | os.PathLike[str] = ".",
                              if v in cameras else View.named(v, **cam_kw) for v in map(str, view_names)]
                     turn = View.turntable(frames, elevation_deg=get("elevation") if get("elevation") is not None
                                           else TURNTABLE_ELEVATION_DEG, **cam_kw) if frames is not None else []
+                    fields = {"stem": path.stem, "name": path.name, "parent": path.parent.name, "style": sname}
+                    for view in views + turn:
+                        out = _format(pattern, {**fields, "view": view.label, "index": len(jobs)}, OUTPUT_FIELDS,
+                                      "output pattern")
+                        if not out.lower().endswith(".svg"):
+                            raise OptionError(f"output must be an .svg file, got {out!r}")
+                        outp = Path(out).expanduser()
+                        jobs.append(Job(str(path), str(outp if outp.is_absolute() else base / outp), view, style,
+                                        up_axis=s.get("up_axis"), seam_tol=s.get("seam_tol")))
                 except LineartError as exc:
                     raise OptionError(f"{where} ({path.name}, style {sname!r}): {exc}") from None
-                fields = {"stem": path.stem, "name": path.name, "parent": path.parent.name, "style": sname}
-                for view in views + turn:
-                    out = _format(pattern, {**fields, "view": view.label, "index": len(jobs)}, OUTPUT_FIELDS,
-                                  "output pattern")
-                    if not out.lower().endswith(".svg"):
-                        raise OptionError(f"output must be an .svg file, got {out!r}")
-                    outp = Path(out).expanduser()
-                    jobs.append(Job(str(path), str(outp if outp.is_absolute() else base / outp), view, style,
-                                    up_axis=s.get("up_axis"), seam_tol=s.get("seam_tol")))
                 if turn and preview_pattern:
                     out = _format(str(preview_pattern), fields, PREVIEW_FIELDS, "preview pattern")
                     outp = Path(out).expanduser()
@@ -728,7 +732,10 @@ class BatchReport:
             text = buf.getvalue()
         else:
             raise OptionError(f"manifest must be a .json or .csv file, got {p.name!r}")
-        p.parent.mkdir(parents=True, exist_ok=True) if str(p.parent) else None
+        try:
+            p.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise OutputError(f"cannot create the folder of {p}: {exc.strerror or exc}") from None
         atomic_write_text(p, text)
 
 
@@ -880,38 +887,44 @@ def _pool_round(tasks: list[Task], workers: int, mode: str, handle: Callable[[di
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
 
-    ctx = multiprocessing.get_context("forkserver")
+    ctx = multiprocessing.get_context("forkserver")  # workers fork from a clean, preloaded server
     ctx.set_forkserver_preload(["trimesh", "svgwrite", "lineart.api", "lineart.batch"])
-    queue = ctx.SimpleQueue()
     started: set[int] = set()
-
-    def reader() -> None:
-        while True:
-            m = queue.get()
-            if m is None:
-                return
-            if m[0] == "start":
-                started.add(m[1])
-            else:
-                handle(m[1])
-
-    thread = threading.Thread(target=reader, name="lineart-batch-results", daemon=True)
-    thread.start()
     crash = ""
-    try:
-        with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=ctx,
-                                 initializer=_init_local_worker, initargs=(queue,)) as pool:
-            futures = {pool.submit(_local_entry, task_fn, t, mode): t for t in tasks}
-            for fut in as_completed(futures):
-                exc = fut.exception()
-                if isinstance(exc, BrokenProcessPool):
-                    crash = "worker process crashed (killed, out of memory or a fault in native code)"
-                elif exc is not None:  # the task function itself broke: fail what it did not report
-                    for index, _job, _d in futures[fut]:
-                        handle({"index": index, "status": "failed", "reason": _reason(exc)})
-    finally:
-        queue.put(None)
-        thread.join()
+    broken: list[tuple[Task, str]] = []
+    # a manager queue: a put returns once the message is stored, and a worker killed in the
+    # middle of one holds no lock that would block the others
+    with ctx.Manager() as manager:
+        queue = manager.Queue()
+
+        def reader() -> None:
+            while True:
+                m = queue.get()
+                if m is None:
+                    return
+                if m[0] == "start":
+                    started.add(m[1])
+                else:
+                    handle(m[1])
+
+        thread = threading.Thread(target=reader, name="lineart-batch-results", daemon=True)
+        thread.start()
+        try:
+            with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=ctx,
+                                     initializer=_init_local_worker, initargs=(queue,)) as pool:
+                futures = {pool.submit(_local_entry, task_fn, t, mode): t for t in tasks}
+                for fut in as_completed(futures):
+                    exc = fut.exception()
+                    if isinstance(exc, BrokenProcessPool):
+                        crash = "worker process crashed (killed, out of memory or a fault in native code)"
+                    elif exc is not None:
+                        broken.append((futures[fut], _reason(exc)))
+        finally:
+            queue.put(None)
+            thread.join()
+    for task, why in broken:  # the task function itself raised: fail the jobs it did not report
+        for index, _job, _d in task:
+            handle({"index": index, "status": "failed", "reason": why})
     return started, crash
 
 
@@ -962,6 +975,9 @@ def _run_dask(items: list[tuple[int, Job, str]], address: str, workers: int, mod
         raise OptionError(f"cannot connect to the Dask scheduler at {address}: {exc}") from None
     try:
         slots = max(1, sum(client.nthreads().values()))
+        # workers may run in other folders: give them absolute paths
+        items = [(i, replace(job, mesh=os.path.abspath(job.mesh), output=os.path.abspath(job.output)), d)
+                 for i, job, d in items]
         tasks = make_tasks(items, 2 * slots)
         futures = {client.submit(_dask_entry, task_fn, t, mode, pure=False): t for t in tasks}
         for fut in distributed.as_completed(list(futures)):
@@ -992,6 +1008,9 @@ def run(jobs: Sequence[Job], *, workers: int | None = None, dask: str | None = N
     (workers write the SVGs; they need the output folder) or ``stream`` (SVG text is sent back
     and written here). ``on_result`` is called once per job as it ends (from a helper thread).
     ``task_fn`` renders one task (see :func:`run_task`).
+
+    Local workers are started with ``multiprocessing``'s ``forkserver`` method, so a script that
+    calls this must guard its entry point with ``if __name__ == "__main__":``.
     """
     t0 = time.perf_counter()
     if results not in RESULT_MODES:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 import time
 from collections.abc import Sequence
@@ -103,6 +104,70 @@ def _camera_from_args(renderer: Any, args: argparse.Namespace):
                            up_axis=args.up_axis)
 
 
+def _add_tone_args(p: argparse.ArgumentParser) -> None:
+    # let option values such as "-0.5,0.6,0.8" start with a minus (argparse would take them
+    # for options); this parser has no option that looks like a negative number
+    p._negative_number_matcher = re.compile(r"^-\.?\d[\d.,eE+-]*$")  # type: ignore[attr-defined]
+    g = p.add_argument_group("tones and hatching (any of these turns tones on)")
+    g.add_argument("--tones", type=int, help="number of tones: 2 (shadow, highlight) or 3 (shadow, mid, highlight; default)")
+    g.add_argument("--light", metavar="X,Y,Z", help="world direction towards the light")
+    g.add_argument("--light-camera", metavar="X,Y,Z", help="camera-frame direction towards the light (x right, y up, z to the viewer; default -0.5,0.6,0.8)")
+    g.add_argument("--thresholds", help="ramp thresholds of n.L, e.g. 0.25,0.75 (default 0.5 for 2 tones)")
+    g.add_argument("--ramp", metavar="FILE.png", help="1D ramp texture (e.g. 32x1): runs of equal texels are the tones")
+    g.add_argument("--smooth-tones", action="store_true", help="interpolated vertex normals: round iso-line tone boundaries")
+    g.add_argument("--cel-colors", help="cel colour per tone, dark to light: greys or #rrggbb (default 0.4,0.7,1.0)")
+    g.add_argument("--ambient", type=float, help="ambient intensity Ai (default 0.8)")
+    g.add_argument("--ambient-color", metavar="R,G,B", help="ambient colour Ac (default 0.075,0.075,0.2)")
+    g.add_argument("--diffuse", type=float, help="diffuse intensity Di (default 1)")
+    g.add_argument("--hatch", nargs="?", const="default", metavar="SPEC",
+                   help="hatch-<tone> layers; SPEC e.g. shadow=4@45x,mid=6@45,highlight=none (px, or mm with --page)")
+    g.add_argument("--no-tones", action="store_true", help="leave the filled tones layer out (e.g. hatching only)")
+    g.add_argument("--no-lines", action="store_true", help="leave the line layers out")
+
+
+def _tone_options(args: argparse.Namespace, page: Any) -> Any:
+    """The :class:`lineart.tones.ToneOptions` the tone flags ask for (None: no tones)."""
+    from .hatch import HatchSpec
+    from .tones import Shading, ToneOptions
+
+    shading = None
+    if args.ambient is not None or args.ambient_color or args.diffuse is not None:
+        d = Shading()
+        shading = Shading(d.ambient if args.ambient is None else args.ambient,
+                          _floats(args.ambient_color, 3, "--ambient-color") if args.ambient_color else d.ambient_color,
+                          d.diffuse if args.diffuse is None else args.diffuse)
+    cel = None
+    if args.cel_colors:
+        cel = [c if c.startswith("#") else _floats(c, 1, "--cel-colors")[0] for c in args.cel_colors.replace(" ", "").split(",")]
+    hatch = None
+    if args.hatch is not None:
+        hatch = HatchSpec.parse(args.hatch, unit="mm" if page is not None else "px", page=page)
+    opts = ToneOptions.build(args.tones, light=_floats(args.light, 3, "--light") if args.light else None,
+                             light_camera=_floats(args.light_camera, 3, "--light-camera") if args.light_camera else None,
+                             thresholds=_floats(args.thresholds, args.thresholds.count(",") + 1, "--thresholds") if args.thresholds else None,
+                             ramp=args.ramp, smooth=args.smooth_tones, shading=shading, cel_colors=cel,
+                             fill=not args.no_tones, hatch=hatch)
+    if args.no_lines and (opts is None or (not opts.fill and opts.hatch is None)):
+        raise OptionError("--no-lines leaves nothing to draw: add tones (--tones, --hatch ...)")
+    return opts
+
+
+def _add_plot_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("pen plotters and sheets (lineart.plot, lineart.sheet)")
+    g.add_argument("--plot", action="store_true",
+                   help="plot-ready output: page in mm (A4 unless --page), no segment twice, simplified, ordered paths")
+    g.add_argument("--simplify", type=float, default=0.05, metavar="MM", help="with --plot: simplification tolerance, mm (default 0.05; 0: off)")
+    g.add_argument("--min-length", type=float, default=0.0, metavar="MM", help="with --plot: drop strokes shorter than this, mm")
+    g.add_argument("--pen-layers", action="store_true", help="with --plot: numbered pen layers (1-silhouette, 2-crease ...)")
+    g.add_argument("--pens", metavar="MAP", help="with --plot: line types to pens, e.g. silhouette=1,border=1,crease=2,hatch-*=3")
+    g.add_argument("--no-optimize", action="store_true", help="with --plot: keep the pipeline's path order")
+    g.add_argument("--no-dedupe", action="store_true", help="with --plot: keep segments that several layers draw")
+    g.add_argument("--sheet", metavar="VIEWS", help="several orthographic views on one page, e.g. front,top,right,iso")
+    g.add_argument("--projection", choices=("first", "third"), default="third", help="sheet arrangement (default third angle)")
+    g.add_argument("--scale", help="drawing scale of orthographic views, e.g. 1:2 (world units taken as mm)")
+    g.add_argument("--device", default="hp7475a", help="plotter for -o OUT.hpgl (vpype's configs; default hp7475a)")
+
+
 class _Progress:
     """Stage messages on stderr, only when it is a terminal."""
 
@@ -121,35 +186,182 @@ class _Progress:
             sys.stderr.flush()
 
 
+def _check_output(path: str) -> None:
+    """Refuse an output path that cannot be written, before the heavy work (the atomic write
+    checks again and reports disk errors)."""
+    import os
+    from pathlib import Path
+
+    from .errors import OutputError
+
+    p = Path(path)
+    d = p.parent if str(p.parent) else Path(".")
+    if p.is_dir():
+        raise OutputError(f"cannot write {p}: it is a directory")
+    if not d.exists():
+        raise OutputError(f"cannot write {p}: directory {d} does not exist")
+    if not d.is_dir():
+        raise OutputError(f"cannot write {p}: {d} is not a directory")
+    if not os.access(d, os.W_OK | os.X_OK):
+        raise OutputError(f"cannot write {p}: directory {d} is not writable")
+
+
+def _input_options(args: argparse.Namespace) -> dict[str, Any]:
+    """``max_faces`` and ``drop_nan`` for :class:`lineart.api.Renderer`, validated."""
+    if args.max_faces < 1:
+        raise OptionError(f"--max-faces must be 1 or more, got {args.max_faces}")
+    return {"max_faces": args.max_faces, "drop_nan": args.drop_nan}
+
+
+def _add_input_args(p: argparse.ArgumentParser) -> None:
+    from .mesh import MAX_FACES
+
+    p.add_argument("--max-faces", type=int, default=MAX_FACES, metavar="N",
+                   help=f"refuse meshes with more triangles (default {MAX_FACES:,}; about 2 GB of memory per million)")
+    p.add_argument("--drop-nan", action="store_true",
+                   help="drop faces using NaN/infinite vertices (with a warning) instead of refusing the mesh")
+
+
 def cmd_render(args: argparse.Namespace) -> int:
     from .api import Renderer
     from .mesh import Tolerances
     from .svg import Page
 
-    if not args.output.lower().endswith(".svg"):
-        raise OptionError(f"output must be an .svg file, got {args.output!r}")
+    out_kind = args.output.lower().rsplit(".", 1)[-1] if "." in args.output else ""
+    if out_kind not in ("svg", "png", "hpgl"):
+        raise OptionError(f"output must be an .svg file (or .png, rasterized, or .hpgl), got {args.output!r}")
+    if args.compare and not args.compare.lower().endswith(".png"):
+        raise OptionError(f"--compare report must be a .png path, got {args.compare!r}")
     page = Page.parse(args.page, landscape=args.landscape, margin_mm=args.margin, fit=args.fit) if args.page else None
     widths = _widths(args.stroke_width) if args.stroke_width else None
+    line_style = None
+    if args.style:
+        from .styles import load as load_style
+
+        line_style = load_style(args.style)  # validated before the mesh is loaded
+    plot = args.plot or out_kind == "hpgl"
+    if page is None and (plot or args.sheet or args.scale):  # plotting, sheets and scales are on a page
+        page = Page.parse("A4", landscape=args.landscape, margin_mm=args.margin, fit=args.fit)
+    if plot and args.hatch is not None:
+        args.no_tones = True  # fills do not plot: the hatching draws the tones
+    tone_opts = _tone_options(args, page)  # validated before the mesh is loaded
     if args.seam_tol is not None and not args.seam_tol >= 0:
         raise OptionError("--seam-tol must be 0 or more")
     tol = Tolerances(seam=Tolerances().seam if args.seam_tol is None else args.seam_tol)
+    inputs = _input_options(args)
+    for out in (args.output, args.save_camera, args.compare):
+        if out:
+            _check_output(out)  # before the heavy work: no render wasted on an unwritable path
     progress = _Progress(not args.quiet)
     t = time.perf_counter()
-    renderer = Renderer(args.mesh, up_axis=args.up_axis, tolerances=tol, progress=progress)
+    renderer = Renderer(args.mesh, up_axis=args.up_axis, tolerances=tol, progress=progress, **inputs)
     cam = _camera_from_args(renderer, args)
-    drawing = renderer.render(cam, crease_deg=args.crease, hidden=args.hidden, max_qi=args.max_qi)
+    if args.sheet:
+        from .sheet import sheet
+
+        drawing = sheet(renderer, args.sheet, projection=args.projection, scale=args.scale, page=page,
+                        crease_deg=args.crease, hidden=args.hidden, max_qi=args.max_qi, tones=tone_opts,
+                        lines=not args.no_lines)
+    else:
+        from .plot import scaled_tone_options
+
+        drawing = renderer.render(cam, crease_deg=args.crease, hidden=args.hidden, max_qi=args.max_qi,
+                                  tones=scaled_tone_options(tone_opts, cam, args.scale), lines=not args.no_lines,
+                                  style=line_style)
     drawing.settings["job_hash"] = _render_job_hash(args, cam)  # the hash `lineart batch` writes too
-    progress("writing SVG")
-    drawing.to_svg(args.output, page=page, precision=args.precision, stroke_widths=widths)
+    if plot:
+        from .plot import prepare
+
+        progress("preparing for the plotter")
+        drawing = prepare(drawing, page, scale=None if args.sheet else args.scale, simplify_mm=args.simplify,
+                          min_length_mm=args.min_length, pen_layers=args.pen_layers, pens=args.pens,
+                          optimize=not args.no_optimize, dedupe_segments=not args.no_dedupe,
+                          widths_mm=widths, precision=args.precision)
+    elif args.scale and not args.sheet:
+        from .plot import on_page
+
+        drawing = on_page(drawing, page, scale=args.scale)
+    progress(f"writing {out_kind.upper()}")
+    if out_kind == "hpgl":
+        from .vpype_plugin import write_hpgl
+
+        drawing.warnings.extend(write_hpgl(drawing, args.output, device=args.device))
+    elif out_kind == "png":
+        from .raster import write_png
+
+        write_png(drawing, args.output, page=page, precision=args.precision, stroke_widths=widths)
+    else:
+        drawing.to_svg(args.output, page=page, precision=args.precision, stroke_widths=widths)
+    if args.compare is not None:
+        from pathlib import Path
+
+        from .compare import compare
+
+        progress("comparing with a pyvista render")
+        report = args.compare or str(Path(args.output).with_name(Path(args.output).stem + "-compare.png"))
+        result = compare(renderer, drawing.svg_string(page=page, precision=args.precision, stroke_widths=widths))
+        result.save(report)
+        progress.done()
+        print(_compare_summary(result, report), file=sys.stderr)
     if args.save_camera:
         cam.save(args.save_camera)
     progress.done()
     for w in drawing.warnings:
         print(f"lineart: warning: {w}", file=sys.stderr)
     if args.stats:
+        from .plot import travel
+
         stats = dict(drawing.stats)
-        stats["seconds"] = dict(stats["seconds"], total=time.perf_counter() - t)
+        stats["seconds"] = dict(stats.get("seconds", {}), total=time.perf_counter() - t)
+        stats["travel"] = travel(drawing)  # pen-down / pen-up length and paths per layer
         print(json.dumps(stats, indent=2, sort_keys=True))
+    return 0
+
+
+def _compare_summary(result: Any, report: str) -> str:
+    r = result.report()
+    tone = "" if r["tone_agreement"] is None else f", tone agreement {r['tone_agreement']:.4f}"
+    return (f"lineart compare: line precision {r['line_precision']:.4f}, recall {r['line_recall']:.4f} "
+            f"at {r['tolerance_px']:g} px{tone} -> {report}")
+
+
+def cmd_preview(args: argparse.Namespace) -> int:
+    from .api import Renderer
+    from .preview import has_display, preview, screenshot
+
+    if args.screenshot and not args.screenshot.lower().endswith(".png"):
+        raise OptionError(f"--screenshot must be a .png path, got {args.screenshot!r}")
+    if not args.screenshot and not has_display():
+        raise OptionError("no display to open a window on: use --screenshot OUT.png")
+    renderer = Renderer(args.mesh, up_axis=args.up_axis)
+    cam = _camera_from_args(renderer, args)
+    drawing = renderer.render(cam, crease_deg=args.crease, hidden=not args.no_hidden)
+    for w in drawing.warnings:
+        print(f"lineart: warning: {w}", file=sys.stderr)
+    if args.screenshot:
+        screenshot(renderer, args.screenshot, drawing=drawing, line_width=args.line_width)
+    else:
+        preview(renderer, drawing=drawing, line_width=args.line_width).show(title=f"lineart preview: {renderer.mesh.name}")
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from .api import Renderer
+    from .compare import compare
+
+    if not args.output.lower().endswith(".png"):
+        raise OptionError(f"report must be a .png path (report.json and -side.png go beside it), got {args.output!r}")
+    renderer = Renderer(args.mesh, up_axis=args.up_axis)
+    cam = None
+    if args.camera or args.eye or args.view or args.ortho or args.fov is not None or args.size:
+        args.view = args.view or "iso"
+        cam = _camera_from_args(renderer, args)
+    result = compare(renderer, args.svg, cam, crease_deg=args.crease, tolerance_px=args.tolerance)
+    result.save(args.output)
+    if args.json:
+        print(json.dumps(result.report(), indent=2, sort_keys=True))
+    else:
+        print(_compare_summary(result, args.output))
     return 0
 
 
@@ -167,7 +379,18 @@ def _render_job_hash(args: argparse.Namespace, cam: Any) -> str:
                         stroke_widths=tuple(_widths(args.stroke_width).items()) if args.stroke_width else (),
                         precision=args.precision)
     job = batch.Job(args.mesh, args.output, view, style, up_axis=args.up_axis, seam_tol=args.seam_tol)
-    return batch.job_hash(job)
+    # every other option shaping the output, when not at its default, goes into the hash too
+    defaults = vars(build_parser().parse_args(["render", args.mesh, "-o", args.output]))
+    extra = {k: v for k, v in vars(args).items() if k not in _BATCH_HASHED and v != defaults.get(k)}
+    return batch.job_hash(job, extra=extra)
+
+
+#: `lineart render` options that the batch job hash covers (or that do not change the drawing).
+_BATCH_HASHED = frozenset({
+    "command", "func", "mesh", "output", "camera", "eye", "target", "up", "fov", "ortho_height", "view", "ortho",
+    "size", "up_axis", "seam_tol", "crease", "hidden", "max_qi", "page", "landscape", "margin", "fit",
+    "stroke_width", "precision", "quiet", "stats", "save_camera", "compare",
+})
 
 
 def cmd_batch(args: argparse.Namespace) -> int:
@@ -212,7 +435,9 @@ def cmd_info(args: argparse.Namespace) -> int:
     from .api import Renderer
     from .edges import classify
 
-    renderer = Renderer(args.mesh, up_axis=args.up_axis)
+    renderer = Renderer(args.mesh, up_axis=args.up_axis, **_input_options(args))
+    for w in renderer.warnings:
+        print(f"lineart: warning: {w}", file=sys.stderr)
     info = renderer.mesh.summary()
     cam = _camera_from_args(renderer, args)
     edges = classify(renderer.mesh, cam, args.crease, cull=False)
@@ -244,9 +469,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser("render", help="draw a mesh as a layered SVG")
     r.add_argument("mesh", help="mesh file (OBJ, PLY, STL, OFF, GLB/glTF, ... anything trimesh reads)")
-    r.add_argument("-o", "--output", required=True, help="output SVG path")
+    r.add_argument("-o", "--output", required=True, help="output path: .svg, or .png (the same drawing rasterized)")
     _add_camera_args(r)
     r.add_argument("--crease", type=float, default=60.0, help="crease angle between face normals, degrees (default 60)")
+    _add_tone_args(r)
     r.add_argument("--hidden", action="store_true", help="also draw hidden lines, dashed, in a 'hidden' layer")
     r.add_argument("--max-qi", type=int, help="with --hidden: only lines behind at most N surfaces")
     r.add_argument("--page", help="page mode: A4 A3 A5 letter legal or WxHmm (sizes in mm)")
@@ -254,12 +480,39 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--margin", type=float, default=10.0, help="page margin, mm (default 10)")
     r.add_argument("--fit", choices=("image", "content"), default="image", help="fit the image rectangle or the drawing's bounds")
     r.add_argument("--stroke-width", help="per-layer widths, e.g. silhouette=1.5,crease=0.7 (px, or mm on a page)")
+    r.add_argument("--style", metavar="STYLE.toml|PRESET",
+                   help="line style: technical, ink, sketch, plotter, or a TOML file (weights, tapers, dashes, sketchy strokes)")
+    _add_plot_args(r)
     r.add_argument("--precision", type=int, default=3, help="decimals of coordinates (default 3)")
     r.add_argument("--seam-tol", type=float, help="stitching tolerance, fraction of the bounding-box diagonal (default 5e-4)")
+    _add_input_args(r)
     r.add_argument("--save-camera", metavar="CAM.json", help="write the camera used")
     r.add_argument("--stats", action="store_true", help="print counts and per-stage timings as JSON")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress display")
+    r.add_argument("--compare", nargs="?", const="", metavar="REPORT.png",
+                   help="then compare with a pyvista render (default report: OUT-compare.png, with .json and -side.png)")
     r.set_defaults(func=cmd_render)
+
+    v = sub.add_parser("preview", help="pyvista view of the mesh with its classified edges (needs lineart[preview])")
+    v.add_argument("mesh", help="mesh file")
+    _add_camera_args(v)
+    v.add_argument("--crease", type=float, default=60.0, help="crease angle between face normals, degrees (default 60)")
+    v.add_argument("--no-hidden", action="store_true", help="leave hidden lines out (default: drawn faint)")
+    v.add_argument("--line-width", type=float, default=2.0, help="line width in pixels (default 2)")
+    v.add_argument("--screenshot", metavar="OUT.png", help="render off-screen to a PNG instead of opening a window")
+    v.set_defaults(func=cmd_preview)
+
+    c = sub.add_parser("compare", help="score an SVG against a pyvista render of the mesh (needs lineart[preview])")
+    c.add_argument("mesh", help="mesh file the SVG was drawn from")
+    c.add_argument("--svg", required=True, help="the drawing (camera and crease default to its metadata)")
+    c.add_argument("-o", "--output", required=True, metavar="REPORT.png",
+                   help="overlay image; REPORT.json and REPORT-side.png are written beside it")
+    _add_camera_args(c)
+    c.set_defaults(view=None)
+    c.add_argument("--crease", type=float, help="crease angle, degrees (default: the SVG's, else 60)")
+    c.add_argument("--tolerance", type=float, default=2.0, help="match distance in pixels (default 2)")
+    c.add_argument("--json", action="store_true", help="print the report as JSON")
+    c.set_defaults(func=cmd_compare)
 
     b = sub.add_parser("batch", help="render many meshes x views x styles, in parallel")
     b.add_argument("jobs", nargs="?", help="jobs file (.toml or .json): meshes, views, cameras, styles, output")
@@ -299,6 +552,7 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("mesh")
     i.add_argument("--json", action="store_true", help="print JSON")
     i.add_argument("--crease", type=float, default=60.0)
+    _add_input_args(i)
     _add_camera_args(i)
     i.set_defaults(func=cmd_info)
     return p

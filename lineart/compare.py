@@ -43,7 +43,7 @@ from scipy import ndimage
 
 from .camera import Camera
 from .errors import OptionError, OutputError
-from .raster import LINE_LAYERS, layer_labels, layer_mask, pixel_frame, write_image
+from .raster import LINE_LAYERS, layer_labels, layer_mask, render_in_frame, write_image
 
 if TYPE_CHECKING:  # pragma: no cover
     from .mesh import Mesh
@@ -100,6 +100,9 @@ def buffers_from_faces(mesh: "Mesh", camera: Camera, face: np.ndarray,
     safe = np.where(np.abs(nd) > 1e-12, nd, 1e-12)
     t = np.einsum("ij,ij->i", n, q - o) / safe
     z = (o + t[:, None] * d - camera.eye) @ camera.forward
+    # near edge-on faces the plane intersection is ill-conditioned: the hit lies on the triangle
+    zv = (np.asarray(mesh.vertices)[np.asarray(mesh.faces)[f]] - camera.eye) @ camera.forward  # (N, 3)
+    z = np.clip(np.nan_to_num(z, nan=0.0), zv.min(axis=1), zv.max(axis=1))
     depth = np.full((h, w), np.nan)
     depth[hit] = z
     normal = np.zeros((h, w, 3))
@@ -228,24 +231,25 @@ def _normal_edges(normal: np.ndarray, hit: np.ndarray, crease_deg: float) -> np.
     away along the Sobel gradient direction of the normal buffer (``normal`` (H, W, 3))."""
     gx = np.stack([ndimage.sobel(normal[..., k], axis=1, mode="nearest") for k in range(3)], axis=-1)
     gy = np.stack([ndimage.sobel(normal[..., k], axis=0, mode="nearest") for k in range(3)], axis=-1)
-    a = (gx * gx).sum(-1)
-    b = (gx * gy).sum(-1)
-    c = (gy * gy).sum(-1)
+    a = np.einsum("ijk,ijk->ij", gx, gx)
+    c = np.einsum("ijk,ijk->ij", gy, gy)
+    r, q = np.nonzero(hit & ((a + c) > 1e-12))  # only pixels where the normal changes
+    a, c = a[r, q], c[r, q]
+    b = np.einsum("ij,ij->i", gx[r, q], gy[r, q])
     theta = 0.5 * np.arctan2(2.0 * b, a - c)  # principal gradient direction, x right, y down
     k = np.round(theta / (np.pi / 4)).astype(np.int64) % 4
-    strong = (a + c) > 1e-12
-    cos_crease = math.cos(math.radians(crease_deg)) + 1e-9
+    steps = np.asarray(_STEPS)[k]
     h, w = hit.shape
-    npad = np.pad(normal, ((1, 1), (1, 1), (0, 0)), mode="edge")
-    hpad = np.pad(hit, 1, mode="edge")
+    cos_crease = math.cos(math.radians(crease_deg)) + 1e-9
+    n0 = normal[r, q]
+    found = np.zeros(len(r), bool)
+    for sgn in (1, -1):
+        rr, qq = r + sgn * steps[:, 0], q + sgn * steps[:, 1]
+        inside = (rr >= 0) & (rr < h) & (qq >= 0) & (qq < w)
+        rr, qq = np.clip(rr, 0, h - 1), np.clip(qq, 0, w - 1)
+        found |= inside & hit[rr, qq] & (np.einsum("ij,ij->i", n0, normal[rr, qq]) <= cos_crease)
     out = np.zeros(hit.shape, bool)
-    for idx, (dr, dc) in enumerate(_STEPS):
-        sel = strong & hit & (k == idx)
-        for sgn in (1, -1):
-            r0, c0 = 1 + sgn * dr, 1 + sgn * dc
-            nb = npad[r0:r0 + h, c0:c0 + w]
-            nb_hit = hpad[r0:r0 + h, c0:c0 + w]
-            out |= sel & nb_hit & ((normal * nb).sum(-1) <= cos_crease)
+    out[r[found], q[found]] = True
     return out
 
 
@@ -258,8 +262,16 @@ def _distance_to(mask: np.ndarray) -> np.ndarray:
 def line_scores(drawn: np.ndarray, reference: np.ndarray, tolerance_px: float) -> dict[str, float]:
     """Precision, recall and F1 of ``drawn`` against ``reference`` (both (H, W) bool) at
     ``tolerance_px``. Nothing drawn: precision 1; nothing to find: recall 1."""
-    p = float((_distance_to(reference)[drawn] <= tolerance_px).mean()) if drawn.any() else 1.0
-    r = float((_distance_to(drawn)[reference] <= tolerance_px).mean()) if reference.any() else 1.0
+    drawn, reference = np.asarray(drawn, bool), np.asarray(reference, bool)
+    if drawn.shape != reference.shape:
+        raise OptionError(f"image sizes differ: {drawn.shape} and {reference.shape}")
+    return _scores(drawn, reference, _distance_to(reference), _distance_to(drawn), tolerance_px)
+
+
+def _scores(drawn: np.ndarray, reference: np.ndarray, to_ref: np.ndarray, to_drawn: np.ndarray,
+            tolerance_px: float) -> dict[str, float]:
+    p = float((to_ref[drawn] <= tolerance_px).mean()) if drawn.any() else 1.0
+    r = float((to_drawn[reference] <= tolerance_px).mean()) if reference.any() else 1.0
     f1 = 2 * p * r / (p + r) if p + r > 0 else 0.0
     return {"line_precision": p, "line_recall": r, "line_f1": f1}
 
@@ -369,6 +381,7 @@ class Comparison:
     tone_pixels: int
     svg_picture: np.ndarray
     info: dict[str, Any] = field(default_factory=dict)
+    _dist: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
 
     @property
     def line_precision(self) -> float:
@@ -379,9 +392,12 @@ class Comparison:
         return self.scores["line_recall"]
 
     def _matches(self) -> tuple[np.ndarray, np.ndarray]:
-        false_line = self.drawn & (_distance_to(self.edges) > self.tolerance_px)
-        missed = self.edges & (_distance_to(self.drawn) > self.tolerance_px)
-        return false_line, missed
+        """(false_line, missed): drawn pixels with no render edge near, render edges with no
+        drawn pixel near (both (H, W) bool)."""
+        if self._dist is None:
+            self._dist = (_distance_to(self.edges), _distance_to(self.drawn))
+        to_edges, to_drawn = self._dist
+        return self.drawn & (to_edges > self.tolerance_px), self.edges & (to_drawn > self.tolerance_px)
 
     def report(self) -> dict[str, Any]:
         """The figures as a JSON-ready dict (keys ``line_precision``, ``line_recall``,
@@ -455,23 +471,6 @@ def _svg_text(svg: str | Path) -> tuple[str, str | None]:
         raise OptionError(f"cannot read SVG {p}: {getattr(exc, 'strerror', None) or exc}") from None
 
 
-def svg_in_frame(svg_text: str, camera: Camera, metadata: dict[str, Any] | None = None) -> np.ndarray:
-    """(H, W, 4) uint8: the SVG as drawn, on white, mapped to the camera's pixel frame."""
-    from xml.etree import ElementTree as ET
-
-    from .raster import INKSCAPE_NS, SVG_NS, _parse, _render, decode_png
-
-    s, tx, ty = pixel_frame(svg_text, metadata)
-    root = _parse(svg_text)
-    root.set("width", str(camera.width))
-    root.set("height", str(camera.height))
-    root.set("viewBox", f"{tx:.9g} {ty:.9g} {s * camera.width:.9g} {s * camera.height:.9g}")
-    ET.register_namespace("", SVG_NS)
-    ET.register_namespace("inkscape", INKSCAPE_NS)
-    text = ET.tostring(root, encoding="unicode")
-    return decode_png(_render(text, width=camera.width, height=camera.height, background="white"))
-
-
 def compare(source: Any, svg: str | Path, camera: Camera | dict | str | None = None, *,
             crease_deg: float | None = None, tolerance_px: float = DEFAULT_TOLERANCE_PX,
             jump_px: float = DEFAULT_JUMP_PX, layers: tuple[str, ...] = LINE_LAYERS,
@@ -513,13 +512,14 @@ def compare(source: Any, svg: str | Path, camera: Camera | dict | str | None = N
     present = {lab for lab, _ in layer_labels(text)}
     compared = [lab for lab in layers if lab in present]
     drawn = layer_mask(text, cam.width, cam.height, compared, metadata=meta)
-    scores = line_scores(drawn, edges, tolerance_px)
+    to_edges, to_drawn = _distance_to(edges), _distance_to(drawn)
+    scores = _scores(drawn, edges, to_edges, to_drawn, tolerance_px)
     tone, tone_n = tone_agreement(mesh, text, buffers, settings, meta)
     info = {"mesh": getattr(mesh, "name", None), "svg": svg_path, "crease_deg": crease, "jump_px": float(jump_px),
             "layers_compared": compared, "camera_from": "svg metadata" if camera is None else "given"}
     return Comparison(buffers, drawn, edges, float(tolerance_px), scores, tone, tone_n,
-                      svg_in_frame(text, cam, meta), info)
+                      render_in_frame(text, cam.width, cam.height, metadata=meta), info, (to_edges, to_drawn))
 
 
 __all__ = ["compare", "Comparison", "RenderBuffers", "render_buffers", "buffers_from_faces", "render_edges",
-           "line_scores", "tone_agreement", "render_tones", "tone_settings", "svg_in_frame", "DEFAULT_TOLERANCE_PX"]
+           "line_scores", "tone_agreement", "render_tones", "tone_settings", "DEFAULT_TOLERANCE_PX"]

@@ -23,6 +23,10 @@ DEFAULT_STYLES: dict[str, dict[str, Any]] = {
     "border": {"stroke": "#000000", "width_px": 1.2, "width_mm": 0.3},
     "crease": {"stroke": "#000000", "width_px": 1.0, "width_mm": 0.25},
     "material": {"stroke": "#000000", "width_px": 1.0, "width_mm": 0.25},
+    "contour": {"stroke": "#000000", "width_px": 1.5, "width_mm": 0.35},
+    "intersection": {"stroke": "#000000", "width_px": 1.0, "width_mm": 0.25},
+    "terminator": {"stroke": "#000000", "width_px": 0.8, "width_mm": 0.18},
+    "suggestive": {"stroke": "#000000", "width_px": 1.0, "width_mm": 0.25},
     "hidden": {"stroke": "#808080", "width_px": 0.8, "width_mm": 0.18, "dash_px": (4.0, 3.0), "dash_mm": (1.0, 0.75)},
 }
 
@@ -62,6 +66,12 @@ class Drawing:
     #: The pieces the layers were chained from (:class:`lineart.visibility.Strokes`, world and
     #: pixel end points, type, QI), for the 3D preview; None for drawings made otherwise.
     strokes: Any = field(default=None, repr=False, compare=False)
+    #: The line style to write with (:class:`lineart.styles.Style`, from ``render(style=...)``);
+    #: None: the plain default strokes.
+    style: Any = field(default=None, repr=False, compare=False)
+    #: (N,) bool per piece of ``strokes``: a visible silhouette or border piece with background
+    #: beyond it (:func:`lineart.brush.outer_pieces`, for styles' ``outer_width``); None if unknown.
+    outer: Any = field(default=None, repr=False, compare=False)
 
     @property
     def width(self) -> int:

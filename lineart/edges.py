@@ -4,10 +4,13 @@ Types (a bitmask, an edge can be several): ``BORDER`` (one face), ``SILHOUETTE``
 front-facing, the other back-facing, tested against the eye so perspective is exact),
 ``CREASE`` (angle between the two face normals >= the crease angle, degrees; that is
 180 degrees minus the dihedral angle), ``MATERIAL`` (faces of different materials), and
-``NON_MANIFOLD`` (3+ faces, a flag only), and ``FOLD``: an edge between two front faces seen
+``NON_MANIFOLD`` (3+ faces, a flag only), and ``FOLD``: an edge between two faces seen from one side
 so obliquely that the image shows a depth jump across it (the rays half a pixel to either side
 hit the two face planes more than 6 pixel footprints apart, tested both ways, as the per-pixel
-reference does); it continues silhouettes past cusps and is drawn in the silhouette layer.
+reference does); it continues silhouettes past cusps and is drawn in the silhouette layer;
+``BEVEL``: an edge of a bevel or rounding narrower than a pixel, whose faces turn by less than
+the crease angle each but by more in the image (see :func:`lineart.visibility.add_bevels`);
+drawn in the crease layer.
 
 Non-manifold edges are classified by the two faces that bound the wedge of space the camera
 looks into: the faces around the edge are sorted by angle and the pair on either side of the
@@ -37,6 +40,7 @@ class EdgeType(IntFlag):
     NON_MANIFOLD = 16
     INTERSECTION = 32
     FOLD = 64
+    BEVEL = 128
 
 
 #: Line layers in draw order: an edge of several types is drawn once, in the first of these.
@@ -44,12 +48,12 @@ class EdgeType(IntFlag):
 LINE_LAYERS: tuple[tuple[str, EdgeType], ...] = (
     ("silhouette", EdgeType.SILHOUETTE | EdgeType.FOLD),
     ("border", EdgeType.BORDER),
-    ("crease", EdgeType.CREASE),
+    ("crease", EdgeType.CREASE | EdgeType.BEVEL),
     ("material", EdgeType.MATERIAL),
     ("intersection", EdgeType.INTERSECTION),
 )
 DRAWN_TYPES = (EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.CREASE | EdgeType.MATERIAL
-               | EdgeType.FOLD)
+               | EdgeType.FOLD | EdgeType.BEVEL)
 #: Edges that can hide what lies behind them in the image (visibility changes where others cross).
 OCCLUDING_TYPES = EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.NON_MANIFOLD
 
@@ -184,9 +188,11 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = 60.0, *, cull: bool
     sil = two & ((fr0 != fr1) == pairs.consistent)
     crease = two & (pairs.cos <= cos_crease + 1e-12)  # slack: exact threshold angles are stable
     border = val == 1
-    # folds need a grazing face: test only front-front edges with one
-    grazing = front & (np.abs(dot) < FOLD_GRAZING_COS * dist)
-    maybe_fold = two & fr0 & fr1 & ~sil & (grazing[f0] | grazing[g1])
+    # folds need a grazing face: test only edges between two faces seen from the same side
+    # (front-front, or back-back on open surfaces, which are seen from behind) with one
+    seen = front | ~mesh.face_closed
+    grazing = seen & (np.abs(dot) < FOLD_GRAZING_COS * dist)
+    maybe_fold = two & (fr0 == fr1) & seen[f0] & seen[g1] & ~sil & (grazing[f0] | grazing[g1])
     nonman = np.flatnonzero(val >= 3)
     cand = np.flatnonzero(sil | crease | border | pairs.diff_material | maybe_fold | (val >= 3))
     types = np.zeros(len(cand), dtype=np.uint8)
@@ -223,7 +229,8 @@ FOLD_FOOTPRINTS = 6.0
 
 
 def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -> np.ndarray:
-    """(N,) bool: front-front edges whose image shows a depth jump (see module docstring)."""
+    """(N,) bool: edges between two faces seen from one side whose image shows a depth jump
+    (see module docstring)."""
     normals = mesh.face_normals
     e = mesh.edges[edge_ids]
     a, b = mesh.vertices[e[:, 0]], mesh.vertices[e[:, 1]]
@@ -258,7 +265,7 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
         den = np.einsum("ij,ij->i", n, d)
         with np.errstate(divide="ignore", invalid="ignore"):
             s = np.einsum("ij,ij->i", n, q - o) / den
-        return s, o + s[:, None] * d
+            return s, o + s[:, None] * d
 
     s0, h0 = hit(o0, d0, n0, mid)
     s1, h1 = hit(o1, d1, n1, mid)
@@ -266,7 +273,8 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
     foot1 = np.asarray(camera.footprint(np.abs(camera.camera_coords(h1)[:, 2])))
     x0, _ = hit(o1, d1, n0, mid)  # face 0's plane along ray 1
     x1, _ = hit(o0, d0, n1, mid)
-    cont = (np.abs(x0 - s1) <= FOLD_FOOTPRINTS * foot1) | (np.abs(x1 - s0) <= FOLD_FOOTPRINTS * foot0)
+    with np.errstate(invalid="ignore"):
+        cont = (np.abs(x0 - s1) <= FOLD_FOOTPRINTS * foot1) | (np.abs(x1 - s0) <= FOLD_FOOTPRINTS * foot0)
     valid = ok & np.isfinite(s0) & np.isfinite(s1) & (s0 > 0) & (s1 > 0)
     out[idx] = valid & ~cont
     return out

@@ -165,7 +165,7 @@ def hatch_paths(geometry: Any, spacing: float, angle_deg: float = 45.0, cross: b
         a = math.radians(ang)
         u = np.array([math.cos(a), -math.sin(a)])  # along the lines (image y grows downward)
         v = np.array([-u[1], u[0]])  # across them
-        pv_all, pu_all = coords @ v, coords @ u
+        pu_all = coords @ u
         umin, umax = float(pu_all.min()) - 1.0, float(pu_all.max()) + 1.0
         # the scan lines each polygon's v-range covers
         b = _part_ranges(parts, v)

@@ -20,10 +20,14 @@ from typing import Any
 
 import numpy as np
 
-from .errors import MeshError
+from .errors import MeshError, OptionError
 
 #: Base colour of faces that have no material, linear RGB in [0, 1].
 DEFAULT_COLOR = (0.8, 0.8, 0.8)
+
+#: Default limit on the triangle count of an input (``max_faces``; ``--max-faces``): about
+#: 2 GB of memory per million faces is the budget, so 50M faces is about a 100 GB machine.
+MAX_FACES = 50_000_000
 
 
 @dataclass(frozen=True)
@@ -243,6 +247,15 @@ class Mesh:
         return _readonly(np.asarray(lo, dtype=np.float64)), _readonly(np.asarray(hi, dtype=np.float64))
 
     @cached_property
+    def position_ids(self) -> np.ndarray:
+        """(V,) int64: one id per vertex position across all parts (vertices within the weld
+        tolerance, 1e-7 of the diagonal, share it). Faces of different parts that touch share
+        positions, not vertex indices."""
+        tol = Tolerances().weld * self.scale
+        root = _cluster_points(self.vertices, np.zeros(len(self.vertices), dtype=np.int64), tol)
+        return _readonly(root)
+
+    @cached_property
     def edge_pairs(self) -> "EdgePairs":
         """View-independent per-edge data for classification (see :class:`EdgePairs`)."""
         off = self.edge_face_offsets
@@ -455,16 +468,142 @@ def _flatten_scene(scene: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
             np.concatenate(parts), tuple(materials))
 
 
-def read(source: Any, *, up_axis: str | None = None) -> Mesh:
+_PLY_SIZES = {"char": 1, "uchar": 1, "int8": 1, "uint8": 1, "short": 2, "ushort": 2, "int16": 2,
+              "uint16": 2, "int": 4, "uint": 4, "int32": 4, "uint32": 4, "float": 4, "float32": 4,
+              "double": 8, "float64": 8}
+
+
+def _content_format(head: bytes, size: int) -> str | None:
+    """The format the first bytes of a file look like (``"stl" "ply" "off" "glb" "obj"``), or None."""
+    if head[:3] == b"ply":
+        return "ply"
+    if head[:4] == b"glTF":
+        return "glb"
+    if head.lstrip()[:3].upper() == b"OFF":
+        return "off"
+    if len(head) >= 84 and size == 84 + 50 * int.from_bytes(head[80:84], "little"):
+        return "stl"
+    if head.lstrip()[:5].lower() == b"solid":
+        return "stl"
+    if b"\0" not in head[:1024] and any(ln.lstrip()[:2] in (b"v ", b"f ") for ln in head[:4096].splitlines()):
+        return "obj"
+    return None
+
+
+def _wrong_extension_hint(head: bytes, size: int, ext: str) -> str:
+    """`` (the content looks like PLY, not .obj: wrong extension?)`` where it does, else ``""``."""
+    kind = _content_format(head, size)
+    if kind is None or kind == ext or (kind == "glb" and ext == "gltf"):
+        return ""
+    return f" (the content looks like {kind.upper()}, not .{ext}: wrong extension?)"
+
+
+def _truncation_hint(path: Path, head: bytes, ext: str, declared: int | None) -> str:
+    """A hint for a text mesh file that failed to read: `` (... truncated?)`` or ``""``.
+    ``declared``: the face count its header declares, if any."""
+    if ext == "stl" and head.lstrip()[:5].lower() == b"solid":
+        with open(path, "rb") as fh:
+            fh.seek(max(0, path.stat().st_size - 1024))
+            if b"endsolid" not in fh.read():
+                return " (an ASCII STL without 'endsolid' at its end: truncated?)"
+    if ext in ("off", "ply") and declared and b"\0" not in head[:1024]:
+        return f" (its header declares {declared:,} faces: truncated?)"
+    return ""
+
+
+def _declared_faces(path: Path, head: bytes, ext: str, size: int) -> int | None:
+    """The face count a binary STL, PLY or OFF header declares (None: not known without parsing).
+
+    ``head``: the file's first bytes (64 KiB). Raises :class:`MeshError` for a binary STL or
+    binary PLY shorter than its header says (a truncated file), before any parser allocates.
+    """
+    if ext == "stl" and len(head) >= 84:
+        n = int.from_bytes(head[80:84], "little")
+        need = 84 + 50 * n
+        if size == need:
+            return n
+        if b"\0" not in head[:1024]:  # text
+            if head.lstrip()[:5].lower() == b"solid":
+                return None  # ASCII STL
+            raise MeshError(f"{path}: cannot read as a mesh: not an STL file (text that does not start "
+                            f"with 'solid', and not a binary STL)")
+        if size < need:
+            raise MeshError(f"{path}: cannot read as a mesh: not a complete binary STL (its header declares "
+                            f"{n:,} triangles, {need:,} bytes, but the file has {size:,}: truncated, or "
+                            f"not an STL file)")
+        return n
+    if ext == "glb" and head[:4] == b"glTF" and len(head) >= 12:
+        need = int.from_bytes(head[8:12], "little")
+        if size < need:
+            raise MeshError(f"{path}: cannot read as a mesh: not a complete GLB (its header declares "
+                            f"{need:,} bytes, but the file has {size:,}: truncated?)")
+        return None
+    if ext == "ply" and head[:3] == b"ply":
+        end = head.find(b"end_header")
+        if end < 0:
+            return None
+        lines = head[:end].decode("ascii", "replace").splitlines()
+        binary = any(ln.startswith("format binary") for ln in lines)
+        counts: dict[str, int] = {}
+        min_bytes, current, n_current, row = 0, "", 0, 0
+        for ln in lines + ["element end 0"]:
+            w = ln.split()
+            if len(w) == 3 and w[0] == "element":
+                min_bytes += n_current * row
+                try:
+                    current, n_current, row = w[1], int(w[2]), 0
+                except ValueError:
+                    return None
+                counts[current] = n_current
+            elif len(w) >= 3 and w[0] == "property":
+                if w[1] == "list" and len(w) >= 5:  # count, then at least 3 indices on a face
+                    row += _PLY_SIZES.get(w[2], 1) + (3 * _PLY_SIZES.get(w[3], 1) if current == "face" else 0)
+                else:
+                    row += _PLY_SIZES.get(w[1], 1)
+        data = size - (end + len(b"end_header") + 1)
+        if binary and data < min_bytes:
+            raise MeshError(f"{path}: cannot read as a mesh: not a complete binary PLY (its header declares "
+                            f"{counts.get('vertex', 0):,} vertices and {counts.get('face', 0):,} faces, at least "
+                            f"{min_bytes:,} bytes of data, but the file has {max(data, 0):,}: truncated?)")
+        return counts.get("face")
+    if ext == "off":
+        words = head[:4096].decode("ascii", "replace").split("\n", 3)
+        body = [ln.split("#")[0].split() for ln in words]
+        body = [b for b in body if b]
+        if body and body[0][0].upper().endswith("OFF"):
+            counts_line = body[0][1:] if len(body[0]) > 1 else (body[1] if len(body) > 1 else [])
+            if len(counts_line) >= 2 and counts_line[1].isdigit():
+                return int(counts_line[1])
+    return None
+
+
+def check_max_faces(name: str, n: int, max_faces: int | None, declared: bool = False) -> None:
+    """Raise :class:`MeshError` when ``n`` triangles (of input ``name``) exceed ``max_faces``."""
+    if max_faces is not None and n > max_faces:
+        how = " (its header says)" if declared else ""
+        raise MeshError(f"{name}: {n:,} triangles{how}, more than the limit of {max_faces:,}: raise it "
+                        f"with --max-faces N (max_faces= in the API) if the machine has the memory "
+                        f"(about 2 GB per million faces)")
+
+
+def read(source: Any, *, up_axis: str | None = None, max_faces: int | None = MAX_FACES,
+         drop_nan: bool = False) -> Mesh:
     """Read ``source`` (a path, a ``trimesh.Trimesh`` or a ``trimesh.Scene``) into a raw,
     uncleaned :class:`Mesh`: every geometry instance flattened with its transform.
 
-    Raises :class:`MeshError` for missing, unreadable or non-mesh input.
+    ``max_faces``: refuse inputs with more triangles (None: no limit); checked on the file
+    header where the format declares a count (binary STL, PLY, OFF), before parsing.
+    ``drop_nan``: drop the faces that use a vertex with NaN or infinite coordinates (noted in
+    ``mesh.report.notes``) instead of refusing the mesh.
+    Raises :class:`MeshError` for missing, unreadable, truncated, over-limit or non-mesh input.
     """
     import trimesh
 
+    if max_faces is not None and not (isinstance(max_faces, (int, np.integer)) and max_faces >= 1):
+        raise OptionError(f"max faces must be a whole number of 1 or more, got {max_faces!r}")
     file_up = "z"
     name = "mesh"
+    hint = ""
     if isinstance(source, trimesh.Trimesh):
         scene = trimesh.Scene(source)
     elif isinstance(source, trimesh.Scene):
@@ -472,43 +611,89 @@ def read(source: Any, *, up_axis: str | None = None) -> Mesh:
     elif isinstance(source, (str, os.PathLike)):
         path = Path(source)
         name = path.name
-        if not path.exists():
-            raise MeshError(f"{path}: no such file")
-        if path.is_dir():
-            raise MeshError(f"{path}: is a directory, not a mesh file")
-        if not os.access(path, os.R_OK):
-            raise MeshError(f"{path}: permission denied")
-        if path.stat().st_size == 0:
-            raise MeshError(f"{path}: file is empty")
         ext = path.suffix.lower().lstrip(".")
+        try:
+            if not path.exists():
+                raise MeshError(f"{path}: no such file")
+            if path.is_dir():
+                raise MeshError(f"{path}: is a directory, not a mesh file")
+            if not path.is_file():
+                raise MeshError(f"{path}: not a regular file (a device, pipe or socket?)")
+            if not os.access(path, os.R_OK):
+                raise MeshError(f"{path}: permission denied")
+            size = path.stat().st_size
+            if size == 0:
+                raise MeshError(f"{path}: file is empty")
+            with open(path, "rb") as fh:
+                head = fh.read(65536)
+            hint = _wrong_extension_hint(head, size, ext)
+            declared = None if hint else _declared_faces(path, head, ext, size)
+        except PermissionError:
+            raise MeshError(f"{path}: permission denied") from None
+        except OSError as exc:
+            raise MeshError(f"{path}: cannot read ({exc.strerror or exc})") from None
+        if declared is not None:
+            check_max_faces(name, declared, max_faces, declared=True)
         file_up = _FORMAT_UP.get(ext, "z")
         try:
             scene = trimesh.load_scene(str(path), process=False)
+        except PermissionError:
+            raise MeshError(f"{path}: permission denied") from None
         except Exception as exc:  # noqa: BLE001 - loaders raise anything on bad files
             msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            raise MeshError(f"{path}: cannot read as a mesh ({msg[:200]})") from None
+            if isinstance(exc, (KeyError, FileNotFoundError)):  # a file or key the format refers to
+                msg = f"missing {msg}"
+            hint = hint or _truncation_hint(path, head, ext, declared)
+            raise MeshError(f"{path}: cannot read as a mesh ({msg[:200]}){hint}") from None
     else:
         raise MeshError(f"cannot read a mesh from a {type(source).__name__}")
+    check_max_faces(name, _scene_face_count(scene), max_faces)
     vertices, faces, face_material, part, materials = _flatten_scene(scene)
     if len(faces) == 0:
-        raise MeshError(f"{name}: contains no triangle faces (point cloud, lines or empty scene?)")
-    bad = ~np.isfinite(vertices).all(axis=1)
-    if bad.any():
-        used_bad = int(bad[faces].any(axis=1).sum())
-        raise MeshError(
-            f"{name}: {int(bad.sum())} vertices have NaN or infinite coordinates "
-            f"({used_bad} faces use them)"
-        )
+        if not hint and isinstance(source, (str, os.PathLike)):
+            hint = _truncation_hint(path, head, ext, declared)
+        raise MeshError(f"{name}: contains no triangle faces (point cloud, lines or empty scene?){hint}")
     if faces.min() < 0 or faces.max() >= len(vertices):
         raise MeshError(f"{name}: face indices out of range")
+    bad = ~np.isfinite(vertices).all(axis=1)
+    notes: list[str] = []
+    if bad.any():
+        bad_face = bad[faces].any(axis=1)
+        used_bad = int(bad_face.sum())
+        if not drop_nan:
+            raise MeshError(
+                f"{name}: {int(bad.sum())} vertices have NaN or infinite coordinates "
+                f"({used_bad} faces use them; drop_nan / --drop-nan drops those faces)"
+            )
+        if used_bad == len(faces):
+            raise MeshError(f"{name}: every face uses a vertex with NaN or infinite coordinates "
+                            f"({int(bad.sum())} such vertices): nothing left to draw")
+        keep = ~bad_face
+        faces, face_material, part = faces[keep], face_material[keep], part[keep]
+        vertices = np.where(bad[:, None], 0.0, vertices)  # unused now; keep every array finite
+        notes.append(f"dropped {used_bad} faces using {int(bad.sum())} vertices with NaN or infinite coordinates")
     return Mesh(vertices, faces, face_material, part, materials,
-                up_axis=(up_axis or file_up), name=name)
+                up_axis=(up_axis or file_up), name=name, report=CleanReport(notes=notes))
+
+
+def _scene_face_count(scene: Any) -> int:
+    """Triangles a scene holds, instances counted (what :func:`_flatten_scene` would make)."""
+    import trimesh
+
+    n = 0
+    for node in scene.graph.nodes_geometry:
+        geom = scene.geometry.get(scene.graph[node][1])
+        if isinstance(geom, trimesh.Trimesh):
+            n += len(geom.faces)
+    return n
 
 
 def load(source: Any, *, up_axis: str | None = None, clean: bool = True,
-         tolerances: Tolerances = Tolerances()) -> Mesh:
-    """Read and (by default) clean a mesh. See :func:`read` and :func:`clean`."""
-    mesh = read(source, up_axis=up_axis)
+         tolerances: Tolerances = Tolerances(), max_faces: int | None = MAX_FACES,
+         drop_nan: bool = False) -> Mesh:
+    """Read and (by default) clean a mesh. See :func:`read` (``max_faces``, ``drop_nan``) and
+    :func:`clean_mesh`."""
+    mesh = read(source, up_axis=up_axis, max_faces=max_faces, drop_nan=drop_nan)
     return clean_mesh(mesh, tolerances) if clean else mesh
 
 
@@ -540,16 +725,42 @@ def _row_hash(rows: np.ndarray) -> np.ndarray:
     return h
 
 
+def _cluster_points(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarray:
+    """Representative (lowest index) of each point among those of its ``group`` closer than
+    ``tol``. ``pts`` (N, 3) float64, ``group`` (N,) int. Exact duplicates are found by hashing,
+    near ones by a sweep along x (only points within ``tol`` in x can be within ``tol``),
+    checked with a KD-tree. Returns (N,) int64."""
+    from scipy.spatial import cKDTree
+
+    n = len(pts)
+    rows = np.concatenate([pts, group[:, None].astype(np.float64)], axis=1)
+    h = _row_hash(rows)
+    order = np.argsort(h)
+    same = (h[order[1:]] == h[order[:-1]]) & (rows[order[1:]] == rows[order[:-1]]).all(axis=1)
+    pairs = [np.stack([order[:-1][same], order[1:][same]], axis=1)]
+    if tol > 0 and n > 1:
+        distinct = np.ones(n, dtype=bool)
+        distinct[order[1:][same]] = False
+        d_idx = np.flatnonzero(distinct)
+        xo = d_idx[np.argsort(pts[d_idx, 0])]
+        close = np.diff(pts[xo, 0]) <= tol
+        if close.any():
+            members = np.unique(np.concatenate([xo[:-1][close], xo[1:][close]]))
+            near = cKDTree(pts[members]).query_pairs(tol, output_type="ndarray")
+            if len(near):
+                a, b = members[near[:, 0]], members[near[:, 1]]
+                pairs.append(np.stack([a, b], axis=1)[group[a] == group[b]])
+    pairs = np.concatenate(pairs)
+    return _union_find_pairs(n, pairs) if len(pairs) else np.arange(n, dtype=np.int64)
+
+
 def _weld(vertices: np.ndarray, faces: np.ndarray, group: np.ndarray, tol: float) -> tuple[np.ndarray, int]:
     """Weld vertices closer than ``tol`` (world units) that are used by faces of one ``group``.
 
     Returns the new faces (each cluster's lowest original vertex index) and the number of
     vertices merged away. ``group`` (F,) gives each face's part: a vertex shared by two parts
-    is welded separately in each. Exact duplicates are found by hashing, near ones by a sweep
-    along x (only points within ``tol`` in x can be within ``tol``), checked with a KD-tree.
+    is welded separately in each (see :func:`_cluster_points`).
     """
-    from scipy.spatial import cKDTree
-
     n_v = np.int64(len(vertices))
     vid = faces.reshape(-1)
     if group.min() == group.max():
@@ -564,32 +775,9 @@ def _weld(vertices: np.ndarray, faces: np.ndarray, group: np.ndarray, tol: float
         key = np.repeat(group.astype(np.int64), 3) * n_v + vid
         ukey, inverse = np.unique(key, return_inverse=True)
         uv, ug = ukey % n_v, ukey // n_v
-    pts = vertices[uv]
-    n = len(uv)
-    # exact duplicates (same part, same bits): consecutive after sorting by hash
-    rows = np.concatenate([pts, ug[:, None].astype(np.float64)], axis=1)
-    h = _row_hash(rows)
-    order = np.argsort(h)
-    same = (h[order[1:]] == h[order[:-1]]) & (rows[order[1:]] == rows[order[:-1]]).all(axis=1)
-    pairs = [np.stack([order[:-1][same], order[1:][same]], axis=1)]
-    # near duplicates among distinct points: sweep along x
-    if tol > 0:
-        distinct = np.ones(n, dtype=bool)
-        distinct[order[1:][same]] = False
-        d_idx = np.flatnonzero(distinct)
-        xo = d_idx[np.argsort(pts[d_idx, 0])]
-        close = np.diff(pts[xo, 0]) <= tol
-        if close.any():
-            members = np.unique(np.concatenate([xo[:-1][close], xo[1:][close]]))
-            tree = cKDTree(pts[members])
-            near = tree.query_pairs(tol, output_type="ndarray")
-            if len(near):
-                a, b = members[near[:, 0]], members[near[:, 1]]
-                pairs.append(np.stack([a, b], axis=1)[ug[a] == ug[b]])
-    pairs = np.concatenate(pairs)
-    root = _union_find_pairs(n, pairs) if len(pairs) else np.arange(n, dtype=np.int64)
+    root = _cluster_points(vertices[uv], ug, tol)
     new_vid = uv[root][inverse]
-    merged = int(n - len(np.unique(root))) if len(pairs) else 0
+    merged = int(len(uv) - len(np.unique(root)))
     return new_vid.reshape(-1, 3), merged
 
 
@@ -806,7 +994,7 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
     built once (again only where a step changed the faces) and handed to the new mesh.
     Raises :class:`MeshError` when nothing is left.
     """
-    report = CleanReport()
+    report = CleanReport(notes=list(mesh.report.notes))  # what reading changed (dropped NaN faces)
     vertices = np.asarray(mesh.vertices, dtype=np.float64)
     faces = np.asarray(mesh.faces, dtype=np.int64)
     mat = np.asarray(mesh.face_material)

@@ -386,10 +386,11 @@ class _Tour:
     """A pen route through ``n`` paths: order ``seq``, direction ``flip`` (open paths) and entry
     vertex ``entry`` (closed loops). ``S(p)``/``E(p)``: where path p starts / ends."""
 
-    def __init__(self, paths: Paths, start: np.ndarray) -> None:
+    def __init__(self, paths: Paths, start: np.ndarray, from_start: bool = True) -> None:
         self.paths = paths
         self.n = len(paths)
         self.start = start
+        self.w0 = 1.0 if from_start else 0.0  # weight of the move from the start to the first path
         off = paths.offsets
         self.closed = paths.closed.copy()
         self.ends = np.stack([paths.vertices[off[:-1]], paths.vertices[off[1:] - 1]], axis=1)  # (n, 2, 2)
@@ -414,7 +415,9 @@ class _Tour:
             return 0.0
         S, E = self.S()[self.seq], self.E()[self.seq]
         prev = np.vstack([self.start[None], E[:-1]])
-        return float(np.linalg.norm(S - prev, axis=1).sum())
+        d = np.linalg.norm(S - prev, axis=1)
+        d[0] *= self.w0
+        return float(d.sum())
 
     def reverse(self, i: int, j: int) -> None:
         """Reverse route positions i..j (inclusive): order and direction of every path in it."""
@@ -510,74 +513,85 @@ def _greedy(tour: _Tour) -> None:
     tour.pos[tour.seq] = np.arange(n)
 
 
-def _pairs(points: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
-    """Index pairs (i, j), i != j, of each point with its k nearest others."""
+def _endpoint_pairs(tour: _Tour, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Near pairs of route points, as physical endpoint ids: ``2p + e`` is end ``e`` (0 first,
+    1 last vertex) of path ``p`` (a closed loop: its entry vertex, twice), ``2n`` the start.
+    Returns ``(u, w)`` with ``u < w``, different paths, each point with its ``k`` nearest."""
     from scipy.spatial import cKDTree
 
-    k = min(k, len(points) - 1)
-    if k < 1:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    _, nn = cKDTree(points).query(points, k=k + 1)
-    i = np.repeat(np.arange(len(points)), k + 1)
-    j = nn.reshape(-1)
-    ok = (j != i) & (j < len(points))
-    return i[ok], j[ok]
-
-
-def _near(seq: np.ndarray, active: np.ndarray, I: np.ndarray, J: np.ndarray) -> np.ndarray:
-    """Candidates touching a recently changed path: the paths at I, J or just outside them."""
-    n = len(seq)
-    return (active[seq[I]] | active[seq[J]] | ((I > 0) & active[seq[np.maximum(I - 1, 0)]])
-            | ((J + 1 < n) & active[seq[np.minimum(J + 1, n - 1)]]))
-
-
-def _best_per(first: np.ndarray, gain: np.ndarray) -> np.ndarray:
-    """Indices of candidates, best gain first, keeping the best one per value of ``first``."""
-    return np.argsort(-gain, kind="stable")
-
-
-def _two_opt(tour: _Tour, k: int, active: np.ndarray, touched: set[int]) -> float:
-    """One pass of 2-opt over neighbour candidates: reverse route spans i..j where the two new
-    links (E[i-1]-E[j] and S[i]-S[j+1]) are shorter than the two old ones. Only candidates next
-    to ``active`` paths are tried; changed paths are added to ``touched``. Returns the gain."""
     n = tour.n
-    if n < 2:
-        return 0.0
-    S, E = tour.S(), tour.E()
+    pts = np.empty((2 * n + 1, 2))
+    pts[0:2 * n:2] = tour.ends[:, 0]
+    pts[1:2 * n:2] = tour.ends[:, 1]
+    c = np.flatnonzero(tour.closed)
+    loop = tour.paths.vertices[tour.entry[c]]
+    pts[2 * c] = loop
+    pts[2 * c + 1] = loop
+    pts[2 * n] = tour.start
+    kk = min(k + 2, len(pts))
+    _, nn = cKDTree(pts).query(pts, k=kk)
+    i = np.repeat(np.arange(len(pts)), kk)
+    j = nn.reshape(-1)
+    ok = (j < len(pts)) & ((i >> 1) != (j >> 1))
+    i, j = i[ok], j[ok]
+    code = np.unique(np.minimum(i, j) * (2 * n + 1) + np.maximum(i, j))
+    return code // (2 * n + 1), code % (2 * n + 1)
+
+
+def _roles(tour: _Tour, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """For endpoint ids ``u``: ``(path, route position, is exit, is entry)``; the start is the
+    exit of position -1."""
+    n = tour.n
+    start = u == 2 * n
+    path = np.where(start, 0, u >> 1)
+    e = u & 1
+    pos = np.where(start, -1, tour.pos[path])
+    closed = tour.closed[path]
+    entry_end = tour.flip[path].astype(np.int64)
+    is_exit = start | closed | (e != entry_end)
+    is_entry = ~start & (closed | (e == entry_end))
+    return path, pos, is_exit, is_entry
+
+
+def _route_points(tour: _Tour) -> tuple[np.ndarray, np.ndarray]:
+    """``(ex (n + 1, 2), en (n, 2))``: ``ex[m]`` the exit before route position m (``ex[0]`` the
+    start), ``en[m]`` the entry of position m."""
     seq = tour.seq
-    # candidate links between route points: exits with exits (incl. the start) and entries
-    # with entries; expressed as route spans i..j, evaluated in bulk, applied best first
-    ex = np.vstack([tour.start[None], E[seq]])  # ex[m] = exit before route position m
-    en = S[seq]
-    spans_i, spans_j = [], []
-    for pts in (ex, en):
-        a, b = _pairs(pts, k)
-        lo, hi = np.minimum(a, b), np.maximum(a, b)  # link pts[lo]-pts[hi]: reverse lo .. hi-1
-        spans_i.append(lo)
-        spans_j.append(hi - 1)
-    I = np.concatenate(spans_i)
-    J = np.concatenate(spans_j)
-    ok = J >= I
-    I, J = I[ok], J[ok]
-    if len(I) == 0:
+    return np.vstack([tour.start[None], tour.E()[seq]]), tour.S()[seq]
+
+
+def _two_opt(tour: _Tour, u: np.ndarray, w: np.ndarray) -> float:
+    """One pass of 2-opt over the near pairs ``(u, w)``: for two exits (or two entries) that lie
+    close, reverse the route span between them when the two new links are shorter than the two
+    old ones. Evaluated in bulk, applied best first with each gain re-checked. Returns the gain."""
+    n = tour.n
+    if n < 2 or len(u) == 0:
         return 0.0
-    code = np.unique(I * (n + 1) + J)
-    I, J = code // (n + 1), code % (n + 1)
-    sel = _near(seq, active, I, J)
-    I, J = I[sel], J[sel]
-    gain = _span_gain(ex, en, I, J)
+    ex, en = _route_points(tour)
+    _, pu, xu, nu = _roles(tour, u)
+    _, pw, xw, nw = _roles(tour, w)
+    lo, hi = np.minimum(pu, pw), np.maximum(pu, pw)
+    ee = xu & xw  # link exit(lo) - exit(hi): reverse lo + 1 .. hi
+    ss = nu & nw  # link entry(lo) - entry(hi): reverse lo .. hi - 1
+    I = np.concatenate([lo[ee] + 1, lo[ss]])
+    J = np.concatenate([hi[ee], hi[ss] - 1])
+    ok = (J >= I) & (I >= 0)
+    I, J = I[ok], J[ok]
+    gain = _span_gain(ex, en, I, J, tour.w0)
     good = np.flatnonzero(gain > 1e-9)
     if len(good) == 0:
         return 0.0
-    # candidates as (path at i, path at j) so they survive earlier moves; best first
-    pick = good[_best_per(I[good], gain[good])]
-    return _apply_spans(tour, seq[I[pick]].tolist(), seq[J[pick]].tolist(), touched)
+    good = good[np.argsort(-gain[good], kind="stable")]
+    # named by the paths at both ends so that they survive earlier moves
+    return _apply_spans(tour, tour.seq[I[good]].tolist(), tour.seq[J[good]].tolist())
 
 
-def _span_gain(ex: np.ndarray, en: np.ndarray, I: np.ndarray, J: np.ndarray) -> np.ndarray:
+def _span_gain(ex: np.ndarray, en: np.ndarray, I: np.ndarray, J: np.ndarray, w0: float) -> np.ndarray:
+    """Gain of reversing route spans I..J (links out of the start weigh ``w0``)."""
     n = len(en)
-    old = np.linalg.norm(en[I] - ex[I], axis=1)
-    new = np.linalg.norm(ex[J + 1] - ex[I], axis=1)
+    w = np.where(I == 0, w0, 1.0)
+    old = w * np.linalg.norm(en[I] - ex[I], axis=1)
+    new = w * np.linalg.norm(ex[J + 1] - ex[I], axis=1)
     inner = J + 1 < n
     jn = np.minimum(J + 1, n - 1)
     old += np.where(inner, np.linalg.norm(en[jn] - ex[J + 1], axis=1), 0.0)
@@ -594,12 +608,12 @@ def _end_lists(tour: _Tour) -> tuple[list[float], list[float], list[float], list
     return e0[:, 0].tolist(), e0[:, 1].tolist(), e1[:, 0].tolist(), e1[:, 1].tolist()
 
 
-def _apply_spans(tour: _Tour, pi: list[int], pj: list[int], touched: set[int]) -> float:
+def _apply_spans(tour: _Tour, pi: list[int], pj: list[int]) -> float:
     """Apply span reversals named by their end paths, re-checking each gain on the current route."""
     n = tour.n
     total = 0.0
     x0s, y0s, x1s, y1s = _end_lists(tour)
-    flip = tour.flip.tolist()
+    flip = tour.flip
     seq = tour.seq
     pos = tour.pos
     hx, hy = float(tour.start[0]), float(tour.start[1])
@@ -617,8 +631,9 @@ def _apply_spans(tour: _Tour, pi: list[int], pj: list[int], touched: set[int]) -
         six, siy = (x1s[q], y1s[q]) if flip[q] else (x0s[q], y0s[q])
         q = int(seq[j])
         ejx, ejy = (x0s[q], y0s[q]) if flip[q] else (x1s[q], y1s[q])
-        old = hyp(six - px, siy - py)
-        new = hyp(ejx - px, ejy - py)
+        w = tour.w0 if i == 0 else 1.0
+        old = w * hyp(six - px, siy - py)
+        new = w * hyp(ejx - px, ejy - py)
         if j + 1 < n:
             q = int(seq[j + 1])
             snx, sny = (x1s[q], y1s[q]) if flip[q] else (x0s[q], y0s[q])
@@ -627,79 +642,87 @@ def _apply_spans(tour: _Tour, pi: list[int], pj: list[int], touched: set[int]) -
         g = old - new
         if g > 1e-9:
             tour.reverse(i, j)
-            for q in seq[i:j + 1].tolist():
-                flip[q] = not flip[q]
-            touched.update(seq[max(i - 1, 0):j + 2].tolist())  # flipped paths have new ends
             total += g
     return total
 
 
-def _or_opt(tour: _Tour, k: int, active: np.ndarray, touched: set[int]) -> float:
-    """One pass of or-opt: move single paths (either direction) between two route neighbours
-    whose link passes near them, when that shortens the route (candidates next to ``active``
-    paths only; changed paths go to ``touched``). Returns the gain."""
-    from scipy.spatial import cKDTree
+#: Or-opt moves sub-routes of up to this many consecutive paths.
+OR_OPT_MAX = 3
 
+
+def _or_opt(tour: _Tour, u: np.ndarray, w: np.ndarray) -> float:
+    """One pass of or-opt over the near pairs ``(u, w)``: move a run of 1 to :data:`OR_OPT_MAX`
+    consecutive paths that starts or ends at one end of the pair next to the other end (right
+    after it when that end is an exit, right before it when an entry), turned so that the two
+    ends meet, when that shortens the route. Returns the gain."""
     n = tour.n
-    if n < 3:
+    if n < 3 or len(u) == 0:
         return 0.0
-    S, E = tour.S(), tour.E()
-    seq = tour.seq
-    en, ex = S[seq], E[seq]
-    prev = np.vstack([tour.start[None], ex[:-1]])
-    # removal gain of route position m
-    nxt_ok = np.arange(n) + 1 < n
-    nxt = np.vstack([en[1:], en[-1:]])
-    rem = np.linalg.norm(en - prev, axis=1) + np.where(nxt_ok, np.linalg.norm(nxt - ex, axis=1), 0.0) \
-        - np.where(nxt_ok, np.linalg.norm(nxt - prev, axis=1), 0.0)
-    # insertion after route position g (between ex[g] and en[g+1]); g = -1 is the start
-    exits = np.vstack([tour.start[None], ex])  # exits[g + 1]
-    tree = cKDTree(exits)
-    kk = min(k, len(exits))
-    cand_m, cand_g, cand_r, cand_gain = [], [], [], []
-    for pts, reverse in ((en, False), (ex, True)):
-        _, nn = tree.query(pts, k=kk)
-        nn = nn.reshape(len(pts), -1)
-        m = np.repeat(np.arange(n), nn.shape[1])
-        g = nn.reshape(-1) - 1
-        ok = (g != m) & (g != m - 1) & (g < n)
-        m, g = m[ok], g[ok]
-        sel = _near(seq, active, m, m) | _near(seq, active, np.maximum(g, 0), np.maximum(g, 0))
-        m, g = m[sel], g[sel]
-        a = exits[g + 1]
-        has_b = g + 1 < n
-        b = en[np.minimum(g + 1, n - 1)]
-        first, second = (ex[m], en[m]) if reverse else (en[m], ex[m])
-        ins = np.linalg.norm(first - a, axis=1) + np.where(has_b, np.linalg.norm(b - second, axis=1) - np.linalg.norm(b - a, axis=1), 0.0)
-        gain = rem[m] - ins
-        good = gain > 1e-9
-        cand_m.append(m[good])
-        cand_g.append(g[good])
-        cand_r.append(np.full(int(good.sum()), reverse))
-        cand_gain.append(gain[good])
-    gain = np.concatenate(cand_gain)
-    if len(gain) == 0:
+    ex, en = _route_points(tour)  # ex[m]: exit before position m; en[m]: entry of position m
+    w_in = np.ones(n + 1)
+    w_in[0] = tour.w0  # links out of the start weigh w0
+    link = np.zeros(n + 1)  # link[m]: the move into route position m (link[n] = 0: none)
+    link[:n] = w_in[:n] * np.linalg.norm(en - ex[:n], axis=1)
+    rem = {}  # rem[L][s]: what taking the run s .. s+L-1 out of the route saves
+    for L in range(1, OR_OPT_MAX + 1):
+        s_ = np.arange(max(n - L + 1, 0))
+        nxt = s_ + L
+        bridge = np.where(nxt < n, w_in[s_] * np.linalg.norm(en[np.minimum(nxt, n - 1)] - ex[s_], axis=1), 0.0)
+        rem[L] = link[s_] + link[nxt] - bridge
+    out: list[tuple[np.ndarray, ...]] = []
+    for anchor_end, moved_end in ((u, w), (w, u)):
+        keep = moved_end != 2 * n  # the start never moves
+        ae, me = anchor_end[keep], moved_end[keep]
+        pa, posa, xa, na = _roles(tour, ae)
+        anchor = np.where(ae == 2 * n, -1, pa)
+        _, p, xw, nw = _roles(tour, me)
+        for w_entry in (True, False):
+            for after in (True, False):
+                sel = np.flatnonzero((nw if w_entry else xw) & (xa if after else na))
+                if len(sel) == 0:
+                    continue
+                g0 = posa[sel] if after else posa[sel] - 1  # insert after route position g
+                p0, anc0 = p[sel], anchor[sel]
+                a_pt = ex[g0 + 1]
+                has_b = g0 + 1 < n
+                b_pt = en[np.minimum(g0 + 1, n - 1)]
+                wg = w_in[g0 + 1]
+                rev = w_entry != after  # the moved end must touch the anchor
+                for L in range(1, OR_OPT_MAX + 1):
+                    s_ = p0 if w_entry else p0 - L + 1  # the run s .. s+L-1 starts (ends) at w
+                    ok = (s_ >= 0) & (s_ + L <= n) & ((g0 < s_ - 1) | (g0 > s_ + L - 1))
+                    if not ok.any():
+                        continue
+                    s_, g, anc = s_[ok], g0[ok], anc0[ok]
+                    A, B = en[s_], ex[s_ + L]  # entry and exit of the run
+                    first, last = (B, A) if rev else (A, B)
+                    ins = wg[ok] * np.linalg.norm(first - a_pt[ok], axis=1) + np.where(
+                        has_b[ok], np.linalg.norm(b_pt[ok] - last, axis=1), 0.0) - link[g + 1]
+                    gain = rem[L][s_] - ins
+                    good = gain > 1e-9
+                    m = int(good.sum())
+                    if m:
+                        out.append((tour.seq[s_[good]], np.full(m, L), anc[good], np.full(m, after),
+                                    np.full(m, rev), gain[good]))
+    if not out:
         return 0.0
-    mm = np.concatenate(cand_m)
-    order = _best_per(mm, gain)
-    mm = mm[order]
-    gg = np.concatenate(cand_g)[order]
-    rr = np.concatenate(cand_r)[order]
-    moved = seq[mm].tolist()
-    after = np.where(gg >= 0, seq[np.maximum(gg, 0)], -1).tolist()
-    return _apply_moves(tour, moved, after, rr.tolist(), touched)
+    cols = [np.concatenate([o[i] for o in out]) for i in range(6)]
+    order = np.argsort(-cols[5], kind="stable")
+    return _apply_moves(tour, *(c[order].tolist() for c in cols[:5]))
 
 
-def _apply_moves(tour: _Tour, moved: list[int], after: list[int], reverse: list[bool],
-                 changed: set[int]) -> float:
-    """Apply or-opt moves (path ``moved`` goes right after path ``after``, -1: first; reversed
-    or not), re-checking each gain on the current route; a path moves at most once a pass."""
+def _apply_moves(tour: _Tour, first: list[int], length: list[int], anchor: list[int], after: list[bool],
+                 reverse: list[bool]) -> float:
+    """Apply or-opt moves: the run of ``length`` paths starting with path ``first`` goes right
+    after (or before) path ``anchor`` (-1: the start), turned round or not; each gain is
+    re-checked on the current route and a path moves or anchors at most once a pass."""
     n = tour.n
     x0s, y0s, x1s, y1s = _end_lists(tour)
     hx, hy = float(tour.start[0]), float(tour.start[1])
+    w0 = tour.w0
     hyp = math.hypot
     total = 0.0
-    touched: set[int] = set()
+    used: set[int] = set()
     seq, pos, flip = tour.seq, tour.pos, tour.flip
 
     def s_of(p: int) -> tuple[float, float]:
@@ -708,42 +731,51 @@ def _apply_moves(tour: _Tour, moved: list[int], after: list[int], reverse: list[
     def e_of(p: int) -> tuple[float, float]:
         return (x0s[p], y0s[p]) if flip[p] else (x1s[p], y1s[p])
 
-    for q, a, rv in zip(moved, after, reverse):
-        if q in touched or a in touched or q == a:
+    for q, L, a, aft, rv in zip(first, length, anchor, after, reverse):
+        if q in used or a in used:
             continue
-        m = int(pos[q])
-        g = int(pos[a]) if a >= 0 else -1
-        if g == m or g == m - 1:
+        s = int(pos[q])
+        e = s + L - 1
+        if e >= n:
             continue
-        pv = e_of(int(seq[m - 1])) if m > 0 else (hx, hy)
-        sq, eq = s_of(q), e_of(q)
-        rem = hyp(sq[0] - pv[0], sq[1] - pv[1])
-        if m + 1 < n:
-            nx = s_of(int(seq[m + 1]))
-            rem += hyp(nx[0] - eq[0], nx[1] - eq[1]) - hyp(nx[0] - pv[0], nx[1] - pv[1])
+        run = seq[s:e + 1].tolist()
+        if a in run or any(r in used for r in run):
+            continue
+        g = (int(pos[a]) if a >= 0 else -1) if aft else int(pos[a]) - 1
+        if s - 1 <= g <= e:
+            continue
+        A, B = s_of(run[0]), e_of(run[-1])
+        pv = e_of(int(seq[s - 1])) if s > 0 else (hx, hy)
+        ws = w0 if s == 0 else 1.0
+        rem = ws * hyp(A[0] - pv[0], A[1] - pv[1])
+        if e + 1 < n:
+            nx = s_of(int(seq[e + 1]))
+            rem += hyp(nx[0] - B[0], nx[1] - B[1]) - ws * hyp(nx[0] - pv[0], nx[1] - pv[1])
         ea = e_of(int(seq[g])) if g >= 0 else (hx, hy)
-        f, s = (eq, sq) if rv else (sq, eq)
-        ins = hyp(f[0] - ea[0], f[1] - ea[1])
+        wg = w0 if g < 0 else 1.0
+        f, t = (B, A) if rv else (A, B)
+        ins = wg * hyp(f[0] - ea[0], f[1] - ea[1])
         if g + 1 < n:
             nb = s_of(int(seq[g + 1]))
-            ins += hyp(nb[0] - s[0], nb[1] - s[1]) - hyp(nb[0] - ea[0], nb[1] - ea[1])
+            ins += hyp(nb[0] - t[0], nb[1] - t[1]) - wg * hyp(nb[0] - ea[0], nb[1] - ea[1])
         gain = rem - ins
         if gain <= 1e-9:
             continue
-        want = bool(flip[q]) != bool(rv)
-        # the move as span reversals: q lands right after a (its direction flipped once) ...
-        if g > m:
-            tour.reverse(m, g)
-            tour.reverse(m, g - 1)
+        # the move as span reversals: the run lands next to position g turned round (the
+        # paths in between are restored), then turned back unless it should be reversed
+        if g > e:
+            tour.reverse(s, g)
+            tour.reverse(s, g - L)
+            lo = g - L + 1
         else:
-            tour.reverse(g + 1, m)
-            tour.reverse(g + 2, m)
-        if bool(flip[q]) != want:  # ... then gets the direction the move asked for
-            flip[q] ^= True
+            tour.reverse(g + 1, e)
+            tour.reverse(g + 1 + L, e)
+            lo = g + 1
+        if not rv:
+            tour.reverse(lo, lo + L - 1)
         total += gain
-        touched.add(q)
-        touched.add(a)
-        changed.update(int(seq[x]) for x in (m - 1, m, m + 1, g, g + 1, g + 2) if 0 <= x < n)
+        used.update(run)
+        used.add(a)
     return total
 
 
@@ -770,7 +802,8 @@ def _rotate_loops(tour: _Tour) -> float:
         vid = _ranges(off[:-1][q], counts)
         rep = np.repeat(np.arange(len(q)), counts)
         vv = p.vertices[vid]
-        cost = np.linalg.norm(vv - prev[rep], axis=1) + np.where(has_next[rep], np.linalg.norm(vv - nxt[rep], axis=1), 0.0)
+        w_in = np.where(pos > 0, 1.0, tour.w0)[rep]
+        cost = w_in * np.linalg.norm(vv - prev[rep], axis=1) + np.where(has_next[rep], np.linalg.norm(vv - nxt[rep], axis=1), 0.0)
         order = np.lexsort((cost, rep))
         firsts = np.concatenate([[True], rep[order][1:] != rep[order][:-1]])
         best = vid[order][firsts]
@@ -778,37 +811,43 @@ def _rotate_loops(tour: _Tour) -> float:
     return before - tour.cost()
 
 
-def order_paths(paths: Paths, start: tuple[float, float] = (0.0, 0.0), *, improve: bool = True,
-                max_rounds: int = 50, neighbours: int = 8) -> Paths:
-    """Order, reverse and rotate ``paths`` to keep pen-up travel short, starting at ``start``.
+def order_paths(paths: Paths, start: tuple[float, float] = (0.0, 0.0), *, from_start: bool = False,
+                improve: bool = True, max_rounds: int = 30, min_gain: float = 1e-3,
+                neighbours: int = 8) -> Paths:
+    """Order, reverse and rotate ``paths`` to keep pen-up travel short.
+
+    The travel minimised is between consecutive paths (:func:`pen_up_length`, vpype's
+    measure); the route begins near ``start``, and with ``from_start`` the move from ``start``
+    to the first path counts too.
 
     Greedy nearest neighbour (cKDTree) first; with ``improve``, rounds of 2-opt, or-opt and
-    loop rotation follow until a round gains less than 0.01% (at most ``max_rounds``), each
-    move tried only between route points that are among each other's ``neighbours`` nearest,
-    and after the first round only next to paths the previous round changed.
+    loop rotation follow until a round gains less than ``min_gain`` of the travel (at most
+    ``max_rounds``), each move tried only between route points that are among each other's
+    ``neighbours`` nearest.
     The result is never worse than the input order. Deterministic.
     """
     n = len(paths)
     if n == 0:
         return paths
     st = np.asarray(start, dtype=np.float64).reshape(2)
-    tour = _Tour(paths, st)
+    tour = _Tour(paths, st, from_start)
     original = tour.cost()
     _greedy(tour)
     if improve and n > 1:
-        active = np.ones(n, dtype=bool)
-        for _ in range(max_rounds):
+        # small layers afford more candidate neighbours (about 20 000 pairs at least)
+        neighbours = max(int(neighbours), min(n, 20000 // max(n, 1)))
+        u, w = _endpoint_pairs(tour, neighbours)
+        for rnd in range(max_rounds):
             c0 = tour.cost()
             if c0 <= 0:
                 break
-            touched: set[int] = set()
-            gain = _two_opt(tour, neighbours, active, touched)
-            gain += _or_opt(tour, neighbours, active, touched)
+            gain = _two_opt(tour, u, w)
+            gain += _or_opt(tour, u, w)
             gain += _rotate_loops(tour)
-            if gain < 1e-4 * c0 or not touched:
+            if gain < min_gain * c0:
                 break
-            active = np.zeros(n, dtype=bool)
-            active[list(touched)] = True
+            if rnd % 4 == 0 and tour.closed.any():
+                u, w = _endpoint_pairs(tour, neighbours)  # loops moved their start
     else:
         _rotate_loops(tour)
     if tour.cost() > original:
@@ -873,6 +912,32 @@ def page_transform(drawing: "Drawing", page: "Page", scale: float | None = None)
         if b is not None:
             cx, cy = (b[0] + b[2]) / 2.0, (b[1] + b[3]) / 2.0
     return s, page.width_mm / 2.0 - s * cx, page.height_mm / 2.0 - s * cy
+
+
+def hatch_at_scale(options: dict[str, Any], camera: "Any", mm_per_px: float) -> dict[str, Any]:
+    """Render options (``tones`` / ``hatch``) whose hatch spacing in mm is measured at
+    ``mm_per_px`` on ``camera``'s image: their hatch page becomes a virtual page exactly the
+    size of the image at that scale, with no margin."""
+    from .svg import Page
+
+    virtual = Page(camera.width * mm_per_px, camera.height * mm_per_px, 0.0, "image")
+    out = dict(options)
+    for key in ("tones", "hatch"):
+        val = out.get(key)
+        spec = getattr(val, "hatch", None) if key == "tones" else val
+        if spec is not None and getattr(spec, "unit", None) == "mm":
+            spec = replace(spec, page=virtual)
+            out[key] = replace(val, hatch=spec) if key == "tones" else spec
+    return out
+
+
+def scaled_tone_options(tone_opts: Any, camera: "Any", scale: str | float | None) -> Any:
+    """``tone_opts`` (:class:`lineart.tones.ToneOptions` or None) with hatch spacing in mm
+    measured at the fixed drawing ``scale`` of an orthographic ``camera`` (unchanged without)."""
+    mm_per_unit = parse_scale(scale)
+    if tone_opts is None or mm_per_unit is None or camera.ortho_height is None:
+        return tone_opts
+    return hatch_at_scale({"tones": tone_opts}, camera, mm_per_unit * camera.ortho_height / camera.height)["tones"]
 
 
 def _bounds(items: list[Paths]) -> tuple[float, float, float, float] | None:
@@ -1045,7 +1110,7 @@ def prepare(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
             pattern = layer.style.get("dash_mm")
             if pattern and len(pattern) >= 2:
                 items[i] = _round(dash(items[i], float(pattern[0]), float(pattern[1])), precision)
-                layers[i] = replace(layer, style={k: v for k, v in layer.style.items() if k not in ("dash_mm", "dash_px")})
+                layers[i] = replace(layer, style={**layer.style, "dash_mm": None, "dash_px": None})  # drawn as dashes
         if dedupe_segments:
             items, r3 = dedupe(items, precision)
             removed += r3
@@ -1141,4 +1206,5 @@ def travel(drawing: "Drawing") -> dict[str, Any]:
 
 __all__ = ["prepare", "on_page", "travel", "dedupe", "simplify", "drop_short", "dash", "order_paths",
            "pen_up_length", "merge_touching", "assign_pens", "parse_pens", "parse_scale", "format_scale",
-           "open_form", "from_open_form", "path_lengths", "page_transform"]
+           "open_form", "from_open_form", "path_lengths", "page_transform", "hatch_at_scale",
+           "scaled_tone_options"]

@@ -62,7 +62,12 @@ def _headless() -> bool:
     return sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
-def pyvista_module(off_screen: bool = True) -> Any:
+def has_display() -> bool:
+    """Whether a window can be opened (not a headless Linux machine)."""
+    return not _headless()
+
+
+def pyvista_module() -> Any:
     """Import pyvista, choosing VTK's EGL window first on a headless Linux machine (unless the
     user set ``VTK_DEFAULT_OPENGL_WINDOW``). Raises :class:`PreviewError` if it is missing."""
     if _headless() and "VTK_DEFAULT_OPENGL_WINDOW" not in os.environ:
@@ -70,7 +75,7 @@ def pyvista_module(off_screen: bool = True) -> Any:
     try:
         import pyvista
     except ImportError as exc:
-        raise PreviewError(f"the preview needs pyvista ({exc.name or exc} is missing): "
+        raise PreviewError(f"the preview needs pyvista, which cannot be imported ({exc}): "
                            "pip install 'lineart[preview]'") from None
     return pyvista
 
@@ -82,7 +87,7 @@ def new_plotter(width: int, height: int, *, off_screen: bool = True, notebook: b
     ``lighting="none"`` leaves the scene unlit (add lights yourself); ``None`` is pyvista's
     default. Raises :class:`PreviewError` if no OpenGL context can be created.
     """
-    pv = pyvista_module(off_screen)
+    pv = pyvista_module()
     try:
         p = pv.Plotter(off_screen=off_screen, notebook=notebook, window_size=(int(width), int(height)),
                        lighting=lighting, image_scale=1)
@@ -123,11 +128,12 @@ def apply_camera(plotter: Any, camera: Camera, vertices: np.ndarray | None = Non
     vc.SetViewUp(*map(float, camera.up))
     vc.SetWindowCenter(0.0, 0.0)
     vc.SetUseHorizontalViewAngle(False)
+    if hasattr(vc, "parallel_projection"):  # pyvista's camera caches the flag: set it through pyvista
+        vc.parallel_projection = not camera.perspective
+    vc.SetParallelProjection(not camera.perspective)
     if camera.perspective:
-        vc.ParallelProjectionOff()
         vc.SetViewAngle(float(camera.fov_deg))
     else:
-        vc.ParallelProjectionOn()
         vc.SetParallelScale(float(camera.ortho_height) / 2.0)
     if vertices is None:
         b = np.asarray(plotter.renderer.ComputeVisiblePropBounds(), dtype=np.float64).reshape(3, 2)
@@ -177,7 +183,8 @@ def render_face_ids(mesh: "Mesh", camera: Camera, plotter: Any | None = None, *,
             apply_camera(plotter, camera, mesh.vertices)
             img = np.asarray(plotter.screenshot(return_img=True, transparent_background=False))
             _check_size(plotter, camera, img)
-            c = img[..., 0].astype(np.int64) | (img[..., 1].astype(np.int64) << 8) | (img[..., 2].astype(np.int64) << 16)
+            rgb = img[..., :3].astype(np.int64)
+            c = rgb[..., 0] | (rgb[..., 1] << 8) | (rgb[..., 2] << 16)
             hit = c > 0
             ids[hit] = c[hit] - 1 + start
         if ids.max(initial=-1) >= n:
@@ -286,7 +293,7 @@ def preview(source: Any, camera: Camera | dict | str | None = None, *, drawing: 
         drawing = renderer.render(camera, view=view, ortho=ortho, size=size, fov_deg=fov_deg,
                                   up_axis=up_axis, crease_deg=crease_deg, hidden=hidden)
     cam = drawing.camera
-    pv = pyvista_module(off_screen)
+    pv = pyvista_module()
     plotter = new_plotter(cam.width, cam.height, off_screen=off_screen, notebook=notebook)
     plotter.add_light(pv.Light(light_type="headlight"))
     mesh_actor = plotter.add_mesh(to_polydata(renderer.mesh), color=(SURFACE_GREY,) * 3, smooth_shading=False,
@@ -312,5 +319,5 @@ def screenshot(source: Any, path: str | Path, camera: Camera | dict | str | None
     atomic_write_bytes(Path(path), png_bytes(img))
 
 
-__all__ = ["preview", "screenshot", "apply_camera", "clipping_range", "new_plotter", "render_face_ids",
+__all__ = ["preview", "screenshot", "has_display", "apply_camera", "clipping_range", "new_plotter", "render_face_ids",
            "render_shaded", "add_drawing", "to_polydata", "pyvista_module", "PreviewError", "LAYER_COLORS"]

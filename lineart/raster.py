@@ -71,7 +71,10 @@ def _render(svg_text: str, *, width: int | None = None, height: int | None = Non
 
 def decode_png(data: bytes) -> np.ndarray:
     """PNG bytes -> (H, W, 4) uint8 RGBA."""
-    from PIL import Image
+    try:
+        from PIL import Image
+    except ImportError:
+        raise RasterError("reading PNG needs pillow: pip install 'lineart[preview]'") from None
 
     with Image.open(io.BytesIO(data)) as img:
         return np.asarray(img.convert("RGBA"), dtype=np.uint8)
@@ -174,21 +177,55 @@ def _prune(el: ET.Element, keep: frozenset[str], inside: bool) -> bool:
 
 def pixel_frame(svg_text: str, metadata: dict[str, Any] | None = None) -> tuple[float, float, float]:
     """``(s, tx, ty)``: document units = ``s * pixel + (tx, ty)``; (1, 0, 0) for a pixel-mode SVG,
-    the page transform from lineart's metadata for a page-mode one."""
+    the page transform from lineart's metadata for a page-mode one (a plot's own layout, in
+    ``settings.page``, comes first). Raises :class:`RasterError` for a mm-sized SVG whose layout
+    is not recorded (a sheet of several views, or no lineart metadata)."""
     if metadata is None:
         from .svg import read_metadata
 
         metadata = read_metadata(svg_text)
-    page = (metadata or {}).get("page")
-    if page and page.get("transform"):
-        s, tx, ty = (float(v) for v in page["transform"])
-        return s, tx, ty
-    if metadata is None or metadata.get("units", "px") != "px":
-        m = re.search(r'<svg[^>]*\swidth="([0-9.]+)mm"', svg_text)
-        if m:
-            raise RasterError("this mm-sized SVG has no lineart page transform in its metadata: "
-                              "cannot map it to the camera's pixels")
+    meta = metadata or {}
+    for page in (((meta.get("settings") or {}).get("page")), meta.get("page")):
+        if isinstance(page, dict) and page.get("transform"):
+            s, tx, ty = (float(v) for v in page["transform"])
+            if meta.get("units") == "mm" and (s, tx, ty) == (1.0, 0.0, 0.0):
+                continue  # the writer's identity: the layers were laid out in mm elsewhere
+            return s, tx, ty
+    mm = meta.get("units") == "mm" or re.search(r'<svg[^>]*\swidth="[0-9.]+mm"', svg_text) is not None
+    if mm:
+        raise RasterError("this mm-sized SVG records no mapping from the camera's pixels to its page: "
+                          "compare a pixel-mode SVG of the same view")
     return 1.0, 0.0, 0.0
+
+
+def _in_frame(root: ET.Element, svg_text: str, width: int, height: int,
+              metadata: dict[str, Any] | None) -> float:
+    """Set the root's size and viewBox so the document shows the camera's pixel frame;
+    returns ``s``, the document units per pixel."""
+    s, tx, ty = pixel_frame(svg_text, metadata)
+    root.set("width", str(int(width)))
+    root.set("height", str(int(height)))
+    root.set("viewBox", f"{tx:.9g} {ty:.9g} {s * width:.9g} {s * height:.9g}")
+    root.set("preserveAspectRatio", "none")
+    return s
+
+
+def _tostring(root: ET.Element) -> str:
+    ET.register_namespace("", SVG_NS)
+    ET.register_namespace("inkscape", INKSCAPE_NS)
+    return ET.tostring(root, encoding="unicode")
+
+
+def render_in_frame(svg_text: str, width: int, height: int, *, metadata: dict[str, Any] | None = None,
+                    background: str | None = "white") -> np.ndarray:
+    """(height, width, 4) uint8 RGBA: the SVG as drawn (its own styles) in the camera's pixel
+    frame (a page-mode SVG is mapped back to pixels, see :func:`pixel_frame`)."""
+    root = _parse(svg_text)
+    _in_frame(root, svg_text, width, height, metadata)
+    rgba = decode_png(_render(_tostring(root), width=width, height=height, background=background))
+    if rgba.shape[:2] != (height, width):
+        raise RasterError(f"resvg produced {rgba.shape[1]}x{rgba.shape[0]} pixels, expected {width}x{height}")
+    return rgba
 
 
 def layer_mask(svg_text: str, width: int, height: int, layers: Iterable[str] = LINE_LAYERS, *,
@@ -200,8 +237,8 @@ def layer_mask(svg_text: str, width: int, height: int, layers: Iterable[str] = L
     ``fill=True``: shapes filled (their own fill rule), no stroke. A pixel counts when the
     anti-aliased coverage exceeds :data:`ALPHA_THRESHOLD`.
     """
-    s, tx, ty = pixel_frame(svg_text, metadata)
     root = _parse(svg_text)
+    s = _in_frame(root, svg_text, width, height, metadata)
     _prune(root, frozenset(layers), inside=False)
     for el in root.iter():
         if _local(el.tag) in ("defs", "clipPath"):
@@ -219,13 +256,7 @@ def layer_mask(svg_text: str, width: int, height: int, layers: Iterable[str] = L
                 el.set("fill", "none")
                 el.set("stroke", "black")
                 el.set("stroke-width", f"{s:.9g}")  # 1 px in document units
-    root.set("width", str(int(width)))
-    root.set("height", str(int(height)))
-    root.set("viewBox", f"{tx:.9g} {ty:.9g} {s * width:.9g} {s * height:.9g}")
-    root.set("preserveAspectRatio", "none")
-    ET.register_namespace("", SVG_NS)
-    ET.register_namespace("inkscape", INKSCAPE_NS)
-    text = ET.tostring(root, encoding="unicode")
+    text = _tostring(root)
     paint = "fill: black !important; stroke: none !important;" if fill else (
         "fill: none !important; stroke: black !important; stroke-dasharray: none !important;")
     sheet = ", ".join(sorted(_SHAPES)) + " { " + paint + " opacity: 1 !important; } g, svg { opacity: 1 !important; }"
@@ -235,5 +266,5 @@ def layer_mask(svg_text: str, width: int, height: int, layers: Iterable[str] = L
     return rgba[..., 3] > ALPHA_THRESHOLD * 255.0
 
 
-__all__ = ["svg_to_png", "write_png", "write_image", "png_bytes", "decode_png", "layer_mask",
+__all__ = ["svg_to_png", "write_png", "write_image", "png_bytes", "decode_png", "layer_mask", "render_in_frame",
            "layer_labels", "pixel_frame", "RasterError", "LINE_LAYERS"]

@@ -152,11 +152,14 @@ def _style(name: str, layer_style: dict[str, Any], widths: dict[str, float] | No
 
 def to_svg(drawing: "Drawing", *, page: Page | str | None = None, landscape: bool = False,
            margin_mm: float = 10.0, fit: str = "image", precision: int | None = None,
-           stroke_widths: dict[str, float] | None = None, layers: list[str] | None = None) -> str:
+           stroke_widths: dict[str, float] | None = None, layers: list[str] | None = None,
+           style: Any = None) -> str:
     """Serialize ``drawing`` as SVG text (see module docstring).
 
     ``stroke_widths``: per-layer width in the document unit (px, or mm in page mode).
     ``layers``: only these layers (default all). ``precision``: decimals (default 3).
+    ``style``: a line style (:func:`lineart.styles.load`: preset name, ``.toml`` path, dict or
+    Style; default ``drawing.style``); None writes the plain default strokes.
     """
     import svgwrite
     from xml.etree import ElementTree as ET
@@ -172,6 +175,14 @@ def to_svg(drawing: "Drawing", *, page: Page | str | None = None, landscape: boo
     precision = int(precision)
     s, tx, ty, doc_w, doc_h = _transform(drawing, page)
     mm = page is not None
+    if style is None:
+        style = getattr(drawing, "style", None)
+    styled = None
+    if style is not None and getattr(drawing, "page", None) is None:  # plot drawings come styled
+        from . import styles
+
+        style = styles.load(style)
+        styled = styles.styled_layers(drawing, style, mm_per_px=s if mm else None, mm=mm, widths=stroke_widths)
     size = (f"{doc_w:g}mm", f"{doc_h:g}mm") if mm else (f"{doc_w:g}", f"{doc_h:g}")
     dwg = svgwrite.Drawing(size=size, profile="full", debug=False)
     dwg.attribs["viewBox"] = f"0 0 {doc_w:g} {doc_h:g}"
@@ -190,6 +201,8 @@ def to_svg(drawing: "Drawing", *, page: Page | str | None = None, landscape: boo
             "transform": [s, tx, ty],
         },
     }
+    if styled is not None:
+        info["style"] = style.to_dict()
     meta.text = json.dumps(info, sort_keys=True)
     dwg.set_metadata(meta)
     for layer in drawing.layers:
@@ -201,6 +214,9 @@ def to_svg(drawing: "Drawing", *, page: Page | str | None = None, landscape: boo
             group = svg_group(dwg, layer, s, tx, ty, mm, precision)
             if group is not None:
                 dwg.add(group)
+            continue
+        if styled is not None and layer.name in styled:
+            dwg.add(styles.svg_group(dwg, styled[layer.name], s, tx, ty, mm, precision))
             continue
         if len(layer.paths) == 0 or layer.kind not in ("lines", "hatch"):
             continue

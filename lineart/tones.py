@@ -16,8 +16,10 @@ The regions are the planar map of ``DESIGN.md``, built so that a missing line ca
    them are taken, hidden or not, except those lying only on back faces of closed components
    (never visible). An extra line only splits a region in two; it never merges two labels.
 2. **Arrangement.** Their images (clipped to the near plane and to the image rectangle, whose
-   sides are added) are noded with snap rounding on a :data:`GRID_PX` grid and polygonized:
-   cells on which the visible label is constant.
+   sides are added) are noded and polygonized: cells on which the visible label is constant.
+   Lines that end on another line (iso-lines and intersection curves on mesh edges) split that
+   edge at the very same point; should rounding still leave a gap (a free line end next to
+   another line), noding is redone with snap rounding (:func:`arrangement`).
 3. **One ray per cell** through an interior point (from the near plane, the Renderer's Embree
    scene) gives the cell's label; cells that hit nothing are background.
 4. **Merge.** Cells of one label are dissolved (a coverage union: the cells share their edges
@@ -49,7 +51,7 @@ from .mesh import Mesh
 if TYPE_CHECKING:
     from .drawing import Layer
     from .hatch import HatchSpec
-    from .intersections import IntersectionSegments
+    from .intersections import IntersectionSegments, PierceEvents
     from .visibility import Occluder
 
 #: Snap-rounding grid of the arrangement, pixels (far below anything visible, far above float
@@ -479,14 +481,15 @@ def _split_edges(mesh: Mesh, ids: np.ndarray, at_edge: np.ndarray, at_lam: np.nd
 
 
 def boundary_segments(mesh: Mesh, camera: Camera, face_key: np.ndarray, *,
-                      segments: "IntersectionSegments | None" = None,
+                      segments: "IntersectionSegments | None" = None, events: "PierceEvents | None" = None,
                       iso: list[IsoLines] | None = None, front: np.ndarray | None = None,
                       near: float | None = None) -> np.ndarray:
     """Every line across which the visible label can change, in pixels: (S, 2, 2).
 
     ``face_key`` (F,) int64 per-face label (faces of equal key and facing shade alike);
-    ``segments`` intersection curves; ``iso`` smooth-tone iso-lines (mesh edges they end on are
-    split there). Lines only on never-visible faces are left out; the image rectangle's sides
+    ``segments`` intersection curves with the ``events`` they end at; ``iso`` smooth-tone
+    iso-lines. Mesh edges are split where those end on them, at the very same points (exact
+    T-junctions). Lines only on never-visible faces are left out; the image rectangle's sides
     are included."""
     if front is None:
         front = front_facing(mesh, camera)
@@ -495,14 +498,13 @@ def boundary_segments(mesh: Mesh, camera: Camera, face_key: np.ndarray, *,
     hidden = _never_visible(mesh, camera, front)
     off = mesh.edge_face_offsets
     val = mesh.edge_valence
-    fw = mesh.edge_face_forward
-    man = np.flatnonzero(val == 2)
-    i0 = off[man]
-    f0, f1 = mesh.edge_faces[i0], mesh.edge_faces[i0 + 1]
-    consistent = fw[i0] != fw[i0 + 1]
-    sil = np.where(consistent, front[f0] != front[f1], front[f0] == front[f1])
-    need = (sil | (face_key[f0] != face_key[f1])) & ~(hidden[f0] & hidden[f1])
-    other = np.flatnonzero(val != 2)  # borders and non-manifold edges: always
+    pairs = mesh.edge_pairs  # view-independent, cached on the mesh
+    two = pairs.f1 >= 0
+    f0, f1 = pairs.f0, np.where(two, pairs.f1, pairs.f0)
+    sil = np.where(pairs.consistent, front[f0] != front[f1], front[f0] == front[f1])
+    need = two & (sil | (face_key[f0] != face_key[f1])) & ~(hidden[f0] & hidden[f1])
+    man = np.flatnonzero(need)
+    other = np.flatnonzero(~two)  # borders and non-manifold edges: always
     if len(other):
         # drop only those all of whose faces are never visible (closed components have none)
         cnt = val[other]
@@ -510,14 +512,22 @@ def boundary_segments(mesh: Mesh, camera: Camera, face_key: np.ndarray, *,
         vis = np.zeros(len(other), dtype=bool)
         np.logical_or.at(vis, np.repeat(np.arange(len(other)), cnt), ~hidden[mesh.edge_faces[inc]])
         other = other[vis]
-    ids = np.sort(np.concatenate([man[need], other]))
+    ids = np.sort(np.concatenate([man, other]))
     iso = [lines.select(~hidden[lines.face]) for lines in (iso or [])]
     at_edge = np.concatenate([lines.edge.reshape(-1) for lines in iso] + [np.zeros(0, np.int64)])
     at_lam = np.concatenate([lines.lam.reshape(-1) for lines in iso] + [np.zeros(0)])
-    world = [_split_edges(mesh, ids, at_edge, at_lam)] + [lines.world for lines in iso]
+    world = [lines.world for lines in iso]
     if segments is not None and len(segments):
         ok = ~(hidden[segments.faces[:, 0]] | hidden[segments.faces[:, 1]])
-        world.append(segments.world[ok])
+        if events is not None and len(events):
+            ev = segments.events[ok].reshape(-1)
+            e_edge, e_lam = events.edge[ev], events.lam[ev]
+            world.append(_edge_point(mesh, e_edge, e_lam).reshape(-1, 2, 3))
+            at_edge = np.concatenate([at_edge, e_edge])
+            at_lam = np.concatenate([at_lam, e_lam])
+        else:
+            world.append(segments.world[ok])
+    world.insert(0, _split_edges(mesh, ids, at_edge, at_lam))
     # the near-plane cut of faces that straddle it (only when the box reaches the near plane)
     lo, hi = mesh.bounds
     corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
@@ -532,32 +542,55 @@ def boundary_segments(mesh: Mesh, camera: Camera, face_key: np.ndarray, *,
     return np.concatenate([px, rect])
 
 
+#: A free line end closer than this (pixels) to another line is a gap left by rounding.
+GAP_PX = 1e-6
+
+
 def arrangement(segments_px: np.ndarray, stats: dict[str, Any] | None = None) -> np.ndarray:
     """Node (S, 2, 2) pixel segments and polygonize them: (C,) object array of shapely
     Polygons, the bounded cells (non-overlapping, sharing their edges exactly).
 
-    Floating-point noding first; if that leaves any dangling or cut line (an end that should
-    have met another line but missed it by rounding: a gap through which two labels would
-    merge) or fails, snap rounding on a :data:`GRID_PX` grid, which closes such gaps."""
+    Floating-point noding first. Lines that should meet end to side (T-junctions) can miss
+    each other by rounding, leaving a gap through which two labels would merge: if any free
+    line end (a node of degree 1) lies within :data:`GAP_PX` of another line, or noding fails,
+    the arrangement is redone with snap rounding on a :data:`GRID_PX` grid, which closes such
+    gaps. (Free ends far from every line are open curves and do no harm.)"""
     import shapely
 
     keep = np.linalg.norm(segments_px[:, 1] - segments_px[:, 0], axis=1) > 0
     lines = shapely.linestrings(segments_px[keep])
     mode = "float"
     try:
-        noded = shapely.union_all(lines)
-        polys, cuts, dangles, invalid = shapely.polygonize_full(shapely.get_parts(noded))
-        clean = all(shapely.get_num_geometries(g) == 0 for g in (cuts, dangles, invalid))
+        noded = shapely.get_parts(shapely.union_all(lines))
+        clean = not _has_gap(noded)
     except shapely.errors.GEOSException:
         clean = False
     if not clean:
         mode = "snap"
-        noded = shapely.union_all(lines, grid_size=GRID_PX)
-        polys = shapely.polygonize(shapely.get_parts(noded))
+        noded = shapely.get_parts(shapely.union_all(lines, grid_size=GRID_PX))
+    polys = shapely.polygonize(noded)
     if stats is not None:
         stats["noding"] = mode
     cells = shapely.get_parts(polys)
     return cells[~shapely.is_empty(cells) & (shapely.area(cells) > 0)]
+
+
+def _has_gap(noded: np.ndarray) -> bool:
+    """Whether a free end of the noded lines (N,) lies within :data:`GAP_PX` of another line."""
+    import shapely
+
+    n = len(noded)
+    ends = np.concatenate([shapely.get_coordinates(shapely.get_point(noded, 0)),
+                           shapely.get_coordinates(shapely.get_point(noded, -1))])
+    owner = np.concatenate([np.arange(n), np.arange(n)])
+    key = ends[:, 0] + 1j * ends[:, 1]  # exact: equal points have equal keys
+    _, inv, cnt = np.unique(key, return_inverse=True, return_counts=True)
+    free = np.flatnonzero(cnt[inv] == 1)
+    if len(free) == 0:
+        return False
+    tree = shapely.STRtree(noded)
+    qi, ti = tree.query(shapely.points(ends[free]), predicate="dwithin", distance=GAP_PX)
+    return bool(np.any(ti != owner[free][qi]))
 
 
 def _cell_rays(camera: Camera, occluder: "Occluder", mesh: Mesh, pts: np.ndarray,
@@ -573,14 +606,15 @@ def _cell_rays(camera: Camera, occluder: "Occluder", mesh: Mesh, pts: np.ndarray
 
 def regions(mesh: Mesh, camera: Camera, occluder: "Occluder", light: np.ndarray, ramp: Ramp, *,
             smooth: bool = False, segments: "IntersectionSegments | None" = None,
-            shading: Shading = Shading(), timings: dict[str, float] | None = None) -> Regions:
+            events: "PierceEvents | None" = None, shading: Shading = Shading(),
+            timings: dict[str, float] | None = None) -> Regions:
     """The visible tone regions of ``mesh`` for ``camera`` (see the module docstring).
 
     ``occluder``: the mesh's Embree scene (:attr:`lineart.api.Renderer.occluder`); ``light``
     (3,) world direction towards the light; ``ramp``: thresholds, names, cel colours;
     ``smooth``: Gouraud-interpolated tones with iso-line boundaries; ``segments``: the mesh's
-    intersection curves (:attr:`lineart.api.Renderer.intersections`), needed where surfaces pass
-    through each other; ``timings``: seconds per sub-step are added (``tones_*``)."""
+    intersection curves and their pierce ``events`` (:attr:`lineart.api.Renderer.intersections`),
+    needed where surfaces pass through each other; ``timings``: seconds per sub-step are added (``tones_*``)."""
     import shapely
 
     clock = _Clock(timings)
@@ -608,7 +642,8 @@ def regions(mesh: Mesh, camera: Camera, occluder: "Occluder", light: np.ndarray,
         face_tone = ramp.tone(intensity)
         key = mat * n_tones + face_tone
         corner = None
-    segs = boundary_segments(mesh, camera, key, segments=segments, iso=iso, front=front, near=near)
+    segs = boundary_segments(mesh, camera, key, segments=segments, events=events, iso=iso, front=front,
+                             near=near)
     clock("tones_edges")
     stats: dict[str, Any] = {"boundary_segments": int(len(segs))}
     cells = arrangement(segs, stats)
@@ -632,7 +667,7 @@ def regions(mesh: Mesh, camera: Camera, occluder: "Occluder", light: np.ndarray,
     ends = np.searchsorted(sl, labels, side="right")
     for k, (a, b) in enumerate(zip(starts.tolist(), ends.tolist())):  # one per (material, tone)
         geoms[k] = _dissolve(cells[order[a:b]])
-    if len(geoms) and SIMPLIFY_PX > 0:
+    if len(geoms) and SIMPLIFY_PX > 0 and hasattr(shapely, "coverage_simplify"):  # shapely >= 2.1
         geoms = shapely.coverage_simplify(geoms, SIMPLIFY_PX)
     geoms = shapely.normalize(geoms)
     clock("tones_merge")
@@ -681,8 +716,10 @@ class ToneOptions:
               thresholds: Any = None, ramp: "Ramp | str | Path | None" = None, smooth: bool = False,
               shading: Shading | None = None, cel_colors: Any = None, fill: bool = True,
               hatch: Any = None) -> "ToneOptions | None":
-        """Validated options, or None when no tones are asked for. Tones are on when ``tones``,
-        ``thresholds``, ``ramp`` or ``hatch`` is given; ``tones=True`` means the default 3."""
+        """Validated options, or None when no tones are asked for. Tones are on when any of
+        these is given (``tones=True`` or only other options: the default 3 tones, or as many
+        as ``thresholds`` or ``ramp`` make); ``fill=False`` keeps the regions out of the
+        drawing (for ``hatch`` alone)."""
         from .hatch import HatchSpec
 
         if isinstance(tones, ToneOptions):
@@ -691,10 +728,9 @@ class ToneOptions:
             return tones if fill else ToneOptions(**{**tones.__dict__, "fill": False})
         if tones is False or (not isinstance(tones, bool) and tones == 0):
             tones = None
-        on = tones is not None or thresholds is not None or ramp is not None or (hatch not in (None, False))
+        given = (thresholds, ramp, light, light_camera, shading, cel_colors)
+        on = tones is not None or any(v is not None for v in given) or bool(smooth) or hatch not in (None, False)
         if not on:
-            if light is not None or light_camera is not None or smooth:
-                raise OptionError("light and smooth-tones options need tones (tones=2 or 3, thresholds, ramp or hatch)")
             return None
         source = None
         if ramp is not None:
@@ -715,6 +751,8 @@ class ToneOptions:
         if light_t is not None and lc is not None:
             raise OptionError("give the light in world terms or in camera terms, not both")
         spec = HatchSpec.coerce(hatch)
+        if spec is not None:
+            spec.resolve(ramp)  # unknown tone names fail here, before any work
         return ToneOptions(ramp, light_t, lc, bool(smooth), shading or Shading(), bool(fill), spec, source)
 
     def light_direction(self, camera: Camera) -> np.ndarray:
@@ -736,7 +774,8 @@ class ToneOptions:
 
 
 def tone_layers(mesh: Mesh, camera: Camera, occluder: "Occluder", options: ToneOptions, *,
-                segments: "IntersectionSegments | None" = None, line_layers: "list[Layer] | None" = None,
+                segments: "IntersectionSegments | None" = None, events: "PierceEvents | None" = None,
+                line_layers: "list[Layer] | None" = None,
                 timings: dict[str, float] | None = None) -> tuple["list[Layer]", Regions]:
     """The ``tones`` layer (kind ``regions``, if ``options.fill``) and the ``hatch-<tone>``
     layers (kind ``hatch``, if ``options.hatch``), in drawing order, and the regions.
@@ -745,7 +784,8 @@ def tone_layers(mesh: Mesh, camera: Camera, occluder: "Occluder", options: ToneO
     from .drawing import Layer
 
     regs = regions(mesh, camera, occluder, options.light_direction(camera), options.ramp,
-                   smooth=options.smooth, segments=segments, shading=options.shading, timings=timings)
+                   smooth=options.smooth, segments=segments, events=events, shading=options.shading,
+                   timings=timings)
     layers: list[Layer] = []
     if options.fill:
         layers.append(Layer("tones", Paths.empty(), kind="regions", regions=regs))

@@ -492,7 +492,8 @@ def _pair_line(mesh: Mesh, camera: Camera, fa: np.ndarray, pa: np.ndarray, da: n
     diff_mat = mat[fa[i]] != mat[fb[i]]
     cos_cop = np.cos(np.radians(COPLANAR_DEG))
     coplanar = cos2 >= cos_cop
-    fva, fvb = mesh.faces[fa[i]], mesh.faces[fb[i]]
+    pid = mesh.position_ids  # touching parts share positions, not vertex indices
+    fva, fvb = pid[mesh.faces[fa[i]]], pid[mesh.faces[fb[i]]]
     share = (fva[:, :, None] == fvb[:, None, :]).any(axis=(1, 2))
     copies = coplanar & ~share
     back_to_back = np.einsum("ij,ij->i", na, nb) <= -cos_cop
@@ -662,3 +663,133 @@ def perceptible(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
         next_keep = np.roll(keep, -1)
         keep[none] = prev_keep[none] | next_keep[none]
     return _rebuild(strokes, vis, owner, mu0, mu1, keep, camera, world)
+
+
+#: Edges turning by at least this (degrees) may belong to a bevel narrower than a pixel.
+BEVEL_MIN_DEG = 2.0
+
+
+def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, crease_deg: float) -> EdgeSet:
+    """Add ``BEVEL`` candidates: edges of roundings and chamfers narrower than a pixel.
+
+    A rounded ridge made of several faces, each turning by less than the crease angle, shows at
+    the drawing's resolution as one crease: the surfaces half a pixel to either side differ by
+    more than the crease angle. For every edge between two faces seen from one side turning by at least
+    :data:`BEVEL_MIN_DEG` that is not a crease, two rays half a pixel to either side of its
+    image midpoint test exactly that (continuous surface, two-sided normals). The same rays find
+    ``FOLD`` edges the analytic test of :mod:`lineart.edges` cannot see: a surface seen at a
+    grazing angle through several sub-pixel faces, whose depth jumps across the pixel. Several
+    edges of one bevel or fold may pass; :func:`drop_redundant_bevels` keeps the sharpest."""
+    from .edges import EdgeType
+
+    pairs = mesh.edge_pairs
+    front = edges.front
+    two = pairs.f1 >= 0
+    g1 = np.where(two, pairs.f1, pairs.f0)
+    cos_min = np.cos(np.radians(BEVEL_MIN_DEG))
+    cos_crease = np.cos(np.radians(crease_deg))
+    # faces seen from the same side: front-front, or back-back on open surfaces (seen from behind)
+    seen = front | ~mesh.face_closed
+    cand = np.flatnonzero(two & (front[pairs.f0] == front[g1]) & seen[pairs.f0] & seen[g1]
+                          & (pairs.cos < cos_min) & (pairs.cos > cos_crease + 1e-12))
+    cand = np.setdiff1d(cand, edges.edge, assume_unique=True)
+    if len(cand) == 0:
+        return edges
+    e = mesh.edges[cand]
+    a, b = mesh.vertices[e[:, 0]], mesh.vertices[e[:, 1]]
+    pa, za = camera.project(a)
+    pb, zb = camera.project(b)
+    ok = (za > 0) & (zb > 0) & np.isfinite(pa).all(1) & np.isfinite(pb).all(1)
+    mid = 0.5 * (pa + pb)
+    inside = ok & (mid[:, 0] >= 0) & (mid[:, 0] <= camera.width) & (mid[:, 1] >= 0) & (mid[:, 1] <= camera.height)
+    cand, pa, pb, mid = cand[inside], pa[inside], pb[inside], mid[inside]
+    # the probes land beyond the edge's own faces only where one of them is less than half a
+    # pixel wide across the edge: only such edges can show more than their own turn
+    f0, f1 = pairs.f0[cand], pairs.f1[cand]
+    ev = mesh.edges[cand]
+    seg = pb - pa
+    seg_len = np.maximum(np.linalg.norm(seg, axis=1), 1e-300)
+    narrow = np.zeros(len(cand), dtype=bool)
+    for f in (f0, f1):
+        fv = mesh.faces[f]
+        third = np.where((fv != ev[:, 0:1]) & (fv != ev[:, 1:2]), fv, -1).max(axis=1)
+        p3, _ = camera.project(mesh.vertices[third])
+        width = np.abs(seg[:, 0] * (p3[:, 1] - pa[:, 1]) - seg[:, 1] * (p3[:, 0] - pa[:, 0])) / seg_len
+        narrow |= width < 0.5
+    cand, pa, pb, mid = cand[narrow], pa[narrow], pb[narrow], mid[narrow]
+    if len(cand) == 0:
+        return edges
+    t = pb - pa
+    t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-300)
+    nrm = np.stack([-t[:, 1], t[:, 0]], axis=1)
+    samples = np.concatenate([mid + 0.5 * nrm, mid - 0.5 * nrm])
+    o, d = camera.pixel_rays(samples)
+    far = np.full(len(o), 1e3 * mesh.scale + float(np.linalg.norm(camera.eye - occluder.centre)))
+    face, tt = occluder.intersect(o, d, far)
+    p = o + np.where(np.isfinite(tt), tt, 0.0)[:, None] * d
+    n = len(cand)
+    fa, fb = face[:n], face[n:]
+    both = (fa >= 0) & (fb >= 0) & (fa != fb)
+    is_bevel = np.zeros(n, dtype=bool)
+    is_fold = np.zeros(n, dtype=bool)
+    i = np.flatnonzero(both)
+    if len(i):
+        pa_, pb_, da_, db_ = p[:n][i], p[n:][i], d[:n][i], d[n:][i]
+        line = _pair_line(mesh, camera, fa[i], pa_, da_, fb[i], pb_, db_, float(cos_crease))
+        # which kind of line: a normal jump (a bevel, drawn as a crease) or a depth jump (a fold
+        # of a surface seen at a grazing angle, drawn with the silhouettes)
+        N = mesh.face_normals
+        sa = np.where(np.einsum("ij,ij->i", N[fa[i]], da_) > 0, -1.0, 1.0)
+        sb = np.where(np.einsum("ij,ij->i", N[fb[i]], db_) > 0, -1.0, 1.0)
+        cos2 = np.einsum("ij,ij->i", N[fa[i]] * sa[:, None], N[fb[i]] * sb[:, None])
+        bevel = line & (cos2 <= cos_crease + 1e-12)
+        is_bevel[i] = bevel
+        is_fold[i] = line & ~bevel & (mesh.face_material[fa[i]] == mesh.face_material[fb[i]])
+    new = np.concatenate([cand[is_bevel], cand[is_fold]])
+    if len(new) == 0:
+        return edges
+    new_types = np.concatenate([np.full(int(is_bevel.sum()), int(EdgeType.BEVEL), dtype=np.uint8),
+                                np.full(int(is_fold.sum()), int(EdgeType.FOLD), dtype=np.uint8)])
+    order = np.argsort(np.concatenate([edges.edge, new]), kind="stable")
+    types = np.concatenate([edges.types, new_types])
+    wedge = np.concatenate([edges.wedge, np.stack([pairs.f0[new], pairs.f1[new]], axis=1)])
+    return EdgeSet(edge=np.concatenate([edges.edge, new])[order], types=types[order], wedge=wedge[order],
+                   front=edges.front, crease_deg=edges.crease_deg)
+
+
+def drop_redundant_bevels(mesh: Mesh, strokes: Strokes, tol_px: float = 1.5) -> Strokes:
+    """One line per bevel or fold narrower than a pixel: of bevel pieces running alongside
+    another crease or bevel piece within ``tol_px`` (at start, middle and end), and of fold
+    pieces running alongside another fold, keep only the one whose faces turn the most."""
+    from .edges import EdgeType
+
+    strokes = _drop_alongside(mesh, strokes, EdgeType.BEVEL, EdgeType.CREASE | EdgeType.BEVEL, tol_px)
+    return _drop_alongside(mesh, strokes, EdgeType.FOLD, EdgeType.FOLD, tol_px)
+
+
+def _drop_alongside(mesh: Mesh, strokes: Strokes, kind, against, tol_px: float) -> Strokes:
+    import shapely
+
+    from .edges import EdgeType
+
+    vis = strokes.qi == 0
+    strong = int(EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.CREASE) & ~int(against)
+    cand = np.flatnonzero(vis & ((strokes.types & int(kind)) != 0) & ((strokes.types & strong) == 0))
+    other = np.flatnonzero(vis & ((strokes.types & int(against)) != 0))
+    if len(cand) == 0 or len(other) == 0:
+        return strokes
+    cos = np.where(strokes.edge >= 0, mesh.edge_pairs.cos[np.maximum(strokes.edge, 0)], 1.0)
+    tree = shapely.STRtree(shapely.linestrings(strokes.px[other]))
+    near = None
+    for pt in (strokes.px[cand, 0], 0.5 * (strokes.px[cand, 0] + strokes.px[cand, 1]), strokes.px[cand, 1]):
+        q, t = tree.query(shapely.points(pt), predicate="dwithin", distance=tol_px)
+        # a neighbour that turns more (smaller cosine; ties: the lower edge id) wins
+        o, b = other[t], cand[q]
+        sharper = (strokes.edge[o] != strokes.edge[b]) & (
+            (cos[o] < cos[b]) | ((cos[o] == cos[b]) & (strokes.edge[o] < strokes.edge[b])))
+        hit = np.zeros(len(cand), dtype=bool)
+        hit[q[sharper]] = True
+        near = hit if near is None else near & hit
+    keep = np.ones(len(strokes), dtype=bool)
+    keep[cand[near]] = False
+    return strokes.select(keep)

@@ -19,7 +19,7 @@ import pytest
 from lineart import batch
 from lineart.camera import named_view
 from lineart.cli import main
-from lineart.errors import OptionError
+from lineart.errors import MeshError, OptionError
 from lineart.svg import read_metadata
 
 DATA = Path(__file__).parent / "data"
@@ -44,6 +44,15 @@ def _layer_path_counts(svg: str) -> dict[str, int]:
     for m in re.finditer(r'<g [^>]*id="layer-([^"]+)"[^>]*>(.*?)</g>', svg, re.S):
         out[m.group(1)] = m.group(2).count("<path ")
     return out
+
+
+def _load_error(path: Path) -> str:
+    """The one-line reason lineart gives for a mesh it cannot load."""
+    from lineart.api import Renderer
+
+    with pytest.raises(MeshError) as info:
+        Renderer(str(path))
+    return str(info.value)
 
 
 @pytest.fixture(scope="module")
@@ -85,7 +94,8 @@ def test_corrupt_file_fails_alone_with_its_reason(glob_batch):
     for view in VIEWS:
         bad = status[("broken.ply", view)]
         assert bad["status"] == "failed"
-        assert bad["reason"] == f"{parts / 'broken.ply'}: cannot read as a mesh (PLY is unexpected length!)"
+        assert bad["reason"] == _load_error(parts / "broken.ply")
+        assert bad["reason"].startswith(f"{parts / 'broken.ply'}: ")
         assert f"lineart: failed: {out / f'broken-{view}.svg'} ({parts / 'broken.ply'}, {view}): {bad['reason']}" in stderr
         assert not (out / f"broken-{view}.svg").exists()
         for name in MESHES:
@@ -199,7 +209,7 @@ def test_dask_local_cluster_matches_local_processes(glob_batch, tmp_path):
         report = batch.run(plan.jobs, dask="local", workers=2, results=results)
         assert report.backend == "dask" and len(report.done) == 9 and len(report.failed) == 3
         assert {Path(r.job.mesh).name for r in report.failed} == {"broken.ply"}
-        assert "PLY is unexpected length" in report.failed[0].reason
+        assert report.failed[0].reason == _load_error(parts / "broken.ply")
         for r in report.done:
             assert Path(r.job.output).read_bytes() == (out / Path(r.job.output).name).read_bytes()
 

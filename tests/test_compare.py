@@ -88,6 +88,26 @@ def test_page_mode_svg_maps_back_to_camera_pixels() -> None:
     assert s["line_precision"] > 0.99 and s["line_recall"] > 0.99
 
 
+def test_mm_svg_without_a_recorded_layout_is_refused() -> None:
+    from lineart.raster import RasterError
+
+    svg = ('<svg xmlns="http://www.w3.org/2000/svg" width="210mm" height="297mm" viewBox="0 0 210 297">'
+           '<path d="M0,0 10,10"/></svg>')
+    with pytest.raises(RasterError, match="pixel-mode"):
+        layer_mask(svg, 100, 100)
+
+
+def test_page_mode_and_plot_svgs_compare_like_pixel_ones(gl: None) -> None:
+    from lineart import plot
+    from lineart.compare import compare
+
+    r = renderer("pinion.off")
+    d = r.render(view="iso", size=(400, 300))
+    for svg in (d.svg_string(page="A4"), plot.prepare(d, "A5", landscape=True).svg_string()):
+        rep = compare(r, svg).report()
+        assert rep["line_precision"] >= MIN_SCORE and rep["line_recall"] >= MIN_SCORE, rep
+
+
 def test_render_to_png(tmp_path: Path) -> None:
     from PIL import Image
 
@@ -137,7 +157,7 @@ def test_wrong_svgs_score_clearly_lower(gl: None, name: str) -> None:
     from lineart.compare import compare
 
     r = renderer(name)
-    d = r.render(view="iso", size=(1024, 1024), hidden=True)
+    d = r.render(view="iso", size=(640, 640), hidden=True)
     svg = d.svg_string()
     good = compare(r, svg).report()
     shifted = compare(r, _shift(svg, 5.0)).report()
@@ -234,7 +254,8 @@ def test_compare_cli_uses_the_svg_metadata(gl: None, tmp_path: Path, capsys: pyt
 def test_compare_cli_camera_options_and_errors(gl: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     svg = tmp_path / "nut.svg"
     cam = tmp_path / "cam.json"
-    assert main(["render", str(DATA / "nut.ply"), "-o", str(svg), "--size", "200x200", "--save-camera", str(cam), "-q"]) == 0
+    assert main(["render", str(DATA / "nut.ply"), "-o", str(svg), "--size", "200x200",
+                 "--save-camera", str(cam), "-q"]) == 0
     bare = tmp_path / "bare.svg"
     bare.write_text(re.sub(r"<metadata>.*</metadata>", "", svg.read_text(), flags=re.S))
     capsys.readouterr()

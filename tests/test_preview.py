@@ -207,6 +207,19 @@ def test_face_ids_on_a_real_mesh_agree_with_embree() -> None:
     assert (ids == face).mean() > 0.99
 
 
+def test_face_ids_in_several_passes(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Meshes with more faces than 24-bit colour codes render in several passes, same result."""
+    import lineart.preview as P
+
+    r = lineart.Renderer(DATA / "nut.ply")
+    cam = r.camera(view="iso", size=(160, 120))
+    one = P.render_face_ids(r.mesh, cam)
+    monkeypatch.setattr(P, "_IDS_PER_PASS", 100)
+    several = P.render_face_ids(r.mesh, cam)
+    assert r.mesh.n_faces > 1000 and len(np.unique(one)) > 100
+    assert (one == several).all()
+
+
 def test_depth_buffer_matches_vtk_z_buffer() -> None:
     """The depth buffer computed from the face planes equals VTK's own z-buffer depth."""
     import lineart.compare as C
@@ -319,6 +332,15 @@ def test_preview_cli_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
     assert main(["preview", str(DATA / "nut.ply"), "--screenshot", str(tmp_path / "x.jpg")]) == 2
     assert ".png" in capsys.readouterr().err
     assert not (tmp_path / "x.jpg").exists()
+
+
+def test_preview_window_needs_a_display(tmp_path: Path) -> None:
+    if not sys.platform.startswith("linux"):
+        pytest.skip("headless detection is Linux-only")
+    code = "import sys; from lineart.cli import main; sys.exit(main(['preview', %r]))" % str(DATA / "nut.ply")
+    res = _run(code, {})
+    assert res.returncode == 2
+    assert res.stderr.strip() == "lineart: error: no display to open a window on: use --screenshot OUT.png"
 
 
 def _run(code: str, env: dict[str, str]) -> subprocess.CompletedProcess[str]:

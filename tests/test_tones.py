@@ -369,3 +369,52 @@ def test_cli_tones_and_hatching(tmp_path: Path, capsys: pytest.CaptureFixture[st
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("lineart: error: thresholds must increase")
     assert not (tmp_path / "bad.svg").exists()
+
+
+def _smooth_reference(mesh: Mesh, cam: dict, light: np.ndarray, thresholds: tuple[float, ...]) -> np.ndarray:
+    """Per-pixel smooth tones: n.L interpolated from the vertex normals at the ray's hit point
+    (barycentric), negated on faces seen from behind; -1 on background."""
+    om = oracle.OracleMesh.from_arrays(np.asarray(mesh.vertices), np.asarray(mesh.faces))
+    hits = oracle.cast_pixels(om, cam)
+    hit = hits.face >= 0
+    f = hits.face[hit]
+    p = hits.point[hit]
+    tri = np.asarray(mesh.vertices)[np.asarray(mesh.faces)[f]]
+    e1, e2, q = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0], p - tri[:, 0]
+    g = np.stack([np.stack([(e1 * e1).sum(1), (e1 * e2).sum(1)], 1), np.stack([(e1 * e2).sum(1), (e2 * e2).sum(1)], 1)], 1)
+    uv = np.linalg.solve(g, np.stack([(q * e1).sum(1), (q * e2).sum(1)], 1)[..., None])[..., 0]
+    vals = np.asarray(mesh.vertex_normals)[np.asarray(mesh.faces)[f]] @ light
+    i = (1 - uv[:, 0] - uv[:, 1]) * vals[:, 0] + uv[:, 0] * vals[:, 1] + uv[:, 1] * vals[:, 2]
+    back = np.einsum("ij,ij->i", om.face_normals[f], hits.directions[hit]) > 0
+    i = np.clip(np.where(back, -i, i), 0.0, 1.0)
+    ref = np.full(hit.shape, -1, dtype=np.int64)
+    ref[hit] = (i[:, None] >= np.asarray(thresholds)).sum(axis=1)
+    return ref
+
+
+@pytest.mark.parametrize("name", ["triceratops.off", "openscad_example001.stl", "three_peaks.off"])
+def test_smooth_regions_match_per_pixel_interpolation(name: str) -> None:
+    renderer = lineart.Renderer(DATA / name)
+    drawing = renderer.render(view="iso", size=(768, 768), tones=3, smooth_tones=True)
+    cam = drawing.camera.to_dict()
+    light = np.asarray(drawing.settings["tones"]["light_world"])
+    ref = _smooth_reference(renderer.mesh, cam, light, (0.25, 0.75))
+    svg = drawing.svg_string()
+    masks = [oracle.rasterize_fill(svg, 768, 768, tone) for tone in ("shadow", "mid", "highlight")]
+    res = oracle.compare_tones(ref, masks, margin_px=1.0)
+    assert res["agreement"] >= 0.995 and res["background_filled"] == 0.0, (name, res)
+
+
+def test_oracle_tone_helpers_on_a_known_drawing() -> None:
+    svg = ('<svg xmlns="http://www.w3.org/2000/svg" xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape" '
+           'width="40" height="40" viewBox="0 0 40 40"><g inkscape:groupmode="layer" inkscape:label="tones">'
+           '<g inkscape:groupmode="layer" inkscape:label="shadow"><path d="M0,0 40,0 40,40 0,40Z M10,10 30,10 30,30 10,30Z" '
+           'fill="#123456" fill-rule="evenodd"/></g></g></svg>')
+    mask = oracle.rasterize_fill(svg, 40, 40, "shadow")
+    assert mask.sum() == 40 * 40 - 20 * 20 and not mask[10:30, 10:30].any()
+    ref = np.zeros((40, 40), dtype=np.int64)
+    ref[10:30, 10:30] = 1
+    res = oracle.compare_tones(ref, [mask, np.zeros_like(mask)], margin_px=1.0)
+    assert res["agreement"] == pytest.approx(1.0 - 16 * 16 / res["object_px"])  # the inner square's 16 x 16 counted px are wrong
+    res = oracle.compare_tones(ref, [mask, ~mask], margin_px=1.0)
+    assert res["agreement"] == 1.0 and res["overlap_px"] == 0.0

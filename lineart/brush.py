@@ -1,0 +1,724 @@
+"""Stroke geometry for line styles: variable-width outlines, tapers, dashes, sketchy strokes,
+plotter passes and pen bands.
+
+Everything works on :class:`Lines`, ragged polylines in *open form* (a closed path repeats its
+first vertex at its end) with named per-vertex attributes that are interpolated linearly where
+a vertex is inserted (widths, depths, distances along the original chain). All lengths are in
+the vertices' unit (image pixels in :mod:`lineart.styles`). No Python loop runs per path or per
+segment: paths are cut, resampled and offset with flat numpy arrays, and outlines are built as
+arrays of shapely polygons and unioned in one call.
+
+The outline of a stroke whose width varies is the region swept by a disk of linearly varying
+diameter along each segment (round joins and caps), or per-segment trapezoids plus join and cap
+pieces (miter, bevel, butt, square). Either way the pieces are unioned, so the result is a
+valid polygon (or several) without self-overlap at sharp turns. With round joins the distance
+from any point of the centre line to the outline is exactly half the width there (the outline
+follows the common tangents of consecutive disks); with the trapezoid construction the chord
+across the stroke, perpendicular to the segment, is exactly the width.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .chains import Paths
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .camera import Camera
+    from .visibility import Occluder, Strokes
+
+#: Parameter distance below which an inserted point counts as lying on a vertex.
+_T_EPS = 1e-9
+
+# ------------------------------------------------------------------------------ ragged arrays
+
+
+def _ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """Concatenated ``arange(s, s + c)`` for every (s, c): (sum(counts),) int64."""
+    starts = np.asarray(starts, dtype=np.int64)
+    counts = np.asarray(counts, dtype=np.int64)
+    total = int(counts.sum())
+    if total == 0:
+        return np.zeros(0, dtype=np.int64)
+    firsts = np.cumsum(counts) - counts
+    return np.repeat(starts - firsts, counts) + np.arange(total, dtype=np.int64)
+
+
+def _offsets(counts: np.ndarray) -> np.ndarray:
+    out = np.zeros(len(counts) + 1, dtype=np.int64)
+    np.cumsum(counts, out=out[1:])
+    return out
+
+
+@dataclass(frozen=True)
+class Lines:
+    """Ragged polylines in open form with per-vertex attributes.
+
+    * ``xy`` (Q, 2) float64 vertices; path ``i`` is ``xy[offsets[i]:offsets[i+1]]``;
+    * ``offsets`` (n + 1,) int64;
+    * ``closed`` (n,) bool: the path is a loop and its last vertex repeats its first;
+    * ``attrs``: name -> (Q,) float64 per-vertex values.
+    """
+
+    xy: np.ndarray
+    offsets: np.ndarray
+    closed: np.ndarray
+    attrs: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.offsets) - 1
+
+    @staticmethod
+    def empty(names: tuple[str, ...] = ()) -> "Lines":
+        return Lines(np.zeros((0, 2)), np.zeros(1, dtype=np.int64), np.zeros(0, dtype=bool),
+                     {k: np.zeros(0) for k in names})
+
+    @staticmethod
+    def from_paths(paths: Paths, attrs: dict[str, np.ndarray] | None = None) -> "Lines":
+        """Open form of ``paths``; ``attrs`` (P,) per vertex of ``paths`` (repeated where a
+        closed path repeats its first vertex)."""
+        counts = np.diff(paths.offsets)
+        closed = paths.closed & (counts > 0)
+        new_counts = counts + closed
+        offsets = _offsets(new_counts)
+        idx = _ranges(paths.offsets[:-1], new_counts)
+        local = np.arange(len(idx)) - np.repeat(offsets[:-1], new_counts)
+        wrap = local == np.repeat(counts, new_counts)
+        idx[wrap] = np.repeat(paths.offsets[:-1], new_counts)[wrap]
+        out = {k: np.asarray(v, dtype=np.float64)[idx] for k, v in (attrs or {}).items()}
+        return Lines(np.asarray(paths.vertices, dtype=np.float64)[idx], offsets, closed.copy(), out)
+
+    def to_paths(self) -> Paths:
+        """Back to :class:`~lineart.chains.Paths` (closed paths drop their repeated vertex)."""
+        keep = np.ones(len(self.xy), dtype=bool)
+        keep[self.offsets[1:][self.closed] - 1] = False
+        counts = np.diff(self.offsets) - self.closed
+        return Paths(np.ascontiguousarray(self.xy[keep]), _offsets(counts), self.closed.copy())
+
+    def path_ids(self) -> np.ndarray:
+        """(Q,) path index of every vertex."""
+        return np.repeat(np.arange(len(self), dtype=np.int64), np.diff(self.offsets))
+
+    def segment_starts(self) -> np.ndarray:
+        """(Q,) bool: vertex ``k`` starts a segment (it is not the last vertex of its path)."""
+        valid = np.ones(len(self.xy), dtype=bool)
+        nonempty = np.diff(self.offsets) > 0
+        valid[self.offsets[1:][nonempty] - 1] = False
+        return valid
+
+    def segment_lengths(self) -> np.ndarray:
+        """(Q,) length of the segment starting at each vertex (0 at the last vertex of a path)."""
+        seg = np.zeros(len(self.xy))
+        if len(self.xy) > 1:
+            seg[:-1] = np.linalg.norm(np.diff(self.xy, axis=0), axis=1)
+        seg[~self.segment_starts()] = 0.0
+        return seg
+
+    def arclength(self) -> np.ndarray:
+        """(Q,) distance of every vertex from the start of its path, along the path."""
+        seg = self.segment_lengths()
+        cum = np.concatenate([[0.0], np.cumsum(seg)[:-1]]) if len(seg) else seg
+        starts = self.offsets[:-1][np.diff(self.offsets) > 0]
+        base = np.repeat(cum[starts], np.diff(self.offsets)[np.diff(self.offsets) > 0])
+        return cum - base
+
+    def lengths(self) -> np.ndarray:
+        """(n,) length of every path."""
+        s = self.arclength()
+        counts = np.diff(self.offsets)
+        out = np.zeros(len(self))
+        ne = counts > 0
+        out[ne] = s[self.offsets[1:][ne] - 1]
+        return out
+
+    def with_attrs(self, **attrs: np.ndarray) -> "Lines":
+        new = dict(self.attrs)
+        new.update({k: np.asarray(v, dtype=np.float64) for k, v in attrs.items()})
+        return Lines(self.xy, self.offsets, self.closed, new)
+
+    def take_paths(self, mask: np.ndarray) -> "Lines":
+        """The paths where ``mask`` (n,) is true."""
+        counts = np.diff(self.offsets)[mask]
+        idx = _ranges(self.offsets[:-1][mask], counts)
+        return Lines(self.xy[idx], _offsets(counts), self.closed[mask].copy(),
+                     {k: v[idx] for k, v in self.attrs.items()})
+
+    @staticmethod
+    def concatenate(items: "list[Lines]") -> "Lines":
+        items = [x for x in items if len(x)]
+        if not items:
+            return Lines.empty()
+        names = set(items[0].attrs)
+        for x in items[1:]:
+            names &= set(x.attrs)
+        counts = np.concatenate([np.diff(x.offsets) for x in items])
+        return Lines(np.concatenate([x.xy for x in items]), _offsets(counts),
+                     np.concatenate([x.closed for x in items]),
+                     {k: np.concatenate([x.attrs[k] for x in items]) for k in sorted(names)})
+
+
+# ------------------------------------------------------------------------------ insert and cut
+
+
+def insert(lines: Lines, seg: np.ndarray, t: np.ndarray) -> Lines:
+    """Insert points on segments: ``seg`` (M,) the vertex index starting the segment, ``t``
+    (M,) the parameter along it in (0, 1). Points on a vertex (t within 1e-9 of 0 or 1),
+    on no segment, or repeated are ignored. Attributes are interpolated linearly."""
+    seg = np.asarray(seg, dtype=np.int64)
+    t = np.asarray(t, dtype=np.float64)
+    valid = lines.segment_starts()
+    ok = (seg >= 0) & (seg < len(lines.xy))
+    ok[ok] &= valid[seg[ok]]
+    ok &= (t > _T_EPS) & (t < 1.0 - _T_EPS)
+    seg, t = seg[ok], t[ok]
+    if len(seg) == 0:
+        return lines
+    key = np.unique(np.stack([seg.astype(np.float64), t], axis=1), axis=0)
+    seg, t = key[:, 0].astype(np.int64), key[:, 1]
+    q = len(lines.xy)
+    k_all = np.concatenate([np.arange(q, dtype=np.int64), seg])
+    t_all = np.concatenate([np.zeros(q), t])
+    order = np.lexsort((t_all, k_all))
+
+    def lerp(v: np.ndarray) -> np.ndarray:
+        a, b = v[seg], v[seg + 1]
+        tt = t.reshape((-1,) + (1,) * (v.ndim - 1))
+        return np.concatenate([v, a + tt * (b - a)])[order]
+
+    pid = lines.path_ids()
+    counts = np.diff(lines.offsets) + np.bincount(pid[seg], minlength=len(lines))
+    return Lines(lerp(lines.xy), _offsets(counts), lines.closed.copy(),
+                 {k: lerp(v) for k, v in lines.attrs.items()})
+
+
+def insert_at(lines: Lines, path: np.ndarray, s: np.ndarray) -> Lines:
+    """Insert points at arc lengths ``s`` (M,) from the start of paths ``path`` (M,)."""
+    path = np.asarray(path, dtype=np.int64)
+    s = np.asarray(s, dtype=np.float64)
+    if len(path) == 0 or len(lines.xy) == 0:
+        return lines
+    seg_len = lines.segment_lengths()
+    cum = np.concatenate([[0.0], np.cumsum(seg_len)[:-1]])  # monotone over the whole array
+    first = lines.offsets[:-1][path]
+    last = lines.offsets[1:][path] - 1
+    ok = last > first
+    path, s, first, last = path[ok], s[ok], first[ok], last[ok]
+    g = cum[first] + s
+    k = np.searchsorted(cum, g, side="right") - 1
+    k = np.clip(k, first, last - 1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.where(seg_len[k] > 0, (g - cum[k]) / seg_len[k], 0.0)
+    return insert(lines, k, t)
+
+
+def insert_crossings(lines: Lines, values: np.ndarray, levels: np.ndarray) -> Lines:
+    """Insert the points where the per-vertex ``values`` (Q,), linear along each segment,
+    cross any of ``levels``."""
+    values = np.asarray(values, dtype=np.float64)
+    valid = np.flatnonzero(lines.segment_starts())
+    if len(valid) == 0:
+        return lines
+    a, b = values[valid], values[valid + 1]
+    segs, ts = [], []
+    for lev in np.unique(np.asarray(levels, dtype=np.float64)):
+        cross = ((a < lev) & (b > lev)) | ((a > lev) & (b < lev))
+        if cross.any():
+            segs.append(valid[cross])
+            ts.append((lev - a[cross]) / (b[cross] - a[cross]))
+    if not segs:
+        return lines
+    return insert(lines, np.concatenate(segs), np.concatenate(ts))
+
+
+def subdivide(lines: Lines, max_len: float) -> Lines:
+    """Split every segment longer than ``max_len`` into equal parts no longer than it."""
+    if not max_len > 0 or len(lines.xy) < 2:
+        return lines
+    seg_len = lines.segment_lengths()
+    parts = np.ceil(seg_len / max_len - 1e-9).astype(np.int64)
+    long = np.flatnonzero(parts > 1)
+    if len(long) == 0:
+        return lines
+    n_new = parts[long] - 1
+    seg = np.repeat(long, n_new)
+    j = _ranges(np.ones(len(long), dtype=np.int64), n_new)
+    return insert(lines, seg, j / np.repeat(parts[long], n_new))
+
+
+def cut(lines: Lines, keep: np.ndarray) -> Lines:
+    """Keep the segments with ``keep[k]`` (segment k starts at vertex k): each run of kept
+    segments becomes an open path. A loop keeps all its segments to stay closed; otherwise the
+    run through its start vertex (kept at both ends) becomes one path."""
+    n = len(lines)
+    valid = lines.segment_starts()
+    keep = np.asarray(keep, dtype=bool) & valid
+    if not keep.any():
+        return Lines.empty(tuple(lines.attrs))
+    pid = lines.path_ids()
+    counts = np.diff(lines.offsets)
+    nseg = np.maximum(counts - 1, 0)
+    nkept = np.bincount(pid[keep], minlength=n)
+    full = (nkept == nseg) & (nseg > 0)
+    prev = np.concatenate([[False], keep[:-1]])
+    nxt = np.concatenate([keep[1:], [False]])
+    s = np.flatnonzero(keep & ~prev)
+    e = np.flatnonzero(keep & ~nxt)
+    run_path = pid[s]
+    first = lines.offsets[:-1]
+    last_seg = lines.offsets[1:] - 2
+    wrap = lines.closed & ~full & (nseg > 0)
+    wrap[wrap] &= keep[first[wrap]] & keep[last_seg[wrap]]
+    is_a = wrap[run_path] & (s == first[run_path])  # the run leaving the start vertex
+    is_b = wrap[run_path] & (e == last_seg[run_path])  # the run arriving at it
+    # the arriving run is prepended to the leaving one (their common vertex once)
+    b_of_path = np.full(n, -1, dtype=np.int64)
+    b_of_path[run_path[is_b]] = np.flatnonzero(is_b)
+    s1 = s.copy()
+    c1 = e - s + 2
+    s2 = np.zeros(len(s), dtype=np.int64)
+    c2 = np.zeros(len(s), dtype=np.int64)
+    ia = np.flatnonzero(is_a)
+    ib = b_of_path[run_path[ia]]
+    s1[ia], c1[ia] = s[ib], e[ib] - s[ib] + 2
+    s2[ia], c2[ia] = s[ia] + 1, e[ia] - s[ia] + 1
+    out = ~is_b
+    s1, c1, s2, c2 = s1[out], c1[out], s2[out], c2[out]
+    idx = _ranges(np.stack([s1, s2], axis=1).ravel(), np.stack([c1, c2], axis=1).ravel())
+    closed = (lines.closed & full)[run_path[out]]
+    return Lines(lines.xy[idx], _offsets(c1 + c2), closed, {k: v[idx] for k, v in lines.attrs.items()})
+
+
+# ------------------------------------------------------------------------------ dashes
+
+
+def dash(lines: Lines, pattern: tuple[float, ...] | list[float], offset: float = 0.0) -> Lines:
+    """Cut every path into real dashes along its arc length: ``pattern`` alternates drawn and
+    skipped lengths (an odd-length pattern repeats twice, as ``stroke-dasharray`` does) and
+    starts ``offset`` into the pattern at each path's first vertex. Dashes are exact pieces of
+    the path; a dash running through a loop's start vertex stays one piece."""
+    pat = [float(x) for x in pattern]
+    if len(pat) % 2:
+        pat = pat * 2
+    if not pat or any(x < 0 for x in pat) or sum(pat) <= 0 or len(lines) == 0:
+        return lines
+    if all(pat[i] == 0 for i in range(1, len(pat), 2)):  # no gaps
+        return lines
+    period = float(sum(pat))
+    bounds = np.concatenate([[0.0], np.cumsum(pat)])[:-1]  # (m,) phase where each part starts
+    o = float(offset) % period
+    length = lines.lengths()
+    k0 = np.zeros(len(lines), dtype=np.int64)
+    k1 = np.floor((length + o) / period).astype(np.int64)
+    m = len(bounds)
+    reps = k1 - k0 + 1
+    path = np.repeat(np.arange(len(lines)), reps * m)
+    k = np.repeat(_ranges(k0, reps), m)
+    j = np.tile(np.arange(m), int(reps.sum()))
+    pos = k * period + bounds[j] - o
+    inside = (pos > 0) & (pos < length[path])
+    cutl = insert_at(lines, path[inside], pos[inside])
+    seg = cutl.segment_lengths()
+    s = cutl.arclength()
+    phase = np.mod(s + 0.5 * seg + o, period)
+    part = np.searchsorted(bounds, phase, side="right") - 1
+    return cut(cutl, (part % 2) == 0)
+
+
+# ------------------------------------------------------------------------------ normals
+
+
+def vertex_frames(lines: Lines, miter_limit: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
+    """Per-vertex unit tangent (Q, 2) and offset normal (Q, 2). The normal of direction
+    ``(tx, ty)`` is ``(-ty, tx)``: on screen (y down) that is to the right of the direction of
+    travel. At an interior vertex it bisects the two segment normals and is scaled by
+    1 / cos(half the turn), at most ``miter_limit``, so that offsetting by ``d * normal`` keeps
+    distance ``d`` from both segments. Loops are treated cyclically; zero-length segments are
+    skipped."""
+    q = len(lines.xy)
+    if q == 0:
+        return np.zeros((0, 2)), np.zeros((0, 2))
+    valid = lines.segment_starts()
+    d = np.zeros((q, 2))
+    d[:-1] = np.diff(lines.xy, axis=0)
+    ln = np.linalg.norm(d, axis=1)
+    has = valid & (ln > 0)
+    u = np.zeros((q, 2))
+    u[has] = d[has] / ln[has, None]
+    ar = np.arange(q)
+    pid = lines.path_ids()
+    first = lines.offsets[:-1][pid]
+    last = lines.offsets[1:][pid] - 1
+    # outgoing: the first non-empty segment at or after the vertex, within its path
+    nxt = np.where(has, ar, q)[::-1]
+    nxt = np.minimum.accumulate(nxt)[::-1]
+    out_ok = nxt < last
+    # incoming: the last non-empty segment before the vertex, within its path
+    prv = np.maximum.accumulate(np.where(has, ar, -1))
+    prv = np.concatenate([[-1], prv[:-1]])
+    in_ok = prv >= first
+    out_dir = np.where(out_ok[:, None], u[np.minimum(nxt, q - 1)], 0.0)
+    in_dir = np.where(in_ok[:, None], u[np.maximum(prv, 0)], 0.0)
+    loops = np.flatnonzero(lines.closed & (np.diff(lines.offsets) > 1))
+    if len(loops):  # a loop's first vertex continues from its last segment, and vice versa
+        f, la = lines.offsets[:-1][loops], lines.offsets[1:][loops] - 1
+        in_dir[f], in_ok[f] = in_dir[la], in_ok[la]
+        out_dir[la], out_ok[la] = out_dir[f], out_ok[f]
+    in_dir = np.where(in_ok[:, None], in_dir, out_dir)
+    out_dir = np.where(out_ok[:, None], out_dir, in_dir)
+    tangent = in_dir + out_dir
+    tn = np.linalg.norm(tangent, axis=1)
+    tangent = np.where(tn[:, None] > 1e-12, tangent / np.maximum(tn, 1e-300)[:, None], out_dir)
+    normal = np.stack([-(in_dir[:, 1] + out_dir[:, 1]), in_dir[:, 0] + out_dir[:, 0]], axis=1)
+    nn = np.linalg.norm(normal, axis=1)
+    n_out = np.stack([-out_dir[:, 1], out_dir[:, 0]], axis=1)
+    normal = np.where(nn[:, None] > 1e-12, normal / np.maximum(nn, 1e-300)[:, None], n_out)
+    cos_half = np.clip(nn / 2.0, 1.0 / miter_limit, 1.0)
+    return tangent, normal / cos_half[:, None]
+
+
+def offset(lines: Lines, distance: np.ndarray | float, miter_limit: float = 2.0) -> Lines:
+    """The paths moved sideways by ``distance`` (scalar or (Q,) per vertex; positive: along
+    the normal of :func:`vertex_frames`, to the right of the direction of travel on screen)."""
+    _, normal = vertex_frames(lines, miter_limit)
+    dist = np.broadcast_to(np.asarray(distance, dtype=np.float64), (len(lines.xy),))
+    return Lines(lines.xy + dist[:, None] * normal, lines.offsets, lines.closed, dict(lines.attrs))
+
+
+# ------------------------------------------------------------------------------ sketchy strokes
+
+
+def sketch(lines: Lines, *, strokes: int = 2, amplitude: float = 1.0, overshoot: float = 4.0,
+           wavelength: float = 80.0, seed: int | np.random.SeedSequence = 0,
+           extrapolate: tuple[str, ...] = ()) -> Lines:
+    """Every path drawn as ``strokes`` open strokes that wander sideways (a constant shift of
+    up to ``amplitude``/2 plus two sine waves of about ``wavelength`` and ``wavelength``/3 with
+    a combined amplitude up to ``amplitude``) and overshoot each end by 20-100% of
+    ``overshoot`` along the end tangent. Random draws come from ``numpy.random.default_rng(seed)``
+    in a fixed order, so the same seed gives the same strokes. Output: the ``strokes`` copies of
+    path ``i`` are paths ``i * strokes ... i * strokes + strokes - 1``, all open; attributes are
+    copied (and the ``extrapolate`` ones continued linearly into the overshoot)."""
+    n = len(lines)
+    if n == 0 or strokes < 1:
+        return lines
+    src = subdivide(lines, max(wavelength / 8.0, 1e-6))
+    rng = np.random.default_rng(seed)
+    params = rng.random((n, strokes, 9))
+    s = src.arclength()
+    _, normal = vertex_frames(src, miter_limit=1.5)
+    counts = np.diff(src.offsets)
+    # copy j of path i: its vertices in path order
+    rep_path = np.repeat(np.arange(n), strokes)
+    rep_stroke = np.tile(np.arange(strokes), n)
+    rcounts = counts[rep_path]
+    idx = _ranges(src.offsets[:-1][rep_path], rcounts)
+    owner = np.repeat(np.arange(n * strokes), rcounts)
+    p = params[rep_path, rep_stroke][owner]  # (R, 9) per output vertex
+    ss = s[idx]
+    lam1 = wavelength * (0.7 + 0.6 * p[:, 2])
+    lam2 = wavelength / 3.0 * (0.7 + 0.6 * p[:, 5])
+    disp = amplitude * ((p[:, 0] - 0.5) * 0.5
+                        + (0.3 + 0.3 * p[:, 1]) * np.sin(2 * np.pi * (ss / lam1 + p[:, 3]))
+                        + (0.1 + 0.1 * p[:, 4]) * np.sin(2 * np.pi * (ss / lam2 + p[:, 6])))
+    xy = src.xy[idx] + disp[:, None] * normal[idx]
+    attrs = {k: v[idx] for k, v in src.attrs.items()}
+    offs = _offsets(rcounts)
+    # overshoot: one new vertex before the first and after the last of every copy
+    f, la = offs[:-1], offs[1:] - 1
+    ok = rcounts >= 2
+    e0 = overshoot * (0.2 + 0.8 * params[rep_path, rep_stroke, 7]) * ok
+    e1 = overshoot * (0.2 + 0.8 * params[rep_path, rep_stroke, 8]) * ok
+    d0 = xy[np.minimum(f + 1, len(xy) - 1)] - xy[f]
+    d1 = xy[la] - xy[np.maximum(la - 1, 0)]
+    l0 = np.linalg.norm(d0, axis=1)
+    l1 = np.linalg.norm(d1, axis=1)
+    u0 = np.where(l0[:, None] > 0, d0 / np.maximum(l0, 1e-300)[:, None], 0.0)
+    u1 = np.where(l1[:, None] > 0, d1 / np.maximum(l1, 1e-300)[:, None], 0.0)
+    head = xy[f] - e0[:, None] * u0
+    tail = xy[la] + e1[:, None] * u1
+    new_counts = rcounts + 2
+    new_offs = _offsets(new_counts)
+    out_xy = np.empty((int(new_offs[-1]), 2))
+    body = _ranges(new_offs[:-1] + 1, rcounts)
+    out_xy[body] = xy
+    out_xy[new_offs[:-1]] = head
+    out_xy[new_offs[1:] - 1] = tail
+    out_attrs = {}
+    for k, v in attrs.items():
+        w = np.empty(len(out_xy))
+        w[body] = v
+        if k in extrapolate:
+            g0 = np.where(l0 > 0, (v[np.minimum(f + 1, len(v) - 1)] - v[f]) / np.maximum(l0, 1e-300), 0.0)
+            g1 = np.where(l1 > 0, (v[la] - v[np.maximum(la - 1, 0)]) / np.maximum(l1, 1e-300), 0.0)
+            w[new_offs[:-1]] = v[f] - e0 * g0
+            w[new_offs[1:] - 1] = v[la] + e1 * g1
+        else:
+            w[new_offs[:-1]] = v[f]
+            w[new_offs[1:] - 1] = v[la]
+        out_attrs[k] = w
+    return Lines(out_xy, new_offs, np.zeros(n * strokes, dtype=bool), out_attrs)
+
+
+# ------------------------------------------------------------------------------ outlines
+
+
+def _arc_points(r_max: np.ndarray, tol: float) -> np.ndarray:
+    """Points per half circle so that chords stay within ``tol`` of the arc: (S,) int64."""
+    r = np.maximum(r_max, 1e-12)
+    step = 2.0 * np.arccos(np.clip(1.0 - tol / r, -1.0, 1.0))
+    step = np.clip(step, np.pi / 64, np.pi / 3)
+    return np.ceil(np.pi / step).astype(np.int64) + 1
+
+
+def _circles(c: np.ndarray, r: np.ndarray, tol: float) -> np.ndarray:
+    """Polygons approximating circles (inscribed, vertices on the circle)."""
+    import shapely
+
+    if len(c) == 0:
+        return np.zeros(0, dtype=object)
+    k = _arc_points(r, tol) * 2 - 2
+    out = np.empty(len(c), dtype=object)
+    for kk in np.unique(k).tolist():
+        sel = np.flatnonzero(k == kk)
+        a = np.linspace(0.0, 2 * np.pi, kk, endpoint=False)
+        ring = c[sel, None, :] + r[sel, None, None] * np.stack([np.cos(a), np.sin(a)], axis=-1)[None]
+        out[sel] = shapely.polygons(ring)
+    return out
+
+
+def _hulls(c0: np.ndarray, c1: np.ndarray, r0: np.ndarray, r1: np.ndarray, tol: float,
+           back: np.ndarray | None = None) -> np.ndarray:
+    """Convex hulls of the circle pairs (c0, r0), (c1, r1): the region a disk of linearly
+    varying radius sweeps along each segment. (S,) shapely polygons. Where ``back`` (S,) is
+    False the arc around circle 0 is left out (the polygon closes straight between the two
+    tangent points): the previous segment's hull contains that whole disk."""
+    import shapely
+
+    if back is None:
+        back = np.ones(len(c0), dtype=bool)
+    d = c1 - c0
+    length = np.linalg.norm(d, axis=1)
+    base = np.arctan2(d[:, 1], d[:, 0])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sa = np.where(length > 0, (r0 - r1) / np.maximum(length, 1e-300), np.sign(r0 - r1))
+    inside1 = sa >= 1.0  # circle 1 lies within circle 0
+    inside0 = sa <= -1.0  # circle 0 lies within circle 1
+    back = back | inside1  # a hull that is circle 0 needs its arc
+    half = np.pi / 2 - np.arcsin(np.clip(sa, -1.0, 1.0))  # tangent points at base +- half
+    k = _arc_points(np.maximum(r0, r1), tol)
+    out = np.empty(len(c0), dtype=object)
+    for kk in np.unique(k).tolist():
+        for full in (True, False):
+            sel = np.flatnonzero((k == kk) & (back == full))
+            if len(sel) == 0:
+                continue
+            s = np.linspace(0.0, 1.0, kk)
+            s0 = s if full else np.array([0.0, 1.0])
+            b, h = base[sel, None], half[sel, None]
+            a1 = b + h * (1.0 - 2.0 * s)  # front arc on circle 1: +half -> -half through 0
+            a0 = b - h - (2 * np.pi - 2 * h) * s0  # back arc on circle 0: -half -> +half through pi
+            p1 = c1[sel, None, :] + r1[sel, None, None] * np.stack([np.cos(a1), np.sin(a1)], axis=-1)
+            p0 = c0[sel, None, :] + r0[sel, None, None] * np.stack([np.cos(a0), np.sin(a0)], axis=-1)
+            i1 = inside1[sel]
+            p1[i1] = p0[i1, :1, :]  # the hull is circle 0 (swept fully by the back arc)
+            i0 = inside0[sel]
+            p0[i0] = p1[i0, -1:, :]  # the hull is circle 1
+            out[sel] = shapely.polygons(np.concatenate([p1, p0], axis=1))
+    return out
+
+
+def outline(lines: Lines, width: np.ndarray, *, cap: str = "round", join: str = "round",
+            miter_limit: float = 4.0, tol: float = 0.02):
+    """The filled outline of strokes of per-vertex ``width`` (Q,) (full width, the vertices'
+    unit; linear along each segment): a shapely Polygon or MultiPolygon, valid, one piece per
+    connected region of ink. ``cap``: ``round``, ``butt`` or ``square``; ``join``: ``round``,
+    ``miter`` (bevelled beyond ``miter_limit``, as SVG's ``stroke-miterlimit``) or ``bevel``;
+    ``tol``: largest distance of the polygonal arcs from true circles."""
+    import shapely
+
+    r = 0.5 * np.maximum(np.asarray(width, dtype=np.float64), 0.0)
+    xy = lines.xy
+    valid = lines.segment_starts()
+    k = np.flatnonzero(valid)
+    seg_len = np.linalg.norm(xy[k + 1] - xy[k], axis=1) if len(k) else np.zeros(0)
+    pieces: list[np.ndarray] = []
+    # single points (paths whose segments all have zero length) get their cap shape
+    pid = lines.path_ids()
+    path_len = np.bincount(pid[k], weights=seg_len, minlength=len(lines)) if len(k) else np.zeros(len(lines))
+    dots = np.flatnonzero((path_len == 0) & (np.diff(lines.offsets) > 0))
+    if len(dots) and cap == "round":
+        f = lines.offsets[:-1][dots]
+        rd = r[f]
+        ok = rd > 0
+        pieces.append(_circles(xy[f][ok], rd[ok], tol))
+    live = (seg_len > 0) & ((r[k] > 0) | (r[k + 1] > 0)) if len(k) else np.zeros(0, dtype=bool)
+    k, seg_len = k[live], seg_len[live]
+    if cap == "round" and join == "round":
+        # only the first segment of an open path needs the arc behind its start: every other
+        # segment starts on a disk its predecessor's hull contains whole
+        sp = pid[k]
+        first_seg = np.ones(len(k), dtype=bool)
+        first_seg[1:] = sp[1:] != sp[:-1]
+        pieces.append(_hulls(xy[k], xy[k + 1], r[k], r[k + 1], tol, back=first_seg & ~lines.closed[sp]))
+    else:
+        u = (xy[k + 1] - xy[k]) / seg_len[:, None]
+        n = np.stack([-u[:, 1], u[:, 0]], axis=1)
+        p0, p1, ra, rb = xy[k], xy[k + 1], r[k, None], r[k + 1, None]
+        quad = np.stack([p0 + ra * n, p1 + rb * n, p1 - rb * n, p0 - ra * n], axis=1)
+        pieces.append(shapely.polygons(quad))
+        # joins between consecutive live segments of a path (and around a loop's start)
+        seg_path = pid[k]
+        same = seg_path[1:] == seg_path[:-1]
+        ia = np.flatnonzero(same)
+        ib = ia + 1
+        if lines.closed.any():
+            firsts = np.flatnonzero(np.concatenate([[True], ~same]))
+            lasts = np.concatenate([firsts[1:] - 1, [len(k) - 1]])
+            loop = lines.closed[seg_path[firsts]] & (lasts > firsts)
+            ia = np.concatenate([ia, lasts[loop]])
+            ib = np.concatenate([ib, firsts[loop]])
+        v = xy[k[ib]]
+        rv = r[k[ib]]
+        ua, ub, na, nb = u[ia], u[ib], n[ia], n[ib]
+        cross = ua[:, 0] * ub[:, 1] - ua[:, 1] * ub[:, 0]
+        dot = (ua * ub).sum(1)
+        turn = (np.abs(cross) > 1e-12) | (dot < 0)
+        v, rv, ua, ub, na, nb, cross, dot = (a[turn] for a in (v, rv, ua, ub, na, nb, cross, dot))
+        side = np.where(cross > 0, -1.0, 1.0)[:, None]  # turning towards +n: the outer side is -n
+        ea = v + side * rv[:, None] * na
+        eb = v + side * rv[:, None] * nb
+        if join == "round":
+            pieces.append(_circles(v, rv, tol))
+        else:
+            ratio = 1.0 / np.sqrt(np.maximum((1.0 + dot) / 2.0, 1e-300))
+            use_miter = (join == "miter") & (ratio <= miter_limit) & (1.0 + (na * nb).sum(1) > 1e-9)
+            tri = np.stack([v, ea, eb], axis=1)
+            good = rv > 0
+            pieces.append(shapely.polygons(tri[good & ~use_miter]))
+            mm = good & use_miter
+            if mm.any():
+                tip = v[mm] + side[mm] * rv[mm, None] * (na[mm] + nb[mm]) / (1.0 + (na[mm] * nb[mm]).sum(1))[:, None]
+                pieces.append(shapely.polygons(np.stack([v[mm], ea[mm], tip, eb[mm]], axis=1)))
+        # caps at the two ends of open paths
+        if cap != "butt":
+            seg_first = np.flatnonzero(np.concatenate([[True], ~same]))
+            seg_last = np.concatenate([seg_first[1:] - 1, [len(k) - 1]])
+            open_ = ~lines.closed[seg_path[seg_first]]
+            s0, s1 = seg_first[open_], seg_last[open_]
+            ends = np.concatenate([xy[k[s0]], xy[k[s1] + 1]])
+            rr = np.concatenate([r[k[s0]], r[k[s1] + 1]])
+            out_dir = np.concatenate([-u[s0], u[s1]])
+            good = rr > 0
+            if cap == "round":
+                pieces.append(_circles(ends[good], rr[good], tol))
+            else:  # square
+                nn = np.stack([-out_dir[:, 1], out_dir[:, 0]], axis=1)
+                e, q_, o_ = ends[good], (rr[good])[:, None], out_dir[good]
+                nn = nn[good]
+                sq = np.stack([e + q_ * nn, e + q_ * nn + q_ * o_, e - q_ * nn + q_ * o_, e - q_ * nn], axis=1)
+                pieces.append(shapely.polygons(sq))
+    geoms = np.concatenate([p for p in pieces if len(p)]) if any(len(p) for p in pieces) else np.zeros(0, dtype=object)
+    if len(geoms) == 0:
+        return shapely.Polygon()
+    return shapely.union_all(geoms)
+
+
+# ------------------------------------------------------------------------------ plotters
+
+
+def passes(lines: Lines, width: np.ndarray, pen: float, spacing: float | None = None,
+           dead_band: float = 0.0, miter_limit: float = 2.0) -> tuple[Lines, int]:
+    """Parallel pen passes that fill strokes of per-vertex ``width`` (Q,) with a pen ``pen``
+    wide: the centre line, plus pairs of passes on either side, pair ``k`` at distance
+    ``min(k * spacing, (width - pen) / 2)`` where the stroke is wider than
+    ``pen + 2 ((k - 1) spacing + dead_band)`` (so the outermost pass's edge follows the
+    stroke's edge; ``dead_band`` keeps lines barely wider than the pen to fewer passes).
+    ``spacing`` defaults to ``pen``. Returns ``(passes, max_parallel)``: all passes as open
+    (or, where a pair runs all around a loop, closed) paths, centre lines first, and the largest
+    number of passes drawn side by side."""
+    spacing = float(pen if spacing is None else spacing)
+    if not (pen > 0 and spacing > 0):
+        raise ValueError("pen width and pass spacing must be positive")
+    w = np.asarray(width, dtype=np.float64)
+    h = (w - pen) / 2.0
+    if len(lines.xy) == 0:
+        return lines, 0
+    kmax = int(np.ceil(max(float(h.max()), 0.0) / spacing - 1e-9))
+    out = [lines]
+    for k in range(1, kmax + 1):
+        level = (k - 1) * spacing + dead_band
+        ref = insert_crossings(lines.with_attrs(_h=h), h, [level])
+        hh = ref.attrs["_h"]
+        seg = ref.segment_starts()
+        mid = np.zeros(len(hh))
+        mid[:-1] = 0.5 * (hh[:-1] + hh[1:])
+        keep = seg & (mid > level + 1e-12)
+        if not keep.any():
+            break
+        dist = np.minimum(k * spacing, np.maximum(hh, level))
+        for sign in (1.0, -1.0):
+            moved = offset(ref, sign * dist, miter_limit)
+            piece = cut(moved, keep)
+            out.append(Lines(piece.xy, piece.offsets, piece.closed,
+                             {a: v for a, v in piece.attrs.items() if a != "_h"}))
+    return Lines.concatenate(out), len(out)
+
+
+def bands(lines: Lines, width: np.ndarray, pens: list[float] | tuple[float, ...]) -> list[Lines]:
+    """Split strokes of per-vertex ``width`` (Q,) by the pen nearest to the width: one
+    :class:`Lines` per pen of ``pens`` (ascending), cut exactly where the width crosses the
+    midpoint between two pen widths."""
+    pens = sorted(float(p) for p in pens)
+    w = np.asarray(width, dtype=np.float64)
+    if len(pens) == 1:
+        return [lines]
+    mids = np.array([(a + b) / 2 for a, b in zip(pens[:-1], pens[1:])])
+    ref = insert_crossings(lines.with_attrs(_w=w), w, mids)
+    ww = ref.attrs["_w"]
+    mid = np.zeros(len(ww))
+    mid[:-1] = 0.5 * (ww[:-1] + ww[1:])
+    band = np.searchsorted(mids, mid)
+    seg = ref.segment_starts()
+    out = []
+    for b in range(len(pens)):
+        piece = cut(ref, seg & (band == b))
+        out.append(piece)
+    return out
+
+
+# ------------------------------------------------------------------------------ from the scene
+
+
+def outer_pieces(camera: "Camera", occluder: "Occluder", strokes: "Strokes", layers: tuple[int, ...] | None = None,
+                 probe_px: float = 1.0) -> np.ndarray:
+    """(N,) bool per piece of ``strokes``: visible pieces (of the given line layers, indices into
+    :data:`lineart.edges.LINE_LAYERS`; default all) on the outline of the object's image, with
+    background beyond them: a ray through the image point ``probe_px`` pixels to one side of
+    the piece's midpoint (either side) hits nothing. Two rays per piece, batched."""
+    out = np.zeros(len(strokes), dtype=bool)
+    vis = strokes.qi == 0
+    if layers is not None:
+        vis &= np.isin(strokes.layer, np.asarray(layers, dtype=strokes.layer.dtype))
+    sel = np.flatnonzero(vis)
+    if len(sel) == 0:
+        return out
+    px = strokes.px[sel]
+    mid = px.mean(axis=1)
+    d = px[:, 1] - px[:, 0]
+    ln = np.linalg.norm(d, axis=1)
+    good = ln > 0
+    nrm = np.zeros_like(d)
+    nrm[good] = np.stack([-d[good, 1], d[good, 0]], axis=1) / ln[good, None]
+    pts = np.concatenate([mid + probe_px * nrm, mid - probe_px * nrm])
+    origins, dirs = camera.pixel_rays(pts)
+    face, _ = occluder.intersect(origins, dirs, np.full(len(pts), np.inf))
+    miss = face < 0
+    m = len(sel)
+    out[sel] = good & (miss[:m] | miss[m:])
+    return out
+
+
+__all__ = ["Lines", "insert", "insert_at", "insert_crossings", "subdivide", "cut", "dash", "vertex_frames",
+           "offset", "sketch", "outline", "passes", "bands", "outer_pieces"]

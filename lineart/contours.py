@@ -1,0 +1,1171 @@
+"""Lines of the smooth surface a mesh stands for: smooth contours, suggestive contours and the
+light terminator, each with a visibility of its own.
+
+**Interpolated normals.** Normals are interpolated per *smooth vertex*: the corners around a mesh
+vertex are grouped through the edges across which the surface is smooth (manifold, consistently
+wound, face normals less than ``smooth_deg`` apart, default :data:`SMOOTH_DEG` degrees) and each
+group gets the area-weighted mean of its faces' unit normals. A sharp edge splits its vertices,
+so nothing is interpolated across a crease and the mesh's own silhouette edges stay exact there.
+
+**Curves.** Each curve is the zero set of a per-corner scalar field interpolated linearly over
+each face: one segment per face where the field changes sign, between two face edges. A crossing
+point is computed per edge in its canonical direction (from the lower vertex id), so the two faces
+of a smooth edge end their segments at the very same point, and that point's node id is the edge
+id: :func:`lineart.chains.join` chains them exactly.
+
+* **smooth contours** (Hertzmann & Zorin 2000): ``g = n . (p - eye)`` (``n . f`` for an
+  orthographic camera), split at cusps;
+* **suggestive contours** (DeCarlo et al. 2003): zeros of ``kappa_r sin^2(theta)`` (the radial
+  curvature times the squared sine of the view angle; same zeros, no singularity head-on) on the
+  viewer's side of the surface, kept where rtsc's test ``D_w kappa_r tan(theta) > t / L^2``
+  holds (``t`` the threshold, default :data:`SUGGESTIVE_THRESHOLD`, ``L`` the median edge
+  length); segments are clipped where the test changes sign, and chains shorter than
+  :data:`SUGGESTIVE_MIN_PX` are dropped as noise. Curvature tensors are per smooth vertex, by
+  Rusinkiewicz's (2004) per-face fit of the normal differences, projected into each vertex's
+  tangent frame and averaged with Voronoi corner areas; ``D_w`` uses the gradient of the
+  interpolated ``kappa_r sin^2(theta)`` field, averaged from the faces around each vertex;
+* **terminator**: ``n . L = t`` for every ramp threshold ``t`` (normals turned towards the viewer,
+  as the tones do), so a line-only drawing shows the tone boundaries.
+
+**Visibility.** These curves are not edges of the mesh: the smooth contour lies on faces the
+camera sees edge-on, so a ray to a contour point grazes the surface and hits faces right next to
+it, and a ray per piece would flicker. Instead:
+
+1. *Locally hidden branches.* At a contour point the surface lies on the side of the contour's
+   image that its projected normal points away from exactly when the radial curvature is
+   positive; where it is negative the contour is hidden by its own sheet (Koenderink). With each
+   segment oriented so the front-facing side of the field is on its left, the sign of
+   ``cross(image tangent, image normal)`` tells the two apart and flips exactly at cusps (the
+   image tangent reverses while the normal does not). Runs of one sign shorter than
+   :data:`CUSP_RUN_PX` take their neighbours' sign (noise); the sign changes are the cusps: chains
+   end there and the negative branches are hidden without a ray.
+2. *Pieces.* Curves are cut where their image crosses an occluding line: the smooth contours
+   themselves, the mesh's borders, non-manifold edges, silhouettes across sharp edges, and the
+   intersection curves. Between those cuts and the cusps the visibility cannot change: such a
+   piece is decided as a whole.
+3. *Majority of rays.* One ray from the eye to every sub-segment's midpoint, through the
+   renderer's Embree scene, ignoring hits on faces within ``ring`` rings of the segment's face
+   (2 for contours, 1 for the other curves) and hits within :data:`GRAZE_FOOTPRINTS` pixel
+   footprints of the point; a piece is hidden when the hidden sub-segments make at least half
+   its image length (with ``max_qi`` the piece's QI is the length-weighted median).
+
+The per-pixel test :func:`lineart.visibility.perceptible` is not applied to these curves:
+suggestive contours and terminators are not image discontinuities at all, and a smooth contour
+lies up to a pixel inside the mesh's own outline, between pixel pairs the per-pixel test may see as
+continuous surface.
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Sequence
+
+import numpy as np
+
+from .camera import Camera
+from .chains import Paths, join, merge_collinear
+from .edges import DRAWN_TYPES, EdgeType, OCCLUDING_TYPES, front_facing
+from .errors import OptionError
+from .mesh import Mesh
+
+if TYPE_CHECKING:
+    from .drawing import Layer
+    from .visibility import Candidates, Occluder, Strokes
+
+#: Edges whose face normals are less than this far apart (degrees) are smooth: normals are
+#: interpolated across them (the drawings use their crease angle instead, see :class:`CurveOptions`).
+SMOOTH_DEG = 60.0
+#: Face rings around a curve point whose hits are ignored (contours graze their neighbourhood).
+CONTOUR_RING = 2
+SURFACE_RING = 1
+#: Hits this many pixel footprints (or less) in front of a curve point are ignored.
+GRAZE_FOOTPRINTS = 2.0
+#: Runs of one cusp sign shorter than this (pixels) along a contour take their neighbours' sign.
+CUSP_RUN_PX = 1.0
+#: rtsc's suggestive-contour threshold ``t`` (dimensionless, in units of 1 / L^2).
+SUGGESTIVE_THRESHOLD = 0.05
+#: Visible suggestive-contour chains shorter than this (pixels) are dropped.
+SUGGESTIVE_MIN_PX = 6.0
+
+#: Curve kinds: layer names in draw order after the mesh layers.
+KINDS = ("contour", "terminator", "suggestive")
+CONTOUR, TERMINATOR, SUGGESTIVE = 0, 1, 2
+
+
+# ---------------------------------------------------------------------------------- surface
+@dataclass(frozen=True)
+class Surface:
+    """The smooth surface of a mesh (view-independent).
+
+    * ``corner_group`` (F, 3) int64: the smooth vertex of each face corner;
+    * ``group_vertex`` (G,) int64: its mesh vertex; ``normals`` (G, 3) unit interpolated normals;
+    * ``edge_smooth`` (E,) bool: normals are interpolated across the edge;
+    * ``smooth_deg`` the threshold used, degrees.
+    """
+
+    corner_group: np.ndarray
+    group_vertex: np.ndarray
+    normals: np.ndarray
+    edge_smooth: np.ndarray
+    smooth_deg: float
+
+    @property
+    def corner_normals(self) -> np.ndarray:
+        """(F, 3, 3) unit normal of every face corner."""
+        return self.normals[self.corner_group]
+
+
+_CACHE: dict[tuple[int, str], tuple[Any, Any]] = {}
+
+
+def _cached(mesh: Mesh, key: str, build):
+    """Per-mesh cache of view-independent data (dropped when the mesh is)."""
+    k = (id(mesh), key)
+    hit = _CACHE.get(k)
+    if hit is not None and hit[0]() is mesh:
+        return hit[1]
+    value = build()
+    ref = weakref.ref(mesh, lambda _r, k=k: _CACHE.pop(k, None))
+    _CACHE[k] = (ref, value)
+    return value
+
+
+def smooth_surface(mesh: Mesh, smooth_deg: float = SMOOTH_DEG) -> Surface:
+    """Corner groups and interpolated normals of ``mesh`` (see the module docstring); cached."""
+    if not (0.0 <= float(smooth_deg) <= 180.0):
+        raise OptionError(f"smoothing angle must be between 0 and 180 degrees, got {smooth_deg}")
+    return _cached(mesh, f"surface:{float(smooth_deg)!r}", lambda: _build_surface(mesh, float(smooth_deg)))
+
+
+def _build_surface(mesh: Mesh, smooth_deg: float) -> Surface:
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    F = mesh.faces
+    nf = len(F)
+    pairs = mesh.edge_pairs
+    # pairs.cos is between consistently oriented normals; smooth needs a consistent winding too
+    smooth = (pairs.f1 >= 0) & pairs.consistent & (pairs.cos > math.cos(math.radians(smooth_deg)))
+    e = np.flatnonzero(smooth)
+    ends = mesh.edges[e]
+    f0, f1 = pairs.f0[e], pairs.f1[e]
+    links = []
+    for k in range(2):  # both end vertices: their corners in the two faces are one smooth vertex
+        v = ends[:, k:k + 1]
+        c0 = 3 * f0 + np.argmax(F[f0] == v, axis=1)
+        c1 = 3 * f1 + np.argmax(F[f1] == v, axis=1)
+        links.append((c0, c1))
+    i = np.concatenate([a for a, _ in links])
+    j = np.concatenate([b for _, b in links])
+    graph = coo_matrix((np.ones(len(i), dtype=np.int8), (i, j)), shape=(3 * nf, 3 * nf))
+    n_groups, label = connected_components(graph, directed=False)
+    label = label.astype(np.int64)
+    group_vertex = np.zeros(n_groups, dtype=np.int64)
+    group_vertex[label] = F.reshape(-1)
+    weighted = np.repeat(mesh.face_normals * mesh.face_areas[:, None], 3, axis=0)
+    acc = np.stack([np.bincount(label, weights=weighted[:, k], minlength=n_groups) for k in range(3)], axis=1)
+    length = np.linalg.norm(acc, axis=1)
+    # a group of zero total area (cannot happen after cleaning) keeps its first face's normal
+    first = np.zeros(n_groups, dtype=np.int64)
+    first[label[::-1]] = np.arange(3 * nf)[::-1] // 3
+    normals = np.where((length > 0)[:, None], acc / np.where(length > 0, length, 1.0)[:, None],
+                       mesh.face_normals[first])
+    return Surface(_ro(label.reshape(nf, 3)), _ro(group_vertex), _ro(normals), _ro(smooth), smooth_deg)
+
+
+def _ro(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.einsum("...k,...k->...", a, b)
+
+
+def _unit(a: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(a, axis=-1, keepdims=True)
+    return a / np.where(n > 0, n, 1.0)
+
+
+# ---------------------------------------------------------------------------------- curvature
+@dataclass(frozen=True)
+class Curvature:
+    """Second fundamental form per smooth vertex: ``ii`` (G, 3) = ``(k_uu, k_uv, k_vv)`` in the
+    tangent frame ``u``, ``v`` (G, 3) unit (``u x v`` = the normal), world units^-1, positive where
+    the surface bends away from its normal (a sphere with outward normals has ``1 / R``);
+    ``corner_area`` (F, 3) Voronoi corner areas; ``feature_size`` the median edge length."""
+
+    u: np.ndarray
+    v: np.ndarray
+    ii: np.ndarray
+    corner_area: np.ndarray
+    feature_size: float
+
+
+def curvature(mesh: Mesh, surface: Surface) -> Curvature:
+    """Per-vertex curvature tensors (Rusinkiewicz 2004), vectorized; cached per mesh."""
+    return _cached(mesh, f"curvature:{surface.smooth_deg!r}", lambda: _build_curvature(mesh, surface))
+
+
+def _corner_areas(e: np.ndarray) -> np.ndarray:
+    """(F, 3) mixed Voronoi corner areas (Meyer et al. 2003) from edges ``e`` (F, 3, 3), edge ``j``
+    opposite corner ``j``."""
+    l2 = _dot(e, e)
+    area = 0.5 * np.linalg.norm(np.cross(e[:, 0], e[:, 1]), axis=1)
+    ew = l2 * (l2.sum(axis=1, keepdims=True) - 2.0 * l2)  # l2[j] * (l2[j+1] + l2[j+2] - l2[j])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        scale = 0.5 * area / ew.sum(axis=1)
+        ca = scale[:, None] * (np.roll(ew, -1, axis=1) + np.roll(ew, -2, axis=1))
+        for j in range(3):  # an obtuse corner j takes half the area, its neighbours the rest
+            j1, j2 = (j + 1) % 3, (j + 2) % 3
+            ob = ew[:, j] <= 0
+            c1 = -0.25 * l2[:, j2] * area / _dot(e[:, j], e[:, j2])
+            c2 = -0.25 * l2[:, j1] * area / _dot(e[:, j], e[:, j1])
+            obt = np.zeros_like(ca)
+            obt[:, j1], obt[:, j2] = c1, c2
+            obt[:, j] = area - c1 - c2
+            ca = np.where(ob[:, None], obt, ca)
+    return np.where(np.isfinite(ca), ca, (area / 3.0)[:, None])
+
+
+def _build_curvature(mesh: Mesh, surf: Surface) -> Curvature:
+    F = mesh.faces
+    p = mesh.vertices[F]
+    cn = surf.corner_normals
+    # edge j is opposite corner j: from corner j+1 to corner j+2... as p[j-1] - p[j+1]
+    e = np.stack([p[:, 2] - p[:, 1], p[:, 0] - p[:, 2], p[:, 1] - p[:, 0]], axis=1)
+    dn = np.stack([cn[:, 2] - cn[:, 1], cn[:, 0] - cn[:, 2], cn[:, 1] - cn[:, 0]], axis=1)
+    t = _unit(e[:, 0])
+    nf = _unit(np.cross(e[:, 0], e[:, 1]))
+    b = np.cross(nf, t)
+    eu, ev = _dot(e, t[:, None]), _dot(e, b[:, None])
+    nu, nv = _dot(dn, t[:, None]), _dot(dn, b[:, None])
+    # least squares per face: II (eu, ev) = (nu, nv) on the three edges
+    w00, w01, w22 = (eu * eu).sum(1), (eu * ev).sum(1), (ev * ev).sum(1)
+    W = np.zeros((len(F), 3, 3))
+    W[:, 0, 0], W[:, 0, 1], W[:, 1, 0] = w00, w01, w01
+    W[:, 1, 1], W[:, 1, 2], W[:, 2, 1], W[:, 2, 2] = w00 + w22, w01, w01, w22
+    W += (1e-12 * (w00 + w22) + 1e-300)[:, None, None] * np.eye(3)
+    m = np.stack([(nu * eu).sum(1), (nu * ev + nv * eu).sum(1), (nv * ev).sum(1)], axis=1)
+    ku, kuv, kv = np.linalg.solve(W, m[:, :, None])[:, :, 0].T
+    # tangent frame per smooth vertex
+    n = surf.normals
+    axis = np.eye(3)[np.argmin(np.abs(n), axis=1)]
+    u = _unit(np.cross(n, axis))
+    v = np.cross(n, u)
+    # each face's tensor in the frame of each of its corners (rotated into the face's plane)
+    g = surf.corner_group.reshape(-1)
+    gu, gv, gn = u[g], v[g], n[g]
+    fn = np.repeat(nf, 3, axis=0)
+    ft, fb = np.repeat(t, 3, axis=0), np.repeat(b, 3, axis=0)
+    ndot = _dot(gn, fn)
+    perp = fn - ndot[:, None] * gn
+    dperp = (gn + fn) / np.where(1.0 + ndot > 1e-12, 1.0 + ndot, 1.0)[:, None]
+    flip = (1.0 + ndot <= 1e-12)[:, None]
+    ru = np.where(flip, -gu, gu - dperp * _dot(perp, gu)[:, None])
+    rv = np.where(flip, -gv, gv - dperp * _dot(perp, gv)[:, None])
+    u1, v1, u2, v2 = _dot(ru, ft), _dot(ru, fb), _dot(rv, ft), _dot(rv, fb)
+    a, c, d = np.repeat(ku, 3), np.repeat(kuv, 3), np.repeat(kv, 3)
+    k_uu = a * u1 * u1 + c * (2 * u1 * v1) + d * v1 * v1
+    k_uv = a * u1 * u2 + c * (u1 * v2 + u2 * v1) + d * v1 * v2
+    k_vv = a * u2 * u2 + c * (2 * u2 * v2) + d * v2 * v2
+    ca = _corner_areas(e)
+    w = ca.reshape(-1)
+    ng = len(n)
+    tot = np.bincount(g, weights=w, minlength=ng)
+    tot = np.where(tot > 0, tot, 1.0)
+    ii = np.stack([np.bincount(g, weights=w * k, minlength=ng) / tot for k in (k_uu, k_uv, k_vv)], axis=1)
+    lengths = np.linalg.norm(mesh.vertices[mesh.edges[:, 1]] - mesh.vertices[mesh.edges[:, 0]], axis=1)
+    fs = float(np.median(lengths)) if len(lengths) else 1.0
+    return Curvature(_ro(u), _ro(v), _ro(ii), _ro(ca), fs if fs > 0 else 1.0)
+
+
+# ---------------------------------------------------------------------------------- zero sets
+@dataclass(frozen=True)
+class IsoSegments:
+    """Zero-set segments, one per crossed face.
+
+    * ``world`` (K, 2, 3) float64 end points; ``face`` (K,) int64;
+    * ``edge`` (K, 2) int64 mesh edge of each end, ``lam`` (K, 2) its parameter from the lower
+      vertex id, ``corner`` (K, 2, 2) int64 the face's corner slots (0..2) of that edge's lower
+      and higher vertex (for interpolating per-corner attributes);
+    * ``node`` (K, 2) int64 end ids: the edge id where both faces of a smooth edge share the point,
+      ``E + 3 f + slot`` where the end is the face's own, -1 for a free end (a clipped segment).
+    """
+
+    world: np.ndarray
+    face: np.ndarray
+    edge: np.ndarray
+    lam: np.ndarray
+    corner: np.ndarray
+    node: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.face)
+
+    def select(self, mask: np.ndarray) -> "IsoSegments":
+        return IsoSegments(self.world[mask], self.face[mask], self.edge[mask], self.lam[mask],
+                           self.corner[mask], self.node[mask])
+
+    def interpolate(self, corner_values: np.ndarray) -> np.ndarray:
+        """Per-corner ``corner_values`` (F, 3[, ...]) at the segment ends: (K, 2[, ...])."""
+        cv = corner_values[self.face]  # (K, 3, ...)
+        k = np.arange(len(self))[:, None]
+        lo = cv[k, self.corner[:, :, 0]]
+        hi = cv[k, self.corner[:, :, 1]]
+        lam = self.lam.reshape(self.lam.shape + (1,) * (lo.ndim - 2))
+        return lo + lam * (hi - lo)
+
+    @staticmethod
+    def concatenate(parts: Sequence["IsoSegments"]) -> "IsoSegments":
+        fields = ("world", "face", "edge", "lam", "corner", "node")
+        if not parts:
+            return IsoSegments(np.zeros((0, 2, 3)), np.zeros(0, np.int64), np.zeros((0, 2), np.int64),
+                               np.zeros((0, 2)), np.zeros((0, 2, 2), np.int64), np.zeros((0, 2), np.int64))
+        return IsoSegments(*(np.concatenate([getattr(p, f) for p in parts]) for f in fields))
+
+
+_SLOTS = ((0, 1), (1, 2), (2, 0))  # face edge slot k joins corners (j, k') as mesh.face_edges
+
+
+def zero_segments(mesh: Mesh, surface: Surface, values: np.ndarray, faces: np.ndarray | None = None,
+                  face_key: np.ndarray | None = None) -> IsoSegments:
+    """Where per-corner ``values`` (F, 3) interpolated linearly over each face cross zero (a
+    corner is above when its value is ``>= 0``); only ``faces`` (default all). Two faces share a
+    crossing node when their edge is smooth and their ``face_key`` (F,) (default all equal) is."""
+    F = mesh.faces
+    n_e = len(mesh.edges)
+    if faces is None:
+        faces = np.arange(len(F))
+    vals = values[faces]
+    above = vals >= 0
+    cross = np.stack([above[:, j] != above[:, k] for j, k in _SLOTS], axis=1)
+    keep = cross.sum(axis=1) == 2
+    faces, vals, cross = faces[keep], vals[keep], cross[keep]
+    if len(faces) == 0:
+        return IsoSegments.concatenate([])
+    tri = F[faces]
+    # the first and the last crossed slot of each face
+    s0 = np.argmax(cross, axis=1)
+    s1 = 2 - np.argmax(cross[:, ::-1], axis=1)
+    slots = np.stack([s0, s1], axis=1)  # (K, 2)
+    a = np.array(_SLOTS)[slots]  # (K, 2, 2) corner slots of each crossed face edge
+    k = np.arange(len(faces))[:, None]
+    va, vb = tri[k, a[:, :, 0]], tri[k, a[:, :, 1]]
+    swap = va > vb  # canonical: from the lower vertex id
+    c_lo = np.where(swap, a[:, :, 1], a[:, :, 0])
+    c_hi = np.where(swap, a[:, :, 0], a[:, :, 1])
+    x_lo, x_hi = vals[k, c_lo], vals[k, c_hi]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam = np.clip(x_lo / (x_lo - x_hi), 0.0, 1.0)
+    lam = np.where(np.isfinite(lam), lam, 0.5)
+    edge = mesh.face_edges[faces[:, None], slots]
+    V = mesh.vertices
+    p_lo, p_hi = V[tri[k, c_lo]], V[tri[k, c_hi]]
+    world = np.where((lam == 1.0)[..., None], p_hi, p_lo + lam[..., None] * (p_hi - p_lo))
+    shared = surface.edge_smooth[edge]
+    if face_key is not None:
+        pairs = mesh.edge_pairs
+        g1 = np.where(pairs.f1[edge] >= 0, pairs.f1[edge], pairs.f0[edge])
+        shared &= face_key[pairs.f0[edge]] == face_key[g1]
+    node = np.where(shared, edge, n_e + 3 * faces[:, None] + slots)
+    return IsoSegments(world, faces, edge, lam, np.stack([c_lo, c_hi], axis=2), node)
+
+
+def _view_unit(camera: Camera, points: np.ndarray) -> np.ndarray:
+    """(N, 3) unit vectors from points towards the viewer."""
+    return _unit(np.asarray(camera.view_vectors(points), dtype=np.float64))
+
+
+def contour_segments(mesh: Mesh, camera: Camera, surface: Surface) -> tuple[IsoSegments, np.ndarray]:
+    """Smooth-contour segments and their cusp sign (K,) int8: +1 where the surface lies on the
+    far side of the contour image from the projected normal (positive radial curvature: the
+    visible branches), -1 on the locally hidden branches, 0 where undecided (degenerate)."""
+    n = surface.normals
+    pv = mesh.vertices[surface.group_vertex]
+    if camera.perspective:
+        g = _dot(n, pv - camera.eye)
+    else:
+        g = n @ camera.forward
+    corner_g = g[surface.corner_group]
+    segs = zero_segments(mesh, surface, corner_g)
+    return segs, _cusp_sign(mesh, camera, surface, segs, corner_g)
+
+
+def _cusp_sign(mesh: Mesh, camera: Camera, surface: Surface, segs: IsoSegments,
+               corner_g: np.ndarray) -> np.ndarray:
+    if len(segs) == 0:
+        return np.zeros(0, np.int8)
+    q0, q1 = segs.world[:, 0], segs.world[:, 1]
+    # orient each segment so that the front-facing side (g < 0) lies on its left about the face normal
+    tri = mesh.vertices[mesh.faces[segs.face]]
+    k = np.arange(len(segs))
+    front = tri[k, np.argmin(corner_g[segs.face], axis=1)]
+    nf = mesh.face_normals[segs.face]
+    left = _dot(np.cross(q1 - q0, front - q0), nf) > 0
+    direction = np.where(left, 1.0, -1.0)
+    normal = _unit(segs.interpolate(surface.corner_normals).mean(axis=1))
+    mid = 0.5 * (q0 + q1)
+    px, depth = camera.project(np.concatenate([q0, q1, mid, mid + normal * np.asarray(
+        camera.footprint(np.abs(camera.camera_coords(mid)[:, 2])))[:, None]]))
+    m = len(segs)
+    t_img = (px[m:2 * m] - px[:m]) * direction[:, None]
+    n_img = px[3 * m:] - px[2 * m:3 * m]
+    c = t_img[:, 0] * n_img[:, 1] - t_img[:, 1] * n_img[:, 0]
+    scale = np.linalg.norm(t_img, axis=1) * np.linalg.norm(n_img, axis=1)
+    sign = np.where(c > 1e-9 * scale, 1, np.where(c < -1e-9 * scale, -1, 0)).astype(np.int8)
+    ok = np.isfinite(c) & (depth[:m] > 0) & (depth[m:2 * m] > 0)
+    return np.where(ok, sign, 0).astype(np.int8)
+
+
+def radial_curvature(mesh: Mesh, camera: Camera, surface: Surface,
+                     curv: Curvature) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per smooth vertex: ``kappa_r sin^2(theta)`` (G,) (world^-1), ``n . v`` (G,) with ``v`` the
+    unit direction towards the viewer, and the projected view vector ``w`` (G, 3) (length
+    ``sin(theta)``)."""
+    n = surface.normals
+    vhat = _view_unit(camera, mesh.vertices[surface.group_vertex])
+    ndotv = _dot(n, vhat)
+    w = vhat - ndotv[:, None] * n
+    wu, wv = _dot(w, curv.u), _dot(w, curv.v)
+    ii = curv.ii
+    kr = ii[:, 0] * wu * wu + 2.0 * ii[:, 1] * wu * wv + ii[:, 2] * wv * wv
+    return kr, ndotv, w
+
+
+def _vertex_gradient(mesh: Mesh, surface: Surface, curv: Curvature, values: np.ndarray) -> np.ndarray:
+    """(G, 3) gradient of the per-group field ``values`` (G,): the per-face gradients of its linear
+    interpolation, averaged with corner areas and projected into each tangent plane."""
+    F = mesh.faces
+    p = mesh.vertices[F]
+    e = np.stack([p[:, 2] - p[:, 1], p[:, 0] - p[:, 2], p[:, 1] - p[:, 0]], axis=1)
+    cross = np.cross(e[:, 0], e[:, 1])
+    area2 = np.linalg.norm(cross, axis=1)
+    nf = cross / np.where(area2 > 0, area2, 1.0)[:, None]
+    a = values[surface.corner_group]  # (F, 3)
+    grad = np.einsum("fj,fjk->fk", a, np.cross(nf[:, None, :], e)) / np.where(area2 > 0, area2, 1.0)[:, None]
+    g = surface.corner_group.reshape(-1)
+    w = curv.corner_area.reshape(-1)
+    ng = len(surface.normals)
+    tot = np.bincount(g, weights=w, minlength=ng)
+    tot = np.where(tot > 0, tot, 1.0)
+    gf = np.repeat(grad, 3, axis=0)
+    out = np.stack([np.bincount(g, weights=w * gf[:, k], minlength=ng) / tot for k in range(3)], axis=1)
+    n = surface.normals
+    return out - _dot(out, n)[:, None] * n
+
+
+def suggestive_segments(mesh: Mesh, camera: Camera, surface: Surface,
+                        threshold: float = SUGGESTIVE_THRESHOLD) -> IsoSegments:
+    """Suggestive-contour segments (see the module docstring), clipped to where
+    ``D_w kappa_r tan(theta) > threshold / L^2`` and the surface faces the viewer. On open
+    components the side facing the viewer counts as the front."""
+    curv = curvature(mesh, surface)
+    kr, ndotv, w = radial_curvature(mesh, camera, surface, curv)
+    dkr = _dot(_vertex_gradient(mesh, surface, curv, kr), w)  # sin^3(theta) D_w kappa_r at zeros
+    # open surfaces are two-sided: turn the normal towards the viewer (flips kr and its derivative)
+    gface = np.zeros(len(surface.normals), dtype=np.int64)
+    gface[surface.corner_group.reshape(-1)] = np.repeat(np.arange(mesh.n_faces), 3)
+    open_g = ~mesh.face_closed[gface]
+    sigma = np.where(open_g & (ndotv < 0), -1.0, 1.0)
+    kr, dkr, ndotv = kr * sigma, dkr * sigma, ndotv * sigma
+    t = float(threshold) / curv.feature_size ** 2
+    test = dkr - t * _dot(w, w) * ndotv
+    cg = surface.corner_group
+    c_test, c_ndv = test[cg], ndotv[cg]
+    # quick reject: faces with no corner passing both tests
+    cand = np.flatnonzero(((c_test > 0) & (c_ndv > 0)).any(axis=1))
+    segs = zero_segments(mesh, surface, kr[cg], cand, face_key=None)
+    if len(segs) == 0:
+        return segs
+    lo = np.zeros(len(segs))
+    hi = np.ones(len(segs))
+    for field in (c_test, c_ndv):  # keep the part of each segment where both are positive
+        a = segs.interpolate(field)
+        a0, a1 = a[:, 0], a[:, 1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            z = a0 / (a0 - a1)
+        lo = np.where((a0 <= 0) & (a1 > 0), np.maximum(lo, z), lo)
+        hi = np.where((a0 > 0) & (a1 <= 0), np.minimum(hi, z), hi)
+        dead = (a0 <= 0) & (a1 <= 0)
+        hi = np.where(dead, -1.0, hi)
+    return _clip_segments(segs, lo, hi)
+
+
+def _clip_segments(segs: IsoSegments, lo: np.ndarray, hi: np.ndarray) -> IsoSegments:
+    """Keep the part ``lo..hi`` of each segment (parameter along it); cut ends become free."""
+    keep = hi > lo
+    segs, lo, hi = segs.select(keep), lo[keep], hi[keep]
+    w = segs.world
+    d = w[:, 1] - w[:, 0]
+    world = np.stack([np.where((lo > 0)[:, None], w[:, 0] + lo[:, None] * d, w[:, 0]),
+                      np.where((hi < 1)[:, None], w[:, 0] + hi[:, None] * d, w[:, 1])], axis=1)
+    node = segs.node.copy()
+    node[lo > 0, 0] = -1
+    node[hi < 1, 1] = -1
+    return IsoSegments(world, segs.face, segs.edge, segs.lam, segs.corner, node)
+
+
+def terminator_segments(mesh: Mesh, camera: Camera, surface: Surface, light: np.ndarray,
+                        levels: Sequence[float]) -> IsoSegments:
+    """Segments of ``n . L = t`` for each level ``t`` in ``levels``, ``light`` (3,) the world
+    direction towards the light; normals turned towards the viewer per face (two-sided, as the
+    tones), faces that can never be seen left out."""
+    L = _unit(np.asarray(light, dtype=np.float64).reshape(3))
+    front = front_facing(mesh, camera)
+    side = np.where(front, 1.0, -1.0)
+    faces = np.flatnonzero(~_never_visible(mesh, camera, front))
+    corner = (surface.normals @ L)[surface.corner_group] * side[:, None]
+    cmin, cmax = corner.min(axis=1), corner.max(axis=1)
+    key = front.astype(np.int64)
+    parts = []
+    n_nodes = len(mesh.edges) + 3 * mesh.n_faces
+    for i, t in enumerate(levels):
+        sel = faces[(cmin[faces] < t) & (cmax[faces] >= t)]
+        s = zero_segments(mesh, surface, corner - float(t), sel, face_key=key)
+        # each level has its own node ids
+        parts.append(IsoSegments(s.world, s.face, s.edge, s.lam, s.corner,
+                                 np.where(s.node >= 0, s.node + i * n_nodes, -1)))
+    return IsoSegments.concatenate(parts)
+
+
+def _never_visible(mesh: Mesh, camera: Camera, front: np.ndarray) -> np.ndarray:
+    """(F,) bool: back faces of closed components the eye is outside of (never seen)."""
+    comp = mesh.face_component
+    lo, hi = mesh.component_bounds
+    if camera.perspective:
+        outside = np.any((camera.eye < lo) | (camera.eye > hi), axis=1)
+    else:
+        corners = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), -1).reshape(-1, 3)
+        box = np.where(corners[None, :, :] == 0, lo[:, None, :], hi[:, None, :])
+        outside = ((box - camera.eye) @ camera.forward).min(axis=1) > 0
+    return mesh.face_closed & outside[comp] & ~front
+
+
+# ---------------------------------------------------------------------------------- visibility
+def _near_faces(mesh: Mesh, f: np.ndarray, h: np.ndarray, ring: int) -> np.ndarray:
+    """(N,) bool: face ``h`` lies within ``ring`` (0, 1 or 2) face rings of face ``f``: 0 the
+    face itself, 1 faces sharing a vertex with it, 2 faces with a vertex on or next to it."""
+    near = f == h
+    if ring <= 0 or len(f) == 0:
+        return near
+    F = mesh.faces
+    fv, hv = F[f], F[h]
+    near |= (fv[:, :, None] == hv[:, None, :]).any(axis=(1, 2))
+    if ring == 1:
+        return near
+    nv = np.int64(len(mesh.vertices))
+    keys = mesh.edges[:, 0] * nv + mesh.edges[:, 1]  # ascending (edges are sorted)
+    a = np.repeat(fv, 3, axis=1)
+    b = np.tile(hv, (1, 3))
+    q = np.minimum(a, b) * nv + np.maximum(a, b)
+    pos = np.minimum(np.searchsorted(keys, q), len(keys) - 1)
+    return near | (keys[pos] == q).any(axis=1)
+
+
+def _curve_qi(mesh: Mesh, occluder: "Occluder", camera: Camera, points: np.ndarray, faces: np.ndarray,
+              ring: np.ndarray, max_qi: int, rounds: int = 64) -> np.ndarray:
+    """QI of curve ``points`` (N, 3) lying on ``faces`` (N,): hits on faces within ``ring`` (N,)
+    rings of the point's face, or within :data:`GRAZE_FOOTPRINTS` pixel footprints in front of it,
+    are ignored; front faces of closed components and every face of open ones count (as in
+    :mod:`lineart.visibility`). ``max_qi == 0``: 0 or 1."""
+    n = len(points)
+    qi = np.zeros(n, dtype=np.int64)
+    if n == 0:
+        return qi
+    if camera.perspective:
+        vec = points - camera.eye
+        dist = np.linalg.norm(vec, axis=1)
+        dirs = vec / np.maximum(dist, 1e-300)[:, None]
+        origins = np.broadcast_to(camera.eye, points.shape).copy()
+        depth = dist
+    else:
+        dirs = np.broadcast_to(camera.forward, points.shape).copy()
+        dist = np.einsum("ij,j->i", points - camera.eye, camera.forward)
+        origins = points - dist[:, None] * dirs
+        depth = np.abs(dist)
+    foot = np.asarray(camera.footprint(depth), dtype=np.float64)
+    tmax_all = dist - (1e-6 * mesh.scale + GRAZE_FOOTPRINTS * foot)
+    need = max_qi + 1 if max_qi > 0 else 1
+    closed = mesh.face_closed
+    normals = mesh.face_normals
+    occluded = np.zeros(n, dtype=bool)
+    idx = np.arange(n)
+    t0 = np.zeros(n)
+    eps = 1e-6 * mesh.scale
+    for _ in range(rounds):
+        tmax = tmax_all[idx]
+        live = tmax > t0
+        idx, t0, tmax = idx[live], t0[live], tmax[live]
+        if len(idx) == 0:
+            break
+        face, th = occluder.intersect(origins[idx] + t0[:, None] * dirs[idx], dirs[idx], tmax - t0)
+        hit = face >= 0
+        idx, t0, face, th = idx[hit], t0[hit], face[hit], th[hit]
+        t_hit = t0 + th
+        counted = np.zeros(len(idx), dtype=bool)
+        for r in np.unique(ring[idx]).tolist():
+            s = ring[idx] == r
+            counted[s] = ~_near_faces(mesh, faces[idx[s]], face[s], int(r))
+        facing = np.einsum("ij,ij->i", normals[face], -dirs[idx]) > 0
+        qi[idx] += counted & (facing | ~closed[face])
+        occluded[idx] |= counted
+        stop = counted if max_qi == 0 else qi[idx] >= need
+        idx, t0 = idx[~stop], t_hit[~stop] + eps
+    if max_qi == 0:
+        return occluded.astype(np.int64)
+    return np.minimum(np.where(occluded & (qi == 0), 1, qi), need)
+
+
+def _near_plane(mesh: Mesh) -> float:
+    from .camera import bounding_sphere
+
+    _, radius = bounding_sphere(mesh.vertices)
+    return 1e-4 * 2.0 * radius
+
+
+def _clip(camera: Camera, world: np.ndarray, near: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Clip segments ``world`` (K, 2, 3) to the near plane and the image rectangle: ``(index of
+    the surviving segments (M,), parameters lo (M,), hi (M,))`` along each segment."""
+    from .visibility import _lam_from_image, _liang_barsky
+
+    ca = camera.camera_coords(world[:, 0])
+    cb = camera.camera_coords(world[:, 1])
+    za, zb = ca[:, 2], cb[:, 2]
+    dz = zb - za
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam_near = (near - za) / dz
+    lo = np.clip(np.where(za >= near, 0.0, np.where(dz > 0, lam_near, 2.0)), 0.0, 1.0)
+    hi = np.clip(np.where(zb >= near, 1.0, np.where(dz < 0, lam_near, -1.0)), 0.0, 1.0)
+    alive = hi > lo
+    c0 = ca + lo[:, None] * (cb - ca)
+    c1 = ca + hi[:, None] * (cb - ca)
+    q0, q1 = camera.project_camera(c0), camera.project_camera(c1)
+    bad = ~(np.isfinite(q0).all(1) & np.isfinite(q1).all(1))
+    q0[bad] = 0.0
+    q1[bad] = 0.0
+    alive &= ~bad
+    mu0, mu1 = _liang_barsky(q0, q1, float(camera.width), float(camera.height))
+    alive &= mu1 > mu0
+    persp = camera.perspective
+    l0 = lo + _lam_from_image(mu0, c0[:, 2], c1[:, 2], persp) * (hi - lo)
+    l1 = lo + _lam_from_image(mu1, c0[:, 2], c1[:, 2], persp) * (hi - lo)
+    keep = np.flatnonzero(alive & (l1 > l0))
+    return keep, l0[keep], l1[keep]
+
+
+def _crossings(px: np.ndarray, splitters: np.ndarray, self_row: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Interior points where image segments ``px`` (K, 2, 2) cross ``splitters`` (M, 2, 2)
+    (a splitter ending on a segment counts): ``(segment index, parameter along it)``. Segment
+    ``k`` is never split by splitter ``self_row[k]`` (itself)."""
+    import shapely
+
+    if len(px) == 0 or len(splitters) == 0:
+        return np.zeros(0, np.int64), np.zeros(0)
+    tree = shapely.STRtree(shapely.linestrings(splitters))
+    qi, ti = tree.query(shapely.linestrings(px))
+    keep = ti != self_row[qi]
+    qi, ti = qi[keep], ti[keep]
+    p, r = px[qi, 0], px[qi, 1] - px[qi, 0]
+    q, u = splitters[ti, 0], splitters[ti, 1] - splitters[ti, 0]
+    den = r[:, 0] * u[:, 1] - r[:, 1] * u[:, 0]
+    qp = q - p
+    lr = np.linalg.norm(r, axis=1)
+    lu = np.linalg.norm(u, axis=1)
+    ok = np.abs(den) > 1e-12 * lr * lu
+    dd = np.where(ok, den, 1.0)
+    s = (qp[:, 0] * u[:, 1] - qp[:, 1] * u[:, 0]) / dd
+    t = (qp[:, 0] * r[:, 1] - qp[:, 1] * r[:, 0]) / dd
+    tol = 1e-6  # pixels
+    ok &= (s * lr > tol) & ((1.0 - s) * lr > tol) & (t * lu >= -tol) & ((1.0 - t) * lu >= -tol)
+    return qi[ok], s[ok]
+
+
+def _pair_nodes(nodes: np.ndarray, breaks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs of segments joined through an end node shared by exactly two ends, neither of them a
+    break: ``(a (P,), b (P,))`` segment indices. ``nodes`` (S, 2) (-1: free), ``breaks`` (S, 2)."""
+    slot_node = nodes.reshape(-1)
+    ok = (slot_node >= 0) & ~breaks.reshape(-1)
+    slots = np.flatnonzero(ok)
+    order = slots[np.argsort(slot_node[slots], kind="stable")]
+    sn = slot_node[order]
+    start = np.ones(len(sn), dtype=bool)
+    start[1:] = sn[1:] != sn[:-1]
+    first = np.flatnonzero(start)
+    count = np.diff(np.append(first, len(sn)))
+    two = first[count == 2]
+    return order[two] >> 1, order[two + 1] >> 1
+
+
+def _components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    if n == 0:
+        return np.zeros(0, np.int64)
+    graph = coo_matrix((np.ones(len(a), dtype=np.int8), (a, b)), shape=(n, n))
+    return connected_components(graph, directed=False)[1].astype(np.int64)
+
+
+def _smooth_signs(sign: np.ndarray, nodes: np.ndarray, length_px: np.ndarray, min_px: float) -> np.ndarray:
+    """Cusp signs with noise removed: undecided segments (0) and runs of one sign shorter than
+    ``min_px`` (linked through shared nodes) take the sign of their longer neighbouring run."""
+    sign = sign.astype(np.int64).copy()
+    n = len(sign)
+    if n == 0:
+        return sign
+    a, b = _pair_nodes(nodes, np.zeros_like(nodes, dtype=bool))
+    for _ in range(3):
+        same = sign[a] == sign[b]
+        run = _components(n, a[same], b[same])
+        n_run = int(run.max()) + 1
+        run_len = np.bincount(run, weights=length_px, minlength=n_run)
+        run_sign = np.zeros(n_run, dtype=np.int64)
+        run_sign[run] = sign
+        weak = (run_len < min_px) | (run_sign == 0)
+        # the strongest neighbouring run (longest, decided) of each weak run
+        ra, rb = run[a[~same]], run[b[~same]]
+        src = np.concatenate([ra, rb])
+        dst = np.concatenate([rb, ra])
+        sel = weak[src] & (run_sign[dst] != 0) & ~weak[dst]
+        if not sel.any():
+            sel = weak[src] & (run_sign[dst] != 0) & (run_len[dst] > run_len[src])
+            if not sel.any():
+                break
+        src, dst = src[sel], dst[sel]
+        order = np.lexsort((-run_len[dst], src))
+        src, dst = src[order], dst[order]
+        firsts = np.ones(len(src), dtype=bool)
+        firsts[1:] = src[1:] != src[:-1]
+        new = run_sign.copy()
+        new[src[firsts]] = run_sign[dst[firsts]]
+        if np.array_equal(new, run_sign):
+            break
+        sign = new[run]
+    return sign
+
+
+@dataclass(frozen=True)
+class CurvePieces:
+    """Decided sub-segments of one curve kind: ``world`` (S, 2, 3), ``px`` (S, 2, 2), ``face``
+    (S,), ``qi`` (S,) int (0 visible), ``nodes`` (S, 2) int64 end ids for chaining (shared where
+    the curve goes on: mesh edges and cut points; unique at cusps and clipped ends)."""
+
+    world: np.ndarray
+    px: np.ndarray
+    face: np.ndarray
+    qi: np.ndarray
+    nodes: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.face)
+
+
+def resolve_curves(mesh: Mesh, camera: Camera, occluder: "Occluder", segs: IsoSegments, *,
+                   ring: int, splitters: np.ndarray, splitter_self: np.ndarray | None = None,
+                   sign: np.ndarray | None = None, max_qi: int = 0, hidden: bool = False,
+                   node_base: int = 0) -> CurvePieces:
+    """Visibility of curve segments (see the module docstring, "Visibility").
+
+    ``splitters`` (M, 2, 2) pixel segments of the occluding lines; ``splitter_self`` (K,) the row
+    of each segment among them (-1: none); ``sign`` (K,) cusp signs of contour segments (None for
+    other curves: no cusps, no locally hidden branches); ``max_qi`` as for
+    :func:`lineart.visibility.resolve`; ``hidden``: also return hidden pieces; ``node_base``: the
+    first output node id (ids of other strokes lie below). Returns visible (and hidden) sub-segments."""
+    near = _near_plane(mesh)
+    keep, lo, hi = _clip(camera, segs.world, near)
+    w = segs.world[keep]
+    d = w[:, 1] - w[:, 0]
+    wa = w[:, 0] + lo[:, None] * d
+    wb = w[:, 0] + hi[:, None] * d
+    nodes = segs.node[keep].copy()
+    nodes[lo > 0, 0] = -1
+    nodes[hi < 1, 1] = -1
+    face = segs.face[keep]
+    k = len(keep)
+    px = np.stack([camera.project(wa)[0], camera.project(wb)[0]], axis=1) if k else np.zeros((0, 2, 2))
+    length = np.linalg.norm(px[:, 1] - px[:, 0], axis=1)
+    n_id = int(max(int(segs.node.max()) + 1 if len(segs) else 0, 0))
+    # cusps: sign changes between segments sharing a node; negative branches are locally hidden
+    cusp_slot = np.zeros((k, 2), dtype=bool)
+    local = np.zeros(k, dtype=bool)
+    if sign is not None and k:
+        sg = _smooth_signs(sign[keep], nodes, length, CUSP_RUN_PX)
+        # only closed (outward-oriented) solids have a side the negative branches hide behind
+        local = (sg < 0) & mesh.face_closed[face]
+        a, b = _pair_nodes(nodes, np.zeros((k, 2), dtype=bool))
+        flip = sg[a] != sg[b]
+        for x, y in ((a[flip], b[flip]), (b[flip], a[flip])):
+            shared = (nodes[x][:, :, None] == nodes[y][:, None, :]) & (nodes[x] >= 0)[:, :, None]
+            cusp_slot[x] |= shared.any(axis=2)
+    # cut at the crossings with occluding lines
+    self_row = np.full(k, -1, dtype=np.int64) if splitter_self is None else splitter_self[keep]
+    ci, ct = _crossings(px, splitters, self_row)
+    order = np.lexsort((ct, ci))
+    ci, ct = ci[order], ct[order]
+    cuts = np.bincount(ci, minlength=k)
+    n_sub = cuts + 1
+    owner = np.repeat(np.arange(k), n_sub)
+    first = np.cumsum(n_sub) - n_sub
+    pos = np.arange(len(owner)) - first[owner]
+    cut_start = np.cumsum(cuts) - cuts  # index of a segment's first cut in ci/ct
+    if len(ct):
+        prev_cut = ct[np.clip(cut_start[owner] + pos - 1, 0, len(ct) - 1)]
+        next_cut = ct[np.clip(cut_start[owner] + pos, 0, len(ct) - 1)]
+    else:
+        prev_cut = next_cut = np.zeros(len(owner))
+    t0 = np.where(pos > 0, prev_cut, 0.0)
+    t1 = np.where(pos < cuts[owner], next_cut, 1.0)
+    # a cut point's id is shared by the two sub-segments meeting there (ids after the mesh's)
+    sub_nodes = np.stack([np.where(pos > 0, n_id + cut_start[owner] + pos - 1, nodes[owner, 0]),
+                          np.where(pos < cuts[owner], n_id + cut_start[owner] + pos, nodes[owner, 1])], axis=1)
+    sub_break = np.stack([(pos > 0) | cusp_slot[owner, 0], (pos < cuts[owner]) | cusp_slot[owner, 1]], axis=1)
+    # perspective-correct 3D parameters of the image cut points
+    from .visibility import _lam_from_image
+
+    z = camera.camera_coords(np.concatenate([wa, wb]))[:, 2] if k else np.zeros(0)
+    za, zb = z[:k], z[k:]
+    l0 = _lam_from_image(t0, za[owner], zb[owner], camera.perspective)
+    l1 = _lam_from_image(t1, za[owner], zb[owner], camera.perspective)
+    dd = wb[owner] - wa[owner]
+    sw = np.stack([wa[owner] + l0[:, None] * dd, wa[owner] + l1[:, None] * dd], axis=1)
+    spx = px[owner, 0][:, None, :] + np.stack([t0, t1], axis=1)[:, :, None] * (px[owner, 1] - px[owner, 0])[:, None, :]
+    s_len = length[owner] * (t1 - t0)
+    # pieces: sub-segments joined through shared nodes that are not cuts or cusps
+    a, b = _pair_nodes(sub_nodes, sub_break)
+    piece = _components(len(owner), a, b)
+    s_local = local[owner]
+    # rays for every sub-segment that may be visible (and for all with counted QI)
+    ask = ~s_local if max_qi == 0 else np.ones(len(owner), dtype=bool)
+    qi_sub = np.zeros(len(owner), dtype=np.int64)
+    i_ask = np.flatnonzero(ask)
+    if len(i_ask):
+        mid = 0.5 * (sw[i_ask, 0] + sw[i_ask, 1])
+        qi_sub[i_ask] = _curve_qi(mesh, occluder, camera, mid, face[owner[i_ask]],
+                                  np.full(len(i_ask), ring, dtype=np.int64), max_qi)
+    qi_sub = np.where(s_local, np.maximum(qi_sub + 1, 1) if max_qi > 0 else 1, qi_sub)
+    if max_qi > 0:
+        qi_sub = np.minimum(qi_sub, max_qi + 1)
+    # the length-weighted median QI of each piece (max_qi == 0: hidden when hidden sub-segments
+    # make at least half its length)
+    n_piece = int(piece.max()) + 1 if len(piece) else 0
+    weight = np.where(s_len > 0, s_len, 1e-9)
+    order = np.lexsort((qi_sub, piece))
+    po, wo = piece[order], weight[order]
+    cw = np.cumsum(wo)
+    head = np.ones(len(po), dtype=bool)
+    head[1:] = po[1:] != po[:-1]
+    first_i = np.flatnonzero(head)
+    last_i = np.append(first_i[1:], len(po)) - 1
+    offset = cw[first_i] - wo[first_i]
+    cum_in = cw - offset[po]
+    tot = cw[last_i] - offset
+    passed = cum_in > 0.5 * tot[po]
+    passed[last_i] = True
+    first_pass = np.full(n_piece, -1, dtype=np.int64)
+    hit = np.flatnonzero(passed)[::-1]
+    first_pass[po[hit]] = hit  # the smallest passing position of each piece wins
+    piece_qi = qi_sub[order][first_pass] if n_piece else np.zeros(0, np.int64)
+    q = piece_qi[piece]
+    out = np.ones(len(owner), dtype=bool) if hidden else q == 0
+    # output node ids: cusps and free ends get ids of their own
+    on = sub_nodes.copy()
+    slot_ids = np.arange(2 * len(owner)).reshape(-1, 2)
+    own = (on < 0) | np.stack([cusp_slot[owner, 0] & (pos == 0), cusp_slot[owner, 1] & (pos == cuts[owner])], axis=1)
+    fresh = n_id + len(ct)
+    on = np.where(own, fresh + slot_ids, on) + int(node_base)
+    return _collapse_short(CurvePieces(sw[out], spx[out], face[owner][out], q[out].astype(np.int16), on[out]))
+
+
+#: Pieces shorter than this (pixels) are collapsed into a point: their two end nodes become one.
+#: Exact zeros of a field at mesh vertices leave such slivers, and near-duplicate points would
+#: confuse :func:`lineart.chains.merge_collinear`.
+MIN_PIECE_PX = 1e-5
+
+
+def _collapse_short(p: CurvePieces, min_px: float = MIN_PIECE_PX) -> CurvePieces:
+    """Drop pieces shorter than ``min_px`` and give their two end nodes one id (the smaller)."""
+    short = np.linalg.norm(p.px[:, 1] - p.px[:, 0], axis=1) < min_px
+    if not short.any():
+        return p
+    ids, inv = np.unique(p.nodes.reshape(-1), return_inverse=True)
+    inv = inv.reshape(-1, 2)
+    lab = _components(len(ids), inv[short, 0], inv[short, 1])
+    # every class of merged nodes is named by its smallest id
+    name = np.full(int(lab.max()) + 1, np.iinfo(np.int64).max, dtype=np.int64)
+    np.minimum.at(name, lab, ids)
+    nodes = name[lab][inv]
+    keep = ~short
+    return CurvePieces(p.world[keep], p.px[keep], p.face[keep], p.qi[keep], nodes[keep])
+
+
+# ---------------------------------------------------------------------------------- drawing
+def _splitters(camera: Camera, cands: "Candidates", replaced: np.ndarray, near: float) -> np.ndarray:
+    """(M, 2, 2) images of the occluding mesh lines (borders, non-manifold edges, silhouettes not
+    replaced by smooth contours, intersection curves), near-clipped."""
+    occ = ((cands.types & int(OCCLUDING_TYPES | EdgeType.INTERSECTION)) != 0) & ~replaced
+    w = cands.world[occ]
+    if len(w) == 0:
+        return np.zeros((0, 2, 2))
+    keep, lo, hi = _clip(camera, w, near)
+    w = w[keep]
+    d = w[:, 1] - w[:, 0]
+    a = camera.project(w[:, 0] + lo[:, None] * d)[0]
+    b = camera.project(w[:, 0] + hi[:, None] * d)[0]
+    return np.stack([a, b], axis=1)
+
+
+def _pieces_to_strokes(p: CurvePieces, types: int, layer: int) -> "Strokes":
+    from .visibility import Strokes
+
+    n = len(p)
+    return Strokes(source=np.full(n, -1, dtype=np.int64), edge=np.full(n, -1, dtype=np.int64),
+                   types=np.full(n, types, dtype=np.uint8), layer=np.full(n, layer, dtype=np.int8),
+                   lam=np.tile(np.array([[0.0, 1.0]]), (n, 1)), world=p.world, px=p.px,
+                   qi=p.qi.astype(np.int16), nodes=p.nodes)
+
+
+def _paths(p: CurvePieces, min_px: float = 0.0) -> Paths:
+    """Visible pieces chained into polylines; chains shorter than ``min_px`` (pixels) dropped."""
+    vis = p.qi == 0
+    paths = join(p.nodes[vis], p.px[vis])
+    if min_px > 0 and len(paths):
+        keep = path_lengths(paths) >= min_px
+        if not keep.all():
+            paths = _select_paths(paths, keep)
+    return merge_collinear(paths)
+
+
+def path_lengths(paths: Paths) -> np.ndarray:
+    """(n,) length of every path in pixels (closed paths include their closing segment)."""
+    v = paths.vertices
+    counts = np.diff(paths.offsets)
+    owner = np.repeat(np.arange(len(paths)), counts)
+    last = paths.offsets[1:] - 1
+    nxt = np.arange(len(v)) + 1
+    nxt[last] = paths.offsets[:-1]  # the closing segment of each path (dropped when open)
+    seg = np.linalg.norm(v[nxt] - v, axis=1)
+    seg[last[~paths.closed]] = 0.0
+    return np.bincount(owner, weights=seg, minlength=len(paths))
+
+
+def _select_paths(paths: Paths, keep: np.ndarray) -> Paths:
+    counts = np.diff(paths.offsets)
+    owner = np.repeat(np.arange(len(paths)), counts)
+    offsets = np.concatenate([[0], np.cumsum(counts[keep])]).astype(np.int64)
+    return Paths(paths.vertices[keep[owner]], offsets, paths.closed[keep])
+
+
+def curve_lines(mesh: Mesh, camera: Camera, occluder: "Occluder", strokes: "Strokes", cands: "Candidates", *,
+                smooth: bool = False, suggestive: float | None = None,
+                terminator: Sequence[float] | None = None, light: np.ndarray | None = None,
+                max_qi: int = 0, hidden: bool = False, smooth_deg: float = SMOOTH_DEG,
+                timings: dict[str, float] | None = None) -> tuple["Strokes", list["Layer"], dict[str, int]]:
+    """Add the smooth-surface curves to a drawing's pieces.
+
+    ``strokes`` and ``cands``: the mesh lines as :func:`lineart.visibility.resolve` decided them
+    and the candidates they came from. ``smooth``: smooth contours replace the mesh silhouettes
+    (and folds) on smooth edges; they become pieces of the first line layer (named ``contour``
+    by :func:`finish_layers`), chained together with the silhouettes kept at sharp edges.
+    ``suggestive``: the threshold ``t`` of suggestive contours (None: none); ``terminator``: the
+    ``n . L`` levels (None: none) for the world ``light`` direction (3,). Returns the strokes, the
+    extra line layers (``terminator``, ``suggestive``, in draw order) and counts."""
+    import time
+
+    from .drawing import Layer
+    from .visibility import Strokes
+
+    clock = time.perf_counter()
+    surf = smooth_surface(mesh, smooth_deg)
+    stats: dict[str, int] = {}
+    sil_fold = int(EdgeType.SILHOUETTE | EdgeType.FOLD)
+    other = int(DRAWN_TYPES) & ~sil_fold  # a silhouette that is also a crease, border... stays
+    replaced = np.zeros(len(cands), dtype=bool)
+    if smooth:
+        is_edge = cands.edge >= 0
+        replaced[is_edge] = surf.edge_smooth[cands.edge[is_edge]]
+        replaced &= ((cands.types & sil_fold) != 0) & ((cands.types & other) == 0)
+    near = _near_plane(mesh)
+    mesh_split = _splitters(camera, cands, replaced, near)
+    base = int(strokes.nodes.max()) + 1 if len(strokes) else 0
+    splitters = mesh_split
+    c_segs = None
+    if smooth:
+        c_segs, c_sign = contour_segments(mesh, camera, surf)
+        kc, lo, hi = _clip(camera, c_segs.world, near)
+        w = c_segs.world[kc]
+        d = w[:, 1] - w[:, 0]
+        cpx = np.stack([camera.project(w[:, 0] + lo[:, None] * d)[0],
+                        camera.project(w[:, 0] + hi[:, None] * d)[0]], axis=1) if len(kc) else np.zeros((0, 2, 2))
+        self_row = np.full(len(c_segs), -1, dtype=np.int64)
+        self_row[kc] = len(mesh_split) + np.arange(len(kc))
+        splitters = np.concatenate([mesh_split, cpx])
+        pieces = resolve_curves(mesh, camera, occluder, c_segs, ring=CONTOUR_RING, splitters=splitters,
+                                splitter_self=self_row, sign=c_sign, max_qi=max_qi, hidden=hidden,
+                                node_base=base)
+        kept = strokes.select(~replaced[np.maximum(strokes.source, 0)] | (strokes.source < 0))
+        cs = _pieces_to_strokes(pieces, int(EdgeType.SILHOUETTE), 0)
+        strokes = Strokes(**{f: np.concatenate([getattr(kept, f), getattr(cs, f)]) for f in Strokes.__dataclass_fields__})
+        stats["contour_segments"] = int(len(c_segs))
+        stats["replaced_silhouettes"] = int(replaced.sum())
+        base = int(strokes.nodes.max()) + 1 if len(strokes) else base
+    layers: list[Layer] = []
+    if terminator is not None:
+        levels = [float(t) for t in terminator]
+        t_segs = terminator_segments(mesh, camera, surf, light, levels)
+        tp = resolve_curves(mesh, camera, occluder, t_segs, ring=SURFACE_RING, splitters=splitters,
+                            node_base=0)
+        layers.append(Layer("terminator", _paths(tp)))
+        stats["terminator_segments"] = int(len(t_segs))
+    if suggestive is not None:
+        s_segs = suggestive_segments(mesh, camera, surf, float(suggestive))
+        sp = resolve_curves(mesh, camera, occluder, s_segs, ring=SURFACE_RING, splitters=splitters,
+                            node_base=0)
+        layers.append(Layer("suggestive", _paths(sp, SUGGESTIVE_MIN_PX)))
+        stats["suggestive_segments"] = int(len(s_segs))
+    if timings is not None:
+        timings["curves"] = timings.get("curves", 0.0) + time.perf_counter() - clock
+    return strokes, layers, stats
+
+
+@dataclass(frozen=True)
+class CurveOptions:
+    """Which smooth-surface curves a drawing gets (see :meth:`build`)."""
+
+    smooth: bool = False
+    suggestive: float | None = None
+    terminator: tuple[float, ...] | None = None
+    terminator_ramp: bool = False
+    smooth_deg: float | None = None
+
+    @staticmethod
+    def build(contours: str = "mesh", suggestive: Any = False, terminator: Any = False,
+              smooth_deg: float | None = None) -> "CurveOptions | None":
+        """Validated options, or None when nothing is asked. ``contours``: ``"mesh"`` (mesh
+        silhouettes) or ``"smooth"``; ``suggestive``: True (threshold
+        :data:`SUGGESTIVE_THRESHOLD`) or a threshold >= 0; ``terminator``: True (the tone ramp's
+        thresholds, or the 2-tone default) or a sequence of ``n . L`` levels in (-1, 1);
+        ``smooth_deg``: the smoothing angle (None: the drawing's crease angle, so the surface is
+        smooth wherever no crease line is drawn)."""
+        mode = str(contours).strip().lower()
+        if mode not in ("mesh", "smooth"):
+            raise OptionError(f"contours must be 'mesh' or 'smooth', got {contours!r}")
+        sug = None
+        if suggestive is not None and suggestive is not False:
+            sug = SUGGESTIVE_THRESHOLD if suggestive is True else float(suggestive)
+            if not (math.isfinite(sug) and sug >= 0):
+                raise OptionError(f"suggestive-contour threshold must be 0 or more, got {suggestive!r}")
+        term, ramp = None, False
+        if terminator is True:
+            ramp = True
+        elif terminator is not None and terminator is not False:
+            try:
+                term = tuple(float(t) for t in np.asarray(terminator, dtype=np.float64).reshape(-1))
+            except (TypeError, ValueError):
+                raise OptionError(f"terminator levels must be numbers, got {terminator!r}") from None
+            if not term or not all(math.isfinite(t) and -1.0 < t < 1.0 for t in term):
+                raise OptionError(f"terminator levels must lie between -1 and 1, got {terminator!r}")
+        if smooth_deg is not None and not (0.0 <= float(smooth_deg) <= 180.0):
+            raise OptionError(f"smoothing angle must be between 0 and 180 degrees, got {smooth_deg}")
+        if mode == "mesh" and sug is None and term is None and not ramp:
+            return None
+        return CurveOptions(mode == "smooth", sug, term, ramp, None if smooth_deg is None else float(smooth_deg))
+
+    def levels(self, tone_options: Any = None) -> tuple[float, ...] | None:
+        """The terminator's ``n . L`` levels: the given ones, else the tone ramp's thresholds."""
+        if self.terminator is not None:
+            return self.terminator
+        if not self.terminator_ramp:
+            return None
+        if tone_options is not None:
+            return tuple(float(t) for t in tone_options.ramp.thresholds)
+        from .tones import Ramp
+
+        return tuple(float(t) for t in Ramp.default(2).thresholds)
+
+    def draw(self, mesh: Mesh, camera: Camera, occluder: "Occluder", strokes: "Strokes",
+             cands: "Candidates", *, crease_deg: float = 60.0, tone_options: Any = None, light: Any = None,
+             light_camera: Any = None, max_qi: int = 0, hidden: bool = False,
+             timings: dict[str, float] | None = None) -> tuple["Strokes", list["Layer"], dict[str, int]]:
+        """:func:`curve_lines` with these options; the light is the tones' (``tone_options``) or
+        ``light`` / ``light_camera`` (default: the tones' default light)."""
+        levels = self.levels(tone_options)
+        direction = None
+        if levels is not None:
+            from .tones import light_direction
+
+            direction = (tone_options.light_direction(camera) if tone_options is not None
+                         else light_direction(camera, light, light_camera))
+        return curve_lines(mesh, camera, occluder, strokes, cands, smooth=self.smooth, suggestive=self.suggestive,
+                           terminator=levels, light=direction, max_qi=max_qi, hidden=hidden,
+                           smooth_deg=crease_deg if self.smooth_deg is None else self.smooth_deg,
+                           timings=timings)
+
+    def settings(self, tone_options: Any = None, crease_deg: float = 60.0) -> dict[str, Any]:
+        """Plain-type description for the SVG metadata."""
+        levels = self.levels(tone_options)
+        return {"contours": "smooth" if self.smooth else "mesh",
+                "smooth_deg": float(crease_deg if self.smooth_deg is None else self.smooth_deg),
+                "suggestive": self.suggestive,
+                "terminator": None if levels is None else [float(t) for t in levels]}
+
+
+def finish_layers(layers: list["Layer"], extra: list["Layer"], smooth: bool) -> list["Layer"]:
+    """The drawing's line layers with the curve layers in place: ``silhouette`` renamed
+    ``contour`` (with ``smooth``), ``terminator`` and ``suggestive`` after ``intersection``
+    (before ``hidden``)."""
+    out = []
+    for layer in layers:
+        if smooth and layer.name == "silhouette" and layer.kind == "lines":
+            layer.name = "contour"
+        out.append(layer)
+    names = [layer.name for layer in out]
+    at = names.index("intersection") + 1 if "intersection" in names else len(out)
+    return out[:at] + list(extra) + out[at:]
+
+
+def total_turning(paths: Paths) -> float:
+    """Sum of the absolute turning angles (radians) at the inner vertices of every path (and at
+    every vertex of closed paths), repeated points skipped: 2 pi for a convex closed outline, more
+    for jitter."""
+    if len(paths) == 0:
+        return 0.0
+    v = paths.vertices
+    counts = np.diff(paths.offsets)
+    owner = np.repeat(np.arange(len(paths)), counts)
+    # drop vertices equal to their predecessor in the same path
+    dup = np.zeros(len(v), dtype=bool)
+    dup[1:] = (owner[1:] == owner[:-1]) & (np.abs(v[1:] - v[:-1]).max(axis=1) == 0)
+    keep = ~dup
+    v, owner = v[keep], owner[keep]
+    counts = np.bincount(owner, minlength=len(paths))
+    offsets = np.concatenate([[0], np.cumsum(counts)])
+    closed = paths.closed.copy()
+    # a closed path whose last point repeats its first
+    last = offsets[1:] - 1
+    rep = closed & (counts >= 2) & (np.abs(v[np.maximum(last, 0)] - v[offsets[:-1].clip(max=len(v) - 1)]).max(axis=1) == 0)
+    if rep.any():
+        keep2 = np.ones(len(v), dtype=bool)
+        keep2[last[rep]] = False
+        v, owner = v[keep2], owner[keep2]
+        counts = np.bincount(owner, minlength=len(paths))
+        offsets = np.concatenate([[0], np.cumsum(counts)])
+    idx = np.arange(len(v))
+    first, last = offsets[:-1][owner], offsets[1:][owner] - 1
+    cl = closed[owner]
+    prv = np.where(idx > first, idx - 1, np.where(cl, last, -1))
+    nxt = np.where(idx < last, idx + 1, np.where(cl, first, -1))
+    ok = (prv >= 0) & (nxt >= 0) & (prv != idx) & (nxt != idx)
+    a = v[idx[ok]] - v[prv[ok]]
+    b = v[nxt[ok]] - v[idx[ok]]
+    ang = np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], (a * b).sum(axis=1))
+    return float(np.abs(ang).sum())
+
+
+__all__ = ["SMOOTH_DEG", "SUGGESTIVE_THRESHOLD", "CurveOptions", "Surface", "Curvature", "IsoSegments", "CurvePieces",
+           "smooth_surface", "curvature", "zero_segments", "contour_segments", "radial_curvature",
+           "suggestive_segments", "terminator_segments", "resolve_curves", "curve_lines",
+           "finish_layers", "total_turning"]

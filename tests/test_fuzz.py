@@ -1,0 +1,383 @@
+"""Property-based tests (hypothesis): random meshes, random cameras, mutated files (issue 6).
+
+For random small meshes (triangle soups, convex hulls of random points, random boxes with random
+transforms, at random scales and far from the origin) seen by random cameras (perspective and
+orthographic, outside, close, inside the mesh):
+
+* :func:`lineart.render` raises nothing but :class:`lineart.LineartError`;
+* the SVG parses (lxml) and every coordinate is finite and inside the view box;
+* every visible line is confirmed visible by dense samples cast as rays through trimesh's pure
+  numpy intersector (``trimesh.ray.ray_triangle``, not Embree): no sample lies behind a surface by
+  more than the grazing allowance (1e-4 of the model size plus 2.5 pixel footprints).
+
+Mutated mesh files (truncated, bytes flipped, garbage inserted, wrong extension) load into a mesh
+or raise a :class:`lineart.LineartError`, within a time limit.
+
+The examples are derandomized (the same ones on every run, so the suite is deterministic);
+``LINEART_FUZZ_EXAMPLES=N`` runs N random examples per property instead.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+from lxml import etree
+from trimesh.ray.ray_triangle import RayMeshIntersector
+
+import lineart
+from lineart.camera import Camera
+from lineart.errors import LineartError
+
+_N = int(os.environ.get("LINEART_FUZZ_EXAMPLES", "0"))
+FUZZ = settings(max_examples=_N or 50, deadline=None, derandomize=not _N, database=None,
+                suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+SVG = "{http://www.w3.org/2000/svg}"
+
+
+class Hang(BaseException):
+    """Raised by the alarm (a BaseException: no ``except Exception`` in the code swallows it)."""
+
+
+@contextmanager
+def time_limit(seconds: int):
+    def on_alarm(signum, frame):
+        raise Hang(f"no answer within {seconds} s")
+
+    old = signal.signal(signal.SIGALRM, on_alarm)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+
+
+# ====================================================================== random meshes and cameras
+
+
+def _rotation(rng: np.random.Generator) -> np.ndarray:
+    return trimesh.transformations.random_rotation_matrix(rand=rng.random(3))
+
+
+@st.composite
+def soups(draw) -> trimesh.Trimesh:
+    """1-24 random triangles, free or sharing vertices from a small pool (degenerate ones too)."""
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    n = draw(st.integers(1, 24))
+    if draw(st.booleans()):
+        v = rng.uniform(-1, 1, (3 * n, 3))
+        f = np.arange(3 * n).reshape(n, 3)
+    else:
+        v = rng.uniform(-1, 1, (max(3, n // 2 + 2), 3))
+        f = rng.integers(0, len(v), (n, 3))
+    return trimesh.Trimesh(v, f, process=False)
+
+
+@st.composite
+def hulls(draw) -> trimesh.Trimesh:
+    """The convex hull of 4-40 random points (a closed mesh), stretched at random."""
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    n = draw(st.integers(4, 40))
+    pts = rng.normal(size=(n, 3)) * rng.uniform(0.1, 2.0, 3)
+    return trimesh.convex.convex_hull(pts)
+
+
+@st.composite
+def boxes(draw) -> trimesh.Trimesh:
+    """1-4 boxes of random sizes, rotations and positions in one mesh (they may interpenetrate)."""
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    parts = []
+    for _ in range(draw(st.integers(1, 4))):
+        b = trimesh.creation.box(extents=rng.uniform(0.05, 2.0, 3))
+        T = _rotation(rng)
+        T[:3, 3] = rng.uniform(-1, 1, 3)
+        b.apply_transform(T)
+        parts.append(b)
+    return trimesh.util.concatenate(parts)
+
+
+@st.composite
+def placed(draw, meshes) -> trimesh.Trimesh:
+    """A mesh from ``meshes`` scaled by 10^[-6, 6] and moved up to 10^6 of its size away."""
+    m = draw(meshes)
+    scale = 10.0 ** draw(st.floats(-6, 6))
+    far = draw(st.sampled_from([0.0, 0.0, 1e2, 1e4, 1e6]))
+    offset = scale * far * np.asarray(draw(st.tuples(*[st.floats(-1, 1)] * 3)))
+    return trimesh.Trimesh(m.vertices * scale + offset, m.faces, process=False)
+
+
+@st.composite
+def cameras(draw, mesh: trimesh.Trimesh) -> Camera:
+    """A camera looking at the mesh from a random direction and distance (0.05 to 8 bounding
+    radii from a target near its centre: outside, close, inside), perspective or orthographic,
+    with a random up vector and image size."""
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    lo, hi = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
+    centre = (lo + hi) / 2
+    radius = max(float(np.linalg.norm(hi - lo)) / 2, 1e-300)
+    target = centre + radius * draw(st.floats(0, 0.6)) * rng.normal(size=3)
+    direction = rng.normal(size=3)
+    direction /= np.linalg.norm(direction)
+    eye = target + direction * radius * draw(st.sampled_from([0.05, 0.3, 0.8, 1.5, 3.0, 8.0]))
+    up = rng.normal(size=3)
+    w, h = draw(st.integers(16, 480)), draw(st.integers(16, 480))
+    if draw(st.booleans()):
+        fov, ortho = draw(st.floats(5.0, 150.0)), None
+    else:
+        fov, ortho = None, radius * draw(st.floats(0.2, 6.0))
+    return Camera(eye=tuple(eye), target=tuple(target), up=tuple(up), fov_deg=fov, ortho_height=ortho,
+                  width=w, height=h)
+
+
+options = st.fixed_dictionaries({"crease_deg": st.floats(0.0, 180.0), "hidden": st.booleans(),
+                                 "perceptual": st.booleans()})
+
+
+# ====================================================================== the properties
+
+
+def _svg_in_view(text: str, cam: Camera) -> int:
+    """The SVG parses; every path coordinate is finite and inside the view box. Returns the count."""
+    root = etree.fromstring(text.encode())
+    assert root.get("viewBox") == f"0 0 {cam.width} {cam.height}"
+    nums = []
+    for p in root.iter(f"{SVG}path"):
+        nums += re.findall(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|nan|inf", p.get("d"), re.IGNORECASE)
+    xy = np.array([float(x) for x in nums]).reshape(-1, 2)
+    assert np.isfinite(xy).all()
+    assert (xy >= -1e-3).all() and (xy[:, 0] <= cam.width + 1e-3).all() and (xy[:, 1] <= cam.height + 1e-3).all()
+    assert lineart.svg.read_metadata(text)["camera"] == cam.to_dict()
+    return len(xy)
+
+
+def _samples(drawing) -> np.ndarray:
+    """(S, 2) pixel samples along every visible mesh-edge line, about every pixel, away from the
+    segment ends (where visibility may change)."""
+    out = [np.zeros((0, 2))]
+    for layer in drawing.layers:
+        if layer.kind != "lines" or layer.name in ("hidden", "intersection"):
+            continue  # intersection curves lie on no mesh edge (the depth below is that of edges)
+        p = layer.paths
+        for i in range(len(p)):
+            poly = p[i] if not p.closed[i] else np.vstack([p[i], p[i][:1]])
+            for a, b in zip(poly[:-1], poly[1:]):
+                k = int(min(64, max(3, np.linalg.norm(b - a))))
+                t = np.linspace(0.05, 0.95, k)
+                out.append(a + t[:, None] * (b - a))
+    px = np.concatenate(out)
+    return px[:: max(1, -(-len(px) // 1500))]  # at most 1500, spread over every line
+
+
+def _check_visible_by_rays(drawing, mesh: lineart.Mesh, cam: Camera) -> tuple[int, int]:
+    """No visible sample lies behind a surface (trimesh's ray test) by more than 1e-4 of the
+    model size plus 2.5 pixel footprints. Returns (samples checked, samples on no mesh edge)."""
+    px = _samples(drawing)
+    if len(px) == 0:
+        return 0, 0
+    # everything in a frame centred on the model and scaled to its size: trimesh's ray test has
+    # absolute tolerances; a similarity transform changes no ray's order of hits
+    c, s = (mesh.bounds[0] + mesh.bounds[1]) / 2, mesh.scale
+    o, d = cam.pixel_rays(px)
+    o = (o - c) / s
+    V = (mesh.vertices - c) / s
+    eye, f = (cam.eye - c) / s, cam.forward
+    # the mesh edges, clipped to a tiny positive depth, projected with the camera's own formulas
+    E = V[mesh.edges]
+    za, zb = (E[:, 0] - eye) @ f, (E[:, 1] - eye) @ f
+    eps = 1e-7
+    ok = (za > eps) | (zb > eps)
+    E, za, zb = E[ok], za[ok], zb[ok]
+    lam_a = np.where(za > eps, 0.0, (eps - za) / (zb - za))
+    lam_b = np.where(zb > eps, 1.0, (eps - za) / (zb - za))
+    A = E[:, 0] + lam_a[:, None] * (E[:, 1] - E[:, 0])
+    B = E[:, 0] + lam_b[:, None] * (E[:, 1] - E[:, 0])
+    pa, _ = cam.project(A * s + c)
+    pb, _ = cam.project(B * s + c)
+    zA, zB = (A - eye) @ f, (B - eye) @ f
+    # which edges pass under each sample (within 0.05 px) and where
+    ab = pb - pa
+    t = ((px[:, None] - pa[None]) * ab[None]).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-300)[None]
+    t = np.clip(t, 0, 1)
+    dist = np.linalg.norm(pa[None] + t[..., None] * ab[None] - px[:, None], axis=-1)
+    under = dist < 0.05
+    # image parameter -> parameter along the 3D edge (perspective-correct)
+    mu = t
+    lam = mu * zA[None] / np.maximum((1 - mu) * zB[None] + mu * zA[None], 1e-300) if cam.perspective else mu
+    P = A[None] + lam[..., None] * (B - A)[None]
+    depth_all = ((P - o[:, None]) * d[:, None]).sum(-1)  # along the ray, model units
+    depth = np.where(under, depth_all, np.inf).min(axis=1)
+    on_edge = np.isfinite(depth)
+    # the first surface along each ray, past the near plane (independent ray test)
+    tm = trimesh.Trimesh(V, mesh.faces, process=False)
+    tri, ray, loc = RayMeshIntersector(tm).intersects_id(o, d, multiple_hits=True, return_locations=True)
+    first = np.full(len(px), np.inf)
+    if len(ray):
+        th = ((loc - o[ray]) * d[ray]).sum(1)
+        near = 1e-4 * 0.5  # below the pipeline's near plane (1e-4 of the bounding-sphere diameter)
+        keep = th > near * 0.5
+        np.minimum.at(first, ray[keep], th[keep])
+    foot = depth / (cam.scale / s) if cam.perspective else np.full(len(px), 1.0 / (cam.scale / s))
+    tol = 1e-4 + 2.5 * foot
+    behind = on_edge & (first < depth - tol)
+    assert not behind.any(), (
+        f"{int(behind.sum())} of {int(on_edge.sum())} visible samples lie behind a surface, e.g. at pixel "
+        f"{px[behind][0]} by {float((depth - first)[behind][0]):.3g} model sizes")
+    return int(on_edge.sum()), int((~on_edge).sum())
+
+
+def _render_and_check(tm: trimesh.Trimesh, cam: Camera, opts: dict) -> None:
+    with time_limit(120):
+        try:
+            renderer = lineart.Renderer(tm)
+            drawing = renderer.render(cam, **opts)
+        except LineartError as exc:
+            event(f"refused: {type(exc).__name__}")
+            return
+        for layer in drawing.layers:
+            v = layer.paths.vertices
+            assert np.isfinite(v).all()
+            assert (v >= -1e-6).all() and (v[:, 0] <= cam.width + 1e-6).all() and (v[:, 1] <= cam.height + 1e-6).all()
+        n = _svg_in_view(drawing.svg_string(), cam)
+        event("drawn: empty" if n == 0 else "drawn: lines")
+        checked, off_edge = _check_visible_by_rays(drawing, renderer.mesh, cam)
+        if checked:
+            event("visible samples confirmed by rays")
+        total = checked + off_edge
+        assert off_edge <= max(3, 0.2 * total), f"{off_edge} of {total} samples lie on no mesh edge"
+
+
+@FUZZ
+@given(data=st.data(), mesh=placed(soups()), opts=options)
+def test_random_soups(data, mesh, opts):
+    _render_and_check(mesh, data.draw(cameras(mesh)), opts)
+
+
+@FUZZ
+@given(data=st.data(), mesh=placed(hulls()), opts=options)
+def test_random_convex_hulls(data, mesh, opts):
+    _render_and_check(mesh, data.draw(cameras(mesh)), opts)
+
+
+@FUZZ
+@given(data=st.data(), mesh=placed(boxes()), opts=options)
+def test_random_boxes(data, mesh, opts):
+    _render_and_check(mesh, data.draw(cameras(mesh)), opts)
+
+
+# ====================================================================== mutated files
+
+_SEED_MESH = trimesh.creation.icosphere(1)
+_SEED_MESH.apply_translation([0.3, -0.2, 0.1])
+FORMATS = {
+    "stl": _SEED_MESH.export(file_type="stl"),
+    "stl_ascii": trimesh.exchange.stl.export_stl_ascii(_SEED_MESH).encode(),
+    "ply": _SEED_MESH.export(file_type="ply"),
+    "ply_ascii": _SEED_MESH.export(file_type="ply", encoding="ascii"),
+    "obj": _SEED_MESH.export(file_type="obj").encode(),
+    "off": _SEED_MESH.export(file_type="off").encode(),
+    "glb": trimesh.Scene(_SEED_MESH).export(file_type="glb"),
+}
+EXTENSIONS = ["stl", "ply", "obj", "off", "glb", "gltf"]
+
+
+@st.composite
+def mutated_files(draw) -> tuple[str, bytes]:
+    """A valid small mesh file, then 1-4 mutations: truncate, overwrite bytes, insert or delete
+    a run of bytes, or replace a number by an extreme one; sometimes behind another extension."""
+    fmt = draw(st.sampled_from(sorted(FORMATS)))
+    data = bytearray(FORMATS[fmt])
+    for _ in range(draw(st.integers(1, 4))):
+        op = draw(st.sampled_from(["truncate", "overwrite", "insert", "delete", "number"]))
+        pos = draw(st.integers(0, max(0, len(data) - 1)))
+        if op == "truncate":
+            del data[pos:]
+        elif op == "overwrite":
+            chunk = draw(st.binary(min_size=1, max_size=16))
+            data[pos:pos + len(chunk)] = chunk
+        elif op == "insert":
+            data[pos:pos] = draw(st.binary(min_size=1, max_size=64))
+        elif op == "delete":
+            del data[pos:pos + draw(st.integers(1, 64))]
+        else:  # an extreme value in place of the next number (text formats) or 8 bytes (binary)
+            extreme = draw(st.sampled_from([b"1e308", b"-1e308", b"1e-320", b"nan", b"inf", b"99999999999",
+                                            b"-1", b"4294967295", b"0"]))
+            m = re.compile(rb"-?\d+(\.\d+)?(e[-+]?\d+)?").search(bytes(data), pos)
+            if m:
+                data[m.start():m.end()] = extreme
+            else:
+                data[pos:pos + len(extreme)] = extreme
+    ext = fmt.split("_")[0]
+    if draw(st.integers(0, 4)) == 0:
+        ext = draw(st.sampled_from(EXTENSIONS))
+    return ext, bytes(data)
+
+
+@FUZZ
+@given(case=mutated_files())
+def test_mutated_files_load_or_refuse(tmp_path_factory, case):
+    """Every mutated file loads (and then draws a valid SVG) or raises a LineartError, in time."""
+    ext, data = case
+    path = tmp_path_factory.mktemp("fuzz") / f"mutated.{ext}"
+    path.write_bytes(data)
+    with time_limit(60):
+        try:
+            renderer = lineart.Renderer(path)
+        except LineartError as exc:
+            assert str(exc).startswith(str(path)) or str(exc).startswith(path.name), str(exc)
+            assert "\n" not in str(exc)
+            event(f"refused: {type(exc).__name__}")
+            return
+        event("loaded")
+        mesh = renderer.mesh
+        assert np.isfinite(mesh.vertices).all() and mesh.n_faces > 0
+        try:
+            drawing = renderer.render(size=(96, 96))
+        except LineartError as exc:
+            event(f"render refused: {type(exc).__name__}")
+            return
+        _svg_in_view(drawing.svg_string(), drawing.camera)
+
+
+# ====================================================================== random cameras on a real mesh
+
+
+@FUZZ
+@given(data=st.data())
+def test_random_cameras_on_a_real_mesh(data):
+    """Any camera around, near or inside a real closed mesh: only LineartError, valid SVG,
+    visible lines confirmed by rays."""
+    mesh = _nut()
+    tm = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+    cam = data.draw(cameras(tm))
+    opts = data.draw(options)
+    with time_limit(120):
+        try:
+            drawing = _nut_renderer().render(cam, **opts)
+        except LineartError as exc:
+            event(f"refused: {type(exc).__name__}")
+            return
+        n = _svg_in_view(drawing.svg_string(), cam)
+        event("drawn: empty" if n == 0 else "drawn: lines")
+        _check_visible_by_rays(drawing, mesh, cam)
+
+
+_NUT: list = []
+
+
+def _nut_renderer() -> lineart.Renderer:
+    if not _NUT:
+        _NUT.append(lineart.Renderer(Path(__file__).parent / "data" / "nut.ply"))
+    return _NUT[0]
+
+
+def _nut() -> lineart.Mesh:
+    return _nut_renderer().mesh
