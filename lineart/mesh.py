@@ -1000,9 +1000,12 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
     mat = np.asarray(mesh.face_material)
     part = np.asarray(mesh.part)
     used = mesh.used_vertices
-    diag = float(np.linalg.norm(used.max(axis=0) - used.min(axis=0)))
+    with np.errstate(over="ignore", invalid="ignore"):
+        diag = float(np.linalg.norm(used.max(axis=0) - used.min(axis=0)))
     if not diag > 0:
         raise MeshError(f"{mesh.name}: all vertices coincide (zero-size mesh)")
+    if not (np.isfinite(diag) and diag < 1e150):
+        raise MeshError(f"{mesh.name}: coordinates are too large to compute with (bounding box {diag:.3g} across)")
     weld_tol = tolerances.weld * diag
     faces, report.welded_vertices = _weld(vertices, faces, part, weld_tol)
     area_tol = (1e-6 * weld_tol) ** 2 if weld_tol > 0 else 0.0
