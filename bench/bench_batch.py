@@ -67,13 +67,15 @@ def throughput(meshes: dict[str, Path], views: list[str], size: str, workers: li
                    "drawings_per_s": len(report.done) / wall,
                    "mesh_loads": sum(1 for r in report.results if r.mesh_seconds),
                    "job_seconds_sum": sum(r.seconds.get("total", 0.0) for r in report.results),
+                   "cpu_s_per_drawing": sum(r.seconds.get("cpu", 0.0) for r in report.results) / len(report.done),
                    "loadavg_1min": os.getloadavg()[0]}
             if (backend, w) not in best or wall < best[backend, w]["wall_s"]:
                 best[backend, w] = row
     rows = [best[k] for k in runs]
     for r in rows:
         print(f"  {r['backend']:5s} {r['workers']} worker(s): {r['drawings']} drawings in {r['wall_s']:.2f} s = "
-              f"{r['drawings_per_s']:.2f} drawings/s ({r['mesh_loads']} mesh loads)", flush=True)
+              f"{r['drawings_per_s']:.2f} drawings/s ({r['mesh_loads']} mesh loads, "
+              f"{r['cpu_s_per_drawing']:.3f} CPU s per drawing in the workers)", flush=True)
     base = next((r for r in rows if r["backend"] == "local" and r["workers"] == 1), None)
     for r in rows:
         r["speedup_vs_1"] = (r["drawings_per_s"] / base["drawings_per_s"]) if base else None

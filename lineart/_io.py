@@ -16,10 +16,15 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
     """Write ``data`` to ``path`` atomically. Raises ``OutputError`` with a one-line reason."""
     path = Path(path)
     directory = path.parent if str(path.parent) else Path(".")
-    if path.is_dir():
-        raise OutputError(f"cannot write {path}: it is a directory")
-    if not directory.is_dir():
-        raise OutputError(f"cannot write {path}: directory {directory} does not exist")
+    try:
+        if path.is_dir():
+            raise OutputError(f"cannot write {path}: it is a directory")
+        if directory.exists() and not directory.is_dir():
+            raise OutputError(f"cannot write {path}: {directory} is a file, not a directory")
+        if not directory.is_dir():
+            raise OutputError(f"cannot write {path}: directory {directory} does not exist")
+    except OSError as exc:  # a name too long, a broken mount, ...
+        raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
     tmp_name = None
     try:
         fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)

@@ -647,7 +647,8 @@ class JobResult:
     ``status``: ``done``, ``failed`` (``reason``: one line) or ``skipped`` (resume: the output
     already holds this job's hash). ``camera``: the camera used (``CAMERA.md`` dict).
     ``seconds``: per-view stage timings of ``drawing.stats['seconds']`` plus ``svg`` (serialize),
-    ``write`` and ``total`` (this job's wall time). ``mesh_seconds``: the once-per-mesh stages
+    ``write``, ``total`` (this job's wall time) and ``cpu`` (CPU time of its worker process, all
+    threads, during the job). ``mesh_seconds``: the once-per-mesh stages
     (load, clean, Embree scene, intersections) when this job paid for them, else empty.
     ``counts``: polylines per layer. ``svg``: the SVG text, only while streaming.
     """
@@ -792,7 +793,7 @@ def run_task(task: Task, mode: str, emit: EmitFn) -> None:
     load_error = ""
     for index, job, digest in task:
         emit(("start", index))
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         msg: dict[str, Any] = {"index": index, "status": "failed", "reason": ""}
         try:
             fresh = renderer is None
@@ -815,10 +816,10 @@ def run_task(task: Task, mode: str, emit: EmitFn) -> None:
             msg.update(
                 status="done", job_hash=drawing.settings["job_hash"], camera=drawing.camera.to_dict(),
                 seconds={**{k: float(v) for k, v in stages.items() if k not in MESH_STAGES},
-                         "write": t2 - t1, "total": t2 - t0},
+                         "write": t2 - t1, "total": t2 - t0, "cpu": time.process_time() - c0},
                 mesh_seconds={k: float(v) for k, v in renderer.timings.items()} if fresh else {},
                 counts={layer.name: len(layer) for layer in drawing.layers},
-                warnings=list(drawing.warnings),
+                warnings=(list(getattr(renderer, "warnings", [])) if fresh else []) + list(drawing.warnings),
             )
         except Exception as exc:  # noqa: BLE001 - one job's failure must not stop the others
             msg["reason"] = str(exc) if isinstance(exc, _Repeated) else _reason(exc)

@@ -20,7 +20,7 @@ across the stroke, perpendicular to the segment, is exactly the width.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -32,6 +32,9 @@ if TYPE_CHECKING:  # pragma: no cover
 
 #: Parameter distance below which an inserted point counts as lying on a vertex.
 _T_EPS = 1e-9
+#: Largest angle (radians) between arc vertices of outlines: chords stay within 0.5% of the
+#: radius, so even the smallest disks (a taper's tip) keep their width within 1%.
+MAX_ARC_STEP = np.pi / 16
 
 # ------------------------------------------------------------------------------ ragged arrays
 
@@ -233,12 +236,17 @@ def insert_crossings(lines: Lines, values: np.ndarray, levels: np.ndarray) -> Li
     return insert(lines, np.concatenate(segs), np.concatenate(ts))
 
 
-def subdivide(lines: Lines, max_len: float) -> Lines:
-    """Split every segment longer than ``max_len`` into equal parts no longer than it."""
-    if not max_len > 0 or len(lines.xy) < 2:
+def subdivide(lines: Lines, max_len: float | None = None, parts: np.ndarray | None = None) -> Lines:
+    """Split every segment longer than ``max_len`` into equal parts no longer than it, or
+    segment ``k`` into ``parts[k]`` (Q,) equal parts."""
+    if len(lines.xy) < 2:
         return lines
-    seg_len = lines.segment_lengths()
-    parts = np.ceil(seg_len / max_len - 1e-9).astype(np.int64)
+    if parts is None:
+        if not (max_len is not None and max_len > 0):
+            return lines
+        seg_len = lines.segment_lengths()
+        parts = np.ceil(seg_len / max_len - 1e-9).astype(np.int64)
+    parts = np.where(lines.segment_starts(), np.asarray(parts, dtype=np.int64), 1)
     long = np.flatnonzero(parts > 1)
     if len(long) == 0:
         return lines
@@ -394,10 +402,11 @@ def sketch(lines: Lines, *, strokes: int = 2, amplitude: float = 1.0, overshoot:
            wavelength: float = 80.0, seed: int | np.random.SeedSequence = 0,
            extrapolate: tuple[str, ...] = ()) -> Lines:
     """Every path drawn as ``strokes`` open strokes that wander sideways (a constant shift of
-    up to ``amplitude``/2 plus two sine waves of about ``wavelength`` and ``wavelength``/3 with
-    a combined amplitude up to ``amplitude``) and overshoot each end by 20-100% of
-    ``overshoot`` along the end tangent. Random draws come from ``numpy.random.default_rng(seed)``
-    in a fixed order, so the same seed gives the same strokes. Output: the ``strokes`` copies of
+    up to ``amplitude``/4 plus two sine waves of about ``wavelength`` and ``wavelength``/3,
+    together at most 0.8 ``amplitude``) and overshoot each end by 20-100% of ``overshoot`` (at
+    most half the path's length) along the end tangent. Random draws come from
+    ``numpy.random.default_rng(seed)`` in a fixed order, so the same seed gives the same
+    strokes. Output: the ``strokes`` copies of
     path ``i`` are paths ``i * strokes ... i * strokes + strokes - 1``, all open; attributes are
     copied (and the ``extrapolate`` ones continued linearly into the overshoot)."""
     n = len(lines)
@@ -428,8 +437,9 @@ def sketch(lines: Lines, *, strokes: int = 2, amplitude: float = 1.0, overshoot:
     # overshoot: one new vertex before the first and after the last of every copy
     f, la = offs[:-1], offs[1:] - 1
     ok = rcounts >= 2
-    e0 = overshoot * (0.2 + 0.8 * params[rep_path, rep_stroke, 7]) * ok
-    e1 = overshoot * (0.2 + 0.8 * params[rep_path, rep_stroke, 8]) * ok
+    cap = 0.5 * src.lengths()[rep_path]  # a short chain overshoots by at most half its length
+    e0 = np.minimum(overshoot * (0.2 + 0.8 * params[rep_path, rep_stroke, 7]), cap) * ok
+    e1 = np.minimum(overshoot * (0.2 + 0.8 * params[rep_path, rep_stroke, 8]), cap) * ok
     d0 = xy[np.minimum(f + 1, len(xy) - 1)] - xy[f]
     d1 = xy[la] - xy[np.maximum(la - 1, 0)]
     l0 = np.linalg.norm(d0, axis=1)
@@ -468,7 +478,7 @@ def _arc_points(r_max: np.ndarray, tol: float) -> np.ndarray:
     """Points per half circle so that chords stay within ``tol`` of the arc: (S,) int64."""
     r = np.maximum(r_max, 1e-12)
     step = 2.0 * np.arccos(np.clip(1.0 - tol / r, -1.0, 1.0))
-    step = np.clip(step, np.pi / 64, np.pi / 3)
+    step = np.clip(step, np.pi / 64, MAX_ARC_STEP)
     return np.ceil(np.pi / step).astype(np.int64) + 1
 
 
@@ -530,29 +540,219 @@ def _hulls(c0: np.ndarray, c1: np.ndarray, r0: np.ndarray, r1: np.ndarray, tol: 
 
 
 def outline(lines: Lines, width: np.ndarray, *, cap: str = "round", join: str = "round",
-            miter_limit: float = 4.0, tol: float = 0.02):
-    """The filled outline of strokes of per-vertex ``width`` (Q,) (full width, the vertices'
-    unit; linear along each segment): a shapely Polygon or MultiPolygon, valid, one piece per
-    connected region of ink. ``cap``: ``round``, ``butt`` or ``square``; ``join``: ``round``,
-    ``miter`` (bevelled beyond ``miter_limit``, as SVG's ``stroke-miterlimit``) or ``bevel``;
-    ``tol``: largest distance of the polygonal arcs from true circles."""
+            miter_limit: float = 4.0, tol: float = 0.02) -> np.ndarray:
+    """The filled outlines of strokes of per-vertex ``width`` (Q,) (full width, the vertices'
+    unit; linear along each segment): (m,) array of shapely Polygons, each valid (no
+    self-overlap, also at sharp turns), about one per path (paths of zero width are left out;
+    a path whose outline had to be computed by union may give several). Outlines of different
+    paths may overlap each other. ``cap``: ``round``, ``butt`` or ``square``; ``join``:
+    ``round``, ``miter`` (bevelled beyond ``miter_limit``, as SVG's ``stroke-miterlimit``) or
+    ``bevel``; ``tol``: largest distance of the polygonal arcs from true circles.
+
+    Round joins and caps: the exact boundary of the swept disks, built directly per path from
+    the common tangents of consecutive disks, arcs where the outline turns outwards and the
+    tangents' crossing where it turns inwards; paths whose ring comes out invalid (a stroke
+    folding over itself) and all other join/cap styles are the union of per-segment pieces."""
     import shapely
 
     r = 0.5 * np.maximum(np.asarray(width, dtype=np.float64), 0.0)
-    xy = lines.xy
-    valid = lines.segment_starts()
-    k = np.flatnonzero(valid)
-    seg_len = np.linalg.norm(xy[k + 1] - xy[k], axis=1) if len(k) else np.zeros(0)
-    pieces: list[np.ndarray] = []
-    # single points (paths whose segments all have zero length) get their cap shape
+    lines = _drop_repeats(lines.with_attrs(_r=r))
+    r = lines.attrs["_r"]
+    out: list[np.ndarray] = []
+    counts = np.diff(lines.offsets)
     pid = lines.path_ids()
-    path_len = np.bincount(pid[k], weights=seg_len, minlength=len(lines)) if len(k) else np.zeros(len(lines))
-    dots = np.flatnonzero((path_len == 0) & (np.diff(lines.offsets) > 0))
+    rmax = np.zeros(len(lines))
+    np.maximum.at(rmax, pid, r)
+    # single points get their cap shape (SVG draws a dot for a zero-length round-capped path)
+    dots = np.flatnonzero((counts == 1) & (rmax > 0))
     if len(dots) and cap == "round":
         f = lines.offsets[:-1][dots]
-        rd = r[f]
-        ok = rd > 0
-        pieces.append(_circles(xy[f][ok], rd[ok], tol))
+        out.append(_circles(lines.xy[f], r[f], tol))
+    rest = (counts >= 2) & (rmax > 0)
+    if cap == "round" and join == "round" and rest.any():
+        sub = lines.take_paths(rest)
+        polys, bad = _round_outlines(sub, sub.attrs["_r"], tol)
+        out.append(polys)
+        rest = np.zeros(len(lines), dtype=bool)
+        rest[np.flatnonzero((counts >= 2) & (rmax > 0))[bad]] = True
+    if rest.any():
+        sub = lines.take_paths(rest)
+        geoms = _pieces(sub, sub.attrs["_r"], cap, join, miter_limit, tol)
+        if len(geoms):
+            u = shapely.union_all(geoms)
+            parts = shapely.get_parts(u)
+            out.append(parts[shapely.area(parts) > 0])
+    if not out:
+        return np.zeros(0, dtype=object)
+    return np.concatenate(out)
+
+
+def _drop_repeats(lines: Lines) -> Lines:
+    """The paths without zero-length segments (a vertex equal to the one before it)."""
+    if len(lines.xy) < 2:
+        return lines
+    same = np.zeros(len(lines.xy), dtype=bool)
+    same[1:] = np.all(lines.xy[1:] == lines.xy[:-1], axis=1)
+    same[lines.offsets[:-1][np.diff(lines.offsets) > 0]] = False
+    if not same.any():
+        return lines
+    keep = ~same
+    counts = np.bincount(lines.path_ids()[keep], minlength=len(lines))
+    return Lines(lines.xy[keep], _offsets(counts), lines.closed & (counts >= 3),
+                 {k: v[keep] for k, v in lines.attrs.items()})
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    """Angles wrapped into (-pi, pi]."""
+    return np.pi - np.mod(np.pi - a, 2 * np.pi)
+
+
+def _round_outlines(lines: Lines, r: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Outlines of round-joined, round-capped strokes (paths of >= 2 distinct vertices, radii
+    ``r`` (Q,)), one polygon per path. Returns ``(polygons of the good paths, bad (n,) bool)``:
+    bad paths (one disk inside the next, hairpin turns, tangents that do not cross within their
+    segments, invalid rings) are for the caller to union."""
+    import shapely
+
+    n = len(lines)
+    xy = lines.xy
+    k = np.flatnonzero(lines.segment_starts())
+    sp = lines.path_ids()[k]
+    c0, c1, r0, r1 = xy[k], xy[k + 1], r[k], r[k + 1]
+    d = c1 - c0
+    ln = np.linalg.norm(d, axis=1)
+    u = d / ln[:, None]
+    nrm = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    sa = (r0 - r1) / ln
+    bad = np.zeros(n, dtype=bool)
+    bad[sp[np.abs(sa) >= 1.0 - 1e-9]] = True
+    sa = np.clip(sa, -1.0, 1.0)
+    ca = np.sqrt(1.0 - sa * sa)
+    half = np.arctan2(ca, sa)  # tangent points at +-half from the segment's direction
+    mp = sa[:, None] * u + ca[:, None] * nrm
+    mm = sa[:, None] * u - ca[:, None] * nrm
+    side_a = {+1: c0 + r0[:, None] * mp, -1: c0 + r0[:, None] * mm}  # tangent segment starts
+    side_b = {+1: c1 + r1[:, None] * mp, -1: c1 + r1[:, None] * mm}  # ... and ends
+    ang = {+1: np.arctan2(mp[:, 1], mp[:, 0]), -1: np.arctan2(mm[:, 1], mm[:, 0])}
+    nseg = np.bincount(sp, minlength=n)
+    seg_first = np.cumsum(nseg) - nseg
+    seg_last = seg_first + nseg - 1
+    closed = lines.closed
+    # joins: consecutive segments of a path, and a loop's last and first
+    same = sp[1:] == sp[:-1]
+    ja = np.flatnonzero(same)
+    jb = ja + 1
+    loops = np.flatnonzero(closed & (nseg >= 2))
+    ja = np.concatenate([ja, seg_last[loops]])
+    jb = np.concatenate([jb, seg_first[loops]])
+    jp = sp[ja]
+    jpos = np.where(jb == seg_first[jp], nseg[jp], jb - seg_first[jp])  # 1 .. m (m: a loop's start)
+    cv, rv = c1[ja], r1[ja]
+    dot = (u[ja] * u[jb]).sum(1)
+    bad[jp[dot < -0.98]] = True  # hairpins: leave them to the union
+    step = 2.0 * np.arccos(np.clip(1.0 - tol / np.maximum(r, 1e-12), -1.0, 1.0))
+    step = np.clip(step, np.pi / 64, MAX_ARC_STEP)
+    vstep = step[k]  # at each segment's start vertex
+    estep = step[k + 1]
+    # blocks of ring points: (ring key, component, position, index within, points (P, 2), sign);
+    # a ring is sorted by (key, component, sign * position, sign * index); an open path's ring
+    # is its left side (component 0), end cap (1), right side walked backwards (2), start cap (3)
+    blocks: list[tuple[Any, ...]] = []
+
+    def points(ring: np.ndarray, comp: int, pos: np.ndarray, pts: np.ndarray, sign: int = 1) -> None:
+        blocks.append((ring, np.full(len(ring), comp), pos, np.zeros(len(ring)), pts, sign))
+
+    def arcs(ring: np.ndarray, comp: int, pos: np.ndarray, centre: np.ndarray, rad: np.ndarray, a0: np.ndarray,
+             span: np.ndarray, stp: np.ndarray, inner_only: bool, sign: int = 1) -> None:
+        cnt = np.maximum(np.ceil(np.abs(span) / stp).astype(np.int64) + 1, 2)
+        owner = np.repeat(np.arange(len(ring)), cnt)
+        j = _ranges(np.zeros(len(cnt), dtype=np.int64), cnt)
+        t = j / (cnt[owner] - 1)
+        keep = (j > 0) & (j < cnt[owner] - 1) if inner_only else np.ones(len(j), dtype=bool)
+        owner, t, j = owner[keep], t[keep], j[keep]
+        a = a0[owner] + span[owner] * t
+        pts = centre[owner] + rad[owner, None] * np.stack([np.cos(a), np.sin(a)], axis=1)
+        blocks.append((ring[owner], np.full(len(owner), comp), pos[owner], j.astype(np.float64), pts, sign))
+
+    for side in (+1, -1):
+        comp = 0 if side > 0 else 2
+        ring = 2 * jp + np.where(closed[jp], (0 if side > 0 else 1), 0)
+        sign = -1 if side < 0 else 1  # an open path's right side is walked backwards
+        sign_j = np.where(closed[jp], 1, sign)
+        delta = _wrap(ang[side][jb] - ang[side][ja])
+        convex = delta * side <= 0  # left side turns clockwise (negative), right side the other way
+        bad[jp[np.abs(delta) > 0.95 * np.pi]] = True
+        # concave: the two tangent lines cross
+        A, B = side_a[side], side_b[side]
+        da, db = B[ja] - A[ja], B[jb] - A[jb]
+        w = A[jb] - A[ja]
+        den = da[:, 0] * db[:, 1] - da[:, 1] * db[:, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ta = (w[:, 0] * db[:, 1] - w[:, 1] * db[:, 0]) / den
+            tb = (w[:, 0] * da[:, 1] - w[:, 1] * da[:, 0]) / den
+        cc = ~convex
+        okx = np.isfinite(ta) & (ta >= -1e-9) & (ta <= 1 + 1e-9) & (tb >= -1e-9) & (tb <= 1 + 1e-9)
+        bad[jp[cc & ~okx]] = True
+        x = A[ja] + np.where(np.isfinite(ta), ta, 0.0)[:, None] * da
+        for sg in (1, -1):
+            m = cc & (sign_j == sg)
+            if m.any():
+                points(ring[m], comp, jpos[m], x[m], sg)
+            m = convex & (sign_j == sg)
+            if m.any():
+                arcs(ring[m], comp, jpos[m], cv[m], rv[m], ang[side][ja][m], delta[m], estep[ja][m], False, sg)
+    # open paths: the ends of the two sides and the caps
+    op = np.flatnonzero(~closed)
+    f, la = seg_first[op], seg_last[op]
+    ring = 2 * op
+    m_ = nseg[op]
+    points(ring, 0, np.zeros(len(op)), side_a[+1][f])
+    points(ring, 0, m_.astype(np.float64), side_b[+1][la])
+    arcs(ring, 1, np.zeros(len(op)), c1[la], r1[la], ang[+1][la], -2.0 * half[la], estep[la], True)
+    points(ring, 2, np.zeros(len(op)), side_a[-1][f], -1)
+    points(ring, 2, m_.astype(np.float64), side_b[-1][la], -1)
+    arcs(ring, 3, np.zeros(len(op)), c0[f], r0[f], ang[-1][f], -(2 * np.pi - 2.0 * half[f]), vstep[f], True)
+    rk = np.concatenate([b[0] for b in blocks])
+    comp = np.concatenate([b[1] for b in blocks])
+    pos = np.concatenate([b[2] * b[5] for b in blocks])
+    loc = np.concatenate([b[3] * b[5] for b in blocks])
+    pts = np.concatenate([b[4] for b in blocks])
+    order = np.lexsort((loc, pos, comp, rk))
+    rk, pts = rk[order], pts[order]
+    uniq, ring_index = np.unique(rk, return_inverse=True)
+    rings = shapely.linearrings(pts, indices=ring_index)
+    ring_path = uniq // 2
+    polys = np.empty(n, dtype=object)
+    single = np.flatnonzero(~closed[ring_path])
+    polys[ring_path[single]] = shapely.polygons(rings[single])
+    lp = np.flatnonzero(closed & (nseg >= 2))
+    if len(lp):
+        ra = rings[np.searchsorted(uniq, 2 * lp)]
+        rb = rings[np.searchsorted(uniq, 2 * lp + 1)]
+        aa = shapely.area(shapely.polygons(ra))
+        ab = shapely.area(shapely.polygons(rb))
+        shell = np.where(aa >= ab, ra, rb)
+        hole = np.where(aa >= ab, rb, ra)
+        polys[lp] = shapely.polygons(shell, holes=hole[:, None])
+    bad |= closed & (nseg < 2)
+    have = np.array([p is not None for p in polys], dtype=bool)
+    bad |= ~have
+    ok = np.flatnonzero(~bad)
+    valid = shapely.is_valid(polys[ok])
+    bad[ok[~valid]] = True
+    return polys[~bad], bad
+
+
+def _pieces(lines: Lines, r: np.ndarray, cap: str, join: str, miter_limit: float, tol: float) -> np.ndarray:
+    """Per-segment pieces whose union is the outline: the swept-disk hull of every segment
+    (round joins and caps), or trapezoids plus join and cap pieces. (G,) shapely polygons."""
+    import shapely
+
+    xy = lines.xy
+    k = np.flatnonzero(lines.segment_starts())
+    seg_len = np.linalg.norm(xy[k + 1] - xy[k], axis=1) if len(k) else np.zeros(0)
+    pid = lines.path_ids()
+    pieces: list[np.ndarray] = []
     live = (seg_len > 0) & ((r[k] > 0) | (r[k + 1] > 0)) if len(k) else np.zeros(0, dtype=bool)
     k, seg_len = k[live], seg_len[live]
     if cap == "round" and join == "round":
@@ -619,10 +819,9 @@ def outline(lines: Lines, width: np.ndarray, *, cap: str = "round", join: str = 
                 nn = nn[good]
                 sq = np.stack([e + q_ * nn, e + q_ * nn + q_ * o_, e - q_ * nn + q_ * o_, e - q_ * nn], axis=1)
                 pieces.append(shapely.polygons(sq))
-    geoms = np.concatenate([p for p in pieces if len(p)]) if any(len(p) for p in pieces) else np.zeros(0, dtype=object)
-    if len(geoms) == 0:
-        return shapely.Polygon()
-    return shapely.union_all(geoms)
+    if not any(len(p) for p in pieces):
+        return np.zeros(0, dtype=object)
+    return np.concatenate([p for p in pieces if len(p)])
 
 
 # ------------------------------------------------------------------------------ plotters

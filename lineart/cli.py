@@ -196,14 +196,17 @@ def _check_output(path: str) -> None:
 
     p = Path(path)
     d = p.parent if str(p.parent) else Path(".")
-    if p.is_dir():
-        raise OutputError(f"cannot write {p}: it is a directory")
-    if not d.exists():
-        raise OutputError(f"cannot write {p}: directory {d} does not exist")
-    if not d.is_dir():
-        raise OutputError(f"cannot write {p}: {d} is not a directory")
-    if not os.access(d, os.W_OK | os.X_OK):
-        raise OutputError(f"cannot write {p}: directory {d} is not writable")
+    try:
+        if p.is_dir():
+            raise OutputError(f"cannot write {p}: it is a directory")
+        if not d.exists():
+            raise OutputError(f"cannot write {p}: directory {d} does not exist")
+        if not d.is_dir():
+            raise OutputError(f"cannot write {p}: {d} is not a directory")
+        if not os.access(d, os.W_OK | os.X_OK):
+            raise OutputError(f"cannot write {p}: directory {d} is not writable")
+    except OSError as exc:  # e.g. a name too long, a directory that cannot be searched
+        raise OutputError(f"cannot write {p}: {exc.strerror or exc}") from None
 
 
 def _input_options(args: argparse.Namespace) -> dict[str, Any]:
@@ -242,8 +245,8 @@ def cmd_render(args: argparse.Namespace) -> int:
     plot = args.plot or out_kind == "hpgl"
     if page is None and (plot or args.sheet or args.scale):  # plotting, sheets and scales are on a page
         page = Page.parse("A4", landscape=args.landscape, margin_mm=args.margin, fit=args.fit)
-    if plot and args.hatch is not None:
-        args.no_tones = True  # fills do not plot: the hatching draws the tones
+    if (plot or args.sheet) and args.hatch is not None:
+        args.no_tones = True  # fills neither plot nor go on sheets: the hatching draws the tones
     tone_opts = _tone_options(args, page)  # validated before the mesh is loaded
     if args.seam_tol is not None and not args.seam_tol >= 0:
         raise OptionError("--seam-tol must be 0 or more")
@@ -261,13 +264,13 @@ def cmd_render(args: argparse.Namespace) -> int:
 
         drawing = sheet(renderer, args.sheet, projection=args.projection, scale=args.scale, page=page,
                         crease_deg=args.crease, hidden=args.hidden, max_qi=args.max_qi, tones=tone_opts,
-                        lines=not args.no_lines)
+                        lines=not args.no_lines, **_curve_kwargs(args))
     else:
         from .plot import scaled_tone_options
 
         drawing = renderer.render(cam, crease_deg=args.crease, hidden=args.hidden, max_qi=args.max_qi,
                                   tones=scaled_tone_options(tone_opts, cam, args.scale), lines=not args.no_lines,
-                                  style=line_style)
+                                  style=line_style, **_curve_kwargs(args))
     drawing.settings["job_hash"] = _render_job_hash(args, cam)  # the hash `lineart batch` writes too
     if plot:
         from .plot import prepare
@@ -462,6 +465,30 @@ def cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_curve_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("line types beyond mesh edges")
+    g.add_argument("--contours", choices=("mesh", "smooth"), default="mesh",
+                   help="mesh silhouettes (default) or the smooth surface's contour, in a 'contour' layer")
+    g.add_argument("--suggestive", action="store_true", help="suggestive contours, in a 'suggestive' layer")
+    g.add_argument("--suggestive-threshold", type=float, metavar="T",
+                   help="suggestive-contour threshold (default 0.01; implies --suggestive)")
+    g.add_argument("--terminator", action="store_true",
+                   help="light terminator: n.L iso-lines at the tone thresholds (--thresholds, --light...), 'terminator' layer")
+    g.add_argument("--intersections", action=argparse.BooleanOptionalAction, default=True,
+                   help="lines where surfaces pass through each other (default on)")
+
+
+def _curve_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    """The :meth:`lineart.Renderer.render` keywords of the line-type flags."""
+    suggestive: Any = False
+    if args.suggestive_threshold is not None:
+        suggestive = args.suggestive_threshold
+    elif args.suggestive:
+        suggestive = True
+    return {"contours": args.contours, "suggestive": suggestive, "terminator": bool(args.terminator),
+            "intersections": bool(args.intersections)}
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="lineart", description="Exact vector line art from 3D triangle meshes.")
     p.add_argument("--version", action="version", version=f"lineart {__version__}")
@@ -475,6 +502,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_tone_args(r)
     r.add_argument("--hidden", action="store_true", help="also draw hidden lines, dashed, in a 'hidden' layer")
     r.add_argument("--max-qi", type=int, help="with --hidden: only lines behind at most N surfaces")
+    _add_curve_args(r)
     r.add_argument("--page", help="page mode: A4 A3 A5 letter legal or WxHmm (sizes in mm)")
     r.add_argument("--landscape", action="store_true", help="landscape page")
     r.add_argument("--margin", type=float, default=10.0, help="page margin, mm (default 10)")

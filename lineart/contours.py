@@ -4,7 +4,9 @@ light terminator, each with a visibility of its own.
 **Interpolated normals.** Normals are interpolated per *smooth vertex*: the corners around a mesh
 vertex are grouped through the edges across which the surface is smooth (manifold, consistently
 wound, face normals less than ``smooth_deg`` apart, default :data:`SMOOTH_DEG` degrees) and each
-group gets the area-weighted mean of its faces' unit normals. A sharp edge splits its vertices,
+group gets the mean of its faces' normals weighted by the corner angles (Thuermer & Wuethrich
+1998: independent of how the surface is triangulated; on the shared meshes it matched the
+per-pixel reference better than area or Max's weights). A sharp edge splits its vertices,
 so nothing is interpolated across a crease and the mesh's own silhouette edges stay exact there.
 
 **Curves.** Each curve is the zero set of a per-corner scalar field interpolated linearly over
@@ -48,25 +50,36 @@ it, and a ray per piece would flicker. Instead:
    (2 for contours, 1 for the other curves) and hits within :data:`GRAZE_FOOTPRINTS` pixel
    footprints of the point; a piece is hidden when the hidden sub-segments make at least half
    its image length (with ``max_qi`` the piece's QI is the length-weighted median).
+4. *The mesh's outline where the smooth one is not.* On a coarse mesh the smooth surface's
+   contour can lie behind the mesh (a thin fin whose ridge normals all face the viewer) or end
+   before the mesh's outline does (past a cusp). The visible mesh silhouettes the smooth
+   contours replace are kept where no visible smooth contour comes within
+   :data:`FILL_COVER_PX` (the per-pixel reference's tolerance), in runs of at least
+   :data:`FILL_MIN_PX` that are not mere overshoots of a contour's end, and a smooth contour
+   running alongside such a kept piece yields to it (no doubled lines).
+
+Where the curve of each side reaches a sharp edge, a segment along the edge joins the two ends,
+so contours go on across creases.
 
 The per-pixel test :func:`lineart.visibility.perceptible` is not applied to these curves:
 suggestive contours and terminators are not image discontinuities at all, and a smooth contour
 lies up to a pixel inside the mesh's own outline, between pixel pairs the per-pixel test may see as
-continuous surface.
+continuous surface (the kept mesh outlines of step 4 have passed it already).
 """
 
 from __future__ import annotations
 
 import math
 import weakref
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .camera import Camera
 from .chains import Paths, join, merge_collinear
-from .edges import DRAWN_TYPES, EdgeType, OCCLUDING_TYPES, front_facing
+from .edges import DRAWN_TYPES, OCCLUDING_TYPES, EdgeType, front_facing
 from .errors import OptionError
 from .mesh import Mesh
 
@@ -75,8 +88,9 @@ if TYPE_CHECKING:
     from .visibility import Candidates, Occluder, Strokes
 
 #: Edges whose face normals are less than this far apart (degrees) are smooth: normals are
-#: interpolated across them (the drawings use their crease angle instead, see :class:`CurveOptions`).
-SMOOTH_DEG = 60.0
+#: interpolated across them. Drawings use this or their crease angle, whichever is smaller (40
+#: degrees keeps the 45-degree chamfers of CAD parts sharp and still joins coarse organic meshes).
+SMOOTH_DEG = 40.0
 #: Face rings around a curve point whose hits are ignored (contours graze their neighbourhood).
 CONTOUR_RING = 2
 SURFACE_RING = 1
@@ -84,8 +98,9 @@ SURFACE_RING = 1
 GRAZE_FOOTPRINTS = 2.0
 #: Runs of one cusp sign shorter than this (pixels) along a contour take their neighbours' sign.
 CUSP_RUN_PX = 1.0
-#: rtsc's suggestive-contour threshold ``t`` (dimensionless, in units of 1 / L^2).
-SUGGESTIVE_THRESHOLD = 0.05
+#: rtsc's suggestive-contour threshold ``t`` (dimensionless: ``D_w kappa_r tan(theta)`` in units of
+#: ``1 / L^2``, ``L`` the median edge length), rtsc's default.
+SUGGESTIVE_THRESHOLD = 0.01
 #: Visible suggestive-contour chains shorter than this (pixels) are dropped.
 SUGGESTIVE_MIN_PX = 6.0
 
@@ -100,7 +115,8 @@ class Surface:
     """The smooth surface of a mesh (view-independent).
 
     * ``corner_group`` (F, 3) int64: the smooth vertex of each face corner;
-    * ``group_vertex`` (G,) int64: its mesh vertex; ``normals`` (G, 3) unit interpolated normals;
+    * ``group_vertex`` (G,) int64: its mesh vertex; ``normals`` (G, 3) unit interpolated normals
+      (corner-angle weights);
     * ``edge_smooth`` (E,) bool: normals are interpolated across the edge;
     * ``smooth_deg`` the threshold used, degrees.
     """
@@ -164,15 +180,36 @@ def _build_surface(mesh: Mesh, smooth_deg: float) -> Surface:
     label = label.astype(np.int64)
     group_vertex = np.zeros(n_groups, dtype=np.int64)
     group_vertex[label] = F.reshape(-1)
-    weighted = np.repeat(mesh.face_normals * mesh.face_areas[:, None], 3, axis=0)
+    weighted = _corner_weighted_normals(mesh, NORMAL_WEIGHTS).reshape(-1, 3)
     acc = np.stack([np.bincount(label, weights=weighted[:, k], minlength=n_groups) for k in range(3)], axis=1)
-    length = np.linalg.norm(acc, axis=1)
+    length = _norm(acc)
     # a group of zero total area (cannot happen after cleaning) keeps its first face's normal
     first = np.zeros(n_groups, dtype=np.int64)
     first[label[::-1]] = np.arange(3 * nf)[::-1] // 3
     normals = np.where((length > 0)[:, None], acc / np.where(length > 0, length, 1.0)[:, None],
                        mesh.face_normals[first])
     return Surface(_ro(label.reshape(nf, 3)), _ro(group_vertex), _ro(normals), _ro(smooth), smooth_deg)
+
+
+#: Weights of the interpolated normals (see :func:`_corner_weighted_normals`).
+NORMAL_WEIGHTS = "angle"
+
+
+def _corner_weighted_normals(mesh: Mesh, how: str) -> np.ndarray:
+    """(F, 3, 3) weighted normal contribution of every face corner: ``"area"`` (face area),
+    ``"angle"`` (corner angle) or ``"max"`` (Max 1999: ``a x b / (|a|^2 |b|^2)`` with ``a``, ``b``
+    the corner's edges, exact for vertices on a sphere)."""
+    p = mesh.vertices[mesh.faces]
+    a = np.roll(p, -1, axis=1) - p
+    b = np.roll(p, -2, axis=1) - p
+    n = mesh.face_normals[:, None, :]
+    if how == "area":
+        return np.broadcast_to(n * mesh.face_areas[:, None, None], p.shape).copy()
+    if how == "angle":
+        ang = np.arctan2(_norm(_cross(a, b)), _dot(a, b))
+        return n * ang[..., None]
+    den = _dot(a, a) * _dot(b, b)
+    return _cross(a, b) / np.where(den > 0, den, 1.0)[..., None]
 
 
 def _ro(a: np.ndarray) -> np.ndarray:
@@ -182,11 +219,23 @@ def _ro(a: np.ndarray) -> np.ndarray:
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.einsum("...k,...k->...", a, b)
+    """Dot products of 3-vectors along the last axis (broadcasting)."""
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross products of 3-vectors along the last axis (broadcasting; faster than np.cross)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def _norm(a: np.ndarray) -> np.ndarray:
+    return np.sqrt(_dot(a, a))
 
 
 def _unit(a: np.ndarray) -> np.ndarray:
-    n = np.linalg.norm(a, axis=-1, keepdims=True)
+    n = _norm(a)[..., None]
     return a / np.where(n > 0, n, 1.0)
 
 
@@ -214,7 +263,7 @@ def _corner_areas(e: np.ndarray) -> np.ndarray:
     """(F, 3) mixed Voronoi corner areas (Meyer et al. 2003) from edges ``e`` (F, 3, 3), edge ``j``
     opposite corner ``j``."""
     l2 = _dot(e, e)
-    area = 0.5 * np.linalg.norm(np.cross(e[:, 0], e[:, 1]), axis=1)
+    area = 0.5 * _norm(_cross(e[:, 0], e[:, 1]))
     ew = l2 * (l2.sum(axis=1, keepdims=True) - 2.0 * l2)  # l2[j] * (l2[j+1] + l2[j+2] - l2[j])
     with np.errstate(divide="ignore", invalid="ignore"):
         scale = 0.5 * area / ew.sum(axis=1)
@@ -235,50 +284,51 @@ def _build_curvature(mesh: Mesh, surf: Surface) -> Curvature:
     F = mesh.faces
     p = mesh.vertices[F]
     cn = surf.corner_normals
-    # edge j is opposite corner j: from corner j+1 to corner j+2... as p[j-1] - p[j+1]
-    e = np.stack([p[:, 2] - p[:, 1], p[:, 0] - p[:, 2], p[:, 1] - p[:, 0]], axis=1)
-    dn = np.stack([cn[:, 2] - cn[:, 1], cn[:, 0] - cn[:, 2], cn[:, 1] - cn[:, 0]], axis=1)
+    # edge j is opposite corner j (p[j+2] - p[j+1]); dn the matching difference of corner normals
+    e = np.roll(p, -2, axis=1) - np.roll(p, -1, axis=1)
+    dn = np.roll(cn, -2, axis=1) - np.roll(cn, -1, axis=1)
     t = _unit(e[:, 0])
-    nf = _unit(np.cross(e[:, 0], e[:, 1]))
-    b = np.cross(nf, t)
+    nf = _unit(_cross(e[:, 0], e[:, 1]))
+    b = _cross(nf, t)
     eu, ev = _dot(e, t[:, None]), _dot(e, b[:, None])
     nu, nv = _dot(dn, t[:, None]), _dot(dn, b[:, None])
-    # least squares per face: II (eu, ev) = (nu, nv) on the three edges
-    w00, w01, w22 = (eu * eu).sum(1), (eu * ev).sum(1), (ev * ev).sum(1)
-    W = np.zeros((len(F), 3, 3))
-    W[:, 0, 0], W[:, 0, 1], W[:, 1, 0] = w00, w01, w01
-    W[:, 1, 1], W[:, 1, 2], W[:, 2, 1], W[:, 2, 2] = w00 + w22, w01, w01, w22
-    W += (1e-12 * (w00 + w22) + 1e-300)[:, None, None] * np.eye(3)
-    m = np.stack([(nu * eu).sum(1), (nu * ev + nv * eu).sum(1), (nv * ev).sum(1)], axis=1)
-    ku, kuv, kv = np.linalg.solve(W, m[:, :, None])[:, :, 0].T
+    # least squares per face: II (eu, ev) = (nu, nv) on the three edges; the normal equations
+    # [[A, B, 0], [B, A + C, B], [0, B, C]] x = m have det (A + C)(AC - B^2)
+    A, B, C = (eu * eu).sum(1), (eu * ev).sum(1), (ev * ev).sum(1)
+    m0, m1, m2 = (nu * eu).sum(1), (nu * ev + nv * eu).sum(1), (nv * ev).sum(1)
+    det = (A + C) * (A * C - B * B)
+    ok = np.abs(det) > 1e-12 * (A + C) ** 3
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    ku = ((( A + C) * C - B * B) * m0 - B * C * m1 + B * B * m2) * inv
+    kuv = (-B * C * m0 + A * C * m1 - A * B * m2) * inv
+    kv = (B * B * m0 - A * B * m1 + (A * (A + C) - B * B) * m2) * inv
     # tangent frame per smooth vertex
     n = surf.normals
     axis = np.eye(3)[np.argmin(np.abs(n), axis=1)]
-    u = _unit(np.cross(n, axis))
-    v = np.cross(n, u)
-    # each face's tensor in the frame of each of its corners (rotated into the face's plane)
-    g = surf.corner_group.reshape(-1)
-    gu, gv, gn = u[g], v[g], n[g]
-    fn = np.repeat(nf, 3, axis=0)
-    ft, fb = np.repeat(t, 3, axis=0), np.repeat(b, 3, axis=0)
+    u = _unit(_cross(n, axis))
+    v = _cross(n, u)
+    # each face's tensor in the frame of each of its corners, rotated into the face's plane
+    cg = surf.corner_group
+    gu, gv, gn = u[cg], v[cg], n[cg]  # (F, 3, 3)
+    fn, ft, fb = nf[:, None, :], t[:, None, :], b[:, None, :]
     ndot = _dot(gn, fn)
-    perp = fn - ndot[:, None] * gn
-    dperp = (gn + fn) / np.where(1.0 + ndot > 1e-12, 1.0 + ndot, 1.0)[:, None]
-    flip = (1.0 + ndot <= 1e-12)[:, None]
-    ru = np.where(flip, -gu, gu - dperp * _dot(perp, gu)[:, None])
-    rv = np.where(flip, -gv, gv - dperp * _dot(perp, gv)[:, None])
+    perp = fn - ndot[..., None] * gn
+    flip = 1.0 + ndot <= 1e-12
+    dperp = (gn + fn) / np.where(flip, 1.0, 1.0 + ndot)[..., None]
+    ru = np.where(flip[..., None], -gu, gu - dperp * _dot(perp, gu)[..., None])
+    rv = np.where(flip[..., None], -gv, gv - dperp * _dot(perp, gv)[..., None])
     u1, v1, u2, v2 = _dot(ru, ft), _dot(ru, fb), _dot(rv, ft), _dot(rv, fb)
-    a, c, d = np.repeat(ku, 3), np.repeat(kuv, 3), np.repeat(kv, 3)
+    a, c, d = ku[:, None], kuv[:, None], kv[:, None]
     k_uu = a * u1 * u1 + c * (2 * u1 * v1) + d * v1 * v1
     k_uv = a * u1 * u2 + c * (u1 * v2 + u2 * v1) + d * v1 * v2
     k_vv = a * u2 * u2 + c * (2 * u2 * v2) + d * v2 * v2
     ca = _corner_areas(e)
-    w = ca.reshape(-1)
+    g, w = cg.reshape(-1), ca.reshape(-1)
     ng = len(n)
     tot = np.bincount(g, weights=w, minlength=ng)
     tot = np.where(tot > 0, tot, 1.0)
-    ii = np.stack([np.bincount(g, weights=w * k, minlength=ng) / tot for k in (k_uu, k_uv, k_vv)], axis=1)
-    lengths = np.linalg.norm(mesh.vertices[mesh.edges[:, 1]] - mesh.vertices[mesh.edges[:, 0]], axis=1)
+    ii = np.stack([np.bincount(g, weights=w * k.reshape(-1), minlength=ng) / tot for k in (k_uu, k_uv, k_vv)], axis=1)
+    lengths = _norm(mesh.vertices[mesh.edges[:, 1]] - mesh.vertices[mesh.edges[:, 0]])
     fs = float(np.median(lengths)) if len(lengths) else 1.0
     return Curvature(_ro(u), _ro(v), _ro(ii), _ro(ca), fs if fs > 0 else 1.0)
 
@@ -306,7 +356,7 @@ class IsoSegments:
     def __len__(self) -> int:
         return len(self.face)
 
-    def select(self, mask: np.ndarray) -> "IsoSegments":
+    def select(self, mask: np.ndarray) -> IsoSegments:
         return IsoSegments(self.world[mask], self.face[mask], self.edge[mask], self.lam[mask],
                            self.corner[mask], self.node[mask])
 
@@ -320,7 +370,7 @@ class IsoSegments:
         return lo + lam * (hi - lo)
 
     @staticmethod
-    def concatenate(parts: Sequence["IsoSegments"]) -> "IsoSegments":
+    def concatenate(parts: Sequence[IsoSegments]) -> IsoSegments:
         fields = ("world", "face", "edge", "lam", "corner", "node")
         if not parts:
             return IsoSegments(np.zeros((0, 2, 3)), np.zeros(0, np.int64), np.zeros((0, 2), np.int64),
@@ -392,7 +442,40 @@ def contour_segments(mesh: Mesh, camera: Camera, surface: Surface) -> tuple[IsoS
         g = n @ camera.forward
     corner_g = g[surface.corner_group]
     segs = zero_segments(mesh, surface, corner_g)
-    return segs, _cusp_sign(mesh, camera, surface, segs, corner_g)
+    sign = _cusp_sign(mesh, camera, surface, segs, corner_g)
+    link = _crease_links(mesh, segs)
+    return IsoSegments.concatenate([segs, link]), np.concatenate([sign, np.zeros(len(link), np.int8)])
+
+
+def _crease_links(mesh: Mesh, segs: IsoSegments) -> IsoSegments:
+    """Segments along sharp edges joining the two sides' zero-set ends: where the curve of each
+    side reaches a sharp manifold edge, the piecewise-smooth surface's curve runs along the edge
+    between the two points (the chain goes on instead of ending on both sides)."""
+    n_e = len(mesh.edges)
+    node = segs.node.reshape(-1)
+    own = np.flatnonzero(node >= n_e)  # end slots a face does not share
+    if len(own) == 0:
+        return IsoSegments.concatenate([])
+    edge = segs.edge.reshape(-1)[own]
+    order = np.argsort(edge, kind="stable")
+    own, edge = own[order], edge[order]
+    start = np.ones(len(edge), dtype=bool)
+    start[1:] = edge[1:] != edge[:-1]
+    first = np.flatnonzero(start)
+    count = np.diff(np.append(first, len(edge)))
+    two = first[(count == 2)]
+    a, b = own[two], own[two + 1]
+    ka, kb = a >> 1, b >> 1
+    ok = (segs.face[ka] != segs.face[kb]) & (mesh.edge_valence[edge[two]] == 2)
+    a, b, ka, kb = a[ok], b[ok], ka[ok], kb[ok]
+    if len(a) == 0:
+        return IsoSegments.concatenate([])
+    ja, jb = a & 1, b & 1
+    world = np.stack([segs.world[ka, ja], segs.world[kb, jb]], axis=1)
+    e = np.stack([segs.edge[ka, ja], segs.edge[kb, jb]], axis=1)
+    lam = np.stack([segs.lam[ka, ja], segs.lam[kb, jb]], axis=1)
+    corner = np.stack([segs.corner[ka, ja], segs.corner[ka, ja]], axis=1)  # both on face ka's edge
+    return IsoSegments(world, segs.face[ka], e, lam, corner, np.stack([node[a], node[b]], axis=1))
 
 
 def _cusp_sign(mesh: Mesh, camera: Camera, surface: Surface, segs: IsoSegments,
@@ -405,7 +488,7 @@ def _cusp_sign(mesh: Mesh, camera: Camera, surface: Surface, segs: IsoSegments,
     k = np.arange(len(segs))
     front = tri[k, np.argmin(corner_g[segs.face], axis=1)]
     nf = mesh.face_normals[segs.face]
-    left = _dot(np.cross(q1 - q0, front - q0), nf) > 0
+    left = _dot(_cross(q1 - q0, front - q0), nf) > 0
     direction = np.where(left, 1.0, -1.0)
     normal = _unit(segs.interpolate(surface.corner_normals).mean(axis=1))
     mid = 0.5 * (q0 + q1)
@@ -442,11 +525,11 @@ def _vertex_gradient(mesh: Mesh, surface: Surface, curv: Curvature, values: np.n
     F = mesh.faces
     p = mesh.vertices[F]
     e = np.stack([p[:, 2] - p[:, 1], p[:, 0] - p[:, 2], p[:, 1] - p[:, 0]], axis=1)
-    cross = np.cross(e[:, 0], e[:, 1])
-    area2 = np.linalg.norm(cross, axis=1)
+    cross = _cross(e[:, 0], e[:, 1])
+    area2 = _norm(cross)
     nf = cross / np.where(area2 > 0, area2, 1.0)[:, None]
     a = values[surface.corner_group]  # (F, 3)
-    grad = np.einsum("fj,fjk->fk", a, np.cross(nf[:, None, :], e)) / np.where(area2 > 0, area2, 1.0)[:, None]
+    grad = np.einsum("fj,fjk->fk", a, _cross(nf[:, None, :], e)) / np.where(area2 > 0, area2, 1.0)[:, None]
     g = surface.corner_group.reshape(-1)
     w = curv.corner_area.reshape(-1)
     ng = len(surface.normals)
@@ -566,7 +649,7 @@ def _near_faces(mesh: Mesh, f: np.ndarray, h: np.ndarray, ring: int) -> np.ndarr
     return near | (keys[pos] == q).any(axis=1)
 
 
-def _curve_qi(mesh: Mesh, occluder: "Occluder", camera: Camera, points: np.ndarray, faces: np.ndarray,
+def _curve_qi(mesh: Mesh, occluder: Occluder, camera: Camera, points: np.ndarray, faces: np.ndarray,
               ring: np.ndarray, max_qi: int, rounds: int = 64) -> np.ndarray:
     """QI of curve ``points`` (N, 3) lying on ``faces`` (N,): hits on faces within ``ring`` (N,)
     rings of the point's face, or within :data:`GRAZE_FOOTPRINTS` pixel footprints in front of it,
@@ -764,7 +847,7 @@ class CurvePieces:
         return len(self.face)
 
 
-def resolve_curves(mesh: Mesh, camera: Camera, occluder: "Occluder", segs: IsoSegments, *,
+def resolve_curves(mesh: Mesh, camera: Camera, occluder: Occluder, segs: IsoSegments, *,
                    ring: int, splitters: np.ndarray, splitter_self: np.ndarray | None = None,
                    sign: np.ndarray | None = None, max_qi: int = 0, hidden: bool = False,
                    node_base: int = 0) -> CurvePieces:
@@ -777,6 +860,9 @@ def resolve_curves(mesh: Mesh, camera: Camera, occluder: "Occluder", segs: IsoSe
     first output node id (ids of other strokes lie below). Returns visible (and hidden) sub-segments."""
     near = _near_plane(mesh)
     keep, lo, hi = _clip(camera, segs.world, near)
+    if len(keep) == 0:
+        return CurvePieces(np.zeros((0, 2, 3)), np.zeros((0, 2, 2)), np.zeros(0, np.int64),
+                           np.zeros(0, np.int16), np.zeros((0, 2), np.int64))
     w = segs.world[keep]
     d = w[:, 1] - w[:, 0]
     wa = w[:, 0] + lo[:, None] * d
@@ -903,7 +989,7 @@ def _collapse_short(p: CurvePieces, min_px: float = MIN_PIECE_PX) -> CurvePieces
 
 
 # ---------------------------------------------------------------------------------- drawing
-def _splitters(camera: Camera, cands: "Candidates", replaced: np.ndarray, near: float) -> np.ndarray:
+def _splitters(camera: Camera, cands: Candidates, replaced: np.ndarray, near: float) -> np.ndarray:
     """(M, 2, 2) images of the occluding mesh lines (borders, non-manifold edges, silhouettes not
     replaced by smooth contours, intersection curves), near-clipped."""
     occ = ((cands.types & int(OCCLUDING_TYPES | EdgeType.INTERSECTION)) != 0) & ~replaced
@@ -918,7 +1004,7 @@ def _splitters(camera: Camera, cands: "Candidates", replaced: np.ndarray, near: 
     return np.stack([a, b], axis=1)
 
 
-def _pieces_to_strokes(p: CurvePieces, types: int, layer: int) -> "Strokes":
+def _pieces_to_strokes(p: CurvePieces, types: int, layer: int) -> Strokes:
     from .visibility import Strokes
 
     n = len(p)
@@ -959,11 +1045,11 @@ def _select_paths(paths: Paths, keep: np.ndarray) -> Paths:
     return Paths(paths.vertices[keep[owner]], offsets, paths.closed[keep])
 
 
-def curve_lines(mesh: Mesh, camera: Camera, occluder: "Occluder", strokes: "Strokes", cands: "Candidates", *,
+def curve_lines(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes, cands: Candidates, *,
                 smooth: bool = False, suggestive: float | None = None,
                 terminator: Sequence[float] | None = None, light: np.ndarray | None = None,
                 max_qi: int = 0, hidden: bool = False, smooth_deg: float = SMOOTH_DEG,
-                timings: dict[str, float] | None = None) -> tuple["Strokes", list["Layer"], dict[str, int]]:
+                timings: dict[str, float] | None = None) -> tuple[Strokes, list[Layer], dict[str, int]]:
     """Add the smooth-surface curves to a drawing's pieces.
 
     ``strokes`` and ``cands``: the mesh lines as :func:`lineart.visibility.resolve` decided them
@@ -1006,10 +1092,21 @@ def curve_lines(mesh: Mesh, camera: Camera, occluder: "Occluder", strokes: "Stro
         pieces = resolve_curves(mesh, camera, occluder, c_segs, ring=CONTOUR_RING, splitters=splitters,
                                 splitter_self=self_row, sign=c_sign, max_qi=max_qi, hidden=hidden,
                                 node_base=base)
-        kept = strokes.select(~replaced[np.maximum(strokes.source, 0)] | (strokes.source < 0))
+        is_replaced = replaced[np.maximum(strokes.source, 0)] & (strokes.source >= 0)
+        kept = strokes.select(~is_replaced)
         cs = _pieces_to_strokes(pieces, int(EdgeType.SILHOUETTE), 0)
-        strokes = Strokes(**{f: np.concatenate([getattr(kept, f), getattr(cs, f)]) for f in Strokes.__dataclass_fields__})
-        stats["contour_segments"] = int(len(c_segs))
+        fill_base = max(base, int(pieces.nodes.max()) + 1 if len(pieces) else 0)
+        filled = _gap_fill(camera, strokes.select(is_replaced), cs, fill_base)
+        if len(filled):
+            # where the mesh outline comes back, a smooth contour running alongside it yields
+            yield_base = fill_base + 2 * len(strokes) + 2
+            cs = Strokes(**{f: np.concatenate([getattr(x, f) for x in (
+                _split_keep(camera, cs, lambda m: _alongside(m, filled.px, FILL_YIELD_PX), yield_base, FILL_STEP_PX),
+                cs.select(cs.qi != 0))]) for f in Strokes.__dataclass_fields__})
+        parts = (kept, cs, filled)
+        strokes = Strokes(**{f: np.concatenate([getattr(x, f) for x in parts]) for f in Strokes.__dataclass_fields__})
+        stats["filled_silhouettes"] = len(filled)
+        stats["contour_segments"] = len(c_segs)
         stats["replaced_silhouettes"] = int(replaced.sum())
         base = int(strokes.nodes.max()) + 1 if len(strokes) else base
     layers: list[Layer] = []
@@ -1019,16 +1116,133 @@ def curve_lines(mesh: Mesh, camera: Camera, occluder: "Occluder", strokes: "Stro
         tp = resolve_curves(mesh, camera, occluder, t_segs, ring=SURFACE_RING, splitters=splitters,
                             node_base=0)
         layers.append(Layer("terminator", _paths(tp)))
-        stats["terminator_segments"] = int(len(t_segs))
+        stats["terminator_segments"] = len(t_segs)
     if suggestive is not None:
         s_segs = suggestive_segments(mesh, camera, surf, float(suggestive))
         sp = resolve_curves(mesh, camera, occluder, s_segs, ring=SURFACE_RING, splitters=splitters,
                             node_base=0)
         layers.append(Layer("suggestive", _paths(sp, SUGGESTIVE_MIN_PX)))
-        stats["suggestive_segments"] = int(len(s_segs))
+        stats["suggestive_segments"] = len(s_segs)
     if timings is not None:
         timings["curves"] = timings.get("curves", 0.0) + time.perf_counter() - clock
     return strokes, layers, stats
+
+
+#: A visible mesh silhouette farther than this (pixels) from every visible smooth contour is kept
+#: (where the smooth surface's contour is hidden or ends before the mesh's outline does).
+FILL_COVER_PX = 1.5
+#: Mesh silhouettes are tested in sub-pieces of at most this many pixels.
+FILL_STEP_PX = 1.0
+#: Kept mesh-silhouette runs shorter than this (pixels) are dropped (zig-zag tips).
+FILL_MIN_PX = 3.0
+#: Kept runs shorter than this (pixels) that only prolong a visible smooth contour past its end
+#: are dropped (the mesh's T-junction or cusp a few pixels off the smooth surface's).
+FILL_OVERSHOOT_PX = 4.5
+#: Smooth contours running alongside a kept mesh silhouette within this (pixels) are dropped: the
+#: mesh outline is the true one there, and two lines would double it.
+FILL_YIELD_PX = 3.0
+
+
+def _split_keep(camera: Camera, strokes: Strokes, drop_fn, node_base: int, step_px: float) -> Strokes:
+    """Visible ``strokes`` cut into sub-pieces of at most ``step_px`` pixels, the sub-pieces whose
+    image midpoints ``drop_fn`` ((N, 2) -> (N,) bool) marks removed, the kept runs of each
+    stroke merged back. Cut ends get fresh node ids from ``node_base`` on."""
+    from .visibility import Strokes, _lam_from_image
+
+    vis = strokes.select(strokes.qi == 0)
+    if len(vis) == 0:
+        return vis
+    length = np.linalg.norm(vis.px[:, 1] - vis.px[:, 0], axis=1)
+    nsub = np.maximum(1, np.ceil(length / step_px)).astype(np.int64)
+    owner = np.repeat(np.arange(len(vis)), nsub)
+    k = np.arange(nsub.sum()) - np.repeat(np.cumsum(nsub) - nsub, nsub)
+    mu0, mu1 = k / nsub[owner], (k + 1) / nsub[owner]
+    mid = vis.px[owner, 0] + (0.5 * (mu0 + mu1))[:, None] * (vis.px[owner, 1] - vis.px[owner, 0])
+    keep = ~drop_fn(mid)
+    brk = np.ones(len(owner), dtype=bool)
+    brk[1:] = (owner[1:] != owner[:-1]) | (keep[1:] != keep[:-1])
+    first = np.flatnonzero(brk)
+    last = np.append(first[1:], len(owner)) - 1
+    run_keep = keep[first]
+    first, last = first[run_keep], last[run_keep]
+    ro = owner[first]
+    r0, r1 = mu0[first], mu1[last]
+    z = camera.camera_coords(vis.world.reshape(-1, 3))[:, 2].reshape(-1, 2)
+    t0 = _lam_from_image(r0, z[ro, 0], z[ro, 1], camera.perspective)
+    t1 = _lam_from_image(r1, z[ro, 0], z[ro, 1], camera.perspective)
+    w0, w1 = vis.world[ro, 0], vis.world[ro, 1]
+    p0, p1 = vis.px[ro, 0], vis.px[ro, 1]
+    nodes = vis.nodes[ro].copy()
+    nodes[r0 > 0, 0] = node_base + 2 * np.flatnonzero(r0 > 0)
+    nodes[r1 < 1, 1] = node_base + 2 * np.flatnonzero(r1 < 1) + 1
+    lam = vis.lam[ro]
+    return Strokes(source=vis.source[ro], edge=vis.edge[ro], types=vis.types[ro], layer=vis.layer[ro],
+                   lam=np.stack([lam[:, 0] + t0 * (lam[:, 1] - lam[:, 0]), lam[:, 0] + t1 * (lam[:, 1] - lam[:, 0])], axis=1),
+                   world=np.stack([w0 + t0[:, None] * (w1 - w0), w0 + t1[:, None] * (w1 - w0)], axis=1),
+                   px=np.stack([p0 + r0[:, None] * (p1 - p0), p0 + r1[:, None] * (p1 - p0)], axis=1),
+                   qi=np.zeros(len(ro), dtype=np.int16), nodes=nodes)
+
+
+def _within(points: np.ndarray, segs: np.ndarray, dist: float) -> np.ndarray:
+    """(N,) bool: image ``points`` (N, 2) within ``dist`` pixels of some of ``segs`` (M, 2, 2)."""
+    import shapely
+
+    out = np.zeros(len(points), dtype=bool)
+    if len(segs) == 0 or len(points) == 0:
+        return out
+    tree = shapely.STRtree(shapely.linestrings(segs))
+    q, _ = tree.query(shapely.points(points), predicate="dwithin", distance=dist)
+    out[q] = True
+    return out
+
+
+def _alongside(points: np.ndarray, segs: np.ndarray, dist: float) -> np.ndarray:
+    """(N,) bool: image ``points`` (N, 2) whose foot on some of ``segs`` (M, 2, 2) falls strictly
+    inside it, at most ``dist`` pixels away (a line running alongside, not one ending nearby)."""
+    import shapely
+
+    out = np.zeros(len(points), dtype=bool)
+    if len(segs) == 0 or len(points) == 0:
+        return out
+    tree = shapely.STRtree(shapely.linestrings(segs))
+    q, t = tree.query(shapely.points(points), predicate="dwithin", distance=dist)
+    a, b = segs[t, 0], segs[t, 1]
+    d = b - a
+    dd = np.maximum((d * d).sum(axis=1), 1e-300)
+    u = ((points[q] - a) * d).sum(axis=1) / dd
+    inside = (u > 0) & (u < 1)
+    out[q[inside]] = True
+    return out
+
+
+def _gap_fill(camera: Camera, mesh_strokes: Strokes, contour: Strokes, node_base: int) -> Strokes:
+    """The parts of the visible ``mesh_strokes`` (replaced mesh silhouettes) that no visible smooth
+    ``contour`` piece comes near: sub-pieces of at most :data:`FILL_STEP_PX` whose midpoints are
+    farther than :data:`FILL_COVER_PX` from every visible contour piece, runs (chained through
+    shared nodes) shorter than :data:`FILL_MIN_PX` dropped."""
+    cpx = contour.px[contour.qi == 0]
+    out = _split_keep(camera, mesh_strokes, lambda m: _within(m, cpx, FILL_COVER_PX), node_base, FILL_STEP_PX)
+    n = len(out)
+    if n == 0:
+        return out
+    a, b = _pair_nodes(out.nodes, np.zeros((n, 2), dtype=bool))
+    comp = _components(n, a, b)
+    run_len = np.bincount(comp, weights=np.linalg.norm(out.px[:, 1] - out.px[:, 0], axis=1))
+    keep = run_len >= FILL_MIN_PX
+    # a short run that only prolongs a visible contour past its end (the mesh's T-junction or
+    # cusp a few pixels off the smooth one) is an overshoot
+    vis = contour.qi == 0
+    vn = contour.nodes[vis].reshape(-1)
+    ids, count = np.unique(vn, return_counts=True)
+    end_slots = np.flatnonzero(np.isin(vn, ids[count == 1]))
+    ends = contour.px[vis].reshape(-1, 2)[end_slots]
+    if len(ends):
+        near = _within(out.px.reshape(-1, 2), np.stack([ends, ends], axis=1),
+                       FILL_COVER_PX + 1.0).reshape(-1, 2).any(axis=1)
+        touches = np.zeros(len(run_len), dtype=bool)
+        np.logical_or.at(touches, comp, near)
+        keep &= ~(touches & (run_len < FILL_OVERSHOOT_PX))
+    return out.select(keep[comp])
 
 
 @dataclass(frozen=True)
@@ -1043,13 +1257,13 @@ class CurveOptions:
 
     @staticmethod
     def build(contours: str = "mesh", suggestive: Any = False, terminator: Any = False,
-              smooth_deg: float | None = None) -> "CurveOptions | None":
+              smooth_deg: float | None = None) -> CurveOptions | None:
         """Validated options, or None when nothing is asked. ``contours``: ``"mesh"`` (mesh
         silhouettes) or ``"smooth"``; ``suggestive``: True (threshold
         :data:`SUGGESTIVE_THRESHOLD`) or a threshold >= 0; ``terminator``: True (the tone ramp's
         thresholds, or the 2-tone default) or a sequence of ``n . L`` levels in (-1, 1);
-        ``smooth_deg``: the smoothing angle (None: the drawing's crease angle, so the surface is
-        smooth wherever no crease line is drawn)."""
+        ``smooth_deg``: the smoothing angle (None: :data:`SMOOTH_DEG` or the drawing's crease
+        angle, whichever is smaller: no curve is interpolated across a drawn crease)."""
         mode = str(contours).strip().lower()
         if mode not in ("mesh", "smooth"):
             raise OptionError(f"contours must be 'mesh' or 'smooth', got {contours!r}")
@@ -1074,6 +1288,10 @@ class CurveOptions:
             return None
         return CurveOptions(mode == "smooth", sug, term, ramp, None if smooth_deg is None else float(smooth_deg))
 
+    def smoothing(self, crease_deg: float) -> float:
+        """The smoothing angle (degrees) for a drawing with this crease angle."""
+        return float(min(SMOOTH_DEG, crease_deg) if self.smooth_deg is None else self.smooth_deg)
+
     def levels(self, tone_options: Any = None) -> tuple[float, ...] | None:
         """The terminator's ``n . L`` levels: the given ones, else the tone ramp's thresholds."""
         if self.terminator is not None:
@@ -1086,10 +1304,10 @@ class CurveOptions:
 
         return tuple(float(t) for t in Ramp.default(2).thresholds)
 
-    def draw(self, mesh: Mesh, camera: Camera, occluder: "Occluder", strokes: "Strokes",
-             cands: "Candidates", *, crease_deg: float = 60.0, tone_options: Any = None, light: Any = None,
+    def draw(self, mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes,
+             cands: Candidates, *, crease_deg: float = 60.0, tone_options: Any = None, light: Any = None,
              light_camera: Any = None, max_qi: int = 0, hidden: bool = False,
-             timings: dict[str, float] | None = None) -> tuple["Strokes", list["Layer"], dict[str, int]]:
+             timings: dict[str, float] | None = None) -> tuple[Strokes, list[Layer], dict[str, int]]:
         """:func:`curve_lines` with these options; the light is the tones' (``tone_options``) or
         ``light`` / ``light_camera`` (default: the tones' default light)."""
         levels = self.levels(tone_options)
@@ -1101,19 +1319,18 @@ class CurveOptions:
                          else light_direction(camera, light, light_camera))
         return curve_lines(mesh, camera, occluder, strokes, cands, smooth=self.smooth, suggestive=self.suggestive,
                            terminator=levels, light=direction, max_qi=max_qi, hidden=hidden,
-                           smooth_deg=crease_deg if self.smooth_deg is None else self.smooth_deg,
-                           timings=timings)
+                           smooth_deg=self.smoothing(crease_deg), timings=timings)
 
     def settings(self, tone_options: Any = None, crease_deg: float = 60.0) -> dict[str, Any]:
         """Plain-type description for the SVG metadata."""
         levels = self.levels(tone_options)
         return {"contours": "smooth" if self.smooth else "mesh",
-                "smooth_deg": float(crease_deg if self.smooth_deg is None else self.smooth_deg),
+                "smooth_deg": self.smoothing(crease_deg),
                 "suggestive": self.suggestive,
                 "terminator": None if levels is None else [float(t) for t in levels]}
 
 
-def finish_layers(layers: list["Layer"], extra: list["Layer"], smooth: bool) -> list["Layer"]:
+def finish_layers(layers: list[Layer], extra: list[Layer], smooth: bool) -> list[Layer]:
     """The drawing's line layers with the curve layers in place: ``silhouette`` renamed
     ``contour`` (with ``smooth``), ``terminator`` and ``suggestive`` after ``intersection``
     (before ``hidden``)."""
@@ -1165,7 +1382,23 @@ def total_turning(paths: Paths) -> float:
     return float(np.abs(ang).sum())
 
 
-__all__ = ["SMOOTH_DEG", "SUGGESTIVE_THRESHOLD", "CurveOptions", "Surface", "Curvature", "IsoSegments", "CurvePieces",
-           "smooth_surface", "curvature", "zero_segments", "contour_segments", "radial_curvature",
-           "suggestive_segments", "terminator_segments", "resolve_curves", "curve_lines",
-           "finish_layers", "total_turning"]
+__all__ = [
+    "SMOOTH_DEG",
+    "SUGGESTIVE_THRESHOLD",
+    "Curvature",
+    "CurveOptions",
+    "CurvePieces",
+    "IsoSegments",
+    "Surface",
+    "contour_segments",
+    "curvature",
+    "curve_lines",
+    "finish_layers",
+    "radial_curvature",
+    "resolve_curves",
+    "smooth_surface",
+    "suggestive_segments",
+    "terminator_segments",
+    "total_turning",
+    "zero_segments",
+]

@@ -534,7 +534,8 @@ def _endpoint_pairs(tour: _Tour, k: int) -> tuple[np.ndarray, np.ndarray]:
     j = nn.reshape(-1)
     ok = (j < len(pts)) & ((i >> 1) != (j >> 1))
     i, j = i[ok], j[ok]
-    code = np.unique(np.minimum(i, j) * (2 * n + 1) + np.maximum(i, j))
+    code = np.sort(np.minimum(i, j) * (2 * n + 1) + np.maximum(i, j))
+    code = code[np.concatenate([[True], code[1:] != code[:-1]])] if len(code) else code
     return code // (2 * n + 1), code % (2 * n + 1)
 
 
@@ -646,8 +647,10 @@ def _apply_spans(tour: _Tour, pi: list[int], pj: list[int]) -> float:
     return total
 
 
-#: Or-opt moves sub-routes of up to this many consecutive paths.
+#: Or-opt moves sub-routes of up to this many consecutive paths ...
 OR_OPT_MAX = 3
+#: ... in layers of at most this many paths (single paths in larger ones, to bound the work).
+OR_OPT_RUNS_UP_TO = 20000
 
 
 def _or_opt(tour: _Tour, u: np.ndarray, w: np.ndarray) -> float:
@@ -663,8 +666,9 @@ def _or_opt(tour: _Tour, u: np.ndarray, w: np.ndarray) -> float:
     w_in[0] = tour.w0  # links out of the start weigh w0
     link = np.zeros(n + 1)  # link[m]: the move into route position m (link[n] = 0: none)
     link[:n] = w_in[:n] * np.linalg.norm(en - ex[:n], axis=1)
+    longest = OR_OPT_MAX if n <= OR_OPT_RUNS_UP_TO else 1
     rem = {}  # rem[L][s]: what taking the run s .. s+L-1 out of the route saves
-    for L in range(1, OR_OPT_MAX + 1):
+    for L in range(1, longest + 1):
         s_ = np.arange(max(n - L + 1, 0))
         nxt = s_ + L
         bridge = np.where(nxt < n, w_in[s_] * np.linalg.norm(en[np.minimum(nxt, n - 1)] - ex[s_], axis=1), 0.0)
@@ -688,7 +692,7 @@ def _or_opt(tour: _Tour, u: np.ndarray, w: np.ndarray) -> float:
                 b_pt = en[np.minimum(g0 + 1, n - 1)]
                 wg = w_in[g0 + 1]
                 rev = w_entry != after  # the moved end must touch the anchor
-                for L in range(1, OR_OPT_MAX + 1):
+                for L in range(1, longest + 1):
                     s_ = p0 if w_entry else p0 - L + 1  # the run s .. s+L-1 starts (ends) at w
                     ok = (s_ >= 0) & (s_ + L <= n) & ((g0 < s_ - 1) | (g0 > s_ + L - 1))
                     if not ok.any():

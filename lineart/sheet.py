@@ -22,14 +22,16 @@ The result is a :class:`~lineart.drawing.Drawing` whose ``page`` is set (layers 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .camera import NAMED_VIEWS, Camera, up_axis_rotation
 from .chains import Paths
 from .errors import OptionError
+
+if TYPE_CHECKING:
+    from .drawing import Drawing
 
 #: Grid cell (column, row; rows grow downward) of each view relative to the front view.
 CELLS: dict[str, dict[str, tuple[int, int]]] = {
@@ -288,7 +290,7 @@ def sheet(source: Any, views: str | list[str] = ("front", "top", "right", "iso")
                         "origin_mm": [ox, oy], "mm_per_px": 1.0 / px_per_mm}
         stats["views"][v] = d.stats
     layers = [Layer(name, Paths.concatenate(items), kind=kinds[name], style=styles[name])
-              for name, items in by_name.items()]
+              for name, items in by_name.items() if any(len(p) for p in items)]
     if labels and label_mm > 0:
         texts = []
         for v in names:

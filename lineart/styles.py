@@ -527,8 +527,8 @@ def load(spec: Any) -> Style:
 class StyledLayer:
     """One layer drawn with a style, in image pixels: ``strokes`` constant-width paths with
     ``widths`` (n,) px each, ``dash``/``dash_offset`` px for ``stroke-dasharray`` (empty when
-    dashes are geometry), ``outline`` the filled shapely geometry of the varying-width strokes
-    (None: none), and ``style`` (the filled-in :class:`LayerStyle`). For plot mode the
+    dashes are geometry), ``outline`` the filled outlines of the varying-width strokes ((m,)
+    shapely Polygons, see :func:`lineart.brush.outline`; None: none), and ``style`` (the filled-in :class:`LayerStyle`). For plot mode the
     varying-width strokes stay polylines: ``varying`` with per-vertex widths ``vary_width``."""
 
     name: str
@@ -709,13 +709,20 @@ def style_layer(drawing: "Drawing", layer: "Layer", ls: LayerStyle, style: Style
     needs_outer = ls.outer_width is not None and abs(outer_w - width) > 1e-12
     cam = drawing.camera
     stats: dict[str, Any] = {}
-    if needs_depth and sel is not None and len(lines.xy):
+    if needs_depth and sel is not None and sel.any() and len(lines.xy):
         st = drawing.strokes
         pxs = st.px[sel].reshape(-1, 2)
         _, z = cam.project(st.world[sel].reshape(-1, 3))
         zv = _vertex_depth(lines.xy, pxs, z)
-        # perspective depth is linear in the image as 1/z: interpolate that
+        # perspective depth is linear in the image as 1/z: interpolate that, and split segments
+        # whose ends differ in depth by more than 5% (the width is linear between vertices;
+        # this keeps it within 0.1% of the exact depth-weighted width)
         attrs["z"] = 1.0 / np.maximum(zv, 1e-300) if cam.perspective else zv
+        if cam.perspective and len(lines.xy) > 1:
+            ratio = np.zeros(len(zv))
+            ratio[:-1] = np.abs(np.log(np.maximum(zv[1:], 1e-300) / np.maximum(zv[:-1], 1e-300)))
+            lines = brush.subdivide(lines.with_attrs(**attrs), parts=np.ceil(ratio / math.log(1.05)).astype(np.int64))
+            attrs = dict(lines.attrs)
     else:
         needs_depth = False
     taper = px(ls.taper)
@@ -739,7 +746,8 @@ def style_layer(drawing: "Drawing", layer: "Layer", ls: LayerStyle, style: Style
         pos = np.concatenate([np.minimum(taper, total), np.maximum(total - taper, 0.0)])
         lines = brush.insert_at(lines, np.concatenate([op, op]), pos)
     groups: list[tuple[brush.Lines, float]] = []
-    if needs_outer and sel is not None and drawing.outer is not None and len(lines.xy):
+    known = drawing.outer is not None and sel is not None and len(drawing.outer) == len(sel)
+    if needs_outer and known and len(lines.xy):
         outer = np.asarray(drawing.outer)[sel]
         if outer.any():
             lines, flag = _outer_segments(lines, drawing.strokes.px[sel], outer)
@@ -838,8 +846,9 @@ def styled_layers(drawing: "Drawing", style: Any, *, mm_per_px: float | None = N
 def svg_group(dwg: Any, sl: StyledLayer, s: float, tx: float, ty: float, mm: bool, precision: int) -> Any:
     """The Inkscape layer group of a styled layer (svgwrite), in document units: coordinates
     ``s * px + (tx, ty)``, widths ``s * px``. Plain strokes as ``<path fill="none">`` (width
-    on the group when all are equal, else on sub-groups per width); the outline of the
-    varying-width strokes as filled ``<path>`` elements (``fill-rule="evenodd"``)."""
+    on the layer group when all are equal, else on sub-groups per width); the outlines of the
+    varying-width strokes as filled ``<path>`` elements (``fill-rule="evenodd"``) in a group
+    that carries the opacity (overlapping outlines do not darken each other)."""
     import shapely
 
     from .svg import _fmt, path_data
@@ -849,23 +858,25 @@ def svg_group(dwg: Any, sl: StyledLayer, s: float, tx: float, ty: float, mm: boo
     g.attribs["inkscape:groupmode"] = "layer"
     g.attribs["inkscape:label"] = sl.name
     shift = np.array([tx, ty])
-    if sl.outline is not None and not sl.outline.is_empty:
-        polys = shapely.get_parts(sl.outline)
-        polys = polys[shapely.area(polys) > 0]
+    polys = np.zeros(0, dtype=object) if sl.outline is None else np.asarray(sl.outline, dtype=object)
+    if len(polys):
+        # outlines of different strokes may overlap: group opacity composites them as one
+        og = dwg.g()
+        og.attribs.update({"fill": ls.color, "stroke": "none", "fill-rule": "evenodd"})
+        if ls.opacity is not None and ls.opacity < 1.0:
+            og.attribs["opacity"] = f"{ls.opacity:g}"
         rings, ring_poly = shapely.get_rings(polys, return_index=True)
         coords, ring_of = shapely.get_coordinates(rings, return_index=True)
-        counts = np.bincount(ring_of, minlength=len(rings)) - 1  # drop each ring's repeated last point
+        n_coords = np.bincount(ring_of, minlength=len(rings))
         keep = np.ones(len(coords), dtype=bool)
-        keep[np.cumsum(np.bincount(ring_of, minlength=len(rings))) - 1] = False
-        verts = coords[keep] * s + shift
-        d_rings = path_data(verts, brush._offsets(counts), np.ones(len(rings), dtype=bool), precision)
-        fill_attrs = {"fill": ls.color, "stroke": "none", "fill-rule": "evenodd"}
-        if ls.opacity is not None and ls.opacity < 1.0:
-            fill_attrs["fill-opacity"] = f"{ls.opacity:g}"
+        keep[np.cumsum(n_coords) - 1] = False  # each ring's repeated last point
+        d_rings = path_data(coords[keep] * s + shift, brush._offsets(n_coords - 1),
+                            np.ones(len(rings), dtype=bool), precision)
         starts = np.flatnonzero(np.concatenate([[True], ring_poly[1:] != ring_poly[:-1]]))
         ends = np.concatenate([starts[1:], [len(rings)]])
         for a, b in zip(starts.tolist(), ends.tolist()):
-            g.add(dwg.path(d="".join(d_rings[a:b]), **{k.replace("-", "_"): v for k, v in fill_attrs.items()}))
+            og.add(dwg.path(d="".join(d_rings[a:b])))
+        g.add(og)
     if len(sl.strokes):
         attrs = {"fill": "none", "stroke": ls.color, "stroke-linecap": ls.cap, "stroke-linejoin": ls.join}
         if ls.join == "miter":
@@ -881,7 +892,7 @@ def svg_group(dwg: Any, sl: StyledLayer, s: float, tx: float, ty: float, mm: boo
         d = path_data(verts, p.offsets, p.closed, precision)
         wd = _fmt(sl.widths * s, max(precision, 3))
         uniq = sorted(set(wd.tolist()), key=float)
-        if len(uniq) == 1:
+        if len(uniq) == 1 and not len(polys):
             attrs["stroke-width"] = uniq[0]
             for k, v in attrs.items():
                 g.attribs[k] = v
@@ -913,7 +924,7 @@ def for_plot(drawing: "Drawing", style: Any = None, *, mm_per_px: float, widths_
     the nearest pen to the local width. Layer styles carry ``width_mm`` (the pen) and
     ``width_px``. ``style`` defaults to the ``plotter`` preset; ``mm_per_px``: the page scale.
     Counts go to ``stats["style"]``: passes per layer and in all, or paths per band."""
-    from .drawing import Drawing, Layer
+    from .drawing import Drawing
 
     st = load(style if style is not None else "plotter")
     styled = styled_layers(drawing, st, mm_per_px=mm_per_px, mm=True, plot=True, widths=widths_mm)
@@ -942,24 +953,19 @@ def for_plot(drawing: "Drawing", style: Any = None, *, mm_per_px: float, widths_
         if len(allv) == 0:
             continue
         w = allv.attrs["w"]
-
-        def mk(name: str, lines: brush.Lines, pen_px: float) -> Layer:
-            stl = dict(base, width_px=float(pen_px), width_mm=float(pen_px * mm_per_px))
-            return Layer(name, lines.to_paths(), kind=layer.kind, style=stl)
-
         if st.plot_width == "bands":
             counts = {}
             for p, part in zip(pens, brush.bands(allv, w, pens)):
                 if len(part):
                     name = f"{layer.name}-{p * mm_per_px:g}mm"
-                    layers.append(mk(name, part, p))
+                    layers.append(_pen_layer(name, part, p, base, mm_per_px, layer.kind))
                     counts[name] = len(part)
             info["layers"][layer.name] = {"bands": counts}
         else:
             # a pair of passes is added only where it widens the line by more than half a
             # spacing: a 0.35 mm line stays one pass of a 0.3 mm pen
             res, parallel = brush.passes(allv, w, pen, spacing, dead_band=0.25 * spacing)
-            layers.append(mk(layer.name, res, pen))
+            layers.append(_pen_layer(layer.name, res, pen, base, mm_per_px, layer.kind))
             n_pass = len(res) - len(allv)
             total_passes += n_pass
             info["layers"][layer.name] = {"paths": len(allv), "extra_passes": n_pass, "max_parallel": parallel}
@@ -973,6 +979,15 @@ def for_plot(drawing: "Drawing", style: Any = None, *, mm_per_px: float, widths_
                   warnings=list(drawing.warnings), page=drawing.page)
     out.strokes = drawing.strokes
     return out
+
+
+def _pen_layer(name: str, lines: brush.Lines, pen_px: float, style: dict[str, Any], mm_per_px: float,
+               kind: str) -> "Layer":
+    """A plot layer drawn with one pen ``pen_px`` wide (its style carries both widths)."""
+    from .drawing import Layer
+
+    stl = dict(style, width_px=float(pen_px), width_mm=float(pen_px * mm_per_px))
+    return Layer(name, lines.to_paths(), kind=kind, style=stl)
 
 
 __all__ = ["Length", "LayerStyle", "Style", "PRESETS", "preset", "load", "StyledLayer", "style_layer",

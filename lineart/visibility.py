@@ -304,6 +304,8 @@ def _event_splits(edge: np.ndarray, events: PierceEvents | None, L0: np.ndarray,
         return np.zeros(0, np.int64), np.zeros(0)
     is_mesh = edge >= 0
     idx = np.flatnonzero(is_mesh)
+    if len(idx) == 0:  # only intersection segments in view
+        return np.zeros(0, np.int64), np.zeros(0)
     keys = edge[idx]  # ascending: mesh edges come first and sorted
     pos = np.searchsorted(keys, events.edge)
     pos_c = np.minimum(pos, max(len(keys) - 1, 0))

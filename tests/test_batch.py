@@ -118,7 +118,7 @@ def test_manifest_records_camera_timings_and_counts(glob_batch):
         counts = _layer_path_counts(svg)
         assert {k: v for k, v in j["lines"].items() if v} == counts
         assert j["lines_total"] == sum(counts.values()) > 0
-        assert {"classify", "visibility", "chain", "svg", "write", "total"} <= set(j["seconds"])
+        assert {"classify", "visibility", "chain", "svg", "write", "total", "cpu"} <= set(j["seconds"])
         assert not set(batch.MESH_STAGES) & set(j["seconds"])
     # 4 meshes for 2 workers: no mesh is split, so each good mesh is loaded exactly once
     for name in MESHES:
@@ -333,3 +333,13 @@ def test_make_tasks_groups_by_mesh_and_splits_for_idle_workers():
     tasks = batch.make_tasks(items[:3], 2)  # one mesh, two workers: split in halves
     assert sorted([i for i, _j, _d in t] for t in tasks) == [[0], [1, 2]]
     assert len(batch.make_tasks(items[:1], 8)) == 1
+
+
+def test_render_options_a_batch_cannot_have_change_the_hash(tmp_path):
+    plain, other = tmp_path / "plain.svg", tmp_path / "other.svg"
+    base = ["render", str(DATA / "nut.ply"), "--size", SIZE, "-q"]
+    assert main(base + ["-o", str(plain)]) == 0
+    assert main(base + ["-o", str(other), "--drop-nan"]) == 0
+    job = batch.Job(str(DATA / "nut.ply"), str(plain), batch.View.named("iso", size=(160, 120)))
+    assert read_metadata(plain.read_text())["settings"]["job_hash"] == batch.job_hash(job)
+    assert read_metadata(other.read_text())["settings"]["job_hash"] != batch.job_hash(job)

@@ -20,7 +20,6 @@ from lineart.chains import Paths
 from lineart.drawing import Drawing, Layer
 from lineart.errors import OptionError
 from lineart.sheet import layout_cells, sheet, standard_scale, text_paths
-from lineart.svg import Page
 
 DATA = Path(__file__).parent / "data"
 MESHES = ["nut.ply", "airplane.ply", "regr01/regr01.obj", "three_peaks.off", "diplodocus.off", "yxa.glb"]

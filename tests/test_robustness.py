@@ -193,6 +193,7 @@ INPUT_CASES: dict[str, Case] = {
        for seed, ext in enumerate(("stl", "ply", "obj", "off", "glb", "gltf", "3mf", "dxf", "svg", "xyz", "dae"))},
     # not regular files: must never block on reading
     "fifo": Case(_fifo, ("not a regular file",)),
+    "name-too-long": Case(lambda d: d / ("x" * 300 + ".stl"), ("File name too long",)),
     "device": Case(lambda d: Path("/dev/zero"), ("not a regular file",)),
     "directory-named-stl": Case(_directory_named_stl, ("is a directory",)),
     # files without faces
@@ -218,7 +219,8 @@ INPUT_CASES: dict[str, Case] = {
     "all-faces-nan-dropped": Case(_write("allnan.obj", "v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"),
                                   ("every face uses a vertex with NaN",), ("--drop-nan",), {"drop_nan": True}),
     # headers that lie: refused from the header, before any parser allocates for them
-    "ply-declares-2e9-faces": Case(_write("liar_faces.ply", _ply_header(3, 2_000_000_000, "ascii") + b"0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"),
+    "ply-declares-2e9-faces": Case(_write("liar_faces.ply", _ply_header(3, 2_000_000_000, "ascii")
+                                          + b"0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"),
                                    ("2,000,000,000 triangles", "limit of 50,000,000", "--max-faces")),
     "ply-declares-4e9-vertices": Case(_write("liar_vertices.ply", _ply_header(4_000_000_000, 1) + bytes(64)),
                                       ("not a complete binary PLY", "4,000,000,000 vertices")),
@@ -483,10 +485,10 @@ def _write_ply_double(path: Path, v: np.ndarray, f: np.ndarray) -> None:
     path.write_bytes(header.encode() + np.ascontiguousarray(v, dtype="<f8").tobytes() + rows.tobytes())
 
 
-@pytest.mark.parametrize("scale, offset", [(1e-9, (0, 0, 0)), (1e9, (0, 0, 0)), (1.0, (1e6, -2e6, 5e5)),
-                                           (1e-3, (1e6, 1e6, 1e6))])
+@pytest.mark.parametrize("scale, offset", [(1e-9, (0, 0, 0)), (1e-6, (0, 0, 0)), (1e6, (0, 0, 0)), (1e9, (0, 0, 0)),
+                                           (1.0, (1e6, -2e6, 5e5)), (1e-3, (1e6, 1e6, 1e6))])
 def test_scaled_and_far_off_files_draw_the_same(tmp_path, scale, offset):
-    """The same mesh scaled by 1e-9 / 1e9 or moved 1e6 away, stored as a PLY with double
+    """The same mesh scaled by 1e-9 ... 1e9 or moved 1e6 away, stored as a PLY with double
     coordinates and drawn with the camera moved alike, gives the same paths within 0.01 px."""
     base = trimesh.load(DATA / "pinion.off", process=False)
     ref = lineart.render(base, view="iso", size=(400, 400))
@@ -612,6 +614,18 @@ def test_output_parent_is_a_file(tmp_path, capsys, cube):
     one_error(code, err, "cannot write .*cube.stl/o.svg", "cube.stl is not a directory")
 
 
+def test_output_name_too_long(tmp_path, capsys, cube):
+    out = tmp_path / ("x" * 300 + ".svg")
+    code, _, err = cli(capsys, "render", cube, "-o", out)
+    one_error(code, err, "cannot write .*xxx.svg: File name too long")
+    assert leftovers(tmp_path) == ["cube.stl"]
+
+
+def test_api_output_name_too_long_is_an_output_error(tmp_path, cube):
+    with pytest.raises(OutputError, match="File name too long"):
+        lineart.render(cube, size=(64, 64)).to_svg(tmp_path / ("y" * 300 + ".svg"))
+
+
 def test_output_is_a_directory(tmp_path, capsys, cube):
     (tmp_path / "o.svg").mkdir()
     code, _, err = cli(capsys, "render", cube, "-o", tmp_path / "o.svg")
@@ -735,8 +749,10 @@ def test_camera_output_into_a_missing_directory_is_refused_before_the_svg(tmp_pa
 
 def test_real_disk_full(tmp_path, capsys):
     """A 16 KiB tmpfs: the SVG does not fit. Needs root and permission to mount (else skipped)."""
-    if os.geteuid() != 0:
-        pytest.skip("mounting a small tmpfs needs root")
+    import shutil
+
+    if os.geteuid() != 0 or not shutil.which("mount"):
+        pytest.skip("mounting a small tmpfs needs root and mount(8)")
     small = tmp_path / "small"
     small.mkdir()
     if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16k", "tmpfs", str(small)], capture_output=True).returncode:
