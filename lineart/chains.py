@@ -259,6 +259,7 @@ def merge_collinear(paths: Paths, tol_px: float = 1e-6) -> Paths:
     for visibility. Closed paths are treated cyclically; open paths keep their end points."""
     if len(paths.vertices) < 3:
         return paths
+    paths = _drop_repeats(paths, tol_px)
     v = paths.vertices
     n = len(v)
     idx = np.arange(n)
@@ -285,5 +286,35 @@ def merge_collinear(paths: Paths, tol_px: float = 1e-6) -> Paths:
     if short.any():
         keep |= short[path_of]
         kept = np.bincount(path_of[keep], minlength=len(paths))
+    offsets = np.concatenate([[0], np.cumsum(kept)]).astype(np.int64)
+    return Paths(v[keep], offsets, paths.closed.copy())
+
+
+def _drop_repeats(paths: Paths, tol_px: float) -> Paths:
+    """Drop vertices within ``tol_px`` of the previous vertex of their path (and, for closed
+    paths, a last vertex on the first). Such near-duplicates would make their corner neighbour
+    look collinear to :func:`merge_collinear`."""
+    v = paths.vertices
+    n = len(v)
+    counts = np.diff(paths.offsets)
+    path_of = np.repeat(np.arange(len(paths)), counts)
+    first = paths.offsets[:-1][path_of]
+    last = paths.offsets[1:][path_of] - 1
+    idx = np.arange(n)
+    near_prev = np.zeros(n, dtype=bool)
+    near_prev[1:] = np.linalg.norm(v[1:] - v[:-1], axis=1) <= tol_px
+    near_prev &= idx > first
+    wrap = paths.closed[path_of] & (idx == last) & (idx > first) & \
+        (np.linalg.norm(v - v[first], axis=1) <= tol_px)
+    drop = near_prev | wrap
+    # keep every path at least two vertices long (three when closed)
+    keep = ~drop
+    kept = np.bincount(path_of[keep], minlength=len(paths))
+    short = kept < np.where(paths.closed, 3, 2)
+    if short.any():
+        keep |= short[path_of]
+        kept = np.bincount(path_of[keep], minlength=len(paths))
+    if keep.all():
+        return paths
     offsets = np.concatenate([[0], np.cumsum(kept)]).astype(np.int64)
     return Paths(v[keep], offsets, paths.closed.copy())

@@ -279,7 +279,8 @@ def cmd_render(args: argparse.Namespace) -> int:
         drawing = prepare(drawing, page, scale=None if args.sheet else args.scale, simplify_mm=args.simplify,
                           min_length_mm=args.min_length, pen_layers=args.pen_layers, pens=args.pens,
                           optimize=not args.no_optimize, dedupe_segments=not args.no_dedupe,
-                          widths_mm=widths, precision=args.precision)
+                          widths_mm=widths, precision=args.precision,
+                          style=line_style if line_style is not None else "plotter")
     elif args.scale and not args.sheet:
         from .plot import on_page
 

@@ -1069,7 +1069,8 @@ def prepare(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
             min_length_mm: float = 0.0, dedupe_segments: bool = True, optimize: bool = True,
             merge: bool = True, dashes: bool = True, pen_layers: bool = False,
             pens: str | dict[str, int] | None = None, widths_mm: dict[str, float] | None = None,
-            start_mm: tuple[float, float] = (0.0, 0.0), precision: int = 3) -> "Drawing":
+            start_mm: tuple[float, float] = (0.0, 0.0), precision: int = 3,
+            style: Any = None) -> "Drawing":
     """A plot-ready copy of ``drawing``, laid out on ``page`` in millimetres (see the module
     docstring for what that means).
 
@@ -1080,7 +1081,11 @@ def prepare(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
     ``pens`` is given; layers sharing a pen become one layer, in pen order); ``widths_mm``:
     stroke width per line type, layer or pen number (as a string); ``start_mm``: where the pen
     waits before each layer (the plotter's home, top-left); ``precision``: decimals of mm, also
-    the grid on which segments count as equal. Statistics go to ``stats["plot"]``.
+    the grid on which segments count as equal. ``style``: the line style applied for the pen
+    (:func:`lineart.styles.for_plot`: dashes cut into pieces, wide strokes as passes or pen
+    bands), e.g. the ``plotter`` preset that ``lineart render --plot`` uses; ``None`` (default)
+    plots the layers with their own styles.
+    Statistics go to ``stats["plot"]``.
     """
     from .drawing import Drawing, Layer
 
@@ -1092,6 +1097,11 @@ def prepare(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
     if not 0 <= int(precision) <= 6:
         raise OptionError(f"precision must be 0 to 6 decimals of mm, got {precision}")
     pen_map = parse_pens(pens)
+    if style is not None and getattr(drawing, "page", None) is None:
+        from .styles import for_plot
+
+        mm_per_px = page_transform(drawing, _page(page, landscape, margin_mm, fit), parse_scale(scale))[0]
+        drawing = for_plot(drawing, style, mm_per_px=mm_per_px, widths_mm=widths_mm)
     placed = on_page(drawing, page, landscape=landscape, margin_mm=margin_mm, fit=fit, scale=scale)
     layers = [layer for layer in placed.layers if len(layer.paths)]
     before = {layer.name: _layer_travel(layer.paths) for layer in layers}

@@ -116,3 +116,10 @@ def test_far_from_origin_and_scaled_meshes_draw_the_same(offset, scale):
         if len(a.vertices):
             dist = np.linalg.norm(a.vertices[:, None] - b.vertices[None], axis=2).min(axis=1)
             assert dist.max() < 0.01
+
+
+def test_merge_collinear_keeps_a_corner_next_to_a_near_duplicate():
+    # the corner (1, 0) is followed by a point 1e-9 px away: the corner must stay
+    v = np.array([[0, 0], [1, 0], [1 + 1e-9, 0], [1, 1]], dtype=float)
+    p = merge_collinear(Paths(v, np.array([0, 4]), np.array([False])))
+    np.testing.assert_allclose(p[0], [[0, 0], [1, 0], [1, 1]], atol=1e-8)

@@ -189,3 +189,16 @@ def test_failed_write_keeps_the_existing_file(tmp_path):
     code, _, err = run("render", str(tmp_path / "missing.ply"), "-o", str(out))
     assert code == 2
     assert out.read_text() == "old"
+
+
+def test_plot_mode_uses_the_plotter_style(tmp_path):
+    out = tmp_path / "p.svg"
+    code, stdout, err = run("render", str(DATA / "pinion.off"), "-o", str(out), "--plot", "--stats", "-q")
+    assert code == 0, err
+    stats = json.loads(stdout)
+    assert stats["style"]["name"] == "plotter"
+    text = out.read_text()
+    assert "stroke-dasharray" not in text and "<path" in text
+    code, stdout, err = run("render", str(DATA / "pinion.off"), "-o", str(out), "--plot", "--style", "technical", "--stats", "-q")
+    assert code == 0, err
+    assert json.loads(stdout)["style"]["name"] == "technical"
