@@ -46,36 +46,47 @@ def pierce_events(mesh: Mesh, occluder, edge_ids: np.ndarray | None = None, roun
     (4e-6 of the model size) above its own faces, along their mean normal, so it is not in
     their plane: in-plane rays make Embree report hits on the edge's own fan. Hits are refined
     in float64 against the pierced face's plane."""
-    ids = np.arange(len(mesh.edges)) if edge_ids is None else np.asarray(edge_ids, dtype=np.int64)
-    E = mesh.edges[ids]
+    all_edges = edge_ids is None
+    ids = np.arange(len(mesh.edges)) if all_edges else np.asarray(edge_ids, dtype=np.int64)
+    E = mesh.edges if all_edges else mesh.edges[ids]
     # rays in Embree's normalized frame, float32 throughout (2 rays' worth of memory per edge)
     vn = occluder.vertices32
     a32 = vn[E[:, 0]]
-    d32 = vn[E[:, 1]] - a32
-    len32 = np.sqrt((d32 * d32).sum(axis=1))
+    d32 = vn[E[:, 1]]
+    d32 -= a32
+    len32 = np.sqrt(np.einsum("ij,ij->i", d32, d32))
     d32 /= np.maximum(len32, np.float32(1e-30))[:, None]
     eps = np.float32(1e-6)  # normalized units: 1e-6 of the bounding-box diagonal
-    off = mesh.edge_face_offsets[ids]
-    val = mesh.edge_face_offsets[ids + 1] - off
+    pairs = mesh.edge_pairs
+    f0 = pairs.f0 if all_edges else pairs.f0[ids]
+    f1 = pairs.f1 if all_edges else pairs.f1[ids]
     N32 = mesh.face_normals.astype(np.float32)
-    n0 = N32[mesh.edge_faces[off]]
-    lift = n0 + np.where((val == 2)[:, None], N32[mesh.edge_faces[np.minimum(off + 1, len(mesh.edge_faces) - 1)]], np.float32(0))
-    lift_len = np.sqrt((lift * lift).sum(axis=1))
-    lift = np.where((lift_len > 1e-3)[:, None], lift / np.maximum(lift_len, np.float32(1e-30))[:, None], n0)
+    two = f1 >= 0
+    lift = N32[f0] + N32[np.where(two, f1, f0)]  # twice n0 where there is one face: same direction
+    lift_len = np.sqrt(np.einsum("ij,ij->i", lift, lift))
+    flat = lift_len <= 1e-3  # a knife edge: its two faces back to back
+    if flat.any():
+        lift[flat] = N32[f0[flat]]
+        lift_len[flat] = 1.0
+    lift /= lift_len[:, None]
     a32 += (4 * eps) * lift
+    del lift
     idx = np.flatnonzero(len32 > 4 * eps)
     t0 = np.full(len(idx), eps, dtype=np.float32)
     F = mesh.faces
     out_i: list[np.ndarray] = []
     out_f: list[np.ndarray] = []
-    for _ in range(rounds):
-        tmax = len32[idx] - eps
+    for k in range(rounds):
+        whole = k == 0 and len(idx) == len(len32)  # the first round, every edge: no gathers
+        tmax = (len32 if whole else len32[idx]) - eps
         live = tmax > t0
         if not live.all():
             idx, t0, tmax = idx[live], t0[live], tmax[live]
+            whole = False
         if len(idx) == 0:
             break
-        prim, th = occluder.cast_normalized(a32[idx] + t0[:, None] * d32[idx], d32[idx], tmax - t0)
+        a_i, d_i = (a32, d32) if whole else (a32[idx], d32[idx])
+        prim, th = occluder.cast_normalized(a_i + t0[:, None] * d_i, d_i, tmax - t0)
         hit = prim >= 0
         idx, t0, face, th = idx[hit], t0[hit], prim[hit].astype(np.int64), th[hit]
         fv = F[face]

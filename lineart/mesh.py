@@ -334,12 +334,15 @@ def build_topology(faces: np.ndarray, n_vertices: int) -> Topology:
 
     One sort of the 3F half-edges by their undirected key; runs of equal keys are edges.
     """
-    faces = np.asarray(faces, dtype=np.int64)
+    small = n_vertices < (1 << 31)
+    faces = np.asarray(faces, dtype=np.int32 if small else np.int64)  # int32 halves the traffic
     n_faces = len(faces)
-    he = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)  # half-edge k of face f is row 3f + k
-    lo = np.minimum(he[:, 0], he[:, 1])
-    hi = np.maximum(he[:, 0], he[:, 1])
-    key = lo * np.int64(max(n_vertices, 1)) + hi
+    start_v = faces.reshape(-1)  # half-edge k of face f is row 3f + k: faces[f, k] -> faces[f, k+1]
+    end_v = np.roll(faces, -1, axis=1).reshape(-1)
+    lo = np.minimum(start_v, end_v)
+    hi = np.maximum(start_v, end_v)
+    forward_he = start_v < end_v
+    key = lo.astype(np.int64) * np.int64(max(n_vertices, 1)) + hi
     order = np.argsort(key)  # quicksort; faces are put in ascending order within edges below
     skey = key[order]
     start = np.ones(len(skey), dtype=bool)
@@ -358,9 +361,10 @@ def build_topology(faces: np.ndarray, n_vertices: int) -> Topology:
                                                       - np.repeat(np.cumsum(count[many]) - count[many], count[many]))
         grp = np.repeat(np.arange(len(many)), count[many])
         order[idx] = order[idx][np.lexsort((order[idx], grp))]
-    edges = np.stack([lo[order[first]], hi[order[first]]], axis=1)
+    of = order[first]
+    edges = np.stack([lo[of], hi[of]], axis=1).astype(np.int64)
     edge_faces = order // 3
-    forward = he[order, 0] < he[order, 1]
+    forward = forward_he[order]
     face_edges = np.empty(3 * n_faces, dtype=np.int64)
     face_edges[order] = run_id
     return Topology(
@@ -777,7 +781,7 @@ def _weld(vertices: np.ndarray, faces: np.ndarray, group: np.ndarray, tol: float
         uv, ug = ukey % n_v, ukey // n_v
     root = _cluster_points(vertices[uv], ug, tol)
     new_vid = uv[root][inverse]
-    merged = int(len(uv) - len(np.unique(root)))
+    merged = int((root != np.arange(len(root))).sum())  # each cluster keeps its lowest index
     return new_vid.reshape(-1, 3), merged
 
 

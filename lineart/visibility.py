@@ -494,9 +494,11 @@ def _pair_line(mesh: Mesh, camera: Camera, fa: np.ndarray, pa: np.ndarray, da: n
     diff_mat = mat[fa[i]] != mat[fb[i]]
     cos_cop = np.cos(np.radians(COPLANAR_DEG))
     coplanar = cos2 >= cos_cop
-    pid = mesh.position_ids  # touching parts share positions, not vertex indices
-    fva, fvb = pid[mesh.faces[fa[i]]], pid[mesh.faces[fb[i]]]
-    share = (fva[:, :, None] == fvb[:, None, :]).any(axis=(1, 2))
+    # touching parts share vertex positions, not vertex indices: compare positions
+    pa3 = V[mesh.faces[fa[i]]]
+    pb3 = V[mesh.faces[fb[i]]]
+    gap = np.abs(pa3[:, :, None, :] - pb3[:, None, :, :]).max(axis=-1)
+    share = (gap <= 1e-7 * mesh.scale).any(axis=(1, 2))
     copies = coplanar & ~share
     back_to_back = np.einsum("ij,ij->i", na, nb) <= -cos_cop
     mat_line = diff_mat & ~copies & ~back_to_back
