@@ -711,33 +711,11 @@ def _near_plane(mesh: Mesh) -> float:
 
 
 def _clip(camera: Camera, world: np.ndarray, near: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Clip segments ``world`` (K, 2, 3) to the near plane and the image rectangle: ``(index of
-    the surviving segments (M,), parameters lo (M,), hi (M,))`` along each segment."""
-    from .visibility import _lam_from_image, _liang_barsky
+    """Clip segments ``world`` (K, 2, 3) to the near plane and the image rectangle (see
+    :func:`lineart.visibility.clip_to_view`)."""
+    from .visibility import clip_to_view
 
-    ca = camera.camera_coords(world[:, 0])
-    cb = camera.camera_coords(world[:, 1])
-    za, zb = ca[:, 2], cb[:, 2]
-    dz = zb - za
-    with np.errstate(divide="ignore", invalid="ignore"):
-        lam_near = (near - za) / dz
-    lo = np.clip(np.where(za >= near, 0.0, np.where(dz > 0, lam_near, 2.0)), 0.0, 1.0)
-    hi = np.clip(np.where(zb >= near, 1.0, np.where(dz < 0, lam_near, -1.0)), 0.0, 1.0)
-    alive = hi > lo
-    c0 = ca + lo[:, None] * (cb - ca)
-    c1 = ca + hi[:, None] * (cb - ca)
-    q0, q1 = camera.project_camera(c0), camera.project_camera(c1)
-    bad = ~(np.isfinite(q0).all(1) & np.isfinite(q1).all(1))
-    q0[bad] = 0.0
-    q1[bad] = 0.0
-    alive &= ~bad
-    mu0, mu1 = _liang_barsky(q0, q1, float(camera.width), float(camera.height))
-    alive &= mu1 > mu0
-    persp = camera.perspective
-    l0 = lo + _lam_from_image(mu0, c0[:, 2], c1[:, 2], persp) * (hi - lo)
-    l1 = lo + _lam_from_image(mu1, c0[:, 2], c1[:, 2], persp) * (hi - lo)
-    keep = np.flatnonzero(alive & (l1 > l0))
-    return keep, l0[keep], l1[keep]
+    return clip_to_view(camera, world, near)
 
 
 def _crossings(px: np.ndarray, splitters: np.ndarray, self_row: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

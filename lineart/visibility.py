@@ -196,6 +196,40 @@ def _liang_barsky(q0: np.ndarray, q1: np.ndarray, w: float, h: float) -> tuple[n
     return mu0, mu1
 
 
+def clip_to_view(camera: Camera, world: np.ndarray, near: float, ca: np.ndarray | None = None,
+                 cb: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Clip segments ``world`` (K, 2, 3) to the near plane (depth ``near``, world units) and to
+    the image rectangle. Returns ``(index of the surviving segments (M,), parameters lo (M,),
+    hi (M,))`` along each segment (0 at ``world[:, 0]``, perspective-correct). ``ca``, ``cb``:
+    the ends' camera coordinates, if already known."""
+    if ca is None:
+        ca = camera.camera_coords(world[:, 0])
+    if cb is None:
+        cb = camera.camera_coords(world[:, 1])
+    za, zb = ca[:, 2], cb[:, 2]
+    dz = zb - za
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam_near = (near - za) / dz
+    lo = np.clip(np.where(za >= near, 0.0, np.where(dz > 0, lam_near, 2.0)), 0.0, 1.0)
+    hi = np.clip(np.where(zb >= near, 1.0, np.where(dz < 0, lam_near, -1.0)), 0.0, 1.0)
+    alive = hi > lo
+    # Liang-Barsky on the projected, near-clipped segment
+    c0 = ca + lo[:, None] * (cb - ca)
+    c1 = ca + hi[:, None] * (cb - ca)
+    q0, q1 = camera.project_camera(c0), camera.project_camera(c1)
+    bad = ~(np.isfinite(q0).all(1) & np.isfinite(q1).all(1))
+    q0[bad] = 0.0
+    q1[bad] = 0.0
+    alive &= ~bad
+    mu0, mu1 = _liang_barsky(q0, q1, float(camera.width), float(camera.height))
+    alive &= mu1 > mu0
+    persp = camera.perspective
+    l0 = lo + _lam_from_image(mu0, c0[:, 2], c1[:, 2], persp) * (hi - lo)
+    l1 = lo + _lam_from_image(mu1, c0[:, 2], c1[:, 2], persp) * (hi - lo)
+    keep = np.flatnonzero(alive & (l1 > l0))
+    return keep, l0[keep], l1[keep]
+
+
 def resolve(mesh: Mesh, cands: Candidates, camera: Camera, occluder: Occluder, *,
             events: PierceEvents | None = None, max_qi: int = 0,
             timings: dict[str, float] | None = None) -> Strokes:
@@ -212,30 +246,10 @@ def resolve(mesh: Mesh, cands: Candidates, camera: Camera, occluder: Occluder, *
     _, radius = _bounding(mesh)
     near = 1e-4 * 2.0 * radius
 
-    # ---- 1. near-plane clip: keep the part with depth >= near
-    za, zb = ca[:, 2], cb[:, 2]
-    dz = zb - za
-    with np.errstate(divide="ignore", invalid="ignore"):
-        lam_near = (near - za) / dz
-    lo = np.where(za >= near, 0.0, np.where(dz > 0, lam_near, 2.0))
-    hi = np.where(zb >= near, 1.0, np.where(dz < 0, lam_near, -1.0))
-    lo, hi = np.clip(lo, 0.0, 1.0), np.clip(hi, 0.0, 1.0)
-    alive = hi > lo
-    # ---- 2. image clip (Liang-Barsky on the projected, near-clipped segment)
-    c0 = ca + lo[:, None] * (cb - ca)
-    c1 = ca + hi[:, None] * (cb - ca)
-    q0, q1 = camera.project_camera(c0), camera.project_camera(c1)
-    bad = ~(np.isfinite(q0).all(1) & np.isfinite(q1).all(1))
-    q0[bad] = 0.0
-    q1[bad] = 0.0
-    alive &= ~bad
-    mu0, mu1 = _liang_barsky(q0, q1, float(camera.width), float(camera.height))
-    alive &= mu1 > mu0
+    # ---- 1-2. near-plane and image clip
+    cand, L0, L1 = clip_to_view(camera, cands.world, near, ca, cb)
     persp = camera.perspective
-    l0 = lo + _lam_from_image(mu0, c0[:, 2], c1[:, 2], persp) * (hi - lo)
-    l1 = lo + _lam_from_image(mu1, c0[:, 2], c1[:, 2], persp) * (hi - lo)
-    cand = np.flatnonzero(alive & (l1 > l0))
-    L0, L1 = l0[cand], l1[cand]
+    dz = cb[:, 2] - ca[:, 2]
     P0 = camera.project_camera(ca[cand] + L0[:, None] * (cb[cand] - ca[cand]))
     P1 = camera.project_camera(ca[cand] + L1[:, None] * (cb[cand] - ca[cand]))
     Z0 = ca[cand, 2] + L0 * dz[cand]
