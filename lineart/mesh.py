@@ -247,15 +247,6 @@ class Mesh:
         return _readonly(np.asarray(lo, dtype=np.float64)), _readonly(np.asarray(hi, dtype=np.float64))
 
     @cached_property
-    def position_ids(self) -> np.ndarray:
-        """(V,) int64: one id per vertex position across all parts (vertices within the weld
-        tolerance, 1e-7 of the diagonal, share it). Faces of different parts that touch share
-        positions, not vertex indices."""
-        tol = Tolerances().weld * self.scale
-        root = _cluster_points(self.vertices, np.zeros(len(self.vertices), dtype=np.int64), tol)
-        return _readonly(root)
-
-    @cached_property
     def edge_pairs(self) -> "EdgePairs":
         """View-independent per-edge data for classification (see :class:`EdgePairs`)."""
         off = self.edge_face_offsets
