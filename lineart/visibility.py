@@ -257,7 +257,8 @@ def resolve(mesh: Mesh, cands: Candidates, camera: Camera, occluder: Occluder, *
     cv = cands.verts[cand]
 
     # ---- 3. image-space crossings with occluding contours
-    split_c, split_l = _crossings(cands.types[cand], cv, P0, P1, Z0, Z1, L0, L1, persp)
+    split_c, split_l = _crossings(cands.types[cand], cv, P0, P1, Z0, Z1, L0, L1, persp,
+                                  extra=_near_cuts(mesh, camera, near))
     # ---- 4. pierce points of the mesh edges among the candidates
     pc, pl = _event_splits(cands.edge[cand], events, L0, L1)
     clock("split")
@@ -353,30 +354,63 @@ def _bounding(mesh: Mesh) -> tuple[np.ndarray, float]:
     return bounding_sphere(mesh.vertices)
 
 
+def _near_cuts(mesh: Mesh, camera: Camera, near: float) -> np.ndarray:
+    """(S, 2, 2) pixel segments where faces crossing the near plane are cut by it: the edge of
+    their visible part, an occluding boundary in the image like a silhouette."""
+    depth = camera.camera_coords(mesh.vertices)[:, 2]
+    if depth.min() >= near:
+        return np.zeros((0, 2, 2))
+    z = depth[mesh.faces] - near  # (F, 3)
+    cross = np.flatnonzero((z.min(axis=1) < 0) & (z.max(axis=1) > 0))
+    if len(cross) == 0:
+        return np.zeros((0, 2, 2))
+    f = mesh.faces[cross]
+    zc = z[cross]
+    zn = np.roll(zc, -1, axis=1)
+    hit = (zc < 0) != (zn < 0)  # the edge k -> k+1 crosses the plane
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(hit, zc / np.where(hit, zc - zn, 1.0), 0.0)
+    V = mesh.vertices
+    p = V[f] + t[..., None] * (V[np.roll(f, -1, axis=1)] - V[f])  # (n, 3, 3) crossing points
+    two = hit.sum(axis=1) == 2
+    order = np.argsort(~hit, axis=1, kind="stable")[:, :2]  # the two crossed edges
+    rows = np.flatnonzero(two)
+    ends = p[rows[:, None], order[rows]]  # (m, 2, 3)
+    px, _ = camera.project(ends.reshape(-1, 3))
+    segs = px.reshape(-1, 2, 2)
+    return segs[np.isfinite(segs).all(axis=(1, 2))]
+
+
 def _crossings(types: np.ndarray, ev: np.ndarray, P0: np.ndarray, P1: np.ndarray,
                Z0: np.ndarray, Z1: np.ndarray, L0: np.ndarray, L1: np.ndarray,
-               persp: bool) -> tuple[np.ndarray, np.ndarray]:
+               persp: bool, extra: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Crossings of candidate images with occluding-contour images (STR-tree over bounding boxes,
     then an exact segment test with a 1e-6 px tolerance; a contour ending on a candidate counts).
+    ``extra`` (S, 2, 2): more occluding boundaries in pixels (near-plane cuts).
 
     Returns ``(candidate index (M,), edge parameter (M,))`` of interior split points."""
     import shapely
 
     occ = np.flatnonzero((types & int(OCCLUDING_TYPES)) != 0)
-    if len(occ) == 0 or len(types) == 0:
+    n_extra = 0 if extra is None else len(extra)
+    if (len(occ) == 0 and n_extra == 0) or len(types) == 0:
         return np.zeros(0, np.int64), np.zeros(0)
     segs = np.stack([P0, P1], axis=1)
-    tree = shapely.STRtree(shapely.linestrings(segs[occ]))
-    qi, ti = tree.query(shapely.linestrings(segs))  # bounding-box candidates
-    ti = occ[ti]
-    keep = qi != ti
+    # splitters: occluding candidates, then the extra boundaries (no mesh vertices)
+    S = segs[occ] if n_extra == 0 else np.concatenate([segs[occ], extra])
+    s_id = np.concatenate([occ, np.full(n_extra, -1, dtype=np.int64)])
+    s_ev = np.concatenate([ev[occ], np.full((n_extra, 2), -2, dtype=np.int64)])
+    tree = shapely.STRtree(shapely.linestrings(S))
+    qi, si = tree.query(shapely.linestrings(segs))  # bounding-box candidates
+    keep = qi != s_id[si]
     # segments sharing a mesh vertex meet only there (unless collinear): skip them
-    sv = ((ev[qi, 0] == ev[ti, 0]) | (ev[qi, 0] == ev[ti, 1]) | (ev[qi, 1] == ev[ti, 0])
-          | (ev[qi, 1] == ev[ti, 1])) & (ev[qi, 0] >= 0)
+    e_q, e_s = ev[qi], s_ev[si]
+    sv = ((e_q[:, 0] == e_s[:, 0]) | (e_q[:, 0] == e_s[:, 1]) | (e_q[:, 1] == e_s[:, 0])
+          | (e_q[:, 1] == e_s[:, 1])) & (e_q[:, 0] >= 0)
     keep &= ~sv
-    qi, ti = qi[keep], ti[keep]
+    qi, si = qi[keep], si[keep]
     p, r = P0[qi], P1[qi] - P0[qi]
-    q, u = P0[ti], P1[ti] - P0[ti]
+    q, u = S[si, 0], S[si, 1] - S[si, 0]
     den = r[:, 0] * u[:, 1] - r[:, 1] * u[:, 0]
     qp = q - p
     lr = np.linalg.norm(r, axis=1)

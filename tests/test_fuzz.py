@@ -468,9 +468,6 @@ def _pieces_of(renderer: lineart.Renderer, drawing, a: int, b: int) -> list[tupl
     return sorted(out)
 
 
-@pytest.mark.xfail(strict=True, reason="with a face crossing the near plane (eye inside the mesh) the split at the "
-                                       "crossing with that face's border and at its near-plane cut are approximate "
-                                       "(about 1 px off here; a whole split was missed in random soups)")
 def test_ortho_camera_inside_a_mesh_splits_at_the_near_plane():
     """A triangle reaching from behind an orthographic eye to in front of it hides part of a
     vertical line behind it: exactly between the triangle's front border (z = 0.5) and its
