@@ -39,21 +39,8 @@ MAX_ARC_STEP = np.pi / 16
 # ------------------------------------------------------------------------------ ragged arrays
 
 
-def _ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
-    """Concatenated ``arange(s, s + c)`` for every (s, c): (sum(counts),) int64."""
-    starts = np.asarray(starts, dtype=np.int64)
-    counts = np.asarray(counts, dtype=np.int64)
-    total = int(counts.sum())
-    if total == 0:
-        return np.zeros(0, dtype=np.int64)
-    firsts = np.cumsum(counts) - counts
-    return np.repeat(starts - firsts, counts) + np.arange(total, dtype=np.int64)
-
-
-def _offsets(counts: np.ndarray) -> np.ndarray:
-    out = np.zeros(len(counts) + 1, dtype=np.int64)
-    np.cumsum(counts, out=out[1:])
-    return out
+from ._ragged import offsets as _offsets  # noqa: E402
+from ._ragged import ranges as _ranges  # noqa: E402
 
 
 @dataclass(frozen=True)

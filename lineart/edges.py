@@ -26,6 +26,7 @@ from enum import IntFlag
 
 import numpy as np
 
+from ._ragged import ranges
 from .camera import Camera
 from .mesh import Mesh
 
@@ -124,7 +125,7 @@ def _wedge_pairs(mesh: Mesh, camera: Camera, edge_ids: np.ndarray) -> tuple[np.n
     then lie on one side of the plane through the edge and the eye)."""
     off = mesh.edge_face_offsets
     counts = off[edge_ids + 1] - off[edge_ids]
-    inc = np.repeat(off[edge_ids] - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())
+    inc = ranges(off[edge_ids], counts)
     owner = np.repeat(np.arange(len(edge_ids)), counts)
     faces = mesh.edge_faces[inc]
     e = mesh.edges[edge_ids]

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._ragged import ranges
 from .mesh import Mesh
 
 
@@ -135,7 +136,7 @@ def intersection_segments(mesh: Mesh, events: PierceEvents) -> IntersectionSegme
         return IntersectionSegments(np.zeros((0, 2, 3)), np.zeros((0, 2), np.int64), np.zeros((0, 2), np.int64))
     off = mesh.edge_face_offsets
     counts = off[events.edge + 1] - off[events.edge]
-    inc = np.repeat(off[events.edge] - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())
+    inc = ranges(off[events.edge], counts)
     ev_id = np.repeat(np.arange(len(events)), counts)
     f = mesh.edge_faces[inc]
     g = events.face[ev_id]

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from ._ragged import ranges
 from .errors import MeshError, OptionError
 
 #: Base colour of faces that have no material, linear RGB in [0, 1].
@@ -384,9 +385,7 @@ def components(topo: "Topology", n_faces: int) -> tuple[np.ndarray, np.ndarray]:
     open_face = np.zeros(n_faces, dtype=bool)
     bad_edges = np.flatnonzero(val != 2)
     if len(bad_edges):  # faces on a border or non-manifold edge belong to open components
-        counts = val[bad_edges]
-        ids = np.repeat(topo.offsets[bad_edges] - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())
-        open_face[topo.faces[ids]] = True
+        open_face[topo.faces[ranges(topo.offsets[bad_edges], val[bad_edges])]] = True
     inconsistent = topo.forward[i0] == topo.forward[i0 + 1]
     open_face[topo.faces[i0[inconsistent]]] = True
     comp_open = np.bincount(labels, weights=open_face, minlength=ncomp) > 0
