@@ -616,16 +616,10 @@ def terminator_segments(mesh: Mesh, camera: Camera, surface: Surface, light: np.
 
 
 def _never_visible(mesh: Mesh, camera: Camera, front: np.ndarray) -> np.ndarray:
-    """(F,) bool: back faces of closed components the eye is outside of (never seen)."""
-    comp = mesh.face_component
-    lo, hi = mesh.component_bounds
-    if camera.perspective:
-        outside = np.any((camera.eye < lo) | (camera.eye > hi), axis=1)
-    else:
-        corners = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), -1).reshape(-1, 3)
-        box = np.where(corners[None, :, :] == 0, lo[:, None, :], hi[:, None, :])
-        outside = ((box - camera.eye) @ camera.forward).min(axis=1) > 0
-    return mesh.face_closed & outside[comp] & ~front
+    """(F,) bool: faces never seen from ``camera`` (:func:`lineart.edges.never_visible`)."""
+    from .edges import never_visible
+
+    return never_visible(mesh, camera, front)
 
 
 # ---------------------------------------------------------------------------------- visibility
@@ -730,18 +724,9 @@ def _crossings(px: np.ndarray, splitters: np.ndarray, self_row: np.ndarray) -> t
     qi, ti = tree.query(shapely.linestrings(px))
     keep = ti != self_row[qi]
     qi, ti = qi[keep], ti[keep]
-    p, r = px[qi, 0], px[qi, 1] - px[qi, 0]
-    q, u = splitters[ti, 0], splitters[ti, 1] - splitters[ti, 0]
-    den = r[:, 0] * u[:, 1] - r[:, 1] * u[:, 0]
-    qp = q - p
-    lr = np.linalg.norm(r, axis=1)
-    lu = np.linalg.norm(u, axis=1)
-    ok = np.abs(den) > 1e-12 * lr * lu
-    dd = np.where(ok, den, 1.0)
-    s = (qp[:, 0] * u[:, 1] - qp[:, 1] * u[:, 0]) / dd
-    t = (qp[:, 0] * r[:, 1] - qp[:, 1] * r[:, 0]) / dd
-    tol = 1e-6  # pixels
-    ok &= (s * lr > tol) & ((1.0 - s) * lr > tol) & (t * lu >= -tol) & ((1.0 - t) * lu >= -tol)
+    from .visibility import segment_crossings
+
+    ok, s = segment_crossings(px[qi, 0], px[qi, 1], splitters[ti, 0], splitters[ti, 1])
     return qi[ok], s[ok]
 
 

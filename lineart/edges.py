@@ -281,23 +281,23 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
     return out
 
 
-def _cullable(mesh: Mesh, camera: Camera, wedge: np.ndarray, front: np.ndarray) -> np.ndarray:
-    """(E,) bool: both deciding faces back-facing on a closed component the eye is outside of."""
-    closed = mesh.face_closed
+def never_visible(mesh: Mesh, camera: Camera, front: np.ndarray) -> np.ndarray:
+    """(F,) bool: faces that cannot be seen from ``camera``: back faces of closed, consistently
+    wound components whose bounding box does not hold the eye (perspective) or lies wholly in
+    front of the eye plane (orthographic: the eye sees along a line). ``front``: (F,) facing."""
     comp = mesh.face_component
     lo, hi = mesh.component_bounds
     if camera.perspective:
-        eye = camera.eye
-        outside = np.any((eye < lo) | (eye > hi), axis=1)
+        outside = np.any((camera.eye < lo) | (camera.eye > hi), axis=1)
     else:
-        # an orthographic eye sees along a line: culling is safe when the eye plane is in front
-        # of the component, i.e. the whole box lies at positive depth
         corners = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), -1).reshape(-1, 3)
         box = np.where(corners[None, :, :] == 0, lo[:, None, :], hi[:, None, :])
-        depth = np.einsum("ijk,k->ij", box - camera.eye, camera.forward)
-        outside = depth.min(axis=1) > 0
-    f0 = wedge[:, 0]
+        outside = np.einsum("ijk,k->ij", box - camera.eye, camera.forward).min(axis=1) > 0
+    return mesh.face_closed & outside[comp] & ~front
+
+
+def _cullable(mesh: Mesh, camera: Camera, wedge: np.ndarray, front: np.ndarray) -> np.ndarray:
+    """(K,) bool: both deciding faces of the edge can never be seen (see :func:`never_visible`)."""
+    hidden = never_visible(mesh, camera, front)
     f1 = np.where(wedge[:, 1] >= 0, wedge[:, 1], wedge[:, 0])
-    ok0 = closed[f0] & outside[comp[f0]] & ~front[f0]
-    ok1 = closed[f1] & outside[comp[f1]] & ~front[f1]
-    return ok0 & ok1 & (wedge[:, 1] >= 0)
+    return hidden[wedge[:, 0]] & hidden[f1] & (wedge[:, 1] >= 0)

@@ -343,17 +343,10 @@ def _near_depth(mesh: Mesh) -> float:
 
 
 def _never_visible(mesh: Mesh, camera: Camera, front: np.ndarray) -> np.ndarray:
-    """(F,) bool: back faces of closed, consistently wound components the eye is outside of
-    (the rule of :func:`lineart.edges.classify`'s culling)."""
-    comp = mesh.face_component
-    lo, hi = mesh.component_bounds
-    if camera.perspective:
-        outside = np.any((camera.eye < lo) | (camera.eye > hi), axis=1)
-    else:
-        corners = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), -1).reshape(-1, 3)
-        box = np.where(corners[None, :, :] == 0, lo[:, None, :], hi[:, None, :])
-        outside = ((box - camera.eye) @ camera.forward).min(axis=1) > 0
-    return mesh.face_closed & outside[comp] & ~front
+    """(F,) bool: faces never seen from ``camera`` (:func:`lineart.edges.never_visible`)."""
+    from .edges import never_visible
+
+    return never_visible(mesh, camera, front)
 
 
 @dataclass(frozen=True)

@@ -354,6 +354,27 @@ def _bounding(mesh: Mesh) -> tuple[np.ndarray, float]:
     return bounding_sphere(mesh.vertices)
 
 
+def segment_crossings(a0: np.ndarray, a1: np.ndarray, b0: np.ndarray, b1: np.ndarray,
+                      tol_px: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+    """Where image segments ``a0 -> a1`` cross ``b0 -> b1`` (all (N, 2) pixels), pairwise.
+
+    Returns ``(ok (N,) bool, s (N,))``: the crossing lies strictly inside segment a (more than
+    ``tol_px`` from its ends) and on segment b, ends included (a segment b ending on a counts),
+    at parameter ``s`` along a. Parallel pairs never cross."""
+    r = a1 - a0
+    u = b1 - b0
+    den = r[:, 0] * u[:, 1] - r[:, 1] * u[:, 0]
+    qp = b0 - a0
+    lr = np.linalg.norm(r, axis=1)
+    lu = np.linalg.norm(u, axis=1)
+    ok = np.abs(den) > 1e-12 * lr * lu
+    dd = np.where(ok, den, 1.0)
+    s = (qp[:, 0] * u[:, 1] - qp[:, 1] * u[:, 0]) / dd
+    t = (qp[:, 0] * r[:, 1] - qp[:, 1] * r[:, 0]) / dd
+    ok &= (s * lr > tol_px) & ((1.0 - s) * lr > tol_px) & (t * lu >= -tol_px) & ((1.0 - t) * lu >= -tol_px)
+    return ok, s
+
+
 def _near_cuts(mesh: Mesh, camera: Camera, near: float) -> np.ndarray:
     """(S, 2, 2) pixel segments where faces crossing the near plane are cut by it: the edge of
     their visible part, an occluding boundary in the image like a silhouette."""
@@ -409,18 +430,7 @@ def _crossings(types: np.ndarray, ev: np.ndarray, P0: np.ndarray, P1: np.ndarray
           | (e_q[:, 1] == e_s[:, 1])) & (e_q[:, 0] >= 0)
     keep &= ~sv
     qi, si = qi[keep], si[keep]
-    p, r = P0[qi], P1[qi] - P0[qi]
-    q, u = S[si, 0], S[si, 1] - S[si, 0]
-    den = r[:, 0] * u[:, 1] - r[:, 1] * u[:, 0]
-    qp = q - p
-    lr = np.linalg.norm(r, axis=1)
-    lu = np.linalg.norm(u, axis=1)
-    ok = np.abs(den) > 1e-12 * lr * lu
-    dd = np.where(ok, den, 1.0)
-    s = (qp[:, 0] * u[:, 1] - qp[:, 1] * u[:, 0]) / dd
-    t = (qp[:, 0] * r[:, 1] - qp[:, 1] * r[:, 0]) / dd
-    tol = 1e-6  # pixels
-    ok &= (s * lr > tol) & ((1.0 - s) * lr > tol) & (t * lu >= -tol) & ((1.0 - t) * lu >= -tol)
+    ok, s = segment_crossings(P0[qi], P1[qi], S[si, 0], S[si, 1])
     qi, s = qi[ok], s[ok]
     lam = L0[qi] + _lam_from_image(s, Z0[qi], Z1[qi], persp) * (L1[qi] - L0[qi])
     return qi, lam
