@@ -70,14 +70,8 @@ class Lines:
     def from_paths(paths: Paths, attrs: dict[str, np.ndarray] | None = None) -> "Lines":
         """Open form of ``paths``; ``attrs`` (P,) per vertex of ``paths`` (repeated where a
         closed path repeats its first vertex)."""
-        counts = np.diff(paths.offsets)
-        closed = paths.closed & (counts > 0)
-        new_counts = counts + closed
-        offsets = _offsets(new_counts)
-        idx = _ranges(paths.offsets[:-1], new_counts)
-        local = np.arange(len(idx)) - np.repeat(offsets[:-1], new_counts)
-        wrap = local == np.repeat(counts, new_counts)
-        idx[wrap] = np.repeat(paths.offsets[:-1], new_counts)[wrap]
+        closed = paths.closed & (np.diff(paths.offsets) > 0)
+        idx, offsets = paths.open_index()
         out = {k: np.asarray(v, dtype=np.float64)[idx] for k, v in (attrs or {}).items()}
         return Lines(np.asarray(paths.vertices, dtype=np.float64)[idx], offsets, closed.copy(), out)
 

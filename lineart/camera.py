@@ -212,6 +212,20 @@ class Camera:
             d = np.broadcast_to(self.forward, o.shape).copy()
         return o, d
 
+    def rays_to(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Rays from the viewer to world ``points`` (N, 3): ``(origins (N, 3), unit directions
+        (N, 3), distance (N,) along the ray to the point)``. Perspective rays start at the eye;
+        orthographic rays on the eye's plane (the distance is then signed depth)."""
+        points = np.asarray(points, dtype=np.float64)
+        if self.perspective:
+            vec = points - self.eye
+            dist = np.linalg.norm(vec, axis=1)
+            dirs = vec / np.maximum(dist, 1e-300)[:, None]
+            return np.broadcast_to(self.eye, points.shape).copy(), dirs, dist
+        dirs = np.broadcast_to(self.forward, points.shape).copy()
+        dist = np.einsum("ij,j->i", points - self.eye, self.forward)
+        return points - dist[:, None] * dirs, dirs, dist
+
     def view_vectors(self, points: np.ndarray) -> np.ndarray:
         """(N, 3) vectors from world points towards the viewer (``eye - p``, or ``-f`` for ortho)."""
         points = np.asarray(points, dtype=np.float64)

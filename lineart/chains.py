@@ -51,6 +51,21 @@ class Paths:
             out.append(p)
         return out
 
+    def open_index(self) -> tuple[np.ndarray, np.ndarray]:
+        """Vertex indices of the open form (closed paths repeat their first vertex at the end)
+        and its offsets: ``(idx (Q,) int64, offsets (n + 1,) int64)``."""
+        from ._ragged import offsets as make_offsets
+        from ._ragged import ranges
+
+        counts = np.diff(self.offsets)
+        new_counts = counts + (self.closed & (counts > 0))
+        offsets = make_offsets(new_counts)
+        idx = ranges(self.offsets[:-1], new_counts)
+        local = np.arange(len(idx)) - np.repeat(offsets[:-1], new_counts)
+        wrap = local == np.repeat(counts, new_counts)  # the repeated first vertex of a closed path
+        idx[wrap] = np.repeat(self.offsets[:-1], new_counts)[wrap]
+        return idx, offsets
+
     def segment_count(self) -> int:
         """Number of straight segments drawn."""
         return int(len(self.vertices) - len(self) + self.closed.sum())

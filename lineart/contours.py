@@ -653,17 +653,8 @@ def _curve_qi(mesh: Mesh, occluder: Occluder, camera: Camera, points: np.ndarray
     qi = np.zeros(n, dtype=np.int64)
     if n == 0:
         return qi
-    if camera.perspective:
-        vec = points - camera.eye
-        dist = np.linalg.norm(vec, axis=1)
-        dirs = vec / np.maximum(dist, 1e-300)[:, None]
-        origins = np.broadcast_to(camera.eye, points.shape).copy()
-        depth = dist
-    else:
-        dirs = np.broadcast_to(camera.forward, points.shape).copy()
-        dist = np.einsum("ij,j->i", points - camera.eye, camera.forward)
-        origins = points - dist[:, None] * dirs
-        depth = np.abs(dist)
+    origins, dirs, dist = camera.rays_to(points)
+    depth = np.abs(dist)
     foot = np.asarray(camera.footprint(depth), dtype=np.float64)
     tmax_all = dist - (1e-6 * mesh.scale + GRAZE_FOOTPRINTS * foot)
     need = max_qi + 1 if max_qi > 0 else 1

@@ -65,14 +65,7 @@ def open_form(paths: Paths) -> tuple[np.ndarray, np.ndarray]:
     Returns ``(vertices (Q, 2), offsets (n + 1,))``: segment ``k`` joins ``vertices[k]`` and
     ``vertices[k + 1]`` unless ``k`` is the last vertex of its path.
     """
-    counts = np.diff(paths.offsets)
-    closed = paths.closed & (counts > 0)
-    new_counts = counts + closed
-    offsets = _offsets(new_counts)
-    idx = _ranges(paths.offsets[:-1], new_counts)
-    local = np.arange(len(idx)) - np.repeat(offsets[:-1], new_counts)
-    wrap = local == np.repeat(counts, new_counts)  # the repeated first vertex of a closed path
-    idx[wrap] = np.repeat(paths.offsets[:-1], new_counts)[wrap]
+    idx, offsets = paths.open_index()
     return paths.vertices[idx], offsets
 
 

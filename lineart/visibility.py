@@ -449,16 +449,8 @@ def _qi(mesh: Mesh, occluder: Occluder, camera: Camera, points: np.ndarray, ev: 
     qi = np.zeros(n, dtype=np.int64)
     if n == 0:
         return qi
-    if camera.perspective:
-        vec = points - camera.eye
-        dist = np.linalg.norm(vec, axis=1)
-        dirs = vec / np.maximum(dist, 1e-300)[:, None]
-        origins = np.broadcast_to(camera.eye, points.shape).copy()
-    else:
-        dirs = np.broadcast_to(camera.forward, points.shape).copy()
-        dist = np.einsum("ij,j->i", points - camera.eye, camera.forward)
-        origins = points - dist[:, None] * dirs
-    depth = dist if camera.perspective else np.abs(dist)
+    origins, dirs, dist = camera.rays_to(points)
+    depth = np.abs(dist)
     foot = np.asarray(camera.footprint(depth), dtype=np.float64)
     tol = 1e-6 * mesh.scale + 0.02 * foot
     graze = 2.0 * foot
