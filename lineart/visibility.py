@@ -24,6 +24,7 @@ float32 precision is relative to the model, reused for every test and every view
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -171,6 +172,11 @@ class Strokes:
         """The pieces where ``mask`` is true (a new :class:`Strokes`)."""
         return Strokes(**{k: getattr(self, k)[mask] for k in self.__dataclass_fields__})
 
+    @staticmethod
+    def concatenate(items: "Sequence[Strokes]") -> "Strokes":
+        """The pieces of all ``items`` in order (node ids are taken as they are)."""
+        return Strokes(**{k: np.concatenate([getattr(x, k) for x in items]) for k in Strokes.__dataclass_fields__})
+
 
 def _lam_from_image(mu: np.ndarray, z0: np.ndarray, z1: np.ndarray, perspective: bool) -> np.ndarray:
     """Image parameter ``mu`` on a projected segment -> 3D parameter (depths ``z0``, ``z1``)."""
@@ -289,18 +295,48 @@ def resolve(mesh: Mesh, cands: Candidates, camera: Camera, occluder: Occluder, *
     lm = pl0 + _lam_from_image(np.full(len(pl0), 0.5), zi, zj, persp) * (pl1 - pl0)
     mid = a[src] + lm[:, None] * (b[src] - a[src])
     clock("pieces")
-    qi = _qi(mesh, occluder, camera, mid, cands.verts[src], cands.own[src], max_qi)
+    grazed = np.zeros(len(mid), dtype=bool)
+    qi = _qi(mesh, occluder, camera, mid, cands.verts[src], cands.own[src], max_qi, grazed=grazed)
+    base = np.int64(cands.node_base)
+    start_id = np.where(pl0 <= 0.0, cands.nodes[src, 0], base + piece_from)
+    end_id = np.where(pl1 >= 1.0, cands.nodes[src, 1], base + piece_from + 1)
+    adjacent = np.zeros(len(pcand), dtype=bool)  # the next piece goes on from this one
+    adjacent[:-1] = (pcand[1:] == pcand[:-1]) & (piece_from[1:] == piece_from[:-1] + 1)
+    # ---- 6b. a piece decided by ignoring a grazing hit (a face around an end vertex) may sink
+    # behind that face along the way: such pieces are decided per pixel-long sub-piece
+    piece_px = np.linalg.norm(camera.project(a[src] + pl1[:, None] * (b[src] - a[src]))[0]
+                              - camera.project(a[src] + pl0[:, None] * (b[src] - a[src]))[0], axis=1)
+    sub = grazed & (piece_px > GRAZE_STEP_PX)
+    if sub.any():
+        count = np.where(sub, np.clip(np.ceil(piece_px / GRAZE_STEP_PX), 2, GRAZE_MAX_SUB), 1).astype(np.int64)
+        owner = np.repeat(np.arange(len(pcand)), count)
+        k = np.arange(len(owner)) - np.repeat(np.cumsum(count) - count, count)
+        last_k = k == count[owner] - 1
+
+        def par(o: np.ndarray, mu: np.ndarray) -> np.ndarray:  # image parameter in piece o -> edge parameter
+            return pl0[o] + _lam_from_image(mu, zi[o], zj[o], persp) * (pl1 - pl0)[o]
+
+        s_l0, s_l1 = par(owner, k / count[owner]), par(owner, (k + 1) / count[owner])
+        s_qi = qi[owner].copy()
+        split = np.flatnonzero(sub[owner])
+        o, so = owner[split], src[owner[split]]
+        s_mid = a[so] + par(o, (k[split] + 0.5) / count[o])[:, None] * (b[so] - a[so])
+        s_qi[split] = _qi(mesh, occluder, camera, s_mid, cands.verts[so], cands.own[so], max_qi)
+        new_id = base + len(all_l) + np.arange(len(owner))  # the end of sub-piece i, when inside
+        s_start = np.where(k == 0, start_id[owner], np.roll(new_id, 1))
+        s_end = np.where(last_k, end_id[owner], new_id)
+        adjacent = np.where(last_k, adjacent[owner], True)
+        pcand, pl0, pl1, qi, start_id, end_id = pcand[owner], s_l0, s_l1, s_qi, s_start, s_end
     clock("rays")
     # ---- 7. merge consecutive pieces of one candidate with equal qi
     brk = np.ones(len(pcand), dtype=bool)
-    brk[1:] = (pcand[1:] != pcand[:-1]) | (qi[1:] != qi[:-1]) | (piece_from[1:] != piece_from[:-1] + 1)
+    brk[1:] = ~adjacent[:-1] | (qi[1:] != qi[:-1])
     first = np.flatnonzero(brk)
     lastp = (np.append(first[1:], len(pcand)) - 1)[:len(first)].astype(np.int64)
     rsrc = cand[pcand[first]]
     r_l0, r_l1 = pl0[first], pl1[lastp]
-    base = np.int64(cands.node_base)
-    node0 = np.where(r_l0 <= 0.0, cands.nodes[rsrc, 0], base + piece_from[first])
-    node1 = np.where(r_l1 >= 1.0, cands.nodes[rsrc, 1], base + piece_from[lastp] + 1)
+    node0 = start_id[first]
+    node1 = end_id[lastp]
     wa = a[rsrc] + r_l0[:, None] * (b[rsrc] - a[rsrc])
     wb = a[rsrc] + r_l1[:, None] * (b[rsrc] - a[rsrc])
     px = np.stack([camera.project(wa)[0], camera.project(wb)[0]], axis=1)
@@ -310,6 +346,12 @@ def resolve(mesh: Mesh, cands: Candidates, camera: Camera, occluder: Occluder, *
         world=np.stack([wa, wb], axis=1), px=px, qi=qi[first].astype(np.int16),
         nodes=np.stack([node0, node1], axis=1),
     )
+
+
+#: Pieces decided by ignoring a grazing hit are re-decided in sub-pieces of about this many pixels.
+GRAZE_STEP_PX = 1.0
+#: ... but in at most this many sub-pieces.
+GRAZE_MAX_SUB = 64
 
 
 def _event_splits(edge: np.ndarray, events: PierceEvents | None, L0: np.ndarray,
@@ -437,14 +479,16 @@ def _crossings(types: np.ndarray, ev: np.ndarray, P0: np.ndarray, P1: np.ndarray
 
 
 def _qi(mesh: Mesh, occluder: Occluder, camera: Camera, points: np.ndarray, ev: np.ndarray,
-        own: np.ndarray, max_qi: int, rounds: int = 64) -> np.ndarray:
+        own: np.ndarray, max_qi: int, rounds: int = 64,
+        grazed: np.ndarray | None = None) -> np.ndarray:
     """Quantitative invisibility of ``points`` (N, 3) lying on lines with end vertices ``ev``
     (N, 2; -1 where none) and own faces ``own`` (N, 2; -1 where none).
 
     A hit is ignored when its face holds the line (both end vertices, or an own face), or when
     it lies on a face around one of the line's end vertices within two pixel footprints of the
     point (grazing hits at a silhouette), or when it is within the depth tolerance of the point.
-    With ``max_qi == 0`` the result is 0 or 1."""
+    With ``max_qi == 0`` the result is 0 or 1. ``grazed`` (N,) bool, if given, is set where a
+    hit was ignored as grazing (the answer may then change along the line)."""
     n = len(points)
     qi = np.zeros(n, dtype=np.int64)
     if n == 0:
@@ -476,7 +520,10 @@ def _qi(mesh: Mesh, occluder: Occluder, camera: Camera, points: np.ndarray, ev: 
         has0 = (fv == ev[idx, 0:1]).any(1) & (ev[idx, 0] >= 0)
         has1 = (fv == ev[idx, 1:2]).any(1) & (ev[idx, 1] >= 0)
         is_own = (face == own[idx, 0]) | (face == own[idx, 1])
-        ignored = (has0 & has1) | is_own | ((has0 | has1) & (dist[idx] - t_hit < graze[idx]))
+        grazing = (has0 | has1) & (dist[idx] - t_hit < graze[idx])
+        ignored = (has0 & has1) | is_own | grazing
+        if grazed is not None:
+            grazed[idx[grazing & ~(has0 & has1) & ~is_own]] = True
         counted = ~ignored
         # front-facing sheets of closed solids count; every sheet of an open surface counts
         facing = np.einsum("ij,ij->i", normals[face], -dirs[idx]) > 0
@@ -557,9 +604,10 @@ def _pair_line(mesh: Mesh, camera: Camera, fa: np.ndarray, pa: np.ndarray, da: n
 
 
 def _rebuild(strokes: Strokes, vis: np.ndarray, owner: np.ndarray, mu0: np.ndarray, mu1: np.ndarray,
-             keep: np.ndarray, camera: Camera, world: np.ndarray) -> Strokes:
+             keep: np.ndarray, camera: Camera, world: np.ndarray, node_base: int | None = None) -> Strokes:
     """Visible pieces cut into sub-pieces (image parameters ``mu0``..``mu1`` of piece
-    ``owner``), of which ``keep`` survive: merge kept neighbours back into pieces."""
+    ``owner``), of which ``keep`` survive: merge kept neighbours back into pieces. Cut ends get
+    fresh node ids from ``node_base`` on (default: above every node of ``strokes``)."""
     m = len(owner)
     # runs of kept sub-pieces become pieces again
     brk = np.ones(m, dtype=bool)
@@ -581,7 +629,7 @@ def _rebuild(strokes: Strokes, vis: np.ndarray, owner: np.ndarray, mu0: np.ndarr
     wb = world[ro, 0] + t1[:, None] * (world[ro, 1] - world[ro, 0])
     nodes = strokes.nodes[vis][ro].copy()
     # a cut inside a piece gets a fresh node id (never shared, so chains end there)
-    fresh = int(strokes.nodes.max()) + 1 if len(strokes.nodes) else 0
+    fresh = node_base if node_base is not None else int(strokes.nodes.max()) + 1 if len(strokes.nodes) else 0
     cut0 = r_mu0 > 0
     cut1 = r_mu1 < 1
     nodes[cut0, 0] = fresh + 2 * np.flatnonzero(cut0)
@@ -593,7 +641,7 @@ def _rebuild(strokes: Strokes, vis: np.ndarray, owner: np.ndarray, mu0: np.ndarr
         qi=np.zeros(len(ro), dtype=np.int16), nodes=nodes,
     )
     hidden = strokes.select(strokes.qi != 0)
-    return Strokes(**{f: np.concatenate([getattr(kept, f), getattr(hidden, f)]) for f in Strokes.__dataclass_fields__})
+    return Strokes.concatenate([kept, hidden])
 
 
 def drop_redundant_folds(strokes: Strokes, tol_px: float = 3.0) -> Strokes:
@@ -665,7 +713,7 @@ def _pixel_pairs(px: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
 
 
 def perceptible(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes, crease_deg: float,
-                *, step_px: float = 4.0, min_share: float = 0.3) -> Strokes:
+                *, step_px: float = 4.0, min_share: float = 0.3, node_base: int | None = None) -> Strokes:
     """Keep the parts of visible pieces that the image actually shows as a line.
 
     An exactly visible edge is not always a visible line at the drawing's resolution: a tiny
@@ -677,7 +725,8 @@ def perceptible(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
     sub-piece passes between, one ray per pixel centre, and the pair shows a line by the rules of
     :func:`_pair_line` (outline, depth discontinuity, crease, material change). A sub-piece is
     kept when at least ``min_share`` of its pairs show a line; one too short to pass between any
-    pair follows its neighbours. Kept neighbours merge again; hidden pieces are unchanged."""
+    pair follows its neighbours. Kept neighbours merge again; hidden pieces are unchanged.
+    Cut ends get fresh node ids from ``node_base`` on (default: above every node of ``strokes``)."""
     vis = np.flatnonzero(strokes.qi == 0)
     if len(vis) == 0:
         return strokes
@@ -716,7 +765,7 @@ def perceptible(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
         prev_keep = np.roll(keep, 1)
         next_keep = np.roll(keep, -1)
         keep[none] = prev_keep[none] | next_keep[none]
-    return _rebuild(strokes, vis, owner, mu0, mu1, keep, camera, world)
+    return _rebuild(strokes, vis, owner, mu0, mu1, keep, camera, world, node_base)
 
 
 #: Edges turning by at least this (degrees) may belong to a bevel narrower than a pixel.

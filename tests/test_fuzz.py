@@ -185,18 +185,18 @@ def _crosses_near_plane(mesh: lineart.Mesh, cam: Camera) -> bool:
 
 
 #: Depth allowance (pixel footprints) behind a face that shares a vertex with the line: the
-#: pipeline's grazing rule is decided at one point per piece, so a line diving behind such a face
-#: at a shallow angle is drawn up to its next split (see
+#: pipeline ignores such faces within 2 footprints (grazing hits at silhouettes), deciding a piece
+#: that relied on it per pixel-long sub-piece (see
 #: ``test_line_diving_behind_a_face_at_its_end_vertex_is_hidden_where_deeper_than_the_allowance``).
-END_VERTEX_FOOTPRINTS = 5.0
+END_VERTEX_FOOTPRINTS = 3.0
 
 
-def _check_visible_by_rays(drawing, mesh: lineart.Mesh, cam: Camera) -> tuple[int, int]:
+def _check_visible_by_rays(drawing, mesh: lineart.Mesh, cam: Camera, record: bool = True) -> tuple[int, int]:
     """No visible sample lies behind a surface (trimesh's ray test) by more than the grazing
     allowance: 1e-4 of the model size plus 2.5 pixel footprints in depth (``END_VERTEX_FOOTPRINTS``
     behind a face sharing a vertex with the line), or 1 px in the image (a sample counts as
     hidden only when the rays 1 px around it are all blocked too).
-    Returns (samples checked, samples on no mesh edge)."""
+    Returns (samples checked, samples on no mesh edge). ``record``: note hypothesis events."""
     px = _samples(drawing)
     if len(px) == 0:
         return 0, 0
@@ -266,8 +266,8 @@ def _check_visible_by_rays(drawing, mesh: lineart.Mesh, cam: Camera) -> tuple[in
         ends = mesh.edges[edge_id[nearest[idx]]]
         shares = (mesh.faces[face[idx]][:, :, None] == ends[:, None, :]).any(axis=(1, 2))
         grazing = shares & (first[idx] >= depth[idx] - 1e-4 - END_VERTEX_FOOTPRINTS * foot[idx])
-        if grazing.any():
-            event("known limitation: line behind a face around its end vertex, within the allowance")
+        if grazing.any() and record:
+            event("line behind a face around its end vertex, within the allowance")
         behind[idx[grazing]] = False
     if behind.any():  # blocked all around, 1 px away in 8 directions?
         idx = np.flatnonzero(behind)
@@ -483,13 +483,12 @@ def test_ortho_camera_inside_a_mesh_splits_at_the_near_plane():
     assert pieces[1][1] == pytest.approx(lam_border, abs=0.1 / 150)
 
 
-@pytest.mark.xfail(strict=True, reason="the grazing allowance for faces around a line's end vertices (2 footprints) "
-                                       "is decided at one point per piece: a line diving behind such a face at a "
-                                       "shallow angle is drawn up to its next split, here 3.6 footprints deep")
 def test_line_diving_behind_a_face_at_its_end_vertex_is_hidden_where_deeper_than_the_allowance():
     """A face-on triangle F and a border line L leaving F's corner and sinking behind F by 0.2
     world units per unit (one footprint is 0.1); a third triangle pierced by L splits it at x = 1.8.
-    L may be drawn where it is at most 2.5 footprints behind F (x <= 1.25), not beyond."""
+    L may be drawn where it is at most 2.5 footprints behind F (x <= 1.25), not beyond. (Once a
+    known limit: the grazing allowance was decided at one point per piece, and L was drawn up to
+    its next split, 3.6 footprints deep.)"""
     v = np.array([[0, 0, 0], [4, 1, 0], [4, -1, 0], [4, 0, -0.8], [4, 0.3, -0.8],
                   [1.8, -0.5, -1], [1.8, 0.5, -1], [1.8, 0, -0.1]], float)
     r = lineart.Renderer(trimesh.Trimesh(v, [[0, 2, 1], [0, 3, 4], [5, 6, 7]], process=False))
@@ -498,3 +497,17 @@ def test_line_diving_behind_a_face_at_its_end_vertex_is_hidden_where_deeper_than
     d = r.render(cam, perceptual=False)
     visible = [p for p in _pieces_of(r, d, 0, 3) if p[2] == 0]
     assert all(p[1] <= (1.25 + 0.01) / 4 for p in visible), visible
+
+
+def test_telephoto_crease_hidden_by_faces_around_its_end_vertex_is_hidden():
+    """Found by the fuzzer: a 16 px telephoto view of the nut, where one pixel footprint is 2% of
+    the model. A crease lies behind a face around its end vertex (within the 2-footprint grazing
+    allowance at its midpoint) and, near its other end, behind a face sharing no vertex with it
+    by 3.3 footprints: it was drawn whole, it must be hidden there."""
+    cam = Camera(eye=(127.01909574385022, -315.05850244752577, 76.0238236921196),
+                 target=(81.36111831665039, -81.90737915039062, -81.36111831665039),
+                 up=(1.3040000451301372, 0.9470809631292422, -0.7037352358069926), fov_deg=5.0,
+                 ortho_height=None, width=16, height=16)
+    drawing = _nut_renderer().render(cam, crease_deg=0.0, hidden=True, perceptual=False)
+    checked, _ = _check_visible_by_rays(drawing, _nut(), cam, record=False)
+    assert checked > 100
