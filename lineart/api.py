@@ -119,7 +119,8 @@ class Renderer:
                tones: Any = None, light: Any = None, light_camera: Any = None, thresholds: Any = None,
                ramp: Any = None, smooth_tones: bool = False, hatch: Any = None,
                fill_tones: bool = True, lines: bool = True, contours: str = "mesh",
-               suggestive: Any = False, terminator: Any = False, style: Any = None) -> Drawing:
+               suggestive: Any = False, terminator: Any = False, smooth_deg: float | None = None,
+               style: Any = None) -> Drawing:
         """Draw the mesh. ``crease_deg``: crease threshold, degrees between face normals.
         ``hidden``: also return hidden pieces in a ``hidden`` layer (QI >= 1; with ``max_qi``
         only those with QI <= max_qi). ``intersections``: draw the curves where surfaces pass
@@ -134,7 +135,9 @@ class Renderer:
         Smooth-surface curves (:mod:`lineart.contours`): ``contours="smooth"`` draws the smooth
         contour (``contour`` layer) instead of the mesh silhouettes; ``suggestive`` (True or a
         threshold) suggestive contours; ``terminator`` (True: the tone thresholds, or levels) the
-        ``n . L`` iso-lines for the tones' light (``terminator`` and ``suggestive`` layers).
+        ``n . L`` iso-lines for the tones' light (``terminator`` and ``suggestive`` layers);
+        ``smooth_deg``: normals are interpolated across edges whose faces turn less than this
+        (degrees; default 40 or ``crease_deg``, whichever is smaller).
         ``style``: the line style the drawing writes itself with (:mod:`lineart.styles`: a preset
         name, a ``.toml`` path, a dict or a Style; ``drawing.style``).
         Returns a :class:`Drawing` in image pixels."""
@@ -148,7 +151,7 @@ class Renderer:
                                       ramp=ramp, smooth=smooth_tones, fill=fill_tones, hatch=hatch)
         from .contours import CurveOptions, finish_layers
 
-        curve_opts = CurveOptions.build(contours, suggestive, terminator)
+        curve_opts = CurveOptions.build(contours, suggestive, terminator, smooth_deg)
         from . import styles
 
         line_style = None if style is None else styles.load(style)
@@ -288,7 +291,7 @@ def render(source: Any, camera: Camera | dict | str | None = None, *, view: str 
            ramp: Any = None, smooth_tones: bool = False, hatch: Any = None, fill_tones: bool = True,
            lines: bool = True, max_faces: int | None = MAX_FACES, drop_nan: bool = False,
            contours: str = "mesh", suggestive: Any = False, terminator: Any = False,
-           style: Any = None) -> Drawing:
+           smooth_deg: float | None = None, style: Any = None) -> Drawing:
     """Render ``source`` (path, ``trimesh.Trimesh``/``Scene`` or :class:`Mesh`) to a drawing.
 
     ``camera``: a :class:`Camera`, a ``CAMERA.md`` dict or JSON path; otherwise ``view``
@@ -306,7 +309,7 @@ def render(source: Any, camera: Camera | dict | str | None = None, *, view: str 
                               light_camera=light_camera, thresholds=thresholds, ramp=ramp,
                               smooth_tones=smooth_tones, hatch=hatch, fill_tones=fill_tones, lines=lines,
                               contours=contours, suggestive=suggestive, terminator=terminator,
-                              style=style)
+                              smooth_deg=smooth_deg, style=style)
     drawing.stats["seconds"]["total"] = time.perf_counter() - t
     return drawing
 

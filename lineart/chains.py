@@ -305,6 +305,60 @@ def merge_collinear(paths: Paths, tol_px: float = 1e-6) -> Paths:
     return Paths(v[keep], offsets, paths.closed.copy())
 
 
+def drop_spikes(paths: Paths, max_px: float, min_turn_deg: float = 150.0, rounds: int = 8) -> Paths:
+    """Remove hairpin spikes: a vertex where the path turns back by at least ``min_turn_deg``
+    degrees with one of its two segments shorter than ``max_px`` pixels is dropped (the path
+    goes straight from its previous to its next vertex); at an open path's end, a last segment
+    shorter than ``max_px`` that turns back so is dropped. Repeated up to ``rounds`` times (never
+    two neighbouring vertices in one round). Open paths keep two vertices, closed ones three."""
+    cos_max = float(np.cos(np.radians(min_turn_deg)))
+    for _ in range(rounds):
+        v = paths.vertices
+        n = len(v)
+        if n < 3:
+            return paths
+        idx = np.arange(n)
+        counts = np.diff(paths.offsets)
+        path_of = np.repeat(np.arange(len(paths)), counts)
+        first = paths.offsets[:-1][path_of]
+        last = paths.offsets[1:][path_of] - 1
+        closed = paths.closed[path_of]
+        prv = np.where(idx > first, idx - 1, np.where(closed, last, -1))
+        nxt = np.where(idx < last, idx + 1, np.where(closed, first, -1))
+        inner = (prv >= 0) & (nxt >= 0) & (counts[path_of] >= np.where(closed, 4, 3))
+        a = v[np.maximum(prv, 0)] - v
+        b = v[np.maximum(nxt, 0)] - v
+        la, lb = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
+        # turning back: the two segments leave the vertex in nearly the same direction
+        back = (a * b).sum(axis=1) >= -cos_max * la * lb
+        spike = inner & back & (np.minimum(la, lb) < max_px) & (la > 0) & (lb > 0)
+        # a short last segment is dropped as an end hook instead (the line keeps its extent)
+        spike &= ~(~closed & (((prv == first) & (la < max_px)) | ((nxt == last) & (lb < max_px))))
+        # an open end whose last segment doubles back on the one before it
+        end = ~closed & (counts[path_of] >= 3) & ((idx == first) | (idx == last))
+        nb = np.where(idx == first, idx + 1, idx - 1)
+        nn = np.where(idx == first, idx + 2, idx - 2)
+        nb, nn = np.clip(nb, 0, n - 1), np.clip(nn, 0, n - 1)
+        e1, e2 = v[idx] - v[nb], v[nn] - v[nb]
+        l1, l2 = np.linalg.norm(e1, axis=1), np.linalg.norm(e2, axis=1)
+        hook = end & (l1 < max_px) & (l1 > 0) & (l2 > 0) & ((e1 * e2).sum(axis=1) >= -cos_max * l1 * l2)
+        drop = spike | hook
+        # never two neighbours in one round: a dropped vertex's predecessor stays
+        drop[1:] &= ~(drop[:-1] & (path_of[1:] == path_of[:-1]))
+        drop &= ~(closed & (idx == last) & drop[first])  # nor the last and first of a closed path
+        keep = ~drop
+        kept = np.bincount(path_of[keep], minlength=len(paths))
+        short = kept < np.where(paths.closed, 3, 2)
+        if short.any():
+            keep |= short[path_of]
+            kept = np.bincount(path_of[keep], minlength=len(paths))
+        if keep.all():
+            return paths
+        offsets = np.concatenate([[0], np.cumsum(kept)]).astype(np.int64)
+        paths = Paths(v[keep], offsets, paths.closed.copy())
+    return paths
+
+
 def _drop_repeats(paths: Paths, tol_px: float) -> Paths:
     """Drop vertices within ``tol_px`` of the previous vertex of their path (and, for closed
     paths, a last vertex on the first). Such near-duplicates would make their corner neighbour

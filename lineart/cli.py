@@ -475,6 +475,9 @@ def _add_curve_args(p: argparse.ArgumentParser) -> None:
                    help="suggestive-contour threshold (default 0.01; implies --suggestive)")
     g.add_argument("--terminator", action="store_true",
                    help="light terminator: n.L iso-lines at the tone thresholds (--thresholds, --light...), 'terminator' layer")
+    g.add_argument("--smooth-angle", type=float, metavar="DEG", dest="smooth_deg",
+                   help="smooth curves interpolate normals across edges turning less than this "
+                        "(degrees; default 40 or --crease, whichever is smaller)")
     g.add_argument("--intersections", action=argparse.BooleanOptionalAction, default=True,
                    help="lines where surfaces pass through each other (default on)")
 
@@ -487,7 +490,7 @@ def _curve_kwargs(args: argparse.Namespace) -> dict[str, Any]:
     elif args.suggestive:
         suggestive = True
     return {"contours": args.contours, "suggestive": suggestive, "terminator": bool(args.terminator),
-            "intersections": bool(args.intersections)}
+            "smooth_deg": args.smooth_deg, "intersections": bool(args.intersections)}
 
 
 def build_parser() -> argparse.ArgumentParser:

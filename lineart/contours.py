@@ -16,7 +16,12 @@ of a smooth edge end their segments at the very same point, and that point's nod
 id: :func:`lineart.chains.join` chains them exactly.
 
 * **smooth contours** (Hertzmann & Zorin 2000): ``g = n . (p - eye)`` (``n . f`` for an
-  orthographic camera), split at cusps;
+  orthographic camera), split at cusps. Along a sharp edge, where the normals are not
+  interpolated, the surface's contour is the stretch on which the two sides' ``g`` (each
+  interpolated along the edge in its own face) have opposite signs
+  (:func:`sharp_contour_segments`): it starts where a side's zero set reaches the edge, so the
+  smooth contour goes on along sharp edges and across creases, and on a faceted solid it is the
+  mesh silhouette exactly;
 * **suggestive contours** (DeCarlo et al. 2003): zeros of ``kappa_r sin^2(theta)`` (the radial
   curvature times the squared sine of the view angle; same zeros, no singularity head-on) on the
   viewer's side of the surface, kept where rtsc's test ``D_w kappa_r tan(theta) > t / L^2``
@@ -50,6 +55,10 @@ it, and a ray per piece would flicker. Instead:
    (2 for contours, 1 for the other curves) and hits within :data:`GRAZE_FOOTPRINTS` pixel
    footprints of the point; a piece is hidden when the hidden sub-segments make at least half
    its image length (with ``max_qi`` the piece's QI is the length-weighted median).
+   The sharp contour lies on mesh edges: its rays ignore only the faces around the edge's first
+   face (:data:`SHARP_RING`), and its visible pieces pass the per-pixel test of
+   :func:`lineart.visibility.perceptible` like mesh lines (a fold of a toe whose back sheet is
+   buried shows no line).
 4. *The mesh's outline where the smooth one is not.* On a coarse mesh the smooth surface's
    contour can lie behind the mesh (a thin fin whose ridge normals all face the viewer) or end
    before the mesh's outline does (past a cusp). The visible mesh silhouettes the smooth
@@ -57,14 +66,17 @@ it, and a ray per piece would flicker. Instead:
    :data:`FILL_COVER_PX` (the per-pixel reference's tolerance), in runs of at least
    :data:`FILL_MIN_PX` that are not mere overshoots of a contour's end, and a smooth contour
    running alongside such a kept piece yields to it (no doubled lines).
+5. *One outline.* Free ends of the outline facing each other across a hand-over gap (at most
+   :data:`BRIDGE_PX`) are bridged, and runs shorter than :data:`TICK_PX` that end freely or
+   touch nothing (ticks at junctions, specks of scanned surfaces) are dropped.
 
-Where the curve of each side reaches a sharp edge, a segment along the edge joins the two ends,
-so contours go on across creases.
+Silhouettes that are also creases (or material lines) keep that role: they are drawn in the
+crease layer except where the sharp contour runs along them (drawn once, as contour).
 
-The per-pixel test :func:`lineart.visibility.perceptible` is not applied to these curves:
-suggestive contours and terminators are not image discontinuities at all, and a smooth contour
-lies up to a pixel inside the mesh's own outline, between pixel pairs the per-pixel test may see as
-continuous surface (the kept mesh outlines of step 4 have passed it already).
+The per-pixel test is not applied to the curves inside faces: suggestive contours and
+terminators are not image discontinuities at all, and a smooth contour lies up to a pixel inside
+the mesh's own outline, between pixel pairs the per-pixel test may see as continuous surface (the
+kept mesh outlines of step 4 have passed it already).
 """
 
 from __future__ import annotations
@@ -78,8 +90,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .camera import Camera
-from .chains import Paths, join, merge_collinear
-from .edges import DRAWN_TYPES, OCCLUDING_TYPES, EdgeType, front_facing
+from .chains import Paths, drop_spikes, join, merge_collinear
+from .edges import DRAWN_TYPES, OCCLUDING_TYPES, EdgeType, front_facing, primary_layer
 from .errors import OptionError
 from .mesh import Mesh
 
@@ -93,6 +105,9 @@ if TYPE_CHECKING:
 SMOOTH_DEG = 40.0
 #: Face rings around a curve point whose hits are ignored (contours graze their neighbourhood).
 CONTOUR_RING = 2
+#: The sharp contour lies on mesh edges: only hits on faces sharing a vertex with the edge's first
+#: face (its second face and the faces around its ends) are ignored.
+SHARP_RING = 1
 SURFACE_RING = 1
 #: Hits this many pixel footprints (or less) in front of a curve point are ignored.
 GRAZE_FOOTPRINTS = 2.0
@@ -443,39 +458,76 @@ def contour_segments(mesh: Mesh, camera: Camera, surface: Surface) -> tuple[IsoS
     corner_g = g[surface.corner_group]
     segs = zero_segments(mesh, surface, corner_g)
     sign = _cusp_sign(mesh, camera, surface, segs, corner_g)
-    link = _crease_links(mesh, segs)
-    return IsoSegments.concatenate([segs, link]), np.concatenate([sign, np.zeros(len(link), np.int8)])
+    sharp, sharp_sign = sharp_contour_segments(mesh, surface, corner_g)
+    return IsoSegments.concatenate([segs, sharp]), np.concatenate([sign, sharp_sign])
 
 
-def _crease_links(mesh: Mesh, segs: IsoSegments) -> IsoSegments:
-    """Segments along sharp edges joining the two sides' zero-set ends: where the curve of each
-    side reaches a sharp manifold edge, the piecewise-smooth surface's curve runs along the edge
-    between the two points (the chain goes on instead of ending on both sides)."""
+def sharp_contour_segments(mesh: Mesh, surface: Surface, corner_g: np.ndarray) -> tuple[IsoSegments, np.ndarray]:
+    """The contour of the piecewise-smooth surface along its sharp edges, and its cusp sign.
+
+    Across a sharp manifold edge the two sides' normals are not interpolated; each side has its
+    own field ``g`` along the edge (linear between the edge's corners in that side's face). The
+    surface turns from facing the viewer to facing away exactly where the two sides' fields have
+    opposite signs (one side's interpolated normals face the viewer, the other's do not): that
+    part of the edge is contour, and it ends where one side's zero set reaches the edge (so the
+    smooth contours on either side continue into it), at the edge's vertices (going on along the
+    next sharp edge), or where both sides change sign. On a faceted solid this is the mesh
+    silhouette exactly (the group normals are the face normals).
+
+    ``corner_g`` (F, 3) the field per face corner. Returns the segments (node ids: a side's zero
+    crossing shares the id :func:`zero_segments` gives it, ``E + 3 F + v`` at mesh vertex ``v``)
+    and their sign (K,) int8: +1 on convex edges (both faces lie beyond the line: the visible
+    branch), -1 on concave ones (hidden by the front-facing side, see :func:`contour_segments`)."""
+    pairs = mesh.edge_pairs
+    F = mesh.faces
+    V = mesh.vertices
     n_e = len(mesh.edges)
-    node = segs.node.reshape(-1)
-    own = np.flatnonzero(node >= n_e)  # end slots a face does not share
-    if len(own) == 0:
-        return IsoSegments.concatenate([])
-    edge = segs.edge.reshape(-1)[own]
-    order = np.argsort(edge, kind="stable")
-    own, edge = own[order], edge[order]
-    start = np.ones(len(edge), dtype=bool)
-    start[1:] = edge[1:] != edge[:-1]
-    first = np.flatnonzero(start)
-    count = np.diff(np.append(first, len(edge)))
-    two = first[(count == 2)]
-    a, b = own[two], own[two + 1]
-    ka, kb = a >> 1, b >> 1
-    ok = (segs.face[ka] != segs.face[kb]) & (mesh.edge_valence[edge[two]] == 2)
-    a, b, ka, kb = a[ok], b[ok], ka[ok], kb[ok]
-    if len(a) == 0:
-        return IsoSegments.concatenate([])
-    ja, jb = a & 1, b & 1
-    world = np.stack([segs.world[ka, ja], segs.world[kb, jb]], axis=1)
-    e = np.stack([segs.edge[ka, ja], segs.edge[kb, jb]], axis=1)
-    lam = np.stack([segs.lam[ka, ja], segs.lam[kb, jb]], axis=1)
-    corner = np.stack([segs.corner[ka, ja], segs.corner[ka, ja]], axis=1)  # both on face ka's edge
-    return IsoSegments(world, segs.face[ka], e, lam, corner, np.stack([node[a], node[b]], axis=1))
+    e = np.flatnonzero((pairs.f1 >= 0) & pairs.consistent & ~surface.edge_smooth & (mesh.edge_valence == 2))
+    if len(e) == 0:
+        return IsoSegments.concatenate([]), np.zeros(0, np.int8)
+    lo, hi = mesh.edges[e, 0], mesh.edges[e, 1]
+    sides = []
+    for f in (pairs.f0[e], pairs.f1[e]):
+        c_lo = np.argmax(F[f] == lo[:, None], axis=1)
+        c_hi = np.argmax(F[f] == hi[:, None], axis=1)
+        # the slot of the edge in the face (slot k joins corners k and k + 1 mod 3)
+        slot = np.where((c_lo + 1) % 3 == c_hi, c_lo, c_hi)
+        x_lo, x_hi = corner_g[f, c_lo], corner_g[f, c_hi]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lam = np.clip(x_lo / (x_lo - x_hi), 0.0, 1.0)  # as zero_segments computes it
+        lam = np.where(np.isfinite(lam), lam, 0.5)
+        crosses = (x_lo >= 0) != (x_hi >= 0)
+        sides.append((f, c_lo, c_hi, slot, x_lo >= 0, np.where(crosses, lam, 2.0), n_e + 3 * f + slot))
+    (fa, ca_lo, ca_hi, _, a_lo, ra, na), (_, _, _, _, b_lo, rb, nb) = sides
+    # sub-intervals of [0, 1] between the two sides' crossings; contour where the signs differ
+    r1, r2 = np.minimum(ra, rb), np.maximum(ra, rb)
+    bounds = np.stack([np.zeros(len(e)), np.minimum(r1, 1.0), np.minimum(r2, 1.0), np.ones(len(e))], axis=1)
+    t0, t1 = bounds[:, :3], bounds[:, 1:]
+    sa = a_lo[:, None] ^ (ra[:, None] <= t0)
+    sb = b_lo[:, None] ^ (rb[:, None] <= t0)
+    keep = (t1 > t0) & (sa != sb)
+    row, part = np.nonzero(keep)
+    if len(row) == 0:
+        return IsoSegments.concatenate([]), np.zeros(0, np.int8)
+    lam = np.stack([t0[row, part], t1[row, part]], axis=1)
+    vbase = n_e + 3 * len(F)
+
+    def end_node(t: np.ndarray, vertex: np.ndarray) -> np.ndarray:
+        # a side's crossing first (the smooth contour of that side ends there), else the vertex
+        return np.where(t == ra[row], na[row], np.where(t == rb[row], nb[row], vbase + vertex))
+
+    node = np.stack([end_node(lam[:, 0], lo[row]), end_node(lam[:, 1], hi[row])], axis=1)
+    p_lo, p_hi = V[lo[row]], V[hi[row]]
+    world = np.where((lam == 1.0)[..., None], p_hi[:, None, :],
+                     p_lo[:, None, :] + lam[..., None] * (p_hi - p_lo)[:, None, :])
+    ee = np.repeat(e[row][:, None], 2, axis=1)
+    corner = np.repeat(np.stack([ca_lo[row], ca_hi[row]], axis=1)[:, None, :], 2, axis=1)
+    # convex when the far corner of the second face lies behind the first face's plane
+    f1 = pairs.f1[e[row]]
+    far = V[F[f1]].sum(axis=1) - p_lo - p_hi
+    convex = _dot(mesh.face_normals[fa[row]], far - p_lo) < 0
+    segs = IsoSegments(world, fa[row], ee, lam, corner, node)
+    return segs, np.where(convex, 1, -1).astype(np.int8)
 
 
 def _cusp_sign(mesh: Mesh, camera: Camera, surface: Surface, segs: IsoSegments,
@@ -789,20 +841,22 @@ def _smooth_signs(sign: np.ndarray, nodes: np.ndarray, length_px: np.ndarray, mi
 class CurvePieces:
     """Decided sub-segments of one curve kind: ``world`` (S, 2, 3), ``px`` (S, 2, 2), ``face``
     (S,), ``qi`` (S,) int (0 visible), ``nodes`` (S, 2) int64 end ids for chaining (shared where
-    the curve goes on: mesh edges and cut points; unique at cusps and clipped ends)."""
+    the curve goes on: mesh edges and cut points; unique at cusps and clipped ends), ``seg`` (S,)
+    int64 the :class:`IsoSegments` row each comes from."""
 
     world: np.ndarray
     px: np.ndarray
     face: np.ndarray
     qi: np.ndarray
     nodes: np.ndarray
+    seg: np.ndarray
 
     def __len__(self) -> int:
         return len(self.face)
 
 
 def resolve_curves(mesh: Mesh, camera: Camera, occluder: Occluder, segs: IsoSegments, *,
-                   ring: int, splitters: np.ndarray, splitter_self: np.ndarray | None = None,
+                   ring: int | np.ndarray, splitters: np.ndarray, splitter_self: np.ndarray | None = None,
                    sign: np.ndarray | None = None, max_qi: int = 0, hidden: bool = False,
                    node_base: int = 0) -> CurvePieces:
     """Visibility of curve segments (see the module docstring, "Visibility").
@@ -816,7 +870,7 @@ def resolve_curves(mesh: Mesh, camera: Camera, occluder: Occluder, segs: IsoSegm
     keep, lo, hi = _clip(camera, segs.world, near)
     if len(keep) == 0:
         return CurvePieces(np.zeros((0, 2, 3)), np.zeros((0, 2, 2)), np.zeros(0, np.int64),
-                           np.zeros(0, np.int16), np.zeros((0, 2), np.int64))
+                           np.zeros(0, np.int16), np.zeros((0, 2), np.int64), np.zeros(0, np.int64))
     w = segs.world[keep]
     d = w[:, 1] - w[:, 0]
     wa = w[:, 0] + lo[:, None] * d
@@ -826,6 +880,7 @@ def resolve_curves(mesh: Mesh, camera: Camera, occluder: Occluder, segs: IsoSegm
     nodes[hi < 1, 1] = -1
     face = segs.face[keep]
     k = len(keep)
+    ring_k = np.broadcast_to(np.asarray(ring, dtype=np.int64), (len(segs),))[keep]
     px = np.stack([camera.project(wa)[0], camera.project(wb)[0]], axis=1) if k else np.zeros((0, 2, 2))
     length = np.linalg.norm(px[:, 1] - px[:, 0], axis=1)
     n_id = int(max(int(segs.node.max()) + 1 if len(segs) else 0, 0))
@@ -885,7 +940,7 @@ def resolve_curves(mesh: Mesh, camera: Camera, occluder: Occluder, segs: IsoSegm
     if len(i_ask):
         mid = 0.5 * (sw[i_ask, 0] + sw[i_ask, 1])
         qi_sub[i_ask] = _curve_qi(mesh, occluder, camera, mid, face[owner[i_ask]],
-                                  np.full(len(i_ask), ring, dtype=np.int64), max_qi)
+                                  ring_k[owner[i_ask]], max_qi)
     qi_sub = np.where(s_local, np.maximum(qi_sub + 1, 1) if max_qi > 0 else 1, qi_sub)
     if max_qi > 0:
         qi_sub = np.minimum(qi_sub, max_qi + 1)
@@ -917,7 +972,8 @@ def resolve_curves(mesh: Mesh, camera: Camera, occluder: Occluder, segs: IsoSegm
     own = (on < 0) | np.stack([cusp_slot[owner, 0] & (pos == 0), cusp_slot[owner, 1] & (pos == cuts[owner])], axis=1)
     fresh = n_id + len(ct)
     on = np.where(own, fresh + slot_ids, on) + int(node_base)
-    return _collapse_short(CurvePieces(sw[out], spx[out], face[owner][out], q[out].astype(np.int16), on[out]))
+    return _collapse_short(CurvePieces(sw[out], spx[out], face[owner][out], q[out].astype(np.int16), on[out],
+                                       keep[owner][out]))
 
 
 #: Pieces shorter than this (pixels) are collapsed into a point: their two end nodes become one.
@@ -939,7 +995,7 @@ def _collapse_short(p: CurvePieces, min_px: float = MIN_PIECE_PX) -> CurvePieces
     np.minimum.at(name, lab, ids)
     nodes = name[lab][inv]
     keep = ~short
-    return CurvePieces(p.world[keep], p.px[keep], p.face[keep], p.qi[keep], nodes[keep])
+    return CurvePieces(p.world[keep], p.px[keep], p.face[keep], p.qi[keep], nodes[keep], p.seg[keep])
 
 
 # ---------------------------------------------------------------------------------- drawing
@@ -956,6 +1012,11 @@ def _splitters(camera: Camera, cands: Candidates, replaced: np.ndarray, near: fl
     a = camera.project(w[:, 0] + lo[:, None] * d)[0]
     b = camera.project(w[:, 0] + hi[:, None] * d)[0]
     return np.stack([a, b], axis=1)
+
+
+def _next_id(strokes: Strokes, at_least: int) -> int:
+    """The first node id above every node of ``strokes`` and not below ``at_least``."""
+    return max(int(at_least), int(strokes.nodes.max()) + 1 if len(strokes) else 0)
 
 
 def _pieces_to_strokes(p: CurvePieces, types: int, layer: int) -> Strokes:
@@ -1002,7 +1063,7 @@ def _select_paths(paths: Paths, keep: np.ndarray) -> Paths:
 def curve_lines(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes, cands: Candidates, *,
                 smooth: bool = False, suggestive: float | None = None,
                 terminator: Sequence[float] | None = None, light: np.ndarray | None = None,
-                max_qi: int = 0, hidden: bool = False, smooth_deg: float = SMOOTH_DEG,
+                max_qi: int = 0, hidden: bool = False, smooth_deg: float = SMOOTH_DEG, crease_deg: float = 60.0,
                 timings: dict[str, float] | None = None) -> tuple[Strokes, list[Layer], dict[str, int]]:
     """Add the smooth-surface curves to a drawing's pieces.
 
@@ -1023,11 +1084,16 @@ def curve_lines(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
     stats: dict[str, int] = {}
     sil_fold = int(EdgeType.SILHOUETTE | EdgeType.FOLD)
     other = int(DRAWN_TYPES) & ~sil_fold  # a silhouette that is also a crease, border... stays
-    replaced = np.zeros(len(cands), dtype=bool)
+    replaced = np.zeros(len(cands), dtype=bool)  # the silhouette role goes to the smooth contour
     if smooth:
         is_edge = cands.edge >= 0
-        replaced[is_edge] = surf.edge_smooth[cands.edge[is_edge]]
-        replaced &= ((cands.types & sil_fold) != 0) & ((cands.types & other) == 0)
+        ce = cands.edge[is_edge]
+        pairs = mesh.edge_pairs
+        replaced[is_edge] = (pairs.f1[ce] >= 0) & pairs.consistent[ce] & (mesh.edge_valence[ce] == 2)
+        replaced &= (cands.types & sil_fold) != 0
+    # replaced candidates with another drawn type (a crease that is also a silhouette) stay in
+    # that type's layer; the rest are dropped (and may come back where no smooth contour is)
+    other_role = replaced & ((cands.types & other) != 0)
     near = _near_plane(mesh)
     mesh_split = _splitters(camera, cands, replaced, near)
     base = int(strokes.nodes.max()) + 1 if len(strokes) else 0
@@ -1043,22 +1109,55 @@ def curve_lines(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
         self_row = np.full(len(c_segs), -1, dtype=np.int64)
         self_row[kc] = len(mesh_split) + np.arange(len(kc))
         splitters = np.concatenate([mesh_split, cpx])
-        pieces = resolve_curves(mesh, camera, occluder, c_segs, ring=CONTOUR_RING, splitters=splitters,
+        on_edge = c_segs.edge[:, 0] == c_segs.edge[:, 1]  # the sharp contour's segments
+        ring = np.where(on_edge, SHARP_RING, CONTOUR_RING)
+        pieces = resolve_curves(mesh, camera, occluder, c_segs, ring=ring, splitters=splitters,
                                 splitter_self=self_row, sign=c_sign, max_qi=max_qi, hidden=hidden,
                                 node_base=base)
-        is_replaced = replaced[np.maximum(strokes.source, 0)] & (strokes.source >= 0)
+        src = np.maximum(strokes.source, 0)
+        is_replaced = replaced[src] & (strokes.source >= 0)
+        relayer = is_replaced & other_role[src]
         kept = strokes.select(~is_replaced)
         cs = _pieces_to_strokes(pieces, int(EdgeType.SILHOUETTE), 0)
-        fill_base = max(base, int(pieces.nodes.max()) + 1 if len(pieces) else 0)
-        filled = _gap_fill(camera, strokes.select(is_replaced), cs, fill_base)
+        free_id = max(base, int(pieces.nodes.max()) + 1 if len(pieces) else 0)
+        # the sharp contour lies on mesh edges: the per-pixel test applies as to mesh lines
+        sharp = on_edge[pieces.seg]
+        if sharp.any():
+            from .visibility import perceptible
+
+            tested = perceptible(mesh, camera, occluder, cs.select(sharp), crease_deg, node_base=free_id)
+            cs = Strokes.concatenate([cs.select(~sharp), tested])
+            free_id = _next_id(cs, free_id)
+        # replaced silhouettes that are creases (or material lines) too: without the stretches
+        # of sharp contour on them; where no smooth contour is near they stay outline (as the
+        # replaced plain silhouettes do), elsewhere they are drawn in their other layer
+        sharp_edge, sharp_lam = c_segs.edge[on_edge, 0], c_segs.lam[on_edge]
+        cut_ids = free_id  # ends cut from here on are new
+        both = _subtract_edge_intervals(camera, strokes.select(relayer), sharp_edge, sharp_lam, free_id)
+        free_id = _next_id(both, free_id)
+        filled = _gap_fill(camera, Strokes.concatenate([strokes.select(is_replaced & ~relayer), both]), cs, free_id)
+        free_id = _next_id(filled, free_id)
+        back = (filled.source >= 0) & other_role[np.maximum(filled.source, 0)]
+        moved = _subtract_edge_intervals(camera, both, filled.edge[back], np.sort(filled.lam[back], axis=1), free_id)
+        free_id = _next_id(moved, free_id)
+        moved.types[:] &= ~np.uint8(sil_fold)
+        moved.layer[:] = primary_layer(moved.types)
         if len(filled):
             # where the mesh outline comes back, a smooth contour running alongside it yields
-            yield_base = fill_base + 2 * len(strokes) + 2
-            cs = Strokes(**{f: np.concatenate([getattr(x, f) for x in (
-                _split_keep(camera, cs, lambda m: _alongside(m, filled.px, FILL_YIELD_PX), yield_base, FILL_STEP_PX),
-                cs.select(cs.qi != 0))]) for f in Strokes.__dataclass_fields__})
-        parts = (kept, cs, filled)
-        strokes = Strokes(**{f: np.concatenate([getattr(x, f) for x in parts]) for f in Strokes.__dataclass_fields__})
+            yielded = _split_keep(camera, cs, lambda m: _alongside(m, filled.px, FILL_YIELD_PX), free_id, FILL_STEP_PX)
+            cs = Strokes.concatenate([yielded, cs.select(cs.qi != 0)])
+        strokes = Strokes.concatenate([kept, moved, cs, filled])
+        bridges = _handover_bridges(strokes, camera)
+        strokes = Strokes.concatenate([strokes, bridges])
+        tick = _ticks(strokes)
+        # what the sharp contour leaves of a crease (or material line) may be a stub at its end
+        cut = np.zeros(len(strokes), dtype=bool)
+        cut[len(kept):len(kept) + len(moved)] = (moved.nodes >= cut_ids).any(axis=1)
+        for layer in np.unique(moved.layer).tolist():
+            tick |= _ticks(strokes, int(layer), cut)
+        strokes = strokes.select(~tick)
+        stats["handover_bridges"] = len(bridges)
+        stats["dropped_ticks"] = int(tick.sum())
         stats["filled_silhouettes"] = len(filled)
         stats["contour_segments"] = len(c_segs)
         stats["replaced_silhouettes"] = int(replaced.sum())
@@ -1095,6 +1194,185 @@ FILL_OVERSHOOT_PX = 4.5
 #: Smooth contours running alongside a kept mesh silhouette within this (pixels) are dropped: the
 #: mesh outline is the true one there, and two lines would double it.
 FILL_YIELD_PX = 3.0
+
+
+#: Free ends of visible outline pieces (smooth contours, kept and filled mesh silhouettes) closer
+#: than this (pixels) are bridged: the gap a hand-over between the smooth contour and the mesh
+#: outline leaves is at most the cover distance plus one sub-piece.
+BRIDGE_PX = FILL_COVER_PX + FILL_STEP_PX
+#: A bridge may turn away from the direction a piece ends in by at most this (degrees).
+BRIDGE_TURN_DEG = 90.0
+
+
+def _handover_bridges(strokes: Strokes, camera: Camera | None = None) -> Strokes:
+    """Short straight pieces joining the free ends of the visible first-layer pieces of
+    ``strokes`` (outline: smooth contours and the mesh silhouettes kept beside them) that are
+    mutual nearest free ends within :data:`BRIDGE_PX` pixels, belong to different pieces and
+    where the bridge turns less than :data:`BRIDGE_TURN_DEG` from both pieces' directions.
+
+    Smooth contours hand over to the mesh's outline where the smooth surface's contour is hidden
+    or ends (step 4 of the module docstring) a pixel or two off the mesh's outline, leaving free
+    ends facing each other; a bridge makes one line of the two. Bridged ends keep their node
+    ids, so :func:`lineart.chains.join` chains through them exactly. With ``camera`` the bridged
+    ends are first pulled back along their pieces by up to :data:`BRIDGE_EASE_PX` (a quarter of
+    the piece at most; ``strokes`` is changed in place), so a sideways hand-over becomes a
+    gentle diagonal instead of a step."""
+    from scipy.spatial import cKDTree
+
+    from .visibility import Strokes
+
+    sel = np.flatnonzero((strokes.qi == 0) & (strokes.layer == 0))
+    empty = strokes.select(np.zeros(len(strokes), dtype=bool))
+    if len(sel) < 2:
+        return empty
+    node = strokes.nodes[sel].reshape(-1)
+    ids, inv, count = np.unique(node, return_inverse=True, return_counts=True)
+    free = np.flatnonzero(count[inv] == 1)  # end slots (2 * row + end) of free ends
+    if len(free) < 2:
+        return empty
+    pts = strokes.px[sel].reshape(-1, 2)[free]
+    tree = cKDTree(pts)
+    dist, nn = tree.query(pts, k=2, distance_upper_bound=BRIDGE_PX)
+    other = np.where(np.isfinite(dist[:, 1]), nn[:, 1], -1)
+    i = np.flatnonzero(other >= 0)
+    j = other[i]
+    ok = (other[j] == i) & (i < j) & ((free[i] >> 1) != (free[j] >> 1))
+    i, j = i[ok], j[ok]
+    if len(i) == 0:
+        return empty
+    # the direction each piece arrives in at its free end
+    px = strokes.px[sel]
+    row_i, end_i = free[i] >> 1, free[i] & 1
+    row_j, end_j = free[j] >> 1, free[j] & 1
+    arrive_i = px[row_i, end_i] - px[row_i, 1 - end_i]
+    arrive_j = px[row_j, end_j] - px[row_j, 1 - end_j]
+    cos_max = math.cos(math.radians(BRIDGE_TURN_DEG))
+    # the two pieces go on in about the same direction (the gap itself may run sideways: a
+    # hand-over steps from one line to the other, up to the cover distance apart)
+    na, nb = np.linalg.norm(arrive_i, axis=1), np.linalg.norm(arrive_j, axis=1)
+    ok = (-(arrive_i * arrive_j).sum(axis=1) >= cos_max * na * nb) | (na <= 1e-9) | (nb <= 1e-9)
+    i, j = i[ok], j[ok]
+    ri, ei, rj, ej = sel[free[i] >> 1], free[i] & 1, sel[free[j] >> 1], free[j] & 1
+    if camera is not None:
+        # ease the step: both pieces give up a little of their end, the bridge runs diagonally
+        _pull_back(camera, strokes, np.concatenate([ri, rj]), np.concatenate([ei, ej]), BRIDGE_EASE_PX)
+    n = len(i)
+    return Strokes(source=np.full(n, -1, dtype=np.int64), edge=np.full(n, -1, dtype=np.int64),
+                   types=np.full(n, int(EdgeType.SILHOUETTE), dtype=np.uint8), layer=np.zeros(n, dtype=np.int8),
+                   lam=np.tile(np.array([[0.0, 1.0]]), (n, 1)),
+                   world=np.stack([strokes.world[ri, ei], strokes.world[rj, ej]], axis=1),
+                   px=np.stack([strokes.px[ri, ei], strokes.px[rj, ej]], axis=1),
+                   qi=np.zeros(n, dtype=np.int16),
+                   nodes=np.stack([strokes.nodes[ri, ei], strokes.nodes[rj, ej]], axis=1))
+
+
+#: Visible outline runs shorter than this (pixels) with a free end (ticks off a junction, specks)
+#: or without any junction (tiny loops) are dropped.
+TICK_PX = BRIDGE_PX
+
+
+#: Bridged ends move back along their pieces by up to this (pixels).
+BRIDGE_EASE_PX = 2.0
+
+
+def _pull_back(camera: Camera, strokes: Strokes, rows: np.ndarray, ends: np.ndarray, dist_px: float) -> None:
+    """Move end ``ends`` (0 or 1) of pieces ``rows`` of ``strokes`` back along the piece by
+    ``dist_px`` pixels, at most a quarter of the piece (in place; image, world and edge
+    parameter stay consistent, perspective-correct)."""
+    from .visibility import _lam_from_image
+
+    if len(rows) == 0:
+        return
+    p0, p1 = strokes.px[rows, 0], strokes.px[rows, 1]
+    length = np.linalg.norm(p1 - p0, axis=1)
+    step = np.minimum(dist_px, 0.25 * length) / np.maximum(length, 1e-300)
+    mu = np.where(ends == 1, 1.0 - step, step)  # image parameter of the new end from end 0
+    w0, w1 = strokes.world[rows, 0], strokes.world[rows, 1]
+    z = camera.camera_coords(np.concatenate([w0, w1]))[:, 2]
+    t = _lam_from_image(mu, z[: len(rows)], z[len(rows):], camera.perspective)
+    lam = strokes.lam[rows]
+    strokes.px[rows, ends] = p0 + mu[:, None] * (p1 - p0)
+    strokes.world[rows, ends] = w0 + t[:, None] * (w1 - w0)
+    strokes.lam[rows, ends] = lam[:, 0] + t * (lam[:, 1] - lam[:, 0])
+
+
+def _ticks(strokes: Strokes, layer: int = 0, eligible: np.ndarray | None = None) -> np.ndarray:
+    """(N,) bool: the visible pieces of ``strokes`` in ``layer`` that form ticks and specks: runs
+    of pieces (between junctions and free ends) shorter than :data:`TICK_PX` pixels that end
+    freely or touch no junction at all, made of ``eligible`` (N,) pieces only (default all).
+    Hand-overs between smooth contours and the mesh outline, the ends of crease lines the contour
+    takes over and the noise of scanned surfaces leave them; at the drawing's scale they are dots."""
+    out = np.zeros(len(strokes), dtype=bool)
+    sel = np.flatnonzero((strokes.qi == 0) & (strokes.layer == layer))
+    if len(sel) == 0:
+        return out
+    nodes = strokes.nodes[sel]
+    _, inv, count = np.unique(nodes.reshape(-1), return_inverse=True, return_counts=True)
+    degree = count[inv].reshape(-1, 2)
+    a, b = _pair_nodes(nodes, degree != 2)
+    run = _components(len(sel), a, b)
+    length = np.bincount(run, weights=np.linalg.norm(strokes.px[sel, 1] - strokes.px[sel, 0], axis=1))
+    free = np.bincount(run, weights=(degree == 1).sum(axis=1))
+    junction = np.bincount(run, weights=(degree >= 3).sum(axis=1))
+    tick = (length < TICK_PX) & ((free > 0) | (junction == 0))
+    if eligible is not None:
+        tick &= np.bincount(run, weights=~eligible[sel], minlength=len(length)) == 0
+    out[sel[tick[run]]] = True
+    return out
+
+
+def _subtract_edge_intervals(camera: Camera, strokes: Strokes, edge: np.ndarray, lam: np.ndarray,
+                             node_base: int) -> Strokes:
+    """``strokes`` (pieces of mesh edges) without the parameter intervals ``lam`` (M, 2) (from the
+    edge's lower vertex, as :attr:`Strokes.lam`) of mesh edges ``edge`` (M,) (intervals of one
+    edge do not overlap). Cut ends get fresh node ids from ``node_base`` on."""
+    from .visibility import Strokes
+
+    if len(strokes) == 0 or len(edge) == 0:
+        return strokes
+    order = np.lexsort((lam[:, 0], edge))
+    edge, lam = edge[order], lam[order]
+    uniq, first, count = np.unique(edge, return_index=True, return_counts=True)
+    pos = np.minimum(np.searchsorted(uniq, strokes.edge), len(uniq) - 1)
+    has = (strokes.edge >= 0) & (uniq[pos] == strokes.edge)
+    k_max = int(count.max())
+    n = len(strokes)
+    # each stroke's intervals, padded with empty ones past the end
+    iv = np.full((n, k_max, 2), 2.0)
+    for j in range(k_max):
+        ok = has & (count[pos] > j)
+        iv[ok, j] = lam[first[pos[ok]] + j]
+    lo = strokes.lam.min(axis=1)
+    hi = strokes.lam.max(axis=1)
+    # the k_max + 1 gaps between [lo, hi]'s start, the intervals and its end
+    starts = np.concatenate([lo[:, None], np.maximum(lo[:, None], iv[:, :, 1])], axis=1)
+    ends = np.concatenate([np.minimum(hi[:, None], iv[:, :, 0]), hi[:, None]], axis=1)
+    keep = (ends - starts) > 1e-12 * np.maximum(1.0, hi - lo)[:, None]
+    row, part = np.nonzero(keep)
+    u, v = starts[row, part], ends[row, part]
+    l0, l1 = strokes.lam[row, 0], strokes.lam[row, 1]
+    span = np.where(l1 != l0, l1 - l0, 1.0)
+    w0, w1 = strokes.world[row, 0], strokes.world[row, 1]
+    wu = w0 + ((u - l0) / span)[:, None] * (w1 - w0)
+    wv = w0 + ((v - l0) / span)[:, None] * (w1 - w0)
+    nodes = strokes.nodes[row]
+    fresh = node_base + 2 * np.arange(len(row))
+
+    def node_at(t: np.ndarray, extra: int) -> np.ndarray:
+        return np.where(t == l0, nodes[:, 0], np.where(t == l1, nodes[:, 1], fresh + extra))
+
+    p0, p1 = strokes.px[row, 0], strokes.px[row, 1]
+
+    def at(t: np.ndarray, w: np.ndarray) -> np.ndarray:  # the original end points where uncut
+        p = camera.project(w)[0]
+        return np.where((t == l0)[:, None], p0, np.where((t == l1)[:, None], p1, p))
+
+    wu = np.where((u == l0)[:, None], w0, np.where((u == l1)[:, None], w1, wu))
+    wv = np.where((v == l0)[:, None], w0, np.where((v == l1)[:, None], w1, wv))
+    return Strokes(source=strokes.source[row], edge=strokes.edge[row], types=strokes.types[row],
+                   layer=strokes.layer[row], lam=np.stack([u, v], axis=1), world=np.stack([wu, wv], axis=1),
+                   px=np.stack([at(u, wu), at(v, wv)], axis=1),
+                   qi=strokes.qi[row], nodes=np.stack([node_at(u, 0), node_at(v, 1)], axis=1))
 
 
 def _split_keep(camera: Camera, strokes: Strokes, drop_fn, node_base: int, step_px: float) -> Strokes:
@@ -1273,7 +1551,7 @@ class CurveOptions:
                          else light_direction(camera, light, light_camera))
         return curve_lines(mesh, camera, occluder, strokes, cands, smooth=self.smooth, suggestive=self.suggestive,
                            terminator=levels, light=direction, max_qi=max_qi, hidden=hidden,
-                           smooth_deg=self.smoothing(crease_deg), timings=timings)
+                           smooth_deg=self.smoothing(crease_deg), crease_deg=crease_deg, timings=timings)
 
     def settings(self, tone_options: Any = None, crease_deg: float = 60.0) -> dict[str, Any]:
         """Plain-type description for the SVG metadata."""
@@ -1284,14 +1562,20 @@ class CurveOptions:
                 "terminator": None if levels is None else [float(t) for t in levels]}
 
 
+#: Hairpin spikes of the contour shorter than this (pixels) are removed.
+SPIKE_PX = FILL_COVER_PX
+
+
 def finish_layers(layers: list[Layer], extra: list[Layer], smooth: bool) -> list[Layer]:
     """The drawing's line layers with the curve layers in place: ``silhouette`` renamed
-    ``contour`` (with ``smooth``), ``terminator`` and ``suggestive`` after ``intersection``
-    (before ``hidden``)."""
+    ``contour`` (with ``smooth``; hairpin spikes shorter than :data:`SPIKE_PX` removed: two cusps
+    a fraction of a pixel apart, a hand-over doubling back), ``terminator`` and ``suggestive``
+    after ``intersection`` (before ``hidden``)."""
     out = []
     for layer in layers:
         if smooth and layer.name == "silhouette" and layer.kind == "lines":
             layer.name = "contour"
+            layer.paths = drop_spikes(layer.paths, SPIKE_PX)
         out.append(layer)
     names = [layer.name for layer in out]
     at = names.index("intersection") + 1 if "intersection" in names else len(out)

@@ -123,3 +123,23 @@ def test_merge_collinear_keeps_a_corner_next_to_a_near_duplicate():
     v = np.array([[0, 0], [1, 0], [1 + 1e-9, 0], [1, 1]], dtype=float)
     p = merge_collinear(Paths(v, np.array([0, 4]), np.array([False])))
     np.testing.assert_allclose(p[0], [[0, 0], [1, 0], [1, 1]], atol=1e-8)
+
+
+def test_drop_spikes_removes_short_hairpins_only():
+    from lineart.chains import Paths, drop_spikes
+
+    spike = [[0, 0], [10, 0], [10.8, 0.3], [10.2, 0.1], [20, 0]]  # out 0.85 px and back
+    hook = [[0, 5], [10, 5], [9.2, 5.1]]  # the last 0.8 px turn back
+    long_spike = [[0, 10], [10, 10], [12, 10.2], [10.5, 10], [20, 10]]  # 2 px: a real feature
+    corner = [[0, 20], [10, 20], [10, 21], [0, 21]]  # 90-degree turns with a 1 px side
+    square = [[0, 30], [10, 30], [10, 40], [10.3, 39.2], [10, 39.5], [0, 40]]  # closed, with a spike
+    paths = Paths(np.array(spike + hook + long_spike + corner + square, dtype=float),
+                  np.cumsum([0, 5, 3, 5, 4, 6]), np.array([False, False, False, False, True]))
+    out = drop_spikes(paths, 1.5)
+    got = [p.tolist() for p in out]
+    assert got[0] == [[0, 0], [10, 0], [10.2, 0.1], [20, 0]]
+    assert got[1] == [[0, 5], [10, 5]]
+    assert got[2] == long_spike and got[3] == corner
+    assert got[4] == [[0, 30], [10, 30], [10.3, 39.2], [10, 39.5], [0, 40]]
+    assert out.closed.tolist() == paths.closed.tolist()
+    assert drop_spikes(out, 1.5).vertices.tolist() == out.vertices.tolist()  # nothing left to drop

@@ -159,6 +159,98 @@ def test_sharp_outline_stays_the_exact_mesh_silhouette():
     assert d.settings["contours"] == "smooth"
 
 
+def test_sharp_contour_of_a_faceted_solid_is_its_mesh_silhouette():
+    # every edge of a box is sharp: the piecewise-smooth contour is the mesh silhouette exactly
+    box = load(trimesh.creation.box(extents=(1.0, 2.0, 3.0)))
+    for eye in ([4, -5, 6], [0.3, -6, 0.2], [-5, 1, -2]):
+        cam = persp(eye)
+        segs, sign = C.sharp_contour_segments(box, C.smooth_surface(box), _corner_g(box, cam))
+        front = lineart.edges.front_facing(box, cam)
+        pairs = box.edge_pairs
+        silhouette = np.flatnonzero(front[pairs.f0] != front[pairs.f1])
+        assert sorted(segs.edge[:, 0].tolist()) == silhouette.tolist()
+        assert np.array_equal(segs.edge[:, 0], segs.edge[:, 1])
+        assert np.allclose(segs.lam, [[0.0, 1.0]]) and (sign == 1).all()  # whole edges, all convex
+
+
+def _corner_g(mesh, cam) -> np.ndarray:
+    surf = C.smooth_surface(mesh)
+    return (surf.normals * (mesh.vertices[surf.group_vertex] - cam.eye)).sum(axis=1)[surf.corner_group]
+
+
+@pytest.mark.parametrize("view", ["iso", "front", "top"])
+def test_capped_cylinder_outline_is_one_contour_and_its_rims_stay_creases(view):
+    # the smooth contour of the side goes on along the sharp rims: one closed outline, exactly
+    # where the mesh outline is, and the rest of the rims stays in the crease layer, drawn once
+    cyl = trimesh.creation.cylinder(radius=1.0, height=2.0, sections=128)
+    mesh_mode = lineart.render(cyl, view=view, size=(800, 800))
+    smooth = lineart.render(cyl, view=view, size=(800, 800), contours="smooth")
+    outline = smooth.paths("contour")
+    assert len(outline) == 1 and outline.closed[0]
+    assert C.path_lengths(outline).sum() == pytest.approx(C.path_lengths(mesh_mode.paths("silhouette")).sum(), rel=1e-3)
+    # within the facets' sagitta (0.1 px here) of the mesh outline
+    assert dist_to_polyline(outline.vertices, _dense(mesh_mode.paths("silhouette"))).max() < 0.25
+    creases = smooth.paths("crease")
+    assert len(creases) == len(mesh_mode.paths("crease"))
+    assert C.path_lengths(creases).sum() == pytest.approx(C.path_lengths(mesh_mode.paths("crease")).sum(), abs=0.5)
+    if len(creases):  # away from its two ends the front rim lies off the outline
+        inner = _dense(creases)
+        far_from_ends = np.linalg.norm(inner[:, None] - creases.vertices[[0, -1]][None], axis=2).min(axis=1) > 3
+        assert dist_to_polyline(inner[far_from_ends], _dense(outline)).min() > 1.0
+
+
+def _strokes(px, nodes, layer=0, qi=0):
+    """Synthetic visible strokes in the image plane (world = (x, y, 0))."""
+    from lineart.visibility import Strokes
+
+    px = np.asarray(px, dtype=np.float64)
+    n = len(px)
+    world = np.concatenate([px, np.zeros((n, 2, 1))], axis=2)
+    return Strokes(source=np.arange(n, dtype=np.int64), edge=np.arange(n, dtype=np.int64),
+                   types=np.full(n, 1, dtype=np.uint8), layer=np.full(n, layer, dtype=np.int8),
+                   lam=np.tile([[0.0, 1.0]], (n, 1)), world=world, px=px,
+                   qi=np.full(n, qi, dtype=np.int16), nodes=np.asarray(nodes, dtype=np.int64))
+
+
+def test_handover_bridges_join_facing_ends_only():
+    # a line ending at x = 10 and the next starting 1.5 px to the side and 0.5 px on: bridged;
+    # a third line turning back towards the first end, and one 4 px away: not
+    s = _strokes([[[0, 0], [10, 0]], [[10.5, 1.5], [30, 1.5]], [[40, 0], [50, 0]], [[60, 0], [70, 0]],
+                  [[70, 3.0], [60, 3.0]]], [[0, 1], [2, 3], [4, 5], [6, 7], [8, 9]])
+    b = C._handover_bridges(s)
+    assert b.nodes.tolist() == [[1, 2]]
+    assert np.allclose(b.px[0], [[10, 0], [10.5, 1.5]])
+    # the parallel pair at x = 60..70 points back (a hairpin): no bridge even though 3 px apart
+    assert C.BRIDGE_PX < 3.0
+    chained = join(np.concatenate([s.nodes, b.nodes]), np.concatenate([s.px, b.px]))
+    assert len(chained) == 4
+
+
+def test_ticks_are_short_free_runs_and_specks():
+    # a long line with a 1 px tick at a junction, a 1 px speck, a 1 px connector between two lines
+    s = _strokes([[[0, 0], [10, 0]], [[10, 0], [20, 0]], [[10, 0], [10, 1]], [[40, 0], [41, 0]],
+                  [[50, 0], [60, 0]], [[60, 0], [61, 0]], [[61, 0], [71, 0]], [[60, 0], [60, 9]],
+                  [[61, 0], [61, 9]]], [[0, 1], [1, 2], [1, 3], [4, 5], [6, 7], [7, 8], [8, 9], [7, 10], [8, 11]])
+    assert C._ticks(s).tolist() == [False, False, True, True, False, False, False, False, False]
+    eligible = np.ones(len(s), dtype=bool)
+    eligible[2] = False
+    assert C._ticks(s, eligible=eligible).tolist()[2:4] == [False, True]
+    assert not C._ticks(s, layer=1).any()
+
+
+def test_subtract_edge_intervals():
+    cam = Camera(eye=[0, 0, 10], target=[0, 0, 0], up=[0, 1, 0], fov_deg=None, ortho_height=10.0,
+                 width=100, height=100)
+    s = _strokes([[[0, 0], [4, 0]], [[0, 1], [4, 1]]], [[0, 1], [2, 3]])
+    s.lam[1] = [1.0, 0.0]  # the second piece runs against its edge
+    s.px[:] = cam.project(s.world.reshape(-1, 3))[0].reshape(-1, 2, 2)
+    out = C._subtract_edge_intervals(cam, s, np.array([0, 0, 1]), np.array([[0.75, 1.0], [0.25, 0.5], [0.0, 0.5]]), 100)
+    assert np.allclose(out.lam, [[0.0, 0.25], [0.5, 0.75], [0.5, 1.0]])
+    assert np.allclose(out.world[:, :, 0], [[0, 1], [2, 3], [2, 0]])
+    assert out.nodes.tolist() == [[0, 101], [102, 103], [104, 2]]  # cut ends new, uncut ones kept
+    assert np.allclose(out.px, cam.project(out.world.reshape(-1, 3))[0].reshape(-1, 2, 2))
+
+
 def test_open_surface_smooth_contours_are_drawn():
     # an open wavy sheet seen at a grazing angle: its folds are contours of an open component
     sheet = heightfield(A=1.0, waves=2, per_wave=40)
@@ -308,8 +400,9 @@ def test_terminator_follows_the_tone_thresholds():
 # ------------------------------------------------------------------ the oracle on the shared meshes
 
 SMOOTH_MESHES = ["blobby-shuffled.off", "diplodocus.off", "triceratops.off", "three_peaks.off", "yxa.glb"]
-#: Meshes fine enough at 1024 px that the mesh silhouette zig-zags: the smooth contour must need
-#: markedly fewer lines there.
+#: Meshes fine enough at 1024 px that the mesh silhouette zig-zags: the smooth contour needs a
+#: fraction of the lines there. On the coarse ones (under 6k faces, triangles ~10 px wide) the
+#: mesh outline hardly zig-zags and the count is set by cusps and hand-overs: still a third fewer.
 FINE = {"blobby-shuffled.off", "diplodocus.off", "yxa.glb"}
 LAYERS = ("silhouette", "contour", "border", "crease", "material", "intersection")
 
@@ -329,8 +422,7 @@ def test_smooth_contours_against_the_oracle(name):
     sil, con = mesh_mode.paths("silhouette"), smooth.paths("contour")
     per_1000_mesh = 1000 * len(sil) / C.path_lengths(sil).sum()
     per_1000_smooth = 1000 * len(con) / C.path_lengths(con).sum()
-    if name in FINE:
-        assert per_1000_smooth < 0.6 * per_1000_mesh, (per_1000_mesh, per_1000_smooth)
+    assert per_1000_smooth < (0.3 if name in FINE else 0.8) * per_1000_mesh, (per_1000_mesh, per_1000_smooth)
 
 
 # ------------------------------------------------------------------ command line
@@ -349,6 +441,10 @@ def test_cli_line_type_flags(tmp_path):
     assert labels == ["contour", "terminator", "suggestive"]
     settings = read_metadata(text)["settings"]
     assert settings["contours"] == "smooth" and settings["terminator"] == [0.3]
+    assert settings["smooth_deg"] == 40.0
+    rc = main(["render", str(DATA / "triceratops.off"), "-o", str(out), "--size", "400x400", "-q",
+               "--contours", "smooth", "--smooth-angle", "55"])
+    assert rc == 0 and read_metadata(out.read_text())["settings"]["smooth_deg"] == 55.0
 
 
 def test_cli_intersections_switch(tmp_path):
