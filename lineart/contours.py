@@ -64,7 +64,8 @@ it, and a ray per piece would flicker. Instead:
    before the mesh's outline does (past a cusp). The visible mesh silhouettes the smooth
    contours replace are kept where no visible smooth contour comes within
    :data:`FILL_COVER_PX` (the per-pixel reference's tolerance), in runs of at least
-   :data:`FILL_MIN_PX` that are not mere overshoots of a contour's end, and a smooth contour
+   :data:`FILL_MIN_PX` that are not mere overshoots of a contour's end nor double a longer
+   one, and a smooth contour
    running alongside such a kept piece yields to it (no doubled lines).
 5. *One outline.* Free ends of the outline facing each other across a hand-over gap (at most
    :data:`BRIDGE_PX`) are bridged, and runs shorter than :data:`TICK_PX` that end freely or
@@ -1190,7 +1191,11 @@ FILL_STEP_PX = 1.0
 FILL_MIN_PX = 3.0
 #: Kept runs shorter than this (pixels) that only prolong a visible smooth contour past its end
 #: are dropped (the mesh's T-junction or cusp a few pixels off the smooth surface's).
-FILL_OVERSHOOT_PX = 4.5
+FILL_OVERSHOOT_PX = 3.5
+#: Kept runs lying within this (pixels) alongside a longer kept run over at least
+#: :data:`FILL_DUPLICATE_SHARE` of their length are dropped (doubled mesh outlines).
+FILL_DUPLICATE_PX = 1.0
+FILL_DUPLICATE_SHARE = 0.8
 #: Smooth contours running alongside a kept mesh silhouette within this (pixels) are dropped: the
 #: mesh outline is the true one there, and two lines would double it.
 FILL_YIELD_PX = 3.0
@@ -1250,7 +1255,8 @@ def _handover_bridges(strokes: Strokes, camera: Camera | None = None) -> Strokes
     # the two pieces go on in about the same direction (the gap itself may run sideways: a
     # hand-over steps from one line to the other, up to the cover distance apart)
     na, nb = np.linalg.norm(arrive_i, axis=1), np.linalg.norm(arrive_j, axis=1)
-    ok = (-(arrive_i * arrive_j).sum(axis=1) >= cos_max * na * nb) | (na <= 1e-9) | (nb <= 1e-9)
+    # (a piece shorter than half a pixel tells no direction: a cusp or clip leaves such slivers)
+    ok = (-(arrive_i * arrive_j).sum(axis=1) >= cos_max * na * nb) | (na < 0.5) | (nb < 0.5)
     i, j = i[ok], j[ok]
     ri, ei, rj, ej = sel[free[i] >> 1], free[i] & 1, sel[free[j] >> 1], free[j] & 1
     if camera is not None:
@@ -1451,7 +1457,7 @@ def _gap_fill(camera: Camera, mesh_strokes: Strokes, contour: Strokes, node_base
     """The parts of the visible ``mesh_strokes`` (replaced mesh silhouettes) that no visible smooth
     ``contour`` piece comes near: sub-pieces of at most :data:`FILL_STEP_PX` whose midpoints are
     farther than :data:`FILL_COVER_PX` from every visible contour piece, runs (chained through
-    shared nodes) shorter than :data:`FILL_MIN_PX` dropped."""
+    shared nodes) shorter than :data:`FILL_MIN_PX` or doubling a longer run dropped."""
     cpx = contour.px[contour.qi == 0]
     out = _split_keep(camera, mesh_strokes, lambda m: _within(m, cpx, FILL_COVER_PX), node_base, FILL_STEP_PX)
     n = len(out)
@@ -1466,14 +1472,33 @@ def _gap_fill(camera: Camera, mesh_strokes: Strokes, contour: Strokes, node_base
     vis = contour.qi == 0
     vn = contour.nodes[vis].reshape(-1)
     ids, count = np.unique(vn, return_counts=True)
-    end_slots = np.flatnonzero(np.isin(vn, ids[count == 1]))
-    ends = contour.px[vis].reshape(-1, 2)[end_slots]
-    if len(ends):
+    ends = contour.px[vis].reshape(-1, 2)[np.flatnonzero(np.isin(vn, ids[count == 1]))]
+    if len(ends) and FILL_OVERSHOOT_PX > 0:
         near = _within(out.px.reshape(-1, 2), np.stack([ends, ends], axis=1),
                        FILL_COVER_PX + 1.0).reshape(-1, 2).any(axis=1)
         touches = np.zeros(len(run_len), dtype=bool)
         np.logical_or.at(touches, comp, near)
         keep &= ~(touches & (run_len < FILL_OVERSHOOT_PX))
+    # two mesh edges whose images nearly coincide (the two sides of a thin fin) give doubled
+    # runs: a run lying alongside a longer kept one over most of its length is dropped
+    idx = np.flatnonzero(keep[comp])
+    if len(idx) > 1:
+        import shapely
+
+        seg = out.px[idx]
+        mid = 0.5 * (seg[:, 0] + seg[:, 1])
+        tree = shapely.STRtree(shapely.linestrings(seg))
+        q, t = tree.query(shapely.points(mid), predicate="dwithin", distance=FILL_DUPLICATE_PX)
+        other = comp[idx[q]] != comp[idx[t]]
+        longer = (run_len[comp[idx[t]]] > run_len[comp[idx[q]]]) | (
+            (run_len[comp[idx[t]]] == run_len[comp[idx[q]]]) & (comp[idx[t]] < comp[idx[q]]))
+        d = seg[t, 1] - seg[t, 0]
+        u = ((mid[q] - seg[t, 0]) * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-300)
+        doubled = np.zeros(len(idx), dtype=bool)
+        doubled[q[other & longer & (u > 0) & (u < 1)]] = True
+        piece_len = np.linalg.norm(seg[:, 1] - seg[:, 0], axis=1)
+        share = np.bincount(comp[idx], weights=piece_len * doubled, minlength=len(run_len))
+        keep &= share < FILL_DUPLICATE_SHARE * run_len
     return out.select(keep[comp])
 
 

@@ -15,7 +15,7 @@ import trimesh
 import lineart
 from lineart import contours as C
 from lineart.camera import Camera
-from lineart.chains import join
+from lineart.chains import Paths, join
 from lineart.errors import OptionError
 from lineart.mesh import load
 
@@ -146,7 +146,12 @@ def test_hidden_smooth_contours_go_to_the_hidden_layer():
     total = np.linalg.norm(px[:, 1] - px[:, 0], axis=1).sum()
     drawn = C.path_lengths(d.paths("contour")).sum() + C.path_lengths(d.paths("hidden")).sum()
     assert len(d.paths("hidden")) >= 2
-    assert drawn == pytest.approx(total, rel=1e-6)
+    # every piece of the contour is drawn, visible or hidden (plus a few px of mesh outline where
+    # the mesh's T-junction lies a little past the smooth one)
+    both = Paths.concatenate([d.paths("contour"), d.paths("hidden")])
+    keep = np.linalg.norm(px[:, 1] - px[:, 0], axis=1) > 1e-3
+    assert dist_to_polyline(px[keep].mean(axis=1), _dense(both, 0.02)).max() < 0.02
+    assert total <= drawn <= 1.005 * total
 
 
 def test_sharp_outline_stays_the_exact_mesh_silhouette():
