@@ -153,6 +153,12 @@ SETTINGS: dict[str, Callable[[Any], Any]] = {
     "fit": lambda v: str(v),
     "stroke_width": _parse_widths,
     "precision": lambda v: _number(v, "precision", integer=True),
+    "contours": lambda v: str(v).strip().lower(),
+    "suggestive": lambda v: v if isinstance(v, bool) else _number(v, "suggestive"),
+    "terminator": lambda v: _bool(v, "terminator"),
+    "smooth_angle": lambda v: _number(v, "smooth_angle", optional=True),
+    "tones": lambda v: _number(v, "tones", integer=True, optional=True),
+    "line_style": lambda v: None if v is None else str(v),
 }
 
 
@@ -310,6 +316,12 @@ class Style:
     fit: str = "image"
     stroke_widths: tuple[tuple[str, float], ...] = ()
     precision: int = 3
+    contours: str = "mesh"
+    suggestive: bool | float = False
+    terminator: bool = False
+    smooth_deg: float | None = None
+    tones: int | None = None
+    line_style: str | None = None
 
     def __post_init__(self) -> None:
         if not 0.0 <= float(self.crease_deg) <= 180.0:
@@ -323,6 +335,20 @@ class Style:
         object.__setattr__(self, "precision", int(self.precision))
         object.__setattr__(self, "stroke_widths", _parse_widths(dict(self.stroke_widths)))
         self.page_spec()  # validates the page
+        from .contours import CurveOptions
+        from .tones import ToneOptions
+
+        CurveOptions.build(self.contours, self.suggestive, self.terminator, self.smooth_deg)  # validates
+        ToneOptions.build(self.tones)
+        self.line_style_spec()  # validates the line style (a preset or a readable .toml)
+
+    def line_style_spec(self) -> Any:
+        """The :class:`~lineart.styles.Style` of the lines (None: the plain default strokes)."""
+        if self.line_style is None:
+            return None
+        from .styles import load
+
+        return load(self.line_style)
 
     def page_spec(self) -> Any:
         """The :class:`~lineart.svg.Page` (None in pixel mode)."""
@@ -332,10 +358,20 @@ class Style:
             return None
         return Page.parse(self.page, landscape=self.landscape, margin_mm=self.margin_mm, fit=self.fit)
 
-    def render_options(self) -> dict[str, Any]:
-        """Keyword arguments of :meth:`lineart.api.Renderer.render`."""
-        return {"crease_deg": self.crease_deg, "hidden": self.hidden, "max_qi": self.max_qi,
-                "intersections": self.intersections, "perceptual": self.perceptual}
+    def render_options(self, hashable: bool = False) -> dict[str, Any]:
+        """Keyword arguments of :meth:`lineart.api.Renderer.render` (``hashable``: without the
+        line style object, for the job hash)."""
+        out = {"crease_deg": self.crease_deg, "hidden": self.hidden, "max_qi": self.max_qi,
+               "intersections": self.intersections, "perceptual": self.perceptual}
+        # the later options only when asked (older job hashes stay valid)
+        if self.contours != "mesh" or self.suggestive is not False or self.terminator or self.smooth_deg is not None:
+            out.update(contours=self.contours, suggestive=self.suggestive, terminator=self.terminator,
+                       smooth_deg=self.smooth_deg)
+        if self.tones is not None:
+            out["tones"] = self.tones
+        if self.line_style is not None and not hashable:
+            out["style"] = self.line_style_spec()
+        return out
 
     def svg_options(self) -> dict[str, Any]:
         """Keyword arguments of :func:`lineart.svg.to_svg`."""
@@ -346,11 +382,30 @@ class Style:
         """Everything of the style the output depends on, canonical (for the job hash)."""
         page = self.page_spec()
         return {
-            "render": self.render_options(),
+            "render": self.render_options(hashable=True),
             "page": None if page is None else [page.width_mm, page.height_mm, page.margin_mm, page.fit],
             "precision": self.precision,
             "stroke_widths": [list(item) for item in self.stroke_widths],
+            **({} if self.line_style is None else {"line_style": _style_key(self.line_style)}),
         }
+
+
+def _style_path(value: str | None, base: Path) -> str | None:
+    """A line style: a preset name as it is, a ``.toml`` path relative to the jobs file's folder."""
+    if value is None or not str(value).lower().endswith(".toml"):
+        return value
+    p = Path(value).expanduser()
+    return str(p if p.is_absolute() else base / p)
+
+
+def _style_key(value: str) -> Any:
+    """What a line style contributes to the job hash: the preset name, or the style file's text."""
+    if not value.lower().endswith(".toml"):
+        return value
+    try:
+        return Path(value).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise OptionError(f"line style {value}: {exc.strerror or exc}") from None
 
 
 @dataclass(frozen=True)
@@ -603,7 +658,10 @@ def plan(spec: Mapping[str, Any], base_dir: str | os.PathLike[str] = ".",
                                   perceptual=s.get("perceptual", True), page=s.get("page"),
                                   landscape=s.get("landscape", False), margin_mm=s.get("margin", 10.0),
                                   fit=s.get("fit", "image"), stroke_widths=s.get("stroke_width") or (),
-                                  precision=s.get("precision", 3))
+                                  precision=s.get("precision", 3), contours=s.get("contours", "mesh"),
+                                  suggestive=s.get("suggestive", False), terminator=s.get("terminator", False),
+                                  smooth_deg=s.get("smooth_angle"), tones=s.get("tones"),
+                                  line_style=_style_path(s.get("line_style"), base))
                     cam_kw = {"ortho": s.get("ortho", False), "size": s.get("size"), "fov_deg": s.get("fov")}
                     views = [View.explicit(cameras[v].camera, label=v, size=cam_kw["size"])  # type: ignore[arg-type]
                              if v in cameras else View.named(v, **cam_kw) for v in map(str, view_names)]

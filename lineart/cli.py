@@ -378,10 +378,13 @@ def _render_job_hash(args: argparse.Namespace, cam: Any) -> str:
     else:
         view = batch.View.named(args.view, ortho=args.ortho, size=_size(args.size) if args.size else None,
                                 fov_deg=args.fov)
+    curves = _curve_kwargs(args)
     style = batch.Style(crease_deg=args.crease, hidden=args.hidden, max_qi=args.max_qi, page=args.page,
                         landscape=args.landscape, margin_mm=args.margin, fit=args.fit,
                         stroke_widths=tuple(_widths(args.stroke_width).items()) if args.stroke_width else (),
-                        precision=args.precision)
+                        precision=args.precision, contours=curves["contours"], suggestive=curves["suggestive"],
+                        terminator=curves["terminator"], smooth_deg=curves["smooth_deg"], tones=args.tones,
+                        line_style=args.style, intersections=curves["intersections"])
     job = batch.Job(args.mesh, args.output, view, style, up_axis=args.up_axis, seam_tol=args.seam_tol)
     # every other option shaping the output, when not at its default, goes into the hash too
     defaults = vars(build_parser().parse_args(["render", args.mesh, "-o", args.output]))
@@ -394,6 +397,7 @@ _BATCH_HASHED = frozenset({
     "command", "func", "mesh", "output", "camera", "eye", "target", "up", "fov", "ortho_height", "view", "ortho",
     "size", "up_axis", "seam_tol", "crease", "hidden", "max_qi", "page", "landscape", "margin", "fit",
     "stroke_width", "precision", "quiet", "stats", "save_camera", "compare",
+    "contours", "suggestive", "suggestive_threshold", "terminator", "smooth_deg", "tones", "style", "intersections",
 })
 
 
@@ -413,7 +417,9 @@ def cmd_batch(args: argparse.Namespace) -> int:
     overrides = {k: getattr(args, k, None) for k in batch.SETTINGS}
     overrides.update(meshes=[here(g, escape=True) for g in args.glob or []] or None, views=args.views,
                      turntable=args.turntable, elevation=args.elevation, fps=args.fps,
-                     output=here(args.output), preview=here(args.preview))
+                     output=here(args.output), preview=here(args.preview),
+                     line_style=here(args.line_style) if args.line_style and args.line_style.lower().endswith(".toml")
+                     else args.line_style)
     plan = batch.plan(spec, os.path.dirname(args.jobs) if args.jobs else ".", overrides)
     bar = batch.ProgressBar(len(plan.jobs), enabled=not args.quiet)
     try:
@@ -578,6 +584,12 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--stroke-width", help="per-layer widths, e.g. silhouette=1.5,crease=0.7")
     g.add_argument("--precision", type=int, help="decimals of coordinates (default 3)")
     g.add_argument("--seam-tol", type=float, help="stitching tolerance, fraction of the bounding-box diagonal")
+    g.add_argument("--contours", choices=("mesh", "smooth"), help="mesh silhouettes (default) or smooth contours")
+    g.add_argument("--suggestive", action="store_true", default=None, help="suggestive contours")
+    g.add_argument("--terminator", action="store_true", default=None, help="light terminator lines")
+    g.add_argument("--smooth-angle", type=float, metavar="DEG", help="smoothing angle of the smooth curves, degrees")
+    g.add_argument("--tones", type=int, help="cel-shaded tone regions: 2 or 3")
+    g.add_argument("--line-style", metavar="STYLE.toml|PRESET", help="line style: technical ink sketch plotter or a file")
     b.set_defaults(func=cmd_batch)
 
     i = sub.add_parser("info", help="facts about a mesh, and its edge counts for a view")

@@ -282,6 +282,40 @@ def test_jobs_file_with_cameras_and_styles_matches_single_renders(tmp_path):
     assert side == dict(camera, width=140, height=100)  # --size overrides the camera file's size
 
 
+def test_jobs_file_with_curves_tones_and_line_styles_matches_single_renders(tmp_path):
+    shutil.copy(DATA / "blobby-shuffled.off", tmp_path / "blob.off")
+    (tmp_path / "fat.toml").write_text('[default]\nwidth = "2.5px"\n')
+    (tmp_path / "jobs.toml").write_text(
+        'output = "out/{stem}-{style}.svg"\n'
+        'size = "200x150"\n'
+        'meshes = ["blob.off"]\n'
+        '[styles.smooth]\ncontours = "smooth"\nsuggestive = true\nterminator = true\nsmooth-angle = 30\n'
+        '[styles.cel]\ntones = 2\nline-style = "ink"\n'
+        '[styles.fat]\nline-style = "fat.toml"\n'
+    )
+    assert main(["batch", str(tmp_path / "jobs.toml"), "--workers", "1", "-q"]) == 0
+    base = ["render", str(tmp_path / "blob.off"), "--size", "200x150", "-q"]
+    singles = {
+        "blob-smooth.svg": ["--contours", "smooth", "--suggestive", "--terminator", "--smooth-angle", "30"],
+        "blob-cel.svg": ["--tones", "2", "--style", "ink"],
+        "blob-fat.svg": ["--style", str(tmp_path / "fat.toml")],
+    }
+    for name, extra in singles.items():
+        single = tmp_path / ("single-" + name)
+        assert main(base + extra + ["-o", str(single)]) == 0
+        assert (tmp_path / "out" / name).read_bytes() == single.read_bytes(), name
+    smooth = (tmp_path / "out" / "blob-smooth.svg").read_text()
+    assert 'inkscape:label="contour"' in smooth and 'inkscape:label="terminator"' in smooth
+    assert 'inkscape:label="tones"' in (tmp_path / "out" / "blob-cel.svg").read_text()
+    # the style file's text is part of the job hash: a changed file re-renders with --resume
+    before = (tmp_path / "out" / "blob-fat.svg").read_bytes()
+    (tmp_path / "fat.toml").write_text('[default]\nwidth = "0.5px"\n')
+    assert main(["batch", str(tmp_path / "jobs.toml"), "--workers", "1", "-q", "--resume"]) == 0
+    assert (tmp_path / "out" / "blob-fat.svg").read_bytes() != before
+    with pytest.raises(OptionError, match="contours"):
+        batch.plan({"meshes": [str(tmp_path / "blob.off")], "contours": "wiggly"})
+
+
 def test_plan_refuses_malformed_specs(tmp_path):
     nut = str(DATA / "nut.ply")
     cases = [
