@@ -646,14 +646,16 @@ def _clip_segments(segs: IsoSegments, lo: np.ndarray, hi: np.ndarray) -> IsoSegm
 
 
 def terminator_segments(mesh: Mesh, camera: Camera, surface: Surface, light: np.ndarray,
-                        levels: Sequence[float]) -> IsoSegments:
+                        levels: Sequence[float], hidden: bool = False) -> IsoSegments:
     """Segments of ``n . L = t`` for each level ``t`` in ``levels``, ``light`` (3,) the world
     direction towards the light; normals turned towards the viewer per face (two-sided, as the
-    tones), faces that can never be seen left out."""
+    tones), faces that can never be seen left out (with ``hidden`` they are kept, with their
+    outward normals: the terminator round the back of a solid)."""
     L = _unit(np.asarray(light, dtype=np.float64).reshape(3))
     front = front_facing(mesh, camera)
-    side = np.where(front, 1.0, -1.0)
-    faces = np.flatnonzero(~_never_visible(mesh, camera, front))
+    never = _never_visible(mesh, camera, front)
+    side = np.where(front | never, 1.0, -1.0)
+    faces = np.arange(mesh.n_faces) if hidden else np.flatnonzero(~never)
     corner = (surface.normals @ L)[surface.corner_group] * side[:, None]
     cmin, cmax = corner.min(axis=1), corner.max(axis=1)
     key = front.astype(np.int64)
@@ -1030,9 +1032,13 @@ def _pieces_to_strokes(p: CurvePieces, types: int, layer: int) -> Strokes:
                    qi=p.qi.astype(np.int16), nodes=p.nodes)
 
 
-def _paths(p: CurvePieces, min_px: float = 0.0) -> Paths:
-    """Visible pieces chained into polylines; chains shorter than ``min_px`` (pixels) dropped."""
-    vis = p.qi == 0
+def _paths(p: CurvePieces, min_px: float = 0.0, hidden_qi: int | bool = False) -> Paths:
+    """Visible pieces chained into polylines; chains shorter than ``min_px`` (pixels) dropped.
+    ``hidden_qi``: the hidden pieces instead (True: all; N: those behind at most N surfaces)."""
+    if hidden_qi is False:
+        vis = p.qi == 0
+    else:
+        vis = (p.qi >= 1) & (True if hidden_qi is True else p.qi <= int(hidden_qi))
     paths = join(p.nodes[vis], p.px[vis])
     if min_px > 0 and len(paths):
         keep = path_lengths(paths) >= min_px
@@ -1164,19 +1170,24 @@ def curve_lines(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
         stats["replaced_silhouettes"] = int(replaced.sum())
         base = int(strokes.nodes.max()) + 1 if len(strokes) else base
     layers: list[Layer] = []
+    hidden_parts: list[Paths] = []
     if terminator is not None:
         levels = [float(t) for t in terminator]
-        t_segs = terminator_segments(mesh, camera, surf, light, levels)
+        t_segs = terminator_segments(mesh, camera, surf, light, levels, hidden=hidden)
         tp = resolve_curves(mesh, camera, occluder, t_segs, ring=SURFACE_RING, splitters=splitters,
-                            node_base=0)
+                            node_base=0, max_qi=max_qi, hidden=hidden)
         layers.append(Layer("terminator", _paths(tp)))
+        hidden_parts.append(_paths(tp, hidden_qi=max_qi or True))
         stats["terminator_segments"] = len(t_segs)
     if suggestive is not None:
         s_segs = suggestive_segments(mesh, camera, surf, float(suggestive))
         sp = resolve_curves(mesh, camera, occluder, s_segs, ring=SURFACE_RING, splitters=splitters,
-                            node_base=0)
+                            node_base=0, max_qi=max_qi, hidden=hidden)
         layers.append(Layer("suggestive", _paths(sp, SUGGESTIVE_MIN_PX)))
+        hidden_parts.append(_paths(sp, SUGGESTIVE_MIN_PX, hidden_qi=max_qi or True))
         stats["suggestive_segments"] = len(s_segs)
+    if hidden:  # merged into the drawing's hidden layer by finish_layers
+        layers.append(Layer("hidden", Paths.concatenate(hidden_parts)))
     if timings is not None:
         timings["curves"] = timings.get("curves", 0.0) + time.perf_counter() - clock
     return strokes, layers, stats
@@ -1595,16 +1606,25 @@ def finish_layers(layers: list[Layer], extra: list[Layer], smooth: bool) -> list
     """The drawing's line layers with the curve layers in place: ``silhouette`` renamed
     ``contour`` (with ``smooth``; hairpin spikes shorter than :data:`SPIKE_PX` removed: two cusps
     a fraction of a pixel apart, a hand-over doubling back), ``terminator`` and ``suggestive``
-    after ``intersection`` (before ``hidden``)."""
+    after ``intersection`` (before ``hidden``); an extra ``hidden`` layer (the curves' hidden
+    pieces) joins the drawing's ``hidden`` layer."""
     out = []
     for layer in layers:
         if smooth and layer.name == "silhouette" and layer.kind == "lines":
             layer.name = "contour"
             layer.paths = drop_spikes(layer.paths, SPIKE_PX)
         out.append(layer)
+    extra = list(extra)
+    for more in [layer for layer in extra if layer.name == "hidden"]:  # hidden curve pieces
+        extra.remove(more)
+        hid = next((layer for layer in out if layer.name == "hidden" and layer.kind == "lines"), None)
+        if hid is None:
+            out.append(more)
+        else:
+            hid.paths = Paths.concatenate([hid.paths, more.paths])
     names = [layer.name for layer in out]
     at = names.index("intersection") + 1 if "intersection" in names else len(out)
-    return out[:at] + list(extra) + out[at:]
+    return out[:at] + extra + out[at:]
 
 
 def total_turning(paths: Paths) -> float:

@@ -394,6 +394,37 @@ def test_terminator_of_a_sphere_is_the_visible_part_of_the_analytic_circle(level
     assert dist_to_polyline(inner, _dense(term)).max() < 0.5
 
 
+def test_hidden_terminator_and_suggestive_pieces_go_to_the_hidden_layer():
+    sphere = trimesh.creation.icosphere(5)
+    cam = Camera([3, -4, 2], [0, 0, 0], [0, 0, 1], 30.0, None, 800, 800)
+    L = np.array([1.0, 0.3, 0.5]) / np.linalg.norm([1.0, 0.3, 0.5])
+    shown = lineart.render(sphere, cam, terminator=[0.2], light=L)
+    both = lineart.render(sphere, cam, terminator=[0.2], light=L, hidden=True)
+    assert both.paths("terminator").vertices.tolist() == shown.paths("terminator").vertices.tolist()
+    # the back half of the terminator circle is in the hidden layer (no mesh line is hidden here)
+    u = np.cross(L, [0, 0, 1])
+    u /= np.linalg.norm(u)
+    v = np.cross(L, u)
+    a = np.linspace(0, 2 * np.pi, 40000, endpoint=False)
+    circle = 0.2 * L + np.sqrt(1 - 0.04) * (np.cos(a)[:, None] * u + np.sin(a)[:, None] * v)
+    back = cam.project(circle[((cam.eye - circle) * circle).sum(axis=1) < -0.1])[0]
+    hidden = both.paths("hidden")
+    assert len(hidden) >= 1
+    assert dist_to_polyline(back, _dense(hidden)).max() < 0.5
+    assert dist_to_polyline(hidden.vertices, cam.project(circle)[0]).max() < 0.3
+    # the height field's suggestive contours (x = 0, +-2 pi) with a plate hiding the y > 0 half
+    # of the one at x = 0
+    cam = persp([20, -3, 20], fov=35.0)
+    plate = trimesh.creation.box((1.0, 3.0, 0.05))
+    plate.apply_translation(np.array([0.0, 1.6, 0.0]) + 0.45 * (cam.eye - [0.0, 1.6, 0.0]))
+    scene = trimesh.util.concatenate([heightfield(), plate])
+    d = lineart.render(scene, cam, suggestive=True, hidden=True)
+    y = np.linspace(0.6, 2.6, 400)
+    behind = cam.project(np.stack([np.zeros_like(y), y, np.zeros_like(y)], axis=1))[0]
+    assert dist_to_polyline(behind, _dense(d.paths("hidden"))).max() < 0.5
+    assert dist_to_polyline(behind, _dense(d.paths("suggestive"))).min() > 2.0
+
+
 def test_terminator_follows_the_tone_thresholds():
     d = lineart.render(trimesh.creation.icosphere(4), view="iso", size=(400, 400), terminator=True,
                        thresholds=(0.25, 0.75), fill_tones=False)
