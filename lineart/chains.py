@@ -276,13 +276,8 @@ def merge_collinear(paths: Paths, tol_px: float = 1e-6) -> Paths:
         return paths
     paths = _drop_repeats(paths, tol_px)
     v = paths.vertices
-    n = len(v)
-    idx = np.arange(n)
-    counts = np.diff(paths.offsets)
-    path_of = np.repeat(np.arange(len(paths)), counts)
-    first = paths.offsets[:-1][path_of]
-    last = paths.offsets[1:][path_of] - 1
-    closed = paths.closed[path_of]
+    idx = np.arange(len(v))
+    counts, path_of, first, last, closed = _vertex_index(paths)
     # neighbours, wrapping around closed paths
     prv = np.where(idx > first, idx - 1, np.where(closed, last, idx))
     nxt = np.where(idx < last, idx + 1, np.where(closed, first, idx))
@@ -318,11 +313,7 @@ def drop_spikes(paths: Paths, max_px: float, min_turn_deg: float = 150.0, rounds
         if n < 3:
             return paths
         idx = np.arange(n)
-        counts = np.diff(paths.offsets)
-        path_of = np.repeat(np.arange(len(paths)), counts)
-        first = paths.offsets[:-1][path_of]
-        last = paths.offsets[1:][path_of] - 1
-        closed = paths.closed[path_of]
+        counts, path_of, first, last, closed = _vertex_index(paths)
         prv = np.where(idx > first, idx - 1, np.where(closed, last, -1))
         nxt = np.where(idx < last, idx + 1, np.where(closed, first, -1))
         inner = (prv >= 0) & (nxt >= 0) & (counts[path_of] >= np.where(closed, 4, 3))
@@ -346,17 +337,34 @@ def drop_spikes(paths: Paths, max_px: float, min_turn_deg: float = 150.0, rounds
         # never two neighbours in one round: a dropped vertex's predecessor stays
         drop[1:] &= ~(drop[:-1] & (path_of[1:] == path_of[:-1]))
         drop &= ~(closed & (idx == last) & drop[first])  # nor the last and first of a closed path
-        keep = ~drop
-        kept = np.bincount(path_of[keep], minlength=len(paths))
-        short = kept < np.where(paths.closed, 3, 2)
-        if short.any():
-            keep |= short[path_of]
-            kept = np.bincount(path_of[keep], minlength=len(paths))
-        if keep.all():
+        kept = _keep_vertices(paths, ~drop, path_of)
+        if kept is paths:
             return paths
-        offsets = np.concatenate([[0], np.cumsum(kept)]).astype(np.int64)
-        paths = Paths(v[keep], offsets, paths.closed.copy())
+        paths = kept
     return paths
+
+
+def _vertex_index(paths: Paths) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per-vertex bookkeeping of ``paths``: ``(counts (n,) vertices per path, path_of (V,),
+    first (V,) and last (V,) vertex index of its path, closed (V,) its path is closed)``."""
+    counts = np.diff(paths.offsets)
+    path_of = np.repeat(np.arange(len(paths)), counts)
+    return counts, path_of, paths.offsets[:-1][path_of], paths.offsets[1:][path_of] - 1, paths.closed[path_of]
+
+
+def _keep_vertices(paths: Paths, keep: np.ndarray, path_of: np.ndarray) -> Paths:
+    """``paths`` with only the ``keep`` (V,) vertices, except that every path stays at least two
+    vertices long (three when closed); ``path_of`` (V,) the path of each vertex. Returns
+    ``paths`` itself when nothing is dropped."""
+    kept = np.bincount(path_of[keep], minlength=len(paths))
+    short = kept < np.where(paths.closed, 3, 2)
+    if short.any():
+        keep = keep | short[path_of]
+        kept = np.bincount(path_of[keep], minlength=len(paths))
+    if keep.all():
+        return paths
+    offsets = np.concatenate([[0], np.cumsum(kept)]).astype(np.int64)
+    return Paths(paths.vertices[keep], offsets, paths.closed.copy())
 
 
 def _drop_repeats(paths: Paths, tol_px: float) -> Paths:
@@ -365,25 +373,11 @@ def _drop_repeats(paths: Paths, tol_px: float) -> Paths:
     look collinear to :func:`merge_collinear`."""
     v = paths.vertices
     n = len(v)
-    counts = np.diff(paths.offsets)
-    path_of = np.repeat(np.arange(len(paths)), counts)
-    first = paths.offsets[:-1][path_of]
-    last = paths.offsets[1:][path_of] - 1
+    _, path_of, first, last, closed = _vertex_index(paths)
     idx = np.arange(n)
     near_prev = np.zeros(n, dtype=bool)
     near_prev[1:] = np.linalg.norm(v[1:] - v[:-1], axis=1) <= tol_px
     near_prev &= idx > first
-    wrap = paths.closed[path_of] & (idx == last) & (idx > first) & \
+    wrap = closed & (idx == last) & (idx > first) & \
         (np.linalg.norm(v - v[first], axis=1) <= tol_px)
-    drop = near_prev | wrap
-    # keep every path at least two vertices long (three when closed)
-    keep = ~drop
-    kept = np.bincount(path_of[keep], minlength=len(paths))
-    short = kept < np.where(paths.closed, 3, 2)
-    if short.any():
-        keep |= short[path_of]
-        kept = np.bincount(path_of[keep], minlength=len(paths))
-    if keep.all():
-        return paths
-    offsets = np.concatenate([[0], np.cumsum(kept)]).astype(np.int64)
-    return Paths(v[keep], offsets, paths.closed.copy())
+    return _keep_vertices(paths, ~(near_prev | wrap), path_of)
