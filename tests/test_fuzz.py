@@ -424,6 +424,34 @@ def test_random_cameras_on_a_real_mesh(data):
         _check_visible_by_rays(drawing, mesh, cam)
 
 
+curve_options = st.fixed_dictionaries({"crease_deg": st.floats(0.0, 180.0), "hidden": st.booleans(),
+                                       "suggestive": st.booleans(), "terminator": st.booleans(),
+                                       "max_qi": st.sampled_from([None, 0, 1, 2])})
+
+
+@FUZZ
+@given(data=st.data())
+def test_random_cameras_with_smooth_curves(data):
+    """Smooth contours, suggestive contours and the terminator from any camera: only
+    LineartError, valid SVG, every coordinate finite and inside the view box."""
+    mesh = _nut()
+    tm = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+    cam = data.draw(cameras(tm))
+    opts = data.draw(curve_options)
+    with time_limit(120):
+        try:
+            drawing = _nut_renderer().render(cam, contours="smooth", **opts)
+        except LineartError as exc:
+            event(f"refused: {type(exc).__name__}")
+            return
+        for layer in drawing.layers:
+            v = layer.paths.vertices
+            assert np.isfinite(v).all()
+            assert (v >= -1e-6).all() and (v[:, 0] <= cam.width + 1e-6).all() and (v[:, 1] <= cam.height + 1e-6).all()
+        n = _svg_in_view(drawing.svg_string(), cam)
+        event("drawn: empty" if n == 0 else "drawn: lines")
+
+
 _NUT: list = []
 
 
