@@ -11,6 +11,8 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
+
 
 from . import chains
 from .camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, Camera, named_view
@@ -164,13 +166,17 @@ class Renderer:
         t = time.perf_counter()
         self._say("classifying edges")
         edges = classify(self.mesh, cam, crease_deg, cull=not hidden)
-        if perceptual:
+        if perceptual and lines:
             edges = add_bevels(self.mesh, cam, occluder, edges, crease_deg)
         timings["classify"] = time.perf_counter() - t
 
         events, segments = self.intersections
         timings["intersections"] = self.timings.get("intersections", 0.0)
-        cands = Candidates.build(self.mesh, edges, segments if intersections else None, len(events))
+        # without line layers (tones or hatching only) no line is decided at all
+        drawn = edges if lines else edges.select(np.zeros(len(edges), dtype=bool))
+        if not lines:
+            curve_opts = None
+        cands = Candidates.build(self.mesh, drawn, segments if (intersections and lines) else None, len(events))
 
         t = time.perf_counter()
         self._say(f"resolving visibility of {len(cands)} lines")

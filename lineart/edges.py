@@ -91,6 +91,10 @@ class EdgeSet:
         """Number of candidate edges having ``flag``."""
         return int(((self.types & int(flag)) != 0).sum())
 
+    def select(self, mask: np.ndarray) -> "EdgeSet":
+        """The candidate edges where ``mask`` (K,) is true (the per-face data stays)."""
+        return EdgeSet(self.edge[mask], self.types[mask], self.wedge[mask], self.front, self.crease_deg)
+
 
 def _facing_dots(mesh: Mesh, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
     """Per face: ``n . (eye - p)`` (``n . -f`` for ortho) and the length of ``eye - p`` (1 for

@@ -248,6 +248,11 @@ def test_no_lines_and_no_tones() -> None:
     labels = [g.get(f"{INK}label") for g in _layers(hatch_only.svg_string())]
     assert labels == ["hatch-shadow", "hatch-mid"]  # top-level layers, for vpype / AxiDraw
     assert hatch_only.regions is not None
+    # no line is decided without line layers, and the tones do not depend on them
+    assert hatch_only.stats["pieces"] == 0
+    with_lines = renderer.render(cam, tones=3, fill_tones=False, hatch=True)
+    for name in ("hatch-shadow", "hatch-mid"):
+        assert np.array_equal(hatch_only.paths(name).vertices, with_lines.paths(name).vertices)
 
 
 # ------------------------------------------------------------------------------ hatching
