@@ -588,7 +588,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--suggestive", action="store_true", default=None, help="suggestive contours")
     g.add_argument("--terminator", action="store_true", default=None, help="light terminator lines")
     g.add_argument("--smooth-angle", type=float, metavar="DEG", help="smoothing angle of the smooth curves, degrees")
-    g.add_argument("--tones", type=int, help="cel-shaded tone regions: 2 or 3")
+    g.add_argument("--tones", type=int, help="cel-shaded tone regions: the number of tones (2 to 8)")
     g.add_argument("--line-style", metavar="STYLE.toml|PRESET", help="line style: technical ink sketch plotter or a file")
     b.set_defaults(func=cmd_batch)
 
