@@ -1075,12 +1075,15 @@ def curve_lines(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
     """Add the smooth-surface curves to a drawing's pieces.
 
     ``strokes`` and ``cands``: the mesh lines as :func:`lineart.visibility.resolve` decided them
-    and the candidates they came from. ``smooth``: smooth contours replace the mesh silhouettes
-    (and folds) on smooth edges; they become pieces of the first line layer (named ``contour``
-    by :func:`finish_layers`), chained together with the silhouettes kept at sharp edges.
+    and the candidates they came from. ``smooth``: smooth contours (and the contour along sharp
+    edges) replace the mesh silhouettes and folds of manifold edges; they become pieces of the
+    first line layer (named ``contour`` by :func:`finish_layers`), with the mesh outline kept
+    where no smooth contour is near, bridged and cleaned (module docstring, steps 4-5).
     ``suggestive``: the threshold ``t`` of suggestive contours (None: none); ``terminator``: the
-    ``n . L`` levels (None: none) for the world ``light`` direction (3,). Returns the strokes, the
-    extra line layers (``terminator``, ``suggestive``, in draw order) and counts."""
+    ``n . L`` levels (None: none) for the world ``light`` direction (3,). ``max_qi``, ``hidden``
+    as for :func:`lineart.visibility.resolve`; ``crease_deg`` for the per-pixel test of the sharp
+    contour. Returns the strokes, the extra line layers (``terminator``, ``suggestive`` in draw
+    order, and with ``hidden`` a ``hidden`` layer of their hidden pieces) and counts."""
     import time
 
     from .drawing import Layer
@@ -1090,7 +1093,7 @@ def curve_lines(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
     surf = smooth_surface(mesh, smooth_deg)
     stats: dict[str, int] = {}
     sil_fold = int(EdgeType.SILHOUETTE | EdgeType.FOLD)
-    other = int(DRAWN_TYPES) & ~sil_fold  # a silhouette that is also a crease, border... stays
+    other = int(DRAWN_TYPES) & ~sil_fold  # a silhouette's other roles (crease, material...)
     replaced = np.zeros(len(cands), dtype=bool)  # the silhouette role goes to the smooth contour
     if smooth:
         is_edge = cands.edge >= 0
