@@ -142,7 +142,7 @@ def render_for_plot(mesh: str, args: argparse.Namespace) -> "Any":
     options (the attribute names of ``lineart render``'s arguments); shared by the vpype
     command."""
     from .api import Renderer
-    from .cli import _camera_from_args, _tone_options
+    from .cli import _camera_from_args, _curve_kwargs, _tone_options
     from .plot import prepare, scaled_tone_options
     from .svg import Page
 
@@ -153,6 +153,8 @@ def render_for_plot(mesh: str, args: argparse.Namespace) -> "Any":
     renderer = Renderer(mesh, up_axis=args.up_axis)
     opts = dict(crease_deg=args.crease, hidden=args.hidden, max_qi=args.max_qi, tones=tone_opts,
                 lines=not args.no_lines)
+    if hasattr(args, "contours"):  # the line types beyond mesh edges
+        opts.update(_curve_kwargs(args))
     if args.sheet:
         from .sheet import sheet
 
@@ -228,6 +230,12 @@ def _click_command():
     @click.option("--crease", type=float, default=60.0, help="crease angle, degrees (default 60)")
     @click.option("--hidden", is_flag=True, help="also draw hidden lines (as real dashes)")
     @click.option("--max-qi", type=int, help="with --hidden: only lines behind at most N surfaces")
+    @click.option("--contours", type=click.Choice(["mesh", "smooth"]), default="mesh",
+                  help="mesh silhouettes (default) or the smooth surface's contour (no zig-zags)")
+    @click.option("--suggestive", is_flag=True, help="suggestive contours")
+    @click.option("--terminator", is_flag=True, help="light terminator lines")
+    @click.option("--smooth-angle", "smooth_deg", type=float, help="smoothing angle of the smooth curves, degrees")
+    @click.option("--intersections/--no-intersections", default=True, help="lines where surfaces pass through each other")
     @click.option("--tones", type=int, help="number of tones (2 or 3) for hatching")
     @click.option("--light", help="world direction towards the light x,y,z")
     @click.option("--light-camera", help="camera-frame direction towards the light x,y,z")
@@ -260,7 +268,7 @@ def _click_command():
 
         ns = argparse.Namespace(
             mesh=mesh, smooth_tones=False, ramp=None, cel_colors=None, ambient=None, ambient_color=None,
-            diffuse=None, no_tones=False, widths=None, precision=3, **kw)
+            diffuse=None, no_tones=False, widths=None, precision=3, suggestive_threshold=None, **kw)
         if raw:
             ns.simplify = 0.0
             ns.no_optimize = ns.no_dedupe = True

@@ -97,6 +97,14 @@ def test_vpype_lineart_command():
     doc2 = vpype_cli.execute(f"lineart --pens silhouette=3,crease=4 {DATA / 'nut.ply'} --crease 40")
     assert sorted(doc2.layers) == [3, 4]
     assert doc2.layers[3].property(vp.METADATA_FIELD_NAME) == "3-silhouette"
+    # smooth contours and the terminator for organic shapes: far fewer strokes than the mesh outline
+    blob = DATA / "blobby-shuffled.off"
+    smooth = vpype_cli.execute(f"lineart {blob} --contours smooth --terminator --smooth-angle 35")
+    mesh = vpype_cli.execute(f"lineart {blob}")
+    names = {doc.layers[lid].property(vp.METADATA_FIELD_NAME): len(doc.layers[lid])
+             for doc in (smooth, mesh) for lid in doc.layers}
+    assert {"contour", "terminator", "silhouette"} <= set(names)
+    assert names["contour"] * 5 < names["silhouette"]
 
 
 def test_vpype_command_line(tmp_path):
