@@ -159,6 +159,12 @@ SETTINGS: dict[str, Callable[[Any], Any]] = {
     "smooth_angle": lambda v: _number(v, "smooth_angle", optional=True),
     "tones": lambda v: _number(v, "tones", integer=True, optional=True),
     "line_style": lambda v: None if v is None else str(v),
+    "hatch": lambda v: None if v is None or v is False else ("default" if v is True else str(v)),
+    "plot": lambda v: _bool(v, "plot"),
+    "simplify": lambda v: _number(v, "simplify"),
+    "min_length": lambda v: _number(v, "min_length"),
+    "pen_layers": lambda v: _bool(v, "pen_layers"),
+    "pens": lambda v: None if v is None else str(v),
 }
 
 
@@ -322,6 +328,12 @@ class Style:
     smooth_deg: float | None = None
     tones: int | None = None
     line_style: str | None = None
+    hatch: str | None = None
+    plot: bool = False
+    simplify_mm: float = 0.05
+    min_length_mm: float = 0.0
+    pen_layers: bool = False
+    pens: str | None = None
 
     def __post_init__(self) -> None:
         if not 0.0 <= float(self.crease_deg) <= 180.0:
@@ -339,8 +351,36 @@ class Style:
         from .tones import ToneOptions
 
         CurveOptions.build(self.contours, self.suggestive, self.terminator, self.smooth_deg)  # validates
-        ToneOptions.build(self.tones)
+        self.tone_options()
         self.line_style_spec()  # validates the line style (a preset or a readable .toml)
+        if not (self.simplify_mm >= 0 and self.min_length_mm >= 0):
+            raise OptionError("simplify and min_length must be 0 mm or more")
+        if self.pens is not None:
+            from .plot import parse_pens
+
+            parse_pens(self.pens)
+
+    def page_for_output(self) -> Any:
+        """The page the output is laid out on: the style's, or A4 for plotting."""
+        from .svg import Page
+
+        page = self.page_spec()
+        if page is None and self.plot:
+            page = Page.parse("A4", landscape=self.landscape, margin_mm=self.margin_mm, fit=self.fit)
+        return page
+
+    def tone_options(self) -> Any:
+        """The :class:`~lineart.tones.ToneOptions` (None: no tones); hatching is in mm on a page,
+        and alone (no fills) when plotting, as ``lineart render --plot --hatch``."""
+        from .tones import ToneOptions
+
+        hatch = None
+        page = self.page_for_output()
+        if self.hatch is not None:
+            from .hatch import HatchSpec
+
+            hatch = HatchSpec.parse(self.hatch, unit="mm" if page is not None else "px", page=page)
+        return ToneOptions.build(self.tones, hatch=hatch, fill=not (self.plot and hatch is not None))
 
     def line_style_spec(self) -> Any:
         """The :class:`~lineart.styles.Style` of the lines (None: the plain default strokes)."""
@@ -367,8 +407,8 @@ class Style:
         if self.contours != "mesh" or self.suggestive is not False or self.terminator or self.smooth_deg is not None:
             out.update(contours=self.contours, suggestive=self.suggestive, terminator=self.terminator,
                        smooth_deg=self.smooth_deg)
-        if self.tones is not None:
-            out["tones"] = self.tones
+        if self.tones is not None or self.hatch is not None:
+            out["tones"] = [self.tones, self.hatch, self.plot] if hashable else self.tone_options()
         if self.line_style is not None and not hashable:
             out["style"] = self.line_style_spec()
         return out
@@ -387,7 +427,22 @@ class Style:
             "precision": self.precision,
             "stroke_widths": [list(item) for item in self.stroke_widths],
             **({} if self.line_style is None else {"line_style": _style_key(self.line_style)}),
+            **({} if not self.plot else {"plot": [self.simplify_mm, self.min_length_mm, self.pen_layers, self.pens]}),
         }
+
+    def finish(self, drawing: Any) -> tuple[Any, dict[str, Any]]:
+        """The drawing as written (plot-ready on its page with ``plot``) and the SVG options."""
+        svg = self.svg_options()
+        if not self.plot:
+            return drawing, svg
+        from .plot import prepare
+
+        page = self.page_for_output()
+        drawing = prepare(drawing, page, simplify_mm=self.simplify_mm, min_length_mm=self.min_length_mm,
+                          pen_layers=self.pen_layers, pens=self.pens, widths_mm=svg["stroke_widths"],
+                          precision=self.precision,
+                          style=self.line_style_spec() if self.line_style is not None else "plotter")
+        return drawing, dict(svg, page=page)
 
 
 def _style_path(value: str | None, base: Path) -> str | None:
@@ -476,7 +531,8 @@ def render_job(renderer: Any, job: Job, digest: str | None = None) -> tuple[Any,
     drawing = renderer.render(cam, **job.style.render_options())
     drawing.settings["job_hash"] = job_hash(job, digest)
     t = time.perf_counter()
-    svg = drawing.svg_string(**job.style.svg_options())
+    drawing, options = job.style.finish(drawing)
+    svg = drawing.svg_string(**options)
     drawing.stats.setdefault("seconds", {})["svg"] = time.perf_counter() - t
     return drawing, svg
 
@@ -661,7 +717,10 @@ def plan(spec: Mapping[str, Any], base_dir: str | os.PathLike[str] = ".",
                                   precision=s.get("precision", 3), contours=s.get("contours", "mesh"),
                                   suggestive=s.get("suggestive", False), terminator=s.get("terminator", False),
                                   smooth_deg=s.get("smooth_angle"), tones=s.get("tones"),
-                                  line_style=_style_path(s.get("line_style"), base))
+                                  line_style=_style_path(s.get("line_style"), base), hatch=s.get("hatch"),
+                                  plot=s.get("plot", False), simplify_mm=s.get("simplify", 0.05),
+                                  min_length_mm=s.get("min_length", 0.0), pen_layers=s.get("pen_layers", False),
+                                  pens=s.get("pens"))
                     cam_kw = {"ortho": s.get("ortho", False), "size": s.get("size"), "fov_deg": s.get("fov")}
                     views = [View.explicit(cameras[v].camera, label=v, size=cam_kw["size"])  # type: ignore[arg-type]
                              if v in cameras else View.named(v, **cam_kw) for v in map(str, view_names)]

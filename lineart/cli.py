@@ -384,11 +384,15 @@ def _render_job_hash(args: argparse.Namespace, cam: Any) -> str:
                         stroke_widths=tuple(_widths(args.stroke_width).items()) if args.stroke_width else (),
                         precision=args.precision, contours=curves["contours"], suggestive=curves["suggestive"],
                         terminator=curves["terminator"], smooth_deg=curves["smooth_deg"], tones=args.tones,
-                        line_style=args.style, intersections=curves["intersections"])
+                        line_style=args.style, intersections=curves["intersections"], hatch=args.hatch,
+                        plot=bool(args.plot), simplify_mm=args.simplify, min_length_mm=args.min_length,
+                        pen_layers=args.pen_layers, pens=args.pens)
     job = batch.Job(args.mesh, args.output, view, style, up_axis=args.up_axis, seam_tol=args.seam_tol)
     # every other option shaping the output, when not at its default, goes into the hash too
     defaults = vars(build_parser().parse_args(["render", args.mesh, "-o", args.output]))
-    extra = {k: v for k, v in vars(args).items() if k not in _BATCH_HASHED and v != defaults.get(k)}
+    implied = {"no_tones"} if args.plot and args.hatch is not None else set()  # plotted hatching has no fills
+    extra = {k: v for k, v in vars(args).items()
+             if k not in _BATCH_HASHED and k not in implied and v != defaults.get(k)}
     return batch.job_hash(job, extra=extra)
 
 
@@ -398,6 +402,7 @@ _BATCH_HASHED = frozenset({
     "size", "up_axis", "seam_tol", "crease", "hidden", "max_qi", "page", "landscape", "margin", "fit",
     "stroke_width", "precision", "quiet", "stats", "save_camera", "compare",
     "contours", "suggestive", "suggestive_threshold", "terminator", "smooth_deg", "tones", "style", "intersections",
+    "hatch", "plot", "simplify", "min_length", "pen_layers", "pens",
 })
 
 
@@ -590,6 +595,12 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--smooth-angle", type=float, metavar="DEG", help="smoothing angle of the smooth curves, degrees")
     g.add_argument("--tones", type=int, help="cel-shaded tone regions: the number of tones (2 to 8)")
     g.add_argument("--line-style", metavar="STYLE.toml|PRESET", help="line style: technical ink sketch plotter or a file")
+    g.add_argument("--hatch", nargs="?", const="default", metavar="SPEC", help="hatch the tones (SPEC as for render)")
+    g.add_argument("--plot", action="store_true", default=None, help="plot-ready output (A4 unless --page), as render --plot")
+    g.add_argument("--simplify", type=float, metavar="MM", help="with --plot: simplification tolerance, mm (default 0.05)")
+    g.add_argument("--min-length", type=float, metavar="MM", help="with --plot: drop strokes shorter than this, mm")
+    g.add_argument("--pen-layers", action="store_true", default=None, help="with --plot: numbered pen layers")
+    g.add_argument("--pens", metavar="MAP", help="with --plot: line types to pens, e.g. silhouette=1,hatch-*=3")
     b.set_defaults(func=cmd_batch)
 
     i = sub.add_parser("info", help="facts about a mesh, and its edge counts for a view")

@@ -292,6 +292,8 @@ def test_jobs_file_with_curves_tones_and_line_styles_matches_single_renders(tmp_
         '[styles.smooth]\ncontours = "smooth"\nsuggestive = true\nterminator = true\nsmooth-angle = 30\n'
         '[styles.cel]\ntones = 2\nline-style = "ink"\n'
         '[styles.fat]\nline-style = "fat.toml"\n'
+        '[styles.plot]\nplot = true\nhatch = true\npen-layers = true\nsimplify = 0.1\n'
+        '[styles.plota5]\nplot = true\npage = "A5"\nhatch = "shadow=1.5@45x,mid=3@45"\npens = "silhouette=1,hatch-*=2"\n'
     )
     assert main(["batch", str(tmp_path / "jobs.toml"), "--workers", "1", "-q"]) == 0
     base = ["render", str(tmp_path / "blob.off"), "--size", "200x150", "-q"]
@@ -299,6 +301,9 @@ def test_jobs_file_with_curves_tones_and_line_styles_matches_single_renders(tmp_
         "blob-smooth.svg": ["--contours", "smooth", "--suggestive", "--terminator", "--smooth-angle", "30"],
         "blob-cel.svg": ["--tones", "2", "--style", "ink"],
         "blob-fat.svg": ["--style", str(tmp_path / "fat.toml")],
+        "blob-plot.svg": ["--plot", "--hatch", "--pen-layers", "--simplify", "0.1"],
+        "blob-plota5.svg": ["--plot", "--page", "A5", "--hatch", "shadow=1.5@45x,mid=3@45",
+                            "--pens", "silhouette=1,hatch-*=2"],
     }
     for name, extra in singles.items():
         single = tmp_path / ("single-" + name)
@@ -307,6 +312,10 @@ def test_jobs_file_with_curves_tones_and_line_styles_matches_single_renders(tmp_
     smooth = (tmp_path / "out" / "blob-smooth.svg").read_text()
     assert 'inkscape:label="contour"' in smooth and 'inkscape:label="terminator"' in smooth
     assert 'inkscape:label="tones"' in (tmp_path / "out" / "blob-cel.svg").read_text()
+    plotted = (tmp_path / "out" / "blob-plot.svg").read_text()
+    assert re.search(r'inkscape:label="\d-silhouette"', plotted) and "hatch-shadow" in plotted
+    assert 'width="210mm"' in plotted
+    assert 'inkscape:label="tones"' not in plotted  # plotters cannot fill: the hatching draws the tones
     # the style file's text is part of the job hash: a changed file re-renders with --resume
     before = (tmp_path / "out" / "blob-fat.svg").read_bytes()
     (tmp_path / "fat.toml").write_text('[default]\nwidth = "0.5px"\n')
