@@ -348,7 +348,6 @@ class Style:
         object.__setattr__(self, "stroke_widths", _parse_widths(dict(self.stroke_widths)))
         self.page_spec()  # validates the page
         from .contours import CurveOptions
-        from .tones import ToneOptions
 
         CurveOptions.build(self.contours, self.suggestive, self.terminator, self.smooth_deg)  # validates
         self.tone_options()

@@ -702,52 +702,24 @@ def _curve_qi(mesh: Mesh, occluder: Occluder, camera: Camera, points: np.ndarray
               ring: np.ndarray, max_qi: int, rounds: int = 64) -> np.ndarray:
     """QI of curve ``points`` (N, 3) lying on ``faces`` (N,): hits on faces within ``ring`` (N,)
     rings of the point's face, or within :data:`GRAZE_FOOTPRINTS` pixel footprints in front of it,
-    are ignored; front faces of closed components and every face of open ones count (as in
-    :mod:`lineart.visibility`). ``max_qi == 0``: 0 or 1."""
-    n = len(points)
-    qi = np.zeros(n, dtype=np.int64)
-    if n == 0:
-        return qi
+    are ignored; the rest count as in :func:`lineart.visibility.count_sheets`. ``max_qi == 0``:
+    0 or 1."""
+    from .visibility import count_sheets
+
+    if len(points) == 0:
+        return np.zeros(0, dtype=np.int64)
     origins, dirs, dist = camera.rays_to(points)
-    depth = np.abs(dist)
-    foot = np.asarray(camera.footprint(depth), dtype=np.float64)
-    tmax_all = dist - (1e-6 * mesh.scale + GRAZE_FOOTPRINTS * foot)
-    need = max_qi + 1 if max_qi > 0 else 1
-    closed = mesh.face_closed
-    normals = mesh.face_normals
-    occluded = np.zeros(n, dtype=bool)
-    idx = np.arange(n)
-    t0 = np.zeros(n)
-    eps = 1e-6 * mesh.scale
-    for _ in range(rounds):
-        tmax = tmax_all[idx]
-        live = tmax > t0
-        idx, t0, tmax = idx[live], t0[live], tmax[live]
-        if len(idx) == 0:
-            break
-        face, th = occluder.intersect(origins[idx] + t0[:, None] * dirs[idx], dirs[idx], tmax - t0)
-        hit = face >= 0
-        idx, t0, face, th = idx[hit], t0[hit], face[hit], th[hit]
-        t_hit = t0 + th
-        counted = np.zeros(len(idx), dtype=bool)
+    foot = np.asarray(camera.footprint(np.abs(dist)), dtype=np.float64)
+
+    def ignored(idx: np.ndarray, face: np.ndarray, t_hit: np.ndarray) -> np.ndarray:
+        near = np.zeros(len(idx), dtype=bool)
         for r in np.unique(ring[idx]).tolist():
             s = ring[idx] == r
-            counted[s] = ~_near_faces(mesh, faces[idx[s]], face[s], int(r))
-        facing = np.einsum("ij,ij->i", normals[face], -dirs[idx]) > 0
-        qi[idx] += counted & (facing | ~closed[face])
-        occluded[idx] |= counted
-        stop = counted if max_qi == 0 else qi[idx] >= need
-        idx, t0 = idx[~stop], t_hit[~stop] + eps
-    if max_qi == 0:
-        return occluded.astype(np.int64)
-    return np.minimum(np.where(occluded & (qi == 0), 1, qi), need)
+            near[s] = _near_faces(mesh, faces[idx[s]], face[s], int(r))
+        return near
 
-
-def _near_plane(mesh: Mesh) -> float:
-    from .camera import bounding_sphere
-
-    _, radius = bounding_sphere(mesh.vertices)
-    return 1e-4 * 2.0 * radius
+    tmax = dist - (1e-6 * mesh.scale + GRAZE_FOOTPRINTS * foot)
+    return count_sheets(mesh, occluder, origins, dirs, tmax, max_qi, ignored, rounds)
 
 
 def _clip(camera: Camera, world: np.ndarray, near: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -861,16 +833,16 @@ class CurvePieces:
 def resolve_curves(mesh: Mesh, camera: Camera, occluder: Occluder, segs: IsoSegments, *,
                    ring: int | np.ndarray, splitters: np.ndarray, splitter_self: np.ndarray | None = None,
                    sign: np.ndarray | None = None, max_qi: int = 0, hidden: bool = False,
-                   node_base: int = 0) -> CurvePieces:
+                   node_base: int = 0, clipped: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> CurvePieces:
     """Visibility of curve segments (see the module docstring, "Visibility").
 
     ``splitters`` (M, 2, 2) pixel segments of the occluding lines; ``splitter_self`` (K,) the row
     of each segment among them (-1: none); ``sign`` (K,) cusp signs of contour segments (None for
     other curves: no cusps, no locally hidden branches); ``max_qi`` as for
     :func:`lineart.visibility.resolve`; ``hidden``: also return hidden pieces; ``node_base``: the
-    first output node id (ids of other strokes lie below). Returns visible (and hidden) sub-segments."""
-    near = _near_plane(mesh)
-    keep, lo, hi = _clip(camera, segs.world, near)
+    first output node id (ids of other strokes lie below); ``clipped``: ``_clip`` of ``segs`` if
+    the caller has it already. Returns visible (and hidden) sub-segments."""
+    keep, lo, hi = _clip(camera, segs.world, mesh.near_depth) if clipped is None else clipped
     if len(keep) == 0:
         return CurvePieces(np.zeros((0, 2, 3)), np.zeros((0, 2, 2)), np.zeros(0, np.int64),
                            np.zeros(0, np.int16), np.zeros((0, 2), np.int64), np.zeros(0, np.int64))
@@ -1104,7 +1076,7 @@ def curve_lines(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
     # replaced candidates with another drawn type (a crease that is also a silhouette) stay in
     # that type's layer; the rest are dropped (and may come back where no smooth contour is)
     other_role = replaced & ((cands.types & other) != 0)
-    near = _near_plane(mesh)
+    near = mesh.near_depth
     mesh_split = _splitters(camera, cands, replaced, near)
     base = int(strokes.nodes.max()) + 1 if len(strokes) else 0
     splitters = mesh_split
@@ -1123,7 +1095,7 @@ def curve_lines(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
         ring = np.where(on_edge, SHARP_RING, CONTOUR_RING)
         pieces = resolve_curves(mesh, camera, occluder, c_segs, ring=ring, splitters=splitters,
                                 splitter_self=self_row, sign=c_sign, max_qi=max_qi, hidden=hidden,
-                                node_base=base)
+                                node_base=base, clipped=(kc, lo, hi))
         src = np.maximum(strokes.source, 0)
         is_replaced = replaced[src] & (strokes.source >= 0)
         relayer = is_replaced & other_role[src]

@@ -155,6 +155,13 @@ class Mesh:
 
     # ------------------------------------------------------------ geometry
     @cached_property
+    def near_depth(self) -> float:
+        """Near-plane depth of ``CAMERA.md``: 1e-4 of the bounding-sphere diameter, world units."""
+        from .camera import bounding_sphere
+
+        return 1e-4 * 2.0 * bounding_sphere(self.vertices)[1]
+
+    @cached_property
     def _face_cross(self) -> np.ndarray:
         return face_cross(self.vertices, self.faces)
 

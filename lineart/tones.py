@@ -334,14 +334,6 @@ class _Clock:
         self.last = now
 
 
-def _near_depth(mesh: Mesh) -> float:
-    """Near-plane depth of ``CAMERA.md``: 1e-4 of the bounding-sphere diameter, world units."""
-    from .camera import bounding_sphere
-
-    _, radius = bounding_sphere(mesh.vertices)
-    return 1e-4 * 2.0 * radius
-
-
 def _never_visible(mesh: Mesh, camera: Camera, front: np.ndarray) -> np.ndarray:
     """(F,) bool: faces never seen from ``camera`` (:func:`lineart.edges.never_visible`)."""
     from .edges import never_visible
@@ -487,7 +479,7 @@ def boundary_segments(mesh: Mesh, camera: Camera, face_key: np.ndarray, *,
     if front is None:
         front = front_facing(mesh, camera)
     if near is None:
-        near = _near_depth(mesh)
+        near = mesh.near_depth
     hidden = _never_visible(mesh, camera, front)
     off = mesh.edge_face_offsets
     val = mesh.edge_valence
@@ -617,7 +609,7 @@ def regions(mesh: Mesh, camera: Camera, occluder: "Occluder", light: np.ndarray,
     side = np.where(front, 1.0, -1.0)  # two-sided: normals turned towards the viewer
     n_tones = ramp.n_tones
     mat = mesh.face_material.astype(np.int64)
-    near = _near_depth(mesh)
+    near = mesh.near_depth
     iso: list[IsoLines] = []
     if smooth:
         vdot = mesh.vertex_normals @ L

@@ -24,7 +24,7 @@ float32 precision is relative to the model, reused for every test and every view
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -249,8 +249,7 @@ def resolve(mesh: Mesh, cands: Candidates, camera: Camera, occluder: Occluder, *
     clock = _Clock(timings)
     a, b = cands.world[:, 0], cands.world[:, 1]
     ca, cb = camera.camera_coords(a), camera.camera_coords(b)
-    _, radius = _bounding(mesh)
-    near = 1e-4 * 2.0 * radius
+    near = mesh.near_depth
 
     # ---- 1-2. near-plane and image clip
     cand, L0, L1 = clip_to_view(camera, cands.world, near, ca, cb)
@@ -304,8 +303,10 @@ def resolve(mesh: Mesh, cands: Candidates, camera: Camera, occluder: Occluder, *
     adjacent[:-1] = (pcand[1:] == pcand[:-1]) & (piece_from[1:] == piece_from[:-1] + 1)
     # ---- 6b. a piece decided by ignoring a grazing hit (a face around an end vertex) may sink
     # behind that face along the way: such pieces are decided per pixel-long sub-piece
-    piece_px = np.linalg.norm(camera.project(a[src] + pl1[:, None] * (b[src] - a[src]))[0]
-                              - camera.project(a[src] + pl0[:, None] * (b[src] - a[src]))[0], axis=1)
+    g = np.flatnonzero(grazed)
+    piece_px = np.zeros(len(pcand))
+    piece_px[g] = np.linalg.norm(camera.project(a[src[g]] + pl1[g, None] * (b[src[g]] - a[src[g]]))[0]
+                                 - camera.project(a[src[g]] + pl0[g, None] * (b[src[g]] - a[src[g]]))[0], axis=1)
     sub = grazed & (piece_px > GRAZE_STEP_PX)
     if sub.any():
         count = np.where(sub, np.clip(np.ceil(piece_px / GRAZE_STEP_PX), 2, GRAZE_MAX_SUB), 1).astype(np.int64)
@@ -390,12 +391,6 @@ class _Clock:
         self.last = now
 
 
-def _bounding(mesh: Mesh) -> tuple[np.ndarray, float]:
-    from .camera import bounding_sphere
-
-    return bounding_sphere(mesh.vertices)
-
-
 def segment_crossings(a0: np.ndarray, a1: np.ndarray, b0: np.ndarray, b1: np.ndarray,
                       tol_px: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
     """Where image segments ``a0 -> a1`` cross ``b0 -> b1`` (all (N, 2) pixels), pairwise.
@@ -478,6 +473,45 @@ def _crossings(types: np.ndarray, ev: np.ndarray, P0: np.ndarray, P1: np.ndarray
     return qi, lam
 
 
+def count_sheets(mesh: Mesh, occluder: Occluder, origins: np.ndarray, dirs: np.ndarray, tmax: np.ndarray,
+                 max_qi: int, ignored: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
+                 rounds: int = 64) -> np.ndarray:
+    """Quantitative invisibility along rays ``origins`` + t ``dirs`` (N, 3), t < ``tmax`` (N,):
+    the sheets hit in front, walking from hit to hit. ``ignored(idx, face, t_hit)`` says which
+    hits (rays ``idx``, faces, distances) do not count; of the others, front faces of closed
+    components and every face of open ones add to the QI. ``max_qi == 0``: 0 or 1 (the first
+    counted hit ends a ray); else up to ``max_qi + 1``. A point behind only back faces of a
+    closed solid (eye inside it) is still hidden."""
+    n = len(origins)
+    qi = np.zeros(n, dtype=np.int64)
+    need = max_qi + 1 if max_qi > 0 else 1
+    closed = mesh.face_closed
+    normals = mesh.face_normals
+    occluded = np.zeros(n, dtype=bool)
+    idx = np.arange(n)
+    t0 = np.zeros(n)
+    eps = 1e-6 * mesh.scale
+    for _ in range(rounds):
+        tm = tmax[idx]
+        live = tm > t0
+        idx, t0, tm = idx[live], t0[live], tm[live]
+        if len(idx) == 0:
+            break
+        face, th = occluder.intersect(origins[idx] + t0[:, None] * dirs[idx], dirs[idx], tm - t0)
+        hit = face >= 0
+        idx, t0, face, th = idx[hit], t0[hit], face[hit], th[hit]
+        t_hit = t0 + th
+        counted = ~ignored(idx, face, t_hit)
+        facing = np.einsum("ij,ij->i", normals[face], -dirs[idx]) > 0
+        qi[idx] += counted & (facing | ~closed[face])
+        occluded[idx] |= counted
+        stop = counted if max_qi == 0 else qi[idx] >= need
+        idx, t0 = idx[~stop], t_hit[~stop] + eps
+    if max_qi == 0:
+        return occluded.astype(np.int64)
+    return np.minimum(np.where(occluded & (qi == 0), 1, qi), need)
+
+
 def _qi(mesh: Mesh, occluder: Occluder, camera: Camera, points: np.ndarray, ev: np.ndarray,
         own: np.ndarray, max_qi: int, rounds: int = 64,
         grazed: np.ndarray | None = None) -> np.ndarray:
@@ -489,52 +523,25 @@ def _qi(mesh: Mesh, occluder: Occluder, camera: Camera, points: np.ndarray, ev: 
     point (grazing hits at a silhouette), or when it is within the depth tolerance of the point.
     With ``max_qi == 0`` the result is 0 or 1. ``grazed`` (N,) bool, if given, is set where a
     hit was ignored as grazing (the answer may then change along the line)."""
-    n = len(points)
-    qi = np.zeros(n, dtype=np.int64)
-    if n == 0:
-        return qi
+    if len(points) == 0:
+        return np.zeros(0, dtype=np.int64)
     origins, dirs, dist = camera.rays_to(points)
-    depth = np.abs(dist)
-    foot = np.asarray(camera.footprint(depth), dtype=np.float64)
-    tol = 1e-6 * mesh.scale + 0.02 * foot
+    foot = np.asarray(camera.footprint(np.abs(dist)), dtype=np.float64)
     graze = 2.0 * foot
-    need = max_qi + 1 if max_qi > 0 else 1
-    closed = mesh.face_closed
     F = mesh.faces
-    normals = mesh.face_normals
-    occluded = np.zeros(n, dtype=bool)
-    idx = np.arange(n)
-    t0 = np.zeros(n)
-    eps = 1e-6 * mesh.scale
-    for _ in range(rounds):
-        if len(idx) == 0:
-            break
-        tmax = dist[idx] - tol[idx]
-        live = tmax > t0
-        idx, t0, tmax = idx[live], t0[live], tmax[live]
-        face, th = occluder.intersect(origins[idx] + t0[:, None] * dirs[idx], dirs[idx], tmax - t0)
-        hit = face >= 0
-        idx, t0, face, th = idx[hit], t0[hit], face[hit], th[hit]
-        t_hit = t0 + th
+
+    def ignored(idx: np.ndarray, face: np.ndarray, t_hit: np.ndarray) -> np.ndarray:
         fv = F[face]
         has0 = (fv == ev[idx, 0:1]).any(1) & (ev[idx, 0] >= 0)
         has1 = (fv == ev[idx, 1:2]).any(1) & (ev[idx, 1] >= 0)
         is_own = (face == own[idx, 0]) | (face == own[idx, 1])
         grazing = (has0 | has1) & (dist[idx] - t_hit < graze[idx])
-        ignored = (has0 & has1) | is_own | grazing
         if grazed is not None:
             grazed[idx[grazing & ~(has0 & has1) & ~is_own]] = True
-        counted = ~ignored
-        # front-facing sheets of closed solids count; every sheet of an open surface counts
-        facing = np.einsum("ij,ij->i", normals[face], -dirs[idx]) > 0
-        qi[idx] += counted & (facing | ~closed[face])
-        occluded[idx] |= counted
-        stop = counted if max_qi == 0 else qi[idx] >= need
-        idx, t0 = idx[~stop], t_hit[~stop] + eps
-    if max_qi == 0:
-        return occluded.astype(np.int64)
-    # a point behind only back faces of a closed solid (eye inside it) is still hidden
-    return np.minimum(np.where(occluded & (qi == 0), 1, qi), need)
+        return (has0 & has1) | is_own | grazing
+
+    tmax = dist - (1e-6 * mesh.scale + 0.02 * foot)
+    return count_sheets(mesh, occluder, origins, dirs, tmax, max_qi, ignored, rounds)
 
 
 #: A line is seen where the surfaces on its two sides are discontinuous by more than this many

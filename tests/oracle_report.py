@@ -29,16 +29,9 @@ sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent))
 
 import oracle  # noqa: E402
+from common import shared_meshes  # noqa: E402
 
 DATA = HERE / "data"
-
-
-def shared_meshes() -> list[str]:
-    """Mesh file names relative to tests/data: *.ply, *.off, *.stl, *.glb and regr01/regr01.obj."""
-    names = sorted(p.name for ext in ("ply", "off", "stl", "glb") for p in DATA.glob(f"*.{ext}"))
-    if (DATA / "regr01" / "regr01.obj").exists():
-        names.append("regr01/regr01.obj")
-    return names
 
 
 def main(argv: list[str] | None = None) -> int:

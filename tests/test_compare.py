@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -19,29 +20,17 @@ import lineart
 from lineart.cli import main
 from lineart.raster import layer_mask
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from common import require_gl, shared_meshes  # noqa: E402
+
 DATA = Path(__file__).parent / "data"
 TOL = 2.0
 MIN_SCORE = 0.95
 
 
-def shared_meshes() -> list[str]:
-    names = sorted(p.name for ext in ("ply", "off", "stl", "glb") for p in DATA.glob(f"*.{ext}"))
-    if (DATA / "regr01" / "regr01.obj").exists():
-        names.append("regr01/regr01.obj")
-    return names
-
-
 @pytest.fixture(scope="module")
 def gl() -> None:
-    try:
-        from lineart.preview import new_plotter
-
-        new_plotter(8, 8).close()
-    except Exception as exc:  # noqa: BLE001 - missing module or GL, reported as the reason
-        msg = f"pyvista / OpenGL unavailable: {exc}"
-        if os.environ.get("CI") == "true":
-            pytest.fail(msg)
-        pytest.skip(msg)
+    require_gl()
 
 
 _RENDERERS: dict[str, lineart.Renderer] = {}

@@ -280,6 +280,17 @@ def _check_visible_by_rays(drawing, mesh: lineart.Mesh, cam: Camera, record: boo
     return int(on_edge.sum()), int((~on_edge).sum())
 
 
+def _drawn_in_view(drawing, cam: Camera) -> None:
+    """Every layer's coordinates are finite and inside the image; the SVG parses and stays in
+    its view box (hypothesis event: empty or not)."""
+    for layer in drawing.layers:
+        v = layer.paths.vertices
+        assert np.isfinite(v).all()
+        assert (v >= -1e-6).all() and (v[:, 0] <= cam.width + 1e-6).all() and (v[:, 1] <= cam.height + 1e-6).all()
+    n = _svg_in_view(drawing.svg_string(), cam)
+    event("drawn: empty" if n == 0 else "drawn: lines")
+
+
 def _render_and_check(tm: trimesh.Trimesh, cam: Camera, opts: dict) -> None:
     with time_limit(120):
         try:
@@ -288,12 +299,7 @@ def _render_and_check(tm: trimesh.Trimesh, cam: Camera, opts: dict) -> None:
         except LineartError as exc:
             event(f"refused: {type(exc).__name__}")
             return
-        for layer in drawing.layers:
-            v = layer.paths.vertices
-            assert np.isfinite(v).all()
-            assert (v >= -1e-6).all() and (v[:, 0] <= cam.width + 1e-6).all() and (v[:, 1] <= cam.height + 1e-6).all()
-        n = _svg_in_view(drawing.svg_string(), cam)
-        event("drawn: empty" if n == 0 else "drawn: lines")
+        _drawn_in_view(drawing, cam)
         if all(len(layer.paths) == 0 for layer in drawing.layers):
             assert "nothing of the mesh is visible" in drawing.warnings[-1]
         if _crosses_near_plane(renderer.mesh, cam):
@@ -444,12 +450,7 @@ def test_random_cameras_with_smooth_curves(data):
         except LineartError as exc:
             event(f"refused: {type(exc).__name__}")
             return
-        for layer in drawing.layers:
-            v = layer.paths.vertices
-            assert np.isfinite(v).all()
-            assert (v >= -1e-6).all() and (v[:, 0] <= cam.width + 1e-6).all() and (v[:, 1] <= cam.height + 1e-6).all()
-        n = _svg_in_view(drawing.svg_string(), cam)
-        event("drawn: empty" if n == 0 else "drawn: lines")
+        _drawn_in_view(drawing, cam)
 
 
 _NUT: list = []

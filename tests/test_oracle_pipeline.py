@@ -23,6 +23,7 @@ import lineart
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import oracle  # noqa: E402
+from common import shared_meshes  # noqa: E402
 
 DATA = Path(__file__).parent / "data"
 SIZE = (1024, 1024)
@@ -30,14 +31,6 @@ CREASE_DEG = 60.0
 TOL = 1.5
 MIN_PRECISION = 0.98
 MIN_RECALL = 0.98
-
-
-def shared_meshes() -> list[str]:
-    """Mesh file names relative to tests/data: *.ply, *.off, *.stl, *.glb and regr01/regr01.obj."""
-    names = sorted(p.name for ext in ("ply", "off", "stl", "glb") for p in DATA.glob(f"*.{ext}"))
-    if (DATA / "regr01" / "regr01.obj").exists():
-        names.append("regr01/regr01.obj")
-    return names
 
 
 def save_debug(out_dir: Path, stem: str, drawn: np.ndarray, reference: np.ndarray) -> list[Path]:

@@ -17,24 +17,15 @@ import pytest
 import lineart
 from lineart.camera import Camera
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from common import require_gl  # noqa: E402
+
 DATA = Path(__file__).parent / "data"
-
-
-def _require_gl() -> None:
-    try:
-        from lineart.preview import new_plotter
-
-        new_plotter(8, 8).close()
-    except Exception as exc:  # noqa: BLE001 - missing module or GL, reported as the reason
-        msg = f"pyvista / OpenGL unavailable: {exc}"
-        if os.environ.get("CI") == "true":
-            pytest.fail(msg)
-        pytest.skip(msg)
 
 
 @pytest.fixture(scope="module", autouse=True)
 def gl() -> None:
-    _require_gl()
+    require_gl()
 
 
 # --------------------------------------------------------------------------- camera agreement

@@ -32,17 +32,11 @@ from lineart.tones import Ramp, Shading, ToneOptions
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import oracle  # noqa: E402
+from common import shared_meshes  # noqa: E402
 
 DATA = Path(__file__).parent / "data"
 INK = "{http://www.inkscape.org/namespaces/inkscape}"
 SVG = "{http://www.w3.org/2000/svg}"
-
-
-def shared_meshes() -> list[str]:
-    names = sorted(p.name for ext in ("ply", "off", "stl", "glb") for p in DATA.glob(f"*.{ext}"))
-    if (DATA / "regr01" / "regr01.obj").exists():
-        names.append("regr01/regr01.obj")
-    return names
 
 
 def box_mesh(centres: list[tuple[float, float, float]], names: list[str]) -> Mesh:
