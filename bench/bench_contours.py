@@ -1,4 +1,4 @@
-"""Smooth-surface curves (lineart.contours) next to the mesh-edge line step.
+"""Smooth-surface curves (lineart.curves.contours) next to the mesh-edge line step.
 
     python bench/bench_contours.py [--levels 5,6,7,8]
 

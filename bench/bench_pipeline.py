@@ -4,7 +4,7 @@
 
 Every run of every mesh happens in a fresh Python subprocess, so that the peak resident memory
 belongs to that mesh alone and nothing (imports, page cache aside) is warm. The
-worker drives the API the way :class:`lineart.api.Renderer` does:
+worker drives the API the way :class:`lineart.renderer.Renderer` does:
 
 * ``import``: importing lineart and the libraries it loads lazily (trimesh, embreex, shapely,
   scipy, svgwrite), timed apart so that ``load`` is the file read alone;
@@ -37,7 +37,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-#: Sub-steps that :func:`lineart.visibility.resolve` adds inside ``visibility`` (not summed again;
+#: Sub-steps that :func:`lineart.lines.visibility.resolve` adds inside ``visibility`` (not summed again;
 #: ``visibility_other`` is the remainder: clipping, merging). Every other key the render adds to
 #: ``drawing.stats['seconds']`` is a top-level stage, in the order the render records it.
 VISIBILITY_STEPS: tuple[str, ...] = ("split", "pierce", "pieces", "rays")
@@ -84,7 +84,7 @@ def worker(path: Path, view: str, size: tuple[int, int]) -> dict[str, Any]:
     import svgwrite  # noqa: F401
     import trimesh  # noqa: F401
 
-    from lineart.api import Renderer
+    from lineart.renderer import Renderer
 
     seconds: dict[str, float] = {"import": time.perf_counter() - t}
     rss["import"] = _maxrss_kb()

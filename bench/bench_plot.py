@@ -1,4 +1,4 @@
-"""Pen-up travel of plot-ready output (lineart.plot) against the unoptimized order and vpype.
+"""Pen-up travel of plot-ready output (lineart.plot.prepare) against the unoptimized order and vpype.
 
     python bench/bench_plot.py [--meshes nut.ply,...] [--json OUT] [--no-vpype] [--two-opt-max N]
 
@@ -36,7 +36,7 @@ MESHES = ["nut.ply", "airplane.ply", "blobby-shuffled.off", "diplodocus.off", "o
 
 def measure(mesh: str, use_vpype: bool, two_opt_max: int) -> dict:
     import lineart
-    from lineart import plot
+    import lineart.plot.prepare as plot
 
     t = time.perf_counter()
     d = lineart.render(ROOT / "tests" / "data" / mesh, crease_deg=30, hidden=True, hatch=True, fill_tones=False)

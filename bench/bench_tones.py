@@ -1,4 +1,4 @@
-"""Tone regions (lineart.tones) next to the line step, on the benchmark meshes.
+"""Tone regions (lineart.fills.tones) next to the line step, on the benchmark meshes.
 
     python bench/bench_tones.py [--sizes 10k,100k,1m] [--repeat N] [--smooth] [--json OUT]
 

@@ -24,7 +24,7 @@ sys.path.insert(0, str(ROOT))
 import oracle  # noqa: E402
 
 import lineart  # noqa: E402
-from lineart import contours as C  # noqa: E402
+import lineart.curves.contours as C  # noqa: E402
 
 MESHES = ["blobby-shuffled.off", "diplodocus.off", "triceratops.off", "three_peaks.off", "yxa.glb"]
 VIEWS = [("iso", False), ("front", False), ("top", False), ("left", False),

@@ -13,7 +13,7 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 import lineart
-from lineart.raster import svg_to_png
+from lineart.output.raster import svg_to_png
 
 HERE = Path(__file__).parent
 DATA = HERE.parent / "tests" / "data"

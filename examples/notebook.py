@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 
 import lineart
-from lineart.compare import compare
-from lineart.preview import preview
+from lineart.inspect.compare import compare
+from lineart.inspect.preview import preview
 
 HERE = Path(__file__).resolve().parent if "__file__" in globals() else Path("examples").resolve()
 OUT = HERE / "out"

@@ -4,34 +4,23 @@
 >>> drawing = lineart.render("examples/nut.ply", view="iso")     # doctest: +SKIP
 >>> drawing.to_svg("nut.svg")                                     # doctest: +SKIP
 
-The pipeline, one module per stage: :mod:`lineart.mesh` (load, clean, topology),
-:mod:`lineart.camera`, :mod:`lineart.edges` (classification), :mod:`lineart.visibility`
-(splitting and rays), :mod:`lineart.chains`, :mod:`lineart.svg`; :mod:`lineart.api` ties them
-together and :mod:`lineart.cli` is the command line over it.
+The package is layered like the pipeline, arrows pointing down only (``docs/architecture.md``):
+``core`` (errors, paths, units, camera) -> ``mesh`` -> ``lines`` (classification, visibility,
+chains) -> ``fills`` (tones, hatching) -> ``curves`` (smooth contours) -> ``drawing`` (the
+document of layers) -> ``style`` -> ``renderer`` -> ``output`` (SVG, PNG, ...) -> ``plot``
+-> ``recipe`` -> front ends (``cli``, ``batch``, ``vpype_plugin``, ``studio``).
 """
 
-__version__ = "0.1.0"
+from lineart.core.camera import Camera, named_view
+from lineart.core.errors import CameraError, LineartError, MeshError, OptionError, OutputError
+from lineart.core.paths import Paths
+from lineart.core.version import __version__
+from lineart.drawing import Drawing, Layer
+from lineart.lines.edges import EdgeType
+from lineart.mesh.model import Mesh, Tolerances, load
+from lineart.renderer import Renderer, make_camera, render
 
-import os as _os
-
-import numpy as _np
-
-# numpy asks the kernel for transparent huge pages on large arrays; on virtual machines the first
-# touch of such pages is slow (measured here: 5x slower allocation of the large temporary arrays
-# the pipeline makes). Turn it off unless the user chose explicitly with NUMPY_MADVISE_HUGEPAGE.
-if "NUMPY_MADVISE_HUGEPAGE" not in _os.environ:
-    try:
-        _np._core.multiarray._set_madvise_hugepage(False)
-    except AttributeError:  # pragma: no cover - other numpy layouts
-        pass
-
-from .api import Renderer, make_camera, render
-from .camera import Camera, named_view
-from .chains import Paths
-from .drawing import Drawing, Layer
-from .edges import EdgeType
-from .errors import CameraError, LineartError, MeshError, OptionError, OutputError
-from .mesh import Mesh, Tolerances, load
+import lineart.output  # noqa: F401,E402  (registers the output formats: Drawing.save)
 
 load_mesh = load
 

@@ -43,10 +43,10 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
-from .camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, NAMED_VIEWS, Camera, up_axis_rotation
-from .errors import LineartError, OptionError, OutputError
-from .mesh import Tolerances
+from lineart.core.version import __version__
+from lineart.core.camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, NAMED_VIEWS, Camera, up_axis_rotation
+from lineart.core.errors import LineartError, OptionError, OutputError
+from lineart.mesh.model import Tolerances
 
 #: Per-mesh stages of ``drawing.stats['seconds']``: paid once per loaded mesh, not per view.
 MESH_STAGES = ("load", "clean", "embree_scene", "intersections")
@@ -347,7 +347,7 @@ class Style:
         object.__setattr__(self, "precision", int(self.precision))
         object.__setattr__(self, "stroke_widths", _parse_widths(dict(self.stroke_widths)))
         self.page_spec()  # validates the page
-        from .contours import CurveOptions
+        from lineart.curves.contours import CurveOptions
 
         CurveOptions.build(self.contours, self.suggestive, self.terminator, self.smooth_deg)  # validates
         self.tone_options()
@@ -355,13 +355,13 @@ class Style:
         if not (self.simplify_mm >= 0 and self.min_length_mm >= 0):
             raise OptionError("simplify and min_length must be 0 mm or more")
         if self.pens is not None:
-            from .plot import parse_pens
+            from lineart.plot.prepare import parse_pens
 
             parse_pens(self.pens)
 
     def page_for_output(self) -> Any:
         """The page the output is laid out on: the style's, or A4 for plotting."""
-        from .svg import Page
+        from lineart.core.units import Page
 
         page = self.page_spec()
         if page is None and self.plot:
@@ -371,12 +371,12 @@ class Style:
     def tone_options(self) -> Any:
         """The :class:`~lineart.tones.ToneOptions` (None: no tones); hatching is in mm on a page,
         and alone (no fills) when plotting, as ``lineart render --plot --hatch``."""
-        from .tones import ToneOptions
+        from lineart.fills.options import ToneOptions
 
         hatch = None
         page = self.page_for_output()
         if self.hatch is not None:
-            from .hatch import HatchSpec
+            from lineart.fills.hatch import HatchSpec
 
             hatch = HatchSpec.parse(self.hatch, unit="mm" if page is not None else "px", page=page)
         return ToneOptions.build(self.tones, hatch=hatch, fill=not (self.plot and hatch is not None))
@@ -385,13 +385,13 @@ class Style:
         """The :class:`~lineart.styles.Style` of the lines (None: the plain default strokes)."""
         if self.line_style is None:
             return None
-        from .styles import load
+        from lineart.style.styles import load
 
         return load(self.line_style)
 
     def page_spec(self) -> Any:
         """The :class:`~lineart.svg.Page` (None in pixel mode)."""
-        from .svg import Page
+        from lineart.core.units import Page
 
         if self.page is None:
             return None
@@ -434,7 +434,7 @@ class Style:
         svg = self.svg_options()
         if not self.plot:
             return drawing, svg
-        from .plot import prepare
+        from lineart.plot.prepare import prepare
 
         page = self.page_for_output()
         drawing = prepare(drawing, page, simplify_mm=self.simplify_mm, min_length_mm=self.min_length_mm,
@@ -831,7 +831,7 @@ class BatchReport:
 
     def write_manifest(self, path: str | os.PathLike[str]) -> None:
         """Write the manifest atomically: JSON (``.json``) or CSV (``.csv``, nested fields as JSON)."""
-        from ._io import atomic_write_text
+        from lineart.core.atomic import atomic_write_text
 
         p = Path(path)
         rows = self.manifest()
@@ -858,7 +858,7 @@ class BatchReport:
 
 def _stored_metadata(path: str) -> dict[str, Any] | None:
     """The lineart metadata of a complete SVG at ``path`` (None if absent or incomplete)."""
-    from .svg import read_metadata
+    from lineart.output.svg import read_metadata
 
     try:
         with open(path, "rb") as fh:
@@ -881,7 +881,7 @@ def _reason(exc: BaseException) -> str:
 
 
 def _write(path: str, text: str) -> None:
-    from ._io import atomic_write_text
+    from lineart.core.atomic import atomic_write_text
 
     try:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
@@ -903,7 +903,7 @@ def run_task(task: Task, mode: str, emit: EmitFn) -> None:
     a failure becomes that job's result. ``mode``: ``write`` (write the SVG here) or ``stream``
     (put the SVG text into the message).
     """
-    from .api import Renderer
+    from lineart.renderer import Renderer
 
     renderer = None
     load_error = ""
@@ -1211,7 +1211,7 @@ def turntable_preview(frames: Sequence[str], fps: float = 12.0) -> str:
     show the first frame. Deterministic."""
     from xml.etree import ElementTree as ET
 
-    from .svg import INKSCAPE_NS, LINEART_NS
+    from lineart.output.svg import INKSCAPE_NS, LINEART_NS
 
     if not frames:
         raise OptionError("a preview needs at least one frame")

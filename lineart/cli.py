@@ -14,8 +14,8 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
-from . import __version__
-from .errors import LineartError, OptionError
+from lineart.core.version import __version__
+from lineart.core.errors import LineartError, OptionError
 
 
 class _Parser(argparse.ArgumentParser):
@@ -79,7 +79,7 @@ def _add_camera_args(p: argparse.ArgumentParser) -> None:
 def _camera_from_args(renderer: Any, args: argparse.Namespace):
     import numpy as np
 
-    from .camera import Camera, up_axis_rotation
+    from lineart.core.camera import Camera, up_axis_rotation
 
     size = _size(args.size) if args.size else None
     if args.camera:
@@ -127,8 +127,9 @@ def _add_tone_args(p: argparse.ArgumentParser) -> None:
 
 def _tone_options(args: argparse.Namespace, page: Any) -> Any:
     """The :class:`lineart.tones.ToneOptions` the tone flags ask for (None: no tones)."""
-    from .hatch import HatchSpec
-    from .tones import Shading, ToneOptions
+    from lineart.fills.hatch import HatchSpec
+    from lineart.fills.options import ToneOptions
+    from lineart.fills.tones import Shading
 
     shading = None
     if args.ambient is not None or args.ambient_color or args.diffuse is not None:
@@ -192,7 +193,7 @@ def _check_output(path: str) -> None:
     import os
     from pathlib import Path
 
-    from .errors import OutputError
+    from lineart.core.errors import OutputError
 
     p = Path(path)
     d = p.parent if str(p.parent) else Path(".")
@@ -217,7 +218,7 @@ def _input_options(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _add_input_args(p: argparse.ArgumentParser) -> None:
-    from .mesh import MAX_FACES
+    from lineart.mesh.model import MAX_FACES
 
     p.add_argument("--max-faces", type=int, default=MAX_FACES, metavar="N",
                    help=f"refuse meshes with more triangles (default {MAX_FACES:,}; about 2 GB of memory per million)")
@@ -226,9 +227,9 @@ def _add_input_args(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    from .api import Renderer
-    from .mesh import Tolerances
-    from .svg import Page
+    from lineart.renderer import Renderer
+    from lineart.mesh.model import Tolerances
+    from lineart.core.units import Page
 
     out_kind = args.output.lower().rsplit(".", 1)[-1] if "." in args.output else ""
     if out_kind not in ("svg", "png", "hpgl"):
@@ -239,7 +240,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     widths = _widths(args.stroke_width) if args.stroke_width else None
     line_style = None
     if args.style:
-        from .styles import load as load_style
+        from lineart.style.styles import load as load_style
 
         line_style = load_style(args.style)  # validated before the mesh is loaded
     plot = args.plot or out_kind == "hpgl"
@@ -260,20 +261,20 @@ def cmd_render(args: argparse.Namespace) -> int:
     renderer = Renderer(args.mesh, up_axis=args.up_axis, tolerances=tol, progress=progress, **inputs)
     cam = _camera_from_args(renderer, args)
     if args.sheet:
-        from .sheet import sheet
+        from lineart.plot.sheet import sheet
 
         drawing = sheet(renderer, args.sheet, projection=args.projection, scale=args.scale, page=page,
                         crease_deg=args.crease, hidden=args.hidden, max_qi=args.max_qi, tones=tone_opts,
                         lines=not args.no_lines, **_curve_kwargs(args))
     else:
-        from .plot import scaled_tone_options
+        from lineart.plot.prepare import scaled_tone_options
 
         drawing = renderer.render(cam, crease_deg=args.crease, hidden=args.hidden, max_qi=args.max_qi,
                                   tones=scaled_tone_options(tone_opts, cam, args.scale), lines=not args.no_lines,
                                   style=line_style, **_curve_kwargs(args))
     drawing.settings["job_hash"] = _render_job_hash(args, cam)  # the hash `lineart batch` writes too
     if plot:
-        from .plot import prepare
+        from lineart.plot.prepare import prepare
 
         progress("preparing for the plotter")
         drawing = prepare(drawing, page, scale=None if args.sheet else args.scale, simplify_mm=args.simplify,
@@ -282,16 +283,16 @@ def cmd_render(args: argparse.Namespace) -> int:
                           widths_mm=widths, precision=args.precision,
                           style=line_style if line_style is not None else "plotter")
     elif args.scale and not args.sheet:
-        from .plot import on_page
+        from lineart.plot.prepare import on_page
 
         drawing = on_page(drawing, page, scale=args.scale)
     progress(f"writing {out_kind.upper()}")
     if out_kind == "hpgl":
-        from .vpype_plugin import write_hpgl
+        from lineart.vpype_plugin import write_hpgl
 
         drawing.warnings.extend(write_hpgl(drawing, args.output, device=args.device))
     elif out_kind == "png":
-        from .raster import write_png
+        from lineart.output.raster import write_png
 
         write_png(drawing, args.output, page=page, precision=args.precision, stroke_widths=widths)
     else:
@@ -299,7 +300,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     if args.compare is not None:
         from pathlib import Path
 
-        from .compare import compare
+        from lineart.inspect.compare import compare
 
         progress("comparing with a pyvista render")
         report = args.compare or str(Path(args.output).with_name(Path(args.output).stem + "-compare.png"))
@@ -313,7 +314,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     for w in drawing.warnings:
         print(f"lineart: warning: {w}", file=sys.stderr)
     if args.stats:
-        from .plot import travel
+        from lineart.plot.prepare import travel
 
         stats = dict(drawing.stats)
         stats["seconds"] = dict(stats.get("seconds", {}), total=time.perf_counter() - t)
@@ -330,8 +331,8 @@ def _compare_summary(result: Any, report: str) -> str:
 
 
 def cmd_preview(args: argparse.Namespace) -> int:
-    from .api import Renderer
-    from .preview import has_display, preview, screenshot
+    from lineart.renderer import Renderer
+    from lineart.inspect.preview import has_display, preview, screenshot
 
     if args.screenshot and not args.screenshot.lower().endswith(".png"):
         raise OptionError(f"--screenshot must be a .png path, got {args.screenshot!r}")
@@ -350,8 +351,8 @@ def cmd_preview(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from .api import Renderer
-    from .compare import compare
+    from lineart.renderer import Renderer
+    from lineart.inspect.compare import compare
 
     if not args.output.lower().endswith(".png"):
         raise OptionError(f"report must be a .png path (report.json and -side.png go beside it), got {args.output!r}")
@@ -371,7 +372,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def _render_job_hash(args: argparse.Namespace, cam: Any) -> str:
     """The batch job hash of a `lineart render` call (see :func:`lineart.batch.job_hash`)."""
-    from . import batch
+    import lineart.batch as batch
 
     if args.camera or args.eye:
         view = batch.View.explicit(cam)
@@ -410,7 +411,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
     import glob
     import os
 
-    from . import batch
+    import lineart.batch as batch
 
     spec = batch.load_spec(args.jobs) if args.jobs else {}
     # command-line paths are relative to the current folder, the file's to the file's folder
@@ -447,8 +448,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
-    from .api import Renderer
-    from .edges import classify
+    from lineart.renderer import Renderer
+    from lineart.lines.edges import classify
 
     renderer = Renderer(args.mesh, up_axis=args.up_axis, **_input_options(args))
     for w in renderer.warnings:
@@ -456,7 +457,7 @@ def cmd_info(args: argparse.Namespace) -> int:
     info = renderer.mesh.summary()
     cam = _camera_from_args(renderer, args)
     edges = classify(renderer.mesh, cam, args.crease, cull=False)
-    from .api import _edge_counts
+    from lineart.renderer import _edge_counts
 
     info["edge_counts"] = _edge_counts(edges)
     info["edge_counts_view"] = args.view if not (args.camera or args.eye) else "camera"
@@ -613,8 +614,25 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _tune_process() -> None:
+    """Process-wide tuning that only the command-line process may do (a library must not change
+    global state): numpy asks the kernel for transparent huge pages on large arrays, and on
+    virtual machines the first touch of such pages is slow (measured: 5x slower allocation of the
+    pipeline's large temporaries). Off unless the user chose with ``NUMPY_MADVISE_HUGEPAGE``."""
+    import os
+
+    import numpy as np
+
+    if "NUMPY_MADVISE_HUGEPAGE" not in os.environ:
+        try:
+            np._core.multiarray._set_madvise_hugepage(False)
+        except AttributeError:  # pragma: no cover - other numpy layouts
+            pass
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``lineart`` command; returns the exit status."""
+    _tune_process()
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "command", None):

@@ -10,26 +10,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
-from .camera import Camera
-from .chains import Paths
-
-#: Default stroke style per layer: width in pixels (pixel mode) and millimetres (page mode).
-DEFAULT_STYLES: dict[str, dict[str, Any]] = {
-    "silhouette": {"stroke": "#000000", "width_px": 1.5, "width_mm": 0.35},
-    "border": {"stroke": "#000000", "width_px": 1.2, "width_mm": 0.3},
-    "crease": {"stroke": "#000000", "width_px": 1.0, "width_mm": 0.25},
-    "material": {"stroke": "#000000", "width_px": 1.0, "width_mm": 0.25},
-    "contour": {"stroke": "#000000", "width_px": 1.5, "width_mm": 0.35},
-    "intersection": {"stroke": "#000000", "width_px": 1.0, "width_mm": 0.25},
-    "terminator": {"stroke": "#000000", "width_px": 0.8, "width_mm": 0.18},
-    "suggestive": {"stroke": "#000000", "width_px": 1.0, "width_mm": 0.25},
-    "hidden": {"stroke": "#808080", "width_px": 0.8, "width_mm": 0.18, "dash_px": (4.0, 3.0), "dash_mm": (1.0, 0.75)},
-}
-
+from lineart.core.camera import Camera
+from lineart.core.errors import OptionError
+from lineart.core.paths import Paths
 
 @dataclass
 class Layer:
@@ -113,16 +101,54 @@ class Drawing:
         return self.paths(name).as_list(close=close)
 
     def svg_string(self, **options: Any) -> str:
-        """The SVG document as text; ``options`` as for :func:`lineart.svg.to_svg`."""
-        from .svg import to_svg
-
-        return to_svg(self, **options)
+        """The SVG document as text; ``options`` as for :func:`lineart.output.svg.to_svg`."""
+        return _writer("svg").text(self, **options)
 
     def to_svg(self, path: str | Path, **options: Any) -> None:
         """Write the SVG atomically (a temporary file, then a rename)."""
-        from ._io import atomic_write_text
+        self.save(path, format="svg", **options)
 
-        atomic_write_text(Path(path), self.svg_string(**options))
+    def save(self, path: str | Path, *, format: str | None = None, **options: Any) -> None:
+        """Write the drawing to ``path`` in ``format`` (default: the file's suffix: ``svg``,
+        ``png``, ... any format of :func:`writer_formats`), atomically."""
+        fmt = (format or Path(path).suffix.lstrip(".")).lower()
+        _writer(fmt).write(self, Path(path), **options)
 
     def _repr_svg_(self) -> str:
         return self.svg_string()
+
+
+@dataclass(frozen=True)
+class Writer:
+    """An output format: ``write(drawing, path, **options)`` writes a file atomically;
+    ``text(drawing, **options)`` (text formats only) returns the document as a string."""
+
+    write: Callable[..., None]
+    text: Callable[..., str] | None = None
+    description: str = ""
+
+
+#: Output formats by file suffix, registered by :mod:`lineart.output` (the document of layers
+#: itself knows no file format, so the writers can depend on it and not the other way round).
+_WRITERS: dict[str, Writer] = {}
+
+
+def register_writer(fmt: str, writer: Writer) -> None:
+    """Make ``Drawing.save(path)`` write files ending in ``.fmt`` with ``writer``."""
+    _WRITERS[fmt.lower()] = writer
+
+
+def writer_formats() -> list[str]:
+    """The registered output formats (file suffixes), sorted."""
+    return sorted(_WRITERS)
+
+
+def _writer(fmt: str) -> Writer:
+    try:
+        w = _WRITERS[fmt]
+    except KeyError:
+        known = ", ".join("." + f for f in writer_formats())
+        raise OptionError(f"unknown output format {fmt!r}: use {known}") from None
+    if w.text is None and fmt == "svg":  # pragma: no cover - registration is static
+        raise OptionError("no SVG writer registered")
+    return w

@@ -25,8 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from .chains import Paths
-from .errors import OptionError, OutputError
+from lineart.core.paths import Paths
+from lineart.core.errors import OptionError, OutputError
 
 #: CSS pixels (vpype's unit) per millimetre.
 PX_PER_MM = 96.0 / 25.4
@@ -58,8 +58,8 @@ def to_document(drawing: "Any", *, page: Any = "A4", **plot_options: Any) -> "An
     with ``page`` and ``plot_options``); a drawing on a page is converted as it is.
     """
     vp = _vpype()
-    from .drawing import DEFAULT_STYLES
-    from .plot import prepare
+    from lineart.style.defaults import DEFAULT_STYLES
+    from lineart.plot.prepare import prepare
 
     if getattr(drawing, "page", None) is None:
         drawing = prepare(drawing, page, **plot_options)
@@ -88,7 +88,7 @@ def to_document(drawing: "Any", *, page: Any = "A4", **plot_options: Any) -> "An
 
 
 def _paper_name(width_mm: float, height_mm: float) -> str:
-    from .svg import PAGE_SIZES_MM
+    from lineart.core.units import PAGE_SIZES_MM
 
     dims = sorted((round(width_mm, 1), round(height_mm, 1)))
     for name, (w, h) in PAGE_SIZES_MM.items():
@@ -128,7 +128,7 @@ def hpgl_string(drawing: "Any", device: str = "hp7475a", *, paper: str | None = 
 
 def write_hpgl(drawing: "Any", path: str | Path, device: str = "hp7475a", **options: Any) -> list[str]:
     """Write :func:`hpgl_string` atomically; returns vpype's notes for the plotter."""
-    from ._io import atomic_write_text
+    from lineart.core.atomic import atomic_write_text
 
     text, notes = hpgl_string(drawing, device, **options)
     if not text:
@@ -141,10 +141,10 @@ def render_for_plot(mesh: str, args: argparse.Namespace) -> "Any":
     """The plot-ready drawing that ``lineart render ... --plot`` makes of ``mesh`` from parsed
     options (the attribute names of ``lineart render``'s arguments); shared by the vpype
     command."""
-    from .api import Renderer
-    from .cli import _camera_from_args, _curve_kwargs, _tone_options
-    from .plot import prepare, scaled_tone_options
-    from .svg import Page
+    from lineart.renderer import Renderer
+    from lineart.cli import _camera_from_args, _curve_kwargs, _tone_options
+    from lineart.plot.prepare import prepare, scaled_tone_options
+    from lineart.core.units import Page
 
     page = Page.parse(args.page or "A4", landscape=args.landscape, margin_mm=args.margin, fit=args.fit)
     if getattr(args, "hatch", None) is not None:
@@ -156,7 +156,7 @@ def render_for_plot(mesh: str, args: argparse.Namespace) -> "Any":
     if hasattr(args, "contours"):  # the line types beyond mesh edges
         opts.update(_curve_kwargs(args))
     if args.sheet:
-        from .sheet import sheet
+        from lineart.plot.sheet import sheet
 
         drawing = sheet(renderer, args.sheet, projection=args.projection, scale=args.scale, page=page,
                         up_axis=args.up_axis, **opts)
@@ -264,7 +264,7 @@ def _click_command():
         The geometry is plot-ready: on the page in mm, no segment drawn twice, chains
         simplified within --simplify mm, paths ordered for short pen-up travel.
         """
-        from .errors import LineartError
+        from lineart.core.errors import LineartError
 
         ns = argparse.Namespace(
             mesh=mesh, smooth_tones=False, ramp=None, cel_colors=None, ambient=None, ambient_color=None,

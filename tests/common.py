@@ -21,7 +21,7 @@ def shared_meshes() -> list[str]:
 def require_gl() -> None:
     """Skip (fail with CI=true) unless pyvista can open an offscreen OpenGL context."""
     try:
-        from lineart.preview import new_plotter
+        from lineart.inspect.preview import new_plotter
 
         new_plotter(8, 8).close()
     except Exception as exc:  # noqa: BLE001 - missing module or GL, reported as the reason

@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 
 from lineart import batch
-from lineart.camera import named_view
+from lineart.core.camera import named_view
 from lineart.cli import main
-from lineart.errors import MeshError, OptionError
-from lineart.svg import read_metadata
+from lineart.core.errors import MeshError, OptionError
+from lineart.output.svg import read_metadata
 
 DATA = Path(__file__).parent / "data"
 MESHES = ("nut.ply", "pinion.off", "openscad_example001.stl")
@@ -48,7 +48,7 @@ def _layer_path_counts(svg: str) -> dict[str, int]:
 
 def _load_error(path: Path) -> str:
     """The one-line reason lineart gives for a mesh it cannot load."""
-    from lineart.api import Renderer
+    from lineart.renderer import Renderer
 
     with pytest.raises(MeshError) as info:
         Renderer(str(path))
@@ -223,7 +223,7 @@ def test_turntable_frames_share_one_framing(tmp_path):
     assert len(report.done) == 4
     assert batch.write_previews(plan, report) == {str(tmp_path / "pinion-turn.svg"): ""}
 
-    from lineart.api import Renderer
+    from lineart.renderer import Renderer
 
     renderer = Renderer(DATA / "pinion.off")
     front = named_view("front", renderer.mesh.vertices[np.unique(renderer.mesh.faces)], width=120, height=100)

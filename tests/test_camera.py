@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from lineart.camera import Camera, bounding_sphere, named_view, up_axis_rotation
-from lineart.errors import CameraError
+from lineart.core.camera import Camera, bounding_sphere, named_view, up_axis_rotation
+from lineart.core.errors import CameraError
 
 
 def cam(**kw):

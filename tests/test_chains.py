@@ -7,8 +7,9 @@ import pytest
 import trimesh
 
 import lineart
-from lineart.camera import Camera
-from lineart.chains import Paths, join, merge_collinear
+from lineart.core.camera import Camera
+from lineart.core.paths import Paths
+from lineart.lines.chains import join, merge_collinear
 
 
 def pieces(points: dict[int, tuple[float, float]], pairs: list[tuple[int, int]]):
@@ -126,7 +127,8 @@ def test_merge_collinear_keeps_a_corner_next_to_a_near_duplicate():
 
 
 def test_drop_spikes_removes_short_hairpins_only():
-    from lineart.chains import Paths, drop_spikes
+    from lineart.core.paths import Paths
+    from lineart.lines.chains import drop_spikes
 
     spike = [[0, 0], [10, 0], [10.8, 0.3], [10.2, 0.1], [20, 0]]  # out 0.85 px and back
     hook = [[0, 5], [10, 5], [9.2, 5.1]]  # the last 0.8 px turn back

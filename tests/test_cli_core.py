@@ -14,7 +14,7 @@ import pytest
 import trimesh
 
 from lineart.cli import main
-from lineart.svg import read_metadata
+from lineart.output.svg import read_metadata
 
 DATA = Path(__file__).parent / "data"
 INK = "{http://www.inkscape.org/namespaces/inkscape}"

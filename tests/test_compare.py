@@ -18,7 +18,7 @@ import pytest
 
 import lineart
 from lineart.cli import main
-from lineart.raster import layer_mask
+from lineart.output.raster import layer_mask
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from common import require_gl, shared_meshes  # noqa: E402
@@ -67,7 +67,7 @@ def test_line_mask_is_pixel_exact_and_picks_layers() -> None:
 
 
 def test_page_mode_svg_maps_back_to_camera_pixels() -> None:
-    from lineart.compare import line_scores
+    from lineart.inspect.compare import line_scores
 
     d = lineart.render(DATA / "nut.ply", size=(300, 200))
     px = layer_mask(d.svg_string(), 300, 200)
@@ -78,7 +78,7 @@ def test_page_mode_svg_maps_back_to_camera_pixels() -> None:
 
 
 def test_mm_svg_without_a_recorded_layout_is_refused() -> None:
-    from lineart.raster import RasterError
+    from lineart.output.raster import RasterError
 
     svg = ('<svg xmlns="http://www.w3.org/2000/svg" width="210mm" height="297mm" viewBox="0 0 210 297">'
            '<path d="M0,0 10,10"/></svg>')
@@ -87,8 +87,8 @@ def test_mm_svg_without_a_recorded_layout_is_refused() -> None:
 
 
 def test_page_mode_and_plot_svgs_compare_like_pixel_ones(gl: None) -> None:
-    from lineart import plot
-    from lineart.compare import compare
+    import lineart.plot.prepare as plot
+    from lineart.inspect.compare import compare
 
     r = renderer("pinion.off")
     d = r.render(view="iso", size=(400, 300))
@@ -124,7 +124,7 @@ def test_render_rejects_other_outputs(tmp_path: Path, capsys: pytest.CaptureFixt
 
 @pytest.mark.parametrize("name", shared_meshes())
 def test_correct_svg_agrees_with_the_render(gl: None, name: str) -> None:
-    from lineart.compare import compare
+    from lineart.inspect.compare import compare
 
     r = renderer(name)
     d = r.render(view="iso", size=(1024, 1024))
@@ -143,7 +143,7 @@ def _shift(svg: str, dx: float) -> str:
 @pytest.mark.parametrize("name", ["nut.ply", "pinion.off", "triceratops.off", "yxa.glb"])
 def test_wrong_svgs_score_clearly_lower(gl: None, name: str) -> None:
     """The report can fail: lines shifted by 5 px, or hidden lines drawn as visible."""
-    from lineart.compare import compare
+    from lineart.inspect.compare import compare
 
     r = renderer(name)
     d = r.render(view="iso", size=(640, 640), hidden=True)
@@ -161,14 +161,14 @@ def test_render_edges_of_a_cube(gl: None) -> None:
     degrees only the outline remains."""
     import trimesh
 
-    from lineart.compare import render_buffers, render_edges
+    from lineart.inspect.compare import render_buffers, render_edges
 
     mesh = lineart.load(trimesh.creation.box(extents=(1, 1, 1)))
     d = lineart.render(mesh, view="iso", size=(256, 256))
     b = render_buffers(mesh, d.camera, shaded=False)
     edges = render_edges(mesh, b, crease_deg=60)
     drawn = layer_mask(d.svg_string(), 256, 256)
-    from lineart.compare import line_scores
+    from lineart.inspect.compare import line_scores
 
     s = line_scores(drawn, edges, 1.5)
     assert s["line_precision"] == 1.0 and s["line_recall"] == 1.0
@@ -184,8 +184,8 @@ def test_depth_jump_without_normal_change(gl: None) -> None:
     over the back one is a depth edge (same normals, same material)."""
     import trimesh
 
-    from lineart.camera import Camera
-    from lineart.compare import render_buffers, render_edges
+    from lineart.core.camera import Camera
+    from lineart.inspect.compare import render_buffers, render_edges
 
     back = trimesh.creation.box(extents=(2, 2, 0.01))
     front = trimesh.creation.box(extents=(1, 1, 0.01))
@@ -200,7 +200,7 @@ def test_depth_jump_without_normal_change(gl: None) -> None:
 
 
 def test_tone_agreement(gl: None) -> None:
-    from lineart.compare import compare
+    from lineart.inspect.compare import compare
 
     r = renderer("nut.ply")
     d = r.render(view="iso", size=(400, 400), tones=3)
@@ -229,7 +229,7 @@ def test_compare_cli_uses_the_svg_metadata(gl: None, tmp_path: Path, capsys: pyt
     for key in ("line_precision", "line_recall", "tolerance_px", "tone_agreement"):
         assert key in data
     assert data["tone_agreement"] is None and data["tolerance_px"] == 2.0
-    meta = lineart.svg.read_metadata(svg.read_text())
+    meta = lineart.output.svg.read_metadata(svg.read_text())
     assert data["camera"] == meta["camera"] and data["crease_deg"] == 45.0
     assert data["line_precision"] >= MIN_SCORE and data["line_recall"] >= MIN_SCORE
     assert Image.open(report).size == (300, 200)

@@ -1,4 +1,4 @@
-"""Smooth contours, suggestive contours and the light terminator (lineart.contours), on shapes
+"""Smooth contours, suggestive contours and the light terminator (lineart.curves.contours), on shapes
 with analytic answers and against the per-pixel oracle on the shared meshes."""
 
 from __future__ import annotations
@@ -13,11 +13,12 @@ import pytest
 import trimesh
 
 import lineart
-from lineart import contours as C
-from lineart.camera import Camera
-from lineart.chains import Paths, join
-from lineart.errors import OptionError
-from lineart.mesh import load
+import lineart.curves.contours as C
+from lineart.core.camera import Camera
+from lineart.core.paths import Paths
+from lineart.lines.chains import join
+from lineart.core.errors import OptionError
+from lineart.mesh.model import load
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import oracle
@@ -170,7 +171,7 @@ def test_sharp_contour_of_a_faceted_solid_is_its_mesh_silhouette():
     for eye in ([4, -5, 6], [0.3, -6, 0.2], [-5, 1, -2]):
         cam = persp(eye)
         segs, sign = C.sharp_contour_segments(box, C.smooth_surface(box), _corner_g(box, cam))
-        front = lineart.edges.front_facing(box, cam)
+        front = lineart.lines.edges.front_facing(box, cam)
         pairs = box.edge_pairs
         silhouette = np.flatnonzero(front[pairs.f0] != front[pairs.f1])
         assert sorted(segs.edge[:, 0].tolist()) == silhouette.tolist()
@@ -206,7 +207,7 @@ def test_capped_cylinder_outline_is_one_contour_and_its_rims_stay_creases(view):
 
 def _strokes(px, nodes, layer=0, qi=0):
     """Synthetic visible strokes in the image plane (world = (x, y, 0))."""
-    from lineart.visibility import Strokes
+    from lineart.lines.visibility import Strokes
 
     px = np.asarray(px, dtype=np.float64)
     n = len(px)
@@ -466,7 +467,7 @@ def test_smooth_contours_against_the_oracle(name):
 
 def test_cli_line_type_flags(tmp_path):
     from lineart.cli import main
-    from lineart.svg import read_metadata
+    from lineart.output.svg import read_metadata
 
     out = tmp_path / "blob.svg"
     rc = main(["render", str(DATA / "blobby-shuffled.off"), "-o", str(out), "--size", "400x400", "-q",

@@ -34,8 +34,8 @@ from lxml import etree
 from trimesh.ray.ray_triangle import RayMeshIntersector
 
 import lineart
-from lineart.camera import Camera
-from lineart.errors import LineartError
+from lineart.core.camera import Camera
+from lineart.core.errors import LineartError
 
 _N = int(os.environ.get("LINEART_FUZZ_EXAMPLES", "0"))
 FUZZ = settings(max_examples=_N or 50, deadline=None, derandomize=not _N, database=None,
@@ -155,7 +155,7 @@ def _svg_in_view(text: str, cam: Camera) -> int:
     xy = np.array([float(x) for x in nums]).reshape(-1, 2)
     assert np.isfinite(xy).all()
     assert (xy >= -1e-3).all() and (xy[:, 0] <= cam.width + 1e-3).all() and (xy[:, 1] <= cam.height + 1e-3).all()
-    assert lineart.svg.read_metadata(text)["camera"] == cam.to_dict()
+    assert lineart.output.svg.read_metadata(text)["camera"] == cam.to_dict()
     return len(xy)
 
 

@@ -10,8 +10,8 @@ import pytest
 import trimesh
 
 import lineart
-from lineart.errors import MeshError
-from lineart.mesh import Mesh, Tolerances, build_topology, clean_mesh, load, read
+from lineart.core.errors import MeshError
+from lineart.mesh.model import Mesh, Tolerances, build_topology, clean_mesh, load, read
 
 DATA = Path(__file__).parent / "data"
 

@@ -1,4 +1,4 @@
-"""Plot-ready output (lineart.plot) and multi-view sheets (lineart.sheet): constructed cases with
+"""Plot-ready output (lineart.plot.prepare) and multi-view sheets (lineart.plot.sheet): constructed cases with
 known answers, and the plot invariants on the shared meshes."""
 
 from __future__ import annotations
@@ -14,12 +14,12 @@ import pytest
 import trimesh
 
 import lineart
-from lineart import plot
-from lineart.camera import Camera
-from lineart.chains import Paths
+import lineart.plot.prepare as plot
+from lineart.core.camera import Camera
+from lineart.core.paths import Paths
 from lineart.drawing import Drawing, Layer
-from lineart.errors import OptionError
-from lineart.sheet import layout_cells, sheet, standard_scale, text_paths
+from lineart.core.errors import OptionError
+from lineart.plot.sheet import layout_cells, sheet, standard_scale, text_paths
 
 DATA = Path(__file__).parent / "data"
 MESHES = ["nut.ply", "airplane.ply", "regr01/regr01.obj", "three_peaks.off", "diplodocus.off", "yxa.glb"]

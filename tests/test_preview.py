@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import lineart
-from lineart.camera import Camera
+from lineart.core.camera import Camera
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from common import require_gl  # noqa: E402
@@ -130,7 +130,7 @@ def test_cube_corners_land_on_the_render(name: str) -> None:
     """CAMERA.md's check: the eight projected corners of a cube land on the cube's corners in
     the pyvista render of the same camera within one pixel (perspective, orthographic,
     non-square). The corners hidden from the camera are found with front faces culled."""
-    from lineart.preview import render_face_ids
+    from lineart.inspect.preview import render_face_ids
 
     mesh, corners = _cube()
     cam = CAMERAS[name]
@@ -155,8 +155,8 @@ def test_cube_corners_land_on_the_render(name: str) -> None:
 def test_face_ids_match_rays_through_pixel_centres(name: str) -> None:
     """The face VTK draws at each pixel is the face lineart's own ray through that pixel centre
     (CAMERA.md's pixel convention) hits first, up to pixels straddling a face boundary."""
-    from lineart.preview import render_face_ids
-    from lineart.visibility import Occluder
+    from lineart.inspect.preview import render_face_ids
+    from lineart.lines.visibility import Occluder
 
     mesh, _ = _cube()
     cam = CAMERAS[name]
@@ -184,7 +184,7 @@ def test_face_ids_match_rays_through_pixel_centres(name: str) -> None:
 def test_face_ids_on_a_real_mesh_agree_with_embree() -> None:
     """On the nut (1k faces, creases, a through-hole), VTK's face per pixel and Embree's first
     hit through the pixel centre agree almost everywhere."""
-    from lineart.preview import render_face_ids
+    from lineart.inspect.preview import render_face_ids
 
     r = lineart.Renderer(DATA / "nut.ply")
     cam = r.camera(view="iso", size=(320, 240))
@@ -200,7 +200,7 @@ def test_face_ids_on_a_real_mesh_agree_with_embree() -> None:
 
 def test_face_ids_in_several_passes(monkeypatch: pytest.MonkeyPatch) -> None:
     """Meshes with more faces than 24-bit colour codes render in several passes, same result."""
-    import lineart.preview as P
+    import lineart.inspect.preview as P
 
     r = lineart.Renderer(DATA / "nut.ply")
     cam = r.camera(view="iso", size=(160, 120))
@@ -213,8 +213,8 @@ def test_face_ids_in_several_passes(monkeypatch: pytest.MonkeyPatch) -> None:
 
 def test_depth_buffer_matches_vtk_z_buffer() -> None:
     """The depth buffer computed from the face planes equals VTK's own z-buffer depth."""
-    import lineart.compare as C
-    from lineart.preview import apply_camera, new_plotter, to_polydata
+    import lineart.inspect.compare as C
+    from lineart.inspect.preview import apply_camera, new_plotter, to_polydata
 
     r = lineart.Renderer(DATA / "nut.ply")
     for cam in (r.camera(view="iso", size=(200, 150)), r.camera(view="front", ortho=True, size=(150, 200))):
@@ -235,13 +235,13 @@ def test_depth_buffer_matches_vtk_z_buffer() -> None:
 
 
 def test_apply_camera_sets_vtk_camera_and_fixed_clipping() -> None:
-    from lineart.preview import apply_camera, clipping_range, new_plotter
+    from lineart.inspect.preview import apply_camera, clipping_range, new_plotter
 
     mesh, corners = _cube()
     cam = CAMERAS["ortho-tall"]
     p = new_plotter(cam.width, cam.height)
     try:
-        p.add_mesh(lineart.preview.to_polydata(mesh))
+        p.add_mesh(lineart.inspect.preview.to_polydata(mesh))
         apply_camera(p, cam, mesh.vertices)
         p.screenshot(return_img=True)
         vc = p.renderer.GetActiveCamera()
@@ -260,7 +260,7 @@ def test_apply_camera_sets_vtk_camera_and_fixed_clipping() -> None:
 def test_preview_screenshot_shows_layer_colours(tmp_path: Path) -> None:
     from PIL import Image
 
-    from lineart.preview import LAYER_COLORS, screenshot
+    from lineart.inspect.preview import LAYER_COLORS, screenshot
 
     out = tmp_path / "nut.png"
     screenshot(DATA / "nut.ply", out, size=(240, 200))
@@ -279,7 +279,7 @@ def test_preview_screenshot_shows_layer_colours(tmp_path: Path) -> None:
 
 
 def test_preview_plotter_uses_the_drawing_camera() -> None:
-    from lineart.preview import preview
+    from lineart.inspect.preview import preview
 
     r = lineart.Renderer(DATA / "nut.ply")
     d = r.render(view="front", size=(160, 120), hidden=True)
@@ -340,7 +340,7 @@ def _run(code: str, env: dict[str, str]) -> subprocess.CompletedProcess[str]:
     return subprocess.run([sys.executable, "-c", code], env=full, capture_output=True, text=True, timeout=120)
 
 
-_PROBE = ("import os, lineart.preview as P; p = P.new_plotter(16, 16); p.add_mesh(P.pyvista_module().Sphere()); "
+_PROBE = ("import os, lineart.inspect.preview as P; p = P.new_plotter(16, 16); p.add_mesh(P.pyvista_module().Sphere()); "
           "img = p.screenshot(return_img=True); print(os.environ.get('VTK_DEFAULT_OPENGL_WINDOW'), "
           "p.render_window.GetClassName(), img.shape)")
 

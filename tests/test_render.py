@@ -10,8 +10,8 @@ import trimesh
 
 import lineart
 from lineart import EdgeType
-from lineart.camera import Camera
-from lineart.edges import classify
+from lineart.core.camera import Camera
+from lineart.lines.edges import classify
 
 DATA = Path(__file__).parent / "data"
 

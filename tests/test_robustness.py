@@ -28,7 +28,7 @@ from lxml import etree
 
 import lineart
 from lineart.cli import main
-from lineart.errors import LineartError, MeshError, OutputError
+from lineart.core.errors import LineartError, MeshError, OutputError
 
 DATA = Path(__file__).parent / "data"
 SVG = "{http://www.w3.org/2000/svg}"
@@ -596,7 +596,7 @@ def test_mesh_entirely_outside_the_view(tmp_path, capsys):
     text = out.read_text()
     root, xy = svg_coordinates(text)
     assert root.tag == f"{SVG}svg" and len(xy) == 0 and layer_names(text) == []
-    assert lineart.svg.read_metadata(text)["camera"]["eye"] == [0.0, -5.0, 0.0]
+    assert lineart.output.svg.read_metadata(text)["camera"]["eye"] == [0.0, -5.0, 0.0]
 
 
 # ====================================================================== output
@@ -640,7 +640,7 @@ def test_output_directory_not_writable(tmp_path, capsys, cube, monkeypatch):
     out_dir.mkdir()
     real = os.access
     monkeypatch.setattr(os, "access", lambda q, mode, **k: False if Path(q) == out_dir else real(q, mode, **k))
-    monkeypatch.setattr(lineart.api, "read", lambda *a, **k: pytest.fail("the mesh was loaded"))
+    monkeypatch.setattr(lineart.renderer, "read", lambda *a, **k: pytest.fail("the mesh was loaded"))
     code, _, err = cli(capsys, "render", cube, "-o", out_dir / "o.svg")
     one_error(code, err, "cannot write .*ro/o.svg: directory .*ro is not writable")
     assert leftovers(out_dir) == []
@@ -674,7 +674,7 @@ def test_permission_error_at_write_time(tmp_path, capsys, cube, monkeypatch):
 
 
 class _Disk:
-    """Stands in for ``os`` inside :mod:`lineart._io`: files it opens write through ``write``."""
+    """Stands in for ``os`` inside :mod:`lineart.core.atomic`: files it opens write through ``write``."""
 
     def __init__(self, write: Callable) -> None:
         self._write = write
@@ -704,7 +704,7 @@ class _Disk:
 
 @pytest.mark.parametrize("kind", ["svg", "png"])
 def test_disk_full_keeps_the_old_file_and_leaves_no_partial_one(tmp_path, capsys, cube, monkeypatch, kind):
-    import lineart._io
+    import lineart.core.atomic
 
     out = tmp_path / f"o.{kind}"
     out.write_bytes(b"old")
@@ -714,7 +714,7 @@ def test_disk_full_keeps_the_old_file_and_leaves_no_partial_one(tmp_path, capsys
         fh.flush()
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    monkeypatch.setattr(lineart._io, "os", _Disk(half_then_enospc))
+    monkeypatch.setattr(lineart.core.atomic, "os", _Disk(half_then_enospc))
     code, _, err = cli(capsys, "render", cube, "-o", out, "-q")
     one_error(code, err, f"cannot write .*o.{kind}: No space left on device")
     assert out.read_bytes() == b"old"
@@ -722,7 +722,7 @@ def test_disk_full_keeps_the_old_file_and_leaves_no_partial_one(tmp_path, capsys
 
 
 def test_existing_file_is_replaced_only_when_the_new_one_is_complete(tmp_path, capsys, cube, monkeypatch):
-    import lineart._io
+    import lineart.core.atomic
 
     out = tmp_path / "o.svg"
     out.write_text("old")
@@ -732,7 +732,7 @@ def test_existing_file_is_replaced_only_when_the_new_one_is_complete(tmp_path, c
         seen.append(out.read_text())  # while the new file is being written, the old one is intact
         return fh.write(data)
 
-    monkeypatch.setattr(lineart._io, "os", _Disk(check_then_write))
+    monkeypatch.setattr(lineart.core.atomic, "os", _Disk(check_then_write))
     code, _, err = cli(capsys, "render", cube, "-o", out, "-q")
     assert code == 0 and err == ""
     assert seen == ["old"]

@@ -1,4 +1,4 @@
-"""Line styles (lineart.styles) and stroke geometry (lineart.brush): outline widths, sharp turns,
+"""Line styles (lineart.style.styles) and stroke geometry (lineart.style.brush): outline widths, sharp turns,
 tapers, dashes as geometry, seeded sketchy strokes, plotter passes and bands, depth and outline
 weights on real renders, style files, presets and the CLI."""
 
@@ -15,13 +15,14 @@ import shapely
 import trimesh
 
 import lineart
-from lineart import brush, styles
-from lineart.camera import Camera
-from lineart.chains import Paths
+import lineart.style.brush as brush
+import lineart.style.styles as styles
+from lineart.core.camera import Camera
+from lineart.core.paths import Paths
 from lineart.cli import main
 from lineart.drawing import Drawing, Layer
-from lineart.errors import OptionError
-from lineart.svg import read_metadata
+from lineart.core.errors import OptionError
+from lineart.output.svg import read_metadata
 
 DATA = Path(__file__).parent / "data"
 SVG = "{http://www.w3.org/2000/svg}"

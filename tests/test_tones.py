@@ -1,4 +1,4 @@
-"""Cel-shading tone regions and hatching (lineart.tones, lineart.hatch).
+"""Cel-shading tone regions and hatching (lineart.fills.tones, lineart.fills.hatch).
 
 Known answers: a cube has one region per visible face with the tone its normal gets; a sphere
 lit from the viewer has three regions whose areas are the projected spherical caps; the hidden
@@ -24,11 +24,12 @@ import trimesh
 
 import lineart
 from lineart import Camera
-from lineart.errors import OptionError
-from lineart.hatch import HatchSpec, HatchStyle, hatch_paths, page_scale, pen_up_length
-from lineart.mesh import Material, Mesh
-from lineart.svg import Page
-from lineart.tones import Ramp, Shading, ToneOptions
+from lineart.core.errors import OptionError
+from lineart.fills.hatch import HatchSpec, HatchStyle, hatch_paths, page_scale, pen_up_length
+from lineart.mesh.model import Material, Mesh
+from lineart.core.units import Page
+from lineart.fills.options import ToneOptions
+from lineart.fills.tones import Ramp, Shading
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import oracle  # noqa: E402
@@ -226,8 +227,8 @@ def test_svg_tones_layer_below_lines_with_sub_layers() -> None:
     for g in _layers(plain):  # the line layers are byte for byte the same
         label = g.get(f"{INK}label")
         assert _group_text(plain, label) == _group_text(toned, label)
-    assert "tones" not in json.dumps(lineart.svg.read_metadata(plain)["settings"])
-    assert lineart.svg.read_metadata(toned)["settings"]["tones"]["names"] == ["shadow", "mid", "highlight"]
+    assert "tones" not in json.dumps(lineart.output.svg.read_metadata(plain)["settings"])
+    assert lineart.output.svg.read_metadata(toned)["settings"]["tones"]["names"] == ["shadow", "mid", "highlight"]
     assert renderer.render(cam, tones=3).svg_string() == toned  # deterministic
 
 

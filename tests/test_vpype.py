@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 import lineart
-from lineart import plot
+import lineart.plot.prepare as plot
 
 DATA = Path(__file__).parent / "data"
 PX_PER_MM = 96 / 25.4

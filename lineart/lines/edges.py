@@ -26,9 +26,9 @@ from enum import IntFlag
 
 import numpy as np
 
-from ._ragged import ranges
-from .camera import Camera
-from .mesh import Mesh
+from lineart.core.ragged import ranges
+from lineart.core.camera import Camera
+from lineart.mesh.model import Mesh
 
 
 class EdgeType(IntFlag):

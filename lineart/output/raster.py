@@ -20,10 +20,10 @@ from xml.etree import ElementTree as ET
 
 import numpy as np
 
-from .errors import LineartError, OptionError
+from lineart.core.errors import LineartError, OptionError
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .drawing import Drawing
+    from lineart.drawing import Drawing
 
 SVG_NS = "http://www.w3.org/2000/svg"
 INKSCAPE_NS = "http://www.inkscape.org/namespaces/inkscape"
@@ -96,7 +96,7 @@ def png_bytes(image: np.ndarray) -> bytes:
 
 def write_image(path: str | Path, image: np.ndarray) -> None:
     """Write an image array (see :func:`png_bytes`) as a PNG, atomically."""
-    from ._io import atomic_write_bytes
+    from lineart.core.atomic import atomic_write_bytes
 
     atomic_write_bytes(Path(path), png_bytes(image))
 
@@ -112,7 +112,7 @@ def write_png(drawing: "Drawing | str", path: str | Path, *, dpi: float = 96.0,
               background: str | None = "white", **svg_options: Any) -> None:
     """Rasterize a drawing (or SVG text) to a PNG file, atomically. ``svg_options`` as for
     :func:`lineart.svg.to_svg` (page, stroke widths, ...)."""
-    from ._io import atomic_write_bytes
+    from lineart.core.atomic import atomic_write_bytes
 
     text = drawing if isinstance(drawing, str) else drawing.svg_string(**svg_options)
     atomic_write_bytes(Path(path), svg_to_png(text, dpi=dpi, background=background))
@@ -181,7 +181,7 @@ def pixel_frame(svg_text: str, metadata: dict[str, Any] | None = None) -> tuple[
     ``settings.page``, comes first). Raises :class:`RasterError` for a mm-sized SVG whose layout
     is not recorded (a sheet of several views, or no lineart metadata)."""
     if metadata is None:
-        from .svg import read_metadata
+        from lineart.output.svg import read_metadata
 
         metadata = read_metadata(svg_text)
     meta = metadata or {}

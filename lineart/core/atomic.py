@@ -9,7 +9,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from .errors import OutputError
+from lineart.core.errors import OutputError
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:

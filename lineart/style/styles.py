@@ -59,12 +59,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from . import brush
-from .chains import Paths
-from .errors import OptionError
+import lineart.style.brush as brush
+from lineart.core.paths import Paths
+from lineart.core.errors import OptionError
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .drawing import Drawing, Layer
+    from lineart.drawing import Drawing, Layer
 
 #: Millimetres per unit of the absolute length units.
 _MM_PER = {"mm": 1.0, "cm": 10.0, "in": 25.4, "pt": 25.4 / 72.0}
@@ -391,7 +391,7 @@ def _layer(value: Any, where: str) -> LayerStyle:
 
 def _builtin(name: str, mm: bool) -> LayerStyle:
     """The unstyled look of a layer (:data:`lineart.drawing.DEFAULT_STYLES`) as a LayerStyle."""
-    from .drawing import DEFAULT_STYLES
+    from lineart.style.defaults import DEFAULT_STYLES
 
     d = DEFAULT_STYLES.get(name, DEFAULT_STYLES["crease"])
     unit = "mm" if mm else "px"
@@ -546,7 +546,7 @@ class StyledLayer:
 def _layer_pieces(drawing: "Drawing", name: str) -> np.ndarray | None:
     """(N,) bool: the pieces of ``drawing.strokes`` the layer ``name`` was chained from, or
     None when the layer is not one of the pipeline's line layers."""
-    from .edges import LINE_LAYERS
+    from lineart.lines.edges import LINE_LAYERS
 
     st = drawing.strokes
     if st is None:
@@ -843,75 +843,6 @@ def styled_layers(drawing: "Drawing", style: Any, *, mm_per_px: float | None = N
 # ------------------------------------------------------------------------------ SVG
 
 
-def svg_group(dwg: Any, sl: StyledLayer, s: float, tx: float, ty: float, mm: bool, precision: int) -> Any:
-    """The Inkscape layer group of a styled layer (svgwrite), in document units: coordinates
-    ``s * px + (tx, ty)``, widths ``s * px``. Plain strokes as ``<path fill="none">`` (width
-    on the layer group when all are equal, else on sub-groups per width); the outlines of the
-    varying-width strokes as filled ``<path>`` elements (``fill-rule="evenodd"``) in a group
-    that carries the opacity (overlapping outlines do not darken each other)."""
-    import shapely
-
-    from .svg import _fmt, path_data
-
-    ls = sl.style
-    g = dwg.g(id=f"layer-{sl.name}")
-    g.attribs["inkscape:groupmode"] = "layer"
-    g.attribs["inkscape:label"] = sl.name
-    shift = np.array([tx, ty])
-    polys = np.zeros(0, dtype=object) if sl.outline is None else np.asarray(sl.outline, dtype=object)
-    if len(polys):
-        # outlines of different strokes may overlap: group opacity composites them as one
-        og = dwg.g()
-        og.attribs.update({"fill": ls.color, "stroke": "none", "fill-rule": "evenodd"})
-        if ls.opacity is not None and ls.opacity < 1.0:
-            og.attribs["opacity"] = f"{ls.opacity:g}"
-        rings, ring_poly = shapely.get_rings(polys, return_index=True)
-        coords, ring_of = shapely.get_coordinates(rings, return_index=True)
-        n_coords = np.bincount(ring_of, minlength=len(rings))
-        keep = np.ones(len(coords), dtype=bool)
-        keep[np.cumsum(n_coords) - 1] = False  # each ring's repeated last point
-        d_rings = path_data(coords[keep] * s + shift, brush._offsets(n_coords - 1),
-                            np.ones(len(rings), dtype=bool), precision)
-        starts = np.flatnonzero(np.concatenate([[True], ring_poly[1:] != ring_poly[:-1]]))
-        ends = np.concatenate([starts[1:], [len(rings)]])
-        for a, b in zip(starts.tolist(), ends.tolist()):
-            og.add(dwg.path(d="".join(d_rings[a:b])))
-        g.add(og)
-    if len(sl.strokes):
-        attrs = {"fill": "none", "stroke": ls.color, "stroke-linecap": ls.cap, "stroke-linejoin": ls.join}
-        if ls.join == "miter":
-            attrs["stroke-miterlimit"] = f"{float(ls.miter_limit):g}"
-        if ls.opacity is not None and ls.opacity < 1.0:
-            attrs["stroke-opacity"] = f"{ls.opacity:g}"
-        if sl.dash:
-            attrs["stroke-dasharray"] = ",".join(_fmt(np.array(sl.dash) * s, precision).tolist())
-            if sl.dash_offset:
-                attrs["stroke-dashoffset"] = str(_fmt(np.array([sl.dash_offset * s]), precision)[0])
-        p = sl.strokes
-        verts = p.vertices * s + shift
-        d = path_data(verts, p.offsets, p.closed, precision)
-        wd = _fmt(sl.widths * s, max(precision, 3))
-        uniq = sorted(set(wd.tolist()), key=float)
-        if len(uniq) == 1 and not len(polys):
-            attrs["stroke-width"] = uniq[0]
-            for k, v in attrs.items():
-                g.attribs[k] = v
-            for x in d:
-                g.add(dwg.path(d=x))
-        else:
-            sub = dwg.g()
-            for k, v in attrs.items():
-                sub.attribs[k] = v
-            for u in uniq:
-                gw = dwg.g()
-                gw.attribs["stroke-width"] = u
-                for i in np.flatnonzero(wd == u).tolist():
-                    gw.add(dwg.path(d=d[i]))
-                sub.add(gw)
-            g.add(sub)
-    return g
-
-
 # ------------------------------------------------------------------------------ plot mode
 
 
@@ -924,7 +855,7 @@ def for_plot(drawing: "Drawing", style: Any = None, *, mm_per_px: float, widths_
     the nearest pen to the local width. Layer styles carry ``width_mm`` (the pen) and
     ``width_px``. ``style`` defaults to the ``plotter`` preset; ``mm_per_px``: the page scale.
     Counts go to ``stats["style"]``: passes per layer and in all, or paths per band."""
-    from .drawing import Drawing
+    from lineart.drawing import Drawing
 
     st = load(style if style is not None else "plotter")
     styled = styled_layers(drawing, st, mm_per_px=mm_per_px, mm=True, plot=True, widths=widths_mm)
@@ -984,11 +915,11 @@ def for_plot(drawing: "Drawing", style: Any = None, *, mm_per_px: float, widths_
 def _pen_layer(name: str, lines: brush.Lines, pen_px: float, style: dict[str, Any], mm_per_px: float,
                kind: str) -> "Layer":
     """A plot layer drawn with one pen ``pen_px`` wide (its style carries both widths)."""
-    from .drawing import Layer
+    from lineart.drawing import Layer
 
     stl = dict(style, width_px=float(pen_px), width_mm=float(pen_px * mm_per_px))
     return Layer(name, lines.to_paths(), kind=kind, style=stl)
 
 
 __all__ = ["Length", "LayerStyle", "Style", "PRESETS", "preset", "load", "StyledLayer", "style_layer",
-           "styled_layers", "svg_group", "for_plot", "CSS_MM_PER_PX"]
+           "styled_layers", "for_plot", "CSS_MM_PER_PX"]

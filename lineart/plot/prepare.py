@@ -33,12 +33,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .chains import Paths
-from .errors import OptionError
+from lineart.core.paths import Paths
+from lineart.core.errors import OptionError
 
 if TYPE_CHECKING:
-    from .drawing import Drawing, Layer
-    from .svg import Page
+    from lineart.drawing import Drawing, Layer
+    from lineart.core.units import Page
 
 #: Layer kinds whose paths are polylines and are plotted.
 PLOT_KINDS = ("lines", "hatch")
@@ -50,8 +50,8 @@ DEFAULT_CORNER_DEG = 60.0
 # --------------------------------------------------------------------------- ragged arrays
 
 
-from ._ragged import offsets as _offsets  # noqa: E402
-from ._ragged import ranges as _ranges  # noqa: E402
+from lineart.core.ragged import offsets as _offsets  # noqa: E402
+from lineart.core.ragged import ranges as _ranges  # noqa: E402
 
 
 def _path_ids(offsets: np.ndarray) -> np.ndarray:
@@ -867,7 +867,7 @@ def format_scale(mm_per_unit: float) -> str:
 
 
 def _page(page: "Page | str | None", landscape: bool, margin_mm: float, fit: str) -> "Page":
-    from .svg import Page
+    from lineart.core.units import Page
 
     if page is None:
         page = "A4"
@@ -881,7 +881,7 @@ def page_transform(drawing: "Drawing", page: "Page", scale: float | None = None)
     with ``page.fit == 'content'`` the drawing's bounds) is fitted into the printable area as
     :func:`lineart.svg.to_svg` does; with ``scale`` (mm per world unit) an orthographic drawing
     is drawn at that scale, centred in the printable area."""
-    from .svg import _transform
+    from lineart.output.svg import _transform
 
     if scale is None:
         s, tx, ty, _, _ = _transform(drawing, page)
@@ -902,7 +902,7 @@ def hatch_at_scale(options: dict[str, Any], camera: "Any", mm_per_px: float) -> 
     """Render options (``tones`` / ``hatch``) whose hatch spacing in mm is measured at
     ``mm_per_px`` on ``camera``'s image: their hatch page becomes a virtual page exactly the
     size of the image at that scale, with no margin."""
-    from .svg import Page
+    from lineart.core.units import Page
 
     virtual = Page(camera.width * mm_per_px, camera.height * mm_per_px, 0.0, "image")
     out = dict(options)
@@ -940,7 +940,7 @@ def on_page(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
     a warning. ``scale``: a fixed drawing scale (``1:N``) for orthographic views; an error if
     the drawing does not fit the printable area at that scale. A drawing already on a page is
     returned unchanged."""
-    from .drawing import Drawing
+    from lineart.drawing import Drawing
 
     if getattr(drawing, "page", None) is not None:
         return drawing
@@ -977,7 +977,7 @@ def on_page(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
 
 def _page_style(layer: "Layer") -> dict[str, Any]:
     """The layer's style with its defaults filled in (so it survives renaming to a pen)."""
-    from .drawing import DEFAULT_STYLES
+    from lineart.style.defaults import DEFAULT_STYLES
 
     key = layer.name if layer.name in DEFAULT_STYLES else ("hatch" if layer.kind == "hatch" and "hatch" in DEFAULT_STYLES else "crease")
     st = dict(DEFAULT_STYLES.get(key, {}))
@@ -1067,7 +1067,7 @@ def prepare(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
     plots the layers with their own styles.
     Statistics go to ``stats["plot"]``.
     """
-    from .drawing import Drawing, Layer
+    from lineart.drawing import Drawing, Layer
 
     for name, val in (("simplify", simplify_mm), ("min-length", min_length_mm)):
         if not (val >= 0 and math.isfinite(val)):
@@ -1078,7 +1078,7 @@ def prepare(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
         raise OptionError(f"precision must be 0 to 6 decimals of mm, got {precision}")
     pen_map = parse_pens(pens)
     if style is not None and getattr(drawing, "page", None) is None:
-        from .styles import for_plot
+        from lineart.style.styles import for_plot
 
         mm_per_px = page_transform(drawing, _page(page, landscape, margin_mm, fit), parse_scale(scale))[0]
         drawing = for_plot(drawing, style, mm_per_px=mm_per_px, widths_mm=widths_mm)

@@ -26,12 +26,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .camera import NAMED_VIEWS, Camera, up_axis_rotation
-from .chains import Paths
-from .errors import OptionError
+from lineart.core.camera import NAMED_VIEWS, Camera, up_axis_rotation
+from lineart.core.paths import Paths
+from lineart.core.errors import OptionError
 
 if TYPE_CHECKING:
-    from .drawing import Drawing
+    from lineart.drawing import Drawing
 
 #: Grid cell (column, row; rows grow downward) of each view relative to the front view.
 CELLS: dict[str, dict[str, tuple[int, int]]] = {
@@ -197,10 +197,10 @@ def sheet(source: Any, views: str | list[str] = ("front", "top", "right", "iso")
     ``tones`` / ``hatch`` with hatch spacing in mm ...). Returns a :class:`Drawing` in page mm
     with one layer per line type (all views together) plus ``labels``.
     """
-    from .api import Renderer
-    from .drawing import Drawing, Layer
-    from .plot import _page, format_scale, hatch_at_scale, parse_scale
-    from .svg import Page
+    from lineart.renderer import Renderer
+    from lineart.drawing import Drawing, Layer
+    from lineart.plot.prepare import _page, format_scale, hatch_at_scale, parse_scale
+    from lineart.core.units import Page
 
     names = parse_views(views)
     cells = layout_cells(names, projection)

@@ -14,14 +14,16 @@ from typing import Any
 import numpy as np
 
 
-from . import chains
-from .camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, Camera, named_view
-from .drawing import Drawing, Layer
-from .edges import LINE_LAYERS, EdgeSet, classify
-from .errors import CameraError, OptionError
-from .mesh import MAX_FACES, Mesh, Tolerances, check_max_faces, clean_mesh, read
-from .intersections import IntersectionSegments, PierceEvents, intersection_segments, pierce_events
-from .visibility import (Candidates, Occluder, Strokes, add_bevels, drop_redundant_bevels, drop_redundant_folds,
+import lineart.lines.chains as chains
+from lineart.core.paths import Paths
+from lineart.curves.contours import SPIKE_PX
+from lineart.core.camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, Camera, named_view
+from lineart.drawing import Drawing, Layer
+from lineart.lines.edges import LINE_LAYERS, EdgeSet, classify
+from lineart.core.errors import CameraError, OptionError
+from lineart.mesh.model import MAX_FACES, Mesh, Tolerances, check_max_faces, clean_mesh, read
+from lineart.lines.intersections import IntersectionSegments, PierceEvents, intersection_segments, pierce_events
+from lineart.lines.visibility import (Candidates, Occluder, Strokes, add_bevels, drop_redundant_bevels, drop_redundant_folds,
                          perceptible, resolve)
 
 ProgressFn = Callable[[str], None]
@@ -147,14 +149,14 @@ class Renderer:
             raise OptionError(f"crease angle must be between 0 and 180 degrees, got {crease_deg}")
         if max_qi is not None and int(max_qi) < 0:
             raise OptionError(f"max-qi must be 0 or more, got {max_qi}")
-        from .tones import ToneOptions
+        from lineart.fills.options import ToneOptions
 
         tone_opts = ToneOptions.build(tones, light=light, light_camera=light_camera, thresholds=thresholds,
                                       ramp=ramp, smooth=smooth_tones, fill=fill_tones, hatch=hatch)
-        from .contours import CurveOptions, finish_layers
+        from lineart.curves.contours import CurveOptions
 
         curve_opts = CurveOptions.build(contours, suggestive, terminator, smooth_deg)
-        from . import styles
+        import lineart.style.styles as styles
 
         line_style = None if style is None else styles.load(style)
         cam = make_camera(self.mesh, camera, view=view, ortho=ortho, size=size, fov_deg=fov_deg,
@@ -203,8 +205,6 @@ class Renderer:
         timings["chain"] = time.perf_counter() - t
         regions = None
         if tone_opts is not None:
-            from .tones import tone_layers
-
             t = time.perf_counter()
             self._say("tone regions")
             extra, regions = tone_layers(self.mesh, cam, occluder, tone_opts, segments=segments,
@@ -238,7 +238,7 @@ class Renderer:
         )
         drawing.strokes = strokes
         if lines:  # silhouette pieces with background beyond them, for styles' outer widths
-            from .brush import outer_pieces
+            from lineart.style.brush import outer_pieces
 
             t = time.perf_counter()
             drawing.outer = outer_pieces(cam, occluder, strokes)
@@ -261,7 +261,7 @@ class Renderer:
 
 
 def _edge_counts(edges: EdgeSet) -> dict[str, int]:
-    from .edges import EdgeType
+    from lineart.lines.edges import EdgeType
 
     return {name.lower(): edges.count(flag) for name, flag in EdgeType.__members__.items()}
 
@@ -284,8 +284,59 @@ def build_layers(strokes: Strokes, *, hidden: bool = False, max_qi: int | None =
         for index in range(len(LINE_LAYERS)):
             s = sel & (strokes.layer == index)
             parts.append(chains.merge_collinear(chains.join(strokes.nodes[s], strokes.px[s])))
-        layers.append(Layer("hidden", chains.Paths.concatenate(parts)))
+        layers.append(Layer("hidden", Paths.concatenate(parts)))
     return layers
+
+
+def finish_layers(layers: list[Layer], extra: dict[str, Paths], smooth: bool) -> list[Layer]:
+    """The drawing's line layers with the curve layers in place: ``silhouette`` renamed
+    ``contour`` (with ``smooth``; hairpin spikes shorter than :data:`lineart.curves.contours.SPIKE_PX` removed: two cusps
+    a fraction of a pixel apart, a hand-over doubling back), ``terminator`` and ``suggestive``
+    after ``intersection`` (before ``hidden``); an extra ``hidden`` layer (the curves' hidden
+    pieces) joins the drawing's ``hidden`` layer."""
+    out = []
+    for layer in layers:
+        if smooth and layer.name == "silhouette" and layer.kind == "lines":
+            layer.name = "contour"
+            layer.paths = chains.drop_spikes(layer.paths, SPIKE_PX)
+        out.append(layer)
+    curves = [Layer(name, paths) for name, paths in extra.items() if name != "hidden"]
+    if "hidden" in extra:  # hidden curve pieces join the drawing's hidden layer
+        hid = next((layer for layer in out if layer.name == "hidden" and layer.kind == "lines"), None)
+        if hid is None:
+            out.append(Layer("hidden", extra["hidden"]))
+        else:
+            hid.paths = Paths.concatenate([hid.paths, extra["hidden"]])
+    names = [layer.name for layer in out]
+    at = names.index("intersection") + 1 if "intersection" in names else len(out)
+    return out[:at] + curves + out[at:]
+
+
+def tone_layers(mesh: Mesh, camera: Camera, occluder: Occluder, options: Any, *,
+                segments: IntersectionSegments | None = None, events: PierceEvents | None = None,
+                line_layers: list[Layer] | None = None,
+                timings: dict[str, float] | None = None) -> tuple[list[Layer], Any]:
+    """The ``tones`` layer (kind ``regions``, if ``options.fill``) and the ``hatch-<tone>``
+    layers (kind ``hatch``, if ``options.hatch``), in drawing order, and the regions
+    (:class:`lineart.fills.tones.Regions`). ``line_layers`` give the drawing's bounds for
+    page-mode hatching with ``fit="content"``."""
+    from lineart.fills.hatch import hatch_tone_paths
+    from lineart.fills.tones import regions as tone_regions
+
+    regs = tone_regions(mesh, camera, occluder, options.light_direction(camera), options.ramp,
+                        smooth=options.smooth, segments=segments, events=events, shading=options.shading,
+                        timings=timings)
+    layers: list[Layer] = []
+    if options.fill:
+        layers.append(Layer("tones", Paths.empty(), kind="regions", regions=regs))
+    if options.hatch is not None:
+        t = time.perf_counter()
+        bounds = [layer.paths for layer in line_layers or []]
+        for name, paths in hatch_tone_paths(regs, options.hatch, camera, bounds):
+            layers.append(Layer(name, paths, kind="hatch", regions=regs))
+        if timings is not None:
+            timings["tones_hatch"] = time.perf_counter() - t
+    return layers, regs
 
 
 def render(source: Any, camera: Camera | dict | str | None = None, *, view: str = "iso",

@@ -20,14 +20,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .chains import Paths
-from .errors import OptionError
+from lineart.core.paths import Paths
+from lineart.core.errors import OptionError
 
 if TYPE_CHECKING:
-    from .camera import Camera
-    from .drawing import Layer
-    from .svg import Page
-    from .tones import Ramp, Regions
+    from lineart.core.camera import Camera
+    from lineart.core.units import Page
+    from lineart.fills.tones import Ramp, Regions
 
 
 @dataclass(frozen=True)
@@ -267,32 +266,31 @@ def pen_up_length(paths: Paths) -> float:
     return float(np.linalg.norm(starts[1:] - ends[:-1], axis=1).sum())
 
 
-def hatch_layers(regions: "Regions", spec: HatchSpec, camera: "Camera",
-                 line_layers: "list[Layer]") -> "list[Layer]":
-    """``hatch-<tone>`` layers (kind ``hatch``, paths in pixels) for the tones ``spec`` hatches,
-    dark to light. ``line_layers`` give the drawing's bounds for ``fit="content"`` pages."""
-    from .drawing import Layer
+def hatch_tone_paths(regions: "Regions", spec: HatchSpec, camera: "Camera",
+                     line_paths: "list[Paths]") -> list[tuple[str, Paths]]:
+    """``(layer name, hatch paths in pixels)`` for each tone ``spec`` hatches, dark to light:
+    ``hatch-<tone>``. ``line_paths`` give the drawing's bounds for ``fit="content"`` pages."""
 
     styles = spec.resolve(regions.ramp)
     per_px = 1.0
     if spec.unit == "mm":
         assert spec.page is not None
-        bounds = _content_bounds(regions, line_layers)
+        bounds = _content_bounds(regions, line_paths)
         per_px = page_scale(spec.page, camera, bounds)  # mm per pixel
-    out = []
+    out: list[tuple[str, Paths]] = []
     for k, (name, st) in enumerate(zip(regions.ramp.names, styles)):
         if st is None:
             continue
         paths = hatch_paths(regions.tone_geometry(k), st.spacing / per_px, st.angle_deg, st.cross)
-        out.append(Layer(f"hatch-{name}", paths, kind="hatch", regions=regions))
+        out.append((f"hatch-{name}", paths))
     return out
 
 
-def _content_bounds(regions: "Regions", line_layers: "list[Layer]") -> np.ndarray | None:
+def _content_bounds(regions: "Regions", line_paths: "list[Paths]") -> np.ndarray | None:
     """(2, 2) pixel bounds of the lines and regions, or None when both are empty."""
     boxes = [] if regions.bounds is None else [regions.bounds]
-    for layer in line_layers:
-        v = layer.paths.vertices
+    for paths in line_paths:
+        v = paths.vertices
         if len(v):
             boxes.append(np.array([v.min(axis=0), v.max(axis=0)]))
     if not boxes:
@@ -301,5 +299,5 @@ def _content_bounds(regions: "Regions", line_layers: "list[Layer]") -> np.ndarra
     return np.array([b[:, 0].min(axis=0), b[:, 1].max(axis=0)])
 
 
-__all__ = ["HatchStyle", "HatchSpec", "hatch_paths", "hatch_layers", "page_scale", "pen_up_length",
+__all__ = ["HatchStyle", "HatchSpec", "hatch_paths", "hatch_tone_paths", "page_scale", "pen_up_length",
            "default_style"]

@@ -90,15 +90,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .camera import Camera
-from .chains import Paths, drop_spikes, join, merge_collinear
-from .edges import DRAWN_TYPES, OCCLUDING_TYPES, EdgeType, front_facing, primary_layer
-from .errors import OptionError
-from .mesh import Mesh
+from lineart.core.camera import Camera
+from lineart.core.paths import Paths
+from lineart.lines.chains import join, merge_collinear
+from lineart.lines.edges import DRAWN_TYPES, OCCLUDING_TYPES, EdgeType, front_facing, primary_layer
+from lineart.core.errors import OptionError
+from lineart.mesh.model import Mesh
 
 if TYPE_CHECKING:
-    from .drawing import Layer
-    from .visibility import Candidates, Occluder, Strokes
+    from lineart.lines.visibility import Candidates, Occluder, Strokes
 
 #: Edges whose face normals are less than this far apart (degrees) are smooth: normals are
 #: interpolated across them. Drawings use this or their crease angle, whichever is smaller (40
@@ -672,7 +672,7 @@ def terminator_segments(mesh: Mesh, camera: Camera, surface: Surface, light: np.
 
 def _never_visible(mesh: Mesh, camera: Camera, front: np.ndarray) -> np.ndarray:
     """(F,) bool: faces never seen from ``camera`` (:func:`lineart.edges.never_visible`)."""
-    from .edges import never_visible
+    from lineart.lines.edges import never_visible
 
     return never_visible(mesh, camera, front)
 
@@ -704,7 +704,7 @@ def _curve_qi(mesh: Mesh, occluder: Occluder, camera: Camera, points: np.ndarray
     rings of the point's face, or within :data:`GRAZE_FOOTPRINTS` pixel footprints in front of it,
     are ignored; the rest count as in :func:`lineart.visibility.count_sheets`. ``max_qi == 0``:
     0 or 1."""
-    from .visibility import count_sheets
+    from lineart.lines.visibility import count_sheets
 
     if len(points) == 0:
         return np.zeros(0, dtype=np.int64)
@@ -725,7 +725,7 @@ def _curve_qi(mesh: Mesh, occluder: Occluder, camera: Camera, points: np.ndarray
 def _clip(camera: Camera, world: np.ndarray, near: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Clip segments ``world`` (K, 2, 3) to the near plane and the image rectangle (see
     :func:`lineart.visibility.clip_to_view`)."""
-    from .visibility import clip_to_view
+    from lineart.lines.visibility import clip_to_view
 
     return clip_to_view(camera, world, near)
 
@@ -742,7 +742,7 @@ def _crossings(px: np.ndarray, splitters: np.ndarray, self_row: np.ndarray) -> t
     qi, ti = tree.query(shapely.linestrings(px))
     keep = ti != self_row[qi]
     qi, ti = qi[keep], ti[keep]
-    from .visibility import segment_crossings
+    from lineart.lines.visibility import segment_crossings
 
     ok, s = segment_crossings(px[qi, 0], px[qi, 1], splitters[ti, 0], splitters[ti, 1])
     return qi[ok], s[ok]
@@ -894,7 +894,7 @@ def resolve_curves(mesh: Mesh, camera: Camera, occluder: Occluder, segs: IsoSegm
                           np.where(pos < cuts[owner], n_id + cut_start[owner] + pos, nodes[owner, 1])], axis=1)
     sub_break = np.stack([(pos > 0) | cusp_slot[owner, 0], (pos < cuts[owner]) | cusp_slot[owner, 1]], axis=1)
     # perspective-correct 3D parameters of the image cut points
-    from .visibility import _lam_from_image
+    from lineart.lines.visibility import _lam_from_image
 
     z = camera.camera_coords(np.concatenate([wa, wb]))[:, 2] if k else np.zeros(0)
     za, zb = z[:k], z[k:]
@@ -995,7 +995,7 @@ def _next_id(strokes: Strokes, at_least: int) -> int:
 
 
 def _pieces_to_strokes(p: CurvePieces, types: int, layer: int) -> Strokes:
-    from .visibility import Strokes
+    from lineart.lines.visibility import Strokes
 
     n = len(p)
     return Strokes(source=np.full(n, -1, dtype=np.int64), edge=np.full(n, -1, dtype=np.int64),
@@ -1043,23 +1043,22 @@ def curve_lines(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
                 smooth: bool = False, suggestive: float | None = None,
                 terminator: Sequence[float] | None = None, light: np.ndarray | None = None,
                 max_qi: int = 0, hidden: bool = False, smooth_deg: float = SMOOTH_DEG, crease_deg: float = 60.0,
-                timings: dict[str, float] | None = None) -> tuple[Strokes, list[Layer], dict[str, int]]:
+                timings: dict[str, float] | None = None) -> tuple[Strokes, dict[str, Paths], dict[str, int]]:
     """Add the smooth-surface curves to a drawing's pieces.
 
     ``strokes`` and ``cands``: the mesh lines as :func:`lineart.visibility.resolve` decided them
     and the candidates they came from. ``smooth``: smooth contours (and the contour along sharp
     edges) replace the mesh silhouettes and folds of manifold edges; they become pieces of the
-    first line layer (named ``contour`` by :func:`finish_layers`), with the mesh outline kept
+    first line layer (named ``contour`` by the renderer), with the mesh outline kept
     where no smooth contour is near, bridged and cleaned (module docstring, steps 4-5).
     ``suggestive``: the threshold ``t`` of suggestive contours (None: none); ``terminator``: the
     ``n . L`` levels (None: none) for the world ``light`` direction (3,). ``max_qi``, ``hidden``
     as for :func:`lineart.visibility.resolve`; ``crease_deg`` for the per-pixel test of the sharp
-    contour. Returns the strokes, the extra line layers (``terminator``, ``suggestive`` in draw
-    order, and with ``hidden`` a ``hidden`` layer of their hidden pieces) and counts."""
+    contour. Returns the strokes, the extra line layers' paths by name (``terminator``, ``suggestive``
+    in draw order, and with ``hidden`` the ``hidden`` paths of their hidden pieces) and counts."""
     import time
 
-    from .drawing import Layer
-    from .visibility import Strokes
+    from lineart.lines.visibility import Strokes
 
     clock = time.perf_counter()
     surf = smooth_surface(mesh, smooth_deg)
@@ -1105,7 +1104,7 @@ def curve_lines(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
         # the sharp contour lies on mesh edges: the per-pixel test applies as to mesh lines
         sharp = on_edge[pieces.seg]
         if sharp.any():
-            from .visibility import perceptible
+            from lineart.lines.visibility import perceptible
 
             tested = perceptible(mesh, camera, occluder, cs.select(sharp), crease_deg, node_base=free_id)
             cs = Strokes.concatenate([cs.select(~sharp), tested])
@@ -1144,25 +1143,25 @@ def curve_lines(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
         stats["contour_segments"] = len(c_segs)
         stats["replaced_silhouettes"] = int(replaced.sum())
         base = int(strokes.nodes.max()) + 1 if len(strokes) else base
-    layers: list[Layer] = []
+    layers: dict[str, Paths] = {}  # the curve layers' paths, in drawing order
     hidden_parts: list[Paths] = []
     if terminator is not None:
         levels = [float(t) for t in terminator]
         t_segs = terminator_segments(mesh, camera, surf, light, levels, hidden=hidden)
         tp = resolve_curves(mesh, camera, occluder, t_segs, ring=SURFACE_RING, splitters=splitters,
                             node_base=0, max_qi=max_qi, hidden=hidden)
-        layers.append(Layer("terminator", _paths(tp)))
+        layers["terminator"] = _paths(tp)
         hidden_parts.append(_paths(tp, hidden_qi=max_qi or True))
         stats["terminator_segments"] = len(t_segs)
     if suggestive is not None:
         s_segs = suggestive_segments(mesh, camera, surf, float(suggestive))
         sp = resolve_curves(mesh, camera, occluder, s_segs, ring=SURFACE_RING, splitters=splitters,
                             node_base=0, max_qi=max_qi, hidden=hidden)
-        layers.append(Layer("suggestive", _paths(sp, SUGGESTIVE_MIN_PX)))
+        layers["suggestive"] = _paths(sp, SUGGESTIVE_MIN_PX)
         hidden_parts.append(_paths(sp, SUGGESTIVE_MIN_PX, hidden_qi=max_qi or True))
         stats["suggestive_segments"] = len(s_segs)
-    if hidden:  # merged into the drawing's hidden layer by finish_layers
-        layers.append(Layer("hidden", Paths.concatenate(hidden_parts)))
+    if hidden:  # merged into the drawing's hidden layer by the renderer
+        layers["hidden"] = Paths.concatenate(hidden_parts)
     if timings is not None:
         timings["curves"] = timings.get("curves", 0.0) + time.perf_counter() - clock
     return strokes, layers, stats
@@ -1210,7 +1209,7 @@ def _handover_bridges(strokes: Strokes, camera: Camera | None = None) -> Strokes
     gentle diagonal instead of a step."""
     from scipy.spatial import cKDTree
 
-    from .visibility import Strokes
+    from lineart.lines.visibility import Strokes
 
     sel = np.flatnonzero((strokes.qi == 0) & (strokes.layer == 0))
     empty = strokes.select(np.zeros(len(strokes), dtype=bool))
@@ -1271,7 +1270,7 @@ def _pull_back(camera: Camera, strokes: Strokes, rows: np.ndarray, ends: np.ndar
     """Move end ``ends`` (0 or 1) of pieces ``rows`` of ``strokes`` back along the piece by
     ``dist_px`` pixels, at most a quarter of the piece (in place; image, world and edge
     parameter stay consistent, perspective-correct)."""
-    from .visibility import _lam_from_image
+    from lineart.lines.visibility import _lam_from_image
 
     if len(rows) == 0:
         return
@@ -1318,7 +1317,7 @@ def _subtract_edge_intervals(camera: Camera, strokes: Strokes, edge: np.ndarray,
     """``strokes`` (pieces of mesh edges) without the parameter intervals ``lam`` (M, 2) (from the
     edge's lower vertex, as :attr:`Strokes.lam`) of mesh edges ``edge`` (M,) (intervals of one
     edge do not overlap). Cut ends get fresh node ids from ``node_base`` on."""
-    from .visibility import Strokes
+    from lineart.lines.visibility import Strokes
 
     if len(strokes) == 0 or len(edge) == 0:
         return strokes
@@ -1371,7 +1370,7 @@ def _split_keep(camera: Camera, strokes: Strokes, drop_fn, node_base: int, step_
     """Visible ``strokes`` cut into sub-pieces of at most ``step_px`` pixels, the sub-pieces whose
     image midpoints ``drop_fn`` ((N, 2) -> (N,) bool) marks removed, the kept runs of each
     stroke merged back. Cut ends get fresh node ids from ``node_base`` on."""
-    from .visibility import Strokes, _lam_from_image
+    from lineart.lines.visibility import Strokes, _lam_from_image
 
     vis = strokes.select(strokes.qi == 0)
     if len(vis) == 0:
@@ -1543,20 +1542,20 @@ class CurveOptions:
             return None
         if tone_options is not None:
             return tuple(float(t) for t in tone_options.ramp.thresholds)
-        from .tones import Ramp
+        from lineart.fills.tones import Ramp
 
         return tuple(float(t) for t in Ramp.default(2).thresholds)
 
     def draw(self, mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes,
              cands: Candidates, *, crease_deg: float = 60.0, tone_options: Any = None, light: Any = None,
              light_camera: Any = None, max_qi: int = 0, hidden: bool = False,
-             timings: dict[str, float] | None = None) -> tuple[Strokes, list[Layer], dict[str, int]]:
+             timings: dict[str, float] | None = None) -> tuple[Strokes, dict[str, Paths], dict[str, int]]:
         """:func:`curve_lines` with these options; the light is the tones' (``tone_options``) or
         ``light`` / ``light_camera`` (default: the tones' default light)."""
         levels = self.levels(tone_options)
         direction = None
         if levels is not None:
-            from .tones import light_direction
+            from lineart.fills.tones import light_direction
 
             direction = (tone_options.light_direction(camera) if tone_options is not None
                          else light_direction(camera, light, light_camera))
@@ -1575,31 +1574,6 @@ class CurveOptions:
 
 #: Hairpin spikes of the contour shorter than this (pixels) are removed.
 SPIKE_PX = FILL_COVER_PX
-
-
-def finish_layers(layers: list[Layer], extra: list[Layer], smooth: bool) -> list[Layer]:
-    """The drawing's line layers with the curve layers in place: ``silhouette`` renamed
-    ``contour`` (with ``smooth``; hairpin spikes shorter than :data:`SPIKE_PX` removed: two cusps
-    a fraction of a pixel apart, a hand-over doubling back), ``terminator`` and ``suggestive``
-    after ``intersection`` (before ``hidden``); an extra ``hidden`` layer (the curves' hidden
-    pieces) joins the drawing's ``hidden`` layer."""
-    out = []
-    for layer in layers:
-        if smooth and layer.name == "silhouette" and layer.kind == "lines":
-            layer.name = "contour"
-            layer.paths = drop_spikes(layer.paths, SPIKE_PX)
-        out.append(layer)
-    extra = list(extra)
-    for more in [layer for layer in extra if layer.name == "hidden"]:  # hidden curve pieces
-        extra.remove(more)
-        hid = next((layer for layer in out if layer.name == "hidden" and layer.kind == "lines"), None)
-        if hid is None:
-            out.append(more)
-        else:
-            hid.paths = Paths.concatenate([hid.paths, more.paths])
-    names = [layer.name for layer in out]
-    at = names.index("intersection") + 1 if "intersection" in names else len(out)
-    return out[:at] + extra + out[at:]
 
 
 def total_turning(paths: Paths) -> float:
@@ -1651,7 +1625,6 @@ __all__ = [
     "contour_segments",
     "curvature",
     "curve_lines",
-    "finish_layers",
     "radial_curvature",
     "resolve_curves",
     "smooth_surface",

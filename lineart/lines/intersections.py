@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._ragged import ranges
-from .mesh import Mesh
+from lineart.core.ragged import ranges
+from lineart.mesh.model import Mesh
 
 
 @dataclass(frozen=True)

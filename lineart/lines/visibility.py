@@ -30,10 +30,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .camera import Camera
-from .edges import OCCLUDING_TYPES, EdgeSet, primary_layer
-from .intersections import PierceEvents
-from .mesh import Mesh
+from lineart.core.camera import Camera
+from lineart.lines.edges import OCCLUDING_TYPES, EdgeSet, primary_layer
+from lineart.lines.intersections import PierceEvents
+from lineart.mesh.model import Mesh
 
 class Occluder:
     """One Embree scene over a mesh, in a normalized frame (centre 0, diagonal 1).
@@ -119,7 +119,7 @@ class Candidates:
     @staticmethod
     def build(mesh: Mesh, edges: EdgeSet, segments=None, events_count: int = 0) -> "Candidates":
         """Candidates from classified mesh edges and (optionally) intersection segments."""
-        from .edges import EdgeType
+        from lineart.lines.edges import EdgeType
 
         ev = mesh.edges[edges.edge]
         world = mesh.vertices[ev]
@@ -660,7 +660,7 @@ def drop_redundant_folds(strokes: Strokes, tol_px: float = 3.0) -> Strokes:
     is kept: the test is on the piece's midpoint and both ends."""
     import shapely
 
-    from .edges import EdgeType
+    from lineart.lines.edges import EdgeType
 
     fold = (strokes.qi == 0) & ((strokes.types & int(EdgeType.FOLD)) != 0) & \
         ((strokes.types & int(EdgeType.SILHOUETTE | EdgeType.BORDER)) == 0)
@@ -790,7 +790,7 @@ def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, c
     ``FOLD`` edges the analytic test of :mod:`lineart.edges` cannot see: a surface seen at a
     grazing angle through several sub-pixel faces, whose depth jumps across the pixel. Several
     edges of one bevel or fold may pass; :func:`drop_redundant_bevels` keeps the sharpest."""
-    from .edges import EdgeType
+    from lineart.lines.edges import EdgeType
 
     pairs = mesh.edge_pairs
     front = edges.front
@@ -871,7 +871,7 @@ def drop_redundant_bevels(mesh: Mesh, strokes: Strokes, tol_px: float = 1.5) -> 
     """One line per bevel or fold narrower than a pixel: of bevel pieces running alongside
     another crease or bevel piece within ``tol_px`` (at start, middle and end), and of fold
     pieces running alongside another fold, keep only the one whose faces turn the most."""
-    from .edges import EdgeType
+    from lineart.lines.edges import EdgeType
 
     strokes = _drop_alongside(mesh, strokes, EdgeType.BEVEL, EdgeType.CREASE | EdgeType.BEVEL, tol_px)
     return _drop_alongside(mesh, strokes, EdgeType.FOLD, EdgeType.FOLD, tol_px)
@@ -880,7 +880,7 @@ def drop_redundant_bevels(mesh: Mesh, strokes: Strokes, tol_px: float = 1.5) -> 
 def _drop_alongside(mesh: Mesh, strokes: Strokes, kind, against, tol_px: float) -> Strokes:
     import shapely
 
-    from .edges import EdgeType
+    from lineart.lines.edges import EdgeType
 
     vis = strokes.qi == 0
     strong = int(EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.CREASE) & ~int(against)

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import CameraError
+from lineart.core.errors import CameraError
 
 #: Named views for a +Z-up world: (eye direction from the target, image up).
 NAMED_VIEWS: dict[str, tuple[tuple[float, float, float], tuple[float, float, float]]] = {
@@ -302,7 +302,7 @@ class Camera:
 
     def save(self, path: str | Path) -> None:
         """Write the camera JSON atomically."""
-        from ._io import atomic_write_text
+        from lineart.core.atomic import atomic_write_text
 
         atomic_write_text(Path(path), self.to_json() + "\n")
 

@@ -43,16 +43,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .camera import Camera
-from .edges import front_facing
-from .errors import OptionError
-from .mesh import Mesh
+from lineart.core.camera import Camera
+from lineart.lines.edges import front_facing
+from lineart.core.errors import OptionError
+from lineart.mesh.model import Mesh
 
 if TYPE_CHECKING:
-    from .drawing import Layer
-    from .hatch import HatchSpec
-    from .intersections import IntersectionSegments, PierceEvents
-    from .visibility import Occluder
+    from lineart.lines.intersections import IntersectionSegments, PierceEvents
+    from lineart.lines.visibility import Occluder
 
 #: Snap-rounding grid of the arrangement, pixels (far below anything visible, far above float
 #: noise on image coordinates of a few thousand pixels).
@@ -336,7 +334,7 @@ class _Clock:
 
 def _never_visible(mesh: Mesh, camera: Camera, front: np.ndarray) -> np.ndarray:
     """(F,) bool: faces never seen from ``camera`` (:func:`lineart.edges.never_visible`)."""
-    from .edges import never_visible
+    from lineart.lines.edges import never_visible
 
     return never_visible(mesh, camera, front)
 
@@ -682,151 +680,5 @@ def _interpolate(mesh: Mesh, faces: np.ndarray, points: np.ndarray, corner: np.n
     return (1.0 - u - v) * corner[:, 0] + u * corner[:, 1] + v * corner[:, 2]
 
 
-# ---------------------------------------------------------------------------------- options
-@dataclass(frozen=True)
-class ToneOptions:
-    """Everything a tone rendering needs besides mesh and camera (see :meth:`build`)."""
-
-    ramp: Ramp
-    light: tuple[float, float, float] | None = None
-    light_camera: tuple[float, float, float] | None = None
-    smooth: bool = False
-    shading: Shading = Shading()
-    fill: bool = True
-    hatch: "HatchSpec | None" = None
-    ramp_source: str | None = None
-
-    @staticmethod
-    def build(tones: int | bool | None = None, *, light: Any = None, light_camera: Any = None,
-              thresholds: Any = None, ramp: "Ramp | str | Path | None" = None, smooth: bool = False,
-              shading: Shading | None = None, cel_colors: Any = None, fill: bool = True,
-              hatch: Any = None) -> "ToneOptions | None":
-        """Validated options, or None when no tones are asked for. Tones are on when any of
-        these is given (``tones=True`` or only other options: the default 3 tones, or as many
-        as ``thresholds`` or ``ramp`` make); ``fill=False`` keeps the regions out of the
-        drawing (for ``hatch`` alone)."""
-        from .hatch import HatchSpec
-
-        if isinstance(tones, ToneOptions):
-            if any(v is not None for v in (light, light_camera, thresholds, ramp, shading, cel_colors, hatch)) or smooth:
-                raise OptionError("give either ToneOptions or separate tone options, not both")
-            return tones if fill else ToneOptions(**{**tones.__dict__, "fill": False})
-        if tones is False or (not isinstance(tones, bool) and tones == 0):
-            tones = None
-        given = (thresholds, ramp, light, light_camera, shading, cel_colors)
-        on = tones is not None or any(v is not None for v in given) or bool(smooth) or hatch not in (None, False)
-        if not on:
-            return None
-        source = None
-        if ramp is not None:
-            if thresholds is not None or cel_colors is not None:
-                raise OptionError("a ramp texture sets the thresholds and colours: give no thresholds or cel colours with it")
-            if not isinstance(ramp, Ramp):
-                source = str(ramp)
-                ramp = Ramp.from_image(ramp)
-            if tones not in (None, True) and int(tones) != ramp.n_tones:
-                raise OptionError(f"the ramp has {ramp.n_tones} tones, not {tones}")
-        else:
-            ramp = Ramp.default(None if tones is True else tones, thresholds, cel_colors)
-        light_t = None if light is None else tuple(float(x) for x in np.asarray(light, dtype=np.float64).reshape(-1))
-        lc = None if light_camera is None else tuple(float(x) for x in np.asarray(light_camera, dtype=np.float64).reshape(-1))
-        for name, v in (("light", light_t), ("light-camera", lc)):
-            if v is not None and (len(v) != 3 or not all(math.isfinite(x) for x in v) or not any(v)):
-                raise OptionError(f"{name} must be a non-zero direction x,y,z, got {v!r}")
-        if light_t is not None and lc is not None:
-            raise OptionError("give the light in world terms or in camera terms, not both")
-        spec = HatchSpec.coerce(hatch)
-        if spec is not None:
-            spec.resolve(ramp)  # unknown tone names fail here, before any work
-        return ToneOptions(ramp, light_t, lc, bool(smooth), shading or Shading(), bool(fill), spec, source)
-
-    def light_direction(self, camera: Camera) -> np.ndarray:
-        """(3,) unit world direction towards the light for ``camera``."""
-        return light_direction(camera, self.light, self.light_camera)
-
-    def settings(self, camera: Camera) -> dict[str, Any]:
-        """Plain-type description for the SVG metadata."""
-        return {
-            "tones": self.ramp.n_tones, "names": list(self.ramp.names),
-            "thresholds": [float(t) for t in self.ramp.thresholds],
-            "cel_colors": [list(c) for c in self.ramp.cel_colors], "ramp": self.ramp_source,
-            "light_world": [float(x) for x in self.light_direction(camera)],
-            "smooth": self.smooth, "fill": self.fill,
-            "shading": {"ambient": self.shading.ambient, "ambient_color": list(self.shading.ambient_color),
-                        "diffuse": self.shading.diffuse},
-            "hatch": None if self.hatch is None else self.hatch.settings(),
-        }
-
-
-def tone_layers(mesh: Mesh, camera: Camera, occluder: "Occluder", options: ToneOptions, *,
-                segments: "IntersectionSegments | None" = None, events: "PierceEvents | None" = None,
-                line_layers: "list[Layer] | None" = None,
-                timings: dict[str, float] | None = None) -> tuple["list[Layer]", Regions]:
-    """The ``tones`` layer (kind ``regions``, if ``options.fill``) and the ``hatch-<tone>``
-    layers (kind ``hatch``, if ``options.hatch``), in drawing order, and the regions.
-    ``line_layers`` give the drawing's bounds for page-mode hatching with ``fit="content"``."""
-    from .chains import Paths
-    from .drawing import Layer
-
-    regs = regions(mesh, camera, occluder, options.light_direction(camera), options.ramp,
-                   smooth=options.smooth, segments=segments, events=events, shading=options.shading,
-                   timings=timings)
-    layers: list[Layer] = []
-    if options.fill:
-        layers.append(Layer("tones", Paths.empty(), kind="regions", regions=regs))
-    if options.hatch is not None:
-        t = time.perf_counter()
-        from .hatch import hatch_layers
-
-        layers.extend(hatch_layers(regs, options.hatch, camera, line_layers or []))
-        if timings is not None:
-            timings["tones_hatch"] = time.perf_counter() - t
-    return layers, regs
-
-
-# ---------------------------------------------------------------------------------- SVG
-def svg_group(dwg: Any, layer: "Layer", scale: float, tx: float, ty: float, mm: bool, precision: int) -> Any:
-    """The Inkscape layer of a ``regions`` layer: ``<g id="layer-tones">`` holding one
-    sub-layer per tone present (dark to light), each with one filled ``<path>`` per material
-    (``fill-rule="evenodd"``, no stroke). Returns None when there is nothing to draw."""
-    import shapely
-
-    from .svg import path_data
-
-    regs: Regions | None = layer.regions
-    if regs is None or len(regs) == 0:
-        return None
-    g = dwg.g(id=f"layer-{layer.name}")
-    g.attribs["inkscape:groupmode"] = "layer"
-    g.attribs["inkscape:label"] = layer.name
-    g.attribs["stroke"] = "none"
-    for k, name in enumerate(regs.ramp.names):
-        sel = np.flatnonzero(regs.tone == k)
-        if len(sel) == 0:
-            continue
-        sub = dwg.g(id=f"layer-{layer.name}-{name}")
-        sub.attribs["inkscape:groupmode"] = "layer"
-        sub.attribs["inkscape:label"] = name
-        for i in sel.tolist():
-            rings = shapely.get_rings(shapely.get_parts(regs.geometry[i]))
-            if len(rings) == 0:
-                continue
-            counts = shapely.get_num_coordinates(rings) - 1  # drop each ring's repeated end
-            coords = shapely.get_coordinates(rings)
-            keep = np.ones(len(coords), dtype=bool)
-            keep[np.cumsum(counts + 1) - 1] = False
-            verts = coords[keep]
-            if mm:
-                verts = verts * scale + np.array([tx, ty])
-            offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-            d = " ".join(path_data(verts, offsets, np.ones(len(counts), dtype=bool), precision))
-            p = dwg.path(d=d)
-            p.attribs["fill"] = regs.fill[i]
-            p.attribs["fill-rule"] = "evenodd"
-            sub.add(p)
-        g.add(sub)
-    return g
-
-
-__all__ = ["Ramp", "Shading", "Regions", "ToneOptions", "regions", "tone_layers", "light_direction",
-           "boundary_segments", "arrangement", "iso_lines", "IsoLines", "svg_group", "DEFAULT_LIGHT_CAMERA"]
+__all__ = ["Ramp", "Shading", "Regions", "regions", "light_direction",
+           "boundary_segments", "arrangement", "iso_lines", "IsoLines", "DEFAULT_LIGHT_CAMERA"]

@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from ._ragged import ranges
-from .errors import MeshError, OptionError
+from lineart.core.ragged import ranges
+from lineart.core.errors import MeshError, OptionError
 
 #: Base colour of faces that have no material, linear RGB in [0, 1].
 DEFAULT_COLOR = (0.8, 0.8, 0.8)
@@ -157,7 +157,7 @@ class Mesh:
     @cached_property
     def near_depth(self) -> float:
         """Near-plane depth of ``CAMERA.md``: 1e-4 of the bounding-sphere diameter, world units."""
-        from .camera import bounding_sphere
+        from lineart.core.camera import bounding_sphere
 
         return 1e-4 * 2.0 * bounding_sphere(self.vertices)[1]
 

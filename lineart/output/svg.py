@@ -16,59 +16,24 @@ from __future__ import annotations
 
 import json
 import re
-from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .errors import OptionError
+from lineart.core.atomic import atomic_write_text
+from lineart.core.errors import OptionError
+from lineart.core.ragged import offsets as make_offsets
+from lineart.core.units import Page
 
 if TYPE_CHECKING:
-    from .drawing import Drawing
+    from lineart.drawing import Drawing
+    from lineart.drawing import Layer
+    from lineart.fills.tones import Regions
+    from lineart.style.styles import StyledLayer
 
 INKSCAPE_NS = "http://www.inkscape.org/namespaces/inkscape"
 LINEART_NS = "https://github.com/lineart/lineart/ns/1"
-
-#: Page sizes, portrait, millimetres.
-PAGE_SIZES_MM: dict[str, tuple[float, float]] = {
-    "A3": (297.0, 420.0),
-    "A4": (210.0, 297.0),
-    "A5": (148.0, 210.0),
-    "LETTER": (215.9, 279.4),
-    "LEGAL": (215.9, 355.6),
-}
-
-
-@dataclass(frozen=True)
-class Page:
-    """A page in millimetres: size (portrait unless ``landscape``), margin and fit mode."""
-
-    width_mm: float
-    height_mm: float
-    margin_mm: float = 10.0
-    fit: str = "image"
-
-    @staticmethod
-    def parse(spec: str, *, landscape: bool = False, margin_mm: float = 10.0, fit: str = "image") -> "Page":
-        """``A4``, ``A3``, ``A5``, ``letter``, ``legal`` or ``WxHmm`` (e.g. ``200x150mm``)."""
-        key = spec.strip().upper()
-        if key in PAGE_SIZES_MM:
-            w, h = PAGE_SIZES_MM[key]
-        else:
-            m = re.fullmatch(r"\s*([0-9]*\.?[0-9]+)\s*[xX]\s*([0-9]*\.?[0-9]+)\s*(MM)?\s*", key)
-            if not m:
-                raise OptionError(f"unknown page {spec!r}: use A3, A4, A5, letter, legal or WxHmm")
-            w, h = float(m.group(1)), float(m.group(2))
-        if landscape and h > w:
-            w, h = h, w
-        if not (w > 0 and h > 0):
-            raise OptionError(f"page size must be positive, got {spec!r}")
-        if not (0 <= margin_mm < min(w, h) / 2):
-            raise OptionError(f"margin {margin_mm} mm leaves no printable area on a {w:g}x{h:g} mm page")
-        if fit not in ("image", "content"):
-            raise OptionError(f"fit must be 'image' or 'content', got {fit!r}")
-        return Page(w, h, float(margin_mm), fit)
-
 
 def _fmt(values: np.ndarray, precision: int) -> np.ndarray:
     """Numbers -> shortest fixed-point strings with at most ``precision`` decimals (no -0)."""
@@ -127,7 +92,7 @@ def _transform(drawing: "Drawing", page: Page | None) -> tuple[float, float, flo
 
 
 def _style(name: str, layer_style: dict[str, Any], widths: dict[str, float] | None, mm: bool) -> dict[str, str]:
-    from .drawing import DEFAULT_STYLES
+    from lineart.style.defaults import DEFAULT_STYLES
 
     st = dict(DEFAULT_STYLES.get(name, DEFAULT_STYLES["crease"]))
     st.update(layer_style or {})
@@ -167,6 +132,8 @@ def to_svg(drawing: "Drawing", *, page: Page | str | None = None, landscape: boo
     if isinstance(page, str):
         page = Page.parse(page, landscape=landscape, margin_mm=margin_mm, fit=fit)
     if getattr(drawing, "page", None) is not None:
+        if page is not None and page != drawing.page:
+            raise OptionError("this drawing is already laid out on its page: write it without page=")
         page = drawing.page
     if precision is None:
         precision = 3
@@ -179,7 +146,7 @@ def to_svg(drawing: "Drawing", *, page: Page | str | None = None, landscape: boo
         style = getattr(drawing, "style", None)
     styled = None
     if style is not None and getattr(drawing, "page", None) is None:  # plot drawings come styled
-        from . import styles
+        import lineart.style.styles as styles
 
         style = styles.load(style)
         styled = styles.styled_layers(drawing, style, mm_per_px=s if mm else None, mm=mm, widths=stroke_widths)
@@ -188,7 +155,7 @@ def to_svg(drawing: "Drawing", *, page: Page | str | None = None, landscape: boo
     dwg.attribs["viewBox"] = f"0 0 {doc_w:g} {doc_h:g}"
     dwg.attribs["xmlns:inkscape"] = INKSCAPE_NS
     meta = ET.Element("lineart:render", {"xmlns:lineart": LINEART_NS})
-    from . import __version__
+    from lineart.core.version import __version__
 
     info = {
         "version": __version__,
@@ -209,14 +176,12 @@ def to_svg(drawing: "Drawing", *, page: Page | str | None = None, landscape: boo
         if layers is not None and layer.name not in layers:
             continue
         if layer.kind == "regions":  # filled tone regions (lineart.tones), below the lines
-            from .tones import svg_group
-
-            group = svg_group(dwg, layer, s, tx, ty, mm, precision)
+            group = regions_group(dwg, layer, s, tx, ty, mm, precision)
             if group is not None:
                 dwg.add(group)
             continue
         if styled is not None and layer.name in styled:
-            dwg.add(styles.svg_group(dwg, styled[layer.name], s, tx, ty, mm, precision))
+            dwg.add(styled_group(dwg, styled[layer.name], s, tx, ty, mm, precision))
             continue
         if len(layer.paths) == 0 or layer.kind not in ("lines", "hatch"):
             continue
@@ -244,3 +209,116 @@ def read_metadata(svg_text: str) -> dict[str, Any] | None:
         return json.loads(html.unescape(m.group(1)))
     except json.JSONDecodeError:
         return None
+
+
+def write_svg(drawing: "Drawing", path: str | Path, **options: Any) -> None:
+    """Write ``drawing`` as an SVG file, atomically; ``options`` as for :func:`to_svg`."""
+    atomic_write_text(Path(path), to_svg(drawing, **options))
+
+
+def styled_group(dwg: Any, sl: "StyledLayer", s: float, tx: float, ty: float, mm: bool, precision: int) -> Any:
+    """The Inkscape layer group of a styled layer (svgwrite), in document units: coordinates
+    ``s * px + (tx, ty)``, widths ``s * px``. Plain strokes as ``<path fill="none">`` (width
+    on the layer group when all are equal, else on sub-groups per width); the outlines of the
+    varying-width strokes as filled ``<path>`` elements (``fill-rule="evenodd"``) in a group
+    that carries the opacity (overlapping outlines do not darken each other)."""
+    import shapely
+
+    ls = sl.style
+    g = dwg.g(id=f"layer-{sl.name}")
+    g.attribs["inkscape:groupmode"] = "layer"
+    g.attribs["inkscape:label"] = sl.name
+    shift = np.array([tx, ty])
+    polys = np.zeros(0, dtype=object) if sl.outline is None else np.asarray(sl.outline, dtype=object)
+    if len(polys):
+        # outlines of different strokes may overlap: group opacity composites them as one
+        og = dwg.g()
+        og.attribs.update({"fill": ls.color, "stroke": "none", "fill-rule": "evenodd"})
+        if ls.opacity is not None and ls.opacity < 1.0:
+            og.attribs["opacity"] = f"{ls.opacity:g}"
+        rings, ring_poly = shapely.get_rings(polys, return_index=True)
+        coords, ring_of = shapely.get_coordinates(rings, return_index=True)
+        n_coords = np.bincount(ring_of, minlength=len(rings))
+        keep = np.ones(len(coords), dtype=bool)
+        keep[np.cumsum(n_coords) - 1] = False  # each ring's repeated last point
+        d_rings = path_data(coords[keep] * s + shift, make_offsets(n_coords - 1),
+                            np.ones(len(rings), dtype=bool), precision)
+        starts = np.flatnonzero(np.concatenate([[True], ring_poly[1:] != ring_poly[:-1]]))
+        ends = np.concatenate([starts[1:], [len(rings)]])
+        for a, b in zip(starts.tolist(), ends.tolist()):
+            og.add(dwg.path(d="".join(d_rings[a:b])))
+        g.add(og)
+    if len(sl.strokes):
+        attrs = {"fill": "none", "stroke": ls.color, "stroke-linecap": ls.cap, "stroke-linejoin": ls.join}
+        if ls.join == "miter":
+            attrs["stroke-miterlimit"] = f"{float(ls.miter_limit):g}"
+        if ls.opacity is not None and ls.opacity < 1.0:
+            attrs["stroke-opacity"] = f"{ls.opacity:g}"
+        if sl.dash:
+            attrs["stroke-dasharray"] = ",".join(_fmt(np.array(sl.dash) * s, precision).tolist())
+            if sl.dash_offset:
+                attrs["stroke-dashoffset"] = str(_fmt(np.array([sl.dash_offset * s]), precision)[0])
+        p = sl.strokes
+        verts = p.vertices * s + shift
+        d = path_data(verts, p.offsets, p.closed, precision)
+        wd = _fmt(sl.widths * s, max(precision, 3))
+        uniq = sorted(set(wd.tolist()), key=float)
+        if len(uniq) == 1 and not len(polys):
+            attrs["stroke-width"] = uniq[0]
+            for k, v in attrs.items():
+                g.attribs[k] = v
+            for x in d:
+                g.add(dwg.path(d=x))
+        else:
+            sub = dwg.g()
+            for k, v in attrs.items():
+                sub.attribs[k] = v
+            for u in uniq:
+                gw = dwg.g()
+                gw.attribs["stroke-width"] = u
+                for i in np.flatnonzero(wd == u).tolist():
+                    gw.add(dwg.path(d=d[i]))
+                sub.add(gw)
+            g.add(sub)
+    return g
+
+
+def regions_group(dwg: Any, layer: "Layer", scale: float, tx: float, ty: float, mm: bool, precision: int) -> Any:
+    """The Inkscape layer of a ``regions`` layer: ``<g id="layer-tones">`` holding one
+    sub-layer per tone present (dark to light), each with one filled ``<path>`` per material
+    (``fill-rule="evenodd"``, no stroke). Returns None when there is nothing to draw."""
+    import shapely
+
+    regs: "Regions | None" = layer.regions
+    if regs is None or len(regs) == 0:
+        return None
+    g = dwg.g(id=f"layer-{layer.name}")
+    g.attribs["inkscape:groupmode"] = "layer"
+    g.attribs["inkscape:label"] = layer.name
+    g.attribs["stroke"] = "none"
+    for k, name in enumerate(regs.ramp.names):
+        sel = np.flatnonzero(regs.tone == k)
+        if len(sel) == 0:
+            continue
+        sub = dwg.g(id=f"layer-{layer.name}-{name}")
+        sub.attribs["inkscape:groupmode"] = "layer"
+        sub.attribs["inkscape:label"] = name
+        for i in sel.tolist():
+            rings = shapely.get_rings(shapely.get_parts(regs.geometry[i]))
+            if len(rings) == 0:
+                continue
+            counts = shapely.get_num_coordinates(rings) - 1  # drop each ring's repeated end
+            coords = shapely.get_coordinates(rings)
+            keep = np.ones(len(coords), dtype=bool)
+            keep[np.cumsum(counts + 1) - 1] = False
+            verts = coords[keep]
+            if mm:
+                verts = verts * scale + np.array([tx, ty])
+            offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+            d = " ".join(path_data(verts, offsets, np.ones(len(counts), dtype=bool), precision))
+            p = dwg.path(d=d)
+            p.attribs["fill"] = regs.fill[i]
+            p.attribs["fill-rule"] = "evenodd"
+            sub.add(p)
+        g.add(sub)
+    return g

@@ -41,12 +41,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from scipy import ndimage
 
-from .camera import Camera
-from .errors import OptionError, OutputError
-from .raster import LINE_LAYERS, layer_labels, layer_mask, render_in_frame, write_image
+from lineart.core.camera import Camera
+from lineart.core.errors import OptionError, OutputError
+from lineart.output.raster import LINE_LAYERS, layer_labels, layer_mask, render_in_frame, write_image
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .mesh import Mesh
+    from lineart.mesh.model import Mesh
 
 #: Default distance, pixels, within which a drawn pixel and a render edge pixel match.
 DEFAULT_TOLERANCE_PX = 2.0
@@ -114,7 +114,7 @@ def buffers_from_faces(mesh: "Mesh", camera: Camera, face: np.ndarray,
 
 def render_buffers(mesh: "Mesh", camera: Camera, *, shaded: bool = True) -> RenderBuffers:
     """Render ``mesh`` with pyvista through ``camera`` and return its :class:`RenderBuffers`."""
-    from .preview import new_plotter, render_face_ids, render_shaded
+    from lineart.inspect.preview import new_plotter, render_face_ids, render_shaded
 
     plotter = new_plotter(camera.width, camera.height)
     try:
@@ -448,7 +448,7 @@ class Comparison:
     def save(self, path: str | Path) -> dict[str, Path]:
         """Write the overlay to ``path`` (a ``.png``), the side-by-side image to
         ``<stem>-side.png`` and the report to ``<stem>.json`` (all atomic). Returns the paths."""
-        from ._io import atomic_write_text
+        from lineart.core.atomic import atomic_write_text
 
         path = Path(path)
         if path.suffix.lower() != ".png":
@@ -482,9 +482,9 @@ def compare(source: Any, svg: str | Path, camera: Camera | dict | str | None = N
     SVG's lineart metadata. ``tolerance_px``: match distance, pixels. Returns a
     :class:`Comparison`.
     """
-    from .api import Renderer, make_camera
-    from .mesh import Mesh
-    from .svg import read_metadata
+    from lineart.renderer import Renderer, make_camera
+    from lineart.mesh.model import Mesh
+    from lineart.output.svg import read_metadata
 
     if not (tolerance_px >= 0 and math.isfinite(tolerance_px)):
         raise OptionError(f"tolerance must be 0 or more pixels, got {tolerance_px}")

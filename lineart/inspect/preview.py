@@ -30,12 +30,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .camera import Camera, bounding_sphere
-from .errors import LineartError, OptionError
+from lineart.core.camera import Camera, bounding_sphere
+from lineart.core.errors import LineartError, OptionError
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .drawing import Drawing
-    from .mesh import Mesh
+    from lineart.drawing import Drawing
+    from lineart.mesh.model import Mesh
 
 #: Colour (RGB 0..1) of each line layer in the preview.
 LAYER_COLORS: dict[str, tuple[float, float, float]] = {
@@ -234,7 +234,7 @@ def add_drawing(plotter: Any, drawing: "Drawing", *, line_width: float = 2.0,
     :data:`LAYER_COLORS`). Visible lines are depth-tested (the surface is pushed back with a
     polygon offset so lines on it win); hidden ones are drawn faint over everything.
     ``drawing.strokes`` must be set (drawings made by :class:`lineart.Renderer` have it)."""
-    from .edges import LINE_LAYERS
+    from lineart.lines.edges import LINE_LAYERS
 
     strokes = getattr(drawing, "strokes", None)
     if strokes is None:
@@ -286,7 +286,7 @@ def preview(source: Any, camera: Camera | dict | str | None = None, *, drawing: 
     for :func:`lineart.render`. Call ``.show()`` on the result (a window, or inline in Jupyter)
     or ``.screenshot(path)`` with ``off_screen=True``.
     """
-    from .api import Renderer
+    from lineart.renderer import Renderer
 
     renderer = source if isinstance(source, Renderer) else Renderer(source, up_axis=up_axis)
     if drawing is None:
@@ -308,8 +308,8 @@ def preview(source: Any, camera: Camera | dict | str | None = None, *, drawing: 
 
 def screenshot(source: Any, path: str | Path, camera: Camera | dict | str | None = None, **kwargs: Any) -> None:
     """Render :func:`preview` off-screen and write it as a PNG (atomically)."""
-    from ._io import atomic_write_bytes
-    from .raster import png_bytes
+    from lineart.core.atomic import atomic_write_bytes
+    from lineart.output.raster import png_bytes
 
     plotter = preview(source, camera, off_screen=True, **kwargs)
     try:

@@ -24,11 +24,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .chains import Paths
+from lineart.core.paths import Paths
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .camera import Camera
-    from .visibility import Occluder, Strokes
+    from lineart.core.camera import Camera
+    from lineart.lines.visibility import Occluder, Strokes
 
 #: Parameter distance below which an inserted point counts as lying on a vertex.
 _T_EPS = 1e-9
@@ -39,8 +39,8 @@ MAX_ARC_STEP = np.pi / 16
 # ------------------------------------------------------------------------------ ragged arrays
 
 
-from ._ragged import offsets as _offsets  # noqa: E402
-from ._ragged import ranges as _ranges  # noqa: E402
+from lineart.core.ragged import offsets as _offsets  # noqa: E402
+from lineart.core.ragged import ranges as _ranges  # noqa: E402
 
 
 @dataclass(frozen=True)
