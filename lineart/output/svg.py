@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import re
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -115,20 +116,53 @@ def _style(name: str, layer_style: dict[str, Any], widths: dict[str, float] | No
     return attrs
 
 
-def to_svg(drawing: "Drawing", *, page: Page | str | None = None, landscape: bool = False,
-           margin_mm: float = 10.0, fit: str = "image", precision: int | None = None,
-           stroke_widths: dict[str, float] | None = None, layers: list[str] | None = None,
-           style: Any = None) -> str:
-    """Serialize ``drawing`` as SVG text (see module docstring).
+@dataclass(frozen=True)
+class Frame:
+    """Where a drawing goes in its document: document coordinates = ``s * pixel + (tx, ty)``
+    (mm in page mode, else pixels), the document size ``doc_w`` x ``doc_h``, the page (None in
+    pixel mode), ``precision`` (decimals), the loaded ``style`` and its ``styled`` layers
+    (:func:`lineart.style.styles.styled_layers`, None: the plain default strokes)."""
 
-    ``stroke_widths``: per-layer width in the document unit (px, or mm in page mode).
-    ``layers``: only these layers (default all). ``precision``: decimals (default 3).
-    ``style``: a line style (:func:`lineart.styles.load`: preset name, ``.toml`` path, dict or
-    Style; default ``drawing.style``); None writes the plain default strokes.
-    """
-    import svgwrite
-    from xml.etree import ElementTree as ET
+    s: float
+    tx: float
+    ty: float
+    doc_w: float
+    doc_h: float
+    page: Page | None
+    precision: int
+    style: Any = None
+    styled: "dict[str, StyledLayer] | None" = None
 
+    @property
+    def mm(self) -> bool:
+        return self.page is not None
+
+    def metadata(self, drawing: "Drawing") -> dict[str, Any]:
+        """The lineart metadata of the document (camera, settings, units, page transform)."""
+        from lineart.core.version import __version__
+
+        page = self.page
+        info = {
+            "version": __version__,
+            "camera": drawing.camera.to_dict(),
+            "settings": drawing.settings,
+            "units": "mm" if self.mm else "px",
+            "page": None if page is None else {
+                "width_mm": page.width_mm, "height_mm": page.height_mm,
+                "margin_mm": page.margin_mm, "fit": page.fit,
+                "transform": [self.s, self.tx, self.ty],
+            },
+        }
+        if self.styled is not None:
+            info["style"] = self.style.to_dict()
+        return info
+
+
+def document_frame(drawing: "Drawing", *, page: Page | str | None = None, landscape: bool = False,
+                   margin_mm: float = 10.0, fit: str = "image", precision: int | None = None,
+                   stroke_widths: dict[str, float] | None = None, style: Any = None) -> Frame:
+    """The page, transform and styled layers of ``drawing`` for a document writer (options as
+    for :func:`to_svg`); shared by the SVG, PDF and DXF writers so they draw the same thing."""
     if isinstance(page, str):
         page = Page.parse(page, landscape=landscape, margin_mm=margin_mm, fit=fit)
     if getattr(drawing, "page", None) is not None:
@@ -150,27 +184,32 @@ def to_svg(drawing: "Drawing", *, page: Page | str | None = None, landscape: boo
 
         style = styles.load(style)
         styled = styles.styled_layers(drawing, style, mm_per_px=s if mm else None, mm=mm, widths=stroke_widths)
+    return Frame(s, tx, ty, doc_w, doc_h, page, precision, style, styled)
+
+
+def to_svg(drawing: "Drawing", *, page: Page | str | None = None, landscape: bool = False,
+           margin_mm: float = 10.0, fit: str = "image", precision: int | None = None,
+           stroke_widths: dict[str, float] | None = None, layers: list[str] | None = None,
+           style: Any = None) -> str:
+    """Serialize ``drawing`` as SVG text (see module docstring).
+
+    ``stroke_widths``: per-layer width in the document unit (px, or mm in page mode).
+    ``layers``: only these layers (default all). ``precision``: decimals (default 3).
+    ``style``: a line style (:func:`lineart.styles.load`: preset name, ``.toml`` path, dict or
+    Style; default ``drawing.style``); None writes the plain default strokes.
+    """
+    import svgwrite
+    from xml.etree import ElementTree as ET
+
+    fr = document_frame(drawing, page=page, landscape=landscape, margin_mm=margin_mm, fit=fit,
+                        precision=precision, stroke_widths=stroke_widths, style=style)
+    s, tx, ty, doc_w, doc_h, mm, precision, styled = fr.s, fr.tx, fr.ty, fr.doc_w, fr.doc_h, fr.mm, fr.precision, fr.styled
     size = (f"{doc_w:g}mm", f"{doc_h:g}mm") if mm else (f"{doc_w:g}", f"{doc_h:g}")
     dwg = svgwrite.Drawing(size=size, profile="full", debug=False)
     dwg.attribs["viewBox"] = f"0 0 {doc_w:g} {doc_h:g}"
     dwg.attribs["xmlns:inkscape"] = INKSCAPE_NS
     meta = ET.Element("lineart:render", {"xmlns:lineart": LINEART_NS})
-    from lineart.core.version import __version__
-
-    info = {
-        "version": __version__,
-        "camera": drawing.camera.to_dict(),
-        "settings": drawing.settings,
-        "units": "mm" if mm else "px",
-        "page": None if page is None else {
-            "width_mm": page.width_mm, "height_mm": page.height_mm,
-            "margin_mm": page.margin_mm, "fit": page.fit,
-            "transform": [s, tx, ty],
-        },
-    }
-    if styled is not None:
-        info["style"] = style.to_dict()
-    meta.text = json.dumps(info, sort_keys=True)
+    meta.text = json.dumps(fr.metadata(drawing), sort_keys=True)
     dwg.set_metadata(meta)
     for layer in drawing.layers:
         if layers is not None and layer.name not in layers:
