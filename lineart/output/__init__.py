@@ -8,3 +8,19 @@ from lineart.output.svg import to_svg, write_svg
 
 register_writer("svg", Writer(write_svg, to_svg, "layered SVG (Inkscape layers)"))
 register_writer("png", Writer(write_png, None, "the SVG rasterized (resvg)"))
+
+
+def _write_pdf(drawing, path, **options):  # pikepdf is imported only when a PDF is written
+    from lineart.output.pdf import write_pdf
+
+    write_pdf(drawing, path, **options)
+
+
+def _write_dxf(drawing, path, **options):  # ezdxf is imported only when a DXF is written
+    from lineart.output.dxf import write_dxf
+
+    write_dxf(drawing, path, **options)
+
+
+register_writer("pdf", Writer(_write_pdf, None, "layered vector PDF (one optional content group per layer; lineart[pdf])"))
+register_writer("dxf", Writer(_write_dxf, None, "DXF R2010 (one CAD layer per layer; lineart[dxf])"))
