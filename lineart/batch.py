@@ -46,6 +46,7 @@ import numpy as np
 from lineart.core.version import __version__
 from lineart.core.camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, NAMED_VIEWS, Camera, up_axis_rotation
 from lineart.core.errors import LineartError, OptionError, OutputError
+from lineart.drawing import writer_formats
 from lineart.mesh.model import Tolerances
 
 #: Per-mesh stages of ``drawing.stats['seconds']``: paid once per loaded mesh, not per view.
@@ -523,17 +524,30 @@ def job_hash(job: Job, digest: str | None = None, extra: Mapping[str, Any] | Non
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-def render_job(renderer: Any, job: Job, digest: str | None = None) -> tuple[Any, str]:
+def render_job(renderer: Any, job: Job, digest: str | None = None) -> tuple[Any, str | bytes]:
     """Draw one job with a :class:`~lineart.api.Renderer` of its mesh. Returns the
-    :class:`~lineart.drawing.Drawing` (its settings hold the job hash) and its SVG text."""
+    :class:`~lineart.drawing.Drawing` (its settings hold the job hash) and the document in the
+    output's format (its suffix): SVG text, or the file's bytes (``.pdf``, ``.dxf``, ``.png``,
+    any format of :func:`lineart.drawing.writer_formats`)."""
     cam = job.view.resolve(renderer)
     drawing = renderer.render(cam, **job.style.render_options())
     drawing.settings["job_hash"] = job_hash(job, digest)
     t = time.perf_counter()
     drawing, options = job.style.finish(drawing)
-    svg = drawing.svg_string(**options)
-    drawing.stats.setdefault("seconds", {})["svg"] = time.perf_counter() - t
+    fmt = Path(job.output).suffix.lstrip(".").lower()
+    svg = drawing.svg_string(**options) if fmt == "svg" else _document(drawing, fmt, options)
+    drawing.stats.setdefault("seconds", {})["svg" if fmt == "svg" else fmt] = time.perf_counter() - t
     return drawing, svg
+
+
+def _document(drawing: Any, fmt: str, options: Mapping[str, Any]) -> bytes:
+    """The bytes of ``drawing`` written by the ``fmt`` writer (through a temporary file)."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="lineart-") as tmp:
+        path = Path(tmp) / f"drawing.{fmt}"
+        drawing.save(path, format=fmt, **options)
+        return path.read_bytes()
 
 
 # ------------------------------------------------------------------------------------ planning
@@ -630,9 +644,10 @@ def plan(spec: Mapping[str, Any], base_dir: str | os.PathLike[str] = ".",
     * ``cameras``: ``{name = <CAMERA.md table or JSON file path>}``;
     * ``styles``: ``{name = {<settings>}}`` (default: one style ``default``); each mesh gets
       every style unless its entry lists ``styles``;
-    * ``output``: SVG path pattern, default ``"{stem}-{view}.svg"``, with ``{stem}`` (file name
+    * ``output``: output path pattern, default ``"{stem}-{view}.svg"``, with ``{stem}`` (file name
       without extension), ``{name}``, ``{parent}`` (its folder's name), ``{view}``, ``{style}``,
-      ``{index}``;
+      ``{index}``; its suffix picks the format, as for ``lineart render -o`` (``.svg``, ``.pdf``,
+      ``.dxf``, ``.png``: :func:`lineart.drawing.writer_formats`);
     * settings (top level, in a style, in a mesh entry; later ones win): ``size`` ("WxH" or
       [w, h], px), ``ortho``, ``fov`` (deg), ``up_axis``, ``seam_tol``, ``crease`` (deg),
       ``hidden``, ``max_qi``, ``intersections``, ``perceptual``, ``page``, ``landscape``,
@@ -729,8 +744,11 @@ def plan(spec: Mapping[str, Any], base_dir: str | os.PathLike[str] = ".",
                     for view in views + turn:
                         out = _format(pattern, {**fields, "view": view.label, "index": len(jobs)}, OUTPUT_FIELDS,
                                       "output pattern")
-                        if not out.lower().endswith(".svg"):
-                            raise OptionError(f"output must be an .svg file, got {out!r}")
+                        if Path(out).suffix.lstrip(".").lower() not in writer_formats():
+                            known = ", ".join("." + f for f in writer_formats())
+                            raise OptionError(f"output must be a {known} file, got {out!r}")
+                        if frames is not None and preview_pattern and not out.lower().endswith(".svg"):
+                            raise OptionError(f"a turntable preview is made of .svg frames, got {out!r}")
                         outp = Path(out).expanduser()
                         jobs.append(Job(str(path), str(outp if outp.is_absolute() else base / outp), view, style,
                                         up_axis=s.get("up_axis"), seam_tol=s.get("seam_tol")))
@@ -766,7 +784,7 @@ class JobResult:
     ``write``, ``total`` (this job's wall time) and ``cpu`` (CPU time of its worker process, all
     threads, during the job). ``mesh_seconds``: the once-per-mesh stages
     (load, clean, Embree scene, intersections) when this job paid for them, else empty.
-    ``counts``: polylines per layer. ``svg``: the SVG text, only while streaming.
+    ``counts``: polylines per layer. ``svg``: the document (SVG text, or the bytes of other formats), only while streaming.
     """
 
     index: int
@@ -779,7 +797,7 @@ class JobResult:
     mesh_seconds: dict[str, float] = field(default_factory=dict)
     counts: dict[str, int] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
-    svg: str | None = None
+    svg: str | bytes | None = None
 
     def row(self) -> dict[str, Any]:
         """The manifest entry (plain JSON types)."""
@@ -857,9 +875,19 @@ class BatchReport:
 
 
 def _stored_metadata(path: str) -> dict[str, Any] | None:
-    """The lineart metadata of a complete SVG at ``path`` (None if absent or incomplete)."""
+    """The lineart metadata of a complete SVG (or PDF) at ``path`` (None if absent or
+    incomplete, and for formats that keep no settings: those jobs are always redone)."""
     from lineart.output.svg import read_metadata
 
+    if path.lower().endswith(".pdf"):
+        try:
+            from lineart.output.pdf import read_metadata as read_pdf_metadata
+
+            return read_pdf_metadata(path)
+        except Exception:  # noqa: BLE001 - absent, partial or unreadable: not up to date
+            return None
+    if not path.lower().endswith(".svg"):
+        return None
     try:
         with open(path, "rb") as fh:
             head = fh.read(1 << 18)
@@ -880,14 +908,17 @@ def _reason(exc: BaseException) -> str:
     return f"unexpected {type(exc).__name__}" + (f": {msg[:300]}" if msg else "")
 
 
-def _write(path: str, text: str) -> None:
-    from lineart.core.atomic import atomic_write_text
+def _write(path: str, text: str | bytes) -> None:
+    from lineart.core.atomic import atomic_write_bytes, atomic_write_text
 
     try:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise OutputError(f"cannot create the folder of {path}: {exc.strerror or exc}") from None
-    atomic_write_text(path, text)
+    if isinstance(text, bytes):
+        atomic_write_bytes(path, text)
+    else:
+        atomic_write_text(path, text)
 
 
 #: A task: (job index, job, input digest) items, all of one mesh.

@@ -232,8 +232,11 @@ def cmd_render(args: argparse.Namespace) -> int:
     from lineart.core.units import Page
 
     out_kind = args.output.lower().rsplit(".", 1)[-1] if "." in args.output else ""
-    if out_kind not in ("svg", "png", "hpgl"):
-        raise OptionError(f"output must be an .svg file (or .png, rasterized, or .hpgl), got {args.output!r}")
+    from lineart.drawing import writer_formats
+
+    if out_kind not in writer_formats() + ["hpgl"]:
+        known = ", ".join("." + f for f in writer_formats() + ["hpgl"])
+        raise OptionError(f"output must be a {known} file, got {args.output!r}")
     if args.compare and not args.compare.lower().endswith(".png"):
         raise OptionError(f"--compare report must be a .png path, got {args.compare!r}")
     page = Page.parse(args.page, landscape=args.landscape, margin_mm=args.margin, fit=args.fit) if args.page else None
@@ -291,12 +294,8 @@ def cmd_render(args: argparse.Namespace) -> int:
         from lineart.vpype_plugin import write_hpgl
 
         drawing.warnings.extend(write_hpgl(drawing, args.output, device=args.device))
-    elif out_kind == "png":
-        from lineart.output.raster import write_png
-
-        write_png(drawing, args.output, page=page, precision=args.precision, stroke_widths=widths)
-    else:
-        drawing.to_svg(args.output, page=page, precision=args.precision, stroke_widths=widths)
+    else:  # any registered writer, by suffix: svg, png, pdf, dxf
+        drawing.save(args.output, page=page, precision=args.precision, stroke_widths=widths)
     if args.compare is not None:
         from pathlib import Path
 
@@ -512,7 +511,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser("render", help="draw a mesh as a layered SVG")
     r.add_argument("mesh", help="mesh file (OBJ, PLY, STL, OFF, GLB/glTF, ... anything trimesh reads)")
-    r.add_argument("-o", "--output", required=True, help="output path: .svg, or .png (the same drawing rasterized)")
+    r.add_argument("-o", "--output", required=True, help="output path: .svg, .png (rasterized), .pdf, .dxf or .hpgl")
     _add_camera_args(r)
     r.add_argument("--crease", type=float, default=60.0, help="crease angle between face normals, degrees (default 60)")
     _add_tone_args(r)

@@ -333,7 +333,7 @@ def test_plan_refuses_malformed_specs(tmp_path):
         ({"meshes": [{"path": nut, "styles": ["bold"]}]}, "unknown style 'bold'"),
         ({"meshes": [nut], "views": ["iso", "top"], "output": "x.svg"}, "two jobs would write "),
         ({"meshes": [nut], "output": "{stem}-{camera}.svg"}, "unknown placeholder {camera}"),
-        ({"meshes": [nut], "output": "{stem}.png"}, "output must be an .svg file"),
+        ({"meshes": [nut], "output": "{stem}.txt"}, "output must be a .dxf, .pdf, .png, .svg file"),
         ({"meshes": [str(tmp_path / "*.stl")]}, "no files match"),
         ({"meshes": [nut], "size": "big"}, "size must be WIDTHxHEIGHT"),
         ({"meshes": [nut], "crease": 200}, "crease angle must be between 0 and 180"),

@@ -10,17 +10,26 @@ register_writer("svg", Writer(write_svg, to_svg, "layered SVG (Inkscape layers)"
 register_writer("png", Writer(write_png, None, "the SVG rasterized (resvg)"))
 
 
-def _write_pdf(drawing, path, **options):  # pikepdf is imported only when a PDF is written
+# PDF and DXF: their libraries (extras) are imported only when such a file is written
+
+
+def _write_pdf(drawing, path, **options):
     from lineart.output.pdf import write_pdf
 
     write_pdf(drawing, path, **options)
 
 
-def _write_dxf(drawing, path, **options):  # ezdxf is imported only when a DXF is written
+def _write_dxf(drawing, path, **options):
     from lineart.output.dxf import write_dxf
 
     write_dxf(drawing, path, **options)
 
 
-register_writer("pdf", Writer(_write_pdf, None, "layered vector PDF (one optional content group per layer; lineart[pdf])"))
-register_writer("dxf", Writer(_write_dxf, None, "DXF R2010 (one CAD layer per layer; lineart[dxf])"))
+def _dxf_text(drawing, **options):
+    from lineart.output.dxf import to_dxf_text
+
+    return to_dxf_text(drawing, **options)
+
+
+register_writer("pdf", Writer(_write_pdf, None, "layered vector PDF, one optional content group per layer (lineart[pdf])"))
+register_writer("dxf", Writer(_write_dxf, _dxf_text, "DXF R2010, one CAD layer per layer (lineart[dxf])"))
