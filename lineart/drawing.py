@@ -108,6 +108,14 @@ class Drawing:
         """Write the SVG atomically (a temporary file, then a rename)."""
         self.save(path, format="svg", **options)
 
+    def to_pdf(self, path: str | Path, **options: Any) -> None:
+        """Write a layered vector PDF (:mod:`lineart.output.pdf`, the ``lineart[pdf]`` extra)."""
+        self.save(path, format="pdf", **options)
+
+    def to_dxf(self, path: str | Path, **options: Any) -> None:
+        """Write a DXF for CAD (:mod:`lineart.output.dxf`, the ``lineart[dxf]`` extra)."""
+        self.save(path, format="dxf", **options)
+
     def save(self, path: str | Path, *, format: str | None = None, **options: Any) -> None:
         """Write the drawing to ``path`` in ``format`` (default: the file's suffix: ``svg``,
         ``png``, ... any format of :func:`writer_formats`), atomically."""

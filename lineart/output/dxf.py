@@ -139,8 +139,12 @@ def to_dxf_document(drawing: "Drawing", *, layers: list[str] | None = None, tone
             continue
         name = layer_name(layer.name)
         first = layer.strokes[0] if layer.strokes else None
-        color = first.color if first is not None else (
-            layer.outlines.fills[0] if layer.outlines is not None else "#000000")
+        if first is not None:
+            color = first.color
+        elif layer.outlines is not None:
+            color = layer.outlines.fills[0]
+        else:  # a tones layer: its darkest fill (each hatch has its own colour)
+            color = layer.tones[0][1].fills[0] if layer.tones else "#000000"
         c = rgb(color)
         attrs: dict[str, Any] = {"color": _aci(c)}
         if layer.dashed:
