@@ -178,12 +178,11 @@ def to_dxf_document(drawing: "Drawing", *, layers: list[str] | None = None, tone
 def to_dxf_text(drawing: "Drawing", **options: Any) -> str:
     """The DXF file's text (see :func:`to_dxf_document`), deterministic."""
     ezdxf = _ezdxf()
-    doc = to_dxf_document(drawing, **options)
     buf = io.StringIO()
     fixed = ezdxf.options.write_fixed_meta_data_for_testing
     ezdxf.options.write_fixed_meta_data_for_testing = True  # no dates or random GUIDs
     try:
-        doc.write(buf)
+        to_dxf_document(drawing, **options).write(buf)
     finally:
         ezdxf.options.write_fixed_meta_data_for_testing = fixed
     return buf.getvalue()
