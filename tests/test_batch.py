@@ -386,3 +386,24 @@ def test_render_options_a_batch_cannot_have_change_the_hash(tmp_path):
     job = batch.Job(str(DATA / "nut.ply"), str(plain), batch.View.named("iso", size=(160, 120)))
     assert read_metadata(plain.read_text())["settings"]["job_hash"] == batch.job_hash(job)
     assert read_metadata(other.read_text())["settings"]["job_hash"] != batch.job_hash(job)
+
+
+def test_batch_writes_pdf_and_dxf_like_lineart_render(tmp_path):
+    """The jobs file takes the formats of ``lineart render -o``: the same bytes; --resume skips
+    an up-to-date PDF (its metadata holds the job hash) and redoes a DXF (which keeps none)."""
+    _need("pikepdf")
+    _need("ezdxf")
+    out = tmp_path / "out"
+    for fmt in ("pdf", "dxf"):
+        argv = ["batch", "--glob", str(DATA / "nut.ply"), "--views", "front", "--size", SIZE,
+                "-o", str(out / f"{{stem}}-{{view}}.{fmt}"), "--workers", "1", "-q"]
+        assert main(argv) == 0
+        single = tmp_path / f"single.{fmt}"
+        assert main(["render", str(DATA / "nut.ply"), "-o", str(single), "--view", "front", "--size", SIZE, "-q"]) == 0
+        assert (out / f"nut-front.{fmt}").read_bytes() == single.read_bytes()
+        plan = batch.plan({"meshes": [str(DATA / "nut.ply")], "views": ["front"], "size": SIZE,
+                           "output": str(out / f"{{stem}}-{{view}}.{fmt}")})
+        report = batch.run(plan.jobs, workers=1, resume=True)
+        assert [r.status for r in report.results] == (["skipped"] if fmt == "pdf" else ["done"])
+    with pytest.raises(OptionError, match="a turntable preview is made of .svg frames"):
+        batch.plan({"meshes": [str(DATA / "nut.ply")], "turntable": 4, "preview": "x.svg", "output": "{stem}-{view}.pdf"})

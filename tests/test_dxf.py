@@ -274,3 +274,28 @@ def test_cli_render_writes_dxf(tmp_path):
     assert main(["render", str(DATA / "nut.ply"), "-o", str(out), "--page", "A4", "--hidden", "-q"]) == 0
     doc = ezdxf.readfile(out)
     assert doc.header["$INSUNITS"] == 4 and doc.layers.get("hidden").dxf.linetype == "HIDDEN"
+
+
+@pytest.mark.parametrize("fmt", ["dxf", "pdf"])
+def test_same_bytes_in_every_process(fmt, tmp_path):
+    """No hash-seed dependent order (ezdxf's CLASSES section), dates or random IDs."""
+    import hashlib
+    import subprocess
+
+    need_ezdxf()
+    if fmt == "pdf":
+        try:
+            import pikepdf  # noqa: F401
+        except ImportError:
+            if os.environ.get("CI") == "true":
+                pytest.fail("pikepdf is not installed (CI installs the lineart[pdf] extra)")
+            pytest.skip("pikepdf is not installed (pip install 'lineart[pdf]')")
+    code = (f"import lineart; d = lineart.render({str(DATA / 'triceratops.off')!r}, size=(160, 120), view='front', "
+            f"tones=3, hidden=True); d.save({str(tmp_path / 'out')!r} + '.' + {fmt!r}, format={fmt!r}); "
+            f"print(open({str(tmp_path / 'out')!r} + '.' + {fmt!r}, 'rb').read().hex())")
+    digests = set()
+    for seed in ("1", "4", "11"):
+        run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                             env={**os.environ, "PYTHONHASHSEED": seed})
+        digests.add(hashlib.sha256(bytes.fromhex(run.stdout.strip())).hexdigest())
+    assert len(digests) == 1

@@ -182,10 +182,27 @@ def to_dxf_text(drawing: "Drawing", **options: Any) -> str:
     fixed = ezdxf.options.write_fixed_meta_data_for_testing
     ezdxf.options.write_fixed_meta_data_for_testing = True  # no dates or random GUIDs
     try:
-        to_dxf_document(drawing, **options).write(buf)
+        doc = to_dxf_document(drawing, **options)
+        _stable_classes(doc)
+        doc.write(buf)
     finally:
         ezdxf.options.write_fixed_meta_data_for_testing = fixed
     return buf.getvalue()
+
+
+def _stable_classes(doc: Any) -> None:
+    """Put the CLASSES section in a fixed order. ezdxf adds a class per entity type in use
+    from a set at write time, so its order follows Python's string hashing (PYTHONHASHSEED)
+    and would differ between processes; registered once here, in order, the write keeps it."""
+    from collections import OrderedDict
+
+    from ezdxf.sections.classes import REQ_R2004, REQUIRED_CLASSES
+
+    doc.classes.add_required_classes(doc.dxfversion)
+    req = list(REQUIRED_CLASSES.get(doc.dxfversion, REQ_R2004))
+    rank = {name: i for i, name in enumerate(req)}
+    doc.classes.classes = OrderedDict(sorted(doc.classes.classes.items(),
+                                             key=lambda kv: (rank.get(kv[0][0], len(req)), kv[0])))
 
 
 def write_dxf(drawing: "Drawing", path: str | Path, **options: Any) -> None:
