@@ -84,7 +84,7 @@ def worker(path: Path, view: str, size: tuple[int, int]) -> dict[str, Any]:
     import svgwrite  # noqa: F401
     import trimesh  # noqa: F401
 
-    from lineart.renderer import Renderer
+    from lineart.recipe import Renderer
 
     seconds: dict[str, float] = {"import": time.perf_counter() - t}
     rss["import"] = _maxrss_kb()

@@ -18,14 +18,16 @@ from lineart.core.version import __version__
 from lineart.drawing import Drawing, Layer
 from lineart.lines.edges import EdgeType
 from lineart.mesh.model import Mesh, Tolerances, load
-from lineart.renderer import Renderer, make_camera, render
+from lineart.options import Options
+from lineart.recipe import Renderer, make, render
+from lineart.renderer import make_camera
 
 import lineart.output  # noqa: F401,E402  (registers the output formats: Drawing.save)
 
 load_mesh = load
 
 __all__ = [
-    "__version__", "render", "Renderer", "make_camera", "Camera", "named_view", "Paths",
+    "__version__", "render", "make", "Renderer", "Options", "make_camera", "Camera", "named_view", "Paths",
     "Drawing", "Layer", "EdgeType", "LineartError", "MeshError", "CameraError", "OptionError",
     "OutputError", "Mesh", "Tolerances", "load", "load_mesh",
 ]

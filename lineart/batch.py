@@ -4,7 +4,7 @@ The pieces, in order:
 
 * :func:`load_spec` reads a jobs file (TOML or JSON) into a plain dict; :func:`plan` turns such
   a dict (plus command-line overrides) into a :class:`BatchPlan`: a list of :class:`Job` (one
-  mesh file, one :class:`View`, one :class:`Style`, one output SVG path) and the turntable
+  mesh file, one :class:`View`, one set of :class:`~lineart.options.Options`, one output SVG path) and the turntable
   previews asked for.
 * :func:`run` renders the jobs. Jobs are grouped by mesh, so a worker loads a mesh and builds
   its Embree scene once (one :class:`~lineart.api.Renderer`) for all the views it is given; a
@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import csv
 import glob as globmod
-import hashlib
 import io
 import json
 import math
@@ -46,7 +45,10 @@ import numpy as np
 from lineart.core.version import __version__
 from lineart.core.camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, NAMED_VIEWS, Camera, up_axis_rotation
 from lineart.core.errors import LineartError, OptionError, OutputError
-from lineart.mesh.model import Tolerances
+import lineart.recipe as recipe
+from lineart.options import DEFAULTS, Options
+from lineart.options import canonical_name
+from lineart.recipe import file_digest
 
 #: Per-mesh stages of ``drawing.stats['seconds']``: paid once per loaded mesh, not per view.
 MESH_STAGES = ("load", "clean", "embree_scene", "intersections")
@@ -63,62 +65,6 @@ JobResultFn = Callable[["JobResult"], None]
 
 
 # ------------------------------------------------------------------------------------ settings
-def _parse_size(value: Any) -> tuple[int, int] | None:
-    if value is None:
-        return None
-    if isinstance(value, str):
-        parts = value.lower().replace(" ", "").split("x")
-    elif isinstance(value, (list, tuple)):
-        parts = list(value)
-    else:
-        parts = [value]
-    try:
-        if len(parts) != 2 or any(isinstance(p, bool) or float(p) != int(float(p)) for p in parts):
-            raise ValueError
-        w, h = (int(float(p)) for p in parts)
-    except (TypeError, ValueError):
-        raise OptionError(f"size must be WIDTHxHEIGHT in pixels (e.g. 1024x768), got {value!r}") from None
-    if w <= 0 or h <= 0:
-        raise OptionError(f"size must be positive, got {value!r}")
-    return w, h
-
-
-def _parse_widths(value: Any) -> tuple[tuple[str, float], ...]:
-    if value is None:
-        return ()
-    if isinstance(value, str):
-        items = []
-        for item in value.split(","):
-            if not item.strip():
-                continue
-            if "=" not in item:
-                raise OptionError(f"stroke width must be LAYER=WIDTH[,LAYER=WIDTH...], got {item!r}")
-            k, v = item.split("=", 1)
-            items.append((k.strip(), v))
-    elif isinstance(value, Mapping):
-        items = [(str(k), v) for k, v in value.items()]
-    else:
-        raise OptionError(f"stroke width must be 'LAYER=WIDTH,...' or a table, got {value!r}")
-    out: dict[str, float] = {}
-    for k, v in items:
-        try:
-            w = float(v)
-        except (TypeError, ValueError):
-            raise OptionError(f"stroke width of {k!r} is not a number: {v!r}") from None
-        if not w > 0 or not math.isfinite(w):
-            raise OptionError(f"stroke width of {k!r} must be positive")
-        out[k] = w
-    return tuple(sorted(out.items()))
-
-
-def _bool(value: Any, name: str) -> bool:
-    if isinstance(value, bool):
-        return value
-    if isinstance(value, str) and value.strip().lower() in ("true", "yes", "1", "false", "no", "0"):
-        return value.strip().lower() in ("true", "yes", "1")
-    raise OptionError(f"{name} must be true or false, got {value!r}")
-
-
 def _number(value: Any, name: str, *, integer: bool = False, optional: bool = False) -> Any:
     if value is None and optional:
         return None
@@ -134,58 +80,23 @@ def _number(value: Any, name: str, *, integer: bool = False, optional: bool = Fa
     return int(x) if integer else x
 
 
-#: Every setting a jobs file (top level, a style, a mesh entry) or the command line may give,
-#: with its parser. Keys may be written with ``-`` or ``_``.
-SETTINGS: dict[str, Callable[[Any], Any]] = {
-    "size": _parse_size,
-    "ortho": lambda v: _bool(v, "ortho"),
-    "fov": lambda v: _number(v, "fov", optional=True),
-    "up_axis": lambda v: None if v is None else str(v).strip().lower(),
-    "seam_tol": lambda v: _number(v, "seam_tol", optional=True),
-    "crease": lambda v: _number(v, "crease"),
-    "hidden": lambda v: _bool(v, "hidden"),
-    "max_qi": lambda v: _number(v, "max_qi", integer=True, optional=True),
-    "intersections": lambda v: _bool(v, "intersections"),
-    "perceptual": lambda v: _bool(v, "perceptual"),
-    "page": lambda v: None if v is None else str(v),
-    "landscape": lambda v: _bool(v, "landscape"),
-    "margin": lambda v: _number(v, "margin"),
-    "fit": lambda v: str(v),
-    "stroke_width": _parse_widths,
-    "precision": lambda v: _number(v, "precision", integer=True),
-    "contours": lambda v: str(v).strip().lower(),
-    "suggestive": lambda v: v if isinstance(v, bool) else _number(v, "suggestive"),
-    "terminator": lambda v: _bool(v, "terminator"),
-    "smooth_angle": lambda v: _number(v, "smooth_angle", optional=True),
-    "tones": lambda v: _number(v, "tones", integer=True, optional=True),
-    "line_style": lambda v: None if v is None else str(v),
-    "hatch": lambda v: None if v is None or v is False else ("default" if v is True else str(v)),
-    "plot": lambda v: _bool(v, "plot"),
-    "simplify": lambda v: _number(v, "simplify"),
-    "min_length": lambda v: _number(v, "min_length"),
-    "pen_layers": lambda v: _bool(v, "pen_layers"),
-    "pens": lambda v: None if v is None else str(v),
-}
+#: Options whose values are paths, taken relative to the jobs file's folder.
+_PATH_OPTIONS = ("style", "ramp")
 
 
-def _norm_key(key: str) -> str:
-    return str(key).strip().replace("-", "_")
-
-
-def _settings(table: Mapping[str, Any], where: str, allowed: Iterable[str] = ()) -> dict[str, Any]:
-    """The settings of one table, parsed; other keys must be in ``allowed``."""
-    out: dict[str, Any] = {}
+def _settings(table: Mapping[str, Any], where: str, base: Path, allowed: Iterable[str] = ()) -> dict[str, Any]:
+    """The options of one table (:mod:`lineart.options` names or flags), checked; other keys
+    must be in ``allowed``. Style files and ramps are made relative to ``base``."""
     allowed = set(allowed)
-    for key, value in table.items():
-        k = _norm_key(key)
-        if k in SETTINGS:
-            try:
-                out[k] = SETTINGS[k](value)
-            except OptionError as exc:
-                raise OptionError(f"{where}: {exc}") from None
-        elif k not in allowed:
-            known = ", ".join(sorted(set(SETTINGS) | allowed))
-            raise OptionError(f"{where}: unknown key {key!r} (known: {known})")
+    raw = {k: v for k, v in table.items() if str(k).strip().replace("-", "_") not in allowed}
+    Options.from_mapping(raw, where=where)  # validates names and values
+    out: dict[str, Any] = {}
+    for key, value in raw.items():
+        name = canonical_name(key)
+        if name in _PATH_OPTIONS and isinstance(value, str) and (name == "ramp" or value.lower().endswith(".toml")):
+            p = Path(value).expanduser()
+            value = str(p if p.is_absolute() else base / p)
+        out[name] = value
     return out
 
 
@@ -260,14 +171,13 @@ class View:
         """What the camera depends on besides the mesh, canonical (for the job hash)."""
         if self.kind == "camera":
             return {"camera": dict(self.camera)}  # type: ignore[arg-type]
+        if self.kind == "named":  # as lineart render --view asks for it
+            return {"view": self.name, "ortho": self.ortho, "size": None if self.size is None else list(self.size),
+                    "fov_deg": self.fov_deg}
         w, h = self.size or DEFAULT_SIZE
-        req: dict[str, Any] = {"ortho": self.ortho, "fov_deg": None if self.ortho else (self.fov_deg or DEFAULT_FOV_DEG),
-                               "width": int(w), "height": int(h)}
-        if self.kind == "turntable":
-            req["turntable"] = {"frame": self.frame, "frames": self.frames, "elevation_deg": self.elevation_deg}
-        else:
-            req["view"] = self.name
-        return req
+        return {"ortho": self.ortho, "fov_deg": None if self.ortho else (self.fov_deg or DEFAULT_FOV_DEG),
+                "width": int(w), "height": int(h),
+                "turntable": {"frame": self.frame, "frames": self.frames, "elevation_deg": self.elevation_deg}}
 
     def resolve(self, renderer: Any) -> Camera:
         """The :class:`Camera` of this view for ``renderer``'s mesh (a :class:`~lineart.api.Renderer`)."""
@@ -305,233 +215,49 @@ def turntable_camera(front: Camera, up_axis: str, frame: int, frames: int, eleva
 
 
 @dataclass(frozen=True)
-class Style:
-    """How a drawing is made and written: render settings (crease angle in degrees, hidden lines,
-    intersection lines, perceptual filter) and SVG options (page in mm, margin in mm, fit,
-    per-layer stroke widths in px or mm, coordinate decimals). ``name`` labels it (``{style}``)."""
-
-    name: str = "default"
-    crease_deg: float = 60.0
-    hidden: bool = False
-    max_qi: int | None = None
-    intersections: bool = True
-    perceptual: bool = True
-    page: str | None = None
-    landscape: bool = False
-    margin_mm: float = 10.0
-    fit: str = "image"
-    stroke_widths: tuple[tuple[str, float], ...] = ()
-    precision: int = 3
-    contours: str = "mesh"
-    suggestive: bool | float = False
-    terminator: bool = False
-    smooth_deg: float | None = None
-    tones: int | None = None
-    line_style: str | None = None
-    hatch: str | None = None
-    plot: bool = False
-    simplify_mm: float = 0.05
-    min_length_mm: float = 0.0
-    pen_layers: bool = False
-    pens: str | None = None
-
-    def __post_init__(self) -> None:
-        if not 0.0 <= float(self.crease_deg) <= 180.0:
-            raise OptionError(f"crease angle must be between 0 and 180 degrees, got {self.crease_deg}")
-        if self.max_qi is not None and int(self.max_qi) < 0:
-            raise OptionError(f"max-qi must be 0 or more, got {self.max_qi}")
-        if not 0 <= int(self.precision) <= 9:
-            raise OptionError(f"precision must be 0 to 9 decimals, got {self.precision}")
-        object.__setattr__(self, "crease_deg", float(self.crease_deg))
-        object.__setattr__(self, "margin_mm", float(self.margin_mm))
-        object.__setattr__(self, "precision", int(self.precision))
-        object.__setattr__(self, "stroke_widths", _parse_widths(dict(self.stroke_widths)))
-        self.page_spec()  # validates the page
-        from lineart.curves.contours import CurveOptions
-
-        CurveOptions.build(self.contours, self.suggestive, self.terminator, self.smooth_deg)  # validates
-        self.tone_options()
-        self.line_style_spec()  # validates the line style (a preset or a readable .toml)
-        if not (self.simplify_mm >= 0 and self.min_length_mm >= 0):
-            raise OptionError("simplify and min_length must be 0 mm or more")
-        if self.pens is not None:
-            from lineart.plot.prepare import parse_pens
-
-            parse_pens(self.pens)
-
-    def page_for_output(self) -> Any:
-        """The page the output is laid out on: the style's, or A4 for plotting."""
-        from lineart.core.units import Page
-
-        page = self.page_spec()
-        if page is None and self.plot:
-            page = Page.parse("A4", landscape=self.landscape, margin_mm=self.margin_mm, fit=self.fit)
-        return page
-
-    def tone_options(self) -> Any:
-        """The :class:`~lineart.tones.ToneOptions` (None: no tones); hatching is in mm on a page,
-        and alone (no fills) when plotting, as ``lineart render --plot --hatch``."""
-        from lineart.fills.options import ToneOptions
-
-        hatch = None
-        page = self.page_for_output()
-        if self.hatch is not None:
-            from lineart.fills.hatch import HatchSpec
-
-            hatch = HatchSpec.parse(self.hatch, unit="mm" if page is not None else "px", page=page)
-        return ToneOptions.build(self.tones, hatch=hatch, fill=not (self.plot and hatch is not None))
-
-    def line_style_spec(self) -> Any:
-        """The :class:`~lineart.styles.Style` of the lines (None: the plain default strokes)."""
-        if self.line_style is None:
-            return None
-        from lineart.style.styles import load
-
-        return load(self.line_style)
-
-    def page_spec(self) -> Any:
-        """The :class:`~lineart.svg.Page` (None in pixel mode)."""
-        from lineart.core.units import Page
-
-        if self.page is None:
-            return None
-        return Page.parse(self.page, landscape=self.landscape, margin_mm=self.margin_mm, fit=self.fit)
-
-    def render_options(self, hashable: bool = False) -> dict[str, Any]:
-        """Keyword arguments of :meth:`lineart.api.Renderer.render` (``hashable``: without the
-        line style object, for the job hash)."""
-        out = {"crease_deg": self.crease_deg, "hidden": self.hidden, "max_qi": self.max_qi,
-               "intersections": self.intersections, "perceptual": self.perceptual}
-        # the later options only when asked (older job hashes stay valid)
-        if self.contours != "mesh" or self.suggestive is not False or self.terminator or self.smooth_deg is not None:
-            out.update(contours=self.contours, suggestive=self.suggestive, terminator=self.terminator,
-                       smooth_deg=self.smooth_deg)
-        if self.tones is not None or self.hatch is not None:
-            out["tones"] = [self.tones, self.hatch, self.plot] if hashable else self.tone_options()
-        if self.line_style is not None and not hashable:
-            out["style"] = self.line_style_spec()
-        return out
-
-    def svg_options(self) -> dict[str, Any]:
-        """Keyword arguments of :func:`lineart.svg.to_svg`."""
-        return {"page": self.page_spec(), "precision": self.precision,
-                "stroke_widths": dict(self.stroke_widths) or None}
-
-    def key(self) -> dict[str, Any]:
-        """Everything of the style the output depends on, canonical (for the job hash)."""
-        page = self.page_spec()
-        return {
-            "render": self.render_options(hashable=True),
-            "page": None if page is None else [page.width_mm, page.height_mm, page.margin_mm, page.fit],
-            "precision": self.precision,
-            "stroke_widths": [list(item) for item in self.stroke_widths],
-            **({} if self.line_style is None else {"line_style": _style_key(self.line_style)}),
-            **({} if not self.plot else {"plot": [self.simplify_mm, self.min_length_mm, self.pen_layers, self.pens]}),
-        }
-
-    def finish(self, drawing: Any) -> tuple[Any, dict[str, Any]]:
-        """The drawing as written (plot-ready on its page with ``plot``) and the SVG options."""
-        svg = self.svg_options()
-        if not self.plot:
-            return drawing, svg
-        from lineart.plot.prepare import prepare
-
-        page = self.page_for_output()
-        drawing = prepare(drawing, page, simplify_mm=self.simplify_mm, min_length_mm=self.min_length_mm,
-                          pen_layers=self.pen_layers, pens=self.pens, widths_mm=svg["stroke_widths"],
-                          precision=self.precision,
-                          style=self.line_style_spec() if self.line_style is not None else "plotter")
-        return drawing, dict(svg, page=page)
-
-
-def _style_path(value: str | None, base: Path) -> str | None:
-    """A line style: a preset name as it is, a ``.toml`` path relative to the jobs file's folder."""
-    if value is None or not str(value).lower().endswith(".toml"):
-        return value
-    p = Path(value).expanduser()
-    return str(p if p.is_absolute() else base / p)
-
-
-def _style_key(value: str) -> Any:
-    """What a line style contributes to the job hash: the preset name, or the style file's text."""
-    if not value.lower().endswith(".toml"):
-        return value
-    try:
-        return Path(value).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise OptionError(f"line style {value}: {exc.strerror or exc}") from None
-
-
-@dataclass(frozen=True)
 class Job:
-    """One drawing: ``mesh`` (file path), ``view``, ``style``, ``output`` (SVG path). ``up_axis``
-    overrides the format's world up; ``seam_tol`` the stitching tolerance (fraction of the
-    bounding-box diagonal; None: the default)."""
+    """One drawing: ``mesh`` (file path), ``view``, ``options`` (:class:`~lineart.options.Options`:
+    everything but the camera), ``output`` (SVG path) and ``style`` (the name of the jobs file's
+    option set, for ``{style}`` and the manifest)."""
 
     mesh: str
     output: str
     view: View = field(default_factory=lambda: View.named("iso"))
-    style: Style = field(default_factory=Style)
-    up_axis: str | None = None
-    seam_tol: float | None = None
+    options: Options = DEFAULTS
+    style: str = "default"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mesh", os.fspath(self.mesh))
         object.__setattr__(self, "output", os.fspath(self.output))
-        if self.up_axis is not None:
-            up_axis_rotation(self.up_axis)  # validates
-            object.__setattr__(self, "up_axis", self.up_axis.strip().lower())
-        seam = Tolerances().seam if self.seam_tol is None else float(self.seam_tol)
-        if not seam >= 0:
-            raise OptionError("seam_tol must be 0 or more")
-        object.__setattr__(self, "seam_tol", seam)
 
     @property
-    def mesh_key(self) -> tuple[str, str | None, float]:
+    def mesh_key(self) -> tuple[str, str | None, float | None]:
         """Jobs with the same key share one loaded mesh and Embree scene."""
-        return (os.path.abspath(self.mesh), self.up_axis, float(self.seam_tol))  # type: ignore[arg-type]
+        return (os.path.abspath(self.mesh), self.options.up_axis, self.options.seam_tol)
 
-    def tolerances(self) -> Tolerances:
-        return Tolerances(seam=float(self.seam_tol))  # type: ignore[arg-type]
-
-
-def file_digest(path: str | os.PathLike[str]) -> str:
-    """SHA-256 (hex) of a file's bytes. Raises ``OSError`` if it cannot be read."""
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
+    def drawing_options(self) -> Options:
+        """The options of the drawing: a named view goes into them, as ``--view`` would."""
+        if self.view.kind != "named":
+            return self.options
+        return self.options.replace(view=self.view.name, ortho=self.view.ortho, size=self.view.size,
+                                    fov_deg=self.view.fov_deg)
 
 
-def job_hash(job: Job, digest: str | None = None, extra: Mapping[str, Any] | None = None) -> str:
-    """The hash kept in a job's SVG metadata (``settings.job_hash``): SHA-256 (hex) of the input
-    file's bytes (``digest``, else read now) and name, the camera asked for, the mesh and style
-    settings and the lineart version. Equal hashes mean the same SVG bytes. ``extra``: further
-    options that shaped the output (``lineart render`` passes its options that a batch job
-    cannot have, so that such a drawing is never taken for a batch output)."""
-    payload: dict[str, Any] = {
-        "lineart": __version__,
-        "input": {"sha256": digest or file_digest(job.mesh), "name": Path(job.mesh).name},
-        "mesh": {"up_axis": job.up_axis, "seam_tol": job.seam_tol},
-        "camera": job.view.request(),
-        "style": job.style.key(),
-    }
-    if extra:
-        payload["extra"] = dict(extra)
-    text = json.dumps(payload, sort_keys=True, separators=(",", ":"), default=str)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+def job_hash(job: Job, digest: str | None = None) -> str:
+    """The hash kept in a job's SVG metadata (``settings.job_hash``, :func:`lineart.recipe.job_hash`):
+    equal to ``lineart render``'s for the same input, camera and options."""
+    return recipe.job_hash(job.drawing_options(), job.view.request(), digest or file_digest(job.mesh),
+                           Path(job.mesh).name)
 
 
 def render_job(renderer: Any, job: Job, digest: str | None = None) -> tuple[Any, str]:
-    """Draw one job with a :class:`~lineart.api.Renderer` of its mesh. Returns the
-    :class:`~lineart.drawing.Drawing` (its settings hold the job hash) and its SVG text."""
-    cam = job.view.resolve(renderer)
-    drawing = renderer.render(cam, **job.style.render_options())
-    drawing.settings["job_hash"] = job_hash(job, digest)
+    """Draw one job with a :class:`~lineart.recipe.Renderer` of its mesh (the recipe of every
+    front end). Returns the :class:`~lineart.drawing.Drawing` and its SVG text."""
+    opts = job.drawing_options()
+    cam = None if job.view.kind == "named" else job.view.resolve(renderer)
+    drawing = recipe.make(renderer, cam, opts, camera_req=job.view.request())
     t = time.perf_counter()
-    drawing, options = job.style.finish(drawing)
-    svg = drawing.svg_string(**options)
+    svg = drawing.svg_string()
     drawing.stats.setdefault("seconds", {})["svg"] = time.perf_counter() - t
     return drawing, svg
 
@@ -652,8 +378,8 @@ def plan(spec: Mapping[str, Any], base_dir: str | os.PathLike[str] = ".",
         if key == "meshes":
             extra_meshes = list(value)
         else:
-            spec[_norm_key(key)] = value
-    top = _settings(spec, "jobs", allowed=_SPEC_KEYS)
+            spec[canonical_name(key)] = value
+    top = _settings(spec, "jobs", base, allowed=_SPEC_KEYS)
 
     cameras: dict[str, View] = {}
     cam_table = spec.get("cameras") or {}
@@ -677,7 +403,7 @@ def plan(spec: Mapping[str, Any], base_dir: str | os.PathLike[str] = ".",
     for name, table in style_table.items():
         if not isinstance(table, Mapping):
             raise OptionError(f"style {name!r} must be a table of settings")
-        styles[str(name)] = _settings(table, f"style {name!r}")
+        styles[str(name)] = _settings(table, f"style {name!r}", base)
     if not styles:
         styles = {"default": {}}
 
@@ -693,7 +419,7 @@ def plan(spec: Mapping[str, Any], base_dir: str | os.PathLike[str] = ".",
             entry = {"path": os.fspath(entry)}
         if not isinstance(entry, Mapping) or "path" not in entry:
             raise OptionError(f"{where} must be a path, a glob or a table with 'path'")
-        own = _settings(entry, where, allowed=_MESH_KEYS)
+        own = _settings(entry, where, base, allowed=_MESH_KEYS)
         get = lambda k: entry[k] if k in entry else spec.get(k)  # noqa: E731
         style_names = [str(s) for s in _list(entry["styles"], f"{where}.styles")] if "styles" in entry else list(styles)
         for s in style_names:
@@ -708,19 +434,8 @@ def plan(spec: Mapping[str, Any], base_dir: str | os.PathLike[str] = ".",
             for sname in style_names:
                 s = {**top, **styles[sname], **own}
                 try:
-                    style = Style(name=sname, crease_deg=s.get("crease", 60.0), hidden=s.get("hidden", False),
-                                  max_qi=s.get("max_qi"), intersections=s.get("intersections", True),
-                                  perceptual=s.get("perceptual", True), page=s.get("page"),
-                                  landscape=s.get("landscape", False), margin_mm=s.get("margin", 10.0),
-                                  fit=s.get("fit", "image"), stroke_widths=s.get("stroke_width") or (),
-                                  precision=s.get("precision", 3), contours=s.get("contours", "mesh"),
-                                  suggestive=s.get("suggestive", False), terminator=s.get("terminator", False),
-                                  smooth_deg=s.get("smooth_angle"), tones=s.get("tones"),
-                                  line_style=_style_path(s.get("line_style"), base), hatch=s.get("hatch"),
-                                  plot=s.get("plot", False), simplify_mm=s.get("simplify", 0.05),
-                                  min_length_mm=s.get("min_length", 0.0), pen_layers=s.get("pen_layers", False),
-                                  pens=s.get("pens"))
-                    cam_kw = {"ortho": s.get("ortho", False), "size": s.get("size"), "fov_deg": s.get("fov")}
+                    options = Options.from_mapping(s, where=where)
+                    cam_kw = {"ortho": options.ortho, "size": options.size, "fov_deg": options.fov_deg}
                     views = [View.explicit(cameras[v].camera, label=v, size=cam_kw["size"])  # type: ignore[arg-type]
                              if v in cameras else View.named(v, **cam_kw) for v in map(str, view_names)]
                     turn = View.turntable(frames, elevation_deg=get("elevation") if get("elevation") is not None
@@ -732,8 +447,8 @@ def plan(spec: Mapping[str, Any], base_dir: str | os.PathLike[str] = ".",
                         if not out.lower().endswith(".svg"):
                             raise OptionError(f"output must be an .svg file, got {out!r}")
                         outp = Path(out).expanduser()
-                        jobs.append(Job(str(path), str(outp if outp.is_absolute() else base / outp), view, style,
-                                        up_axis=s.get("up_axis"), seam_tol=s.get("seam_tol")))
+                        jobs.append(Job(str(path), str(outp if outp.is_absolute() else base / outp), view, options,
+                                        sname))
                 except LineartError as exc:
                     raise OptionError(f"{where} ({path.name}, style {sname!r}): {exc}") from None
                 if turn and preview_pattern:
@@ -783,11 +498,11 @@ class JobResult:
 
     def row(self) -> dict[str, Any]:
         """The manifest entry (plain JSON types)."""
-        st = self.job.style
+        st = self.job
         return {
             "index": self.index, "status": self.status, "reason": self.reason,
             "input": self.job.mesh, "output": self.job.output, "view": self.job.view.label,
-            "style": st.name, "style_settings": st.key(), "job_hash": self.job_hash,
+            "style": st.style, "style_settings": st.options.changed(), "job_hash": self.job_hash,
             "camera": self.camera, "seconds": self.seconds, "mesh_seconds": self.mesh_seconds,
             "lines": self.counts, "lines_total": int(sum(self.counts.values())), "warnings": self.warnings,
         }
@@ -903,7 +618,7 @@ def run_task(task: Task, mode: str, emit: EmitFn) -> None:
     a failure becomes that job's result. ``mode``: ``write`` (write the SVG here) or ``stream``
     (put the SVG text into the message).
     """
-    from lineart.renderer import Renderer
+    from lineart.recipe import Renderer
 
     renderer = None
     load_error = ""
@@ -917,7 +632,7 @@ def run_task(task: Task, mode: str, emit: EmitFn) -> None:
                 raise _Repeated(load_error)
             if renderer is None:
                 try:
-                    renderer = Renderer(job.mesh, up_axis=job.up_axis, tolerances=job.tolerances())
+                    renderer = Renderer(job.mesh, job.options)
                 except Exception as exc:
                     load_error = _reason(exc)
                     raise
@@ -1294,7 +1009,7 @@ class ProgressBar:
 
 
 __all__ = [
-    "View", "Style", "Job", "BatchPlan", "Preview", "JobResult", "BatchReport", "ProgressBar",
+    "View", "Job", "BatchPlan", "Preview", "JobResult", "BatchReport", "ProgressBar",
     "load_spec", "plan", "run", "run_task", "make_tasks", "render_job", "job_hash", "file_digest",
-    "turntable_camera", "turntable_preview", "write_previews", "default_workers", "SETTINGS",
+    "turntable_camera", "turntable_preview", "write_previews", "default_workers",
 ]

@@ -60,6 +60,9 @@ class Drawing:
     #: (N,) bool per piece of ``strokes``: a visible silhouette or border piece with background
     #: beyond it (:func:`lineart.brush.outer_pieces`, for styles' ``outer_width``); None if unknown.
     outer: Any = field(default=None, repr=False, compare=False)
+    #: Default options of the writers (``page``, ``precision``, ``stroke_widths``), set by the
+    #: recipe (:func:`lineart.recipe.make`) so that :meth:`save` writes what was asked for.
+    write_options: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def width(self) -> int:
@@ -102,7 +105,9 @@ class Drawing:
 
     def svg_string(self, **options: Any) -> str:
         """The SVG document as text; ``options`` as for :func:`lineart.output.svg.to_svg`."""
-        return _writer("svg").text(self, **options)
+        text = _writer("svg").text
+        assert text is not None
+        return text(self, **{**self.write_options, **options})
 
     def to_svg(self, path: str | Path, **options: Any) -> None:
         """Write the SVG atomically (a temporary file, then a rename)."""
@@ -112,7 +117,7 @@ class Drawing:
         """Write the drawing to ``path`` in ``format`` (default: the file's suffix: ``svg``,
         ``png``, ... any format of :func:`writer_formats`), atomically."""
         fmt = (format or Path(path).suffix.lstrip(".")).lower()
-        _writer(fmt).write(self, Path(path), **options)
+        _writer(fmt).write(self, Path(path), **{**self.write_options, **options})
 
     def _repr_svg_(self) -> str:
         return self.svg_string()

@@ -17,10 +17,11 @@ import numpy as np
 import lineart.lines.chains as chains
 from lineart.core.paths import Paths
 from lineart.curves.contours import SPIKE_PX
-from lineart.core.camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, Camera, named_view
+from lineart.core.camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, Camera, named_view, up_axis_rotation
 from lineart.drawing import Drawing, Layer
+from lineart.fills.options import ToneOptions
+from lineart.options import DEFAULTS, Options
 from lineart.lines.edges import LINE_LAYERS, EdgeSet, classify
-from lineart.core.errors import CameraError, OptionError
 from lineart.mesh.model import MAX_FACES, Mesh, Tolerances, check_max_faces, clean_mesh, read
 from lineart.lines.intersections import IntersectionSegments, PierceEvents, intersection_segments, pierce_events
 from lineart.lines.visibility import (Candidates, Occluder, Strokes, add_bevels, drop_redundant_bevels, drop_redundant_folds,
@@ -29,12 +30,17 @@ from lineart.lines.visibility import (Candidates, Occluder, Strokes, add_bevels,
 ProgressFn = Callable[[str], None]
 
 
-def make_camera(mesh: Mesh, camera: Camera | dict | str | None = None, *, view: str = "iso",
-                ortho: bool = False, size: tuple[int, int] | None = None,
-                fov_deg: float | None = None, up_axis: str | None = None) -> Camera:
-    """The camera for a drawing: ``camera`` (a :class:`Camera`, a ``CAMERA.md`` dict or a JSON
-    file path) if given, else the named ``view`` auto-framed on the mesh. ``size`` is
-    ``(width, height)`` in pixels; ``up_axis`` overrides the file format's world up."""
+def make_camera(mesh: Mesh, camera: Camera | dict | str | None = None, options: Options | None = None,
+                **changes: Any) -> Camera:
+    """The camera of a drawing of ``mesh``: ``camera`` (a :class:`Camera`, a camera dict or a
+    JSON file path, see ``docs/camera.md``) if given, else the options' camera: ``camera``
+    (file), ``eye`` (with ``target``, ``up``, ``fov_deg`` or ``ortho_height``) or the named
+    ``view`` auto-framed on the mesh, at ``size`` = (width, height) pixels. ``changes``: option
+    fields over ``options``."""
+    opts = Options.from_mapping(changes, base=options) if changes else (options or DEFAULTS)
+    size = opts.size
+    if camera is None and opts.camera is not None:
+        camera = opts.camera
     if camera is not None:
         if isinstance(camera, Camera):
             cam = camera
@@ -46,13 +52,20 @@ def make_camera(mesh: Mesh, camera: Camera | dict | str | None = None, *, view: 
             cam = Camera(cam.eye, cam.target, cam.up, cam.fov_deg, cam.ortho_height, size[0], size[1])
         return cam
     w, h = size if size is not None else DEFAULT_SIZE
-    return named_view(view, mesh.used_vertices, up_axis=up_axis or mesh.up_axis,
-                      ortho=ortho, width=w, height=h,
-                      fov_deg=DEFAULT_FOV_DEG if fov_deg is None else fov_deg)
+    up_axis = opts.up_axis or mesh.up_axis
+    if opts.eye is not None:
+        target = opts.target if opts.target is not None else tuple((mesh.bounds[0] + mesh.bounds[1]) / 2)
+        up = opts.up if opts.up is not None else tuple(up_axis_rotation(up_axis) @ np.array([0.0, 0.0, 1.0]))
+        if opts.ortho_height is not None:
+            return Camera(opts.eye, target, up, None, opts.ortho_height, w, h)
+        return Camera(opts.eye, target, up, DEFAULT_FOV_DEG if opts.fov_deg is None else opts.fov_deg, None, w, h)
+    return named_view(opts.view, mesh.used_vertices, up_axis=up_axis, ortho=opts.ortho, width=w, height=h,
+                      fov_deg=DEFAULT_FOV_DEG if opts.fov_deg is None else opts.fov_deg)
 
 
-class Renderer:
-    """A cleaned mesh with its Embree scene, ready to draw from any camera.
+class Scene:
+    """A cleaned mesh with its Embree scene and view-independent arrays, ready to draw from any
+    camera (:meth:`draw`); :class:`lineart.Renderer` adds the whole recipe on top.
 
     ``source``: a path, ``trimesh.Trimesh``, ``trimesh.Scene`` or :class:`~lineart.mesh.Mesh`
     (used as is). ``up_axis`` overrides the format's world up; ``tolerances`` the cleaning.
@@ -111,56 +124,30 @@ class Renderer:
             self.timings["intersections"] = time.perf_counter() - t
         return self._intersections
 
-    def camera(self, camera: Camera | dict | str | None = None, **kwargs: Any) -> Camera:
+    def camera(self, camera: Camera | dict | str | None = None, options: Options | None = None,
+               **changes: Any) -> Camera:
         """See :func:`make_camera`."""
-        return make_camera(self.mesh, camera, **kwargs)
+        return make_camera(self.mesh, camera, options, **changes)
 
-    def render(self, camera: Camera | dict | str | None = None, *, view: str = "iso",
-               ortho: bool = False, size: tuple[int, int] | None = None,
-               fov_deg: float | None = None, up_axis: str | None = None,
-               crease_deg: float = 60.0, hidden: bool = False, max_qi: int | None = None,
-               intersections: bool = True, perceptual: bool = True,
-               tones: Any = None, light: Any = None, light_camera: Any = None, thresholds: Any = None,
-               ramp: Any = None, smooth_tones: bool = False, hatch: Any = None,
-               fill_tones: bool = True, lines: bool = True, contours: str = "mesh",
-               suggestive: Any = False, terminator: Any = False, smooth_deg: float | None = None,
-               style: Any = None) -> Drawing:
-        """Draw the mesh. ``crease_deg``: crease threshold, degrees between face normals.
-        ``hidden``: also return hidden pieces in a ``hidden`` layer (QI >= 1; with ``max_qi``
-        only those with QI <= max_qi). ``intersections``: draw the curves where surfaces pass
-        through each other (``intersection`` layer). ``perceptual``: drop visible pieces the
-        image does not show as a line (see :func:`lineart.visibility.perceptible`).
-        Tones (:mod:`lineart.tones`): ``tones`` 2 or 3 (or a :class:`~lineart.tones.ToneOptions`),
-        ``light`` world / ``light_camera`` camera-frame direction towards the light,
-        ``thresholds``, ``ramp`` (a 1D texture file), ``smooth_tones``; ``hatch`` (True, a
-        ``{tone: HatchStyle}`` dict or a :class:`~lineart.hatch.HatchSpec`) adds
-        ``hatch-<tone>`` layers; ``fill_tones=False`` leaves the filled ``tones`` layer out and
-        ``lines=False`` the line layers. Regions: ``drawing.regions``.
-        Smooth-surface curves (:mod:`lineart.contours`): ``contours="smooth"`` draws the smooth
-        contour (``contour`` layer) instead of the mesh silhouettes; ``suggestive`` (True or a
-        threshold) suggestive contours; ``terminator`` (True: the tone thresholds, or levels) the
-        ``n . L`` iso-lines for the tones' light (``terminator`` and ``suggestive`` layers);
-        ``smooth_deg``: normals are interpolated across edges whose faces turn less than this
-        (degrees; default 40 or ``crease_deg``, whichever is smaller).
-        ``style``: the line style the drawing writes itself with (:mod:`lineart.styles`: a preset
-        name, a ``.toml`` path, a dict or a Style; ``drawing.style``).
-        Returns a :class:`Drawing` in image pixels."""
-        if not (0.0 <= float(crease_deg) <= 180.0):
-            raise OptionError(f"crease angle must be between 0 and 180 degrees, got {crease_deg}")
-        if max_qi is not None and int(max_qi) < 0:
-            raise OptionError(f"max-qi must be 0 or more, got {max_qi}")
-        from lineart.fills.options import ToneOptions
-
-        tone_opts = ToneOptions.build(tones, light=light, light_camera=light_camera, thresholds=thresholds,
-                                      ramp=ramp, smooth=smooth_tones, fill=fill_tones, hatch=hatch)
+    def draw(self, camera: Camera | dict | str | None = None, options: Options | None = None, *,
+             tone_options: ToneOptions | None = None, line_style: Any = None, **changes: Any) -> Drawing:
+        """Draw the mesh from ``camera`` (default: the options' camera) in image pixels: the line
+        layers (:mod:`lineart.lines`), the smooth-surface curves (:mod:`lineart.curves`) and
+        the tones and hatching of ``tone_options`` (:mod:`lineart.fills`; resolved by the
+        recipe, :func:`lineart.recipe.tone_options`). ``line_style``: the style the drawing
+        writes itself with. ``options`` / ``changes``: :class:`lineart.options.Options` (lines,
+        curves, light). Page, sheet and plot preparation are the recipe's
+        (:func:`lineart.recipe.make`)."""
+        opts = Options.from_mapping(changes, base=options) if changes else (options or DEFAULTS)
+        crease_deg, hidden, max_qi = opts.crease_deg, opts.hidden, opts.max_qi
+        intersections, perceptual, lines = opts.intersections, opts.perceptual, opts.lines
+        light, light_camera = opts.light, opts.light_camera
         from lineart.curves.contours import CurveOptions
 
-        curve_opts = CurveOptions.build(contours, suggestive, terminator, smooth_deg)
-        import lineart.style.styles as styles
-
-        line_style = None if style is None else styles.load(style)
-        cam = make_camera(self.mesh, camera, view=view, ortho=ortho, size=size, fov_deg=fov_deg,
-                          up_axis=up_axis)
+        suggestive: Any = opts.suggestive_threshold if opts.suggestive_threshold is not None else opts.suggestive
+        curve_opts = CurveOptions.build(opts.contours, suggestive, opts.terminator, opts.smooth_deg)
+        tone_opts = tone_options
+        cam = make_camera(self.mesh, camera, opts)
         timings: dict[str, float] = dict(self.timings)
         occluder = self.occluder
         timings["embree_scene"] = self.timings.get("embree_scene", 0.0)
@@ -339,36 +326,4 @@ def tone_layers(mesh: Mesh, camera: Camera, occluder: Occluder, options: Any, *,
     return layers, regs
 
 
-def render(source: Any, camera: Camera | dict | str | None = None, *, view: str = "iso",
-           ortho: bool = False, size: tuple[int, int] | None = None, fov_deg: float | None = None,
-           up_axis: str | None = None, crease_deg: float = 60.0, hidden: bool = False,
-           max_qi: int | None = None, intersections: bool = True, perceptual: bool = True,
-           tolerances: Tolerances = Tolerances(), progress: ProgressFn | None = None,
-           tones: Any = None, light: Any = None, light_camera: Any = None, thresholds: Any = None,
-           ramp: Any = None, smooth_tones: bool = False, hatch: Any = None, fill_tones: bool = True,
-           lines: bool = True, max_faces: int | None = MAX_FACES, drop_nan: bool = False,
-           contours: str = "mesh", suggestive: Any = False, terminator: Any = False,
-           smooth_deg: float | None = None, style: Any = None) -> Drawing:
-    """Render ``source`` (path, ``trimesh.Trimesh``/``Scene`` or :class:`Mesh`) to a drawing.
-
-    ``camera``: a :class:`Camera`, a ``CAMERA.md`` dict or JSON path; otherwise ``view``
-    (``front back left right top bottom iso``, perspective with ``fov_deg`` = 30 unless
-    ``ortho``) auto-framed at ``size`` = (width, height) pixels, default 1024x1024.
-    See :meth:`Renderer.render` for the rest (tones, hatching), :class:`Renderer` for
-    ``max_faces`` and ``drop_nan``.
-    """
-    t = time.perf_counter()
-    renderer = Renderer(source, up_axis=up_axis, tolerances=tolerances, progress=progress,
-                        max_faces=max_faces, drop_nan=drop_nan)
-    drawing = renderer.render(camera, view=view, ortho=ortho, size=size, fov_deg=fov_deg,
-                              up_axis=up_axis, crease_deg=crease_deg, hidden=hidden, max_qi=max_qi,
-                              intersections=intersections, perceptual=perceptual, tones=tones, light=light,
-                              light_camera=light_camera, thresholds=thresholds, ramp=ramp,
-                              smooth_tones=smooth_tones, hatch=hatch, fill_tones=fill_tones, lines=lines,
-                              contours=contours, suggestive=suggestive, terminator=terminator,
-                              smooth_deg=smooth_deg, style=style)
-    drawing.stats["seconds"]["total"] = time.perf_counter() - t
-    return drawing
-
-
-__all__ = ["render", "Renderer", "make_camera", "build_layers", "CameraError"]
+__all__ = ["Scene", "make_camera", "build_layers", "finish_layers", "tone_layers"]

@@ -48,7 +48,7 @@ def _layer_path_counts(svg: str) -> dict[str, int]:
 
 def _load_error(path: Path) -> str:
     """The one-line reason lineart gives for a mesh it cannot load."""
-    from lineart.renderer import Renderer
+    from lineart.recipe import Renderer
 
     with pytest.raises(MeshError) as info:
         Renderer(str(path))
@@ -223,7 +223,7 @@ def test_turntable_frames_share_one_framing(tmp_path):
     assert len(report.done) == 4
     assert batch.write_previews(plan, report) == {str(tmp_path / "pinion-turn.svg"): ""}
 
-    from lineart.renderer import Renderer
+    from lineart.recipe import Renderer
 
     renderer = Renderer(DATA / "pinion.off")
     front = named_view("front", renderer.mesh.vertices[np.unique(renderer.mesh.faces)], width=120, height=100)
@@ -290,8 +290,8 @@ def test_jobs_file_with_curves_tones_and_line_styles_matches_single_renders(tmp_
         'size = "200x150"\n'
         'meshes = ["blob.off"]\n'
         '[styles.smooth]\ncontours = "smooth"\nsuggestive = true\nterminator = true\nsmooth-angle = 30\n'
-        '[styles.cel]\ntones = 2\nline-style = "ink"\n'
-        '[styles.fat]\nline-style = "fat.toml"\n'
+        '[styles.cel]\ntones = 2\nstyle = "ink"\n'
+        '[styles.fat]\nstyle = "fat.toml"\n'
         '[styles.plot]\nplot = true\nhatch = true\npen-layers = true\nsimplify = 0.1\n'
         '[styles.plota5]\nplot = true\npage = "A5"\nhatch = "shadow=1.5@45x,mid=3@45"\npens = "silhouette=1,hatch-*=2"\n'
     )
@@ -328,7 +328,7 @@ def test_jobs_file_with_curves_tones_and_line_styles_matches_single_renders(tmp_
 def test_plan_refuses_malformed_specs(tmp_path):
     nut = str(DATA / "nut.ply")
     cases = [
-        ({"meshes": [nut], "colour": "red"}, "unknown key 'colour'"),
+        ({"meshes": [nut], "colour": "red"}, "unknown option 'colour'"),
         ({"meshes": [nut], "views": ["side"]}, "unknown view 'side'"),
         ({"meshes": [{"path": nut, "styles": ["bold"]}]}, "unknown style 'bold'"),
         ({"meshes": [nut], "views": ["iso", "top"], "output": "x.svg"}, "two jobs would write "),
@@ -336,7 +336,7 @@ def test_plan_refuses_malformed_specs(tmp_path):
         ({"meshes": [nut], "output": "{stem}.png"}, "output must be an .svg file"),
         ({"meshes": [str(tmp_path / "*.stl")]}, "no files match"),
         ({"meshes": [nut], "size": "big"}, "size must be WIDTHxHEIGHT"),
-        ({"meshes": [nut], "crease": 200}, "crease angle must be between 0 and 180"),
+        ({"meshes": [nut], "crease": 200}, "crease must be between 0 and 180"),
         ({"meshes": [nut], "turntable": 0}, "at least 1 frame"),
         ({"meshes": [nut], "page": "B7"}, "unknown page 'B7'"),
         ({}, "no meshes"),
@@ -357,8 +357,8 @@ def test_plan_orders_jobs_and_merges_settings(tmp_path):
     with pytest.raises(OptionError, match="two jobs would write"):
         batch.plan(dict(spec, output="{stem}-{view}.svg"), tmp_path)
     plan = batch.plan(spec, tmp_path, overrides={"precision": 2})
-    got = [(Path(j.mesh).name, j.style.name, j.view.label, j.view.size, j.style.crease_deg, j.style.hidden,
-            j.style.precision) for j in plan.jobs]
+    got = [(Path(j.mesh).name, j.style, j.view.label, j.view.size, j.options.crease_deg, j.options.hidden,
+            j.options.precision) for j in plan.jobs]
     assert got == [
         ("nut.ply", "a", "front", (80, 60), 60.0, False, 2), ("nut.ply", "a", "iso", (80, 60), 60.0, False, 2),
         ("nut.ply", "b", "front", (64, 48), 60.0, True, 2), ("nut.ply", "b", "iso", (64, 48), 60.0, True, 2),

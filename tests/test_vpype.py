@@ -72,7 +72,7 @@ def test_vpype_numbers_pen_layers(tmp_path):
 
 def test_to_document_matches_vpype_read(tmp_path, nut_plot):
     vp, _ = need_vpype()
-    from lineart.vpype_plugin import to_document
+    from lineart.output.vpype import to_document
 
     _, p = nut_plot
     doc = to_document(p)
@@ -120,7 +120,7 @@ def test_vpype_command_line(tmp_path):
 
 def test_hpgl_through_vpype(tmp_path, nut_plot):
     need_vpype()
-    from lineart.vpype_plugin import hpgl_string
+    from lineart.output.vpype import hpgl_string
 
     _, p = nut_plot
     text, notes = hpgl_string(p, "hp7475a")
@@ -139,7 +139,7 @@ def test_hpgl_through_vpype(tmp_path, nut_plot):
 @pytest.mark.parametrize("mesh", ["nut.ply", "regr01/regr01.obj", "diplodocus.off"])
 def test_travel_at_least_as_good_as_vpype_linesort(mesh):
     vp, vpype_cli = need_vpype()
-    from lineart.vpype_plugin import to_document
+    from lineart.output.vpype import to_document
 
     d = lineart.render(DATA / mesh, crease_deg=30, hidden=True, size=(700, 700))
     raw = plot.prepare(d, "A4", optimize=False, merge=False)  # the same paths, unordered

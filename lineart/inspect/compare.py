@@ -482,7 +482,8 @@ def compare(source: Any, svg: str | Path, camera: Camera | dict | str | None = N
     SVG's lineart metadata. ``tolerance_px``: match distance, pixels. Returns a
     :class:`Comparison`.
     """
-    from lineart.renderer import Renderer, make_camera
+    from lineart.recipe import Renderer
+from lineart.renderer import make_camera
     from lineart.mesh.model import Mesh
     from lineart.output.svg import read_metadata
 

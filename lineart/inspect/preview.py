@@ -286,7 +286,7 @@ def preview(source: Any, camera: Camera | dict | str | None = None, *, drawing: 
     for :func:`lineart.render`. Call ``.show()`` on the result (a window, or inline in Jupyter)
     or ``.screenshot(path)`` with ``off_screen=True``.
     """
-    from lineart.renderer import Renderer
+    from lineart.recipe import Renderer
 
     renderer = source if isinstance(source, Renderer) else Renderer(source, up_axis=up_axis)
     if drawing is None:

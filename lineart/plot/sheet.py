@@ -185,7 +185,8 @@ def sheet(source: Any, views: str | list[str] = ("front", "top", "right", "iso")
           projection: str = "third", scale: str | float | None = None, page: Any = "A4",
           landscape: bool = False, margin_mm: float = 10.0, gap_mm: float = 12.0,
           labels: bool = True, label_mm: float = 3.5, px_per_mm: float = 10.0,
-          up_axis: str | None = None, **render_options: Any) -> "Drawing":
+          up_axis: str | None = None, options: Any = None, tone_options: Any = None,
+          **changes: Any) -> "Drawing":
     """Lay several orthographic views of one mesh out on a page (see the module docstring).
 
     ``source``: a path, trimesh object, :class:`~lineart.mesh.Mesh` or a
@@ -193,12 +194,14 @@ def sheet(source: Any, views: str | list[str] = ("front", "top", "right", "iso")
     unit (default: the largest standard scale that fits). ``gap_mm``: space between views;
     ``label_mm``: text height of the labels (0 or ``labels=False``: none); ``px_per_mm``: the
     views' image resolution (lines are exact at any; it sets the pixel tolerances of the
-    pipeline). ``render_options`` go to :meth:`Renderer.render` (``crease_deg``, ``hidden``,
-    ``tones`` / ``hatch`` with hatch spacing in mm ...). Returns a :class:`Drawing` in page mm
+    pipeline). ``options`` / ``changes``: :class:`lineart.options.Options` of the lines
+    (``crease_deg``, ``hidden`` ...); ``tone_options``: the tones and hatching
+    (:func:`lineart.recipe.tone_options`, hatch spacing in mm). Returns a :class:`Drawing` in page mm
     with one layer per line type (all views together) plus ``labels``.
     """
-    from lineart.renderer import Renderer
     from lineart.drawing import Drawing, Layer
+    from lineart.options import DEFAULTS, Options
+    from lineart.renderer import Scene
     from lineart.plot.prepare import _page, format_scale, hatch_at_scale, parse_scale
     from lineart.core.units import Page
 
@@ -207,10 +210,11 @@ def sheet(source: Any, views: str | list[str] = ("front", "top", "right", "iso")
     pg = _page(page, landscape, margin_mm, "image")
     if not (gap_mm >= 0 and label_mm >= 0 and px_per_mm > 0):
         raise OptionError("gap and label size must be 0 or more mm, and px-per-mm positive")
-    for key in ("camera", "view", "ortho", "size", "fov_deg"):
-        if key in render_options:
+    for key in ("camera", "view", "ortho", "size", "fov_deg", "eye"):
+        if key in changes:
             raise OptionError(f"a sheet sets the cameras itself: {key!r} is not allowed")
-    renderer = source if isinstance(source, Renderer) else Renderer(source, up_axis=up_axis)
+    opts = Options.from_mapping(changes, base=options) if changes else (options or DEFAULTS)
+    renderer = source if isinstance(source, Scene) else Scene(source, up_axis=up_axis)
     mesh = renderer.mesh
     pts = mesh.vertices[np.unique(mesh.faces)]
     lo, hi = pts.min(axis=0), pts.max(axis=0)
@@ -271,8 +275,8 @@ def sheet(source: Any, views: str | list[str] = ("front", "top", "right", "iso")
         cam = Camera(eye=centre + direction * (3.0 * radius), target=centre, up=up, fov_deg=None,
                      ortho_height=h_px / spx, width=w_px, height=h_px)
         first_cam = first_cam or cam
-        opts = hatch_at_scale(render_options, cam, 1.0 / px_per_mm)
-        d = renderer.render(cam, **opts)
+        tones = hatch_at_scale({"tones": tone_options}, cam, 1.0 / px_per_mm)["tones"]
+        d = renderer.draw(cam, opts, tone_options=tones)
         warnings.extend(f"{v}: {w}" for w in d.warnings)
         ox = cx[cells[v][0]] - (w_px / 2.0) / px_per_mm
         oy = cy[cells[v][1]] - (h_px / 2.0) / px_per_mm
@@ -308,7 +312,7 @@ def sheet(source: Any, views: str | list[str] = ("front", "top", "right", "iso")
         "sheet": {"views": names, "projection": projection, "scale": format_scale(mm_per_unit),
                   "mm_per_unit": mm_per_unit, "cameras": view_info},
         "page": {"width_mm": pg.width_mm, "height_mm": pg.height_mm, "margin_mm": pg.margin_mm, "fit": "sheet"},
-        **{k: v for k, v in render_options.items() if isinstance(v, (int, float, bool, str)) or v is None},
+        **{k: v for k, v in opts.changed(("lines", "curves")).items()},
     }
     return Drawing(camera=first_cam, layers=layers, settings=settings, stats=stats, warnings=warnings,
                    page=Page(pg.width_mm, pg.height_mm, pg.margin_mm, "image"))
