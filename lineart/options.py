@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from lineart.core.camera import NAMED_VIEWS, up_axis_rotation
-from lineart.core.errors import OptionError
+from lineart.core.errors import CameraError, OptionError
 from lineart.core.units import Page
 
 # ------------------------------------------------------------------------------- parsers
@@ -49,7 +49,7 @@ def _number(value: Any, name: str, integer: bool) -> float | int:
         if not math.isfinite(x) or (integer and x != int(x)):
             raise ValueError
     except (TypeError, ValueError):
-        raise OptionError(f"{name} must be {'a whole number' if integer else 'a number'}, got {value!r}") from None
+        raise OptionError(f"{name} must be {'a whole number' if integer else 'a number'}, got {value}") from None
     return int(x) if integer else x
 
 
@@ -57,11 +57,11 @@ def _floats(value: Any, name: str, n: int | None = None) -> tuple[float, ...]:
     items: Iterable[Any]
     if isinstance(value, str):
         items = [v for v in value.replace(" ", "").split(",") if v != ""]
-    elif isinstance(value, (list, tuple)):
-        items = value
+    elif isinstance(value, (list, tuple)) or hasattr(value, "__array__"):
+        items = list(value)
     else:
         items = [value]
-    what = f"{n} comma-separated numbers" if n else "comma-separated numbers"
+    what = f"{n} finite comma-separated numbers" if n else "finite comma-separated numbers"
     try:
         out = tuple(float(v) for v in items if not isinstance(v, bool))
     except (TypeError, ValueError):
@@ -144,21 +144,34 @@ class Field:
     const: Any = None
 
     def parse(self, value: Any) -> Any:
-        """A user value (text, TOML or Python) -> the typed value, validated."""
-        label = self.flag.lstrip("-") if self.kind != "bool" else self.name.replace("_", "-")
+        """A user value (text, TOML or Python) -> the typed value, validated. Camera fields raise
+        :class:`~lineart.core.errors.CameraError`, the others :class:`OptionError`."""
+        try:
+            return self._parse(value)
+        except OptionError as exc:
+            if self.group == "camera":
+                raise CameraError(f"camera: {exc}") from None
+            raise
+
+    def _parse(self, value: Any) -> Any:
+        label = self.flag if self.kind != "bool" else "--" + self.name.replace("_", "-")
         if value is None:
             return None
         if self.const is not None and isinstance(value, bool):  # hatch = true: the default spec
             return self.const if value else None
+        if self.name == "hatch" and not isinstance(value, str):  # API: a {tone: HatchStyle} dict or HatchSpec
+            return value
         if self.kind == "bool":
             return _bool(value, label)
         if self.kind in ("int", "float"):
+            if self.group == "camera" and self.kind == "float" and isinstance(value, float) and not math.isfinite(value):
+                return value  # the camera says what is wrong with it
             x = _number(value, label, self.kind == "int")
             if (self.minimum is not None and x < self.minimum) or (self.maximum is not None and x > self.maximum):
                 lo = "" if self.minimum is None else f"{self.minimum:g}"
                 hi = "" if self.maximum is None else f"{self.maximum:g}"
                 span = f"between {lo} and {hi}" if lo and hi else (f"{lo} or more" if lo else f"{hi} or less")
-                raise OptionError(f"{label} must be {span}{' ' + self.unit if self.unit else ''}, got {value!r}")
+                raise OptionError(f"{label} must be {span}{' ' + self.unit if self.unit else ''}, got {value}")
             return x
         if self.kind == "choice":
             v = _text(value, label).strip().lower()
@@ -235,10 +248,10 @@ class Options:
                                                 "world vector that appears up x,y,z (default: the up axis; needs --eye)",
                                                 metavar="X,Y,Z", commands=_NO_BATCH)
     fov_deg: float | None = opt(None, "--fov", "camera", "float", "vertical field of view (default 30)",
-                                unit="degrees", minimum=1e-3, maximum=179.0)
+                                unit="degrees")  # the camera validates it (0 < fov < 180)
     ortho_height: float | None = opt(None, "--ortho-height", "camera", "float",
                                      "orthographic camera with --eye: world height of the image", unit="world units",
-                                     minimum=0.0, commands=_NO_BATCH)
+                                     commands=_NO_BATCH)  # the camera validates it
     size: tuple[int, int] | None = opt(None, "--size", "camera", "size", "image size WIDTHxHEIGHT (default 1024x1024)",
                                        unit="px", metavar="WxH")
     up_axis: str | None = opt(None, "--up-axis", "camera", "choice",
@@ -274,6 +287,9 @@ class Options:
                                              minimum=0.0, metavar="T")
     terminator: bool = opt(False, "--terminator", "curves", "bool",
                            "light terminator: n.L iso-lines at the tone thresholds, in a 'terminator' layer")
+    terminator_levels: tuple[float, ...] | None = opt(None, "--terminator-levels", "curves", "floats",
+                                                      "n.L levels of the terminator lines (default: the tone thresholds;"
+                                                      " implies --terminator)", metavar="L,L")
     smooth_deg: float | None = opt(None, "--smooth-angle", "curves", "float",
                                    "normals are interpolated across edges turning less than this "
                                    "(default 40 or --crease, whichever is smaller)",

@@ -142,8 +142,10 @@ def tone_options(options: Options, page: Page | None = None) -> ToneOptions | No
             except ValueError:
                 raise OptionError(f"cel-colors must be greys or #rrggbb, got {c!r}") from None
     hatch = None
-    if options.hatch is not None:
+    if isinstance(options.hatch, str):
         hatch = HatchSpec.parse(options.hatch, unit="mm" if page is not None else "px", page=page)
+    elif options.hatch is not None:  # API: a {tone: HatchStyle} dict or a HatchSpec
+        hatch = HatchSpec.coerce(options.hatch)
     fill = options.fill_tones and not ((options.plot or options.sheet) and hatch is not None)
     return ToneOptions.build(options.tones, light=options.light, light_camera=options.light_camera,
                              thresholds=options.thresholds, ramp=options.ramp, smooth=options.smooth_tones,

@@ -145,7 +145,8 @@ class Scene:
         from lineart.curves.contours import CurveOptions
 
         suggestive: Any = opts.suggestive_threshold if opts.suggestive_threshold is not None else opts.suggestive
-        curve_opts = CurveOptions.build(opts.contours, suggestive, opts.terminator, opts.smooth_deg)
+        terminator: Any = opts.terminator_levels if opts.terminator_levels is not None else opts.terminator
+        curve_opts = CurveOptions.build(opts.contours, suggestive, terminator, opts.smooth_deg)
         tone_opts = tone_options
         cam = make_camera(self.mesh, camera, opts)
         timings: dict[str, float] = dict(self.timings)

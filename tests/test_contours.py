@@ -377,7 +377,7 @@ def test_terminator_of_a_sphere_is_the_visible_part_of_the_analytic_circle(level
     sphere = trimesh.creation.icosphere(5)
     cam = Camera([3, -4, 2], [0, 0, 0], [0, 0, 1], 30.0, None, 800, 800)
     L = np.array([1.0, 0.3, 0.5]) / np.linalg.norm([1.0, 0.3, 0.5])
-    d = lineart.render(sphere, cam, terminator=[level], light=L)
+    d = lineart.render(sphere, cam, terminator_levels=[level], light=L)
     term = d.paths("terminator")
     assert len(term) == 1 and not term.closed[0]  # the circle is cut where it goes round the back
     # the circle n . L = t on the unit sphere, split into its visible and hidden halves
@@ -399,8 +399,8 @@ def test_hidden_terminator_and_suggestive_pieces_go_to_the_hidden_layer():
     sphere = trimesh.creation.icosphere(5)
     cam = Camera([3, -4, 2], [0, 0, 0], [0, 0, 1], 30.0, None, 800, 800)
     L = np.array([1.0, 0.3, 0.5]) / np.linalg.norm([1.0, 0.3, 0.5])
-    shown = lineart.render(sphere, cam, terminator=[0.2], light=L)
-    both = lineart.render(sphere, cam, terminator=[0.2], light=L, hidden=True)
+    shown = lineart.render(sphere, cam, terminator_levels=[0.2], light=L)
+    both = lineart.render(sphere, cam, terminator_levels=[0.2], light=L, hidden=True)
     assert both.paths("terminator").vertices.tolist() == shown.paths("terminator").vertices.tolist()
     # the back half of the terminator circle is in the hidden layer (no mesh line is hidden here)
     u = np.cross(L, [0, 0, 1])
@@ -507,5 +507,5 @@ def test_cli_rejects_bad_values(tmp_path, capsys):
         main(["render", str(DATA / "nut.ply"), "-o", str(out), "--contours", "wobbly"])
     assert e.value.code == 2
     assert main(["render", str(DATA / "nut.ply"), "-o", str(out), "--suggestive-threshold", "-1", "-q"]) == 2
-    assert "lineart: error: suggestive-contour threshold" in capsys.readouterr().err
+    assert "lineart: error: --suggestive-threshold" in capsys.readouterr().err
     assert not out.exists()

@@ -280,7 +280,7 @@ def test_max_faces_on_in_memory_meshes_and_option_values(capsys, tmp_path):
     code, _, err = cli(capsys, "render", p, "-o", tmp_path / "o.svg", "--max-faces", "0")
     one_error(code, err, "--max-faces must be 1 or more")
     code, _, err = cli(capsys, "render", p, "-o", tmp_path / "o.svg", "--max-faces", "lots")
-    one_error(code, err, "--max-faces", "invalid int")
+    one_error(code, err, "--max-faces", "whole number")
     assert not (tmp_path / "o.svg").exists()
 
 

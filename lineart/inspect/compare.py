@@ -482,9 +482,9 @@ def compare(source: Any, svg: str | Path, camera: Camera | dict | str | None = N
     SVG's lineart metadata. ``tolerance_px``: match distance, pixels. Returns a
     :class:`Comparison`.
     """
-    from lineart.recipe import Renderer
-from lineart.renderer import make_camera
     from lineart.mesh.model import Mesh
+    from lineart.recipe import Renderer
+    from lineart.renderer import make_camera
     from lineart.output.svg import read_metadata
 
     if not (tolerance_px >= 0 and math.isfinite(tolerance_px)):
