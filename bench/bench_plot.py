@@ -36,6 +36,8 @@ MESHES = ["nut.ply", "airplane.ply", "blobby-shuffled.off", "diplodocus.off", "o
 
 def measure(mesh: str, use_vpype: bool, two_opt_max: int) -> dict:
     import lineart
+    import lineart.core.pathops as pathops
+    import lineart.plot.order as order
     import lineart.plot.prepare as plot
 
     t = time.perf_counter()
@@ -51,11 +53,11 @@ def measure(mesh: str, use_vpype: bool, two_opt_max: int) -> dict:
     for layer in raw.layers:
         st = ours.stats["plot"]["layers"][layer.name]
         t = time.perf_counter()
-        greedy = plot.order_paths(layer.paths, improve=False)
+        greedy = order.order_paths(layer.paths, improve=False)
         greedy_s = time.perf_counter() - t
         layers[layer.name] = {
-            "paths": len(layer.paths), "input": st["pen_up_input_mm"], "unordered": plot.pen_up_length(layer.paths),
-            "greedy": plot.pen_up_length(greedy), "greedy_s": greedy_s, "lineart": st["pen_up_mm"],
+            "paths": len(layer.paths), "input": st["pen_up_input_mm"], "unordered": pathops.pen_up_length(layer.paths),
+            "greedy": pathops.pen_up_length(greedy), "greedy_s": greedy_s, "lineart": st["pen_up_mm"],
             "lineart_paths": st["paths"],
         }
     if use_vpype:

@@ -267,7 +267,7 @@ def cmd_render(args: argparse.Namespace) -> int:
                         crease_deg=args.crease, hidden=args.hidden, max_qi=args.max_qi, tones=tone_opts,
                         lines=not args.no_lines, **_curve_kwargs(args))
     else:
-        from lineart.plot.prepare import scaled_tone_options
+        from lineart.plot.layout import scaled_tone_options
 
         drawing = renderer.render(cam, crease_deg=args.crease, hidden=args.hidden, max_qi=args.max_qi,
                                   tones=scaled_tone_options(tone_opts, cam, args.scale), lines=not args.no_lines,
@@ -283,7 +283,7 @@ def cmd_render(args: argparse.Namespace) -> int:
                           widths_mm=widths, precision=args.precision,
                           style=line_style if line_style is not None else "plotter")
     elif args.scale and not args.sheet:
-        from lineart.plot.prepare import on_page
+        from lineart.plot.layout import on_page
 
         drawing = on_page(drawing, page, scale=args.scale)
     progress(f"writing {out_kind.upper()}")

@@ -23,8 +23,8 @@ from lineart.lines.edges import LINE_LAYERS, EdgeSet, classify
 from lineart.core.errors import CameraError, OptionError
 from lineart.mesh.model import MAX_FACES, Mesh, Tolerances, check_max_faces, clean_mesh, read
 from lineart.lines.intersections import IntersectionSegments, PierceEvents, intersection_segments, pierce_events
-from lineart.lines.visibility import (Candidates, Occluder, Strokes, add_bevels, drop_redundant_bevels, drop_redundant_folds,
-                         perceptible, resolve)
+from lineart.lines.perceptual import add_bevels, drop_redundant_bevels, drop_redundant_folds, perceptible
+from lineart.lines.visibility import Candidates, Occluder, Strokes, resolve
 
 ProgressFn = Callable[[str], None]
 

@@ -143,7 +143,8 @@ def render_for_plot(mesh: str, args: argparse.Namespace) -> "Any":
     command."""
     from lineart.renderer import Renderer
     from lineart.cli import _camera_from_args, _curve_kwargs, _tone_options
-    from lineart.plot.prepare import prepare, scaled_tone_options
+    from lineart.plot.layout import scaled_tone_options
+    from lineart.plot.prepare import prepare
     from lineart.core.units import Page
 
     page = Page.parse(args.page or "A4", landscape=args.landscape, margin_mm=args.margin, fit=args.fit)

@@ -14,6 +14,9 @@ import pytest
 import trimesh
 
 import lineart
+import lineart.core.pathops as pathops
+import lineart.plot.layout as layout
+import lineart.plot.order as order
 import lineart.plot.prepare as plot
 from lineart.core.camera import Camera
 from lineart.core.paths import Paths
@@ -34,8 +37,8 @@ def paths_of(*polylines, closed=None) -> Paths:
 
 def segments(p: Paths) -> np.ndarray:
     """(S, 4) canonical (undirected, sorted) segments of a Paths, closing segments included."""
-    v, o = plot.open_form(p)
-    k = np.flatnonzero(plot._segment_mask(o, len(v)))
+    v, o = pathops.open_form(p)
+    k = np.flatnonzero(pathops._segment_mask(o, len(v)))
     a, b = v[k], v[k + 1]
     sw = (a[:, 0] > b[:, 0]) | ((a[:, 0] == b[:, 0]) & (a[:, 1] > b[:, 1]))
     rows = np.concatenate([np.where(sw[:, None], b, a), np.where(sw[:, None], a, b)], axis=1)
@@ -78,12 +81,12 @@ def drawing_of(layers: dict[str, Paths], camera: Camera | None = None, kinds=Non
 
 def test_open_form_round_trip():
     p = paths_of([(0, 0), (1, 0), (1, 1)], [(5, 5), (6, 5)], [(2, 2), (3, 2), (3, 3)], closed=[True, False, True])
-    v, o = plot.open_form(p)
+    v, o = pathops.open_form(p)
     assert o.tolist() == [0, 4, 6, 10]
     assert v[3].tolist() == [0, 0] and v[9].tolist() == [2, 2]
-    back = plot.from_open_form(v, o, p.closed)
+    back = pathops.from_open_form(v, o, p.closed)
     assert np.array_equal(back.vertices, p.vertices) and np.array_equal(back.offsets, p.offsets)
-    assert plot.path_lengths(p).tolist() == pytest.approx([2 + np.sqrt(2), 1.0, 2 + np.sqrt(2)])
+    assert pathops.path_lengths(p).tolist() == pytest.approx([2 + np.sqrt(2), 1.0, 2 + np.sqrt(2)])
 
 
 # ------------------------------------------------------------------ dedupe
@@ -93,14 +96,14 @@ def test_dedupe_across_layers_in_draw_order():
     square = paths_of([(0, 0), (10, 0), (10, 10), (0, 10)], closed=[True])
     # the crease runs back along the square's bottom edge, then away from it
     crease = paths_of([(10, 0), (0, 0), (0, -5)], [(3, 3), (3, 3), (4, 4)])
-    (a, b), removed = plot.dedupe([square, crease], precision=3)
+    (a, b), removed = pathops.dedupe([square, crease], precision=3)
     assert removed == 2  # one duplicate, one zero-length segment
     assert np.array_equal(a.vertices, square.vertices) and a.closed.tolist() == [True]
     assert b.as_list() == [pytest.approx(np.array([(0, 0), (0, -5)])), pytest.approx(np.array([(3, 3), (4, 4)]))]
     # within one layer too, and a closed loop that loses a segment opens right after it
     loop = paths_of([(0, 0), (10, 0), (10, 10), (0, 10)], closed=[True])
     edge = paths_of([(10, 10), (10, 0)])
-    (e, l2), _ = plot.dedupe([edge, loop])
+    (e, l2), _ = pathops.dedupe([edge, loop])
     assert l2.closed.tolist() == [False]
     assert l2[0].tolist() == [[10, 10], [0, 10], [0, 0], [10, 0]]
 
@@ -108,9 +111,9 @@ def test_dedupe_across_layers_in_draw_order():
 def test_dedupe_compares_at_the_output_precision():
     a = paths_of([(0, 0), (1, 1)])
     b = paths_of([(1.0001, 0.9999), (0.0002, 0)])
-    (_, b3), removed3 = plot.dedupe([a, b], precision=3)
+    (_, b3), removed3 = pathops.dedupe([a, b], precision=3)
     assert removed3 == 1 and len(b3) == 0
-    (_, b4), removed4 = plot.dedupe([a, b], precision=4)
+    (_, b4), removed4 = pathops.dedupe([a, b], precision=4)
     assert removed4 == 0 and len(b4) == 1
 
 
@@ -143,7 +146,7 @@ def test_simplify_stays_within_tolerance_and_keeps_ends():
     loop = np.stack([20 + 8 * np.cos(t[:-1] * 2 / 3), 30 + 8 * np.sin(t[:-1] * 2 / 3)], 1)
     p = paths_of(wavy, loop, closed=[False, True])
     for tol in (0.01, 0.05, 0.3):
-        s = plot.simplify(p, tol, corner_deg=180)
+        s = pathops.simplify(p, tol, corner_deg=180)
         assert len(s) == 2 and s.closed.tolist() == [False, True]
         for i in range(2):
             orig, simp = p[i], s[i]
@@ -156,22 +159,22 @@ def test_simplify_stays_within_tolerance_and_keeps_ends():
             dist = point_segment_distance(orig, ring[:-1], ring[1:]).min(1)
             assert dist.max() <= tol + 1e-12
         assert len(s.vertices) < len(p.vertices)
-    assert len(plot.simplify(p, 0.3).vertices) < len(plot.simplify(p, 0.01).vertices)
+    assert len(pathops.simplify(p, 0.3).vertices) < len(pathops.simplify(p, 0.01).vertices)
 
 
 def test_simplify_keeps_sharp_corners():
     zigzag = paths_of([(0, 0), (1, 0.01), (2, 0), (3, 0.01), (4, 0)])  # turns by ~1.1 degrees
     spike = paths_of([(0, 0), (1, 0), (1.001, 0.02), (1.002, 0), (3, 0)])  # turns by ~150 degrees
-    assert len(plot.simplify(zigzag, 0.05)[0]) == 2
-    kept = plot.simplify(spike, 0.05, corner_deg=60)[0]
+    assert len(pathops.simplify(zigzag, 0.05)[0]) == 2
+    kept = pathops.simplify(spike, 0.05, corner_deg=60)[0]
     assert kept.tolist() == spike[0].tolist()
-    assert len(plot.simplify(spike, 0.05, corner_deg=180)[0]) == 2
+    assert len(pathops.simplify(spike, 0.05, corner_deg=180)[0]) == 2
 
 
 def test_simplify_real_chains_within_tolerance():
     d = lineart.render(DATA / "diplodocus.off", size=(800, 800))
-    p = plot.on_page(d, "A4").layer("silhouette").paths
-    s = plot.simplify(p, 0.05)
+    p = layout.on_page(d, "A4").layer("silhouette").paths
+    s = pathops.simplify(p, 0.05)
     assert len(s.vertices) < 0.8 * len(p.vertices)
     for i in range(len(p)):
         orig = p[i]
@@ -186,9 +189,9 @@ def test_simplify_real_chains_within_tolerance():
 
 def test_dash_cuts_real_dashes():
     p = paths_of([(0, 0), (4, 0), (10, 0)])
-    d = plot.dash(p, 1.0, 0.75)
+    d = pathops.dash(p, 1.0, 0.75)
     assert len(d) == 6 and not d.closed.any()
-    lengths = plot.path_lengths(d)
+    lengths = pathops.path_lengths(d)
     assert lengths == pytest.approx([1, 1, 1, 1, 1, 1])
     starts = d.vertices[d.offsets[:-1], 0]
     assert starts == pytest.approx([0, 1.75, 3.5, 5.25, 7, 8.75])
@@ -197,8 +200,8 @@ def test_dash_cuts_real_dashes():
 
 def test_drop_short_and_merge_touching():
     p = paths_of([(0, 0), (0.2, 0)], [(0, 1), (5, 1)], [(5, 1), (5, 3)], [(9, 9), (9, 9.4)])
-    assert len(plot.drop_short(p, 0.5)) == 2
-    m = plot.merge_touching(p)
+    assert len(pathops.drop_short(p, 0.5)) == 2
+    m = pathops.merge_touching(p)
     assert len(m) == 3 and m[1].tolist() == [[0, 1], [5, 1], [5, 3]]
 
 
@@ -209,22 +212,22 @@ def test_order_known_optimum():
     # four unit strokes on a line, shuffled and flipped: the best route from the origin draws
     # them left to right with pen-up 1 between them
     p = paths_of([(5, 0), (4, 0)], [(0, 0), (1, 0)], [(7, 0), (6, 0)], [(2, 0), (3, 0)])
-    o = plot.order_paths(p, (0.0, 0.0))
+    o = order.order_paths(p, (0.0, 0.0))
     assert o.vertices[:, 0].tolist() == [0, 1, 2, 3, 4, 5, 6, 7]
-    assert plot.pen_up_length(o) == pytest.approx(3.0)
+    assert pathops.pen_up_length(o) == pytest.approx(3.0)
 
 
 def test_order_rotates_closed_loops():
     square = paths_of([(12, 10), (12, 12), (10, 12), (10, 10)], closed=[True])
     seg = paths_of([(30, 10), (20, 10)])
     p = Paths.concatenate([square, seg])
-    o = plot.order_paths(p, (0.0, 0.0), from_start=True)
+    o = order.order_paths(p, (0.0, 0.0), from_start=True)
     # not the loop's vertex nearest to the start, (10, 10): starting at (12, 10) leaves the pen
     # nearer the next stroke (15.6 + 8 < 14.1 + 10)
     assert o[0][0].tolist() == [12, 10] and o.closed.tolist() == [True, False]
     assert o[0].tolist() == [[12, 10], [12, 12], [10, 12], [10, 10]]
     assert o[1].tolist() == [[20, 10], [30, 10]]
-    assert plot.pen_up_length(o, (0, 0)) == pytest.approx(np.hypot(12, 10) + 8)
+    assert pathops.pen_up_length(o, (0, 0)) == pytest.approx(np.hypot(12, 10) + 8)
 
 
 def random_walks(n: int, seed: int = 0, closed_share: float = 0.3) -> Paths:
@@ -239,18 +242,18 @@ def random_walks(n: int, seed: int = 0, closed_share: float = 0.3) -> Paths:
 @pytest.mark.parametrize("n", [2, 3, 7, 60, 2000])
 def test_order_keeps_every_segment_and_improves(n):
     p = random_walks(n, seed=n)
-    greedy = plot.order_paths(p, improve=False)
-    best = plot.order_paths(p)
+    greedy = order.order_paths(p, improve=False)
+    best = order.order_paths(p)
     for o in (greedy, best):
         assert np.array_equal(segments(o), segments(p))
         assert o.closed.sum() == p.closed.sum() and len(o) == n
-    assert plot.pen_up_length(best) <= plot.pen_up_length(greedy) + 1e-9
-    assert plot.pen_up_length(greedy) <= plot.pen_up_length(p) + 1e-9
+    assert pathops.pen_up_length(best) <= pathops.pen_up_length(greedy) + 1e-9
+    assert pathops.pen_up_length(greedy) <= pathops.pen_up_length(p) + 1e-9
     if n >= 60:
-        assert plot.pen_up_length(best) < 0.95 * plot.pen_up_length(greedy)
-    home = plot.order_paths(p, from_start=True)  # counting the move from the start as well
-    assert plot.pen_up_length(home, (0, 0)) <= plot.pen_up_length(p, (0, 0)) + 1e-9
-    again = plot.order_paths(p)
+        assert pathops.pen_up_length(best) < 0.95 * pathops.pen_up_length(greedy)
+    home = order.order_paths(p, from_start=True)  # counting the move from the start as well
+    assert pathops.pen_up_length(home, (0, 0)) <= pathops.pen_up_length(p, (0, 0)) + 1e-9
+    again = order.order_paths(p)
     assert np.array_equal(again.vertices, best.vertices) and np.array_equal(again.offsets, best.offsets)
 
 
@@ -261,7 +264,7 @@ def test_travel_against_unoptimized_order(mesh):
     layers = p.stats["plot"]["layers"]
     for name, st in layers.items():
         assert st["pen_up_mm"] <= st["pen_up_unordered_mm"] + 1e-9, name
-        assert st["pen_up_mm"] == pytest.approx(plot.pen_up_length(p.layer(name).paths))
+        assert st["pen_up_mm"] == pytest.approx(pathops.pen_up_length(p.layer(name).paths))
         assert st["paths"] == len(p.layer(name).paths)
     hidden = layers["hidden"]
     assert hidden["paths"] > 100
@@ -299,17 +302,17 @@ def test_prepare_page_layers_and_pens():
 def test_fixed_scale_is_exact_in_mm():
     box = trimesh.creation.box(extents=(40, 20, 10))
     d = lineart.render(box, view="front", ortho=True, size=(500, 500))
-    p = plot.on_page(d, "A4", scale="1:2")
+    p = layout.on_page(d, "A4", scale="1:2")
     sil = p.layer("silhouette").paths.vertices
     w, h = np.ptp(sil, axis=0)
     assert w == pytest.approx(20.0, abs=1e-9) and h == pytest.approx(5.0, abs=1e-9)
     assert sil.mean(0) == pytest.approx([105, 148.5], abs=1e-9)  # centred on the page
     assert p.settings["scale"] == "1:2"
-    assert plot.parse_scale("2:1") == 2.0 and plot.format_scale(0.1) == "1:10"
+    assert layout.parse_scale("2:1") == 2.0 and layout.format_scale(0.1) == "1:10"
     with pytest.raises(OptionError, match="does not fit"):
-        plot.on_page(d, "A4", scale="10:1")
+        layout.on_page(d, "A4", scale="10:1")
     with pytest.raises(OptionError, match="orthographic"):
-        plot.on_page(lineart.render(box, view="front", size=(100, 100)), "A4", scale="1:1")
+        layout.on_page(lineart.render(box, view="front", size=(100, 100)), "A4", scale="1:1")
 
 
 def test_min_length_drops_short_strokes():
@@ -346,7 +349,7 @@ def test_travel_stats_pixels_and_mm():
     t = plot.travel(d)
     assert t["units"] == "px"
     assert t["layers"]["crease"] == {"paths": 2, "pen_down_px": 20.0, "pen_up_px": 5.0}
-    p = plot.on_page(d, "A4")
+    p = layout.on_page(d, "A4")
     assert plot.travel(p)["layers"]["crease"]["pen_up_mm"] == pytest.approx(5 * 0.95)
 
 

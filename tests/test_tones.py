@@ -25,7 +25,8 @@ import trimesh
 import lineart
 from lineart import Camera
 from lineart.core.errors import OptionError
-from lineart.fills.hatch import HatchSpec, HatchStyle, hatch_paths, page_scale, pen_up_length
+from lineart.core.pathops import pen_up_length
+from lineart.fills.hatch import HatchSpec, HatchStyle, hatch_paths, page_scale
 from lineart.mesh.model import Material, Mesh
 from lineart.core.units import Page
 from lineart.fills.options import ToneOptions

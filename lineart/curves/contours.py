@@ -91,6 +91,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from lineart.core.camera import Camera
+from lineart.core.clipping import clip_to_view, lam_from_image
+from lineart.core.pathops import path_lengths, select_paths, total_turning  # noqa: F401  (total_turning: re-exported)
 from lineart.core.paths import Paths
 from lineart.lines.chains import join, merge_collinear
 from lineart.lines.edges import DRAWN_TYPES, OCCLUDING_TYPES, EdgeType, front_facing, primary_layer
@@ -725,8 +727,6 @@ def _curve_qi(mesh: Mesh, occluder: Occluder, camera: Camera, points: np.ndarray
 def _clip(camera: Camera, world: np.ndarray, near: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Clip segments ``world`` (K, 2, 3) to the near plane and the image rectangle (see
     :func:`lineart.visibility.clip_to_view`)."""
-    from lineart.lines.visibility import clip_to_view
-
     return clip_to_view(camera, world, near)
 
 
@@ -894,12 +894,10 @@ def resolve_curves(mesh: Mesh, camera: Camera, occluder: Occluder, segs: IsoSegm
                           np.where(pos < cuts[owner], n_id + cut_start[owner] + pos, nodes[owner, 1])], axis=1)
     sub_break = np.stack([(pos > 0) | cusp_slot[owner, 0], (pos < cuts[owner]) | cusp_slot[owner, 1]], axis=1)
     # perspective-correct 3D parameters of the image cut points
-    from lineart.lines.visibility import _lam_from_image
-
     z = camera.camera_coords(np.concatenate([wa, wb]))[:, 2] if k else np.zeros(0)
     za, zb = z[:k], z[k:]
-    l0 = _lam_from_image(t0, za[owner], zb[owner], camera.perspective)
-    l1 = _lam_from_image(t1, za[owner], zb[owner], camera.perspective)
+    l0 = lam_from_image(t0, za[owner], zb[owner], camera.perspective)
+    l1 = lam_from_image(t1, za[owner], zb[owner], camera.perspective)
     dd = wb[owner] - wa[owner]
     sw = np.stack([wa[owner] + l0[:, None] * dd, wa[owner] + l1[:, None] * dd], axis=1)
     spx = px[owner, 0][:, None, :] + np.stack([t0, t1], axis=1)[:, :, None] * (px[owner, 1] - px[owner, 0])[:, None, :]
@@ -1015,28 +1013,8 @@ def _paths(p: CurvePieces, min_px: float = 0.0, hidden_qi: int | bool = False) -
     if min_px > 0 and len(paths):
         keep = path_lengths(paths) >= min_px
         if not keep.all():
-            paths = _select_paths(paths, keep)
+            paths = select_paths(paths, keep)
     return merge_collinear(paths)
-
-
-def path_lengths(paths: Paths) -> np.ndarray:
-    """(n,) length of every path in pixels (closed paths include their closing segment)."""
-    v = paths.vertices
-    counts = np.diff(paths.offsets)
-    owner = np.repeat(np.arange(len(paths)), counts)
-    last = paths.offsets[1:] - 1
-    nxt = np.arange(len(v)) + 1
-    nxt[last] = paths.offsets[:-1]  # the closing segment of each path (dropped when open)
-    seg = np.linalg.norm(v[nxt] - v, axis=1)
-    seg[last[~paths.closed]] = 0.0
-    return np.bincount(owner, weights=seg, minlength=len(paths))
-
-
-def _select_paths(paths: Paths, keep: np.ndarray) -> Paths:
-    counts = np.diff(paths.offsets)
-    owner = np.repeat(np.arange(len(paths)), counts)
-    offsets = np.concatenate([[0], np.cumsum(counts[keep])]).astype(np.int64)
-    return Paths(paths.vertices[keep[owner]], offsets, paths.closed[keep])
 
 
 def curve_lines(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes, cands: Candidates, *,
@@ -1104,7 +1082,7 @@ def curve_lines(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
         # the sharp contour lies on mesh edges: the per-pixel test applies as to mesh lines
         sharp = on_edge[pieces.seg]
         if sharp.any():
-            from lineart.lines.visibility import perceptible
+            from lineart.lines.perceptual import perceptible
 
             tested = perceptible(mesh, camera, occluder, cs.select(sharp), crease_deg, node_base=free_id)
             cs = Strokes.concatenate([cs.select(~sharp), tested])
@@ -1270,8 +1248,6 @@ def _pull_back(camera: Camera, strokes: Strokes, rows: np.ndarray, ends: np.ndar
     """Move end ``ends`` (0 or 1) of pieces ``rows`` of ``strokes`` back along the piece by
     ``dist_px`` pixels, at most a quarter of the piece (in place; image, world and edge
     parameter stay consistent, perspective-correct)."""
-    from lineart.lines.visibility import _lam_from_image
-
     if len(rows) == 0:
         return
     p0, p1 = strokes.px[rows, 0], strokes.px[rows, 1]
@@ -1280,7 +1256,7 @@ def _pull_back(camera: Camera, strokes: Strokes, rows: np.ndarray, ends: np.ndar
     mu = np.where(ends == 1, 1.0 - step, step)  # image parameter of the new end from end 0
     w0, w1 = strokes.world[rows, 0], strokes.world[rows, 1]
     z = camera.camera_coords(np.concatenate([w0, w1]))[:, 2]
-    t = _lam_from_image(mu, z[: len(rows)], z[len(rows):], camera.perspective)
+    t = lam_from_image(mu, z[: len(rows)], z[len(rows):], camera.perspective)
     lam = strokes.lam[rows]
     strokes.px[rows, ends] = p0 + mu[:, None] * (p1 - p0)
     strokes.world[rows, ends] = w0 + t[:, None] * (w1 - w0)
@@ -1370,7 +1346,7 @@ def _split_keep(camera: Camera, strokes: Strokes, drop_fn, node_base: int, step_
     """Visible ``strokes`` cut into sub-pieces of at most ``step_px`` pixels, the sub-pieces whose
     image midpoints ``drop_fn`` ((N, 2) -> (N,) bool) marks removed, the kept runs of each
     stroke merged back. Cut ends get fresh node ids from ``node_base`` on."""
-    from lineart.lines.visibility import Strokes, _lam_from_image
+    from lineart.lines.visibility import Strokes
 
     vis = strokes.select(strokes.qi == 0)
     if len(vis) == 0:
@@ -1391,8 +1367,8 @@ def _split_keep(camera: Camera, strokes: Strokes, drop_fn, node_base: int, step_
     ro = owner[first]
     r0, r1 = mu0[first], mu1[last]
     z = camera.camera_coords(vis.world.reshape(-1, 3))[:, 2].reshape(-1, 2)
-    t0 = _lam_from_image(r0, z[ro, 0], z[ro, 1], camera.perspective)
-    t1 = _lam_from_image(r1, z[ro, 0], z[ro, 1], camera.perspective)
+    t0 = lam_from_image(r0, z[ro, 0], z[ro, 1], camera.perspective)
+    t1 = lam_from_image(r1, z[ro, 0], z[ro, 1], camera.perspective)
     w0, w1 = vis.world[ro, 0], vis.world[ro, 1]
     p0, p1 = vis.px[ro, 0], vis.px[ro, 1]
     nodes = vis.nodes[ro].copy()
@@ -1574,44 +1550,6 @@ class CurveOptions:
 
 #: Hairpin spikes of the contour shorter than this (pixels) are removed.
 SPIKE_PX = FILL_COVER_PX
-
-
-def total_turning(paths: Paths) -> float:
-    """Sum of the absolute turning angles (radians) at the inner vertices of every path (and at
-    every vertex of closed paths), repeated points skipped: 2 pi for a convex closed outline, more
-    for jitter."""
-    if len(paths) == 0:
-        return 0.0
-    v = paths.vertices
-    counts = np.diff(paths.offsets)
-    owner = np.repeat(np.arange(len(paths)), counts)
-    # drop vertices equal to their predecessor in the same path
-    dup = np.zeros(len(v), dtype=bool)
-    dup[1:] = (owner[1:] == owner[:-1]) & (np.abs(v[1:] - v[:-1]).max(axis=1) == 0)
-    keep = ~dup
-    v, owner = v[keep], owner[keep]
-    counts = np.bincount(owner, minlength=len(paths))
-    offsets = np.concatenate([[0], np.cumsum(counts)])
-    closed = paths.closed.copy()
-    # a closed path whose last point repeats its first
-    last = offsets[1:] - 1
-    rep = closed & (counts >= 2) & (np.abs(v[np.maximum(last, 0)] - v[offsets[:-1].clip(max=len(v) - 1)]).max(axis=1) == 0)
-    if rep.any():
-        keep2 = np.ones(len(v), dtype=bool)
-        keep2[last[rep]] = False
-        v, owner = v[keep2], owner[keep2]
-        counts = np.bincount(owner, minlength=len(paths))
-        offsets = np.concatenate([[0], np.cumsum(counts)])
-    idx = np.arange(len(v))
-    first, last = offsets[:-1][owner], offsets[1:][owner] - 1
-    cl = closed[owner]
-    prv = np.where(idx > first, idx - 1, np.where(cl, last, -1))
-    nxt = np.where(idx < last, idx + 1, np.where(cl, first, -1))
-    ok = (prv >= 0) & (nxt >= 0) & (prv != idx) & (nxt != idx)
-    a = v[idx[ok]] - v[prv[ok]]
-    b = v[nxt[ok]] - v[idx[ok]]
-    ang = np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], (a * b).sum(axis=1))
-    return float(np.abs(ang).sum())
 
 
 __all__ = [

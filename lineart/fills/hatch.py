@@ -257,15 +257,6 @@ def _greedy_order(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
     return out
 
 
-def pen_up_length(paths: Paths) -> float:
-    """Travel between the end of each path and the start of the next, in the paths' unit."""
-    if len(paths) < 2:
-        return 0.0
-    starts = paths.vertices[paths.offsets[:-1]]
-    ends = paths.vertices[paths.offsets[1:] - 1]
-    return float(np.linalg.norm(starts[1:] - ends[:-1], axis=1).sum())
-
-
 def hatch_tone_paths(regions: "Regions", spec: HatchSpec, camera: "Camera",
                      line_paths: "list[Paths]") -> list[tuple[str, Paths]]:
     """``(layer name, hatch paths in pixels)`` for each tone ``spec`` hatches, dark to light:
@@ -299,5 +290,5 @@ def _content_bounds(regions: "Regions", line_paths: "list[Paths]") -> np.ndarray
     return np.array([b[:, 0].min(axis=0), b[:, 1].max(axis=0)])
 
 
-__all__ = ["HatchStyle", "HatchSpec", "hatch_paths", "hatch_tone_paths", "page_scale", "pen_up_length",
+__all__ = ["HatchStyle", "HatchSpec", "hatch_paths", "hatch_tone_paths", "page_scale",
            "default_style"]

@@ -36,7 +36,6 @@ on its textures), ``Ai`` ambient intensity, ``Ac`` ambient colour, ``Di`` diffus
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -44,6 +43,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from lineart.core.camera import Camera
+from lineart.core.clipping import camera_xyz, clip_project
+from lineart.core.timing import Clock
 from lineart.lines.edges import front_facing
 from lineart.core.errors import OptionError
 from lineart.mesh.model import Mesh
@@ -318,20 +319,6 @@ def light_direction(camera: Camera, light: Any = None, light_camera: Any = None)
     return camera.camera_direction(v)
 
 
-class _Clock:
-    """Adds the seconds since the previous call to ``timings[name]`` (no-op without a dict)."""
-
-    def __init__(self, timings: dict[str, float] | None) -> None:
-        self.timings = timings
-        self.last = time.perf_counter()
-
-    def __call__(self, name: str) -> None:
-        now = time.perf_counter()
-        if self.timings is not None:
-            self.timings[name] = self.timings.get(name, 0.0) + now - self.last
-        self.last = now
-
-
 def _never_visible(mesh: Mesh, camera: Camera, front: np.ndarray) -> np.ndarray:
     """(F,) bool: faces never seen from ``camera`` (:func:`lineart.edges.never_visible`)."""
     from lineart.lines.edges import never_visible
@@ -392,51 +379,6 @@ def iso_lines(mesh: Mesh, faces: np.ndarray, values: np.ndarray, level: float) -
     lam = np.stack([lam_a[idx, s0], lam_a[idx, s1]], axis=1)
     world = _edge_point(mesh, edge.reshape(-1), lam.reshape(-1)).reshape(-1, 2, 3)
     return IsoLines(world, faces[idx], edge, lam)
-
-
-def _camera_xyz(camera: Camera, points: np.ndarray) -> np.ndarray:
-    """(N, 3) world points -> camera coordinates, elementwise (no matrix product, whose
-    rounding may depend on the row's position): a point gives the same bits wherever it is."""
-    d = np.asarray(points, dtype=np.float64) - camera.eye
-    out = np.empty_like(d)
-    for row, axis in enumerate((camera.right, camera.true_up, camera.forward)):
-        out[:, row] = d[:, 0] * axis[0] + d[:, 1] * axis[1] + d[:, 2] * axis[2]
-    return out
-
-
-def _clip_project(camera: Camera, world: np.ndarray, near: float) -> np.ndarray:
-    """(S, 2, 3) world segments -> (S', 2, 2) pixel segments: clipped to depth >= ``near`` and
-    to the image rectangle, empty ones dropped. Unclipped ends keep their exact projection, so
-    segments sharing an end point still share it bit for bit."""
-    if len(world) == 0:
-        return np.zeros((0, 2, 2))
-    c0 = _camera_xyz(camera, world[:, 0])
-    c1 = _camera_xyz(camera, world[:, 1])
-    z0, z1 = c0[:, 2], c1[:, 2]
-    keep = (z0 >= near) | (z1 >= near)
-    c0, c1, z0, z1 = c0[keep], c1[keep], z0[keep], z1[keep]
-    dz = np.where(z1 != z0, z1 - z0, 1.0)
-    lam = ((near - z0) / dz)[:, None]
-    c0 = np.where((z0 < near)[:, None], c0 + lam * (c1 - c0), c0)
-    c1 = np.where((z1 < near)[:, None], c0 + lam * (c1 - c0), c1)
-    q0, q1 = camera.project_camera(c0), camera.project_camera(c1)
-    w, h = float(camera.width), float(camera.height)
-    d = q1 - q0
-    mu0 = np.zeros(len(q0))
-    mu1 = np.ones(len(q0))
-    for p, qv in ((-d[:, 0], q0[:, 0]), (d[:, 0], w - q0[:, 0]), (-d[:, 1], q0[:, 1]), (d[:, 1], h - q0[:, 1])):
-        par = p == 0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            r = qv / np.where(par, 1.0, p)
-        mu0 = np.where(~par & (p < 0), np.maximum(mu0, r), mu0)
-        mu1 = np.where(~par & (p > 0), np.minimum(mu1, r), mu1)
-        mu1 = np.where(par & (qv < 0), -1.0, mu1)
-    ok = (mu1 > mu0) & np.isfinite(q0).all(1) & np.isfinite(q1).all(1)
-    q0, q1, d, mu0, mu1 = q0[ok], q1[ok], d[ok], mu0[ok], mu1[ok]
-    # clipped ends land exactly on the rectangle (clip), unclipped ones stay as projected
-    a = np.where((mu0 > 0)[:, None], np.clip(q0 + mu0[:, None] * d, 0.0, [w, h]), q0)
-    b = np.where((mu1 < 1)[:, None], np.clip(q0 + mu1[:, None] * d, 0.0, [w, h]), q1)
-    return np.stack([a, b], axis=1)
 
 
 def _split_edges(mesh: Mesh, ids: np.ndarray, at_edge: np.ndarray, at_lam: np.ndarray) -> np.ndarray:
@@ -515,11 +457,11 @@ def boundary_segments(mesh: Mesh, camera: Camera, face_key: np.ndarray, *,
     lo, hi = mesh.bounds
     corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
     if (corners - camera.eye).dot(camera.forward).min() < near:
-        fd = _camera_xyz(camera, mesh.vertices)[:, 2][mesh.faces]
+        fd = camera_xyz(camera, mesh.vertices)[:, 2][mesh.faces]
         straddle = np.flatnonzero((fd.min(axis=1) < near) & (fd.max(axis=1) >= near) & ~hidden)
         if len(straddle):
             world.append(iso_lines(mesh, straddle, fd[straddle], near).world)
-    px = _clip_project(camera, np.concatenate(world), near)
+    px = clip_project(camera, np.concatenate(world), near)
     w, h = float(camera.width), float(camera.height)
     rect = np.array([[[0, 0], [w, 0]], [[w, 0], [w, h]], [[w, h], [0, h]], [[0, h], [0, 0]]], dtype=np.float64)
     return np.concatenate([px, rect])
@@ -600,7 +542,7 @@ def regions(mesh: Mesh, camera: Camera, occluder: "Occluder", light: np.ndarray,
     needed where surfaces pass through each other; ``timings``: seconds per sub-step are added (``tones_*``)."""
     import shapely
 
-    clock = _Clock(timings)
+    clock = Clock(timings)
     L = np.asarray(light, dtype=np.float64)
     L = L / np.linalg.norm(L)
     front = front_facing(mesh, camera)

@@ -199,7 +199,8 @@ def sheet(source: Any, views: str | list[str] = ("front", "top", "right", "iso")
     """
     from lineart.renderer import Renderer
     from lineart.drawing import Drawing, Layer
-    from lineart.plot.prepare import _page, format_scale, hatch_at_scale, parse_scale
+    from lineart.plot.layout import format_scale, hatch_at_scale, parse_scale
+    from lineart.plot.layout import page_for as _page
     from lineart.core.units import Page
 
     names = parse_views(views)
