@@ -24,7 +24,7 @@ sys.path.insert(0, str(ROOT))
 import oracle  # noqa: E402
 
 import lineart  # noqa: E402
-import lineart.curves.contours as C  # noqa: E402
+import lineart.core.pathops as pathops  # noqa: E402
 
 MESHES = ["blobby-shuffled.off", "diplodocus.off", "triceratops.off", "three_peaks.off", "yxa.glb"]
 VIEWS = [("iso", False), ("front", False), ("top", False), ("left", False),
@@ -34,8 +34,8 @@ LAYERS = ("silhouette", "contour", "border", "crease", "material", "intersection
 
 def outline_figures(drawing: lineart.Drawing, layer: str) -> tuple[int, float, float]:
     paths = drawing.paths(layer)
-    length = float(C.path_lengths(paths).sum()) if len(paths) else 0.0
-    turning = C.total_turning(paths) if len(paths) else 0.0
+    length = float(pathops.path_lengths(paths).sum()) if len(paths) else 0.0
+    turning = pathops.total_turning(paths) if len(paths) else 0.0
     return len(paths), length, turning
 
 

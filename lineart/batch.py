@@ -347,7 +347,7 @@ class Style:
         object.__setattr__(self, "precision", int(self.precision))
         object.__setattr__(self, "stroke_widths", _parse_widths(dict(self.stroke_widths)))
         self.page_spec()  # validates the page
-        from lineart.curves.contours import CurveOptions
+        from lineart.curves.options import CurveOptions
 
         CurveOptions.build(self.contours, self.suggestive, self.terminator, self.smooth_deg)  # validates
         self.tone_options()

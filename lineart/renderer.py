@@ -153,7 +153,7 @@ class Renderer:
 
         tone_opts = ToneOptions.build(tones, light=light, light_camera=light_camera, thresholds=thresholds,
                                       ramp=ramp, smooth=smooth_tones, fill=fill_tones, hatch=hatch)
-        from lineart.curves.contours import CurveOptions
+        from lineart.curves.options import CurveOptions
 
         curve_opts = CurveOptions.build(contours, suggestive, terminator, smooth_deg)
         import lineart.style.styles as styles

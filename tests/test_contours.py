@@ -1,4 +1,4 @@
-"""Smooth contours, suggestive contours and the light terminator (lineart.curves.contours), on shapes
+"""Smooth contours, suggestive contours and the light terminator (lineart.curves), on shapes
 with analytic answers and against the per-pixel oracle on the shared meshes."""
 
 from __future__ import annotations
@@ -13,7 +13,12 @@ import pytest
 import trimesh
 
 import lineart
-import lineart.curves.contours as C
+import lineart.core.pathops as pathops
+import lineart.curves.options as options
+import lineart.curves.outline as outline_mod
+import lineart.curves.surface as surface
+import lineart.curves.visibility as cvis
+import lineart.curves.zerosets as zerosets
 from lineart.core.camera import Camera
 from lineart.core.paths import Paths
 from lineart.lines.chains import join
@@ -83,7 +88,7 @@ def test_sphere_smooth_contour_is_one_closed_chain_on_the_analytic_circle():
     steps = np.linalg.norm(np.diff(np.vstack([p[0], p[0][:1]]), axis=0), axis=1)
     assert steps.max() < 12.0
     assert steps.sum() == pytest.approx(2 * np.pi * radius, rel=1e-3)
-    assert C.total_turning(p) == pytest.approx(2 * np.pi, abs=1e-6)
+    assert pathops.total_turning(p) == pytest.approx(2 * np.pi, abs=1e-6)
     # the mesh mode draws the same outline as one path of mesh edges
     m = lineart.render(sphere, view="iso")
     assert line_layers(m) == {"silhouette": 1}
@@ -97,21 +102,21 @@ def test_torus_from_above_gives_two_closed_chains_on_the_analytic_circles():
     radii = sorted(p.as_list(), key=lambda q: np.linalg.norm(q - 200, axis=1).mean())
     for q, expected in zip(radii, (R_TORUS - r_TORUS, R_TORUS + r_TORUS)):
         assert np.abs(np.linalg.norm(q - [200, 200], axis=1) - expected * cam.scale).max() < 0.1
-    assert C.total_turning(p) == pytest.approx(4 * np.pi, abs=1e-6)
+    assert pathops.total_turning(p) == pytest.approx(4 * np.pi, abs=1e-6)
 
 
 @pytest.mark.parametrize("eye", [[0, -7, 3], [3, -6, 4]])
 def test_torus_contour_generator_is_two_loops_with_four_cusps(eye):
     mesh = load(torus())
     cam = persp(eye)
-    segs, sign = C.contour_segments(mesh, cam, C.smooth_surface(mesh))
+    segs, sign = zerosets.contour_segments(mesh, cam, surface.smooth_surface(mesh))
     px = cam.project(segs.world.reshape(-1, 3))[0].reshape(-1, 2, 2)
     loops = join(segs.node, px)
     assert len(loops) == 2 and loops.closed.all()  # before visibility: two closed curves
     # the swallowtails at the ends of the hole: four cusps, where the cusp sign changes
     lengths = np.linalg.norm(px[:, 1] - px[:, 0], axis=1)
-    sg = C._smooth_signs(sign, segs.node, lengths, C.CUSP_RUN_PX)
-    a, b = C._pair_nodes(segs.node, np.zeros(segs.node.shape, dtype=bool))
+    sg = cvis._smooth_signs(sign, segs.node, lengths, cvis.CUSP_RUN_PX)
+    a, b = cvis._pair_nodes(segs.node, np.zeros(segs.node.shape, dtype=bool))
     assert int((sg[a] != sg[b]).sum()) == 4
 
 
@@ -124,7 +129,7 @@ def test_oblique_torus_smooth_contours_have_fewer_paths_and_less_jitter():
     # the outer outline (closed) and the two visible arcs of the hole, ending at T-junctions
     assert len(con) == 3 and con.closed.sum() == 1
     assert len(sil) >= 3 * len(con)
-    assert C.total_turning(con) < 0.5 * C.total_turning(sil)
+    assert pathops.total_turning(con) < 0.5 * pathops.total_turning(sil)
     # the same picture: every contour vertex lies within a pixel of the mesh outline
     assert dist_to_polyline(con.vertices, _dense(sil)).max() < 1.0
 
@@ -142,10 +147,10 @@ def test_hidden_smooth_contours_go_to_the_hidden_layer():
     cam = persp([0, -7, 3])
     d = lineart.render(torus(), cam, contours="smooth", hidden=True)
     mesh = load(torus())
-    segs, _ = C.contour_segments(mesh, cam, C.smooth_surface(mesh))
+    segs, _ = zerosets.contour_segments(mesh, cam, surface.smooth_surface(mesh))
     px = cam.project(segs.world.reshape(-1, 3))[0].reshape(-1, 2, 2)
     total = np.linalg.norm(px[:, 1] - px[:, 0], axis=1).sum()
-    drawn = C.path_lengths(d.paths("contour")).sum() + C.path_lengths(d.paths("hidden")).sum()
+    drawn = pathops.path_lengths(d.paths("contour")).sum() + pathops.path_lengths(d.paths("hidden")).sum()
     assert len(d.paths("hidden")) >= 2
     # every piece of the contour is drawn, visible or hidden (plus a few px of mesh outline where
     # the mesh's T-junction lies a little past the smooth one)
@@ -170,7 +175,7 @@ def test_sharp_contour_of_a_faceted_solid_is_its_mesh_silhouette():
     box = load(trimesh.creation.box(extents=(1.0, 2.0, 3.0)))
     for eye in ([4, -5, 6], [0.3, -6, 0.2], [-5, 1, -2]):
         cam = persp(eye)
-        segs, sign = C.sharp_contour_segments(box, C.smooth_surface(box), _corner_g(box, cam))
+        segs, sign = zerosets.sharp_contour_segments(box, surface.smooth_surface(box), _corner_g(box, cam))
         front = lineart.lines.edges.front_facing(box, cam)
         pairs = box.edge_pairs
         silhouette = np.flatnonzero(front[pairs.f0] != front[pairs.f1])
@@ -180,7 +185,7 @@ def test_sharp_contour_of_a_faceted_solid_is_its_mesh_silhouette():
 
 
 def _corner_g(mesh, cam) -> np.ndarray:
-    surf = C.smooth_surface(mesh)
+    surf = surface.smooth_surface(mesh)
     return (surf.normals * (mesh.vertices[surf.group_vertex] - cam.eye)).sum(axis=1)[surf.corner_group]
 
 
@@ -193,12 +198,12 @@ def test_capped_cylinder_outline_is_one_contour_and_its_rims_stay_creases(view):
     smooth = lineart.render(cyl, view=view, size=(800, 800), contours="smooth")
     outline = smooth.paths("contour")
     assert len(outline) == 1 and outline.closed[0]
-    assert C.path_lengths(outline).sum() == pytest.approx(C.path_lengths(mesh_mode.paths("silhouette")).sum(), rel=1e-3)
+    assert pathops.path_lengths(outline).sum() == pytest.approx(pathops.path_lengths(mesh_mode.paths("silhouette")).sum(), rel=1e-3)
     # within the facets' sagitta (0.1 px here) of the mesh outline
     assert dist_to_polyline(outline.vertices, _dense(mesh_mode.paths("silhouette"))).max() < 0.25
     creases = smooth.paths("crease")
     assert len(creases) == len(mesh_mode.paths("crease"))
-    assert C.path_lengths(creases).sum() == pytest.approx(C.path_lengths(mesh_mode.paths("crease")).sum(), abs=0.5)
+    assert pathops.path_lengths(creases).sum() == pytest.approx(pathops.path_lengths(mesh_mode.paths("crease")).sum(), abs=0.5)
     if len(creases):  # away from its two ends the front rim lies off the outline
         inner = _dense(creases)
         far_from_ends = np.linalg.norm(inner[:, None] - creases.vertices[[0, -1]][None], axis=2).min(axis=1) > 3
@@ -223,11 +228,11 @@ def test_handover_bridges_join_facing_ends_only():
     # a third line turning back towards the first end, and one 4 px away: not
     s = _strokes([[[0, 0], [10, 0]], [[10.5, 1.5], [30, 1.5]], [[40, 0], [50, 0]], [[60, 0], [70, 0]],
                   [[70, 3.0], [60, 3.0]]], [[0, 1], [2, 3], [4, 5], [6, 7], [8, 9]])
-    b = C._handover_bridges(s)
+    b = outline_mod._handover_bridges(s)
     assert b.nodes.tolist() == [[1, 2]]
     assert np.allclose(b.px[0], [[10, 0], [10.5, 1.5]])
     # the parallel pair at x = 60..70 points back (a hairpin): no bridge even though 3 px apart
-    assert C.BRIDGE_PX < 3.0
+    assert outline_mod.BRIDGE_PX < 3.0
     chained = join(np.concatenate([s.nodes, b.nodes]), np.concatenate([s.px, b.px]))
     assert len(chained) == 4
 
@@ -237,11 +242,11 @@ def test_ticks_are_short_free_runs_and_specks():
     s = _strokes([[[0, 0], [10, 0]], [[10, 0], [20, 0]], [[10, 0], [10, 1]], [[40, 0], [41, 0]],
                   [[50, 0], [60, 0]], [[60, 0], [61, 0]], [[61, 0], [71, 0]], [[60, 0], [60, 9]],
                   [[61, 0], [61, 9]]], [[0, 1], [1, 2], [1, 3], [4, 5], [6, 7], [7, 8], [8, 9], [7, 10], [8, 11]])
-    assert C._ticks(s).tolist() == [False, False, True, True, False, False, False, False, False]
+    assert outline_mod._ticks(s).tolist() == [False, False, True, True, False, False, False, False, False]
     eligible = np.ones(len(s), dtype=bool)
     eligible[2] = False
-    assert C._ticks(s, eligible=eligible).tolist()[2:4] == [False, True]
-    assert not C._ticks(s, layer=1).any()
+    assert outline_mod._ticks(s, eligible=eligible).tolist()[2:4] == [False, True]
+    assert not outline_mod._ticks(s, layer=1).any()
 
 
 def test_subtract_edge_intervals():
@@ -250,7 +255,7 @@ def test_subtract_edge_intervals():
     s = _strokes([[[0, 0], [4, 0]], [[0, 1], [4, 1]]], [[0, 1], [2, 3]])
     s.lam[1] = [1.0, 0.0]  # the second piece runs against its edge
     s.px[:] = cam.project(s.world.reshape(-1, 3))[0].reshape(-1, 2, 2)
-    out = C._subtract_edge_intervals(cam, s, np.array([0, 0, 1]), np.array([[0.75, 1.0], [0.25, 0.5], [0.0, 0.5]]), 100)
+    out = outline_mod._subtract_edge_intervals(cam, s, np.array([0, 0, 1]), np.array([[0.75, 1.0], [0.25, 0.5], [0.0, 0.5]]), 100)
     assert np.allclose(out.lam, [[0.0, 0.25], [0.5, 0.75], [0.5, 1.0]])
     assert np.allclose(out.world[:, :, 0], [[0, 1], [2, 3], [2, 0]])
     assert out.nodes.tolist() == [[0, 101], [102, 103], [104, 2]]  # cut ends new, uncut ones kept
@@ -272,7 +277,7 @@ def test_layer_order_and_settings():
                        suggestive=True, terminator=True, hidden=True)
     names = [layer.name for layer in d.layers if layer.kind == "lines"]
     assert names == ["contour", "border", "crease", "material", "intersection", "terminator", "suggestive", "hidden"]
-    assert d.settings["suggestive"] == C.SUGGESTIVE_THRESHOLD
+    assert d.settings["suggestive"] == zerosets.SUGGESTIVE_THRESHOLD
     assert d.settings["terminator"] == [0.5]  # the 2-tone default threshold
     assert len(d.paths("contour")) and len(d.paths("terminator")) and len(d.paths("suggestive"))
     svg = d.svg_string()
@@ -296,15 +301,15 @@ def test_curves_are_deterministic():
 
 
 def test_options_are_validated():
-    assert C.CurveOptions.build() is None
+    assert options.CurveOptions.build() is None
     with pytest.raises(OptionError):
-        C.CurveOptions.build("wobbly")
+        options.CurveOptions.build("wobbly")
     with pytest.raises(OptionError):
-        C.CurveOptions.build(suggestive=-1.0)
+        options.CurveOptions.build(suggestive=-1.0)
     with pytest.raises(OptionError):
-        C.CurveOptions.build(terminator=[1.5])
+        options.CurveOptions.build(terminator=[1.5])
     with pytest.raises(OptionError):
-        C.CurveOptions.build(terminator="dark")
+        options.CurveOptions.build(terminator="dark")
     with pytest.raises(OptionError):
         lineart.render(trimesh.creation.box(), contours="fuzzy")
 
@@ -336,9 +341,9 @@ def test_suggestive_contours_of_a_sinusoidal_height_field():
 def test_suggestive_threshold_removes_weak_lines():
     mesh = load(heightfield())
     cam = persp([20, -3, 20], fov=35.0)
-    surf = C.smooth_surface(mesh)
-    weak = C.suggestive_segments(mesh, cam, surf, 0.0)
-    strong = C.suggestive_segments(mesh, cam, surf, 100.0)
+    surf = surface.smooth_surface(mesh)
+    weak = zerosets.suggestive_segments(mesh, cam, surf, 0.0)
+    strong = zerosets.suggestive_segments(mesh, cam, surf, 100.0)
     assert len(weak) > 100 and len(strong) == 0
 
 
@@ -346,7 +351,7 @@ def test_suggestive_threshold_removes_weak_lines():
 def test_torus_has_no_suggestive_contours_on_its_convex_half(eye):
     mesh = load(torus())
     cam = persp(eye)
-    segs = C.suggestive_segments(mesh, cam, C.smooth_surface(mesh), 0.0)  # no threshold at all
+    segs = zerosets.suggestive_segments(mesh, cam, surface.smooth_surface(mesh), 0.0)  # no threshold at all
     assert len(segs) > 0
     rho = np.linalg.norm(segs.world[:, :, :2], axis=2)
     assert rho.max() < R_TORUS  # only on the saddle-shaped inner half (K < 0)
@@ -354,12 +359,12 @@ def test_torus_has_no_suggestive_contours_on_its_convex_half(eye):
 
 def test_curvature_of_sphere_and_torus():
     s = load(trimesh.creation.icosphere(4, radius=2.0))
-    c = C.curvature(s, C.smooth_surface(s))
+    c = surface.curvature(s, surface.smooth_surface(s))
     assert np.abs(c.ii[:, 0] - 0.5).max() < 0.02 and np.abs(c.ii[:, 2] - 0.5).max() < 0.02
     assert np.abs(c.ii[:, 1]).max() < 0.01
     t = load(torus())
-    surf = C.smooth_surface(t)
-    c = C.curvature(t, surf)
+    surf = surface.smooth_surface(t)
+    c = surface.curvature(t, surf)
     K = c.ii[:, 0] * c.ii[:, 2] - c.ii[:, 1] ** 2
     p = t.vertices[surf.group_vertex]
     rho = np.linalg.norm(p[:, :2], axis=1)
@@ -457,8 +462,8 @@ def test_smooth_contours_against_the_oracle(name):
     assert res["smooth"]["recall"] >= 0.98, res
     assert res["smooth"]["precision"] >= res["mesh"]["precision"] - 0.01, res
     sil, con = mesh_mode.paths("silhouette"), smooth.paths("contour")
-    per_1000_mesh = 1000 * len(sil) / C.path_lengths(sil).sum()
-    per_1000_smooth = 1000 * len(con) / C.path_lengths(con).sum()
+    per_1000_mesh = 1000 * len(sil) / pathops.path_lengths(sil).sum()
+    per_1000_smooth = 1000 * len(con) / pathops.path_lengths(con).sum()
     assert per_1000_smooth < (0.3 if name in FINE else 0.8) * per_1000_mesh, (per_1000_mesh, per_1000_smooth)
 
 
