@@ -1,4 +1,4 @@
-"""What line styles (lineart.style.styles) add to writing a drawing, on the benchmark meshes.
+"""What line styles (lineart.style) add to writing a drawing, on the benchmark meshes.
 
     python bench/bench_styles.py [--sizes 100k,1m] [--repeat N] [--json OUT]
 
@@ -9,7 +9,7 @@ that find outline pieces, which every render runs), then times, best of ``--repe
 * ``plain``: ``drawing.svg_string()`` (no style, the default output);
 * each preset (``technical``, ``ink``, ``sketch``, ``plotter``): ``svg_string(style=...)`` and
   the extra seconds over ``plain``;
-* ``for_plot``: :func:`lineart.style.styles.for_plot` with the ``plotter`` preset (passes), and
+* ``for_plot``: :func:`lineart.style.apply.for_plot` with the ``plotter`` preset (passes), and
   the number of extra passes it draws.
 
 Nothing is asserted.
@@ -40,7 +40,7 @@ def _best(fn, repeat: int) -> tuple[float, Any]:
 
 def worker(path: Path, repeat: int) -> dict[str, Any]:
     import lineart
-    import lineart.style.styles as styles
+    import lineart.style.apply as styles
 
     renderer = lineart.Renderer(path)
     t = time.perf_counter()

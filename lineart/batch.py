@@ -385,7 +385,7 @@ class Style:
         """The :class:`~lineart.styles.Style` of the lines (None: the plain default strokes)."""
         if self.line_style is None:
             return None
-        from lineart.style.styles import load
+        from lineart.style.presets import load
 
         return load(self.line_style)
 

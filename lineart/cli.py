@@ -240,7 +240,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     widths = _widths(args.stroke_width) if args.stroke_width else None
     line_style = None
     if args.style:
-        from lineart.style.styles import load as load_style
+        from lineart.style.presets import load as load_style
 
         line_style = load_style(args.style)  # validated before the mesh is loaded
     plot = args.plot or out_kind == "hpgl"

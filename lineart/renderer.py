@@ -156,7 +156,7 @@ class Renderer:
         from lineart.curves.options import CurveOptions
 
         curve_opts = CurveOptions.build(contours, suggestive, terminator, smooth_deg)
-        import lineart.style.styles as styles
+        import lineart.style.presets as styles
 
         line_style = None if style is None else styles.load(style)
         cam = make_camera(self.mesh, camera, view=view, ortho=ortho, size=size, fov_deg=fov_deg,

@@ -1,4 +1,4 @@
-"""Line styles (lineart.style.styles) and stroke geometry (lineart.style.brush): outline widths, sharp turns,
+"""Line styles (lineart.style.model, presets, apply) and stroke geometry (lineart.style.brush): outline widths, sharp turns,
 tapers, dashes as geometry, seeded sketchy strokes, plotter passes and bands, depth and outline
 weights on real renders, style files, presets and the CLI."""
 
@@ -16,7 +16,9 @@ import trimesh
 
 import lineart
 import lineart.style.brush as brush
-import lineart.style.styles as styles
+import lineart.style.apply as apply
+import lineart.style.model as model
+import lineart.style.presets as presets
 from lineart.core.camera import Camera
 from lineart.core.paths import Paths
 from lineart.cli import main
@@ -141,8 +143,8 @@ def test_taper_reaches_the_end_width_at_free_ends_only():
     line = [[20, 200], [220, 200]]
     touching = [[220, 120], [220, 280]]  # the first line's right end touches it: a junction
     d = Drawing(cam(), [Layer("crease", paths_of(line)), Layer("silhouette", paths_of(touching))])
-    st = styles.Style.from_dict({"default": {"width": "4px", "taper": "30px", "taper_width": "0.5px"}})
-    sl = styles.styled_layers(d, st)["crease"]
+    st = model.LineStyle.from_dict({"default": {"width": "4px", "taper": "30px", "taper_width": "0.5px"}})
+    sl = apply.styled_layers(d, st)["crease"]
     assert len(sl.outline) == 1 and len(sl.strokes) == 0  # varying width: a filled outline
     poly = sl.outline[0]
     s = np.array([0.0, 7.5, 15.0, 30.0, 100.0, 199.0])
@@ -151,16 +153,16 @@ def test_taper_reaches_the_end_width_at_free_ends_only():
     got = 2 * half_width(poly, pts)
     assert np.allclose(got, expected, rtol=0.01)
     # the silhouette's ends are free on both sides: tapered to the end width there
-    sil = styles.styled_layers(d, st)["silhouette"].outline[0]
+    sil = apply.styled_layers(d, st)["silhouette"].outline[0]
     assert np.allclose(2 * half_width(sil, np.array([[220.0, 120.0], [220.0, 280.0]])), 0.5, rtol=0.01)
     every = replace(st, default=replace(st.default, taper_ends="all"))
-    poly = styles.styled_layers(d, every)["crease"].outline[0]
+    poly = apply.styled_layers(d, every)["crease"].outline[0]
     assert 2 * half_width(poly, np.array([[220.0, 200.0]]))[0] == pytest.approx(0.5, rel=0.01)
 
 
 def test_constant_width_strokes_stay_plain_paths():
     d = Drawing(cam(), [Layer("crease", paths_of([[10, 10], [100, 10], [100, 90]]))])
-    st = styles.Style.from_dict({"default": {"width": "2.5px", "color": "#123456", "opacity": 0.5}})
+    st = model.LineStyle.from_dict({"default": {"width": "2.5px", "color": "#123456", "opacity": 0.5}})
     svg = d.svg_string(style=st)
     g = [e for e in ET.fromstring(svg).iter(f"{SVG}g") if e.get("id") == "layer-crease"][0]
     assert g.get("stroke-width") == "2.5" and g.get("stroke") == "#123456" and g.get("stroke-opacity") == "0.5"
@@ -195,9 +197,9 @@ def test_dash_pieces_have_the_pattern_lengths():
 def test_dash_geometry_in_svg_and_dasharray_otherwise():
     d = Drawing(cam(), [Layer("hidden", paths_of([[0, 10], [100, 10]]))])
     base = {"default": {"dash": ["4px", "6px"], "width": "1px"}}
-    plain = d.svg_string(style=styles.Style.from_dict(base))
+    plain = d.svg_string(style=model.LineStyle.from_dict(base))
     assert 'stroke-dasharray="4,6"' in plain and plain.count("<path") == 1
-    cut = d.svg_string(style=styles.Style.from_dict(dict(base, dash_geometry=True)))
+    cut = d.svg_string(style=model.LineStyle.from_dict(dict(base, dash_geometry=True)))
     assert "stroke-dasharray" not in cut and cut.count("<path") == 10
     assert "M0,10 4,10" in cut and "M90,10 94,10" in cut
 
@@ -207,13 +209,13 @@ def test_dash_geometry_in_svg_and_dasharray_otherwise():
 
 def test_sketchy_strokes_are_seeded_and_overshoot():
     d = lineart.render(DATA / "nut.ply", view="front", size=(400, 400))
-    st = styles.preset("sketch")
+    st = presets.preset("sketch")
     a, b = d.svg_string(style=st), d.svg_string(style=st)
     assert a == b
     c = d.svg_string(style=replace(st, seed=st.seed + 1))
     assert c != a
     # three strokes per silhouette chain, each running past the chain's ends by 20-100% of 7 px
-    sl = styles.styled_layers(d, st)["silhouette"]
+    sl = apply.styled_layers(d, st)["silhouette"]
     sil = d.paths("silhouette")
     assert len(sl.strokes) == 3 * len(sil)
     first = sil[0]
@@ -252,7 +254,7 @@ def test_plotter_bands_cut_at_the_midpoint_width():
 
 def test_for_plot_reports_passes_and_keeps_polylines():
     d = lineart.render(trimesh.creation.box(), view="iso", size=(400, 400), hidden=True)
-    p = styles.for_plot(d, "plotter", mm_per_px=0.5)
+    p = apply.for_plot(d, "plotter", mm_per_px=0.5)
     info = p.stats["style"]
     sil = info["layers"]["silhouette"]
     assert sil["max_parallel"] == 3 and sil["extra_passes"] == 2 * sil["paths"]
@@ -261,7 +263,7 @@ def test_for_plot_reports_passes_and_keeps_polylines():
     hidden = p.layer("hidden")
     assert "dash_mm" not in hidden.style and hidden.style["width_mm"] == pytest.approx(0.3)
     assert len(hidden.paths) > len(d.paths("hidden"))  # cut into dashes
-    bands = styles.for_plot(d, replace(styles.preset("plotter"), plot_width="bands"), mm_per_px=0.5)
+    bands = apply.for_plot(d, replace(presets.preset("plotter"), plot_width="bands"), mm_per_px=0.5)
     assert {"silhouette-0.6mm", "crease-0.3mm"} <= set(bands.layer_names)
 
 
@@ -301,9 +303,9 @@ def test_depth_weighted_width_at_sampled_points():
     st = d.strokes
     z_all = camera.project(st.world.reshape(-1, 3))[1]
     near, far = float(z_all.min()), float(z_all.max())
-    style = styles.Style.from_dict({"default": {"width": "6px", "depth_scale": [1.0, 0.25],
+    style = model.LineStyle.from_dict({"default": {"width": "6px", "depth_scale": [1.0, 0.25],
                                                 "depth_near": near, "depth_far": far}})
-    polys = styles.styled_layers(d, style)["crease"].outline
+    polys = apply.styled_layers(d, style)["crease"].outline
     poly = shapely.union_all(polys)
     sel = (st.qi == 0) & (st.layer == 2)
     checked = 0
@@ -329,20 +331,20 @@ def test_depth_weighted_width_at_sampled_points():
 
 
 def test_presets_and_toml_files(tmp_path):
-    for name in styles.PRESETS:
-        st = styles.preset(name)
-        assert st.name == name and styles.load(name) == st
-        assert styles.Style.from_dict(st.to_dict()).to_dict() == st.to_dict()
+    for name in presets.PRESETS:
+        st = presets.preset(name)
+        assert st.name == name and presets.load(name) == st
+        assert model.LineStyle.from_dict(st.to_dict()).to_dict() == st.to_dict()
     f = tmp_path / "mine.toml"
     f.write_text('seed = 3\n[default]\nwidth = "0.5mm"\ncolor = "#ff0000"\n[layers."hatch-*"]\nwidth = 0.7\n')
-    st = styles.load(f)
+    st = presets.load(f)
     assert st.name == "mine" and st.seed == 3
-    assert st.layer_style("crease").width == styles.Length(0.5, "mm")
-    assert st.layer_style("hatch-shadow", "hatch").width == styles.Length(0.7, "px")
+    assert st.layer_style("crease").width == model.Length(0.5, "mm")
+    assert st.layer_style("hatch-shadow", "hatch").width == model.Length(0.7, "px")
     assert st.layer_style("hatch-shadow", "hatch").color == "#ff0000"
-    assert styles.Style().layer_style("hatch-mid", "hatch") is None  # hatching left as it is
-    assert styles.Length.parse("1in") == styles.Length(25.4, "mm")
-    assert styles.Length.parse("2pt").px(25.4 / 96) == pytest.approx(8 / 3)
+    assert model.LineStyle().layer_style("hatch-mid", "hatch") is None  # hatching left as it is
+    assert model.Length.parse("1in") == model.Length(25.4, "mm")
+    assert model.Length.parse("2pt").px(25.4 / 96) == pytest.approx(8 / 3)
 
 
 @pytest.mark.parametrize("text,message", [
@@ -358,7 +360,7 @@ def test_bad_style_files_give_one_clear_error(tmp_path, text, message):
     f = tmp_path / "bad.toml"
     f.write_text(text)
     with pytest.raises(OptionError, match=re.escape(message)):
-        styles.load(f)
+        presets.load(f)
 
 
 def test_default_output_has_no_style_and_api_style_is_used(tmp_path):

@@ -30,7 +30,7 @@ if TYPE_CHECKING:
     from lineart.drawing import Drawing
     from lineart.drawing import Layer
     from lineart.fills.tones import Regions
-    from lineart.style.styles import StyledLayer
+    from lineart.style.apply import StyledLayer
 
 INKSCAPE_NS = "http://www.inkscape.org/namespaces/inkscape"
 LINEART_NS = "https://github.com/lineart/lineart/ns/1"
@@ -146,7 +146,7 @@ def to_svg(drawing: "Drawing", *, page: Page | str | None = None, landscape: boo
         style = getattr(drawing, "style", None)
     styled = None
     if style is not None and getattr(drawing, "page", None) is None:  # plot drawings come styled
-        import lineart.style.styles as styles
+        import lineart.style.apply as styles
 
         style = styles.load(style)
         styled = styles.styled_layers(drawing, style, mm_per_px=s if mm else None, mm=mm, widths=stroke_widths)

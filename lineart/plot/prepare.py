@@ -151,7 +151,7 @@ def prepare(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
         raise OptionError(f"precision must be 0 to 6 decimals of mm, got {precision}")
     pen_map = parse_pens(pens)
     if style is not None and getattr(drawing, "page", None) is None:
-        from lineart.style.styles import for_plot
+        from lineart.style.apply import for_plot
 
         mm_per_px = page_transform(drawing, page_for(page, landscape, margin_mm, fit), parse_scale(scale))[0]
         drawing = for_plot(drawing, style, mm_per_px=mm_per_px, widths_mm=widths_mm)
