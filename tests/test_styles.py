@@ -1,4 +1,4 @@
-"""Line styles (lineart.style.model, presets, apply) and stroke geometry (lineart.style.brush): outline widths, sharp turns,
+"""Line styles (lineart.style.model, presets, apply) and stroke geometry (lineart.style.brush, lineart.core.polylines): outline widths, sharp turns,
 tapers, dashes as geometry, seeded sketchy strokes, plotter passes and bands, depth and outline
 weights on real renders, style files, presets and the CLI."""
 
@@ -15,6 +15,7 @@ import shapely
 import trimesh
 
 import lineart
+import lineart.core.polylines as polylines
 import lineart.style.brush as brush
 import lineart.style.apply as apply
 import lineart.style.model as model
@@ -73,7 +74,7 @@ def disk_union(xy: np.ndarray, r: np.ndarray, step: float = 0.05):
 
 def test_constant_width_outline_is_the_round_buffer():
     zig = [[0, 0], [40, 0], [10, 8], [50, 14], [52, 40], [20, 41]]  # sharp turns, short legs
-    lines = brush.Lines.from_paths(paths_of(zig))
+    lines = polylines.Lines.from_paths(paths_of(zig))
     polys = brush.outline(lines, np.full(len(lines.xy), 6.0), tol=0.002)
     assert len(polys) == 1 and polys[0].is_valid
     ref = shapely.buffer(shapely.linestrings(zig), 3.0, quad_segs=256)
@@ -83,7 +84,7 @@ def test_constant_width_outline_is_the_round_buffer():
 def test_variable_width_is_exact_at_sampled_points():
     curve = np.stack([np.linspace(0, 300, 16), 40 * np.sin(np.linspace(0, 3, 16))], axis=1)
     width = np.linspace(1.0, 9.0, 16)  # grows steadily along the stroke
-    lines = brush.Lines.from_paths(paths_of(curve))
+    lines = polylines.Lines.from_paths(paths_of(curve))
     (poly,) = brush.outline(lines, width)
     assert poly.is_valid
     rng = np.random.default_rng(3)
@@ -102,7 +103,7 @@ def test_sharp_turns_give_valid_simple_polygons(cap, join):
     spiral = np.stack([np.cos(np.linspace(0, 9, 60)), np.sin(np.linspace(0, 9, 60))], axis=1) * np.linspace(5, 25, 60)[:, None]
     loop = [[100, 100], [140, 100], [140, 104], [100, 104]]  # a thin closed loop: no hole left
     p = paths_of(hairpin, zigzag + [0, 60], spiral + [200, 200], loop, closed=[False, False, False, True])
-    lines = brush.Lines.from_paths(p)
+    lines = polylines.Lines.from_paths(p)
     rng = np.random.default_rng(0)
     width = rng.uniform(3.0, 9.0, len(lines.xy))
     width[lines.offsets[1:][lines.closed] - 1] = width[lines.offsets[:-1][lines.closed]]  # a loop closes on itself
@@ -127,7 +128,7 @@ def test_round_outline_agrees_with_union_of_swept_hulls():
         ang = np.cumsum(rng.normal(0, 0.5, m))
         step = rng.uniform(2, 12, m)
         items.append(np.cumsum(np.stack([np.cos(ang) * step, np.sin(ang) * step], 1), 0) + rng.uniform(0, 400, 2))
-    lines = brush.Lines.from_paths(paths_of(*items))
+    lines = polylines.Lines.from_paths(paths_of(*items))
     width = rng.uniform(0.5, 5.0, len(lines.xy))
     polys = brush.outline(lines, width)
     assert shapely.is_valid(polys).all()
@@ -175,9 +176,9 @@ def test_constant_width_strokes_stay_plain_paths():
 
 def test_dash_pieces_have_the_pattern_lengths():
     corner = np.array([[0, 0], [33.3, 0], [33.3, 51.7], [80, 90]])
-    lines = brush.Lines.from_paths(paths_of(corner))
+    lines = polylines.Lines.from_paths(paths_of(corner))
     total = lines.lengths()[0]
-    pieces = brush.dash(lines, [5.0, 3.0])
+    pieces = polylines.dash(lines, [5.0, 3.0])
     lengths = pieces.lengths()
     assert len(pieces) == int(np.ceil(total / 8.0))
     assert np.allclose(lengths[:-1], 5.0, atol=1e-9)
@@ -188,9 +189,9 @@ def test_dash_pieces_have_the_pattern_lengths():
     s = shapely.line_locate_point(line, shapely.points(starts))
     assert np.allclose(s, np.arange(len(s)) * 8.0, atol=1e-9)
     # odd patterns repeat twice (as stroke-dasharray does); the offset shifts the pattern
-    odd = brush.dash(lines, [4.0, 2.0, 1.0])  # 4 on, 2 off, 1 on, 4 off, 2 on, 1 off
+    odd = polylines.dash(lines, [4.0, 2.0, 1.0])  # 4 on, 2 off, 1 on, 4 off, 2 on, 1 off
     assert np.allclose(odd.lengths()[:3], [4.0, 1.0, 2.0])
-    shifted = brush.dash(lines, [5.0, 3.0], offset=2.0)
+    shifted = polylines.dash(lines, [5.0, 3.0], offset=2.0)
     assert shifted.lengths()[0] == pytest.approx(3.0) and shifted.lengths()[1] == pytest.approx(5.0)
 
 
@@ -231,13 +232,13 @@ def test_sketchy_strokes_are_seeded_and_overshoot():
 
 def test_plotter_passes_fill_the_width():
     line = paths_of([[0, 50], [100, 50]])
-    lines = brush.Lines.from_paths(line)
+    lines = polylines.Lines.from_paths(line)
     out, parallel = brush.passes(lines, np.full(2, 0.9), pen=0.3, dead_band=0.075)
     assert parallel == 3 and len(out) == 3
     ys = sorted(float(out.xy[out.offsets[i], 1]) for i in range(3))
     assert np.allclose(ys, [49.7, 50.0, 50.3])  # outer pass edges at 50 -+ 0.45: the width
     # a tapered stroke: the extra pair starts exactly where the width leaves the dead band
-    taper = brush.Lines.from_paths(line)
+    taper = polylines.Lines.from_paths(line)
     out, parallel = brush.passes(taper, np.array([0.3, 0.9]), pen=0.3, dead_band=0.075)
     assert parallel == 3 and len(out) == 3
     x0 = out.xy[out.offsets[1:-1], 0]  # starts of the two side passes
@@ -245,7 +246,7 @@ def test_plotter_passes_fill_the_width():
 
 
 def test_plotter_bands_cut_at_the_midpoint_width():
-    lines = brush.Lines.from_paths(paths_of([[0, 0], [100, 0]]))
+    lines = polylines.Lines.from_paths(paths_of([[0, 0], [100, 0]]))
     thin, thick = brush.bands(lines, np.array([0.2, 0.8]), [0.3, 0.6])
     assert len(thin) == 1 and len(thick) == 1
     assert thin.xy[-1, 0] == pytest.approx(100 * (0.45 - 0.2) / 0.6)

@@ -1,6 +1,6 @@
-"""The camera: the pinhole (or orthographic) model and pixel convention of ``CAMERA.md``.
+"""The camera: the pinhole (or orthographic) model and pixel convention of ``docs/camera.md``.
 
-Conventions (all of them from ``CAMERA.md``):
+Conventions (all of them from ``docs/camera.md``):
 
 * world units for ``eye``, ``target`` and ``ortho_height``; degrees for ``fov_deg``;
 * ``f = normalize(target - eye)``, ``r = normalize(f x up)``, ``u = r x f``;
@@ -53,7 +53,7 @@ def up_axis_rotation(up_axis: str) -> np.ndarray:
     """(3, 3) float: maps a vector of the +Z-up frame into a world whose up is ``up_axis``.
 
     ``up_axis`` is one of ``x, y, z, -x, -y, -z``. For ``y`` this is ``(x, y, z) -> (x, z, -y)``
-    as ``CAMERA.md`` prescribes; the other axes are the analogous proper rotations.
+    as ``docs/camera.md`` prescribes; the other axes are the analogous proper rotations.
     """
     key = up_axis.strip().lower()
     if key not in _UP_AXES:
@@ -84,7 +84,7 @@ def _vec3(value: Any, name: str) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Camera:
-    """A validated camera (``CAMERA.md``). Exactly one of ``fov_deg`` / ``ortho_height`` is set.
+    """A validated camera (``docs/camera.md``). Exactly one of ``fov_deg`` / ``ortho_height`` is set.
 
     Attributes: ``eye``, ``target``, ``up`` as (3,) float64 world vectors; ``fov_deg`` the full
     vertical field of view in degrees (perspective) or ``ortho_height`` the world height of the
@@ -158,7 +158,7 @@ class Camera:
 
     @property
     def scale(self) -> float:
-        """``s`` of ``CAMERA.md``: pixels per unit of ``x/z`` (perspective) or per world unit (ortho)."""
+        """``s`` of ``docs/camera.md``: pixels per unit of ``x/z`` (perspective) or per world unit (ortho)."""
         if self.fov_deg is not None:
             return (self.height / 2.0) / math.tan(math.radians(self.fov_deg) / 2.0)
         return self.height / float(self.ortho_height)  # type: ignore[arg-type]
@@ -240,7 +240,7 @@ class Camera:
         return np.ones_like(np.asarray(depth, dtype=np.float64)) / self.scale
 
     def camera_direction(self, v: np.ndarray) -> np.ndarray:
-        """A direction in the camera frame of ``CAMERA.md`` (x right, y up, z towards the viewer)
+        """A direction in the camera frame of ``docs/camera.md`` (x right, y up, z towards the viewer)
         -> the same direction in world coordinates, (3,) unit."""
         v = _vec3(v, "direction")
         w = v[0] * self.right + v[1] * self.true_up - v[2] * self.forward
@@ -251,7 +251,7 @@ class Camera:
 
     # ----------------------------------------------------------------- I/O
     def to_dict(self) -> dict[str, Any]:
-        """The camera as the JSON object of ``CAMERA.md`` (plain Python types)."""
+        """The camera as the JSON object of ``docs/camera.md`` (plain Python types)."""
         return {
             "eye": [float(v) for v in self.eye],
             "target": [float(v) for v in self.target],
@@ -268,7 +268,7 @@ class Camera:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "Camera":
-        """Build from a ``CAMERA.md`` JSON object; raises ``CameraError`` on missing or bad keys."""
+        """Build from a ``docs/camera.md`` JSON object; raises ``CameraError`` on missing or bad keys."""
         if not isinstance(data, dict):
             raise CameraError("camera must be a JSON object")
         missing = [k for k in ("eye", "target", "up", "width", "height") if k not in data]
@@ -288,7 +288,7 @@ class Camera:
 
     @classmethod
     def from_file(cls, path: str | Path) -> "Camera":
-        """Read a camera JSON file (``CAMERA.md``)."""
+        """Read a camera JSON file (``docs/camera.md``)."""
         p = Path(path)
         try:
             text = p.read_text(encoding="utf-8")
@@ -308,7 +308,7 @@ class Camera:
 
 
 def bounding_sphere(vertices: np.ndarray) -> tuple[np.ndarray, float]:
-    """Framing sphere of ``CAMERA.md``: centre = bounding-box centre, radius = largest vertex
+    """Framing sphere of ``docs/camera.md``: centre = bounding-box centre, radius = largest vertex
     distance from it. ``vertices`` (N, 3) world. Returns ``(centre (3,), radius)``."""
     v = np.asarray(vertices, dtype=np.float64)
     lo, hi = v.min(axis=0), v.max(axis=0)

@@ -18,7 +18,7 @@ from lineart.core.ragged import ranges
 class Paths:
     """Ragged polylines: path ``i`` is ``vertices[offsets[i]:offsets[i+1]]``.
 
-    * ``vertices`` (P, 2) float64, pixels (image convention of ``CAMERA.md``);
+    * ``vertices`` (P, 2) float64, pixels (image convention of ``docs/camera.md``);
     * ``offsets`` (n + 1,) int64;
     * ``closed`` (n,) bool: the path returns to its first vertex (not repeated in ``vertices``).
     """

@@ -99,14 +99,14 @@ def curve_lines(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
                 timings: dict[str, float] | None = None) -> tuple[Strokes, dict[str, Paths], dict[str, int]]:
     """Add the smooth-surface curves to a drawing's pieces.
 
-    ``strokes`` and ``cands``: the mesh lines as :func:`lineart.visibility.resolve` decided them
+    ``strokes`` and ``cands``: the mesh lines as :func:`lineart.lines.visibility.resolve` decided them
     and the candidates they came from. ``smooth``: smooth contours (and the contour along sharp
     edges) replace the mesh silhouettes and folds of manifold edges; they become pieces of the
     first line layer (named ``contour`` by the renderer), with the mesh outline kept
     where no smooth contour is near, bridged and cleaned (module docstring, steps 4-5).
     ``suggestive``: the threshold ``t`` of suggestive contours (None: none); ``terminator``: the
     ``n . L`` levels (None: none) for the world ``light`` direction (3,). ``max_qi``, ``hidden``
-    as for :func:`lineart.visibility.resolve`; ``crease_deg`` for the per-pixel test of the sharp
+    as for :func:`lineart.lines.visibility.resolve`; ``crease_deg`` for the per-pixel test of the sharp
     contour. Returns the strokes, the extra line layers' paths by name (``terminator``, ``suggestive``
     in draw order, and with ``hidden`` the ``hidden`` paths of their hidden pieces) and counts."""
     import time

@@ -72,7 +72,7 @@ def _handover_bridges(strokes: Strokes, camera: Camera | None = None) -> Strokes
     Smooth contours hand over to the mesh's outline where the smooth surface's contour is hidden
     or ends (step 4 of the module docstring) a pixel or two off the mesh's outline, leaving free
     ends facing each other; a bridge makes one line of the two. Bridged ends keep their node
-    ids, so :func:`lineart.chains.join` chains through them exactly. With ``camera`` the bridged
+    ids, so :func:`lineart.lines.chains.join` chains through them exactly. With ``camera`` the bridged
     ends are first pulled back along their pieces by up to :data:`BRIDGE_EASE_PX` (a quarter of
     the piece at most; ``strokes`` is changed in place), so a sideways hand-over becomes a
     gentle diagonal instead of a step."""

@@ -23,7 +23,7 @@ it, and a ray per piece would flicker. Instead:
    its image length (with ``max_qi`` the piece's QI is the length-weighted median).
    The sharp contour lies on mesh edges: its rays ignore only the faces around the edge's first
    face (:data:`SHARP_RING`), and its visible pieces pass the per-pixel test of
-   :func:`lineart.visibility.perceptible` like mesh lines (a fold of a toe whose back sheet is
+   :func:`lineart.lines.perceptual.perceptible` like mesh lines (a fold of a toe whose back sheet is
    buried shows no line).
 
 The per-pixel test is not applied to the curves inside faces: suggestive contours and
@@ -83,7 +83,7 @@ def _curve_qi(mesh: Mesh, occluder: Occluder, camera: Camera, points: np.ndarray
               ring: np.ndarray, max_qi: int, rounds: int = 64) -> np.ndarray:
     """QI of curve ``points`` (N, 3) lying on ``faces`` (N,): hits on faces within ``ring`` (N,)
     rings of the point's face, or within :data:`~lineart.core.tolerances.GRAZE_FOOTPRINTS` pixel footprints in front of it,
-    are ignored; the rest count as in :func:`lineart.visibility.count_sheets`. ``max_qi == 0``:
+    are ignored; the rest count as in :func:`lineart.lines.visibility.count_sheets`. ``max_qi == 0``:
     0 or 1."""
     from lineart.lines.visibility import count_sheets
 
@@ -212,7 +212,7 @@ def resolve_curves(mesh: Mesh, camera: Camera, occluder: Occluder, segs: IsoSegm
     ``splitters`` (M, 2, 2) pixel segments of the occluding lines; ``splitter_self`` (K,) the row
     of each segment among them (-1: none); ``sign`` (K,) cusp signs of contour segments (None for
     other curves: no cusps, no locally hidden branches); ``max_qi`` as for
-    :func:`lineart.visibility.resolve`; ``hidden``: also return hidden pieces; ``node_base``: the
+    :func:`lineart.lines.visibility.resolve`; ``hidden``: also return hidden pieces; ``node_base``: the
     first output node id (ids of other strokes lie below); ``clipped``: :func:`~lineart.core.clipping.clip_to_view` of ``segs`` if
     the caller has it already. Returns visible (and hidden) sub-segments."""
     keep, lo, hi = clip_to_view(camera, segs.world, mesh.near_depth) if clipped is None else clipped
@@ -324,7 +324,7 @@ def resolve_curves(mesh: Mesh, camera: Camera, occluder: Occluder, segs: IsoSegm
 
 #: Pieces shorter than this (pixels) are collapsed into a point: their two end nodes become one.
 #: Exact zeros of a field at mesh vertices leave such slivers, and near-duplicate points would
-#: confuse :func:`lineart.chains.merge_collinear`.
+#: confuse :func:`lineart.lines.chains.merge_collinear`.
 MIN_PIECE_PX = 1e-5
 
 

@@ -5,7 +5,7 @@ suggestive contours and the light terminator (view-dependent; before any visibil
 each face: one segment per face where the field changes sign, between two face edges. A crossing
 point is computed per edge in its canonical direction (from the lower vertex id), so the two faces
 of a smooth edge end their segments at the very same point, and that point's node id is the edge
-id: :func:`lineart.chains.join` chains them exactly.
+id: :func:`lineart.lines.chains.join` chains them exactly.
 
 * **smooth contours** (Hertzmann & Zorin 2000): ``g = n . (p - eye)`` (``n . f`` for an
   orthographic camera), split at cusps. Along a sharp edge, where the normals are not
@@ -366,7 +366,7 @@ def terminator_segments(mesh: Mesh, camera: Camera, surface: Surface, light: np.
 
 
 def _never_visible(mesh: Mesh, camera: Camera, front: np.ndarray) -> np.ndarray:
-    """(F,) bool: faces never seen from ``camera`` (:func:`lineart.edges.never_visible`)."""
+    """(F,) bool: faces never seen from ``camera`` (:func:`lineart.lines.edges.never_visible`)."""
     from lineart.lines.edges import never_visible
 
     return never_visible(mesh, camera, front)

@@ -8,7 +8,7 @@ ordered for little pen travel: polygon by polygon (nearest next polygon first), 
 polygon scan line by scan line, alternating direction (boustrophedon).
 
 Spacing is in pixels in pixel mode, or in millimetres on a page (``unit="mm"`` with the page):
-the page's scale (mm per pixel, as :mod:`lineart.svg` places the image) converts it.
+the page's scale (mm per pixel, as :mod:`lineart.output.svg` places the image) converts it.
 """
 
 from __future__ import annotations
@@ -62,7 +62,7 @@ def default_style(k: int, n: int, unit: str) -> HatchStyle | None:
 class HatchSpec:
     """Hatching of every tone: ``styles`` ``((tone name, HatchStyle or None), ...)``
     overrides the defaults (:func:`default_style`); ``unit`` ``"px"`` or ``"mm"``; ``page``
-    (a :class:`lineart.svg.Page`) is required for millimetres."""
+    (a :class:`lineart.core.units.Page`) is required for millimetres."""
 
     styles: tuple[tuple[str, HatchStyle | None], ...] = ()
     unit: str = "px"
@@ -136,7 +136,7 @@ class HatchSpec:
 
 
 def page_scale(page: "Page", camera: "Camera", bounds: np.ndarray | None) -> float:
-    """Millimetres per pixel where :mod:`lineart.svg` puts the drawing on ``page``: the image
+    """Millimetres per pixel where :mod:`lineart.output.svg` puts the drawing on ``page``: the image
     rectangle (``fit="image"``) or ``bounds`` (2, 2) pixels (``fit="content"``) scaled
     uniformly into the printable area."""
     if page.fit == "content" and bounds is not None:

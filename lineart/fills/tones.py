@@ -59,7 +59,7 @@ GRID_PX = 1e-5
 #: Coverage simplification tolerance, pixels: drops the collinear vertices that noding leaves on
 #: straight boundaries, never moves a boundary by more than this; shared edges stay shared.
 SIMPLIFY_PX = 1e-3
-#: Default light, camera frame of ``CAMERA.md`` (x right, y up, z towards the viewer).
+#: Default light, camera frame of ``docs/camera.md`` (x right, y up, z towards the viewer).
 DEFAULT_LIGHT_CAMERA = (-0.5, 0.6, 0.8)
 #: Default thresholds for 2 and 3 tones.
 DEFAULT_THRESHOLDS = {2: (0.5,), 3: (0.25, 0.75)}
@@ -305,7 +305,7 @@ def _dissolve(polys: np.ndarray) -> Any:
 
 def light_direction(camera: Camera, light: Any = None, light_camera: Any = None) -> np.ndarray:
     """(3,) unit world direction towards the light: ``light`` (world) or ``light_camera``
-    (camera frame of ``CAMERA.md``; default :data:`DEFAULT_LIGHT_CAMERA`)."""
+    (camera frame of ``docs/camera.md``; default :data:`DEFAULT_LIGHT_CAMERA`)."""
     if light is not None and light_camera is not None:
         raise OptionError("give the light in world terms or in camera terms, not both")
     if light is not None:
@@ -320,7 +320,7 @@ def light_direction(camera: Camera, light: Any = None, light_camera: Any = None)
 
 
 def _never_visible(mesh: Mesh, camera: Camera, front: np.ndarray) -> np.ndarray:
-    """(F,) bool: faces never seen from ``camera`` (:func:`lineart.edges.never_visible`)."""
+    """(F,) bool: faces never seen from ``camera`` (:func:`lineart.lines.edges.never_visible`)."""
     from lineart.lines.edges import never_visible
 
     return never_visible(mesh, camera, front)
@@ -535,10 +535,10 @@ def regions(mesh: Mesh, camera: Camera, occluder: "Occluder", light: np.ndarray,
             timings: dict[str, float] | None = None) -> Regions:
     """The visible tone regions of ``mesh`` for ``camera`` (see the module docstring).
 
-    ``occluder``: the mesh's Embree scene (:attr:`lineart.api.Renderer.occluder`); ``light``
+    ``occluder``: the mesh's Embree scene (:attr:`lineart.renderer.Renderer.occluder`); ``light``
     (3,) world direction towards the light; ``ramp``: thresholds, names, cel colours;
     ``smooth``: Gouraud-interpolated tones with iso-line boundaries; ``segments``: the mesh's
-    intersection curves and their pierce ``events`` (:attr:`lineart.api.Renderer.intersections`),
+    intersection curves and their pierce ``events`` (:attr:`lineart.renderer.Renderer.intersections`),
     needed where surfaces pass through each other; ``timings``: seconds per sub-step are added (``tones_*``)."""
     import shapely
 

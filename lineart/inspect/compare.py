@@ -2,7 +2,7 @@
 
 Optional extra: ``pip install 'lineart[preview]'`` (pyvista, resvg-py, pillow).
 
-1. :func:`render_buffers`: pyvista renders the mesh through the camera (``CAMERA.md``, pixel
+1. :func:`render_buffers`: pyvista renders the mesh through the camera (``docs/camera.md``, pixel
    for pixel, see :func:`lineart.preview.apply_camera`): the face seen at every pixel centre,
    and a grey flat-shaded picture. From the face ids come the normal buffer (the face normal,
    turned towards the viewer) and the depth buffer (the hit face's plane along each pixel's
@@ -64,7 +64,7 @@ COLOR_MISSED = (0, 90, 255)
 
 @dataclass(frozen=True)
 class RenderBuffers:
-    """Per-pixel buffers of a pyvista render (rows from the top, ``CAMERA.md`` pixels).
+    """Per-pixel buffers of a pyvista render (rows from the top, ``docs/camera.md`` pixels).
 
     * ``face`` (H, W) int64 face id (-1: background);
     * ``depth`` (H, W) float64 camera depth ``z`` (world units, NaN on background);
@@ -195,7 +195,7 @@ def _neighbour_on_other_face(face: np.ndarray, flag: np.ndarray) -> np.ndarray:
 
 
 #: Two faces whose normals are within this angle (degrees) and share no vertex are overlapping
-#: copies (they z-fight): a material change between them is no line (as in ``ORACLE.md``).
+#: copies (they z-fight): a material change between them is no line (as in ``docs/camera.md``).
 COPLANAR_DEG = 0.8
 
 
@@ -335,7 +335,7 @@ def tone_agreement(mesh: "Mesh", svg_text: str, buffers: RenderBuffers, settings
     """(share of agreeing pixels or None, pixels compared): each tone sub-layer of the SVG's
     ``tones`` layer rasterized filled, against :func:`render_tones` with the drawing's light and
     thresholds, counting mesh pixels more than :data:`TONE_MARGIN_PX` from a tone boundary or
-    the outline (``ORACLE.md``). None when the SVG has no tones."""
+    the outline (``docs/camera.md``). None when the SVG has no tones."""
     ts = tone_settings(settings)
     if ts is None:
         return None, 0

@@ -7,7 +7,7 @@ Optional extra: ``pip install 'lineart[preview]'`` (pyvista, resvg-py, pillow).
   over the surface), seen through the drawing's camera. ``.show()`` opens a window, or shows it
   inline with pyvista's notebook backend; :func:`screenshot` renders off-screen to a PNG.
 * :func:`apply_camera` sets a VTK camera from a :class:`~lineart.camera.Camera` so that a
-  render matches lineart's drawing pixel for pixel (``CAMERA.md``): ``position = eye``,
+  render matches lineart's drawing pixel for pixel (``docs/camera.md``): ``position = eye``,
   ``focal_point = target``, ``view_up = up``, ``view_angle = fov_deg`` (VTK's view angle is
   vertical, whatever the aspect), ``parallel_scale = ortho_height / 2``, principal point at the
   image centre, and an explicit clipping range around the mesh (VTK's automatic one is turned
@@ -48,7 +48,7 @@ LAYER_COLORS: dict[str, tuple[float, float, float]] = {
 }
 #: Surface colour of the mesh (linear grey) in the preview and the comparison render.
 SURFACE_GREY = 0.82
-#: The near plane of ``CAMERA.md``: this fraction of the scene's bounding-sphere diameter.
+#: The near plane of ``docs/camera.md``: this fraction of the scene's bounding-sphere diameter.
 NEAR_FRACTION = 1e-4
 #: Face ids are coded in 24-bit colour: this many faces per rendering pass.
 _IDS_PER_PASS = (1 << 24) - 1
@@ -108,7 +108,7 @@ def new_plotter(width: int, height: int, *, off_screen: bool = True, notebook: b
 
 def clipping_range(camera: Camera, vertices: np.ndarray) -> tuple[float, float]:
     """(near, far) depths, world units, that keep every vertex of ``vertices`` (N, 3) in view:
-    near is never closer than ``CAMERA.md``'s near plane (1e-4 of the bounding-sphere diameter)."""
+    near is never closer than ``docs/camera.md``'s near plane (1e-4 of the bounding-sphere diameter)."""
     v = np.asarray(vertices, dtype=np.float64)
     _, radius = bounding_sphere(v)
     diameter = 2.0 * radius if radius > 0 else 1.0
@@ -120,7 +120,7 @@ def clipping_range(camera: Camera, vertices: np.ndarray) -> tuple[float, float]:
 
 
 def apply_camera(plotter: Any, camera: Camera, vertices: np.ndarray | None = None) -> None:
-    """Point ``plotter``'s camera exactly as ``camera`` (``CAMERA.md``); the clipping range is set
+    """Point ``plotter``'s camera exactly as ``camera`` (``docs/camera.md``); the clipping range is set
     around ``vertices`` (N, 3) world (default: everything in the plotter's scene)."""
     vc = plotter.renderer.GetActiveCamera()
     vc.SetPosition(*map(float, camera.eye))

@@ -288,7 +288,7 @@ def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, c
     more than the crease angle. For every edge between two faces seen from one side turning by at least
     :data:`BEVEL_MIN_DEG` that is not a crease, two rays half a pixel to either side of its
     image midpoint test exactly that (continuous surface, two-sided normals). The same rays find
-    ``FOLD`` edges the analytic test of :mod:`lineart.edges` cannot see: a surface seen at a
+    ``FOLD`` edges the analytic test of :mod:`lineart.lines.edges` cannot see: a surface seen at a
     grazing angle through several sub-pixel faces, whose depth jumps across the pixel. Several
     edges of one bevel or fold may pass; :func:`drop_redundant_bevels` keeps the sharpest."""
     from lineart.lines.edges import EdgeType

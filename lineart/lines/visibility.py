@@ -99,7 +99,7 @@ class Candidates:
     """Line candidates for one camera: classified mesh edges and intersection segments.
 
     * ``world`` (K, 2, 3) float64 end points;
-    * ``types`` (K,) uint8 :class:`~lineart.edges.EdgeType` mask;
+    * ``types`` (K,) uint8 :class:`~lineart.lines.edges.EdgeType` mask;
     * ``edge`` (K,) int64 mesh edge id (-1 for an intersection segment); mesh edges come first,
       in ascending edge order;
     * ``verts`` (K, 2) int64 mesh vertex ids of the ends (-1 where an end is not a vertex);
@@ -149,7 +149,7 @@ class Strokes:
 
     * ``source`` (N,) int64 index into the :class:`Candidates` rows;
     * ``edge`` (N,) int64 mesh edge id (-1: intersection segment); ``types`` (N,) uint8 type mask; ``layer`` (N,) int8
-      index into :data:`lineart.edges.LINE_LAYERS`;
+      index into :data:`lineart.lines.edges.LINE_LAYERS`;
     * ``lam`` (N, 2) float64 piece range as the parameter along the edge (0 at ``edges[e, 0]``);
     * ``world`` (N, 2, 3) float64 end points; ``px`` (N, 2, 2) float64 end points in pixels;
     * ``qi`` (N,) int16 quantitative invisibility (0 visible; capped at the asked depth);

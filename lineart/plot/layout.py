@@ -62,7 +62,7 @@ def page_for(page: "Page | str | None", landscape: bool, margin_mm: float, fit: 
 def page_transform(drawing: "Drawing", page: "Page", scale: float | None = None) -> tuple[float, float, float]:
     """``(s, tx, ty)``: page mm = s * pixel + (tx, ty). Without ``scale`` the image rectangle (or
     with ``page.fit == 'content'`` the drawing's bounds) is fitted into the printable area as
-    :func:`lineart.svg.to_svg` does; with ``scale`` (mm per world unit) an orthographic drawing
+    :func:`lineart.output.svg.to_svg` does; with ``scale`` (mm per world unit) an orthographic drawing
     is drawn at that scale, centred in the printable area."""
     from lineart.output.svg import _transform
 
@@ -99,7 +99,7 @@ def hatch_at_scale(options: dict[str, Any], camera: "Any", mm_per_px: float) -> 
 
 
 def scaled_tone_options(tone_opts: Any, camera: "Any", scale: str | float | None) -> Any:
-    """``tone_opts`` (:class:`lineart.tones.ToneOptions` or None) with hatch spacing in mm
+    """``tone_opts`` (:class:`lineart.fills.options.ToneOptions` or None) with hatch spacing in mm
     measured at the fixed drawing ``scale`` of an orthographic ``camera`` (unchanged without)."""
     mm_per_unit = parse_scale(scale)
     if tone_opts is None or mm_per_unit is None or camera.ortho_height is None:

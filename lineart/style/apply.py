@@ -4,7 +4,7 @@ width strokes and filled outlines per layer) and :func:`for_plot` (plain polylin
 Units: ``px`` are image pixels of the drawing's camera; on a page they scale with the drawing,
 while ``mm`` are paper millimetres (in pixel mode, CSS's 96 per inch). Widths that vary along
 a stroke (depth, taper, outer silhouettes) are written as filled outline polygons
-(:func:`lineart.brush.outline`); strokes of constant width stay plain stroked paths. Without a
+(:func:`lineart.style.brush.outline`); strokes of constant width stay plain stroked paths. Without a
 style nothing here runs and the SVG is exactly the unstyled one.
 
 Plot mode (:func:`for_plot`) turns a styled drawing into plain polylines only: dashes cut,
@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+import lineart.core.polylines as polylines
 import lineart.style.brush as brush
 from lineart.core.paths import Paths
 from lineart.core.errors import OptionError
@@ -36,7 +37,7 @@ class StyledLayer:
     """One layer drawn with a style, in image pixels: ``strokes`` constant-width paths with
     ``widths`` (n,) px each, ``dash``/``dash_offset`` px for ``stroke-dasharray`` (empty when
     dashes are geometry), ``outline`` the filled outlines of the varying-width strokes ((m,)
-    shapely Polygons, see :func:`lineart.brush.outline`; None: none), and ``style`` (the filled-in :class:`LayerStyle`). For plot mode the
+    shapely Polygons, see :func:`lineart.style.brush.outline`; None: none), and ``style`` (the filled-in :class:`LayerStyle`). For plot mode the
     varying-width strokes stay polylines: ``varying`` with per-vertex widths ``vary_width``."""
 
     name: str
@@ -46,7 +47,7 @@ class StyledLayer:
     dash: tuple[float, ...] = ()
     dash_offset: float = 0.0
     outline: Any = None
-    varying: brush.Lines | None = None
+    varying: polylines.Lines | None = None
     vary_width: np.ndarray | None = None
     stats: dict[str, Any] = field(default_factory=dict)
 
@@ -80,7 +81,7 @@ def _vertex_depth(xy: np.ndarray, px: np.ndarray, depth: np.ndarray) -> np.ndarr
     return depth[nn]
 
 
-def _outer_segments(lines: brush.Lines, px: np.ndarray, outer: np.ndarray) -> tuple[brush.Lines, np.ndarray]:
+def _outer_segments(lines: polylines.Lines, px: np.ndarray, outer: np.ndarray) -> tuple[polylines.Lines, np.ndarray]:
     """Insert the end points of pieces ``px`` (M, 2, 2) that lie inside the paths' segments
     (merged collinear pieces), so that each segment is one piece; returns the refined lines and
     (Q,) bool per segment start: the piece there has background beyond it (``outer`` (M,))."""
@@ -97,7 +98,7 @@ def _outer_segments(lines: brush.Lines, px: np.ndarray, outer: np.ndarray) -> tu
         a, b = lines.xy[starts[si]], lines.xy[starts[si] + 1]
         d = b - a
         t = ((pts[pi] - a) * d).sum(1) / np.maximum((d * d).sum(1), 1e-300)
-        lines = brush.insert(lines, starts[si], t)
+        lines = polylines.insert(lines, starts[si], t)
     starts = np.flatnonzero(lines.segment_starts())
     mids = 0.5 * (lines.xy[starts] + lines.xy[starts + 1])
     # a segment is now part of one piece: the piece its midpoint lies on
@@ -123,7 +124,7 @@ class _Ends:
         self.names = [n for n, _ in items]
         segs, owner_layer, owner_path = [], [], []
         for li, (_, paths) in enumerate(items):
-            lines = brush.Lines.from_paths(paths)
+            lines = polylines.Lines.from_paths(paths)
             k = np.flatnonzero(lines.segment_starts())
             segs.append(np.stack([lines.xy[k], lines.xy[k + 1]], axis=1))
             owner_layer.append(np.full(len(k), li))
@@ -154,7 +155,7 @@ class _Ends:
         return out
 
 
-def _smooth_flags(lines: brush.Lines, flag: np.ndarray, min_len: float) -> np.ndarray:
+def _smooth_flags(lines: polylines.Lines, flag: np.ndarray, min_len: float) -> np.ndarray:
     """Per-segment flags with short runs flipped: a run of segments shorter than ``min_len``
     (along the path) between two runs of the other value on the same path takes their value
     (a probe ray that grazes a nearby surface must not notch an outline)."""
@@ -210,7 +211,7 @@ def style_layer(drawing: "Drawing", layer: "Layer", ls: LayerStyle, style: LineS
     px = lambda x: x.px(mm_per_px)  # noqa: E731
     width = px(width_override if width_override is not None else ls.width)
     outer_w = px(ls.outer_width) if ls.outer_width is not None else width
-    lines = brush.Lines.from_paths(layer.paths)
+    lines = polylines.Lines.from_paths(layer.paths)
     attrs: dict[str, np.ndarray] = {}
     sel = _layer_pieces(drawing, layer.name)
     needs_depth = tuple(ls.depth_scale) != (1.0, 1.0)
@@ -229,7 +230,7 @@ def style_layer(drawing: "Drawing", layer: "Layer", ls: LayerStyle, style: LineS
         if cam.perspective and len(lines.xy) > 1:
             ratio = np.zeros(len(zv))
             ratio[:-1] = np.abs(np.log(np.maximum(zv[1:], 1e-300) / np.maximum(zv[:-1], 1e-300)))
-            lines = brush.subdivide(lines.with_attrs(**attrs), parts=np.ceil(ratio / math.log(1.05)).astype(np.int64))
+            lines = polylines.subdivide(lines.with_attrs(**attrs), parts=np.ceil(ratio / math.log(1.05)).astype(np.int64))
             attrs = dict(lines.attrs)
     else:
         needs_depth = False
@@ -252,8 +253,8 @@ def style_layer(drawing: "Drawing", layer: "Layer", ls: LayerStyle, style: LineS
         op = np.flatnonzero(~lines.closed)
         total = lines.lengths()[op]
         pos = np.concatenate([np.minimum(taper, total), np.maximum(total - taper, 0.0)])
-        lines = brush.insert_at(lines, np.concatenate([op, op]), pos)
-    groups: list[tuple[brush.Lines, float]] = []
+        lines = polylines.insert_at(lines, np.concatenate([op, op]), pos)
+    groups: list[tuple[polylines.Lines, float]] = []
     known = drawing.outer is not None and sel is not None and len(drawing.outer) == len(sel)
     if needs_outer and known and len(lines.xy):
         outer = np.asarray(drawing.outer)[sel]
@@ -261,7 +262,7 @@ def style_layer(drawing: "Drawing", layer: "Layer", ls: LayerStyle, style: LineS
             lines, flag = _outer_segments(lines, drawing.strokes.px[sel], outer)
             flag = _smooth_flags(lines, flag, 4.0 * max(outer_w, width))
             valid = lines.segment_starts()
-            groups = [(brush.cut(lines, flag), outer_w), (brush.cut(lines, valid & ~flag), width)]
+            groups = [(polylines.cut(lines, flag), outer_w), (polylines.cut(lines, valid & ~flag), width)]
             stats["outer_paths"] = len(groups[0][0])
     if not groups:
         groups = [(lines, width)]
@@ -290,14 +291,14 @@ def style_layer(drawing: "Drawing", layer: "Layer", ls: LayerStyle, style: LineS
             f = np.clip(np.minimum(g.attrs["ds"], g.attrs["de"]) / taper, 0.0, 1.0)
             w = end_w + (w - end_w) * f
         pieces.append(g.with_attrs(w=w))
-    lines = brush.Lines.concatenate(pieces) if len(pieces) > 1 else pieces[0]
+    lines = polylines.Lines.concatenate(pieces) if len(pieces) > 1 else pieces[0]
     w = lines.attrs.get("w", np.zeros(len(lines.xy)))
     const, cw = _widths_equal(w, lines.offsets)
     dash = tuple(px(x) for x in ls.dash)
     dash_off = px(ls.dash_offset)
     geometry_dash = bool(dash) and (style.dash_geometry if style.dash_geometry is not None else plot)
     if dash and (geometry_dash or not const.all()):
-        lines = brush.dash(lines, dash, dash_off)
+        lines = polylines.dash(lines, dash, dash_off)
         w = lines.attrs["w"]
         const, cw = _widths_equal(w, lines.offsets)
         dash = ()
@@ -385,10 +386,10 @@ def for_plot(drawing: "Drawing", style: Any = None, *, mm_per_px: float, widths_
         if sl.dash:  # dashes left to the plot stage / the SVG (dash_geometry = false)
             base["dash_mm"] = tuple(x * mm_per_px for x in sl.dash)
             base["dash_px"] = tuple(sl.dash)
-        plain = brush.Lines.from_paths(sl.strokes)
+        plain = polylines.Lines.from_paths(sl.strokes)
         pid = plain.path_ids()
         w_plain = sl.widths[pid] if len(pid) else np.zeros(0)
-        allv = brush.Lines.concatenate([plain.with_attrs(w=w_plain)] + ([sl.varying] if sl.varying is not None else []))
+        allv = polylines.Lines.concatenate([plain.with_attrs(w=w_plain)] + ([sl.varying] if sl.varying is not None else []))
         if len(allv) == 0:
             continue
         w = allv.attrs["w"]
@@ -420,7 +421,7 @@ def for_plot(drawing: "Drawing", style: Any = None, *, mm_per_px: float, widths_
     return out
 
 
-def _pen_layer(name: str, lines: brush.Lines, pen_px: float, style: dict[str, Any], mm_per_px: float,
+def _pen_layer(name: str, lines: polylines.Lines, pen_px: float, style: dict[str, Any], mm_per_px: float,
                kind: str) -> "Layer":
     """A plot layer drawn with one pen ``pen_px`` wide (its style carries both widths)."""
     from lineart.drawing import Layer

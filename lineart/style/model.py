@@ -41,7 +41,7 @@ preset (:data:`lineart.style.presets.PRESETS`: ``technical``, ``ink``, ``sketch`
 Units: ``px`` are image pixels of the drawing's camera; on a page they scale with the drawing,
 while ``mm`` are paper millimetres (in pixel mode, CSS's 96 per inch). Widths that vary along
 a stroke (depth, taper, outer silhouettes) are written as filled outline polygons
-(:func:`lineart.brush.outline`); strokes of constant width stay plain stroked paths. Without a
+(:func:`lineart.style.brush.outline`); strokes of constant width stay plain stroked paths. Without a
 style nothing here runs and the SVG is exactly the unstyled one.
 """
 

@@ -1,0 +1,75 @@
+"""The per-pixel test of visible pieces (lineart.lines.perceptual): sub-pixel pieces follow their
+own neighbours only (never a neighbouring row of the array, never wrapping around it)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+import lineart
+from lineart.lines.edges import EdgeType, classify
+from lineart.lines.perceptual import perceptible
+from lineart.lines.visibility import Candidates, Strokes, resolve
+
+
+@pytest.fixture(scope="module")
+def box_scene():
+    r = lineart.Renderer(trimesh.creation.box(extents=(2.0, 2.0, 2.0)))
+    cam = r.camera(view="iso", size=(200, 200))
+    cands = Candidates.build(r.mesh, classify(r.mesh, cam, 60.0), None, 0)
+    strokes = resolve(r.mesh, cands, cam, r.occluder)
+    return r, cam, strokes
+
+
+def _speck(r, cam, node: int) -> Strokes:
+    """A visible piece 0.2 px long on the front face of the box, between pixel centres (it
+    straddles no pixel pair), with free end nodes ``node``, ``node + 1``."""
+    px = np.array([[100.6, 100.6], [100.8, 100.7]])
+    o, d = cam.pixel_rays(px)
+    face, t = r.occluder.intersect(o, d, np.full(2, 1e3))
+    assert (face >= 0).all()
+    world = o + t[:, None] * d
+    return Strokes(source=np.full(1, -1, np.int64), edge=np.full(1, -1, np.int64),
+                   types=np.full(1, int(EdgeType.SILHOUETTE), np.uint8), layer=np.zeros(1, np.int8),
+                   lam=np.array([[0.0, 1.0]]), world=world[None], px=px[None],
+                   qi=np.zeros(1, np.int16), nodes=np.array([[node, node + 1]], np.int64))
+
+
+def _has_speck(out: Strokes) -> bool:
+    mid = 0.5 * (out.px[:, 0] + out.px[:, 1])
+    return bool((np.linalg.norm(mid - [100.7, 100.65], axis=1) < 0.2).any())
+
+
+def test_outline_pieces_pass(box_scene):
+    r, cam, strokes = box_scene
+    vis = strokes.select(strokes.qi == 0)
+    out = perceptible(r.mesh, cam, r.occluder, vis, 60.0)
+    # the box's visible edges are all lines of the image: nothing is lost
+    assert out.px.shape[0] >= 1
+    assert np.isclose(np.linalg.norm(out.px[:, 1] - out.px[:, 0], axis=1).sum(),
+                      np.linalg.norm(vis.px[:, 1] - vis.px[:, 0], axis=1).sum())
+
+
+@pytest.mark.parametrize("where", ["after", "first"])
+def test_isolated_sub_pixel_piece_takes_no_keep_from_other_pieces(box_scene, where):
+    # a speck inside a face shows no line; before the fix it took "keep" from the neighbouring
+    # row of the array (the kept last sub-piece of an outline edge) or, as the first row, from
+    # the array's last row (np.roll wrapping around)
+    r, cam, strokes = box_scene
+    vis = strokes.select(strokes.qi == 0)
+    speck = _speck(r, cam, int(vis.nodes.max()) + 1)
+    items = [vis, speck] if where == "after" else [speck, vis]
+    out = perceptible(r.mesh, cam, r.occluder, Strokes.concatenate(items), 60.0)
+    assert not _has_speck(out)
+    assert len(out) == len(vis)
+
+
+def test_sub_pixel_piece_follows_the_piece_it_continues(box_scene):
+    # the same speck chained (through a shared node) to a kept outline piece is kept with it
+    r, cam, strokes = box_scene
+    vis = strokes.select(strokes.qi == 0)
+    speck = _speck(r, cam, int(vis.nodes.max()) + 1)
+    speck.nodes[0, 0] = vis.nodes[0, 1]
+    out = perceptible(r.mesh, cam, r.occluder, Strokes.concatenate([speck, vis]), 60.0)
+    assert _has_speck(out)
