@@ -156,7 +156,7 @@ def line_style(options: Options) -> Any:
     """The :class:`~lineart.style.styles.Style` of ``--style`` (and ``--seed``), or None."""
     if options.style is None:
         return None
-    from lineart.style.styles import load
+    from lineart.style.presets import load
 
     style = load(options.style)
     if options.seed is not None:
@@ -201,7 +201,7 @@ def make(renderer: Renderer | Scene, camera: Camera | dict | str | None = None,
         drawing = sheet(renderer, opts.sheet, projection=opts.projection, scale=opts.scale, page=page,
                         options=opts, tone_options=tones)
     else:
-        from lineart.plot.prepare import scaled_tone_options
+        from lineart.plot.layout import scaled_tone_options
 
         drawing = renderer.draw(cam, opts, tone_options=scaled_tone_options(tones, cam, opts.scale),
                                 line_style=style)
@@ -218,7 +218,7 @@ def make(renderer: Renderer | Scene, camera: Camera | dict | str | None = None,
                           optimize=opts.optimize, dedupe_segments=opts.dedupe, widths_mm=widths,
                           precision=opts.precision, style=style if style is not None else "plotter")
     elif opts.scale and not opts.sheet:
-        from lineart.plot.prepare import on_page
+        from lineart.plot.layout import on_page
 
         drawing = on_page(drawing, page, scale=opts.scale)
     drawing.write_options = {"page": None if drawing.page is not None else page, "precision": opts.precision,

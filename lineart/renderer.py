@@ -24,8 +24,8 @@ from lineart.options import DEFAULTS, Options
 from lineart.lines.edges import LINE_LAYERS, EdgeSet, classify
 from lineart.mesh.model import MAX_FACES, Mesh, Tolerances, check_max_faces, clean_mesh, read
 from lineart.lines.intersections import IntersectionSegments, PierceEvents, intersection_segments, pierce_events
-from lineart.lines.visibility import (Candidates, Occluder, Strokes, add_bevels, drop_redundant_bevels, drop_redundant_folds,
-                         perceptible, resolve)
+from lineart.lines.perceptual import add_bevels, drop_redundant_bevels, drop_redundant_folds, perceptible
+from lineart.lines.visibility import Candidates, Occluder, Strokes, resolve
 
 ProgressFn = Callable[[str], None]
 
@@ -142,7 +142,7 @@ class Scene:
         crease_deg, hidden, max_qi = opts.crease_deg, opts.hidden, opts.max_qi
         intersections, perceptual, lines = opts.intersections, opts.perceptual, opts.lines
         light, light_camera = opts.light, opts.light_camera
-        from lineart.curves.contours import CurveOptions
+        from lineart.curves.options import CurveOptions
 
         suggestive: Any = opts.suggestive_threshold if opts.suggestive_threshold is not None else opts.suggestive
         terminator: Any = opts.terminator_levels if opts.terminator_levels is not None else opts.terminator

@@ -202,7 +202,8 @@ def sheet(source: Any, views: str | list[str] = ("front", "top", "right", "iso")
     from lineart.drawing import Drawing, Layer
     from lineart.options import DEFAULTS, Options
     from lineart.renderer import Scene
-    from lineart.plot.prepare import _page, format_scale, hatch_at_scale, parse_scale
+    from lineart.plot.layout import format_scale, hatch_at_scale, parse_scale
+    from lineart.plot.layout import page_for as _page
     from lineart.core.units import Page
 
     names = parse_views(views)
