@@ -68,7 +68,8 @@ def mark(stage, t):
     return time.perf_counter()
 t = time.perf_counter()
 import lineart
-from lineart.mesh.model import clean_mesh, read
+from lineart.mesh.clean import clean_mesh
+from lineart.mesh.io import read
 t = mark("import", t)
 raw = read({path!r})
 t = mark("load", t)

@@ -17,7 +17,8 @@ from lineart.core.paths import Paths
 from lineart.core.version import __version__
 from lineart.drawing import Drawing, Layer
 from lineart.lines.edges import EdgeType
-from lineart.mesh.model import Mesh, Tolerances, load
+from lineart.mesh.io import load
+from lineart.mesh.model import Mesh, Tolerances
 from lineart.renderer import Renderer, make_camera, render
 
 import lineart.output  # noqa: F401,E402  (registers the output formats: Drawing.save)

@@ -21,7 +21,9 @@ from lineart.core.camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, Camera, named_vie
 from lineart.drawing import Drawing, Layer
 from lineart.lines.edges import LINE_LAYERS, EdgeSet, classify
 from lineart.core.errors import CameraError, OptionError
-from lineart.mesh.model import MAX_FACES, Mesh, Tolerances, check_max_faces, clean_mesh, read
+from lineart.mesh.clean import clean_mesh
+from lineart.mesh.io import check_max_faces, read
+from lineart.mesh.model import MAX_FACES, Mesh, Tolerances
 from lineart.lines.intersections import IntersectionSegments, PierceEvents, intersection_segments, pierce_events
 from lineart.lines.visibility import (Candidates, Occluder, Strokes, add_bevels, drop_redundant_bevels, drop_redundant_folds,
                          perceptible, resolve)

@@ -18,7 +18,7 @@ from lineart.core.camera import Camera
 from lineart.core.paths import Paths
 from lineart.lines.chains import join
 from lineart.core.errors import OptionError
-from lineart.mesh.model import load
+from lineart.mesh.io import load
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import oracle

@@ -11,7 +11,9 @@ import trimesh
 
 import lineart
 from lineart.core.errors import MeshError
-from lineart.mesh.model import Mesh, Tolerances, build_topology, clean_mesh, load, read
+from lineart.mesh.clean import clean_mesh
+from lineart.mesh.io import load, read
+from lineart.mesh.model import Mesh, Tolerances, build_topology
 
 DATA = Path(__file__).parent / "data"
 

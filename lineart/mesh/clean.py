@@ -1,0 +1,362 @@
+"""Cleaning a raw mesh, explicit and reported (:class:`~lineart.mesh.model.CleanReport`):
+welding by position within each part, dropping degenerate and duplicate faces, stitching
+coincident border edges (seams between CAD patches or between parts, T-junctions included) and
+making the winding consistent. Every tolerance is relative to the model's bounding-box diagonal
+(:class:`~lineart.mesh.model.Tolerances`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lineart.core.errors import MeshError
+from lineart.mesh.model import (CleanReport, Mesh, Tolerances, Topology, _norms, _readonly, build_topology,
+                                components, face_cross)
+
+def _union_find_pairs(n: int, pairs: np.ndarray) -> np.ndarray:
+    """Representative (smallest index) of each of ``n`` items joined by ``pairs`` (P, 2)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    if len(pairs) == 0:
+        return np.arange(n, dtype=np.int64)
+    g = coo_matrix((np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    _, labels = connected_components(g, directed=False)
+    rep = np.full(labels.max() + 1, n, dtype=np.int64)
+    np.minimum.at(rep, labels, np.arange(n, dtype=np.int64))
+    return rep[labels]
+
+
+def _row_hash(rows: np.ndarray) -> np.ndarray:
+    """(N, k) float64 -> (N,) uint64 hash of the exact bit patterns (-0.0 counts as 0.0)."""
+    bits = np.ascontiguousarray(rows + 0.0).view(np.uint64)
+    h = np.full(len(rows), np.uint64(0x9E3779B97F4A7C15))
+    mult = np.uint64(0xBF58476D1CE4E5B9)
+    for k in range(bits.shape[1]):
+        h = (h ^ bits[:, k]) * mult
+        h ^= h >> np.uint64(31)
+    return h
+
+
+def _cluster_points(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarray:
+    """Representative (lowest index) of each point among those of its ``group`` closer than
+    ``tol``. ``pts`` (N, 3) float64, ``group`` (N,) int. Exact duplicates are found by hashing,
+    near ones by a sweep along x (only points within ``tol`` in x can be within ``tol``),
+    checked with a KD-tree. Returns (N,) int64."""
+    from scipy.spatial import cKDTree
+
+    n = len(pts)
+    rows = np.concatenate([pts, group[:, None].astype(np.float64)], axis=1)
+    h = _row_hash(rows)
+    order = np.argsort(h)
+    same = (h[order[1:]] == h[order[:-1]]) & (rows[order[1:]] == rows[order[:-1]]).all(axis=1)
+    pairs = [np.stack([order[:-1][same], order[1:][same]], axis=1)]
+    if tol > 0 and n > 1:
+        distinct = np.ones(n, dtype=bool)
+        distinct[order[1:][same]] = False
+        d_idx = np.flatnonzero(distinct)
+        xo = d_idx[np.argsort(pts[d_idx, 0])]
+        close = np.diff(pts[xo, 0]) <= tol
+        if close.any():
+            members = np.unique(np.concatenate([xo[:-1][close], xo[1:][close]]))
+            near = cKDTree(pts[members]).query_pairs(tol, output_type="ndarray")
+            if len(near):
+                a, b = members[near[:, 0]], members[near[:, 1]]
+                pairs.append(np.stack([a, b], axis=1)[group[a] == group[b]])
+    pairs = np.concatenate(pairs)
+    return _union_find_pairs(n, pairs) if len(pairs) else np.arange(n, dtype=np.int64)
+
+
+def _weld(vertices: np.ndarray, faces: np.ndarray, group: np.ndarray, tol: float) -> tuple[np.ndarray, int]:
+    """Weld vertices closer than ``tol`` (world units) that are used by faces of one ``group``.
+
+    Returns the new faces (each cluster's lowest original vertex index) and the number of
+    vertices merged away. ``group`` (F,) gives each face's part: a vertex shared by two parts
+    is welded separately in each (see :func:`_cluster_points`).
+    """
+    n_v = np.int64(len(vertices))
+    vid = faces.reshape(-1)
+    if group.min() == group.max():
+        used = np.zeros(len(vertices), dtype=bool)
+        used[vid] = True
+        uv = np.flatnonzero(used)
+        ug = np.zeros(len(uv), dtype=np.int64)
+        lookup = np.full(len(vertices), -1, dtype=np.int64)
+        lookup[uv] = np.arange(len(uv))
+        inverse = lookup[vid]
+    else:
+        key = np.repeat(group.astype(np.int64), 3) * n_v + vid
+        ukey, inverse = np.unique(key, return_inverse=True)
+        uv, ug = ukey % n_v, ukey // n_v
+    root = _cluster_points(vertices[uv], ug, tol)
+    new_vid = uv[root][inverse]
+    merged = int((root != np.arange(len(root))).sum())  # each cluster keeps its lowest index
+    return new_vid.reshape(-1, 3), merged
+
+
+def _face_keys(faces: np.ndarray, n_vertices: int) -> np.ndarray:
+    """(F,) int64/uint64 key of each face's vertex set (order-independent)."""
+    s = np.sort(faces, axis=1).astype(np.int64)
+    if n_vertices < (1 << 21):
+        return (s[:, 0] << 42) | (s[:, 1] << 21) | s[:, 2]
+    return _row_hash(s.astype(np.float64))
+
+
+def _drop_bad_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float,
+                    cross: np.ndarray | None = None) -> tuple[np.ndarray, int, int]:
+    """Indices of faces to keep: not degenerate (repeated vertex or area <= area_tol) and not a
+    duplicate of an earlier face (same vertex set). Returns (keep, n_degenerate, n_duplicate).
+    ``cross``: the faces' :func:`face_cross`, if already known."""
+    f = faces
+    repeated = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 2] == f[:, 0])
+    area2 = _norms(face_cross(vertices, f) if cross is None else cross)
+    degenerate = repeated | (area2 <= 2.0 * area_tol)
+    keep = np.flatnonzero(~degenerate)
+    key = _face_keys(f[keep], len(vertices))
+    order = np.argsort(key)
+    sk = key[order]
+    dup = np.zeros(len(sk), dtype=bool)
+    dup[1:] = sk[1:] == sk[:-1]
+    if not dup.any():
+        return keep, int(degenerate.sum()), 0
+    # of each run of equal faces keep the earliest
+    run_start = np.flatnonzero(~dup)
+    earliest = np.minimum.reduceat(order, run_start)
+    unique_keep = keep[np.sort(earliest)]
+    return unique_keep, int(degenerate.sum()), int(len(keep) - len(unique_keep))
+
+
+def _stitch(vertices: np.ndarray, faces: np.ndarray, tol: float,
+            topo: "Topology") -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int]:
+    """Stitch coincident border edges (within ``tol``, world units) across pieces and parts.
+
+    1. Border vertices closer than ``tol`` that share no edge are merged (lowest index wins).
+    2. A border vertex lying within ``tol`` of the interior of a border edge (a T-junction) splits
+       the face of that edge: the face becomes a fan around its centroid through every such
+       vertex on its sides, so both pieces then share real edges.
+    Returns ``(vertices, faces, parent, n_stitched_vertices, n_t_junctions)``: ``vertices`` may
+    gain centroids; ``parent`` (F',) gives each output face's input face.
+    """
+    from scipy.spatial import cKDTree
+
+    parent = np.arange(len(faces), dtype=np.int64)
+    border = np.flatnonzero(np.diff(topo.offsets) == 1)
+    if len(border) == 0:
+        return vertices, faces, parent, 0, 0
+    nv = np.int64(len(vertices))
+    bverts = np.unique(topo.edges[border])
+    tree = cKDTree(vertices[bverts])
+    pairs = tree.query_pairs(tol, output_type="ndarray")
+    n_stitched = 0
+    if len(pairs):
+        a, b = bverts[pairs[:, 0]], bverts[pairs[:, 1]]
+        # never merge the two ends of an existing edge (that would collapse it)
+        pk = np.minimum(a, b) * nv + np.maximum(a, b)
+        ok = ~np.isin(pk, topo.edges[:, 0] * nv + topo.edges[:, 1])
+        if ok.any():
+            root = _union_find_pairs(len(bverts), pairs[ok])
+            mapping = np.arange(len(vertices), dtype=np.int64)
+            mapping[bverts] = bverts[root]
+            n_stitched = int((mapping[bverts] != bverts).sum())
+            faces = mapping[faces]
+            keep, _, _ = _drop_bad_faces(vertices, faces, 0.0)
+            faces, parent = faces[keep], parent[keep]
+            topo = build_topology(faces, len(vertices))
+            border = np.flatnonzero(np.diff(topo.offsets) == 1)
+            if len(border) == 0:
+                return vertices, faces, parent, n_stitched, 0
+            bverts = np.unique(topo.edges[border])
+            tree = cKDTree(vertices[bverts])
+
+    # ---- T-junctions: border vertices on the interior of border edges
+    e = topo.edges[border]
+    pa, pb = vertices[e[:, 0]], vertices[e[:, 1]]
+    mid = 0.5 * (pa + pb)
+    half = 0.5 * np.linalg.norm(pb - pa, axis=1)
+    cand = tree.query_ball_point(mid, half + tol)
+    counts = np.fromiter((len(c) for c in cand), dtype=np.int64, count=len(cand))
+    if counts.sum() == 0:
+        return vertices, faces, parent, n_stitched, 0
+    edge_idx = np.repeat(np.arange(len(border)), counts)
+    vert_idx = bverts[np.concatenate([np.asarray(c, dtype=np.int64) for c in cand if len(c)])]
+    d = pb[edge_idx] - pa[edge_idx]
+    length2 = (d * d).sum(axis=1)
+    t = ((vertices[vert_idx] - pa[edge_idx]) * d).sum(axis=1) / np.where(length2 > 0, length2, 1.0)
+    closest = pa[edge_idx] + t[:, None] * d
+    dist = np.linalg.norm(vertices[vert_idx] - closest, axis=1)
+    seg_len = np.sqrt(length2)
+    inner = (t * seg_len > tol) & ((1.0 - t) * seg_len > tol) & (dist <= tol)
+    f_of = topo.faces[topo.offsets[border]][edge_idx]  # the one face of each border edge
+    not_own = ~(faces[f_of] == vert_idx[:, None]).any(axis=1)
+    sel = inner & not_own
+    if not sel.any():
+        return vertices, faces, parent, n_stitched, 0
+    edge_idx, vert_idx, t, f_of = edge_idx[sel], vert_idx[sel], t[sel], f_of[sel]
+    # side slot k of the face holding this border edge, and the parameter from faces[f, k]
+    slot = np.argmax(topo.face_edges[f_of] == border[edge_idx][:, None], axis=1)
+    start_v = faces[f_of, slot]
+    t_from_start = np.where(start_v == topo.edges[border[edge_idx], 0], t, 1.0 - t)
+    split_faces = np.unique(f_of)
+    # polygon of each split face: corners (param 0 at their slot) and T-points, in cyclic order
+    corner_f = np.repeat(split_faces, 3)
+    corner_slot = np.tile(np.arange(3), len(split_faces))
+    poly_f = np.concatenate([corner_f, f_of])
+    poly_slot = np.concatenate([corner_slot, slot])
+    poly_t = np.concatenate([np.zeros(len(corner_f)), t_from_start])
+    poly_v = np.concatenate([faces[corner_f, corner_slot], vert_idx])
+    order = np.lexsort((poly_t, poly_slot, poly_f))
+    poly_f, poly_v = poly_f[order], poly_v[order]
+    # a vertex found twice on one side appears once
+    dup = np.zeros(len(poly_f), dtype=bool)
+    dup[1:] = (poly_f[1:] == poly_f[:-1]) & (poly_v[1:] == poly_v[:-1])
+    poly_f, poly_v = poly_f[~dup], poly_v[~dup]
+    first = np.ones(len(poly_f), dtype=bool)
+    first[1:] = poly_f[1:] != poly_f[:-1]
+    start_idx = np.flatnonzero(first)
+    nxt = np.arange(1, len(poly_f) + 1)
+    nxt[np.append(start_idx[1:], len(poly_f)) - 1] = start_idx  # close each polygon
+    centroid_id = len(vertices) + np.searchsorted(split_faces, poly_f)
+    centroids = vertices[faces[split_faces]].mean(axis=1)
+    new_faces = np.stack([poly_v, poly_v[nxt], centroid_id], axis=1)
+    keep_mask = np.ones(len(faces), dtype=bool)
+    keep_mask[split_faces] = False
+    vertices = np.concatenate([vertices, centroids])
+    faces_out = np.concatenate([faces[keep_mask], new_faces])
+    parent_out = np.concatenate([parent[keep_mask], parent[poly_f]])
+    return vertices, faces_out, parent_out, n_stitched, int(sel.sum())
+
+
+def _orient(faces: np.ndarray, n_vertices: int, vertices: np.ndarray, topo: "Topology",
+            cross: np.ndarray) -> tuple[np.ndarray, int, int, "Topology", tuple[np.ndarray, np.ndarray], np.ndarray]:
+    """Make the winding consistent across manifold edges, component by component, and turn
+    closed components outward (positive volume). Returns ``(faces, n_flipped, n_inverted,
+    topology, (component labels, closed flags), cross)`` for the returned faces; ``cross`` is
+    the faces' :func:`face_cross` (negated where a face is flipped)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import breadth_first_order, connected_components
+
+    val = np.diff(topo.offsets)
+    manifold = np.flatnonzero(val == 2)
+    i0 = topo.offsets[manifold]
+    fa, fb = topo.faces[i0], topo.faces[i0 + 1]
+    same_dir = topo.forward[i0] == topo.forward[i0 + 1]  # inconsistent pair: one must flip
+    n_faces = len(faces)
+    flip = np.zeros(n_faces, dtype=bool)
+    if same_dir.any():
+        # weights 1 (keep) / 2 (flip relative to neighbour); a super-root links every component
+        w = np.where(same_dir, 2, 1).astype(np.int8)
+        g = coo_matrix((w, (fa, fb)), shape=(n_faces, n_faces)).tocsr()
+        g = g + g.T
+        _, labels = connected_components(g, directed=False)
+        _, roots = np.unique(labels, return_index=True)
+        root = n_faces
+        rows = np.concatenate([g.tocoo().row, np.full(len(roots), root), roots])
+        cols = np.concatenate([g.tocoo().col, roots, np.full(len(roots), root)])
+        vals = np.concatenate([g.tocoo().data, np.ones(2 * len(roots), dtype=np.int8)])
+        big = coo_matrix((vals, (rows, cols)), shape=(n_faces + 1, n_faces + 1)).tocsr()
+        _, pred = breadth_first_order(big, root, directed=False, return_predecessors=True)
+        pred = pred.astype(np.int64)
+        pred[root] = root
+        pred[pred < 0] = root
+        child = np.arange(n_faces + 1)
+        rel = np.zeros(n_faces + 1, dtype=bool)
+        real = (child < n_faces) & (pred < n_faces)
+        rel[real] = np.asarray(big[child[real], pred[real]]).reshape(-1) == 2
+        # list ranking by pointer jumping: parity relative to the root of each tree
+        anc = pred.copy()
+        par = rel.copy()
+        for _ in range(64):
+            if np.all(anc == root):
+                break
+            par = par ^ par[anc]
+            anc = anc[anc]
+        flip = par[:n_faces]
+        faces = np.where(flip[:, None], faces[:, ::-1], faces)
+        cross = np.where(flip[:, None], -cross, cross)
+    n_flipped = int(flip.sum())
+    # closed components seen from outside: make their signed volume positive
+    n_inverted = 0
+    topo = build_topology(faces, n_vertices) if n_flipped else topo
+    labels, closed = components(topo, n_faces)
+    ncomp = int(labels.max()) + 1
+    comp_open = np.ones(ncomp, dtype=bool)
+    comp_open[labels[closed]] = False
+    # signed volume about the centre (no cancellation far from the origin): v0 . (v1 x v2)
+    # equals v0 . ((v1 - v0) x (v2 - v0))
+    # (the cross product does not change with the centring)
+    centre = vertices[faces[:, 0]].mean(axis=0)
+    vol = np.einsum("ij,ij->i", vertices[faces[:, 0]] - centre, cross)
+    comp_vol = np.bincount(labels, weights=vol, minlength=ncomp)
+    invert = (~comp_open) & (comp_vol < 0)
+    if invert.any():
+        fl = invert[labels]
+        faces = np.where(fl[:, None], faces[:, ::-1], faces)
+        cross = np.where(fl[:, None], -cross, cross)
+        n_inverted = int(invert.sum())
+        topo = build_topology(faces, n_vertices)
+        labels, closed = components(topo, n_faces)
+    return faces, n_flipped, n_inverted, topo, (labels, closed), cross
+
+
+def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
+    """Return a cleaned copy of ``mesh`` and what changed in ``mesh.report`` (see module doc).
+
+    Steps: weld within parts (``tolerances.weld``); drop degenerate and duplicate faces; stitch
+    coincident border edges and T-junctions across pieces and parts (``tolerances.seam``); make
+    the winding consistent and closed components outward; drop unused vertices. The topology is
+    built once (again only where a step changed the faces) and handed to the new mesh.
+    Raises :class:`MeshError` when nothing is left.
+    """
+    report = CleanReport(notes=list(mesh.report.notes))  # what reading changed (dropped NaN faces)
+    vertices = np.asarray(mesh.vertices, dtype=np.float64)
+    faces = np.asarray(mesh.faces, dtype=np.int64)
+    mat = np.asarray(mesh.face_material)
+    part = np.asarray(mesh.part)
+    used = mesh.used_vertices
+    with np.errstate(over="ignore", invalid="ignore"):
+        diag = float(np.linalg.norm(used.max(axis=0) - used.min(axis=0)))
+    if not diag > 0:
+        raise MeshError(f"{mesh.name}: all vertices coincide (zero-size mesh)")
+    if not (np.isfinite(diag) and diag < 1e150):
+        raise MeshError(f"{mesh.name}: coordinates are too large to compute with (bounding box {diag:.3g} across)")
+    weld_tol = tolerances.weld * diag
+    faces, report.welded_vertices = _weld(vertices, faces, part, weld_tol)
+    area_tol = (1e-6 * weld_tol) ** 2 if weld_tol > 0 else 0.0
+    cross = face_cross(vertices, faces)
+    keep, report.degenerate_faces, report.duplicate_faces = _drop_bad_faces(vertices, faces, area_tol, cross)
+    if len(keep) != len(faces):
+        faces, mat, part, cross = faces[keep], mat[keep], part[keep], cross[keep]
+    if len(faces) == 0:
+        raise MeshError(f"{mesh.name}: nothing left after cleaning (all faces are degenerate)")
+    topo = build_topology(faces, len(vertices))
+    if tolerances.seam > 0:
+        n_before = len(vertices)
+        vertices, new_faces, parent, report.stitched_vertices, report.t_junctions = _stitch(
+            vertices, faces, tolerances.seam * diag, topo)
+        if report.stitched_vertices or report.t_junctions or len(vertices) != n_before:
+            faces, mat, part = new_faces, mat[parent], part[parent]
+            cross = face_cross(vertices, faces)
+            keep, deg2, dup2 = _drop_bad_faces(vertices, faces, area_tol, cross)
+            report.degenerate_faces += deg2
+            report.duplicate_faces += dup2
+            faces, mat, part, cross = faces[keep], mat[keep], part[keep], cross[keep]
+            topo = build_topology(faces, len(vertices))
+    faces, report.flipped_faces, report.inverted_components, topo, comps, cross = _orient(
+        faces, len(vertices), vertices, topo, cross)
+    # compact vertices (drop the unused ones); the renumbering keeps order, so the topology's
+    # sorted edges stay sorted and only need their ids mapped
+    used_mask = np.zeros(len(vertices), dtype=bool)
+    used_mask[faces.reshape(-1)] = True
+    if used_mask.all():
+        new_vertices, new_faces = vertices, faces
+    else:
+        remap = np.cumsum(used_mask) - 1
+        new_vertices, new_faces = vertices[used_mask], remap[faces]
+        topo = Topology(edges=_readonly(remap[topo.edges]), offsets=topo.offsets, faces=topo.faces,
+                        forward=topo.forward, face_edges=topo.face_edges)
+    out = Mesh(new_vertices, new_faces, mat, part, mesh.materials,
+               up_axis=mesh.up_axis, name=mesh.name, report=report)
+    out.__dict__["_topology"] = topo  # pre-fill the cached properties
+    out.__dict__["_components"] = comps
+    out.__dict__["_face_cross"] = _readonly(cross)
+    return out
