@@ -6,7 +6,7 @@ Two families cover the two hard cases of the pipeline:
   their radius by a smooth sum of sinusoids, so that the silhouette from any view folds into
   many loops. An icosphere of subdivision ``s`` has ``20 * 4**s`` faces: 5, 6, 7 and 8 give
   20,480, 81,920, 327,680 and 1,310,720 faces (the ``10k``, ``100k``, ``300k`` and ``1m``
-  size classes).
+  size classes); 9 and 10 give 5,242,880 and 20,971,520 (``5m`` and ``20m``, built on request).
 * **a CAD-like part** (crease-heavy): a plate carrying a grid of cells, each a pedestal box, a
   cylindrical boss, a washer (annulus) and four ribs, slightly rotated at random and simply
   concatenated (no booleans, so the solids interpenetrate: edges pierce faces). About 100k faces,
@@ -153,7 +153,13 @@ MESHES: tuple[MeshSpec, ...] = (
     MeshSpec("cad_100k.ply", "100k", "crease-heavy", lambda: cad_part(100_000)),
     MeshSpec("bumpy_sphere_330k.ply", "300k", "silhouette-heavy", lambda: bumpy_sphere(7)),
     MeshSpec("bumpy_sphere_1m.ply", "1m", "silhouette-heavy", lambda: bumpy_sphere(8)),
+    MeshSpec("bumpy_sphere_5m.ply", "5m", "silhouette-heavy", lambda: bumpy_sphere(9)),
+    MeshSpec("bumpy_sphere_20m.ply", "20m", "silhouette-heavy", lambda: bumpy_sphere(10)),
 )
+
+
+#: Size classes built only when asked for by name (minutes and gigabytes to build).
+BIG_SIZES = ("5m", "20m")
 
 
 def spec(name: str) -> MeshSpec:
@@ -205,7 +211,7 @@ def ensure_in_subprocess(specs: Iterable[MeshSpec]) -> list[Path]:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0].replace("``", ""))
-    p.add_argument("meshes", nargs="*", help="size classes (10k, 100k, 300k, 1m) or mesh names (default: all)")
+    p.add_argument("meshes", nargs="*", help="size classes (10k, 100k, 300k, 1m, 5m, 20m) or mesh names (default: all but 5m and 20m)")
     p.add_argument("--force", action="store_true", help="rebuild even if the file exists")
     p.add_argument("--list", action="store_true", help="list the meshes and exit")
     args = p.parse_args(argv)
@@ -213,7 +219,7 @@ def main(argv: list[str] | None = None) -> int:
         for s in MESHES:
             print(f"{s.name:24s} {s.size:5s} {s.kind:17s} {'present' if s.path.exists() else 'missing'}")
         return 0
-    specs = select(args.meshes) if args.meshes else list(MESHES)
+    specs = select(args.meshes) if args.meshes else [s for s in MESHES if s.size not in BIG_SIZES]
     ensure(specs, force=args.force)
     return 0
 

@@ -258,7 +258,8 @@ def cmd_render(args: argparse.Namespace) -> int:
             _check_output(out)  # before the heavy work: no render wasted on an unwritable path
     progress = _Progress(not args.quiet)
     t = time.perf_counter()
-    renderer = Renderer(args.mesh, up_axis=args.up_axis, tolerances=tol, progress=progress, **inputs)
+    renderer = Renderer(args.mesh, up_axis=args.up_axis, tolerances=tol, progress=progress, **inputs,
+                        threads=args.threads)
     cam = _camera_from_args(renderer, args)
     if args.sheet:
         from lineart.plot.sheet import sheet
@@ -530,6 +531,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--precision", type=int, default=3, help="decimals of coordinates (default 3)")
     r.add_argument("--seam-tol", type=float, help="stitching tolerance, fraction of the bounding-box diagonal (default 5e-4)")
     _add_input_args(r)
+    r.add_argument("--threads", type=int, metavar="N",
+                   help="at most N threads for Embree, ray casting and BLAS (default: the libraries' own)")
     r.add_argument("--save-camera", metavar="CAM.json", help="write the camera used")
     r.add_argument("--stats", action="store_true", help="print counts and per-stage timings as JSON")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress display")

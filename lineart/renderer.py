@@ -61,11 +61,24 @@ class Renderer:
     ``max_faces``: refuse inputs with more triangles (None: no limit), checked before the heavy
     work; ``drop_nan``: drop faces using NaN/inf vertices (a warning) instead of refusing.
     ``warnings``: what loading dropped, repeated in every drawing's ``warnings``.
+    ``threads``: at most this many threads for ray casting, numpy's BLAS (while this renderer
+    works) and Embree's pool (process-wide, and only if this is the process's first Embree
+    scene: see :mod:`lineart.core.threads`); None keeps the libraries' defaults.
     """
 
     def __init__(self, source: Any, *, up_axis: str | None = None,
                  tolerances: Tolerances = Tolerances(), progress: ProgressFn | None = None,
-                 max_faces: int | None = MAX_FACES, drop_nan: bool = False) -> None:
+                 max_faces: int | None = MAX_FACES, drop_nan: bool = False,
+                 threads: int | None = None) -> None:
+        from lineart.core.threads import blas_threads, check_threads
+
+        self.threads = check_threads(threads)
+        with blas_threads(self.threads):
+            self._init(source, up_axis=up_axis, tolerances=tolerances, progress=progress,
+                       max_faces=max_faces, drop_nan=drop_nan)
+
+    def _init(self, source: Any, *, up_axis: str | None, tolerances: Tolerances,
+              progress: ProgressFn | None, max_faces: int | None, drop_nan: bool) -> None:
         self.timings: dict[str, float] = {}
         self._progress = progress
         self.warnings: list[str] = []
@@ -96,7 +109,7 @@ class Renderer:
         if self._occluder is None:
             self._say("building ray-tracing scene")
             t = time.perf_counter()
-            self._occluder = Occluder(self.mesh)
+            self._occluder = Occluder(self.mesh, threads=self.threads)
             self.timings["embree_scene"] = time.perf_counter() - t
         return self._occluder
 
@@ -127,6 +140,24 @@ class Renderer:
                fill_tones: bool = True, lines: bool = True, contours: str = "mesh",
                suggestive: Any = False, terminator: Any = False, smooth_deg: float | None = None,
                style: Any = None) -> Drawing:
+        """Draw the mesh from ``camera``: :meth:`_render` (every keyword is documented there),
+        within this renderer's thread limits."""
+        from lineart.core.threads import blas_threads
+
+        kwargs = {k: v for k, v in locals().items() if k not in ("self", "camera", "blas_threads")}
+        with blas_threads(self.threads):
+            return self._render(camera, **kwargs)
+
+    def _render(self, camera: Camera | dict | str | None = None, *, view: str = "iso",
+                ortho: bool = False, size: tuple[int, int] | None = None,
+                fov_deg: float | None = None, up_axis: str | None = None,
+                crease_deg: float = 60.0, hidden: bool = False, max_qi: int | None = None,
+                intersections: bool = True, perceptual: bool = True,
+                tones: Any = None, light: Any = None, light_camera: Any = None, thresholds: Any = None,
+                ramp: Any = None, smooth_tones: bool = False, hatch: Any = None,
+                fill_tones: bool = True, lines: bool = True, contours: str = "mesh",
+                suggestive: Any = False, terminator: Any = False, smooth_deg: float | None = None,
+                style: Any = None) -> Drawing:
         """Draw the mesh. ``crease_deg``: crease threshold, degrees between face normals.
         ``hidden``: also return hidden pieces in a ``hidden`` layer (QI >= 1; with ``max_qi``
         only those with QI <= max_qi). ``intersections``: draw the curves where surfaces pass
@@ -350,18 +381,18 @@ def render(source: Any, camera: Camera | dict | str | None = None, *, view: str 
            ramp: Any = None, smooth_tones: bool = False, hatch: Any = None, fill_tones: bool = True,
            lines: bool = True, max_faces: int | None = MAX_FACES, drop_nan: bool = False,
            contours: str = "mesh", suggestive: Any = False, terminator: Any = False,
-           smooth_deg: float | None = None, style: Any = None) -> Drawing:
+           smooth_deg: float | None = None, style: Any = None, threads: int | None = None) -> Drawing:
     """Render ``source`` (path, ``trimesh.Trimesh``/``Scene`` or :class:`Mesh`) to a drawing.
 
     ``camera``: a :class:`Camera`, a ``CAMERA.md`` dict or JSON path; otherwise ``view``
     (``front back left right top bottom iso``, perspective with ``fov_deg`` = 30 unless
     ``ortho``) auto-framed at ``size`` = (width, height) pixels, default 1024x1024.
     See :meth:`Renderer.render` for the rest (tones, hatching), :class:`Renderer` for
-    ``max_faces`` and ``drop_nan``.
+    ``max_faces``, ``drop_nan`` and ``threads``.
     """
     t = time.perf_counter()
     renderer = Renderer(source, up_axis=up_axis, tolerances=tolerances, progress=progress,
-                        max_faces=max_faces, drop_nan=drop_nan)
+                        max_faces=max_faces, drop_nan=drop_nan, threads=threads)
     drawing = renderer.render(camera, view=view, ortho=ortho, size=size, fov_deg=fov_deg,
                               up_axis=up_axis, crease_deg=crease_deg, hidden=hidden, max_qi=max_qi,
                               intersections=intersections, perceptual=perceptual, tones=tones, light=light,

@@ -39,11 +39,19 @@ class Occluder:
     """One Embree scene over a mesh, in a normalized frame (centre 0, diagonal 1).
 
     ``vertices32`` (V, 3) float32 are the mesh vertices in that frame; ``to_unit(p)`` maps world
-    points into it. Queries are split over threads (embreex releases the GIL while tracing)."""
+    points into it. Queries are split over threads (embreex releases the GIL while tracing):
+    ``threads`` of them (default: up to 4); ``threads`` also fixes Embree's own pool when this is
+    the process's first scene (:func:`lineart.core.threads.limit_embree_threads`)."""
 
-    def __init__(self, mesh: Mesh) -> None:
+    def __init__(self, mesh: Mesh, threads: int | None = None) -> None:
         from embreex import rtcore_scene
         from embreex.mesh_construction import TriangleMesh
+
+        from lineart.core.threads import embree_started, limit_embree_threads
+
+        if threads is not None:  # asked for: fixes Embree's pool (process-wide, first scene only)
+            limit_embree_threads(threads)
+        embree_started()
 
         self.mesh = mesh
         self.centre = (mesh.bounds[0] + mesh.bounds[1]) / 2.0
@@ -53,7 +61,7 @@ class Occluder:
         TriangleMesh(scene=self._scene, vertices=self.vertices32, indices=mesh.faces.astype(np.int32))
         # Embree builds its BVH on the first query: do it now, so the cost is paid (and timed) here
         self._scene.run(np.zeros((1, 3), np.float32), np.array([[0.0, 0.0, 1.0]], np.float32))
-        self._threads = max(1, min(4, os.cpu_count() or 1))
+        self._threads = threads if threads is not None else max(1, min(4, os.cpu_count() or 1))
 
     def _run(self, o: np.ndarray, d: np.ndarray, dist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         res = self._scene.run(o, d, dists=dist, output=1)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from lineart.core.errors import MeshError
+from lineart.core.sorting import argsort_keys, argsort_u64, bits_for, float_sort_keys
 from lineart.mesh.model import (CleanReport, Mesh, Tolerances, Topology, _norms, _readonly, build_topology,
                                 components, face_cross)
 
@@ -38,9 +39,62 @@ def _row_hash(rows: np.ndarray) -> np.ndarray:
     return h
 
 
+#: Weld cells are this many weld tolerances wide: a point closer than the tolerance to a cell's
+#: side is a weld candidate, so about 6 / CELL_TOLERANCES of the points of a clean mesh are.
+CELL_TOLERANCES = 256
+
+
+def _weld_candidates(pts: np.ndarray, tol: float) -> np.ndarray:
+    """Indices (ascending) of the points that may lie within ``tol`` of another point.
+
+    The points are binned into a grid of cubes of side ``c >= 256 tol``. Two points within ``tol``
+    of each other either share a cube or lie in different cubes with both of them within ``tol``
+    of the face between (per axis their coordinates differ by at most ``tol``). So the points
+    alone in their cube and farther than ``tol`` from its sides (twice that, for rounding) have
+    no partner. One value sort of the cube keys finds the shared cubes: O(n), no neighbour
+    search. On a clean mesh a few percent of the points remain."""
+    n = len(pts)
+    lo = pts.min(axis=0)
+    extent = float((pts.max(axis=0) - lo).max())
+    c = max(CELL_TOLERANCES * tol, extent / float(1 << 20), 1e-300)
+    u = (pts - lo) / c
+    q = np.floor(u)
+    u -= q
+    margin = 2.0 * tol / c
+    near = ((u < margin) | (u > 1.0 - margin)).any(axis=1)
+    del u
+    qi = q.astype(np.int64)
+    del q
+    key = (qi[:, 0] << np.int64(42)) | (qi[:, 1] << np.int64(21)) | qi[:, 2]
+    del qi
+    skey = np.sort(key)
+    rep = skey[1:][skey[1:] == skey[:-1]]
+    if len(rep):
+        rep = np.unique(rep)
+        pos = np.minimum(np.searchsorted(rep, key), len(rep) - 1)
+        near |= rep[pos] == key
+    return np.flatnonzero(near) if n else np.zeros(0, dtype=np.int64)
+
+
 def _cluster_points(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarray:
     """Representative (lowest index) of each point among those of its ``group`` closer than
-    ``tol``. ``pts`` (N, 3) float64, ``group`` (N,) int. Exact duplicates are found by hashing,
+    ``tol``. ``pts`` (N, 3) float64, ``group`` (N,) int. Only the candidates of
+    :func:`_weld_candidates` are searched (:func:`_cluster_all`). Returns (N,) int64."""
+    n = len(pts)
+    root = np.arange(n, dtype=np.int64)
+    if n < 2:
+        return root
+    cand = _weld_candidates(pts, tol)
+    if len(cand) == 0:
+        return root
+    if len(cand) == n:
+        return _cluster_all(pts, group, tol)
+    root[cand] = cand[_cluster_all(pts[cand], group[cand], tol)]
+    return root
+
+
+def _cluster_all(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarray:
+    """:func:`_cluster_points` on every point (no candidate filter). ``pts`` (N, 3) float64, ``group`` (N,) int. Exact duplicates are found by hashing,
     near ones by a sweep along x (only points within ``tol`` in x can be within ``tol``),
     checked with a KD-tree. Returns (N,) int64."""
     from scipy.spatial import cKDTree
@@ -48,14 +102,14 @@ def _cluster_points(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarra
     n = len(pts)
     rows = np.concatenate([pts, group[:, None].astype(np.float64)], axis=1)
     h = _row_hash(rows)
-    order = np.argsort(h)
+    order = argsort_u64(h)
     same = (h[order[1:]] == h[order[:-1]]) & (rows[order[1:]] == rows[order[:-1]]).all(axis=1)
     pairs = [np.stack([order[:-1][same], order[1:][same]], axis=1)]
     if tol > 0 and n > 1:
         distinct = np.ones(n, dtype=bool)
         distinct[order[1:][same]] = False
         d_idx = np.flatnonzero(distinct)
-        xo = d_idx[np.argsort(pts[d_idx, 0])]
+        xo = d_idx[argsort_u64(float_sort_keys(pts[d_idx, 0]))]
         close = np.diff(pts[xo, 0]) <= tol
         if close.any():
             members = np.unique(np.concatenate([xo[:-1][close], xo[1:][close]]))
@@ -86,7 +140,13 @@ def _weld(vertices: np.ndarray, faces: np.ndarray, group: np.ndarray, tol: float
         inverse = lookup[vid]
     else:
         key = np.repeat(group.astype(np.int64), 3) * n_v + vid
-        ukey, inverse = np.unique(key, return_inverse=True)
+        order = argsort_keys(key, bits_for(int(key.max()) + 1))
+        skey = key[order]
+        first = np.ones(len(skey), dtype=bool)
+        first[1:] = skey[1:] != skey[:-1]
+        ukey = skey[first]
+        inverse = np.empty(len(key), dtype=np.int64)
+        inverse[order] = np.cumsum(first) - 1
         uv, ug = ukey % n_v, ukey // n_v
     root = _cluster_points(vertices[uv], ug, tol)
     new_vid = uv[root][inverse]
@@ -113,7 +173,7 @@ def _drop_bad_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float,
     degenerate = repeated | (area2 <= 2.0 * area_tol)
     keep = np.flatnonzero(~degenerate)
     key = _face_keys(f[keep], len(vertices))
-    order = np.argsort(key)
+    order = argsort_u64(key)
     sk = key[order]
     dup = np.zeros(len(sk), dtype=bool)
     dup[1:] = sk[1:] == sk[:-1]
@@ -124,6 +184,49 @@ def _drop_bad_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float,
     earliest = np.minimum.reduceat(order, run_start)
     unique_keep = keep[np.sort(earliest)]
     return unique_keep, int(degenerate.sum()), int(len(keep) - len(unique_keep))
+
+
+def _clean_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float,
+                 cross: np.ndarray) -> tuple[np.ndarray, int, int, Topology]:
+    """:func:`_drop_bad_faces` that looks for duplicates only where the topology allows them.
+
+    Two faces with the same vertex set share all three edges. So a face with a border edge has
+    no duplicate, and a face whose three edges are manifold has one only if the other face is
+    the same across all three. Only the remaining faces (on a non-manifold edge, or with one
+    neighbour thrice) are compared by key; on a clean mesh there are none, and the topology
+    built for the check is the one returned. Returns ``(keep, n_degenerate, n_duplicate,
+    topology of faces[keep])``."""
+    f = faces
+    repeated = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 2] == f[:, 0])
+    degenerate = repeated | (_norms(cross) <= 2.0 * area_tol)
+    n_degenerate = int(degenerate.sum())
+    keep = np.flatnonzero(~degenerate) if n_degenerate else np.arange(len(f))
+    kept = f[keep] if n_degenerate else f
+    topo = build_topology(kept, len(vertices))
+    val = np.diff(topo.offsets)
+    fe = topo.face_edges
+    v = val[fe]
+    first = topo.faces[topo.offsets[:-1]]
+    second = topo.faces[np.minimum(topo.offsets[:-1] + 1, len(topo.faces) - 1)]
+    other = (first + second)[fe] - np.arange(len(kept))[:, None]  # the neighbour across manifold edges
+    maybe = ~(v == 1).any(axis=1) & ((v >= 3).any(axis=1) | ((other[:, 0] == other[:, 1]) & (other[:, 1] == other[:, 2])))
+    cand = np.flatnonzero(maybe)
+    if len(cand) < 2:
+        return keep, n_degenerate, 0, topo
+    key = _face_keys(kept[cand], len(vertices))
+    order = argsort_u64(key)
+    sk = key[order]
+    dup = np.zeros(len(sk), dtype=bool)
+    dup[1:] = sk[1:] == sk[:-1]
+    if not dup.any():
+        return keep, n_degenerate, 0, topo
+    # of each run of equal faces keep the earliest
+    run_start = np.flatnonzero(~dup)
+    drop_mask = np.zeros(len(kept), dtype=bool)
+    drop_mask[cand] = True
+    drop_mask[cand[np.minimum.reduceat(order, run_start)]] = False
+    unique_keep = keep[~drop_mask]
+    return unique_keep, n_degenerate, int(drop_mask.sum()), build_topology(f[unique_keep], len(vertices))
 
 
 def _stitch(vertices: np.ndarray, faces: np.ndarray, tol: float,
@@ -323,12 +426,12 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
     faces, report.welded_vertices = _weld(vertices, faces, part, weld_tol)
     area_tol = (1e-6 * weld_tol) ** 2 if weld_tol > 0 else 0.0
     cross = face_cross(vertices, faces)
-    keep, report.degenerate_faces, report.duplicate_faces = _drop_bad_faces(vertices, faces, area_tol, cross)
+    repeated = (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 2] == faces[:, 0])
+    if (repeated | (_norms(cross) <= 2.0 * area_tol)).all():
+        raise MeshError(f"{mesh.name}: nothing left after cleaning (all faces are degenerate)")
+    keep, report.degenerate_faces, report.duplicate_faces, topo = _clean_faces(vertices, faces, area_tol, cross)
     if len(keep) != len(faces):
         faces, mat, part, cross = faces[keep], mat[keep], part[keep], cross[keep]
-    if len(faces) == 0:
-        raise MeshError(f"{mesh.name}: nothing left after cleaning (all faces are degenerate)")
-    topo = build_topology(faces, len(vertices))
     if tolerances.seam > 0:
         n_before = len(vertices)
         vertices, new_faces, parent, report.stitched_vertices, report.t_junctions = _stitch(
@@ -336,11 +439,10 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
         if report.stitched_vertices or report.t_junctions or len(vertices) != n_before:
             faces, mat, part = new_faces, mat[parent], part[parent]
             cross = face_cross(vertices, faces)
-            keep, deg2, dup2 = _drop_bad_faces(vertices, faces, area_tol, cross)
+            keep, deg2, dup2, topo = _clean_faces(vertices, faces, area_tol, cross)
             report.degenerate_faces += deg2
             report.duplicate_faces += dup2
             faces, mat, part, cross = faces[keep], mat[keep], part[keep], cross[keep]
-            topo = build_topology(faces, len(vertices))
     faces, report.flipped_faces, report.inverted_components, topo, comps, cross = _orient(
         faces, len(vertices), vertices, topo, cross)
     # compact vertices (drop the unused ones); the renumbering keeps order, so the topology's

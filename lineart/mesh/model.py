@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from lineart.core.ragged import ranges
+from lineart.core.sorting import argsort_keys, bits_for
 
 #: Base colour of faces that have no material, linear RGB in [0, 1].
 DEFAULT_COLOR = (0.8, 0.8, 0.8)
@@ -326,7 +327,8 @@ class Topology:
 def build_topology(faces: np.ndarray, n_vertices: int) -> Topology:
     """Unique edges and the edge -> faces CSR table of ``faces`` (F, 3) int.
 
-    One sort of the 3F half-edges by their undirected key; runs of equal keys are edges.
+    One stable sort of the 3F half-edges by their undirected key (:func:`argsort_keys`, linear
+    in practice); runs of equal keys are edges, with their faces in ascending order.
     """
     small = n_vertices < (1 << 31)
     faces = np.asarray(faces, dtype=np.int32 if small else np.int64)  # int32 halves the traffic
@@ -336,25 +338,17 @@ def build_topology(faces: np.ndarray, n_vertices: int) -> Topology:
     lo = np.minimum(start_v, end_v)
     hi = np.maximum(start_v, end_v)
     forward_he = start_v < end_v
-    key = lo.astype(np.int64) * np.int64(max(n_vertices, 1)) + hi
-    order = np.argsort(key)  # quicksort; faces are put in ascending order within edges below
+    nv = max(n_vertices, 1)
+    key = lo.astype(np.int64) * np.int64(nv) + hi
+    order = argsort_keys(key, bits_for(nv * nv))  # stable: ascending half-edge (face) within an edge
     skey = key[order]
+    del key
     start = np.ones(len(skey), dtype=bool)
     start[1:] = skey[1:] != skey[:-1]
+    del skey
     run_id = np.cumsum(start) - 1
     first = np.flatnonzero(start)
-    offsets = np.append(first, len(skey)).astype(np.int64)
-    # deterministic and documented: ascending half-edge (so face) order within every edge
-    count = np.diff(offsets)
-    pair = first[count == 2]
-    swap = pair[order[pair] > order[pair + 1]]
-    order[swap], order[swap + 1] = order[swap + 1], order[swap].copy()
-    many = np.flatnonzero(count > 2)
-    if len(many):
-        idx = np.repeat(first[many], count[many]) + (np.arange(count[many].sum())
-                                                      - np.repeat(np.cumsum(count[many]) - count[many], count[many]))
-        grp = np.repeat(np.arange(len(many)), count[many])
-        order[idx] = order[idx][np.lexsort((order[idx], grp))]
+    offsets = np.append(first, len(start)).astype(np.int64)
     of = order[first]
     edges = np.stack([lo[of], hi[of]], axis=1).astype(np.int64)
     edge_faces = order // 3
