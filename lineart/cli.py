@@ -402,7 +402,7 @@ def _render_job_hash(args: argparse.Namespace, cam: Any) -> str:
 _BATCH_HASHED = frozenset({
     "command", "func", "mesh", "output", "camera", "eye", "target", "up", "fov", "ortho_height", "view", "ortho",
     "size", "up_axis", "seam_tol", "crease", "hidden", "max_qi", "page", "landscape", "margin", "fit",
-    "stroke_width", "precision", "quiet", "stats", "save_camera", "compare",
+    "stroke_width", "precision", "quiet", "stats", "save_camera", "compare", "threads",
     "contours", "suggestive", "suggestive_threshold", "terminator", "smooth_deg", "tones", "style", "intersections",
     "hatch", "plot", "simplify", "min_length", "pen_layers", "pens",
 })
