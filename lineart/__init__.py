@@ -17,7 +17,8 @@ from lineart.core.paths import Paths
 from lineart.core.version import __version__
 from lineart.drawing import Drawing, Layer
 from lineart.lines.edges import EdgeType
-from lineart.mesh.model import Mesh, Tolerances, load
+from lineart.mesh.io import load
+from lineart.mesh.model import Mesh, Tolerances
 from lineart.options import Options
 from lineart.recipe import Renderer, make, render
 from lineart.renderer import make_camera

@@ -632,7 +632,7 @@ def run_task(task: Task, mode: str, emit: EmitFn) -> None:
                 raise _Repeated(load_error)
             if renderer is None:
                 try:
-                    renderer = Renderer(job.mesh, job.options)
+                    renderer = Renderer(job.mesh, job.options, threads=_THREADS)
                 except Exception as exc:
                     load_error = _reason(exc)
                     raise

@@ -265,6 +265,10 @@ class Options:
     seam_tol: float | None = opt(None, "--seam-tol", "input", "float",
                                  "stitching tolerance, fraction of the bounding-box diagonal (default 5e-4)",
                                  minimum=0.0)
+    threads: int | None = opt(None, "--threads", "input", "int",
+                              "at most N threads for ray casting and numpy's BLAS (default: all cores; "
+                              "batch gives each worker its share)", minimum=1, metavar="N",
+                              commands=frozenset({"render", "vpype", "studio"}))
     # lines
     crease_deg: float = opt(60.0, "--crease", "lines", "float",
                             "crease angle between face normals (Blender's Line Art 120 is 60 here)",

@@ -43,7 +43,7 @@ class Renderer(Scene):
         opts = Options.from_mapping(changes, base=options) if changes else (options or DEFAULTS)
         tol = tolerances or Tolerances(seam=Tolerances().seam if opts.seam_tol is None else opts.seam_tol)
         super().__init__(source, up_axis=opts.up_axis, tolerances=tol, progress=progress,
-                         max_faces=opts.max_faces, drop_nan=opts.drop_nan)
+                         max_faces=opts.max_faces, drop_nan=opts.drop_nan, threads=opts.threads)
         self.source_path: str | None = os.fspath(source) if isinstance(source, (str, os.PathLike)) else None
         self._digest: str | None = None
 
@@ -95,8 +95,9 @@ def job_hash(options: Options, camera_req: dict[str, Any], digest: str | None, n
         "lineart": __version__,
         "input": {"sha256": digest, "name": name},
         "camera": camera_req,
-        "options": {k: v for k, v in options.changed().items()
-                    if k not in ("camera", "view", "ortho", "eye", "target", "up", "fov_deg", "ortho_height", "size")},
+        "options": {k: v for k, v in options.changed().items()  # threads do not change the drawing
+                    if k not in ("camera", "view", "ortho", "eye", "target", "up", "fov_deg", "ortho_height", "size",
+                                 "threads")},
         "style_file": _style_text(options.style),
     }
     text = json.dumps(payload, sort_keys=True, separators=(",", ":"), default=str)

@@ -22,7 +22,9 @@ from lineart.drawing import Drawing, Layer
 from lineart.fills.options import ToneOptions
 from lineart.options import DEFAULTS, Options
 from lineart.lines.edges import LINE_LAYERS, EdgeSet, classify
-from lineart.mesh.model import MAX_FACES, Mesh, Tolerances, check_max_faces, clean_mesh, read
+from lineart.mesh.clean import clean_mesh
+from lineart.mesh.io import check_max_faces, read
+from lineart.mesh.model import MAX_FACES, Mesh, Tolerances
 from lineart.lines.intersections import IntersectionSegments, PierceEvents, intersection_segments, pierce_events
 from lineart.lines.perceptual import add_bevels, drop_redundant_bevels, drop_redundant_folds, perceptible
 from lineart.lines.visibility import Candidates, Occluder, Strokes, resolve
@@ -76,7 +78,16 @@ class Scene:
 
     def __init__(self, source: Any, *, up_axis: str | None = None,
                  tolerances: Tolerances = Tolerances(), progress: ProgressFn | None = None,
-                 max_faces: int | None = MAX_FACES, drop_nan: bool = False) -> None:
+                 max_faces: int | None = MAX_FACES, drop_nan: bool = False, threads: int | None = None) -> None:
+        from lineart.core.threads import blas_threads, check_threads
+
+        self.threads = check_threads(threads)
+        with blas_threads(self.threads):
+            self._init(source, up_axis=up_axis, tolerances=tolerances, progress=progress,
+                       max_faces=max_faces, drop_nan=drop_nan)
+
+    def _init(self, source: Any, *, up_axis: str | None, tolerances: Tolerances,
+              progress: ProgressFn | None, max_faces: int | None, drop_nan: bool) -> None:
         self.timings: dict[str, float] = {}
         self._progress = progress
         self.warnings: list[str] = []
@@ -107,7 +118,7 @@ class Scene:
         if self._occluder is None:
             self._say("building ray-tracing scene")
             t = time.perf_counter()
-            self._occluder = Occluder(self.mesh)
+            self._occluder = Occluder(self.mesh, threads=self.threads)
             self.timings["embree_scene"] = time.perf_counter() - t
         return self._occluder
 
@@ -138,7 +149,14 @@ class Scene:
         writes itself with. ``options`` / ``changes``: :class:`lineart.options.Options` (lines,
         curves, light). Page, sheet and plot preparation are the recipe's
         (:func:`lineart.recipe.make`)."""
+        from lineart.core.threads import blas_threads
+
         opts = Options.from_mapping(changes, base=options) if changes else (options or DEFAULTS)
+        with blas_threads(self.threads):
+            return self._draw(camera, opts, tone_options, line_style)
+
+    def _draw(self, camera: Camera | dict | str | None, opts: Options, tone_options: ToneOptions | None,
+              line_style: Any) -> Drawing:
         crease_deg, hidden, max_qi = opts.crease_deg, opts.hidden, opts.max_qi
         intersections, perceptual, lines = opts.intersections, opts.perceptual, opts.lines
         light, light_camera = opts.light, opts.light_camera
