@@ -663,10 +663,13 @@ class _Repeated(Exception):
 
 
 _QUEUE: Any = None
+#: This worker's share of the cores (None: the libraries' defaults), set by the pool.
+_THREADS: int | None = None
 
 
-def _init_local_worker(queue: Any) -> None:
-    global _QUEUE
+def _init_local_worker(queue: Any, threads: int | None = None) -> None:
+    global _QUEUE, _THREADS
+    _THREADS = threads
     _QUEUE = queue
 
 
@@ -742,8 +745,10 @@ def _pool_round(tasks: list[Task], workers: int, mode: str, handle: Callable[[di
         thread = threading.Thread(target=reader, name="lineart-batch-results", daemon=True)
         thread.start()
         try:
+            # each worker gets its share of the cores, so N workers on N cores do not oversubscribe
+            share = max(1, default_workers() // max(1, min(workers, len(tasks))))
             with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=ctx,
-                                     initializer=_init_local_worker, initargs=(queue,)) as pool:
+                                     initializer=_init_local_worker, initargs=(queue, share)) as pool:
                 futures = {pool.submit(_local_entry, task_fn, t, mode): t for t in tasks}
                 for fut in as_completed(futures):
                     exc = fut.exception()
