@@ -149,7 +149,7 @@ class Field:
         try:
             return self._parse(value)
         except OptionError as exc:
-            if self.group == "camera":
+            if self.group == "camera" and self.kind in ("float", "vec3"):
                 raise CameraError(f"camera: {exc}") from None
             raise
 
