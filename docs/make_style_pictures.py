@@ -1,5 +1,5 @@
 """Make the README's line-style pictures: three shared test meshes drawn in every style preset,
-rasterized with resvg-py (``pip install 'lineart[preview]'``), one strip per mesh in ``docs/``.
+rasterized with resvg-py (``pip install 'lineart[preview]'``), one strip per mesh in ``docs/images/``.
 
     python docs/make_style_pictures.py
 """
@@ -44,7 +44,7 @@ def strip(mesh: str, view: str, up_axis: str | None, hidden: bool) -> Image.Imag
 
 def main() -> None:
     for mesh, view, up, hidden in SCENES:
-        path = HERE / f"styles-{Path(mesh).stem}.png"
+        path = HERE / "images" / f"styles-{Path(mesh).stem}.png"
         strip(mesh, view, up, hidden).quantize(16).save(path, optimize=True)  # 16 greys: small files
         print(path)
 
