@@ -13,7 +13,7 @@ import html
 from typing import Iterator
 
 #: Width of the usage blocks, characters (fixed, so the page does not depend on the terminal).
-USAGE_WIDTH = 92
+USAGE_WIDTH = 76
 
 _MD_SPECIAL = "\\`*_[]|<>#"
 
@@ -95,8 +95,8 @@ def _help(action: argparse.Action, parser: argparse.ArgumentParser) -> str:
         return ""
     text = _formatter(parser.prog)._expand_help(action)  # fills in %(default)s and the like
     text = " ".join(text.split())
-    if action.choices and not isinstance(action, argparse._SubParsersAction):
-        choices = ", ".join(str(c) for c in action.choices)
+    if action.choices and action.metavar is not None and not isinstance(action, argparse._SubParsersAction):
+        choices = ", ".join(str(c) for c in action.choices)  # argparse shows them only without a metavar
         if choices not in text:
             text += f" (one of: {choices})"
     return text
@@ -120,7 +120,8 @@ def _group_table(group: argparse._ArgumentGroup, parser: argparse.ArgumentParser
             _escape(_help(action, parser))))
     if not rows:
         return []
-    return ["| option | value | default | description |", "| --- | --- | --- | --- |", *rows, ""]
+    return ['<div class="lineart-options" markdown>', "",
+            "| option | value | default | description |", "| --- | --- | --- | --- |", *rows, "", "</div>", ""]
 
 
 def _group_title(group: argparse._ArgumentGroup) -> str:
@@ -141,7 +142,7 @@ def _command_section(name: str, summary: str, parser: argparse.ArgumentParser, l
     for group in parser._action_groups:
         table = _group_table(group, parser)
         if table:
-            lines += [f"**{_escape(_group_title(group))}**", "", *table]
+            lines += [f"{hashes}# {_escape(_group_title(group))}", "", *table]
     for sub_name, sub_help, sub in _subcommands(parser) if recurse else ():
         lines += _command_section(f"{name} {sub_name}".strip(), sub_help, sub, level + 1)
     return lines

@@ -3,7 +3,8 @@
 lineart's docstrings use reST roles (``:class:`~lineart.drawing.Drawing```, ``:func:`render```,
 ``:mod:`lineart.tones```). Markdown would show them verbatim, so this turns each into an
 optional autorefs link: a link where the target is on the site, plain code where it is not
-(an optional reference never fails a strict build).
+(an optional reference never fails a strict build). A docstring can link to a page's heading
+the same way, e.g. ``[camera convention][camera-convention]``.
 """
 
 from __future__ import annotations
@@ -27,9 +28,14 @@ def _reference(match: re.Match[str]) -> str:
             f"<code>{html.escape(title)}</code></autoref>")
 
 
+#: ``CAMERA.md`` (the convention's old file name) in a docstring links to the camera page.
+_CAMERA = re.compile(r"``CAMERA\.md``|`CAMERA\.md`")
+_CAMERA_LINK = '<autoref identifier="camera-convention" optional><code>CAMERA.md</code></autoref>'
+
+
 def convert(text: str) -> str:
     """Docstring text with its Sphinx roles replaced (see the module docstring)."""
-    return _ROLE.sub(_reference, text)
+    return _CAMERA.sub(_CAMERA_LINK, _ROLE.sub(_reference, text))
 
 
 class SphinxRoles(griffe.Extension):

@@ -23,6 +23,7 @@ def _module(name: str) -> ModuleType:
         sys.path.insert(0, str(HERE.parent))
     spec = importlib.util.spec_from_file_location(f"lineart_docs_{name}", HERE / f"{name}.py")
     module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
+    sys.modules[spec.name] = module  # dataclasses look their module up while it runs
     spec.loader.exec_module(module)  # type: ignore[union-attr]
     return module
 
