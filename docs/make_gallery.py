@@ -42,8 +42,22 @@ class Picture:
 
     @property
     def command(self) -> str:
-        """The command as shown on the gallery page."""
+        """The command as one line."""
         return f"lineart {self.args} -o {self.name}.svg"
+
+    def shell_lines(self, width: int = 44) -> str:
+        """The command wrapped into shell lines of at most about ``width`` characters
+        (backslash continuations), for the gallery's narrow columns."""
+        lines: list[str] = []
+        words = shlex.split(self.command)
+        current = words[0]
+        for w in words[1:]:
+            if w.startswith("-") and len(current) + 1 + len(w) > width:
+                lines.append(current + " \\")
+                current = "    " + shlex.quote(w)
+            else:
+                current += " " + shlex.quote(w)
+        return "\n".join([*lines, current])
 
 
 GALLERY: tuple[Picture, ...] = (
@@ -101,23 +115,26 @@ def gallery_markdown() -> str:
         "`python docs/make_gallery.py` makes them all again.",
         "",
     ]
-    section = None
+    sections: dict[str, list[Picture]] = {}
     for pic in GALLERY:
-        if pic.section != section:
-            section = pic.section
-            lines += [f"## {section}", ""]
-        lines += [
-            f"### {pic.title}",
-            "",
-            pic.caption,
-            "",
-            "```bash",
-            pic.command,
-            "```",
-            "",
-            f"![{pic.title}](gallery/{pic.name}.png)",
-            "",
-        ]
+        sections.setdefault(pic.section, []).append(pic)
+    for section, pictures in sections.items():
+        lines += [f"## {section}", "", '<div class="grid" markdown>', ""]
+        for pic in pictures:
+            lines += [
+                '<div markdown>', "",
+                f"### {pic.title}",
+                "",
+                f"![{pic.title}](gallery/{pic.name}.png)",
+                "",
+                pic.caption,
+                "",
+                "```bash",
+                pic.shell_lines(),
+                "```",
+                "", "</div>", "",
+            ]
+        lines += ["</div>", ""]
     return "\n".join(lines).rstrip() + "\n"
 
 
