@@ -5,7 +5,7 @@
 
 Each picture is one ``lineart render`` command from :data:`GALLERY`, run as written (from the
 repository root) into an SVG in a temporary folder, then rasterized with
-:func:`lineart.raster.svg_to_png` (page drawings at :data:`PAGE_DPI`) and stored as a
+:func:`lineart.output.raster.svg_to_png` (page drawings at :data:`PAGE_DPI`) and stored as a
 palette PNG. The documentation's gallery page (built by ``docs/hooks.py`` through
 :func:`gallery_markdown`) shows every picture with the same command, so the page and the
 pictures come from one table.
@@ -111,7 +111,7 @@ def gallery_markdown() -> str:
         "",
         "Every picture is the SVG drawn by the command under it, run from the repository's root "
         "on its own meshes (`examples/` and `tests/data/`), then rasterized by lineart's own "
-        f"`lineart.raster.svg_to_png` (page drawings at {PAGE_DPI:g} dpi). "
+        f"`lineart.output.raster.svg_to_png` (page drawings at {PAGE_DPI:g} dpi). "
         "`python docs/make_gallery.py` makes them all again.",
         "",
     ]
@@ -143,7 +143,7 @@ def make(pic: Picture, folder: Path) -> Path:
     from PIL import Image
 
     from lineart.cli import main
-    from lineart.raster import svg_to_png
+    from lineart.output.raster import svg_to_png
 
     svg = folder / f"{pic.name}.svg"
     status = main([*shlex.split(pic.args), "-o", str(svg), "--quiet"])
