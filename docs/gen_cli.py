@@ -9,7 +9,6 @@ disagree with ``lineart ... --help``. ``docs/hooks.py`` calls :func:`cli_markdow
 from __future__ import annotations
 
 import argparse
-import html
 from typing import Iterator
 
 #: Width of the usage blocks, characters (fixed, so the page does not depend on the terminal).

@@ -177,7 +177,7 @@ class Field:
             v = _text(value, label).strip().lower()
             assert self.choices is not None
             if v not in self.choices:
-                raise OptionError(f"{label} must be one of {', '.join(self.choices)}, got {value!r}")
+                raise OptionError(f"unknown {label.lstrip('-')} {value!r}: use one of {', '.join(self.choices)}")
             return v
         if self.kind == "vec3":
             return _floats(value, label, 3)
@@ -519,9 +519,8 @@ def add_arguments(parser: argparse.ArgumentParser, command: str, *, groups: Iter
             if shown is not None and "default" not in help_text:
                 help_text += f" (default {shown:g})" if isinstance(shown, float) else f" (default {shown})"
             kwargs: dict[str, Any] = {"dest": dest, "default": None, "help": help_text, "metavar": f.metavar}
-            if f.kind == "choice":
-                kwargs["choices"] = f.choices
-                kwargs.pop("metavar")
+            if f.kind == "choice":  # checked by Options, with the message every front end gives
+                kwargs["metavar"] = "{" + ",".join(f.choices or ()) + "}"
             if f.const is not None:
                 kwargs.update(nargs="?", const=f.const)
             group.add_argument(f.flag, **kwargs)

@@ -508,9 +508,8 @@ def test_cli_rejects_bad_values(tmp_path, capsys):
     from lineart.cli import main
 
     out = tmp_path / "x.svg"
-    with pytest.raises(SystemExit) as e:
-        main(["render", str(DATA / "nut.ply"), "-o", str(out), "--contours", "wobbly"])
-    assert e.value.code == 2
+    assert main(["render", str(DATA / "nut.ply"), "-o", str(out), "--contours", "wobbly", "-q"]) == 2
+    assert "lineart: error: unknown contours 'wobbly': use one of mesh, smooth" in capsys.readouterr().err
     assert main(["render", str(DATA / "nut.ply"), "-o", str(out), "--suggestive-threshold", "-1", "-q"]) == 2
     assert "lineart: error: --suggestive-threshold" in capsys.readouterr().err
     assert not out.exists()

@@ -11,9 +11,8 @@ import trimesh
 
 import lineart
 from lineart.core.errors import MeshError
-from lineart.mesh.clean import clean_mesh
 from lineart.mesh.io import load, read
-from lineart.mesh.model import Mesh, Tolerances, build_topology
+from lineart.mesh.model import Tolerances, build_topology
 
 DATA = Path(__file__).parent / "data"
 
