@@ -73,7 +73,8 @@ def _value(action: argparse.Action, parser: argparse.ArgumentParser) -> str:
 
 
 def _default(action: argparse.Action) -> str:
-    d = action.default
+    # flags made from lineart.options default to None ("not given") and carry the option's default
+    d = getattr(action, "option_default", action.default)
     if d is None or d is argparse.SUPPRESS:
         return ""
     if isinstance(action, argparse.BooleanOptionalAction):

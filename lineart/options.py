@@ -276,6 +276,9 @@ class Options:
     hidden: bool = opt(False, "--hidden", "lines", "bool", "also draw hidden lines, dashed, in a 'hidden' layer")
     max_qi: int | None = opt(None, "--max-qi", "lines", "int", "with --hidden: only lines behind at most N surfaces",
                              minimum=0, metavar="N")
+    hidden_under_visible: bool = opt(False, "--keep-coincident-hidden", "lines", "bool",
+                                     "with --hidden: keep hidden lines within about a pixel of a visible line "
+                                     "(default: visible wins, as drafting convention and plotters want)")
     intersections: bool = opt(True, "--no-intersections", "lines", "bool",
                               "leave out the lines where surfaces pass through each other")
     perceptual: bool = opt(True, "--no-perceptual", "lines", "bool",
@@ -510,20 +513,23 @@ def add_arguments(parser: argparse.ArgumentParser, command: str, *, groups: Iter
         group = parser.add_argument_group(label)
         for f in fields:
             dest = f"opt_{f.name}"
-            help_text = f.help + (f" ({f.unit})" if f.unit and f.unit not in f.help else "")
+            notes = [f.unit] if f.unit and f.unit not in f.help else []
             if f.kind == "bool":
                 value = not f.default  # the flag sets the non-default value
-                group.add_argument(f.flag, dest=dest, action="store_const", const=value, default=None, help=help_text)
+                group.add_argument(f.flag, dest=dest, action="store_const", const=value, default=None, help=f.help)
                 continue
+            metavar = f.metavar or f.flag.lstrip("-").replace("-", "_").upper()
             shown = f.default if f.default is not None and not isinstance(f.default, tuple) else None
-            if shown is not None and "default" not in help_text:
-                help_text += f" (default {shown:g})" if isinstance(shown, float) else f" (default {shown})"
-            kwargs: dict[str, Any] = {"dest": dest, "default": None, "help": help_text, "metavar": f.metavar}
+            if shown is not None and "default" not in f.help:
+                notes.append(f"default {shown:g}" if isinstance(shown, float) else f"default {shown}")
+            help_text = f.help + (f" ({', '.join(notes)})" if notes else "")
+            kwargs: dict[str, Any] = {"dest": dest, "default": None, "help": help_text, "metavar": metavar}
             if f.kind == "choice":  # checked by Options, with the message every front end gives
                 kwargs["metavar"] = "{" + ",".join(f.choices or ()) + "}"
             if f.const is not None:
                 kwargs.update(nargs="?", const=f.const)
-            group.add_argument(f.flag, **kwargs)
+            action = group.add_argument(f.flag, **kwargs)
+            action.option_default = f.default  # type: ignore[attr-defined]  # shown by the docs' CLI page
 
 
 def from_namespace(args: argparse.Namespace, *, base: Options | None = None, where: str = "") -> Options:

@@ -15,6 +15,7 @@ import numpy as np
 
 
 import lineart.lines.chains as chains
+import lineart.lines.hidden as hidden_lines
 from lineart.core.paths import Paths
 from lineart.curves.contours import SPIKE_PX
 from lineart.core.camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, Camera, named_view, up_axis_rotation
@@ -208,6 +209,11 @@ class Scene:
         layers = build_layers(strokes, hidden=hidden, max_qi=max_qi)
         if curve_opts is not None:
             layers = finish_layers(layers, curve_layers, curve_opts.smooth)
+        if hidden and not opts.hidden_under_visible:  # visible wins (lineart.lines.hidden)
+            visible = [layer.paths for layer in layers if layer.kind == "lines" and layer.name != "hidden"]
+            for layer in layers:
+                if layer.kind == "lines" and layer.name == "hidden":
+                    layer.paths = hidden_lines.visible_wins(layer.paths, visible)
         timings["chain"] = time.perf_counter() - t
         regions = None
         if tone_opts is not None:
@@ -231,6 +237,7 @@ class Scene:
                 "max_qi": None if max_qi is None else int(max_qi),
                 "intersections": bool(intersections),
                 "perceptual": bool(perceptual),
+                **({"hidden_under_visible": True} if hidden and opts.hidden_under_visible else {}),
             },
             stats={
                 "faces": self.mesh.n_faces,
@@ -282,9 +289,7 @@ def build_layers(strokes: Strokes, *, hidden: bool = False, max_qi: int | None =
         paths = chains.join(strokes.nodes[sel], strokes.px[sel])
         layers.append(Layer(name, chains.merge_collinear(paths)))
     if hidden:
-        sel = strokes.qi >= 1
-        if max_qi is not None and max_qi > 0:
-            sel &= strokes.qi <= max_qi
+        sel = hidden_lines.hidden_mask(strokes.qi, strokes.types, max_qi)
         # one hidden layer; pieces of different types chain separately (types stay apart)
         parts = []
         for index in range(len(LINE_LAYERS)):

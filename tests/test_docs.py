@@ -62,10 +62,10 @@ def test_cli_reference_lists_every_option_of_every_command():
 def test_cli_reference_rows_show_metavar_default_and_escaped_help():
     section = _section(gen_cli.cli_markdown(), "render")
     rows = {line.split(" | ")[0].lstrip("| "): line for line in section.splitlines() if line.startswith("| `")}
-    assert rows["`--crease`"] == ("| `--crease` | `CREASE` | `60` | crease angle between face normals, "
-                                  "degrees (default 60) |")
+    assert rows["`--crease`"] == ("| `--crease` | `CREASE` | `60` | crease angle between face normals "
+                                  "(Blender's Line Art 120 is 60 here) (degrees, default 60) |")
     assert rows["`--hatch`"].startswith("| `--hatch` | `[SPEC]` |  | hatch-&lt;tone&gt; layers")
-    assert "| `--intersections`, `--no-intersections` |  | `on` |" in rows["`--intersections`, `--no-intersections`"]
+    assert rows["`--no-intersections`"].startswith("| `--no-intersections` |  |  | leave out the lines where")
     assert "`--fit` | `{image,content}` | `image` |" in rows["`--fit`"]
     assert "hatch-\\*=3" in rows["`--pens`"]  # Markdown emphasis escaped
 

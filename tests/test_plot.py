@@ -259,7 +259,7 @@ def test_order_keeps_every_segment_and_improves(n):
 
 @pytest.mark.parametrize("mesh", ["nut.ply", "regr01/regr01.obj", "diplodocus.off"])
 def test_travel_against_unoptimized_order(mesh):
-    d = lineart.render(DATA / mesh, crease_deg=30, hidden=True, size=(700, 700))
+    d = lineart.render(DATA / mesh, crease_deg=30, hidden=True, hidden_under_visible=True, size=(700, 700))
     p = plot.prepare(d, "A4")
     layers = p.stats["plot"]["layers"]
     for name, st in layers.items():
@@ -413,8 +413,9 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
 
 def test_cli_plot_stats_and_pen_layers(tmp_path):
     out = tmp_path / "nut.svg"
+    # all hidden lines kept: enough hidden paths for the ordering to shorten their pen-up travel
     r = run_cli("render", str(DATA / "nut.ply"), "-o", str(out), "--plot", "--hidden", "--pen-layers",
-                "--size", "600x600", "--stats", "-q")
+                "--keep-coincident-hidden", "--size", "600x600", "--stats", "-q")
     assert r.returncode == 0, r.stderr
     stats = json.loads(r.stdout)
     assert stats["travel"]["units"] == "mm"

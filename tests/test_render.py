@@ -57,7 +57,10 @@ def test_cube_iso_edges_exact():
 
 
 def test_cube_iso_hidden_edges():
-    d = lineart.render(trimesh.creation.box(), view="iso", size=(512, 512), hidden=True)
+    # in this symmetric view the hidden corner lies under the visible near corner: visible wins
+    # trims the hidden edges there (see tests/test_hidden.py); keep them whole here
+    d = lineart.render(trimesh.creation.box(), view="iso", size=(512, 512), hidden=True,
+                       hidden_under_visible=True)
     hidden = d.paths("hidden")
     assert sum(len(p) - 1 for p in hidden) == 3
     # the hidden edges meet at the hidden corner (1/2, 1/2, -1/2) seen from (1, -1, 1): (-1/2, 1/2, -1/2)
@@ -139,7 +142,8 @@ def test_interpenetrating_boxes_intersection_polygon():
     small = box([-0.25, -0.5, 0.5], [0.25, 0.5, 1.5])  # pokes out of the big box's top face
     mesh = trimesh.util.concatenate([big, small])
     cam = persp([3, -4, 5], [0, 0, 0], [0, 0, 1])
-    d = lineart.render(mesh, cam, hidden=True)
+    # hidden kept whole where it meets the visible part (visible wins would trim its ends)
+    d = lineart.render(mesh, cam, hidden=True, hidden_under_visible=True)
     # the intersection is the small box's section at z = 1: (+-0.25, +-0.5, 1)
     rect, _ = cam.project(np.array([[-0.25, -0.5, 1.0], [0.25, -0.5, 1.0], [0.25, 0.5, 1.0], [-0.25, 0.5, 1.0]]))
     inter = d.paths("intersection")
