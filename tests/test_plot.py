@@ -413,16 +413,19 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
 
 def test_cli_plot_stats_and_pen_layers(tmp_path):
     out = tmp_path / "nut.svg"
-    # all hidden lines kept: enough hidden paths for the ordering to shorten their pen-up travel
     r = run_cli("render", str(DATA / "nut.ply"), "-o", str(out), "--plot", "--hidden", "--pen-layers",
-                "--keep-coincident-hidden", "--size", "600x600", "--stats", "-q")
+                "--size", "600x600", "--stats", "-q")
     assert r.returncode == 0, r.stderr
     stats = json.loads(r.stdout)
     assert stats["travel"]["units"] == "mm"
     layers = stats["travel"]["layers"]
     assert set(layers) == {"1-silhouette", "2-crease", "3-hidden"}
     assert all({"paths", "pen_down_mm", "pen_up_mm"} <= set(v) for v in layers.values())
-    assert stats["plot"]["layers"]["3-hidden"]["pen_up_unordered_mm"] > layers["3-hidden"]["pen_up_mm"]
+    # ordering never lengthens a layer's travel, and shortens the drawing's (the hidden dashes of the
+    # nut already come in chain order, the outline's paths do not)
+    for name in layers:
+        assert stats["plot"]["layers"][name]["pen_up_unordered_mm"] >= layers[name]["pen_up_mm"] - 1e-9
+    assert stats["plot"]["layers"]["1-silhouette"]["pen_up_unordered_mm"] > 2 * layers["1-silhouette"]["pen_up_mm"]
     svg = out.read_text()
     assert 'width="210mm"' in svg and 'inkscape:label="3-hidden"' in svg
     assert len(set(svg_segment_keys(svg))) == len(svg_segment_keys(svg))
