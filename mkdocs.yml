@@ -81,6 +81,7 @@ nav:
       - Preview and comparison: compare.md
       - Bad and messy input: robustness.md
       - How it works: how-it-works.md
+      - Architecture: architecture.md
   - Reference:
       - Command line: cli.md
       - Python API: python-api.md

@@ -236,7 +236,7 @@ class Options:
     camera: str | None = opt(None, "--camera", "camera", "str", "camera file (JSON, docs/camera.md)",
                              metavar="CAM.json", commands=frozenset({"render", "vpype"}))
     view: str = opt("iso", "--view", "camera", "choice", "named view, auto-framed on the bounding sphere",
-                    choices=_VIEWS)
+                    choices=_VIEWS, commands=_NO_BATCH)  # batch: --views
     ortho: bool = opt(False, "--ortho", "camera", "bool", "orthographic named view")
     eye: tuple[float, float, float] | None = opt(None, "--eye", "camera", "vec3",
                                                  "camera position x,y,z, world units (with --target, --up)",

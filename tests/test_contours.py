@@ -145,7 +145,8 @@ def _dense(paths, step: float = 0.25) -> np.ndarray:
 
 def test_hidden_smooth_contours_go_to_the_hidden_layer():
     cam = persp([0, -7, 3])
-    d = lineart.render(torus(), cam, contours="smooth", hidden=True)
+    # every hidden piece kept (visible wins would trim them where they meet the visible contour)
+    d = lineart.render(torus(), cam, contours="smooth", hidden=True, hidden_under_visible=True)
     mesh = load(torus())
     segs, _ = zerosets.contour_segments(mesh, cam, surface.smooth_surface(mesh))
     px = cam.project(segs.world.reshape(-1, 3))[0].reshape(-1, 2, 2)
@@ -405,7 +406,7 @@ def test_hidden_terminator_and_suggestive_pieces_go_to_the_hidden_layer():
     cam = Camera([3, -4, 2], [0, 0, 0], [0, 0, 1], 30.0, None, 800, 800)
     L = np.array([1.0, 0.3, 0.5]) / np.linalg.norm([1.0, 0.3, 0.5])
     shown = lineart.render(sphere, cam, terminator_levels=[0.2], light=L)
-    both = lineart.render(sphere, cam, terminator_levels=[0.2], light=L, hidden=True)
+    both = lineart.render(sphere, cam, terminator_levels=[0.2], light=L, hidden=True, hidden_under_visible=True)
     assert both.paths("terminator").vertices.tolist() == shown.paths("terminator").vertices.tolist()
     # the back half of the terminator circle is in the hidden layer (no mesh line is hidden here)
     u = np.cross(L, [0, 0, 1])
