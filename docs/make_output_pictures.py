@@ -3,9 +3,9 @@ ezdxf's drawing add-on draws it back (``pip install 'lineart[pdf,dxf,preview]'``
 
     python docs/make_output_pictures.py
 
-* ``docs/gallery/pdf-page.png``: the triceratops on an A4 landscape PDF page, with tones,
+* ``docs/output-pictures/pdf-page.png``: the triceratops on an A4 landscape PDF page, with tones,
   hatching, hidden lines and the ``sketch`` style, rasterized by ``pdftoppm`` at 100 dpi;
-* ``docs/gallery/dxf-render.png``: a four-view sheet of the nut (hidden lines on the HIDDEN
+* ``docs/output-pictures/dxf-render.png``: a four-view sheet of the nut (hidden lines on the HIDDEN
   linetype, single-stroke labels) as DXF, drawn back by ``ezdxf.addons.drawing`` and resvg.
 """
 
@@ -21,7 +21,7 @@ from lineart.output.raster import svg_to_png
 
 HERE = Path(__file__).parent
 DATA = HERE.parent / "tests" / "data"
-OUT = HERE / "gallery"
+OUT = HERE / "output-pictures"
 
 
 def pdf_page() -> None:

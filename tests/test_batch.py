@@ -48,7 +48,7 @@ def _layer_path_counts(svg: str) -> dict[str, int]:
 
 def _load_error(path: Path) -> str:
     """The one-line reason lineart gives for a mesh it cannot load."""
-    from lineart.renderer import Renderer
+    from lineart.recipe import Renderer
 
     with pytest.raises(MeshError) as info:
         Renderer(str(path))
@@ -223,7 +223,7 @@ def test_turntable_frames_share_one_framing(tmp_path):
     assert len(report.done) == 4
     assert batch.write_previews(plan, report) == {str(tmp_path / "pinion-turn.svg"): ""}
 
-    from lineart.renderer import Renderer
+    from lineart.recipe import Renderer
 
     renderer = Renderer(DATA / "pinion.off")
     front = named_view("front", renderer.mesh.vertices[np.unique(renderer.mesh.faces)], width=120, height=100)
@@ -290,8 +290,8 @@ def test_jobs_file_with_curves_tones_and_line_styles_matches_single_renders(tmp_
         'size = "200x150"\n'
         'meshes = ["blob.off"]\n'
         '[styles.smooth]\ncontours = "smooth"\nsuggestive = true\nterminator = true\nsmooth-angle = 30\n'
-        '[styles.cel]\ntones = 2\nline-style = "ink"\n'
-        '[styles.fat]\nline-style = "fat.toml"\n'
+        '[styles.cel]\ntones = 2\nstyle = "ink"\n'
+        '[styles.fat]\nstyle = "fat.toml"\n'
         '[styles.plot]\nplot = true\nhatch = true\npen-layers = true\nsimplify = 0.1\n'
         '[styles.plota5]\nplot = true\npage = "A5"\nhatch = "shadow=1.5@45x,mid=3@45"\npens = "silhouette=1,hatch-*=2"\n'
     )
@@ -328,15 +328,15 @@ def test_jobs_file_with_curves_tones_and_line_styles_matches_single_renders(tmp_
 def test_plan_refuses_malformed_specs(tmp_path):
     nut = str(DATA / "nut.ply")
     cases = [
-        ({"meshes": [nut], "colour": "red"}, "unknown key 'colour'"),
+        ({"meshes": [nut], "colour": "red"}, "unknown option 'colour'"),
         ({"meshes": [nut], "views": ["side"]}, "unknown view 'side'"),
         ({"meshes": [{"path": nut, "styles": ["bold"]}]}, "unknown style 'bold'"),
         ({"meshes": [nut], "views": ["iso", "top"], "output": "x.svg"}, "two jobs would write "),
         ({"meshes": [nut], "output": "{stem}-{camera}.svg"}, "unknown placeholder {camera}"),
-        ({"meshes": [nut], "output": "{stem}.txt"}, "output must be a .dxf, .pdf, .png, .svg file"),
+        ({"meshes": [nut], "output": "{stem}.txt"}, "output must be a file ending in .dxf, .hpgl, .pdf, .png, .svg, got"),
         ({"meshes": [str(tmp_path / "*.stl")]}, "no files match"),
         ({"meshes": [nut], "size": "big"}, "size must be WIDTHxHEIGHT"),
-        ({"meshes": [nut], "crease": 200}, "crease angle must be between 0 and 180"),
+        ({"meshes": [nut], "crease": 200}, "crease must be between 0 and 180"),
         ({"meshes": [nut], "turntable": 0}, "at least 1 frame"),
         ({"meshes": [nut], "page": "B7"}, "unknown page 'B7'"),
         ({}, "no meshes"),
@@ -357,8 +357,8 @@ def test_plan_orders_jobs_and_merges_settings(tmp_path):
     with pytest.raises(OptionError, match="two jobs would write"):
         batch.plan(dict(spec, output="{stem}-{view}.svg"), tmp_path)
     plan = batch.plan(spec, tmp_path, overrides={"precision": 2})
-    got = [(Path(j.mesh).name, j.style.name, j.view.label, j.view.size, j.style.crease_deg, j.style.hidden,
-            j.style.precision) for j in plan.jobs]
+    got = [(Path(j.mesh).name, j.style, j.view.label, j.view.size, j.options.crease_deg, j.options.hidden,
+            j.options.precision) for j in plan.jobs]
     assert got == [
         ("nut.ply", "a", "front", (80, 60), 60.0, False, 2), ("nut.ply", "a", "iso", (80, 60), 60.0, False, 2),
         ("nut.ply", "b", "front", (64, 48), 60.0, True, 2), ("nut.ply", "b", "iso", (64, 48), 60.0, True, 2),
@@ -407,3 +407,29 @@ def test_batch_writes_pdf_and_dxf_like_lineart_render(tmp_path):
         assert [r.status for r in report.results] == (["skipped"] if fmt == "pdf" else ["done"])
     with pytest.raises(OptionError, match="a turntable preview is made of .svg frames"):
         batch.plan({"meshes": [str(DATA / "nut.ply")], "turntable": 4, "preview": "x.svg", "output": "{stem}-{view}.pdf"})
+
+
+def test_output_options_of_dxf_and_hpgl_match_lineart_render(tmp_path):
+    """``dxf_tone_fills = false`` in a jobs file is ``--no-dxf-fills``: the DXF keeps the lines and
+    drops the tone hatches; a ``.hpgl`` output is plot-ready, with ``device``, as with render."""
+    ezdxf = _need("ezdxf")
+    _need("vpype")
+    nut = str(DATA / "nut.ply")
+    out = tmp_path / "out"
+    spec = {"meshes": [nut], "views": ["front"], "size": SIZE, "tones": 3,
+            "styles": {"filled": {}, "lines": {"dxf_tone_fills": False}}, "output": str(out / "{style}.dxf")}
+    assert [r.status for r in batch.run(batch.plan(spec).jobs, workers=1).results] == ["done", "done"]
+    base = ["render", nut, "--view", "front", "--size", SIZE, "--tones", "3", "-q", "-o"]
+    assert main(base + [str(tmp_path / "lines.dxf"), "--no-dxf-fills"]) == 0
+    assert main(base + [str(tmp_path / "filled.dxf")]) == 0
+    for name in ("lines", "filled"):
+        assert (out / f"{name}.dxf").read_bytes() == (tmp_path / f"{name}.dxf").read_bytes()
+    layers = {n: [e.dxf.layer for e in ezdxf.readfile(out / f"{n}.dxf").modelspace()] for n in ("lines", "filled")}
+    assert "tones" in layers["filled"] and "tones" not in layers["lines"]
+    assert [x for x in layers["filled"] if x != "tones"] == layers["lines"]
+
+    spec = {"meshes": [nut], "views": ["front"], "size": SIZE, "device": "hp7475a", "output": str(out / "{stem}.hpgl")}
+    assert [r.status for r in batch.run(batch.plan(spec).jobs, workers=1).results] == ["done"]
+    assert main(["render", nut, "--view", "front", "--size", SIZE, "-q", "-o", str(tmp_path / "nut.hpgl")]) == 0
+    hpgl = (out / "nut.hpgl").read_text()
+    assert hpgl == (tmp_path / "nut.hpgl").read_text() and hpgl.startswith("IN;") and "PD" in hpgl

@@ -255,7 +255,7 @@ def test_dxf_is_deterministic_and_atomic(drawings, tmp_path):
     assert a == to_dxf_text(d, page="A4")
     d.save(tmp_path / "t.dxf", page="A4")
     assert (tmp_path / "t.dxf").read_text() == a
-    assert d.svg_string() and lineart.drawing.writer_formats() == ["dxf", "pdf", "png", "svg"]
+    assert d.svg_string() and lineart.drawing.writer_formats() == ["dxf", "hpgl", "pdf", "png", "svg"]
     assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
 
 

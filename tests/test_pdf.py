@@ -245,9 +245,8 @@ def test_pdf_is_deterministic_and_dateless(drawings, tmp_path):
 
 def test_pdf_opacity_uses_graphics_states(tmp_path):
     pikepdf = need_pikepdf()
-    d = lineart.render(DATA / "nut.ply", size=(300, 300),
-                       style={"default": {"opacity": 0.5, "color": "steelblue"}})
-    d.to_pdf(tmp_path / "o.pdf")
+    d = lineart.render(DATA / "nut.ply", size=(300, 300))
+    d.to_pdf(tmp_path / "o.pdf", style={"default": {"opacity": 0.5, "color": "steelblue"}})  # a write-time style
     with pikepdf.open(tmp_path / "o.pdf") as pdf:
         page = pdf.pages[0]
         gs = page.Resources.ExtGState

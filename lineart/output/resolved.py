@@ -145,7 +145,7 @@ def resolve(drawing: "Drawing", *, layers: list[str] | None = None, **frame_opti
 
 
 def _styled(sl: Any, kind: str, s: float, shift: np.ndarray) -> ResolvedLayer:
-    """A styled layer (:class:`lineart.style.styles.StyledLayer`) in document units; strokes
+    """A styled layer (:class:`lineart.style.apply.StyledLayer`) in document units; strokes
     grouped by width, ascending, as :func:`lineart.output.svg.styled_group` writes them."""
     ls = sl.style
     opacity = float(ls.opacity) if ls.opacity is not None else 1.0

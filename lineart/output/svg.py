@@ -31,7 +31,7 @@ if TYPE_CHECKING:
     from lineart.drawing import Drawing
     from lineart.drawing import Layer
     from lineart.fills.tones import Regions
-    from lineart.style.styles import StyledLayer
+    from lineart.style.apply import StyledLayer
 
 INKSCAPE_NS = "http://www.inkscape.org/namespaces/inkscape"
 LINEART_NS = "https://github.com/lineart/lineart/ns/1"
@@ -121,7 +121,7 @@ class Frame:
     """Where a drawing goes in its document: document coordinates = ``s * pixel + (tx, ty)``
     (mm in page mode, else pixels), the document size ``doc_w`` x ``doc_h``, the page (None in
     pixel mode), ``precision`` (decimals), the loaded ``style`` and its ``styled`` layers
-    (:func:`lineart.style.styles.styled_layers`, None: the plain default strokes)."""
+    (:func:`lineart.style.apply.styled_layers`, None: the plain default strokes)."""
 
     s: float
     tx: float
@@ -180,7 +180,7 @@ def document_frame(drawing: "Drawing", *, page: Page | str | None = None, landsc
         style = getattr(drawing, "style", None)
     styled = None
     if style is not None and getattr(drawing, "page", None) is None:  # plot drawings come styled
-        import lineart.style.styles as styles
+        import lineart.style.apply as styles
 
         style = styles.load(style)
         styled = styles.styled_layers(drawing, style, mm_per_px=s if mm else None, mm=mm, widths=stroke_widths)

@@ -1,0 +1,434 @@
+"""Applying a line style to a drawing: :func:`styled_layers` (what the SVG writer draws: constant-
+width strokes and filled outlines per layer) and :func:`for_plot` (plain polylines for a pen).
+
+Units: ``px`` are image pixels of the drawing's camera; on a page they scale with the drawing,
+while ``mm`` are paper millimetres (in pixel mode, CSS's 96 per inch). Widths that vary along
+a stroke (depth, taper, outer silhouettes) are written as filled outline polygons
+(:func:`lineart.style.brush.outline`); strokes of constant width stay plain stroked paths. Without a
+style nothing here runs and the SVG is exactly the unstyled one.
+
+Plot mode (:func:`for_plot`) turns a styled drawing into plain polylines only: dashes cut,
+sketchy strokes as separate paths, varying widths as parallel passes of one pen or as layers
+per pen width (``NAME-0.5mm``); ``--plot`` uses :func:`preset` ``("plotter")``.
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+import lineart.core.polylines as polylines
+import lineart.style.brush as brush
+from lineart.core.paths import Paths
+from lineart.core.errors import OptionError
+from lineart.style.model import CSS_MM_PER_PX, LayerStyle, Length, LineStyle
+from lineart.style.presets import load
+
+if TYPE_CHECKING:  # pragma: no cover
+    from lineart.drawing import Drawing, Layer
+
+
+@dataclass
+class StyledLayer:
+    """One layer drawn with a style, in image pixels: ``strokes`` constant-width paths with
+    ``widths`` (n,) px each, ``dash``/``dash_offset`` px for ``stroke-dasharray`` (empty when
+    dashes are geometry), ``outline`` the filled outlines of the varying-width strokes ((m,)
+    shapely Polygons, see :func:`lineart.style.brush.outline`; None: none), and ``style`` (the filled-in :class:`LayerStyle`). For plot mode the
+    varying-width strokes stay polylines: ``varying`` with per-vertex widths ``vary_width``."""
+
+    name: str
+    style: LayerStyle
+    strokes: Paths
+    widths: np.ndarray
+    dash: tuple[float, ...] = ()
+    dash_offset: float = 0.0
+    outline: Any = None
+    varying: polylines.Lines | None = None
+    vary_width: np.ndarray | None = None
+    stats: dict[str, Any] = field(default_factory=dict)
+
+
+def _layer_pieces(drawing: "Drawing", name: str) -> np.ndarray | None:
+    """(N,) bool: the pieces of ``drawing.strokes`` the layer ``name`` was chained from, or
+    None when the layer is not one of the pipeline's line layers."""
+    from lineart.lines.edges import LINE_LAYERS
+
+    st = drawing.strokes
+    if st is None:
+        return None
+    names = [n for n, _ in LINE_LAYERS]
+    if name == "contour":  # the silhouette layer, drawn as the smooth contour
+        name = "silhouette"
+    if name in names:
+        return (st.qi == 0) & (st.layer == names.index(name))
+    if name == "hidden":
+        return st.qi >= 1
+    return None
+
+
+def _vertex_depth(xy: np.ndarray, px: np.ndarray, depth: np.ndarray) -> np.ndarray:
+    """Depth of each vertex ``xy`` (Q, 2): that of the nearest piece end point ``px`` (M, 2)
+    (layer vertices are piece end points, so the match is exact)."""
+    from scipy.spatial import cKDTree
+
+    if len(px) == 0:
+        return np.full(len(xy), np.nan)
+    _, nn = cKDTree(px).query(xy, k=1)
+    return depth[nn]
+
+
+def _outer_segments(lines: polylines.Lines, px: np.ndarray, outer: np.ndarray) -> tuple[polylines.Lines, np.ndarray]:
+    """Insert the end points of pieces ``px`` (M, 2, 2) that lie inside the paths' segments
+    (merged collinear pieces), so that each segment is one piece; returns the refined lines and
+    (Q,) bool per segment start: the piece there has background beyond it (``outer`` (M,))."""
+    import shapely
+
+    starts = np.flatnonzero(lines.segment_starts())
+    if len(starts) == 0 or len(px) == 0:
+        return lines, np.zeros(len(lines.xy), dtype=bool)
+    segs = shapely.linestrings(np.stack([lines.xy[starts], lines.xy[starts + 1]], axis=1))
+    pts = np.unique(px.reshape(-1, 2), axis=0)
+    tree = shapely.STRtree(segs)
+    pi, si = tree.query(shapely.points(pts), predicate="dwithin", distance=1e-6)
+    if len(pi):
+        a, b = lines.xy[starts[si]], lines.xy[starts[si] + 1]
+        d = b - a
+        t = ((pts[pi] - a) * d).sum(1) / np.maximum((d * d).sum(1), 1e-300)
+        lines = polylines.insert(lines, starts[si], t)
+    starts = np.flatnonzero(lines.segment_starts())
+    mids = 0.5 * (lines.xy[starts] + lines.xy[starts + 1])
+    # a segment is now part of one piece: the piece its midpoint lies on
+    mi, pj = shapely.STRtree(shapely.linestrings(px)).query(shapely.points(mids), predicate="dwithin", distance=1e-6)
+    seg_flag = np.zeros(len(starts), dtype=bool)
+    np.logical_or.at(seg_flag, mi, outer[pj])
+    flag = np.zeros(len(lines.xy), dtype=bool)
+    flag[starts] = seg_flag
+    return lines, flag
+
+
+class _Ends:
+    """Which path ends touch another line of the drawing (within ``tol_px``): those are
+    junctions, not free ends, and are not tapered. One spatial index over every segment of the
+    drawing's line layers."""
+
+    def __init__(self, drawing: "Drawing", tol_px: float = 0.5) -> None:
+        import shapely
+
+        self.tol = tol_px
+        items = [(layer.name, layer.paths) for layer in drawing.layers
+                 if layer.kind == "lines" and isinstance(layer.paths, Paths) and len(layer.paths)]
+        self.names = [n for n, _ in items]
+        segs, owner_layer, owner_path = [], [], []
+        for li, (_, paths) in enumerate(items):
+            lines = polylines.Lines.from_paths(paths)
+            k = np.flatnonzero(lines.segment_starts())
+            segs.append(np.stack([lines.xy[k], lines.xy[k + 1]], axis=1))
+            owner_layer.append(np.full(len(k), li))
+            owner_path.append(lines.path_ids()[k])
+        self.segs = np.concatenate(segs) if segs else np.zeros((0, 2, 2))
+        self.layer = np.concatenate(owner_layer) if segs else np.zeros(0, dtype=np.int64)
+        self.path = np.concatenate(owner_path) if segs else np.zeros(0, dtype=np.int64)
+        self.tree = shapely.STRtree(shapely.linestrings(self.segs)) if len(self.segs) else None
+
+    def attached(self, name: str, paths: Paths) -> np.ndarray:
+        """(n, 2) bool: the first / last vertex of each path touches another path."""
+        import shapely
+
+        n = len(paths)
+        out = np.zeros((n, 2), dtype=bool)
+        if self.tree is None or n == 0:
+            return out
+        first = paths.vertices[paths.offsets[:-1]]
+        last = paths.vertices[paths.offsets[1:] - 1]
+        pts = np.concatenate([first, last])
+        qi, si = self.tree.query(shapely.points(pts), predicate="dwithin", distance=self.tol)
+        me = self.names.index(name) if name in self.names else -1
+        path_of = np.concatenate([np.arange(n), np.arange(n)])
+        other = (self.layer[si] != me) | (self.path[si] != path_of[qi])
+        hit = np.zeros(2 * n, dtype=bool)
+        hit[qi[other]] = True
+        out[:, 0], out[:, 1] = hit[:n], hit[n:]
+        return out
+
+
+def _smooth_flags(lines: polylines.Lines, flag: np.ndarray, min_len: float) -> np.ndarray:
+    """Per-segment flags with short runs flipped: a run of segments shorter than ``min_len``
+    (along the path) between two runs of the other value on the same path takes their value
+    (a probe ray that grazes a nearby surface must not notch an outline)."""
+    starts = np.flatnonzero(lines.segment_starts())
+    if len(starts) < 3 or min_len <= 0:
+        return flag
+    f = flag[starts]
+    pid = lines.path_ids()[starts]
+    seg = lines.segment_lengths()[starts]
+    new = np.ones(len(starts), dtype=bool)
+    new[1:] = (f[1:] != f[:-1]) | (pid[1:] != pid[:-1])
+    run = np.cumsum(new) - 1
+    length = np.bincount(run, weights=seg)
+    rf = f[new]
+    rp = pid[new]
+    nr = len(rf)
+    prev_ok = np.zeros(nr, dtype=bool)
+    next_ok = np.zeros(nr, dtype=bool)
+    prev_ok[1:] = (rp[1:] == rp[:-1]) & (rf[:-1] != rf[1:])
+    next_ok[:-1] = (rp[:-1] == rp[1:]) & (rf[1:] != rf[:-1])
+    flip = prev_ok & next_ok & (length < min_len)
+    out = flag.copy()
+    out[starts] = np.where(flip[run], ~f, f)
+    return out
+
+
+def _depth_range(drawing: "Drawing") -> tuple[float, float]:
+    st = drawing.strokes
+    if st is None or len(st) == 0:
+        return 0.0, 1.0
+    _, z = drawing.camera.project(st.world.reshape(-1, 3))
+    return float(np.min(z)), float(np.max(z))
+
+
+def _widths_equal(w: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per path: (constant (n,) bool, its width (n,))."""
+    n = len(offsets) - 1
+    pid = np.repeat(np.arange(n), np.diff(offsets))
+    lo = np.full(n, np.inf)
+    hi = np.full(n, -np.inf)
+    np.minimum.at(lo, pid, w)
+    np.maximum.at(hi, pid, w)
+    const = (hi - lo) <= 1e-9 * np.maximum(hi, 1.0)
+    return const, np.where(np.isfinite(hi), hi, 0.0)
+
+
+def style_layer(drawing: "Drawing", layer: "Layer", ls: LayerStyle, style: LineStyle, *, mm_per_px: float,
+                plot: bool = False, depth_range: tuple[float, float] | None = None,
+                width_override: Length | None = None, ends: "_Ends | None" = None) -> StyledLayer:
+    """Apply the filled-in layer style ``ls`` to one polyline layer (see :class:`StyledLayer`).
+    ``mm_per_px``: paper millimetres per image pixel (for ``mm`` lengths); ``plot``: dashes
+    default to geometry and varying widths stay polylines."""
+    px = lambda x: x.px(mm_per_px)  # noqa: E731
+    width = px(width_override if width_override is not None else ls.width)
+    outer_w = px(ls.outer_width) if ls.outer_width is not None else width
+    lines = polylines.Lines.from_paths(layer.paths)
+    attrs: dict[str, np.ndarray] = {}
+    sel = _layer_pieces(drawing, layer.name)
+    needs_depth = tuple(ls.depth_scale) != (1.0, 1.0)
+    needs_outer = ls.outer_width is not None and abs(outer_w - width) > 1e-12
+    cam = drawing.camera
+    stats: dict[str, Any] = {}
+    if needs_depth and sel is not None and sel.any() and len(lines.xy):
+        st = drawing.strokes
+        pxs = st.px[sel].reshape(-1, 2)
+        _, z = cam.project(st.world[sel].reshape(-1, 3))
+        zv = _vertex_depth(lines.xy, pxs, z)
+        # perspective depth is linear in the image as 1/z: interpolate that, and split segments
+        # whose ends differ in depth by more than 5% (the width is linear between vertices;
+        # this keeps it within 0.1% of the exact depth-weighted width)
+        attrs["z"] = 1.0 / np.maximum(zv, 1e-300) if cam.perspective else zv
+        if cam.perspective and len(lines.xy) > 1:
+            ratio = np.zeros(len(zv))
+            ratio[:-1] = np.abs(np.log(np.maximum(zv[1:], 1e-300) / np.maximum(zv[:-1], 1e-300)))
+            lines = polylines.subdivide(lines.with_attrs(**attrs), parts=np.ceil(ratio / math.log(1.05)).astype(np.int64))
+            attrs = dict(lines.attrs)
+    else:
+        needs_depth = False
+    taper = px(ls.taper)
+    if taper > 0 and len(lines.xy):
+        s = lines.arclength()
+        total = lines.lengths()
+        pid = lines.path_ids()
+        big = 1e30
+        start_free = end_free = ~lines.closed
+        if ls.taper_ends == "free":
+            if ends is None:
+                ends = _Ends(drawing)
+            attached = ends.attached(layer.name, layer.paths)
+            start_free, end_free = start_free & ~attached[:, 0], end_free & ~attached[:, 1]
+        attrs["ds"] = np.where(start_free[pid], s, big)
+        attrs["de"] = np.where(end_free[pid], total[pid] - s, big)
+    lines = lines.with_attrs(**attrs)
+    if taper > 0 and len(lines.xy):
+        op = np.flatnonzero(~lines.closed)
+        total = lines.lengths()[op]
+        pos = np.concatenate([np.minimum(taper, total), np.maximum(total - taper, 0.0)])
+        lines = polylines.insert_at(lines, np.concatenate([op, op]), pos)
+    groups: list[tuple[polylines.Lines, float]] = []
+    known = drawing.outer is not None and sel is not None and len(drawing.outer) == len(sel)
+    if needs_outer and known and len(lines.xy):
+        outer = np.asarray(drawing.outer)[sel]
+        if outer.any():
+            lines, flag = _outer_segments(lines, drawing.strokes.px[sel], outer)
+            flag = _smooth_flags(lines, flag, 4.0 * max(outer_w, width))
+            valid = lines.segment_starts()
+            groups = [(polylines.cut(lines, flag), outer_w), (polylines.cut(lines, valid & ~flag), width)]
+            stats["outer_paths"] = len(groups[0][0])
+    if not groups:
+        groups = [(lines, width)]
+    if ls.sketch:
+        seq = np.random.SeedSequence([int(style.seed), zlib.crc32(layer.name.encode("utf-8"))])
+        seeds = seq.spawn(len(groups))
+        groups = [(brush.sketch(g, strokes=int(ls.sketch), amplitude=px(ls.sketch_amplitude),
+                                overshoot=px(ls.sketch_overshoot), wavelength=px(ls.sketch_wavelength),
+                                seed=sd, extrapolate=("ds", "de")), w) for (g, w), sd in zip(groups, seeds)]
+    near, far = ls.depth_near, ls.depth_far
+    if needs_depth and (near == "auto" or far == "auto"):
+        dn, df = depth_range if depth_range is not None else _depth_range(drawing)
+        near = dn if near == "auto" else near
+        far = df if far == "auto" else far
+    end_w = px(ls.taper_width)
+    pieces = []
+    for g, base in groups:
+        w = np.full(len(g.xy), base)
+        if needs_depth:
+            z = g.attrs["z"]
+            z = 1.0 / np.maximum(z, 1e-300) if cam.perspective else z
+            t = np.clip((z - near) / (far - near), 0.0, 1.0) if far != near else np.zeros(len(z))
+            s0, s1 = ls.depth_scale
+            w = w * (s0 + (s1 - s0) * t)
+        if taper > 0:
+            f = np.clip(np.minimum(g.attrs["ds"], g.attrs["de"]) / taper, 0.0, 1.0)
+            w = end_w + (w - end_w) * f
+        pieces.append(g.with_attrs(w=w))
+    lines = polylines.Lines.concatenate(pieces) if len(pieces) > 1 else pieces[0]
+    w = lines.attrs.get("w", np.zeros(len(lines.xy)))
+    const, cw = _widths_equal(w, lines.offsets)
+    dash = tuple(px(x) for x in ls.dash)
+    dash_off = px(ls.dash_offset)
+    geometry_dash = bool(dash) and (style.dash_geometry if style.dash_geometry is not None else plot)
+    if dash and (geometry_dash or not const.all()):
+        lines = polylines.dash(lines, dash, dash_off)
+        w = lines.attrs["w"]
+        const, cw = _widths_equal(w, lines.offsets)
+        dash = ()
+    plain = lines.take_paths(const)
+    vary = lines.take_paths(~const)
+    out = StyledLayer(layer.name, ls, plain.to_paths(), cw[const], dash=dash, dash_offset=dash_off, stats=stats)
+    if len(vary):
+        if plot:
+            out.varying, out.vary_width = vary, vary.attrs["w"]
+        else:
+            out.outline = brush.outline(vary, vary.attrs["w"], cap=ls.cap, join=ls.join,
+                                        miter_limit=float(ls.miter_limit), tol=px(style.tolerance))
+    stats.update(paths=len(plain), outline_paths=len(vary))
+    return out
+
+
+def styled_layers(drawing: "Drawing", style: Any, *, mm_per_px: float | None = None, mm: bool = False,
+                  plot: bool = False, widths: dict[str, float] | None = None) -> dict[str, StyledLayer]:
+    """Every polyline layer the style applies to, styled (see :func:`style_layer`), by name.
+    ``mm``: page mode (lengths of ``widths`` and the built-in defaults are then mm);
+    ``mm_per_px`` defaults to CSS's 96 px per inch; ``widths``: per-layer width overrides in
+    the document unit (``--stroke-width``)."""
+    st = load(style)
+    if mm_per_px is None:
+        mm_per_px = CSS_MM_PER_PX
+    if not (mm_per_px > 0 and math.isfinite(mm_per_px)):
+        raise OptionError(f"millimetres per pixel must be positive, got {mm_per_px}")
+    out: dict[str, StyledLayer] = {}
+    depth_range = None
+    ends = None
+    for layer in drawing.layers:
+        if layer.kind not in ("lines", "hatch") or not isinstance(layer.paths, Paths) or len(layer.paths) == 0:
+            continue
+        ls = st.layer_style(layer.name, layer.kind, mm)
+        if ls is None:
+            continue
+        if tuple(ls.depth_scale) != (1.0, 1.0) and drawing.strokes is None:
+            raise OptionError("depth-weighted widths need the drawing's line pieces: draw it with lineart.render()")
+        if depth_range is None and tuple(ls.depth_scale) != (1.0, 1.0):
+            depth_range = _depth_range(drawing)
+        override = None
+        if widths and layer.name in widths:
+            override = Length(float(widths[layer.name]), "mm" if mm else "px")
+        if ends is None and ls.taper.value > 0 and ls.taper_ends == "free":
+            ends = _Ends(drawing)
+        out[layer.name] = style_layer(drawing, layer, ls, st, mm_per_px=mm_per_px, plot=plot,
+                                      depth_range=depth_range, width_override=override, ends=ends)
+    return out
+
+
+# ------------------------------------------------------------------------------ SVG
+
+
+# ------------------------------------------------------------------------------ plot mode
+
+
+def for_plot(drawing: "Drawing", style: Any = None, *, mm_per_px: float, widths_mm: dict[str, float] | None = None) -> "Drawing":
+    """The drawing with the style applied as plain polylines for a pen plotter, still in image
+    pixels (lay it out with :func:`lineart.plot.prepare` afterwards): dashes are cut into real
+    pieces (unless the style sets ``dash_geometry = false``), sketchy strokes are separate
+    paths, and strokes wider than one pen become parallel ``passes`` of ``pen_width`` in the
+    same layer, or (``plot_width = "bands"``) layers ``NAME-<pen>mm`` per pen of ``pens``,
+    the nearest pen to the local width. Layer styles carry ``width_mm`` (the pen) and
+    ``width_px``. ``style`` defaults to the ``plotter`` preset; ``mm_per_px``: the page scale.
+    Counts go to ``stats["style"]``: passes per layer and in all, or paths per band."""
+    from lineart.drawing import Drawing
+
+    st = load(style if style is not None else "plotter")
+    styled = styled_layers(drawing, st, mm_per_px=mm_per_px, mm=True, plot=True, widths=widths_mm)
+    pen = st.pen_width.px(mm_per_px)
+    spacing = st.pass_spacing.px(mm_per_px) if st.pass_spacing is not None else pen
+    pens = sorted({p.px(mm_per_px) for p in st.pens})
+    layers: list[Layer] = []
+    info: dict[str, Any] = {"name": st.name, "plot_width": st.plot_width, "layers": {}}
+    total_passes = 0
+    for layer in drawing.layers:
+        sl = styled.get(layer.name)
+        if sl is None:
+            layers.append(layer)
+            continue
+        ls = sl.style
+        base = {"stroke": ls.color, "linecap": ls.cap, "linejoin": ls.join}
+        if ls.opacity is not None and ls.opacity < 1.0:
+            base["opacity"] = float(ls.opacity)
+        if sl.dash:  # dashes left to the plot stage / the SVG (dash_geometry = false)
+            base["dash_mm"] = tuple(x * mm_per_px for x in sl.dash)
+            base["dash_px"] = tuple(sl.dash)
+        plain = polylines.Lines.from_paths(sl.strokes)
+        pid = plain.path_ids()
+        w_plain = sl.widths[pid] if len(pid) else np.zeros(0)
+        allv = polylines.Lines.concatenate([plain.with_attrs(w=w_plain)] + ([sl.varying] if sl.varying is not None else []))
+        if len(allv) == 0:
+            continue
+        w = allv.attrs["w"]
+        if st.plot_width == "bands":
+            counts = {}
+            for p, part in zip(pens, brush.bands(allv, w, pens)):
+                if len(part):
+                    name = f"{layer.name}-{p * mm_per_px:g}mm"
+                    layers.append(_pen_layer(name, part, p, base, mm_per_px, layer.kind))
+                    counts[name] = len(part)
+            info["layers"][layer.name] = {"bands": counts}
+        else:
+            # a pair of passes is added only where it widens the line by more than half a
+            # spacing: a 0.35 mm line stays one pass of a 0.3 mm pen
+            res, parallel = brush.passes(allv, w, pen, spacing, dead_band=0.25 * spacing)
+            layers.append(_pen_layer(layer.name, res, pen, base, mm_per_px, layer.kind))
+            n_pass = len(res) - len(allv)
+            total_passes += n_pass
+            info["layers"][layer.name] = {"paths": len(allv), "extra_passes": n_pass, "max_parallel": parallel}
+    if st.plot_width == "passes":
+        info["extra_passes"] = total_passes
+    stats = dict(drawing.stats)
+    stats["style"] = info
+    settings = dict(drawing.settings)
+    settings["style"] = st.name
+    out = Drawing(camera=drawing.camera, layers=layers, settings=settings, stats=stats,
+                  warnings=list(drawing.warnings), page=drawing.page)
+    out.strokes = drawing.strokes
+    return out
+
+
+def _pen_layer(name: str, lines: polylines.Lines, pen_px: float, style: dict[str, Any], mm_per_px: float,
+               kind: str) -> "Layer":
+    """A plot layer drawn with one pen ``pen_px`` wide (its style carries both widths)."""
+    from lineart.drawing import Layer
+
+    stl = dict(style, width_px=float(pen_px), width_mm=float(pen_px * mm_per_px))
+    return Layer(name, lines.to_paths(), kind=kind, style=stl)
+
+
+#: ``load`` is here too: the writers take any style spec (:func:`lineart.style.presets.load`).
+__all__ = ["StyledLayer", "style_layer", "styled_layers", "for_plot", "load"]
