@@ -122,8 +122,8 @@ def _compare_summary(result: Any, report: str) -> str:
 
 
 def cmd_preview(args: argparse.Namespace) -> int:
-    from lineart.recipe import Renderer
     from lineart.inspect.preview import has_display, preview, screenshot
+    from lineart.recipe import Renderer, make
 
     if args.screenshot and not args.screenshot.lower().endswith(".png"):
         raise OptionError(f"--screenshot must be a .png path, got {args.screenshot!r}")
@@ -131,7 +131,7 @@ def cmd_preview(args: argparse.Namespace) -> int:
         raise OptionError("no display to open a window on: use --screenshot OUT.png")
     opts = from_namespace(args).replace(hidden=not args.no_hidden)
     renderer = Renderer(args.mesh, opts)
-    drawing = renderer.draw(None, opts)
+    drawing = make(renderer, None, opts)
     for w in drawing.warnings:
         print(f"lineart: warning: {w}", file=sys.stderr)
     if args.screenshot:

@@ -18,6 +18,7 @@ import numpy as np
 from lineart.core.camera import Camera
 from lineart.core.errors import OptionError
 from lineart.core.paths import Paths
+from lineart.lines.edges import LINE_LAYERS
 
 @dataclass
 class Layer:
@@ -93,10 +94,16 @@ class Drawing:
         return None
 
     def paths(self, name: str) -> Paths:
-        """Polylines of one layer as a ragged array (empty if the layer is absent)."""
+        """Polylines of one layer as a ragged array: empty if the drawing has no such layer but
+        lineart makes one of that name (:func:`is_layer_name`); an unknown name (a typo) raises
+        :class:`~lineart.core.errors.OptionError` naming the layers."""
         try:
             return self.layer(name).paths
         except KeyError:
+            if not is_layer_name(name):
+                raise OptionError(f"no layer {name!r}: this drawing has {', '.join(self.layer_names) or 'none'}; "
+                                  f"lineart's layers are {', '.join(LAYER_NAMES)}, hatch-<tone>, "
+                                  f"<pen>-<layer> and <layer>-<pen>mm") from None
             return Paths.empty()
 
     def polylines(self, name: str, close: bool = False) -> list[np.ndarray]:
@@ -121,6 +128,24 @@ class Drawing:
 
     def _repr_svg_(self) -> str:
         return self.svg_string()
+
+
+#: The layers lineart draws, in drawing order (plus ``hatch-<tone>`` layers, and with pens
+#: ``<pen>-<layer>`` or width bands ``<layer>-<pen>mm``).
+LAYER_NAMES: tuple[str, ...] = ("tones", *(name for name, _ in LINE_LAYERS), "contour", "terminator",
+                                "suggestive", "hidden", "labels")
+
+
+def is_layer_name(name: str) -> bool:
+    """Whether lineart makes layers called ``name`` (a line type, ``hatch-<tone>``, a numbered
+    pen layer ``1-silhouette`` or a width band ``silhouette-0.35mm``)."""
+    if name in LAYER_NAMES or name.startswith("hatch-"):
+        return True
+    head, _, tail = name.partition("-")
+    if head.isdigit() and is_layer_name(tail):
+        return True
+    base, _, band = name.rpartition("-")
+    return bool(base) and band.endswith("mm") and is_layer_name(base)
 
 
 @dataclass(frozen=True)
