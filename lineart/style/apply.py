@@ -360,7 +360,8 @@ def for_plot(drawing: "Drawing", style: Any = None, *, mm_per_px: float, widths_
     pixels (lay it out with :func:`lineart.plot.prepare` afterwards): dashes are cut into real
     pieces (unless the style sets ``dash_geometry = false``), sketchy strokes are separate
     paths, and strokes wider than one pen become parallel ``passes`` of ``pen_width`` in the
-    same layer, or (``plot_width = "bands"``) layers ``NAME-<pen>mm`` per pen of ``pens``,
+    same layer (each stroke one path through its passes, :func:`lineart.style.brush.serpentine`;
+    the layer style's ``passes`` is the most passes side by side), or (``plot_width = "bands"``) layers ``NAME-<pen>mm`` per pen of ``pens``,
     the nearest pen to the local width. Layer styles carry ``width_mm`` (the pen) and
     ``width_px``. ``style`` defaults to the ``plotter`` preset; ``mm_per_px``: the page scale.
     Counts go to ``stats["style"]``: passes per layer and in all, or paths per band."""
@@ -404,9 +405,9 @@ def for_plot(drawing: "Drawing", style: Any = None, *, mm_per_px: float, widths_
         else:
             # a pair of passes is added only where it widens the line by more than half a
             # spacing: a 0.35 mm line stays one pass of a 0.3 mm pen
-            res, parallel = brush.passes(allv, w, pen, spacing, dead_band=0.25 * spacing)
-            layers.append(_pen_layer(layer.name, res, pen, base, mm_per_px, layer.kind))
-            n_pass = len(res) - len(allv)
+            # each stroke with its passes is one pen-down path (brush.serpentine)
+            res, n_pass, parallel = brush.serpentine(allv, w, pen, spacing, dead_band=0.25 * spacing)
+            layers.append(_pen_layer(layer.name, res, pen, dict(base, passes=parallel), mm_per_px, layer.kind))
             total_passes += n_pass
             info["layers"][layer.name] = {"paths": len(allv), "extra_passes": n_pass, "max_parallel": parallel}
     if st.plot_width == "passes":

@@ -541,19 +541,31 @@ def passes(lines: Lines, width: np.ndarray, pen: float, spacing: float | None = 
     stroke's edge; ``dead_band`` keeps lines barely wider than the pen to fewer passes).
     ``spacing`` defaults to ``pen``. Returns ``(passes, max_parallel)``: all passes as open
     (or, where a pair runs all around a loop, closed) paths, centre lines first, and the largest
-    number of passes drawn side by side."""
+    number of passes drawn side by side. :func:`serpentine` draws them as one path a stroke."""
+    pieces = _pass_pieces(lines, width, pen, spacing, dead_band, miter_limit)
+    out = [lines] + [Lines(x.xy, x.offsets, x.closed, {a: v for a, v in x.attrs.items() if not a.startswith("_")})
+                     for _, _, plus, minus in pieces for x in (plus, minus)]
+    return Lines.concatenate(out), 1 + 2 * len({k for k, *_ in pieces})
+
+
+def _pass_pieces(lines: Lines, width: np.ndarray, pen: float, spacing: float | None, dead_band: float,
+                 miter_limit: float) -> list[tuple[int, Lines, Lines, Lines]]:
+    """The pass pairs of :func:`passes`: ``(k, centre, plus, minus)`` per level ``k``, piece
+    ``i`` of ``plus`` and of ``minus`` cut from the same stretch ``centre`` piece ``i`` of the
+    centre line (attributes ``_c`` (path index) and ``_s`` (arc length along it) included)."""
     spacing = float(pen if spacing is None else spacing)
     if not (pen > 0 and spacing > 0):
         raise ValueError("pen width and pass spacing must be positive")
     w = np.asarray(width, dtype=np.float64)
     h = (w - pen) / 2.0
     if len(lines.xy) == 0:
-        return lines, 0
+        return []
+    base = lines.with_attrs(_c=lines.path_ids().astype(np.float64), _s=lines.arclength(), _h=h)
     kmax = int(np.ceil(max(float(h.max()), 0.0) / spacing - 1e-9))
-    out = [lines]
+    out = []
     for k in range(1, kmax + 1):
         level = (k - 1) * spacing + dead_band
-        ref = insert_crossings(lines.with_attrs(_h=h), h, [level])
+        ref = insert_crossings(base, h, [level])
         hh = ref.attrs["_h"]
         seg = ref.segment_starts()
         mid = np.zeros(len(hh))
@@ -562,12 +574,52 @@ def passes(lines: Lines, width: np.ndarray, pen: float, spacing: float | None = 
         if not keep.any():
             break
         dist = np.minimum(k * spacing, np.maximum(hh, level))
-        for sign in (1.0, -1.0):
-            moved = offset(ref, sign * dist, miter_limit)
-            piece = cut(moved, keep)
-            out.append(Lines(piece.xy, piece.offsets, piece.closed,
-                             {a: v for a, v in piece.attrs.items() if a != "_h"}))
-    return Lines.concatenate(out), len(out)
+        sides = [cut(offset(ref, sign * dist, miter_limit), keep) for sign in (1.0, -1.0)]
+        out.append((k, cut(ref, keep), sides[0], sides[1]))
+    return out
+
+
+def serpentine(lines: Lines, width: np.ndarray, pen: float, spacing: float | None = None,
+               dead_band: float = 0.0, miter_limit: float = 2.0) -> tuple[Lines, int, int]:
+    """The passes of :func:`passes`, each stroke drawn as one pen-down path: along the centre
+    line, and where a pair of side passes begins, out to the first along it, across to the
+    other and back along it to where it began, then on along the centre (the links lie within
+    the stroke's width). Returns ``(paths (one per path of lines, no attributes), side passes,
+    max_parallel)``."""
+    pieces = _pass_pieces(lines, width, pen, spacing, dead_band, miter_limit)
+    bare = Lines(lines.xy, lines.offsets, lines.closed)
+    if not pieces:
+        return bare, 0, 1
+    s = lines.arclength()
+    xy, cs, ss, pri, lev, loc = [lines.xy], [lines.path_ids()], [s], [np.zeros(len(s))], [np.zeros(len(s))], \
+        [np.arange(len(s), dtype=np.float64)]
+    n_side = 0
+    for k, centre, plus, minus in pieces:
+        n = len(plus)
+        n_side += 2 * n
+        cp, cm = np.diff(plus.offsets), np.diff(minus.offsets)
+        first = plus.offsets[:-1]
+        at = centre.xy[centre.offsets[:-1]]  # the centre point where the pair begins
+        block = cp + cm + 2
+        bo = np.concatenate([[0], np.cumsum(block)])
+        v = np.empty((int(bo[-1]), 2))
+        v[bo[:-1]] = at
+        v[bo[1:] - 1] = at
+        v[_ranges(bo[:-1] + 1, cp)] = plus.xy[_ranges(first, cp)]
+        rev = np.repeat(minus.offsets[1:] - 1, cm) - _ranges(np.zeros(n, dtype=np.int64), cm)
+        v[_ranges(bo[:-1] + 1 + cp, cm)] = minus.xy[rev]
+        rep = np.repeat(np.arange(n), block)
+        xy.append(v)
+        cs.append(plus.attrs["_c"][first].astype(np.int64)[rep])
+        ss.append(plus.attrs["_s"][first][rep])
+        pri.append(np.ones(len(v)))
+        lev.append(np.full(len(v), float(k)))
+        loc.append(rep * 1e7 + _ranges(np.zeros(n, dtype=np.int64), block))
+    c = np.concatenate(cs)
+    order = np.lexsort((np.concatenate(loc), np.concatenate(lev), np.concatenate(pri), np.concatenate(ss), c))
+    counts = np.bincount(c, minlength=len(lines))
+    joined = Lines(np.concatenate(xy)[order], _offsets(counts), lines.closed.copy())
+    return joined, n_side, 1 + 2 * len(pieces)
 
 
 def bands(lines: Lines, width: np.ndarray, pens: list[float] | tuple[float, ...]) -> list[Lines]:
