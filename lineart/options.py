@@ -359,6 +359,12 @@ class Options:
                              unit="mm", minimum=0.0, metavar="MM")
     min_length_mm: float = opt(0.0, "--min-length", "plot", "float", "with --plot: drop strokes shorter than this",
                                unit="mm", minimum=0.0, metavar="MM")
+    min_stroke_mm: float = opt(0.5, "--min-stroke", "plot", "float",
+                               "with --plot: shorter strokes join a stroke whose end they touch; isolated dabs no "
+                               "longer than the pen go (0: off)", unit="mm", minimum=0.0, metavar="MM")
+    coincide_mm: float | None = opt(None, "--coincide", "plot", "float",
+                                    "with --plot: a line within this of an earlier one is ink drawn twice and is cut "
+                                    "(default: half the pen width)", unit="mm", minimum=0.0, metavar="MM")
     pen_layers: bool = opt(False, "--pen-layers", "plot", "bool",
                            "with --plot: numbered pen layers (1-silhouette, 2-crease ...)")
     pens: str | None = opt(None, "--pens", "plot", "str",

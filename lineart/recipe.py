@@ -217,7 +217,8 @@ def make(renderer: Renderer | Scene, camera: Camera | dict | str | None = None,
         drawing = prepare(drawing, page, scale=None if opts.sheet else opts.scale, simplify_mm=opts.simplify_mm,
                           min_length_mm=opts.min_length_mm, pen_layers=opts.pen_layers, pens=opts.pens,
                           optimize=opts.optimize, dedupe_segments=opts.dedupe, widths_mm=widths,
-                          precision=opts.precision, style=style if style is not None else "plotter")
+                          precision=opts.precision, style=style if style is not None else "plotter",
+                          min_stroke_mm=opts.min_stroke_mm, coincide_mm=opts.coincide_mm)
     elif opts.scale and not opts.sheet:
         from lineart.plot.layout import on_page
 

@@ -36,6 +36,7 @@ import numpy as np
 
 from lineart.core.errors import OptionError
 from lineart.core.pathops import DEFAULT_CORNER_DEG, dash, dedupe, drop_short, merge_touching, pen_up_length, simplify
+from lineart.core.overlap import cut_coincident, join_ends, join_fragments
 from lineart.core.paths import Paths
 from lineart.plot.layout import on_page, page_for, page_transform, parse_scale
 from lineart.plot.order import order_paths
@@ -46,6 +47,10 @@ if TYPE_CHECKING:
 
 #: Default simplification tolerance, mm (well under a 0.25 mm pen).
 DEFAULT_SIMPLIFY_MM = 0.05
+#: Strokes shorter than this (mm) are joined to a neighbour or dropped (one pen dab each).
+DEFAULT_MIN_STROKE_MM = 0.5
+#: The pen width assumed for layers whose style names none, mm.
+PEN_MM = 0.3
 
 
 def _round(paths: Paths, precision: int) -> Paths:
@@ -123,7 +128,8 @@ def prepare(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
             merge: bool = True, dashes: bool = True, pen_layers: bool = False,
             pens: str | dict[str, int] | None = None, widths_mm: dict[str, float] | None = None,
             start_mm: tuple[float, float] = (0.0, 0.0), precision: int = 3,
-            style: Any = None) -> "Drawing":
+            style: Any = None, min_stroke_mm: float = DEFAULT_MIN_STROKE_MM,
+            coincide_mm: float | None = None) -> "Drawing":
     """A plot-ready copy of ``drawing``, laid out on ``page`` in millimetres (see the module
     docstring for what that means).
 
@@ -138,11 +144,18 @@ def prepare(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
     (:func:`lineart.style.apply.for_plot`: dashes cut into pieces, wide strokes as passes or pen
     bands), e.g. the ``plotter`` preset that ``lineart render --plot`` uses; ``None`` (default)
     plots the layers with their own styles.
+    ``coincide_mm``: with ``dedupe_segments``, parts of a line within this distance of an
+    earlier line running alike are cut (:func:`lineart.core.overlap.cut_coincident`; default
+    None: half of each layer's pen width, ``width_mm``, else of 0.3 mm); ``min_stroke_mm``:
+    strokes shorter than this join a stroke of their layer whose end they touch (within the
+    coincidence distance) or, touching no line and no longer than the pen's width, are dropped
+    (:func:`lineart.core.overlap.join_fragments`; 0: off).
     Statistics go to ``stats["plot"]``.
     """
     from lineart.drawing import Drawing, Layer
 
-    for name, val in (("simplify", simplify_mm), ("min-length", min_length_mm)):
+    for name, val in (("simplify", simplify_mm), ("min-length", min_length_mm), ("min-stroke", min_stroke_mm),
+                      ("coincide", 0.0 if coincide_mm is None else coincide_mm)):
         if not (val >= 0 and math.isfinite(val)):
             raise OptionError(f"{name} must be 0 or more mm, got {val}")
     if not 0 < corner_deg <= 180:
@@ -181,6 +194,25 @@ def prepare(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
         if dedupe_segments:
             items, r3 = dedupe(items, precision)
             removed += r3
+    tols = [float(coincide_mm) if coincide_mm is not None else 0.5 * float(layer.style.get("width_mm") or PEN_MM)
+            for layer in layers]
+    overlap_mm = 0.0
+    if dedupe_segments and max(tols, default=0.0) > 0:
+        own = [int(layer.style.get("passes") or 1) <= 1 for layer in layers]  # passes fill one stroke
+        items, overlap_mm, sources = cut_coincident(items, tols, own=own, min_piece=min(tols))
+        for i, layer in enumerate(layers):
+            if not own[i] and len(items[i]) > len(np.unique(sources[i])):
+                # a stroke's passes cut apart: its pieces join again where their ends meet across
+                # the stroke (within the widest gap between two of its passes)
+                gap = (int(layer.style["passes"]) - 1) * float(layer.style.get("pass_spacing_mm") or 2.0 * tols[i])
+                items[i] = join_ends(items[i], 1.01 * gap + 10.0 ** -precision, group=sources[i])[0]
+    n_joined = n_dropped = 0
+    if min_stroke_mm > 0:
+        for i in range(len(items)):
+            items[i], nj, nd = join_fragments(items[i], min_stroke_mm, max(tols[i], 10.0 ** -precision),
+                                               drop_below=min(min_stroke_mm, 2.0 * tols[i]))
+            n_joined += nj
+            n_dropped += nd
     names = [layer.name for layer in layers]
     use_pens = pen_layers or bool(pen_map)
     pen_of = assign_pens(names, pen_map) if use_pens else list(range(1, len(names) + 1))
@@ -225,7 +257,8 @@ def prepare(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
         "min_length_mm": float(min_length_mm), "dedupe": bool(dedupe_segments),
         "optimize": bool(optimize), "merge": bool(merge), "dashes": bool(dashes),
         "pen_layers": bool(use_pens), "pens": {k: int(v) for k, v in pen_map.items()},
-        "precision": int(precision),
+        "precision": int(precision), "min_stroke_mm": float(min_stroke_mm),
+        "coincide_mm": None if coincide_mm is None else float(coincide_mm),
     }
     stats = dict(placed.stats)
     stats["plot"] = {
@@ -233,6 +266,9 @@ def prepare(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
         "layers": per_layer,
         "total": _totals(per_layer),
         "duplicate_segments_removed": int(removed),
+        "coincident_mm_removed": float(overlap_mm),
+        "fragments_joined": int(n_joined),
+        "fragments_dropped": int(n_dropped),
         "short_paths_dropped": int(n_short),
         "vertices_before_simplify": n_vertices_in,
         "vertices": int(sum(len(layer.paths.vertices) for layer in out_layers)),

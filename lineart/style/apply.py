@@ -407,7 +407,7 @@ def for_plot(drawing: "Drawing", style: Any = None, *, mm_per_px: float, widths_
             # spacing: a 0.35 mm line stays one pass of a 0.3 mm pen
             # each stroke with its passes is one pen-down path (brush.serpentine)
             res, n_pass, parallel = brush.serpentine(allv, w, pen, spacing, dead_band=0.25 * spacing)
-            layers.append(_pen_layer(layer.name, res, pen, dict(base, passes=parallel), mm_per_px, layer.kind))
+            layers.append(_pen_layer(layer.name, res, pen, dict(base, passes=parallel, pass_spacing_mm=float(spacing * mm_per_px)), mm_per_px, layer.kind))
             total_passes += n_pass
             info["layers"][layer.name] = {"paths": len(allv), "extra_passes": n_pass, "max_parallel": parallel}
     if st.plot_width == "passes":
