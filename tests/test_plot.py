@@ -422,10 +422,11 @@ def test_cli_plot_stats_and_pen_layers(tmp_path):
     assert set(layers) == {"1-silhouette", "2-crease", "3-hidden"}
     assert all({"paths", "pen_down_mm", "pen_up_mm"} <= set(v) for v in layers.values())
     # ordering never lengthens a layer's travel, and shortens the drawing's (the hidden dashes of the
-    # nut already come in chain order, the outline's paths do not)
+    # nut already come in chain order, the outline's paths do not; each outline stroke is one
+    # path through its passes, so there are few of them to order)
     for name in layers:
         assert stats["plot"]["layers"][name]["pen_up_unordered_mm"] >= layers[name]["pen_up_mm"] - 1e-9
-    assert stats["plot"]["layers"]["1-silhouette"]["pen_up_unordered_mm"] > 2 * layers["1-silhouette"]["pen_up_mm"]
+    assert stats["plot"]["layers"]["1-silhouette"]["pen_up_unordered_mm"] > 1.1 * layers["1-silhouette"]["pen_up_mm"]
     svg = out.read_text()
     assert 'width="210mm"' in svg and 'inkscape:label="3-hidden"' in svg
     assert len(set(svg_segment_keys(svg))) == len(svg_segment_keys(svg))

@@ -73,9 +73,8 @@ def test_passes_are_one_pen_down_per_stroke(name: str) -> None:
     styled = for_plot(d, "plotter", mm_per_px=0.2)
     info = styled.stats["style"]["layers"]
     assert sum(v["extra_passes"] for v in info.values()) > 0  # outlines drawn with passes
-    for layer in d.layers:
-        if layer.name in info:
-            assert len(styled.paths(layer.name)) == len(layer.paths)  # one path a stroke, passes included
+    for name, v in info.items():
+        assert len(styled.paths(name)) == v["paths"]  # one path a stroke, its passes included
 
 
 @pytest.mark.parametrize("name", MESHES)

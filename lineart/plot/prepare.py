@@ -213,6 +213,9 @@ def prepare(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
                                                drop_below=min(min_stroke_mm, 2.0 * tols[i]))
             n_joined += nj
             n_dropped += nd
+    if dedupe_segments and (overlap_mm > 0 or n_joined):  # cut points and joins on the output grid
+        items, r4 = dedupe([_round(p, precision) for p in items], precision)
+        removed += r4
     names = [layer.name for layer in layers]
     use_pens = pen_layers or bool(pen_map)
     pen_of = assign_pens(names, pen_map) if use_pens else list(range(1, len(names) + 1))
