@@ -57,6 +57,21 @@ def _round(paths: Paths, precision: int) -> Paths:
     return Paths(np.round(paths.vertices, precision) + 0.0, paths.offsets, paths.closed)
 
 
+def _squeeze(paths: Paths) -> Paths:
+    """Without vertices equal to the one before them in their path (zero-length segments would
+    split the path in :func:`dedupe`); paths keep at least one vertex."""
+    v, off = paths.vertices, paths.offsets
+    if len(v) < 2:
+        return paths
+    pid = np.repeat(np.arange(len(paths)), np.diff(off))
+    rep = np.zeros(len(v), dtype=bool)
+    rep[1:] = (pid[1:] == pid[:-1]) & np.all(v[1:] == v[:-1], axis=1)
+    if not rep.any():
+        return paths
+    counts = np.bincount(pid[~rep], minlength=len(paths))
+    return Paths(v[~rep], np.concatenate([[0], np.cumsum(counts)]).astype(np.int64), paths.closed & (counts >= 3))
+
+
 
 
 
@@ -214,7 +229,7 @@ def prepare(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
             n_joined += nj
             n_dropped += nd
     if dedupe_segments and (overlap_mm > 0 or n_joined):  # cut points and joins on the output grid
-        items, r4 = dedupe([_round(p, precision) for p in items], precision)
+        items, r4 = dedupe([_squeeze(_round(p, precision)) for p in items], precision)
         removed += r4
     names = [layer.name for layer in layers]
     use_pens = pen_layers or bool(pen_map)
