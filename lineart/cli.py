@@ -610,6 +610,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_input_args(i)
     _add_camera_args(i)
     i.set_defaults(func=cmd_info)
+    from .studio.cli import add_parser as _add_studio  # lineart studio (lineart/studio/cli.py)
+
+    _add_studio(sub)
     return p
 
 

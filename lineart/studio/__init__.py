@@ -1,0 +1,69 @@
+"""lineart studio: a local web page to orbit a mesh, tune the drawing live and export it.
+
+``lineart studio MESH ...`` (see :mod:`lineart.studio.cli`) or, from Python,
+:func:`serve` (blocking) and :func:`show` (a background server shown in a Jupyter iframe)::
+
+    import lineart.studio
+    lineart.studio.show("examples/nut.ply")          # in a notebook cell
+
+The page draws the cleaned mesh with WebGL through lineart's camera model (``CAMERA.md``) and
+lays the SVG lineart renders for that exact camera over it, pixel for pixel.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+from .server import StudioServer, make_server
+
+_BACKGROUND: dict[tuple, StudioServer] = {}
+
+
+def serve(*meshes: Any, host: str = "127.0.0.1", port: int = 0, open_browser: bool = True,
+          up_axis: str | None = None, initial: dict[str, Any] | None = None, quiet: bool = True) -> None:
+    """Serve the studio for ``meshes`` (paths or :class:`lineart.Renderer`) until Ctrl-C.
+    Prints one line with the URL (``http://127.0.0.1:PORT/?token=...``)."""
+    server = make_server(list(meshes), host=host, port=port, up_axis=up_axis, initial=initial, quiet=quiet)
+    serve_until_stopped(server, open_browser=open_browser)
+
+
+def serve_until_stopped(server: StudioServer, open_browser: bool = True) -> None:
+    """Print ``server``'s URL, open a browser on it (unless told not to) and serve until Ctrl-C,
+    then close the socket and the mesh workers."""
+    print(server.url, flush=True)
+    if open_browser:
+        import threading
+        import webbrowser
+
+        threading.Thread(target=webbrowser.open, args=(server.url,), daemon=True).start()
+    try:
+        server.serve_forever(poll_interval=0.25)
+    except KeyboardInterrupt:
+        print("lineart studio: stopped", file=sys.stderr)
+    finally:
+        server.server_close()
+        server.session.close()
+
+
+def show(*meshes: Any, width: int = 1200, height: int = 760, up_axis: str | None = None,
+         initial: dict[str, Any] | None = None) -> Any:
+    """Show the studio in Jupyter: an iframe (``width`` x ``height`` CSS pixels) to a
+    background server on 127.0.0.1, started once per set of meshes and kept for the kernel's
+    life. Returns an ``IPython.display.IFrame`` (its ``.src`` is the URL), or the URL as a string
+    when IPython is not installed."""
+    key = (tuple(str(m) if isinstance(m, (str, bytes)) or hasattr(m, "__fspath__") else id(m) for m in meshes),
+           up_axis, repr(initial))
+    server = _BACKGROUND.get(key)
+    if server is None:
+        server = make_server(list(meshes), up_axis=up_axis, initial=initial)
+        server.start_background()
+        _BACKGROUND[key] = server
+    try:
+        from IPython.display import IFrame
+    except ImportError:
+        return server.url
+    return IFrame(server.url, width=width, height=height)
+
+
+__all__ = ["serve", "serve_until_stopped", "show", "make_server", "StudioServer"]
