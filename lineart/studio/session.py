@@ -164,15 +164,18 @@ def _field_index() -> dict[str, dict[str, Any]]:
 def command_arguments(options: dict[str, Any]) -> list[str]:
     """The ``lineart render`` flags of an options mapping ``{field name: value}`` (values as
     the panel sends them: bools, numbers, strings; vec3 as a list or ``"x,y,z"``). Fields at
-    their default give no flag. Raises :class:`OptionError` for an unknown field or bad value type."""
+    their default give no flag; flags come in the panel's order. Raises :class:`OptionError` for an unknown field or bad value type."""
     if not isinstance(options, dict):
         raise OptionError("options must be a JSON object")
     fields = _field_index()
-    argv: list[str] = []
-    for name, value in options.items():
-        f = fields.get(name)
-        if f is None:
+    for name in options:
+        if name not in fields:
             raise OptionError(f"unknown option {name!r}")
+    argv: list[str] = []
+    for name, f in fields.items():  # the panel's order, whatever the mapping's
+        if name not in options:
+            continue
+        value = options[name]
         if value is None or value == "" or value == f["default"]:
             continue
         flag = f["flag"]
