@@ -29,7 +29,6 @@ import secrets
 import sys
 import threading
 import time
-from http import HTTPStatus
 from http.cookies import SimpleCookie
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from importlib import resources
@@ -172,6 +171,8 @@ class StudioHandler(BaseHTTPRequestHandler):
         self._send(status, json.dumps(data).encode("utf-8"), "application/json", extra)
 
     def _error(self, exc: _HTTPError) -> None:
+        if self.command == "POST":  # its body may be unread: do not read it as the next request
+            self.close_connection = True
         self._json(exc.status, {"error": str(exc), "field": exc.field})
 
     def _body(self) -> Any:
