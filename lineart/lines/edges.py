@@ -1,0 +1,307 @@
+"""Stage 3: classify mesh edges for one camera.
+
+Types (a bitmask, an edge can be several): ``BORDER`` (one face), ``SILHOUETTE`` (one face
+front-facing, the other back-facing, tested against the eye so perspective is exact),
+``CREASE`` (angle between the two face normals >= the crease angle, degrees; that is
+180 degrees minus the dihedral angle), ``MATERIAL`` (faces of different materials), and
+``NON_MANIFOLD`` (3+ faces, a flag only), and ``FOLD``: an edge between two faces seen from one side
+so obliquely that the image shows a depth jump across it (the rays half a pixel to either side
+hit the two face planes more than 6 pixel footprints apart, tested both ways, as the per-pixel
+reference does); it continues silhouettes past cusps and is drawn in the silhouette layer;
+``BEVEL``: an edge of a bevel or rounding narrower than a pixel, whose faces turn by less than
+the crease angle each but by more in the image (see :func:`lineart.visibility.add_bevels`);
+drawn in the crease layer.
+
+Non-manifold edges are classified by the two faces that bound the wedge of space the camera
+looks into: the faces around the edge are sorted by angle and the pair on either side of the
+direction to the eye is used, so an internal wall meeting a floor slab draws no line across
+the slab while a real fold still does.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntFlag
+
+import numpy as np
+
+from lineart.core.ragged import ranges
+from lineart.core.camera import Camera
+from lineart.mesh.model import Mesh
+
+
+class EdgeType(IntFlag):
+    """Bit flags of edge types."""
+
+    BORDER = 1
+    SILHOUETTE = 2
+    CREASE = 4
+    MATERIAL = 8
+    NON_MANIFOLD = 16
+    INTERSECTION = 32
+    FOLD = 64
+    BEVEL = 128
+
+
+#: Line layers in draw order: an edge of several types is drawn once, in the first of these.
+#: A fold (a front-front edge across which depth jumps at image scale) is drawn as a silhouette.
+LINE_LAYERS: tuple[tuple[str, EdgeType], ...] = (
+    ("silhouette", EdgeType.SILHOUETTE | EdgeType.FOLD),
+    ("border", EdgeType.BORDER),
+    ("crease", EdgeType.CREASE | EdgeType.BEVEL),
+    ("material", EdgeType.MATERIAL),
+    ("intersection", EdgeType.INTERSECTION),
+)
+DRAWN_TYPES = (EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.CREASE | EdgeType.MATERIAL
+               | EdgeType.FOLD | EdgeType.BEVEL)
+#: Edges that can hide what lies behind them in the image (visibility changes where others cross).
+OCCLUDING_TYPES = EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.NON_MANIFOLD
+
+
+def primary_layer(types: np.ndarray) -> np.ndarray:
+    """(K,) uint8 type masks -> (K,) int8 index into :data:`LINE_LAYERS` (-1: not drawn)."""
+    out = np.full(len(types), -1, dtype=np.int8)
+    for i, (_, flag) in reversed(list(enumerate(LINE_LAYERS))):
+        out[(types & int(flag)) != 0] = i
+    return out
+
+
+@dataclass(frozen=True)
+class EdgeSet:
+    """Classified candidate edges for one camera.
+
+    * ``edge`` (K,) int64 mesh edge ids, ascending;
+    * ``types`` (K,) uint8 :class:`EdgeType` bitmask (full type set kept);
+    * ``wedge`` (K, 2) int64 the two faces that decide the edge (second is -1 for a border);
+    * ``front`` (F,) bool per-face front-facing flag for this camera;
+    * ``crease_deg`` the crease threshold used, degrees.
+    """
+
+    edge: np.ndarray
+    types: np.ndarray
+    wedge: np.ndarray
+    front: np.ndarray
+    crease_deg: float
+
+    def __len__(self) -> int:
+        return len(self.edge)
+
+    def count(self, flag: EdgeType) -> int:
+        """Number of candidate edges having ``flag``."""
+        return int(((self.types & int(flag)) != 0).sum())
+
+    def select(self, mask: np.ndarray) -> "EdgeSet":
+        """The candidate edges where ``mask`` (K,) is true (the per-face data stays)."""
+        return EdgeSet(self.edge[mask], self.types[mask], self.wedge[mask], self.front, self.crease_deg)
+
+
+def _facing_dots(mesh: Mesh, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
+    """Per face: ``n . (eye - p)`` (``n . -f`` for ortho) and the length of ``eye - p`` (1 for
+    ortho), with ``p`` the face's first vertex."""
+    p = mesh.vertices[mesh.faces[:, 0]]
+    N = mesh.face_normals
+    if camera.perspective:
+        v = camera.eye - p
+        dot = (N * v).sum(axis=1)
+        dist = np.sqrt((v * v).sum(axis=1))
+    else:
+        dot = np.einsum("ij,j->i", N, -camera.forward)
+        dist = np.ones(len(dot))
+    return dot, dist
+
+
+def front_facing(mesh: Mesh, camera: Camera) -> np.ndarray:
+    """(F,) bool: ``n . (eye - p) > eps`` per face (``-f`` instead of ``eye - p`` for ortho).
+
+    Exactly edge-on faces count as back-facing. ``eps`` is relative: ``1e-9`` of the scene
+    diagonal (perspective) or ``1e-9`` (unit vectors, orthographic)."""
+    dot, _ = _facing_dots(mesh, camera)
+    return dot > 1e-9 * (mesh.scale if camera.perspective else 1.0)
+
+
+def _wedge_pairs(mesh: Mesh, camera: Camera, edge_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For non-manifold edges: the two faces bounding the wedge the eye looks into.
+
+    Returns ``(pair (N, 2) int64, wedge_angle (N,) radians, silhouette (N,) bool)``: the wedge
+    angle is the free-space angle between the two faces through the eye's side; the edge is a
+    silhouette when one face is more than 180 degrees away from the eye direction (both faces
+    then lie on one side of the plane through the edge and the eye)."""
+    off = mesh.edge_face_offsets
+    counts = off[edge_ids + 1] - off[edge_ids]
+    inc = ranges(off[edge_ids], counts)
+    owner = np.repeat(np.arange(len(edge_ids)), counts)
+    faces = mesh.edge_faces[inc]
+    e = mesh.edges[edge_ids]
+    a = mesh.vertices[e[:, 0]]
+    b = mesh.vertices[e[:, 1]]
+    t = b - a
+    t /= np.linalg.norm(t, axis=1, keepdims=True)
+    # third vertex of each incident face: the one that is neither edge end
+    fv = mesh.faces[faces]
+    ea, eb = e[owner, 0], e[owner, 1]
+    third_slot = np.argmax((fv != ea[:, None]) & (fv != eb[:, None]), axis=1)
+    c = mesh.vertices[fv[np.arange(len(fv)), third_slot]]
+    w = c - a[owner]
+    w -= (w * t[owner]).sum(axis=1, keepdims=True) * t[owner]
+    # local frame per edge: x along the first face's direction
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    x = w[first] / np.maximum(np.linalg.norm(w[first], axis=1, keepdims=True), 1e-300)
+    y = np.cross(t, x)
+    theta = np.mod(np.arctan2((w * y[owner]).sum(1), (w * x[owner]).sum(1)), 2 * math.pi)
+    view = camera.view_vectors(a)
+    we = view - (view * t).sum(axis=1, keepdims=True) * t
+    theta_e = np.mod(np.arctan2((we * y).sum(1), (we * x).sum(1)), 2 * math.pi)
+    # sort incidences by (edge, angle); locate the eye's angle in each edge's run
+    key = owner * 8.0 + theta
+    order = np.argsort(key, kind="stable")
+    skey = key[order]
+    pos = np.searchsorted(skey, np.arange(len(edge_ids)) * 8.0 + theta_e)
+    start = first
+    end = first + counts
+    nxt = np.where(pos >= end, start, pos)
+    prv = np.where(pos - 1 < start, end - 1, pos - 1)
+    th_n = theta[order[nxt]]
+    th_p = theta[order[prv]]
+    d_next = np.mod(th_n - theta_e, 2 * math.pi)  # angle from the eye to the next face
+    d_prev = np.mod(theta_e - th_p, 2 * math.pi)
+    pair = np.stack([faces[order[prv]], faces[order[nxt]]], axis=1)
+    wedge = d_next + d_prev
+    silhouette = np.maximum(d_next, d_prev) >= math.pi - 1e-9
+    return pair, wedge, silhouette
+
+
+def classify(mesh: Mesh, camera: Camera, crease_deg: float = 60.0, *, cull: bool = True) -> EdgeSet:
+    """Classify every edge of ``mesh`` for ``camera``; keep those of a drawn type.
+
+    ``crease_deg``: crease threshold in degrees, the angle between the two face normals
+    (Blender's crease setting is 180 minus this). ``cull``: drop edges whose deciding faces are
+    both back-facing on a closed, consistently wound component whose bounding box does not hold
+    the eye (they cannot be visible); pass ``False`` to keep them (``--hidden``).
+    The view-independent part (face pairs, normal angles, materials) is cached on the mesh.
+    """
+    pairs = mesh.edge_pairs
+    val = mesh.edge_valence
+    dot, dist = _facing_dots(mesh, camera)
+    front = dot > 1e-9 * (mesh.scale if camera.perspective else 1.0)
+    f0, f1 = pairs.f0, pairs.f1
+    two = f1 >= 0
+    g1 = np.where(two, f1, f0)
+    fr0, fr1 = front[f0], front[g1]
+    cos_crease = math.cos(math.radians(crease_deg))
+    # manifold: silhouette where facing differs (same facing if the winding is inconsistent)
+    sil = two & ((fr0 != fr1) == pairs.consistent)
+    crease = two & (pairs.cos <= cos_crease + 1e-12)  # slack: exact threshold angles are stable
+    border = val == 1
+    # folds need a grazing face: test only edges between two faces seen from the same side
+    # (front-front, or back-back on open surfaces, which are seen from behind) with one
+    seen = front | ~mesh.face_closed
+    grazing = seen & (np.abs(dot) < FOLD_GRAZING_COS * dist)
+    maybe_fold = two & (fr0 == fr1) & seen[f0] & seen[g1] & ~sil & (grazing[f0] | grazing[g1])
+    nonman = np.flatnonzero(val >= 3)
+    cand = np.flatnonzero(sil | crease | border | pairs.diff_material | maybe_fold | (val >= 3))
+    types = np.zeros(len(cand), dtype=np.uint8)
+    types[border[cand]] |= np.uint8(EdgeType.BORDER)
+    types[sil[cand]] |= np.uint8(EdgeType.SILHOUETTE)
+    types[crease[cand]] |= np.uint8(EdgeType.CREASE)
+    types[pairs.diff_material[cand]] |= np.uint8(EdgeType.MATERIAL)
+    wedge = np.stack([f0[cand], f1[cand]], axis=1)
+    mf = np.flatnonzero(maybe_fold[cand])
+    if len(mf):
+        is_fold = _folds(mesh, camera, cand[mf], wedge[mf])
+        types[mf[is_fold]] |= np.uint8(EdgeType.FOLD)
+    if len(nonman):
+        pos = np.searchsorted(cand, nonman)
+        pair, wangle, nsil = _wedge_pairs(mesh, camera, nonman)
+        wedge[pos] = pair
+        t = np.full(len(nonman), int(EdgeType.NON_MANIFOLD), dtype=np.uint8)
+        t[nsil] |= np.uint8(EdgeType.SILHOUETTE)
+        t[np.degrees(np.abs(math.pi - wangle)) >= crease_deg - 1e-9] |= np.uint8(EdgeType.CREASE)
+        mat = mesh.face_material
+        t[mat[pair[:, 0]] != mat[pair[:, 1]]] |= np.uint8(EdgeType.MATERIAL)
+        types[pos] = t
+    keep = (types & int(DRAWN_TYPES)) != 0
+    if cull:
+        keep &= ~_cullable(mesh, camera, wedge, front)
+    return EdgeSet(edge=cand[keep], types=types[keep], wedge=wedge[keep], front=front,
+                   crease_deg=float(crease_deg))
+
+
+#: Faces seen more obliquely than this (cosine between normal and view) may show a fold.
+FOLD_GRAZING_COS = 0.25
+#: Depth jump, in pixel footprints between the two sides at 1 px apart, that shows as a line.
+FOLD_FOOTPRINTS = 6.0
+
+
+def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -> np.ndarray:
+    """(N,) bool: edges between two faces seen from one side whose image shows a depth jump
+    (see module docstring)."""
+    normals = mesh.face_normals
+    e = mesh.edges[edge_ids]
+    a, b = mesh.vertices[e[:, 0]], mesh.vertices[e[:, 1]]
+    mid = 0.5 * (a + b)
+    view = camera.view_vectors(mid)
+    vn = view / np.linalg.norm(view, axis=1, keepdims=True)
+    c0 = np.abs(np.einsum("ij,ij->i", normals[pair[:, 0]], vn))
+    c1 = np.abs(np.einsum("ij,ij->i", normals[pair[:, 1]], vn))
+    out = np.zeros(len(edge_ids), dtype=bool)
+    idx = np.flatnonzero(np.minimum(c0, c1) < FOLD_GRAZING_COS)
+    if len(idx) == 0:
+        return out
+    e, a, b, mid, f = e[idx], a[idx], b[idx], mid[idx], pair[idx]
+    pa, depth = camera.project(a)
+    pb, _ = camera.project(b)
+    pm, dm = camera.project(mid)
+    ok = (dm > 0) & np.isfinite(pa).all(1) & np.isfinite(pb).all(1)
+    t = pb - pa
+    t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-300)
+    nrm = np.stack([-t[:, 1], t[:, 0]], axis=1)
+    # the side of the image line each face lies on: its third vertex, projected
+    fv = mesh.faces[f[:, 0]]
+    third = np.where((fv != e[:, 0:1]) & (fv != e[:, 1:2]), fv, -1).max(axis=1)
+    p3, _ = camera.project(mesh.vertices[third])
+    side = np.sign(((p3 - pm) * nrm).sum(1))
+    side = np.where(side == 0, 1.0, side)
+    o0, d0 = camera.pixel_rays(pm + 0.5 * side[:, None] * nrm)   # ray on face 0's side
+    o1, d1 = camera.pixel_rays(pm - 0.5 * side[:, None] * nrm)   # ray on face 1's side
+    n0, n1 = normals[f[:, 0]], normals[f[:, 1]]
+
+    def hit(o, d, n, q):
+        den = np.einsum("ij,ij->i", n, d)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = np.einsum("ij,ij->i", n, q - o) / den
+            return s, o + s[:, None] * d
+
+    s0, h0 = hit(o0, d0, n0, mid)
+    s1, h1 = hit(o1, d1, n1, mid)
+    foot0 = np.asarray(camera.footprint(np.abs(camera.camera_coords(h0)[:, 2])))
+    foot1 = np.asarray(camera.footprint(np.abs(camera.camera_coords(h1)[:, 2])))
+    x0, _ = hit(o1, d1, n0, mid)  # face 0's plane along ray 1
+    x1, _ = hit(o0, d0, n1, mid)
+    with np.errstate(invalid="ignore"):
+        cont = (np.abs(x0 - s1) <= FOLD_FOOTPRINTS * foot1) | (np.abs(x1 - s0) <= FOLD_FOOTPRINTS * foot0)
+    valid = ok & np.isfinite(s0) & np.isfinite(s1) & (s0 > 0) & (s1 > 0)
+    out[idx] = valid & ~cont
+    return out
+
+
+def never_visible(mesh: Mesh, camera: Camera, front: np.ndarray) -> np.ndarray:
+    """(F,) bool: faces that cannot be seen from ``camera``: back faces of closed, consistently
+    wound components whose bounding box does not hold the eye (perspective) or lies wholly in
+    front of the eye plane (orthographic: the eye sees along a line). ``front``: (F,) facing."""
+    comp = mesh.face_component
+    lo, hi = mesh.component_bounds
+    if camera.perspective:
+        outside = np.any((camera.eye < lo) | (camera.eye > hi), axis=1)
+    else:
+        corners = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), -1).reshape(-1, 3)
+        box = np.where(corners[None, :, :] == 0, lo[:, None, :], hi[:, None, :])
+        outside = np.einsum("ijk,k->ij", box - camera.eye, camera.forward).min(axis=1) > 0
+    return mesh.face_closed & outside[comp] & ~front
+
+
+def _cullable(mesh: Mesh, camera: Camera, wedge: np.ndarray, front: np.ndarray) -> np.ndarray:
+    """(K,) bool: both deciding faces of the edge can never be seen (see :func:`never_visible`)."""
+    hidden = never_visible(mesh, camera, front)
+    f1 = np.where(wedge[:, 1] >= 0, wedge[:, 1], wedge[:, 0])
+    return hidden[wedge[:, 0]] & hidden[f1] & (wedge[:, 1] >= 0)

@@ -1,0 +1,482 @@
+"""Stage 4: exact visibility of classified edges, by splitting then ray casting.
+
+The visibility of an edge can only change where its image crosses an occluding contour
+(silhouette, border or non-manifold edge) or where the edge pierces a surface. ``resolve``
+
+1. clips each candidate edge at the near plane and to the image rectangle;
+2. splits it at every image-space crossing with an occluding contour (pairs found with a
+   shapely STR-tree over the projected segments, never all pairs) and at every point where it
+   pierces the mesh (rays cast along the edge, bounded by its length);
+3. decides each piece with one ray from the eye to the piece's image midpoint (perspective
+   correct), ignoring hits on the edge's own faces and grazing hits on faces around its ends
+   within a small depth tolerance (a silhouette lies on its own surface);
+4. counts, where asked, the sheets in front of a piece (quantitative invisibility, QI): hits on
+   front-facing faces of closed components and on any face of open components.
+
+Then :mod:`lineart.lines.perceptual` keeps what the image shows as a line at the drawing's
+resolution (the test of the per-pixel reference, on the pixel-centre pairs each piece passes
+between) and removes image-space folds that only double an outline.
+
+All rays go through one :class:`Occluder` (one Embree scene per mesh, in a normalized frame so
+float32 precision is relative to the model, reused for every test and every view).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from lineart.core.camera import Camera
+from lineart.core.clipping import clip_to_view, lam_from_image
+from lineart.core.timing import Clock
+from lineart.core.tolerances import GRAZE_FOOTPRINTS
+from lineart.lines.edges import OCCLUDING_TYPES, EdgeSet, primary_layer
+from lineart.lines.intersections import PierceEvents
+from lineart.mesh.model import Mesh
+
+class Occluder:
+    """One Embree scene over a mesh, in a normalized frame (centre 0, diagonal 1).
+
+    ``vertices32`` (V, 3) float32 are the mesh vertices in that frame; ``to_unit(p)`` maps world
+    points into it. Queries are split over threads (embreex releases the GIL while tracing):
+    ``threads`` of them (default: up to 4); ``threads`` also fixes Embree's own pool when this is
+    the process's first scene (:func:`lineart.core.threads.limit_embree_threads`)."""
+
+    def __init__(self, mesh: Mesh, threads: int | None = None) -> None:
+        from embreex import rtcore_scene
+        from embreex.mesh_construction import TriangleMesh
+
+        from lineart.core.threads import embree_started, limit_embree_threads
+
+        if threads is not None:  # asked for: fixes Embree's pool (process-wide, first scene only)
+            limit_embree_threads(threads)
+        embree_started()
+
+        self.mesh = mesh
+        self.centre = (mesh.bounds[0] + mesh.bounds[1]) / 2.0
+        self.unit = 1.0 / mesh.scale  # world -> normalized
+        self.vertices32 = ((mesh.vertices - self.centre) * self.unit).astype(np.float32)
+        self._scene = rtcore_scene.EmbreeScene()
+        TriangleMesh(scene=self._scene, vertices=self.vertices32, indices=mesh.faces.astype(np.int32))
+        # Embree builds its BVH on the first query: do it now, so the cost is paid (and timed) here
+        self._scene.run(np.zeros((1, 3), np.float32), np.array([[0.0, 0.0, 1.0]], np.float32))
+        self._threads = threads if threads is not None else max(1, min(4, os.cpu_count() or 1))
+
+    def _run(self, o: np.ndarray, d: np.ndarray, dist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        res = self._scene.run(o, d, dists=dist, output=1)
+        return res["primID"], res["tfar"]
+
+    def cast_normalized(self, o: np.ndarray, d: np.ndarray,
+                        dist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """First hits in the normalized frame: ``o``, ``d`` (N, 3) float32 (``d`` unit), ``dist``
+        (N,) float32 limits. Returns ``(prim (N,) int32, -1 for none; tfar (N,) float32)``."""
+        n = len(o)
+        if n == 0:
+            return np.zeros(0, np.int32), np.zeros(0, np.float32)
+        o = np.ascontiguousarray(o, dtype=np.float32)
+        d = np.ascontiguousarray(d, dtype=np.float32)
+        dist = np.ascontiguousarray(dist, dtype=np.float32)
+        parts = self._threads if n >= 65536 else 1
+        bounds = np.linspace(0, n, parts + 1).astype(np.int64)
+        chunks = list(zip(bounds[:-1], bounds[1:]))
+        if len(chunks) > 1:
+            with ThreadPoolExecutor(len(chunks)) as pool:
+                results = list(pool.map(lambda c: self._run(o[c[0]:c[1]], d[c[0]:c[1]], dist[c[0]:c[1]]), chunks))
+            return np.concatenate([r[0] for r in results]), np.concatenate([r[1] for r in results])
+        return self._run(o, d, dist)
+
+    def intersect(self, origins: np.ndarray, directions: np.ndarray,
+                  tfar: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """First hits of rays. ``origins`` (N, 3) world, ``directions`` (N, 3) unit, ``tfar``
+        (N,) world distance limit. Returns ``(face (N,) int64, -1 for none; t (N,) world)``."""
+        o = (np.asarray(origins, dtype=np.float64) - self.centre) * self.unit
+        dist = np.minimum(np.asarray(tfar, dtype=np.float64) * self.unit, 3.0e38)
+        prim, tf = self.cast_normalized(o, directions, dist)
+        hit = prim >= 0
+        face = np.where(hit, prim, -1).astype(np.int64)
+        t = np.where(hit, tf.astype(np.float64) / self.unit, np.inf)
+        return face, t
+
+
+@dataclass(frozen=True)
+class Candidates:
+    """Line candidates for one camera: classified mesh edges and intersection segments.
+
+    * ``world`` (K, 2, 3) float64 end points;
+    * ``types`` (K,) uint8 :class:`~lineart.lines.edges.EdgeType` mask;
+    * ``edge`` (K,) int64 mesh edge id (-1 for an intersection segment); mesh edges come first,
+      in ascending edge order;
+    * ``verts`` (K, 2) int64 mesh vertex ids of the ends (-1 where an end is not a vertex);
+    * ``own`` (K, 2) int64 faces the line lies on (-1: none), never counted as occluders;
+    * ``nodes`` (K, 2) int64 end-point ids for chaining (vertex ids, or ids >= V of events);
+    * ``node_base`` first id free for split points.
+    """
+
+    world: np.ndarray
+    types: np.ndarray
+    edge: np.ndarray
+    verts: np.ndarray
+    own: np.ndarray
+    nodes: np.ndarray
+    node_base: int
+
+    def __len__(self) -> int:
+        return len(self.types)
+
+    @staticmethod
+    def build(mesh: Mesh, edges: EdgeSet, segments=None, events_count: int = 0) -> "Candidates":
+        """Candidates from classified mesh edges and (optionally) intersection segments."""
+        from lineart.lines.edges import EdgeType
+
+        ev = mesh.edges[edges.edge]
+        world = mesh.vertices[ev]
+        types = edges.types
+        edge = edges.edge
+        verts = ev
+        own = edges.wedge
+        nodes = ev
+        n_v = len(mesh.vertices)
+        if segments is not None and len(segments):
+            s = len(segments)
+            world = np.concatenate([world, segments.world])
+            types = np.concatenate([types, np.full(s, int(EdgeType.INTERSECTION), dtype=np.uint8)])
+            edge = np.concatenate([edge, np.full(s, -1, dtype=np.int64)])
+            verts = np.concatenate([verts, np.full((s, 2), -1, dtype=np.int64)])
+            own = np.concatenate([own, segments.faces])
+            nodes = np.concatenate([nodes, n_v + segments.events])
+        return Candidates(world, types, edge, verts, own, nodes, n_v + int(events_count))
+
+
+@dataclass(frozen=True)
+class Strokes:
+    """Pieces of candidate edges with their visibility, for one camera.
+
+    * ``source`` (N,) int64 index into the :class:`Candidates` rows;
+    * ``edge`` (N,) int64 mesh edge id (-1: intersection segment); ``types`` (N,) uint8 type mask; ``layer`` (N,) int8
+      index into :data:`lineart.lines.edges.LINE_LAYERS`;
+    * ``lam`` (N, 2) float64 piece range as the parameter along the edge (0 at ``edges[e, 0]``);
+    * ``world`` (N, 2, 3) float64 end points; ``px`` (N, 2, 2) float64 end points in pixels;
+    * ``qi`` (N,) int16 quantitative invisibility (0 visible; capped at the asked depth);
+    * ``nodes`` (N, 2) int64 end-point ids for chaining: a mesh vertex id where the piece ends
+      at an edge end, else a unique id (>= number of vertices) shared only by the two pieces
+      meeting at that split point.
+    """
+
+    source: np.ndarray
+    edge: np.ndarray
+    types: np.ndarray
+    layer: np.ndarray
+    lam: np.ndarray
+    world: np.ndarray
+    px: np.ndarray
+    qi: np.ndarray
+    nodes: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.edge)
+
+    def select(self, mask: np.ndarray) -> "Strokes":
+        """The pieces where ``mask`` is true (a new :class:`Strokes`)."""
+        return Strokes(**{k: getattr(self, k)[mask] for k in self.__dataclass_fields__})
+
+    @staticmethod
+    def concatenate(items: "Sequence[Strokes]") -> "Strokes":
+        """The pieces of all ``items`` in order (node ids are taken as they are)."""
+        return Strokes(**{k: np.concatenate([getattr(x, k) for x in items]) for k in Strokes.__dataclass_fields__})
+
+
+def resolve(mesh: Mesh, cands: Candidates, camera: Camera, occluder: Occluder, *,
+            events: PierceEvents | None = None, max_qi: int = 0,
+            timings: dict[str, float] | None = None) -> Strokes:
+    """Split candidates where visibility can change and decide every piece by rays.
+
+    ``events``: pierce points of mesh edges (:func:`lineart.intersections.pierce_events`); mesh
+    edge candidates are split there. ``max_qi``: 0 decides visible / hidden only (hidden pieces
+    get ``qi = 1``); ``N > 0`` counts the sheets in front up to ``N + 1``. ``timings``: if given,
+    seconds per sub-step are added to it (``split``, ``pieces``, ``rays``).
+    """
+    clock = Clock(timings)
+    a, b = cands.world[:, 0], cands.world[:, 1]
+    ca, cb = camera.camera_coords(a), camera.camera_coords(b)
+    near = mesh.near_depth
+
+    # ---- 1-2. near-plane and image clip
+    cand, L0, L1 = clip_to_view(camera, cands.world, near, ca, cb)
+    persp = camera.perspective
+    dz = cb[:, 2] - ca[:, 2]
+    P0 = camera.project_camera(ca[cand] + L0[:, None] * (cb[cand] - ca[cand]))
+    P1 = camera.project_camera(ca[cand] + L1[:, None] * (cb[cand] - ca[cand]))
+    Z0 = ca[cand, 2] + L0 * dz[cand]
+    Z1 = ca[cand, 2] + L1 * dz[cand]
+    cv = cands.verts[cand]
+
+    # ---- 3. image-space crossings with occluding contours
+    split_c, split_l = _crossings(cands.types[cand], cv, P0, P1, Z0, Z1, L0, L1, persp,
+                                  extra=_near_cuts(mesh, camera, near))
+    # ---- 4. pierce points of the mesh edges among the candidates
+    pc, pl = _event_splits(cands.edge[cand], events, L0, L1)
+    clock("split")
+    # ---- 5. pieces between consecutive split parameters
+    all_c = np.concatenate([np.arange(len(cand)), np.arange(len(cand)), split_c, pc])
+    all_l = np.concatenate([L0, L1, split_l, pl])
+    is_split = np.concatenate([np.zeros(2 * len(cand), bool), np.ones(len(split_c) + len(pc), bool)])
+    order = np.lexsort((all_l, all_c))
+    all_c, all_l, is_split = all_c[order], all_l[order], is_split[order]
+    # drop split points within 1e-3 px of the previous point on the same edge (tiny pieces);
+    # the clip ends of an edge are always kept, a split close to its end goes instead
+    seg_px = np.linalg.norm(P1 - P0, axis=1) / np.maximum(L1 - L0, 1e-300)
+    close = np.zeros(len(all_c), dtype=bool)
+    close[1:] = (all_c[1:] == all_c[:-1]) & ((all_l[1:] - all_l[:-1]) * seg_px[all_c[1:]] < 1e-3)
+    before_end = np.zeros(len(all_c), dtype=bool)
+    before_end[:-1] = close[1:] & ~is_split[1:]
+    keep = ~(is_split & (close | before_end))
+    all_c, all_l = all_c[keep], all_l[keep]
+    start = np.ones(len(all_c), dtype=bool)
+    start[1:] = all_c[1:] != all_c[:-1]
+    piece_from = np.flatnonzero(~np.append(start[1:], True))  # index i where i and i+1 share an edge
+    pcand = all_c[piece_from]
+    pl0, pl1 = all_l[piece_from], all_l[piece_from + 1]
+    # ---- 6. one ray per piece, at the image midpoint (perspective-correct parameter)
+    src = cand[pcand]
+    zi = ca[src, 2] + pl0 * dz[src]
+    zj = ca[src, 2] + pl1 * dz[src]
+    lm = pl0 + lam_from_image(np.full(len(pl0), 0.5), zi, zj, persp) * (pl1 - pl0)
+    mid = a[src] + lm[:, None] * (b[src] - a[src])
+    clock("pieces")
+    grazed = np.zeros(len(mid), dtype=bool)
+    qi = _qi(mesh, occluder, camera, mid, cands.verts[src], cands.own[src], max_qi, grazed=grazed)
+    base = np.int64(cands.node_base)
+    start_id = np.where(pl0 <= 0.0, cands.nodes[src, 0], base + piece_from)
+    end_id = np.where(pl1 >= 1.0, cands.nodes[src, 1], base + piece_from + 1)
+    adjacent = np.zeros(len(pcand), dtype=bool)  # the next piece goes on from this one
+    adjacent[:-1] = (pcand[1:] == pcand[:-1]) & (piece_from[1:] == piece_from[:-1] + 1)
+    # ---- 6b. a piece decided by ignoring a grazing hit (a face around an end vertex) may sink
+    # behind that face along the way: such pieces are decided per pixel-long sub-piece
+    g = np.flatnonzero(grazed)
+    piece_px = np.zeros(len(pcand))
+    piece_px[g] = np.linalg.norm(camera.project(a[src[g]] + pl1[g, None] * (b[src[g]] - a[src[g]]))[0]
+                                 - camera.project(a[src[g]] + pl0[g, None] * (b[src[g]] - a[src[g]]))[0], axis=1)
+    sub = grazed & (piece_px > GRAZE_STEP_PX)
+    if sub.any():
+        count = np.where(sub, np.clip(np.ceil(piece_px / GRAZE_STEP_PX), 2, GRAZE_MAX_SUB), 1).astype(np.int64)
+        owner = np.repeat(np.arange(len(pcand)), count)
+        k = np.arange(len(owner)) - np.repeat(np.cumsum(count) - count, count)
+        last_k = k == count[owner] - 1
+
+        def par(o: np.ndarray, mu: np.ndarray) -> np.ndarray:  # image parameter in piece o -> edge parameter
+            return pl0[o] + lam_from_image(mu, zi[o], zj[o], persp) * (pl1 - pl0)[o]
+
+        s_l0, s_l1 = par(owner, k / count[owner]), par(owner, (k + 1) / count[owner])
+        s_qi = qi[owner].copy()
+        split = np.flatnonzero(sub[owner])
+        o, so = owner[split], src[owner[split]]
+        s_mid = a[so] + par(o, (k[split] + 0.5) / count[o])[:, None] * (b[so] - a[so])
+        s_qi[split] = _qi(mesh, occluder, camera, s_mid, cands.verts[so], cands.own[so], max_qi)
+        new_id = base + len(all_l) + np.arange(len(owner))  # the end of sub-piece i, when inside
+        s_start = np.where(k == 0, start_id[owner], np.roll(new_id, 1))
+        s_end = np.where(last_k, end_id[owner], new_id)
+        adjacent = np.where(last_k, adjacent[owner], True)
+        pcand, pl0, pl1, qi, start_id, end_id = pcand[owner], s_l0, s_l1, s_qi, s_start, s_end
+    clock("rays")
+    # ---- 7. merge consecutive pieces of one candidate with equal qi
+    brk = np.ones(len(pcand), dtype=bool)
+    brk[1:] = ~adjacent[:-1] | (qi[1:] != qi[:-1])
+    first = np.flatnonzero(brk)
+    lastp = (np.append(first[1:], len(pcand)) - 1)[:len(first)].astype(np.int64)
+    rsrc = cand[pcand[first]]
+    r_l0, r_l1 = pl0[first], pl1[lastp]
+    node0 = start_id[first]
+    node1 = end_id[lastp]
+    wa = a[rsrc] + r_l0[:, None] * (b[rsrc] - a[rsrc])
+    wb = a[rsrc] + r_l1[:, None] * (b[rsrc] - a[rsrc])
+    px = np.stack([camera.project(wa)[0], camera.project(wb)[0]], axis=1)
+    return Strokes(
+        source=rsrc, edge=cands.edge[rsrc], types=cands.types[rsrc],
+        layer=primary_layer(cands.types[rsrc]), lam=np.stack([r_l0, r_l1], axis=1),
+        world=np.stack([wa, wb], axis=1), px=px, qi=qi[first].astype(np.int16),
+        nodes=np.stack([node0, node1], axis=1),
+    )
+
+
+#: Pieces decided by ignoring a grazing hit are re-decided in sub-pieces of about this many pixels.
+GRAZE_STEP_PX = 1.0
+#: ... but in at most this many sub-pieces.
+GRAZE_MAX_SUB = 64
+
+
+def _event_splits(edge: np.ndarray, events: PierceEvents | None, L0: np.ndarray,
+                  L1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pierce events on the (clipped) candidates: ``(candidate index (M,), parameter (M,))``."""
+    if events is None or len(events) == 0 or len(edge) == 0:
+        return np.zeros(0, np.int64), np.zeros(0)
+    is_mesh = edge >= 0
+    idx = np.flatnonzero(is_mesh)
+    if len(idx) == 0:  # only intersection segments in view
+        return np.zeros(0, np.int64), np.zeros(0)
+    keys = edge[idx]  # ascending: mesh edges come first and sorted
+    pos = np.searchsorted(keys, events.edge)
+    pos_c = np.minimum(pos, max(len(keys) - 1, 0))
+    found = (len(keys) > 0) & (keys[pos_c] == events.edge)
+    c = idx[pos_c[found]]
+    lam = events.lam[found]
+    inside = (lam > L0[c]) & (lam < L1[c])
+    return c[inside], lam[inside]
+
+
+def segment_crossings(a0: np.ndarray, a1: np.ndarray, b0: np.ndarray, b1: np.ndarray,
+                      tol_px: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+    """Where image segments ``a0 -> a1`` cross ``b0 -> b1`` (all (N, 2) pixels), pairwise.
+
+    Returns ``(ok (N,) bool, s (N,))``: the crossing lies strictly inside segment a (more than
+    ``tol_px`` from its ends) and on segment b, ends included (a segment b ending on a counts),
+    at parameter ``s`` along a. Parallel pairs never cross."""
+    r = a1 - a0
+    u = b1 - b0
+    den = r[:, 0] * u[:, 1] - r[:, 1] * u[:, 0]
+    qp = b0 - a0
+    lr = np.linalg.norm(r, axis=1)
+    lu = np.linalg.norm(u, axis=1)
+    ok = np.abs(den) > 1e-12 * lr * lu
+    dd = np.where(ok, den, 1.0)
+    s = (qp[:, 0] * u[:, 1] - qp[:, 1] * u[:, 0]) / dd
+    t = (qp[:, 0] * r[:, 1] - qp[:, 1] * r[:, 0]) / dd
+    ok &= (s * lr > tol_px) & ((1.0 - s) * lr > tol_px) & (t * lu >= -tol_px) & ((1.0 - t) * lu >= -tol_px)
+    return ok, s
+
+
+def _near_cuts(mesh: Mesh, camera: Camera, near: float) -> np.ndarray:
+    """(S, 2, 2) pixel segments where faces crossing the near plane are cut by it: the edge of
+    their visible part, an occluding boundary in the image like a silhouette."""
+    depth = camera.camera_coords(mesh.vertices)[:, 2]
+    if depth.min() >= near:
+        return np.zeros((0, 2, 2))
+    z = depth[mesh.faces] - near  # (F, 3)
+    cross = np.flatnonzero((z.min(axis=1) < 0) & (z.max(axis=1) > 0))
+    if len(cross) == 0:
+        return np.zeros((0, 2, 2))
+    f = mesh.faces[cross]
+    zc = z[cross]
+    zn = np.roll(zc, -1, axis=1)
+    hit = (zc < 0) != (zn < 0)  # the edge k -> k+1 crosses the plane
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(hit, zc / np.where(hit, zc - zn, 1.0), 0.0)
+    V = mesh.vertices
+    p = V[f] + t[..., None] * (V[np.roll(f, -1, axis=1)] - V[f])  # (n, 3, 3) crossing points
+    two = hit.sum(axis=1) == 2
+    order = np.argsort(~hit, axis=1, kind="stable")[:, :2]  # the two crossed edges
+    rows = np.flatnonzero(two)
+    ends = p[rows[:, None], order[rows]]  # (m, 2, 3)
+    px, _ = camera.project(ends.reshape(-1, 3))
+    segs = px.reshape(-1, 2, 2)
+    return segs[np.isfinite(segs).all(axis=(1, 2))]
+
+
+def _crossings(types: np.ndarray, ev: np.ndarray, P0: np.ndarray, P1: np.ndarray,
+               Z0: np.ndarray, Z1: np.ndarray, L0: np.ndarray, L1: np.ndarray,
+               persp: bool, extra: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Crossings of candidate images with occluding-contour images (STR-tree over bounding boxes,
+    then an exact segment test with a 1e-6 px tolerance; a contour ending on a candidate counts).
+    ``extra`` (S, 2, 2): more occluding boundaries in pixels (near-plane cuts).
+
+    Returns ``(candidate index (M,), edge parameter (M,))`` of interior split points."""
+    import shapely
+
+    occ = np.flatnonzero((types & int(OCCLUDING_TYPES)) != 0)
+    n_extra = 0 if extra is None else len(extra)
+    if (len(occ) == 0 and n_extra == 0) or len(types) == 0:
+        return np.zeros(0, np.int64), np.zeros(0)
+    segs = np.stack([P0, P1], axis=1)
+    # splitters: occluding candidates, then the extra boundaries (no mesh vertices)
+    S = segs[occ] if n_extra == 0 else np.concatenate([segs[occ], extra])
+    s_id = np.concatenate([occ, np.full(n_extra, -1, dtype=np.int64)])
+    s_ev = np.concatenate([ev[occ], np.full((n_extra, 2), -2, dtype=np.int64)])
+    tree = shapely.STRtree(shapely.linestrings(S))
+    qi, si = tree.query(shapely.linestrings(segs))  # bounding-box candidates
+    keep = qi != s_id[si]
+    # segments sharing a mesh vertex meet only there (unless collinear): skip them
+    e_q, e_s = ev[qi], s_ev[si]
+    sv = ((e_q[:, 0] == e_s[:, 0]) | (e_q[:, 0] == e_s[:, 1]) | (e_q[:, 1] == e_s[:, 0])
+          | (e_q[:, 1] == e_s[:, 1])) & (e_q[:, 0] >= 0)
+    keep &= ~sv
+    qi, si = qi[keep], si[keep]
+    ok, s = segment_crossings(P0[qi], P1[qi], S[si, 0], S[si, 1])
+    qi, s = qi[ok], s[ok]
+    lam = L0[qi] + lam_from_image(s, Z0[qi], Z1[qi], persp) * (L1[qi] - L0[qi])
+    return qi, lam
+
+
+def count_sheets(mesh: Mesh, occluder: Occluder, origins: np.ndarray, dirs: np.ndarray, tmax: np.ndarray,
+                 max_qi: int, ignored: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
+                 rounds: int = 64) -> np.ndarray:
+    """Quantitative invisibility along rays ``origins`` + t ``dirs`` (N, 3), t < ``tmax`` (N,):
+    the sheets hit in front, walking from hit to hit. ``ignored(idx, face, t_hit)`` says which
+    hits (rays ``idx``, faces, distances) do not count; of the others, front faces of closed
+    components and every face of open ones add to the QI. ``max_qi == 0``: 0 or 1 (the first
+    counted hit ends a ray); else up to ``max_qi + 1``. A point behind only back faces of a
+    closed solid (eye inside it) is still hidden."""
+    n = len(origins)
+    qi = np.zeros(n, dtype=np.int64)
+    need = max_qi + 1 if max_qi > 0 else 1
+    closed = mesh.face_closed
+    normals = mesh.face_normals
+    occluded = np.zeros(n, dtype=bool)
+    idx = np.arange(n)
+    t0 = np.zeros(n)
+    eps = 1e-6 * mesh.scale
+    for _ in range(rounds):
+        tm = tmax[idx]
+        live = tm > t0
+        idx, t0, tm = idx[live], t0[live], tm[live]
+        if len(idx) == 0:
+            break
+        face, th = occluder.intersect(origins[idx] + t0[:, None] * dirs[idx], dirs[idx], tm - t0)
+        hit = face >= 0
+        idx, t0, face, th = idx[hit], t0[hit], face[hit], th[hit]
+        t_hit = t0 + th
+        counted = ~ignored(idx, face, t_hit)
+        facing = np.einsum("ij,ij->i", normals[face], -dirs[idx]) > 0
+        qi[idx] += counted & (facing | ~closed[face])
+        occluded[idx] |= counted
+        stop = counted if max_qi == 0 else qi[idx] >= need
+        idx, t0 = idx[~stop], t_hit[~stop] + eps
+    if max_qi == 0:
+        return occluded.astype(np.int64)
+    return np.minimum(np.where(occluded & (qi == 0), 1, qi), need)
+
+
+def _qi(mesh: Mesh, occluder: Occluder, camera: Camera, points: np.ndarray, ev: np.ndarray,
+        own: np.ndarray, max_qi: int, rounds: int = 64,
+        grazed: np.ndarray | None = None) -> np.ndarray:
+    """Quantitative invisibility of ``points`` (N, 3) lying on lines with end vertices ``ev``
+    (N, 2; -1 where none) and own faces ``own`` (N, 2; -1 where none).
+
+    A hit is ignored when its face holds the line (both end vertices, or an own face), or when
+    it lies on a face around one of the line's end vertices within :data:`~lineart.core.tolerances.GRAZE_FOOTPRINTS` pixel footprints of the
+    point (grazing hits at a silhouette), or when it is within the depth tolerance of the point.
+    With ``max_qi == 0`` the result is 0 or 1. ``grazed`` (N,) bool, if given, is set where a
+    hit was ignored as grazing (the answer may then change along the line)."""
+    if len(points) == 0:
+        return np.zeros(0, dtype=np.int64)
+    origins, dirs, dist = camera.rays_to(points)
+    foot = np.asarray(camera.footprint(np.abs(dist)), dtype=np.float64)
+    graze = GRAZE_FOOTPRINTS * foot
+    F = mesh.faces
+
+    def ignored(idx: np.ndarray, face: np.ndarray, t_hit: np.ndarray) -> np.ndarray:
+        fv = F[face]
+        has0 = (fv == ev[idx, 0:1]).any(1) & (ev[idx, 0] >= 0)
+        has1 = (fv == ev[idx, 1:2]).any(1) & (ev[idx, 1] >= 0)
+        is_own = (face == own[idx, 0]) | (face == own[idx, 1])
+        grazing = (has0 | has1) & (dist[idx] - t_hit < graze[idx])
+        if grazed is not None:
+            grazed[idx[grazing & ~(has0 & has1) & ~is_own]] = True
+        return (has0 & has1) | is_own | grazing
+
+    tmax = dist - (1e-6 * mesh.scale + 0.02 * foot)
+    return count_sheets(mesh, occluder, origins, dirs, tmax, max_qi, ignored, rounds)
+
+

@@ -1,0 +1,388 @@
+"""The mesh data model: a flattened triangle mesh with its topology (:class:`Mesh`), the
+tolerances of cleaning (:class:`Tolerances`) and what cleaning changed (:class:`CleanReport`).
+
+A :class:`Mesh` is plain read-only arrays (vertices, faces, per-face material and part ids) plus
+the derived topology every later stage needs (unique edges and an edge->faces table in CSR form,
+so borders, manifold edges, non-manifold edges and stitched seams all fit). Reading files is
+:mod:`lineart.mesh.io`; cleaning is :mod:`lineart.mesh.clean`. Every tolerance is relative to the
+model's bounding-box diagonal (:class:`Tolerances`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+
+from lineart.core.ragged import ranges
+from lineart.core.sorting import argsort_keys, bits_for
+
+#: Base colour of faces that have no material, linear RGB in [0, 1].
+DEFAULT_COLOR = (0.8, 0.8, 0.8)
+
+#: Default limit on the triangle count of an input (``max_faces``; ``--max-faces``): about
+#: 2 GB of memory per million faces is the budget, so 50M faces is about a 100 GB machine.
+MAX_FACES = 50_000_000
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Every length tolerance of the pipeline, as fractions of the bounding-box diagonal.
+
+    ``weld``: vertices closer than this (within one part) are one vertex.
+    ``seam``: border vertices and edges of different pieces closer than this are stitched.
+    """
+
+    weld: float = 1e-7
+    seam: float = 5e-4
+
+
+@dataclass(frozen=True)
+class Material:
+    """A material: its name and base colour (linear RGB, each in [0, 1])."""
+
+    name: str
+    color: tuple[float, float, float] = DEFAULT_COLOR
+
+
+@dataclass
+class CleanReport:
+    """What cleaning changed, in counts. ``str()`` gives a one-line summary."""
+
+    welded_vertices: int = 0
+    degenerate_faces: int = 0
+    duplicate_faces: int = 0
+    stitched_vertices: int = 0
+    t_junctions: int = 0
+    flipped_faces: int = 0
+    inverted_components: int = 0
+    notes: list[str] = field(default_factory=list)
+
+    def __str__(self) -> str:
+        parts = [
+            f"{v} {k.replace('_', ' ')}"
+            for k, v in self.__dict__.items()
+            if k != "notes" and v
+        ]
+        return ", ".join(parts + self.notes) if parts or self.notes else "nothing to clean"
+
+
+def face_cross(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(F, 3) float64 ``(v1 - v0) x (v2 - v0)`` per face: twice the area along the normal."""
+    v0 = vertices[faces[:, 0]]
+    e1 = vertices[faces[:, 1]] - v0
+    e2 = vertices[faces[:, 2]] - v0
+    out = np.empty_like(e1)
+    out[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
+    out[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
+    out[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    return out
+
+
+def _norms(v: np.ndarray) -> np.ndarray:
+    """(N,) Euclidean norms of (N, 3) rows (faster than ``np.linalg.norm`` for this shape)."""
+    return np.sqrt(v[:, 0] * v[:, 0] + v[:, 1] * v[:, 1] + v[:, 2] * v[:, 2])
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Mesh:
+    """A flattened, cleaned triangle mesh with its topology.
+
+    Arrays (all read-only):
+
+    * ``vertices`` (V, 3) float64, world units;
+    * ``faces`` (F, 3) int64 indices into ``vertices``, counter-clockwise seen from outside
+      where the winding could be made consistent;
+    * ``face_material`` (F,) int32 index into ``materials``;
+    * ``part`` (F,) int32: which scene node (geometry instance) the face came from.
+
+    ``up_axis`` is the file format's world up (``"z"`` for STL/PLY/OFF, ``"y"`` for OBJ/glTF).
+    Derived topology is computed on first use and cached.
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    face_material: np.ndarray
+    part: np.ndarray
+    materials: tuple[Material, ...]
+    up_axis: str = "z"
+    name: str = "mesh"
+    report: CleanReport = field(default_factory=CleanReport)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "vertices", _readonly(np.asarray(self.vertices, dtype=np.float64)))
+        object.__setattr__(self, "faces", _readonly(np.asarray(self.faces, dtype=np.int64).reshape(-1, 3)))
+        object.__setattr__(self, "face_material", _readonly(np.asarray(self.face_material, dtype=np.int32)))
+        object.__setattr__(self, "part", _readonly(np.asarray(self.part, dtype=np.int32)))
+
+    # ------------------------------------------------------------ sizes
+    @property
+    def n_faces(self) -> int:
+        return int(self.faces.shape[0])
+
+    @cached_property
+    def used_vertices(self) -> np.ndarray:
+        """(U, 3) float64: the vertices some face uses (all of them after cleaning)."""
+        used = np.zeros(len(self.vertices), dtype=bool)
+        used[self.faces.reshape(-1)] = True
+        return self.vertices if used.all() else _readonly(self.vertices[used])
+
+    @cached_property
+    def bounds(self) -> np.ndarray:
+        """(2, 3) float64: min and max corner of the bounding box of the used vertices."""
+        used = self.used_vertices
+        if len(used) == 0:
+            return _readonly(np.zeros((2, 3)))
+        return _readonly(np.stack([used.min(axis=0), used.max(axis=0)]))
+
+    @cached_property
+    def scale(self) -> float:
+        """Bounding-box diagonal in world units: the unit of every relative tolerance (> 0)."""
+        d = float(np.linalg.norm(self.bounds[1] - self.bounds[0]))
+        return d if d > 0 else 1.0
+
+    # ------------------------------------------------------------ geometry
+    @cached_property
+    def near_depth(self) -> float:
+        """Near-plane depth of ``CAMERA.md``: 1e-4 of the bounding-sphere diameter, world units."""
+        from lineart.core.camera import bounding_sphere
+
+        return 1e-4 * 2.0 * bounding_sphere(self.vertices)[1]
+
+    @cached_property
+    def _face_cross(self) -> np.ndarray:
+        return face_cross(self.vertices, self.faces)
+
+    @cached_property
+    def face_normals(self) -> np.ndarray:
+        """(F, 3) float64 unit face normals (right-hand rule on the winding)."""
+        n = self._face_cross
+        length = _norms(n)
+        return _readonly(n / np.where(length > 0, length, 1.0)[:, None])
+
+    @cached_property
+    def face_areas(self) -> np.ndarray:
+        """(F,) float64 face areas, world units squared."""
+        return _readonly(0.5 * _norms(self._face_cross))
+
+    @cached_property
+    def vertex_normals(self) -> np.ndarray:
+        """(V, 3) float64 area-weighted unit vertex normals."""
+        n = self.face_normals * self.face_areas[:, None]
+        acc = np.zeros_like(self.vertices)
+        for k in range(3):
+            np.add.at(acc, self.faces[:, k], n)
+        length = np.linalg.norm(acc, axis=1, keepdims=True)
+        return _readonly(acc / np.where(length > 0, length, 1.0))
+
+    # ------------------------------------------------------------ topology
+    @cached_property
+    def _topology(self) -> "Topology":
+        return build_topology(self.faces, len(self.vertices))
+
+    @property
+    def edges(self) -> np.ndarray:
+        """(E, 2) int64 unique edges, ``edges[:, 0] < edges[:, 1]``, sorted."""
+        return self._topology.edges
+
+    @property
+    def edge_face_offsets(self) -> np.ndarray:
+        """(E + 1,) int64 CSR offsets: faces of edge e are ``edge_faces[off[e]:off[e+1]]``."""
+        return self._topology.offsets
+
+    @property
+    def edge_faces(self) -> np.ndarray:
+        """(sum,) int64 face ids per edge (CSR values, ascending face id within an edge)."""
+        return self._topology.faces
+
+    @property
+    def edge_face_forward(self) -> np.ndarray:
+        """(sum,) bool, aligned with ``edge_faces``: the face traverses the edge from
+        ``edges[e, 0]`` to ``edges[e, 1]``."""
+        return self._topology.forward
+
+    @property
+    def face_edges(self) -> np.ndarray:
+        """(F, 3) int64 edge id of face edges (v0 v1), (v1 v2), (v2 v0)."""
+        return self._topology.face_edges
+
+    @cached_property
+    def edge_valence(self) -> np.ndarray:
+        """(E,) int64 number of faces on each edge (1 border, 2 manifold, 3+ non-manifold)."""
+        return _readonly(np.diff(self.edge_face_offsets))
+
+    @cached_property
+    def _components(self) -> tuple[np.ndarray, np.ndarray]:
+        return components(self._topology, self.n_faces)
+
+    @property
+    def face_component(self) -> np.ndarray:
+        """(F,) int64 component label: faces joined through manifold edges."""
+        return self._components[0]
+
+    @property
+    def face_closed(self) -> np.ndarray:
+        """(F,) bool: the face's component is closed (no border or non-manifold edge) and
+        consistently wound, so its back faces are hidden from any eye outside it."""
+        return self._components[1]
+
+    @cached_property
+    def component_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per-component bounding boxes: ``(lo (C, 3), hi (C, 3))`` world units."""
+        from scipy import ndimage
+
+        comp = self.face_component
+        n = int(comp.max()) + 1 if len(comp) else 0
+        if n <= 1:
+            return _readonly(self.bounds[:1].copy()), _readonly(self.bounds[1:].copy())
+        v = self.vertices[self.faces]
+        vmin, vmax = v.min(axis=1), v.max(axis=1)
+        index = np.arange(n)
+        lo = np.stack([ndimage.minimum(vmin[:, k], comp, index) for k in range(3)], axis=1)
+        hi = np.stack([ndimage.maximum(vmax[:, k], comp, index) for k in range(3)], axis=1)
+        return _readonly(np.asarray(lo, dtype=np.float64)), _readonly(np.asarray(hi, dtype=np.float64))
+
+    @cached_property
+    def edge_pairs(self) -> "EdgePairs":
+        """View-independent per-edge data for classification (see :class:`EdgePairs`)."""
+        off = self.edge_face_offsets
+        val = self.edge_valence
+        n = len(val)
+        f0 = self.edge_faces[off[:-1]]
+        has2 = val == 2
+        f1 = np.where(has2, self.edge_faces[np.minimum(off[:-1] + 1, len(self.edge_faces) - 1)], -1)
+        fw = self.edge_face_forward
+        consistent = np.zeros(n, dtype=bool)
+        i0 = off[:-1][has2]
+        consistent[has2] = fw[i0] != fw[i0 + 1]
+        N = self.face_normals
+        cos = np.ones(n)
+        g0, g1 = f0[has2], f1[has2]
+        c = (N[g0] * N[g1]).sum(axis=1)
+        cos[has2] = np.where(consistent[has2], c, -c)
+        diff_mat = np.zeros(n, dtype=bool)
+        diff_mat[has2] = self.face_material[g0] != self.face_material[g1]
+        return EdgePairs(*(_readonly(x) for x in (f0, f1, consistent, cos, diff_mat)))
+
+    def summary(self) -> dict[str, Any]:
+        """Facts about the mesh for ``lineart info`` (plain Python types)."""
+        val = self.edge_valence
+        return {
+            "name": self.name,
+            "faces": self.n_faces,
+            "vertices": int(len(self.used_vertices)),
+            "edges": int(len(val)),
+            "bounds": self.bounds.tolist(),
+            "border_edges": int((val == 1).sum()),
+            "non_manifold_edges": int((val >= 3).sum()),
+            "watertight": bool(self.n_faces > 0 and (val == 2).all() and self._winding_consistent()),
+            "parts": int(len(np.unique(self.part))) if self.n_faces else 0,
+            "materials": [{"name": m.name, "color": list(m.color)} for m in self.materials],
+            "up_axis": self.up_axis,
+            "cleaning": str(self.report),
+        }
+
+    def _winding_consistent(self) -> bool:
+        off = self.edge_face_offsets
+        manifold = np.flatnonzero(self.edge_valence == 2)
+        fw = self.edge_face_forward
+        return bool(np.all(fw[off[manifold]] != fw[off[manifold] + 1]))
+
+
+@dataclass(frozen=True)
+class EdgePairs:
+    """Per-edge face pairs, view-independent (arrays of length E, read-only).
+
+    ``f0`` first face; ``f1`` second face of a manifold edge (-1 for border and non-manifold
+    edges); ``consistent`` the two faces traverse the edge in opposite directions; ``cos`` the
+    cosine of the angle between the (consistently oriented) normals, 1 where there is no pair;
+    ``diff_material`` the two faces have different materials."""
+
+    f0: np.ndarray
+    f1: np.ndarray
+    consistent: np.ndarray
+    cos: np.ndarray
+    diff_material: np.ndarray
+
+
+@dataclass(frozen=True)
+class Topology:
+    """Unique edges and the edge->face CSR table of a face array (see :class:`Mesh`)."""
+
+    edges: np.ndarray
+    offsets: np.ndarray
+    faces: np.ndarray
+    forward: np.ndarray
+    face_edges: np.ndarray
+
+
+def build_topology(faces: np.ndarray, n_vertices: int) -> Topology:
+    """Unique edges and the edge -> faces CSR table of ``faces`` (F, 3) int.
+
+    One stable sort of the 3F half-edges by their undirected key (:func:`argsort_keys`, linear
+    in practice); runs of equal keys are edges, with their faces in ascending order.
+    """
+    small = n_vertices < (1 << 31)
+    faces = np.asarray(faces, dtype=np.int32 if small else np.int64)  # int32 halves the traffic
+    n_faces = len(faces)
+    start_v = faces.reshape(-1)  # half-edge k of face f is row 3f + k: faces[f, k] -> faces[f, k+1]
+    end_v = np.roll(faces, -1, axis=1).reshape(-1)
+    lo = np.minimum(start_v, end_v)
+    hi = np.maximum(start_v, end_v)
+    forward_he = start_v < end_v
+    nv = max(n_vertices, 1)
+    key = lo.astype(np.int64) * np.int64(nv) + hi
+    order = argsort_keys(key, bits_for(nv * nv))  # stable: ascending half-edge (face) within an edge
+    skey = key[order]
+    del key
+    start = np.ones(len(skey), dtype=bool)
+    start[1:] = skey[1:] != skey[:-1]
+    del skey
+    run_id = np.cumsum(start) - 1
+    first = np.flatnonzero(start)
+    offsets = np.append(first, len(start)).astype(np.int64)
+    of = order[first]
+    edges = np.stack([lo[of], hi[of]], axis=1).astype(np.int64)
+    edge_faces = order // 3
+    forward = forward_he[order]
+    face_edges = np.empty(3 * n_faces, dtype=np.int64)
+    face_edges[order] = run_id
+    return Topology(
+        edges=_readonly(edges),
+        offsets=_readonly(offsets),
+        faces=_readonly(edge_faces),
+        forward=_readonly(forward),
+        face_edges=_readonly(face_edges.reshape(n_faces, 3)),
+    )
+
+
+def components(topo: "Topology", n_faces: int) -> tuple[np.ndarray, np.ndarray]:
+    """Face components through manifold edges and whether each is closed.
+
+    Returns ``(labels (F,) int64, closed (F,) bool)``: a component is closed when none of its
+    faces touches a border or non-manifold edge and every manifold edge is traversed in
+    opposite directions by its two faces (consistent winding)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    val = np.diff(topo.offsets)
+    i0 = topo.offsets[np.flatnonzero(val == 2)]
+    adj = coo_matrix((np.ones(len(i0), np.int8), (topo.faces[i0], topo.faces[i0 + 1])),
+                     shape=(n_faces, n_faces))
+    ncomp, labels = connected_components(adj, directed=False)
+    open_face = np.zeros(n_faces, dtype=bool)
+    bad_edges = np.flatnonzero(val != 2)
+    if len(bad_edges):  # faces on a border or non-manifold edge belong to open components
+        open_face[topo.faces[ranges(topo.offsets[bad_edges], val[bad_edges])]] = True
+    inconsistent = topo.forward[i0] == topo.forward[i0 + 1]
+    open_face[topo.faces[i0[inconsistent]]] = True
+    comp_open = np.bincount(labels, weights=open_face, minlength=ncomp) > 0
+    return _readonly(labels.astype(np.int64)), _readonly(~comp_open[labels])
