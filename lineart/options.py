@@ -145,12 +145,14 @@ class Field:
 
     def parse(self, value: Any) -> Any:
         """A user value (text, TOML or Python) -> the typed value, validated. Camera fields raise
-        :class:`~lineart.core.errors.CameraError`, the others :class:`OptionError`."""
+        :class:`~lineart.core.errors.CameraError`, the others :class:`OptionError` whose
+        ``field`` attribute is this field's name (the studio shows the message beside it)."""
         try:
             return self._parse(value)
         except OptionError as exc:
             if self.group == "camera" and self.kind in ("float", "vec3"):
                 raise CameraError(f"camera: {exc}") from None
+            exc.field = self.name  # type: ignore[attr-defined]
             raise
 
     def _parse(self, value: Any) -> Any:
@@ -406,7 +408,11 @@ class Options:
         try:
             return dataclasses.replace(base or cls(), **changes)
         except OptionError as exc:
-            raise OptionError(f"{where}: {exc}" if where else str(exc)) from None
+            if not where:
+                raise
+            err = OptionError(f"{where}: {exc}")
+            err.field = getattr(exc, "field", None)  # type: ignore[attr-defined]
+            raise err from None
 
     def replace(self, **changes: Any) -> Options:
         """A copy with ``changes`` (keyword names), validated."""
