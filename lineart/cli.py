@@ -1,4 +1,5 @@
-"""The command line: ``lineart render | info``, a thin layer over :mod:`lineart.api`.
+"""The command line: ``lineart render | preview | compare | batch | info | studio``, a thin layer over
+:mod:`lineart.recipe`.
 
 Every user mistake ends in one ``lineart: error: ...`` line on stderr and exit status 2, with
 no output file left behind (outputs are written atomically).
@@ -302,6 +303,10 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("--json", action="store_true", help="print JSON")
     add_arguments(i, "render", groups=("camera", "input"), names=("crease_deg",))
     i.set_defaults(func=cmd_info)
+
+    from lineart.studio.cli import add_parser as add_studio  # lineart studio (lineart/studio/cli.py)
+
+    add_studio(sub)
     return p
 
 

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from lineart import cli
+from lineart.options import Options
 from lineart.studio.server import make_server
 
 from common import DATA
@@ -42,7 +43,7 @@ def page():
         _unavailable("the playwright python package is not installed (pip install playwright)")
     if not Path(CHROMIUM).exists():
         _unavailable("chromium is not installed (apt-get install chromium)")
-    srv = make_server([str(DATA / "nut.ply")], initial={"view": "iso", "size": (W, H)})
+    srv = make_server([str(DATA / "nut.ply")], Options(view="iso", size=(W, H)))
     srv.start_background()
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
@@ -130,11 +131,37 @@ def test_option_change_redraws(page):
     page.locator('.field[data-name="tones"] input').dispatch_event("change")
     page.wait_for_function("document.body.dataset.state === 'error'", timeout=30000)
     err = page.locator('.field[data-name="tones"] .err').inner_text()
-    assert err == "tones must be a whole number from 2 to 8, got 12"
+    assert err == "--tones must be between 2 and 8, got 12"
     page.fill('.field[data-name="tones"] input', "")
     page.locator('.field[data-name="tones"] input').dispatch_event("change")
     wait_render(page, before)
     assert page.locator(".field.invalid").count() == 0
+
+
+def test_panel_fields_follow_the_options_model(page):
+    # a bool that is on by default is labelled by what it turns on; unchecked, its flag is used
+    row = page.locator('.field[data-name="intersections"]')
+    assert row.locator(".name").inner_text() == "intersections" and row.locator("input.value").is_checked()
+    assert row.locator(".help").inner_text().startswith("unchecked (--no-intersections): ")
+    assert page.locator('.field[data-name="crease_deg"] .unit').inner_text() == "°"
+    # --hatch alone (the field's const): the checkbox turns it on with the default spec
+    page.locator('details[data-group="hatch"] summary').click()  # a closed group, opened as a person would
+    before = renders(page)
+    page.locator('.field[data-name="hatch"] input.on').check()
+    wait_render(page, before)
+    names = [layer["name"] for layer in page.evaluate("studio.state.last.layers")]
+    assert any(n.startswith("hatch-") for n in names), names
+    assert "--hatch default" in page.locator("#command").input_value()
+    before = renders(page)
+    page.locator('.field[data-name="intersections"] input.value').uncheck()
+    wait_render(page, before)
+    assert "--no-intersections" in page.locator("#command").input_value()
+    for name, sel in (("hatch", "input.on"), ("intersections", "input.value")):
+        before = renders(page)
+        locator = page.locator(f'.field[data-name="{name}"] {sel}')
+        locator.uncheck() if name == "hatch" else locator.check()
+        wait_render(page, before)
+    assert "--hatch" not in page.locator("#command").input_value()
 
 
 def test_exported_camera_renders_to_the_shown_svg(page, tmp_path):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import http.client
 import json
+import shlex
 import threading
 import time
 from pathlib import Path
@@ -13,6 +14,8 @@ import pytest
 
 import lineart
 from lineart import cli
+from lineart.options import Options
+from lineart.output.svg import read_metadata
 from lineart.studio.server import MAX_BODY, make_server
 
 from common import DATA
@@ -23,7 +26,7 @@ PINION = str(DATA / "pinion.off")
 
 @pytest.fixture(scope="module")
 def server():
-    srv = make_server([NUT, PINION], initial={"view": "iso", "size": (320, 240)})
+    srv = make_server([NUT, PINION], Options(view="iso", size=(320, 240)))
     srv.start_background()
     yield srv
     srv.stop()
@@ -73,8 +76,15 @@ def test_url_token_becomes_a_cookie(server):
     assert resp.status == 200
     info = json.loads(data)
     assert [m["name"] for m in info["meshes"]] == ["nut.ply", "pinion.off"]
-    assert {g["name"] for g in info["groups"]} >= {"lines", "curves", "tones", "hatch", "style", "page", "plot"}
+    # the panel is lineart.options.schema("studio") less the camera, input and sheet groups
+    assert [g["name"] for g in info["groups"]] == ["lines", "curves", "tones", "hatch", "style", "page", "plot", "output"]
+    fields = {f["name"]: f for g in info["groups"] for f in g["fields"]}
+    assert fields["crease_deg"]["flag"] == "--crease" and fields["crease_deg"]["unit"] == "degrees"
+    assert (fields["crease_deg"]["minimum"], fields["crease_deg"]["maximum"], fields["crease_deg"]["default"]) == (0, 180, 60)
+    assert fields["hatch"]["const"] == "default" and "ink" in fields["style"]["presets"]
+    assert "view" not in fields and "up_axis" not in fields and "sheet" not in fields
     assert info["camera"]["width"] == 320 and info["camera"]["height"] == 240
+    assert info["options"] == {}
 
 
 def test_foreign_host_and_origin_refused(server):
@@ -154,8 +164,9 @@ def test_render_is_lineart_render_byte_for_byte(server, tmp_path):
 
 def test_option_errors_are_the_cli_messages(server, capsys):
     cam = camera(server)
-    cases = [({"tones": 12}, "tones"), ({"crease": "abc"}, "crease"), ({"page": "B17"}, "page"),
-             ({"style": "nonexistent"}, "style"), ({"hatch": "shadow=x"}, "hatch"), ({"no_lines": True}, "no_lines")]
+    cases = [({"tones": 12}, "tones"), ({"crease": "abc"}, "crease_deg"), ({"page": "B17"}, "page"),
+             ({"hatch": "shadow=x"}, "hatch"), ({"lines": False}, "lines"), ({"pens": "silhouette"}, "pens"),
+             ({"hidden": True, "max_qi": -1}, "max_qi")]
     for options, field in cases:
         resp, data = request(server, "POST", "/api/render", {"mesh": 0, "camera": cam, "options": options})
         assert resp.status == 400, options
@@ -167,7 +178,32 @@ def test_option_errors_are_the_cli_messages(server, capsys):
         assert _cli(argv) == 2
         assert capsys.readouterr().err.strip() == f"lineart: error: {err['error']}"
     resp, data = request(server, "POST", "/api/render", {"mesh": 0, "camera": cam, "options": {"bogus": 1}})
-    assert resp.status == 400 and "unknown option 'bogus'" in json.loads(data)["error"]
+    assert resp.status == 400 and json.loads(data) == {"error": "unknown option 'bogus'", "field": None}
+    # camera and input options are the start-up's; the server opens no file a request names
+    for options, field in (({"view": "top"}, None), ({"up_axis": "y"}, None), ({"sheet": "front,top"}, None),
+                           ({"style": "/etc/passwd"}, "style"), ({"ramp": "/etc/passwd"}, "ramp")):
+        resp, data = request(server, "POST", "/api/render", {"mesh": 0, "camera": cam, "options": options})
+        err = json.loads(data)
+        assert resp.status == 400 and err["field"] == field, (options, err)
+        assert "is not one of the studio's panel options" in err["error"] or "only opens the files" in err["error"]
+    resp, data = request(server, "POST", "/api/render", {"mesh": 0, "camera": cam, "options": {"style": "ink"}})
+    assert resp.status == 200 and read_metadata(json.loads(data)["svg"])["settings"]["style"] == "ink"
+
+
+def test_an_uploaded_style_is_used_and_a_bad_one_named(server, tmp_path):
+    cam = camera(server)
+    from lineart.style.presets import PRESETS
+
+    text = PRESETS["ink"].replace('name = "ink"', 'name = "mine"')
+    assert 'name = "mine"' in text
+    resp, data = request(server, "POST", "/api/render",
+                         {"mesh": 0, "camera": cam, "options": {"style": {"name": "mine.toml", "toml": text}}})
+    assert resp.status == 200, data
+    assert read_metadata(json.loads(data)["svg"])["settings"]["style"] == "mine"
+    resp, data = request(server, "POST", "/api/render",
+                         {"mesh": 0, "camera": cam, "options": {"style": {"name": "bad.toml", "toml": "[[[ not toml"}}})
+    err = json.loads(data)
+    assert resp.status == 400 and err["field"] == "style" and err["error"].startswith("style bad.toml: ")
 
 
 def _cli(argv):
@@ -178,24 +214,25 @@ def _cli(argv):
 
 
 def _flags(options):
-    names = {"tones": "--tones", "crease": "--crease", "page": "--page", "style": "--style", "hatch": "--hatch",
-             "no_lines": "--no-lines"}
+    from lineart.options import canonical_name, field
+
     for k, v in options.items():
-        yield [names[k]] if v is True else [names[k], str(v)]
+        f = field(canonical_name(k))
+        yield [f.flag] if f.kind == "bool" else [f.flag, str(v)]
 
 
 def _gate(slot, first_only=True):
     """Hold the mesh's next render until the returned event is set (the render then runs)."""
     started, release = threading.Event(), threading.Event()
-    original = slot.renderer.render
+    original = slot.renderer.draw
 
-    def render(*args, **kwargs):
-        slot.renderer.render = original
+    def draw(*args, **kwargs):
+        slot.renderer.draw = original
         started.set()
         release.wait(30)
         return original(*args, **kwargs)
 
-    slot.renderer.render = render
+    slot.renderer.draw = draw
     return started, release
 
 
@@ -227,7 +264,7 @@ def test_newer_request_supersedes_older(server):
     assert results[2][0].status == 200
     out = json.loads(results[2][1])
     assert out["camera"] == cams[2]
-    assert lineart.svg.read_metadata(out["svg"])["camera"] == cams[2]
+    assert read_metadata(out["svg"])["camera"] == cams[2]
 
 
 def test_concurrent_requests_on_two_meshes(server):
@@ -244,44 +281,59 @@ def test_concurrent_requests_on_two_meshes(server):
         t.join(60)
     for i, name in ((0, "nut.ply"), (1, "pinion.off")):
         assert results[i][0].status == 200
-        meta = lineart.svg.read_metadata(json.loads(results[i][1])["svg"])
+        meta = read_metadata(json.loads(results[i][1])["svg"])
         assert meta["settings"]["mesh"] == name and meta["settings"]["crease_deg"] == 33.0
 
 
 def test_a_failing_render_leaves_the_server_up(server):
     slot = server.session.slots[0]
-    original = slot.renderer.render
+    original = slot.renderer.draw
 
     def broken(*args, **kwargs):
-        slot.renderer.render = original
+        slot.renderer.draw = original
         raise RuntimeError("simulated crash")
 
-    slot.renderer.render = broken
+    slot.renderer.draw = broken
     cam = camera(server, 0, "right")
     resp, data = request(server, "POST", "/api/render", {"mesh": 0, "camera": cam, "options": {"crease": 61}})
     assert resp.status == 500 and "simulated crash" in json.loads(data)["error"]
     resp, data = request(server, "POST", "/api/render", {"mesh": 0, "camera": cam, "options": {"hidden": True, "max_qi": -1}})
     assert resp.status == 400
     err = json.loads(data)
-    assert err["error"] == "max-qi must be 0 or more, got -1" and err["field"] == "max_qi"
+    assert err["error"] == "--max-qi must be 0 or more, got -1" and err["field"] == "max_qi"
     resp, data = request(server, "POST", "/api/render", {"mesh": 0, "camera": cam, "options": {"crease": 61}})
     assert resp.status == 200 and json.loads(data)["svg"].startswith("<svg")
 
 
-def test_exports(server):
+def test_exports(server, tmp_path):
     cam = camera(server, 0, "front")
     body = {"mesh": 0, "camera": cam, "options": {"plot": True, "page": "A5"}}
     resp, data = request(server, "POST", "/api/export", dict(body, kind="camera"))
     assert resp.status == 200 and json.loads(data) == lineart.Camera.from_dict(cam).to_dict()
     assert 'filename="nut-camera.json"' in resp.getheader("Content-Disposition")
     resp, data = request(server, "POST", "/api/export", dict(body, kind="command"))
-    assert data.decode().strip().endswith("-o nut.svg --camera nut-camera.json --page A5 --plot")
+    command = data.decode().strip()
+    assert command.endswith("-o nut.svg --page A5 --plot --camera nut-camera.json")
     resp, data = request(server, "POST", "/api/export", dict(body, kind="final"))
-    meta = lineart.svg.read_metadata(data.decode())
+    meta = read_metadata(data.decode())
     assert resp.status == 200 and meta["units"] == "mm" and 'width="148mm"' in data.decode()
+    # the plot-ready export is what the exported command writes
+    (tmp_path / "nut-camera.json").write_text(lineart.Camera.from_dict(cam).to_json() + "\n")
+    argv = shlex.split(command)[1:]
+    argv[argv.index("nut.svg")] = str(tmp_path / "cli.svg")
+    argv[argv.index("nut-camera.json")] = str(tmp_path / "nut-camera.json")
+    assert cli.main(argv + ["-q"]) == 0
+    assert (tmp_path / "cli.svg").read_bytes() == data
+    # without --plot in the panel it is plot-ready all the same; the shown SVG stays in pixels
+    resp, data = request(server, "POST", "/api/export", {"mesh": 0, "camera": cam, "options": {"page": "A5"}, "kind": "final"})
+    meta = read_metadata(data.decode())
+    assert resp.status == 200 and meta["units"] == "mm" and meta["settings"]["plot"]
+    resp, data = request(server, "POST", "/api/render", body)
+    shown = json.loads(data)["svg"]
+    assert read_metadata(shown)["units"] == "px" and f'width="{cam["width"]}"' in shown
     resp, data = request(server, "POST", "/api/export", dict(body, kind="png"))
     assert resp.status == 200 and data[:8] == b"\x89PNG\r\n\x1a\n"
-    from lineart.raster import decode_png
+    from lineart.output.raster import decode_png
 
     assert decode_png(data).shape[:2] == (cam["height"], cam["width"])
     resp, data = request(server, "POST", "/api/export", dict(body, kind="pdf"))

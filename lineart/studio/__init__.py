@@ -6,7 +6,7 @@
     import lineart.studio
     lineart.studio.show("examples/nut.ply")          # in a notebook cell
 
-The page draws the cleaned mesh with WebGL through lineart's camera model (``CAMERA.md``) and
+The page draws the cleaned mesh with WebGL through lineart's camera model (``docs/camera.md``) and
 lays the SVG lineart renders for that exact camera over it, pixel for pixel.
 """
 
@@ -15,16 +15,21 @@ from __future__ import annotations
 import sys
 from typing import Any
 
+from lineart.options import Options
+
 from .server import StudioServer, make_server
 
 _BACKGROUND: dict[tuple, StudioServer] = {}
 
 
-def serve(*meshes: Any, host: str = "127.0.0.1", port: int = 0, open_browser: bool = True,
-          up_axis: str | None = None, initial: dict[str, Any] | None = None, quiet: bool = True) -> None:
+def serve(*meshes: Any, options: Options | None = None, host: str = "127.0.0.1", port: int = 0,
+          open_browser: bool = True, quiet: bool = True, **changes: Any) -> None:
     """Serve the studio for ``meshes`` (paths or :class:`lineart.Renderer`) until Ctrl-C.
+    ``options`` / keyword ``changes`` (:class:`~lineart.options.Options` fields): the start
+    camera (``view``, ``size``, ``eye`` ...), the input options and the panel's start values.
     Prints one line with the URL (``http://127.0.0.1:PORT/?token=...``)."""
-    server = make_server(list(meshes), host=host, port=port, up_axis=up_axis, initial=initial, quiet=quiet)
+    opts = Options.from_mapping(changes, base=options) if changes else options
+    server = make_server(list(meshes), opts, host=host, port=port, quiet=quiet)
     serve_until_stopped(server, open_browser=open_browser)
 
 
@@ -46,17 +51,19 @@ def serve_until_stopped(server: StudioServer, open_browser: bool = True) -> None
         server.session.close()
 
 
-def show(*meshes: Any, width: int = 1200, height: int = 760, up_axis: str | None = None,
-         initial: dict[str, Any] | None = None) -> Any:
+def show(*meshes: Any, width: int = 1200, height: int = 760, options: Options | None = None,
+         **changes: Any) -> Any:
     """Show the studio in Jupyter: an iframe (``width`` x ``height`` CSS pixels) to a
-    background server on 127.0.0.1, started once per set of meshes and kept for the kernel's
-    life. Returns an ``IPython.display.IFrame`` (its ``.src`` is the URL), or the URL as a string
-    when IPython is not installed."""
+    background server on 127.0.0.1, started once per set of meshes and options and kept for the
+    kernel's life (``options`` / ``changes`` as for :func:`serve`). Returns an
+    ``IPython.display.IFrame`` (its ``.src`` is the URL), or the URL as a string when IPython
+    is not installed."""
+    opts = Options.from_mapping(changes, base=options) if changes else (options or Options())
     key = (tuple(str(m) if isinstance(m, (str, bytes)) or hasattr(m, "__fspath__") else id(m) for m in meshes),
-           up_axis, repr(initial))
+           repr(opts))
     server = _BACKGROUND.get(key)
     if server is None:
-        server = make_server(list(meshes), up_axis=up_axis, initial=initial)
+        server = make_server(list(meshes), opts)
         server.start_background()
         _BACKGROUND[key] = server
     try:

@@ -18,7 +18,8 @@ API (JSON unless said): ``GET /api/session`` (meshes, option groups, start camer
 ``GET /api/mesh/N`` (binary geometry, see :meth:`MeshSlot.geometry`), ``POST /api/view``
 (a named view's camera), ``POST /api/render`` (``{"mesh", "camera", "options"}`` -> the SVG
 and timings; 409 when a newer request superseded it; 400 with ``error`` and ``field``),
-``POST /api/export`` (``kind``: ``svg``, ``final``, ``png``, ``camera``, ``command``).
+``POST /api/export`` (``kind``: ``svg`` as shown, ``final`` plot-ready, ``png``, ``camera``,
+``command``). A request's ``options`` are the panel's fields (:func:`~lineart.studio.session.parse_request`).
 """
 
 from __future__ import annotations
@@ -36,11 +37,11 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import parse_qs, urlsplit
 
-import lineart
-from lineart.errors import LineartError, OptionError
+from lineart.core.errors import LineartError, OptionError
+from lineart.core.version import __version__
+from lineart.options import Options
 
-from . import session as _session
-from .session import Session, Superseded
+from .session import MAX_PIXELS, MAX_SIDE, Session, Superseded, camera_from_request, command_line, panel_schema
 
 #: Largest request body accepted, bytes (a style TOML file fits easily).
 MAX_BODY = 1 << 20
@@ -267,20 +268,14 @@ class StudioHandler(BaseHTTPRequestHandler):
 
     def _session_info(self) -> dict[str, Any]:
         s = self.server.session
-        init = s.initial
-        first = s.slots[0]
-        cam = init.get("camera")
-        if cam is None:
-            size = tuple(init.get("size") or (800, 600))
-            cam = first.view(init.get("view", "iso"), size, ortho=bool(init.get("ortho")), fov_deg=init.get("fov_deg")).to_dict()
         return {
-            "version": lineart.__version__,
+            "version": __version__,
             "meshes": [slot.info() for slot in s.slots],
-            "groups": _session.options_schema(),
+            "groups": panel_schema(),
             "views": list(_VIEWS),
-            "camera": cam,
-            "options": init.get("options", {}),
-            "limits": {"max_side": _session.MAX_SIDE, "max_pixels": _session.MAX_PIXELS, "max_body": MAX_BODY},
+            "camera": s.start_camera.to_dict(),
+            "options": s.start_values,
+            "limits": {"max_side": MAX_SIDE, "max_pixels": MAX_PIXELS, "max_body": MAX_BODY},
         }
 
     def _mesh(self, index_text: str) -> None:
@@ -315,27 +310,27 @@ class StudioHandler(BaseHTTPRequestHandler):
             raise _HTTPError(400, str(exc), "camera") from None
         self._json(200, {"camera": cam.to_dict()})
 
-    def _prepare(self, data: Any) -> tuple[Any, lineart.Camera, Any]:
+    def _prepare(self, data: Any) -> tuple[Any, Any, Options]:
         slot = self._slot(data)
         try:
-            cam = _session.camera_from_request(data.get("camera"))
+            cam = camera_from_request(data.get("camera"))
         except LineartError as exc:
             raise _HTTPError(400, str(exc), "camera") from None
         try:
-            p = _session.plan(slot.path, data.get("options") or {}, slot.style_dir)
+            opts = self.server.session.parse(data.get("options") or {})
         except LineartError as exc:
-            raise _HTTPError(400, str(exc), _field_of(str(exc))) from None
-        return slot, cam, p
+            raise _HTTPError(400, str(exc), getattr(exc, "field", None)) from None
+        return slot, cam, opts
 
     def _render(self, data: Any) -> None:
-        slot, cam, p = self._prepare(data)
+        slot, cam, opts = self._prepare(data)
         t = time.perf_counter()
         try:
-            result = slot.render(cam, p)
+            result = slot.render(cam, opts)
         except Superseded:
             return self._json(409, {"superseded": True, "error": "superseded by a newer request"})
         except LineartError as exc:
-            raise _HTTPError(400, str(exc), _field_of(str(exc))) from None
+            raise _HTTPError(400, str(exc), getattr(exc, "field", None)) from None
         except Exception as exc:
             raise _HTTPError(500, str(exc)) from None
         d = result.drawing
@@ -346,75 +341,58 @@ class StudioHandler(BaseHTTPRequestHandler):
             "generation": result.generation,
             "camera": cam.to_dict(),
             "camera_json": cam.to_json() + "\n",
-            "command": _session.command_line(slot.path, data.get("options") or {}),
+            "command": command_line(opts, slot.path),
             "layers": [{"name": layer.name, "kind": layer.kind, "count": len(layer)} for layer in d.layers],
             "warnings": list(d.warnings),
         })
 
     def _export(self, data: Any) -> None:
-        slot, cam, p = self._prepare(data)
+        slot, cam, opts = self._prepare(data)
         kind = data.get("kind")
         stem = Path(slot.path).stem
         if kind == "camera":
             return self._download(cam.to_json().encode() + b"\n", "application/json", f"{stem}-camera.json")
         if kind == "command":
-            text = _session.command_line(slot.path, data.get("options") or {}, f"{stem}-camera.json", f"{stem}.svg")
+            text = command_line(opts, slot.path, f"{stem}-camera.json", f"{stem}.svg")
             return self._download(text.encode() + b"\n", "text/plain; charset=utf-8", f"{stem}-command.txt")
         if kind not in ("svg", "final", "png"):
             raise _HTTPError(400, f"unknown export kind {kind!r}: use svg, final, png, camera or command", "kind")
-        result = slot.cached(cam, p)
+        if kind == "final":  # plot-ready: what `lineart render --plot` writes for this camera
+            opts = opts.replace(plot=True)
+        result = slot.cached(cam, opts, final=kind == "final")
         if result is None:
             try:
-                result = slot.render(cam, p)
+                result = slot.render(cam, opts, final=kind == "final")
             except Superseded:
                 return self._json(409, {"superseded": True, "error": "superseded by a newer request"})
             except LineartError as exc:
-                raise _HTTPError(400, str(exc), _field_of(str(exc))) from None
-        try:
-            if kind == "svg":
-                return self._download(result.svg.encode(), "image/svg+xml", f"{stem}.svg")
-            if kind == "final":
-                text = _session.final_svg(result.drawing, p)
-                return self._download(text.encode(), "image/svg+xml", f"{stem}-plot.svg")
-            from lineart.raster import svg_to_png
+                raise _HTTPError(400, str(exc), getattr(exc, "field", None)) from None
+        if kind == "svg":
+            return self._download(result.svg.encode(), "image/svg+xml", f"{stem}.svg")
+        if kind == "final":
+            return self._download(result.svg.encode(), "image/svg+xml", f"{stem}-plot.svg")
+        from lineart.output.raster import svg_to_png
 
-            return self._download(svg_to_png(result.svg), "image/png", f"{stem}.png")
+        try:
+            png = svg_to_png(result.svg)
         except LineartError as exc:
-            raise _HTTPError(400, str(exc), _field_of(str(exc))) from None
+            raise _HTTPError(400, str(exc)) from None
+        return self._download(png, "image/png", f"{stem}.png")
 
     def _download(self, body: bytes, ctype: str, filename: str) -> None:
         self._send(200, body, ctype, {"Content-Disposition": f'attachment; filename="{filename}"'})
 
 
-def _field_of(message: str) -> str | None:
-    """The option a CLI error message names (by its flag), for the inline error."""
-    best = None
-    for g in _session.options_schema():
-        for f in g["fields"]:
-            flag = f["flag"]
-            for cand in (flag, "--no-" + flag[2:]):
-                if cand in message and (best is None or len(cand) > best[0]):
-                    best = (len(cand), f["name"])
-    if best is None:
-        low = message.lower()
-        for word, name in (("crease angle", "crease"), ("max-qi", "max_qi"), ("tones", "tones"), ("hatch", "hatch"),
-                           ("style", "style"), ("page", "page"), ("light", "light_camera"), ("threshold", "thresholds")):
-            if word in low:
-                return name
-    return None if best is None else best[1]
-
-
-def make_server(meshes: list[Any], *, host: str = "127.0.0.1", port: int = 0, up_axis: str | None = None,
-                initial: dict[str, Any] | None = None, token: str | None = None, quiet: bool = True,
-                style_dir: Path | None = None) -> StudioServer:
-    """Load ``meshes`` (paths or :class:`lineart.Renderer`), build their Embree scenes and bind
-    the server (``port`` 0: any free port). ``initial``: the page's start ``camera`` (a
-    ``CAMERA.md`` dict) or ``view``/``size``/``ortho``/``fov_deg``, and ``options``."""
+def make_server(meshes: list[Any], options: Options | None = None, *, host: str = "127.0.0.1", port: int = 0,
+                token: str | None = None, quiet: bool = True, style_dir: Path | None = None) -> StudioServer:
+    """Load ``meshes`` (paths or :class:`lineart.recipe.Renderer`) with the input ``options``,
+    build their Embree scenes and bind the server (``port`` 0: any free port). ``options``: the
+    start options (see :class:`~lineart.studio.session.Session`: start camera and panel values)."""
     import tempfile
 
     if style_dir is None:
         style_dir = Path(tempfile.mkdtemp(prefix="lineart-studio-"))
-    session = Session(meshes, up_axis=up_axis, initial=initial, style_dir=style_dir)
+    session = Session(meshes, options, style_dir=style_dir)
     try:
         return StudioServer(session, host=host, port=port, token=token, quiet=quiet)
     except OSError as exc:

@@ -257,9 +257,10 @@ function toggleOrtho(ortho) {
 }
 
 // ------------------------------------------------------------------ options panel
-function label(field) {
-  return field.flag.replace(/^--/, "").replace(/-/g, " ");
+function label(field) {              // a checkbox says what is on: "intersections", not "no intersections"
+  return (field.kind === "bool" ? field.name : field.flag.replace(/^--/, "")).replace(/[-_]/g, " ");
 }
+const hasConst = (field) => field.const != null;   // e.g. --hatch alone: the default spec
 
 function buildPanel(groups) {
   const root = $("groups");
@@ -294,13 +295,13 @@ function buildField(field) {
     input.checked = !!field.default;
     lab.append(input, name);
   } else {
-    if (kind === "choice") {
+    if (kind === "choice" || field.presets) {
       input = document.createElement("select");
       const def = document.createElement("option");
       def.value = "";
       def.textContent = field.default == null ? "(off)" : `${field.default} (default)`;
       input.append(def);
-      for (const c of field.choices) {
+      for (const c of field.choices || field.presets) {
         if (c === field.default) continue;
         const o = document.createElement("option");
         o.value = c; o.textContent = c;
@@ -330,7 +331,7 @@ function buildField(field) {
         input.type = "text";
       }
       input.placeholder = field.default == null ? "" : String(field.default);
-      if (kind === "flag_str") {
+      if (hasConst(field)) {
         const on = document.createElement("input");
         on.type = "checkbox";
         on.className = "on";
@@ -340,6 +341,8 @@ function buildField(field) {
         input.placeholder = "default";
       }
       if (kind === "vec3") input.placeholder = field.name === "light_camera" ? "-0.5,0.6,0.8" : "x,y,z";
+      if (kind === "floats") input.placeholder = "a,b,...";
+      if (kind === "widths") input.placeholder = "silhouette=1.5,crease=0.7";
     }
     const unitEl = document.createElement("span");
     unitEl.className = "unit";
@@ -353,7 +356,8 @@ function buildField(field) {
   if (field.kind === "vec3" && field.name === "light_camera") row.append(lightSphere(input));
   const help = document.createElement("div");
   help.className = "help";
-  help.textContent = field.help;
+  // a bool that is on by default: its flag turns it off, and its help says what that does
+  help.textContent = field.kind === "bool" && field.default === true ? `unchecked (${field.flag}): ${field.help}` : field.help;
   const err = document.createElement("div");
   err.className = "err";
   row.append(help, err);
@@ -415,7 +419,7 @@ function collectOptions() {
     if (field.kind === "bool") {
       if (input.checked === !!field.default) continue;
       value = input.checked;
-    } else if (field.kind === "flag_str") {
+    } else if (hasConst(field)) {
       if (!row.querySelector(".on").checked) continue;
       value = input.value.trim() || true;
     } else {
@@ -441,8 +445,14 @@ function setOptions(options) {       // start values (from the command line)
     const row = document.querySelector(`#groups .field[data-name="${name}"]`);
     if (!row) continue;
     const field = state.fields[name], input = row.querySelector(".value");
+    if (field.presets && typeof value === "string" && !field.presets.includes(value)) {
+      const o = document.createElement("option");     // a style file given on the command line
+      o.value = value; o.textContent = value.split(/[\\/]/).pop();
+      input.append(o);
+    }
     if (field.kind === "bool") input.checked = !!value;
-    else if (field.kind === "flag_str") { row.querySelector(".on").checked = value !== false; if (typeof value === "string" && value !== field.default) input.value = value; }
+    else if (hasConst(field)) { row.querySelector(".on").checked = value !== false && value != null; if (typeof value === "string" && value !== field.const) input.value = value; }
+    else if (field.kind === "widths") input.value = value.map(([layer, w]) => `${layer}=${w}`).join(",");
     else input.value = Array.isArray(value) ? value.join(",") : String(value);
     input.dispatchEvent(new Event("input"));
   }
