@@ -352,3 +352,44 @@ def test_geometry_is_the_cleaned_mesh(server):
     centre = np.asarray(server.session.slots[1].info()["centre"])
     np.testing.assert_allclose(pos + centre, mesh.vertices, atol=1e-4 * np.ptp(mesh.vertices))
     np.testing.assert_array_equal(faces, mesh.faces)
+
+
+def test_lineart_studio_command(tmp_path):
+    """`lineart studio`: the render options are the panel's start values, the input ones load
+    the mesh (and reach the command), the camera ones the start camera; Ctrl-C stops it."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).parent.parent))
+    bad = subprocess.run([sys.executable, "-m", "lineart", "studio", NUT, "--tones", "12", "--no-browser"],
+                         capture_output=True, text=True, env=env, timeout=60)
+    assert bad.returncode == 2 and bad.stderr.strip() == "lineart: error: --tones must be between 2 and 8, got 12"
+    proc = subprocess.Popen([sys.executable, "-m", "lineart", "studio", NUT, "--no-browser", "--crease", "40",
+                             "--hidden", "--view", "front", "--size", "300x200", "--up-axis", "y"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        url = proc.stdout.readline().strip()
+        assert url.startswith("http://127.0.0.1:") and "/?token=" in url
+        port, token = int(url.split(":")[2].split("/")[0]), url.split("token=")[1]
+        srv = type("Srv", (), {"port": port, "token": token})
+        resp, data = request(srv, "GET", "/api/session")
+        info = json.loads(data)
+        assert info["options"] == {"crease_deg": 40.0, "hidden": True}
+        assert (info["camera"]["width"], info["camera"]["height"]) == (300, 200)
+        assert info["meshes"][0]["up_axis"] == "y"
+        resp, data = request(srv, "POST", "/api/render", {"mesh": 0, "camera": info["camera"], "options": info["options"]})
+        out = json.loads(data)
+        assert resp.status == 200 and out["command"].endswith(
+            "-o drawing.svg --up-axis y --crease 40 --hidden --camera camera.json")
+        (tmp_path / "camera.json").write_text(out["camera_json"])
+        argv = shlex.split(out["command"])[1:]
+        argv[argv.index("drawing.svg")] = str(tmp_path / "cli.svg")
+        argv[argv.index("camera.json")] = str(tmp_path / "camera.json")
+        assert cli.main(argv + ["-q"]) == 0
+        assert (tmp_path / "cli.svg").read_text() == out["svg"]
+    finally:
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 0 and "lineart studio: stopped" in err

@@ -21,7 +21,11 @@ from .session import PANEL_GROUPS
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add ``studio`` to ``lineart``'s subparsers (an ``add_subparsers()`` action); returns it."""
-    s = subparsers.add_parser("studio", help="a local web page to orbit a mesh, tune the drawing live and export it")
+    s = subparsers.add_parser("studio", help="a local web page to orbit a mesh, tune the drawing live and export it",
+                              description="Serve a local page that shows the mesh in WebGL with lineart's drawing of "
+                              "the same camera over it. The camera options give the start camera (800x600 unless "
+                              "--size says otherwise), the input options load the meshes, the others are the start "
+                              "values of the page's panel.")
     # let values such as -0.5,0.6,0.8 through, as `lineart render` does
     s._negative_number_matcher = re.compile(r"^-\.?\d[\d.,eE+-]*$")  # type: ignore[attr-defined]
     s.add_argument("mesh", nargs="+", help="mesh files (anything lineart render reads)")

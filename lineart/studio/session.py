@@ -73,9 +73,12 @@ def panel_values(options: Options) -> dict[str, Any]:
 
 
 def input_options(options: Options) -> Options:
-    """Only the input options of ``options`` (how the meshes were loaded), over the defaults:
-    the base every request's options are parsed over."""
-    return DEFAULTS.replace(**options.changed(groups=("input",)))
+    """Only what loads the meshes of ``options`` (the input options and the world ``up_axis``),
+    over the defaults: the base every request's options are parsed over."""
+    keep = options.changed(groups=("input",))
+    if options.up_axis is not None:
+        keep["up_axis"] = options.up_axis
+    return DEFAULTS.replace(**keep)
 
 
 def parse_request(values: Any, base: Options, allowed_paths: Mapping[str, set[str]] | None = None,
