@@ -79,6 +79,7 @@ nav:
       - Pen plotters: plotting.md
       - Batch rendering: batch.md
       - Preview and comparison: compare.md
+      - Studio (live, in the browser): studio.md
       - Bad and messy input: robustness.md
       - How it works: how-it-works.md
       - Architecture: architecture.md

@@ -26,9 +26,10 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     from playwright.sync_api import sync_playwright
 
+    from lineart.options import Options
     from lineart.studio.server import make_server
 
-    srv = make_server([args.mesh], initial={"view": "iso", "size": (860, 640), "options": {"tones": 3}})
+    srv = make_server([args.mesh], Options(view="iso", size=(860, 640), tones=3))
     srv.start_background()
     try:
         with sync_playwright() as pw:

@@ -13,7 +13,7 @@ from pathlib import Path
 import lineart.studio
 
 HERE = Path(__file__).resolve().parent if "__file__" in globals() else Path("examples").resolve()
-lineart.studio.show(HERE / "nut.ply", initial={"view": "iso", "size": (640, 480), "options": {"hidden": True}})
+lineart.studio.show(HERE / "nut.ply", view="iso", size=(640, 480), hidden=True)
 
 # %% [markdown]
 # A camera found in the page (export "camera JSON") renders the same drawing in Python:

@@ -49,7 +49,7 @@ def _section(page: str, command: str) -> str:
 def test_cli_reference_lists_every_option_of_every_command():
     page = gen_cli.cli_markdown()
     subs = _subparsers(build_parser())
-    assert set(subs) == {"render", "preview", "compare", "batch", "info"}
+    assert set(subs) == {"render", "preview", "compare", "batch", "info", "studio"}
     for name, sub in subs.items():
         section = _section(page, name)
         for action in sub._actions:

@@ -257,8 +257,9 @@ function toggleOrtho(ortho) {
 }
 
 // ------------------------------------------------------------------ options panel
-function label(field) {              // a checkbox says what is on: "intersections", not "no intersections"
-  return (field.kind === "bool" ? field.name : field.flag.replace(/^--/, "")).replace(/[-_]/g, " ");
+function label(field) {   // the flag, but a checkbox on by default says what is on: "intersections", not "no intersections"
+  const on = field.kind === "bool" && field.default === true;
+  return (on ? field.name : field.flag.replace(/^--/, "")).replace(/[-_]/g, " ");
 }
 const hasConst = (field) => field.const != null;   // e.g. --hatch alone: the default spec
 
