@@ -69,6 +69,14 @@ def wait_render(pg, before: int) -> None:
                          timeout=30000)
 
 
+def wait_settled(pg, before: int) -> None:
+    """Wait for the drawing of the camera as it is now (under load, the camera may rest, and be
+    drawn, in the middle of a drag)."""
+    pg.wait_for_function(f"Number(document.body.dataset.renders) > {before} && document.body.dataset.state === 'idle'"
+                         " && studio.state.last && JSON.stringify(studio.state.last.sentCamera) === "
+                         "JSON.stringify(studio.state.camera)", timeout=30000)
+
+
 def stage_image(pg, mode: str) -> np.ndarray:
     """Screenshot of the stage with only the WebGL view (mesh-only) or only the SVG (lines-only)."""
     from PIL import Image
@@ -94,7 +102,7 @@ def test_page_orbits_and_the_drawing_matches_the_webgl_silhouette(page):
     for k in range(1, 11):
         page.mouse.move(x + 6 * k, y + 2 * k)
     page.mouse.up()
-    wait_render(page, before)
+    wait_settled(page, before)
     cam = page.evaluate("studio.state.camera")
     assert cam["eye"] != eye0 and (cam["width"], cam["height"]) == (W, H)
     assert page.evaluate("studio.state.last.sentCamera.eye") == cam["eye"]
