@@ -204,16 +204,23 @@ class Scene:
                 self.mesh, cam, occluder, strokes, cands, crease_deg=crease_deg, tone_options=tone_opts,
                 light=light, light_camera=light_camera, max_qi=depth, hidden=hidden, timings=timings)
 
+        outer = None
+        if lines:  # silhouette pieces with background beyond them, for styles' outer widths
+            from lineart.style.brush import outer_pieces
+
+            t = time.perf_counter()
+            outer = outer_pieces(cam, occluder, strokes)
+            timings["outer"] = time.perf_counter() - t
         t = time.perf_counter()
         self._say("chaining")
-        layers = build_layers(strokes, hidden=hidden, max_qi=max_qi)
+        layers = build_layers(strokes, hidden=hidden, max_qi=max_qi, camera=cam, outer=outer)
         if curve_opts is not None:
             layers = finish_layers(layers, curve_layers, curve_opts.smooth)
         if hidden and not opts.hidden_under_visible:  # visible wins (lineart.lines.hidden)
             visible = [layer.paths for layer in layers if layer.kind == "lines" and layer.name != "hidden"]
             for layer in layers:
                 if layer.kind == "lines" and layer.name == "hidden":
-                    layer.paths = hidden_lines.visible_wins(layer.paths, visible)
+                    layer.paths = hidden_lines.visible_wins(layer.paths, visible, perspective=cam.perspective)
         timings["chain"] = time.perf_counter() - t
         regions = None
         if tone_opts is not None:
@@ -250,12 +257,7 @@ class Scene:
             },
         )
         drawing.strokes = strokes
-        if lines:  # silhouette pieces with background beyond them, for styles' outer widths
-            from lineart.style.brush import outer_pieces
-
-            t = time.perf_counter()
-            drawing.outer = outer_pieces(cam, occluder, strokes)
-            timings["outer"] = time.perf_counter() - t
+        drawing.outer = outer
         if line_style is not None:
             drawing.style = line_style
             drawing.settings["style"] = line_style.name
@@ -279,22 +281,28 @@ def _edge_counts(edges: EdgeSet) -> dict[str, int]:
     return {name.lower(): edges.count(flag) for name, flag in EdgeType.__members__.items()}
 
 
-def build_layers(strokes: Strokes, *, hidden: bool = False, max_qi: int | None = None) -> list[Layer]:
+def build_layers(strokes: Strokes, *, hidden: bool = False, max_qi: int | None = None,
+                 camera: Camera | None = None, outer: np.ndarray | None = None) -> list[Layer]:
     """Chain visible pieces per line layer (and hidden ones into ``hidden``); empty layers are
-    kept here and left out by the SVG writer."""
+    kept here and left out by the SVG writer. With ``camera`` the paths carry the ``depth``
+    of every vertex, with ``outer`` ((N,) bool per piece, :func:`lineart.style.brush.outer_pieces`)
+    the ``outer`` flag of every segment (:data:`lineart.core.paths.ATTRS`)."""
+    depth = None if camera is None else camera.camera_coords(strokes.world.reshape(-1, 3))[:, 2].reshape(-1, 2)
+
+    def chain(sel: np.ndarray) -> Paths:
+        ends = None if depth is None else {"depth": depth[sel]}
+        pieces = None if outer is None else {"outer": np.asarray(outer, dtype=bool)[sel]}
+        return chains.merge_collinear(chains.join(strokes.nodes[sel], strokes.px[sel],
+                                                  end_attrs=ends, piece_attrs=pieces))
+
     layers: list[Layer] = []
     visible = strokes.qi == 0
     for index, (name, _flag) in enumerate(LINE_LAYERS):
-        sel = visible & (strokes.layer == index)
-        paths = chains.join(strokes.nodes[sel], strokes.px[sel])
-        layers.append(Layer(name, chains.merge_collinear(paths)))
+        layers.append(Layer(name, chain(visible & (strokes.layer == index))))
     if hidden:
         sel = hidden_lines.hidden_mask(strokes.qi, strokes.types, max_qi)
         # one hidden layer; pieces of different types chain separately (types stay apart)
-        parts = []
-        for index in range(len(LINE_LAYERS)):
-            s = sel & (strokes.layer == index)
-            parts.append(chains.merge_collinear(chains.join(strokes.nodes[s], strokes.px[s])))
+        parts = [chain(sel & (strokes.layer == index)) for index in range(len(LINE_LAYERS))]
         layers.append(Layer("hidden", Paths.concatenate(parts)))
     return layers
 

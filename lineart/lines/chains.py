@@ -9,9 +9,11 @@ is no Python loop per piece; the output is deterministic.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 
-from lineart.core.paths import Paths
+from lineart.core.paths import SEGMENT_ATTRS, Paths
 
 
 def _pair_ends(node: np.ndarray, direction: np.ndarray) -> np.ndarray:
@@ -95,17 +97,28 @@ def _rank(succ: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return ptr, dist, cyclic
 
 
-def join(nodes: np.ndarray, px: np.ndarray, mend_px: float = 1e-3) -> Paths:
+def join(nodes: np.ndarray, px: np.ndarray, mend_px: float = 1e-3, *,
+         end_attrs: Mapping[str, np.ndarray] | None = None,
+         piece_attrs: Mapping[str, np.ndarray] | None = None) -> Paths:
     """Chain pieces into polylines.
 
     ``nodes`` (N, 2) int64 end-point ids (equal ids join exactly); ``px`` (N, 2, 2) float64 end
     points in pixels; ``mend_px``: free ends closer than this (pixels) join as well.
     Returns :class:`Paths` ordered by their smallest piece index, each starting at a free end
     (open paths) or at its smallest piece (closed paths).
+
+    Per-vertex attributes of the result (``Paths.attrs``): ``end_attrs`` name -> (N, 2) values
+    at the pieces' ends (a vertex takes the value of the end its pixel position comes from:
+    the entry end of a path's first piece, else the exit end of the piece before it);
+    ``piece_attrs`` name -> (N,) values per piece (a vertex takes the value of the piece leaving
+    it; an open path's last vertex that of its last piece).
     """
     n = len(nodes)
     if n == 0:
-        return Paths.empty()
+        given = {**(end_attrs or {}), **(piece_attrs or {})}
+        return Paths(np.zeros((0, 2)), np.zeros(1, dtype=np.int64), np.zeros(0, dtype=bool),
+                     {k: np.zeros(0, dtype=np.asarray(v).dtype) for k, v in given.items()})
+    names = tuple(end_attrs or ()) + tuple(piece_attrs or ())
     # end slot 2p is the start of piece p, 2p + 1 its end
     node = nodes.reshape(-1)
     pts = px.reshape(-1, 2)
@@ -171,11 +184,32 @@ def join(nodes: np.ndarray, px: np.ndarray, mend_px: float = 1e-3) -> Paths:
     target = offsets[chain_id] + 1 + pos_in_chain
     keep_exit = ~(is_closed[chain_id] & (np.arange(len(ks)) == last_idx[chain_id]))
     verts[target[keep_exit]] = exitp[keep_exit]
+    attrs: dict[str, np.ndarray] = {}
+    if names:
+        # the same scatter for every attribute: vertex `offsets[c]` is the entry of chain c's
+        # first piece, vertex `target[k]` the exit of the k-th piece (the one leaving it next)
+        at_first = offsets[:-1]
+        at_exit = target[keep_exit]
+        r = reverse.astype(np.int64)
+        for name, vals in (end_attrs or {}).items():
+            vals = np.asarray(vals)
+            a = np.empty(len(verts), dtype=vals.dtype)
+            a[at_first] = vals[piece[first_idx], r[first_idx]]
+            a[at_exit] = vals[piece, 1 - r][keep_exit]
+            attrs[name] = a
+        k = np.arange(len(ks))
+        following = np.where(k == last_idx[chain_id], piece, piece[np.minimum(k + 1, len(ks) - 1)])
+        for name, vals in (piece_attrs or {}).items():
+            vals = np.asarray(vals)
+            a = np.empty(len(verts), dtype=vals.dtype)
+            a[at_first] = vals[piece[first_idx]]
+            a[at_exit] = vals[following][keep_exit]
+            attrs[name] = a
     # order chains by their smallest piece index, for stable output
     min_piece = np.full(n_chain, np.iinfo(np.int64).max)
     np.minimum.at(min_piece, chain_id, piece)
     corder = np.argsort(min_piece, kind="stable")
-    return _reorder(Paths(verts, offsets, is_closed), corder)
+    return _reorder(Paths(verts, offsets, is_closed, attrs), corder)
 
 
 def _reorder(paths: Paths, order: np.ndarray) -> Paths:
@@ -183,13 +217,15 @@ def _reorder(paths: Paths, order: np.ndarray) -> Paths:
     starts = paths.offsets[:-1][order]
     idx = np.repeat(starts - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts) + np.arange(counts.sum())
     offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-    return Paths(paths.vertices[idx], offsets, paths.closed[order])
+    return paths.gather(idx, offsets, paths.closed[order])
 
 
 def merge_collinear(paths: Paths, tol_px: float = 1e-6) -> Paths:
     """Drop vertices where the path goes straight on (within ``tol_px`` pixels of the line
     through their neighbours, and between them). Exact for pieces of one straight edge split
-    for visibility. Closed paths are treated cyclically; open paths keep their end points."""
+    for visibility. Closed paths are treated cyclically; open paths keep their end points.
+    Attributes of the kept vertices are kept; a vertex where a segment attribute
+    (:data:`lineart.core.paths.SEGMENT_ATTRS`) changes is kept too."""
     if len(paths.vertices) < 3:
         return paths
     paths = _drop_repeats(paths, tol_px)
@@ -207,6 +243,10 @@ def merge_collinear(paths: Paths, tol_px: float = 1e-6) -> Paths:
     length = np.linalg.norm(d, axis=1)
     along = (w * d).sum(1)
     straight = candidate & (cross <= tol_px * np.maximum(length, 1e-300)) & (along > 0) & (along < length * length)
+    for name in SEGMENT_ATTRS:  # where a segment attribute changes, the vertex stays
+        if name in paths.attrs:
+            a = paths.attrs[name]
+            straight &= a == a[prv]
     # an open path keeps at least its two ends; a closed one at least three vertices
     keep = ~straight
     kept = np.bincount(path_of[keep], minlength=len(paths))
@@ -215,7 +255,7 @@ def merge_collinear(paths: Paths, tol_px: float = 1e-6) -> Paths:
         keep |= short[path_of]
         kept = np.bincount(path_of[keep], minlength=len(paths))
     offsets = np.concatenate([[0], np.cumsum(kept)]).astype(np.int64)
-    return Paths(v[keep], offsets, paths.closed.copy())
+    return paths.gather(np.flatnonzero(keep), offsets)
 
 
 def drop_spikes(paths: Paths, max_px: float, min_turn_deg: float = 150.0, rounds: int = 8) -> Paths:
@@ -282,7 +322,29 @@ def _keep_vertices(paths: Paths, keep: np.ndarray, path_of: np.ndarray) -> Paths
     if keep.all():
         return paths
     offsets = np.concatenate([[0], np.cumsum(kept)]).astype(np.int64)
-    return Paths(paths.vertices[keep], offsets, paths.closed.copy())
+    out = paths.gather(np.flatnonzero(keep), offsets)
+    seg = [name for name in SEGMENT_ATTRS if name in paths.attrs]
+    if seg:  # a kept vertex now starts the segment its run's last vertex started
+        last = _run_last(paths, keep, path_of)
+        out = out.with_attrs(**{name: paths.attrs[name][last] for name in seg})
+    return out
+
+
+def _run_last(paths: Paths, keep: np.ndarray, path_of: np.ndarray) -> np.ndarray:
+    """For every kept vertex (``keep`` (V,) bool), in order: the last vertex of its run, it and
+    the dropped vertices after it (cyclically in a closed path), whose segment it now starts."""
+    k = np.flatnonzero(keep)
+    pk = path_of[k]
+    new_path = np.ones(len(k), dtype=bool)
+    new_path[1:] = pk[1:] != pk[:-1]
+    last_of_path = np.append(new_path[1:], True)
+    out = np.empty(len(k), dtype=np.int64)
+    out[:-1] = k[1:] - 1
+    first_kept = np.repeat(k[new_path], np.diff(np.append(np.flatnonzero(new_path), len(k))))
+    path_first = paths.offsets[:-1][pk]
+    wraps = paths.closed[pk] & (first_kept > path_first)
+    out[last_of_path] = np.where(wraps, first_kept - 1, paths.offsets[1:][pk] - 1)[last_of_path]
+    return out
 
 
 def _drop_repeats(paths: Paths, tol_px: float) -> Paths:

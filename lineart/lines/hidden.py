@@ -21,7 +21,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from lineart.core.paths import Paths
+from lineart.core.paths import SEGMENT_ATTRS, Paths
 from lineart.core.ragged import offsets as make_offsets
 from lineart.lines.edges import EdgeType
 
@@ -45,35 +45,55 @@ def hidden_mask(qi: np.ndarray, types: np.ndarray, max_qi: int | None = None) ->
     return sel & ((np.asarray(types).astype(np.int64) & GEOMETRIC_TYPES) != 0)
 
 
-def _segments(paths: Paths) -> tuple[np.ndarray, np.ndarray]:
-    """Straight segments of ``paths``: ``(seg (S, 2, 2) pixels, path index (S,))`` in drawing order
-    (closed paths end with their closing segment)."""
+def _segments(paths: Paths) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Straight segments of ``paths``: ``(seg (S, 2, 2) pixels, path index (S,), ends (S, 2)
+    vertex indices)`` in drawing order (closed paths end with their closing segment)."""
     idx, offsets = paths.open_index()
     if len(idx) == 0:
-        return np.zeros((0, 2, 2)), np.zeros(0, dtype=np.int64)
+        return np.zeros((0, 2, 2)), np.zeros(0, dtype=np.int64), np.zeros((0, 2), dtype=np.int64)
     v = paths.vertices[idx]
     owner = np.repeat(np.arange(len(offsets) - 1), np.diff(offsets))
     valid = np.ones(len(v), dtype=bool)
     valid[offsets[1:] - 1] = False  # a path's last vertex starts no segment
     a = np.flatnonzero(valid)
-    return np.stack([v[a], v[a + 1]], axis=1), owner[a]
+    return np.stack([v[a], v[a + 1]], axis=1), owner[a], np.stack([idx[a], idx[a + 1]], axis=1)
+
+
+def _at(paths: Paths, ends: np.ndarray, t: np.ndarray, perspective: bool) -> dict[str, np.ndarray]:
+    """Attributes of ``paths`` at parameters ``t`` (M,) along segments ``ends`` (M, 2) vertex
+    indices: segment attributes from the segment, ``depth`` interpolated linearly in the image
+    (in ``1 / depth`` with ``perspective``: exact along a straight 3D line), others linearly."""
+    out = {}
+    for name, a in paths.attrs.items():
+        if name in SEGMENT_ATTRS or a.dtype == bool:
+            out[name] = a[ends[:, 0]]
+            continue
+        u, w = a[ends[:, 0]].astype(np.float64), a[ends[:, 1]].astype(np.float64)
+        if name == "depth" and perspective:
+            u, w = 1.0 / u, 1.0 / w
+            out[name] = 1.0 / (u + t * (w - u))
+        else:
+            out[name] = u + t * (w - u)
+    return out
 
 
 def visible_wins(hidden: Paths, visible: Sequence[Paths], tol_px: float = VISIBLE_WINS_PX,
-                 step_px: float = STEP_PX) -> Paths:
+                 step_px: float = STEP_PX, perspective: bool = True) -> Paths:
     """``hidden`` (pixels) less its parts within ``tol_px`` pixels of any of ``visible``.
 
     Each hidden segment is cut into ``ceil(length / step_px)`` equal sub-segments; a sub-segment
     is dropped when its midpoint is within ``tol_px`` of a visible segment. Runs of kept
     sub-segments become open polylines (a closed path that keeps everything stays closed); points
-    and empty paths are dropped when they lie within ``tol_px``."""
+    and empty paths are dropped when they lie within ``tol_px``. Vertex attributes are kept,
+    and interpolated where a run is cut (``perspective``: the drawing's camera is a perspective
+    one, see :func:`_at`)."""
     import shapely
 
     vis_segs = [(_segments(p)[0]) for p in visible if len(p)]
     vis = np.concatenate(vis_segs) if vis_segs else np.zeros((0, 2, 2))
     if len(hidden) == 0 or len(vis) == 0:
         return hidden
-    seg, owner = _segments(hidden)
+    seg, owner, seg_ends = _segments(hidden)
     length = np.linalg.norm(seg[:, 1] - seg[:, 0], axis=1)
     n = np.maximum(1, np.ceil(length / step_px)).astype(np.int64)
     sub_of = np.repeat(np.arange(len(seg)), n)
@@ -116,6 +136,14 @@ def visible_wins(hidden: Paths, visible: Sequence[Paths], tol_px: float = VISIBL
     inner = np.ones(len(verts), dtype=bool)
     inner[offs[:-1]] = False
     verts[inner] = ends
+    attrs: dict[str, np.ndarray] = {}
+    if hidden.attrs:
+        a0 = _at(hidden, seg_ends[sub_of[kept[first]]], t0[kept[first]], perspective)
+        a1 = _at(hidden, seg_ends[sub_of[kept]], t1[kept], perspective)
+        for name in a0:
+            attrs[name] = np.empty(len(verts), dtype=a0[name].dtype)
+            attrs[name][offs[:-1]] = a0[name]
+            attrs[name][inner] = a1[name]
     run_path = path_of[kept[first]]
     closed_whole = hidden.closed[run_path] & whole[run_path]
     # closed paths kept whole: drop the repeated closing vertex again
@@ -124,12 +152,12 @@ def visible_wins(hidden: Paths, visible: Sequence[Paths], tol_px: float = VISIBL
     keep_v[(offs[1:] - 1)[closed_whole]] = False
     verts = verts[keep_v]
     # merge collinear sub-segment vertices: keep only the vertices of the original paths and cuts
-    out = Paths(verts, make_offsets(nv2), closed_whole.copy())
+    out = Paths(verts, make_offsets(nv2), closed_whole.copy(), {k: v[keep_v] for k, v in attrs.items()})
     out = _drop_inner_splits(out, step_px)
     if len(dots) and dot_keep.any():
-        dv = hidden.vertices[hidden.offsets[dots[dot_keep]]]
-        out = Paths.concatenate([out, Paths(dv, np.arange(len(dv) + 1, dtype=np.int64),
-                                            np.zeros(len(dv), dtype=bool))])
+        di = hidden.offsets[dots[dot_keep]]
+        out = Paths.concatenate([out, hidden.gather(di, np.arange(len(di) + 1, dtype=np.int64),
+                                                    np.zeros(len(di), dtype=bool))])
     return out
 
 
@@ -154,6 +182,9 @@ def _drop_inner_splits(paths: Paths, step_px: float) -> Paths:
     la = np.linalg.norm(a, axis=1)
     lb = np.linalg.norm(b, axis=1)
     straight = (np.abs(cross) <= 1e-9 * la * lb) & (dot > 0)
+    for name in SEGMENT_ATTRS:  # where a segment attribute changes, the vertex stays
+        if name in paths.attrs:
+            straight &= paths.attrs[name][i] == paths.attrs[name][i - 1]
     keep[i[straight]] = False
     new_counts = np.bincount(owner[keep], minlength=len(counts))
-    return Paths(v[keep], make_offsets(new_counts), paths.closed.copy())
+    return paths.gather(np.flatnonzero(keep), make_offsets(new_counts))
