@@ -145,3 +145,71 @@ def test_drop_spikes_removes_short_hairpins_only():
     assert got[4] == [[0, 30], [10, 30], [10.3, 39.2], [10, 39.5], [0, 40]]
     assert out.closed.tolist() == paths.closed.tolist()
     assert drop_spikes(out, 1.5).vertices.tolist() == out.vertices.tolist()  # nothing left to drop
+
+
+# ------------------------------------------------------------------------------ vertex attributes
+
+
+def test_join_carries_end_and_piece_attributes_to_vertices():
+    # a shuffled, partly reversed chain 0-1-...-6 and a closed square; value at node k is 10 k
+    pts = {i: (float(i), float(i % 2)) for i in range(7)}
+    pts.update({20: (0.0, 5.0), 21: (1.0, 5.0), 22: (1.0, 6.0), 23: (0.0, 6.0)})
+    pairs = [(3, 2), (0, 1), (4, 5), (2, 1), (21, 22), (6, 5), (3, 4), (20, 21), (23, 20), (22, 23)]
+    nodes, px = pieces(pts, pairs)
+    ends = nodes.astype(float) * 10.0
+    flag = np.array([a + b for a, b in pairs]) % 4 == 1  # per piece
+    p = join(nodes, px, end_attrs={"depth": ends}, piece_attrs={"outer": flag})
+    assert set(p.attrs) == {"depth", "outer"} and p.attrs["outer"].dtype == bool
+    by_node = {v: k for k, v in pts.items()}
+    piece_of = {frozenset(ab): f for ab, f in zip(pairs, flag)}
+    for i in range(len(p)):
+        verts = [by_node[tuple(v)] for v in p[i]]
+        assert np.array_equal(p.attrs["depth"][p.offsets[i]:p.offsets[i + 1]], 10.0 * np.array(verts))
+        ring = verts + verts[:1] if p.closed[i] else verts
+        want = [piece_of[frozenset((a, b))] for a, b in zip(ring[:-1], ring[1:])]
+        if not p.closed[i]:  # the last vertex repeats its incoming segment's flag
+            want.append(want[-1])
+        assert p.attrs["outer"][p.offsets[i]:p.offsets[i + 1]].tolist() == want
+    with pytest.raises(ValueError):
+        p.attrs["depth"][0] = 1.0  # read-only
+    assert join(nodes[:0], px[:0], end_attrs={"depth": ends[:0]}).attrs["depth"].shape == (0,)
+
+
+def test_attributes_survive_merge_collinear_concatenate_and_reorder_exactly():
+    # a straight run 0..4 (collinear joints at 1, 2, 3) turning at 4 to 5
+    pts = {0: (0.0, 0.0), 1: (1.0, 0.0), 2: (2.0, 0.0), 3: (3.0, 0.0), 4: (4.0, 0.0), 5: (4.0, 3.0)}
+    pairs = [(0, 1), (1, 2), (2, 3), (3, 4), (4, 5)]
+    nodes, px = pieces(pts, pairs)
+    depth = np.array([[1.0, 1.5], [1.5, 2.5], [2.5, 2.75], [2.75, 4.0], [4.0, 9.0]])
+    outer = np.array([True, True, False, False, False])  # changes at the collinear joint 2
+    p = join(nodes, px, end_attrs={"depth": depth}, piece_attrs={"outer": outer})
+    m = merge_collinear(p)
+    # joints 1 and 3 go; 2 stays because the outline flag changes there
+    assert m[0][:, 0].tolist() in ([0, 2, 4, 4], [4, 4, 2, 0])
+    got = dict(zip(map(tuple, m.vertices), zip(m.attrs["depth"], m.attrs["outer"])))
+    assert got[(0.0, 0.0)][0] == 1.0 and got[(2.0, 0.0)][0] == 2.5 and got[(4.0, 3.0)][0] == 9.0
+    start = m.vertices[0].tolist()
+    if start == [0.0, 0.0]:
+        assert m.attrs["outer"].tolist() == [True, False, False, False]
+    both = Paths.concatenate([m, Paths.empty(("depth", "outer")), m])
+    assert np.array_equal(both.attrs["depth"], np.concatenate([m.attrs["depth"]] * 2))
+    assert np.array_equal(both.attrs["outer"], np.concatenate([m.attrs["outer"]] * 2))
+    plain = Paths(m.vertices, m.offsets, m.closed)
+    assert Paths.concatenate([m, plain]).attrs == {}  # only the attributes every part has
+
+
+def test_dropped_near_duplicate_hands_its_segment_flag_to_the_kept_vertex():
+    # 0 -> 1 -> 1' (1e-9 px on) -> 2: the zero-length piece 1-1' is not the outline, 1'-2 is
+    pts = {0: (0.0, 0.0), 1: (1.0, 0.0), 2: (1.0 + 1e-9, 0.0), 3: (1.0, 2.0)}
+    nodes, px = pieces(pts, [(0, 1), (1, 2), (2, 3)])
+    p = join(nodes, px, piece_attrs={"outer": np.array([False, False, True])},
+             end_attrs={"depth": np.array([[1.0, 2.0], [2.0, 2.0], [2.0, 3.0]])})
+    m = merge_collinear(p)
+    assert len(m.vertices) == 3
+    flags = dict(zip(map(tuple, np.round(m.vertices, 6)), m.attrs["outer"]))
+    first = tuple(np.round(m.vertices[0], 6))
+    if first == (0.0, 0.0):
+        assert m.attrs["outer"].tolist() == [False, True, True]
+    else:
+        assert m.attrs["outer"].tolist() == [True, False, False]
+    assert flags[(1.0, 0.0)] == (first == (0.0, 0.0))

@@ -398,3 +398,62 @@ def test_cli_style_flag(tmp_path):
     bad = tmp_path / "bad.svg"
     assert main(["render", str(DATA / "nut.ply"), "-o", str(bad), "--style", "crayon", "-q"]) == 2
     assert not bad.exists()
+
+
+def test_widths_come_from_the_layer_vertex_depths():
+    # a drawing made by hand: no pieces, only a layer whose vertices carry camera depths
+    c = cam()
+    xy = np.array([[50.0, 200.0], [150.0, 200.0], [350.0, 260.0]])
+    depth = np.array([2.0, 4.0, 6.0])
+    layer = Layer("crease", Paths(xy, np.array([0, 3]), np.array([False]), {"depth": depth}))
+    d = Drawing(camera=c, layers=[layer])
+    style = model.LineStyle.from_dict({"default": {"width": "8px", "depth_scale": [1.0, 0.25],
+                                                   "depth_near": 2.0, "depth_far": 6.0}})
+    sl = apply.styled_layers(d, style)["crease"]
+    poly = shapely.union_all(sl.outline)
+    for (a, za), (b, zb) in zip(zip(xy[:-1], depth[:-1]), zip(xy[1:], depth[1:])):
+        t = np.linspace(0.2, 0.8, 7)
+        z = za + t * (zb - za)  # orthographic: depth is linear in the image
+        expected = 8.0 * (1.0 + (0.25 - 1.0) * (z - 2.0) / 4.0)
+        got = 2 * half_width(poly, a + t[:, None] * (b - a))
+        assert np.allclose(got, expected, rtol=2e-3)
+    # "auto" near and far: the layers' nearest and farthest vertex
+    auto = model.LineStyle.from_dict({"default": {"width": "8px", "depth_scale": [1.0, 0.25]}})
+    assert shapely.union_all(apply.styled_layers(d, auto)["crease"].outline).equals_exact(poly, 1e-9)
+    with pytest.raises(OptionError, match="depths of the drawing's lines"):
+        apply.styled_layers(Drawing(camera=c, layers=[Layer("crease", Paths(xy, np.array([0, 3]), np.array([False])))]),
+                            style)
+
+
+def test_outer_width_follows_the_segment_flags_of_the_layer():
+    # a straight line whose first 120 px lie on the outline (the flag changes at a collinear vertex)
+    xy = np.array([[20.0, 100.0], [140.0, 100.0], [380.0, 100.0]])
+    paths = Paths(xy, np.array([0, 3]), np.array([False]), {"outer": np.array([True, False, False])})
+    d = Drawing(camera=cam(), layers=[Layer("silhouette", paths)])
+    sl = apply.styled_layers(d, "technical")["silhouette"]
+    got = sorted((float(w), sl.strokes[i][:, 0].tolist()) for i, w in enumerate(sl.widths))
+    assert got == [(1.4, [140.0, 380.0]), (2.6, [20.0, 140.0])]
+    # without flags the whole line is inner
+    bare = Drawing(camera=cam(), layers=[Layer("silhouette", Paths(xy, paths.offsets, paths.closed))])
+    assert apply.styled_layers(bare, "technical")["silhouette"].widths.tolist() == [1.4]
+
+
+def test_rendered_layers_carry_the_analytic_depth_of_their_vertices():
+    box = trimesh.creation.box(extents=(2, 3, 4))
+    camera = Camera((6, -7, 5), (0, 0, 0), (0, 0, 1), 35.0, None, 500, 500)
+    d = lineart.render(box, camera, hidden=True)
+    corners = np.asarray(box.vertices)
+    px, z = camera.project(corners)
+    matched = 0
+    for layer in d.layers:
+        if layer.kind != "lines" or len(layer.paths) == 0:
+            continue
+        p = layer.paths
+        assert set(p.attrs) == {"depth", "outer"}
+        dist = np.linalg.norm(p.vertices[:, None] - px[None], axis=2)
+        at, corner = np.nonzero(dist < 1e-9)
+        assert np.allclose(p.attrs["depth"][at], z[corner], rtol=1e-12, atol=0)  # the corner's camera depth
+        matched += len(at)
+        if layer.name == "silhouette":
+            assert p.attrs["outer"].all()  # a lone box: its whole outline has background beyond
+    assert matched >= 7 + 1  # the visible corners, and the hidden one

@@ -52,62 +52,11 @@ class StyledLayer:
     stats: dict[str, Any] = field(default_factory=dict)
 
 
-def _layer_pieces(drawing: "Drawing", name: str) -> np.ndarray | None:
-    """(N,) bool: the pieces of ``drawing.strokes`` the layer ``name`` was chained from, or
-    None when the layer is not one of the pipeline's line layers."""
-    from lineart.lines.edges import LINE_LAYERS
-
-    st = drawing.strokes
-    if st is None:
-        return None
-    names = [n for n, _ in LINE_LAYERS]
-    if name == "contour":  # the silhouette layer, drawn as the smooth contour
-        name = "silhouette"
-    if name in names:
-        return (st.qi == 0) & (st.layer == names.index(name))
-    if name == "hidden":
-        return st.qi >= 1
-    return None
-
-
-def _vertex_depth(xy: np.ndarray, px: np.ndarray, depth: np.ndarray) -> np.ndarray:
-    """Depth of each vertex ``xy`` (Q, 2): that of the nearest piece end point ``px`` (M, 2)
-    (layer vertices are piece end points, so the match is exact)."""
-    from scipy.spatial import cKDTree
-
-    if len(px) == 0:
-        return np.full(len(xy), np.nan)
-    _, nn = cKDTree(px).query(xy, k=1)
-    return depth[nn]
-
-
-def _outer_segments(lines: polylines.Lines, px: np.ndarray, outer: np.ndarray) -> tuple[polylines.Lines, np.ndarray]:
-    """Insert the end points of pieces ``px`` (M, 2, 2) that lie inside the paths' segments
-    (merged collinear pieces), so that each segment is one piece; returns the refined lines and
-    (Q,) bool per segment start: the piece there has background beyond it (``outer`` (M,))."""
-    import shapely
-
-    starts = np.flatnonzero(lines.segment_starts())
-    if len(starts) == 0 or len(px) == 0:
-        return lines, np.zeros(len(lines.xy), dtype=bool)
-    segs = shapely.linestrings(np.stack([lines.xy[starts], lines.xy[starts + 1]], axis=1))
-    pts = np.unique(px.reshape(-1, 2), axis=0)
-    tree = shapely.STRtree(segs)
-    pi, si = tree.query(shapely.points(pts), predicate="dwithin", distance=1e-6)
-    if len(pi):
-        a, b = lines.xy[starts[si]], lines.xy[starts[si] + 1]
-        d = b - a
-        t = ((pts[pi] - a) * d).sum(1) / np.maximum((d * d).sum(1), 1e-300)
-        lines = polylines.insert(lines, starts[si], t)
-    starts = np.flatnonzero(lines.segment_starts())
-    mids = 0.5 * (lines.xy[starts] + lines.xy[starts + 1])
-    # a segment is now part of one piece: the piece its midpoint lies on
-    mi, pj = shapely.STRtree(shapely.linestrings(px)).query(shapely.points(mids), predicate="dwithin", distance=1e-6)
-    seg_flag = np.zeros(len(starts), dtype=bool)
-    np.logical_or.at(seg_flag, mi, outer[pj])
-    flag = np.zeros(len(lines.xy), dtype=bool)
-    flag[starts] = seg_flag
-    return lines, flag
+def _open_attr(paths: Paths, name: str) -> np.ndarray | None:
+    """The per-vertex attribute ``name`` of ``paths`` (:data:`lineart.core.paths.ATTRS`) at the
+    vertices of its open form (:meth:`polylines.Lines.from_paths`), or None if it has none."""
+    a = paths.attrs.get(name)
+    return None if a is None else np.asarray(a)[paths.open_index()[0]]
 
 
 class _Ends:
@@ -183,11 +132,25 @@ def _smooth_flags(lines: polylines.Lines, flag: np.ndarray, min_len: float) -> n
 
 
 def _depth_range(drawing: "Drawing") -> tuple[float, float]:
+    """The camera depths of the drawing's nearest and farthest line ("auto" near and far): over
+    the ends of all its pieces when it has them, else over its line layers' vertices."""
     st = drawing.strokes
-    if st is None or len(st) == 0:
+    if st is not None:
+        if len(st) == 0:
+            return 0.0, 1.0
+        _, z = drawing.camera.project(st.world.reshape(-1, 3))
+        return float(np.min(z)), float(np.max(z))
+    depths = [layer.paths.attrs["depth"] for layer in drawing.layers
+              if isinstance(layer.paths, Paths) and len(layer.paths.attrs.get("depth", ()))]
+    if not depths:
         return 0.0, 1.0
-    _, z = drawing.camera.project(st.world.reshape(-1, 3))
-    return float(np.min(z)), float(np.max(z))
+    return float(min(d.min() for d in depths)), float(max(d.max() for d in depths))
+
+
+def _has_depth(drawing: "Drawing") -> bool:
+    """Some line layer of ``drawing`` carries per-vertex depths."""
+    return any(layer.kind == "lines" and isinstance(layer.paths, Paths) and "depth" in layer.paths.attrs
+               for layer in drawing.layers)
 
 
 def _widths_equal(w: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -213,16 +176,19 @@ def style_layer(drawing: "Drawing", layer: "Layer", ls: LayerStyle, style: LineS
     outer_w = px(ls.outer_width) if ls.outer_width is not None else width
     lines = polylines.Lines.from_paths(layer.paths)
     attrs: dict[str, np.ndarray] = {}
-    sel = _layer_pieces(drawing, layer.name)
     needs_depth = tuple(ls.depth_scale) != (1.0, 1.0)
     needs_outer = ls.outer_width is not None and abs(outer_w - width) > 1e-12
     cam = drawing.camera
     stats: dict[str, Any] = {}
-    if needs_depth and sel is not None and sel.any() and len(lines.xy):
-        st = drawing.strokes
-        pxs = st.px[sel].reshape(-1, 2)
-        _, z = cam.project(st.world[sel].reshape(-1, 3))
-        zv = _vertex_depth(lines.xy, pxs, z)
+    zv = _open_attr(layer.paths, "depth") if needs_depth else None
+    outer = _open_attr(layer.paths, "outer") if needs_outer else None
+    if outer is not None and outer.any():
+        # the open-form segment each vertex lies on, kept exact through the insertions below
+        # (interpolated between k and k + 1, its floor stays k), for the segment's outer flag
+        attrs["_seg"] = np.arange(len(lines.xy), dtype=np.float64)
+    else:
+        outer = None
+    if zv is not None and len(lines.xy):
         # perspective depth is linear in the image as 1/z: interpolate that, and split segments
         # whose ends differ in depth by more than 5% (the width is linear between vertices;
         # this keeps it within 0.1% of the exact depth-weighted width)
@@ -255,15 +221,15 @@ def style_layer(drawing: "Drawing", layer: "Layer", ls: LayerStyle, style: LineS
         pos = np.concatenate([np.minimum(taper, total), np.maximum(total - taper, 0.0)])
         lines = polylines.insert_at(lines, np.concatenate([op, op]), pos)
     groups: list[tuple[polylines.Lines, float]] = []
-    known = drawing.outer is not None and sel is not None and len(drawing.outer) == len(sel)
-    if needs_outer and known and len(lines.xy):
-        outer = np.asarray(drawing.outer)[sel]
-        if outer.any():
-            lines, flag = _outer_segments(lines, drawing.strokes.px[sel], outer)
-            flag = _smooth_flags(lines, flag, 4.0 * max(outer_w, width))
-            valid = lines.segment_starts()
-            groups = [(polylines.cut(lines, flag), outer_w), (polylines.cut(lines, valid & ~flag), width)]
-            stats["outer_paths"] = len(groups[0][0])
+    if outer is not None and len(lines.xy):
+        seg = np.floor(lines.attrs["_seg"]).astype(np.int64)
+        lines = polylines.Lines(lines.xy, lines.offsets, lines.closed,
+                                {k: v for k, v in lines.attrs.items() if k != "_seg"})
+        valid = lines.segment_starts()
+        flag = valid & outer[seg].astype(bool)
+        flag = _smooth_flags(lines, flag, 4.0 * max(outer_w, width))
+        groups = [(polylines.cut(lines, flag), outer_w), (polylines.cut(lines, valid & ~flag), width)]
+        stats["outer_paths"] = len(groups[0][0])
     if not groups:
         groups = [(lines, width)]
     if ls.sketch:
@@ -335,8 +301,8 @@ def styled_layers(drawing: "Drawing", style: Any, *, mm_per_px: float | None = N
         ls = st.layer_style(layer.name, layer.kind, mm)
         if ls is None:
             continue
-        if tuple(ls.depth_scale) != (1.0, 1.0) and drawing.strokes is None:
-            raise OptionError("depth-weighted widths need the drawing's line pieces: draw it with lineart.render()")
+        if tuple(ls.depth_scale) != (1.0, 1.0) and not _has_depth(drawing):
+            raise OptionError("depth-weighted widths need the depths of the drawing's lines: draw it with lineart.render()")
         if depth_range is None and tuple(ls.depth_scale) != (1.0, 1.0):
             depth_range = _depth_range(drawing)
         override = None
