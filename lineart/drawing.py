@@ -22,8 +22,9 @@ from lineart.core.paths import Paths
 @dataclass
 class Layer:
     """One layer: ``name`` (also its Inkscape label), ``kind`` (``lines``, ``regions`` or
-    ``hatch``), its polylines in pixels (:class:`~lineart.chains.Paths`; empty for ``regions``)
-    and a style dict (see :data:`DEFAULT_STYLES`). ``regions`` layers (and ``hatch`` layers,
+    ``hatch``), its polylines in pixels (:class:`~lineart.core.paths.Paths`, with the per-vertex
+    ``depth`` and ``outer`` attributes of :data:`lineart.core.paths.ATTRS` when drawn from a
+    mesh; empty for ``regions``) and a style dict (see :data:`DEFAULT_STYLES`). ``regions`` layers (and ``hatch`` layers,
     for reference) carry the :class:`lineart.tones.Regions` they show in ``regions``."""
 
     name: str
@@ -58,7 +59,8 @@ class Drawing:
     #: None: the plain default strokes.
     style: Any = field(default=None, repr=False, compare=False)
     #: (N,) bool per piece of ``strokes``: a visible silhouette or border piece with background
-    #: beyond it (:func:`lineart.brush.outer_pieces`, for styles' ``outer_width``); None if unknown.
+    #: beyond it (:func:`lineart.style.brush.outer_pieces`); the layers carry it per segment as
+    #: their paths' ``outer`` attribute, which styles read; None if unknown.
     outer: Any = field(default=None, repr=False, compare=False)
     #: Default options of the writers (``page``, ``precision``, ``stroke_widths``), set by the
     #: recipe (:func:`lineart.recipe.make`) so that :meth:`save` writes what was asked for.
