@@ -50,7 +50,7 @@ def make_camera(mesh: Mesh, camera: Camera | dict | str | None = None, *, view: 
     w, h = size if size is not None else DEFAULT_SIZE
     return named_view(view, mesh.used_vertices, up_axis=up_axis or mesh.up_axis,
                       ortho=ortho, width=w, height=h,
-                      fov_deg=DEFAULT_FOV_DEG if fov_deg is None else fov_deg)
+                      fov_deg=DEFAULT_FOV_DEG if fov_deg is None else fov_deg, sphere=mesh.bounding_sphere)
 
 
 class Renderer:

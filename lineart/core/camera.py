@@ -326,8 +326,10 @@ def named_view(
     width: int = DEFAULT_SIZE[0],
     height: int = DEFAULT_SIZE[1],
     fov_deg: float = DEFAULT_FOV_DEG,
+    sphere: tuple[np.ndarray, float] | None = None,
 ) -> Camera:
     """A named view (``front back left right top bottom iso``), auto-framed on ``vertices``.
+    ``sphere``: their :func:`bounding_sphere` if already known (then ``vertices`` is unused).
 
     The target is the bounding-box centre; the eye lies along the view direction so that the
     bounding sphere fits the shorter image side with a 5% margin on each side (90% of the side).
@@ -339,7 +341,7 @@ def named_view(
     rot = up_axis_rotation(up_axis)
     direction, up = (rot @ np.asarray(v) for v in NAMED_VIEWS[key])
     direction = direction / np.linalg.norm(direction)
-    centre, radius = bounding_sphere(vertices)
+    centre, radius = bounding_sphere(vertices) if sphere is None else sphere
     if not (radius > 0.0 and math.isfinite(radius)):
         radius = 1.0
     fill = 1.0 - 2.0 * FRAME_MARGIN  # share of the shorter side the sphere's image spans

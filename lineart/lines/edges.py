@@ -99,14 +99,21 @@ class EdgeSet:
 def _facing_dots(mesh: Mesh, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
     """Per face: ``n . (eye - p)`` (``n . -f`` for ortho) and the length of ``eye - p`` (1 for
     ortho), with ``p`` the face's first vertex."""
-    p = mesh.vertices[mesh.faces[:, 0]]
-    N = mesh.face_normals
-    if camera.perspective:
-        v = camera.eye - p
-        dot = (N * v).sum(axis=1)
-        dist = np.sqrt((v * v).sum(axis=1))
+    if camera.perspective:  # columns cached on the mesh: elementwise passes only, same sums
+        nx, ny, nz, px, py, pz = mesh.facing_columns
+        ex, ey, ez = (float(c) for c in camera.eye)
+        vx, vy, vz = ex - px, ey - py, ez - pz
+        dot = nx * vx
+        dot += ny * vy
+        dot += nz * vz
+        vx *= vx
+        vy *= vy
+        vz *= vz
+        vx += vy
+        vx += vz
+        dist = np.sqrt(vx, out=vx)
     else:
-        dot = np.einsum("ij,j->i", N, -camera.forward)
+        dot = np.einsum("ij,j->i", mesh.face_normals, -camera.forward)
         dist = np.ones(len(dot))
     return dot, dist
 

@@ -169,6 +169,22 @@ class Mesh:
         return _readonly(n / np.where(length > 0, length, 1.0)[:, None])
 
     @cached_property
+    def facing_columns(self) -> tuple[np.ndarray, ...]:
+        """View-independent columns for per-view facing tests, each (F,) float64 contiguous:
+        the unit normal's x, y, z and the face's first vertex x, y, z (world units). Kept so a
+        new camera costs elementwise passes only, no gathers."""
+        n = self.face_normals
+        p = self.vertices[self.faces[:, 0]]
+        return tuple(_readonly(c) for c in (n[:, 0], n[:, 1], n[:, 2], p[:, 0], p[:, 1], p[:, 2]))
+
+    @cached_property
+    def bounding_sphere(self) -> tuple[np.ndarray, float]:
+        """Framing sphere of ``CAMERA.md`` over the used vertices: ``(centre (3,), radius)``."""
+        from lineart.core.camera import bounding_sphere
+
+        return bounding_sphere(self.used_vertices)
+
+    @cached_property
     def face_areas(self) -> np.ndarray:
         """(F,) float64 face areas, world units squared."""
         return _readonly(0.5 * _norms(self._face_cross))
