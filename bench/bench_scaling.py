@@ -1,0 +1,205 @@
+"""Size sweep: the whole ``lineart render`` process against its floor, per stage per face.
+
+    python bench/bench_scaling.py [--sizes 100k,300k,1m,5m] [--with-20m] [--repeat 3] [--json OUT]
+
+For every bumpy sphere of the sweep (81,920 / 327,680 / 1,310,720 / 5,242,880 faces, and
+20,971,520 once with ``--with-20m``), ``--repeat`` times and alternating, so that drift on a
+shared machine hits both alike:
+
+* the **floor**: a Python process that imports trimesh and embreex, loads the file with
+  ``trimesh.load(path)``, builds one Embree scene and traces one ray (``bench_cli.py``'s
+  baseline worker);
+* **lineart**: ``lineart render MESH -o OUT.svg -q --stats`` (iso, 1024x1024), whose stage
+  seconds come from its ``--stats`` JSON.
+
+Reported per size: the median of the per-repeat ratios lineart / floor (the pairs are measured
+side by side, so the ratio is steadier than either time), the median times, CPU seconds (user +
+sys from ``wait4``), the median seconds per million faces of each stage, peak RSS (the largest
+``ru_maxrss`` of the lineart runs, also per million faces), and the **re-render** time: a new
+camera on a kept ``Renderer`` (median over four views after a first iso render, in a separate
+process). Nothing here asserts a time: it only measures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+HERE = Path(__file__).resolve().parent
+SIZES = {"100k": "bumpy_sphere_80k", "300k": "bumpy_sphere_330k", "1m": "bumpy_sphere_1m",
+         "5m": "bumpy_sphere_5m", "20m": "bumpy_sphere_20m"}
+#: Stages shown per million faces, in pipeline order (``lineart render --stats`` names).
+STAGES = ("load", "clean", "embree_scene", "intersections", "classify", "visibility", "perceptual",
+          "chain", "outer")
+REVIEWS = ("front", "right", "top", "left")
+
+
+def run(cmd: list[str]) -> dict[str, Any]:
+    """Run ``cmd``: wall seconds, CPU seconds, peak RSS (KiB), exit status, stdout."""
+    with tempfile.TemporaryFile("w+") as fo, tempfile.TemporaryFile("w+") as fe:
+        t = time.perf_counter()
+        proc = subprocess.Popen(cmd, stdout=fo, stderr=fe, text=True)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - t
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        fo.seek(0)
+        fe.seek(0)
+        out, err = fo.read(), fe.read()
+    return {"wall": wall, "cpu": usage.ru_utime + usage.ru_stime, "maxrss_kb": int(usage.ru_maxrss),
+            "returncode": proc.returncode, "stdout": out, "stderr": err[-2000:]}
+
+
+def _json_tail(text: str) -> dict[str, Any]:
+    i = text.find("{")
+    try:
+        return json.loads(text[i:]) if i >= 0 else {}
+    except json.JSONDecodeError:
+        return {}
+
+
+def rerender_worker(path: str, threads: int | None) -> None:
+    """In this process: a Renderer, one iso render, then one render per :data:`REVIEWS` view;
+    prints their seconds (whole ``render()`` call and its stages) as JSON."""
+    import numpy as np
+
+    np._core.multiarray._set_madvise_hugepage(False)  # as the CLI process does
+    from lineart.renderer import Renderer
+
+    r = Renderer(path, threads=threads)
+    r.render(view="iso")
+    views = []
+    for view in REVIEWS:
+        t = time.perf_counter()
+        d = r.render(view=view)
+        wall = time.perf_counter() - t
+        stages = {k: v for k, v in d.stats["seconds"].items() if k not in r.timings}
+        views.append({"view": view, "wall": wall, "stages": stages})
+    print(json.dumps({"views": views}))
+
+
+def _lineart_cmd() -> list[str]:
+    exe = Path(sys.executable).with_name("lineart")
+    return [str(exe)] if os.access(exe, os.X_OK) else [sys.executable, "-m", "lineart.cli"]
+
+
+def sweep(names: list[str], repeat: int, threads: int | None) -> list[dict[str, Any]]:
+    import make_meshes
+
+    specs = [make_meshes.spec(n) for n in names]
+    make_meshes.ensure_in_subprocess(specs)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for spec in specs:
+            path = str(spec.path)
+            floor_cmd = [sys.executable, str(HERE / "bench_cli.py"), "--baseline-worker", path]
+            la_cmd = _lineart_cmd() + ["render", path, "-o", str(Path(tmp) / "x.svg"), "-q", "--stats"]
+            if threads:
+                la_cmd += ["--threads", str(threads)]
+            floors, las = [], []
+            n = repeat if spec.size != "20m" else 1
+            for i in range(n):
+                print(f"[{spec.name}] run {i + 1}/{n}: floor, lineart", file=sys.stderr, flush=True)
+                floors.append(run(floor_cmd))
+                las.append(run(la_cmd))
+                for r, what in ((floors[-1], "floor"), (las[-1], "lineart")):
+                    if r["returncode"] != 0:
+                        print(f"[{spec.name}] {what} FAILED ({r['returncode']}):\n{r['stderr']}", file=sys.stderr)
+            ok = [(f, la) for f, la in zip(floors, las) if f["returncode"] == 0 and la["returncode"] == 0]
+            if not ok:
+                rows.append({"mesh": spec.name, "ok": False})
+                continue
+            reports = [_json_tail(la["stdout"]) for _, la in ok]
+            faces = int(reports[0].get("faces", 0))
+            print(f"[{spec.name}] re-render", file=sys.stderr, flush=True)
+            rr_cmd = [sys.executable, str(HERE / "bench_scaling.py"), "--rerender-worker", path]
+            if threads:
+                rr_cmd += ["--threads", str(threads)]
+            rr = run(rr_cmd)
+            views = _json_tail(rr["stdout"]).get("views", []) if rr["returncode"] == 0 else []
+            stages = {s: statistics.median(rep["seconds"].get(s, 0.0) for rep in reports) for s in STAGES}
+            rows.append({
+                "mesh": spec.name, "ok": True, "faces": faces, "runs": len(ok),
+                "floor_wall": statistics.median(f["wall"] for f, _ in ok),
+                "lineart_wall": statistics.median(la["wall"] for _, la in ok),
+                "ratio": statistics.median(la["wall"] / f["wall"] for f, la in ok),
+                "ratios": [la["wall"] / f["wall"] for f, la in ok],
+                "lineart_cpu": statistics.median(la["cpu"] for _, la in ok),
+                "floor_cpu": statistics.median(f["cpu"] for f, _ in ok),
+                "peak_rss_kb": max(la["maxrss_kb"] for _, la in ok),
+                "floor_rss_kb": max(f["maxrss_kb"] for f, _ in ok),
+                "stages": stages,
+                "rerender": statistics.median(v["wall"] for v in views) if views else None,
+                "rerender_classify": statistics.median(v["stages"].get("classify", 0.0) for v in views) if views else None,
+                "rerender_views": views,
+            })
+    return rows
+
+
+def table(rows: list[dict[str, Any]]) -> str:
+    ok = [r for r in rows if r.get("ok")]
+    head = ["", *[f"{r['faces'] / 1e6:.2f}M" for r in ok]]
+    lines = [head]
+
+    def add(label: str, fmt: Any) -> None:
+        lines.append([label, *[fmt(r) for r in ok]])
+
+    add("floor wall (s, median)", lambda r: f"{r['floor_wall']:.2f}")
+    add("lineart wall (s, median)", lambda r: f"{r['lineart_wall']:.2f}")
+    add("ratio lineart/floor (median of pairs)", lambda r: f"{r['ratio']:.2f}x")
+    add("  the pairs", lambda r: " ".join(f"{x:.2f}" for x in r["ratios"]))
+    add("lineart wall per M faces (s)", lambda r: f"{r['lineart_wall'] / (r['faces'] / 1e6):.2f}")
+    add("lineart CPU (s)", lambda r: f"{r['lineart_cpu']:.2f}")
+    for s in STAGES:
+        add(f"  {s} (s per M faces)", lambda r, s=s: f"{r['stages'][s] / (r['faces'] / 1e6):.3f}")
+    add("re-render, new view (s)", lambda r: "-" if r["rerender"] is None else f"{r['rerender']:.3f}")
+    add("  of it classify (s)", lambda r: "-" if r["rerender"] is None else f"{r['rerender_classify']:.3f}")
+    add("peak RSS lineart (MiB)", lambda r: f"{r['peak_rss_kb'] / 1024:,.0f}")
+    add("peak RSS per M faces (GiB)", lambda r: f"{r['peak_rss_kb'] / 1024 ** 2 / (r['faces'] / 1e6):.2f}")
+    add("peak RSS floor (MiB)", lambda r: f"{r['floor_rss_kb'] / 1024:,.0f}")
+    widths = [max(len(row[i]) for row in lines) for i in range(len(head))]
+    return "\n".join("  ".join(c.ljust(widths[0]) if i == 0 else c.rjust(widths[i]) for i, c in enumerate(row))
+                     for row in lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--sizes", default="100k,300k,1m,5m", help="size classes (100k 300k 1m 5m 20m) or mesh names")
+    p.add_argument("--with-20m", action="store_true", help="add the 20M-face sphere (one run)")
+    p.add_argument("--repeat", type=int, default=3, help="floor/lineart pairs per size (default 3; 20m: 1)")
+    p.add_argument("--threads", type=int, help="pass --threads N to lineart")
+    p.add_argument("--json", metavar="OUT", help="write all figures as JSON")
+    p.add_argument("--rerender-worker", metavar="MESH", help=argparse.SUPPRESS)
+    args = p.parse_args(argv)
+    if args.rerender_worker:
+        rerender_worker(args.rerender_worker, args.threads)
+        return 0
+    sys.path.insert(0, str(HERE))
+    from benchutil import lineart_version
+
+    names = [SIZES.get(s.strip(), s.strip()) for s in args.sizes.split(",") if s.strip()]
+    if args.with_20m and SIZES["20m"] not in names:
+        names.append(SIZES["20m"])
+    version = lineart_version()
+    rows = sweep(names, max(1, args.repeat), args.threads)
+    with open("/proc/loadavg") as fh:
+        load = fh.read().split()[:3]
+    print(f"{version}; {os.cpu_count()} CPUs; load average at the end {' '.join(load)}")
+    print(table(rows))
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps({"lineart": version, "date": time.strftime("%Y-%m-%d %H:%M"),
+                                               "cpus": os.cpu_count(), "loadavg_end": load, "rows": rows},
+                                              indent=2))
+    return 0 if all(r.get("ok") for r in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
