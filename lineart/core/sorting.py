@@ -25,21 +25,27 @@ def argsort_keys(key: np.ndarray, key_bits: int) -> np.ndarray:
 
     Equal keys keep their index order, so the result equals ``np.argsort(key, kind="stable")``.
     """
+    return sort_keys(key, key_bits)[0]
+
+
+def sort_keys(key: np.ndarray, key_bits: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`argsort_keys` and the sorted keys: ``(order, key[order])``, both (N,) int64 (the
+    sorted keys come from the packed values, without a gather)."""
     key = np.asarray(key)
     n = len(key)
     if n == 0:
-        return np.zeros(0, dtype=np.int64)
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     idx_bits = bits_for(n)
     low = np.int64((1 << idx_bits) - 1)
     if key_bits + idx_bits <= 63:
         packed = key.astype(np.int64) << np.int64(idx_bits)
         packed |= np.arange(n, dtype=np.int64)
         packed.sort()
-        packed &= low
-        return packed
+        return packed & low, packed >> np.int64(idx_bits)
     top = key_bits + idx_bits - 63
     if n < (1 << 16) or top > 12:  # small inputs, or too many groups: numpy's own stable sort
-        return np.argsort(key, kind="stable").astype(np.int64, copy=False)
+        order = np.argsort(key, kind="stable").astype(np.int64, copy=False)
+        return order, key.astype(np.int64)[order]
     # group by the top bits of the key first (stable: the index is packed below the bucket)
     rest = key_bits - top
     k64 = key.astype(np.int64)
@@ -54,8 +60,8 @@ def argsort_keys(key: np.ndarray, key_bits: int) -> np.ndarray:
     for end in ends[counts > 0]:
         packed[start:end].sort()
         start = int(end)
-    packed &= low
-    return packed
+    order = packed & low
+    return order, k64[order]
 
 
 def argsort_u64(key: np.ndarray) -> np.ndarray:

@@ -61,8 +61,9 @@ def _weld_candidates(pts: np.ndarray, tol: float) -> np.ndarray:
     q = np.floor(u)
     u -= q
     margin = 2.0 * tol / c
-    near = ((u < margin) | (u > 1.0 - margin)).any(axis=1)
+    edge = (u < margin) | (u > 1.0 - margin)
     del u
+    near = edge[:, 0] | edge[:, 1] | edge[:, 2]
     qi = q.astype(np.int64)
     del q
     key = (qi[:, 0] << np.int64(42)) | (qi[:, 1] << np.int64(21)) | qi[:, 2]
@@ -209,7 +210,9 @@ def _clean_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float,
     first = topo.faces[topo.offsets[:-1]]
     second = topo.faces[np.minimum(topo.offsets[:-1] + 1, len(topo.faces) - 1)]
     other = (first + second)[fe] - np.arange(len(kept))[:, None]  # the neighbour across manifold edges
-    maybe = ~(v == 1).any(axis=1) & ((v >= 3).any(axis=1) | ((other[:, 0] == other[:, 1]) & (other[:, 1] == other[:, 2])))
+    border = (v[:, 0] == 1) | (v[:, 1] == 1) | (v[:, 2] == 1)
+    many = (v[:, 0] >= 3) | (v[:, 1] >= 3) | (v[:, 2] >= 3)
+    maybe = ~border & (many | ((other[:, 0] == other[:, 1]) & (other[:, 1] == other[:, 2])))
     cand = np.flatnonzero(maybe)
     if len(cand) < 2:
         return keep, n_degenerate, 0, topo
@@ -387,8 +390,11 @@ def _orient(faces: np.ndarray, n_vertices: int, vertices: np.ndarray, topo: "Top
     # signed volume about the centre (no cancellation far from the origin): v0 . (v1 x v2)
     # equals v0 . ((v1 - v0) x (v2 - v0))
     # (the cross product does not change with the centring)
-    centre = vertices[faces[:, 0]].mean(axis=0)
-    vol = np.einsum("ij,ij->i", vertices[faces[:, 0]] - centre, cross)
+    p0 = vertices[faces[:, 0]]
+    centre = p0.mean(axis=0)
+    p0 -= centre
+    vol = np.einsum("ij,ij->i", p0, cross)
+    del p0
     comp_vol = np.bincount(labels, weights=vol, minlength=ncomp)
     invert = (~comp_open) & (comp_vol < 0)
     if invert.any():

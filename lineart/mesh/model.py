@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from lineart.core.ragged import ranges
-from lineart.core.sorting import argsort_keys, bits_for
+from lineart.core.sorting import bits_for, sort_keys
 
 #: Base colour of faces that have no material, linear RGB in [0, 1].
 DEFAULT_COLOR = (0.8, 0.8, 0.8)
@@ -356,8 +356,7 @@ def build_topology(faces: np.ndarray, n_vertices: int) -> Topology:
     forward_he = start_v < end_v
     nv = max(n_vertices, 1)
     key = lo.astype(np.int64) * np.int64(nv) + hi
-    order = argsort_keys(key, bits_for(nv * nv))  # stable: ascending half-edge (face) within an edge
-    skey = key[order]
+    order, skey = sort_keys(key, bits_for(nv * nv))  # stable: ascending half-edge (face) within an edge
     del key
     start = np.ones(len(skey), dtype=bool)
     start[1:] = skey[1:] != skey[:-1]
