@@ -188,15 +188,16 @@ def _drop_bad_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float,
 
 
 def _clean_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float,
-                 cross: np.ndarray) -> tuple[np.ndarray, int, int, Topology]:
+                 cross: np.ndarray) -> tuple[np.ndarray, int, int, Topology, tuple[np.ndarray, np.ndarray] | None]:
     """:func:`_drop_bad_faces` that looks for duplicates only where the topology allows them.
 
     Two faces with the same vertex set share all three edges. So a face with a border edge has
     no duplicate, and a face whose three edges are manifold has one only if the other face is
-    the same across all three. Only the remaining faces (on a non-manifold edge, or with one
-    neighbour thrice) are compared by key; on a clean mesh there are none, and the topology
+    the same across all three; when every edge has two faces, the two then form a component of
+    their own. Only the remaining faces (on a non-manifold edge, with one neighbour thrice, in a
+    two-face component) are compared by key; on a clean mesh there are none, and the topology
     built for the check is the one returned. Returns ``(keep, n_degenerate, n_duplicate,
-    topology of faces[keep])``."""
+    topology of faces[keep], its components or None)``."""
     f = faces
     repeated = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 2] == f[:, 0])
     degenerate = repeated | (_norms(cross) <= 2.0 * area_tol)
@@ -205,31 +206,37 @@ def _clean_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float,
     kept = f[keep] if n_degenerate else f
     topo = build_topology(kept, len(vertices))
     val = np.diff(topo.offsets)
-    fe = topo.face_edges
-    v = val[fe]
-    first = topo.faces[topo.offsets[:-1]]
-    second = topo.faces[np.minimum(topo.offsets[:-1] + 1, len(topo.faces) - 1)]
-    other = (first + second)[fe] - np.arange(len(kept))[:, None]  # the neighbour across manifold edges
-    border = (v[:, 0] == 1) | (v[:, 1] == 1) | (v[:, 2] == 1)
-    many = (v[:, 0] >= 3) | (v[:, 1] >= 3) | (v[:, 2] >= 3)
-    maybe = ~border & (many | ((other[:, 0] == other[:, 1]) & (other[:, 1] == other[:, 2])))
-    cand = np.flatnonzero(maybe)
+    comps = None
+    if (val == 2).all():
+        # every edge has two faces: a face and its duplicate are then a component of their own
+        comps = components(topo, len(kept))
+        cand = np.flatnonzero(np.bincount(comps[0])[comps[0]] == 2)
+    else:
+        fe = topo.face_edges
+        v = val[fe]
+        first = topo.faces[topo.offsets[:-1]]
+        second = topo.faces[np.minimum(topo.offsets[:-1] + 1, len(topo.faces) - 1)]
+        other = (first + second)[fe] - np.arange(len(kept))[:, None]  # the neighbour across manifold edges
+        border = (v[:, 0] == 1) | (v[:, 1] == 1) | (v[:, 2] == 1)
+        many = (v[:, 0] >= 3) | (v[:, 1] >= 3) | (v[:, 2] >= 3)
+        maybe = ~border & (many | ((other[:, 0] == other[:, 1]) & (other[:, 1] == other[:, 2])))
+        cand = np.flatnonzero(maybe)
     if len(cand) < 2:
-        return keep, n_degenerate, 0, topo
+        return keep, n_degenerate, 0, topo, comps
     key = _face_keys(kept[cand], len(vertices))
     order = argsort_u64(key)
     sk = key[order]
     dup = np.zeros(len(sk), dtype=bool)
     dup[1:] = sk[1:] == sk[:-1]
     if not dup.any():
-        return keep, n_degenerate, 0, topo
+        return keep, n_degenerate, 0, topo, comps
     # of each run of equal faces keep the earliest
     run_start = np.flatnonzero(~dup)
     drop_mask = np.zeros(len(kept), dtype=bool)
     drop_mask[cand] = True
     drop_mask[cand[np.minimum.reduceat(order, run_start)]] = False
     unique_keep = keep[~drop_mask]
-    return unique_keep, n_degenerate, int(drop_mask.sum()), build_topology(f[unique_keep], len(vertices))
+    return unique_keep, n_degenerate, int(drop_mask.sum()), build_topology(f[unique_keep], len(vertices)), None
 
 
 def _stitch(vertices: np.ndarray, faces: np.ndarray, tol: float,
@@ -333,11 +340,12 @@ def _stitch(vertices: np.ndarray, faces: np.ndarray, tol: float,
 
 
 def _orient(faces: np.ndarray, n_vertices: int, vertices: np.ndarray, topo: "Topology",
-            cross: np.ndarray) -> tuple[np.ndarray, int, int, "Topology", tuple[np.ndarray, np.ndarray], np.ndarray]:
+            cross: np.ndarray, comps: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, int, int, "Topology", tuple[np.ndarray, np.ndarray], np.ndarray]:
     """Make the winding consistent across manifold edges, component by component, and turn
     closed components outward (positive volume). Returns ``(faces, n_flipped, n_inverted,
     topology, (component labels, closed flags), cross)`` for the returned faces; ``cross`` is
-    the faces' :func:`face_cross` (negated where a face is flipped)."""
+    the faces' :func:`face_cross` (negated where a face is flipped). ``comps``: the components
+    of ``topo``, if already known (used when no face flips)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import breadth_first_order, connected_components
 
@@ -383,7 +391,7 @@ def _orient(faces: np.ndarray, n_vertices: int, vertices: np.ndarray, topo: "Top
     # closed components seen from outside: make their signed volume positive
     n_inverted = 0
     topo = build_topology(faces, n_vertices) if n_flipped else topo
-    labels, closed = components(topo, n_faces)
+    labels, closed = components(topo, n_faces) if (n_flipped or comps is None) else comps
     ncomp = int(labels.max()) + 1
     comp_open = np.ones(ncomp, dtype=bool)
     comp_open[labels[closed]] = False
@@ -435,7 +443,8 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
     repeated = (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 2] == faces[:, 0])
     if (repeated | (_norms(cross) <= 2.0 * area_tol)).all():
         raise MeshError(f"{mesh.name}: nothing left after cleaning (all faces are degenerate)")
-    keep, report.degenerate_faces, report.duplicate_faces, topo = _clean_faces(vertices, faces, area_tol, cross)
+    keep, report.degenerate_faces, report.duplicate_faces, topo, comps = _clean_faces(vertices, faces, area_tol,
+                                                                                      cross)
     if len(keep) != len(faces):
         faces, mat, part, cross = faces[keep], mat[keep], part[keep], cross[keep]
     if tolerances.seam > 0:
@@ -445,12 +454,12 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
         if report.stitched_vertices or report.t_junctions or len(vertices) != n_before:
             faces, mat, part = new_faces, mat[parent], part[parent]
             cross = face_cross(vertices, faces)
-            keep, deg2, dup2, topo = _clean_faces(vertices, faces, area_tol, cross)
+            keep, deg2, dup2, topo, comps = _clean_faces(vertices, faces, area_tol, cross)
             report.degenerate_faces += deg2
             report.duplicate_faces += dup2
             faces, mat, part, cross = faces[keep], mat[keep], part[keep], cross[keep]
     faces, report.flipped_faces, report.inverted_components, topo, comps, cross = _orient(
-        faces, len(vertices), vertices, topo, cross)
+        faces, len(vertices), vertices, topo, cross, comps)
     # compact vertices (drop the unused ones); the renumbering keeps order, so the topology's
     # sorted edges stay sorted and only need their ids mapped
     used_mask = np.zeros(len(vertices), dtype=bool)

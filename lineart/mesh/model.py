@@ -282,7 +282,9 @@ class Mesh:
         N = self.face_normals
         cos = np.ones(n)
         g0, g1 = f0[has2], f1[has2]
-        c = (N[g0] * N[g1]).sum(axis=1)
+        c = N[g0]
+        c *= N[g1]
+        c = c[:, 0] + c[:, 1] + c[:, 2]  # the row sums, in order, without a slow axis reduction
         cos[has2] = np.where(consistent[has2], c, -c)
         diff_mat = np.zeros(n, dtype=bool)
         diff_mat[has2] = self.face_material[g0] != self.face_material[g1]
