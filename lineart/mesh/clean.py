@@ -70,8 +70,10 @@ def _weld_candidates(pts: np.ndarray, tol: float) -> np.ndarray:
     del qi
     skey = np.sort(key)
     rep = skey[1:][skey[1:] == skey[:-1]]
+    if len(rep) > n // 8:  # a soup (shared corners everywhere): every point is a candidate
+        return np.arange(n, dtype=np.int64)
     if len(rep):
-        rep = np.unique(rep)
+        rep = rep[np.concatenate([[True], rep[1:] != rep[:-1]])]  # sorted already: unique runs
         pos = np.minimum(np.searchsorted(rep, key), len(rep) - 1)
         near |= rep[pos] == key
     return np.flatnonzero(near) if n else np.zeros(0, dtype=np.int64)
@@ -101,19 +103,25 @@ def _cluster_all(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarray:
     from scipy.spatial import cKDTree
 
     n = len(pts)
-    rows = np.concatenate([pts, group[:, None].astype(np.float64)], axis=1)
-    h = _row_hash(rows)
+    h = _row_hash(np.concatenate([pts, group[:, None].astype(np.float64)], axis=1))
     order = argsort_u64(h)
-    same = (h[order[1:]] == h[order[:-1]]) & (rows[order[1:]] == rows[order[:-1]]).all(axis=1)
-    pairs = [np.stack([order[:-1][same], order[1:][same]], axis=1)]
+    hs = h[order]
+    eq = np.flatnonzero(hs[1:] == hs[:-1])  # equal hashes: compare the rows themselves
+    a, b = order[eq], order[eq + 1]
+    pa, pb = pts[a], pts[b]
+    same = (pa[:, 0] == pb[:, 0]) & (pa[:, 1] == pb[:, 1]) & (pa[:, 2] == pb[:, 2]) & (group[a] == group[b])
+    pairs = [np.stack([a[same], b[same]], axis=1)]
     if tol > 0 and n > 1:
         distinct = np.ones(n, dtype=bool)
-        distinct[order[1:][same]] = False
+        distinct[b[same]] = False
         d_idx = np.flatnonzero(distinct)
         xo = d_idx[argsort_u64(float_sort_keys(pts[d_idx, 0]))]
         close = np.diff(pts[xo, 0]) <= tol
         if close.any():
-            members = np.unique(np.concatenate([xo[:-1][close], xo[1:][close]]))
+            mark = np.zeros(n, dtype=bool)
+            mark[xo[:-1][close]] = True
+            mark[xo[1:][close]] = True
+            members = np.flatnonzero(mark)
             near = cKDTree(pts[members]).query_pairs(tol, output_type="ndarray")
             if len(near):
                 a, b = members[near[:, 0]], members[near[:, 1]]
