@@ -6,8 +6,8 @@ same per element at any size (measured on the 2-core benchmark machine: 25-36 ns
 360 ns at 16M: cache misses on the index array). ``np.unique(sorted=False)`` (hashing) is slower
 still (0.7-1.6 us per element). So the argsorts of the mesh stages pack each key with its index
 into one int64, sort the values and read the index back from the low bits: a stable argsort at
-``np.sort`` speed. When key and index do not fit into 63 bits together, the elements are first
-grouped by the key's top bits (one packed sort) and each group is sorted on the remaining bits.
+``np.sort`` speed. When key and index do not fit into 63 bits together, two such stable passes
+sort by the key's low bits and then by its high bits (least significant digit first).
 """
 
 from __future__ import annotations
@@ -42,26 +42,19 @@ def sort_keys(key: np.ndarray, key_bits: int) -> tuple[np.ndarray, np.ndarray]:
         packed |= np.arange(n, dtype=np.int64)
         packed.sort()
         return packed & low, packed >> np.int64(idx_bits)
-    top = key_bits + idx_bits - 63
-    if n < (1 << 16) or top > 12:  # small inputs, or too many groups: numpy's own stable sort
+    room = 63 - idx_bits  # key bits that fit beside the index
+    if n < (1 << 16) or 2 * room < key_bits:  # small inputs, or too wide keys: numpy's stable sort
         order = np.argsort(key, kind="stable").astype(np.int64, copy=False)
         return order, key.astype(np.int64)[order]
-    # group by the top bits of the key first (stable: the index is packed below the bucket)
-    rest = key_bits - top
+    # two stable passes, least significant part first (LSD): low bits, then high bits
     k64 = key.astype(np.int64)
-    order = argsort_keys(k64 >> np.int64(rest), top)
-    counts = np.bincount(k64 >> np.int64(rest), minlength=1 << top)
-    ends = np.cumsum(counts)
-    packed = k64[order]
-    packed &= np.int64((1 << rest) - 1)
-    packed <<= np.int64(idx_bits)
-    packed |= order
-    start = 0
-    for end in ends[counts > 0]:
-        packed[start:end].sort()
-        start = int(end)
-    order = packed & low
-    return order, k64[order]
+    rest = key_bits - room
+    low = k64 & np.int64((1 << rest) - 1)
+    first = argsort_keys(low, rest)
+    high = (k64 >> np.int64(rest))[first]
+    second, high_sorted = sort_keys(high, room)
+    order = first[second]
+    return order, (high_sorted << np.int64(rest)) | low[order]
 
 
 def argsort_u64(key: np.ndarray) -> np.ndarray:
