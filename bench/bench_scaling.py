@@ -73,7 +73,7 @@ def rerender_worker(path: str, threads: int | None) -> None:
     np._core.multiarray._set_madvise_hugepage(False)  # as the CLI process does
     from lineart.renderer import Renderer
 
-    r = Renderer(path, threads=threads)
+    r = Renderer(path) if threads is None else Renderer(path, threads=threads)  # (older code: no threads)
     r.render(view="iso")
     views = []
     for view in REVIEWS:
