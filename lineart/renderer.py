@@ -63,7 +63,7 @@ def make_camera(mesh: Mesh, camera: Camera | dict | str | None = None, options: 
             return Camera(opts.eye, target, up, None, opts.ortho_height, w, h)
         return Camera(opts.eye, target, up, DEFAULT_FOV_DEG if opts.fov_deg is None else opts.fov_deg, None, w, h)
     return named_view(opts.view, mesh.used_vertices, up_axis=up_axis, ortho=opts.ortho, width=w, height=h,
-                      fov_deg=DEFAULT_FOV_DEG if opts.fov_deg is None else opts.fov_deg)
+                      fov_deg=DEFAULT_FOV_DEG if opts.fov_deg is None else opts.fov_deg, sphere=mesh.bounding_sphere)
 
 
 class Scene:

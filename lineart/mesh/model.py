@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from lineart.core.ragged import ranges
-from lineart.core.sorting import argsort_keys, bits_for
+from lineart.core.sorting import bits_for, sort_keys
 
 #: Base colour of faces that have no material, linear RGB in [0, 1].
 DEFAULT_COLOR = (0.8, 0.8, 0.8)
@@ -169,6 +169,22 @@ class Mesh:
         return _readonly(n / np.where(length > 0, length, 1.0)[:, None])
 
     @cached_property
+    def facing_columns(self) -> tuple[np.ndarray, ...]:
+        """View-independent columns for per-view facing tests, each (F,) float64 contiguous:
+        the unit normal's x, y, z and the face's first vertex x, y, z (world units). Kept so a
+        new camera costs elementwise passes only, no gathers."""
+        n = self.face_normals
+        p = self.vertices[self.faces[:, 0]]
+        return tuple(_readonly(c) for c in (n[:, 0], n[:, 1], n[:, 2], p[:, 0], p[:, 1], p[:, 2]))
+
+    @cached_property
+    def bounding_sphere(self) -> tuple[np.ndarray, float]:
+        """Framing sphere of ``CAMERA.md`` over the used vertices: ``(centre (3,), radius)``."""
+        from lineart.core.camera import bounding_sphere
+
+        return bounding_sphere(self.used_vertices)
+
+    @cached_property
     def face_areas(self) -> np.ndarray:
         """(F,) float64 face areas, world units squared."""
         return _readonly(0.5 * _norms(self._face_cross))
@@ -266,7 +282,9 @@ class Mesh:
         N = self.face_normals
         cos = np.ones(n)
         g0, g1 = f0[has2], f1[has2]
-        c = (N[g0] * N[g1]).sum(axis=1)
+        c = N[g0]
+        c *= N[g1]
+        c = c[:, 0] + c[:, 1] + c[:, 2]  # the row sums, in order, without a slow axis reduction
         cos[has2] = np.where(consistent[has2], c, -c)
         diff_mat = np.zeros(n, dtype=bool)
         diff_mat[has2] = self.face_material[g0] != self.face_material[g1]
@@ -340,8 +358,7 @@ def build_topology(faces: np.ndarray, n_vertices: int) -> Topology:
     forward_he = start_v < end_v
     nv = max(n_vertices, 1)
     key = lo.astype(np.int64) * np.int64(nv) + hi
-    order = argsort_keys(key, bits_for(nv * nv))  # stable: ascending half-edge (face) within an edge
-    skey = key[order]
+    order, skey = sort_keys(key, bits_for(nv * nv))  # stable: ascending half-edge (face) within an edge
     del key
     start = np.ones(len(skey), dtype=bool)
     start[1:] = skey[1:] != skey[:-1]
