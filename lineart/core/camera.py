@@ -130,7 +130,9 @@ class Camera:
         for name in ("width", "height"):
             value = getattr(self, name)
             if isinstance(value, bool) or not float(value).is_integer() or int(value) <= 0 or int(value) > 1 << 16:
-                raise CameraError(f"image {name} must be a positive whole number of pixels (at most 65536), got {value}")
+                raise CameraError(
+                    f"image {name} must be a positive whole number of pixels (at most 65536), got {value}"
+                )
             object.__setattr__(self, name, int(value))
 
     # ----------------------------------------------------------------- frame
@@ -267,7 +269,7 @@ class Camera:
         return json.dumps(self.to_dict(), indent=2)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "Camera":
+    def from_dict(cls, data: dict[str, Any]) -> Camera:
         """Build from a ``CAMERA.md`` JSON object; raises ``CameraError`` on missing or bad keys."""
         if not isinstance(data, dict):
             raise CameraError("camera must be a JSON object")
@@ -287,7 +289,7 @@ class Camera:
             raise CameraError(f"camera has a malformed value: {exc}") from None
 
     @classmethod
-    def from_file(cls, path: str | Path) -> "Camera":
+    def from_file(cls, path: str | Path) -> Camera:
         """Read a camera JSON file (``CAMERA.md``)."""
         p = Path(path)
         try:

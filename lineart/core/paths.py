@@ -6,6 +6,7 @@ objects are built only at the output. Path operations that only need the geometr
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,7 +29,7 @@ class Paths:
     closed: np.ndarray
 
     @staticmethod
-    def empty() -> "Paths":
+    def empty() -> Paths:
         return Paths(np.zeros((0, 2)), np.zeros(1, dtype=np.int64), np.zeros(0, dtype=bool))
 
     def __len__(self) -> int:
@@ -37,7 +38,7 @@ class Paths:
     def __getitem__(self, i: int) -> np.ndarray:
         return self.vertices[self.offsets[i]:self.offsets[i + 1]]
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[np.ndarray]:
         for i in range(len(self)):
             yield self[i]
 
@@ -80,7 +81,7 @@ class Paths:
         return total + float(np.linalg.norm(firsts - lasts, axis=1).sum())
 
     @staticmethod
-    def concatenate(items: "list[Paths]") -> "Paths":
+    def concatenate(items: list[Paths]) -> Paths:
         items = [p for p in items if len(p)]
         if not items:
             return Paths.empty()

@@ -27,7 +27,7 @@ class Page:
     fit: str = "image"
 
     @staticmethod
-    def parse(spec: str, *, landscape: bool = False, margin_mm: float = 10.0, fit: str = "image") -> "Page":
+    def parse(spec: str, *, landscape: bool = False, margin_mm: float = 10.0, fit: str = "image") -> Page:
         """``A4``, ``A3``, ``A5``, ``letter``, ``legal`` or ``WxHmm`` (e.g. ``200x150mm``)."""
         key = spec.strip().upper()
         if key in PAGE_SIZES_MM:

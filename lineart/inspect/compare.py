@@ -86,7 +86,7 @@ class RenderBuffers:
         return self.face >= 0
 
 
-def buffers_from_faces(mesh: "Mesh", camera: Camera, face: np.ndarray,
+def buffers_from_faces(mesh: Mesh, camera: Camera, face: np.ndarray,
                        shaded: np.ndarray | None = None) -> RenderBuffers:
     """Depth, normal and material buffers from a face-id image ``face`` (H, W) int64."""
     h, w = face.shape
@@ -112,7 +112,7 @@ def buffers_from_faces(mesh: "Mesh", camera: Camera, face: np.ndarray,
     return RenderBuffers(camera, face, depth, normal, material, shaded)
 
 
-def render_buffers(mesh: "Mesh", camera: Camera, *, shaded: bool = True) -> RenderBuffers:
+def render_buffers(mesh: Mesh, camera: Camera, *, shaded: bool = True) -> RenderBuffers:
     """Render ``mesh`` with pyvista through ``camera`` and return its :class:`RenderBuffers`."""
     from lineart.inspect.preview import new_plotter, render_face_ids, render_shaded
 
@@ -125,7 +125,7 @@ def render_buffers(mesh: "Mesh", camera: Camera, *, shaded: bool = True) -> Rend
     return buffers_from_faces(mesh, camera, face, img)
 
 
-def _plane_gradient(mesh: "Mesh", b: RenderBuffers) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _plane_gradient(mesh: Mesh, b: RenderBuffers) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(value, d/dx, d/dy) of the depth channel per hit pixel: ``1/z`` (perspective) or ``z``
     (orthographic), with its exact image gradient on the pixel's face plane (per pixel)."""
     cam = b.camera
@@ -146,7 +146,7 @@ def _plane_gradient(mesh: "Mesh", b: RenderBuffers) -> tuple[np.ndarray, np.ndar
     return z, -nr / (s * nf), nu / (s * nf)
 
 
-def render_edges(mesh: "Mesh", buffers: RenderBuffers, *, crease_deg: float = 60.0,
+def render_edges(mesh: Mesh, buffers: RenderBuffers, *, crease_deg: float = 60.0,
                  jump_px: float = DEFAULT_JUMP_PX) -> np.ndarray:
     """(H, W) bool: the render's own edges (see the module docstring). ``crease_deg``: degrees
     between normals; ``jump_px``: depth jump in pixel footprints."""
@@ -199,7 +199,7 @@ def _neighbour_on_other_face(face: np.ndarray, flag: np.ndarray) -> np.ndarray:
 COPLANAR_DEG = 0.8
 
 
-def _material_edges(mesh: "Mesh", b: RenderBuffers) -> np.ndarray:
+def _material_edges(mesh: Mesh, b: RenderBuffers) -> np.ndarray:
     """(H, W) bool: pixels whose 4-neighbour sees a face of another material, except between
     coplanar faces that share no vertex (overlapping copies)."""
     face, mat, hit = b.face, b.material, b.hit
@@ -290,7 +290,7 @@ def tone_settings(settings: dict[str, Any]) -> dict[str, Any] | None:
     return t
 
 
-def render_tones(mesh: "Mesh", buffers: RenderBuffers, light: np.ndarray, thresholds: list[float], *,
+def render_tones(mesh: Mesh, buffers: RenderBuffers, light: np.ndarray, thresholds: list[float], *,
                  smooth: bool = False) -> np.ndarray:
     """(H, W) int64 tone per pixel (-1 on background): ``i = clip(n . L, 0, 1)`` with the
     two-sided normal (flat), or ``n . L`` interpolated across the face from the vertex normals
@@ -330,7 +330,7 @@ def _barycentric(p: np.ndarray, tri: np.ndarray) -> np.ndarray:
     return np.stack([1.0 - b1 - b2, b1, b2], axis=1)
 
 
-def tone_agreement(mesh: "Mesh", svg_text: str, buffers: RenderBuffers, settings: dict[str, Any],
+def tone_agreement(mesh: Mesh, svg_text: str, buffers: RenderBuffers, settings: dict[str, Any],
                    metadata: dict[str, Any] | None = None) -> tuple[float | None, int]:
     """(share of agreeing pixels or None, pixels compared): each tone sub-layer of the SVG's
     ``tones`` layer rasterized filled, against :func:`render_tones` with the drawing's light and
@@ -482,9 +482,9 @@ def compare(source: Any, svg: str | Path, camera: Camera | dict | str | None = N
     SVG's lineart metadata. ``tolerance_px``: match distance, pixels. Returns a
     :class:`Comparison`.
     """
-    from lineart.renderer import Renderer, make_camera
     from lineart.mesh.model import Mesh
     from lineart.output.svg import read_metadata
+    from lineart.renderer import Renderer, make_camera
 
     if not (tolerance_px >= 0 and math.isfinite(tolerance_px)):
         raise OptionError(f"tolerance must be 0 or more pixels, got {tolerance_px}")

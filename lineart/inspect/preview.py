@@ -131,9 +131,9 @@ def apply_camera(plotter: Any, camera: Camera, vertices: np.ndarray | None = Non
     if hasattr(vc, "parallel_projection"):  # pyvista's camera caches the flag: set it through pyvista
         vc.parallel_projection = not camera.perspective
     vc.SetParallelProjection(not camera.perspective)
-    if camera.perspective:
+    if camera.fov_deg is not None:  # perspective
         vc.SetViewAngle(float(camera.fov_deg))
-    else:
+    elif camera.ortho_height is not None:
         vc.SetParallelScale(float(camera.ortho_height) / 2.0)
     if vertices is None:
         b = np.asarray(plotter.renderer.ComputeVisiblePropBounds(), dtype=np.float64).reshape(3, 2)
@@ -142,7 +142,7 @@ def apply_camera(plotter: Any, camera: Camera, vertices: np.ndarray | None = Non
     plotter.camera_set = True
 
 
-def to_polydata(mesh: "Mesh") -> Any:
+def to_polydata(mesh: Mesh) -> Any:
     """The mesh as a ``pyvista.PolyData`` of triangles (same vertex and face order)."""
     pv = pyvista_module()
     return pv.PolyData.from_regular_faces(np.asarray(mesh.vertices, dtype=np.float64),
@@ -155,7 +155,7 @@ def _check_size(plotter: Any, camera: Camera, img: np.ndarray) -> None:
                            f"{camera.width}x{camera.height}")
 
 
-def render_face_ids(mesh: "Mesh", camera: Camera, plotter: Any | None = None, *,
+def render_face_ids(mesh: Mesh, camera: Camera, plotter: Any = None, *,
                     culling: str | None = None) -> np.ndarray:
     """(H, W) int64: the mesh face seen at each pixel centre in a VTK render (-1: background).
 
@@ -196,7 +196,7 @@ def render_face_ids(mesh: "Mesh", camera: Camera, plotter: Any | None = None, *,
             plotter.close()
 
 
-def render_shaded(mesh: "Mesh", camera: Camera, plotter: Any | None = None,
+def render_shaded(mesh: Mesh, camera: Camera, plotter: Any = None,
                   grey: float = SURFACE_GREY) -> np.ndarray:
     """(H, W, 3) uint8: the mesh flat-shaded in grey with a headlight, on white, through ``camera``."""
     own = plotter is None
@@ -228,7 +228,7 @@ def _segments_polydata(world: np.ndarray) -> Any:
     return pv.PolyData(pts, lines=cells)
 
 
-def add_drawing(plotter: Any, drawing: "Drawing", *, line_width: float = 2.0,
+def add_drawing(plotter: Any, drawing: Drawing, *, line_width: float = 2.0,
                 hidden_opacity: float = 0.45) -> None:
     """Add the drawing's pieces to ``plotter`` as 3D lines coloured per layer (see
     :data:`LAYER_COLORS`). Visible lines are depth-tested (the surface is pushed back with a
@@ -272,7 +272,7 @@ def _draw_on_top(plotter: Any, actor: Any) -> None:
     plotter._lineart_overlay = overlay  # keep a reference for the plotter's lifetime
 
 
-def preview(source: Any, camera: Camera | dict | str | None = None, *, drawing: "Drawing | None" = None,
+def preview(source: Any, camera: Camera | dict | str | None = None, *, drawing: Drawing | None = None,
             view: str = "iso", ortho: bool = False, size: tuple[int, int] | None = None,
             fov_deg: float | None = None, up_axis: str | None = None, crease_deg: float = 60.0,
             hidden: bool = True, line_width: float = 2.0, off_screen: bool = False,

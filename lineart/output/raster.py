@@ -14,8 +14,9 @@ from __future__ import annotations
 
 import io
 import re
+from collections.abc import Iterable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Iterable
+from typing import TYPE_CHECKING, Any
 from xml.etree import ElementTree as ET
 
 import numpy as np
@@ -108,7 +109,7 @@ def svg_to_png(svg_text: str, *, dpi: float = 96.0, background: str | None = "wh
     return _render(svg_text, dpi=dpi, background=background)
 
 
-def write_png(drawing: "Drawing | str", path: str | Path, *, dpi: float = 96.0,
+def write_png(drawing: Drawing | str, path: str | Path, *, dpi: float = 96.0,
               background: str | None = "white", **svg_options: Any) -> None:
     """Rasterize a drawing (or SVG text) to a PNG file, atomically. ``svg_options`` as for
     :func:`lineart.svg.to_svg` (page, stroke widths, ...)."""
