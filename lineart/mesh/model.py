@@ -637,7 +637,12 @@ def read(source: Any, *, up_axis: str | None = None, max_faces: int | None = MAX
             check_max_faces(name, declared, max_faces, declared=True)
         file_up = _FORMAT_UP.get(ext, "z")
         try:
-            scene = trimesh.load_scene(str(path), process=False)
+            if ext == "obj":  # the OBJ and its MTL decoded alike (lineart.mesh.encoding)
+                from lineart.mesh.encoding import load_obj_scene
+
+                scene = load_obj_scene(path, process=False)
+            else:
+                scene = trimesh.load_scene(str(path), process=False)
         except PermissionError:
             raise MeshError(f"{path}: permission denied") from None
         except Exception as exc:  # noqa: BLE001 - loaders raise anything on bad files
