@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import codecs
 import io
+import os
 from pathlib import Path
 from typing import Any
 
@@ -54,35 +55,30 @@ def _utf8(data: bytes) -> bytes:
     return decode_text(data).encode("utf-8")
 
 
-class _TextResolver:
-    """A trimesh file-path resolver that hands out ``.mtl`` files re-encoded as UTF-8."""
+def _text_resolver(directory: str) -> Any:
+    """A trimesh file-path resolver rooted at ``directory`` that hands out ``.mtl`` files
+    re-encoded as UTF-8 (other assets unchanged)."""
+    from trimesh.resolvers import FilePathResolver
 
-    def __init__(self, inner: Any) -> None:
-        self._inner = inner
+    class TextResolver(FilePathResolver):
+        def get(self, name: str) -> bytes:
+            data = super().get(name)
+            if str(name).lower().endswith(".mtl") and isinstance(data, bytes):
+                return _utf8(data)
+            return data
 
-    def get(self, name: str) -> bytes:
-        data = self._inner.get(name)
-        if str(name).lower().endswith(".mtl") and isinstance(data, bytes):
-            return _utf8(data)
-        return data
+        def namespaced(self, namespace: str) -> FilePathResolver:
+            return TextResolver(os.path.join(self.parent, namespace), allow_anywhere=self.allow_anywhere)
 
-    def __getitem__(self, name: str) -> bytes:
-        return self.get(name)
-
-    def namespaced(self, namespace: str) -> _TextResolver:
-        return _TextResolver(self._inner.namespaced(namespace))
-
-    def __getattr__(self, attr: str) -> Any:  # keys, write, file_name ... as the wrapped resolver
-        return getattr(self._inner, attr)
+    return TextResolver(directory)
 
 
 def load_obj_scene(path: Path, **kwargs: Any) -> Any:
     """``trimesh.load_scene`` of an OBJ file, the OBJ and its MTL files decoded by
     :func:`decode_text`. ``kwargs`` go to trimesh (e.g. ``process=False``)."""
     import trimesh
-    from trimesh.resolvers import FilePathResolver
 
-    resolver = _TextResolver(FilePathResolver(str(path)))
+    resolver = _text_resolver(str(path))
     text = _utf8(Path(path).read_bytes())
     return trimesh.load_scene(io.BytesIO(text), file_type="obj", resolver=resolver, **kwargs)
 
