@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The base install on its own: build the wheel, install it alone (no extras) into a fresh
 # temporary venv, and render every mesh format lineart claims to read with `lineart render`:
-# PLY (ASCII and binary), STL, OFF, GLB, glTF (JSON + .bin buffers) and an OBJ+MTL whose text
-# is Latin-1, not UTF-8. Each SVG must exist and hold paths. Exit status 1 on any failure.
+# PLY (ASCII and binary), STL (ASCII, and binary with a header that is not UTF-8), OFF (and one
+# with a Latin-1 comment), GLB, glTF (JSON + .bin buffers) and an OBJ+MTL whose text is
+# Latin-1, not UTF-8. Each SVG must exist and hold paths. Exit status 1 on any failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 repo=$(pwd)
@@ -32,16 +33,23 @@ if ! "$py" -c 'import importlib.resources as r; assert r.files("lineart").joinpa
     exit 1
 fi
 
-# glTF (JSON + external buffers) made from a shared mesh by the installed trimesh
+# variants made from shared meshes by the installed trimesh: glTF (JSON + external buffers),
+# a binary STL whose 80-byte header is not text, an OFF with a Latin-1 comment
 mkdir -p gltf
-"$py" - "$repo/tests/data/nut.ply" gltf <<'EOF'
+"$py" - "$repo/tests/data" <<'EOF'
 import sys
 from pathlib import Path
 
 import trimesh
 
-for name, data in trimesh.load_mesh(sys.argv[1]).export(file_type="gltf").items():
-    (Path(sys.argv[2]) / name).write_bytes(data)
+data = Path(sys.argv[1])
+for name, blob in trimesh.load_mesh(data / "nut.ply").export(file_type="gltf").items():
+    (Path("gltf") / name).write_bytes(blob)
+stl = bytearray(trimesh.load_mesh(data / "openscad_example001.stl").export(file_type="stl"))
+stl[:80] = (b"COLOR=\xff\xfe\x80\x00 MATERIAL=\xe6\xf8\xe5 " + bytes(range(200, 256)))[:80]
+Path("binary-header.stl").write_bytes(bytes(stl))
+off = (data / "pinion.off").read_bytes()
+Path("latin1-comment.off").write_bytes(off.replace(b"\n", b"\n# tandhjul, m\xe6rket\n", 1))
 EOF
 
 meshes=(
@@ -51,6 +59,8 @@ meshes=(
     "$repo/tests/data/pinion.off"
     "$repo/tests/data/yxa.glb"
     "$tmp/gltf/model.gltf"
+    "$tmp/binary-header.stl"
+    "$tmp/latin1-comment.off"
     "$repo/tests/data/regr01/regr01.obj"
 )
 failed=0
@@ -80,5 +90,5 @@ EOF
     fi
     printf 'wheel-alone: ok   %-26s %4d paths  %5.1f s\n' "$name" "$paths" "$(awk -v a="$t0" -v b="$EPOCHREALTIME" 'BEGIN { print b - a }')"
 done
-echo "wheel-alone: $(( $(date +%s) - start )) s in all (wheel build, venv, install, ${#meshes[@]} renders)"
+echo "wheel-alone: $(( $(date +%s) - start )) s (wheel build, venv, install, ${#meshes[@]} renders; not the clean-up)"
 exit "$failed"

@@ -246,6 +246,10 @@ def cmd_render(args: argparse.Namespace) -> int:
     plot = args.plot or out_kind == "hpgl"
     if page is None and (plot or args.sheet or args.scale):  # plotting, sheets and scales are on a page
         page = Page.parse("A4", landscape=args.landscape, margin_mm=args.margin, fit=args.fit)
+    if out_kind == "png":  # a raster too big for memory is refused before any work
+        from lineart.output.raster import check_png_request
+
+        check_png_request(_size(args.size) if args.size else None, page)
     if (plot or args.sheet) and args.hatch is not None:
         args.no_tones = True  # fills neither plot nor go on sheets: the hatching draws the tones
     tone_opts = _tone_options(args, page)  # validated before the mesh is loaded

@@ -13,6 +13,7 @@ Optional extra: ``pip install 'lineart[preview]'`` (resvg-py, pillow).
 from __future__ import annotations
 
 import io
+import math
 import re
 from collections.abc import Iterable
 from pathlib import Path
@@ -24,6 +25,7 @@ import numpy as np
 from lineart.core.errors import LineartError, OptionError
 
 if TYPE_CHECKING:  # pragma: no cover
+    from lineart.core.units import Page
     from lineart.drawing import Drawing
 
 SVG_NS = "http://www.w3.org/2000/svg"
@@ -41,8 +43,88 @@ _PAINT_ATTRS = ("style", "class", "opacity", "fill", "fill-opacity", "fill-rule"
                 "marker-start", "marker-mid", "marker-end", "vector-effect")
 
 
+#: The largest raster lineart makes: its RGBA buffer (4 bytes a pixel) may take at most this
+#: many bytes, 1 GiB, e.g. 16384 x 16384 pixels or an A4 page at 2400 dpi. resvg holds the
+#: buffer and the PNG being encoded at once, and a decoded copy follows for masks, so a raster
+#: past it would take several GB (30000 x 30000 took 7 GB) before any output is written.
+MAX_RASTER_BYTES = 1 << 30
+
+#: CSS units of an SVG's width and height, in inches (px are 1/96 in; resvg maps the document's
+#: physical units to pixels at ``dpi``).
+_UNIT_INCHES = {"in": 1.0, "cm": 1.0 / 2.54, "mm": 1.0 / 25.4, "pt": 1.0 / 72.0, "pc": 1.0 / 6.0}
+
+
 class RasterError(LineartError):
     """The SVG cannot be rasterized (resvg-py missing, or not a valid SVG)."""
+
+
+def check_raster_size(width: int, height: int, *, dpi: float | None = None) -> None:
+    """Raise :class:`~lineart.OptionError` if a ``width`` x ``height`` pixel raster would need
+    more than :data:`MAX_RASTER_BYTES` for its RGBA buffer; ``dpi``: the resolution a page was
+    to be rasterized at (named in the message)."""
+    need = 4 * int(width) * int(height)
+    if need <= MAX_RASTER_BYTES:
+        return
+    at = f" (a page at {dpi:g} dpi)" if dpi is not None else ""
+    fix = "a smaller page or dpi" if dpi is not None else "a smaller image size (--size)"
+    raise OptionError(
+        f"PNG of {int(width)}x{int(height)} pixels{at} needs {need / 1e9:.1f} GB of memory for its pixels "
+        f"alone, over the {MAX_RASTER_BYTES / 2**30:g} GiB limit (lineart.output.raster.MAX_RASTER_BYTES): "
+        f"use {fix}"
+    )
+
+
+def check_png_request(size: tuple[int, int] | None, page: Page | None = None, dpi: float = 96.0) -> None:
+    """:func:`check_raster_size` for a PNG asked for by image ``size`` (pixels) or by ``page``
+    (mm, rasterized at ``dpi``), before anything is rendered; nothing to check without either."""
+    if page is not None:
+        px = dpi / 25.4
+        check_raster_size(math.floor(page.width_mm * px + 0.5), math.floor(page.height_mm * px + 0.5), dpi=dpi)
+    elif size is not None:
+        check_raster_size(*size)
+
+
+def _svg_length(value: str | None, dpi: float) -> float | None:
+    """An SVG root width/height in pixels at ``dpi`` (None: missing, a percentage or unreadable)."""
+    m = re.fullmatch(r"\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*([a-z]*)\s*", value or "")
+    if not m:
+        return None
+    number, unit = float(m.group(1)), m.group(2)
+    if unit in ("", "px"):
+        return number
+    if unit in _UNIT_INCHES:
+        return number * _UNIT_INCHES[unit] * dpi
+    return None
+
+
+def raster_size(svg_text: str, dpi: float = 96.0) -> tuple[int, int]:
+    """``(width, height)`` in pixels of the raster :func:`svg_to_png` makes of ``svg_text``: the
+    root's width and height (px, or physical units at ``dpi``), else its viewBox; read from the
+    root tag alone. (0, 0) when the SVG gives neither."""
+    w, h, _ = _raster_size(svg_text, dpi)
+    return w, h
+
+
+def _raster_size(svg_text: str, dpi: float) -> tuple[int, int, bool]:
+    """:func:`raster_size` and whether the size is in physical units (a page: depends on dpi)."""
+    m = re.search(r"<svg\b[^>]*>", svg_text[:65536])
+    tag = m.group(0) if m else ""
+
+    def attr(name: str) -> str | None:
+        a = re.search(rf"\s{name}\s*=\s*[\"']([^\"']*)[\"']", tag)
+        return a.group(1) if a else None
+
+    w, h = _svg_length(attr("width"), dpi), _svg_length(attr("height"), dpi)
+    physical = (w, h) != (_svg_length(attr("width"), 2 * dpi), _svg_length(attr("height"), 2 * dpi))
+    box = [float(v) for v in re.split(r"[\s,]+", (attr("viewBox") or "").strip()) if v]
+    if len(box) == 4:
+        if w is None and h is None:
+            w, h = box[2], box[3]
+        elif w is None and h is not None and box[3] > 0:
+            w = h * box[2] / box[3]
+        elif h is None and w is not None and box[2] > 0:
+            h = w * box[3] / box[2]
+    return math.floor((w or 0.0) + 0.5), math.floor((h or 0.0) + 0.5), physical  # resvg rounds
 
 
 def _resvg() -> Any:
@@ -55,6 +137,11 @@ def _resvg() -> Any:
 
 def _render(svg_text: str, *, width: int | None = None, height: int | None = None, dpi: float = 96.0,
             background: str | None = None, style_sheet: str | None = None) -> bytes:
+    if width is not None and height is not None:
+        check_raster_size(width, height)
+    else:
+        w, h, physical = _raster_size(svg_text, dpi)
+        check_raster_size(w, h, dpi=dpi if physical else None)
     kwargs: dict[str, Any] = {"svg_string": svg_text, "dpi": float(dpi)}
     if width is not None:
         kwargs["width"] = int(width)
@@ -267,5 +354,8 @@ def layer_mask(svg_text: str, width: int, height: int, layers: Iterable[str] = L
     return rgba[..., 3] > ALPHA_THRESHOLD * 255.0
 
 
-__all__ = ["svg_to_png", "write_png", "write_image", "png_bytes", "decode_png", "layer_mask", "render_in_frame",
-           "layer_labels", "pixel_frame", "RasterError", "LINE_LAYERS"]
+__all__ = [
+    "MAX_RASTER_BYTES", "check_raster_size", "check_png_request", "raster_size", "svg_to_png", "write_png",
+    "write_image", "png_bytes", "decode_png", "layer_mask", "render_in_frame", "layer_labels", "pixel_frame",
+    "RasterError", "LINE_LAYERS",
+]
