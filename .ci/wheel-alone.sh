@@ -34,7 +34,8 @@ if ! "$py" -c 'import importlib.resources as r; assert r.files("lineart").joinpa
 fi
 
 # variants made from shared meshes by the installed trimesh: glTF (JSON + external buffers),
-# a binary STL whose 80-byte header is not text, an OFF with a Latin-1 comment
+# a binary STL whose 80-byte header is not text, an OFF with a Latin-1 comment (read with
+# charset-normalizer)
 mkdir -p gltf
 "$py" - "$repo/tests/data" <<'EOF'
 import sys

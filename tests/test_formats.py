@@ -50,7 +50,7 @@ def test_each_format_renders_lines(name):
 
 
 def test_base_install_requires_charset_normalizer():
-    """trimesh decodes non-UTF-8 STL headers and OFF/STL text with charset-normalizer, and
+    """trimesh decodes OFF and ASCII STL text that is not UTF-8 with charset-normalizer, and
     nothing else in the base install brings it: lineart must (no extra marker)."""
     base = [r for r in metadata.requires("lineart") or [] if "extra ==" not in r]
     assert any(re.match(r"charset[-_]normalizer\b", r, re.I) for r in base), base
@@ -140,8 +140,7 @@ def test_textured_obj_keeps_its_texture_bytes(tmp_path):
 
 
 def test_binary_stl_with_a_non_utf8_header(tmp_path):
-    """Binary STL headers are 80 free bytes (often a CAD tool's binary colour record): trimesh
-    decodes them as text, which needs charset-normalizer when they are not UTF-8."""
+    """Binary STL headers are 80 free bytes (often a CAD tool's binary colour record), not text."""
     mesh = trimesh.load_mesh(DATA / "openscad_example001.stl")
     data = bytearray(mesh.export(file_type="stl"))
     data[:80] = (b"COLOR=\xff\xfe\x80\x00 MATERIAL=\xe6\xf8\xe5 " + bytes(range(200, 256)))[:80]
@@ -150,6 +149,7 @@ def test_binary_stl_with_a_non_utf8_header(tmp_path):
 
 
 def test_ascii_stl_and_off_with_latin1_text(tmp_path):
+    """trimesh decodes OFF and ASCII STL text that is not UTF-8 with charset-normalizer."""
     stl = (DATA / "openscad_example001.stl").read_bytes()
     assert stl.startswith(b"solid ")
     first = stl.index(b"\n")
