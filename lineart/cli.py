@@ -342,15 +342,20 @@ def cmd_preview(args: argparse.Namespace) -> int:
         raise OptionError(f"--screenshot must be a .png path, got {args.screenshot!r}")
     if not args.screenshot and not has_display():
         raise OptionError("no display to open a window on: use --screenshot OUT.png")
+    from lineart.fills.options import ToneOptions
+
+    light = _floats(args.light_camera, 3, "--light-camera") if args.light_camera else None
+    tones = ToneOptions.build(args.tones, light_camera=light, smooth=args.smooth_tones)  # None: grey surface
     renderer = Renderer(args.mesh, up_axis=args.up_axis)
     cam = _camera_from_args(renderer, args)
     drawing = renderer.render(cam, crease_deg=args.crease, hidden=not args.no_hidden)
     for w in drawing.warnings:
         print(f"lineart: warning: {w}", file=sys.stderr)
     if args.screenshot:
-        screenshot(renderer, args.screenshot, drawing=drawing, line_width=args.line_width)
+        screenshot(renderer, args.screenshot, drawing=drawing, line_width=args.line_width, tones=tones)
     else:
-        preview(renderer, drawing=drawing, line_width=args.line_width).show(title=f"lineart preview: {renderer.mesh.name}")
+        preview(renderer, drawing=drawing, line_width=args.line_width, tones=tones).show(
+            title=f"lineart preview: {renderer.mesh.name}")
     return 0
 
 
@@ -548,6 +553,10 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--no-hidden", action="store_true", help="leave hidden lines out (default: drawn faint)")
     v.add_argument("--line-width", type=float, default=2.0, help="line width in pixels (default 2)")
     v.add_argument("--screenshot", metavar="OUT.png", help="render off-screen to a PNG instead of opening a window")
+    v.add_argument("--tones", type=int, help="colour the surface by its cel tones (2 to 8), unlit, as render's fills")
+    v.add_argument("--light-camera", metavar="X,Y,Z",
+                   help="camera-frame direction towards the light (default -0.5,0.6,0.8; turns tones on)")
+    v.add_argument("--smooth-tones", action="store_true", help="tones from interpolated vertex normals (turns tones on)")
     v.set_defaults(func=cmd_preview)
 
     c = sub.add_parser("compare", help="score an SVG against a pyvista render of the mesh (needs lineart[preview])")

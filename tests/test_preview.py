@@ -357,3 +357,89 @@ def test_headless_window_choice() -> None:
     res = _run(_PROBE, {"VTK_DEFAULT_OPENGL_WINDOW": "vtkOSOpenGLRenderWindow"})
     assert res.returncode == 0, res.stderr
     assert res.stdout.split()[:2] == ["vtkOSOpenGLRenderWindow", "vtkOSOpenGLRenderWindow"]
+
+
+# ----------------------------------------------------------------------------- preview tones
+
+def _tone_images(mesh: str, view: str, smooth: bool) -> tuple[np.ndarray, np.ndarray]:
+    """(shown, drawn): per pixel the tone index the preview shows (-1: not a tone colour, i.e.
+    background or a line) and the tone of the drawing's region at the pixel centre (-1: none)."""
+    import shapely
+
+    from lineart.fills.options import ToneOptions
+    from lineart.inspect.preview import preview, tone_table
+
+    r = lineart.Renderer(DATA / mesh)
+    opts = ToneOptions.build(3, smooth=smooth)
+    assert opts is not None
+    d = r.render(view=view, size=(320, 240), tones=opts, hidden=False)
+    p = preview(r, drawing=d, tones=opts, off_screen=True)
+    try:
+        img = np.asarray(p.screenshot(return_img=True, transparent_background=False))[..., :3].astype(int)
+    finally:
+        p.close()
+    table = tone_table(r.mesh, opts)[0].astype(int)  # one material: (3 tones, RGB)
+    assert len(np.unique(table, axis=0)) == 3
+    match = (img[..., None, :] == table[None, None]).all(axis=-1)
+    shown = np.where(match.any(axis=-1), match.argmax(axis=-1), -1)
+    yy, xx = np.mgrid[0:240, 0:320] + 0.5
+    drawn = np.full((240, 320), -1)
+    for geom, tone in zip(d.regions.geometry, d.regions.tone):
+        drawn[shapely.contains_xy(geom, xx, yy)] = tone
+    return shown, drawn
+
+
+@pytest.mark.parametrize("smooth", [False, True], ids=["flat", "smooth"])
+def test_preview_tones_match_the_drawing_regions(smooth: bool) -> None:
+    """Every pixel the preview paints in a tone colour shows the tone of the drawing's region
+    there (the preview is unlit: the colours are the regions' fills), all three tones appear,
+    and lines cover only a small part of the surface."""
+    shown, drawn = _tone_images("triceratops.off", "left", smooth)
+    both = (shown >= 0) & (drawn >= 0)
+    assert ((shown >= 0) & (drawn < 0)).sum() <= 0.01 * both.sum()  # no tone outside the regions
+    assert both.sum() >= 0.75 * (drawn >= 0).sum()
+    assert (shown[both] == drawn[both]).mean() >= 0.99
+    assert (np.bincount(shown[shown >= 0], minlength=3) > 0.1 * both.sum()).all()
+
+
+def test_preview_smooth_tones_differ_from_flat_ones() -> None:
+    flat, drawn_flat = _tone_images("triceratops.off", "left", False)
+    smooth, drawn_smooth = _tone_images("triceratops.off", "left", True)
+    both = (flat >= 0) & (smooth >= 0)
+    changed = both & (drawn_flat != drawn_smooth)
+    assert changed.sum() > 200  # the drawings differ there ...
+    assert (smooth[changed] == drawn_smooth[changed]).mean() >= 0.95  # ... and so do the previews
+    assert (flat[changed] == drawn_flat[changed]).mean() >= 0.95
+
+
+def test_preview_without_tones_stays_grey() -> None:
+    from lineart.inspect.preview import preview
+
+    p = preview(DATA / "pinion.off", view="front", size=(160, 120), off_screen=True)
+    try:
+        img = np.asarray(p.screenshot(return_img=True, transparent_background=False))[..., :3].astype(int)
+    finally:
+        p.close()
+    surface = np.ptp(img, axis=-1) <= 3
+    assert (surface & (img[..., 0] < 250)).mean() > 0.2  # shaded grey, not tone colours
+
+
+def test_preview_cli_tones(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from PIL import Image
+
+    from lineart.cli import main
+    from lineart.fills.options import ToneOptions
+    from lineart.inspect.preview import tone_table
+
+    out = tmp_path / "tones.png"
+    assert main(["preview", str(DATA / "pinion.off"), "--view", "front", "--size", "200x150", "--tones", "2",
+                 "--screenshot", str(out)]) == 0
+    img = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    opts = ToneOptions.build(2)
+    assert opts is not None
+    table = tone_table(lineart.load(DATA / "pinion.off"), opts)[0].astype(int)
+    painted = [(img == c).all(axis=-1).sum() for c in table]
+    assert sum(painted) > 0.2 * img.shape[0] * img.shape[1]
+    assert main(["preview", str(DATA / "pinion.off"), "--tones", "9", "--screenshot", str(tmp_path / "x.png")]) == 2
+    assert "tones must be a whole number from 2 to 8" in capsys.readouterr().err
+    assert not (tmp_path / "x.png").exists()

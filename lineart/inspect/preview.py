@@ -35,6 +35,7 @@ from lineart.core.errors import LineartError, OptionError
 
 if TYPE_CHECKING:  # pragma: no cover
     from lineart.drawing import Drawing
+    from lineart.fills.options import ToneOptions
     from lineart.mesh.model import Mesh
 
 #: Colour (RGB 0..1) of each line layer in the preview.
@@ -50,6 +51,9 @@ LAYER_COLORS: dict[str, tuple[float, float, float]] = {
 SURFACE_GREY = 0.82
 #: The near plane of ``CAMERA.md``: this fraction of the scene's bounding-sphere diameter.
 NEAR_FRACTION = 1e-4
+#: Smooth tones in the preview: lookup-table steps per unit of ``n . L`` (tone boundaries are
+#: placed to within 1/this of the drawing's; the table is a 1D texture, kept under 16384).
+SMOOTH_TONE_STEPS = 512
 #: Face ids are coded in 24-bit colour: this many faces per rendering pass.
 _IDS_PER_PASS = (1 << 24) - 1
 
@@ -219,6 +223,65 @@ def render_shaded(mesh: Mesh, camera: Camera, plotter: Any = None,
             plotter.close()
 
 
+def _hex_rgb(color: str) -> tuple[int, int, int]:
+    return int(color[1:3], 16), int(color[3:5], 16), int(color[5:7], 16)
+
+
+def tone_table(mesh: Mesh, options: ToneOptions) -> np.ndarray:
+    """(M, N, 3) uint8: the fill colour of each (material, tone), as the drawing's ``tones``
+    layer fills its regions (:meth:`lineart.fills.tones.Shading.fill`)."""
+    from lineart.mesh.model import DEFAULT_COLOR
+
+    ramp, shade = options.ramp, options.shading
+    mats = mesh.materials or ()
+    n_mat = max(len(mats), int(mesh.face_material.max(initial=0)) + 1)
+    base = [mats[m].color if m < len(mats) else DEFAULT_COLOR for m in range(n_mat)]
+    return np.array(
+        [[_hex_rgb(shade.fill(b, cel)) for cel in ramp.cel_colors] for b in base], dtype=np.uint8
+    ).reshape(n_mat, ramp.n_tones, 3)
+
+
+def tone_polydata(mesh: Mesh, camera: Camera, options: ToneOptions) -> tuple[Any, dict[str, Any]]:
+    """The mesh coloured by its cel tones for ``camera`` (``lineart.fills.tones``: the normal
+    turned towards the viewer, ``i = clip(n . L, 0, 1)``, tone = thresholds at or below ``i``)
+    and the ``add_mesh`` keywords that show it unlit.
+
+    Flat tones: one colour per face, exactly the tone the drawing gives the face. Smooth tones:
+    ``n . L`` from the vertex normals at each corner, interpolated across the face by the GPU
+    and looked up per pixel in a table of :data:`SMOOTH_TONE_STEPS` steps per unit of ``i``, so
+    tone boundaries are the drawing's iso-lines to within 1/``SMOOTH_TONE_STEPS`` of ``i``."""
+    from lineart.lines.edges import front_facing
+
+    pv = pyvista_module()
+    light = options.light_direction(camera)
+    side = np.where(front_facing(mesh, camera), 1.0, -1.0)
+    table = tone_table(mesh, options)
+    mat = np.asarray(mesh.face_material, dtype=np.int64)
+    ramp = options.ramp
+    if not options.smooth:
+        poly = to_polydata(mesh)
+        tone = ramp.tone((mesh.face_normals @ light) * side)
+        poly.cell_data["lineart_tone"] = table[mat, tone]
+        return poly, {"scalars": "lineart_tone", "rgb": True, "preference": "cell"}
+    # smooth: unshared corners carry 2*material + i, so one lookup table serves every material
+    n_faces = mesh.n_faces
+    corner = np.clip((mesh.vertex_normals @ light)[mesh.faces] * side[:, None], 0.0, 1.0)
+    poly = pv.PolyData.from_regular_faces(
+        np.asarray(mesh.vertices, dtype=np.float64)[mesh.faces].reshape(-1, 3),
+        np.arange(3 * n_faces, dtype=np.int64).reshape(n_faces, 3),
+    )
+    poly.point_data["lineart_tone"] = (2.0 * mat[:, None] + corner).reshape(-1)
+    n_mat = len(table)
+    x = (np.arange(2 * n_mat * SMOOTH_TONE_STEPS) + 0.5) / SMOOTH_TONE_STEPS  # step centres
+    m = np.floor(x / 2.0).astype(np.int64)
+    rgb = table[m, ramp.tone(np.minimum(x - 2.0 * m, 1.0))]
+    lut = pv.LookupTable()
+    lut.values = np.column_stack([rgb, np.full(len(rgb), 255, dtype=np.uint8)])
+    lut.scalar_range = (0.0, 2.0 * n_mat)
+    return poly, {"scalars": "lineart_tone", "cmap": lut, "clim": (0.0, 2.0 * n_mat),
+                  "interpolate_before_map": True, "preference": "point"}
+
+
 def _segments_polydata(world: np.ndarray) -> Any:
     """(N, 2, 3) world segments -> a ``pyvista.PolyData`` of N two-point lines."""
     pv = pyvista_module()
@@ -276,15 +339,17 @@ def preview(source: Any, camera: Camera | dict | str | None = None, *, drawing: 
             view: str = "iso", ortho: bool = False, size: tuple[int, int] | None = None,
             fov_deg: float | None = None, up_axis: str | None = None, crease_deg: float = 60.0,
             hidden: bool = True, line_width: float = 2.0, off_screen: bool = False,
-            notebook: bool | None = None) -> Any:
+            notebook: bool | None = None, tones: ToneOptions | int | None = None) -> Any:
     """A ``pyvista.Plotter`` with the mesh flat-shaded and its classified edges as coloured 3D
     lines, through the same camera :func:`lineart.render` would use.
 
     ``source``: a path, trimesh object, :class:`~lineart.mesh.Mesh` or a
     :class:`lineart.Renderer` (reused). ``drawing``: show this drawing's pieces instead of
     rendering one (its camera is used). ``hidden``: show hidden pieces faint. Camera arguments as
-    for :func:`lineart.render`. Call ``.show()`` on the result (a window, or inline in Jupyter)
-    or ``.screenshot(path)`` with ``off_screen=True``.
+    for :func:`lineart.render`. ``tones``: a number of tones (2 to 8) or
+    :class:`~lineart.fills.options.ToneOptions`: the surface is drawn unlit in its cel tone
+    colours (:func:`tone_polydata`) instead of flat-shaded grey. Call ``.show()`` on the result
+    (a window, or inline in Jupyter) or ``.screenshot(path)`` with ``off_screen=True``.
     """
     from lineart.renderer import Renderer
 
@@ -296,8 +361,15 @@ def preview(source: Any, camera: Camera | dict | str | None = None, *, drawing: 
     pv = pyvista_module()
     plotter = new_plotter(cam.width, cam.height, off_screen=off_screen, notebook=notebook)
     plotter.add_light(pv.Light(light_type="headlight"))
-    mesh_actor = plotter.add_mesh(to_polydata(renderer.mesh), color=(SURFACE_GREY,) * 3, smooth_shading=False,
-                                  show_scalar_bar=False, name="lineart-mesh")
+    from lineart.fills.options import ToneOptions
+
+    tone_opts = tones if isinstance(tones, ToneOptions) or tones is None else ToneOptions.build(tones)
+    if tone_opts is None:
+        mesh_actor = plotter.add_mesh(to_polydata(renderer.mesh), color=(SURFACE_GREY,) * 3, smooth_shading=False,
+                                      show_scalar_bar=False, name="lineart-mesh")
+    else:
+        poly, kwargs = tone_polydata(renderer.mesh, cam, tone_opts)
+        mesh_actor = plotter.add_mesh(poly, lighting=False, show_scalar_bar=False, name="lineart-mesh", **kwargs)
     mapper = mesh_actor.GetMapper()
     mapper.SetResolveCoincidentTopologyToPolygonOffset()
     mapper.SetRelativeCoincidentTopologyPolygonOffsetParameters(2.0, 2.0)
@@ -319,5 +391,8 @@ def screenshot(source: Any, path: str | Path, camera: Camera | dict | str | None
     atomic_write_bytes(Path(path), png_bytes(img))
 
 
-__all__ = ["preview", "screenshot", "has_display", "apply_camera", "clipping_range", "new_plotter", "render_face_ids",
-           "render_shaded", "add_drawing", "to_polydata", "pyvista_module", "PreviewError", "LAYER_COLORS"]
+__all__ = [
+    "preview", "screenshot", "has_display", "apply_camera", "clipping_range", "new_plotter", "render_face_ids",
+    "render_shaded", "add_drawing", "to_polydata", "tone_polydata", "tone_table", "pyvista_module", "PreviewError",
+    "LAYER_COLORS",
+]
