@@ -384,7 +384,7 @@ def _tone_images(mesh: str, view: str, smooth: bool) -> tuple[np.ndarray, np.nda
     shown = np.where(match.any(axis=-1), match.argmax(axis=-1), -1)
     yy, xx = np.mgrid[0:240, 0:320] + 0.5
     drawn = np.full((240, 320), -1)
-    for geom, tone in zip(d.regions.geometry, d.regions.tone):
+    for geom, tone in zip(d.regions.geometry, d.regions.tone, strict=True):
         drawn[shapely.contains_xy(geom, xx, yy)] = tone
     return shown, drawn
 
