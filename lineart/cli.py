@@ -556,7 +556,8 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--tones", type=int, help="colour the surface by its cel tones (2 to 8), unlit, like render's fills")
     v.add_argument("--light-camera", metavar="X,Y,Z",
                    help="camera-frame direction towards the light (default -0.5,0.6,0.8; turns tones on)")
-    v.add_argument("--smooth-tones", action="store_true", help="tones from interpolated vertex normals (on its own: 3 tones)")
+    v.add_argument("--smooth-tones", action="store_true",
+                   help="tones from interpolated vertex normals (on its own: 3 tones)")
     v.set_defaults(func=cmd_preview)
 
     c = sub.add_parser("compare", help="score an SVG against a pyvista render of the mesh (needs lineart[preview])")
