@@ -51,13 +51,20 @@ def decode_text(data: bytes) -> str:
 
 
 def _utf8(data: bytes) -> bytes:
-    """The text of ``data`` (any encoding :func:`decode_text` reads) as UTF-8 bytes."""
+    """The text of ``data`` (any encoding :func:`decode_text` reads) as UTF-8 bytes (``data``
+    itself when it is UTF-8 already without a byte-order mark: no copy of a large file)."""
+    if not data.startswith(tuple(bom for bom, _ in _BOMS)):
+        try:
+            data.decode("utf-8")
+            return data
+        except UnicodeDecodeError:
+            pass
     return decode_text(data).encode("utf-8")
 
 
-def _text_resolver(directory: str) -> Any:
-    """A trimesh file-path resolver rooted at ``directory`` that hands out ``.mtl`` files
-    re-encoded as UTF-8 (other assets unchanged)."""
+def _text_resolver(source: str) -> Any:
+    """A trimesh file-path resolver for the files beside ``source`` (a file path) that hands
+    out ``.mtl`` files re-encoded as UTF-8 (other assets unchanged)."""
     from trimesh.resolvers import FilePathResolver
 
     class TextResolver(FilePathResolver):
@@ -70,7 +77,7 @@ def _text_resolver(directory: str) -> Any:
         def namespaced(self, namespace: str) -> FilePathResolver:
             return TextResolver(os.path.join(self.parent, namespace), allow_anywhere=self.allow_anywhere)
 
-    return TextResolver(directory)
+    return TextResolver(source)
 
 
 def load_obj_scene(path: Path, **kwargs: Any) -> Any:
