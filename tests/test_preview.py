@@ -366,13 +366,14 @@ def _tone_images(mesh: str, view: str, smooth: bool) -> tuple[np.ndarray, np.nda
     background or a line) and the tone of the drawing's region at the pixel centre (-1: none)."""
     import shapely
 
-    from lineart.fills.options import ToneOptions
     from lineart.inspect.preview import preview, tone_table
+    from lineart.recipe import tone_options
 
     r = lineart.Renderer(DATA / mesh)
-    opts = ToneOptions.build(3, smooth=smooth)
-    assert opts is not None
-    d = r.render(view=view, size=(320, 240), tones=opts, hidden=False)
+    options = lineart.Options.from_mapping({"tones": 3, "smooth_tones": smooth})
+    opts = tone_options(options)  # what lineart preview --tones 3 [--smooth-tones] shows
+    assert opts is not None and opts.smooth == smooth
+    d = r.render(view=view, size=(320, 240), options=options, hidden=False)
     p = preview(r, drawing=d, tones=opts, off_screen=True)
     try:
         img = np.asarray(p.screenshot(return_img=True, transparent_background=False))[..., :3].astype(int)
@@ -441,5 +442,5 @@ def test_preview_cli_tones(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     painted = [(img == c).all(axis=-1).sum() for c in table]
     assert sum(painted) > 0.2 * img.shape[0] * img.shape[1]
     assert main(["preview", str(DATA / "pinion.off"), "--tones", "9", "--screenshot", str(tmp_path / "x.png")]) == 2
-    assert "tones must be a whole number from 2 to 8" in capsys.readouterr().err
+    assert "--tones must be between 2 and 8, got 9" in capsys.readouterr().err
     assert not (tmp_path / "x.png").exists()
