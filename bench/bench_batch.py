@@ -31,8 +31,8 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import benchutil  # noqa: E402
-import make_meshes  # noqa: E402
+import benchutil
+import make_meshes
 
 TEST_MESHES = ("nut.ply", "pinion.off", "openscad_example001.stl", "airplane.ply", "triceratops.off",
                "diplodocus.off", "yxa.glb", "regr01/regr01.obj")

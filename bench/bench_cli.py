@@ -117,8 +117,8 @@ def baseline_worker(path: str, process: bool) -> dict[str, float]:
     origin = np.array([[centre[0], centre[1], v[:, 2].max() + 1.0]], np.float32)
     hit = scene.run(origin, np.array([[0.0, 0.0, -1.0]], np.float32))
     t3 = time.perf_counter()
-    report = {"import": t1 - t0, "load": t2 - t1, "embree_scene": t3 - t2, "faces": int(len(f)),
-              "vertices": int(len(v)), "hit": int(np.asarray(hit)[0])}
+    report = {"import": t1 - t0, "load": t2 - t1, "embree_scene": t3 - t2, "faces": len(f),
+              "vertices": len(v), "hit": int(np.asarray(hit)[0])}
     print(json.dumps(report))
     return report
 

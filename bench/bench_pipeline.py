@@ -127,7 +127,7 @@ def worker(path: Path, view: str, size: tuple[int, int]) -> dict[str, Any]:
     stats = drawing.stats
     counts: dict[str, Any] = {
         "faces": int(stats["faces"]),
-        "vertices": int(len(renderer.mesh.vertices)),
+        "vertices": len(renderer.mesh.vertices),
         "candidate_edges": int(stats["candidate_edges"]),
         "edge_counts": {k: int(v) for k, v in stats["edge_counts"].items()},
         "pieces": int(stats["pieces"]),

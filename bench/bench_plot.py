@@ -28,7 +28,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from benchutil import ROOT, lineart_version  # noqa: E402
+from benchutil import ROOT, lineart_version
 
 MESHES = ["nut.ply", "airplane.ply", "blobby-shuffled.off", "diplodocus.off", "openscad_example001.stl",
           "pinion.off", "regr01/regr01.obj", "three_peaks.off", "triceratops.off", "yxa.glb"]

@@ -9,7 +9,7 @@ disagree with ``lineart ... --help``. ``docs/hooks.py`` calls :func:`cli_markdow
 from __future__ import annotations
 
 import argparse
-from typing import Iterator
+from collections.abc import Iterator
 
 #: Width of the usage blocks, characters (fixed, so the page does not depend on the terminal).
 USAGE_WIDTH = 76

@@ -11,6 +11,7 @@ document of layers) -> ``style`` -> ``renderer`` -> ``output`` (SVG, PNG, ...) -
 -> ``recipe`` -> front ends (``cli``, ``batch``, ``vpype_plugin``, ``studio``).
 """
 
+import lineart.output  # noqa: F401  (registers the output formats: Drawing.save)
 from lineart.core.camera import Camera, named_view
 from lineart.core.errors import CameraError, LineartError, MeshError, OptionError, OutputError
 from lineart.core.paths import Paths
@@ -22,8 +23,6 @@ from lineart.mesh.model import Mesh, Tolerances
 from lineart.options import Options
 from lineart.recipe import Renderer, make, render
 from lineart.renderer import make_camera
-
-import lineart.output  # noqa: F401,E402  (registers the output formats: Drawing.save)
 
 load_mesh = load
 

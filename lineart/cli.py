@@ -14,8 +14,8 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
-from lineart.core.version import __version__
 from lineart.core.errors import LineartError, OptionError
+from lineart.core.version import __version__
 from lineart.options import add_arguments, from_namespace
 
 

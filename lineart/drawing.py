@@ -8,9 +8,9 @@ itself inline in Jupyter.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -18,6 +18,7 @@ import numpy as np
 from lineart.core.camera import Camera
 from lineart.core.errors import OptionError
 from lineart.core.paths import Paths
+
 
 @dataclass
 class Layer:

@@ -13,22 +13,21 @@ from typing import Any
 
 import numpy as np
 
-
 import lineart.lines.chains as chains
 import lineart.lines.hidden as hidden_lines
+from lineart.core.camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, Camera, named_view, up_axis_rotation
 from lineart.core.paths import Paths
 from lineart.curves.contours import SPIKE_PX
-from lineart.core.camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, Camera, named_view, up_axis_rotation
 from lineart.drawing import Drawing, Layer
 from lineart.fills.options import ToneOptions
-from lineart.options import DEFAULTS, Options
 from lineart.lines.edges import LINE_LAYERS, EdgeSet, classify
-from lineart.mesh.clean import clean_mesh
-from lineart.mesh.io import check_max_faces, read
-from lineart.mesh.model import MAX_FACES, Mesh, Tolerances
 from lineart.lines.intersections import IntersectionSegments, PierceEvents, intersection_segments, pierce_events
 from lineart.lines.perceptual import add_bevels, drop_redundant_bevels, drop_redundant_folds, perceptible
 from lineart.lines.visibility import Candidates, Occluder, Strokes, resolve
+from lineart.mesh.clean import clean_mesh
+from lineart.mesh.io import check_max_faces, read
+from lineart.mesh.model import MAX_FACES, Mesh, Tolerances
+from lineart.options import DEFAULTS, Options
 
 ProgressFn = Callable[[str], None]
 

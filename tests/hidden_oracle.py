@@ -41,11 +41,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from oracle import NEAR_FACTOR, Camera, camera_from_dict
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
-
-from oracle import NEAR_FACTOR, Camera, camera_from_dict
 
 #: Sample spacing along feature images, pixels.
 STEP_PX = 0.5

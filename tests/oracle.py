@@ -291,7 +291,7 @@ class OracleMesh:
     @classmethod
     def from_arrays(
         cls, vertices: np.ndarray, faces: np.ndarray, face_material: np.ndarray | None = None
-    ) -> "OracleMesh":
+    ) -> OracleMesh:
         """Build from (V, 3) vertices, (F, 3) faces and optional (F,) material ids (default 0)."""
         faces = np.asarray(faces).reshape(-1, 3)
         mats = np.zeros(len(faces), dtype=np.int64) if face_material is None else face_material

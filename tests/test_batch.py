@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 from lineart import batch
-from lineart.core.camera import named_view
 from lineart.cli import main
+from lineart.core.camera import named_view
 from lineart.core.errors import MeshError, OptionError
 from lineart.output.svg import read_metadata
 

@@ -21,7 +21,7 @@ from lineart.cli import main
 from lineart.output.raster import layer_mask
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from common import require_gl, shared_meshes  # noqa: E402
+from common import require_gl, shared_meshes
 
 DATA = Path(__file__).parent / "data"
 TOL = 2.0

@@ -20,9 +20,9 @@ import lineart.curves.surface as surface
 import lineart.curves.visibility as cvis
 import lineart.curves.zerosets as zerosets
 from lineart.core.camera import Camera
+from lineart.core.errors import OptionError
 from lineart.core.paths import Paths
 from lineart.lines.chains import join
-from lineart.core.errors import OptionError
 from lineart.mesh.io import load
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))

@@ -26,9 +26,9 @@ import trimesh
 import lineart
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import hidden_oracle as ho  # noqa: E402
-import oracle  # noqa: E402
-from common import shared_meshes  # noqa: E402
+import hidden_oracle as ho
+import oracle
+from common import shared_meshes
 
 DATA = Path(__file__).parent / "data"
 TOL = 1.5

@@ -22,8 +22,8 @@ from PIL import Image
 import lineart
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import oracle  # noqa: E402
-from common import shared_meshes  # noqa: E402
+import oracle
+from common import shared_meshes
 
 DATA = Path(__file__).parent / "data"
 SIZE = (1024, 1024)

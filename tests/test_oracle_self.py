@@ -18,7 +18,7 @@ from shapely.geometry import LineString, MultiLineString, Point, Polygon
 from shapely.ops import unary_union
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import oracle  # noqa: E402
+import oracle
 
 # --------------------------------------------------------------------------------------------
 # helpers

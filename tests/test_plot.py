@@ -19,9 +19,9 @@ import lineart.plot.layout as layout
 import lineart.plot.order as order
 import lineart.plot.prepare as plot
 from lineart.core.camera import Camera
+from lineart.core.errors import OptionError
 from lineart.core.paths import Paths
 from lineart.drawing import Drawing, Layer
-from lineart.core.errors import OptionError
 from lineart.plot.sheet import layout_cells, sheet, standard_scale, text_paths
 
 DATA = Path(__file__).parent / "data"

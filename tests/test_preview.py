@@ -18,7 +18,7 @@ import lineart
 from lineart.core.camera import Camera
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from common import require_gl  # noqa: E402
+from common import require_gl
 
 DATA = Path(__file__).parent / "data"
 

@@ -16,15 +16,15 @@ import trimesh
 
 import lineart
 import lineart.core.polylines as polylines
-import lineart.style.brush as brush
 import lineart.style.apply as apply
+import lineart.style.brush as brush
 import lineart.style.model as model
 import lineart.style.presets as presets
-from lineart.core.camera import Camera
-from lineart.core.paths import Paths
 from lineart.cli import main
-from lineart.drawing import Drawing, Layer
+from lineart.core.camera import Camera
 from lineart.core.errors import OptionError
+from lineart.core.paths import Paths
+from lineart.drawing import Drawing, Layer
 from lineart.output.svg import read_metadata
 
 DATA = Path(__file__).parent / "data"

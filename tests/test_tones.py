@@ -26,15 +26,15 @@ import lineart
 from lineart import Camera
 from lineart.core.errors import OptionError
 from lineart.core.pathops import pen_up_length
-from lineart.fills.hatch import HatchSpec, HatchStyle, hatch_paths, page_scale
-from lineart.mesh.model import Material, Mesh
 from lineart.core.units import Page
+from lineart.fills.hatch import HatchSpec, HatchStyle, hatch_paths, page_scale
 from lineart.fills.options import ToneOptions
 from lineart.fills.tones import Ramp, Shading
+from lineart.mesh.model import Material, Mesh
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import oracle  # noqa: E402
-from common import shared_meshes  # noqa: E402
+import oracle
+from common import shared_meshes
 
 DATA = Path(__file__).parent / "data"
 INK = "{http://www.inkscape.org/namespaces/inkscape}"

@@ -17,7 +17,6 @@ from lineart.core.paths import Paths
 from lineart.core.ragged import offsets as _offsets
 from lineart.core.ragged import ranges as _ranges
 
-
 #: A vertex turning by at least this much (degrees) is a corner and survives simplification.
 DEFAULT_CORNER_DEG = 60.0
 

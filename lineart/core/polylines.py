@@ -19,7 +19,6 @@ from lineart.core.paths import Paths
 from lineart.core.ragged import offsets as _offsets
 from lineart.core.ragged import ranges as _ranges
 
-
 #: Parameter distance below which an inserted point counts as lying on a vertex.
 _T_EPS = 1e-9
 
@@ -43,12 +42,12 @@ class Lines:
         return len(self.offsets) - 1
 
     @staticmethod
-    def empty(names: tuple[str, ...] = ()) -> "Lines":
+    def empty(names: tuple[str, ...] = ()) -> Lines:
         return Lines(np.zeros((0, 2)), np.zeros(1, dtype=np.int64), np.zeros(0, dtype=bool),
                      {k: np.zeros(0) for k in names})
 
     @staticmethod
-    def from_paths(paths: Paths, attrs: dict[str, np.ndarray] | None = None) -> "Lines":
+    def from_paths(paths: Paths, attrs: dict[str, np.ndarray] | None = None) -> Lines:
         """Open form of ``paths``; ``attrs`` (P,) per vertex of ``paths`` (repeated where a
         closed path repeats its first vertex)."""
         closed = paths.closed & (np.diff(paths.offsets) > 0)
@@ -99,12 +98,12 @@ class Lines:
         out[ne] = s[self.offsets[1:][ne] - 1]
         return out
 
-    def with_attrs(self, **attrs: np.ndarray) -> "Lines":
+    def with_attrs(self, **attrs: np.ndarray) -> Lines:
         new = dict(self.attrs)
         new.update({k: np.asarray(v, dtype=np.float64) for k, v in attrs.items()})
         return Lines(self.xy, self.offsets, self.closed, new)
 
-    def take_paths(self, mask: np.ndarray) -> "Lines":
+    def take_paths(self, mask: np.ndarray) -> Lines:
         """The paths where ``mask`` (n,) is true."""
         counts = np.diff(self.offsets)[mask]
         idx = _ranges(self.offsets[:-1][mask], counts)
@@ -112,7 +111,7 @@ class Lines:
                      {k: v[idx] for k, v in self.attrs.items()})
 
     @staticmethod
-    def concatenate(items: "list[Lines]") -> "Lines":
+    def concatenate(items: list[Lines]) -> Lines:
         items = [x for x in items if len(x)]
         if not items:
             return Lines.empty()

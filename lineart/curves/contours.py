@@ -28,8 +28,16 @@ from lineart.core.clipping import clip_to_view
 from lineart.core.pathops import path_lengths, select_paths
 from lineart.core.paths import Paths
 from lineart.core.tolerances import COVER_PX
-from lineart.curves.outline import (FILL_STEP_PX, FILL_YIELD_PX, _alongside, _gap_fill, _handover_bridges,
-                                    _split_keep, _subtract_edge_intervals, _ticks)
+from lineart.curves.outline import (
+    FILL_STEP_PX,
+    FILL_YIELD_PX,
+    _alongside,
+    _gap_fill,
+    _handover_bridges,
+    _split_keep,
+    _subtract_edge_intervals,
+    _ticks,
+)
 from lineart.curves.surface import SMOOTH_DEG, smooth_surface
 from lineart.curves.visibility import CONTOUR_RING, SHARP_RING, SURFACE_RING, CurvePieces, resolve_curves
 from lineart.curves.zerosets import contour_segments, suggestive_segments, terminator_segments

@@ -27,7 +27,6 @@ import numpy as np
 from lineart.core.errors import OptionError
 from lineart.mesh.model import Mesh
 
-
 #: Edges whose face normals are less than this far apart (degrees) are smooth: normals are
 #: interpolated across them. Drawings use this or their crease angle, whichever is smaller (40
 #: degrees keeps the 45-degree chamfers of CAD parts sharp and still joins coarse organic meshes).

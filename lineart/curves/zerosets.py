@@ -39,7 +39,6 @@ from lineart.curves.surface import Curvature, Surface, _cross, _dot, _norm, _uni
 from lineart.lines.edges import front_facing
 from lineart.mesh.model import Mesh
 
-
 #: rtsc's suggestive-contour threshold ``t`` (dimensionless: ``D_w kappa_r tan(theta)`` in units of
 #: ``1 / L^2``, ``L`` the median edge length), rtsc's default.
 SUGGESTIVE_THRESHOLD = 0.01

@@ -20,8 +20,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from lineart.core.paths import Paths
 from lineart.core.errors import OptionError
+from lineart.core.paths import Paths
 
 if TYPE_CHECKING:
     from lineart.core.camera import Camera
@@ -66,7 +66,7 @@ class HatchSpec:
 
     styles: tuple[tuple[str, HatchStyle | None], ...] = ()
     unit: str = "px"
-    page: "Page | None" = None
+    page: Page | None = None
 
     def __post_init__(self) -> None:
         if self.unit not in ("px", "mm"):
@@ -75,7 +75,7 @@ class HatchSpec:
             raise OptionError("hatch spacing in mm needs the page it is drawn on")
 
     @staticmethod
-    def coerce(value: Any) -> "HatchSpec | None":
+    def coerce(value: Any) -> HatchSpec | None:
         """None/False -> None; True -> defaults; a :class:`HatchSpec`; a dict
         ``{tone: HatchStyle | (spacing, angle, cross) | spacing | None}`` (pixels); or the text
         form of :meth:`parse`."""
@@ -100,7 +100,7 @@ class HatchSpec:
         raise OptionError(f"hatch must be True, a dict of tone styles or a HatchSpec, got {value!r}")
 
     @staticmethod
-    def parse(text: str, unit: str = "px", page: "Page | None" = None) -> "HatchSpec":
+    def parse(text: str, unit: str = "px", page: Page | None = None) -> HatchSpec:
         """``TONE=SPACING[@ANGLE][x]`` or ``TONE=none``, comma-separated (``x``: cross-hatched),
         e.g. ``shadow=4@45x,mid=6@45,highlight=none``; ``""`` or ``default`` for the defaults."""
         styles = []
@@ -121,7 +121,7 @@ class HatchSpec:
                                                           bool(m.group(5)))))
         return HatchSpec(tuple(styles), unit, page)
 
-    def resolve(self, ramp: "Ramp") -> list[HatchStyle | None]:
+    def resolve(self, ramp: Ramp) -> list[HatchStyle | None]:
         """One style (or None) per tone of ``ramp``, dark to light."""
         given = dict(self.styles)
         unknown = [k for k in given if k not in ramp.names]
@@ -135,7 +135,7 @@ class HatchSpec:
                 "styles": {n: None if s is None else [s.spacing, s.angle_deg, s.cross] for n, s in self.styles}}
 
 
-def page_scale(page: "Page", camera: "Camera", bounds: np.ndarray | None) -> float:
+def page_scale(page: Page, camera: Camera, bounds: np.ndarray | None) -> float:
     """Millimetres per pixel where :mod:`lineart.output.svg` puts the drawing on ``page``: the image
     rectangle (``fit="image"``) or ``bounds`` (2, 2) pixels (``fit="content"``) scaled
     uniformly into the printable area."""
@@ -257,8 +257,8 @@ def _greedy_order(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
     return out
 
 
-def hatch_tone_paths(regions: "Regions", spec: HatchSpec, camera: "Camera",
-                     line_paths: "list[Paths]") -> list[tuple[str, Paths]]:
+def hatch_tone_paths(regions: Regions, spec: HatchSpec, camera: Camera,
+                     line_paths: list[Paths]) -> list[tuple[str, Paths]]:
     """``(layer name, hatch paths in pixels)`` for each tone ``spec`` hatches, dark to light:
     ``hatch-<tone>``. ``line_paths`` give the drawing's bounds for ``fit="content"`` pages."""
 
@@ -277,7 +277,7 @@ def hatch_tone_paths(regions: "Regions", spec: HatchSpec, camera: "Camera",
     return out
 
 
-def _content_bounds(regions: "Regions", line_paths: "list[Paths]") -> np.ndarray | None:
+def _content_bounds(regions: Regions, line_paths: list[Paths]) -> np.ndarray | None:
     """(2, 2) pixel bounds of the lines and regions, or None when both are empty."""
     boxes = [] if regions.bounds is None else [regions.bounds]
     for paths in line_paths:

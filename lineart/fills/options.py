@@ -26,14 +26,14 @@ class ToneOptions:
     smooth: bool = False
     shading: Shading = Shading()
     fill: bool = True
-    hatch: "HatchSpec | None" = None
+    hatch: HatchSpec | None = None
     ramp_source: str | None = None
 
     @staticmethod
     def build(tones: int | bool | None = None, *, light: Any = None, light_camera: Any = None,
-              thresholds: Any = None, ramp: "Ramp | str | Path | None" = None, smooth: bool = False,
+              thresholds: Any = None, ramp: Ramp | str | Path | None = None, smooth: bool = False,
               shading: Shading | None = None, cel_colors: Any = None, fill: bool = True,
-              hatch: Any = None) -> "ToneOptions | None":
+              hatch: Any = None) -> ToneOptions | None:
         """Validated options, or None when no tones are asked for. Tones are on when any of
         these is given (``tones=True`` or only other options: the default 3 tones, or as many
         as ``thresholds`` or ``ramp`` make); ``fill=False`` keeps the regions out of the

@@ -44,9 +44,9 @@ import numpy as np
 
 from lineart.core.camera import Camera
 from lineart.core.clipping import camera_xyz, clip_project
+from lineart.core.errors import OptionError
 from lineart.core.timing import Clock
 from lineart.lines.edges import front_facing
-from lineart.core.errors import OptionError
 from lineart.mesh.model import Mesh
 
 if TYPE_CHECKING:
@@ -117,7 +117,7 @@ class Ramp:
         return int(tone)
 
     @staticmethod
-    def default(tones: int | None = None, thresholds: Any = None, cel_colors: Any = None) -> "Ramp":
+    def default(tones: int | None = None, thresholds: Any = None, cel_colors: Any = None) -> Ramp:
         """``tones`` tones (2 or 3 named ``shadow`` [``mid``] ``highlight``; 4 to 8 named
         ``tone-1`` ...) at ``thresholds`` (default 0.5 for 2, 0.25 and 0.75 for 3, else evenly
         spaced) with ``cel_colors`` (greys or RGB triples; default 0.4 [0.7] 1.0, else evenly
@@ -142,7 +142,7 @@ class Ramp:
         return Ramp(th, names, tuple(_rgb(c, "cel colour") for c in cel))
 
     @staticmethod
-    def from_image(path: str | Path) -> "Ramp":
+    def from_image(path: str | Path) -> Ramp:
         """A ramp from a 1D texture (e.g. the classic shader's 32x1 cel map, PNG): the first row
         (or the single column) has ``T`` texels; ``i`` picks texel ``min(floor(i*T), T-1)``;
         runs of equal texels are the tones (dark to light = first to last run), named
@@ -340,7 +340,7 @@ class IsoLines:
     def __len__(self) -> int:
         return len(self.face)
 
-    def select(self, mask: np.ndarray) -> "IsoLines":
+    def select(self, mask: np.ndarray) -> IsoLines:
         return IsoLines(self.world[mask], self.face[mask], self.edge[mask], self.lam[mask])
 
 
@@ -406,7 +406,7 @@ def _split_edges(mesh: Mesh, ids: np.ndarray, at_edge: np.ndarray, at_lam: np.nd
 
 
 def boundary_segments(mesh: Mesh, camera: Camera, face_key: np.ndarray, *,
-                      segments: "IntersectionSegments | None" = None, events: "PierceEvents | None" = None,
+                      segments: IntersectionSegments | None = None, events: PierceEvents | None = None,
                       iso: list[IsoLines] | None = None, front: np.ndarray | None = None,
                       near: float | None = None) -> np.ndarray:
     """Every line across which the visible label can change, in pixels: (S, 2, 2).
@@ -518,7 +518,7 @@ def _has_gap(noded: np.ndarray) -> bool:
     return bool(np.any(ti != owner[free][qi]))
 
 
-def _cell_rays(camera: Camera, occluder: "Occluder", mesh: Mesh, pts: np.ndarray,
+def _cell_rays(camera: Camera, occluder: Occluder, mesh: Mesh, pts: np.ndarray,
                near: float) -> tuple[np.ndarray, np.ndarray]:
     """Rays from the near plane through pixel points (N, 2): ``(face (N,), hit point (N, 3))``."""
     o, d = camera.pixel_rays(pts)
@@ -529,9 +529,9 @@ def _cell_rays(camera: Camera, occluder: "Occluder", mesh: Mesh, pts: np.ndarray
     return face, hit
 
 
-def regions(mesh: Mesh, camera: Camera, occluder: "Occluder", light: np.ndarray, ramp: Ramp, *,
-            smooth: bool = False, segments: "IntersectionSegments | None" = None,
-            events: "PierceEvents | None" = None, shading: Shading = Shading(),
+def regions(mesh: Mesh, camera: Camera, occluder: Occluder, light: np.ndarray, ramp: Ramp, *,
+            smooth: bool = False, segments: IntersectionSegments | None = None,
+            events: PierceEvents | None = None, shading: Shading = Shading(),
             timings: dict[str, float] | None = None) -> Regions:
     """The visible tone regions of ``mesh`` for ``camera`` (see the module docstring).
 
@@ -570,7 +570,7 @@ def regions(mesh: Mesh, camera: Camera, occluder: "Occluder", light: np.ndarray,
     segs = boundary_segments(mesh, camera, key, segments=segments, events=events, iso=iso, front=front,
                              near=near)
     clock("tones_edges")
-    stats: dict[str, Any] = {"boundary_segments": int(len(segs))}
+    stats: dict[str, Any] = {"boundary_segments": len(segs)}
     cells = arrangement(segs, stats)
     clock("tones_arrangement")
     pts = shapely.get_coordinates(shapely.point_on_surface(cells))
@@ -603,7 +603,7 @@ def regions(mesh: Mesh, camera: Camera, occluder: "Occluder", light: np.ndarray,
     fills = tuple(shading.fill(materials[m].color if m < len(materials) else (0.8, 0.8, 0.8),
                                ramp.cel_colors[t]) for m, t in zip(r_mat.tolist(), r_tone.tolist()))
     names = tuple(m.name for m in materials) or ("default",)
-    stats.update({"cells": int(len(cells)), "regions": int(len(geoms)),
+    stats.update({"cells": len(cells), "regions": len(geoms),
              "polygons": int(shapely.get_num_geometries(geoms).sum()) if len(geoms) else 0,
              "vertices": int(shapely.get_num_coordinates(geoms).sum()) if len(geoms) else 0})
     return Regions(geoms, r_mat.astype(np.int64), r_tone.astype(np.int64), fills, ramp, names, stats)

@@ -483,10 +483,9 @@ def compare(source: Any, svg: str | Path, camera: Camera | dict | str | None = N
     :class:`Comparison`.
     """
     from lineart.mesh.model import Mesh
+    from lineart.output.svg import read_metadata
     from lineart.recipe import Renderer
     from lineart.renderer import make_camera
-    from lineart.output.svg import read_metadata
-    from lineart.renderer import Renderer, make_camera
 
     if not (tolerance_px >= 0 and math.isfinite(tolerance_px)):
         raise OptionError(f"tolerance must be 0 or more pixels, got {tolerance_px}")

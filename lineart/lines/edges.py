@@ -26,8 +26,8 @@ from enum import IntFlag
 
 import numpy as np
 
-from lineart.core.ragged import ranges
 from lineart.core.camera import Camera
+from lineart.core.ragged import ranges
 from lineart.mesh.model import Mesh
 
 
@@ -91,7 +91,7 @@ class EdgeSet:
         """Number of candidate edges having ``flag``."""
         return int(((self.types & int(flag)) != 0).sum())
 
-    def select(self, mask: np.ndarray) -> "EdgeSet":
+    def select(self, mask: np.ndarray) -> EdgeSet:
         """The candidate edges where ``mask`` (K,) is true (the per-face data stays)."""
         return EdgeSet(self.edge[mask], self.types[mask], self.wedge[mask], self.front, self.crease_deg)
 

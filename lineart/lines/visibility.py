@@ -38,6 +38,7 @@ from lineart.lines.edges import OCCLUDING_TYPES, EdgeSet, primary_layer
 from lineart.lines.intersections import PierceEvents
 from lineart.mesh.model import Mesh
 
+
 class Occluder:
     """One Embree scene over a mesh, in a normalized frame (centre 0, diagonal 1).
 
@@ -128,7 +129,7 @@ class Candidates:
         return len(self.types)
 
     @staticmethod
-    def build(mesh: Mesh, edges: EdgeSet, segments=None, events_count: int = 0) -> "Candidates":
+    def build(mesh: Mesh, edges: EdgeSet, segments=None, events_count: int = 0) -> Candidates:
         """Candidates from classified mesh edges and (optionally) intersection segments."""
         from lineart.lines.edges import EdgeType
 
@@ -179,12 +180,12 @@ class Strokes:
     def __len__(self) -> int:
         return len(self.edge)
 
-    def select(self, mask: np.ndarray) -> "Strokes":
+    def select(self, mask: np.ndarray) -> Strokes:
         """The pieces where ``mask`` is true (a new :class:`Strokes`)."""
         return Strokes(**{k: getattr(self, k)[mask] for k in self.__dataclass_fields__})
 
     @staticmethod
-    def concatenate(items: "Sequence[Strokes]") -> "Strokes":
+    def concatenate(items: Sequence[Strokes]) -> Strokes:
         """The pieces of all ``items`` in order (node ids are taken as they are)."""
         return Strokes(**{k: np.concatenate([getattr(x, k) for x in items]) for k in Strokes.__dataclass_fields__})
 

@@ -11,8 +11,18 @@ import numpy as np
 
 from lineart.core.errors import MeshError
 from lineart.core.sorting import argsort_keys, argsort_u64, bits_for, float_sort_keys
-from lineart.mesh.model import (CleanReport, Mesh, Tolerances, Topology, _norms, _readonly, build_topology,
-                                components, face_cross)
+from lineart.mesh.model import (
+    CleanReport,
+    Mesh,
+    Tolerances,
+    Topology,
+    _norms,
+    _readonly,
+    build_topology,
+    components,
+    face_cross,
+)
+
 
 def _union_find_pairs(n: int, pairs: np.ndarray) -> np.ndarray:
     """Representative (smallest index) of each of ``n`` items joined by ``pairs`` (P, 2)."""
@@ -230,7 +240,7 @@ def _clean_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float,
 
 
 def _stitch(vertices: np.ndarray, faces: np.ndarray, tol: float,
-            topo: "Topology") -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int]:
+            topo: Topology) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int]:
     """Stitch coincident border edges (within ``tol``, world units) across pieces and parts.
 
     1. Border vertices closer than ``tol`` that share no edge are merged (lowest index wins).
@@ -329,8 +339,8 @@ def _stitch(vertices: np.ndarray, faces: np.ndarray, tol: float,
     return vertices, faces_out, parent_out, n_stitched, int(sel.sum())
 
 
-def _orient(faces: np.ndarray, n_vertices: int, vertices: np.ndarray, topo: "Topology",
-            cross: np.ndarray) -> tuple[np.ndarray, int, int, "Topology", tuple[np.ndarray, np.ndarray], np.ndarray]:
+def _orient(faces: np.ndarray, n_vertices: int, vertices: np.ndarray, topo: Topology,
+            cross: np.ndarray) -> tuple[np.ndarray, int, int, Topology, tuple[np.ndarray, np.ndarray], np.ndarray]:
     """Make the winding consistent across manifold edges, component by component, and turn
     closed components outward (positive volume). Returns ``(faces, n_flipped, n_inverted,
     topology, (component labels, closed flags), cross)`` for the returned faces; ``cross`` is

@@ -185,7 +185,7 @@ class Mesh:
 
     # ------------------------------------------------------------ topology
     @cached_property
-    def _topology(self) -> "Topology":
+    def _topology(self) -> Topology:
         return build_topology(self.faces, len(self.vertices))
 
     @property
@@ -251,7 +251,7 @@ class Mesh:
         return _readonly(np.asarray(lo, dtype=np.float64)), _readonly(np.asarray(hi, dtype=np.float64))
 
     @cached_property
-    def edge_pairs(self) -> "EdgePairs":
+    def edge_pairs(self) -> EdgePairs:
         """View-independent per-edge data for classification (see :class:`EdgePairs`)."""
         off = self.edge_face_offsets
         val = self.edge_valence
@@ -278,13 +278,13 @@ class Mesh:
         return {
             "name": self.name,
             "faces": self.n_faces,
-            "vertices": int(len(self.used_vertices)),
-            "edges": int(len(val)),
+            "vertices": len(self.used_vertices),
+            "edges": len(val),
             "bounds": self.bounds.tolist(),
             "border_edges": int((val == 1).sum()),
             "non_manifold_edges": int((val >= 3).sum()),
             "watertight": bool(self.n_faces > 0 and (val == 2).all() and self._winding_consistent()),
-            "parts": int(len(np.unique(self.part))) if self.n_faces else 0,
+            "parts": len(np.unique(self.part)) if self.n_faces else 0,
             "materials": [{"name": m.name, "color": list(m.color)} for m in self.materials],
             "up_axis": self.up_axis,
             "cleaning": str(self.report),
@@ -364,7 +364,7 @@ def build_topology(faces: np.ndarray, n_vertices: int) -> Topology:
     )
 
 
-def components(topo: "Topology", n_faces: int) -> tuple[np.ndarray, np.ndarray]:
+def components(topo: Topology, n_faces: int) -> tuple[np.ndarray, np.ndarray]:
     """Face components through manifold edges and whether each is closed.
 
     Returns ``(labels (F,) int64, closed (F,) bool)``: a component is closed when none of its

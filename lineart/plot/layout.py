@@ -47,7 +47,7 @@ def format_scale(mm_per_unit: float) -> str:
     return f"1:{1.0 / mm_per_unit:.4g}"
 
 
-def page_for(page: "Page | str | None", landscape: bool, margin_mm: float, fit: str) -> "Page":
+def page_for(page: Page | str | None, landscape: bool, margin_mm: float, fit: str) -> Page:
     """The :class:`~lineart.core.units.Page` for a page name or ``WxHmm`` (a ``Page`` as it
     is), with the orientation, margin (mm) and fit (``image`` or ``content``)."""
     from lineart.core.units import Page
@@ -59,7 +59,7 @@ def page_for(page: "Page | str | None", landscape: bool, margin_mm: float, fit: 
     return page
 
 
-def page_transform(drawing: "Drawing", page: "Page", scale: float | None = None) -> tuple[float, float, float]:
+def page_transform(drawing: Drawing, page: Page, scale: float | None = None) -> tuple[float, float, float]:
     """``(s, tx, ty)``: page mm = s * pixel + (tx, ty). Without ``scale`` the image rectangle (or
     with ``page.fit == 'content'`` the drawing's bounds) is fitted into the printable area as
     :func:`lineart.output.svg.to_svg` does; with ``scale`` (mm per world unit) an orthographic drawing
@@ -81,7 +81,7 @@ def page_transform(drawing: "Drawing", page: "Page", scale: float | None = None)
     return s, page.width_mm / 2.0 - s * cx, page.height_mm / 2.0 - s * cy
 
 
-def hatch_at_scale(options: dict[str, Any], camera: "Any", mm_per_px: float) -> dict[str, Any]:
+def hatch_at_scale(options: dict[str, Any], camera: Any, mm_per_px: float) -> dict[str, Any]:
     """Render options (``tones`` / ``hatch``) whose hatch spacing in mm is measured at
     ``mm_per_px`` on ``camera``'s image: their hatch page becomes a virtual page exactly the
     size of the image at that scale, with no margin."""
@@ -98,7 +98,7 @@ def hatch_at_scale(options: dict[str, Any], camera: "Any", mm_per_px: float) -> 
     return out
 
 
-def scaled_tone_options(tone_opts: Any, camera: "Any", scale: str | float | None) -> Any:
+def scaled_tone_options(tone_opts: Any, camera: Any, scale: str | float | None) -> Any:
     """``tone_opts`` (:class:`lineart.fills.options.ToneOptions` or None) with hatch spacing in mm
     measured at the fixed drawing ``scale`` of an orthographic ``camera`` (unchanged without)."""
     mm_per_unit = parse_scale(scale)
@@ -116,8 +116,8 @@ def _bounds(items: list[Paths]) -> tuple[float, float, float, float] | None:
     return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
 
 
-def on_page(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: bool = False,
-            margin_mm: float = 10.0, fit: str = "image", scale: str | float | None = None) -> "Drawing":
+def on_page(drawing: Drawing, page: Page | str | None = "A4", *, landscape: bool = False,
+            margin_mm: float = 10.0, fit: str = "image", scale: str | float | None = None) -> Drawing:
     """The drawing laid out on a page: a new :class:`Drawing` whose polyline layers are in page
     millimetres (``drawing.page`` set); layers that are not polylines (fills) are left out with
     a warning. ``scale``: a fixed drawing scale (``1:N``) for orthographic views; an error if
@@ -158,7 +158,7 @@ def on_page(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
                    warnings=warnings, page=pg)
 
 
-def _page_style(layer: "Layer") -> dict[str, Any]:
+def _page_style(layer: Layer) -> dict[str, Any]:
     """The layer's style with its defaults filled in (so it survives renaming to a pen)."""
     from lineart.style.defaults import DEFAULT_STYLES
 

@@ -116,14 +116,14 @@ def assign_pens(names: list[str], pens: dict[str, int] | None = None) -> list[in
 # --------------------------------------------------------------------------- the whole thing
 
 
-def prepare(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: bool = False,
+def prepare(drawing: Drawing, page: Page | str | None = "A4", *, landscape: bool = False,
             margin_mm: float = 10.0, fit: str = "image", scale: str | float | None = None,
             simplify_mm: float = DEFAULT_SIMPLIFY_MM, corner_deg: float = DEFAULT_CORNER_DEG,
             min_length_mm: float = 0.0, dedupe_segments: bool = True, optimize: bool = True,
             merge: bool = True, dashes: bool = True, pen_layers: bool = False,
             pens: str | dict[str, int] | None = None, widths_mm: dict[str, float] | None = None,
             start_mm: tuple[float, float] = (0.0, 0.0), precision: int = 3,
-            style: Any = None) -> "Drawing":
+            style: Any = None) -> Drawing:
     """A plot-ready copy of ``drawing``, laid out on ``page`` in millimetres (see the module
     docstring for what that means).
 
@@ -255,7 +255,7 @@ def _totals(per_layer: dict[str, dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
-def travel(drawing: "Drawing") -> dict[str, Any]:
+def travel(drawing: Drawing) -> dict[str, Any]:
     """Pen-down length, pen-up length and path count per polyline layer, in the drawing's unit
     (mm on a page, else px): ``{"units", "layers": {name: {...}}, "total": {...}}``. Pen-up is
     the travel between consecutive paths of a layer, as vpype counts it."""

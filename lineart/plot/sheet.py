@@ -27,8 +27,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from lineart.core.camera import NAMED_VIEWS, Camera, up_axis_rotation
-from lineart.core.paths import Paths
 from lineart.core.errors import OptionError
+from lineart.core.paths import Paths
 
 if TYPE_CHECKING:
     from lineart.drawing import Drawing
@@ -186,7 +186,7 @@ def sheet(source: Any, views: str | list[str] = ("front", "top", "right", "iso")
           landscape: bool = False, margin_mm: float = 10.0, gap_mm: float = 12.0,
           labels: bool = True, label_mm: float = 3.5, px_per_mm: float = 10.0,
           up_axis: str | None = None, options: Any = None, tone_options: Any = None,
-          **changes: Any) -> "Drawing":
+          **changes: Any) -> Drawing:
     """Lay several orthographic views of one mesh out on a page (see the module docstring).
 
     ``source``: a path, trimesh object, :class:`~lineart.mesh.Mesh` or a
@@ -199,12 +199,12 @@ def sheet(source: Any, views: str | list[str] = ("front", "top", "right", "iso")
     (:func:`lineart.recipe.tone_options`, hatch spacing in mm). Returns a :class:`Drawing` in page mm
     with one layer per line type (all views together) plus ``labels``.
     """
+    from lineart.core.units import Page
     from lineart.drawing import Drawing, Layer
     from lineart.options import DEFAULTS, Options
-    from lineart.renderer import Scene
     from lineart.plot.layout import format_scale, hatch_at_scale, parse_scale
     from lineart.plot.layout import page_for as _page
-    from lineart.core.units import Page
+    from lineart.renderer import Scene
 
     names = parse_views(views)
     cells = layout_cells(names, projection)

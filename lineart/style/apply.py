@@ -23,8 +23,8 @@ import numpy as np
 
 import lineart.core.polylines as polylines
 import lineart.style.brush as brush
-from lineart.core.paths import Paths
 from lineart.core.errors import OptionError
+from lineart.core.paths import Paths
 from lineart.style.model import CSS_MM_PER_PX, LayerStyle, Length, LineStyle
 from lineart.style.presets import load
 
@@ -52,7 +52,7 @@ class StyledLayer:
     stats: dict[str, Any] = field(default_factory=dict)
 
 
-def _layer_pieces(drawing: "Drawing", name: str) -> np.ndarray | None:
+def _layer_pieces(drawing: Drawing, name: str) -> np.ndarray | None:
     """(N,) bool: the pieces of ``drawing.strokes`` the layer ``name`` was chained from, or
     None when the layer is not one of the pipeline's line layers."""
     from lineart.lines.edges import LINE_LAYERS
@@ -115,7 +115,7 @@ class _Ends:
     junctions, not free ends, and are not tapered. One spatial index over every segment of the
     drawing's line layers."""
 
-    def __init__(self, drawing: "Drawing", tol_px: float = 0.5) -> None:
+    def __init__(self, drawing: Drawing, tol_px: float = 0.5) -> None:
         import shapely
 
         self.tol = tol_px
@@ -182,7 +182,7 @@ def _smooth_flags(lines: polylines.Lines, flag: np.ndarray, min_len: float) -> n
     return out
 
 
-def _depth_range(drawing: "Drawing") -> tuple[float, float]:
+def _depth_range(drawing: Drawing) -> tuple[float, float]:
     st = drawing.strokes
     if st is None or len(st) == 0:
         return 0.0, 1.0
@@ -202,9 +202,9 @@ def _widths_equal(w: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, np.nd
     return const, np.where(np.isfinite(hi), hi, 0.0)
 
 
-def style_layer(drawing: "Drawing", layer: "Layer", ls: LayerStyle, style: LineStyle, *, mm_per_px: float,
+def style_layer(drawing: Drawing, layer: Layer, ls: LayerStyle, style: LineStyle, *, mm_per_px: float,
                 plot: bool = False, depth_range: tuple[float, float] | None = None,
-                width_override: Length | None = None, ends: "_Ends | None" = None) -> StyledLayer:
+                width_override: Length | None = None, ends: _Ends | None = None) -> StyledLayer:
     """Apply the filled-in layer style ``ls`` to one polyline layer (see :class:`StyledLayer`).
     ``mm_per_px``: paper millimetres per image pixel (for ``mm`` lengths); ``plot``: dashes
     default to geometry and varying widths stay polylines."""
@@ -315,7 +315,7 @@ def style_layer(drawing: "Drawing", layer: "Layer", ls: LayerStyle, style: LineS
     return out
 
 
-def styled_layers(drawing: "Drawing", style: Any, *, mm_per_px: float | None = None, mm: bool = False,
+def styled_layers(drawing: Drawing, style: Any, *, mm_per_px: float | None = None, mm: bool = False,
                   plot: bool = False, widths: dict[str, float] | None = None) -> dict[str, StyledLayer]:
     """Every polyline layer the style applies to, styled (see :func:`style_layer`), by name.
     ``mm``: page mode (lengths of ``widths`` and the built-in defaults are then mm);
@@ -355,7 +355,7 @@ def styled_layers(drawing: "Drawing", style: Any, *, mm_per_px: float | None = N
 # ------------------------------------------------------------------------------ plot mode
 
 
-def for_plot(drawing: "Drawing", style: Any = None, *, mm_per_px: float, widths_mm: dict[str, float] | None = None) -> "Drawing":
+def for_plot(drawing: Drawing, style: Any = None, *, mm_per_px: float, widths_mm: dict[str, float] | None = None) -> Drawing:
     """The drawing with the style applied as plain polylines for a pen plotter, still in image
     pixels (lay it out with :func:`lineart.plot.prepare` afterwards): dashes are cut into real
     pieces (unless the style sets ``dash_geometry = false``), sketchy strokes are separate
@@ -422,7 +422,7 @@ def for_plot(drawing: "Drawing", style: Any = None, *, mm_per_px: float, widths_
 
 
 def _pen_layer(name: str, lines: polylines.Lines, pen_px: float, style: dict[str, Any], mm_per_px: float,
-               kind: str) -> "Layer":
+               kind: str) -> Layer:
     """A plot layer drawn with one pen ``pen_px`` wide (its style carries both widths)."""
     from lineart.drawing import Layer
 

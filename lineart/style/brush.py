@@ -595,7 +595,7 @@ def bands(lines: Lines, width: np.ndarray, pens: list[float] | tuple[float, ...]
 # ------------------------------------------------------------------------------ from the scene
 
 
-def outer_pieces(camera: "Camera", occluder: "Occluder", strokes: "Strokes", layers: tuple[int, ...] | None = None,
+def outer_pieces(camera: Camera, occluder: Occluder, strokes: Strokes, layers: tuple[int, ...] | None = None,
                  probe_px: float = 1.0) -> np.ndarray:
     """(N,) bool per piece of ``strokes``: visible pieces (of the given line layers, indices into
     :data:`lineart.lines.edges.LINE_LAYERS`; default all) on the outline of the object's image, with

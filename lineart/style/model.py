@@ -55,7 +55,6 @@ from typing import Any
 
 from lineart.core.errors import OptionError
 
-
 #: Millimetres per unit of the absolute length units.
 _MM_PER = {"mm": 1.0, "cm": 10.0, "in": 25.4, "pt": 25.4 / 72.0}
 #: Millimetres per pixel in pixel-mode SVG (CSS: 96 px per inch).
@@ -73,7 +72,7 @@ class Length:
     unit: str = "px"
 
     @staticmethod
-    def parse(value: Any, what: str = "length") -> "Length":
+    def parse(value: Any, what: str = "length") -> Length:
         """``1.5``, ``"1.5px"``, ``"0.3mm"``, ``"0.1in"``, ``"2pt"``, ``"0.05cm"`` (>= 0)."""
         if isinstance(value, Length):
             return value
@@ -193,7 +192,7 @@ class LayerStyle:
     sketch_wavelength: Length | None = None
 
     @staticmethod
-    def from_dict(d: dict[str, Any], where: str = "layer") -> "LayerStyle":
+    def from_dict(d: dict[str, Any], where: str = "layer") -> LayerStyle:
         if not isinstance(d, dict):
             raise OptionError(f"style [{where}] must be a table of settings, got {d!r}")
         kw: dict[str, Any] = {}
@@ -219,7 +218,7 @@ class LayerStyle:
             out[f.name] = v
         return out
 
-    def over(self, base: "LayerStyle") -> "LayerStyle":
+    def over(self, base: LayerStyle) -> LayerStyle:
         """This style's set fields over ``base``."""
         return replace(base, **{f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None})
 
@@ -282,7 +281,7 @@ class LineStyle:
     # ------------------------------------------------------------------ reading
 
     @staticmethod
-    def from_dict(d: dict[str, Any], name: str | None = None) -> "LineStyle":
+    def from_dict(d: dict[str, Any], name: str | None = None) -> LineStyle:
         """A style from a dict shaped like the TOML file (see the module docstring)."""
         if not isinstance(d, dict):
             raise OptionError(f"a style must be a table of settings, got {type(d).__name__}")
@@ -325,7 +324,7 @@ class LineStyle:
         return LineStyle(**kw)
 
     @staticmethod
-    def from_toml(text: str, name: str | None = None) -> "LineStyle":
+    def from_toml(text: str, name: str | None = None) -> LineStyle:
         import tomllib
 
         try:

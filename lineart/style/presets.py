@@ -10,7 +10,6 @@ from typing import Any
 from lineart.core.errors import OptionError
 from lineart.style.model import LineStyle
 
-
 PRESETS: dict[str, str] = {
     "technical": """
 name = "technical"
