@@ -78,7 +78,7 @@ def worker(path: Path, view: str, size: tuple[int, int]) -> dict[str, Any]:
     t = time.perf_counter()
     # everything lineart imports, lazily or not, timed here
     import embreex.rtcore_scene  # noqa: F401
-    import numpy  # noqa: F401
+    import numpy as np  # noqa: F401
     import scipy.sparse.csgraph  # noqa: F401
     import shapely  # noqa: F401
     import svgwrite  # noqa: F401
@@ -91,7 +91,7 @@ def worker(path: Path, view: str, size: tuple[int, int]) -> dict[str, Any]:
 
     renderer = Renderer(path)
     rss["clean"] = _maxrss_kb()
-    renderer.occluder  # noqa: B018 - builds the Embree scene (timed by the Renderer)
+    renderer.occluder
     rss["embree_scene"] = _maxrss_kb()
     before = dict(renderer.timings)  # load, clean, embree_scene: stages before render()
 
@@ -219,8 +219,8 @@ def table(results: list[dict[str, Any]]) -> str:
     for k in _union([r["stages"] for r in ok]):
         rows.append((f"  {k}", cells(lambda r, k=k: _fmt_s(r["seconds"][k]))))
         if k == "visibility":
-            for v in _union([r["visibility_steps"] for r in ok]):
-                rows.append((f"    {v}", cells(lambda r, v=v: _fmt_s(r["seconds"][v]))))
+            rows.extend((f"    {v}", cells(lambda r, v=v: _fmt_s(r["seconds"][v])))
+                        for v in _union([r["visibility_steps"] for r in ok]))
     rows.append(("  pipeline total", cells(lambda r: _fmt_s(r["seconds"]["total"]))))
     rows.append(("  process wall", cells(lambda r: _fmt_s(r["process_wall"]))))
     rows.append(("  dominant stage", [f"{d[0]} {100 * d[1]:.0f}%" for d in map(dominant, ok)]))

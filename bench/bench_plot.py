@@ -97,8 +97,8 @@ def main() -> int:
     args = ap.parse_args()
     results = [measure(m, not args.no_vpype, args.two_opt_max) for m in args.meshes.split(",") if m]
     print(lineart_version())
-    head = f"{'mesh':24s} {'paths':>6s} {'input':>9s} {'unorder':>9s} {'greedy':>9s} {'lineart':>9s} " \
-           f"{'linesort':>9s} {'ls 2opt':>9s}  ratio  vs ls  order_s"
+    head = (f"{'mesh':24s} {'paths':>6s} {'input':>9s} {'unorder':>9s} {'greedy':>9s} {'lineart':>9s} "
+            f"{'linesort':>9s} {'ls 2opt':>9s}  ratio  vs ls  order_s")
     print(head)
     for r in results:
         t = r["total"]

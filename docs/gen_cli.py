@@ -160,10 +160,12 @@ def cli_markdown(parser: argparse.ArgumentParser | None = None) -> str:
         "",
         "<!-- generated from lineart.cli.build_parser() by docs/gen_cli.py: edit the parser, not this page -->",
         "",
-        "This page is generated from the command's own parser when the site is built, so it lists "
-        "exactly what `lineart COMMAND --help` prints. Values in pixels, millimetres and degrees "
-        "are as the descriptions say; the camera options follow the "
-        "[camera convention](camera.md).",
+        (
+            "This page is generated from the command's own parser when the site is built, so it lists "
+            "exactly what `lineart COMMAND --help` prints. Values in pixels, millimetres and degrees "
+            "are as the descriptions say; the camera options follow the "
+            "[camera convention](camera.md)."
+        ),
         "",
         "| command | what it does |",
         "| --- | --- |",

@@ -109,10 +109,12 @@ def gallery_markdown() -> str:
         "",
         "<!-- generated from the table in docs/make_gallery.py by docs/hooks.py -->",
         "",
-        "Every picture is the SVG drawn by the command under it, run from the repository's root "
-        "on its own meshes (`examples/` and `tests/data/`), then rasterized by lineart's own "
-        f"`lineart.output.raster.svg_to_png` (page drawings at {PAGE_DPI:g} dpi). "
-        "`python docs/make_gallery.py` makes them all again.",
+        (
+            "Every picture is the SVG drawn by the command under it, run from the repository's root "
+            "on its own meshes (`examples/` and `tests/data/`), then rasterized by lineart's own "
+            f"`lineart.output.raster.svg_to_png` (page drawings at {PAGE_DPI:g} dpi). "
+            "`python docs/make_gallery.py` makes them all again."
+        ),
         "",
     ]
     sections: dict[str, list[Picture]] = {}

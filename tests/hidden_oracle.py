@@ -38,6 +38,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from itertools import pairwise
 from typing import Any
 
 import numpy as np
@@ -92,7 +93,7 @@ def topology(faces: np.ndarray, n_vertices: int) -> Topology:
     lo, hi = np.minimum(a, b), np.maximum(a, b)
     key = lo * n_vertices + hi
     order = np.argsort(key, kind="stable")
-    uniq, first, inv = np.unique(key[order], return_index=True, return_inverse=True)
+    uniq, first, _ = np.unique(key[order], return_index=True, return_inverse=True)
     edges = np.stack([uniq // n_vertices, uniq % n_vertices], axis=1)
     offsets = np.append(first, len(order)).astype(np.int64)
     owner = order // 3
@@ -418,7 +419,7 @@ def count_in_front(v: np.ndarray, f: np.ndarray, topo: Topology, cam: Camera, po
     hit_s, hit_f, hit_t = [], [], []
     bounds = np.searchsorted(np.cumsum(per_entry), np.arange(0, per_entry.sum() + BATCH_PAIRS, BATCH_PAIRS))
     bounds = np.unique(np.clip(np.append(0, bounds), 0, len(e_tri)))
-    for lo_i, hi_i in zip(bounds[:-1], bounds[1:]):
+    for lo_i, hi_i in pairwise(bounds):
         et, etile, pe = e_tri[lo_i:hi_i], e_tile[lo_i:hi_i], per_entry[lo_i:hi_i]
         ft = np.repeat(et, pe)
         s = s_order[np.repeat(s_start[etile], pe) + _local(pe)]

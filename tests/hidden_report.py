@@ -105,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
         for camera in args.cameras.split(","):
             try:
                 r = evaluate(name, camera, args.size, args.max_qi)
-            except Exception as exc:  # report and go on with the others
+            except Exception as exc:  # noqa: BLE001 - report and go on with the others
                 print(f"{name:24s} {camera:11s} ERROR {type(exc).__name__}: {exc}")
                 worst = 0.0
                 continue

@@ -63,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
             t1 = time.perf_counter()
             reference = oracle.reference_lines(oracle.load_mesh(path), cam, crease_deg=args.crease)
             t2 = time.perf_counter()
-        except Exception as exc:  # report and go on with the other meshes
+        except Exception as exc:  # noqa: BLE001 - report and go on with the other meshes
             print(f"{name:28s} ERROR {type(exc).__name__}: {exc}")
             worst = 0.0
             continue

@@ -87,7 +87,7 @@ def test_page_mode_in_millimetres(tmp_path):
     assert xy[:, 1].min() >= 15 - 1e-3 and xy[:, 1].max() <= 210 - 15 + 1e-3
     # the square image is fitted to the printable height, centred
     meta = read_metadata(text)
-    s, tx, ty = meta["page"]["transform"]
+    s, tx, _ = meta["page"]["transform"]
     assert s == pytest.approx((210 - 30) / 1024)
     assert tx == pytest.approx((297 - 180) / 2)
 
@@ -98,8 +98,8 @@ def test_fit_content_uses_the_drawing_bounds(tmp_path):
     root = ET.fromstring(out.read_text())
     xy = []
     for p in root.iter("{http://www.w3.org/2000/svg}path"):
-        for pair in p.get("d").replace("M", " ").replace("Z", " ").split():
-            xy.append(tuple(map(float, pair.split(","))))
+        pairs = p.get("d").replace("M", " ").replace("Z", " ").split()
+        xy.extend(tuple(map(float, pair.split(","))) for pair in pairs)
     xy = np.array(xy)
     w = xy[:, 0].max() - xy[:, 0].min()
     h = xy[:, 1].max() - xy[:, 1].min()
@@ -173,7 +173,7 @@ def test_bad_input_gives_one_line_and_status_2(tmp_path, make, args, message):
         trimesh.Trimesh(v, box.faces, process=False).export(d / "nan.ply")
     elif make == "cube":
         trimesh.creation.box().export(d / "cube.stl")
-    code, out, err = run(*[a.format(d=d) for a in args])
+    code, _, err = run(*[a.format(d=d) for a in args])
     assert code == 2
     lines = [line for line in err.splitlines() if line.strip()]
     assert len(lines) == 1 and lines[0].startswith("lineart: error:"), err
@@ -186,7 +186,7 @@ def test_bad_input_gives_one_line_and_status_2(tmp_path, make, args, message):
 def test_failed_write_keeps_the_existing_file(tmp_path):
     out = tmp_path / "o.svg"
     out.write_text("old")
-    code, _, err = run("render", str(tmp_path / "missing.ply"), "-o", str(out))
+    code, _, _ = run("render", str(tmp_path / "missing.ply"), "-o", str(out))
     assert code == 2
     assert out.read_text() == "old"
 

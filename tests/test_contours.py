@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import re
 import sys
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -137,7 +138,7 @@ def test_oblique_torus_smooth_contours_have_fewer_paths_and_less_jitter():
 def _dense(paths, step: float = 0.25) -> np.ndarray:
     pts = []
     for q in paths.as_list(close=True):
-        for a, b in zip(q[:-1], q[1:]):
+        for a, b in pairwise(q):
             n = max(1, int(np.ceil(np.linalg.norm(b - a) / step)))
             pts.append(a + np.linspace(0, 1, n + 1)[:, None] * (b - a))
     return np.concatenate(pts)

@@ -23,6 +23,7 @@ import os
 import re
 import signal
 from contextlib import contextmanager
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -169,7 +170,7 @@ def _samples(drawing) -> np.ndarray:
         p = layer.paths
         for i in range(len(p)):
             poly = p[i] if not p.closed[i] else np.vstack([p[i], p[i][:1]])
-            for a, b in zip(poly[:-1], poly[1:]):
+            for a, b in pairwise(poly):
                 k = int(min(64, max(3, np.linalg.norm(b - a))))
                 t = np.linspace(0.05, 0.95, k)
                 out.append(a + t[:, None] * (b - a))
@@ -389,8 +390,9 @@ def test_mutated_files_load_or_refuse(tmp_path_factory, case):
         try:
             renderer = lineart.Renderer(path)
         except LineartError as exc:
-            assert str(exc).startswith(str(path)) or str(exc).startswith(path.name), str(exc)
-            assert "\n" not in str(exc)
+            # loading or refusing are both fine here, so no pytest.raises: the refusal's message is checked
+            assert str(exc).startswith(str(path)) or str(exc).startswith(path.name), str(exc)  # noqa: PT017
+            assert "\n" not in str(exc)  # noqa: PT017
             event(f"refused: {type(exc).__name__}")
             return
         event("loaded")

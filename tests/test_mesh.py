@@ -55,7 +55,7 @@ def test_topology_csr_and_valence():
             assert f in m.edge_faces[m.edge_face_offsets[e]:m.edge_face_offsets[e + 1]]
             assert set(m.edges[e]) == {m.faces[f, k], m.faces[f, (k + 1) % 3]}
     # arrays are read-only
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="read-only"):
         m.vertices[0, 0] = 1.0
 
 
@@ -179,7 +179,7 @@ def test_scene_with_transforms_and_materials(tmp_path):
     names = {mat.name: mat.color for mat in m.materials}
     assert names["red"] == (1.0, 0.0, 0.0) and names["blue"] == (0.0, 0.0, 1.0)
     # the translated box is at x = 5
-    red = [i for i, mat in enumerate(m.materials) if mat.name == "red"][0]
+    red = next(i for i, mat in enumerate(m.materials) if mat.name == "red")
     xs = m.vertices[m.faces[m.face_material == red]][:, :, 0]
     assert xs.min() == pytest.approx(4.5) and xs.max() == pytest.approx(5.5)
 

@@ -56,7 +56,7 @@ def _document_summary(doc) -> dict[str, tuple[int, float]]:
     import vpype as vp
 
     out = {}
-    for lid, layer in sorted(doc.layers.items()):
+    for _lid, layer in sorted(doc.layers.items()):
         name = layer.property(vp.METADATA_FIELD_NAME)
         out[name] = (len(layer), round(float(layer.length()), 6))
     return out

@@ -7,6 +7,7 @@ import json
 import re
 import subprocess
 import sys
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -53,7 +54,7 @@ def svg_segment_keys(svg: str) -> list[tuple[str, str]]:
         pts = d[1:].rstrip("Z").split(" ")
         if d.endswith("Z"):
             pts = pts + pts[:1]
-        keys.extend((min(a, b), max(a, b)) for a, b in zip(pts[:-1], pts[1:]))
+        keys.extend((min(a, b), max(a, b)) for a, b in pairwise(pts))
     return keys
 
 
@@ -103,7 +104,7 @@ def test_dedupe_across_layers_in_draw_order():
     # within one layer too, and a closed loop that loses a segment opens right after it
     loop = paths_of([(0, 0), (10, 0), (10, 10), (0, 10)], closed=[True])
     edge = paths_of([(10, 10), (10, 0)])
-    (e, l2), _ = pathops.dedupe([edge, loop])
+    (_, l2), _ = pathops.dedupe([edge, loop])
     assert l2.closed.tolist() == [False]
     assert l2[0].tolist() == [[10, 10], [0, 10], [0, 0], [10, 0]]
 

@@ -66,7 +66,6 @@ def _straddle_midpoints(region: np.ndarray) -> np.ndarray:
     """(K, 2) midpoints between 4-adjacent pixel centres of which exactly one is in ``region``:
     the region's true boundary crosses each such segment, uniformly within 0.5 px of its
     midpoint, so a line fitted through them is unbiased."""
-    h, w = region.shape
     jj, ii = np.nonzero(region[:, 1:] != region[:, :-1])
     horiz = np.stack([ii + 1.0, jj + 0.5], axis=1)
     jj, ii = np.nonzero(region[1:, :] != region[:-1, :])
@@ -328,7 +327,7 @@ def test_preview_cli_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
 def test_preview_window_needs_a_display(tmp_path: Path) -> None:
     if not sys.platform.startswith("linux"):
         pytest.skip("headless detection is Linux-only")
-    code = "import sys; from lineart.cli import main; sys.exit(main(['preview', %r]))" % str(DATA / "nut.ply")
+    code = f"import sys; from lineart.cli import main; sys.exit(main(['preview', {str(DATA / 'nut.ply')!r}]))"
     res = _run(code, {})
     assert res.returncode == 2
     assert res.stderr.strip() == "lineart: error: no display to open a window on: use --screenshot OUT.png"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -65,7 +66,7 @@ def test_cube_iso_hidden_edges():
     assert sum(len(p) - 1 for p in hidden) == 3
     # the hidden edges meet at the hidden corner (1/2, 1/2, -1/2) seen from (1, -1, 1): (-1/2, 1/2, -1/2)
     c, _ = d.camera.project(np.array([[-0.5, 0.5, -0.5]]))
-    ends = np.concatenate([p for p in hidden])
+    ends = np.concatenate(list(hidden))
     assert np.linalg.norm(ends - c, axis=1).min() < 1e-6
     svg = d.svg_string()
     assert 'inkscape:label="hidden"' in svg and "stroke-dasharray" in svg
@@ -133,7 +134,7 @@ def _segments(paths) -> list[tuple[np.ndarray, np.ndarray]]:
     out = []
     for i in range(len(paths)):
         p = paths[i] if not paths.closed[i] else np.vstack([paths[i], paths[i][:1]])
-        out += list(zip(p[:-1], p[1:]))
+        out += list(pairwise(p))
     return out
 
 
@@ -323,7 +324,7 @@ def test_visible_pieces_are_unoccluded_by_an_independent_ray_test(name):
         p = layer.paths
         for i in range(len(p)):
             poly = p[i] if not p.closed[i] else np.vstack([p[i], p[i][:1]])
-            for a, b in zip(poly[:-1], poly[1:]):
+            for a, b in pairwise(poly):
                 t = rng.uniform(0.1, 0.9, size=3)
                 pts.append(a + t[:, None] * (b - a))
     px = np.concatenate(pts)

@@ -327,7 +327,7 @@ def test_unreadable_file_via_access_check(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(os, "access", lambda q, mode, **k: False if Path(q) == p else real(q, mode, **k))
     code, _, err = cli(capsys, "render", p, "-o", tmp_path / "o.svg")
     one_error(code, err, "secret.stl: permission denied")
-    with pytest.raises(MeshError, match="secret.stl: permission denied"):
+    with pytest.raises(MeshError, match=r"secret\.stl: permission denied"):
         lineart.load(p)
     assert not (tmp_path / "o.svg").exists()
 
@@ -353,7 +353,7 @@ def test_unreadable_file_via_permission_error_at_open(tmp_path, monkeypatch, whe
             raise PermissionError(errno.EACCES, "Permission denied", str(p))
 
         monkeypatch.setattr(trimesh, "load_scene", fake_load)
-    with pytest.raises(MeshError, match="secret.stl: permission denied"):
+    with pytest.raises(MeshError, match=r"secret\.stl: permission denied"):
         lineart.load(p)
 
 

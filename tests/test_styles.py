@@ -165,7 +165,7 @@ def test_constant_width_strokes_stay_plain_paths():
     d = Drawing(cam(), [Layer("crease", paths_of([[10, 10], [100, 10], [100, 90]]))])
     st = model.LineStyle.from_dict({"default": {"width": "2.5px", "color": "#123456", "opacity": 0.5}})
     svg = d.svg_string(style=st)
-    g = [e for e in ET.fromstring(svg).iter(f"{SVG}g") if e.get("id") == "layer-crease"][0]
+    g = next(e for e in ET.fromstring(svg).iter(f"{SVG}g") if e.get("id") == "layer-crease")
     assert g.get("stroke-width") == "2.5" and g.get("stroke") == "#123456" and g.get("stroke-opacity") == "0.5"
     assert [p.get("d") for p in g.iter(f"{SVG}path")] == ["M10,10 100,10 100,90"]
     assert 'fill="#123456"' not in svg
@@ -292,7 +292,7 @@ def test_outer_pieces_of_a_cube_and_of_a_box_in_front_of_a_wall():
     assert d.outer[vis & ~centre & (st.layer <= 1)].all()
     # technical: constant weights, so plain paths: the wall's outline 2.6 px, the box's 1.4 px
     svg = d.svg_string(style="technical")
-    layer = [g for g in ET.fromstring(svg).iter(f"{SVG}g") if g.get("id") == "layer-silhouette"][0]
+    layer = next(g for g in ET.fromstring(svg).iter(f"{SVG}g") if g.get("id") == "layer-silhouette")
     by_width = {g.get("stroke-width"): len(list(g.iter(f"{SVG}path"))) for g in layer.iter(f"{SVG}g") if g.get("stroke-width")}
     assert by_width == {"1.4": 1, "2.6": 1} and "fill-rule" not in svg
 
@@ -382,7 +382,7 @@ def test_page_mode_widths_in_millimetres():
     d = lineart.render(DATA / "nut.ply", size=(300, 300))
     svg = d.svg_string(style="plotter", page="A4")
     root = ET.fromstring(svg)
-    sil = [g for g in root.iter(f"{SVG}g") if g.get("id") == "layer-crease"][0]
+    sil = next(g for g in root.iter(f"{SVG}g") if g.get("id") == "layer-crease")
     assert sil.get("stroke-width") == "0.3"
 
 

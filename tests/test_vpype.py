@@ -138,7 +138,7 @@ def test_hpgl_through_vpype(tmp_path, nut_plot):
 
 @pytest.mark.parametrize("mesh", ["nut.ply", "regr01/regr01.obj", "diplodocus.off"])
 def test_travel_at_least_as_good_as_vpype_linesort(mesh):
-    vp, vpype_cli = need_vpype()
+    _, vpype_cli = need_vpype()
     from lineart.output.vpype import to_document
 
     d = lineart.render(DATA / mesh, crease_deg=30, hidden=True, size=(700, 700))

@@ -85,7 +85,7 @@ def _handover_bridges(strokes: Strokes, camera: Camera | None = None) -> Strokes
     if len(sel) < 2:
         return empty
     node = strokes.nodes[sel].reshape(-1)
-    ids, inv, count = np.unique(node, return_inverse=True, return_counts=True)
+    _, inv, count = np.unique(node, return_inverse=True, return_counts=True)
     free = np.flatnonzero(count[inv] == 1)  # end slots (2 * row + end) of free ends
     if len(free) < 2:
         return empty

@@ -361,7 +361,7 @@ def iso_lines(mesh: Mesh, faces: np.ndarray, values: np.ndarray, level: float) -
     tri = mesh.faces[faces]
     fe = mesh.face_edges[faces]
     lams, has = [], []
-    for slot, (j, k) in enumerate(((0, 1), (1, 2), (2, 0))):
+    for j, k in ((0, 1), (1, 2), (2, 0)):
         swap = tri[:, j] > tri[:, k]  # canonical: from the lower vertex id
         lo_x = np.where(swap, values[:, k], values[:, j])
         hi_x = np.where(swap, values[:, j], values[:, k])

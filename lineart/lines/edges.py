@@ -249,7 +249,7 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
     if len(idx) == 0:
         return out
     e, a, b, mid, f = e[idx], a[idx], b[idx], mid[idx], pair[idx]
-    pa, depth = camera.project(a)
+    pa, _ = camera.project(a)
     pb, _ = camera.project(b)
     pm, dm = camera.project(mid)
     ok = (dm > 0) & np.isfinite(pa).all(1) & np.isfinite(pb).all(1)

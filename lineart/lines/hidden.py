@@ -103,7 +103,7 @@ def visible_wins(hidden: Paths, visible: Sequence[Paths], tol_px: float = VISIBL
     run = np.cumsum(brk) - 1
     kept = np.flatnonzero(keep)
     run_k = run[kept]
-    uniq, first = np.unique(run_k, return_index=True)
+    _, first = np.unique(run_k, return_index=True)
     last = np.append(first[1:], len(kept)) - 1
     # a run's vertices: start of its first sub-segment, then the end of every sub-segment
     nv = last - first + 2

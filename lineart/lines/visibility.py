@@ -27,6 +27,7 @@ import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 
@@ -83,7 +84,7 @@ class Occluder:
         dist = np.ascontiguousarray(dist, dtype=np.float32)
         parts = self._threads if n >= 65536 else 1
         bounds = np.linspace(0, n, parts + 1).astype(np.int64)
-        chunks = list(zip(bounds[:-1], bounds[1:]))
+        chunks = list(pairwise(bounds))
         if len(chunks) > 1:
             with ThreadPoolExecutor(len(chunks)) as pool:
                 results = list(pool.map(lambda c: self._run(o[c[0]:c[1]], d[c[0]:c[1]], dist[c[0]:c[1]]), chunks))

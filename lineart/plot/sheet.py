@@ -313,7 +313,7 @@ def sheet(source: Any, views: str | list[str] = ("front", "top", "right", "iso")
         "sheet": {"views": names, "projection": projection, "scale": format_scale(mm_per_unit),
                   "mm_per_unit": mm_per_unit, "cameras": view_info},
         "page": {"width_mm": pg.width_mm, "height_mm": pg.height_mm, "margin_mm": pg.margin_mm, "fit": "sheet"},
-        **{k: v for k, v in opts.changed(("lines", "curves")).items()},
+        **opts.changed(("lines", "curves")),
     }
     return Drawing(camera=first_cam, layers=layers, settings=settings, stats=stats, warnings=warnings,
                    page=Page(pg.width_mm, pg.height_mm, pg.margin_mm, "image"))

@@ -24,6 +24,7 @@ whole; the generic cuts and dashes it builds on are in :mod:`lineart.core.polyli
 
 from __future__ import annotations
 
+from itertools import pairwise
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -578,7 +579,7 @@ def bands(lines: Lines, width: np.ndarray, pens: list[float] | tuple[float, ...]
     w = np.asarray(width, dtype=np.float64)
     if len(pens) == 1:
         return [lines]
-    mids = np.array([(a + b) / 2 for a, b in zip(pens[:-1], pens[1:])])
+    mids = np.array([(a + b) / 2 for a, b in pairwise(pens)])
     ref = insert_crossings(lines.with_attrs(_w=w), w, mids)
     ww = ref.attrs["_w"]
     mid = np.zeros(len(ww))
