@@ -34,8 +34,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import benchutil
 import make_meshes
 
-TEST_MESHES = ("nut.ply", "pinion.off", "openscad_example001.stl", "airplane.ply", "triceratops.off",
-               "diplodocus.off", "yxa.glb", "regr01/regr01.obj")
+TEST_MESHES = (
+    "nut.ply",
+    "pinion.off",
+    "openscad_example001.stl",
+    "airplane.ply",
+    "triceratops.off",
+    "diplodocus.off",
+    "yxa.glb",
+    "regr01/regr01.obj",
+)
 BENCH_MESHES = ("bumpy_sphere_80k", "cad_100k")
 REUSE_MESHES = ("diplodocus.off", "yxa.glb", "bumpy_sphere_80k", "cad_100k")
 
@@ -47,8 +55,9 @@ def _meshes() -> dict[str, Path]:
     return paths
 
 
-def throughput(meshes: dict[str, Path], views: list[str], size: str, workers: list[int], dask: bool,
-               repeat: int) -> list[dict[str, Any]]:
+def throughput(
+    meshes: dict[str, Path], views: list[str], size: str, workers: list[int], dask: bool, repeat: int
+) -> list[dict[str, Any]]:
     from lineart import batch
 
     runs: list[tuple[str, int]] = [("local", w) for w in workers] + ([("dask", max(workers))] if dask else [])
@@ -56,26 +65,40 @@ def throughput(meshes: dict[str, Path], views: list[str], size: str, workers: li
     for _ in range(repeat):  # interleaved, best wall time kept: other load on the machine hurts all alike
         for backend, w in runs:
             with tempfile.TemporaryDirectory() as tmp:
-                plan = batch.plan({"meshes": [str(p) for p in meshes.values()], "views": views, "size": size,
-                                   "output": os.path.join(tmp, "{parent}-{stem}-{view}.svg")})
+                plan = batch.plan(
+                    {
+                        "meshes": [str(p) for p in meshes.values()],
+                        "views": views,
+                        "size": size,
+                        "output": os.path.join(tmp, "{parent}-{stem}-{view}.svg"),
+                    }
+                )
                 t = time.perf_counter()
                 report = batch.run(plan.jobs, workers=w, dask="local" if backend == "dask" else None)
                 wall = time.perf_counter() - t
             if report.failed:
                 raise SystemExit(f"benchmark job failed: {report.failed[0].reason}")
-            row = {"backend": backend, "workers": w, "drawings": len(report.done), "wall_s": wall,
-                   "drawings_per_s": len(report.done) / wall,
-                   "mesh_loads": sum(1 for r in report.results if r.mesh_seconds),
-                   "job_seconds_sum": sum(r.seconds.get("total", 0.0) for r in report.results),
-                   "cpu_s_per_drawing": sum(r.seconds.get("cpu", 0.0) for r in report.results) / len(report.done),
-                   "loadavg_1min": os.getloadavg()[0]}
+            row = {
+                "backend": backend,
+                "workers": w,
+                "drawings": len(report.done),
+                "wall_s": wall,
+                "drawings_per_s": len(report.done) / wall,
+                "mesh_loads": sum(1 for r in report.results if r.mesh_seconds),
+                "job_seconds_sum": sum(r.seconds.get("total", 0.0) for r in report.results),
+                "cpu_s_per_drawing": sum(r.seconds.get("cpu", 0.0) for r in report.results) / len(report.done),
+                "loadavg_1min": os.getloadavg()[0],
+            }
             if (backend, w) not in best or wall < best[backend, w]["wall_s"]:
                 best[backend, w] = row
     rows = [best[k] for k in runs]
     for r in rows:
-        print(f"  {r['backend']:5s} {r['workers']} worker(s): {r['drawings']} drawings in {r['wall_s']:.2f} s = "
-              f"{r['drawings_per_s']:.2f} drawings/s ({r['mesh_loads']} mesh loads, "
-              f"{r['cpu_s_per_drawing']:.3f} CPU s per drawing in the workers)", flush=True)
+        print(
+            f"  {r['backend']:5s} {r['workers']} worker(s): {r['drawings']} drawings in {r['wall_s']:.2f} s = "
+            f"{r['drawings_per_s']:.2f} drawings/s ({r['mesh_loads']} mesh loads, "
+            f"{r['cpu_s_per_drawing']:.3f} CPU s per drawing in the workers)",
+            flush=True,
+        )
     base = next((r for r in rows if r["backend"] == "local" and r["workers"] == 1), None)
     for r in rows:
         r["speedup_vs_1"] = (r["drawings_per_s"] / base["drawings_per_s"]) if base else None
@@ -103,16 +126,25 @@ def scene_reuse(meshes: dict[str, Path], views: list[str], size: tuple[int, int]
                 lineart.render(path, view=v, size=size).svg_string()
             best_fresh = min(best_fresh, time.perf_counter() - t)
         n = len(views)
-        row = {"mesh": name, "faces": renderer.mesh.n_faces, "views": n,
-               "one_renderer_s": best_reuse, "fresh_per_view_s": best_fresh,
-               "per_drawing_reuse_s": best_reuse / n, "per_drawing_fresh_s": best_fresh / n,
-               "saved_per_drawing_s": (best_fresh - best_reuse) / n, "speedup": best_fresh / best_reuse,
-               "once_per_mesh_s": once}
+        row = {
+            "mesh": name,
+            "faces": renderer.mesh.n_faces,
+            "views": n,
+            "one_renderer_s": best_reuse,
+            "fresh_per_view_s": best_fresh,
+            "per_drawing_reuse_s": best_reuse / n,
+            "per_drawing_fresh_s": best_fresh / n,
+            "saved_per_drawing_s": (best_fresh - best_reuse) / n,
+            "speedup": best_fresh / best_reuse,
+            "once_per_mesh_s": once,
+        }
         rows.append(row)
-        print(f"  {name:18s} {row['faces']:>7d} faces, {n} views: one Renderer {best_reuse:.2f} s, "
-              f"fresh per view {best_fresh:.2f} s -> {row['saved_per_drawing_s']:.3f} s saved per drawing "
-              f"({row['speedup']:.2f}x); once per mesh: "
-              + ", ".join(f"{k} {v:.3f}" for k, v in once.items()), flush=True)
+        print(
+            f"  {name:18s} {row['faces']:>7d} faces, {n} views: one Renderer {best_reuse:.2f} s, "
+            f"fresh per view {best_fresh:.2f} s -> {row['saved_per_drawing_s']:.3f} s saved per drawing "
+            f"({row['speedup']:.2f}x); once per mesh: " + ", ".join(f"{k} {v:.3f}" for k, v in once.items()),
+            flush=True,
+        )
     return rows
 
 
@@ -128,18 +160,33 @@ def main(argv: list[str] | None = None) -> int:
     views = [v for v in args.views.split(",") if v]
     w, h = (int(x) for x in args.size.lower().split("x"))
     meshes = _meshes()
-    print(f"{benchutil.lineart_version()}; {platform.processor() or platform.machine()}, "
-          f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}; {len(meshes)} meshes x {len(views)} "
-          f"views at {args.size}", flush=True)
+    print(
+        f"{benchutil.lineart_version()}; {platform.processor() or platform.machine()}, "
+        f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}; {len(meshes)} meshes x {len(views)} "
+        f"views at {args.size}",
+        flush=True,
+    )
     print("throughput (lineart.batch.run):", flush=True)
     tp = throughput(meshes, views, args.size, [int(x) for x in args.workers.split(",")], args.dask, args.repeat)
     print("scene reuse (one Renderer for all views vs lineart.render per view):", flush=True)
     reuse = scene_reuse(meshes, views, (w, h), args.repeat)
     if args.json:
-        Path(args.json).write_text(json.dumps({"version": benchutil.lineart_version(), "cores": os.cpu_count(),
-                                               "loadavg_1min_end": os.getloadavg()[0],
-                                               "views": views, "size": args.size, "meshes": list(meshes),
-                                               "throughput": tp, "scene_reuse": reuse}, indent=2) + "\n")
+        Path(args.json).write_text(
+            json.dumps(
+                {
+                    "version": benchutil.lineart_version(),
+                    "cores": os.cpu_count(),
+                    "loadavg_1min_end": os.getloadavg()[0],
+                    "views": views,
+                    "size": args.size,
+                    "meshes": list(meshes),
+                    "throughput": tp,
+                    "scene_reuse": reuse,
+                },
+                indent=2,
+            )
+            + "\n"
+        )
     return 0
 
 

@@ -63,8 +63,7 @@ def timed(cmd: list[str], use_gnu_time: bool) -> Run:
     if use_gnu_time:
         with tempfile.NamedTemporaryFile("r", suffix=".time") as tf:
             t = time.perf_counter()
-            done = subprocess.run([GNU_TIME, "-f", "%e %M", "-o", tf.name, *cmd],
-                                  capture_output=True, text=True)
+            done = subprocess.run([GNU_TIME, "-f", "%e %M", "-o", tf.name, *cmd], capture_output=True, text=True)
             wall = time.perf_counter() - t
             fields = Path(tf.name).read_text().split()
             # GNU time writes "Command exited with non-zero status N" first on failure
@@ -117,8 +116,14 @@ def baseline_worker(path: str, process: bool) -> dict[str, float]:
     origin = np.array([[centre[0], centre[1], v[:, 2].max() + 1.0]], np.float32)
     hit = scene.run(origin, np.array([[0.0, 0.0, -1.0]], np.float32))
     t3 = time.perf_counter()
-    report = {"import": t1 - t0, "load": t2 - t1, "embree_scene": t3 - t2, "faces": len(f),
-              "vertices": len(v), "hit": int(np.asarray(hit)[0])}
+    report = {
+        "import": t1 - t0,
+        "load": t2 - t1,
+        "embree_scene": t3 - t2,
+        "faces": len(f),
+        "vertices": len(v),
+        "hit": int(np.asarray(hit)[0]),
+    }
     print(json.dumps(report))
     return report
 
@@ -133,9 +138,14 @@ def _summary(runs: list[Run]) -> dict[str, Any]:
     if not ok:
         return {"ok": False, "runs": [asdict(r) for r in runs]}
     best = min(ok, key=lambda r: r.wall)
-    return {"ok": True, "best_wall": best.wall, "walls": [r.wall for r in ok],
-            "peak_rss_kb": max(r.maxrss_kb for r in ok), "best_report": best.report,
-            "runs": [asdict(r) for r in runs]}
+    return {
+        "ok": True,
+        "best_wall": best.wall,
+        "walls": [r.wall for r in ok],
+        "peak_rss_kb": max(r.maxrss_kb for r in ok),
+        "best_report": best.report,
+        "runs": [asdict(r) for r in runs],
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -178,8 +188,10 @@ def main(argv: list[str] | None = None) -> int:
         version += " -- CHANGED during the run, results mix versions"
 
     print(version)
-    print(f"{spec.name}: whole processes, best of {args.repeat} "
-          f"({'GNU time' if gnu else 'os.wait4'} for peak RSS; {os.cpu_count()} CPUs)")
+    print(
+        f"{spec.name}: whole processes, best of {args.repeat} "
+        f"({'GNU time' if gnu else 'os.wait4'} for peak RSS; {os.cpu_count()} CPUs)"
+    )
     print(f"{'process':28s} {'best wall (s)':>13s} {'all runs (s)':>22s} {'peak RSS (MiB)':>15s}")
     for name, s in res.items():
         if not s["ok"]:
@@ -190,26 +202,44 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("baseline (trimesh.load)", "baseline (process=False)"):
         rep = res[name].get("best_report") or {}
         if rep:
-            print(f"  {name}, inside: import {rep['import']:.2f} s, load {rep['load']:.2f} s, "
-                  f"embree scene + 1 ray {rep['embree_scene']:.2f} s ({rep['faces']:,} faces, "
-                  f"{rep['vertices']:,} vertices)")
+            print(
+                f"  {name}, inside: import {rep['import']:.2f} s, load {rep['load']:.2f} s, "
+                f"embree scene + 1 ray {rep['embree_scene']:.2f} s ({rep['faces']:,} faces, "
+                f"{rep['vertices']:,} vertices)"
+            )
     la = res["lineart"]
     ratios: dict[str, float] = {}
     if la["ok"]:
         for name in ("baseline (trimesh.load)", "baseline (process=False)"):
             if res[name]["ok"]:
                 ratios[name] = la["best_wall"] / res[name]["best_wall"]
-                verdict = ("meets the target" if ratios[name] <= TARGET_RATIO else
-                           "acceptable" if ratios[name] <= MAX_RATIO else "OVER the 2.5x limit")
-                print(f"ratio lineart / {name}: {ratios[name]:.2f}x "
-                      f"(target <= {TARGET_RATIO}x, limit {MAX_RATIO}x: {verdict})")
+                verdict = (
+                    "meets the target"
+                    if ratios[name] <= TARGET_RATIO
+                    else "acceptable"
+                    if ratios[name] <= MAX_RATIO
+                    else "OVER the 2.5x limit"
+                )
+                print(
+                    f"ratio lineart / {name}: {ratios[name]:.2f}x "
+                    f"(target <= {TARGET_RATIO}x, limit {MAX_RATIO}x: {verdict})"
+                )
         mem_ok = la["peak_rss_kb"] < TARGET_RSS_KB
-        print(f"lineart peak RSS: {la['peak_rss_kb'] / 1024 ** 2:.2f} GiB "
-              f"(target < {TARGET_RSS_KB / 1024 ** 2:.0f} GiB: {'met' if mem_ok else 'NOT met'})")
+        print(
+            f"lineart peak RSS: {la['peak_rss_kb'] / 1024**2:.2f} GiB "
+            f"(target < {TARGET_RSS_KB / 1024**2:.0f} GiB: {'met' if mem_ok else 'NOT met'})"
+        )
     if args.json:
-        out = {"date": time.strftime("%Y-%m-%d"), "lineart": version, "cpus": os.cpu_count(), "mesh": spec.name,
-               "repeat": args.repeat, "peak_rss_source": "GNU time" if gnu else "os.wait4",
-               "results": res, "ratios": ratios}
+        out = {
+            "date": time.strftime("%Y-%m-%d"),
+            "lineart": version,
+            "cpus": os.cpu_count(),
+            "mesh": spec.name,
+            "repeat": args.repeat,
+            "peak_rss_source": "GNU time" if gnu else "os.wait4",
+            "results": res,
+            "ratios": ratios,
+        }
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps(out, indent=2))
     return 0 if all(s["ok"] for s in res.values()) else 1

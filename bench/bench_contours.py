@@ -31,8 +31,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--levels", default="5,6,7,8", help="icosphere subdivision levels")
     args = ap.parse_args()
-    runs = (("mesh", {}), ("smooth cold", {"contours": "smooth"}), ("smooth warm", {"contours": "smooth"}),
-            ("all curves", {"contours": "smooth", "suggestive": True, "terminator": True}))
+    runs = (
+        ("mesh", {}),
+        ("smooth cold", {"contours": "smooth"}),
+        ("smooth warm", {"contours": "smooth"}),
+        ("all curves", {"contours": "smooth", "suggestive": True, "terminator": True}),
+    )
     for level in (int(x) for x in args.levels.split(",")):
         r = lineart.Renderer(bumpy_sphere(level))
         r.occluder  # the scene is shared and not counted
@@ -42,8 +46,11 @@ def main() -> None:
             total = time.perf_counter() - t
             sec = d.stats["seconds"]
             lines = sum(sec.get(k, 0.0) for k in ("classify", "visibility", "perceptual"))
-            print(f"{r.mesh.n_faces:>9,d} faces  {name:12s} lines {lines:6.2f}s  curves "
-                  f"{sec.get('curves', 0.0):6.2f}s  render {total:6.2f}s", flush=True)
+            print(
+                f"{r.mesh.n_faces:>9,d} faces  {name:12s} lines {lines:6.2f}s  curves "
+                f"{sec.get('curves', 0.0):6.2f}s  render {total:6.2f}s",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

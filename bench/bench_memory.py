@@ -104,8 +104,12 @@ def run(cmd: list[str]) -> dict[str, Any]:
     code = os.waitstatus_to_exitcode(status)
     if code != 0:
         raise SystemExit(f"{' '.join(cmd[:3])} ... failed with status {code}:\n{stderr[-2000:]}")
-    return {"wall_seconds": round(wall, 2), "peak_rss_bytes": usage.ru_maxrss * 1024, "stdout": stdout,
-            "stderr": stderr}
+    return {
+        "wall_seconds": round(wall, 2),
+        "peak_rss_bytes": usage.ru_maxrss * 1024,
+        "stdout": stdout,
+        "stderr": stderr,
+    }
 
 
 def ensure_mesh(path: Path, subdivisions: int, ascii_stl: bool = False) -> int:
@@ -116,8 +120,11 @@ def ensure_mesh(path: Path, subdivisions: int, ascii_stl: bool = False) -> int:
         code = _MAKE.format(bench=str(ROOT / "bench"), sub=subdivisions, ascii=ascii_stl, path=str(tmp))
         r = run([sys.executable, "-c", code])
         tmp.replace(path)
-        print(f"  built {path.name}: {int(r['stdout'].split()[0]):,} faces in {r['wall_seconds']} s "
-              f"({path.stat().st_size / 1e6:.0f} MB)", file=sys.stderr)
+        print(
+            f"  built {path.name}: {int(r['stdout'].split()[0]):,} faces in {r['wall_seconds']} s "
+            f"({path.stat().st_size / 1e6:.0f} MB)",
+            file=sys.stderr,
+        )
     return 20 * 4**subdivisions
 
 
@@ -141,20 +148,29 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         cli = run([sys.executable, "-m", "lineart.cli", "render", str(big), "-o", str(Path(tmp) / "out.svg"), "-q"])
     per = cli["peak_rss_bytes"] / mfaces
-    results["big_mesh"] = {"file": big.name, "faces": faces, "file_bytes": big.stat().st_size,
-                           "cli_wall_seconds": cli["wall_seconds"], "cli_peak_rss_bytes": cli["peak_rss_bytes"],
-                           "peak_rss_bytes_per_million_faces": round(per)}
+    results["big_mesh"] = {
+        "file": big.name,
+        "faces": faces,
+        "file_bytes": big.stat().st_size,
+        "cli_wall_seconds": cli["wall_seconds"],
+        "cli_peak_rss_bytes": cli["peak_rss_bytes"],
+        "peak_rss_bytes_per_million_faces": round(per),
+    }
     print(f"{big.name}: {faces:,} faces ({big.stat().st_size / 1e6:.0f} MB binary PLY)")
-    print(f"  lineart render (whole process): {cli['wall_seconds']:.1f} s, peak RSS {gib(cli['peak_rss_bytes'])}"
-          f" = {per / 1e9:.2f} GB per million faces (bar: {BAR_BYTES_PER_MFACE / 1e9:.0f} GB: "
-          f"{'met' if per <= BAR_BYTES_PER_MFACE else 'OVER'})")
+    print(
+        f"  lineart render (whole process): {cli['wall_seconds']:.1f} s, peak RSS {gib(cli['peak_rss_bytes'])}"
+        f" = {per / 1e9:.2f} GB per million faces (bar: {BAR_BYTES_PER_MFACE / 1e9:.0f} GB: "
+        f"{'met' if per <= BAR_BYTES_PER_MFACE else 'OVER'})"
+    )
     if not args.skip_stages:
         st = run([sys.executable, "-c", _STAGES.format(path=str(big))])
         report = json.loads(st["stdout"].strip().splitlines()[-1])
         results["big_mesh"]["stages"] = report["stages"]
         results["big_mesh"]["api_wall_seconds"] = st["wall_seconds"]
-        print(f"  API, stage by stage (fresh process, {st['wall_seconds']:.1f} s, {report['paths']:,} paths, "
-              f"SVG {report['svg_bytes'] / 1e6:.1f} MB):")
+        print(
+            f"  API, stage by stage (fresh process, {st['wall_seconds']:.1f} s, {report['paths']:,} paths, "
+            f"SVG {report['svg_bytes'] / 1e6:.1f} MB):"
+        )
         print(f"    {'stage':42s} {'seconds':>8s} {'peak RSS so far':>16s}")
         for row in report["stages"]:
             print(f"    {row['stage']:42s} {row['seconds']:8.2f} {gib(row['peak_rss_bytes']):>16s}")
@@ -163,12 +179,20 @@ def main(argv: list[str] | None = None) -> int:
     facets = ensure_mesh(stl, args.ascii_subdivisions, ascii_stl=True)
     info = run([sys.executable, "-m", "lineart.cli", "info", str(stl), "--json"])
     loaded = json.loads(info["stdout"])
-    results["ascii_stl"] = {"file": stl.name, "facets": facets, "file_bytes": stl.stat().st_size,
-                            "info_wall_seconds": info["wall_seconds"], "info_peak_rss_bytes": info["peak_rss_bytes"],
-                            "faces_after_cleaning": loaded["faces"], "watertight": loaded["watertight"]}
+    results["ascii_stl"] = {
+        "file": stl.name,
+        "facets": facets,
+        "file_bytes": stl.stat().st_size,
+        "info_wall_seconds": info["wall_seconds"],
+        "info_peak_rss_bytes": info["peak_rss_bytes"],
+        "faces_after_cleaning": loaded["faces"],
+        "watertight": loaded["watertight"],
+    }
     print(f"{stl.name}: {facets:,} facets, {stl.stat().st_size / 1e6:.0f} MB of ASCII")
-    print(f"  lineart info (read, weld, clean, classify): {info['wall_seconds']:.1f} s, peak RSS "
-          f"{gib(info['peak_rss_bytes'])}; {loaded['faces']:,} faces, watertight {loaded['watertight']}")
+    print(
+        f"  lineart info (read, weld, clean, classify): {info['wall_seconds']:.1f} s, peak RSS "
+        f"{gib(info['peak_rss_bytes'])}; {loaded['faces']:,} faces, watertight {loaded['watertight']}"
+    )
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2) + "\n")
     return 0

@@ -152,14 +152,26 @@ def worker(path: Path, view: str, size: tuple[int, int]) -> dict[str, Any]:
 
 def run_one(path: Path, view: str, size: tuple[int, int]) -> dict[str, Any]:
     """One fresh subprocess running :func:`worker`; errors come back as ``{"error": ...}``."""
-    cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", str(path),
-           "--view", view, "--image-size", f"{size[0]}x{size[1]}"]
+    cmd = [
+        sys.executable,
+        str(Path(__file__).resolve()),
+        "--worker",
+        str(path),
+        "--view",
+        view,
+        "--image-size",
+        f"{size[0]}x{size[1]}",
+    ]
     t = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True)
     wall = time.perf_counter() - t
     if proc.returncode != 0:
-        return {"mesh": path.name, "error": f"exit status {proc.returncode}", "stderr": proc.stderr,
-                "process_wall": wall}
+        return {
+            "mesh": path.name,
+            "error": f"exit status {proc.returncode}",
+            "stderr": proc.stderr,
+            "process_wall": wall,
+        }
     result = json.loads(proc.stdout.strip().splitlines()[-1])
     result["process_wall"] = wall
     if proc.stderr.strip():
@@ -219,8 +231,10 @@ def table(results: list[dict[str, Any]]) -> str:
     for k in _union([r["stages"] for r in ok]):
         rows.append((f"  {k}", cells(lambda r, k=k: _fmt_s(r["seconds"][k]))))
         if k == "visibility":
-            rows.extend((f"    {v}", cells(lambda r, v=v: _fmt_s(r["seconds"][v])))
-                        for v in _union([r["visibility_steps"] for r in ok]))
+            rows.extend(
+                (f"    {v}", cells(lambda r, v=v: _fmt_s(r["seconds"][v])))
+                for v in _union([r["visibility_steps"] for r in ok])
+            )
     rows.append(("  pipeline total", cells(lambda r: _fmt_s(r["seconds"]["total"]))))
     rows.append(("  process wall", cells(lambda r: _fmt_s(r["process_wall"]))))
     rows.append(("  dominant stage", [f"{d[0]} {100 * d[1]:.0f}%" for d in map(dominant, ok)]))
@@ -239,8 +253,9 @@ def table(results: list[dict[str, Any]]) -> str:
     rows.append(("  peak RSS (MiB)", cells(lambda r: f"{r['peak_rss_kb'] / 1024:,.0f}")))
     w0 = max(len(name) for name, _ in rows)
     widths = [max(len(row[1][i]) for row in rows) for i in range(len(ok))]
-    lines = [name.ljust(w0) + "  " + "  ".join(c.rjust(w) for c, w in zip(cs, widths, strict=True))
-             for name, cs in rows]
+    lines = [
+        name.ljust(w0) + "  " + "  ".join(c.rjust(w) for c, w in zip(cs, widths, strict=True)) for name, cs in rows
+    ]
     return "\n".join(line.rstrip() for line in lines)
 
 
@@ -251,8 +266,11 @@ def _parse_size(text: str) -> tuple[int, int]:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0].replace("``", ""))
-    p.add_argument("--sizes", default="10k,100k,1m",
-                   help="comma-separated size classes (10k, 100k, 300k, 1m) or mesh names (default 10k,100k,1m)")
+    p.add_argument(
+        "--sizes",
+        default="10k,100k,1m",
+        help="comma-separated size classes (10k, 100k, 300k, 1m) or mesh names (default 10k,100k,1m)",
+    )
     p.add_argument("--repeat", type=int, default=1, help="fresh runs per mesh, best reported (default 1)")
     p.add_argument("--json", metavar="OUT", help="write every run and the best of each mesh as JSON")
     p.add_argument("--view", default="iso", help="named view (default iso)")
@@ -287,8 +305,10 @@ def main(argv: list[str] | None = None) -> int:
 
     if lineart_version() != version:
         version += " -- CHANGED during the run, results mix versions"
-    print(f"{version}; view {args.view}, {size[0]}x{size[1]} px, best of {args.repeat}; "
-          f"{platform.python_implementation()} {platform.python_version()}, {os.cpu_count()} CPUs")
+    print(
+        f"{version}; view {args.view}, {size[0]}x{size[1]} px, best of {args.repeat}; "
+        f"{platform.python_implementation()} {platform.python_version()}, {os.cpu_count()} CPUs"
+    )
     print(table(best))
     for r in best:
         if "error" in r:
@@ -306,8 +326,16 @@ def main(argv: list[str] | None = None) -> int:
         for w in r.get("warnings", []):
             print(f"  warning: {w}")
     if args.json:
-        out = {"date": time.strftime("%Y-%m-%d"), "lineart": version, "cpus": os.cpu_count(), "view": args.view,
-               "image_size": list(size), "repeat": args.repeat, "best": best, "runs": all_runs}
+        out = {
+            "date": time.strftime("%Y-%m-%d"),
+            "lineart": version,
+            "cpus": os.cpu_count(),
+            "view": args.view,
+            "image_size": list(size),
+            "repeat": args.repeat,
+            "best": best,
+            "runs": all_runs,
+        }
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps(out, indent=2))
     return 1 if any("error" in r for r in best) else 0

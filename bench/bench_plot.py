@@ -30,8 +30,18 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from benchutil import ROOT, lineart_version
 
-MESHES = ["nut.ply", "airplane.ply", "blobby-shuffled.off", "diplodocus.off", "openscad_example001.stl",
-          "pinion.off", "regr01/regr01.obj", "three_peaks.off", "triceratops.off", "yxa.glb"]
+MESHES = [
+    "nut.ply",
+    "airplane.ply",
+    "blobby-shuffled.off",
+    "diplodocus.off",
+    "openscad_example001.stl",
+    "pinion.off",
+    "regr01/regr01.obj",
+    "three_peaks.off",
+    "triceratops.off",
+    "yxa.glb",
+]
 
 
 def measure(mesh: str, use_vpype: bool, two_opt_max: int) -> dict:
@@ -56,8 +66,12 @@ def measure(mesh: str, use_vpype: bool, two_opt_max: int) -> dict:
         greedy = order.order_paths(layer.paths, improve=False)
         greedy_s = time.perf_counter() - t
         layers[layer.name] = {
-            "paths": len(layer.paths), "input": st["pen_up_input_mm"], "unordered": pathops.pen_up_length(layer.paths),
-            "greedy": pathops.pen_up_length(greedy), "greedy_s": greedy_s, "lineart": st["pen_up_mm"],
+            "paths": len(layer.paths),
+            "input": st["pen_up_input_mm"],
+            "unordered": pathops.pen_up_length(layer.paths),
+            "greedy": pathops.pen_up_length(greedy),
+            "greedy_s": greedy_s,
+            "lineart": st["pen_up_mm"],
             "lineart_paths": st["paths"],
         }
     if use_vpype:
@@ -84,8 +98,14 @@ def measure(mesh: str, use_vpype: bool, two_opt_max: int) -> dict:
         vals = [v[key] for v in layers.values() if key in v]
         if len(vals) == len(layers):
             total[key] = sum(vals)
-    return {"mesh": mesh, "render_s": render_s, "prepare_s": prep_s, "order_s": ours_s, "layers": layers,
-            "total": total}
+    return {
+        "mesh": mesh,
+        "render_s": render_s,
+        "prepare_s": prep_s,
+        "order_s": ours_s,
+        "layers": layers,
+        "total": total,
+    }
 
 
 def main() -> int:
@@ -97,16 +117,20 @@ def main() -> int:
     args = ap.parse_args()
     results = [measure(m, not args.no_vpype, args.two_opt_max) for m in args.meshes.split(",") if m]
     print(lineart_version())
-    head = (f"{'mesh':24s} {'paths':>6s} {'input':>9s} {'unorder':>9s} {'greedy':>9s} {'lineart':>9s} "
-            f"{'linesort':>9s} {'ls 2opt':>9s}  ratio  vs ls  order_s")
+    head = (
+        f"{'mesh':24s} {'paths':>6s} {'input':>9s} {'unorder':>9s} {'greedy':>9s} {'lineart':>9s} "
+        f"{'linesort':>9s} {'ls 2opt':>9s}  ratio  vs ls  order_s"
+    )
     print(head)
     for r in results:
         t = r["total"]
         ratio = t["lineart"] / t["unordered"] if t.get("unordered") else float("nan")
         vs = t["lineart"] / t["vpype_linesort"] if t.get("vpype_linesort") else float("nan")
-        print(f"{r['mesh']:24s} {t['paths']:6d} {t['input']:9.0f} {t['unordered']:9.0f} {t['greedy']:9.0f} "
-              f"{t['lineart']:9.0f} {t.get('vpype_linesort', float('nan')):9.0f} "
-              f"{t.get('vpype_linesort_2opt', float('nan')):9.0f}  {ratio:5.3f}  {vs:5.3f}  {r['order_s']:6.2f}")
+        print(
+            f"{r['mesh']:24s} {t['paths']:6d} {t['input']:9.0f} {t['unordered']:9.0f} {t['greedy']:9.0f} "
+            f"{t['lineart']:9.0f} {t.get('vpype_linesort', float('nan')):9.0f} "
+            f"{t.get('vpype_linesort_2opt', float('nan')):9.0f}  {ratio:5.3f}  {vs:5.3f}  {r['order_s']:6.2f}"
+        )
     if args.json:
         Path(args.json).write_text(json.dumps({"version": lineart_version(), "results": results}, indent=2))
     return 0

@@ -47,9 +47,15 @@ def worker(path: Path, repeat: int) -> dict[str, Any]:
     drawing = renderer.render(view="iso", hidden=True)
     render_s = time.perf_counter() - t
     plain, text = _best(drawing.svg_string, repeat)
-    res: dict[str, Any] = {"mesh": path.name, "faces": renderer.mesh.n_faces, "render": render_s,
-                           "outer": drawing.stats["seconds"].get("outer", 0.0), "plain": plain,
-                           "paths": sum(len(layer.paths) for layer in drawing.layers), "bytes": {"plain": len(text)}}
+    res: dict[str, Any] = {
+        "mesh": path.name,
+        "faces": renderer.mesh.n_faces,
+        "render": render_s,
+        "outer": drawing.stats["seconds"].get("outer", 0.0),
+        "plain": plain,
+        "paths": sum(len(layer.paths) for layer in drawing.layers),
+        "bytes": {"plain": len(text)},
+    }
     for name in PRESETS:
         s, text = _best(lambda name=name: drawing.svg_string(style=name), repeat)
         res[name] = s
@@ -76,21 +82,31 @@ def main() -> int:
     paths = make_meshes.ensure_in_subprocess(make_meshes.select(args.sizes.split(",")))
     results = []
     head = "".join(f" {n + ' +s':>13s}" for n in PRESETS)
-    print(f"{'mesh':24s} {'faces':>9s} {'paths':>6s} {'render s':>8s} {'outer s':>7s} {'plain s':>7s}{head} "
-          f"{'for_plot s':>10s} {'passes':>6s}")
+    print(
+        f"{'mesh':24s} {'faces':>9s} {'paths':>6s} {'render s':>8s} {'outer s':>7s} {'plain s':>7s}{head} "
+        f"{'for_plot s':>10s} {'passes':>6s}"
+    )
     for path in paths:
-        out = subprocess.run([sys.executable, __file__, "--worker", str(path), "--repeat", str(args.repeat)],
-                             capture_output=True, text=True, check=True).stdout
+        out = subprocess.run(
+            [sys.executable, __file__, "--worker", str(path), "--repeat", str(args.repeat)],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
         r = json.loads(out.strip().splitlines()[-1])
         results.append(r)
         extra = "".join(f" {r[n] - r['plain']:13.3f}" for n in PRESETS)
-        print(f"{r['mesh']:24s} {r['faces']:9,d} {r['paths']:6d} {r['render']:8.2f} {r['outer']:7.3f} "
-              f"{r['plain']:7.3f}{extra} {r['for_plot']:10.3f} {r['extra_passes']:6d}", flush=True)
+        print(
+            f"{r['mesh']:24s} {r['faces']:9,d} {r['paths']:6d} {r['render']:8.2f} {r['outer']:7.3f} "
+            f"{r['plain']:7.3f}{extra} {r['for_plot']:10.3f} {r['extra_passes']:6d}",
+            flush=True,
+        )
     if args.json:
         import benchutil
 
-        Path(args.json).write_text(json.dumps({"lineart": benchutil.lineart_version(), "results": results},
-                                              indent=2) + "\n")
+        Path(args.json).write_text(
+            json.dumps({"lineart": benchutil.lineart_version(), "results": results}, indent=2) + "\n"
+        )
     return 0
 
 

@@ -44,14 +44,19 @@ def worker(path: Path, repeat: int, smooth: bool) -> dict[str, Any]:
         drawing = renderer.render(view="iso", tones=3, smooth_tones=smooth)
         s = drawing.stats["seconds"]
         lines = sum(s.get(k, 0.0) for k in LINE_STAGES)
-        run = {"lines": lines, "tones": s["tones"],
-               **{k: v for k, v in s.items() if k.startswith("tones_")}}
+        run = {"lines": lines, "tones": s["tones"], **{k: v for k, v in s.items() if k.startswith("tones_")}}
         if best is None or run["lines"] + run["tones"] < best["lines"] + best["tones"]:
             best = run
     assert best is not None
-    return {"mesh": path.name, "faces": renderer.mesh.n_faces, "prepare": prep, "smooth": smooth,
-            "seconds": best, "ratio": best["tones"] / max(best["lines"], 1e-9),
-            "regions": drawing.stats["regions"]}
+    return {
+        "mesh": path.name,
+        "faces": renderer.mesh.n_faces,
+        "prepare": prep,
+        "smooth": smooth,
+        "seconds": best,
+        "ratio": best["tones"] / max(best["lines"], 1e-9),
+        "regions": drawing.stats["regions"],
+    }
 
 
 def main() -> int:
@@ -71,8 +76,10 @@ def main() -> int:
     specs = make_meshes.select(args.sizes.split(","))
     paths = make_meshes.ensure_in_subprocess(specs)
     results = []
-    print(f"{'mesh':24s} {'faces':>9s} {'lines s':>8s} {'tones s':>8s} {'ratio':>6s}  "
-          f"{'edges':>6s} {'arrange':>7s} {'rays':>6s} {'merge':>6s}  cells  regions  noding")
+    print(
+        f"{'mesh':24s} {'faces':>9s} {'lines s':>8s} {'tones s':>8s} {'ratio':>6s}  "
+        f"{'edges':>6s} {'arrange':>7s} {'rays':>6s} {'merge':>6s}  cells  regions  noding"
+    )
     for path in paths:
         cmd = [sys.executable, __file__, "--worker", str(path), "--repeat", str(args.repeat)]
         if args.smooth:
@@ -81,15 +88,19 @@ def main() -> int:
         r = json.loads(out.strip().splitlines()[-1])
         results.append(r)
         s = r["seconds"]
-        print(f"{r['mesh']:24s} {r['faces']:9,d} {s['lines']:8.2f} {s['tones']:8.2f} {r['ratio']:6.2f}  "
-              f"{s.get('tones_edges', 0):6.2f} {s.get('tones_arrangement', 0):7.2f} {s.get('tones_rays', 0):6.2f} "
-              f"{s.get('tones_merge', 0):6.2f}  {r['regions']['cells']:5d}  {r['regions']['regions']:7d}  "
-              f"{r['regions']['noding']}", flush=True)
+        print(
+            f"{r['mesh']:24s} {r['faces']:9,d} {s['lines']:8.2f} {s['tones']:8.2f} {r['ratio']:6.2f}  "
+            f"{s.get('tones_edges', 0):6.2f} {s.get('tones_arrangement', 0):7.2f} {s.get('tones_rays', 0):6.2f} "
+            f"{s.get('tones_merge', 0):6.2f}  {r['regions']['cells']:5d}  {r['regions']['regions']:7d}  "
+            f"{r['regions']['noding']}",
+            flush=True,
+        )
     if args.json:
         import benchutil
 
-        Path(args.json).write_text(json.dumps({"lineart": benchutil.lineart_version(), "results": results},
-                                              indent=2) + "\n")
+        Path(args.json).write_text(
+            json.dumps({"lineart": benchutil.lineart_version(), "results": results}, indent=2) + "\n"
+        )
     return 0
 
 

@@ -22,10 +22,15 @@ def lineart_version() -> str:
             digest.update(f.relative_to(ROOT).as_posix().encode() + b"\0" + f.read_bytes())
         text += f" (sources {digest.hexdigest()[:10]})"
     try:
-        head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
-                              capture_output=True, text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain", "--", "lineart"],
-                               capture_output=True, text=True, check=True).stdout.splitlines()
+        head = subprocess.run(
+            ["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "-C", str(ROOT), "status", "--porcelain", "--", "lineart"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.splitlines()
     except (OSError, subprocess.CalledProcessError):
         return text
     return text + f" at {head}" + (f" + uncommitted changes in {len(dirty)} file(s) of lineart/" if dirty else "")

@@ -27,8 +27,15 @@ import lineart  # noqa: E402
 import lineart.core.pathops as pathops  # noqa: E402
 
 MESHES = ["blobby-shuffled.off", "diplodocus.off", "triceratops.off", "three_peaks.off", "yxa.glb"]
-VIEWS = [("iso", False), ("front", False), ("top", False), ("left", False),
-         ("front", True), ("top", True), ("left", True)]
+VIEWS = [
+    ("iso", False),
+    ("front", False),
+    ("top", False),
+    ("left", False),
+    ("front", True),
+    ("top", True),
+    ("left", True),
+]
 LAYERS = ("silhouette", "contour", "border", "crease", "material", "intersection")
 
 
@@ -48,8 +55,10 @@ def main() -> int:
     args = ap.parse_args()
     w, h = args.size
     rows = []
-    print(f"{'mesh':20s} {'view':12s} {'R mesh':>7s} {'R sm':>7s} {'P mesh':>7s} {'P sm':>7s} "
-          f"{'n/kpx mesh':>10s} {'n/kpx sm':>9s} {'turn/kpx mesh':>13s} {'turn/kpx sm':>11s}")
+    print(
+        f"{'mesh':20s} {'view':12s} {'R mesh':>7s} {'R sm':>7s} {'P mesh':>7s} {'P sm':>7s} "
+        f"{'n/kpx mesh':>10s} {'n/kpx sm':>9s} {'turn/kpx mesh':>13s} {'turn/kpx sm':>11s}"
+    )
     for name in args.meshes:
         r = lineart.Renderer(ROOT / "tests" / "data" / name)
         om = oracle.load_mesh(ROOT / "tests" / "data" / name)
@@ -61,14 +70,22 @@ def main() -> int:
             for mode, d, layer in (("mesh", mesh_mode, "silhouette"), ("smooth", smooth, "contour")):
                 res = oracle.compare(oracle.rasterize_lines(d.svg_string(), w, h, layers=LAYERS), ref, tol=args.tol)
                 n, length, turning = outline_figures(d, layer)
-                row[mode] = {"recall": res["recall"], "precision": res["precision"], "paths": n,
-                             "length_px": length, "paths_per_kpx": 1000 * n / max(length, 1e-9),
-                             "turning_per_kpx": 1000 * turning / max(length, 1e-9)}
+                row[mode] = {
+                    "recall": res["recall"],
+                    "precision": res["precision"],
+                    "paths": n,
+                    "length_px": length,
+                    "paths_per_kpx": 1000 * n / max(length, 1e-9),
+                    "turning_per_kpx": 1000 * turning / max(length, 1e-9),
+                }
             rows.append(row)
             m, s = row["mesh"], row["smooth"]
-            print(f"{name:20s} {row['view']:12s} {m['recall']:7.4f} {s['recall']:7.4f} {m['precision']:7.4f} "
-                  f"{s['precision']:7.4f} {m['paths_per_kpx']:10.1f} {s['paths_per_kpx']:9.1f} "
-                  f"{m['turning_per_kpx']:13.1f} {s['turning_per_kpx']:11.1f}", flush=True)
+            print(
+                f"{name:20s} {row['view']:12s} {m['recall']:7.4f} {s['recall']:7.4f} {m['precision']:7.4f} "
+                f"{s['precision']:7.4f} {m['paths_per_kpx']:10.1f} {s['paths_per_kpx']:9.1f} "
+                f"{m['turning_per_kpx']:13.1f} {s['turning_per_kpx']:11.1f}",
+                flush=True,
+            )
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))
     return 0

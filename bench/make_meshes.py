@@ -62,10 +62,12 @@ def bumpy_sphere(subdivisions: int, seed: int = SEED) -> trimesh.Trimesh:
     p = np.asarray(sphere.vertices, dtype=np.float64)
     p = p / np.linalg.norm(p, axis=1, keepdims=True)
     x, y, z = p.T
-    r = (1.0
-         + 0.08 * np.sin(7 * x + ph[0]) * np.sin(9 * y + ph[1]) * np.sin(8 * z + ph[2])
-         + 0.05 * np.sin(5 * x + 11 * y - 4 * z + ph[3])
-         + 0.03 * np.sin(17 * x + ph[4]) * np.sin(15 * y + ph[5]) * np.sin(19 * z + ph[6]))
+    r = (
+        1.0
+        + 0.08 * np.sin(7 * x + ph[0]) * np.sin(9 * y + ph[1]) * np.sin(8 * z + ph[2])
+        + 0.05 * np.sin(5 * x + 11 * y - 4 * z + ph[3])
+        + 0.03 * np.sin(17 * x + ph[4]) * np.sin(15 * y + ph[5]) * np.sin(19 * z + ph[6])
+    )
     return trimesh.Trimesh(vertices=p * r[:, None], faces=np.asarray(sphere.faces), process=False)
 
 
@@ -125,8 +127,7 @@ def cad_part(target_faces: int = 100_000, sections: int = 48, seed: int = SEED) 
                 length = ped_w / 2.0 - boss_r
                 rib.apply_scale((length, 0.03, boss_h * 0.6))
                 d = boss_r + length / 2.0 - 0.01
-                parts.append(_placed(rib, a, (cx + d * np.cos(a), cy + d * np.sin(a),
-                                              ped_h + boss_h * 0.3 - 0.01)))
+                parts.append(_placed(rib, a, (cx + d * np.cos(a), cy + d * np.sin(a), ped_h + boss_h * 0.3 - 0.01)))
     out = trimesh.util.concatenate(parts)
     assert isinstance(out, trimesh.Trimesh)
     return out
@@ -194,8 +195,11 @@ def ensure(specs: Iterable[MeshSpec], force: bool = False, verbose: bool = True)
             mesh.export(str(tmp), file_type="ply", encoding="binary")
             tmp.replace(s.path)
             if verbose:
-                print(f"wrote {s.path} ({len(mesh.faces):,} faces, {s.path.stat().st_size / 1e6:.1f} MB, "
-                      f"{time.perf_counter() - t:.1f} s)", file=sys.stderr)
+                print(
+                    f"wrote {s.path} ({len(mesh.faces):,} faces, {s.path.stat().st_size / 1e6:.1f} MB, "
+                    f"{time.perf_counter() - t:.1f} s)",
+                    file=sys.stderr,
+                )
         paths.append(s.path)
     return paths
 
@@ -211,7 +215,11 @@ def ensure_in_subprocess(specs: Iterable[MeshSpec]) -> list[Path]:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0].replace("``", ""))
-    p.add_argument("meshes", nargs="*", help="size classes (10k, 100k, 300k, 1m, 5m, 20m) or mesh names (default: all but 5m and 20m)")
+    p.add_argument(
+        "meshes",
+        nargs="*",
+        help="size classes (10k, 100k, 300k, 1m, 5m, 20m) or mesh names (default: all but 5m and 20m)",
+    )
     p.add_argument("--force", action="store_true", help="rebuild even if the file exists")
     p.add_argument("--list", action="store_true", help="list the meshes and exit")
     args = p.parse_args(argv)

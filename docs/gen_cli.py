@@ -115,13 +115,26 @@ def _group_table(group: argparse._ArgumentGroup, parser: argparse.ArgumentParser
             continue
         value = _value(action, parser) if action.option_strings else ""
         default = _default(action)
-        rows.append("| {} | {} | {} | {} |".format(
-            _flags(action), _code(value) if value else "", _code(default) if default else "",
-            _escape(_help(action, parser))))
+        rows.append(
+            "| {} | {} | {} | {} |".format(
+                _flags(action),
+                _code(value) if value else "",
+                _code(default) if default else "",
+                _escape(_help(action, parser)),
+            )
+        )
     if not rows:
         return []
-    return ['<div class="lineart-options" markdown>', "",
-            "| option | value | default | description |", "| --- | --- | --- | --- |", *rows, "", "</div>", ""]
+    return [
+        '<div class="lineart-options" markdown>',
+        "",
+        "| option | value | default | description |",
+        "| --- | --- | --- | --- |",
+        *rows,
+        "",
+        "</div>",
+        "",
+    ]
 
 
 def _group_title(group: argparse._ArgumentGroup) -> str:
@@ -130,8 +143,9 @@ def _group_title(group: argparse._ArgumentGroup) -> str:
     return {"positional arguments": "arguments", "optional arguments": "options"}.get(title, title)
 
 
-def _command_section(name: str, summary: str, parser: argparse.ArgumentParser, level: int,
-                     recurse: bool = True) -> list[str]:
+def _command_section(
+    name: str, summary: str, parser: argparse.ArgumentParser, level: int, recurse: bool = True
+) -> list[str]:
     hashes = "#" * level
     lines = [f"{hashes} `{parser.prog}`" + (" { #" + name.replace(" ", "-") + " }" if name else ""), ""]
     if summary:

@@ -24,8 +24,7 @@ def _reference(match: re.Match[str]) -> str:
         target = target.lstrip(".")
     title = target.rsplit(".", 1)[-1] if short else target
     identifier = target if target.startswith("lineart") else f"lineart.{target}"
-    return (f'<autoref identifier="{html.escape(identifier)}" optional>'
-            f"<code>{html.escape(title)}</code></autoref>")
+    return f'<autoref identifier="{html.escape(identifier)}" optional><code>{html.escape(title)}</code></autoref>'
 
 
 #: ``CAMERA.md`` (the convention's old file name) in a docstring links to the camera page.

@@ -61,44 +61,91 @@ class Picture:
 
 
 GALLERY: tuple[Picture, ...] = (
-    Picture("nut-iso", "Lines", "Line drawing",
-            "Silhouettes and creases (edges whose faces turn by more than 40 degrees here; 60 by default) of the auto-framed iso view, one layer per line type.",
-            "render examples/nut.ply --size 600x600 --crease 40"),
-    Picture("openscad-hidden", "Lines", "Hidden lines",
-            "`--hidden` adds the hidden pieces of every line type, dashed, in a `hidden` layer.",
-            "render tests/data/openscad_example001.stl --size 600x600 --hidden"),
-    Picture("blobby-smooth", "Lines", "Smooth contours and suggestive contours",
-            "The smooth surface's contour instead of the zig-zag mesh silhouette, with suggestive "
-            "contours and the light terminator.",
-            "render tests/data/blobby-shuffled.off --size 600x600 --contours smooth --suggestive --terminator"),
-    Picture("triceratops-tones", "Tones and hatching", "Shaded tones",
-            "Three flat cel-shaded tones under the lines (`shadow`, `mid`, `highlight`), exact "
-            "polygons in a `tones` layer.",
-            "render tests/data/triceratops.off --up-axis y --size 600x600 --tones 3"),
-    Picture("airplane-hatch", "Tones and hatching", "Hatching",
-            "Each tone turned into parallel lines clipped to its regions (`hatch-<tone>` layers): "
-            "the darkest tone cross-hatched, the lightest left blank.",
-            "render tests/data/airplane.ply --size 600x600 --hatch --no-tones"),
-    Picture("triceratops-technical", "Line styles", "Style `technical`",
-            "Weights by line type, a heavier outline.",
-            "render tests/data/triceratops.off --up-axis y --size 600x600 --style technical"),
-    Picture("triceratops-ink", "Line styles", "Style `ink`",
-            "Width varying with depth, tapered free ends.",
-            "render tests/data/triceratops.off --up-axis y --size 600x600 --style ink"),
-    Picture("triceratops-sketch", "Line styles", "Style `sketch`",
-            "Two or three wandering, overshooting strokes per chain (seeded: the same bytes every run).",
-            "render tests/data/triceratops.off --up-axis y --size 600x600 --style sketch"),
-    Picture("triceratops-plotter", "Line styles", "Style `plotter`",
-            "Single pen-width polylines, wide strokes as parallel passes, dashes cut into pieces.",
-            "render tests/data/triceratops.off --up-axis y --size 600x600 --style plotter"),
-    Picture("nut-sheet", "Sheets and plots", "Orthographic sheet",
-            "Front, top and right views in third-angle projection with an iso view in the free "
-            "corner, aligned, at one scale, labelled in a single-stroke font, on an A4 page.",
-            "render examples/nut.ply --crease 40 --sheet front,top,right,iso --landscape"),
-    Picture("airplane-plot", "Sheets and plots", "Plot-ready page",
-            "A4 in millimetres, every segment drawn once, simplified and ordered for little pen "
-            "travel; hatched tones and numbered pen layers.",
-            "render tests/data/airplane.ply --plot --page A4 --landscape --hatch --pen-layers"),
+    Picture(
+        "nut-iso",
+        "Lines",
+        "Line drawing",
+        (
+            "Silhouettes and creases (edges whose faces turn by more than 40 degrees here; 60 by default) "
+            "of the auto-framed iso view, one layer per line type."
+        ),
+        "render examples/nut.ply --size 600x600 --crease 40",
+    ),
+    Picture(
+        "openscad-hidden",
+        "Lines",
+        "Hidden lines",
+        "`--hidden` adds the hidden pieces of every line type, dashed, in a `hidden` layer.",
+        "render tests/data/openscad_example001.stl --size 600x600 --hidden",
+    ),
+    Picture(
+        "blobby-smooth",
+        "Lines",
+        "Smooth contours and suggestive contours",
+        "The smooth surface's contour instead of the zig-zag mesh silhouette, with suggestive "
+        "contours and the light terminator.",
+        "render tests/data/blobby-shuffled.off --size 600x600 --contours smooth --suggestive --terminator",
+    ),
+    Picture(
+        "triceratops-tones",
+        "Tones and hatching",
+        "Shaded tones",
+        "Three flat cel-shaded tones under the lines (`shadow`, `mid`, `highlight`), exact "
+        "polygons in a `tones` layer.",
+        "render tests/data/triceratops.off --up-axis y --size 600x600 --tones 3",
+    ),
+    Picture(
+        "airplane-hatch",
+        "Tones and hatching",
+        "Hatching",
+        "Each tone turned into parallel lines clipped to its regions (`hatch-<tone>` layers): "
+        "the darkest tone cross-hatched, the lightest left blank.",
+        "render tests/data/airplane.ply --size 600x600 --hatch --no-tones",
+    ),
+    Picture(
+        "triceratops-technical",
+        "Line styles",
+        "Style `technical`",
+        "Weights by line type, a heavier outline.",
+        "render tests/data/triceratops.off --up-axis y --size 600x600 --style technical",
+    ),
+    Picture(
+        "triceratops-ink",
+        "Line styles",
+        "Style `ink`",
+        "Width varying with depth, tapered free ends.",
+        "render tests/data/triceratops.off --up-axis y --size 600x600 --style ink",
+    ),
+    Picture(
+        "triceratops-sketch",
+        "Line styles",
+        "Style `sketch`",
+        "Two or three wandering, overshooting strokes per chain (seeded: the same bytes every run).",
+        "render tests/data/triceratops.off --up-axis y --size 600x600 --style sketch",
+    ),
+    Picture(
+        "triceratops-plotter",
+        "Line styles",
+        "Style `plotter`",
+        "Single pen-width polylines, wide strokes as parallel passes, dashes cut into pieces.",
+        "render tests/data/triceratops.off --up-axis y --size 600x600 --style plotter",
+    ),
+    Picture(
+        "nut-sheet",
+        "Sheets and plots",
+        "Orthographic sheet",
+        "Front, top and right views in third-angle projection with an iso view in the free "
+        "corner, aligned, at one scale, labelled in a single-stroke font, on an A4 page.",
+        "render examples/nut.ply --crease 40 --sheet front,top,right,iso --landscape",
+    ),
+    Picture(
+        "airplane-plot",
+        "Sheets and plots",
+        "Plot-ready page",
+        "A4 in millimetres, every segment drawn once, simplified and ordered for little pen "
+        "travel; hatched tones and numbered pen layers.",
+        "render tests/data/airplane.ply --plot --page A4 --landscape --hatch --pen-layers",
+    ),
 )
 
 
@@ -124,7 +171,8 @@ def gallery_markdown() -> str:
         lines += [f"## {section}", "", '<div class="grid" markdown>', ""]
         for pic in pictures:
             lines += [
-                '<div markdown>', "",
+                "<div markdown>",
+                "",
                 f"### {pic.title}",
                 "",
                 f"![{pic.title}](gallery/{pic.name}.png)",
@@ -134,7 +182,9 @@ def gallery_markdown() -> str:
                 "```bash",
                 pic.shell_lines(),
                 "```",
-                "", "</div>", "",
+                "",
+                "</div>",
+                "",
             ]
         lines += ["</div>", ""]
     return "\n".join(lines).rstrip() + "\n"

@@ -19,7 +19,11 @@ HERE = Path(__file__).parent
 DATA = HERE.parent / "tests" / "data"
 PRESETS = ("none", "technical", "ink", "sketch", "plotter")
 #: (mesh, view, up axis, hidden lines)
-SCENES = (("triceratops.off", "iso", "y", False), ("pinion.off", "top", None, True), ("airplane.ply", "iso", None, True))
+SCENES = (
+    ("triceratops.off", "iso", "y", False),
+    ("pinion.off", "top", None, True),
+    ("airplane.ply", "iso", None, True),
+)
 SIZE = 440
 
 

@@ -27,7 +27,25 @@ from lineart.renderer import make_camera
 load_mesh = load
 
 __all__ = [
-    "__version__", "render", "make", "Renderer", "Options", "make_camera", "Camera", "named_view", "Paths",
-    "Drawing", "Layer", "EdgeType", "LineartError", "MeshError", "CameraError", "OptionError",
-    "OutputError", "Mesh", "Tolerances", "load", "load_mesh",
+    "__version__",
+    "render",
+    "make",
+    "Renderer",
+    "Options",
+    "make_camera",
+    "Camera",
+    "named_view",
+    "Paths",
+    "Drawing",
+    "Layer",
+    "EdgeType",
+    "LineartError",
+    "MeshError",
+    "CameraError",
+    "OptionError",
+    "OutputError",
+    "Mesh",
+    "Tolerances",
+    "load",
+    "load_mesh",
 ]

@@ -30,11 +30,13 @@ def click_options(command: Any) -> Any:
         if f.kind == "bool":
             command = click.option(f.flag, dest, flag_value=str(not f.default), default=None, help=f.help)(command)
         elif f.const is not None:
-            command = click.option(f.flag, dest, is_flag=False, flag_value=str(f.const), default=None,
-                                   help=f.help)(command)
+            command = click.option(f.flag, dest, is_flag=False, flag_value=str(f.const), default=None, help=f.help)(
+                command
+            )
         elif f.kind == "choice":
-            command = click.option(f.flag, dest, type=click.Choice(list(f.choices or ())), default=None,
-                                   help=f.help)(command)
+            command = click.option(f.flag, dest, type=click.Choice(list(f.choices or ())), default=None, help=f.help)(
+                command
+            )
         else:
             command = click.option(f.flag, dest, default=None, metavar=f.metavar, help=f.help)(command)
     return command
@@ -84,7 +86,7 @@ def _click_command() -> Any:
                         else:
                             opts.append(f"{a}=default")
                     else:
-                        opts.extend(args[i:i + 2])
+                        opts.extend(args[i : i + 2])
                         i += 1
                 elif a in ("-h", "--help"):
                     opts.append(a)

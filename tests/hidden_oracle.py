@@ -127,8 +127,7 @@ class Features:
     own: np.ndarray
 
 
-def classify(v: np.ndarray, f: np.ndarray, mat: np.ndarray, topo: Topology, cam: Camera,
-             crease_deg: float) -> Features:
+def classify(v: np.ndarray, f: np.ndarray, mat: np.ndarray, topo: Topology, cam: Camera, crease_deg: float) -> Features:
     """Feature mesh edges for ``cam`` (see module docstring); intersections not included."""
     val = topo.valence
     n = _unit_normals(v, f)
@@ -197,8 +196,9 @@ def _ray_triangle(o: np.ndarray, d: np.ndarray, t: np.ndarray) -> np.ndarray:
     return ok & (u >= -1e-12) & (w >= -1e-12) & (u + w <= 1 + 1e-12)
 
 
-def _segment_triangle(p: np.ndarray, q: np.ndarray, t0: np.ndarray, t1: np.ndarray,
-                      t2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _segment_triangle(
+    p: np.ndarray, q: np.ndarray, t0: np.ndarray, t1: np.ndarray, t2: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Segments p->q (N, 3) against triangles (t0, t1, t2) (N, 3 each): ``(hit (N,), point (N, 3))``."""
     d = q - p
     e1, e2 = t1 - t0, t2 - t0
@@ -277,7 +277,7 @@ def intersections(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     a, b = a[ok], b[ok]
     segs, owners = [], []
     for s in range(0, len(a), 200_000):
-        aa, bb = a[s:s + 200_000], b[s:s + 200_000]
+        aa, bb = a[s : s + 200_000], b[s : s + 200_000]
         pts, oks = [], []
         for x, y in ((aa, bb), (bb, aa)):
             tx, ty = tri[x], tri[y]
@@ -348,8 +348,16 @@ def _sample(feat: Features, cam: Camera, near: float, step: float) -> tuple[np.n
     return line, lam, point
 
 
-def count_in_front(v: np.ndarray, f: np.ndarray, topo: Topology, cam: Camera, point: np.ndarray,
-                   px: np.ndarray, own: np.ndarray, near: float) -> np.ndarray:
+def count_in_front(
+    v: np.ndarray,
+    f: np.ndarray,
+    topo: Topology,
+    cam: Camera,
+    point: np.ndarray,
+    px: np.ndarray,
+    own: np.ndarray,
+    near: float,
+) -> np.ndarray:
     """(N,) int64 quantitative invisibility of world ``point`` (N, 3) at pixels ``px`` (N, 2),
     ignoring the faces ``own`` (N, M) (see module docstring)."""
     n = len(point)
@@ -365,7 +373,7 @@ def count_in_front(v: np.ndarray, f: np.ndarray, topo: Topology, cam: Camera, po
     tlo = np.where(bad[:, None], 0.0, np.nan_to_num(tp.min(axis=1)))
     thi = np.where(bad[:, None], float(max(W, H)), np.nan_to_num(tp.max(axis=1)))
     inside = (thi[:, 0] >= 0) & (thi[:, 1] >= 0) & (tlo[:, 0] <= W) & (tlo[:, 1] <= H)
-    inside &= (tz.max(axis=1) > near)
+    inside &= tz.max(axis=1) > near
     tri_id = np.flatnonzero(inside)
     x0 = np.clip(np.floor(tlo[tri_id, 0] / TILE_PX), 0, nx - 1).astype(np.int64)
     x1 = np.clip(np.floor(thi[tri_id, 0] / TILE_PX), 0, nx - 1).astype(np.int64)
@@ -427,8 +435,10 @@ def count_in_front(v: np.ndarray, f: np.ndarray, topo: Topology, cam: Camera, po
         c = coef[ft]
         sl = slack[ft]
         inside = bad[ft] | (
-            (c[:, 0] * x + c[:, 1] * y + c[:, 2] >= -sl) & (c[:, 3] * x + c[:, 4] * y + c[:, 5] >= -sl)
-            & (c[:, 6] * x + c[:, 7] * y + c[:, 8] >= -sl))
+            (c[:, 0] * x + c[:, 1] * y + c[:, 2] >= -sl)
+            & (c[:, 3] * x + c[:, 4] * y + c[:, 5] >= -sl)
+            & (c[:, 6] * x + c[:, 7] * y + c[:, 8] >= -sl)
+        )
         ft, s = ft[inside], s[inside]
         fine = ~(own[s] == ft[:, None]).any(axis=1)
         ft, s = ft[fine], s[fine]
@@ -491,8 +501,9 @@ class HiddenReference:
             vis[idx[d > SHOWN_PX]] = False
         return vis
 
-    def hidden(self, max_qi: int | None = None, visible_wins: bool = True,
-               shown: np.ndarray | None = None) -> np.ndarray:
+    def hidden(
+        self, max_qi: int | None = None, visible_wins: bool = True, shown: np.ndarray | None = None
+    ) -> np.ndarray:
         """(N,) bool: samples that the hidden layer should draw: QI >= 1 (and <= ``max_qi``),
         less (with ``visible_wins``) those within :data:`VISIBLE_WINS_PX` of a visible line
         sample (``shown``: see :meth:`visible`)."""
@@ -503,15 +514,22 @@ class HiddenReference:
         if visible_wins:
             vis = self.visible(shown)
             if vis.any() and sel.any():
-                d, _ = cKDTree(self.samples.px[vis]).query(self.samples.px[sel], distance_upper_bound=VISIBLE_WINS_PX + 1e-9)
+                d, _ = cKDTree(self.samples.px[vis]).query(
+                    self.samples.px[sel], distance_upper_bound=VISIBLE_WINS_PX + 1e-9
+                )
                 idx = np.flatnonzero(sel)
                 sel[idx[d <= VISIBLE_WINS_PX]] = False
         return sel
 
 
-def reference(vertices: np.ndarray, faces: np.ndarray, face_material: np.ndarray,
-              camera: Camera | Mapping[str, Any], crease_deg: float = 60.0,
-              intersect: bool = True) -> HiddenReference:
+def reference(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    face_material: np.ndarray,
+    camera: Camera | Mapping[str, Any],
+    crease_deg: float = 60.0,
+    intersect: bool = True,
+) -> HiddenReference:
     """Feature samples of a mesh for ``camera`` with their quantitative invisibility."""
     cam = camera_from_dict(camera)
     v = np.asarray(vertices, dtype=np.float64)
@@ -529,11 +547,14 @@ def reference(vertices: np.ndarray, faces: np.ndarray, face_material: np.ndarray
         if n_int:
             width = max(feat.own.shape[1], 2)
             own = np.full((len(feat.own) + n_int, width), -1, dtype=np.int64)
-            own[:len(feat.own), :feat.own.shape[1]] = feat.own
-            own[len(feat.own):, :2] = pair
-            feat = Features(np.concatenate([feat.world, segs]),
-                            np.concatenate([feat.kind, np.full(n_int, INTERSECTION)]),
-                            np.concatenate([feat.edge, np.full(n_int, -1)]), own)
+            own[: len(feat.own), : feat.own.shape[1]] = feat.own
+            own[len(feat.own) :, :2] = pair
+            feat = Features(
+                np.concatenate([feat.world, segs]),
+                np.concatenate([feat.kind, np.full(n_int, INTERSECTION)]),
+                np.concatenate([feat.edge, np.full(n_int, -1)]),
+                own,
+            )
     line, lam, point = _sample(feat, cam, near, STEP_PX)
     px, depth = cam.project(point)
     ok = (px[:, 0] >= 0) & (px[:, 0] <= cam.width) & (px[:, 1] >= 0) & (px[:, 1] <= cam.height) & (depth > near)
@@ -594,12 +615,17 @@ def near_fraction(points: np.ndarray, targets: np.ndarray, tol: float) -> float:
 def precision_recall(drawn: np.ndarray, reference_px: np.ndarray, tol: float = 1.5) -> dict[str, float]:
     """precision = share of drawn ink points within ``tol`` px of a reference sample; recall =
     share of reference samples within ``tol`` px of drawn ink."""
-    return {"precision": near_fraction(drawn, reference_px, tol), "recall": near_fraction(reference_px, drawn, tol),
-            "drawn_px": float(len(drawn)), "reference_n": float(len(reference_px))}
+    return {
+        "precision": near_fraction(drawn, reference_px, tol),
+        "recall": near_fraction(reference_px, drawn, tol),
+        "drawn_px": float(len(drawn)),
+        "reference_n": float(len(reference_px)),
+    }
 
 
-def qi_agreement(ref: HiddenReference, strokes: Any, mesh_edges: np.ndarray, cap: int,
-                 split_px: float = 1.0) -> dict[str, float]:
+def qi_agreement(
+    ref: HiddenReference, strokes: Any, mesh_edges: np.ndarray, cap: int, split_px: float = 1.0
+) -> dict[str, float]:
     """Agreement of lineart's per-piece QI with the sample counts.
 
     ``strokes``: the drawing's pieces (``edge`` (P,) mesh edge id, ``lam`` (P, 2) range along it,
@@ -650,6 +676,9 @@ def qi_agreement(ref: HiddenReference, strokes: Any, mesh_edges: np.ndarray, cap
     use = hit & away
     ref_qi = np.minimum(s.qi[on_edge][use], cap)
     agree = ref_qi == pqi[cand[use]]
-    return {"agreement": float(agree.mean()) if use.any() else 1.0, "matched": float(hit.mean()),
-            "compared": float(use.sum()),
-            "disagree_idx": on_edge[use][~agree]}
+    return {
+        "agreement": float(agree.mean()) if use.any() else 1.0,
+        "matched": float(hit.mean()),
+        "compared": float(use.sum()),
+        "disagree_idx": on_edge[use][~agree],
+    }

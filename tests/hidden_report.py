@@ -77,14 +77,21 @@ def evaluate(name: str, camera: str = "iso", size: int = 1024, max_qi: int = 3) 
     pr0 = ho.precision_recall(hid0, px[ref.hidden(visible_wins=False)], TOL)
     qa = ho.qi_agreement(ref, levels.strokes, mesh.edges, cap=max_qi + 1)
     return {
-        "precision": pr["precision"], "recall": pr["recall"],
-        "precision_keep": pr0["precision"], "recall_keep": pr0["recall"],
-        "qi_agreement": qa["agreement"], "qi_matched": qa["matched"], "qi_compared": qa["compared"],
+        "precision": pr["precision"],
+        "recall": pr["recall"],
+        "precision_keep": pr0["precision"],
+        "recall_keep": pr0["recall"],
+        "qi_agreement": qa["agreement"],
+        "qi_matched": qa["matched"],
+        "qi_compared": qa["compared"],
         "over_keep": ho.near_fraction(hid0, vis0, TOL) if len(hid0) else 0.0,
         "over": ho.near_fraction(hid, vis, TOL) if len(hid) else 0.0,
-        "hidden_ink_px": 0.25 * len(hid), "hidden_ink_keep_px": 0.25 * len(hid0),
-        "samples": float(len(px)), "intersections": float(ref.n_intersections),
-        "lineart_s": t1 - t0, "reference_s": t2 - t1,
+        "hidden_ink_px": 0.25 * len(hid),
+        "hidden_ink_keep_px": 0.25 * len(hid0),
+        "samples": float(len(px)),
+        "intersections": float(ref.n_intersections),
+        "lineart_s": t1 - t0,
+        "reference_s": t2 - t1,
     }
 
 
@@ -96,8 +103,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-qi", type=int, default=3, help="QI levels compared (default 3)")
     args = parser.parse_args(argv)
     names = args.meshes or shared_meshes()
-    head = (f"{'mesh':24s} {'camera':11s} {'P':>6s} {'R':>6s} {'P0':>6s} {'R0':>6s} {'QI':>6s} {'matched':>7s} "
-            f"{'over0':>6s} {'over':>6s} {'ink px':>7s} {'lineart s':>9s} {'ref s':>6s}")
+    head = (
+        f"{'mesh':24s} {'camera':11s} {'P':>6s} {'R':>6s} {'P0':>6s} {'R0':>6s} {'QI':>6s} {'matched':>7s} "
+        f"{'over0':>6s} {'over':>6s} {'ink px':>7s} {'lineart s':>9s} {'ref s':>6s}"
+    )
     print(head)
     print("-" * len(head))
     worst = 1.0
@@ -110,9 +119,11 @@ def main(argv: list[str] | None = None) -> int:
                 worst = 0.0
                 continue
             worst = min(worst, r["precision"], r["recall"])
-            print(f"{name:24s} {camera:11s} {r['precision']:6.4f} {r['recall']:6.4f} {r['precision_keep']:6.4f} "
-                  f"{r['recall_keep']:6.4f} {r['qi_agreement']:6.4f} {r['qi_matched']:7.3f} {r['over_keep']:6.3f} "
-                  f"{r['over']:6.3f} {r['hidden_ink_px']:7.0f} {r['lineart_s']:9.2f} {r['reference_s']:6.2f}")
+            print(
+                f"{name:24s} {camera:11s} {r['precision']:6.4f} {r['recall']:6.4f} {r['precision_keep']:6.4f} "
+                f"{r['recall_keep']:6.4f} {r['qi_agreement']:6.4f} {r['qi_matched']:7.3f} {r['over_keep']:6.3f} "
+                f"{r['over']:6.3f} {r['hidden_ink_px']:7.0f} {r['lineart_s']:9.2f} {r['reference_s']:6.2f}"
+            )
     return 0 if worst >= 0.98 else 1
 
 

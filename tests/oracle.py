@@ -304,9 +304,7 @@ class OracleMesh:
             return self.faces.copy()
         tree = cKDTree(self.vertices)
         pairs = tree.query_pairs(WELD_TOLERANCE * self.diagonal, output_type="ndarray")
-        graph = coo_matrix(
-            (np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])), shape=(nv, nv)
-        )
+        graph = coo_matrix((np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])), shape=(nv, nv))
         _, labels = connected_components(graph, directed=False)
         return labels.astype(np.int64)[self.faces]
 
@@ -553,15 +551,31 @@ _SHAPES = ("path", "line", "polyline", "polygon", "rect", "circle", "ellipse")
 _CONTAINERS = ("svg", "g", "a", "switch")
 #: Presentation attributes removed from every kept element before forcing the line style.
 _STRIP_ATTRS = (
-    "style", "class", "opacity", "fill", "fill-opacity", "stroke", "stroke-width", "stroke-opacity",
-    "stroke-dasharray", "stroke-dashoffset", "stroke-linecap", "stroke-linejoin", "stroke-miterlimit",
-    "display", "visibility", "filter", "mask", "marker-start", "marker-mid", "marker-end",
+    "style",
+    "class",
+    "opacity",
+    "fill",
+    "fill-opacity",
+    "stroke",
+    "stroke-width",
+    "stroke-opacity",
+    "stroke-dasharray",
+    "stroke-dashoffset",
+    "stroke-linecap",
+    "stroke-linejoin",
+    "stroke-miterlimit",
+    "display",
+    "visibility",
+    "filter",
+    "mask",
+    "marker-start",
+    "marker-mid",
+    "marker-end",
     "vector-effect",
 )
 #: User style sheet passed to resvg on top of the attribute rewrite (resvg honours !important).
 _STYLE_SHEET = (
-    ", ".join(_SHAPES)
-    + " { stroke: black !important; stroke-width: 1px !important; stroke-opacity: 1 !important;"
+    ", ".join(_SHAPES) + " { stroke: black !important; stroke-width: 1px !important; stroke-opacity: 1 !important;"
     " fill: none !important; stroke-dasharray: none !important; opacity: 1 !important;"
     " marker-start: none !important; marker-mid: none !important; marker-end: none !important; }"
     " g, svg, a, switch { opacity: 1 !important; }"
@@ -602,9 +616,7 @@ def _prune(el: ET.Element, layers: frozenset[str], inside: bool) -> bool:
     return inside and name in _SHAPES
 
 
-def rasterize_lines(
-    svg_text: str, width: int, height: int, layers: Iterable[str] = LINE_LAYERS
-) -> np.ndarray:
+def rasterize_lines(svg_text: str, width: int, height: int, layers: Iterable[str] = LINE_LAYERS) -> np.ndarray:
     """Rasterize the line layers ``layers`` of an SVG as a (height, width) bool image.
 
     The SVG's layers are Inkscape layer groups (``<g inkscape:groupmode="layer"
@@ -748,7 +760,32 @@ def rasterize_fill(svg_text: str, width: int, height: int, label: str) -> np.nda
         g = ET.SubElement(out, f"{{{_SVG_NS}}}g")
         for child in el.iter():
             if _local(child.tag) in _SHAPES:
-                shape = ET.SubElement(g, child.tag, {k: v for k, v in child.attrib.items() if k in ("d", "points", "x", "y", "width", "height", "cx", "cy", "r", "rx", "ry", "x1", "y1", "x2", "y2")})
+                shape = ET.SubElement(
+                    g,
+                    child.tag,
+                    {
+                        k: v
+                        for k, v in child.attrib.items()
+                        if k
+                        in (
+                            "d",
+                            "points",
+                            "x",
+                            "y",
+                            "width",
+                            "height",
+                            "cx",
+                            "cy",
+                            "r",
+                            "rx",
+                            "ry",
+                            "x1",
+                            "y1",
+                            "x2",
+                            "y2",
+                        )
+                    },
+                )
                 shape.set("fill", "black")
                 shape.set("fill-rule", child.get("fill-rule", "nonzero"))
                 shape.set("stroke", "none")

@@ -37,7 +37,9 @@ DATA = HERE / "data"
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("meshes", nargs="*", help="mesh names under tests/data, or paths")
-    parser.add_argument("--out", default=str(Path(tempfile.gettempdir()) / "oracle_report"), help="directory for overlay PNGs")
+    parser.add_argument(
+        "--out", default=str(Path(tempfile.gettempdir()) / "oracle_report"), help="directory for overlay PNGs"
+    )
     parser.add_argument("--size", nargs=2, type=int, default=(1024, 1024), metavar=("W", "H"))
     parser.add_argument("--crease", type=float, default=60.0, help="crease angle, degrees")
     parser.add_argument("--tol", type=float, default=1.5, help="distance tolerance, pixels")
@@ -48,7 +50,10 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     names = args.meshes or shared_meshes()
-    header = f"{'mesh':28s} {'precision':>9s} {'recall':>7s} {'F1':>7s} {'ref px':>7s} {'drawn px':>8s} {'lineart s':>9s} {'oracle s':>8s}"
+    header = (
+        f"{'mesh':28s} {'precision':>9s} {'recall':>7s} {'F1':>7s} {'ref px':>7s} {'drawn px':>8s} "
+        f"{'lineart s':>9s} {'oracle s':>8s}"
+    )
     print(header)
     print("-" * len(header))
     worst = 1.0

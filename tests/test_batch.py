@@ -65,8 +65,22 @@ def glob_batch(tmp_path_factory):
         shutil.copy(DATA / name, parts / name)
     (parts / "broken.ply").write_bytes((DATA / "nut.ply").read_bytes()[:3000])
     out = root / "out"
-    argv = ["batch", "--glob", str(parts / "*.*"), "--views", ",".join(VIEWS), "--size", SIZE,
-            "-o", str(out / "{stem}-{view}.svg"), "--workers", "2", "--manifest", str(out / "manifest.json"), "-q"]
+    argv = [
+        "batch",
+        "--glob",
+        str(parts / "*.*"),
+        "--views",
+        ",".join(VIEWS),
+        "--size",
+        SIZE,
+        "-o",
+        str(out / "{stem}-{view}.svg"),
+        "--workers",
+        "2",
+        "--manifest",
+        str(out / "manifest.json"),
+        "-q",
+    ]
     err = io.StringIO()
     with contextlib.redirect_stderr(err):
         rc = main(argv)
@@ -96,14 +110,17 @@ def test_corrupt_file_fails_alone_with_its_reason(glob_batch):
         assert bad["status"] == "failed"
         assert bad["reason"] == _load_error(parts / "broken.ply")
         assert bad["reason"].startswith(f"{parts / 'broken.ply'}: ")
-        assert f"lineart: failed: {out / f'broken-{view}.svg'} ({parts / 'broken.ply'}, {view}): {bad['reason']}" in stderr
+        assert (
+            f"lineart: failed: {out / f'broken-{view}.svg'} ({parts / 'broken.ply'}, {view}): {bad['reason']}" in stderr
+        )
         assert not (out / f"broken-{view}.svg").exists()
         for name in MESHES:
             assert status[(name, view)]["status"] == "done"
     assert manifest["summary"].startswith("9 done, 3 failed, 0 skipped")
     assert stderr.splitlines()[-1].startswith("lineart batch: 9 done, 3 failed, 0 skipped in ")
     assert sorted(p.name for p in out.iterdir()) == sorted(
-        ["manifest.json"] + [f"{Path(n).stem}-{v}.svg" for n in MESHES for v in VIEWS])  # no partial files
+        ["manifest.json"] + [f"{Path(n).stem}-{v}.svg" for n in MESHES for v in VIEWS]
+    )  # no partial files
 
 
 def test_manifest_records_camera_timings_and_counts(glob_batch):
@@ -132,15 +149,34 @@ def test_resume_does_no_work_the_second_time(tmp_path):
     for name in ("nut.ply", "pinion.off"):
         shutil.copy(DATA / name, parts / name)
     out = tmp_path / "out"
-    argv = ["batch", "--glob", str(parts / "*"), "--views", "front,top", "--size", SIZE,
-            "-o", str(out / "{stem}-{view}.svg"), "--workers", "2", "-q", "--resume"]
+    argv = [
+        "batch",
+        "--glob",
+        str(parts / "*"),
+        "--views",
+        "front,top",
+        "--size",
+        SIZE,
+        "-o",
+        str(out / "{stem}-{view}.svg"),
+        "--workers",
+        "2",
+        "-q",
+        "--resume",
+    ]
     csv_path = tmp_path / "m.csv"
     assert main(argv + ["--manifest", str(csv_path)]) == 0
     assert csv_path.read_text().count("\n") == 1 + 4 and ",done," in csv_path.read_text()
     before = {p.name: (p.stat().st_mtime_ns, p.read_bytes()) for p in out.iterdir()}
 
-    plan = batch.plan({"meshes": [str(parts / "*")], "views": ["front", "top"], "size": SIZE,
-                       "output": str(out / "{stem}-{view}.svg")})
+    plan = batch.plan(
+        {
+            "meshes": [str(parts / "*")],
+            "views": ["front", "top"],
+            "size": SIZE,
+            "output": str(out / "{stem}-{view}.svg"),
+        }
+    )
     calls = []
     report = batch.run(plan.jobs, workers=2, resume=True, on_result=calls.append)
     assert [r.status for r in report.results] == ["skipped"] * 4 and len(calls) == 4
@@ -152,14 +188,18 @@ def test_resume_does_no_work_the_second_time(tmp_path):
     cut.write_bytes(before["nut-front.svg"][1][:500])
     report = batch.run(plan.jobs, workers=2, resume=True)
     assert [(Path(r.job.output).name, r.status) for r in report.results if r.status != "skipped"] == [
-        ("nut-front.svg", "done")]
+        ("nut-front.svg", "done")
+    ]
     assert cut.read_bytes() == before["nut-front.svg"][1]
 
     # a changed input re-renders its own jobs only; a changed setting re-renders everything
     with open(parts / "pinion.off", "a") as fh:
         fh.write("\n")
     report = batch.run(plan.jobs, workers=2, resume=True)
-    assert {(Path(r.job.mesh).name, r.status) for r in report.results} == {("nut.ply", "skipped"), ("pinion.off", "done")}
+    assert {(Path(r.job.mesh).name, r.status) for r in report.results} == {
+        ("nut.ply", "skipped"),
+        ("pinion.off", "done"),
+    }
     assert main(argv + ["--crease", "45"]) == 0
     after = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
     assert all(after[k] != before[k][0] for k in before)
@@ -167,11 +207,21 @@ def test_resume_does_no_work_the_second_time(tmp_path):
 
 def test_unwritable_output_fails_its_jobs_only(tmp_path):
     (tmp_path / "pinion").write_text("a file where a folder should be")
-    plan = batch.plan({"meshes": [str(DATA / "nut.ply"), str(DATA / "pinion.off")], "views": ["iso", "top"],
-                       "size": SIZE, "output": str(tmp_path / "{stem}" / "{view}.svg")})
+    plan = batch.plan(
+        {
+            "meshes": [str(DATA / "nut.ply"), str(DATA / "pinion.off")],
+            "views": ["iso", "top"],
+            "size": SIZE,
+            "output": str(tmp_path / "{stem}" / "{view}.svg"),
+        }
+    )
     report = batch.run(plan.jobs, workers=1)
     assert [(Path(r.job.mesh).name, r.status) for r in report.results] == [
-        ("nut.ply", "done"), ("nut.ply", "done"), ("pinion.off", "failed"), ("pinion.off", "failed")]
+        ("nut.ply", "done"),
+        ("nut.ply", "done"),
+        ("pinion.off", "failed"),
+        ("pinion.off", "failed"),
+    ]
     assert report.failed[0].reason.startswith(f"cannot create the folder of {tmp_path / 'pinion' / 'iso.svg'}")
     assert sorted(p.name for p in (tmp_path / "nut").iterdir()) == ["iso.svg", "top.svg"]
 
@@ -187,8 +237,14 @@ def _crash_on_pinion_top(task, mode, emit):
 
 def test_worker_crash_fails_only_its_job(glob_batch, tmp_path):
     _root, parts, out, _argv, _rc = glob_batch
-    plan = batch.plan({"meshes": [str(parts / n) for n in MESHES], "views": list(VIEWS), "size": SIZE,
-                       "output": str(tmp_path / "{stem}-{view}.svg")})
+    plan = batch.plan(
+        {
+            "meshes": [str(parts / n) for n in MESHES],
+            "views": list(VIEWS),
+            "size": SIZE,
+            "output": str(tmp_path / "{stem}-{view}.svg"),
+        }
+    )
     report = batch.run(plan.jobs, workers=2, task_fn=_crash_on_pinion_top)
     failed = [(Path(r.job.mesh).name, r.job.view.label) for r in report.failed]
     assert failed == [("pinion.off", "top")]
@@ -201,8 +257,14 @@ def test_worker_crash_fails_only_its_job(glob_batch, tmp_path):
 def test_dask_local_cluster_matches_local_processes(glob_batch, tmp_path):
     _need("distributed")
     _root, parts, out, _argv, _rc = glob_batch
-    plan = batch.plan({"meshes": [str(parts / "*.*")], "views": list(VIEWS), "size": SIZE,
-                       "output": str(tmp_path / "{stem}-{view}.svg")})
+    plan = batch.plan(
+        {
+            "meshes": [str(parts / "*.*")],
+            "views": list(VIEWS),
+            "size": SIZE,
+            "output": str(tmp_path / "{stem}-{view}.svg"),
+        }
+    )
     for results in ("stream", "write"):
         for p in tmp_path.glob("*.svg"):
             p.unlink()
@@ -215,9 +277,17 @@ def test_dask_local_cluster_matches_local_processes(glob_batch, tmp_path):
 
 
 def test_turntable_frames_share_one_framing(tmp_path):
-    plan = batch.plan({"meshes": [str(DATA / "pinion.off")], "turntable": 4, "elevation": 30, "size": "120x100",
-                       "output": str(tmp_path / "{stem}-{view}.svg"), "preview": str(tmp_path / "{stem}-turn.svg"),
-                       "fps": 2})
+    plan = batch.plan(
+        {
+            "meshes": [str(DATA / "pinion.off")],
+            "turntable": 4,
+            "elevation": 30,
+            "size": "120x100",
+            "output": str(tmp_path / "{stem}-{view}.svg"),
+            "preview": str(tmp_path / "{stem}-turn.svg"),
+            "fps": 2,
+        }
+    )
     assert [j.view.label for j in plan.jobs] == ["turn000", "turn001", "turn002", "turn003"]
     report = batch.run(plan.jobs, workers=2)
     assert len(report.done) == 4
@@ -249,8 +319,15 @@ def test_turntable_frames_share_one_framing(tmp_path):
 
 
 def test_jobs_file_with_cameras_and_styles_matches_single_renders(tmp_path):
-    camera = {"eye": [-60.0, -40.0, 200.0], "target": [80.0, -80.0, -80.0], "up": [0.0, 0.0, 1.0],
-              "fov_deg": 35.0, "ortho_height": None, "width": 150, "height": 100}
+    camera = {
+        "eye": [-60.0, -40.0, 200.0],
+        "target": [80.0, -80.0, -80.0],
+        "up": [0.0, 0.0, 1.0],
+        "fov_deg": 35.0,
+        "ortho_height": None,
+        "width": 150,
+        "height": 100,
+    }
     (tmp_path / "cam.json").write_text(json.dumps(camera))
     shutil.copy(DATA / "nut.ply", tmp_path / "nut.ply")
     (tmp_path / "jobs.toml").write_text(
@@ -259,7 +336,7 @@ def test_jobs_file_with_cameras_and_styles_matches_single_renders(tmp_path):
         'size = "140x100"\n'
         'meshes = ["nut.ply"]\n'
         '[cameras]\nside = "cam.json"\n'
-        '[styles.plain]\n'
+        "[styles.plain]\n"
         '[styles.print]\npage = "A5"\nlandscape = true\nhidden = true\nstroke-width = "silhouette=0.5"\nprecision = 2\n'
     )
     assert main(["batch", str(tmp_path / "jobs.toml"), "--workers", "2", "-q"]) == 0
@@ -269,10 +346,30 @@ def test_jobs_file_with_cameras_and_styles_matches_single_renders(tmp_path):
     singles = {
         "nut-iso-plain.svg": ["--view", "iso"],
         "nut-side-plain.svg": ["--camera", str(tmp_path / "cam.json")],
-        "nut-iso-print.svg": ["--view", "iso", "--page", "A5", "--landscape", "--hidden",
-                              "--stroke-width", "silhouette=0.5", "--precision", "2"],
-        "nut-side-print.svg": ["--camera", str(tmp_path / "cam.json"), "--page", "A5", "--landscape", "--hidden",
-                               "--stroke-width", "silhouette=0.5", "--precision", "2"],
+        "nut-iso-print.svg": [
+            "--view",
+            "iso",
+            "--page",
+            "A5",
+            "--landscape",
+            "--hidden",
+            "--stroke-width",
+            "silhouette=0.5",
+            "--precision",
+            "2",
+        ],
+        "nut-side-print.svg": [
+            "--camera",
+            str(tmp_path / "cam.json"),
+            "--page",
+            "A5",
+            "--landscape",
+            "--hidden",
+            "--stroke-width",
+            "silhouette=0.5",
+            "--precision",
+            "2",
+        ],
     }
     for name, extra in singles.items():
         single = tmp_path / ("single-" + name)
@@ -292,8 +389,9 @@ def test_jobs_file_with_curves_tones_and_line_styles_matches_single_renders(tmp_
         '[styles.smooth]\ncontours = "smooth"\nsuggestive = true\nterminator = true\nsmooth-angle = 30\n'
         '[styles.cel]\ntones = 2\nstyle = "ink"\n'
         '[styles.fat]\nstyle = "fat.toml"\n'
-        '[styles.plot]\nplot = true\nhatch = true\npen-layers = true\nsimplify = 0.1\n'
-        '[styles.plota5]\nplot = true\npage = "A5"\nhatch = "shadow=1.5@45x,mid=3@45"\npens = "silhouette=1,hatch-*=2"\n'
+        "[styles.plot]\nplot = true\nhatch = true\npen-layers = true\nsimplify = 0.1\n"
+        '[styles.plota5]\nplot = true\npage = "A5"\nhatch = "shadow=1.5@45x,mid=3@45"\n'
+        'pens = "silhouette=1,hatch-*=2"\n'
     )
     assert main(["batch", str(tmp_path / "jobs.toml"), "--workers", "1", "-q"]) == 0
     base = ["render", str(tmp_path / "blob.off"), "--size", "200x150", "-q"]
@@ -302,8 +400,15 @@ def test_jobs_file_with_curves_tones_and_line_styles_matches_single_renders(tmp_
         "blob-cel.svg": ["--tones", "2", "--style", "ink"],
         "blob-fat.svg": ["--style", str(tmp_path / "fat.toml")],
         "blob-plot.svg": ["--plot", "--hatch", "--pen-layers", "--simplify", "0.1"],
-        "blob-plota5.svg": ["--plot", "--page", "A5", "--hatch", "shadow=1.5@45x,mid=3@45",
-                            "--pens", "silhouette=1,hatch-*=2"],
+        "blob-plota5.svg": [
+            "--plot",
+            "--page",
+            "A5",
+            "--hatch",
+            "shadow=1.5@45x,mid=3@45",
+            "--pens",
+            "silhouette=1,hatch-*=2",
+        ],
     }
     for name, extra in singles.items():
         single = tmp_path / ("single-" + name)
@@ -351,25 +456,45 @@ def test_plan_refuses_malformed_specs(tmp_path):
 
 
 def test_plan_orders_jobs_and_merges_settings(tmp_path):
-    spec = {"meshes": [str(DATA / "nut.ply"), {"path": str(DATA / "pinion.off"), "views": "top", "crease": 30}],
-            "views": ["front", "iso"], "styles": {"a": {}, "b": {"hidden": True, "size": [64, 48]}}, "size": "80x60",
-            "output": "out/{stem}-{view}-{style}.svg"}
+    spec = {
+        "meshes": [str(DATA / "nut.ply"), {"path": str(DATA / "pinion.off"), "views": "top", "crease": 30}],
+        "views": ["front", "iso"],
+        "styles": {"a": {}, "b": {"hidden": True, "size": [64, 48]}},
+        "size": "80x60",
+        "output": "out/{stem}-{view}-{style}.svg",
+    }
     with pytest.raises(OptionError, match="two jobs would write"):
         batch.plan(dict(spec, output="{stem}-{view}.svg"), tmp_path)
     plan = batch.plan(spec, tmp_path, overrides={"precision": 2})
-    got = [(Path(j.mesh).name, j.style, j.view.label, j.view.size, j.options.crease_deg, j.options.hidden,
-            j.options.precision) for j in plan.jobs]
+    got = [
+        (
+            Path(j.mesh).name,
+            j.style,
+            j.view.label,
+            j.view.size,
+            j.options.crease_deg,
+            j.options.hidden,
+            j.options.precision,
+        )
+        for j in plan.jobs
+    ]
     assert got == [
-        ("nut.ply", "a", "front", (80, 60), 60.0, False, 2), ("nut.ply", "a", "iso", (80, 60), 60.0, False, 2),
-        ("nut.ply", "b", "front", (64, 48), 60.0, True, 2), ("nut.ply", "b", "iso", (64, 48), 60.0, True, 2),
-        ("pinion.off", "a", "top", (80, 60), 30.0, False, 2), ("pinion.off", "b", "top", (64, 48), 30.0, True, 2),
+        ("nut.ply", "a", "front", (80, 60), 60.0, False, 2),
+        ("nut.ply", "a", "iso", (80, 60), 60.0, False, 2),
+        ("nut.ply", "b", "front", (64, 48), 60.0, True, 2),
+        ("nut.ply", "b", "iso", (64, 48), 60.0, True, 2),
+        ("pinion.off", "a", "top", (80, 60), 30.0, False, 2),
+        ("pinion.off", "b", "top", (64, 48), 30.0, True, 2),
     ]
     assert plan.jobs[0].output == str(tmp_path / "out" / "nut-front-a.svg")  # relative to the jobs file's folder
 
 
 def test_make_tasks_groups_by_mesh_and_splits_for_idle_workers():
-    jobs = [batch.Job(str(DATA / m), f"{m}-{k}.svg", batch.View.named(v)) for m in ("nut.ply", "pinion.off")
-            for k, v in enumerate(VIEWS)]
+    jobs = [
+        batch.Job(str(DATA / m), f"{m}-{k}.svg", batch.View.named(v))
+        for m in ("nut.ply", "pinion.off")
+        for k, v in enumerate(VIEWS)
+    ]
     items = [(i, j, "") for i, j in enumerate(jobs)]
     tasks = batch.make_tasks(items, 2)
     assert sorted([i for i, _j, _d in t] for t in tasks) == [[0, 1, 2], [3, 4, 5]]

@@ -13,8 +13,15 @@ from lineart.core.errors import CameraError
 
 
 def cam(**kw):
-    base = dict(eye=[4.0, -6.0, 3.0], target=[0.0, 0.0, 0.0], up=[0.0, 0.0, 1.0], fov_deg=35.0,
-                ortho_height=None, width=1024, height=768)
+    base = dict(
+        eye=[4.0, -6.0, 3.0],
+        target=[0.0, 0.0, 0.0],
+        up=[0.0, 0.0, 1.0],
+        fov_deg=35.0,
+        ortho_height=None,
+        width=1024,
+        height=768,
+    )
     base.update(kw)
     return Camera(**base)
 
@@ -74,20 +81,23 @@ def test_json_roundtrip(tmp_path):
     assert c2.to_dict() == c.to_dict()
 
 
-@pytest.mark.parametrize("kw, msg", [
-    (dict(eye=[0, 0, 0]), "eye equals its target"),
-    (dict(up=[4.0, -6.0, 3.0]), "parallel"),
-    (dict(up=[0, 0, 0]), "zero"),
-    (dict(fov_deg=0.0), "fov"),
-    (dict(fov_deg=180.0), "fov"),
-    (dict(fov_deg=-5.0), "fov"),
-    (dict(width=0), "width"),
-    (dict(height=-3), "height"),
-    (dict(width=10.5), "width"),
-    (dict(fov_deg=None, ortho_height=None), "exactly one"),
-    (dict(fov_deg=None, ortho_height=-1.0), "ortho_height"),
-    (dict(eye=[float("nan"), 0, 0]), "finite"),
-])
+@pytest.mark.parametrize(
+    "kw, msg",
+    [
+        (dict(eye=[0, 0, 0]), "eye equals its target"),
+        (dict(up=[4.0, -6.0, 3.0]), "parallel"),
+        (dict(up=[0, 0, 0]), "zero"),
+        (dict(fov_deg=0.0), "fov"),
+        (dict(fov_deg=180.0), "fov"),
+        (dict(fov_deg=-5.0), "fov"),
+        (dict(width=0), "width"),
+        (dict(height=-3), "height"),
+        (dict(width=10.5), "width"),
+        (dict(fov_deg=None, ortho_height=None), "exactly one"),
+        (dict(fov_deg=None, ortho_height=-1.0), "ortho_height"),
+        (dict(eye=[float("nan"), 0, 0]), "finite"),
+    ],
+)
 def test_invalid_cameras(kw, msg):
     with pytest.raises(CameraError, match=msg):
         cam(**kw)
@@ -123,7 +133,7 @@ def test_named_view_framing(view, ortho, size):
         dist = np.linalg.norm(c.eye - centre)
         # the tangent cone's half-angle tangent is 90% of the shorter side's
         half_short = math.tan(math.radians(15.0)) * short / size[1]
-        assert radius / math.sqrt(dist ** 2 - radius ** 2) == pytest.approx(0.9 * half_short)
+        assert radius / math.sqrt(dist**2 - radius**2) == pytest.approx(0.9 * half_short)
     # all vertices land inside the image
     px, depth = c.project(verts)
     assert (depth > 0).all()
@@ -151,7 +161,9 @@ def test_up_axis_rotations_are_proper(axis):
     R = up_axis_rotation(axis)
     np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
     assert np.linalg.det(R) == pytest.approx(1.0)
-    target = {"x": [1, 0, 0], "y": [0, 1, 0], "z": [0, 0, 1], "-x": [-1, 0, 0], "-y": [0, -1, 0], "-z": [0, 0, -1]}[axis]
+    target = {"x": [1, 0, 0], "y": [0, 1, 0], "z": [0, 0, 1], "-x": [-1, 0, 0], "-y": [0, -1, 0], "-z": [0, 0, -1]}[
+        axis
+    ]
     np.testing.assert_allclose(R @ [0, 0, 1.0], target, atol=1e-12)
 
 

@@ -75,7 +75,9 @@ def test_merge_collinear_keeps_corners_and_wraps_closed_paths():
 
 
 def test_paths_length_and_segments():
-    p = Paths(np.array([[0, 0], [3, 0], [3, 4], [10, 10], [10, 11]], float), np.array([0, 3, 5]), np.array([True, False]))
+    p = Paths(
+        np.array([[0, 0], [3, 0], [3, 4], [10, 10], [10, 11]], float), np.array([0, 3, 5]), np.array([True, False])
+    )
     assert p.segment_count() == 4
     assert p.length() == pytest.approx(3 + 4 + 5 + 1)
 
@@ -108,8 +110,15 @@ def test_far_from_origin_and_scaled_meshes_draw_the_same(offset, scale):
     ref = lineart.render(base, view="iso", size=(400, 400))
     moved = trimesh.Trimesh(base.vertices * scale + np.array(offset), base.faces, process=False)
     c = ref.camera
-    cam = Camera(eye=c.eye * scale + offset, target=c.target * scale + offset, up=c.up, fov_deg=c.fov_deg,
-                 ortho_height=None, width=400, height=400)
+    cam = Camera(
+        eye=c.eye * scale + offset,
+        target=c.target * scale + offset,
+        up=c.up,
+        fov_deg=c.fov_deg,
+        ortho_height=None,
+        width=400,
+        height=400,
+    )
     d = lineart.render(moved, cam)
     for name in ("silhouette", "crease"):
         a, b = ref.paths(name), d.paths(name)
@@ -135,8 +144,11 @@ def test_drop_spikes_removes_short_hairpins_only():
     long_spike = [[0, 10], [10, 10], [12, 10.2], [10.5, 10], [20, 10]]  # 2 px: a real feature
     corner = [[0, 20], [10, 20], [10, 21], [0, 21]]  # 90-degree turns with a 1 px side
     square = [[0, 30], [10, 30], [10, 40], [10.3, 39.2], [10, 39.5], [0, 40]]  # closed, with a spike
-    paths = Paths(np.array(spike + hook + long_spike + corner + square, dtype=float),
-                  np.cumsum([0, 5, 3, 5, 4, 6]), np.array([False, False, False, False, True]))
+    paths = Paths(
+        np.array(spike + hook + long_spike + corner + square, dtype=float),
+        np.cumsum([0, 5, 3, 5, 4, 6]),
+        np.array([False, False, False, False, True]),
+    )
     out = drop_spikes(paths, 1.5)
     got = [p.tolist() for p in out]
     assert got[0] == [[0, 0], [10, 0], [10.2, 0.1], [20, 0]]

@@ -28,7 +28,9 @@ def run(*args: str) -> tuple[int, str, str]:
 
 def layers_of(svg_text: str) -> list[str]:
     root = ET.fromstring(svg_text)
-    return [g.get(f"{INK}label") for g in root.iter("{http://www.w3.org/2000/svg}g") if g.get(f"{INK}groupmode") == "layer"]
+    return [
+        g.get(f"{INK}label") for g in root.iter("{http://www.w3.org/2000/svg}g") if g.get(f"{INK}groupmode") == "layer"
+    ]
 
 
 def test_render_writes_layered_svg_with_metadata(tmp_path):
@@ -67,14 +69,34 @@ def test_render_is_deterministic_across_processes(tmp_path):
 
 def test_page_mode_in_millimetres(tmp_path):
     out = tmp_path / "p.svg"
-    assert main(["render", str(DATA / "pinion.off"), "-o", str(out), "--page", "A4", "--landscape",
-                 "--margin", "15", "--stroke-width", "silhouette=0.5,crease=0.2", "-q"]) == 0
+    assert (
+        main(
+            [
+                "render",
+                str(DATA / "pinion.off"),
+                "-o",
+                str(out),
+                "--page",
+                "A4",
+                "--landscape",
+                "--margin",
+                "15",
+                "--stroke-width",
+                "silhouette=0.5,crease=0.2",
+                "-q",
+            ]
+        )
+        == 0
+    )
     text = out.read_text()
     root = ET.fromstring(text)
     assert root.get("width") == "297mm" and root.get("height") == "210mm"
     assert root.get("viewBox") == "0 0 297 210"
-    widths = {g.get(f"{INK}label"): g.get("stroke-width") for g in root.iter("{http://www.w3.org/2000/svg}g")
-              if g.get(f"{INK}groupmode") == "layer"}
+    widths = {
+        g.get(f"{INK}label"): g.get("stroke-width")
+        for g in root.iter("{http://www.w3.org/2000/svg}g")
+        if g.get(f"{INK}groupmode") == "layer"
+    }
     assert widths["silhouette"] == "0.5"
     # every coordinate lies in the printable area (page minus margins)
     nums = []
@@ -121,8 +143,26 @@ def test_hidden_and_view_flags(tmp_path):
 
 def test_camera_flags(tmp_path):
     out, cam = tmp_path / "c.svg", tmp_path / "c.json"
-    assert main(["render", str(DATA / "nut.ply"), "-o", str(out), "--eye", "30,-40,20", "--fov", "25",
-                 "--size", "640x480", "--save-camera", str(cam), "-q"]) == 0
+    assert (
+        main(
+            [
+                "render",
+                str(DATA / "nut.ply"),
+                "-o",
+                str(out),
+                "--eye",
+                "30,-40,20",
+                "--fov",
+                "25",
+                "--size",
+                "640x480",
+                "--save-camera",
+                str(cam),
+                "-q",
+            ]
+        )
+        == 0
+    )
     c = json.loads(cam.read_text())
     assert c["eye"] == [30.0, -40.0, 20.0] and c["fov_deg"] == 25.0 and c["width"] == 640
     assert c["up"] == [0.0, 0.0, 1.0]
@@ -144,22 +184,29 @@ def test_version():
     assert code == 0 and out.startswith("lineart ")
 
 
-@pytest.mark.parametrize("make, args, message", [
-    (None, ["render", "{d}/missing.stl", "-o", "{d}/o.svg"], "no such file"),
-    ("empty", ["render", "{d}/empty.stl", "-o", "{d}/o.svg"], "file is empty"),
-    ("garbage", ["render", "{d}/garbage.obj", "-o", "{d}/o.svg"], "garbage.obj"),
-    ("nan", ["render", "{d}/nan.ply", "-o", "{d}/o.svg"], "NaN"),
-    ("cube", ["render", "{d}/cube.stl", "-o", "{d}/nodir/o.svg"], "does not exist"),
-    ("cube", ["render", "{d}/cube.stl", "-o", "{d}/o.svg", "--eye", "0,0,0", "--target", "0,0,0"], "eye equals its target"),
-    ("cube", ["render", "{d}/cube.stl", "-o", "{d}/o.svg", "--eye", "0,0,5", "--up", "0,0,1"], "parallel"),
-    ("cube", ["render", "{d}/cube.stl", "-o", "{d}/o.svg", "--size", "0x10"], "size"),
-    ("cube", ["render", "{d}/cube.stl", "-o", "{d}/o.svg", "--fov", "190"], "fov"),
-    ("cube", ["render", "{d}/cube.stl", "-o", "{d}/o.svg", "--camera", "{d}/nocam.json"], "cannot read camera"),
-    ("cube", ["render", "{d}/cube.stl", "-o", "{d}/o.svg", "--page", "B99"], "unknown page"),
-    ("cube", ["render", "{d}/cube.stl", "-o", "{d}/o.svg", "--view", "sideways"], "unknown view"),
-    ("cube", ["render", "{d}/cube.stl", "-o", "{d}/o.svg", "--crease", "200"], "crease"),
-    (None, ["render", "{d}", "-o", "{d}/o.svg"], "directory"),
-])
+@pytest.mark.parametrize(
+    "make, args, message",
+    [
+        (None, ["render", "{d}/missing.stl", "-o", "{d}/o.svg"], "no such file"),
+        ("empty", ["render", "{d}/empty.stl", "-o", "{d}/o.svg"], "file is empty"),
+        ("garbage", ["render", "{d}/garbage.obj", "-o", "{d}/o.svg"], "garbage.obj"),
+        ("nan", ["render", "{d}/nan.ply", "-o", "{d}/o.svg"], "NaN"),
+        ("cube", ["render", "{d}/cube.stl", "-o", "{d}/nodir/o.svg"], "does not exist"),
+        (
+            "cube",
+            ["render", "{d}/cube.stl", "-o", "{d}/o.svg", "--eye", "0,0,0", "--target", "0,0,0"],
+            "eye equals its target",
+        ),
+        ("cube", ["render", "{d}/cube.stl", "-o", "{d}/o.svg", "--eye", "0,0,5", "--up", "0,0,1"], "parallel"),
+        ("cube", ["render", "{d}/cube.stl", "-o", "{d}/o.svg", "--size", "0x10"], "size"),
+        ("cube", ["render", "{d}/cube.stl", "-o", "{d}/o.svg", "--fov", "190"], "fov"),
+        ("cube", ["render", "{d}/cube.stl", "-o", "{d}/o.svg", "--camera", "{d}/nocam.json"], "cannot read camera"),
+        ("cube", ["render", "{d}/cube.stl", "-o", "{d}/o.svg", "--page", "B99"], "unknown page"),
+        ("cube", ["render", "{d}/cube.stl", "-o", "{d}/o.svg", "--view", "sideways"], "unknown view"),
+        ("cube", ["render", "{d}/cube.stl", "-o", "{d}/o.svg", "--crease", "200"], "crease"),
+        (None, ["render", "{d}", "-o", "{d}/o.svg"], "directory"),
+    ],
+)
 def test_bad_input_gives_one_line_and_status_2(tmp_path, make, args, message):
     d = tmp_path
     if make == "empty":
@@ -199,6 +246,8 @@ def test_plot_mode_uses_the_plotter_style(tmp_path):
     assert stats["style"]["name"] == "plotter"
     text = out.read_text()
     assert "stroke-dasharray" not in text and "<path" in text
-    code, stdout, err = run("render", str(DATA / "pinion.off"), "-o", str(out), "--plot", "--style", "technical", "--stats", "-q")
+    code, stdout, err = run(
+        "render", str(DATA / "pinion.off"), "-o", str(out), "--plot", "--style", "technical", "--stats", "-q"
+    )
     assert code == 0, err
     assert json.loads(stdout)["style"]["name"] == "technical"

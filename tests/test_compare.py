@@ -44,18 +44,23 @@ def renderer(name: str) -> lineart.Renderer:
 
 # ------------------------------------------------------------------------------ rasterizer
 
+
 def _svg(body: str, w: int = 40, h: int = 30) -> str:
-    return (f'<svg xmlns="http://www.w3.org/2000/svg" xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape" '
-            f'width="{w}" height="{h}" viewBox="0 0 {w} {h}">{body}</svg>')
+    return (
+        f'<svg xmlns="http://www.w3.org/2000/svg" xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape" '
+        f'width="{w}" height="{h}" viewBox="0 0 {w} {h}">{body}</svg>'
+    )
 
 
 def test_line_mask_is_pixel_exact_and_picks_layers() -> None:
-    body = ('<g inkscape:groupmode="layer" inkscape:label="crease" stroke="red" stroke-width="5" '
-            'stroke-dasharray="2,2"><path d="M2.5,10.5 20.5,10.5"/></g>'
-            '<g inkscape:groupmode="layer" inkscape:label="hidden"><path d="M2,20 30,20"/></g>'
-            '<g inkscape:groupmode="layer" inkscape:label="tones"><g inkscape:groupmode="layer" '
-            'inkscape:label="shadow"><path d="M0,0 10,0 10,5 0,5Z" fill="black"/></g></g>'
-            '<path d="M0,25 40,25" stroke="black"/>')
+    body = (
+        '<g inkscape:groupmode="layer" inkscape:label="crease" stroke="red" stroke-width="5" '
+        'stroke-dasharray="2,2"><path d="M2.5,10.5 20.5,10.5"/></g>'
+        '<g inkscape:groupmode="layer" inkscape:label="hidden"><path d="M2,20 30,20"/></g>'
+        '<g inkscape:groupmode="layer" inkscape:label="tones"><g inkscape:groupmode="layer" '
+        'inkscape:label="shadow"><path d="M0,0 10,0 10,5 0,5Z" fill="black"/></g></g>'
+        '<path d="M0,25 40,25" stroke="black"/>'
+    )
     mask = layer_mask(_svg(body), 40, 30)
     # one 1 px stroke, no dashes, on row 10 from x = 2.5 to 20.5: pixels 2..20 (ends half covered)
     rows, cols = np.nonzero(mask)
@@ -80,8 +85,10 @@ def test_page_mode_svg_maps_back_to_camera_pixels() -> None:
 def test_mm_svg_without_a_recorded_layout_is_refused() -> None:
     from lineart.output.raster import RasterError
 
-    svg = ('<svg xmlns="http://www.w3.org/2000/svg" width="210mm" height="297mm" viewBox="0 0 210 297">'
-           '<path d="M0,0 10,10"/></svg>')
+    svg = (
+        '<svg xmlns="http://www.w3.org/2000/svg" width="210mm" height="297mm" viewBox="0 0 210 297">'
+        '<path d="M0,0 10,10"/></svg>'
+    )
     with pytest.raises(RasterError, match="pixel-mode"):
         layer_mask(svg, 100, 100)
 
@@ -122,6 +129,7 @@ def test_render_rejects_other_outputs(tmp_path: Path, capsys: pytest.CaptureFixt
 
 # ------------------------------------------------------------------------------ comparison
 
+
 @pytest.mark.parametrize("name", shared_meshes())
 def test_correct_svg_agrees_with_the_render(gl: None, name: str) -> None:
     from lineart.inspect.compare import compare
@@ -136,8 +144,11 @@ def test_correct_svg_agrees_with_the_render(gl: None, name: str) -> None:
 
 
 def _shift(svg: str, dx: float) -> str:
-    return re.sub(r'(inkscape:label="(silhouette|border|crease|material|intersection)")',
-                  rf'\1 transform="translate({dx:g},0)"', svg)
+    return re.sub(
+        r'(inkscape:label="(silhouette|border|crease|material|intersection)")',
+        rf'\1 transform="translate({dx:g},0)"',
+        svg,
+    )
 
 
 @pytest.mark.parametrize("name", ["nut.ply", "pinion.off", "triceratops.off", "yxa.glb"])
@@ -208,9 +219,11 @@ def test_tone_agreement(gl: None) -> None:
     rep = compare(r, svg).report()
     assert rep["tone_agreement"] is not None and rep["tone_agreement"] >= 0.995
     assert rep["tone_pixels"] > 10000
-    swapped = (svg.replace('inkscape:label="shadow"', 'inkscape:label="@"')
-               .replace('inkscape:label="highlight"', 'inkscape:label="shadow"')
-               .replace('inkscape:label="@"', 'inkscape:label="highlight"'))
+    swapped = (
+        svg.replace('inkscape:label="shadow"', 'inkscape:label="@"')
+        .replace('inkscape:label="highlight"', 'inkscape:label="shadow"')
+        .replace('inkscape:label="@"', 'inkscape:label="highlight"')
+    )
     assert compare(r, swapped).report()["tone_agreement"] < 0.8
 
 
@@ -218,8 +231,25 @@ def test_compare_cli_uses_the_svg_metadata(gl: None, tmp_path: Path, capsys: pyt
     from PIL import Image
 
     svg = tmp_path / "pinion.svg"
-    assert main(["render", str(DATA / "pinion.off"), "-o", str(svg), "--view", "front", "--ortho",
-                 "--size", "300x200", "--crease", "45", "-q"]) == 0
+    assert (
+        main(
+            [
+                "render",
+                str(DATA / "pinion.off"),
+                "-o",
+                str(svg),
+                "--view",
+                "front",
+                "--ortho",
+                "--size",
+                "300x200",
+                "--crease",
+                "45",
+                "-q",
+            ]
+        )
+        == 0
+    )
     capsys.readouterr()
     report = tmp_path / "report.png"
     assert main(["compare", str(DATA / "pinion.off"), "--svg", str(svg), "-o", str(report)]) == 0
@@ -243,8 +273,10 @@ def test_compare_cli_uses_the_svg_metadata(gl: None, tmp_path: Path, capsys: pyt
 def test_compare_cli_camera_options_and_errors(gl: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     svg = tmp_path / "nut.svg"
     cam = tmp_path / "cam.json"
-    assert main(["render", str(DATA / "nut.ply"), "-o", str(svg), "--size", "200x200",
-                 "--save-camera", str(cam), "-q"]) == 0
+    assert (
+        main(["render", str(DATA / "nut.ply"), "-o", str(svg), "--size", "200x200", "--save-camera", str(cam), "-q"])
+        == 0
+    )
     bare = tmp_path / "bare.svg"
     bare.write_text(re.sub(r"<metadata>.*</metadata>", "", svg.read_text(), flags=re.S))
     capsys.readouterr()
@@ -254,8 +286,23 @@ def test_compare_cli_camera_options_and_errors(gl: None, tmp_path: Path, capsys:
     assert main(["compare", str(DATA / "nut.ply"), "--svg", str(bare), "--camera", str(cam), "-o", str(rep)]) == 0
     assert json.loads((tmp_path / "r.json").read_text())["line_recall"] >= MIN_SCORE
     # a different camera than the drawing's: the report fails
-    assert main(["compare", str(DATA / "nut.ply"), "--svg", str(svg), "--view", "front", "--size", "200x200",
-                 "-o", str(rep)]) == 0
+    assert (
+        main(
+            [
+                "compare",
+                str(DATA / "nut.ply"),
+                "--svg",
+                str(svg),
+                "--view",
+                "front",
+                "--size",
+                "200x200",
+                "-o",
+                str(rep),
+            ]
+        )
+        == 0
+    )
     assert json.loads((tmp_path / "r.json").read_text())["line_precision"] < 0.5
     capsys.readouterr()
     assert main(["compare", str(DATA / "nut.ply"), "--svg", str(tmp_path / "none.svg"), "-o", str(rep)]) == 2

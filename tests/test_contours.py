@@ -34,8 +34,7 @@ R_TORUS, r_TORUS = 2.0, 0.6
 
 
 def torus() -> trimesh.Trimesh:
-    return trimesh.creation.torus(major_radius=R_TORUS, minor_radius=r_TORUS, major_sections=192,
-                                  minor_sections=96)
+    return trimesh.creation.torus(major_radius=R_TORUS, minor_radius=r_TORUS, major_sections=192, minor_sections=96)
 
 
 def persp(eye, size=800, fov=45.0) -> Camera:
@@ -200,12 +199,16 @@ def test_capped_cylinder_outline_is_one_contour_and_its_rims_stay_creases(view):
     smooth = lineart.render(cyl, view=view, size=(800, 800), contours="smooth")
     outline = smooth.paths("contour")
     assert len(outline) == 1 and outline.closed[0]
-    assert pathops.path_lengths(outline).sum() == pytest.approx(pathops.path_lengths(mesh_mode.paths("silhouette")).sum(), rel=1e-3)
+    assert pathops.path_lengths(outline).sum() == pytest.approx(
+        pathops.path_lengths(mesh_mode.paths("silhouette")).sum(), rel=1e-3
+    )
     # within the facets' sagitta (0.1 px here) of the mesh outline
     assert dist_to_polyline(outline.vertices, _dense(mesh_mode.paths("silhouette"))).max() < 0.25
     creases = smooth.paths("crease")
     assert len(creases) == len(mesh_mode.paths("crease"))
-    assert pathops.path_lengths(creases).sum() == pytest.approx(pathops.path_lengths(mesh_mode.paths("crease")).sum(), abs=0.5)
+    assert pathops.path_lengths(creases).sum() == pytest.approx(
+        pathops.path_lengths(mesh_mode.paths("crease")).sum(), abs=0.5
+    )
     if len(creases):  # away from its two ends the front rim lies off the outline
         inner = _dense(creases)
         far_from_ends = np.linalg.norm(inner[:, None] - creases.vertices[[0, -1]][None], axis=2).min(axis=1) > 3
@@ -219,17 +222,26 @@ def _strokes(px, nodes, layer=0, qi=0):
     px = np.asarray(px, dtype=np.float64)
     n = len(px)
     world = np.concatenate([px, np.zeros((n, 2, 1))], axis=2)
-    return Strokes(source=np.arange(n, dtype=np.int64), edge=np.arange(n, dtype=np.int64),
-                   types=np.full(n, 1, dtype=np.uint8), layer=np.full(n, layer, dtype=np.int8),
-                   lam=np.tile([[0.0, 1.0]], (n, 1)), world=world, px=px,
-                   qi=np.full(n, qi, dtype=np.int16), nodes=np.asarray(nodes, dtype=np.int64))
+    return Strokes(
+        source=np.arange(n, dtype=np.int64),
+        edge=np.arange(n, dtype=np.int64),
+        types=np.full(n, 1, dtype=np.uint8),
+        layer=np.full(n, layer, dtype=np.int8),
+        lam=np.tile([[0.0, 1.0]], (n, 1)),
+        world=world,
+        px=px,
+        qi=np.full(n, qi, dtype=np.int16),
+        nodes=np.asarray(nodes, dtype=np.int64),
+    )
 
 
 def test_handover_bridges_join_facing_ends_only():
     # a line ending at x = 10 and the next starting 1.5 px to the side and 0.5 px on: bridged;
     # a third line turning back towards the first end, and one 4 px away: not
-    s = _strokes([[[0, 0], [10, 0]], [[10.5, 1.5], [30, 1.5]], [[40, 0], [50, 0]], [[60, 0], [70, 0]],
-                  [[70, 3.0], [60, 3.0]]], [[0, 1], [2, 3], [4, 5], [6, 7], [8, 9]])
+    s = _strokes(
+        [[[0, 0], [10, 0]], [[10.5, 1.5], [30, 1.5]], [[40, 0], [50, 0]], [[60, 0], [70, 0]], [[70, 3.0], [60, 3.0]]],
+        [[0, 1], [2, 3], [4, 5], [6, 7], [8, 9]],
+    )
     b = outline_mod._handover_bridges(s)
     assert b.nodes.tolist() == [[1, 2]]
     assert np.allclose(b.px[0], [[10, 0], [10.5, 1.5]])
@@ -241,9 +253,20 @@ def test_handover_bridges_join_facing_ends_only():
 
 def test_ticks_are_short_free_runs_and_specks():
     # a long line with a 1 px tick at a junction, a 1 px speck, a 1 px connector between two lines
-    s = _strokes([[[0, 0], [10, 0]], [[10, 0], [20, 0]], [[10, 0], [10, 1]], [[40, 0], [41, 0]],
-                  [[50, 0], [60, 0]], [[60, 0], [61, 0]], [[61, 0], [71, 0]], [[60, 0], [60, 9]],
-                  [[61, 0], [61, 9]]], [[0, 1], [1, 2], [1, 3], [4, 5], [6, 7], [7, 8], [8, 9], [7, 10], [8, 11]])
+    s = _strokes(
+        [
+            [[0, 0], [10, 0]],
+            [[10, 0], [20, 0]],
+            [[10, 0], [10, 1]],
+            [[40, 0], [41, 0]],
+            [[50, 0], [60, 0]],
+            [[60, 0], [61, 0]],
+            [[61, 0], [71, 0]],
+            [[60, 0], [60, 9]],
+            [[61, 0], [61, 9]],
+        ],
+        [[0, 1], [1, 2], [1, 3], [4, 5], [6, 7], [7, 8], [8, 9], [7, 10], [8, 11]],
+    )
     assert outline_mod._ticks(s).tolist() == [False, False, True, True, False, False, False, False, False]
     eligible = np.ones(len(s), dtype=bool)
     eligible[2] = False
@@ -252,12 +275,13 @@ def test_ticks_are_short_free_runs_and_specks():
 
 
 def test_subtract_edge_intervals():
-    cam = Camera(eye=[0, 0, 10], target=[0, 0, 0], up=[0, 1, 0], fov_deg=None, ortho_height=10.0,
-                 width=100, height=100)
+    cam = Camera(eye=[0, 0, 10], target=[0, 0, 0], up=[0, 1, 0], fov_deg=None, ortho_height=10.0, width=100, height=100)
     s = _strokes([[[0, 0], [4, 0]], [[0, 1], [4, 1]]], [[0, 1], [2, 3]])
     s.lam[1] = [1.0, 0.0]  # the second piece runs against its edge
     s.px[:] = cam.project(s.world.reshape(-1, 3))[0].reshape(-1, 2, 2)
-    out = outline_mod._subtract_edge_intervals(cam, s, np.array([0, 0, 1]), np.array([[0.75, 1.0], [0.25, 0.5], [0.0, 0.5]]), 100)
+    out = outline_mod._subtract_edge_intervals(
+        cam, s, np.array([0, 0, 1]), np.array([[0.75, 1.0], [0.25, 0.5], [0.0, 0.5]]), 100
+    )
     assert np.allclose(out.lam, [[0.0, 0.25], [0.5, 0.75], [0.5, 1.0]])
     assert np.allclose(out.world[:, :, 0], [[0, 1], [2, 3], [2, 0]])
     assert out.nodes.tolist() == [[0, 101], [102, 103], [104, 2]]  # cut ends new, uncut ones kept
@@ -275,8 +299,15 @@ def test_open_surface_smooth_contours_are_drawn():
 
 
 def test_layer_order_and_settings():
-    d = lineart.render(DATA / "blobby-shuffled.off", view="iso", size=(512, 512), contours="smooth",
-                       suggestive=True, terminator=True, hidden=True)
+    d = lineart.render(
+        DATA / "blobby-shuffled.off",
+        view="iso",
+        size=(512, 512),
+        contours="smooth",
+        suggestive=True,
+        terminator=True,
+        hidden=True,
+    )
     names = [layer.name for layer in d.layers if layer.kind == "lines"]
     assert names == ["contour", "border", "crease", "material", "intersection", "terminator", "suggestive", "hidden"]
     assert d.settings["suggestive"] == zerosets.SUGGESTIVE_THRESHOLD
@@ -289,8 +320,9 @@ def test_layer_order_and_settings():
 
 def test_mesh_mode_is_unchanged_by_default():
     a = lineart.render(DATA / "nut.ply", view="iso", size=(400, 400))
-    b = lineart.render(DATA / "nut.ply", view="iso", size=(400, 400), contours="mesh", suggestive=False,
-                       terminator=False)
+    b = lineart.render(
+        DATA / "nut.ply", view="iso", size=(400, 400), contours="mesh", suggestive=False, terminator=False
+    )
     assert a.svg_string() == b.svg_string()
     assert "contours" not in a.settings
 
@@ -392,7 +424,7 @@ def test_terminator_of_a_sphere_is_the_visible_part_of_the_analytic_circle(level
     u /= np.linalg.norm(u)
     v = np.cross(L, u)
     a = np.linspace(0, 2 * np.pi, 40000, endpoint=False)
-    circle = level * L + np.sqrt(1 - level ** 2) * (np.cos(a)[:, None] * u + np.sin(a)[:, None] * v)
+    circle = level * L + np.sqrt(1 - level**2) * (np.cos(a)[:, None] * u + np.sin(a)[:, None] * v)
     front = ((cam.eye - circle) * circle).sum(axis=1) > 0
     assert dist_to_polyline(term.vertices, cam.project(circle)[0]).max() < 0.3
     # only the visible part (its ends reach the mesh's outline, up to a pixel past the sphere's)
@@ -434,8 +466,14 @@ def test_hidden_terminator_and_suggestive_pieces_go_to_the_hidden_layer():
 
 
 def test_terminator_follows_the_tone_thresholds():
-    d = lineart.render(trimesh.creation.icosphere(4), view="iso", size=(400, 400), terminator=True,
-                       thresholds=(0.25, 0.75), fill_tones=False)
+    d = lineart.render(
+        trimesh.creation.icosphere(4),
+        view="iso",
+        size=(400, 400),
+        terminator=True,
+        thresholds=(0.25, 0.75),
+        fill_tones=False,
+    )
     assert d.settings["terminator"] == [0.25, 0.75]
     assert len(d.paths("terminator")) == 2
     assert "tones" not in [layer.name for layer in d.layers]
@@ -477,8 +515,24 @@ def test_cli_line_type_flags(tmp_path):
     from lineart.output.svg import read_metadata
 
     out = tmp_path / "blob.svg"
-    rc = main(["render", str(DATA / "blobby-shuffled.off"), "-o", str(out), "--size", "400x400", "-q",
-               "--contours", "smooth", "--suggestive", "--terminator", "--thresholds", "0.3", "--no-tones"])
+    rc = main(
+        [
+            "render",
+            str(DATA / "blobby-shuffled.off"),
+            "-o",
+            str(out),
+            "--size",
+            "400x400",
+            "-q",
+            "--contours",
+            "smooth",
+            "--suggestive",
+            "--terminator",
+            "--thresholds",
+            "0.3",
+            "--no-tones",
+        ]
+    )
     assert rc == 0
     text = out.read_text()
     labels = re.findall(r'inkscape:label="([a-z-]+)"', text)
@@ -486,8 +540,21 @@ def test_cli_line_type_flags(tmp_path):
     settings = read_metadata(text)["settings"]
     assert settings["contours"] == "smooth" and settings["terminator"] == [0.3]
     assert settings["smooth_deg"] == 40.0
-    rc = main(["render", str(DATA / "triceratops.off"), "-o", str(out), "--size", "400x400", "-q",
-               "--contours", "smooth", "--smooth-angle", "55"])
+    rc = main(
+        [
+            "render",
+            str(DATA / "triceratops.off"),
+            "-o",
+            str(out),
+            "--size",
+            "400x400",
+            "-q",
+            "--contours",
+            "smooth",
+            "--smooth-angle",
+            "55",
+        ]
+    )
     assert rc == 0 and read_metadata(out.read_text())["settings"]["smooth_deg"] == 55.0
 
 

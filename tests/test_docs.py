@@ -62,8 +62,10 @@ def test_cli_reference_lists_every_option_of_every_command():
 def test_cli_reference_rows_show_metavar_default_and_escaped_help():
     section = _section(gen_cli.cli_markdown(), "render")
     rows = {line.split(" | ")[0].lstrip("| "): line for line in section.splitlines() if line.startswith("| `")}
-    assert rows["`--crease`"] == ("| `--crease` | `CREASE` | `60` | crease angle between face normals "
-                                  "(Blender's Line Art 120 is 60 here) (degrees, default 60) |")
+    assert rows["`--crease`"] == (
+        "| `--crease` | `CREASE` | `60` | crease angle between face normals "
+        "(Blender's Line Art 120 is 60 here) (degrees, default 60) |"
+    )
     assert rows["`--hatch`"].startswith("| `--hatch` | `[SPEC]` |  | hatch-&lt;tone&gt; layers")
     assert rows["`--no-intersections`"].startswith("| `--no-intersections` |  |  | leave out the lines where")
     assert "`--fit` | `{image,content}` | `image` |" in rows["`--fit`"]
@@ -118,7 +120,7 @@ def test_gallery_page_shows_every_picture_with_its_command():
 
 def test_readme_examples_are_gallery_commands():
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    examples = readme[readme.index("## Three examples"):readme.index("## Documentation")]
+    examples = readme[readme.index("## Three examples") : readme.index("## Documentation")]
     commands = [line for line in examples.splitlines() if line.startswith("lineart ")]
     pictures = re.findall(r'src="docs/gallery/([\w-]+)\.png"', examples)
     gallery = {pic.name: pic.command for pic in make_gallery.GALLERY}

@@ -39,8 +39,13 @@ from lineart.core.camera import Camera
 from lineart.core.errors import LineartError
 
 _N = int(os.environ.get("LINEART_FUZZ_EXAMPLES", "0"))
-FUZZ = settings(max_examples=_N or 50, deadline=None, derandomize=not _N, database=None,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+FUZZ = settings(
+    max_examples=_N or 50,
+    deadline=None,
+    derandomize=not _N,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+)
 SVG = "{http://www.w3.org/2000/svg}"
 
 
@@ -135,12 +140,14 @@ def cameras(draw, mesh: trimesh.Trimesh) -> Camera:
         fov, ortho = draw(st.floats(5.0, 150.0)), None
     else:
         fov, ortho = None, radius * draw(st.floats(0.2, 6.0))
-    return Camera(eye=tuple(eye), target=tuple(target), up=tuple(up), fov_deg=fov, ortho_height=ortho,
-                  width=w, height=h)
+    return Camera(
+        eye=tuple(eye), target=tuple(target), up=tuple(up), fov_deg=fov, ortho_height=ortho, width=w, height=h
+    )
 
 
-options = st.fixed_dictionaries({"crease_deg": st.floats(0.0, 180.0), "hidden": st.booleans(),
-                                 "perceptual": st.booleans()})
+options = st.fixed_dictionaries(
+    {"crease_deg": st.floats(0.0, 180.0), "hidden": st.booleans(), "perceptual": st.booleans()}
+)
 
 
 # ====================================================================== the properties
@@ -277,7 +284,8 @@ def _check_visible_by_rays(drawing, mesh: lineart.Mesh, cam: Camera, record: boo
         behind[idx] = (around < (depth[idx] - tol[idx])[:, None]).all(axis=1)
     assert not behind.any(), (
         f"{int(behind.sum())} of {int(on_edge.sum())} visible samples lie behind a surface, e.g. at pixel "
-        f"{px[behind][0]} by {float(depth[behind][0] - first[behind][0]):.3g} model sizes")
+        f"{px[behind][0]} by {float(depth[behind][0] - first[behind][0]):.3g} model sizes"
+    )
     return int(on_edge.sum()), int((~on_edge).sum())
 
 
@@ -360,19 +368,22 @@ def mutated_files(draw) -> tuple[str, bytes]:
             del data[pos:]
         elif op == "overwrite":
             chunk = draw(st.binary(min_size=1, max_size=16))
-            data[pos:pos + len(chunk)] = chunk
+            data[pos : pos + len(chunk)] = chunk
         elif op == "insert":
             data[pos:pos] = draw(st.binary(min_size=1, max_size=64))
         elif op == "delete":
-            del data[pos:pos + draw(st.integers(1, 64))]
+            del data[pos : pos + draw(st.integers(1, 64))]
         else:  # an extreme value in place of the next number (text formats) or 8 bytes (binary)
-            extreme = draw(st.sampled_from([b"1e308", b"-1e308", b"1e-320", b"nan", b"inf", b"99999999999",
-                                            b"-1", b"4294967295", b"0"]))
+            extreme = draw(
+                st.sampled_from(
+                    [b"1e308", b"-1e308", b"1e-320", b"nan", b"inf", b"99999999999", b"-1", b"4294967295", b"0"]
+                )
+            )
             m = re.compile(rb"-?\d+(\.\d+)?(e[-+]?\d+)?").search(bytes(data), pos)
             if m:
-                data[m.start():m.end()] = extreme
+                data[m.start() : m.end()] = extreme
             else:
-                data[pos:pos + len(extreme)] = extreme
+                data[pos : pos + len(extreme)] = extreme
     ext = fmt.split("_")[0]
     if draw(st.integers(0, 4)) == 0:
         ext = draw(st.sampled_from(EXTENSIONS))
@@ -432,9 +443,15 @@ def test_random_cameras_on_a_real_mesh(data):
         _check_visible_by_rays(drawing, mesh, cam)
 
 
-curve_options = st.fixed_dictionaries({"crease_deg": st.floats(0.0, 180.0), "hidden": st.booleans(),
-                                       "suggestive": st.booleans(), "terminator": st.booleans(),
-                                       "max_qi": st.sampled_from([None, 0, 1, 2])})
+curve_options = st.fixed_dictionaries(
+    {
+        "crease_deg": st.floats(0.0, 180.0),
+        "hidden": st.booleans(),
+        "suggestive": st.booleans(),
+        "terminator": st.booleans(),
+        "max_qi": st.sampled_from([None, 0, 1, 2]),
+    }
+)
 
 
 @FUZZ
@@ -480,8 +497,15 @@ def test_telephoto_view_of_an_intersection_line_does_not_crash():
     a = trimesh.creation.box(extents=[2, 2, 2])
     b = trimesh.creation.box(extents=[1, 1, 1.5])
     b.apply_translation([0, 0, 1.25])
-    cam = Camera(eye=(3.5, -0.9, 3.4), target=(0.5, 0.0, 1.0), up=(0, 0, 1), fov_deg=5.0, ortho_height=None,
-                 width=100, height=100)
+    cam = Camera(
+        eye=(3.5, -0.9, 3.4),
+        target=(0.5, 0.0, 1.0),
+        up=(0, 0, 1),
+        fov_deg=5.0,
+        ortho_height=None,
+        width=100,
+        height=100,
+    )
     d = lineart.render(trimesh.util.concatenate([a, b]), cam)
     assert len(d.paths("intersection")) == 1
 
@@ -520,8 +544,19 @@ def test_line_diving_behind_a_face_at_its_end_vertex_is_hidden_where_deeper_than
     L may be drawn where it is at most 2.5 footprints behind F (x <= 1.25), not beyond. (Once a
     known limit: the grazing allowance was decided at one point per piece, and L was drawn up to
     its next split, 3.6 footprints deep.)"""
-    v = np.array([[0, 0, 0], [4, 1, 0], [4, -1, 0], [4, 0, -0.8], [4, 0.3, -0.8],
-                  [1.8, -0.5, -1], [1.8, 0.5, -1], [1.8, 0, -0.1]], float)
+    v = np.array(
+        [
+            [0, 0, 0],
+            [4, 1, 0],
+            [4, -1, 0],
+            [4, 0, -0.8],
+            [4, 0.3, -0.8],
+            [1.8, -0.5, -1],
+            [1.8, 0.5, -1],
+            [1.8, 0, -0.1],
+        ],
+        float,
+    )
     r = lineart.Renderer(trimesh.Trimesh(v, [[0, 2, 1], [0, 3, 4], [5, 6, 7]], process=False))
     cam = Camera(eye=(2, 0, 10), target=(2, 0, 0), up=(0, 1, 0), fov_deg=None, ortho_height=10, width=100, height=100)
     assert cam.footprint(10.0) == pytest.approx(0.1)
@@ -535,10 +570,15 @@ def test_telephoto_crease_hidden_by_faces_around_its_end_vertex_is_hidden():
     the model. A crease lies behind a face around its end vertex (within the 2-footprint grazing
     allowance at its midpoint) and, near its other end, behind a face sharing no vertex with it
     by 3.3 footprints: it was drawn whole, it must be hidden there."""
-    cam = Camera(eye=(127.01909574385022, -315.05850244752577, 76.0238236921196),
-                 target=(81.36111831665039, -81.90737915039062, -81.36111831665039),
-                 up=(1.3040000451301372, 0.9470809631292422, -0.7037352358069926), fov_deg=5.0,
-                 ortho_height=None, width=16, height=16)
+    cam = Camera(
+        eye=(127.01909574385022, -315.05850244752577, 76.0238236921196),
+        target=(81.36111831665039, -81.90737915039062, -81.36111831665039),
+        up=(1.3040000451301372, 0.9470809631292422, -0.7037352358069926),
+        fov_deg=5.0,
+        ortho_height=None,
+        width=16,
+        height=16,
+    )
     drawing = _nut_renderer().render(cam, crease_deg=0.0, hidden=True, perceptual=False)
     checked, _ = _check_visible_by_rays(drawing, _nut(), cam, record=False)
     assert checked > 100

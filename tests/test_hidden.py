@@ -39,11 +39,19 @@ CAMERAS = {"iso": dict(view="iso", size=(1024, 1024)), "front-ortho": dict(view=
 
 #: (mesh, camera, what) -> reason, for the pairs measured below a threshold (see the report).
 KNOWN = {
-    ("blobby-shuffled.off", "iso", "pr"): "21 px of hidden ink; 7% of it next to a visible line the reference does not show",
+    (
+        "blobby-shuffled.off",
+        "iso",
+        "pr",
+    ): "21 px of hidden ink; 7% of it next to a visible line the reference does not show",
     ("triceratops.off", "iso", "pr"): "precision 0.969: hidden silhouette pieces next to imperceptible visible folds",
     ("diplodocus.off", "iso", "pr"): "precision 0.977: as triceratops",
     ("airplane.ply", "front-ortho", "qi"): "QI 0.987: silhouettes in edge-on planes (axis-aligned ortho view)",
-    ("nut.ply", "front-ortho", "qi"): "QI 0.88: silhouettes lying in edge-on faces, the count along the face's plane is ill-defined",
+    (
+        "nut.ply",
+        "front-ortho",
+        "qi",
+    ): "QI 0.88: silhouettes lying in edge-on faces, the count along the face's plane is ill-defined",
     ("openscad_example001.stl", "front-ortho", "qi"): "QI 0.83: as nut.ply",
     ("regr01/regr01.obj", "iso", "qi"): "QI 0.87: overlapping coplanar copies and duplicate faces (z-fighting sheets)",
     ("regr01/regr01.obj", "front-ortho", "qi"): "QI 0.72: as iso, plus edge-on walls",
@@ -91,7 +99,8 @@ def test_hidden_layer_matches_reference(name: str, camera: str) -> None:
     r = _measure(name, camera)
     assert r["precision"] >= MIN_PR and r["recall"] >= MIN_PR, (
         f"{name} {camera}: hidden precision {r['precision']:.4f}, recall {r['recall']:.4f} at {TOL} px "
-        f"({r['drawn_px']:.0f} ink points, {r['reference_n']:.0f} reference samples)")
+        f"({r['drawn_px']:.0f} ink points, {r['reference_n']:.0f} reference samples)"
+    )
 
 
 @pytest.mark.parametrize("name,camera", _cases("qi"))
@@ -110,8 +119,9 @@ def test_reference_counts_sheets_of_stacked_boxes() -> None:
     mid = trimesh.creation.box(extents=(3, 3, 0.2))
     mid.apply_translation((0, 0, 1))
     mesh = trimesh.util.concatenate([back, front, mid])
-    cam = dict(eye=[0.1, 0.2, 10], target=[0.1, 0.2, 0], up=[0, 1, 0], fov_deg=None, ortho_height=4.0,
-               width=200, height=200)
+    cam = dict(
+        eye=[0.1, 0.2, 10], target=[0.1, 0.2, 0], up=[0, 1, 0], fov_deg=None, ortho_height=4.0, width=200, height=200
+    )
     ref = ho.reference(mesh.vertices, mesh.faces, np.zeros(len(mesh.faces), dtype=np.int64), cam)
     s = ref.samples
     # samples on the small box's front square (z = 0.5): behind both plates
@@ -150,8 +160,10 @@ def _frustum(inset: float) -> trimesh.Trimesh:
     """A square frustum along z: front square side 2 at z = +1, back square side 2 - 2 inset at
     z = -1 (its edges ``inset`` inside the front ones)."""
     a, b = 1.0, 1.0 - inset
-    v = np.array([[-a, -a, 1], [a, -a, 1], [a, a, 1], [-a, a, 1],
-                  [-b, -b, -1], [b, -b, -1], [b, b, -1], [-b, b, -1]], dtype=float)
+    v = np.array(
+        [[-a, -a, 1], [a, -a, 1], [a, a, 1], [-a, a, 1], [-b, -b, -1], [b, -b, -1], [b, b, -1], [-b, b, -1]],
+        dtype=float,
+    )
     quads = [(0, 1, 2, 3), (7, 6, 5, 4), (0, 4, 5, 1), (1, 5, 6, 2), (2, 6, 7, 3), (3, 7, 4, 0)]
     f = [(q[0], q[1], q[2]) for q in quads] + [(q[0], q[2], q[3]) for q in quads]
     return trimesh.Trimesh(v, f, process=False)
@@ -159,15 +171,25 @@ def _frustum(inset: float) -> trimesh.Trimesh:
 
 #: Orthographic camera looking down -z at 100 px per unit: the frustum's back edges lie 0.5 px
 #: inside its front outline.
-FRONT_CAM = dict(eye=[0.0, 0.0, 10.0], target=[0.0, 0.0, 0.0], up=[0.0, 1.0, 0.0], fov_deg=None,
-                 ortho_height=3.0, width=300, height=300)
+FRONT_CAM = dict(
+    eye=[0.0, 0.0, 10.0],
+    target=[0.0, 0.0, 0.0],
+    up=[0.0, 1.0, 0.0],
+    fov_deg=None,
+    ortho_height=3.0,
+    width=300,
+    height=300,
+)
 
 
 def _layer_shapes(svg: str, label: str) -> int:
     root = ET.fromstring(svg)
     ns = "{http://www.inkscape.org/namespaces/inkscape}label"
-    return sum(len([e for e in g.iter() if e.tag.rsplit("}", 1)[-1] in ("path", "polyline", "line")])
-               for g in root.iter() if g.get(ns) == label)
+    return sum(
+        len([e for e in g.iter() if e.tag.rsplit("}", 1)[-1] in ("path", "polyline", "line")])
+        for g in root.iter()
+        if g.get(ns) == label
+    )
 
 
 def test_coincident_hidden_edge_draws_once() -> None:
@@ -200,12 +222,29 @@ def test_cli_keep_coincident_hidden(tmp_path: Path) -> None:
     lineart.Camera.from_dict(FRONT_CAM).save(cam)
     plain, keep = tmp_path / "plain.svg", tmp_path / "keep.svg"
     assert main(["render", str(mesh), "-o", str(plain), "--camera", str(cam), "--hidden", "-q"]) == 0
-    assert main(["render", str(mesh), "-o", str(keep), "--camera", str(cam), "--hidden",
-                 "--keep-coincident-hidden", "-q"]) == 0
+    assert (
+        main(["render", str(mesh), "-o", str(keep), "--camera", str(cam), "--hidden", "--keep-coincident-hidden", "-q"])
+        == 0
+    )
     assert _layer_shapes(plain.read_text(), "hidden") == 0
     assert _layer_shapes(keep.read_text(), "hidden") > 0
-    assert main(["render", str(mesh), "-o", str(tmp_path / "page.svg"), "--camera", str(cam), "--hidden",
-                 "--page", "A4", "-q"]) == 0
+    assert (
+        main(
+            [
+                "render",
+                str(mesh),
+                "-o",
+                str(tmp_path / "page.svg"),
+                "--camera",
+                str(cam),
+                "--hidden",
+                "--page",
+                "A4",
+                "-q",
+            ]
+        )
+        == 0
+    )
     assert _layer_shapes((tmp_path / "page.svg").read_text(), "hidden") == 0
 
 
@@ -214,7 +253,15 @@ def test_hidden_mask_leaves_out_perceptual_types() -> None:
     from lineart.lines.hidden import hidden_mask
 
     qi = np.array([0, 1, 1, 1, 2, 5])
-    types = np.array([int(EdgeType.CREASE), int(EdgeType.FOLD), int(EdgeType.BEVEL),
-                      int(EdgeType.FOLD | EdgeType.SILHOUETTE), int(EdgeType.INTERSECTION), int(EdgeType.BORDER)])
+    types = np.array(
+        [
+            int(EdgeType.CREASE),
+            int(EdgeType.FOLD),
+            int(EdgeType.BEVEL),
+            int(EdgeType.FOLD | EdgeType.SILHOUETTE),
+            int(EdgeType.INTERSECTION),
+            int(EdgeType.BORDER),
+        ]
+    )
     assert hidden_mask(qi, types).tolist() == [False, False, False, True, True, True]
     assert hidden_mask(qi, types, max_qi=2).tolist() == [False, False, False, True, True, False]

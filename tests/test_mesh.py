@@ -52,7 +52,7 @@ def test_topology_csr_and_valence():
     for f in range(m.n_faces):
         for k in range(3):
             e = m.face_edges[f, k]
-            assert f in m.edge_faces[m.edge_face_offsets[e]:m.edge_face_offsets[e + 1]]
+            assert f in m.edge_faces[m.edge_face_offsets[e] : m.edge_face_offsets[e + 1]]
             assert set(m.edges[e]) == {m.faces[f, k], m.faces[f, (k + 1) % 3]}
     # arrays are read-only
     with pytest.raises(ValueError, match="read-only"):
@@ -61,8 +61,9 @@ def test_topology_csr_and_valence():
 
 def test_non_manifold_edges_are_detected():
     # a floor made of two quads meeting along x = 0, and a wall standing on that line
-    v = np.array([[-1, -1, 0], [0, -1, 0], [0, 1, 0], [-1, 1, 0], [1, -1, 0], [1, 1, 0],
-                  [0, -1, 1], [0, 1, 1]], dtype=float)
+    v = np.array(
+        [[-1, -1, 0], [0, -1, 0], [0, 1, 0], [-1, 1, 0], [1, -1, 0], [1, 1, 0], [0, -1, 1], [0, 1, 1]], dtype=float
+    )
     f = np.array([[0, 1, 2], [0, 2, 3], [1, 4, 5], [1, 5, 2], [1, 2, 7], [1, 7, 6]])
     m = load(trimesh.Trimesh(v, f, process=False))
     val = m.edge_valence
@@ -102,7 +103,7 @@ def test_inside_out_closed_mesh_is_turned_outward():
     m = load(trimesh.Trimesh(box.vertices, box.faces[:, ::-1], process=False))
     assert m.report.inverted_components == 1
     centre = m.vertices.mean(axis=0)
-    out = (m.vertices[m.faces].mean(axis=1) - centre)
+    out = m.vertices[m.faces].mean(axis=1) - centre
     assert (np.einsum("ij,ij->i", m.face_normals, out) > 0).all()
 
 
@@ -125,7 +126,7 @@ def _two_patches(gap: float, t_junction: bool) -> trimesh.Trimesh:
 
 @pytest.mark.parametrize("t_junction", [False, True])
 def test_seams_are_stitched(t_junction):
-    diag = np.sqrt(2 ** 2 + 2 ** 2)
+    diag = np.sqrt(2**2 + 2**2)
     tm = _two_patches(gap=2e-4 * diag, t_junction=t_junction)
     m = load(tm)
     # only the outer rectangle remains a border: 6 border edges (or 7 with the split side)
@@ -162,11 +163,13 @@ def test_tolerances_are_relative_to_model_size():
 
 def test_scene_with_transforms_and_materials(tmp_path):
     a = trimesh.creation.box()
-    a.visual = trimesh.visual.TextureVisuals(material=trimesh.visual.material.PBRMaterial(
-        name="red", baseColorFactor=[255, 0, 0, 255]))
+    a.visual = trimesh.visual.TextureVisuals(
+        material=trimesh.visual.material.PBRMaterial(name="red", baseColorFactor=[255, 0, 0, 255])
+    )
     b = trimesh.creation.box()
-    b.visual = trimesh.visual.TextureVisuals(material=trimesh.visual.material.PBRMaterial(
-        name="blue", baseColorFactor=[0, 0, 255, 255]))
+    b.visual = trimesh.visual.TextureVisuals(
+        material=trimesh.visual.material.PBRMaterial(name="blue", baseColorFactor=[0, 0, 255, 255])
+    )
     scene = trimesh.Scene()
     scene.add_geometry(a, node_name="a", transform=trimesh.transformations.translation_matrix([5, 0, 0]))
     scene.add_geometry(b, node_name="b")
@@ -201,12 +204,15 @@ def test_mirroring_transform_keeps_outward_winding():
     assert (np.einsum("ij,ij->i", m.face_normals, out) > 0).all()
 
 
-@pytest.mark.parametrize("content, msg", [
-    (None, "no such file"),
-    (b"", "file is empty"),
-    (os.urandom(2048), "cannot read|no triangle faces"),
-    (b"solid x\nendsolid x\n", "no triangle faces"),
-])
+@pytest.mark.parametrize(
+    "content, msg",
+    [
+        (None, "no such file"),
+        (b"", "file is empty"),
+        (os.urandom(2048), "cannot read|no triangle faces"),
+        (b"solid x\nendsolid x\n", "no triangle faces"),
+    ],
+)
 def test_bad_files(tmp_path, content, msg):
     p = tmp_path / "bad.stl"
     if content is not None:

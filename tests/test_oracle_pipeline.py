@@ -64,8 +64,7 @@ def test_pipeline_matches_oracle(name: str, tmp_path: Path) -> None:
             f"{name}: precision {res['precision']:.4f} (>= {MIN_PRECISION}), "
             f"recall {res['recall']:.4f} (>= {MIN_RECALL}), f1 {res['f1']:.4f} at tol {TOL} px; "
             f"reference {int(reference.sum())} px, drawn {int(drawn.sum())} px; "
-            f"debug images (red = reference only, blue = drawn only) in {tmp_path}: "
-            + ", ".join(p.name for p in paths)
+            f"debug images (red = reference only, blue = drawn only) in {tmp_path}: " + ", ".join(p.name for p in paths)
         )
         print(msg)
         pytest.fail(msg)

@@ -100,8 +100,9 @@ PLANE_CAMERA = {
 }
 
 
-def grid(n: int, x0: float = 0.0, y0: float = 0.0, size: float = 1.0, z_jitter: float = 0.0,
-         seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+def grid(
+    n: int, x0: float = 0.0, y0: float = 0.0, size: float = 1.0, z_jitter: float = 0.0, seed: int = 0
+) -> tuple[np.ndarray, np.ndarray]:
     """An n x n grid of quads, each split into two triangles (alternating diagonals), with
     randomly flipped winding. Returns ((V, 3) vertices, (F, 3) faces)."""
     rng = np.random.default_rng(seed)
@@ -366,8 +367,9 @@ def test_load_mesh_applies_node_transforms_and_materials() -> None:
     scene = trimesh.Scene()
     box = unit_cube()
     scene.add_geometry(box, geom_name="box", transform=trimesh.transformations.translation_matrix([5, 0, 0]))
-    scene.add_geometry(box, geom_name="box", node_name="second",
-                       transform=trimesh.transformations.translation_matrix([0, 7, 0]))
+    scene.add_geometry(
+        box, geom_name="box", node_name="second", transform=trimesh.transformations.translation_matrix([0, 7, 0])
+    )
     m = oracle.load_mesh(scene)
     assert len(m.faces) == 2 * len(box.faces)
     lo, hi = m.vertices.min(0), m.vertices.max(0)

@@ -24,16 +24,28 @@ CASES = [
     ("plain", [], {}),
     ("crease-hidden", ["--crease", "40", "--hidden"], {"crease_deg": 40, "hidden": True}),
     ("plot", ["--plot"], {"plot": True}),
-    ("plot-hatch-hidden", ["--plot", "--hatch", "--tones", "3", "--hidden"],
-     {"plot": True, "hatch": "default", "tones": 3, "hidden": True}),
-    ("tones-hatch", ["--tones", "3", "--hatch", "shadow=4@45x,mid=6@30"],
-     {"tones": 3, "hatch": "shadow=4@45x,mid=6@30"}),
-    ("smooth", ["--contours", "smooth", "--suggestive", "--terminator"],
-     {"contours": "smooth", "suggestive": True, "terminator": True}),
+    (
+        "plot-hatch-hidden",
+        ["--plot", "--hatch", "--tones", "3", "--hidden"],
+        {"plot": True, "hatch": "default", "tones": 3, "hidden": True},
+    ),
+    (
+        "tones-hatch",
+        ["--tones", "3", "--hatch", "shadow=4@45x,mid=6@30"],
+        {"tones": 3, "hatch": "shadow=4@45x,mid=6@30"},
+    ),
+    (
+        "smooth",
+        ["--contours", "smooth", "--suggestive", "--terminator"],
+        {"contours": "smooth", "suggestive": True, "terminator": True},
+    ),
     ("style", ["--style", "sketch", "--seed", "7"], {"style": "sketch", "seed": 7}),
     ("sheet", ["--sheet", "front,top,iso", "--hidden"], {"sheet": "front,top,iso", "hidden": True}),
-    ("page", ["--page", "A5", "--landscape", "--margin", "5", "--stroke-width", "silhouette=0.5"],
-     {"page": "A5", "landscape": True, "margin_mm": 5, "stroke_widths": {"silhouette": 0.5}}),
+    (
+        "page",
+        ["--page", "A5", "--landscape", "--margin", "5", "--stroke-width", "silhouette=0.5"],
+        {"page": "A5", "landscape": True, "margin_mm": 5, "stroke_widths": {"silhouette": 0.5}},
+    ),
 ]
 
 
@@ -42,8 +54,12 @@ def test_render_batch_and_api_write_the_same_bytes(tmp_path, flags, kwargs):
     single = tmp_path / "single.svg"
     assert main(["render", str(MESH), "-o", str(single), "-q", *SIZE, *flags]) == 0
     out = tmp_path / "batch"
-    assert main(["batch", "--glob", str(MESH), "-o", str(out / "{stem}-{view}.svg"), "--workers", "1", "-q",
-                 *SIZE, *flags]) == 0
+    assert (
+        main(
+            ["batch", "--glob", str(MESH), "-o", str(out / "{stem}-{view}.svg"), "--workers", "1", "-q", *SIZE, *flags]
+        )
+        == 0
+    )
     api = tmp_path / "api.svg"
     lineart.render(MESH, size=(320, 240), **kwargs).to_svg(api)
     reference = single.read_bytes()
@@ -62,8 +78,9 @@ def _document_summary(doc) -> dict[str, tuple[int, float]]:
     return out
 
 
-@pytest.mark.parametrize(("flags", "kwargs"), [c[1:] for c in CASES if c[0] != "page"],
-                         ids=[c[0] for c in CASES if c[0] != "page"])
+@pytest.mark.parametrize(
+    ("flags", "kwargs"), [c[1:] for c in CASES if c[0] != "page"], ids=[c[0] for c in CASES if c[0] != "page"]
+)
 def test_vpype_plugin_draws_what_render_plot_draws(flags, kwargs):
     vpype_cli = pytest.importorskip("vpype_cli")
     from lineart.output.vpype import to_document
@@ -74,8 +91,9 @@ def test_vpype_plugin_draws_what_render_plot_draws(flags, kwargs):
     got = _document_summary(doc)
     assert got == expected
     assert sum(n for n, _ in got.values()) > 0
-    assert np.isclose(sum(length for _, length in got.values()),
-                      sum(layer.paths.length() for layer in drawing.layers) * 96 / 25.4)
+    assert np.isclose(
+        sum(length for _, length in got.values()), sum(layer.paths.length() for layer in drawing.layers) * 96 / 25.4
+    )
 
 
 def test_plugin_plots_with_the_plotter_style_like_render():

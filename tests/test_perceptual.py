@@ -30,10 +30,17 @@ def _speck(r, cam, node: int) -> Strokes:
     face, t = r.occluder.intersect(o, d, np.full(2, 1e3))
     assert (face >= 0).all()
     world = o + t[:, None] * d
-    return Strokes(source=np.full(1, -1, np.int64), edge=np.full(1, -1, np.int64),
-                   types=np.full(1, int(EdgeType.SILHOUETTE), np.uint8), layer=np.zeros(1, np.int8),
-                   lam=np.array([[0.0, 1.0]]), world=world[None], px=px[None],
-                   qi=np.zeros(1, np.int16), nodes=np.array([[node, node + 1]], np.int64))
+    return Strokes(
+        source=np.full(1, -1, np.int64),
+        edge=np.full(1, -1, np.int64),
+        types=np.full(1, int(EdgeType.SILHOUETTE), np.uint8),
+        layer=np.zeros(1, np.int8),
+        lam=np.array([[0.0, 1.0]]),
+        world=world[None],
+        px=px[None],
+        qi=np.zeros(1, np.int16),
+        nodes=np.array([[node, node + 1]], np.int64),
+    )
 
 
 def _has_speck(out: Strokes) -> bool:
@@ -47,8 +54,10 @@ def test_outline_pieces_pass(box_scene):
     out = perceptible(r.mesh, cam, r.occluder, vis, 60.0)
     # the box's visible edges are all lines of the image: nothing is lost
     assert out.px.shape[0] >= 1
-    assert np.isclose(np.linalg.norm(out.px[:, 1] - out.px[:, 0], axis=1).sum(),
-                      np.linalg.norm(vis.px[:, 1] - vis.px[:, 0], axis=1).sum())
+    assert np.isclose(
+        np.linalg.norm(out.px[:, 1] - out.px[:, 0], axis=1).sum(),
+        np.linalg.norm(vis.px[:, 1] - vis.px[:, 0], axis=1).sum(),
+    )
 
 
 @pytest.mark.parametrize("where", ["after", "first"])

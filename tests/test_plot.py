@@ -68,8 +68,9 @@ def point_segment_distance(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.nd
 
 
 def square_camera(size=200) -> Camera:
-    return Camera(eye=(0, 0, 10), target=(0, 0, 0), up=(0, 1, 0), fov_deg=None, ortho_height=20.0,
-                  width=size, height=size)
+    return Camera(
+        eye=(0, 0, 10), target=(0, 0, 0), up=(0, 1, 0), fov_deg=None, ortho_height=20.0, width=size, height=size
+    )
 
 
 def drawing_of(layers: dict[str, Paths], camera: Camera | None = None, kinds=None) -> Drawing:
@@ -236,8 +237,9 @@ def random_walks(n: int, seed: int = 0, closed_share: float = 0.3) -> Paths:
     k = rng.integers(2, 6, n)
     starts = rng.uniform(0, 200, (n, 2))
     verts = [starts[i] + np.cumsum(rng.normal(0, 1.0, (k[i], 2)), axis=0) for i in range(n)]
-    return Paths(np.concatenate(verts), np.concatenate([[0], np.cumsum(k)]).astype(np.int64),
-                 rng.uniform(size=n) < closed_share)
+    return Paths(
+        np.concatenate(verts), np.concatenate([[0], np.cumsum(k)]).astype(np.int64), rng.uniform(size=n) < closed_share
+    )
 
 
 @pytest.mark.parametrize("n", [2, 3, 7, 60, 2000])
@@ -287,14 +289,18 @@ def test_prepare_page_layers_and_pens():
     svg = p.svg_string()
     assert 'width="210mm"' in svg and 'viewBox="0 0 210 148"' in svg
     assert svg.count('inkscape:groupmode="layer"') == 3 and "dasharray" not in svg  # real dashes
-    assert re.search(r'inkscape:label="silhouette"[^>]*stroke-width="0.35"|stroke-width="0.35"[^>]*inkscape:label="silhouette"', svg)
+    assert re.search(
+        r'inkscape:label="silhouette"[^>]*stroke-width="0.35"|stroke-width="0.35"[^>]*inkscape:label="silhouette"', svg
+    )
     # numbered pens, and a mapping that puts two line types on one pen
     q = plot.prepare(cube, "A4", pen_layers=True)
     assert q.layer_names == ["1-silhouette", "2-crease", "3-hidden"]
     r = plot.prepare(cube, "A4", pens="hidden=1,silhouette=2,crease=2", widths_mm={"2": 0.5})
     assert r.layer_names == ["1-hidden", "2-silhouette+crease"]
     assert r.layer("2-silhouette+crease").style["width_mm"] == 0.5
-    assert len(r.layer("2-silhouette+crease").paths) <= len(q.layer("1-silhouette").paths) + len(q.layer("2-crease").paths)
+    assert len(r.layer("2-silhouette+crease").paths) <= len(q.layer("1-silhouette").paths) + len(
+        q.layer("2-crease").paths
+    )
     assert plot.assign_pens(["silhouette", "crease", "hatch-mid", "hatch-shadow"], {"hatch-*": 3}) == [1, 2, 3, 3]
     with pytest.raises(OptionError):
         plot.parse_pens("silhouette=one")
@@ -414,8 +420,19 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
 
 def test_cli_plot_stats_and_pen_layers(tmp_path):
     out = tmp_path / "nut.svg"
-    r = run_cli("render", str(DATA / "nut.ply"), "-o", str(out), "--plot", "--hidden", "--pen-layers",
-                "--size", "600x600", "--stats", "-q")
+    r = run_cli(
+        "render",
+        str(DATA / "nut.ply"),
+        "-o",
+        str(out),
+        "--plot",
+        "--hidden",
+        "--pen-layers",
+        "--size",
+        "600x600",
+        "--stats",
+        "-q",
+    )
     assert r.returncode == 0, r.stderr
     stats = json.loads(r.stdout)
     assert stats["travel"]["units"] == "mm"
@@ -434,8 +451,20 @@ def test_cli_plot_stats_and_pen_layers(tmp_path):
 
 def test_cli_sheet_and_errors(tmp_path):
     out = tmp_path / "sheet.svg"
-    r = run_cli("render", str(DATA / "openscad_example001.stl"), "-o", str(out), "--sheet", "front,top,iso",
-                "--projection", "first", "--scale", "1:1", "--plot", "-q")
+    r = run_cli(
+        "render",
+        str(DATA / "openscad_example001.stl"),
+        "-o",
+        str(out),
+        "--sheet",
+        "front,top,iso",
+        "--projection",
+        "first",
+        "--scale",
+        "1:1",
+        "--plot",
+        "-q",
+    )
     assert r.returncode == 0, r.stderr
     assert 'inkscape:label="labels"' in out.read_text()
     bad = run_cli("render", str(DATA / "nut.ply"), "-o", str(tmp_path / "x.svg"), "--scale", "1:2", "-q")

@@ -30,6 +30,7 @@ def gl() -> None:
 
 # --------------------------------------------------------------------------- camera agreement
 
+
 def _rotation(axis: np.ndarray, angle_deg: float) -> np.ndarray:
     a = np.asarray(axis, float) / np.linalg.norm(axis)
     t = np.radians(angle_deg)
@@ -160,7 +161,7 @@ def test_face_ids_match_rays_through_pixel_centres(name: str) -> None:
     mesh, _ = _cube()
     cam = CAMERAS[name]
     ids = render_face_ids(mesh, cam)
-    jj, ii = np.mgrid[0:cam.height, 0:cam.width]
+    jj, ii = np.mgrid[0 : cam.height, 0 : cam.width]
     o, d = cam.pixel_rays(np.stack([ii.ravel() + 0.5, jj.ravel() + 0.5], axis=1))
     face, _ = Occluder(mesh).intersect(o, d, np.full(len(o), 100.0))
     face = face.reshape(ids.shape)
@@ -188,7 +189,7 @@ def test_face_ids_on_a_real_mesh_agree_with_embree() -> None:
     r = lineart.Renderer(DATA / "nut.ply")
     cam = r.camera(view="iso", size=(320, 240))
     ids = render_face_ids(r.mesh, cam)
-    jj, ii = np.mgrid[0:cam.height, 0:cam.width]
+    jj, ii = np.mgrid[0 : cam.height, 0 : cam.width]
     o, d = cam.pixel_rays(np.stack([ii.ravel() + 0.5, jj.ravel() + 0.5], axis=1))
     face, _ = r.occluder.intersect(o, d, np.full(len(o), 1e3 * r.mesh.scale))
     face = face.reshape(ids.shape)
@@ -256,6 +257,7 @@ def test_apply_camera_sets_vtk_camera_and_fixed_clipping() -> None:
 
 # --------------------------------------------------------------------------------- preview
 
+
 def test_preview_screenshot_shows_layer_colours(tmp_path: Path) -> None:
     from PIL import Image
 
@@ -309,8 +311,10 @@ def test_preview_cli_screenshot(tmp_path: Path) -> None:
     from lineart.cli import main
 
     out = tmp_path / "shot.png"
-    assert main(["preview", str(DATA / "pinion.off"), "--view", "front", "--size", "200x150",
-                 "--screenshot", str(out)]) == 0
+    assert (
+        main(["preview", str(DATA / "pinion.off"), "--view", "front", "--size", "200x150", "--screenshot", str(out)])
+        == 0
+    )
     assert Image.open(out).size == (200, 150)
 
 
@@ -339,9 +343,11 @@ def _run(code: str, env: dict[str, str]) -> subprocess.CompletedProcess[str]:
     return subprocess.run([sys.executable, "-c", code], env=full, capture_output=True, text=True, timeout=120)
 
 
-_PROBE = ("import os, lineart.inspect.preview as P; p = P.new_plotter(16, 16); p.add_mesh(P.pyvista_module().Sphere()); "
-          "img = p.screenshot(return_img=True); print(os.environ.get('VTK_DEFAULT_OPENGL_WINDOW'), "
-          "p.render_window.GetClassName(), img.shape)")
+_PROBE = (
+    "import os, lineart.inspect.preview as P; p = P.new_plotter(16, 16); p.add_mesh(P.pyvista_module().Sphere()); "
+    "img = p.screenshot(return_img=True); print(os.environ.get('VTK_DEFAULT_OPENGL_WINDOW'), "
+    "p.render_window.GetClassName(), img.shape)"
+)
 
 
 def test_headless_window_choice() -> None:
@@ -359,6 +365,7 @@ def test_headless_window_choice() -> None:
 
 
 # ----------------------------------------------------------------------------- preview tones
+
 
 def _tone_images(mesh: str, view: str, smooth: bool) -> tuple[np.ndarray, np.ndarray]:
     """(shown, drawn): per pixel the tone index the preview shows (-1: not a tone colour, i.e.
@@ -432,8 +439,23 @@ def test_preview_cli_tones(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     from lineart.inspect.preview import tone_table
 
     out = tmp_path / "tones.png"
-    assert main(["preview", str(DATA / "pinion.off"), "--view", "front", "--size", "200x150", "--tones", "2",
-                 "--screenshot", str(out)]) == 0
+    assert (
+        main(
+            [
+                "preview",
+                str(DATA / "pinion.off"),
+                "--view",
+                "front",
+                "--size",
+                "200x150",
+                "--tones",
+                "2",
+                "--screenshot",
+                str(out),
+            ]
+        )
+        == 0
+    )
     img = np.asarray(Image.open(out).convert("RGB")).astype(int)
     opts = ToneOptions.build(2)
     assert opts is not None

@@ -60,8 +60,7 @@ def test_cube_iso_edges_exact():
 def test_cube_iso_hidden_edges():
     # in this symmetric view the hidden corner lies under the visible near corner: visible wins
     # trims the hidden edges there (see tests/test_hidden.py); keep them whole here
-    d = lineart.render(trimesh.creation.box(), view="iso", size=(512, 512), hidden=True,
-                       hidden_under_visible=True)
+    d = lineart.render(trimesh.creation.box(), view="iso", size=(512, 512), hidden=True, hidden_under_visible=True)
     hidden = d.paths("hidden")
     assert sum(len(p) - 1 for p in hidden) == 3
     # the hidden edges meet at the hidden corner (1/2, 1/2, -1/2) seen from (1, -1, 1): (-1/2, 1/2, -1/2)
@@ -72,10 +71,13 @@ def test_cube_iso_hidden_edges():
     assert 'inkscape:label="hidden"' in svg and "stroke-dasharray" in svg
 
 
-@pytest.mark.parametrize("camera", [
-    persp([0, -6, 0], [0, 0, 0], [0, 0, 1]),
-    ortho([0, -6, 0], [0, 0, 0], [0, 0, 1], 3.0),
-])
+@pytest.mark.parametrize(
+    "camera",
+    [
+        persp([0, -6, 0], [0, 0, 0], [0, 0, 1]),
+        ortho([0, -6, 0], [0, 0, 0], [0, 0, 1], 3.0),
+    ],
+)
 def test_cube_front_shows_its_front_square(camera):
     d = lineart.render(trimesh.creation.box(), camera)
     sil = d.paths("silhouette")
@@ -152,8 +154,11 @@ def test_interpenetrating_boxes_intersection_polygon():
     assert _on_polygon(inter.vertices, rect).max() < 1e-6
     # the small box hides the far part of its own base: visible + hidden = the whole perimeter
     visible = sum(np.linalg.norm(b - a) for a, b in _segments(inter))
-    hidden = sum(np.linalg.norm(b - a) for a, b in _segments(d.paths("hidden"))
-                 if _on_polygon(np.array([a, b, (a + b) / 2]), rect).max() < 1e-6)
+    hidden = sum(
+        np.linalg.norm(b - a)
+        for a, b in _segments(d.paths("hidden"))
+        if _on_polygon(np.array([a, b, (a + b) / 2]), rect).max() < 1e-6
+    )
     perimeter = np.linalg.norm(rect - np.roll(rect, -1, axis=0), axis=1).sum()
     assert 0 < visible < perimeter
     assert visible + hidden == pytest.approx(perimeter, abs=1e-6)
@@ -203,8 +208,11 @@ def test_torus_oblique_inner_silhouette_is_partly_hidden():
 @pytest.mark.parametrize("eye", [[3, -4, 5], [3, -4, -5]])
 def test_open_plane_shows_its_border_from_both_sides(eye):
     plane = trimesh.creation.box(extents=[2, 2, 0.001])
-    grid = trimesh.Trimesh(*trimesh.remesh.subdivide_to_size(
-        np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], float), np.array([[0, 1, 2], [0, 2, 3]]), 0.2))
+    grid = trimesh.Trimesh(
+        *trimesh.remesh.subdivide_to_size(
+            np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], float), np.array([[0, 1, 2], [0, 2, 3]]), 0.2
+        )
+    )
     del plane
     d = lineart.render(grid, persp(eye, [0, 0, 0], [0, 0, 1]))
     border = d.paths("border")
@@ -216,8 +224,12 @@ def test_two_material_plane_has_one_material_line():
     verts = np.array([[-1, -1, 0], [0, -1, 0], [0, 1, 0], [-1, 1, 0], [1, -1, 0], [1, 1, 0]], float)
     left = trimesh.Trimesh(verts, [[0, 1, 2], [0, 2, 3]], process=False)
     right = trimesh.Trimesh(verts, [[1, 4, 5], [1, 5, 2]], process=False)
-    left.visual = trimesh.visual.TextureVisuals(material=trimesh.visual.material.SimpleMaterial(name="a", diffuse=[255, 0, 0, 255]))
-    right.visual = trimesh.visual.TextureVisuals(material=trimesh.visual.material.SimpleMaterial(name="b", diffuse=[0, 255, 0, 255]))
+    left.visual = trimesh.visual.TextureVisuals(
+        material=trimesh.visual.material.SimpleMaterial(name="a", diffuse=[255, 0, 0, 255])
+    )
+    right.visual = trimesh.visual.TextureVisuals(
+        material=trimesh.visual.material.SimpleMaterial(name="b", diffuse=[0, 255, 0, 255])
+    )
     scene = trimesh.Scene([left, right])
     d = lineart.render(scene, persp([2, -3, 4], [0, 0, 0], [0, 0, 1]))
     mat = d.paths("material")
@@ -229,8 +241,9 @@ def test_two_material_plane_has_one_material_line():
 
 def _wall_on_slab() -> trimesh.Trimesh:
     # floor z = 0 over [-1, 1]^2 in two halves, wall x = 0 rising from it (non-manifold base edge)
-    v = np.array([[-1, -1, 0], [0, -1, 0], [0, 1, 0], [-1, 1, 0], [1, -1, 0], [1, 1, 0],
-                  [0, -1, 1], [0, 1, 1]], dtype=float)
+    v = np.array(
+        [[-1, -1, 0], [0, -1, 0], [0, 1, 0], [-1, 1, 0], [1, -1, 0], [1, 1, 0], [0, -1, 1], [0, 1, 1]], dtype=float
+    )
     f = np.array([[0, 1, 2], [0, 2, 3], [1, 4, 5], [1, 5, 2], [1, 2, 7], [1, 7, 6]])
     return trimesh.Trimesh(v, f, process=False)
 

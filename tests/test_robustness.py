@@ -42,6 +42,7 @@ class Hang(BaseException):
 @pytest.fixture(autouse=True)
 def no_hang():
     """Fail (instead of hanging the suite) when one case takes more than 120 s."""
+
     def on_alarm(signum, frame):
         raise Hang("case did not finish within 120 s")
 
@@ -115,6 +116,7 @@ def _write(name: str, data: bytes | str) -> Callable[[Path], Path]:
         p = d / name
         p.write_bytes(data.encode() if isinstance(data, str) else data)
         return p
+
     return make
 
 
@@ -135,8 +137,10 @@ def _directory_named_stl(d: Path) -> Path:
 
 
 def _ply_header(vertex: int, face: int, fmt: str = "binary_little_endian") -> bytes:
-    return (f"ply\nformat {fmt} 1.0\nelement vertex {vertex}\nproperty float x\nproperty float y\n"
-            f"property float z\nelement face {face}\nproperty list uchar int vertex_indices\nend_header\n").encode()
+    return (
+        f"ply\nformat {fmt} 1.0\nelement vertex {vertex}\nproperty float x\nproperty float y\n"
+        f"property float z\nelement face {face}\nproperty list uchar int vertex_indices\nend_header\n"
+    ).encode()
 
 
 def _stl_ascii(mesh: trimesh.Trimesh) -> str:
@@ -147,11 +151,13 @@ def _glb(scene_or_mesh) -> bytes:
     return trimesh.Scene(scene_or_mesh).export(file_type="glb")
 
 
-_EMPTY_GLTF = json.dumps({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
-                          "nodes": [{"name": "empty"}]})
+_EMPTY_GLTF = json.dumps(
+    {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"name": "empty"}]}
+)
 _OBJ_TRI = "v 0 0 0\nv 1 0 0\nv 0 1 0\n"
-_DXF_LINE = ("0\nSECTION\n2\nENTITIES\n0\nLINE\n8\n0\n10\n0.0\n20\n0.0\n30\n0.0\n11\n1.0\n21\n1.0\n31\n0.0\n"
-             "0\nENDSEC\n0\nEOF\n")
+_DXF_LINE = (
+    "0\nSECTION\n2\nENTITIES\n0\nLINE\n8\n0\n10\n0.0\n20\n0.0\n30\n0.0\n11\n1.0\n21\n1.0\n31\n0.0\n0\nENDSEC\n0\nEOF\n"
+)
 _SVG_PATH = '<svg xmlns="http://www.w3.org/2000/svg" width="10" height="10"><path d="M0,0 L5,5 L10,0"/></svg>'
 
 
@@ -169,16 +175,22 @@ READ_FAILED = r"cannot read|no triangle faces|not an STL"
 
 INPUT_CASES: dict[str, Case] = {
     # truncated files: cut in half
-    "truncated-binary-stl": Case(_write("half.stl", _half(ICO.export(file_type="stl"))),
-                                 (r"not a complete binary STL", "1,280 triangles", "truncated")),
-    "truncated-binary-ply": Case(_write("half.ply", _half(ICO.export(file_type="ply"))),
-                                 (r"not a complete binary PLY", "1,280 faces", "truncated")),
+    "truncated-binary-stl": Case(
+        _write("half.stl", _half(ICO.export(file_type="stl"))),
+        (r"not a complete binary STL", "1,280 triangles", "truncated"),
+    ),
+    "truncated-binary-ply": Case(
+        _write("half.ply", _half(ICO.export(file_type="ply"))),
+        (r"not a complete binary PLY", "1,280 faces", "truncated"),
+    ),
     "truncated-glb": Case(_write("half.glb", _half(_glb(ICO))), (r"not a complete GLB", "truncated")),
     "truncated-ascii-stl": Case(_write("half_ascii.stl", _half(_stl_ascii(ICO).encode())), ("endsolid", "truncated")),
-    "truncated-ascii-ply": Case(_write("half_ascii.ply", _half(ICO.export(file_type="ply", encoding="ascii"))),
-                                ("1,280 faces", "truncated")),
-    "truncated-off": Case(_write("half.off", _half(ICO.export(file_type="off").encode())),
-                          ("1,280 faces", "truncated")),
+    "truncated-ascii-ply": Case(
+        _write("half_ascii.ply", _half(ICO.export(file_type="ply", encoding="ascii"))), ("1,280 faces", "truncated")
+    ),
+    "truncated-off": Case(
+        _write("half.off", _half(ICO.export(file_type="off").encode())), ("1,280 faces", "truncated")
+    ),
     # the content of one format behind the extension of another
     "stl-named-obj": Case(_write("stl.obj", ICO.export(file_type="stl")), ("looks like STL", "wrong extension")),
     "ply-named-stl": Case(_write("ply.stl", ICO.export(file_type="ply")), ("looks like PLY", "wrong extension")),
@@ -189,8 +201,10 @@ INPUT_CASES: dict[str, Case] = {
     "no-extension": Case(_write("noext", ICO.export(file_type="stl")), ("not supported",)),
     "unknown-extension": Case(_write("mesh.qqq", "v 0 0 0\n"), ("not supported",)),
     # random bytes behind every extension
-    **{f"random-bytes-{ext}": Case(_random(f"random.{ext}", seed), (READ_FAILED,))
-       for seed, ext in enumerate(("stl", "ply", "obj", "off", "glb", "gltf", "3mf", "dxf", "svg", "xyz", "dae"))},
+    **{
+        f"random-bytes-{ext}": Case(_random(f"random.{ext}", seed), (READ_FAILED,))
+        for seed, ext in enumerate(("stl", "ply", "obj", "off", "glb", "gltf", "3mf", "dxf", "svg", "xyz", "dae"))
+    },
     # not regular files: must never block on reading
     "fifo": Case(_fifo, ("not a regular file",)),
     "name-too-long": Case(lambda d: d / ("x" * 300 + ".stl"), ("File name too long",)),
@@ -198,44 +212,73 @@ INPUT_CASES: dict[str, Case] = {
     "directory-named-stl": Case(_directory_named_stl, ("is a directory",)),
     # files without faces
     "scene-without-geometry": Case(_write("empty.gltf", _EMPTY_GLTF), ("no triangle faces",)),
-    "point-cloud-glb": Case(_write("points.glb", _glb(trimesh.PointCloud(np.random.default_rng(1).random((20, 3))))),
-                            ("no triangle faces",)),
+    "point-cloud-glb": Case(
+        _write("points.glb", _glb(trimesh.PointCloud(np.random.default_rng(1).random((20, 3))))), ("no triangle faces",)
+    ),
     "point-cloud-obj": Case(_write("points.obj", _OBJ_TRI), ("no triangle faces",)),
     "point-cloud-xyz": Case(_write("points.xyz", "0 0 0\n1 0 0\n0 1 0\n1 1 1\n"), ("no triangle faces",)),
     "lines-only-obj": Case(_write("lines.obj", _OBJ_TRI + "l 1 2\nl 2 3\n"), ("no triangle faces",)),
     "lines-only-dxf": Case(_write("lines.dxf", _DXF_LINE), ("no triangle faces",)),
     "path-only-svg": Case(_write("path.svg", _SVG_PATH), (r"no triangle faces|not supported",)),
-    "path-only-glb": Case(_write("path.glb", _glb(trimesh.load_path(np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0.0]])))),
-                          ("no triangle faces",)),
-    "degenerate-faces-only-obj": Case(_write("degenerate.obj", _OBJ_TRI + "f 1 1 2\nf 2 3 3\n"),
-                                      ("nothing left after cleaning",)),
+    "path-only-glb": Case(
+        _write("path.glb", _glb(trimesh.load_path(np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0.0]])))),
+        ("no triangle faces",),
+    ),
+    "degenerate-faces-only-obj": Case(
+        _write("degenerate.obj", _OBJ_TRI + "f 1 1 2\nf 2 3 3\n"), ("nothing left after cleaning",)
+    ),
     # geometry with nothing to draw
-    "zero-area-mesh": Case(_write("flat.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 3 0 0\nf 1 2 3\nf 2 3 4\nf 1 2 4\n"),
-                           ("nothing left after cleaning", "degenerate")),
+    "zero-area-mesh": Case(
+        _write("flat.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 3 0 0\nf 1 2 3\nf 2 3 4\nf 1 2 4\n"),
+        ("nothing left after cleaning", "degenerate"),
+    ),
     "single-point-mesh": Case(_write("point.obj", "v 1 2 3\nv 1 2 3\nv 1 2 3\nf 1 2 3\n"), ("all vertices coincide",)),
     "index-out-of-range": Case(_write("badindex.obj", _OBJ_TRI + "f 1 2 9\n"), ("out of",)),
-    "infinite-coordinate": Case(_write("inf.obj", _OBJ_TRI + "v 0 0 inf\nf 1 2 3\nf 1 2 4\n"),
-                                ("1 vertices have NaN or infinite", "1 faces use them", "--drop-nan")),
-    "all-faces-nan-dropped": Case(_write("allnan.obj", "v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"),
-                                  ("every face uses a vertex with NaN",), ("--drop-nan",), {"drop_nan": True}),
+    "infinite-coordinate": Case(
+        _write("inf.obj", _OBJ_TRI + "v 0 0 inf\nf 1 2 3\nf 1 2 4\n"),
+        ("1 vertices have NaN or infinite", "1 faces use them", "--drop-nan"),
+    ),
+    "all-faces-nan-dropped": Case(
+        _write("allnan.obj", "v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"),
+        ("every face uses a vertex with NaN",),
+        ("--drop-nan",),
+        {"drop_nan": True},
+    ),
     # headers that lie: refused from the header, before any parser allocates for them
-    "ply-declares-2e9-faces": Case(_write("liar_faces.ply", _ply_header(3, 2_000_000_000, "ascii")
-                                          + b"0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"),
-                                   ("2,000,000,000 triangles", "limit of 50,000,000", "--max-faces")),
-    "ply-declares-4e9-vertices": Case(_write("liar_vertices.ply", _ply_header(4_000_000_000, 1) + bytes(64)),
-                                      ("not a complete binary PLY", "4,000,000,000 vertices")),
-    "off-declares-1e9-faces": Case(_write("liar.off", "OFF\n3 1000000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"),
-                                   ("1,000,000,000 triangles",)),
-    "stl-declares-4e9-triangles": Case(_write("liar.stl", bytes(80) + (4_000_000_000).to_bytes(4, "little") + bytes(100)),
-                                       ("not a complete binary STL", "4,000,000,000 triangles")),
+    "ply-declares-2e9-faces": Case(
+        _write("liar_faces.ply", _ply_header(3, 2_000_000_000, "ascii") + b"0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"),
+        ("2,000,000,000 triangles", "limit of 50,000,000", "--max-faces"),
+    ),
+    "ply-declares-4e9-vertices": Case(
+        _write("liar_vertices.ply", _ply_header(4_000_000_000, 1) + bytes(64)),
+        ("not a complete binary PLY", "4,000,000,000 vertices"),
+    ),
+    "off-declares-1e9-faces": Case(
+        _write("liar.off", "OFF\n3 1000000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"), ("1,000,000,000 triangles",)
+    ),
+    "stl-declares-4e9-triangles": Case(
+        _write("liar.stl", bytes(80) + (4_000_000_000).to_bytes(4, "little") + bytes(100)),
+        ("not a complete binary STL", "4,000,000,000 triangles"),
+    ),
     # --max-faces: from the header (binary STL, PLY) or after parsing (OBJ), before cleaning
-    "max-faces-stl-header": Case(_write("ico.stl", ICO.export(file_type="stl")),
-                                 ("1,280 triangles", "its header says", "limit of 1,000", "--max-faces"),
-                                 ("--max-faces", "1000"), {"max_faces": 1000}),
-    "max-faces-ply-header": Case(_write("ico.ply", ICO.export(file_type="ply")), ("1,280 triangles", "limit of 1,279"),
-                                 ("--max-faces", "1279"), {"max_faces": 1279}),
-    "max-faces-obj": Case(_write("ico.obj", ICO.export(file_type="obj")), ("1,280 triangles", "limit of 100"),
-                          ("--max-faces", "100"), {"max_faces": 100}),
+    "max-faces-stl-header": Case(
+        _write("ico.stl", ICO.export(file_type="stl")),
+        ("1,280 triangles", "its header says", "limit of 1,000", "--max-faces"),
+        ("--max-faces", "1000"),
+        {"max_faces": 1000},
+    ),
+    "max-faces-ply-header": Case(
+        _write("ico.ply", ICO.export(file_type="ply")),
+        ("1,280 triangles", "limit of 1,279"),
+        ("--max-faces", "1279"),
+        {"max_faces": 1279},
+    ),
+    "max-faces-obj": Case(
+        _write("ico.obj", ICO.export(file_type="obj")),
+        ("1,280 triangles", "limit of 100"),
+        ("--max-faces", "100"),
+        {"max_faces": 100},
+    ),
 }
 
 
@@ -349,6 +392,7 @@ def test_unreadable_file_via_permission_error_at_open(tmp_path, monkeypatch, whe
 
         monkeypatch.setattr(builtins, "open", fake_open)
     else:
+
         def fake_load(*a, **k):
             raise PermissionError(errno.EACCES, "Permission denied", str(p))
 
@@ -383,11 +427,18 @@ def test_huge_ascii_stl_loads(tmp_path):
 
 def test_bad_inputs_in_a_real_process(tmp_path):
     """A few of the cases as the user runs them: a separate process, nothing but one line."""
-    for make in (INPUT_CASES["truncated-binary-stl"].make, INPUT_CASES["fifo"].make,
-                 INPUT_CASES["random-bytes-glb"].make):
+    for make in (
+        INPUT_CASES["truncated-binary-stl"].make,
+        INPUT_CASES["fifo"].make,
+        INPUT_CASES["random-bytes-glb"].make,
+    ):
         path = make(tmp_path)
-        p = subprocess.run([sys.executable, "-m", "lineart.cli", "render", str(path), "-o", str(tmp_path / "o.svg")],
-                           capture_output=True, text=True, timeout=120)
+        p = subprocess.run(
+            [sys.executable, "-m", "lineart.cli", "render", str(path), "-o", str(tmp_path / "o.svg")],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
         assert p.returncode == 2 and p.stdout == ""
         assert p.stderr.count("\n") == 1 and p.stderr.startswith(f"lineart: error: {path}"), p.stderr
         assert not (tmp_path / "o.svg").exists()
@@ -399,8 +450,10 @@ def test_bad_inputs_in_a_real_process(tmp_path):
 def _mobius(n: int = 48) -> trimesh.Trimesh:
     """A Moebius strip: non-orientable, so no winding is consistent everywhere."""
     u = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    rows = [np.stack([(1 + w * np.cos(u / 2)) * np.cos(u), (1 + w * np.cos(u / 2)) * np.sin(u), w * np.sin(u / 2)], 1)
-            for w in (-0.3, 0.3)]
+    rows = [
+        np.stack([(1 + w * np.cos(u / 2)) * np.cos(u), (1 + w * np.cos(u / 2)) * np.sin(u), w * np.sin(u / 2)], 1)
+        for w in (-0.3, 0.3)
+    ]
     f = []
     for i in range(n):
         j = (i + 1) % n
@@ -428,8 +481,10 @@ def _corner_touching_cubes() -> trimesh.Trimesh:
 
 def _fins() -> trimesh.Trimesh:
     """Three quads on one edge (a non-manifold edge), plus duplicate and degenerate faces."""
-    v = np.array([[0, 0, 0], [0, 0, 1], [1, 0, 0], [1, 0, 1], [-0.5, 0.8, 0], [-0.5, 0.8, 1],
-                  [-0.5, -0.8, 0], [-0.5, -0.8, 1]], float)
+    v = np.array(
+        [[0, 0, 0], [0, 0, 1], [1, 0, 0], [1, 0, 1], [-0.5, 0.8, 0], [-0.5, 0.8, 1], [-0.5, -0.8, 0], [-0.5, -0.8, 1]],
+        float,
+    )
     f = [[0, 2, 3], [0, 3, 1], [0, 1, 5], [0, 5, 4], [0, 6, 7], [0, 7, 1], [0, 2, 3], [3, 2, 0], [0, 0, 1]]
     return trimesh.Trimesh(v, np.array(f), process=False)
 
@@ -448,17 +503,42 @@ def _hemisphere() -> trimesh.Trimesh:
     return trimesh.Trimesh(s.vertices, s.faces[keep], process=False)
 
 
-@pytest.mark.parametrize("name, make, args, info, layers", [
-    ("mobius", _mobius, ["--view", "iso"], r"cleaning: \d+ flipped faces", {"border"}),
-    ("shuffled-winding", _shuffled_winding_grid, ["--view", "iso"], "cleaning: 121 flipped faces", {"border"}),
-    ("corner-touching-cubes", _corner_touching_cubes, ["--view", "front"], "cleaning: 1 welded vertices", {"silhouette"}),
-    ("fins-duplicates-degenerate", _fins, ["--view", "left"],
-     r"non-manifold edges: 1\n(?s:.*)cleaning: 1 degenerate faces, 2 duplicate faces", {"border", "crease"}),
-    ("self-intersecting", _self_intersecting, ["--view", "iso"], "cleaning: nothing to clean", {"intersection", "silhouette"}),
-    ("open-surface-from-behind", _hemisphere, ["--view", "bottom"], "border edges: 48", {"border"}),
-    ("open-surface-from-inside", _hemisphere, ["--eye", "0,0,0.5", "--target", "0,0,-1", "--up", "0,1,0", "--fov", "150"],
-     "border edges: 48", {"border"}),
-])
+@pytest.mark.parametrize(
+    "name, make, args, info, layers",
+    [
+        ("mobius", _mobius, ["--view", "iso"], r"cleaning: \d+ flipped faces", {"border"}),
+        ("shuffled-winding", _shuffled_winding_grid, ["--view", "iso"], "cleaning: 121 flipped faces", {"border"}),
+        (
+            "corner-touching-cubes",
+            _corner_touching_cubes,
+            ["--view", "front"],
+            "cleaning: 1 welded vertices",
+            {"silhouette"},
+        ),
+        (
+            "fins-duplicates-degenerate",
+            _fins,
+            ["--view", "left"],
+            r"non-manifold edges: 1\n(?s:.*)cleaning: 1 degenerate faces, 2 duplicate faces",
+            {"border", "crease"},
+        ),
+        (
+            "self-intersecting",
+            _self_intersecting,
+            ["--view", "iso"],
+            "cleaning: nothing to clean",
+            {"intersection", "silhouette"},
+        ),
+        ("open-surface-from-behind", _hemisphere, ["--view", "bottom"], "border edges: 48", {"border"}),
+        (
+            "open-surface-from-inside",
+            _hemisphere,
+            ["--eye", "0,0,0.5", "--target", "0,0,-1", "--up", "0,1,0", "--fov", "150"],
+            "border edges: 48",
+            {"border"},
+        ),
+    ],
+)
 def test_messy_geometry_draws(tmp_path, capsys, name, make, args, info, layers):
     """Exit 0, no message, an SVG with finite in-view coordinates and the expected layers, and
     ``info`` says what cleaning changed (e.g. which faces were flipped)."""
@@ -477,16 +557,27 @@ def test_messy_geometry_draws(tmp_path, capsys, name, make, args, info, layers):
 
 def _write_ply_double(path: Path, v: np.ndarray, f: np.ndarray) -> None:
     """Binary PLY with float64 coordinates (trimesh writes float32)."""
-    header = (f"ply\nformat binary_little_endian 1.0\nelement vertex {len(v)}\nproperty double x\n"
-              f"property double y\nproperty double z\nelement face {len(f)}\n"
-              f"property list uchar int vertex_indices\nend_header\n")
+    header = (
+        f"ply\nformat binary_little_endian 1.0\nelement vertex {len(v)}\nproperty double x\n"
+        f"property double y\nproperty double z\nelement face {len(f)}\n"
+        f"property list uchar int vertex_indices\nend_header\n"
+    )
     rows = np.zeros(len(f), dtype=[("n", "u1"), ("i", "<i4", (3,))])
     rows["n"], rows["i"] = 3, f
     path.write_bytes(header.encode() + np.ascontiguousarray(v, dtype="<f8").tobytes() + rows.tobytes())
 
 
-@pytest.mark.parametrize("scale, offset", [(1e-9, (0, 0, 0)), (1e-6, (0, 0, 0)), (1e6, (0, 0, 0)), (1e9, (0, 0, 0)),
-                                           (1.0, (1e6, -2e6, 5e5)), (1e-3, (1e6, 1e6, 1e6))])
+@pytest.mark.parametrize(
+    "scale, offset",
+    [
+        (1e-9, (0, 0, 0)),
+        (1e-6, (0, 0, 0)),
+        (1e6, (0, 0, 0)),
+        (1e9, (0, 0, 0)),
+        (1.0, (1e6, -2e6, 5e5)),
+        (1e-3, (1e6, 1e6, 1e6)),
+    ],
+)
 def test_scaled_and_far_off_files_draw_the_same(tmp_path, scale, offset):
     """The same mesh scaled by 1e-9 ... 1e9 or moved 1e6 away, stored as a PLY with double
     coordinates and drawn with the camera moved alike, gives the same paths within 0.01 px."""
@@ -497,8 +588,15 @@ def test_scaled_and_far_off_files_draw_the_same(tmp_path, scale, offset):
     _write_ply_double(p, v, base.faces)
     assert np.array_equal(lineart.load(p, clean=False).vertices, v)  # float64 all the way
     c = ref.camera
-    cam = lineart.Camera(eye=c.eye * scale + offset, target=c.target * scale + offset, up=c.up, fov_deg=c.fov_deg,
-                         ortho_height=None, width=400, height=400)
+    cam = lineart.Camera(
+        eye=c.eye * scale + offset,
+        target=c.target * scale + offset,
+        up=c.up,
+        fov_deg=c.fov_deg,
+        ortho_height=None,
+        width=400,
+        height=400,
+    )
     d = lineart.render(p, cam)
     for name in ("silhouette", "crease", "border"):
         a, b = ref.paths(name), d.paths(name)
@@ -524,29 +622,39 @@ def _distance_to_paths(points: np.ndarray, paths) -> np.ndarray:
 
 
 def _cam_file(d: Path, **kw) -> Path:
-    cam = {"eye": [3, -4, 2], "target": [0, 0, 0], "up": [0, 0, 1], "fov_deg": 30.0, "ortho_height": None,
-           "width": 200, "height": 200}
+    cam = {
+        "eye": [3, -4, 2],
+        "target": [0, 0, 0],
+        "up": [0, 0, 1],
+        "fov_deg": 30.0,
+        "ortho_height": None,
+        "width": 200,
+        "height": 200,
+    }
     cam.update(kw)
     p = d / "cam.json"
     p.write_text(json.dumps(cam))
     return p
 
 
-@pytest.mark.parametrize("args, needles", [
-    (["--eye", "3,3,3", "--fov", "0"], ["fov", "got 0"]),
-    (["--eye", "3,3,3", "--fov", "-10"], ["fov", "got -10"]),
-    (["--eye", "3,3,3", "--fov", "180"], ["fov", "got 180"]),
-    (["--fov", "0"], ["fov"]),
-    (["--fov", "nan"], ["fov"]),
-    (["--eye", "3,3,3", "--ortho-height", "0"], ["ortho_height", "positive"]),
-    (["--eye", "3,3,3", "--ortho-height", "-1"], ["ortho_height", "positive"]),
-    (["--eye", "nan,0,0"], ["finite"]),
-    (["--eye", "1e400,0,0"], ["finite"]),
-    (["--eye", "0,0,5", "--target", "0,0,0", "--up", "0,0,-2"], ["parallel"]),
-    (["--eye", "1,2,3", "--target", "1,2,3"], ["eye equals its target"]),
-    (["--eye", "0,0,5", "--up", "0,0,0"], ["up vector is zero"]),
-    (["--camera", "{d}/cam.json"], ["fov_deg", "got 0"]),
-])
+@pytest.mark.parametrize(
+    "args, needles",
+    [
+        (["--eye", "3,3,3", "--fov", "0"], ["fov", "got 0"]),
+        (["--eye", "3,3,3", "--fov", "-10"], ["fov", "got -10"]),
+        (["--eye", "3,3,3", "--fov", "180"], ["fov", "got 180"]),
+        (["--fov", "0"], ["fov"]),
+        (["--fov", "nan"], ["fov"]),
+        (["--eye", "3,3,3", "--ortho-height", "0"], ["ortho_height", "positive"]),
+        (["--eye", "3,3,3", "--ortho-height", "-1"], ["ortho_height", "positive"]),
+        (["--eye", "nan,0,0"], ["finite"]),
+        (["--eye", "1e400,0,0"], ["finite"]),
+        (["--eye", "0,0,5", "--target", "0,0,0", "--up", "0,0,-2"], ["parallel"]),
+        (["--eye", "1,2,3", "--target", "1,2,3"], ["eye equals its target"]),
+        (["--eye", "0,0,5", "--up", "0,0,0"], ["up vector is zero"]),
+        (["--camera", "{d}/cam.json"], ["fov_deg", "got 0"]),
+    ],
+)
 def test_bad_cameras(tmp_path, capsys, args, needles):
     p = tmp_path / "cube.stl"
     trimesh.creation.box().export(p)
@@ -562,16 +670,20 @@ def test_bad_fov_in_the_api(fov):
     with pytest.raises(lineart.CameraError, match="fov"):
         lineart.render(trimesh.creation.box(), fov_deg=fov)
     with pytest.raises(lineart.CameraError, match="fov"):
-        lineart.Camera(eye=(3, 3, 3), target=(0, 0, 0), up=(0, 0, 1), fov_deg=fov, ortho_height=None,
-                       width=100, height=100)
+        lineart.Camera(
+            eye=(3, 3, 3), target=(0, 0, 0), up=(0, 0, 1), fov_deg=fov, ortho_height=None, width=100, height=100
+        )
 
 
-@pytest.mark.parametrize("name, args, drawn", [
-    ("inside", ["--eye", "0,0,0", "--target", "1,0.3,0.2", "--fov", "100"], True),
-    ("inside-ortho", ["--eye", "0,0,0", "--target", "1,0.3,0.2", "--ortho-height", "20"], True),
-    ("partly-behind", ["--eye", "0,-3,0.2", "--target", "0,10,0.2", "--fov", "60"], True),
-    ("grazing-wide-fov", ["--eye", "0,-3,0", "--target", "0,0,0", "--fov", "179"], None),
-])
+@pytest.mark.parametrize(
+    "name, args, drawn",
+    [
+        ("inside", ["--eye", "0,0,0", "--target", "1,0.3,0.2", "--fov", "100"], True),
+        ("inside-ortho", ["--eye", "0,0,0", "--target", "1,0.3,0.2", "--ortho-height", "20"], True),
+        ("partly-behind", ["--eye", "0,-3,0.2", "--target", "0,10,0.2", "--fov", "60"], True),
+        ("grazing-wide-fov", ["--eye", "0,-3,0", "--target", "0,0,0", "--fov", "179"], None),
+    ],
+)
 def test_camera_inside_or_partly_behind(tmp_path, capsys, name, args, drawn):
     """Interior views are drawn as seen; geometry behind the eye is clipped, never wrapped."""
     room = trimesh.creation.box(extents=[10, 10, 10]) if "inside" in name else trimesh.creation.box(extents=[1, 40, 1])

@@ -1,6 +1,6 @@
-"""Line styles (lineart.style.model, presets, apply) and stroke geometry (lineart.style.brush, lineart.core.polylines): outline widths, sharp turns,
-tapers, dashes as geometry, seeded sketchy strokes, plotter passes and bands, depth and outline
-weights on real renders, style files, presets and the CLI."""
+"""Line styles (lineart.style.model, presets, apply) and stroke geometry (lineart.style.brush,
+lineart.core.polylines): outline widths, sharp turns, tapers, dashes as geometry, seeded sketchy
+strokes, plotter passes and bands, depth and outline weights on real renders, style files, presets and the CLI."""
 
 from __future__ import annotations
 
@@ -39,8 +39,9 @@ def paths_of(*polylines, closed=None) -> Paths:
 
 
 def cam(size=(400, 400)) -> Camera:
-    return Camera(eye=(0, 0, 10), target=(0, 0, 0), up=(0, 1, 0), fov_deg=None, ortho_height=4.0,
-                  width=size[0], height=size[1])
+    return Camera(
+        eye=(0, 0, 10), target=(0, 0, 0), up=(0, 1, 0), fov_deg=None, ortho_height=4.0, width=size[0], height=size[1]
+    )
 
 
 def half_width(poly, pts: np.ndarray) -> np.ndarray:
@@ -100,7 +101,10 @@ def test_variable_width_is_exact_at_sampled_points():
 def test_sharp_turns_give_valid_simple_polygons(cap, join):
     hairpin = [[0, 0], [60, 0], [0, 3]]  # 177 degree turn, narrower than the stroke
     zigzag = np.stack([np.arange(12) * 4.0, np.where(np.arange(12) % 2, 30.0, 0.0)], axis=1)
-    spiral = np.stack([np.cos(np.linspace(0, 9, 60)), np.sin(np.linspace(0, 9, 60))], axis=1) * np.linspace(5, 25, 60)[:, None]
+    spiral = (
+        np.stack([np.cos(np.linspace(0, 9, 60)), np.sin(np.linspace(0, 9, 60))], axis=1)
+        * np.linspace(5, 25, 60)[:, None]
+    )
     loop = [[100, 100], [140, 100], [140, 104], [100, 104]]  # a thin closed loop: no hole left
     p = paths_of(hairpin, zigzag + [0, 60], spiral + [200, 200], loop, closed=[False, False, False, True])
     lines = polylines.Lines.from_paths(p)
@@ -115,8 +119,8 @@ def test_sharp_turns_give_valid_simple_polygons(cap, join):
     if cap == join == "round":  # the swept disks, checked against an independent dense union of disks
         for i in range(len(p)):
             sub = lines.take_paths(np.arange(len(lines)) == i)
-            mine = shapely.union_all(brush.outline(sub, width[lines.offsets[i]:lines.offsets[i + 1]]))
-            ref = disk_union(sub.xy, width[lines.offsets[i]:lines.offsets[i + 1]] / 2)
+            mine = shapely.union_all(brush.outline(sub, width[lines.offsets[i] : lines.offsets[i + 1]]))
+            ref = disk_union(sub.xy, width[lines.offsets[i] : lines.offsets[i + 1]] / 2)
             assert shapely.symmetric_difference(mine, ref).area < 0.01 * ref.area
 
 
@@ -293,7 +297,9 @@ def test_outer_pieces_of_a_cube_and_of_a_box_in_front_of_a_wall():
     # technical: constant weights, so plain paths: the wall's outline 2.6 px, the box's 1.4 px
     svg = d.svg_string(style="technical")
     layer = next(g for g in ET.fromstring(svg).iter(f"{SVG}g") if g.get("id") == "layer-silhouette")
-    by_width = {g.get("stroke-width"): len(list(g.iter(f"{SVG}path"))) for g in layer.iter(f"{SVG}g") if g.get("stroke-width")}
+    by_width = {
+        g.get("stroke-width"): len(list(g.iter(f"{SVG}path"))) for g in layer.iter(f"{SVG}g") if g.get("stroke-width")
+    }
     assert by_width == {"1.4": 1, "2.6": 1} and "fill-rule" not in svg
 
 
@@ -304,8 +310,9 @@ def test_depth_weighted_width_at_sampled_points():
     st = d.strokes
     z_all = camera.project(st.world.reshape(-1, 3))[1]
     near, far = float(z_all.min()), float(z_all.max())
-    style = model.LineStyle.from_dict({"default": {"width": "6px", "depth_scale": [1.0, 0.25],
-                                                "depth_near": near, "depth_far": far}})
+    style = model.LineStyle.from_dict(
+        {"default": {"width": "6px", "depth_scale": [1.0, 0.25], "depth_near": near, "depth_far": far}}
+    )
     polys = apply.styled_layers(d, style)["crease"].outline
     poly = shapely.union_all(polys)
     sel = (st.qi == 0) & (st.layer == 2)
@@ -348,15 +355,18 @@ def test_presets_and_toml_files(tmp_path):
     assert model.Length.parse("2pt").px(25.4 / 96) == pytest.approx(8 / 3)
 
 
-@pytest.mark.parametrize("text,message", [
-    ("[default]\nwidht = 1\n", "unknown style setting 'widht'"),
-    ("width = 1\n", "belongs in a layer table"),
-    ("[default]\ncap = 'pointy'\n", "cap must be one of"),
-    ("[default]\nwidth = '-1px'\n", "0 or more"),
-    ("[default]\ndash = ['0px', '0px']\n", "must not be all zero"),
-    ("[default\n", "not valid TOML"),
-    ("[layers.crease]\nsketch = 9\n", "from 0 to 5"),
-])
+@pytest.mark.parametrize(
+    "text,message",
+    [
+        ("[default]\nwidht = 1\n", "unknown style setting 'widht'"),
+        ("width = 1\n", "belongs in a layer table"),
+        ("[default]\ncap = 'pointy'\n", "cap must be one of"),
+        ("[default]\nwidth = '-1px'\n", "0 or more"),
+        ("[default]\ndash = ['0px', '0px']\n", "must not be all zero"),
+        ("[default\n", "not valid TOML"),
+        ("[layers.crease]\nsketch = 9\n", "from 0 to 5"),
+    ],
+)
 def test_bad_style_files_give_one_clear_error(tmp_path, text, message):
     f = tmp_path / "bad.toml"
     f.write_text(text)
@@ -388,7 +398,9 @@ def test_page_mode_widths_in_millimetres():
 
 def test_cli_style_flag(tmp_path):
     out = tmp_path / "nut.svg"
-    assert main(["render", str(DATA / "nut.ply"), "-o", str(out), "--style", "technical", "-q", "--size", "300x300"]) == 0
+    assert (
+        main(["render", str(DATA / "nut.ply"), "-o", str(out), "--style", "technical", "-q", "--size", "300x300"]) == 0
+    )
     meta = read_metadata(out.read_text())
     assert meta["style"]["name"] == "technical" and meta["settings"]["style"] == "technical"
     toml = tmp_path / "s.toml"

@@ -50,8 +50,7 @@ def box_mesh(centres: list[tuple[float, float, float]], names: list[str]) -> Mes
         verts.append(np.asarray(b.vertices) + np.asarray(c))
         mats.append(np.full(len(b.faces), k))
     mat = np.concatenate(mats)
-    return Mesh(np.vstack(verts), np.vstack(faces), mat, mat,
-                tuple(Material(n, (0.8, 0.8, 0.8)) for n in names))
+    return Mesh(np.vstack(verts), np.vstack(faces), mat, mat, tuple(Material(n, (0.8, 0.8, 0.8)) for n in names))
 
 
 def hull_px(cam: Camera, points: np.ndarray) -> shapely.Polygon:
@@ -85,8 +84,15 @@ def test_cube_one_region_per_visible_face() -> None:
     assert abs(regs.area - outline.area) < 1e-6 * outline.area
 
 
-ORTHO_FRONT = Camera(eye=(0.0, 0.0, 10.0), target=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0), fov_deg=None,
-                     ortho_height=2.2, width=880, height=880)
+ORTHO_FRONT = Camera(
+    eye=(0.0, 0.0, 10.0),
+    target=(0.0, 0.0, 0.0),
+    up=(0.0, 1.0, 0.0),
+    fov_deg=None,
+    ortho_height=2.2,
+    width=880,
+    height=880,
+)
 
 
 @pytest.fixture(scope="module")
@@ -99,8 +105,8 @@ def test_sphere_three_tones_match_spherical_caps(sphere_renderer: lineart.Render
     # lit from the viewer: tone >= k where n.z >= t_k, a cap that projects to a disc of radius sqrt(1 - t^2)
     drawing = sphere_renderer.render(ORTHO_FRONT, tones=3, light=(0.0, 0.0, 1.0), smooth_tones=smooth)
     regs = drawing.regions
-    s2 = ORTHO_FRONT.scale ** 2
-    r2 = [1.0, 1.0 - 0.25 ** 2, 1.0 - 0.75 ** 2, 0.0]
+    s2 = ORTHO_FRONT.scale**2
+    r2 = [1.0, 1.0 - 0.25**2, 1.0 - 0.75**2, 0.0]
     holes = {"shadow": 1, "mid": 1, "highlight": 0}
     for k, name in enumerate(("shadow", "mid", "highlight")):
         g = regs.tone_geometry(name)
@@ -117,11 +123,11 @@ def test_sphere_oblique_light_areas_match_quadrature(sphere_renderer: lineart.Re
     n = 2000
     x = (np.arange(n) + 0.5) / n * 2.0 - 1.0
     X, Y = np.meshgrid(x, x)
-    inside = X ** 2 + Y ** 2 < 1.0
-    Z = np.sqrt(np.clip(1.0 - X ** 2 - Y ** 2, 0.0, None))
+    inside = X**2 + Y**2 < 1.0
+    Z = np.sqrt(np.clip(1.0 - X**2 - Y**2, 0.0, None))
     i = np.clip(X * L[0] + Z * L[2], 0.0, 1.0)
     tone = (i >= 0.25).astype(int) + (i >= 0.75)
-    cell = (2.0 / n) ** 2 * ORTHO_FRONT.scale ** 2
+    cell = (2.0 / n) ** 2 * ORTHO_FRONT.scale**2
     for k, name in enumerate(("shadow", "mid", "highlight")):
         expected = float((inside & (tone == k)).sum()) * cell
         assert abs(regs.tone_geometry(name).area / expected - 1.0) < 0.01, name
@@ -129,8 +135,15 @@ def test_sphere_oblique_light_areas_match_quadrature(sphere_renderer: lineart.Re
 
 def test_hidden_part_of_rear_object_is_in_no_region() -> None:
     mesh = box_mesh([(0.0, 0.0, 0.0), (0.5, 3.0, 0.3)], ["front", "rear"])
-    cam = Camera(eye=(0.0, -10.0, 0.0), target=(0.0, 0.0, 0.0), up=(0.0, 0.0, 1.0), fov_deg=None,
-                 ortho_height=3.0, width=600, height=600)
+    cam = Camera(
+        eye=(0.0, -10.0, 0.0),
+        target=(0.0, 0.0, 0.0),
+        up=(0.0, 0.0, 1.0),
+        fov_deg=None,
+        ortho_height=3.0,
+        width=600,
+        height=600,
+    )
     regs = lineart.render(mesh, cam, tones=3).regions
     front_sq = hull_px(cam, [[-0.5, -0.5, -0.5], [0.5, -0.5, -0.5], [0.5, -0.5, 0.5], [-0.5, -0.5, 0.5]])
     rear_sq = hull_px(cam, [[0.0, 2.5, -0.2], [1.0, 2.5, -0.2], [1.0, 2.5, 0.8], [0.0, 2.5, 0.8]])
@@ -144,8 +157,15 @@ def test_hidden_part_of_rear_object_is_in_no_region() -> None:
 
 def test_two_sided_lighting_of_a_surface_seen_from_behind() -> None:
     plane = trimesh.Trimesh([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], [[0, 1, 2], [0, 2, 3]], process=False)
-    cam = Camera(eye=(0.0, 0.0, -5.0), target=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0), fov_deg=None,
-                 ortho_height=3.0, width=300, height=300)
+    cam = Camera(
+        eye=(0.0, 0.0, -5.0),
+        target=(0.0, 0.0, 0.0),
+        up=(0.0, 1.0, 0.0),
+        fov_deg=None,
+        ortho_height=3.0,
+        width=300,
+        height=300,
+    )
     # normal +z faces away from the eye; turned towards it, a light from the viewer gives i = 1
     regs = lineart.render(plane, cam, tones=3, light_camera=(0.0, 0.0, 1.0)).regions
     assert [regs.ramp.names[t] for t in regs.tone] == ["highlight"]
@@ -207,7 +227,7 @@ def _layers(svg: str) -> list[ET.Element]:
 def _group_text(svg: str, label: str) -> str:
     start = svg.index(f'id="layer-{label}"')
     start = svg.rindex("<g", 0, start)
-    return svg[start:svg.index("</g>", start)]
+    return svg[start : svg.index("</g>", start)]
 
 
 def test_svg_tones_layer_below_lines_with_sub_layers() -> None:
@@ -259,8 +279,13 @@ def _directions(paths: lineart.Paths) -> np.ndarray:
 
 
 def test_hatch_lines_clipped_to_regions_at_spacing_and_angle() -> None:
-    drawing = lineart.render(DATA / "nut.ply", view="iso", size=(600, 600), tones=3,
-                             hatch={"shadow": HatchStyle(3.0, 30.0, cross=True), "mid": HatchStyle(5.0, 45.0)})
+    drawing = lineart.render(
+        DATA / "nut.ply",
+        view="iso",
+        size=(600, 600),
+        tones=3,
+        hatch={"shadow": HatchStyle(3.0, 30.0, cross=True), "mid": HatchStyle(5.0, 45.0)},
+    )
     regs = drawing.regions
     assert "hatch-highlight" not in drawing.layer_names
     mid = drawing.paths("hatch-mid")
@@ -284,8 +309,9 @@ def test_hatch_lines_clipped_to_regions_at_spacing_and_angle() -> None:
 
 
 def test_hatch_order_keeps_pen_travel_short() -> None:
-    region = shapely.union_all([shapely.Point(100, 100).buffer(60), shapely.Point(400, 120).buffer(50),
-                                shapely.Point(150, 400).buffer(70)])
+    region = shapely.union_all(
+        [shapely.Point(100, 100).buffer(60), shapely.Point(400, 120).buffer(50), shapely.Point(150, 400).buffer(70)]
+    )
     paths = hatch_paths(region, 4.0, 45.0, cross=True)
     v = paths.vertices.reshape(-1, 2, 2)
     rng = np.random.default_rng(0)
@@ -332,16 +358,19 @@ def test_ramp_texture_runs_become_tones(tmp_path: Path) -> None:
         Ramp.from_image(tmp_path / "nine.png")
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    ({"tones": 9}, "2 to 8"),
-    ({"tones": 3, "thresholds": (0.6, 0.3)}, "increase strictly"),
-    ({"tones": 2, "thresholds": (0.2, 0.5)}, "1 threshold"),
-    ({"light": (0, 0, 0)}, "non-zero"),
-    ({"light": (1, 0, 0), "light_camera": (0, 0, 1)}, "not both"),
-    ({"ramp": Ramp.default(2), "thresholds": (0.5,)}, "ramp texture"),
-    ({"tones": 3, "hatch": {"bogus": 2.0}}, "unknown tone"),
-    ({"tones": 3, "hatch": {"mid": -1.0}}, "positive"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"tones": 9}, "2 to 8"),
+        ({"tones": 3, "thresholds": (0.6, 0.3)}, "increase strictly"),
+        ({"tones": 2, "thresholds": (0.2, 0.5)}, "1 threshold"),
+        ({"light": (0, 0, 0)}, "non-zero"),
+        ({"light": (1, 0, 0), "light_camera": (0, 0, 1)}, "not both"),
+        ({"ramp": Ramp.default(2), "thresholds": (0.5,)}, "ramp texture"),
+        ({"tones": 3, "hatch": {"bogus": 2.0}}, "unknown tone"),
+        ({"tones": 3, "hatch": {"mid": -1.0}}, "positive"),
+    ],
+)
 def test_bad_tone_options(kwargs: dict, message: str) -> None:
     with pytest.raises(OptionError, match=message):
         ToneOptions.build(**kwargs)
@@ -357,13 +386,48 @@ def test_cli_tones_and_hatching(tmp_path: Path, capsys: pytest.CaptureFixture[st
     from lineart.cli import main
 
     out = tmp_path / "nut.svg"
-    assert main(["render", str(DATA / "nut.ply"), "-o", str(out), "--size", "300x300", "--tones", "2",
-                 "--light-camera", "-1,1,1", "--hatch", "shadow=0.8@45x", "--page", "A5", "-q"]) == 0
+    assert (
+        main(
+            [
+                "render",
+                str(DATA / "nut.ply"),
+                "-o",
+                str(out),
+                "--size",
+                "300x300",
+                "--tones",
+                "2",
+                "--light-camera",
+                "-1,1,1",
+                "--hatch",
+                "shadow=0.8@45x",
+                "--page",
+                "A5",
+                "-q",
+            ]
+        )
+        == 0
+    )
     labels = [g.get(f"{INK}label") for g in _layers(out.read_text())]
     assert labels[:2] == ["tones", "hatch-shadow"] and "silhouette" in labels
     out2 = tmp_path / "hatch.svg"
-    assert main(["render", str(DATA / "nut.ply"), "-o", str(out2), "--size", "300x300", "--hatch",
-                 "--no-tones", "--no-lines", "-q"]) == 0
+    assert (
+        main(
+            [
+                "render",
+                str(DATA / "nut.ply"),
+                "-o",
+                str(out2),
+                "--size",
+                "300x300",
+                "--hatch",
+                "--no-tones",
+                "--no-lines",
+                "-q",
+            ]
+        )
+        == 0
+    )
     assert [g.get(f"{INK}label") for g in _layers(out2.read_text())] == ["hatch-shadow", "hatch-mid"]
     capsys.readouterr()
     assert main(["render", str(DATA / "nut.ply"), "-o", str(tmp_path / "bad.svg"), "--thresholds", "0.9,0.1"]) == 2
@@ -382,7 +446,9 @@ def _smooth_reference(mesh: Mesh, cam: dict, light: np.ndarray, thresholds: tupl
     p = hits.point[hit]
     tri = np.asarray(mesh.vertices)[np.asarray(mesh.faces)[f]]
     e1, e2, q = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0], p - tri[:, 0]
-    g = np.stack([np.stack([(e1 * e1).sum(1), (e1 * e2).sum(1)], 1), np.stack([(e1 * e2).sum(1), (e2 * e2).sum(1)], 1)], 1)
+    g = np.stack(
+        [np.stack([(e1 * e1).sum(1), (e1 * e2).sum(1)], 1), np.stack([(e1 * e2).sum(1), (e2 * e2).sum(1)], 1)], 1
+    )
     uv = np.linalg.solve(g, np.stack([(q * e1).sum(1), (q * e2).sum(1)], 1)[..., None])[..., 0]
     vals = np.asarray(mesh.vertex_normals)[np.asarray(mesh.faces)[f]] @ light
     i = (1 - uv[:, 0] - uv[:, 1]) * vals[:, 0] + uv[:, 0] * vals[:, 1] + uv[:, 1] * vals[:, 2]
@@ -407,15 +473,20 @@ def test_smooth_regions_match_per_pixel_interpolation(name: str) -> None:
 
 
 def test_oracle_tone_helpers_on_a_known_drawing() -> None:
-    svg = ('<svg xmlns="http://www.w3.org/2000/svg" xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape" '
-           'width="40" height="40" viewBox="0 0 40 40"><g inkscape:groupmode="layer" inkscape:label="tones">'
-           '<g inkscape:groupmode="layer" inkscape:label="shadow"><path d="M0,0 40,0 40,40 0,40Z M10,10 30,10 30,30 10,30Z" '
-           'fill="#123456" fill-rule="evenodd"/></g></g></svg>')
+    svg = (
+        '<svg xmlns="http://www.w3.org/2000/svg" xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape" '
+        'width="40" height="40" viewBox="0 0 40 40"><g inkscape:groupmode="layer" inkscape:label="tones">'
+        '<g inkscape:groupmode="layer" inkscape:label="shadow">'
+        '<path d="M0,0 40,0 40,40 0,40Z M10,10 30,10 30,30 10,30Z" '
+        'fill="#123456" fill-rule="evenodd"/></g></g></svg>'
+    )
     mask = oracle.rasterize_fill(svg, 40, 40, "shadow")
     assert mask.sum() == 40 * 40 - 20 * 20 and not mask[10:30, 10:30].any()
     ref = np.zeros((40, 40), dtype=np.int64)
     ref[10:30, 10:30] = 1
     res = oracle.compare_tones(ref, [mask, np.zeros_like(mask)], margin_px=1.0)
-    assert res["agreement"] == pytest.approx(1.0 - 16 * 16 / res["object_px"])  # the inner square's 16 x 16 counted px are wrong
+    assert res["agreement"] == pytest.approx(
+        1.0 - 16 * 16 / res["object_px"]
+    )  # the inner square's 16 x 16 counted px are wrong
     res = oracle.compare_tones(ref, [mask, ~mask], margin_px=1.0)
     assert res["agreement"] == 1.0 and res["overlap_px"] == 0.0

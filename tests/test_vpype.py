@@ -101,8 +101,11 @@ def test_vpype_lineart_command():
     blob = DATA / "blobby-shuffled.off"
     smooth = vpype_cli.execute(f"lineart {blob} --contours smooth --terminator --smooth-angle 35")
     mesh = vpype_cli.execute(f"lineart {blob}")
-    names = {doc.layers[lid].property(vp.METADATA_FIELD_NAME): len(doc.layers[lid])
-             for doc in (smooth, mesh) for lid in doc.layers}
+    names = {
+        doc.layers[lid].property(vp.METADATA_FIELD_NAME): len(doc.layers[lid])
+        for doc in (smooth, mesh)
+        for lid in doc.layers
+    }
     assert {"contour", "terminator", "silhouette"} <= set(names)
     assert names["contour"] * 5 < names["silhouette"]
 
@@ -111,8 +114,23 @@ def test_vpype_command_line(tmp_path):
     need_vpype()
     out = tmp_path / "out.svg"
     exe = Path(sys.executable).with_name("vpype")
-    r = subprocess.run([str(exe), "lineart", str(DATA / "pinion.off"), "--view", "iso", "--crease", "40",
-                        "linemerge", "linesort", "write", str(out)], capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            str(exe),
+            "lineart",
+            str(DATA / "pinion.off"),
+            "--view",
+            "iso",
+            "--crease",
+            "40",
+            "linemerge",
+            "linesort",
+            "write",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     text = out.read_text()
     assert 'inkscape:label="silhouette"' in text and 'inkscape:label="crease"' in text
@@ -127,12 +145,40 @@ def test_hpgl_through_vpype(tmp_path, nut_plot):
     assert text.startswith("IN;DF;") and "SP1;" in text and "SP3;" in text and "PD" in text
     assert any("Metric" in n for n in notes)
     out = tmp_path / "nut.hpgl"
-    r = subprocess.run([sys.executable, "-m", "lineart.cli", "render", str(DATA / "nut.ply"), "-o", str(out),
-                        "--device", "hp7475a", "-q"], capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "lineart.cli",
+            "render",
+            str(DATA / "nut.ply"),
+            "-o",
+            str(out),
+            "--device",
+            "hp7475a",
+            "-q",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     assert out.read_text().startswith("IN;DF;")
-    r = subprocess.run([sys.executable, "-m", "lineart.cli", "render", str(DATA / "nut.ply"), "-o",
-                        str(tmp_path / "x.hpgl"), "--page", "200x150mm", "-q"], capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "lineart.cli",
+            "render",
+            str(DATA / "nut.ply"),
+            "-o",
+            str(tmp_path / "x.hpgl"),
+            "--page",
+            "200x150mm",
+            "-q",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 2 and "standard paper size" in r.stderr and not (tmp_path / "x.hpgl").exists()
 
 

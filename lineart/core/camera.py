@@ -43,9 +43,12 @@ DEFAULT_SIZE = (1024, 1024)
 FRAME_MARGIN = 0.05
 
 _UP_AXES = {
-    "x": (1.0, 0.0, 0.0), "-x": (-1.0, 0.0, 0.0),
-    "y": (0.0, 1.0, 0.0), "-y": (0.0, -1.0, 0.0),
-    "z": (0.0, 0.0, 1.0), "-z": (0.0, 0.0, -1.0),
+    "x": (1.0, 0.0, 0.0),
+    "-x": (-1.0, 0.0, 0.0),
+    "y": (0.0, 1.0, 0.0),
+    "-y": (0.0, -1.0, 0.0),
+    "z": (0.0, 0.0, 1.0),
+    "-z": (0.0, 0.0, -1.0),
 }
 
 
@@ -280,10 +283,13 @@ class Camera:
         oh = data.get("ortho_height")
         try:
             return cls(
-                eye=data["eye"], target=data["target"], up=data["up"],
+                eye=data["eye"],
+                target=data["target"],
+                up=data["up"],
                 fov_deg=None if fov is None else float(fov),
                 ortho_height=None if oh is None else float(oh),
-                width=data["width"], height=data["height"],
+                width=data["width"],
+                height=data["height"],
             )
         except (TypeError, ValueError) as exc:
             raise CameraError(f"camera has a malformed value: {exc}") from None
@@ -350,13 +356,13 @@ def named_view(
         # the shorter side spans 2r / fill world units; ortho_height spans the image height
         ortho_height = (2.0 * radius / fill) / aspect_short
         eye = centre + direction * (3.0 * radius)
-        return Camera(eye=eye, target=centre, up=up, fov_deg=None, ortho_height=ortho_height,
-                      width=width, height=height)
+        return Camera(
+            eye=eye, target=centre, up=up, fov_deg=None, ortho_height=ortho_height, width=width, height=height
+        )
     if not (0.0 < fov_deg < 180.0):
         raise CameraError(f"fov must be between 0 and 180 degrees (exclusive), got {fov_deg}")
     half_short = math.tan(math.radians(fov_deg) / 2.0) * aspect_short  # tan of the half-angle of the shorter side
     t = fill * half_short  # the sphere's tangent cone must have this half-angle tangent
     distance = radius * math.sqrt(1.0 + 1.0 / (t * t))
     eye = centre + direction * distance
-    return Camera(eye=eye, target=centre, up=up, fov_deg=fov_deg, ortho_height=None,
-                  width=width, height=height)
+    return Camera(eye=eye, target=centre, up=up, fov_deg=fov_deg, ortho_height=None, width=width, height=height)

@@ -41,8 +41,9 @@ def liang_barsky(q0: np.ndarray, q1: np.ndarray, w: float, h: float) -> tuple[np
     return mu0, mu1
 
 
-def clip_to_view(camera: Camera, world: np.ndarray, near: float, ca: np.ndarray | None = None,
-                 cb: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def clip_to_view(
+    camera: Camera, world: np.ndarray, near: float, ca: np.ndarray | None = None, cb: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Clip segments ``world`` (K, 2, 3) to the near plane (depth ``near``, world units) and to
     the image rectangle. Returns ``(index of the surviving segments (M,), parameters lo (M,),
     hi (M,))`` along each segment (0 at ``world[:, 0]``, perspective-correct). ``ca``, ``cb``:

@@ -126,7 +126,7 @@ def dedupe(layers: list[Paths], precision: int = 3) -> tuple[list[Paths], int]:
     starts = np.flatnonzero(valid)
     removed = 0
     if len(starts):
-        key = np.rint(verts * 10.0 ** precision).astype(np.int64)
+        key = np.rint(verts * 10.0**precision).astype(np.int64)
         a, b = key[starts], key[starts + 1]
         swap = (a[:, 0] > b[:, 0]) | ((a[:, 0] == b[:, 0]) & (a[:, 1] > b[:, 1]))
         lo = np.where(swap[:, None], b, a)
@@ -141,7 +141,7 @@ def dedupe(layers: list[Paths], precision: int = 3) -> tuple[list[Paths], int]:
     out = []
     base = 0
     for (v, o), p, size in zip(forms, layers, sizes):
-        k = keep[base:base + size]
+        k = keep[base : base + size]
         base += size
         if k.all() or len(p) == 0:
             out.append(p)
@@ -339,7 +339,11 @@ def total_turning(paths: Paths) -> float:
     closed = paths.closed.copy()
     # a closed path whose last point repeats its first
     last = offsets[1:] - 1
-    rep = closed & (counts >= 2) & (np.abs(v[np.maximum(last, 0)] - v[offsets[:-1].clip(max=len(v) - 1)]).max(axis=1) == 0)
+    rep = (
+        closed
+        & (counts >= 2)
+        & (np.abs(v[np.maximum(last, 0)] - v[offsets[:-1].clip(max=len(v) - 1)]).max(axis=1) == 0)
+    )
     if rep.any():
         keep2 = np.ones(len(v), dtype=bool)
         keep2[last[rep]] = False
@@ -358,5 +362,17 @@ def total_turning(paths: Paths) -> float:
     return float(np.abs(ang).sum())
 
 
-__all__ = ["open_form", "from_open_form", "path_lengths", "pen_up_length", "total_turning", "dedupe",
-           "simplify", "drop_short", "dash", "merge_touching", "select_paths", "DEFAULT_CORNER_DEG"]
+__all__ = [
+    "open_form",
+    "from_open_form",
+    "path_lengths",
+    "pen_up_length",
+    "total_turning",
+    "dedupe",
+    "simplify",
+    "drop_short",
+    "dash",
+    "merge_touching",
+    "select_paths",
+    "DEFAULT_CORNER_DEG",
+]

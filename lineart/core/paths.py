@@ -36,7 +36,7 @@ class Paths:
         return len(self.offsets) - 1
 
     def __getitem__(self, i: int) -> np.ndarray:
-        return self.vertices[self.offsets[i]:self.offsets[i + 1]]
+        return self.vertices[self.offsets[i] : self.offsets[i + 1]]
 
     def __iter__(self) -> Iterator[np.ndarray]:
         for i in range(len(self)):

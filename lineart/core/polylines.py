@@ -43,8 +43,9 @@ class Lines:
 
     @staticmethod
     def empty(names: tuple[str, ...] = ()) -> Lines:
-        return Lines(np.zeros((0, 2)), np.zeros(1, dtype=np.int64), np.zeros(0, dtype=bool),
-                     {k: np.zeros(0) for k in names})
+        return Lines(
+            np.zeros((0, 2)), np.zeros(1, dtype=np.int64), np.zeros(0, dtype=bool), {k: np.zeros(0) for k in names}
+        )
 
     @staticmethod
     def from_paths(paths: Paths, attrs: dict[str, np.ndarray] | None = None) -> Lines:
@@ -107,8 +108,9 @@ class Lines:
         """The paths where ``mask`` (n,) is true."""
         counts = np.diff(self.offsets)[mask]
         idx = _ranges(self.offsets[:-1][mask], counts)
-        return Lines(self.xy[idx], _offsets(counts), self.closed[mask].copy(),
-                     {k: v[idx] for k, v in self.attrs.items()})
+        return Lines(
+            self.xy[idx], _offsets(counts), self.closed[mask].copy(), {k: v[idx] for k, v in self.attrs.items()}
+        )
 
     @staticmethod
     def concatenate(items: list[Lines]) -> Lines:
@@ -119,9 +121,12 @@ class Lines:
         for x in items[1:]:
             names &= set(x.attrs)
         counts = np.concatenate([np.diff(x.offsets) for x in items])
-        return Lines(np.concatenate([x.xy for x in items]), _offsets(counts),
-                     np.concatenate([x.closed for x in items]),
-                     {k: np.concatenate([x.attrs[k] for x in items]) for k in sorted(names)})
+        return Lines(
+            np.concatenate([x.xy for x in items]),
+            _offsets(counts),
+            np.concatenate([x.closed for x in items]),
+            {k: np.concatenate([x.attrs[k] for x in items]) for k in sorted(names)},
+        )
 
 
 def insert(lines: Lines, seg: np.ndarray, t: np.ndarray) -> Lines:
@@ -151,8 +156,7 @@ def insert(lines: Lines, seg: np.ndarray, t: np.ndarray) -> Lines:
 
     pid = lines.path_ids()
     counts = np.diff(lines.offsets) + np.bincount(pid[seg], minlength=len(lines))
-    return Lines(lerp(lines.xy), _offsets(counts), lines.closed.copy(),
-                 {k: lerp(v) for k, v in lines.attrs.items()})
+    return Lines(lerp(lines.xy), _offsets(counts), lines.closed.copy(), {k: lerp(v) for k, v in lines.attrs.items()})
 
 
 def insert_at(lines: Lines, path: np.ndarray, s: np.ndarray) -> Lines:

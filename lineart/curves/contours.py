@@ -79,10 +79,17 @@ def _pieces_to_strokes(p: CurvePieces, types: int, layer: int) -> Strokes:
     from lineart.lines.visibility import Strokes
 
     n = len(p)
-    return Strokes(source=np.full(n, -1, dtype=np.int64), edge=np.full(n, -1, dtype=np.int64),
-                   types=np.full(n, types, dtype=np.uint8), layer=np.full(n, layer, dtype=np.int8),
-                   lam=np.tile(np.array([[0.0, 1.0]]), (n, 1)), world=p.world, px=p.px,
-                   qi=p.qi.astype(np.int16), nodes=p.nodes)
+    return Strokes(
+        source=np.full(n, -1, dtype=np.int64),
+        edge=np.full(n, -1, dtype=np.int64),
+        types=np.full(n, types, dtype=np.uint8),
+        layer=np.full(n, layer, dtype=np.int8),
+        lam=np.tile(np.array([[0.0, 1.0]]), (n, 1)),
+        world=p.world,
+        px=p.px,
+        qi=p.qi.astype(np.int16),
+        nodes=p.nodes,
+    )
 
 
 def _paths(p: CurvePieces, min_px: float = 0.0, hidden_qi: int | bool = False) -> Paths:
@@ -100,11 +107,23 @@ def _paths(p: CurvePieces, min_px: float = 0.0, hidden_qi: int | bool = False) -
     return merge_collinear(paths)
 
 
-def curve_lines(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes, cands: Candidates, *,
-                smooth: bool = False, suggestive: float | None = None,
-                terminator: Sequence[float] | None = None, light: np.ndarray | None = None,
-                max_qi: int = 0, hidden: bool = False, smooth_deg: float = SMOOTH_DEG, crease_deg: float = 60.0,
-                timings: dict[str, float] | None = None) -> tuple[Strokes, dict[str, Paths], dict[str, int]]:
+def curve_lines(
+    mesh: Mesh,
+    camera: Camera,
+    occluder: Occluder,
+    strokes: Strokes,
+    cands: Candidates,
+    *,
+    smooth: bool = False,
+    suggestive: float | None = None,
+    terminator: Sequence[float] | None = None,
+    light: np.ndarray | None = None,
+    max_qi: int = 0,
+    hidden: bool = False,
+    smooth_deg: float = SMOOTH_DEG,
+    crease_deg: float = 60.0,
+    timings: dict[str, float] | None = None,
+) -> tuple[Strokes, dict[str, Paths], dict[str, int]]:
     """Add the smooth-surface curves to a drawing's pieces.
 
     ``strokes`` and ``cands``: the mesh lines as :func:`lineart.lines.visibility.resolve` decided them
@@ -146,16 +165,32 @@ def curve_lines(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
         kc, lo, hi = clip_to_view(camera, c_segs.world, near)
         w = c_segs.world[kc]
         d = w[:, 1] - w[:, 0]
-        cpx = np.stack([camera.project(w[:, 0] + lo[:, None] * d)[0],
-                        camera.project(w[:, 0] + hi[:, None] * d)[0]], axis=1) if len(kc) else np.zeros((0, 2, 2))
+        cpx = (
+            np.stack(
+                [camera.project(w[:, 0] + lo[:, None] * d)[0], camera.project(w[:, 0] + hi[:, None] * d)[0]], axis=1
+            )
+            if len(kc)
+            else np.zeros((0, 2, 2))
+        )
         self_row = np.full(len(c_segs), -1, dtype=np.int64)
         self_row[kc] = len(mesh_split) + np.arange(len(kc))
         splitters = np.concatenate([mesh_split, cpx])
         on_edge = c_segs.edge[:, 0] == c_segs.edge[:, 1]  # the sharp contour's segments
         ring = np.where(on_edge, SHARP_RING, CONTOUR_RING)
-        pieces = resolve_curves(mesh, camera, occluder, c_segs, ring=ring, splitters=splitters,
-                                splitter_self=self_row, sign=c_sign, max_qi=max_qi, hidden=hidden,
-                                node_base=base, clipped=(kc, lo, hi))
+        pieces = resolve_curves(
+            mesh,
+            camera,
+            occluder,
+            c_segs,
+            ring=ring,
+            splitters=splitters,
+            splitter_self=self_row,
+            sign=c_sign,
+            max_qi=max_qi,
+            hidden=hidden,
+            node_base=base,
+            clipped=(kc, lo, hi),
+        )
         src = np.maximum(strokes.source, 0)
         is_replaced = replaced[src] & (strokes.source >= 0)
         relayer = is_replaced & other_role[src]
@@ -194,7 +229,7 @@ def curve_lines(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
         tick = _ticks(strokes)
         # what the sharp contour leaves of a crease (or material line) may be a stub at its end
         cut = np.zeros(len(strokes), dtype=bool)
-        cut[len(kept):len(kept) + len(moved)] = (moved.nodes >= cut_ids).any(axis=1)
+        cut[len(kept) : len(kept) + len(moved)] = (moved.nodes >= cut_ids).any(axis=1)
         for layer in np.unique(moved.layer).tolist():
             tick |= _ticks(strokes, int(layer), cut)
         strokes = strokes.select(~tick)
@@ -209,15 +244,33 @@ def curve_lines(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
     if terminator is not None:
         levels = [float(t) for t in terminator]
         t_segs = terminator_segments(mesh, camera, surf, light, levels, hidden=hidden)
-        tp = resolve_curves(mesh, camera, occluder, t_segs, ring=SURFACE_RING, splitters=splitters,
-                            node_base=0, max_qi=max_qi, hidden=hidden)
+        tp = resolve_curves(
+            mesh,
+            camera,
+            occluder,
+            t_segs,
+            ring=SURFACE_RING,
+            splitters=splitters,
+            node_base=0,
+            max_qi=max_qi,
+            hidden=hidden,
+        )
         layers["terminator"] = _paths(tp)
         hidden_parts.append(_paths(tp, hidden_qi=max_qi or True))
         stats["terminator_segments"] = len(t_segs)
     if suggestive is not None:
         s_segs = suggestive_segments(mesh, camera, surf, float(suggestive))
-        sp = resolve_curves(mesh, camera, occluder, s_segs, ring=SURFACE_RING, splitters=splitters,
-                            node_base=0, max_qi=max_qi, hidden=hidden)
+        sp = resolve_curves(
+            mesh,
+            camera,
+            occluder,
+            s_segs,
+            ring=SURFACE_RING,
+            splitters=splitters,
+            node_base=0,
+            max_qi=max_qi,
+            hidden=hidden,
+        )
         layers["suggestive"] = _paths(sp, SUGGESTIVE_MIN_PX)
         hidden_parts.append(_paths(sp, SUGGESTIVE_MIN_PX, hidden_qi=max_qi or True))
         stats["suggestive_segments"] = len(s_segs)
@@ -226,7 +279,6 @@ def curve_lines(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
     if timings is not None:
         timings["curves"] = timings.get("curves", 0.0) + time.perf_counter() - clock
     return strokes, layers, stats
-
 
 
 __all__ = ["curve_lines", "SUGGESTIVE_MIN_PX", "SPIKE_PX"]

@@ -31,8 +31,9 @@ class CurveOptions:
     smooth_deg: float | None = None
 
     @staticmethod
-    def build(contours: str = "mesh", suggestive: Any = False, terminator: Any = False,
-              smooth_deg: float | None = None) -> CurveOptions | None:
+    def build(
+        contours: str = "mesh", suggestive: Any = False, terminator: Any = False, smooth_deg: float | None = None
+    ) -> CurveOptions | None:
         """Validated options, or None when nothing is asked. ``contours``: ``"mesh"`` (mesh
         silhouettes) or ``"smooth"``; ``suggestive``: True (threshold
         :data:`SUGGESTIVE_THRESHOLD`) or a threshold >= 0; ``terminator``: True (the tone ramp's
@@ -79,10 +80,22 @@ class CurveOptions:
 
         return tuple(float(t) for t in Ramp.default(2).thresholds)
 
-    def draw(self, mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes,
-             cands: Candidates, *, crease_deg: float = 60.0, tone_options: Any = None, light: Any = None,
-             light_camera: Any = None, max_qi: int = 0, hidden: bool = False,
-             timings: dict[str, float] | None = None) -> tuple[Strokes, dict[str, Paths], dict[str, int]]:
+    def draw(
+        self,
+        mesh: Mesh,
+        camera: Camera,
+        occluder: Occluder,
+        strokes: Strokes,
+        cands: Candidates,
+        *,
+        crease_deg: float = 60.0,
+        tone_options: Any = None,
+        light: Any = None,
+        light_camera: Any = None,
+        max_qi: int = 0,
+        hidden: bool = False,
+        timings: dict[str, float] | None = None,
+    ) -> tuple[Strokes, dict[str, Paths], dict[str, int]]:
         """:func:`curve_lines` with these options; the light is the tones' (``tone_options``) or
         ``light`` / ``light_camera`` (default: the tones' default light)."""
         from lineart.curves.contours import curve_lines
@@ -92,19 +105,37 @@ class CurveOptions:
         if levels is not None:
             from lineart.fills.tones import light_direction
 
-            direction = (tone_options.light_direction(camera) if tone_options is not None
-                         else light_direction(camera, light, light_camera))
-        return curve_lines(mesh, camera, occluder, strokes, cands, smooth=self.smooth, suggestive=self.suggestive,
-                           terminator=levels, light=direction, max_qi=max_qi, hidden=hidden,
-                           smooth_deg=self.smoothing(crease_deg), crease_deg=crease_deg, timings=timings)
+            direction = (
+                tone_options.light_direction(camera)
+                if tone_options is not None
+                else light_direction(camera, light, light_camera)
+            )
+        return curve_lines(
+            mesh,
+            camera,
+            occluder,
+            strokes,
+            cands,
+            smooth=self.smooth,
+            suggestive=self.suggestive,
+            terminator=levels,
+            light=direction,
+            max_qi=max_qi,
+            hidden=hidden,
+            smooth_deg=self.smoothing(crease_deg),
+            crease_deg=crease_deg,
+            timings=timings,
+        )
 
     def settings(self, tone_options: Any = None, crease_deg: float = 60.0) -> dict[str, Any]:
         """Plain-type description for the SVG metadata."""
         levels = self.levels(tone_options)
-        return {"contours": "smooth" if self.smooth else "mesh",
-                "smooth_deg": self.smoothing(crease_deg),
-                "suggestive": self.suggestive,
-                "terminator": None if levels is None else [float(t) for t in levels]}
+        return {
+            "contours": "smooth" if self.smooth else "mesh",
+            "smooth_deg": self.smoothing(crease_deg),
+            "suggestive": self.suggestive,
+            "terminator": None if levels is None else [float(t) for t in levels],
+        }
 
 
 __all__ = ["CurveOptions"]

@@ -117,13 +117,17 @@ def _handover_bridges(strokes: Strokes, camera: Camera | None = None) -> Strokes
         # ease the step: both pieces give up a little of their end, the bridge runs diagonally
         _pull_back(camera, strokes, np.concatenate([ri, rj]), np.concatenate([ei, ej]), BRIDGE_EASE_PX)
     n = len(i)
-    return Strokes(source=np.full(n, -1, dtype=np.int64), edge=np.full(n, -1, dtype=np.int64),
-                   types=np.full(n, int(EdgeType.SILHOUETTE), dtype=np.uint8), layer=np.zeros(n, dtype=np.int8),
-                   lam=np.tile(np.array([[0.0, 1.0]]), (n, 1)),
-                   world=np.stack([strokes.world[ri, ei], strokes.world[rj, ej]], axis=1),
-                   px=np.stack([strokes.px[ri, ei], strokes.px[rj, ej]], axis=1),
-                   qi=np.zeros(n, dtype=np.int16),
-                   nodes=np.stack([strokes.nodes[ri, ei], strokes.nodes[rj, ej]], axis=1))
+    return Strokes(
+        source=np.full(n, -1, dtype=np.int64),
+        edge=np.full(n, -1, dtype=np.int64),
+        types=np.full(n, int(EdgeType.SILHOUETTE), dtype=np.uint8),
+        layer=np.zeros(n, dtype=np.int8),
+        lam=np.tile(np.array([[0.0, 1.0]]), (n, 1)),
+        world=np.stack([strokes.world[ri, ei], strokes.world[rj, ej]], axis=1),
+        px=np.stack([strokes.px[ri, ei], strokes.px[rj, ej]], axis=1),
+        qi=np.zeros(n, dtype=np.int16),
+        nodes=np.stack([strokes.nodes[ri, ei], strokes.nodes[rj, ej]], axis=1),
+    )
 
 
 #: Visible outline runs shorter than this (pixels) with a free end (ticks off a junction, specks)
@@ -145,7 +149,7 @@ def _pull_back(camera: Camera, strokes: Strokes, rows: np.ndarray, ends: np.ndar
     mu = np.where(ends == 1, 1.0 - step, step)  # image parameter of the new end from end 0
     w0, w1 = strokes.world[rows, 0], strokes.world[rows, 1]
     z = camera.camera_coords(np.concatenate([w0, w1]))[:, 2]
-    t = lam_from_image(mu, z[: len(rows)], z[len(rows):], camera.perspective)
+    t = lam_from_image(mu, z[: len(rows)], z[len(rows) :], camera.perspective)
     lam = strokes.lam[rows]
     strokes.px[rows, ends] = p0 + mu[:, None] * (p1 - p0)
     strokes.world[rows, ends] = w0 + t[:, None] * (w1 - w0)
@@ -177,8 +181,9 @@ def _ticks(strokes: Strokes, layer: int = 0, eligible: np.ndarray | None = None)
     return out
 
 
-def _subtract_edge_intervals(camera: Camera, strokes: Strokes, edge: np.ndarray, lam: np.ndarray,
-                             node_base: int) -> Strokes:
+def _subtract_edge_intervals(
+    camera: Camera, strokes: Strokes, edge: np.ndarray, lam: np.ndarray, node_base: int
+) -> Strokes:
     """``strokes`` (pieces of mesh edges) without the parameter intervals ``lam`` (M, 2) (from the
     edge's lower vertex, as :attr:`Strokes.lam`) of mesh edges ``edge`` (M,) (intervals of one
     edge do not overlap). Cut ends get fresh node ids from ``node_base`` on."""
@@ -225,10 +230,17 @@ def _subtract_edge_intervals(camera: Camera, strokes: Strokes, edge: np.ndarray,
 
     wu = np.where((u == l0)[:, None], w0, np.where((u == l1)[:, None], w1, wu))
     wv = np.where((v == l0)[:, None], w0, np.where((v == l1)[:, None], w1, wv))
-    return Strokes(source=strokes.source[row], edge=strokes.edge[row], types=strokes.types[row],
-                   layer=strokes.layer[row], lam=np.stack([u, v], axis=1), world=np.stack([wu, wv], axis=1),
-                   px=np.stack([at(u, wu), at(v, wv)], axis=1),
-                   qi=strokes.qi[row], nodes=np.stack([node_at(u, 0), node_at(v, 1)], axis=1))
+    return Strokes(
+        source=strokes.source[row],
+        edge=strokes.edge[row],
+        types=strokes.types[row],
+        layer=strokes.layer[row],
+        lam=np.stack([u, v], axis=1),
+        world=np.stack([wu, wv], axis=1),
+        px=np.stack([at(u, wu), at(v, wv)], axis=1),
+        qi=strokes.qi[row],
+        nodes=np.stack([node_at(u, 0), node_at(v, 1)], axis=1),
+    )
 
 
 def _split_keep(camera: Camera, strokes: Strokes, drop_fn, node_base: int, step_px: float) -> Strokes:
@@ -264,11 +276,17 @@ def _split_keep(camera: Camera, strokes: Strokes, drop_fn, node_base: int, step_
     nodes[r0 > 0, 0] = node_base + 2 * np.flatnonzero(r0 > 0)
     nodes[r1 < 1, 1] = node_base + 2 * np.flatnonzero(r1 < 1) + 1
     lam = vis.lam[ro]
-    return Strokes(source=vis.source[ro], edge=vis.edge[ro], types=vis.types[ro], layer=vis.layer[ro],
-                   lam=np.stack([lam[:, 0] + t0 * (lam[:, 1] - lam[:, 0]), lam[:, 0] + t1 * (lam[:, 1] - lam[:, 0])], axis=1),
-                   world=np.stack([w0 + t0[:, None] * (w1 - w0), w0 + t1[:, None] * (w1 - w0)], axis=1),
-                   px=np.stack([p0 + r0[:, None] * (p1 - p0), p0 + r1[:, None] * (p1 - p0)], axis=1),
-                   qi=np.zeros(len(ro), dtype=np.int16), nodes=nodes)
+    return Strokes(
+        source=vis.source[ro],
+        edge=vis.edge[ro],
+        types=vis.types[ro],
+        layer=vis.layer[ro],
+        lam=np.stack([lam[:, 0] + t0 * (lam[:, 1] - lam[:, 0]), lam[:, 0] + t1 * (lam[:, 1] - lam[:, 0])], axis=1),
+        world=np.stack([w0 + t0[:, None] * (w1 - w0), w0 + t1[:, None] * (w1 - w0)], axis=1),
+        px=np.stack([p0 + r0[:, None] * (p1 - p0), p0 + r1[:, None] * (p1 - p0)], axis=1),
+        qi=np.zeros(len(ro), dtype=np.int16),
+        nodes=nodes,
+    )
 
 
 def _within(points: np.ndarray, segs: np.ndarray, dist: float) -> np.ndarray:
@@ -324,8 +342,11 @@ def _gap_fill(camera: Camera, mesh_strokes: Strokes, contour: Strokes, node_base
     ids, count = np.unique(vn, return_counts=True)
     ends = contour.px[vis].reshape(-1, 2)[np.flatnonzero(np.isin(vn, ids[count == 1]))]
     if len(ends) and FILL_OVERSHOOT_PX > 0:
-        near = _within(out.px.reshape(-1, 2), np.stack([ends, ends], axis=1),
-                       FILL_COVER_PX + 1.0).reshape(-1, 2).any(axis=1)
+        near = (
+            _within(out.px.reshape(-1, 2), np.stack([ends, ends], axis=1), FILL_COVER_PX + 1.0)
+            .reshape(-1, 2)
+            .any(axis=1)
+        )
         touches = np.zeros(len(run_len), dtype=bool)
         np.logical_or.at(touches, comp, near)
         keep &= ~(touches & (run_len < FILL_OVERSHOOT_PX))
@@ -341,7 +362,8 @@ def _gap_fill(camera: Camera, mesh_strokes: Strokes, contour: Strokes, node_base
         q, t = tree.query(shapely.points(mid), predicate="dwithin", distance=FILL_DUPLICATE_PX)
         other = comp[idx[q]] != comp[idx[t]]
         longer = (run_len[comp[idx[t]]] > run_len[comp[idx[q]]]) | (
-            (run_len[comp[idx[t]]] == run_len[comp[idx[q]]]) & (comp[idx[t]] < comp[idx[q]]))
+            (run_len[comp[idx[t]]] == run_len[comp[idx[q]]]) & (comp[idx[t]] < comp[idx[q]])
+        )
         d = seg[t, 1] - seg[t, 0]
         u = ((mid[q] - seg[t, 0]) * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-300)
         doubled = np.zeros(len(idx), dtype=bool)

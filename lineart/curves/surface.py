@@ -92,7 +92,7 @@ def _build_surface(mesh: Mesh, smooth_deg: float) -> Surface:
     f0, f1 = pairs.f0[e], pairs.f1[e]
     links = []
     for k in range(2):  # both end vertices: their corners in the two faces are one smooth vertex
-        v = ends[:, k:k + 1]
+        v = ends[:, k : k + 1]
         c0 = 3 * f0 + np.argmax(F[f0] == v, axis=1)
         c1 = 3 * f1 + np.argmax(F[f1] == v, axis=1)
         links.append((c0, c1))
@@ -109,8 +109,9 @@ def _build_surface(mesh: Mesh, smooth_deg: float) -> Surface:
     # a group of zero total area (cannot happen after cleaning) keeps its first face's normal
     first = np.zeros(n_groups, dtype=np.int64)
     first[label[::-1]] = np.arange(3 * nf)[::-1] // 3
-    normals = np.where((length > 0)[:, None], acc / np.where(length > 0, length, 1.0)[:, None],
-                       mesh.face_normals[first])
+    normals = np.where(
+        (length > 0)[:, None], acc / np.where(length > 0, length, 1.0)[:, None], mesh.face_normals[first]
+    )
     return Surface(_ro(label.reshape(nf, 3)), _ro(group_vertex), _ro(normals), _ro(smooth), smooth_deg)
 
 
@@ -221,7 +222,7 @@ def _build_curvature(mesh: Mesh, surf: Surface) -> Curvature:
     det = (A + C) * (A * C - B * B)
     ok = np.abs(det) > 1e-12 * (A + C) ** 3
     inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-    ku = ((( A + C) * C - B * B) * m0 - B * C * m1 + B * B * m2) * inv
+    ku = (((A + C) * C - B * B) * m0 - B * C * m1 + B * B * m2) * inv
     kuv = (-B * C * m0 + A * C * m1 - A * B * m2) * inv
     kv = (B * B * m0 - A * B * m1 + (A * (A + C) - B * B) * m2) * inv
     # tangent frame per smooth vertex

@@ -79,12 +79,20 @@ def _near_faces(mesh: Mesh, f: np.ndarray, h: np.ndarray, ring: int) -> np.ndarr
     return near | (keys[pos] == q).any(axis=1)
 
 
-def _curve_qi(mesh: Mesh, occluder: Occluder, camera: Camera, points: np.ndarray, faces: np.ndarray,
-              ring: np.ndarray, max_qi: int, rounds: int = 64) -> np.ndarray:
+def _curve_qi(
+    mesh: Mesh,
+    occluder: Occluder,
+    camera: Camera,
+    points: np.ndarray,
+    faces: np.ndarray,
+    ring: np.ndarray,
+    max_qi: int,
+    rounds: int = 64,
+) -> np.ndarray:
     """QI of curve ``points`` (N, 3) lying on ``faces`` (N,): hits on faces within ``ring`` (N,)
-    rings of the point's face, or within :data:`~lineart.core.tolerances.GRAZE_FOOTPRINTS` pixel footprints in front of it,
-    are ignored; the rest count as in :func:`lineart.lines.visibility.count_sheets`. ``max_qi == 0``:
-    0 or 1."""
+    rings of the point's face, or within :data:`~lineart.core.tolerances.GRAZE_FOOTPRINTS` pixel
+    footprints in front of it, are ignored; the rest count as in
+    :func:`lineart.lines.visibility.count_sheets`. ``max_qi == 0``: 0 or 1."""
     from lineart.lines.visibility import count_sheets
 
     if len(points) == 0:
@@ -203,22 +211,40 @@ class CurvePieces:
         return len(self.face)
 
 
-def resolve_curves(mesh: Mesh, camera: Camera, occluder: Occluder, segs: IsoSegments, *,
-                   ring: int | np.ndarray, splitters: np.ndarray, splitter_self: np.ndarray | None = None,
-                   sign: np.ndarray | None = None, max_qi: int = 0, hidden: bool = False,
-                   node_base: int = 0, clipped: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> CurvePieces:
+def resolve_curves(
+    mesh: Mesh,
+    camera: Camera,
+    occluder: Occluder,
+    segs: IsoSegments,
+    *,
+    ring: int | np.ndarray,
+    splitters: np.ndarray,
+    splitter_self: np.ndarray | None = None,
+    sign: np.ndarray | None = None,
+    max_qi: int = 0,
+    hidden: bool = False,
+    node_base: int = 0,
+    clipped: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+) -> CurvePieces:
     """Visibility of curve segments (see the module docstring, "Visibility").
 
     ``splitters`` (M, 2, 2) pixel segments of the occluding lines; ``splitter_self`` (K,) the row
     of each segment among them (-1: none); ``sign`` (K,) cusp signs of contour segments (None for
     other curves: no cusps, no locally hidden branches); ``max_qi`` as for
     :func:`lineart.lines.visibility.resolve`; ``hidden``: also return hidden pieces; ``node_base``: the
-    first output node id (ids of other strokes lie below); ``clipped``: :func:`~lineart.core.clipping.clip_to_view` of ``segs`` if
-    the caller has it already. Returns visible (and hidden) sub-segments."""
+    first output node id (ids of other strokes lie below); ``clipped``:
+    :func:`~lineart.core.clipping.clip_to_view` of ``segs`` if the caller has it already.
+    Returns visible (and hidden) sub-segments."""
     keep, lo, hi = clip_to_view(camera, segs.world, mesh.near_depth) if clipped is None else clipped
     if len(keep) == 0:
-        return CurvePieces(np.zeros((0, 2, 3)), np.zeros((0, 2, 2)), np.zeros(0, np.int64),
-                           np.zeros(0, np.int16), np.zeros((0, 2), np.int64), np.zeros(0, np.int64))
+        return CurvePieces(
+            np.zeros((0, 2, 3)),
+            np.zeros((0, 2, 2)),
+            np.zeros(0, np.int64),
+            np.zeros(0, np.int16),
+            np.zeros((0, 2), np.int64),
+            np.zeros(0, np.int64),
+        )
     w = segs.world[keep]
     d = w[:, 1] - w[:, 0]
     wa = w[:, 0] + lo[:, None] * d
@@ -263,8 +289,13 @@ def resolve_curves(mesh: Mesh, camera: Camera, occluder: Occluder, segs: IsoSegm
     t0 = np.where(pos > 0, prev_cut, 0.0)
     t1 = np.where(pos < cuts[owner], next_cut, 1.0)
     # a cut point's id is shared by the two sub-segments meeting there (ids after the mesh's)
-    sub_nodes = np.stack([np.where(pos > 0, n_id + cut_start[owner] + pos - 1, nodes[owner, 0]),
-                          np.where(pos < cuts[owner], n_id + cut_start[owner] + pos, nodes[owner, 1])], axis=1)
+    sub_nodes = np.stack(
+        [
+            np.where(pos > 0, n_id + cut_start[owner] + pos - 1, nodes[owner, 0]),
+            np.where(pos < cuts[owner], n_id + cut_start[owner] + pos, nodes[owner, 1]),
+        ],
+        axis=1,
+    )
     sub_break = np.stack([(pos > 0) | cusp_slot[owner, 0], (pos < cuts[owner]) | cusp_slot[owner, 1]], axis=1)
     # perspective-correct 3D parameters of the image cut points
     z = camera.camera_coords(np.concatenate([wa, wb]))[:, 2] if k else np.zeros(0)
@@ -285,8 +316,7 @@ def resolve_curves(mesh: Mesh, camera: Camera, occluder: Occluder, segs: IsoSegm
     i_ask = np.flatnonzero(ask)
     if len(i_ask):
         mid = 0.5 * (sw[i_ask, 0] + sw[i_ask, 1])
-        qi_sub[i_ask] = _curve_qi(mesh, occluder, camera, mid, face[owner[i_ask]],
-                                  ring_k[owner[i_ask]], max_qi)
+        qi_sub[i_ask] = _curve_qi(mesh, occluder, camera, mid, face[owner[i_ask]], ring_k[owner[i_ask]], max_qi)
     qi_sub = np.where(s_local, np.maximum(qi_sub + 1, 1) if max_qi > 0 else 1, qi_sub)
     if max_qi > 0:
         qi_sub = np.minimum(qi_sub, max_qi + 1)
@@ -318,8 +348,9 @@ def resolve_curves(mesh: Mesh, camera: Camera, occluder: Occluder, segs: IsoSegm
     own = (on < 0) | np.stack([cusp_slot[owner, 0] & (pos == 0), cusp_slot[owner, 1] & (pos == cuts[owner])], axis=1)
     fresh = n_id + len(ct)
     on = np.where(own, fresh + slot_ids, on) + int(node_base)
-    return _collapse_short(CurvePieces(sw[out], spx[out], face[owner][out], q[out].astype(np.int16), on[out],
-                                       keep[owner][out]))
+    return _collapse_short(
+        CurvePieces(sw[out], spx[out], face[owner][out], q[out].astype(np.int16), on[out], keep[owner][out])
+    )
 
 
 #: Pieces shorter than this (pixels) are collapsed into a point: their two end nodes become one.

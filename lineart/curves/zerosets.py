@@ -67,8 +67,9 @@ class IsoSegments:
         return len(self.face)
 
     def select(self, mask: np.ndarray) -> IsoSegments:
-        return IsoSegments(self.world[mask], self.face[mask], self.edge[mask], self.lam[mask],
-                           self.corner[mask], self.node[mask])
+        return IsoSegments(
+            self.world[mask], self.face[mask], self.edge[mask], self.lam[mask], self.corner[mask], self.node[mask]
+        )
 
     def interpolate(self, corner_values: np.ndarray) -> np.ndarray:
         """Per-corner ``corner_values`` (F, 3[, ...]) at the segment ends: (K, 2[, ...])."""
@@ -83,16 +84,27 @@ class IsoSegments:
     def concatenate(parts: Sequence[IsoSegments]) -> IsoSegments:
         fields = ("world", "face", "edge", "lam", "corner", "node")
         if not parts:
-            return IsoSegments(np.zeros((0, 2, 3)), np.zeros(0, np.int64), np.zeros((0, 2), np.int64),
-                               np.zeros((0, 2)), np.zeros((0, 2, 2), np.int64), np.zeros((0, 2), np.int64))
+            return IsoSegments(
+                np.zeros((0, 2, 3)),
+                np.zeros(0, np.int64),
+                np.zeros((0, 2), np.int64),
+                np.zeros((0, 2)),
+                np.zeros((0, 2, 2), np.int64),
+                np.zeros((0, 2), np.int64),
+            )
         return IsoSegments(*(np.concatenate([getattr(p, f) for p in parts]) for f in fields))
 
 
 _SLOTS = ((0, 1), (1, 2), (2, 0))  # face edge slot k joins corners (j, k') as mesh.face_edges
 
 
-def zero_segments(mesh: Mesh, surface: Surface, values: np.ndarray, faces: np.ndarray | None = None,
-                  face_key: np.ndarray | None = None) -> IsoSegments:
+def zero_segments(
+    mesh: Mesh,
+    surface: Surface,
+    values: np.ndarray,
+    faces: np.ndarray | None = None,
+    face_key: np.ndarray | None = None,
+) -> IsoSegments:
     """Where per-corner ``values`` (F, 3) interpolated linearly over each face cross zero (a
     corner is above when its value is ``>= 0``); only ``faces`` (default all). Two faces share a
     crossing node when their edge is smooth and their ``face_key`` (F,) (default all equal) is."""
@@ -213,8 +225,9 @@ def sharp_contour_segments(mesh: Mesh, surface: Surface, corner_g: np.ndarray) -
 
     node = np.stack([end_node(lam[:, 0], lo[row]), end_node(lam[:, 1], hi[row])], axis=1)
     p_lo, p_hi = V[lo[row]], V[hi[row]]
-    world = np.where((lam == 1.0)[..., None], p_hi[:, None, :],
-                     p_lo[:, None, :] + lam[..., None] * (p_hi - p_lo)[:, None, :])
+    world = np.where(
+        (lam == 1.0)[..., None], p_hi[:, None, :], p_lo[:, None, :] + lam[..., None] * (p_hi - p_lo)[:, None, :]
+    )
     ee = np.repeat(e[row][:, None], 2, axis=1)
     corner = np.repeat(np.stack([ca_lo[row], ca_hi[row]], axis=1)[:, None, :], 2, axis=1)
     # convex when the far corner of the second face lies behind the first face's plane
@@ -225,8 +238,7 @@ def sharp_contour_segments(mesh: Mesh, surface: Surface, corner_g: np.ndarray) -
     return segs, np.where(convex, 1, -1).astype(np.int8)
 
 
-def _cusp_sign(mesh: Mesh, camera: Camera, surface: Surface, segs: IsoSegments,
-               corner_g: np.ndarray) -> np.ndarray:
+def _cusp_sign(mesh: Mesh, camera: Camera, surface: Surface, segs: IsoSegments, corner_g: np.ndarray) -> np.ndarray:
     if len(segs) == 0:
         return np.zeros(0, np.int8)
     q0, q1 = segs.world[:, 0], segs.world[:, 1]
@@ -239,20 +251,24 @@ def _cusp_sign(mesh: Mesh, camera: Camera, surface: Surface, segs: IsoSegments,
     direction = np.where(left, 1.0, -1.0)
     normal = _unit(segs.interpolate(surface.corner_normals).mean(axis=1))
     mid = 0.5 * (q0 + q1)
-    px, depth = camera.project(np.concatenate([q0, q1, mid, mid + normal * np.asarray(
-        camera.footprint(np.abs(camera.camera_coords(mid)[:, 2])))[:, None]]))
+    px, depth = camera.project(
+        np.concatenate(
+            [q0, q1, mid, mid + normal * np.asarray(camera.footprint(np.abs(camera.camera_coords(mid)[:, 2])))[:, None]]
+        )
+    )
     m = len(segs)
-    t_img = (px[m:2 * m] - px[:m]) * direction[:, None]
-    n_img = px[3 * m:] - px[2 * m:3 * m]
+    t_img = (px[m : 2 * m] - px[:m]) * direction[:, None]
+    n_img = px[3 * m :] - px[2 * m : 3 * m]
     c = t_img[:, 0] * n_img[:, 1] - t_img[:, 1] * n_img[:, 0]
     scale = np.linalg.norm(t_img, axis=1) * np.linalg.norm(n_img, axis=1)
     sign = np.where(c > 1e-9 * scale, 1, np.where(c < -1e-9 * scale, -1, 0)).astype(np.int8)
-    ok = np.isfinite(c) & (depth[:m] > 0) & (depth[m:2 * m] > 0)
+    ok = np.isfinite(c) & (depth[:m] > 0) & (depth[m : 2 * m] > 0)
     return np.where(ok, sign, 0).astype(np.int8)
 
 
-def radial_curvature(mesh: Mesh, camera: Camera, surface: Surface,
-                     curv: Curvature) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def radial_curvature(
+    mesh: Mesh, camera: Camera, surface: Surface, curv: Curvature
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per smooth vertex: ``kappa_r sin^2(theta)`` (G,) (world^-1), ``n . v`` (G,) with ``v`` the
     unit direction towards the viewer, and the projected view vector ``w`` (G, 3) (length
     ``sin(theta)``)."""
@@ -288,8 +304,9 @@ def _vertex_gradient(mesh: Mesh, surface: Surface, curv: Curvature, values: np.n
     return out - _dot(out, n)[:, None] * n
 
 
-def suggestive_segments(mesh: Mesh, camera: Camera, surface: Surface,
-                        threshold: float = SUGGESTIVE_THRESHOLD) -> IsoSegments:
+def suggestive_segments(
+    mesh: Mesh, camera: Camera, surface: Surface, threshold: float = SUGGESTIVE_THRESHOLD
+) -> IsoSegments:
     """Suggestive-contour segments (see the module docstring), clipped to where
     ``D_w kappa_r tan(theta) > threshold / L^2`` and the surface faces the viewer. On open
     components the side facing the viewer counts as the front."""
@@ -302,7 +319,7 @@ def suggestive_segments(mesh: Mesh, camera: Camera, surface: Surface,
     open_g = ~mesh.face_closed[gface]
     sigma = np.where(open_g & (ndotv < 0), -1.0, 1.0)
     kr, dkr, ndotv = kr * sigma, dkr * sigma, ndotv * sigma
-    t = float(threshold) / curv.feature_size ** 2
+    t = float(threshold) / curv.feature_size**2
     test = dkr - t * _dot(w, w) * ndotv
     cg = surface.corner_group
     c_test, c_ndv = test[cg], ndotv[cg]
@@ -331,16 +348,22 @@ def _clip_segments(segs: IsoSegments, lo: np.ndarray, hi: np.ndarray) -> IsoSegm
     segs, lo, hi = segs.select(keep), lo[keep], hi[keep]
     w = segs.world
     d = w[:, 1] - w[:, 0]
-    world = np.stack([np.where((lo > 0)[:, None], w[:, 0] + lo[:, None] * d, w[:, 0]),
-                      np.where((hi < 1)[:, None], w[:, 0] + hi[:, None] * d, w[:, 1])], axis=1)
+    world = np.stack(
+        [
+            np.where((lo > 0)[:, None], w[:, 0] + lo[:, None] * d, w[:, 0]),
+            np.where((hi < 1)[:, None], w[:, 0] + hi[:, None] * d, w[:, 1]),
+        ],
+        axis=1,
+    )
     node = segs.node.copy()
     node[lo > 0, 0] = -1
     node[hi < 1, 1] = -1
     return IsoSegments(world, segs.face, segs.edge, segs.lam, segs.corner, node)
 
 
-def terminator_segments(mesh: Mesh, camera: Camera, surface: Surface, light: np.ndarray,
-                        levels: Sequence[float], hidden: bool = False) -> IsoSegments:
+def terminator_segments(
+    mesh: Mesh, camera: Camera, surface: Surface, light: np.ndarray, levels: Sequence[float], hidden: bool = False
+) -> IsoSegments:
     """Segments of ``n . L = t`` for each level ``t`` in ``levels``, ``light`` (3,) the world
     direction towards the light; normals turned towards the viewer per face (two-sided, as the
     tones), faces that can never be seen left out (with ``hidden`` they are kept, with their
@@ -359,8 +382,9 @@ def terminator_segments(mesh: Mesh, camera: Camera, surface: Surface, light: np.
         sel = faces[(cmin[faces] < t) & (cmax[faces] >= t)]
         s = zero_segments(mesh, surface, corner - float(t), sel, face_key=key)
         # each level has its own node ids
-        parts.append(IsoSegments(s.world, s.face, s.edge, s.lam, s.corner,
-                                 np.where(s.node >= 0, s.node + i * n_nodes, -1)))
+        parts.append(
+            IsoSegments(s.world, s.face, s.edge, s.lam, s.corner, np.where(s.node >= 0, s.node + i * n_nodes, -1))
+        )
     return IsoSegments.concatenate(parts)
 
 
@@ -371,5 +395,13 @@ def _never_visible(mesh: Mesh, camera: Camera, front: np.ndarray) -> np.ndarray:
     return never_visible(mesh, camera, front)
 
 
-__all__ = ["SUGGESTIVE_THRESHOLD", "IsoSegments", "zero_segments", "contour_segments", "sharp_contour_segments",
-           "radial_curvature", "suggestive_segments", "terminator_segments"]
+__all__ = [
+    "SUGGESTIVE_THRESHOLD",
+    "IsoSegments",
+    "zero_segments",
+    "contour_segments",
+    "sharp_contour_segments",
+    "radial_curvature",
+    "suggestive_segments",
+    "terminator_segments",
+]

@@ -110,15 +110,17 @@ class HatchSpec:
                 item = item.strip()
                 if not item:
                     continue
-                m = re.fullmatch(r"([\w.-]+)\s*=\s*(?:(none)|([0-9]*\.?[0-9]+)(?:@(-?[0-9]*\.?[0-9]+))?(x)?)",
-                                 item, re.I)
+                m = re.fullmatch(
+                    r"([\w.-]+)\s*=\s*(?:(none)|([0-9]*\.?[0-9]+)(?:@(-?[0-9]*\.?[0-9]+))?(x)?)", item, re.I
+                )
                 if not m:
                     raise OptionError(f"hatch style must be TONE=SPACING[@ANGLE][x] or TONE=none, got {item!r}")
                 if m.group(2):
                     styles.append((m.group(1), None))
                 else:
-                    styles.append((m.group(1), HatchStyle(float(m.group(3)), float(m.group(4) or 45.0),
-                                                          bool(m.group(5)))))
+                    styles.append(
+                        (m.group(1), HatchStyle(float(m.group(3)), float(m.group(4) or 45.0), bool(m.group(5))))
+                    )
         return HatchSpec(tuple(styles), unit, page)
 
     def resolve(self, ramp: Ramp) -> list[HatchStyle | None]:
@@ -127,12 +129,16 @@ class HatchSpec:
         unknown = [k for k in given if k not in ramp.names]
         if unknown:
             raise OptionError(f"hatch names unknown tone(s) {', '.join(unknown)}; tones are {', '.join(ramp.names)}")
-        return [given[name] if name in given else default_style(k, ramp.n_tones, self.unit)
-                for k, name in enumerate(ramp.names)]
+        return [
+            given[name] if name in given else default_style(k, ramp.n_tones, self.unit)
+            for k, name in enumerate(ramp.names)
+        ]
 
     def settings(self) -> dict[str, Any]:
-        return {"unit": self.unit,
-                "styles": {n: None if s is None else [s.spacing, s.angle_deg, s.cross] for n, s in self.styles}}
+        return {
+            "unit": self.unit,
+            "styles": {n: None if s is None else [s.spacing, s.angle_deg, s.cross] for n, s in self.styles},
+        }
 
 
 def page_scale(page: Page, camera: Camera, bounds: np.ndarray | None) -> float:
@@ -257,8 +263,9 @@ def _greedy_order(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
     return out
 
 
-def hatch_tone_paths(regions: Regions, spec: HatchSpec, camera: Camera,
-                     line_paths: list[Paths]) -> list[tuple[str, Paths]]:
+def hatch_tone_paths(
+    regions: Regions, spec: HatchSpec, camera: Camera, line_paths: list[Paths]
+) -> list[tuple[str, Paths]]:
     """``(layer name, hatch paths in pixels)`` for each tone ``spec`` hatches, dark to light:
     ``hatch-<tone>``. ``line_paths`` give the drawing's bounds for ``fit="content"`` pages."""
 
@@ -290,5 +297,4 @@ def _content_bounds(regions: Regions, line_paths: list[Paths]) -> np.ndarray | N
     return np.array([b[:, 0].min(axis=0), b[:, 1].max(axis=0)])
 
 
-__all__ = ["HatchStyle", "HatchSpec", "hatch_paths", "hatch_tone_paths", "page_scale",
-           "default_style"]
+__all__ = ["HatchStyle", "HatchSpec", "hatch_paths", "hatch_tone_paths", "page_scale", "default_style"]

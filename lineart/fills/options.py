@@ -30,17 +30,29 @@ class ToneOptions:
     ramp_source: str | None = None
 
     @staticmethod
-    def build(tones: int | bool | None = None, *, light: Any = None, light_camera: Any = None,
-              thresholds: Any = None, ramp: Ramp | str | Path | None = None, smooth: bool = False,
-              shading: Shading | None = None, cel_colors: Any = None, fill: bool = True,
-              hatch: Any = None) -> ToneOptions | None:
+    def build(
+        tones: int | bool | None = None,
+        *,
+        light: Any = None,
+        light_camera: Any = None,
+        thresholds: Any = None,
+        ramp: Ramp | str | Path | None = None,
+        smooth: bool = False,
+        shading: Shading | None = None,
+        cel_colors: Any = None,
+        fill: bool = True,
+        hatch: Any = None,
+    ) -> ToneOptions | None:
         """Validated options, or None when no tones are asked for. Tones are on when any of
         these is given (``tones=True`` or only other options: the default 3 tones, or as many
         as ``thresholds`` or ``ramp`` make); ``fill=False`` keeps the regions out of the
         drawing (for ``hatch`` alone)."""
 
         if isinstance(tones, ToneOptions):
-            if any(v is not None for v in (light, light_camera, thresholds, ramp, shading, cel_colors, hatch)) or smooth:
+            if (
+                any(v is not None for v in (light, light_camera, thresholds, ramp, shading, cel_colors, hatch))
+                or smooth
+            ):
                 raise OptionError("give either ToneOptions or separate tone options, not both")
             return tones if fill else ToneOptions(**{**tones.__dict__, "fill": False})
         if tones is False or (not isinstance(tones, bool) and tones == 0):
@@ -52,7 +64,9 @@ class ToneOptions:
         source = None
         if ramp is not None:
             if thresholds is not None or cel_colors is not None:
-                raise OptionError("a ramp texture sets the thresholds and colours: give no thresholds or cel colours with it")
+                raise OptionError(
+                    "a ramp texture sets the thresholds and colours: give no thresholds or cel colours with it"
+                )
             if not isinstance(ramp, Ramp):
                 source = str(ramp)
                 ramp = Ramp.from_image(ramp)
@@ -61,7 +75,11 @@ class ToneOptions:
         else:
             ramp = Ramp.default(None if tones is True else tones, thresholds, cel_colors)
         light_t = None if light is None else tuple(float(x) for x in np.asarray(light, dtype=np.float64).reshape(-1))
-        lc = None if light_camera is None else tuple(float(x) for x in np.asarray(light_camera, dtype=np.float64).reshape(-1))
+        lc = (
+            None
+            if light_camera is None
+            else tuple(float(x) for x in np.asarray(light_camera, dtype=np.float64).reshape(-1))
+        )
         for name, v in (("light", light_t), ("light-camera", lc)):
             if v is not None and (len(v) != 3 or not all(math.isfinite(x) for x in v) or not any(v)):
                 raise OptionError(f"{name} must be a non-zero direction x,y,z, got {v!r}")
@@ -79,13 +97,19 @@ class ToneOptions:
     def settings(self, camera: Camera) -> dict[str, Any]:
         """Plain-type description for the SVG metadata."""
         return {
-            "tones": self.ramp.n_tones, "names": list(self.ramp.names),
+            "tones": self.ramp.n_tones,
+            "names": list(self.ramp.names),
             "thresholds": [float(t) for t in self.ramp.thresholds],
-            "cel_colors": [list(c) for c in self.ramp.cel_colors], "ramp": self.ramp_source,
+            "cel_colors": [list(c) for c in self.ramp.cel_colors],
+            "ramp": self.ramp_source,
             "light_world": [float(x) for x in self.light_direction(camera)],
-            "smooth": self.smooth, "fill": self.fill,
-            "shading": {"ambient": self.shading.ambient, "ambient_color": list(self.shading.ambient_color),
-                        "diffuse": self.shading.diffuse},
+            "smooth": self.smooth,
+            "fill": self.fill,
+            "shading": {
+                "ambient": self.shading.ambient,
+                "ambient_color": list(self.shading.ambient_color),
+                "diffuse": self.shading.diffuse,
+            },
             "hatch": None if self.hatch is None else self.hatch.settings(),
         }
 

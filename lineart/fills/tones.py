@@ -122,7 +122,11 @@ class Ramp:
         ``tone-1`` ...) at ``thresholds`` (default 0.5 for 2, 0.25 and 0.75 for 3, else evenly
         spaced) with ``cel_colors`` (greys or RGB triples; default 0.4 [0.7] 1.0, else evenly
         spaced greys from 0.4 to 1.0)."""
-        th = None if thresholds is None else tuple(float(x) for x in np.asarray(thresholds, dtype=np.float64).reshape(-1))
+        th = (
+            None
+            if thresholds is None
+            else tuple(float(x) for x in np.asarray(thresholds, dtype=np.float64).reshape(-1))
+        )
         if tones is None:
             tones = 3 if th is None else len(th) + 1
         if isinstance(tones, bool) or int(tones) != tones or not 2 <= int(tones) <= MAX_TONES:
@@ -167,15 +171,18 @@ class Ramp:
         if n > MAX_TONES:
             raise OptionError(f"ramp image {p} has {n} runs of texels, at most {MAX_TONES} tones are allowed")
         starts = np.concatenate([[0], change])
-        return Ramp(tuple(float(k) / t for k in change), tuple(f"tone-{k + 1}" for k in range(n)),
-                    tuple(tuple(float(c) for c in texels[s]) for s in starts))  # type: ignore[misc]
+        return Ramp(
+            tuple(float(k) / t for k in change),
+            tuple(f"tone-{k + 1}" for k in range(n)),
+            tuple(tuple(float(c) for c in texels[s]) for s in starts),
+        )  # type: ignore[misc]
 
 
 def _rgb(value: Any, what: str) -> RGB:
     """A grey (one number) or an RGB triple in [0, 1] (or ``#rrggbb``) -> RGB tuple."""
     if isinstance(value, str) and value.startswith("#") and len(value) == 7:
         try:
-            return tuple(int(value[k:k + 2], 16) / 255.0 for k in (1, 3, 5))  # type: ignore[return-value]
+            return tuple(int(value[k : k + 2], 16) / 255.0 for k in (1, 3, 5))  # type: ignore[return-value]
         except ValueError:
             pass
     try:
@@ -269,8 +276,10 @@ class Regions:
 
     def as_dict(self) -> dict[tuple[str, str], Any]:
         """``{(material name, tone name): geometry}`` for the pairs present."""
-        return {(self.material_names[m], self.ramp.names[t]): g
-                for g, m, t in zip(self.geometry, self.material.tolist(), self.tone.tolist())}
+        return {
+            (self.material_names[m], self.ramp.names[t]): g
+            for g, m, t in zip(self.geometry, self.material.tolist(), self.tone.tolist())
+        }
 
     @property
     def area(self) -> float:
@@ -405,10 +414,17 @@ def _split_edges(mesh: Mesh, ids: np.ndarray, at_edge: np.ndarray, at_lam: np.nd
     return np.concatenate([mesh.vertices[mesh.edges[rest]], pieces])
 
 
-def boundary_segments(mesh: Mesh, camera: Camera, face_key: np.ndarray, *,
-                      segments: IntersectionSegments | None = None, events: PierceEvents | None = None,
-                      iso: list[IsoLines] | None = None, front: np.ndarray | None = None,
-                      near: float | None = None) -> np.ndarray:
+def boundary_segments(
+    mesh: Mesh,
+    camera: Camera,
+    face_key: np.ndarray,
+    *,
+    segments: IntersectionSegments | None = None,
+    events: PierceEvents | None = None,
+    iso: list[IsoLines] | None = None,
+    front: np.ndarray | None = None,
+    near: float | None = None,
+) -> np.ndarray:
     """Every line across which the visible label can change, in pixels: (S, 2, 2).
 
     ``face_key`` (F,) int64 per-face label (faces of equal key and facing shade alike);
@@ -505,8 +521,9 @@ def _has_gap(noded: np.ndarray) -> bool:
     import shapely
 
     n = len(noded)
-    ends = np.concatenate([shapely.get_coordinates(shapely.get_point(noded, 0)),
-                           shapely.get_coordinates(shapely.get_point(noded, -1))])
+    ends = np.concatenate(
+        [shapely.get_coordinates(shapely.get_point(noded, 0)), shapely.get_coordinates(shapely.get_point(noded, -1))]
+    )
     owner = np.concatenate([np.arange(n), np.arange(n)])
     key = ends[:, 0] + 1j * ends[:, 1]  # exact: equal points have equal keys
     _, inv, cnt = np.unique(key, return_inverse=True, return_counts=True)
@@ -518,8 +535,9 @@ def _has_gap(noded: np.ndarray) -> bool:
     return bool(np.any(ti != owner[free][qi]))
 
 
-def _cell_rays(camera: Camera, occluder: Occluder, mesh: Mesh, pts: np.ndarray,
-               near: float) -> tuple[np.ndarray, np.ndarray]:
+def _cell_rays(
+    camera: Camera, occluder: Occluder, mesh: Mesh, pts: np.ndarray, near: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Rays from the near plane through pixel points (N, 2): ``(face (N,), hit point (N, 3))``."""
     o, d = camera.pixel_rays(pts)
     o = o + d * (near / np.maximum(d @ camera.forward, 1e-12))[:, None]
@@ -529,10 +547,19 @@ def _cell_rays(camera: Camera, occluder: Occluder, mesh: Mesh, pts: np.ndarray,
     return face, hit
 
 
-def regions(mesh: Mesh, camera: Camera, occluder: Occluder, light: np.ndarray, ramp: Ramp, *,
-            smooth: bool = False, segments: IntersectionSegments | None = None,
-            events: PierceEvents | None = None, shading: Shading = Shading(),
-            timings: dict[str, float] | None = None) -> Regions:
+def regions(
+    mesh: Mesh,
+    camera: Camera,
+    occluder: Occluder,
+    light: np.ndarray,
+    ramp: Ramp,
+    *,
+    smooth: bool = False,
+    segments: IntersectionSegments | None = None,
+    events: PierceEvents | None = None,
+    shading: Shading = Shading(),
+    timings: dict[str, float] | None = None,
+) -> Regions:
     """The visible tone regions of ``mesh`` for ``camera`` (see the module docstring).
 
     ``occluder``: the mesh's Embree scene (:attr:`lineart.renderer.Renderer.occluder`); ``light``
@@ -567,8 +594,7 @@ def regions(mesh: Mesh, camera: Camera, occluder: Occluder, light: np.ndarray, r
         face_tone = ramp.tone(intensity)
         key = mat * n_tones + face_tone
         corner = None
-    segs = boundary_segments(mesh, camera, key, segments=segments, events=events, iso=iso, front=front,
-                             near=near)
+    segs = boundary_segments(mesh, camera, key, segments=segments, events=events, iso=iso, front=front, near=near)
     clock("tones_edges")
     stats: dict[str, Any] = {"boundary_segments": len(segs)}
     cells = arrangement(segs, stats)
@@ -600,12 +626,19 @@ def regions(mesh: Mesh, camera: Camera, occluder: Occluder, light: np.ndarray, r
     by = np.lexsort((r_mat, r_tone))
     r_mat, r_tone, geoms = r_mat[by], r_tone[by], geoms[by]
     materials = mesh.materials
-    fills = tuple(shading.fill(materials[m].color if m < len(materials) else (0.8, 0.8, 0.8),
-                               ramp.cel_colors[t]) for m, t in zip(r_mat.tolist(), r_tone.tolist()))
+    fills = tuple(
+        shading.fill(materials[m].color if m < len(materials) else (0.8, 0.8, 0.8), ramp.cel_colors[t])
+        for m, t in zip(r_mat.tolist(), r_tone.tolist())
+    )
     names = tuple(m.name for m in materials) or ("default",)
-    stats.update({"cells": len(cells), "regions": len(geoms),
-             "polygons": int(shapely.get_num_geometries(geoms).sum()) if len(geoms) else 0,
-             "vertices": int(shapely.get_num_coordinates(geoms).sum()) if len(geoms) else 0})
+    stats.update(
+        {
+            "cells": len(cells),
+            "regions": len(geoms),
+            "polygons": int(shapely.get_num_geometries(geoms).sum()) if len(geoms) else 0,
+            "vertices": int(shapely.get_num_coordinates(geoms).sum()) if len(geoms) else 0,
+        }
+    )
     return Regions(geoms, r_mat.astype(np.int64), r_tone.astype(np.int64), fills, ramp, names, stats)
 
 
@@ -622,5 +655,15 @@ def _interpolate(mesh: Mesh, faces: np.ndarray, points: np.ndarray, corner: np.n
     return (1.0 - u - v) * corner[:, 0] + u * corner[:, 1] + v * corner[:, 2]
 
 
-__all__ = ["Ramp", "Shading", "Regions", "regions", "light_direction",
-           "boundary_segments", "arrangement", "iso_lines", "IsoLines", "DEFAULT_LIGHT_CAMERA"]
+__all__ = [
+    "Ramp",
+    "Shading",
+    "Regions",
+    "regions",
+    "light_direction",
+    "boundary_segments",
+    "arrangement",
+    "iso_lines",
+    "IsoLines",
+    "DEFAULT_LIGHT_CAMERA",
+]

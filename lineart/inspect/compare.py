@@ -86,8 +86,7 @@ class RenderBuffers:
         return self.face >= 0
 
 
-def buffers_from_faces(mesh: Mesh, camera: Camera, face: np.ndarray,
-                       shaded: np.ndarray | None = None) -> RenderBuffers:
+def buffers_from_faces(mesh: Mesh, camera: Camera, face: np.ndarray, shaded: np.ndarray | None = None) -> RenderBuffers:
     """Depth, normal and material buffers from a face-id image ``face`` (H, W) int64."""
     h, w = face.shape
     hit = face >= 0
@@ -146,8 +145,9 @@ def _plane_gradient(mesh: Mesh, b: RenderBuffers) -> tuple[np.ndarray, np.ndarra
     return z, -nr / (s * nf), nu / (s * nf)
 
 
-def render_edges(mesh: Mesh, buffers: RenderBuffers, *, crease_deg: float = 60.0,
-                 jump_px: float = DEFAULT_JUMP_PX) -> np.ndarray:
+def render_edges(
+    mesh: Mesh, buffers: RenderBuffers, *, crease_deg: float = 60.0, jump_px: float = DEFAULT_JUMP_PX
+) -> np.ndarray:
     """(H, W) bool: the render's own edges (see the module docstring). ``crease_deg``: degrees
     between normals; ``jump_px``: depth jump in pixel footprints."""
     cam = buffers.camera
@@ -190,7 +190,9 @@ def _neighbour_on_other_face(face: np.ndarray, flag: np.ndarray) -> np.ndarray:
     for dr in (-1, 0, 1):
         for dc in (-1, 0, 1):
             if dr or dc:
-                out |= gp[1 + dr:1 + dr + h, 1 + dc:1 + dc + w] & (fp[1 + dr:1 + dr + h, 1 + dc:1 + dc + w] != face)
+                out |= gp[1 + dr : 1 + dr + h, 1 + dc : 1 + dc + w] & (
+                    fp[1 + dr : 1 + dr + h, 1 + dc : 1 + dc + w] != face
+                )
     return out
 
 
@@ -210,7 +212,7 @@ def _material_edges(mesh: Mesh, b: RenderBuffers) -> np.ndarray:
     fp = np.pad(face, 1, mode="edge")
     out = np.zeros(hit.shape, bool)
     for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
-        nb = fp[1 + dr:1 + dr + h, 1 + dc:1 + dc + w]
+        nb = fp[1 + dr : 1 + dr + h, 1 + dc : 1 + dc + w]
         cand = hit & (nb >= 0)
         cand[cand] = np.asarray(mesh.face_material)[nb[cand]] != mat[cand]
         if not cand.any():
@@ -268,8 +270,9 @@ def line_scores(drawn: np.ndarray, reference: np.ndarray, tolerance_px: float) -
     return _scores(drawn, reference, _distance_to(reference), _distance_to(drawn), tolerance_px)
 
 
-def _scores(drawn: np.ndarray, reference: np.ndarray, to_ref: np.ndarray, to_drawn: np.ndarray,
-            tolerance_px: float) -> dict[str, float]:
+def _scores(
+    drawn: np.ndarray, reference: np.ndarray, to_ref: np.ndarray, to_drawn: np.ndarray, tolerance_px: float
+) -> dict[str, float]:
     p = float((to_ref[drawn] <= tolerance_px).mean()) if drawn.any() else 1.0
     r = float((to_drawn[reference] <= tolerance_px).mean()) if reference.any() else 1.0
     f1 = 2 * p * r / (p + r) if p + r > 0 else 0.0
@@ -277,6 +280,7 @@ def _scores(drawn: np.ndarray, reference: np.ndarray, to_ref: np.ndarray, to_dra
 
 
 # ------------------------------------------------------------------------------------ tones
+
 
 def tone_settings(settings: dict[str, Any]) -> dict[str, Any] | None:
     """The tone settings a drawing embeds (``settings["tones"]`` of :mod:`lineart.tones`: ``names``
@@ -290,8 +294,9 @@ def tone_settings(settings: dict[str, Any]) -> dict[str, Any] | None:
     return t
 
 
-def render_tones(mesh: Mesh, buffers: RenderBuffers, light: np.ndarray, thresholds: list[float], *,
-                 smooth: bool = False) -> np.ndarray:
+def render_tones(
+    mesh: Mesh, buffers: RenderBuffers, light: np.ndarray, thresholds: list[float], *, smooth: bool = False
+) -> np.ndarray:
     """(H, W) int64 tone per pixel (-1 on background): ``i = clip(n . L, 0, 1)`` with the
     two-sided normal (flat), or ``n . L`` interpolated across the face from the vertex normals
     at the pixel's hit point (``smooth``); tone = number of ``thresholds`` at or below ``i``.
@@ -330,8 +335,9 @@ def _barycentric(p: np.ndarray, tri: np.ndarray) -> np.ndarray:
     return np.stack([1.0 - b1 - b2, b1, b2], axis=1)
 
 
-def tone_agreement(mesh: Mesh, svg_text: str, buffers: RenderBuffers, settings: dict[str, Any],
-                   metadata: dict[str, Any] | None = None) -> tuple[float | None, int]:
+def tone_agreement(
+    mesh: Mesh, svg_text: str, buffers: RenderBuffers, settings: dict[str, Any], metadata: dict[str, Any] | None = None
+) -> tuple[float | None, int]:
     """(share of agreeing pixels or None, pixels compared): each tone sub-layer of the SVG's
     ``tones`` layer rasterized filled, against :func:`render_tones` with the drawing's light and
     thresholds, counting mesh pixels more than :data:`TONE_MARGIN_PX` from a tone boundary or
@@ -352,8 +358,13 @@ def tone_agreement(mesh: Mesh, svg_text: str, buffers: RenderBuffers, settings: 
             svg_tone[mask] = k
             count += mask
     svg_tone[count > 1] = -2  # overlapping regions agree with nothing
-    ref = render_tones(mesh, buffers, np.asarray(ts["light_world"], dtype=np.float64),
-                       [float(t) for t in ts["thresholds"]], smooth=bool(ts.get("smooth")))
+    ref = render_tones(
+        mesh,
+        buffers,
+        np.asarray(ts["light_world"], dtype=np.float64),
+        [float(t) for t in ts["thresholds"]],
+        smooth=bool(ts.get("smooth")),
+    )
     rp = np.pad(ref, 1, mode="edge")
     boundary = np.zeros(ref.shape, bool)
     for nb in (rp[:-2, 1:-1], rp[2:, 1:-1], rp[1:-1, :-2], rp[1:-1, 2:]):
@@ -366,6 +377,7 @@ def tone_agreement(mesh: Mesh, svg_text: str, buffers: RenderBuffers, settings: 
 
 
 # ------------------------------------------------------------------------------- comparison
+
 
 @dataclass
 class Comparison:
@@ -414,8 +426,12 @@ class Comparison:
             "missed_edge_pixels": int(missed.sum()),
             "mesh_pixels": int(self.buffers.hit.sum()),
             "camera": self.buffers.camera.to_dict(),
-            "legend": {"red": "SVG line matched by a render edge", "orange": "SVG line with no render edge near",
-                       "blue": "render edge with no SVG line near", "grey": "pyvista render"},
+            "legend": {
+                "red": "SVG line matched by a render edge",
+                "orange": "SVG line with no render edge near",
+                "blue": "render edge with no SVG line near",
+                "grey": "pyvista render",
+            },
         }
         out.update(self.info)
         return out
@@ -453,8 +469,11 @@ class Comparison:
         path = Path(path)
         if path.suffix.lower() != ".png":
             raise OutputError(f"the comparison report must be a .png path, got {str(path)!r}")
-        paths = {"overlay": path, "side_by_side": path.with_name(path.stem + "-side.png"),
-                 "report": path.with_suffix(".json")}
+        paths = {
+            "overlay": path,
+            "side_by_side": path.with_name(path.stem + "-side.png"),
+            "report": path.with_suffix(".json"),
+        }
         write_image(paths["overlay"], self.overlay())
         write_image(paths["side_by_side"], self.side_by_side())
         atomic_write_text(paths["report"], json.dumps(self.report(), indent=2, sort_keys=True) + "\n")
@@ -471,10 +490,17 @@ def _svg_text(svg: str | Path) -> tuple[str, str | None]:
         raise OptionError(f"cannot read SVG {p}: {getattr(exc, 'strerror', None) or exc}") from None
 
 
-def compare(source: Any, svg: str | Path, camera: Camera | dict | str | None = None, *,
-            crease_deg: float | None = None, tolerance_px: float = DEFAULT_TOLERANCE_PX,
-            jump_px: float = DEFAULT_JUMP_PX, layers: tuple[str, ...] = LINE_LAYERS,
-            up_axis: str | None = None) -> Comparison:
+def compare(
+    source: Any,
+    svg: str | Path,
+    camera: Camera | dict | str | None = None,
+    *,
+    crease_deg: float | None = None,
+    tolerance_px: float = DEFAULT_TOLERANCE_PX,
+    jump_px: float = DEFAULT_JUMP_PX,
+    layers: tuple[str, ...] = LINE_LAYERS,
+    up_axis: str | None = None,
+) -> Comparison:
     """Compare an SVG drawing with a pyvista render of ``source`` through the same camera.
 
     ``source``: a path, trimesh object, :class:`~lineart.mesh.Mesh` or :class:`lineart.Renderer`.
@@ -516,11 +542,38 @@ def compare(source: Any, svg: str | Path, camera: Camera | dict | str | None = N
     to_edges, to_drawn = _distance_to(edges), _distance_to(drawn)
     scores = _scores(drawn, edges, to_edges, to_drawn, tolerance_px)
     tone, tone_n = tone_agreement(mesh, text, buffers, settings, meta)
-    info = {"mesh": getattr(mesh, "name", None), "svg": svg_path, "crease_deg": crease, "jump_px": float(jump_px),
-            "layers_compared": compared, "camera_from": "svg metadata" if camera is None else "given"}
-    return Comparison(buffers, drawn, edges, float(tolerance_px), scores, tone, tone_n,
-                      render_in_frame(text, cam.width, cam.height, metadata=meta), info, (to_edges, to_drawn))
+    info = {
+        "mesh": getattr(mesh, "name", None),
+        "svg": svg_path,
+        "crease_deg": crease,
+        "jump_px": float(jump_px),
+        "layers_compared": compared,
+        "camera_from": "svg metadata" if camera is None else "given",
+    }
+    return Comparison(
+        buffers,
+        drawn,
+        edges,
+        float(tolerance_px),
+        scores,
+        tone,
+        tone_n,
+        render_in_frame(text, cam.width, cam.height, metadata=meta),
+        info,
+        (to_edges, to_drawn),
+    )
 
 
-__all__ = ["compare", "Comparison", "RenderBuffers", "render_buffers", "buffers_from_faces", "render_edges",
-           "line_scores", "tone_agreement", "render_tones", "tone_settings", "DEFAULT_TOLERANCE_PX"]
+__all__ = [
+    "compare",
+    "Comparison",
+    "RenderBuffers",
+    "render_buffers",
+    "buffers_from_faces",
+    "render_edges",
+    "line_scores",
+    "tone_agreement",
+    "render_tones",
+    "tone_settings",
+    "DEFAULT_TOLERANCE_PX",
+]

@@ -79,13 +79,15 @@ def pyvista_module() -> Any:
     try:
         import pyvista
     except ImportError as exc:
-        raise PreviewError(f"the preview needs pyvista, which cannot be imported ({exc}): "
-                           "pip install 'lineart[preview]'") from None
+        raise PreviewError(
+            f"the preview needs pyvista, which cannot be imported ({exc}): pip install 'lineart[preview]'"
+        ) from None
     return pyvista
 
 
-def new_plotter(width: int, height: int, *, off_screen: bool = True, notebook: bool | None = None,
-                lighting: str | None = "none") -> Any:
+def new_plotter(
+    width: int, height: int, *, off_screen: bool = True, notebook: bool | None = None, lighting: str | None = "none"
+) -> Any:
     """A ``pyvista.Plotter`` of exactly ``width`` x ``height`` pixels, no anti-aliasing.
 
     ``lighting="none"`` leaves the scene unlit (add lights yourself); ``None`` is pyvista's
@@ -93,20 +95,29 @@ def new_plotter(width: int, height: int, *, off_screen: bool = True, notebook: b
     """
     pv = pyvista_module()
     try:
-        p = pv.Plotter(off_screen=off_screen, notebook=notebook, window_size=(int(width), int(height)),
-                       lighting=lighting, image_scale=1)
+        p = pv.Plotter(
+            off_screen=off_screen,
+            notebook=notebook,
+            window_size=(int(width), int(height)),
+            lighting=lighting,
+            image_scale=1,
+        )
         p.disable_anti_aliasing()
         p.render_window.SetMultiSamples(0)
         p.set_background((1.0, 1.0, 1.0))
     except Exception as exc:  # noqa: BLE001 - VTK raises anything when GL is missing
-        raise PreviewError(f"cannot create a VTK render window ({exc}); on a headless Linux machine "
-                           "install Debian libegl1 libegl-mesa0 libgl1-mesa-dri (or libosmesa6 with "
-                           "VTK_DEFAULT_OPENGL_WINDOW=vtkOSOpenGLRenderWindow)") from None
+        raise PreviewError(
+            f"cannot create a VTK render window ({exc}); on a headless Linux machine "
+            "install Debian libegl1 libegl-mesa0 libgl1-mesa-dri (or libosmesa6 with "
+            "VTK_DEFAULT_OPENGL_WINDOW=vtkOSOpenGLRenderWindow)"
+        ) from None
     if not p.render_window.SupportsOpenGL():
         p.close()
-        raise PreviewError("VTK found no working OpenGL: on a headless Linux machine install Debian "
-                           "libegl1 libegl-mesa0 libgl1-mesa-dri (or libosmesa6 with "
-                           "VTK_DEFAULT_OPENGL_WINDOW=vtkOSOpenGLRenderWindow)")
+        raise PreviewError(
+            "VTK found no working OpenGL: on a headless Linux machine install Debian "
+            "libegl1 libegl-mesa0 libgl1-mesa-dri (or libosmesa6 with "
+            "VTK_DEFAULT_OPENGL_WINDOW=vtkOSOpenGLRenderWindow)"
+        )
     return p
 
 
@@ -149,18 +160,19 @@ def apply_camera(plotter: Any, camera: Camera, vertices: np.ndarray | None = Non
 def to_polydata(mesh: Mesh) -> Any:
     """The mesh as a ``pyvista.PolyData`` of triangles (same vertex and face order)."""
     pv = pyvista_module()
-    return pv.PolyData.from_regular_faces(np.asarray(mesh.vertices, dtype=np.float64),
-                                          np.asarray(mesh.faces, dtype=np.int64))
+    return pv.PolyData.from_regular_faces(
+        np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64)
+    )
 
 
 def _check_size(plotter: Any, camera: Camera, img: np.ndarray) -> None:
     if img.shape[:2] != (camera.height, camera.width):
-        raise PreviewError(f"VTK rendered {img.shape[1]}x{img.shape[0]} pixels instead of "
-                           f"{camera.width}x{camera.height}")
+        raise PreviewError(
+            f"VTK rendered {img.shape[1]}x{img.shape[0]} pixels instead of {camera.width}x{camera.height}"
+        )
 
 
-def render_face_ids(mesh: Mesh, camera: Camera, plotter: Any = None, *,
-                    culling: str | None = None) -> np.ndarray:
+def render_face_ids(mesh: Mesh, camera: Camera, plotter: Any = None, *, culling: str | None = None) -> np.ndarray:
     """(H, W) int64: the mesh face seen at each pixel centre in a VTK render (-1: background).
 
     Faces are drawn unlit in flat colours that code ``face + 1`` in 24 bits (one pass per 2^24
@@ -182,8 +194,15 @@ def render_face_ids(mesh: Mesh, camera: Camera, plotter: Any = None, *,
             rgb = np.stack([code & 255, (code >> 8) & 255, (code >> 16) & 255], axis=1).astype(np.uint8)
             poly.cell_data["lineart_id"] = rgb
             plotter.clear_actors()
-            plotter.add_mesh(poly, scalars="lineart_id", rgb=True, lighting=False, show_scalar_bar=False,
-                             interpolate_before_map=False, culling=culling or False)
+            plotter.add_mesh(
+                poly,
+                scalars="lineart_id",
+                rgb=True,
+                lighting=False,
+                show_scalar_bar=False,
+                interpolate_before_map=False,
+                culling=culling or False,
+            )
             apply_camera(plotter, camera, mesh.vertices)
             img = np.asarray(plotter.screenshot(return_img=True, transparent_background=False))
             _check_size(plotter, camera, img)
@@ -192,16 +211,16 @@ def render_face_ids(mesh: Mesh, camera: Camera, plotter: Any = None, *,
             hit = c > 0
             ids[hit] = c[hit] - 1 + start
         if ids.max(initial=-1) >= n:
-            raise PreviewError("the VTK render returned colours that are not face codes "
-                               "(anti-aliasing or colour management is on)")
+            raise PreviewError(
+                "the VTK render returned colours that are not face codes (anti-aliasing or colour management is on)"
+            )
         return ids
     finally:
         if own:
             plotter.close()
 
 
-def render_shaded(mesh: Mesh, camera: Camera, plotter: Any = None,
-                  grey: float = SURFACE_GREY) -> np.ndarray:
+def render_shaded(mesh: Mesh, camera: Camera, plotter: Any = None, grey: float = SURFACE_GREY) -> np.ndarray:
     """(H, W, 3) uint8: the mesh flat-shaded in grey with a headlight, on white, through ``camera``."""
     own = plotter is None
     if own:
@@ -212,8 +231,9 @@ def render_shaded(mesh: Mesh, camera: Camera, plotter: Any = None,
         plotter.remove_all_lights()
         plotter.add_light(pv.Light(light_type="headlight"))
         plotter.set_background((1.0, 1.0, 1.0))
-        plotter.add_mesh(to_polydata(mesh), color=(grey, grey, grey), smooth_shading=False,
-                         show_scalar_bar=False, culling=False)
+        plotter.add_mesh(
+            to_polydata(mesh), color=(grey, grey, grey), smooth_shading=False, show_scalar_bar=False, culling=False
+        )
         apply_camera(plotter, camera, mesh.vertices)
         img = np.asarray(plotter.screenshot(return_img=True, transparent_background=False))[..., :3]
         _check_size(plotter, camera, img)
@@ -236,9 +256,9 @@ def tone_table(mesh: Mesh, options: ToneOptions) -> np.ndarray:
     mats = mesh.materials or ()
     n_mat = max(len(mats), int(mesh.face_material.max(initial=0)) + 1)
     base = [mats[m].color if m < len(mats) else DEFAULT_COLOR for m in range(n_mat)]
-    return np.array(
-        [[_hex_rgb(shade.fill(b, cel)) for cel in ramp.cel_colors] for b in base], dtype=np.uint8
-    ).reshape(n_mat, ramp.n_tones, 3)
+    return np.array([[_hex_rgb(shade.fill(b, cel)) for cel in ramp.cel_colors] for b in base], dtype=np.uint8).reshape(
+        n_mat, ramp.n_tones, 3
+    )
 
 
 def tone_polydata(mesh: Mesh, camera: Camera, options: ToneOptions) -> tuple[Any, dict[str, Any]]:
@@ -278,8 +298,13 @@ def tone_polydata(mesh: Mesh, camera: Camera, options: ToneOptions) -> tuple[Any
     lut = pv.LookupTable()
     lut.values = np.column_stack([rgb, np.full(len(rgb), 255, dtype=np.uint8)])
     lut.scalar_range = (0.0, 2.0 * n_mat)
-    return poly, {"scalars": "lineart_tone", "cmap": lut, "clim": (0.0, 2.0 * n_mat),
-                  "interpolate_before_map": True, "preference": "point"}
+    return poly, {
+        "scalars": "lineart_tone",
+        "cmap": lut,
+        "clim": (0.0, 2.0 * n_mat),
+        "interpolate_before_map": True,
+        "preference": "point",
+    }
 
 
 def _segments_polydata(world: np.ndarray) -> Any:
@@ -291,8 +316,7 @@ def _segments_polydata(world: np.ndarray) -> Any:
     return pv.PolyData(pts, lines=cells)
 
 
-def add_drawing(plotter: Any, drawing: Drawing, *, line_width: float = 2.0,
-                hidden_opacity: float = 0.45) -> None:
+def add_drawing(plotter: Any, drawing: Drawing, *, line_width: float = 2.0, hidden_opacity: float = 0.45) -> None:
     """Add the drawing's pieces to ``plotter`` as 3D lines coloured per layer (see
     :data:`LAYER_COLORS`). Visible lines are depth-tested (the surface is pushed back with a
     polygon offset so lines on it win); hidden ones are drawn faint over everything.
@@ -301,20 +325,32 @@ def add_drawing(plotter: Any, drawing: Drawing, *, line_width: float = 2.0,
 
     strokes = getattr(drawing, "strokes", None)
     if strokes is None:
-        raise OptionError("this drawing carries no 3D pieces (drawing.strokes is None): "
-                          "make it with lineart.render or lineart.Renderer")
+        raise OptionError(
+            "this drawing carries no 3D pieces (drawing.strokes is None): "
+            "make it with lineart.render or lineart.Renderer"
+        )
     visible = strokes.qi == 0
     for index, (name, _flag) in enumerate(LINE_LAYERS):
         sel = visible & (strokes.layer == index)
         if sel.any():
-            plotter.add_mesh(_segments_polydata(strokes.world[sel]), color=LAYER_COLORS.get(name, (0, 0, 0)),
-                             line_width=line_width, lighting=False, name=f"lineart-{name}",
-                             render_lines_as_tubes=False)
+            plotter.add_mesh(
+                _segments_polydata(strokes.world[sel]),
+                color=LAYER_COLORS.get(name, (0, 0, 0)),
+                line_width=line_width,
+                lighting=False,
+                name=f"lineart-{name}",
+                render_lines_as_tubes=False,
+            )
     hid = ~visible
     if hid.any() and "hidden" in drawing.layer_names:
-        actor = plotter.add_mesh(_segments_polydata(strokes.world[hid]), color=LAYER_COLORS["hidden"],
-                                 line_width=max(1.0, line_width / 2), opacity=hidden_opacity,
-                                 lighting=False, name="lineart-hidden")
+        actor = plotter.add_mesh(
+            _segments_polydata(strokes.world[hid]),
+            color=LAYER_COLORS["hidden"],
+            line_width=max(1.0, line_width / 2),
+            opacity=hidden_opacity,
+            lighting=False,
+            name="lineart-hidden",
+        )
         _draw_on_top(plotter, actor)
 
 
@@ -335,11 +371,23 @@ def _draw_on_top(plotter: Any, actor: Any) -> None:
     plotter._lineart_overlay = overlay  # keep a reference for the plotter's lifetime
 
 
-def preview(source: Any, camera: Camera | dict | str | None = None, *, drawing: Drawing | None = None,
-            view: str = "iso", ortho: bool = False, size: tuple[int, int] | None = None,
-            fov_deg: float | None = None, up_axis: str | None = None, crease_deg: float = 60.0,
-            hidden: bool = True, line_width: float = 2.0, off_screen: bool = False,
-            notebook: bool | None = None, tones: ToneOptions | int | None = None) -> Any:
+def preview(
+    source: Any,
+    camera: Camera | dict | str | None = None,
+    *,
+    drawing: Drawing | None = None,
+    view: str = "iso",
+    ortho: bool = False,
+    size: tuple[int, int] | None = None,
+    fov_deg: float | None = None,
+    up_axis: str | None = None,
+    crease_deg: float = 60.0,
+    hidden: bool = True,
+    line_width: float = 2.0,
+    off_screen: bool = False,
+    notebook: bool | None = None,
+    tones: ToneOptions | int | None = None,
+) -> Any:
     """A ``pyvista.Plotter`` with the mesh flat-shaded and its classified edges as coloured 3D
     lines, through the same camera :func:`lineart.render` would use.
 
@@ -355,8 +403,16 @@ def preview(source: Any, camera: Camera | dict | str | None = None, *, drawing: 
 
     renderer = source if isinstance(source, Renderer) else Renderer(source, up_axis=up_axis)
     if drawing is None:
-        drawing = renderer.render(camera, view=view, ortho=ortho, size=size, fov_deg=fov_deg,
-                                  up_axis=up_axis, crease_deg=crease_deg, hidden=hidden)
+        drawing = renderer.render(
+            camera,
+            view=view,
+            ortho=ortho,
+            size=size,
+            fov_deg=fov_deg,
+            up_axis=up_axis,
+            crease_deg=crease_deg,
+            hidden=hidden,
+        )
     cam = drawing.camera
     pv = pyvista_module()
     plotter = new_plotter(cam.width, cam.height, off_screen=off_screen, notebook=notebook)
@@ -365,8 +421,13 @@ def preview(source: Any, camera: Camera | dict | str | None = None, *, drawing: 
 
     tone_opts = tones if isinstance(tones, ToneOptions) or tones is None else ToneOptions.build(tones)
     if tone_opts is None:
-        mesh_actor = plotter.add_mesh(to_polydata(renderer.mesh), color=(SURFACE_GREY,) * 3, smooth_shading=False,
-                                      show_scalar_bar=False, name="lineart-mesh")
+        mesh_actor = plotter.add_mesh(
+            to_polydata(renderer.mesh),
+            color=(SURFACE_GREY,) * 3,
+            smooth_shading=False,
+            show_scalar_bar=False,
+            name="lineart-mesh",
+        )
     else:
         poly, kwargs = tone_polydata(renderer.mesh, cam, tone_opts)
         mesh_actor = plotter.add_mesh(poly, lighting=False, show_scalar_bar=False, name="lineart-mesh", **kwargs)
@@ -392,7 +453,19 @@ def screenshot(source: Any, path: str | Path, camera: Camera | dict | str | None
 
 
 __all__ = [
-    "preview", "screenshot", "has_display", "apply_camera", "clipping_range", "new_plotter", "render_face_ids",
-    "render_shaded", "add_drawing", "to_polydata", "tone_polydata", "tone_table", "pyvista_module", "PreviewError",
+    "preview",
+    "screenshot",
+    "has_display",
+    "apply_camera",
+    "clipping_range",
+    "new_plotter",
+    "render_face_ids",
+    "render_shaded",
+    "add_drawing",
+    "to_polydata",
+    "tone_polydata",
+    "tone_table",
+    "pyvista_module",
+    "PreviewError",
     "LAYER_COLORS",
 ]

@@ -44,7 +44,7 @@ def _pair_ends(node: np.ndarray, direction: np.ndarray) -> np.ndarray:
         partner[sj] = si
     # degree 4 and more (rare): greedy straightest pairs, node by node
     for f, k in zip(first[deg >= 4].tolist(), deg[deg >= 4].tolist()):
-        s = order[f:f + k]
+        s = order[f : f + k]
         d = direction[s]
         score = d @ d.T
         iu, ju = np.triu_indices(k, 1)
@@ -296,6 +296,5 @@ def _drop_repeats(paths: Paths, tol_px: float) -> Paths:
     near_prev = np.zeros(n, dtype=bool)
     near_prev[1:] = np.linalg.norm(v[1:] - v[:-1], axis=1) <= tol_px
     near_prev &= idx > first
-    wrap = closed & (idx == last) & (idx > first) & \
-        (np.linalg.norm(v - v[first], axis=1) <= tol_px)
+    wrap = closed & (idx == last) & (idx > first) & (np.linalg.norm(v - v[first], axis=1) <= tol_px)
     return _keep_vertices(paths, ~(near_prev | wrap), path_of)

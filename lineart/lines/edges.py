@@ -53,8 +53,9 @@ LINE_LAYERS: tuple[tuple[str, EdgeType], ...] = (
     ("material", EdgeType.MATERIAL),
     ("intersection", EdgeType.INTERSECTION),
 )
-DRAWN_TYPES = (EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.CREASE | EdgeType.MATERIAL
-               | EdgeType.FOLD | EdgeType.BEVEL)
+DRAWN_TYPES = (
+    EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.CREASE | EdgeType.MATERIAL | EdgeType.FOLD | EdgeType.BEVEL
+)
 #: Edges that can hide what lies behind them in the image (visibility changes where others cross).
 OCCLUDING_TYPES = EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.NON_MANIFOLD
 
@@ -223,8 +224,7 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = 60.0, *, cull: bool
     keep = (types & int(DRAWN_TYPES)) != 0
     if cull:
         keep &= ~_cullable(mesh, camera, wedge, front)
-    return EdgeSet(edge=cand[keep], types=types[keep], wedge=wedge[keep], front=front,
-                   crease_deg=float(crease_deg))
+    return EdgeSet(edge=cand[keep], types=types[keep], wedge=wedge[keep], front=front, crease_deg=float(crease_deg))
 
 
 #: Faces seen more obliquely than this (cosine between normal and view) may show a fold.
@@ -262,8 +262,8 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
     p3, _ = camera.project(mesh.vertices[third])
     side = np.sign(((p3 - pm) * nrm).sum(1))
     side = np.where(side == 0, 1.0, side)
-    o0, d0 = camera.pixel_rays(pm + 0.5 * side[:, None] * nrm)   # ray on face 0's side
-    o1, d1 = camera.pixel_rays(pm - 0.5 * side[:, None] * nrm)   # ray on face 1's side
+    o0, d0 = camera.pixel_rays(pm + 0.5 * side[:, None] * nrm)  # ray on face 0's side
+    o1, d1 = camera.pixel_rays(pm - 0.5 * side[:, None] * nrm)  # ray on face 1's side
     n0, n1 = normals[f[:, 0]], normals[f[:, 1]]
 
     def hit(o, d, n, q):

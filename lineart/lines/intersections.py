@@ -152,5 +152,4 @@ def intersection_segments(mesh: Mesh, events: PierceEvents) -> IntersectionSegme
     e0, e1 = ev_id[two], ev_id[two + 1]
     world = np.stack([events.point[e0], events.point[e1]], axis=1)
     ok = np.linalg.norm(world[:, 1] - world[:, 0], axis=1) > 1e-9 * mesh.scale
-    return IntersectionSegments(world[ok], np.stack([lo[two], hi[two]], axis=1)[ok],
-                                np.stack([e0, e1], axis=1)[ok])
+    return IntersectionSegments(world[ok], np.stack([lo[two], hi[two]], axis=1)[ok], np.stack([e0, e1], axis=1)[ok])

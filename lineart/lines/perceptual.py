@@ -21,8 +21,17 @@ from lineart.lines.visibility import Occluder, Strokes
 from lineart.mesh.model import Mesh
 
 
-def _pair_line(mesh: Mesh, camera: Camera, fa: np.ndarray, pa: np.ndarray, da: np.ndarray,
-               fb: np.ndarray, pb: np.ndarray, db: np.ndarray, cos_crease: float) -> np.ndarray:
+def _pair_line(
+    mesh: Mesh,
+    camera: Camera,
+    fa: np.ndarray,
+    pa: np.ndarray,
+    da: np.ndarray,
+    fb: np.ndarray,
+    pb: np.ndarray,
+    db: np.ndarray,
+    cos_crease: float,
+) -> np.ndarray:
     """Whether two neighbouring image samples show a line between them.
 
     ``f*`` (N,) hit face (-1: background), ``p*`` (N, 3) hit points, ``d*`` (N, 3) unit ray
@@ -58,7 +67,8 @@ def _pair_line(mesh: Mesh, camera: Camera, fa: np.ndarray, pa: np.ndarray, da: n
     foot_a = np.asarray(camera.footprint(depth_a), dtype=np.float64)
     foot_b = np.asarray(camera.footprint(depth_b), dtype=np.float64)
     cont = (plane_gap(na, qa, pb[i], db[i]) <= DEPTH_JUMP_FOOTPRINTS * foot_b) | (
-        plane_gap(nb, qb, pa[i], da[i]) <= DEPTH_JUMP_FOOTPRINTS * foot_a)
+        plane_gap(nb, qb, pa[i], da[i]) <= DEPTH_JUMP_FOOTPRINTS * foot_a
+    )
     # two-sided normals, turned towards the viewer
     sa = np.where(np.einsum("ij,ij->i", na, da[i]) > 0, -1.0, 1.0)
     sb = np.where(np.einsum("ij,ij->i", nb, db[i]) > 0, -1.0, 1.0)
@@ -80,8 +90,17 @@ def _pair_line(mesh: Mesh, camera: Camera, fa: np.ndarray, pa: np.ndarray, da: n
     return line
 
 
-def _rebuild(strokes: Strokes, vis: np.ndarray, owner: np.ndarray, mu0: np.ndarray, mu1: np.ndarray,
-             keep: np.ndarray, camera: Camera, world: np.ndarray, node_base: int | None = None) -> Strokes:
+def _rebuild(
+    strokes: Strokes,
+    vis: np.ndarray,
+    owner: np.ndarray,
+    mu0: np.ndarray,
+    mu1: np.ndarray,
+    keep: np.ndarray,
+    camera: Camera,
+    world: np.ndarray,
+    node_base: int | None = None,
+) -> Strokes:
     """Visible pieces cut into sub-pieces (image parameters ``mu0``..``mu1`` of piece
     ``owner``), of which ``keep`` survive: merge kept neighbours back into pieces. Cut ends get
     fresh node ids from ``node_base`` on (default: above every node of ``strokes``)."""
@@ -112,10 +131,15 @@ def _rebuild(strokes: Strokes, vis: np.ndarray, owner: np.ndarray, mu0: np.ndarr
     nodes[cut0, 0] = fresh + 2 * np.flatnonzero(cut0)
     nodes[cut1, 1] = fresh + 2 * np.flatnonzero(cut1) + 1
     kept = Strokes(
-        source=strokes.source[vis][ro], edge=strokes.edge[vis][ro], types=strokes.types[vis][ro],
-        layer=strokes.layer[vis][ro], lam=new_lam, world=np.stack([wa, wb], axis=1),
+        source=strokes.source[vis][ro],
+        edge=strokes.edge[vis][ro],
+        types=strokes.types[vis][ro],
+        layer=strokes.layer[vis][ro],
+        lam=new_lam,
+        world=np.stack([wa, wb], axis=1),
         px=np.stack([camera.project(wa)[0], camera.project(wb)[0]], axis=1),
-        qi=np.zeros(len(ro), dtype=np.int16), nodes=nodes,
+        qi=np.zeros(len(ro), dtype=np.int16),
+        nodes=nodes,
     )
     hidden = strokes.select(strokes.qi != 0)
     return Strokes.concatenate([kept, hidden])
@@ -132,8 +156,11 @@ def drop_redundant_folds(strokes: Strokes, tol_px: float = 3.0) -> Strokes:
 
     from lineart.lines.edges import EdgeType
 
-    fold = (strokes.qi == 0) & ((strokes.types & int(EdgeType.FOLD)) != 0) & \
-        ((strokes.types & int(EdgeType.SILHOUETTE | EdgeType.BORDER)) == 0)
+    fold = (
+        (strokes.qi == 0)
+        & ((strokes.types & int(EdgeType.FOLD)) != 0)
+        & ((strokes.types & int(EdgeType.SILHOUETTE | EdgeType.BORDER)) == 0)
+    )
     sil = (strokes.qi == 0) & ((strokes.types & int(EdgeType.SILHOUETTE | EdgeType.BORDER)) != 0)
     fi, si = np.flatnonzero(fold), np.flatnonzero(sil)
     if len(fi) == 0 or len(si) == 0:
@@ -189,8 +216,17 @@ def _pixel_pairs(px: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
     return np.concatenate(out_s), np.concatenate(out_a), np.concatenate(out_b), np.concatenate(out_t)
 
 
-def perceptible(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes, crease_deg: float,
-                *, step_px: float = 4.0, min_share: float = 0.3, node_base: int | None = None) -> Strokes:
+def perceptible(
+    mesh: Mesh,
+    camera: Camera,
+    occluder: Occluder,
+    strokes: Strokes,
+    crease_deg: float,
+    *,
+    step_px: float = 4.0,
+    min_share: float = 0.3,
+    node_base: int | None = None,
+) -> Strokes:
     """Keep the parts of visible pieces that the image actually shows as a line.
 
     An exactly visible edge is not always a visible line at the drawing's resolution: a tiny
@@ -231,7 +267,7 @@ def perceptible(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
     far = np.full(len(o), 1e3 * mesh.scale + float(np.linalg.norm(camera.eye - occluder.centre)))
     face, t = occluder.intersect(o, d, far)
     p = o + np.where(np.isfinite(t), t, 0.0)[:, None] * d
-    ia, ib = inv[:len(sp)], inv[len(sp):]
+    ia, ib = inv[: len(sp)], inv[len(sp) :]
     cc = float(np.cos(np.radians(crease_deg)))
     ok = _pair_line(mesh, camera, face[ia], p[ia], d[ia], face[ib], p[ib], d[ib], cc)
     # each pair belongs to the sub-piece holding its parameter
@@ -245,7 +281,6 @@ def perceptible(mesh: Mesh, camera: Camera, occluder: Occluder, strokes: Strokes
     if none.any():
         keep = _follow_neighbours(keep, none, owner, strokes.nodes[vis])
     return _rebuild(strokes, vis, owner, mu0, mu1, keep, camera, world, node_base)
-
 
 
 def _follow_neighbours(keep: np.ndarray, none: np.ndarray, owner: np.ndarray, nodes: np.ndarray) -> np.ndarray:
@@ -301,8 +336,14 @@ def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, c
     cos_crease = np.cos(np.radians(crease_deg))
     # faces seen from the same side: front-front, or back-back on open surfaces (seen from behind)
     seen = front | ~mesh.face_closed
-    cand = np.flatnonzero(two & (front[pairs.f0] == front[g1]) & seen[pairs.f0] & seen[g1]
-                          & (pairs.cos < cos_min) & (pairs.cos > cos_crease + 1e-12))
+    cand = np.flatnonzero(
+        two
+        & (front[pairs.f0] == front[g1])
+        & seen[pairs.f0]
+        & seen[g1]
+        & (pairs.cos < cos_min)
+        & (pairs.cos > cos_crease + 1e-12)
+    )
     cand = np.setdiff1d(cand, edges.edge, assume_unique=True)
     if len(cand) == 0:
         return edges
@@ -359,13 +400,22 @@ def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, c
     new = np.concatenate([cand[is_bevel], cand[is_fold]])
     if len(new) == 0:
         return edges
-    new_types = np.concatenate([np.full(int(is_bevel.sum()), int(EdgeType.BEVEL), dtype=np.uint8),
-                                np.full(int(is_fold.sum()), int(EdgeType.FOLD), dtype=np.uint8)])
+    new_types = np.concatenate(
+        [
+            np.full(int(is_bevel.sum()), int(EdgeType.BEVEL), dtype=np.uint8),
+            np.full(int(is_fold.sum()), int(EdgeType.FOLD), dtype=np.uint8),
+        ]
+    )
     order = np.argsort(np.concatenate([edges.edge, new]), kind="stable")
     types = np.concatenate([edges.types, new_types])
     wedge = np.concatenate([edges.wedge, np.stack([pairs.f0[new], pairs.f1[new]], axis=1)])
-    return EdgeSet(edge=np.concatenate([edges.edge, new])[order], types=types[order], wedge=wedge[order],
-                   front=edges.front, crease_deg=edges.crease_deg)
+    return EdgeSet(
+        edge=np.concatenate([edges.edge, new])[order],
+        types=types[order],
+        wedge=wedge[order],
+        front=edges.front,
+        crease_deg=edges.crease_deg,
+    )
 
 
 def drop_redundant_bevels(mesh: Mesh, strokes: Strokes, tol_px: float = 1.5) -> Strokes:
@@ -397,7 +447,8 @@ def _drop_alongside(mesh: Mesh, strokes: Strokes, kind, against, tol_px: float) 
         # a neighbour that turns more (smaller cosine; ties: the lower edge id) wins
         o, b = other[t], cand[q]
         sharper = (strokes.edge[o] != strokes.edge[b]) & (
-            (cos[o] < cos[b]) | ((cos[o] == cos[b]) & (strokes.edge[o] < strokes.edge[b])))
+            (cos[o] < cos[b]) | ((cos[o] == cos[b]) & (strokes.edge[o] < strokes.edge[b]))
+        )
         hit = np.zeros(len(cand), dtype=bool)
         hit[q[sharper]] = True
         near = hit if near is None else near & hit

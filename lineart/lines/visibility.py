@@ -72,8 +72,7 @@ class Occluder:
         res = self._scene.run(o, d, dists=dist, output=1)
         return res["primID"], res["tfar"]
 
-    def cast_normalized(self, o: np.ndarray, d: np.ndarray,
-                        dist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def cast_normalized(self, o: np.ndarray, d: np.ndarray, dist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """First hits in the normalized frame: ``o``, ``d`` (N, 3) float32 (``d`` unit), ``dist``
         (N,) float32 limits. Returns ``(prim (N,) int32, -1 for none; tfar (N,) float32)``."""
         n = len(o)
@@ -87,12 +86,11 @@ class Occluder:
         chunks = list(pairwise(bounds))
         if len(chunks) > 1:
             with ThreadPoolExecutor(len(chunks)) as pool:
-                results = list(pool.map(lambda c: self._run(o[c[0]:c[1]], d[c[0]:c[1]], dist[c[0]:c[1]]), chunks))
+                results = list(pool.map(lambda c: self._run(o[c[0] : c[1]], d[c[0] : c[1]], dist[c[0] : c[1]]), chunks))
             return np.concatenate([r[0] for r in results]), np.concatenate([r[1] for r in results])
         return self._run(o, d, dist)
 
-    def intersect(self, origins: np.ndarray, directions: np.ndarray,
-                  tfar: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def intersect(self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """First hits of rays. ``origins`` (N, 3) world, ``directions`` (N, 3) unit, ``tfar``
         (N,) world distance limit. Returns ``(face (N,) int64, -1 for none; t (N,) world)``."""
         o = (np.asarray(origins, dtype=np.float64) - self.centre) * self.unit
@@ -191,9 +189,16 @@ class Strokes:
         return Strokes(**{k: np.concatenate([getattr(x, k) for x in items]) for k in Strokes.__dataclass_fields__})
 
 
-def resolve(mesh: Mesh, cands: Candidates, camera: Camera, occluder: Occluder, *,
-            events: PierceEvents | None = None, max_qi: int = 0,
-            timings: dict[str, float] | None = None) -> Strokes:
+def resolve(
+    mesh: Mesh,
+    cands: Candidates,
+    camera: Camera,
+    occluder: Occluder,
+    *,
+    events: PierceEvents | None = None,
+    max_qi: int = 0,
+    timings: dict[str, float] | None = None,
+) -> Strokes:
     """Split candidates where visibility can change and decide every piece by rays.
 
     ``events``: pierce points of mesh edges (:func:`lineart.intersections.pierce_events`); mesh
@@ -217,8 +222,9 @@ def resolve(mesh: Mesh, cands: Candidates, camera: Camera, occluder: Occluder, *
     cv = cands.verts[cand]
 
     # ---- 3. image-space crossings with occluding contours
-    split_c, split_l = _crossings(cands.types[cand], cv, P0, P1, Z0, Z1, L0, L1, persp,
-                                  extra=_near_cuts(mesh, camera, near))
+    split_c, split_l = _crossings(
+        cands.types[cand], cv, P0, P1, Z0, Z1, L0, L1, persp, extra=_near_cuts(mesh, camera, near)
+    )
     # ---- 4. pierce points of the mesh edges among the candidates
     pc, pl = _event_splits(cands.edge[cand], events, L0, L1)
     clock("split")
@@ -260,8 +266,11 @@ def resolve(mesh: Mesh, cands: Candidates, camera: Camera, occluder: Occluder, *
     # behind that face along the way: such pieces are decided per pixel-long sub-piece
     g = np.flatnonzero(grazed)
     piece_px = np.zeros(len(pcand))
-    piece_px[g] = np.linalg.norm(camera.project(a[src[g]] + pl1[g, None] * (b[src[g]] - a[src[g]]))[0]
-                                 - camera.project(a[src[g]] + pl0[g, None] * (b[src[g]] - a[src[g]]))[0], axis=1)
+    piece_px[g] = np.linalg.norm(
+        camera.project(a[src[g]] + pl1[g, None] * (b[src[g]] - a[src[g]]))[0]
+        - camera.project(a[src[g]] + pl0[g, None] * (b[src[g]] - a[src[g]]))[0],
+        axis=1,
+    )
     sub = grazed & (piece_px > GRAZE_STEP_PX)
     if sub.any():
         count = np.where(sub, np.clip(np.ceil(piece_px / GRAZE_STEP_PX), 2, GRAZE_MAX_SUB), 1).astype(np.int64)
@@ -288,7 +297,7 @@ def resolve(mesh: Mesh, cands: Candidates, camera: Camera, occluder: Occluder, *
     brk = np.ones(len(pcand), dtype=bool)
     brk[1:] = ~adjacent[:-1] | (qi[1:] != qi[:-1])
     first = np.flatnonzero(brk)
-    lastp = (np.append(first[1:], len(pcand)) - 1)[:len(first)].astype(np.int64)
+    lastp = (np.append(first[1:], len(pcand)) - 1)[: len(first)].astype(np.int64)
     rsrc = cand[pcand[first]]
     r_l0, r_l1 = pl0[first], pl1[lastp]
     node0 = start_id[first]
@@ -297,9 +306,14 @@ def resolve(mesh: Mesh, cands: Candidates, camera: Camera, occluder: Occluder, *
     wb = a[rsrc] + r_l1[:, None] * (b[rsrc] - a[rsrc])
     px = np.stack([camera.project(wa)[0], camera.project(wb)[0]], axis=1)
     return Strokes(
-        source=rsrc, edge=cands.edge[rsrc], types=cands.types[rsrc],
-        layer=primary_layer(cands.types[rsrc]), lam=np.stack([r_l0, r_l1], axis=1),
-        world=np.stack([wa, wb], axis=1), px=px, qi=qi[first].astype(np.int16),
+        source=rsrc,
+        edge=cands.edge[rsrc],
+        types=cands.types[rsrc],
+        layer=primary_layer(cands.types[rsrc]),
+        lam=np.stack([r_l0, r_l1], axis=1),
+        world=np.stack([wa, wb], axis=1),
+        px=px,
+        qi=qi[first].astype(np.int16),
         nodes=np.stack([node0, node1], axis=1),
     )
 
@@ -310,8 +324,9 @@ GRAZE_STEP_PX = 1.0
 GRAZE_MAX_SUB = 64
 
 
-def _event_splits(edge: np.ndarray, events: PierceEvents | None, L0: np.ndarray,
-                  L1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _event_splits(
+    edge: np.ndarray, events: PierceEvents | None, L0: np.ndarray, L1: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Pierce events on the (clipped) candidates: ``(candidate index (M,), parameter (M,))``."""
     if events is None or len(events) == 0 or len(edge) == 0:
         return np.zeros(0, np.int64), np.zeros(0)
@@ -329,8 +344,9 @@ def _event_splits(edge: np.ndarray, events: PierceEvents | None, L0: np.ndarray,
     return c[inside], lam[inside]
 
 
-def segment_crossings(a0: np.ndarray, a1: np.ndarray, b0: np.ndarray, b1: np.ndarray,
-                      tol_px: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+def segment_crossings(
+    a0: np.ndarray, a1: np.ndarray, b0: np.ndarray, b1: np.ndarray, tol_px: float = 1e-6
+) -> tuple[np.ndarray, np.ndarray]:
     """Where image segments ``a0 -> a1`` cross ``b0 -> b1`` (all (N, 2) pixels), pairwise.
 
     Returns ``(ok (N,) bool, s (N,))``: the crossing lies strictly inside segment a (more than
@@ -377,9 +393,18 @@ def _near_cuts(mesh: Mesh, camera: Camera, near: float) -> np.ndarray:
     return segs[np.isfinite(segs).all(axis=(1, 2))]
 
 
-def _crossings(types: np.ndarray, ev: np.ndarray, P0: np.ndarray, P1: np.ndarray,
-               Z0: np.ndarray, Z1: np.ndarray, L0: np.ndarray, L1: np.ndarray,
-               persp: bool, extra: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def _crossings(
+    types: np.ndarray,
+    ev: np.ndarray,
+    P0: np.ndarray,
+    P1: np.ndarray,
+    Z0: np.ndarray,
+    Z1: np.ndarray,
+    L0: np.ndarray,
+    L1: np.ndarray,
+    persp: bool,
+    extra: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """Crossings of candidate images with occluding-contour images (STR-tree over bounding boxes,
     then an exact segment test with a 1e-6 px tolerance; a contour ending on a candidate counts).
     ``extra`` (S, 2, 2): more occluding boundaries in pixels (near-plane cuts).
@@ -401,8 +426,9 @@ def _crossings(types: np.ndarray, ev: np.ndarray, P0: np.ndarray, P1: np.ndarray
     keep = qi != s_id[si]
     # segments sharing a mesh vertex meet only there (unless collinear): skip them
     e_q, e_s = ev[qi], s_ev[si]
-    sv = ((e_q[:, 0] == e_s[:, 0]) | (e_q[:, 0] == e_s[:, 1]) | (e_q[:, 1] == e_s[:, 0])
-          | (e_q[:, 1] == e_s[:, 1])) & (e_q[:, 0] >= 0)
+    sv = ((e_q[:, 0] == e_s[:, 0]) | (e_q[:, 0] == e_s[:, 1]) | (e_q[:, 1] == e_s[:, 0]) | (e_q[:, 1] == e_s[:, 1])) & (
+        e_q[:, 0] >= 0
+    )
     keep &= ~sv
     qi, si = qi[keep], si[keep]
     ok, s = segment_crossings(P0[qi], P1[qi], S[si, 0], S[si, 1])
@@ -411,9 +437,16 @@ def _crossings(types: np.ndarray, ev: np.ndarray, P0: np.ndarray, P1: np.ndarray
     return qi, lam
 
 
-def count_sheets(mesh: Mesh, occluder: Occluder, origins: np.ndarray, dirs: np.ndarray, tmax: np.ndarray,
-                 max_qi: int, ignored: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
-                 rounds: int = 64) -> np.ndarray:
+def count_sheets(
+    mesh: Mesh,
+    occluder: Occluder,
+    origins: np.ndarray,
+    dirs: np.ndarray,
+    tmax: np.ndarray,
+    max_qi: int,
+    ignored: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
+    rounds: int = 64,
+) -> np.ndarray:
     """Quantitative invisibility along rays ``origins`` + t ``dirs`` (N, 3), t < ``tmax`` (N,):
     the sheets hit in front, walking from hit to hit. ``ignored(idx, face, t_hit)`` says which
     hits (rays ``idx``, faces, distances) do not count; of the others, front faces of closed
@@ -450,15 +483,24 @@ def count_sheets(mesh: Mesh, occluder: Occluder, origins: np.ndarray, dirs: np.n
     return np.minimum(np.where(occluded & (qi == 0), 1, qi), need)
 
 
-def _qi(mesh: Mesh, occluder: Occluder, camera: Camera, points: np.ndarray, ev: np.ndarray,
-        own: np.ndarray, max_qi: int, rounds: int = 64,
-        grazed: np.ndarray | None = None) -> np.ndarray:
+def _qi(
+    mesh: Mesh,
+    occluder: Occluder,
+    camera: Camera,
+    points: np.ndarray,
+    ev: np.ndarray,
+    own: np.ndarray,
+    max_qi: int,
+    rounds: int = 64,
+    grazed: np.ndarray | None = None,
+) -> np.ndarray:
     """Quantitative invisibility of ``points`` (N, 3) lying on lines with end vertices ``ev``
     (N, 2; -1 where none) and own faces ``own`` (N, 2; -1 where none).
 
     A hit is ignored when its face holds the line (both end vertices, or an own face), or when
-    it lies on a face around one of the line's end vertices within :data:`~lineart.core.tolerances.GRAZE_FOOTPRINTS` pixel footprints of the
-    point (grazing hits at a silhouette), or when it is within the depth tolerance of the point.
+    it lies on a face around one of the line's end vertices within
+    :data:`~lineart.core.tolerances.GRAZE_FOOTPRINTS` pixel footprints of the point (grazing
+    hits at a silhouette), or when it is within the depth tolerance of the point.
     With ``max_qi == 0`` the result is 0 or 1. ``grazed`` (N,) bool, if given, is set where a
     hit was ignored as grazing (the answer may then change along the line)."""
     if len(points) == 0:
@@ -480,5 +522,3 @@ def _qi(mesh: Mesh, occluder: Occluder, camera: Camera, points: np.ndarray, ev: 
 
     tmax = dist - (1e-6 * mesh.scale + 0.02 * foot)
     return count_sheets(mesh, occluder, origins, dirs, tmax, max_qi, ignored, rounds)
-
-

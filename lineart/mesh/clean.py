@@ -104,7 +104,8 @@ def _cluster_points(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarra
 
 
 def _cluster_all(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarray:
-    """:func:`_cluster_points` on every point (no candidate filter). ``pts`` (N, 3) float64, ``group`` (N,) int. Exact duplicates are found by hashing,
+    """:func:`_cluster_points` on every point (no candidate filter). ``pts`` (N, 3) float64,
+    ``group`` (N,) int. Exact duplicates are found by hashing,
     near ones by a sweep along x (only points within ``tol`` in x can be within ``tol``),
     checked with a KD-tree. Returns (N,) int64."""
     from scipy.spatial import cKDTree
@@ -172,8 +173,9 @@ def _face_keys(faces: np.ndarray, n_vertices: int) -> np.ndarray:
     return _row_hash(s.astype(np.float64))
 
 
-def _drop_bad_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float,
-                    cross: np.ndarray | None = None) -> tuple[np.ndarray, int, int]:
+def _drop_bad_faces(
+    vertices: np.ndarray, faces: np.ndarray, area_tol: float, cross: np.ndarray | None = None
+) -> tuple[np.ndarray, int, int]:
     """Indices of faces to keep: not degenerate (repeated vertex or area <= area_tol) and not a
     duplicate of an earlier face (same vertex set). Returns (keep, n_degenerate, n_duplicate).
     ``cross``: the faces' :func:`face_cross`, if already known."""
@@ -196,8 +198,9 @@ def _drop_bad_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float,
     return unique_keep, int(degenerate.sum()), int(len(keep) - len(unique_keep))
 
 
-def _clean_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float,
-                 cross: np.ndarray) -> tuple[np.ndarray, int, int, Topology]:
+def _clean_faces(
+    vertices: np.ndarray, faces: np.ndarray, area_tol: float, cross: np.ndarray
+) -> tuple[np.ndarray, int, int, Topology]:
     """:func:`_drop_bad_faces` that looks for duplicates only where the topology allows them.
 
     Two faces with the same vertex set share all three edges. So a face with a border edge has
@@ -219,7 +222,9 @@ def _clean_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float,
     first = topo.faces[topo.offsets[:-1]]
     second = topo.faces[np.minimum(topo.offsets[:-1] + 1, len(topo.faces) - 1)]
     other = (first + second)[fe] - np.arange(len(kept))[:, None]  # the neighbour across manifold edges
-    maybe = ~(v == 1).any(axis=1) & ((v >= 3).any(axis=1) | ((other[:, 0] == other[:, 1]) & (other[:, 1] == other[:, 2])))
+    maybe = ~(v == 1).any(axis=1) & (
+        (v >= 3).any(axis=1) | ((other[:, 0] == other[:, 1]) & (other[:, 1] == other[:, 2]))
+    )
     cand = np.flatnonzero(maybe)
     if len(cand) < 2:
         return keep, n_degenerate, 0, topo
@@ -239,8 +244,9 @@ def _clean_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float,
     return unique_keep, n_degenerate, int(drop_mask.sum()), build_topology(f[unique_keep], len(vertices))
 
 
-def _stitch(vertices: np.ndarray, faces: np.ndarray, tol: float,
-            topo: Topology) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int]:
+def _stitch(
+    vertices: np.ndarray, faces: np.ndarray, tol: float, topo: Topology
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int]:
     """Stitch coincident border edges (within ``tol``, world units) across pieces and parts.
 
     1. Border vertices closer than ``tol`` that share no edge are merged (lowest index wins).
@@ -339,8 +345,9 @@ def _stitch(vertices: np.ndarray, faces: np.ndarray, tol: float,
     return vertices, faces_out, parent_out, n_stitched, int(sel.sum())
 
 
-def _orient(faces: np.ndarray, n_vertices: int, vertices: np.ndarray, topo: Topology,
-            cross: np.ndarray) -> tuple[np.ndarray, int, int, Topology, tuple[np.ndarray, np.ndarray], np.ndarray]:
+def _orient(
+    faces: np.ndarray, n_vertices: int, vertices: np.ndarray, topo: Topology, cross: np.ndarray
+) -> tuple[np.ndarray, int, int, Topology, tuple[np.ndarray, np.ndarray], np.ndarray]:
     """Make the winding consistent across manifold edges, component by component, and turn
     closed components outward (positive volume). Returns ``(faces, n_flipped, n_inverted,
     topology, (component labels, closed flags), cross)`` for the returned faces; ``cross`` is
@@ -445,7 +452,8 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
     if tolerances.seam > 0:
         n_before = len(vertices)
         vertices, new_faces, parent, report.stitched_vertices, report.t_junctions = _stitch(
-            vertices, faces, tolerances.seam * diag, topo)
+            vertices, faces, tolerances.seam * diag, topo
+        )
         if report.stitched_vertices or report.t_junctions or len(vertices) != n_before:
             faces, mat, part = new_faces, mat[parent], part[parent]
             cross = face_cross(vertices, faces)
@@ -454,7 +462,8 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
             report.duplicate_faces += dup2
             faces, mat, part, cross = faces[keep], mat[keep], part[keep], cross[keep]
     faces, report.flipped_faces, report.inverted_components, topo, comps, cross = _orient(
-        faces, len(vertices), vertices, topo, cross)
+        faces, len(vertices), vertices, topo, cross
+    )
     # compact vertices (drop the unused ones); the renumbering keeps order, so the topology's
     # sorted edges stay sorted and only need their ids mapped
     used_mask = np.zeros(len(vertices), dtype=bool)
@@ -464,10 +473,14 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
     else:
         remap = np.cumsum(used_mask) - 1
         new_vertices, new_faces = vertices[used_mask], remap[faces]
-        topo = Topology(edges=_readonly(remap[topo.edges]), offsets=topo.offsets, faces=topo.faces,
-                        forward=topo.forward, face_edges=topo.face_edges)
-    out = Mesh(new_vertices, new_faces, mat, part, mesh.materials,
-               up_axis=mesh.up_axis, name=mesh.name, report=report)
+        topo = Topology(
+            edges=_readonly(remap[topo.edges]),
+            offsets=topo.offsets,
+            faces=topo.faces,
+            forward=topo.forward,
+            face_edges=topo.face_edges,
+        )
+    out = Mesh(new_vertices, new_faces, mat, part, mesh.materials, up_axis=mesh.up_axis, name=mesh.name, report=report)
     out.__dict__["_topology"] = topo  # pre-fill the cached properties
     out.__dict__["_components"] = comps
     out.__dict__["_face_cross"] = _readonly(cross)

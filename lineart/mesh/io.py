@@ -76,15 +76,34 @@ def _flatten_scene(scene: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
         offset += len(v)
         part_id += 1
     if not faces:
-        return (np.zeros((0, 3)), np.zeros((0, 3), np.int64), np.zeros(0, np.int32),
-                np.zeros(0, np.int32), (Material("default"),))
-    return (np.concatenate(verts), np.concatenate(faces), np.concatenate(mats),
-            np.concatenate(parts), tuple(materials))
+        return (
+            np.zeros((0, 3)),
+            np.zeros((0, 3), np.int64),
+            np.zeros(0, np.int32),
+            np.zeros(0, np.int32),
+            (Material("default"),),
+        )
+    return (np.concatenate(verts), np.concatenate(faces), np.concatenate(mats), np.concatenate(parts), tuple(materials))
 
 
-_PLY_SIZES = {"char": 1, "uchar": 1, "int8": 1, "uint8": 1, "short": 2, "ushort": 2, "int16": 2,
-              "uint16": 2, "int": 4, "uint": 4, "int32": 4, "uint32": 4, "float": 4, "float32": 4,
-              "double": 8, "float64": 8}
+_PLY_SIZES = {
+    "char": 1,
+    "uchar": 1,
+    "int8": 1,
+    "uint8": 1,
+    "short": 2,
+    "ushort": 2,
+    "int16": 2,
+    "uint16": 2,
+    "int": 4,
+    "uint": 4,
+    "int32": 4,
+    "uint32": 4,
+    "float": 4,
+    "float32": 4,
+    "double": 8,
+    "float64": 8,
+}
 
 
 def _content_format(head: bytes, size: int) -> str | None:
@@ -139,18 +158,24 @@ def _declared_faces(path: Path, head: bytes, ext: str, size: int) -> int | None:
         if b"\0" not in head[:1024]:  # text
             if head.lstrip()[:5].lower() == b"solid":
                 return None  # ASCII STL
-            raise MeshError(f"{path}: cannot read as a mesh: not an STL file (text that does not start "
-                            f"with 'solid', and not a binary STL)")
+            raise MeshError(
+                f"{path}: cannot read as a mesh: not an STL file (text that does not start "
+                f"with 'solid', and not a binary STL)"
+            )
         if size < need:
-            raise MeshError(f"{path}: cannot read as a mesh: not a complete binary STL (its header declares "
-                            f"{n:,} triangles, {need:,} bytes, but the file has {size:,}: truncated, or "
-                            f"not an STL file)")
+            raise MeshError(
+                f"{path}: cannot read as a mesh: not a complete binary STL (its header declares "
+                f"{n:,} triangles, {need:,} bytes, but the file has {size:,}: truncated, or "
+                f"not an STL file)"
+            )
         return n
     if ext == "glb" and head[:4] == b"glTF" and len(head) >= 12:
         need = int.from_bytes(head[8:12], "little")
         if size < need:
-            raise MeshError(f"{path}: cannot read as a mesh: not a complete GLB (its header declares "
-                            f"{need:,} bytes, but the file has {size:,}: truncated?)")
+            raise MeshError(
+                f"{path}: cannot read as a mesh: not a complete GLB (its header declares "
+                f"{need:,} bytes, but the file has {size:,}: truncated?)"
+            )
         return None
     if ext == "ply" and head[:3] == b"ply":
         end = head.find(b"end_header")
@@ -176,9 +201,11 @@ def _declared_faces(path: Path, head: bytes, ext: str, size: int) -> int | None:
                     row += _PLY_SIZES.get(w[1], 1)
         data = size - (end + len(b"end_header") + 1)
         if binary and data < min_bytes:
-            raise MeshError(f"{path}: cannot read as a mesh: not a complete binary PLY (its header declares "
-                            f"{counts.get('vertex', 0):,} vertices and {counts.get('face', 0):,} faces, at least "
-                            f"{min_bytes:,} bytes of data, but the file has {max(data, 0):,}: truncated?)")
+            raise MeshError(
+                f"{path}: cannot read as a mesh: not a complete binary PLY (its header declares "
+                f"{counts.get('vertex', 0):,} vertices and {counts.get('face', 0):,} faces, at least "
+                f"{min_bytes:,} bytes of data, but the file has {max(data, 0):,}: truncated?)"
+            )
         return counts.get("face")
     if ext == "off":
         words = head[:4096].decode("ascii", "replace").split("\n", 3)
@@ -195,13 +222,14 @@ def check_max_faces(name: str, n: int, max_faces: int | None, declared: bool = F
     """Raise :class:`MeshError` when ``n`` triangles (of input ``name``) exceed ``max_faces``."""
     if max_faces is not None and n > max_faces:
         how = " (its header says)" if declared else ""
-        raise MeshError(f"{name}: {n:,} triangles{how}, more than the limit of {max_faces:,}: raise it "
-                        f"with --max-faces N (max_faces= in the API) if the machine has the memory "
-                        f"(about 2 GB per million faces)")
+        raise MeshError(
+            f"{name}: {n:,} triangles{how}, more than the limit of {max_faces:,}: raise it "
+            f"with --max-faces N (max_faces= in the API) if the machine has the memory "
+            f"(about 2 GB per million faces)"
+        )
 
 
-def read(source: Any, *, up_axis: str | None = None, max_faces: int | None = MAX_FACES,
-         drop_nan: bool = False) -> Mesh:
+def read(source: Any, *, up_axis: str | None = None, max_faces: int | None = MAX_FACES, drop_nan: bool = False) -> Mesh:
     """Read ``source`` (a path, a ``trimesh.Trimesh`` or a ``trimesh.Scene``) into a raw,
     uncleaned :class:`Mesh`: every geometry instance flattened with its transform.
 
@@ -285,14 +313,24 @@ def read(source: Any, *, up_axis: str | None = None, max_faces: int | None = MAX
                 f"({used_bad} faces use them; drop_nan / --drop-nan drops those faces)"
             )
         if used_bad == len(faces):
-            raise MeshError(f"{name}: every face uses a vertex with NaN or infinite coordinates "
-                            f"({int(bad.sum())} such vertices): nothing left to draw")
+            raise MeshError(
+                f"{name}: every face uses a vertex with NaN or infinite coordinates "
+                f"({int(bad.sum())} such vertices): nothing left to draw"
+            )
         keep = ~bad_face
         faces, face_material, part = faces[keep], face_material[keep], part[keep]
         vertices = np.where(bad[:, None], 0.0, vertices)  # unused now; keep every array finite
         notes.append(f"dropped {used_bad} faces using {int(bad.sum())} vertices with NaN or infinite coordinates")
-    return Mesh(vertices, faces, face_material, part, materials,
-                up_axis=(up_axis or file_up), name=name, report=CleanReport(notes=notes))
+    return Mesh(
+        vertices,
+        faces,
+        face_material,
+        part,
+        materials,
+        up_axis=(up_axis or file_up),
+        name=name,
+        report=CleanReport(notes=notes),
+    )
 
 
 def _scene_face_count(scene: Any) -> int:
@@ -307,9 +345,15 @@ def _scene_face_count(scene: Any) -> int:
     return n
 
 
-def load(source: Any, *, up_axis: str | None = None, clean: bool = True,
-         tolerances: Tolerances = Tolerances(), max_faces: int | None = MAX_FACES,
-         drop_nan: bool = False) -> Mesh:
+def load(
+    source: Any,
+    *,
+    up_axis: str | None = None,
+    clean: bool = True,
+    tolerances: Tolerances = Tolerances(),
+    max_faces: int | None = MAX_FACES,
+    drop_nan: bool = False,
+) -> Mesh:
     """Read and (by default) clean a mesh. See :func:`read` (``max_faces``, ``drop_nan``) and
     :func:`clean_mesh`."""
     from lineart.mesh.clean import clean_mesh

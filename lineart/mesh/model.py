@@ -61,11 +61,7 @@ class CleanReport:
     notes: list[str] = field(default_factory=list)
 
     def __str__(self) -> str:
-        parts = [
-            f"{v} {k.replace('_', ' ')}"
-            for k, v in self.__dict__.items()
-            if k != "notes" and v
-        ]
+        parts = [f"{v} {k.replace('_', ' ')}" for k, v in self.__dict__.items() if k != "notes" and v]
         return ", ".join(parts + self.notes) if parts or self.notes else "nothing to clean"
 
 
@@ -375,8 +371,7 @@ def components(topo: Topology, n_faces: int) -> tuple[np.ndarray, np.ndarray]:
 
     val = np.diff(topo.offsets)
     i0 = topo.offsets[np.flatnonzero(val == 2)]
-    adj = coo_matrix((np.ones(len(i0), np.int8), (topo.faces[i0], topo.faces[i0 + 1])),
-                     shape=(n_faces, n_faces))
+    adj = coo_matrix((np.ones(len(i0), np.int8), (topo.faces[i0], topo.faces[i0 + 1])), shape=(n_faces, n_faces))
     ncomp, labels = connected_components(adj, directed=False)
     open_face = np.zeros(n_faces, dtype=bool)
     bad_edges = np.flatnonzero(val != 2)

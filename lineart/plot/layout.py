@@ -116,8 +116,15 @@ def _bounds(items: list[Paths]) -> tuple[float, float, float, float] | None:
     return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
 
 
-def on_page(drawing: Drawing, page: Page | str | None = "A4", *, landscape: bool = False,
-            margin_mm: float = 10.0, fit: str = "image", scale: str | float | None = None) -> Drawing:
+def on_page(
+    drawing: Drawing,
+    page: Page | str | None = "A4",
+    *,
+    landscape: bool = False,
+    margin_mm: float = 10.0,
+    fit: str = "image",
+    scale: str | float | None = None,
+) -> Drawing:
     """The drawing laid out on a page: a new :class:`Drawing` whose polyline layers are in page
     millimetres (``drawing.page`` set); layers that are not polylines (fills) are left out with
     a warning. ``scale``: a fixed drawing scale (``1:N``) for orthographic views; an error if
@@ -137,25 +144,41 @@ def on_page(drawing: Drawing, page: Page | str | None = "A4", *, landscape: bool
             warnings.append(f"layer {layer.name!r} ({layer.kind}) is left out: a plotter draws polylines only")
             continue
         p = layer.paths
-        layers.append(replace(layer, paths=Paths(p.vertices * s + np.array([tx, ty]), p.offsets.copy(), p.closed.copy()),
-                              style=_page_style(layer)))
+        layers.append(
+            replace(
+                layer,
+                paths=Paths(p.vertices * s + np.array([tx, ty]), p.offsets.copy(), p.closed.copy()),
+                style=_page_style(layer),
+            )
+        )
     if mm_per_unit is not None:
         b = _bounds([layer.paths for layer in layers])
         if b is not None:
             e = 1e-6
-            if (b[0] < pg.margin_mm - e or b[1] < pg.margin_mm - e or b[2] > pg.width_mm - pg.margin_mm + e
-                    or b[3] > pg.height_mm - pg.margin_mm + e):
+            if (
+                b[0] < pg.margin_mm - e
+                or b[1] < pg.margin_mm - e
+                or b[2] > pg.width_mm - pg.margin_mm + e
+                or b[3] > pg.height_mm - pg.margin_mm + e
+            ):
                 raise OptionError(
                     f"at {format_scale(mm_per_unit)} the drawing is {b[2] - b[0]:.1f} x {b[3] - b[1]:.1f} mm and "
                     f"does not fit the printable {pg.width_mm - 2 * pg.margin_mm:g} x "
-                    f"{pg.height_mm - 2 * pg.margin_mm:g} mm of the page")
+                    f"{pg.height_mm - 2 * pg.margin_mm:g} mm of the page"
+                )
     settings = dict(drawing.settings)
-    settings["page"] = {"width_mm": pg.width_mm, "height_mm": pg.height_mm, "margin_mm": pg.margin_mm,
-                        "fit": pg.fit, "transform": [s, tx, ty]}
+    settings["page"] = {
+        "width_mm": pg.width_mm,
+        "height_mm": pg.height_mm,
+        "margin_mm": pg.margin_mm,
+        "fit": pg.fit,
+        "transform": [s, tx, ty],
+    }
     if mm_per_unit is not None:
         settings["scale"] = format_scale(mm_per_unit)
-    return Drawing(camera=drawing.camera, layers=layers, settings=settings, stats=dict(drawing.stats),
-                   warnings=warnings, page=pg)
+    return Drawing(
+        camera=drawing.camera, layers=layers, settings=settings, stats=dict(drawing.stats), warnings=warnings, page=pg
+    )
 
 
 def _page_style(layer: Layer) -> dict[str, Any]:
@@ -168,5 +191,13 @@ def _page_style(layer: Layer) -> dict[str, Any]:
     return st
 
 
-__all__ = ["on_page", "page_for", "page_transform", "parse_scale", "format_scale", "hatch_at_scale",
-           "scaled_tone_options", "PLOT_KINDS"]
+__all__ = [
+    "on_page",
+    "page_for",
+    "page_transform",
+    "parse_scale",
+    "format_scale",
+    "hatch_at_scale",
+    "scaled_tone_options",
+    "PLOT_KINDS",
+]

@@ -58,8 +58,8 @@ class _Tour:
         """Reverse route positions i..j (inclusive): order and direction of every path in it."""
         if j < i:
             return
-        block = self.seq[i:j + 1][::-1].copy()
-        self.seq[i:j + 1] = block
+        block = self.seq[i : j + 1][::-1].copy()
+        self.seq[i : j + 1] = block
         self.pos[block] = np.arange(i, j + 1)
         self.flip[block] ^= True
 
@@ -114,7 +114,7 @@ def _greedy(tour: _Tour) -> None:
         while j < 0:
             kk = min(k, len(alive_owner))
             _, idx = tree.query(here, k=kk)
-            for i in (idx.tolist() if kk > 1 else [int(idx)]):
+            for i in idx.tolist() if kk > 1 else [int(idx)]:
                 if i < len(alive_owner) and not used[alive_owner[i]]:
                     j = i
                     break
@@ -156,8 +156,8 @@ def _endpoint_pairs(tour: _Tour, k: int) -> tuple[np.ndarray, np.ndarray]:
 
     n = tour.n
     pts = np.empty((2 * n + 1, 2))
-    pts[0:2 * n:2] = tour.ends[:, 0]
-    pts[1:2 * n:2] = tour.ends[:, 1]
+    pts[0 : 2 * n : 2] = tour.ends[:, 0]
+    pts[1 : 2 * n : 2] = tour.ends[:, 1]
     c = np.flatnonzero(tour.closed)
     loop = tour.paths.vertices[tour.entry[c]]
     pts[2 * c] = loop
@@ -335,14 +335,25 @@ def _or_opt(tour: _Tour, u: np.ndarray, w: np.ndarray) -> float:
                     s_, g, anc = s_[ok], g0[ok], anc0[ok]
                     A, B = en[s_], ex[s_ + L]  # entry and exit of the run
                     first, last = (B, A) if rev else (A, B)
-                    ins = wg[ok] * np.linalg.norm(first - a_pt[ok], axis=1) + np.where(
-                        has_b[ok], np.linalg.norm(b_pt[ok] - last, axis=1), 0.0) - link[g + 1]
+                    ins = (
+                        wg[ok] * np.linalg.norm(first - a_pt[ok], axis=1)
+                        + np.where(has_b[ok], np.linalg.norm(b_pt[ok] - last, axis=1), 0.0)
+                        - link[g + 1]
+                    )
                     gain = rem[L][s_] - ins
                     good = gain > 1e-9
                     m = int(good.sum())
                     if m:
-                        out.append((tour.seq[s_[good]], np.full(m, L), anc[good], np.full(m, after),
-                                    np.full(m, rev), gain[good]))
+                        out.append(
+                            (
+                                tour.seq[s_[good]],
+                                np.full(m, L),
+                                anc[good],
+                                np.full(m, after),
+                                np.full(m, rev),
+                                gain[good],
+                            )
+                        )
     if not out:
         return 0.0
     cols = [np.concatenate([o[i] for o in out]) for i in range(6)]
@@ -350,8 +361,9 @@ def _or_opt(tour: _Tour, u: np.ndarray, w: np.ndarray) -> float:
     return _apply_moves(tour, *(c[order].tolist() for c in cols[:5]))
 
 
-def _apply_moves(tour: _Tour, first: list[int], length: list[int], anchor: list[int], after: list[bool],
-                 reverse: list[bool]) -> float:
+def _apply_moves(
+    tour: _Tour, first: list[int], length: list[int], anchor: list[int], after: list[bool], reverse: list[bool]
+) -> float:
     """Apply or-opt moves: the run of ``length`` paths starting with path ``first`` goes right
     after (or before) path ``anchor`` (-1: the start), turned round or not; each gain is
     re-checked on the current route and a path moves or anchors at most once a pass."""
@@ -377,7 +389,7 @@ def _apply_moves(tour: _Tour, first: list[int], length: list[int], anchor: list[
         e = s + L - 1
         if e >= n:
             continue
-        run = seq[s:e + 1].tolist()
+        run = seq[s : e + 1].tolist()
         if a in run or any(r in used for r in run):
             continue
         g = (int(pos[a]) if a >= 0 else -1) if aft else int(pos[a]) - 1
@@ -442,7 +454,9 @@ def _rotate_loops(tour: _Tour) -> float:
         rep = np.repeat(np.arange(len(q)), counts)
         vv = p.vertices[vid]
         w_in = np.where(pos > 0, 1.0, tour.w0)[rep]
-        cost = w_in * np.linalg.norm(vv - prev[rep], axis=1) + np.where(has_next[rep], np.linalg.norm(vv - nxt[rep], axis=1), 0.0)
+        cost = w_in * np.linalg.norm(vv - prev[rep], axis=1) + np.where(
+            has_next[rep], np.linalg.norm(vv - nxt[rep], axis=1), 0.0
+        )
         order = np.lexsort((cost, rep))
         firsts = np.concatenate([[True], rep[order][1:] != rep[order][:-1]])
         best = vid[order][firsts]
@@ -450,9 +464,16 @@ def _rotate_loops(tour: _Tour) -> float:
     return before - tour.cost()
 
 
-def order_paths(paths: Paths, start: tuple[float, float] = (0.0, 0.0), *, from_start: bool = False,
-                improve: bool = True, max_rounds: int = 30, min_gain: float = 1e-3,
-                neighbours: int = 8) -> Paths:
+def order_paths(
+    paths: Paths,
+    start: tuple[float, float] = (0.0, 0.0),
+    *,
+    from_start: bool = False,
+    improve: bool = True,
+    max_rounds: int = 30,
+    min_gain: float = 1e-3,
+    neighbours: int = 8,
+) -> Paths:
     """Order, reverse and rotate ``paths`` to keep pen-up travel short.
 
     The travel minimised is between consecutive paths (:func:`pen_up_length`, vpype's

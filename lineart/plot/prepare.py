@@ -52,9 +52,6 @@ def _round(paths: Paths, precision: int) -> Paths:
     return Paths(np.round(paths.vertices, precision) + 0.0, paths.offsets, paths.closed)
 
 
-
-
-
 # --------------------------------------------------------------------------- pages and pens
 
 
@@ -116,14 +113,28 @@ def assign_pens(names: list[str], pens: dict[str, int] | None = None) -> list[in
 # --------------------------------------------------------------------------- the whole thing
 
 
-def prepare(drawing: Drawing, page: Page | str | None = "A4", *, landscape: bool = False,
-            margin_mm: float = 10.0, fit: str = "image", scale: str | float | None = None,
-            simplify_mm: float = DEFAULT_SIMPLIFY_MM, corner_deg: float = DEFAULT_CORNER_DEG,
-            min_length_mm: float = 0.0, dedupe_segments: bool = True, optimize: bool = True,
-            merge: bool = True, dashes: bool = True, pen_layers: bool = False,
-            pens: str | dict[str, int] | None = None, widths_mm: dict[str, float] | None = None,
-            start_mm: tuple[float, float] = (0.0, 0.0), precision: int = 3,
-            style: Any = None) -> Drawing:
+def prepare(
+    drawing: Drawing,
+    page: Page | str | None = "A4",
+    *,
+    landscape: bool = False,
+    margin_mm: float = 10.0,
+    fit: str = "image",
+    scale: str | float | None = None,
+    simplify_mm: float = DEFAULT_SIMPLIFY_MM,
+    corner_deg: float = DEFAULT_CORNER_DEG,
+    min_length_mm: float = 0.0,
+    dedupe_segments: bool = True,
+    optimize: bool = True,
+    merge: bool = True,
+    dashes: bool = True,
+    pen_layers: bool = False,
+    pens: str | dict[str, int] | None = None,
+    widths_mm: dict[str, float] | None = None,
+    start_mm: tuple[float, float] = (0.0, 0.0),
+    precision: int = 3,
+    style: Any = None,
+) -> Drawing:
     """A plot-ready copy of ``drawing``, laid out on ``page`` in millimetres (see the module
     docstring for what that means).
 
@@ -212,19 +223,28 @@ def prepare(drawing: Drawing, page: Page | str | None = "A4", *, landscape: bool
         kind = "hatch" if all(layers[i].kind == "hatch" for i in idx) else "lines"
         out_layers.append(Layer(name, paths, kind=kind, style=style))
         t = _layer_travel(paths)
-        t.update(pen=pen, sources=[names[i] for i in idx],
-                 pen_up_input_mm=float(sum(before[names[i]]["pen_up_mm"] for i in idx)),
-                 pen_up_unordered_mm=unordered)
+        t.update(
+            pen=pen,
+            sources=[names[i] for i in idx],
+            pen_up_input_mm=float(sum(before[names[i]]["pen_up_mm"] for i in idx)),
+            pen_up_unordered_mm=unordered,
+        )
         per_layer[name] = t
     if not use_pens and any(re.search(r"\d", layer.name) for layer in out_layers):
-        placed.warnings.append("layer names with digits are renumbered by vpype and AxiDraw; "
-                               "use pen layers (--pen-layers) to number them")
+        placed.warnings.append(
+            "layer names with digits are renumbered by vpype and AxiDraw; use pen layers (--pen-layers) to number them"
+        )
     settings = dict(placed.settings)
     settings["plot"] = {
-        "simplify_mm": float(simplify_mm), "corner_deg": float(corner_deg),
-        "min_length_mm": float(min_length_mm), "dedupe": bool(dedupe_segments),
-        "optimize": bool(optimize), "merge": bool(merge), "dashes": bool(dashes),
-        "pen_layers": bool(use_pens), "pens": {k: int(v) for k, v in pen_map.items()},
+        "simplify_mm": float(simplify_mm),
+        "corner_deg": float(corner_deg),
+        "min_length_mm": float(min_length_mm),
+        "dedupe": bool(dedupe_segments),
+        "optimize": bool(optimize),
+        "merge": bool(merge),
+        "dashes": bool(dashes),
+        "pen_layers": bool(use_pens),
+        "pens": {k: int(v) for k, v in pen_map.items()},
         "precision": int(precision),
     }
     stats = dict(placed.stats)
@@ -237,8 +257,14 @@ def prepare(drawing: Drawing, page: Page | str | None = "A4", *, landscape: bool
         "vertices_before_simplify": n_vertices_in,
         "vertices": int(sum(len(layer.paths.vertices) for layer in out_layers)),
     }
-    return Drawing(camera=placed.camera, layers=out_layers, settings=settings, stats=stats,
-                   warnings=list(placed.warnings), page=placed.page)
+    return Drawing(
+        camera=placed.camera,
+        layers=out_layers,
+        settings=settings,
+        stats=stats,
+        warnings=list(placed.warnings),
+        page=placed.page,
+    )
 
 
 def _layer_travel(paths: Paths) -> dict[str, Any]:
@@ -263,8 +289,11 @@ def travel(drawing: Drawing) -> dict[str, Any]:
     per = {}
     for layer in drawing.layers:
         if isinstance(layer.paths, Paths) and len(layer.paths):
-            per[layer.name] = {"paths": len(layer.paths), f"pen_down_{unit}": float(layer.paths.length()),
-                               f"pen_up_{unit}": pen_up_length(layer.paths)}
+            per[layer.name] = {
+                "paths": len(layer.paths),
+                f"pen_down_{unit}": float(layer.paths.length()),
+                f"pen_up_{unit}": pen_up_length(layer.paths),
+            }
     total: dict[str, Any] = {}
     for k in ("paths", f"pen_down_{unit}", f"pen_up_{unit}"):
         total[k] = sum(v[k] for v in per.values())

@@ -82,8 +82,26 @@ GLYPHS: dict[str, list[list[tuple[float, float]]]] = {
     "5": [[(4, 6), (0, 6), (0, 3), (3, 3), (4, 2), (4, 1), (3, 0), (1, 0), (0, 1)]],
     "6": [[(4, 5), (3, 6), (1, 6), (0, 5), (0, 1), (1, 0), (3, 0), (4, 1), (4, 2), (3, 3), (0, 3)]],
     "7": [[(0, 6), (4, 6), (1, 0)]],
-    "8": [[(1, 3), (0, 4), (0, 5), (1, 6), (3, 6), (4, 5), (4, 4), (3, 3), (1, 3), (0, 2), (0, 1), (1, 0),
-           (3, 0), (4, 1), (4, 2), (3, 3)]],
+    "8": [
+        [
+            (1, 3),
+            (0, 4),
+            (0, 5),
+            (1, 6),
+            (3, 6),
+            (4, 5),
+            (4, 4),
+            (3, 3),
+            (1, 3),
+            (0, 2),
+            (0, 1),
+            (1, 0),
+            (3, 0),
+            (4, 1),
+            (4, 2),
+            (3, 3),
+        ]
+    ],
     "9": [[(0, 1), (1, 0), (3, 0), (4, 1), (4, 5), (3, 6), (1, 6), (0, 5), (0, 4), (1, 3), (4, 3)]],
     ":": [[(2, 1), (2, 1.6)], [(2, 4), (2, 4.6)]],
     ".": [[(2, 0), (2, 0.6)]],
@@ -158,7 +176,7 @@ def standard_scale(limit: float) -> float:
     best = 0.0
     for e in (k - 1, k, k + 1):
         for m in STANDARD_MANTISSAS:
-            v = m * 10.0 ** e
+            v = m * 10.0**e
             if v <= limit * (1 + 1e-12):
                 best = max(best, v)
     return best
@@ -181,12 +199,24 @@ def _extents(points: np.ndarray, centre: np.ndarray, direction: np.ndarray, up: 
     return float(np.abs(d @ r).max()), float(np.abs(d @ u).max())
 
 
-def sheet(source: Any, views: str | list[str] = ("front", "top", "right", "iso"), *,
-          projection: str = "third", scale: str | float | None = None, page: Any = "A4",
-          landscape: bool = False, margin_mm: float = 10.0, gap_mm: float = 12.0,
-          labels: bool = True, label_mm: float = 3.5, px_per_mm: float = 10.0,
-          up_axis: str | None = None, options: Any = None, tone_options: Any = None,
-          **changes: Any) -> Drawing:
+def sheet(
+    source: Any,
+    views: str | list[str] = ("front", "top", "right", "iso"),
+    *,
+    projection: str = "third",
+    scale: str | float | None = None,
+    page: Any = "A4",
+    landscape: bool = False,
+    margin_mm: float = 10.0,
+    gap_mm: float = 12.0,
+    labels: bool = True,
+    label_mm: float = 3.5,
+    px_per_mm: float = 10.0,
+    up_axis: str | None = None,
+    options: Any = None,
+    tone_options: Any = None,
+    **changes: Any,
+) -> Drawing:
     """Lay several orthographic views of one mesh out on a page (see the module docstring).
 
     ``source``: a path, trimesh object, :class:`~lineart.mesh.Mesh` or a
@@ -239,9 +269,11 @@ def sheet(source: Any, views: str | list[str] = ("front", "top", "right", "iso")
     if mm_per_unit > fit * (1 + 1e-9):
         need_w = sum(col_w.values()) * mm_per_unit + gap_mm * (len(cols) - 1)
         need_h = sum(row_h.values()) * mm_per_unit + gap_mm * (len(rows) - 1) + label_h * len(rows) + caption_h
-        raise OptionError(f"at {format_scale(mm_per_unit)} the sheet needs {need_w:.0f} x {need_h:.0f} mm but the page "
-                          f"has {pg.width_mm - 2 * pg.margin_mm:g} x {pg.height_mm - 2 * pg.margin_mm:g} mm; "
-                          f"{format_scale(standard_scale(fit))} fits")
+        raise OptionError(
+            f"at {format_scale(mm_per_unit)} the sheet needs {need_w:.0f} x {need_h:.0f} mm but the page "
+            f"has {pg.width_mm - 2 * pg.margin_mm:g} x {pg.height_mm - 2 * pg.margin_mm:g} mm; "
+            f"{format_scale(standard_scale(fit))} fits"
+        )
     # cell centres in page mm, the whole block centred in the printable area
     widths = [col_w[c] * mm_per_unit for c in cols]
     heights = [row_h[r] * mm_per_unit + label_h for r in rows]
@@ -273,8 +305,15 @@ def sheet(source: Any, views: str | list[str] = ("front", "top", "right", "iso")
         h_px = int(math.ceil(2 * hh * spx)) + 2 * pad
         if max(w_px, h_px) > 1 << 16:
             raise OptionError(f"view {v} would be {w_px} x {h_px} pixels: lower px_per_mm")
-        cam = Camera(eye=centre + direction * (3.0 * radius), target=centre, up=up, fov_deg=None,
-                     ortho_height=h_px / spx, width=w_px, height=h_px)
+        cam = Camera(
+            eye=centre + direction * (3.0 * radius),
+            target=centre,
+            up=up,
+            fov_deg=None,
+            ortho_height=h_px / spx,
+            width=w_px,
+            height=h_px,
+        )
         first_cam = first_cam or cam
         tones = hatch_at_scale({"tones": tone_options}, cam, 1.0 / px_per_mm)["tones"]
         d = renderer.draw(cam, opts, tone_options=tones)
@@ -291,11 +330,18 @@ def sheet(source: Any, views: str | list[str] = ("front", "top", "right", "iso")
             by_name.setdefault(layer.name, []).append(moved)
             kinds.setdefault(layer.name, layer.kind)
             styles.setdefault(layer.name, dict(layer.style))
-        view_info[v] = {"camera": cam.to_dict(), "cell": list(cells[v]),
-                        "origin_mm": [ox, oy], "mm_per_px": 1.0 / px_per_mm}
+        view_info[v] = {
+            "camera": cam.to_dict(),
+            "cell": list(cells[v]),
+            "origin_mm": [ox, oy],
+            "mm_per_px": 1.0 / px_per_mm,
+        }
         stats["views"][v] = d.stats
-    layers = [Layer(name, Paths.concatenate(items), kind=kinds[name], style=styles[name])
-              for name, items in by_name.items() if any(len(p) for p in items)]
+    layers = [
+        Layer(name, Paths.concatenate(items), kind=kinds[name], style=styles[name])
+        for name, items in by_name.items()
+        if any(len(p) for p in items)
+    ]
     if labels and label_mm > 0:
         texts = []
         for v in names:
@@ -303,20 +349,33 @@ def sheet(source: Any, views: str | list[str] = ("front", "top", "right", "iso")
             baseline = cy[r] + row_h[r] * mm_per_unit / 2.0 + label_h * 0.5 + label_mm / 2.0
             texts.append(text_paths(v, cx[c], baseline, label_mm))
         caption = f"SCALE {format_scale(mm_per_unit)}   {projection.upper()} ANGLE PROJECTION"
-        texts.append(text_paths(caption, pg.width_mm - pg.margin_mm, pg.height_mm - pg.margin_mm, label_mm * 0.8,
-                                anchor="end"))
-        layers.append(Layer("labels", Paths.concatenate(texts), style={"stroke": "#000000", "width_px": 1.0,
-                                                                       "width_mm": 0.25}))
+        texts.append(
+            text_paths(caption, pg.width_mm - pg.margin_mm, pg.height_mm - pg.margin_mm, label_mm * 0.8, anchor="end")
+        )
+        layers.append(
+            Layer("labels", Paths.concatenate(texts), style={"stroke": "#000000", "width_px": 1.0, "width_mm": 0.25})
+        )
     assert first_cam is not None
     settings = {
         "mesh": mesh.name,
-        "sheet": {"views": names, "projection": projection, "scale": format_scale(mm_per_unit),
-                  "mm_per_unit": mm_per_unit, "cameras": view_info},
+        "sheet": {
+            "views": names,
+            "projection": projection,
+            "scale": format_scale(mm_per_unit),
+            "mm_per_unit": mm_per_unit,
+            "cameras": view_info,
+        },
         "page": {"width_mm": pg.width_mm, "height_mm": pg.height_mm, "margin_mm": pg.margin_mm, "fit": "sheet"},
         **opts.changed(("lines", "curves")),
     }
-    return Drawing(camera=first_cam, layers=layers, settings=settings, stats=stats, warnings=warnings,
-                   page=Page(pg.width_mm, pg.height_mm, pg.margin_mm, "image"))
+    return Drawing(
+        camera=first_cam,
+        layers=layers,
+        settings=settings,
+        stats=stats,
+        warnings=warnings,
+        page=Page(pg.width_mm, pg.height_mm, pg.margin_mm, "image"),
+    )
 
 
 __all__ = ["sheet", "text_paths", "layout_cells", "parse_views", "standard_scale", "CELLS", "GLYPHS"]

@@ -37,7 +37,8 @@ class StyledLayer:
     """One layer drawn with a style, in image pixels: ``strokes`` constant-width paths with
     ``widths`` (n,) px each, ``dash``/``dash_offset`` px for ``stroke-dasharray`` (empty when
     dashes are geometry), ``outline`` the filled outlines of the varying-width strokes ((m,)
-    shapely Polygons, see :func:`lineart.style.brush.outline`; None: none), and ``style`` (the filled-in :class:`LayerStyle`). For plot mode the
+    shapely Polygons, see :func:`lineart.style.brush.outline`; None: none), and ``style`` (the
+    filled-in :class:`LayerStyle`). For plot mode the
     varying-width strokes stay polylines: ``varying`` with per-vertex widths ``vary_width``."""
 
     name: str
@@ -119,8 +120,11 @@ class _Ends:
         import shapely
 
         self.tol = tol_px
-        items = [(layer.name, layer.paths) for layer in drawing.layers
-                 if layer.kind == "lines" and isinstance(layer.paths, Paths) and len(layer.paths)]
+        items = [
+            (layer.name, layer.paths)
+            for layer in drawing.layers
+            if layer.kind == "lines" and isinstance(layer.paths, Paths) and len(layer.paths)
+        ]
         self.names = [n for n, _ in items]
         segs, owner_layer, owner_path = [], [], []
         for li, (_, paths) in enumerate(items):
@@ -202,9 +206,18 @@ def _widths_equal(w: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, np.nd
     return const, np.where(np.isfinite(hi), hi, 0.0)
 
 
-def style_layer(drawing: Drawing, layer: Layer, ls: LayerStyle, style: LineStyle, *, mm_per_px: float,
-                plot: bool = False, depth_range: tuple[float, float] | None = None,
-                width_override: Length | None = None, ends: _Ends | None = None) -> StyledLayer:
+def style_layer(
+    drawing: Drawing,
+    layer: Layer,
+    ls: LayerStyle,
+    style: LineStyle,
+    *,
+    mm_per_px: float,
+    plot: bool = False,
+    depth_range: tuple[float, float] | None = None,
+    width_override: Length | None = None,
+    ends: _Ends | None = None,
+) -> StyledLayer:
     """Apply the filled-in layer style ``ls`` to one polyline layer (see :class:`StyledLayer`).
     ``mm_per_px``: paper millimetres per image pixel (for ``mm`` lengths); ``plot``: dashes
     default to geometry and varying widths stay polylines."""
@@ -230,7 +243,9 @@ def style_layer(drawing: Drawing, layer: Layer, ls: LayerStyle, style: LineStyle
         if cam.perspective and len(lines.xy) > 1:
             ratio = np.zeros(len(zv))
             ratio[:-1] = np.abs(np.log(np.maximum(zv[1:], 1e-300) / np.maximum(zv[:-1], 1e-300)))
-            lines = polylines.subdivide(lines.with_attrs(**attrs), parts=np.ceil(ratio / math.log(1.05)).astype(np.int64))
+            lines = polylines.subdivide(
+                lines.with_attrs(**attrs), parts=np.ceil(ratio / math.log(1.05)).astype(np.int64)
+            )
             attrs = dict(lines.attrs)
     else:
         needs_depth = False
@@ -269,9 +284,21 @@ def style_layer(drawing: Drawing, layer: Layer, ls: LayerStyle, style: LineStyle
     if ls.sketch:
         seq = np.random.SeedSequence([int(style.seed), zlib.crc32(layer.name.encode("utf-8"))])
         seeds = seq.spawn(len(groups))
-        groups = [(brush.sketch(g, strokes=int(ls.sketch), amplitude=px(ls.sketch_amplitude),
-                                overshoot=px(ls.sketch_overshoot), wavelength=px(ls.sketch_wavelength),
-                                seed=sd, extrapolate=("ds", "de")), w) for (g, w), sd in zip(groups, seeds)]
+        groups = [
+            (
+                brush.sketch(
+                    g,
+                    strokes=int(ls.sketch),
+                    amplitude=px(ls.sketch_amplitude),
+                    overshoot=px(ls.sketch_overshoot),
+                    wavelength=px(ls.sketch_wavelength),
+                    seed=sd,
+                    extrapolate=("ds", "de"),
+                ),
+                w,
+            )
+            for (g, w), sd in zip(groups, seeds)
+        ]
     near, far = ls.depth_near, ls.depth_far
     if needs_depth and (near == "auto" or far == "auto"):
         dn, df = depth_range if depth_range is not None else _depth_range(drawing)
@@ -309,14 +336,27 @@ def style_layer(drawing: Drawing, layer: Layer, ls: LayerStyle, style: LineStyle
         if plot:
             out.varying, out.vary_width = vary, vary.attrs["w"]
         else:
-            out.outline = brush.outline(vary, vary.attrs["w"], cap=ls.cap, join=ls.join,
-                                        miter_limit=float(ls.miter_limit), tol=px(style.tolerance))
+            out.outline = brush.outline(
+                vary,
+                vary.attrs["w"],
+                cap=ls.cap,
+                join=ls.join,
+                miter_limit=float(ls.miter_limit),
+                tol=px(style.tolerance),
+            )
     stats.update(paths=len(plain), outline_paths=len(vary))
     return out
 
 
-def styled_layers(drawing: Drawing, style: Any, *, mm_per_px: float | None = None, mm: bool = False,
-                  plot: bool = False, widths: dict[str, float] | None = None) -> dict[str, StyledLayer]:
+def styled_layers(
+    drawing: Drawing,
+    style: Any,
+    *,
+    mm_per_px: float | None = None,
+    mm: bool = False,
+    plot: bool = False,
+    widths: dict[str, float] | None = None,
+) -> dict[str, StyledLayer]:
     """Every polyline layer the style applies to, styled (see :func:`style_layer`), by name.
     ``mm``: page mode (lengths of ``widths`` and the built-in defaults are then mm);
     ``mm_per_px`` defaults to CSS's 96 px per inch; ``widths``: per-layer width overrides in
@@ -344,8 +384,17 @@ def styled_layers(drawing: Drawing, style: Any, *, mm_per_px: float | None = Non
             override = Length(float(widths[layer.name]), "mm" if mm else "px")
         if ends is None and ls.taper.value > 0 and ls.taper_ends == "free":
             ends = _Ends(drawing)
-        out[layer.name] = style_layer(drawing, layer, ls, st, mm_per_px=mm_per_px, plot=plot,
-                                      depth_range=depth_range, width_override=override, ends=ends)
+        out[layer.name] = style_layer(
+            drawing,
+            layer,
+            ls,
+            st,
+            mm_per_px=mm_per_px,
+            plot=plot,
+            depth_range=depth_range,
+            width_override=override,
+            ends=ends,
+        )
     return out
 
 
@@ -355,7 +404,9 @@ def styled_layers(drawing: Drawing, style: Any, *, mm_per_px: float | None = Non
 # ------------------------------------------------------------------------------ plot mode
 
 
-def for_plot(drawing: Drawing, style: Any = None, *, mm_per_px: float, widths_mm: dict[str, float] | None = None) -> Drawing:
+def for_plot(
+    drawing: Drawing, style: Any = None, *, mm_per_px: float, widths_mm: dict[str, float] | None = None
+) -> Drawing:
     """The drawing with the style applied as plain polylines for a pen plotter, still in image
     pixels (lay it out with :func:`lineart.plot.prepare` afterwards): dashes are cut into real
     pieces (unless the style sets ``dash_geometry = false``), sketchy strokes are separate
@@ -389,7 +440,9 @@ def for_plot(drawing: Drawing, style: Any = None, *, mm_per_px: float, widths_mm
         plain = polylines.Lines.from_paths(sl.strokes)
         pid = plain.path_ids()
         w_plain = sl.widths[pid] if len(pid) else np.zeros(0)
-        allv = polylines.Lines.concatenate([plain.with_attrs(w=w_plain)] + ([sl.varying] if sl.varying is not None else []))
+        allv = polylines.Lines.concatenate(
+            [plain.with_attrs(w=w_plain)] + ([sl.varying] if sl.varying is not None else [])
+        )
         if len(allv) == 0:
             continue
         w = allv.attrs["w"]
@@ -415,14 +468,21 @@ def for_plot(drawing: Drawing, style: Any = None, *, mm_per_px: float, widths_mm
     stats["style"] = info
     settings = dict(drawing.settings)
     settings["style"] = st.name
-    out = Drawing(camera=drawing.camera, layers=layers, settings=settings, stats=stats,
-                  warnings=list(drawing.warnings), page=drawing.page)
+    out = Drawing(
+        camera=drawing.camera,
+        layers=layers,
+        settings=settings,
+        stats=stats,
+        warnings=list(drawing.warnings),
+        page=drawing.page,
+    )
     out.strokes = drawing.strokes
     return out
 
 
-def _pen_layer(name: str, lines: polylines.Lines, pen_px: float, style: dict[str, Any], mm_per_px: float,
-               kind: str) -> Layer:
+def _pen_layer(
+    name: str, lines: polylines.Lines, pen_px: float, style: dict[str, Any], mm_per_px: float, kind: str
+) -> Layer:
     """A plot layer drawn with one pen ``pen_px`` wide (its style carries both widths)."""
     from lineart.drawing import Layer
 

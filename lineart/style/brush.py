@@ -104,9 +104,16 @@ def offset(lines: Lines, distance: np.ndarray | float, miter_limit: float = 2.0)
 # ------------------------------------------------------------------------------ sketchy strokes
 
 
-def sketch(lines: Lines, *, strokes: int = 2, amplitude: float = 1.0, overshoot: float = 4.0,
-           wavelength: float = 80.0, seed: int | np.random.SeedSequence = 0,
-           extrapolate: tuple[str, ...] = ()) -> Lines:
+def sketch(
+    lines: Lines,
+    *,
+    strokes: int = 2,
+    amplitude: float = 1.0,
+    overshoot: float = 4.0,
+    wavelength: float = 80.0,
+    seed: int | np.random.SeedSequence = 0,
+    extrapolate: tuple[str, ...] = (),
+) -> Lines:
     """Every path drawn as ``strokes`` open strokes that wander sideways (a constant shift of
     up to ``amplitude``/4 plus two sine waves of about ``wavelength`` and ``wavelength``/3,
     together at most 0.8 ``amplitude``) and overshoot each end by 20-100% of ``overshoot`` (at
@@ -134,9 +141,11 @@ def sketch(lines: Lines, *, strokes: int = 2, amplitude: float = 1.0, overshoot:
     ss = s[idx]
     lam1 = wavelength * (0.7 + 0.6 * p[:, 2])
     lam2 = wavelength / 3.0 * (0.7 + 0.6 * p[:, 5])
-    disp = amplitude * ((p[:, 0] - 0.5) * 0.5
-                        + (0.3 + 0.3 * p[:, 1]) * np.sin(2 * np.pi * (ss / lam1 + p[:, 3]))
-                        + (0.1 + 0.1 * p[:, 4]) * np.sin(2 * np.pi * (ss / lam2 + p[:, 6])))
+    disp = amplitude * (
+        (p[:, 0] - 0.5) * 0.5
+        + (0.3 + 0.3 * p[:, 1]) * np.sin(2 * np.pi * (ss / lam1 + p[:, 3]))
+        + (0.1 + 0.1 * p[:, 4]) * np.sin(2 * np.pi * (ss / lam2 + p[:, 6]))
+    )
     xy = src.xy[idx] + disp[:, None] * normal[idx]
     attrs = {k: v[idx] for k, v in src.attrs.items()}
     offs = _offsets(rcounts)
@@ -204,8 +213,9 @@ def _circles(c: np.ndarray, r: np.ndarray, tol: float) -> np.ndarray:
     return out
 
 
-def _hulls(c0: np.ndarray, c1: np.ndarray, r0: np.ndarray, r1: np.ndarray, tol: float,
-           back: np.ndarray | None = None) -> np.ndarray:
+def _hulls(
+    c0: np.ndarray, c1: np.ndarray, r0: np.ndarray, r1: np.ndarray, tol: float, back: np.ndarray | None = None
+) -> np.ndarray:
     """Convex hulls of the circle pairs (c0, r0), (c1, r1): the region a disk of linearly
     varying radius sweeps along each segment. (S,) shapely polygons. Where ``back`` (S,) is
     False the arc around circle 0 is left out (the polygon closes straight between the two
@@ -245,8 +255,15 @@ def _hulls(c0: np.ndarray, c1: np.ndarray, r0: np.ndarray, r1: np.ndarray, tol: 
     return out
 
 
-def outline(lines: Lines, width: np.ndarray, *, cap: str = "round", join: str = "round",
-            miter_limit: float = 4.0, tol: float = 0.02) -> np.ndarray:
+def outline(
+    lines: Lines,
+    width: np.ndarray,
+    *,
+    cap: str = "round",
+    join: str = "round",
+    miter_limit: float = 4.0,
+    tol: float = 0.02,
+) -> np.ndarray:
     """The filled outlines of strokes of per-vertex ``width`` (Q,) (full width, the vertices'
     unit; linear along each segment): (m,) array of shapely Polygons, each valid (no
     self-overlap, also at sharp turns), about one per path (paths of zero width are left out;
@@ -304,8 +321,9 @@ def _drop_repeats(lines: Lines) -> Lines:
         return lines
     keep = ~same
     counts = np.bincount(lines.path_ids()[keep], minlength=len(lines))
-    return Lines(lines.xy[keep], _offsets(counts), lines.closed & (counts >= 3),
-                 {k: v[keep] for k, v in lines.attrs.items()})
+    return Lines(
+        lines.xy[keep], _offsets(counts), lines.closed & (counts >= 3), {k: v[keep] for k, v in lines.attrs.items()}
+    )
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
@@ -368,8 +386,18 @@ def _round_outlines(lines: Lines, r: np.ndarray, tol: float) -> tuple[np.ndarray
     def points(ring: np.ndarray, comp: int, pos: np.ndarray, pts: np.ndarray, sign: int = 1) -> None:
         blocks.append((ring, np.full(len(ring), comp), pos, np.zeros(len(ring)), pts, sign))
 
-    def arcs(ring: np.ndarray, comp: int, pos: np.ndarray, centre: np.ndarray, rad: np.ndarray, a0: np.ndarray,
-             span: np.ndarray, stp: np.ndarray, inner_only: bool, sign: int = 1) -> None:
+    def arcs(
+        ring: np.ndarray,
+        comp: int,
+        pos: np.ndarray,
+        centre: np.ndarray,
+        rad: np.ndarray,
+        a0: np.ndarray,
+        span: np.ndarray,
+        stp: np.ndarray,
+        inner_only: bool,
+        sign: int = 1,
+    ) -> None:
         cnt = np.maximum(np.ceil(np.abs(span) / stp).astype(np.int64) + 1, 2)
         owner = np.repeat(np.arange(len(ring)), cnt)
         j = _ranges(np.zeros(len(cnt), dtype=np.int64), cnt)
@@ -533,8 +561,14 @@ def _pieces(lines: Lines, r: np.ndarray, cap: str, join: str, miter_limit: float
 # ------------------------------------------------------------------------------ plotters
 
 
-def passes(lines: Lines, width: np.ndarray, pen: float, spacing: float | None = None,
-           dead_band: float = 0.0, miter_limit: float = 2.0) -> tuple[Lines, int]:
+def passes(
+    lines: Lines,
+    width: np.ndarray,
+    pen: float,
+    spacing: float | None = None,
+    dead_band: float = 0.0,
+    miter_limit: float = 2.0,
+) -> tuple[Lines, int]:
     """Parallel pen passes that fill strokes of per-vertex ``width`` (Q,) with a pen ``pen``
     wide: the centre line, plus pairs of passes on either side, pair ``k`` at distance
     ``min(k * spacing, (width - pen) / 2)`` where the stroke is wider than
@@ -566,8 +600,9 @@ def passes(lines: Lines, width: np.ndarray, pen: float, spacing: float | None = 
         for sign in (1.0, -1.0):
             moved = offset(ref, sign * dist, miter_limit)
             piece = cut(moved, keep)
-            out.append(Lines(piece.xy, piece.offsets, piece.closed,
-                             {a: v for a, v in piece.attrs.items() if a != "_h"}))
+            out.append(
+                Lines(piece.xy, piece.offsets, piece.closed, {a: v for a, v in piece.attrs.items() if a != "_h"})
+            )
     return Lines.concatenate(out), len(out)
 
 
@@ -596,8 +631,9 @@ def bands(lines: Lines, width: np.ndarray, pens: list[float] | tuple[float, ...]
 # ------------------------------------------------------------------------------ from the scene
 
 
-def outer_pieces(camera: Camera, occluder: Occluder, strokes: Strokes, layers: tuple[int, ...] | None = None,
-                 probe_px: float = 1.0) -> np.ndarray:
+def outer_pieces(
+    camera: Camera, occluder: Occluder, strokes: Strokes, layers: tuple[int, ...] | None = None, probe_px: float = 1.0
+) -> np.ndarray:
     """(N,) bool per piece of ``strokes``: visible pieces (of the given line layers, indices into
     :data:`lineart.lines.edges.LINE_LAYERS`; default all) on the outline of the object's image, with
     background beyond them: a ray through the image point ``probe_px`` pixels to one side of

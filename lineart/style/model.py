@@ -123,6 +123,7 @@ def _choice(options: tuple[str, ...]):
         if s not in options:
             raise OptionError(f"{what} must be one of {', '.join(options)}, got {v!r}")
         return s
+
     return parse
 
 
@@ -220,7 +221,9 @@ class LayerStyle:
 
     def over(self, base: LayerStyle) -> LayerStyle:
         """This style's set fields over ``base``."""
-        return replace(base, **{f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None})
+        return replace(
+            base, **{f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None}
+        )
 
 
 _LAYER_KEYS: dict[str, Any] = {
@@ -253,10 +256,27 @@ def _nonzero(x: Length, what: str) -> Length:
 
 
 #: Fallback for every setting no table sets.
-BASE = LayerStyle(color="#000000", width=Length(1.0), opacity=1.0, dash=(), dash_offset=Length(0.0),
-                  cap="round", join="round", miter_limit=4.0, outer_width=None, depth_scale=(1.0, 1.0),
-                  depth_near="auto", depth_far="auto", taper=Length(0.0), taper_width=Length(0.0), taper_ends="free", sketch=0,
-                  sketch_amplitude=Length(1.0), sketch_overshoot=Length(4.0), sketch_wavelength=Length(80.0))
+BASE = LayerStyle(
+    color="#000000",
+    width=Length(1.0),
+    opacity=1.0,
+    dash=(),
+    dash_offset=Length(0.0),
+    cap="round",
+    join="round",
+    miter_limit=4.0,
+    outer_width=None,
+    depth_scale=(1.0, 1.0),
+    depth_near="auto",
+    depth_far="auto",
+    taper=Length(0.0),
+    taper_width=Length(0.0),
+    taper_ends="free",
+    sketch=0,
+    sketch_amplitude=Length(1.0),
+    sketch_overshoot=Length(4.0),
+    sketch_wavelength=Length(80.0),
+)
 
 
 @dataclass(frozen=True)
@@ -317,8 +337,10 @@ class LineStyle:
             elif key in _LAYER_KEYS:
                 raise OptionError(f"style setting {key!r} belongs in a layer table: [default] or [layers.NAME]")
             else:
-                raise OptionError(f"unknown style setting {key!r} (known: name, seed, dash_geometry, plot_width, "
-                                  "pen_width, pass_spacing, pens, tolerance, [default], [layers.NAME])")
+                raise OptionError(
+                    f"unknown style setting {key!r} (known: name, seed, dash_geometry, plot_width, "
+                    "pen_width, pass_spacing, pens, tolerance, [default], [layers.NAME])"
+                )
         if name is not None and "name" not in kw:
             kw["name"] = name
         return LineStyle(**kw)
@@ -335,9 +357,14 @@ class LineStyle:
 
     def to_dict(self) -> dict[str, Any]:
         """The style as a dict of the TOML file's shape (JSON-serializable)."""
-        out: dict[str, Any] = {"name": self.name, "seed": self.seed, "plot_width": self.plot_width,
-                               "pen_width": str(self.pen_width), "pens": [str(p) for p in self.pens],
-                               "tolerance": str(self.tolerance)}
+        out: dict[str, Any] = {
+            "name": self.name,
+            "seed": self.seed,
+            "plot_width": self.plot_width,
+            "pen_width": str(self.pen_width),
+            "pens": [str(p) for p in self.pens],
+            "tolerance": str(self.tolerance),
+        }
         if self.dash_geometry is not None:
             out["dash_geometry"] = self.dash_geometry
         if self.pass_spacing is not None:
@@ -381,8 +408,12 @@ def _builtin(name: str, mm: bool) -> LayerStyle:
     d = DEFAULT_STYLES.get(name, DEFAULT_STYLES["crease"])
     unit = "mm" if mm else "px"
     dash = d.get(f"dash_{unit}")
-    return replace(BASE, color=str(d.get("stroke", "#000000")), width=Length(float(d.get(f"width_{unit}", 1.0)), unit),
-                   dash=tuple(Length(float(x), unit) for x in dash) if dash else ())
+    return replace(
+        BASE,
+        color=str(d.get("stroke", "#000000")),
+        width=Length(float(d.get(f"width_{unit}", 1.0)), unit),
+        dash=tuple(Length(float(x), unit) for x in dash) if dash else (),
+    )
 
 
 __all__ = ["Length", "LayerStyle", "LineStyle", "CSS_MM_PER_PX", "CAPS", "JOINS", "PLOT_WIDTHS"]
