@@ -59,9 +59,10 @@ def make_camera(
     if opts.eye is not None:
         target = opts.target if opts.target is not None else tuple((mesh.bounds[0] + mesh.bounds[1]) / 2)
         up = opts.up if opts.up is not None else tuple(up_axis_rotation(up_axis) @ np.array([0.0, 0.0, 1.0]))
+        eye, target_v, up_v = (np.asarray(v, dtype=np.float64) for v in (opts.eye, target, up))
         if opts.ortho_height is not None:
-            return Camera(opts.eye, target, up, None, opts.ortho_height, w, h)
-        return Camera(opts.eye, target, up, DEFAULT_FOV_DEG if opts.fov_deg is None else opts.fov_deg, None, w, h)
+            return Camera(eye, target_v, up_v, None, opts.ortho_height, w, h)
+        return Camera(eye, target_v, up_v, DEFAULT_FOV_DEG if opts.fov_deg is None else opts.fov_deg, None, w, h)
     return named_view(
         opts.view,
         mesh.used_vertices,
@@ -320,7 +321,8 @@ class Scene:
             drawing.stats["curves"] = curve_stats
         if tone_opts is not None:
             drawing.settings["tones"] = tone_opts.settings(cam)
-            drawing.stats["regions"] = regions.stats
+            if regions is not None:
+                drawing.stats["regions"] = regions.stats
         if not lines:
             drawing.settings["lines"] = False
         if all(len(layer) == 0 for layer in layers):

@@ -125,7 +125,7 @@ def _click_command() -> Any:
             document.page_size = doc.page_size
         return document
 
-    lineart.help_group = "Plugins"
+    lineart.help_group = "Plugins"  # type: ignore[attr-defined]  # read by vpype's help
     return lineart
 
 

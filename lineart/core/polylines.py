@@ -11,6 +11,7 @@ is vectorised over the flat vertex array (no loop per path or segment).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -179,7 +180,7 @@ def insert_at(lines: Lines, path: np.ndarray, s: np.ndarray) -> Lines:
     return insert(lines, k, t)
 
 
-def insert_crossings(lines: Lines, values: np.ndarray, levels: np.ndarray) -> Lines:
+def insert_crossings(lines: Lines, values: np.ndarray, levels: np.ndarray | Sequence[float]) -> Lines:
     """Insert the points where the per-vertex ``values`` (Q,), linear along each segment,
     cross any of ``levels``."""
     values = np.asarray(values, dtype=np.float64)

@@ -243,6 +243,7 @@ def curve_lines(
     hidden_parts: list[Paths] = []
     if terminator is not None:
         levels = [float(t) for t in terminator]
+        assert light is not None, "terminator levels need the light direction"
         t_segs = terminator_segments(mesh, camera, surf, light, levels, hidden=hidden)
         tp = resolve_curves(
             mesh,

@@ -24,7 +24,8 @@ Distances are image pixels.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -243,7 +244,9 @@ def _subtract_edge_intervals(
     )
 
 
-def _split_keep(camera: Camera, strokes: Strokes, drop_fn, node_base: int, step_px: float) -> Strokes:
+def _split_keep(
+    camera: Camera, strokes: Strokes, drop_fn: Callable[..., Any], node_base: int, step_px: float
+) -> Strokes:
     """Visible ``strokes`` cut into sub-pieces of at most ``step_px`` pixels, the sub-pieces whose
     image midpoints ``drop_fn`` ((N, 2) -> (N,) bool) marks removed, the kept runs of each
     stroke merged back. Cut ends get fresh node ids from ``node_base`` on."""

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import weakref
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -59,14 +60,18 @@ class Surface:
 _CACHE: dict[tuple[int, str], tuple[Any, Any]] = {}
 
 
-def _cached(mesh: Mesh, key: str, build):
+def _cached(mesh: Mesh, key: str, build: Callable[[], Any]) -> Any:
     """Per-mesh cache of view-independent data (dropped when the mesh is)."""
     k = (id(mesh), key)
     hit = _CACHE.get(k)
     if hit is not None and hit[0]() is mesh:
         return hit[1]
     value = build()
-    ref = weakref.ref(mesh, lambda _r, k=k: _CACHE.pop(k, None))
+
+    def drop(_ref: weakref.ref[Mesh]) -> None:
+        _CACHE.pop(k, None)
+
+    ref = weakref.ref(mesh, drop)
     _CACHE[k] = (ref, value)
     return value
 

@@ -88,7 +88,7 @@ class HatchSpec:
         if isinstance(value, str):
             return HatchSpec.parse(value)
         if isinstance(value, dict):
-            styles = []
+            styles: list[tuple[str, HatchStyle | None]] = []
             for name, st in value.items():
                 if st is None or isinstance(st, HatchStyle):
                     styles.append((str(name), st))
@@ -103,7 +103,7 @@ class HatchSpec:
     def parse(text: str, unit: str = "px", page: Page | None = None) -> HatchSpec:
         """``TONE=SPACING[@ANGLE][x]`` or ``TONE=none``, comma-separated (``x``: cross-hatched),
         e.g. ``shadow=4@45x,mid=6@45,highlight=none``; ``""`` or ``default`` for the defaults."""
-        styles = []
+        styles: list[tuple[str, HatchStyle | None]] = []
         body = text.strip()
         if body and body.lower() != "default":
             for item in body.split(","):

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -88,7 +88,10 @@ class ToneOptions:
         spec = HatchSpec.coerce(hatch)
         if spec is not None:
             spec.resolve(ramp)  # unknown tone names fail here, before any work
-        return ToneOptions(ramp, light_t, lc, bool(smooth), shading or Shading(), bool(fill), spec, source)
+        vec3 = tuple[float, float, float] | None  # both checked to be three numbers above
+        return ToneOptions(
+            ramp, cast(vec3, light_t), cast(vec3, lc), bool(smooth), shading or Shading(), bool(fill), spec, source
+        )
 
     def light_direction(self, camera: Camera) -> np.ndarray:
         """(3,) unit world direction towards the light for ``camera``."""

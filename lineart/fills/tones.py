@@ -174,8 +174,8 @@ class Ramp:
         return Ramp(
             tuple(float(k) / t for k in change),
             tuple(f"tone-{k + 1}" for k in range(n)),
-            tuple(tuple(float(c) for c in texels[s]) for s in starts),
-        )  # type: ignore[misc]
+            tuple(tuple(float(c) for c in texels[s]) for s in starts),  # type: ignore[misc]
+        )
 
 
 def _rgb(value: Any, what: str) -> RGB:
@@ -604,9 +604,10 @@ def regions(
     ok = face >= 0
     label = np.full(len(cells), -1, dtype=np.int64)
     f = face[ok]
-    if smooth:
+    if corner is not None:  # smooth
         tone = ramp.tone(_interpolate(mesh, f, hit[ok], corner[f]))
     else:
+        assert face_tone is not None  # flat
         tone = face_tone[f]
     label[ok] = mat[f] * n_tones + tone
     clock("tones_rays")

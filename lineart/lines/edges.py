@@ -266,7 +266,7 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
     o1, d1 = camera.pixel_rays(pm - 0.5 * side[:, None] * nrm)  # ray on face 1's side
     n0, n1 = normals[f[:, 0]], normals[f[:, 1]]
 
-    def hit(o, d, n, q):
+    def hit(o: np.ndarray, d: np.ndarray, n: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         den = np.einsum("ij,ij->i", n, d)
         with np.errstate(divide="ignore", invalid="ignore"):
             s = np.einsum("ij,ij->i", n, q - o) / den

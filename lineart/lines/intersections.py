@@ -17,6 +17,7 @@ neighbours would otherwise report false hits).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -40,7 +41,7 @@ class PierceEvents:
         return len(self.edge)
 
 
-def pierce_events(mesh: Mesh, occluder, edge_ids: np.ndarray | None = None, rounds: int = 32) -> PierceEvents:
+def pierce_events(mesh: Mesh, occluder: Any, edge_ids: np.ndarray | None = None, rounds: int = 32) -> PierceEvents:
     """Every point where an edge (all of them, or ``edge_ids``) passes through a face.
 
     ``occluder``: the mesh's :class:`lineart.visibility.Occluder`. Each edge's ray runs a hair

@@ -16,7 +16,7 @@ import numpy as np
 from lineart.core.camera import Camera
 from lineart.core.clipping import lam_from_image
 from lineart.core.tolerances import COPLANAR_DEG, DEPTH_JUMP_FOOTPRINTS
-from lineart.lines.edges import EdgeSet
+from lineart.lines.edges import EdgeSet, EdgeType
 from lineart.lines.visibility import Occluder, Strokes
 from lineart.mesh.model import Mesh
 
@@ -54,7 +54,7 @@ def _pair_line(
     qa = V[mesh.faces[fa[i], 0]]
     qb = V[mesh.faces[fb[i], 0]]
 
-    def plane_gap(n_plane, q_plane, p_hit, d_ray):
+    def plane_gap(n_plane: np.ndarray, q_plane: np.ndarray, p_hit: np.ndarray, d_ray: np.ndarray) -> np.ndarray:
         # distance along ray (through p_hit, direction d_ray) from the hit to the other plane
         den = np.einsum("ij,ij->i", n_plane, d_ray)
         num = np.einsum("ij,ij->i", n_plane, q_plane - p_hit)
@@ -153,8 +153,6 @@ def drop_redundant_folds(strokes: Strokes, tol_px: float = 3.0) -> Strokes:
     inside it. A fold that continues a silhouette (past a cusp) touches it only at one end and
     is kept: the test is on the piece's midpoint and both ends."""
     import shapely
-
-    from lineart.lines.edges import EdgeType
 
     fold = (
         (strokes.qi == 0)
@@ -326,8 +324,6 @@ def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, c
     ``FOLD`` edges the analytic test of :mod:`lineart.lines.edges` cannot see: a surface seen at a
     grazing angle through several sub-pixel faces, whose depth jumps across the pixel. Several
     edges of one bevel or fold may pass; :func:`drop_redundant_bevels` keeps the sharpest."""
-    from lineart.lines.edges import EdgeType
-
     pairs = mesh.edge_pairs
     front = edges.front
     two = pairs.f1 >= 0
@@ -422,16 +418,12 @@ def drop_redundant_bevels(mesh: Mesh, strokes: Strokes, tol_px: float = 1.5) -> 
     """One line per bevel or fold narrower than a pixel: of bevel pieces running alongside
     another crease or bevel piece within ``tol_px`` (at start, middle and end), and of fold
     pieces running alongside another fold, keep only the one whose faces turn the most."""
-    from lineart.lines.edges import EdgeType
-
     strokes = _drop_alongside(mesh, strokes, EdgeType.BEVEL, EdgeType.CREASE | EdgeType.BEVEL, tol_px)
     return _drop_alongside(mesh, strokes, EdgeType.FOLD, EdgeType.FOLD, tol_px)
 
 
-def _drop_alongside(mesh: Mesh, strokes: Strokes, kind, against, tol_px: float) -> Strokes:
+def _drop_alongside(mesh: Mesh, strokes: Strokes, kind: EdgeType, against: EdgeType, tol_px: float) -> Strokes:
     import shapely
-
-    from lineart.lines.edges import EdgeType
 
     vis = strokes.qi == 0
     strong = int(EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.CREASE) & ~int(against)

@@ -28,6 +28,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from itertools import pairwise
+from typing import Any
 
 import numpy as np
 
@@ -128,7 +129,7 @@ class Candidates:
         return len(self.types)
 
     @staticmethod
-    def build(mesh: Mesh, edges: EdgeSet, segments=None, events_count: int = 0) -> Candidates:
+    def build(mesh: Mesh, edges: EdgeSet, segments: Any = None, events_count: int = 0) -> Candidates:
         """Candidates from classified mesh edges and (optionally) intersection segments."""
         from lineart.lines.edges import EdgeType
 

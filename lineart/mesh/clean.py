@@ -128,8 +128,8 @@ def _cluster_all(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarray:
             if len(near):
                 a, b = members[near[:, 0]], members[near[:, 1]]
                 pairs.append(np.stack([a, b], axis=1)[group[a] == group[b]])
-    pairs = np.concatenate(pairs)
-    return _union_find_pairs(n, pairs) if len(pairs) else np.arange(n, dtype=np.int64)
+    found = np.concatenate(pairs)
+    return _union_find_pairs(n, found) if len(found) else np.arange(n, dtype=np.int64)
 
 
 def _weld(vertices: np.ndarray, faces: np.ndarray, group: np.ndarray, tol: float) -> tuple[np.ndarray, int]:

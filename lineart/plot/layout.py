@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import replace
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, overload
 
 import numpy as np
 
@@ -23,6 +23,10 @@ if TYPE_CHECKING:
 PLOT_KINDS = ("lines", "hatch")
 
 
+@overload
+def parse_scale(scale: None) -> None: ...
+@overload
+def parse_scale(scale: str | float) -> float: ...
 def parse_scale(scale: str | float | None) -> float | None:
     """A drawing scale ``1:N`` / ``N:1`` / ``A:B`` or a number -> millimetres per world unit
     (world units are taken as millimetres, so ``1:2`` is 0.5)."""
@@ -90,7 +94,7 @@ def hatch_at_scale(options: dict[str, Any], camera: Any, mm_per_px: float) -> di
     virtual = Page(camera.width * mm_per_px, camera.height * mm_per_px, 0.0, "image")
     out = dict(options)
     for key in ("tones", "hatch"):
-        val = out.get(key)
+        val: Any = out.get(key)
         spec = getattr(val, "hatch", None) if key == "tones" else val
         if spec is not None and getattr(spec, "unit", None) == "mm":
             spec = replace(spec, page=virtual)

@@ -466,7 +466,7 @@ def _rotate_loops(tour: _Tour) -> float:
 
 def order_paths(
     paths: Paths,
-    start: tuple[float, float] = (0.0, 0.0),
+    start: tuple[float, float] | np.ndarray = (0.0, 0.0),
     *,
     from_start: bool = False,
     improve: bool = True,

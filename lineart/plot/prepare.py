@@ -59,6 +59,7 @@ def parse_pens(spec: str | dict[str, int] | None) -> dict[str, int]:
     """``silhouette=1,border=1,crease=2,hatch-*=3`` (layer names or fnmatch patterns) -> dict."""
     if spec is None:
         return {}
+    items: list[tuple[str, Any]]
     if isinstance(spec, dict):
         items = list(spec.items())
     else:

@@ -45,8 +45,8 @@ STANDARD_MANTISSAS = (1.0, 2.0, 5.0)
 
 # ---------------------------------------------------------------- a single-stroke font
 # Glyphs on a 4 x 6 grid (x right, y up, baseline at 0); each is a list of strokes.
-_O = [(1, 0), (0, 1), (0, 5), (1, 6), (3, 6), (4, 5), (4, 1), (3, 0), (1, 0)]
-_P = [(0, 0), (0, 6), (3, 6), (4, 5), (4, 4), (3, 3), (0, 3)]
+_O: list[tuple[float, float]] = [(1, 0), (0, 1), (0, 5), (1, 6), (3, 6), (4, 5), (4, 1), (3, 0), (1, 0)]
+_P: list[tuple[float, float]] = [(0, 0), (0, 6), (3, 6), (4, 5), (4, 4), (3, 3), (0, 3)]
 GLYPHS: dict[str, list[list[tuple[float, float]]]] = {
     "A": [[(0, 0), (0, 4), (2, 6), (4, 4), (4, 0)], [(0, 3), (4, 3)]],
     "B": [[(0, 0), (0, 6), (3, 6), (4, 5), (4, 4), (3, 3), (0, 3)], [(3, 3), (4, 2), (4, 1), (3, 0), (0, 0)]],
@@ -201,7 +201,7 @@ def _extents(points: np.ndarray, centre: np.ndarray, direction: np.ndarray, up: 
 
 def sheet(
     source: Any,
-    views: str | list[str] = ("front", "top", "right", "iso"),
+    views: str | list[str] | tuple[str, ...] = ("front", "top", "right", "iso"),
     *,
     projection: str = "third",
     scale: str | float | None = None,

@@ -221,14 +221,15 @@ def style_layer(
     """Apply the filled-in layer style ``ls`` to one polyline layer (see :class:`StyledLayer`).
     ``mm_per_px``: paper millimetres per image pixel (for ``mm`` lengths); ``plot``: dashes
     default to geometry and varying widths stay polylines."""
+    fs: Any = ls  # filled in by LineStyle.layer_style: no field is None
     px = lambda x: x.px(mm_per_px)  # noqa: E731
-    width = px(width_override if width_override is not None else ls.width)
-    outer_w = px(ls.outer_width) if ls.outer_width is not None else width
+    width = px(width_override if width_override is not None else fs.width)
+    outer_w = px(fs.outer_width) if fs.outer_width is not None else width
     lines = polylines.Lines.from_paths(layer.paths)
     attrs: dict[str, np.ndarray] = {}
     sel = _layer_pieces(drawing, layer.name)
-    needs_depth = tuple(ls.depth_scale) != (1.0, 1.0)
-    needs_outer = ls.outer_width is not None and abs(outer_w - width) > 1e-12
+    needs_depth = tuple(fs.depth_scale) != (1.0, 1.0)
+    needs_outer = fs.outer_width is not None and abs(outer_w - width) > 1e-12
     cam = drawing.camera
     stats: dict[str, Any] = {}
     if needs_depth and sel is not None and sel.any() and len(lines.xy):
@@ -249,14 +250,14 @@ def style_layer(
             attrs = dict(lines.attrs)
     else:
         needs_depth = False
-    taper = px(ls.taper)
+    taper = px(fs.taper)
     if taper > 0 and len(lines.xy):
         s = lines.arclength()
         total = lines.lengths()
         pid = lines.path_ids()
         big = 1e30
         start_free = end_free = ~lines.closed
-        if ls.taper_ends == "free":
+        if fs.taper_ends == "free":
             if ends is None:
                 ends = _Ends(drawing)
             attached = ends.attached(layer.name, layer.paths)
@@ -281,17 +282,17 @@ def style_layer(
             stats["outer_paths"] = len(groups[0][0])
     if not groups:
         groups = [(lines, width)]
-    if ls.sketch:
+    if fs.sketch:
         seq = np.random.SeedSequence([int(style.seed), zlib.crc32(layer.name.encode("utf-8"))])
         seeds = seq.spawn(len(groups))
         groups = [
             (
                 brush.sketch(
                     g,
-                    strokes=int(ls.sketch),
-                    amplitude=px(ls.sketch_amplitude),
-                    overshoot=px(ls.sketch_overshoot),
-                    wavelength=px(ls.sketch_wavelength),
+                    strokes=int(fs.sketch),
+                    amplitude=px(fs.sketch_amplitude),
+                    overshoot=px(fs.sketch_overshoot),
+                    wavelength=px(fs.sketch_wavelength),
                     seed=sd,
                     extrapolate=("ds", "de"),
                 ),
@@ -299,12 +300,12 @@ def style_layer(
             )
             for (g, w), sd in zip(groups, seeds)
         ]
-    near, far = ls.depth_near, ls.depth_far
+    near, far = fs.depth_near, fs.depth_far
     if needs_depth and (near == "auto" or far == "auto"):
         dn, df = depth_range if depth_range is not None else _depth_range(drawing)
         near = dn if near == "auto" else near
         far = df if far == "auto" else far
-    end_w = px(ls.taper_width)
+    end_w = px(fs.taper_width)
     pieces = []
     for g, base in groups:
         w = np.full(len(g.xy), base)
@@ -312,7 +313,7 @@ def style_layer(
             z = g.attrs["z"]
             z = 1.0 / np.maximum(z, 1e-300) if cam.perspective else z
             t = np.clip((z - near) / (far - near), 0.0, 1.0) if far != near else np.zeros(len(z))
-            s0, s1 = ls.depth_scale
+            s0, s1 = fs.depth_scale
             w = w * (s0 + (s1 - s0) * t)
         if taper > 0:
             f = np.clip(np.minimum(g.attrs["ds"], g.attrs["de"]) / taper, 0.0, 1.0)
@@ -321,8 +322,8 @@ def style_layer(
     lines = polylines.Lines.concatenate(pieces) if len(pieces) > 1 else pieces[0]
     w = lines.attrs.get("w", np.zeros(len(lines.xy)))
     const, cw = _widths_equal(w, lines.offsets)
-    dash = tuple(px(x) for x in ls.dash)
-    dash_off = px(ls.dash_offset)
+    dash = tuple(px(x) for x in fs.dash)
+    dash_off = px(fs.dash_offset)
     geometry_dash = bool(dash) and (style.dash_geometry if style.dash_geometry is not None else plot)
     if dash and (geometry_dash or not const.all()):
         lines = polylines.dash(lines, dash, dash_off)
@@ -331,7 +332,7 @@ def style_layer(
         dash = ()
     plain = lines.take_paths(const)
     vary = lines.take_paths(~const)
-    out = StyledLayer(layer.name, ls, plain.to_paths(), cw[const], dash=dash, dash_offset=dash_off, stats=stats)
+    out = StyledLayer(layer.name, fs, plain.to_paths(), cw[const], dash=dash, dash_offset=dash_off, stats=stats)
     if len(vary):
         if plot:
             out.varying, out.vary_width = vary, vary.attrs["w"]
@@ -339,9 +340,9 @@ def style_layer(
             out.outline = brush.outline(
                 vary,
                 vary.attrs["w"],
-                cap=ls.cap,
-                join=ls.join,
-                miter_limit=float(ls.miter_limit),
+                cap=fs.cap,
+                join=fs.join,
+                miter_limit=float(fs.miter_limit),
                 tol=px(style.tolerance),
             )
     stats.update(paths=len(plain), outline_paths=len(vary))
@@ -375,14 +376,14 @@ def styled_layers(
         ls = st.layer_style(layer.name, layer.kind, mm)
         if ls is None:
             continue
-        if tuple(ls.depth_scale) != (1.0, 1.0) and drawing.strokes is None:
+        if tuple(ls.depth_scale or (1.0, 1.0)) != (1.0, 1.0) and drawing.strokes is None:
             raise OptionError("depth-weighted widths need the drawing's line pieces: draw it with lineart.render()")
-        if depth_range is None and tuple(ls.depth_scale) != (1.0, 1.0):
+        if depth_range is None and tuple(ls.depth_scale or (1.0, 1.0)) != (1.0, 1.0):
             depth_range = _depth_range(drawing)
         override = None
         if widths and layer.name in widths:
             override = Length(float(widths[layer.name]), "mm" if mm else "px")
-        if ends is None and ls.taper.value > 0 and ls.taper_ends == "free":
+        if ends is None and ls.taper is not None and ls.taper.value > 0 and ls.taper_ends == "free":
             ends = _Ends(drawing)
         out[layer.name] = style_layer(
             drawing,
@@ -431,7 +432,7 @@ def for_plot(
             layers.append(layer)
             continue
         ls = sl.style
-        base = {"stroke": ls.color, "linecap": ls.cap, "linejoin": ls.join}
+        base: dict[str, Any] = {"stroke": ls.color, "linecap": ls.cap, "linejoin": ls.join}
         if ls.opacity is not None and ls.opacity < 1.0:
             base["opacity"] = float(ls.opacity)
         if sl.dash:  # dashes left to the plot stage / the SVG (dash_geometry = false)

@@ -50,6 +50,7 @@ from __future__ import annotations
 import fnmatch
 import math
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
@@ -117,7 +118,7 @@ def _unit_float(v: Any, what: str, lo: float = 0.0, hi: float = 1.0, lo_open: bo
     return x
 
 
-def _choice(options: tuple[str, ...]):
+def _choice(options: tuple[str, ...]) -> Callable[[Any, str], str]:
     def parse(v: Any, what: str) -> str:
         s = str(v).strip().lower()
         if s not in options:
