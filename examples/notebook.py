@@ -31,8 +31,15 @@ drawing  # noqa: B018 - displayed inline by Jupyter
 
 # %%
 centre, size = renderer.mesh.bounds.mean(axis=0), renderer.mesh.scale  # world units
-camera = lineart.Camera(eye=centre + size * np.array([1.0, -1.4, 0.9]), target=centre, up=[0, 0, 1],
-                        fov_deg=25, ortho_height=None, width=640, height=480)
+camera = lineart.Camera(
+    eye=centre + size * np.array([1.0, -1.4, 0.9]),
+    target=centre,
+    up=[0, 0, 1],
+    fov_deg=25,
+    ortho_height=None,
+    width=640,
+    height=480,
+)
 drawing = renderer.render(camera, crease_deg=40, hidden=True)
 drawing.to_svg(OUT / "nut.svg")
 drawing  # noqa: B018
