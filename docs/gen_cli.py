@@ -9,7 +9,7 @@ disagree with ``lineart ... --help``. ``docs/hooks.py`` calls :func:`cli_markdow
 from __future__ import annotations
 
 import argparse
-from typing import Iterator
+from collections.abc import Iterator
 
 #: Width of the usage blocks, characters (fixed, so the page does not depend on the terminal).
 USAGE_WIDTH = 76
@@ -115,13 +115,26 @@ def _group_table(group: argparse._ArgumentGroup, parser: argparse.ArgumentParser
             continue
         value = _value(action, parser) if action.option_strings else ""
         default = _default(action)
-        rows.append("| {} | {} | {} | {} |".format(
-            _flags(action), _code(value) if value else "", _code(default) if default else "",
-            _escape(_help(action, parser))))
+        rows.append(
+            "| {} | {} | {} | {} |".format(
+                _flags(action),
+                _code(value) if value else "",
+                _code(default) if default else "",
+                _escape(_help(action, parser)),
+            )
+        )
     if not rows:
         return []
-    return ['<div class="lineart-options" markdown>', "",
-            "| option | value | default | description |", "| --- | --- | --- | --- |", *rows, "", "</div>", ""]
+    return [
+        '<div class="lineart-options" markdown>',
+        "",
+        "| option | value | default | description |",
+        "| --- | --- | --- | --- |",
+        *rows,
+        "",
+        "</div>",
+        "",
+    ]
 
 
 def _group_title(group: argparse._ArgumentGroup) -> str:
@@ -130,8 +143,9 @@ def _group_title(group: argparse._ArgumentGroup) -> str:
     return {"positional arguments": "arguments", "optional arguments": "options"}.get(title, title)
 
 
-def _command_section(name: str, summary: str, parser: argparse.ArgumentParser, level: int,
-                     recurse: bool = True) -> list[str]:
+def _command_section(
+    name: str, summary: str, parser: argparse.ArgumentParser, level: int, recurse: bool = True
+) -> list[str]:
     hashes = "#" * level
     lines = [f"{hashes} `{parser.prog}`" + (" { #" + name.replace(" ", "-") + " }" if name else ""), ""]
     if summary:
@@ -160,10 +174,12 @@ def cli_markdown(parser: argparse.ArgumentParser | None = None) -> str:
         "",
         "<!-- generated from lineart.cli.build_parser() by docs/gen_cli.py: edit the parser, not this page -->",
         "",
-        "This page is generated from the command's own parser when the site is built, so it lists "
-        "exactly what `lineart COMMAND --help` prints. Values in pixels, millimetres and degrees "
-        "are as the descriptions say; the camera options follow the "
-        "[camera convention](camera.md).",
+        (
+            "This page is generated from the command's own parser when the site is built, so it lists "
+            "exactly what `lineart COMMAND --help` prints. Values in pixels, millimetres and degrees "
+            "are as the descriptions say; the camera options follow the "
+            "[camera convention](camera.md)."
+        ),
         "",
         "| command | what it does |",
         "| --- | --- |",

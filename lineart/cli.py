@@ -80,6 +80,10 @@ def cmd_render(args: argparse.Namespace) -> int:
     if out_kind == "hpgl" and not opts.plot:
         opts = opts.replace(plot=True)  # a plotter file is plot-ready
     check(opts)  # validated before the mesh is loaded
+    if out_kind == "png":  # a raster too big for memory is refused before any work
+        from lineart.output.raster import check_png_request
+
+        check_png_request(opts.size, output_page(opts))
     for out in (args.output, args.save_camera, args.compare):
         if out:
             _check_output(out)  # before the heavy work: no render wasted on an unwritable path
@@ -124,7 +128,7 @@ def _compare_summary(result: Any, report: str) -> str:
 
 def cmd_preview(args: argparse.Namespace) -> int:
     from lineart.inspect.preview import has_display, preview, screenshot
-    from lineart.recipe import Renderer, make
+    from lineart.recipe import Renderer, make, tone_options
 
     if args.screenshot and not args.screenshot.lower().endswith(".png"):
         raise OptionError(f"--screenshot must be a .png path, got {args.screenshot!r}")
@@ -133,12 +137,15 @@ def cmd_preview(args: argparse.Namespace) -> int:
     opts = from_namespace(args).replace(hidden=not args.no_hidden)
     renderer = Renderer(args.mesh, opts)
     drawing = make(renderer, None, opts)
+    tones = tone_options(opts)  # None: the grey surface
     for w in drawing.warnings:
         print(f"lineart: warning: {w}", file=sys.stderr)
     if args.screenshot:
-        screenshot(renderer, args.screenshot, drawing=drawing, line_width=args.line_width)
+        screenshot(renderer, args.screenshot, drawing=drawing, line_width=args.line_width, tones=tones)
     else:
-        preview(renderer, drawing=drawing, line_width=args.line_width).show(title=f"lineart preview: {renderer.mesh.name}")
+        preview(renderer, drawing=drawing, line_width=args.line_width, tones=tones).show(
+            title=f"lineart preview: {renderer.mesh.name}"
+        )
     return 0
 
 
@@ -257,8 +264,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_render)
 
     v = sub.add_parser("preview", help="pyvista view of the mesh with its classified edges (needs lineart[preview])")
+    _allow_negative_values(v)
     v.add_argument("mesh", help="mesh file")
-    add_arguments(v, "render", groups=("camera", "input"), names=("crease_deg",))
+    add_arguments(v, "render", groups=("camera", "input"), names=("crease_deg", "tones", "light_camera", "smooth_tones"))
     v.add_argument("--no-hidden", action="store_true", help="leave hidden lines out (default: drawn faint)")
     v.add_argument("--line-width", type=float, default=2.0, help="line width in pixels (default 2)")
     v.add_argument("--screenshot", metavar="OUT.png", help="render off-screen to a PNG instead of opening a window")

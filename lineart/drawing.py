@@ -8,9 +8,9 @@ itself inline in Jupyter.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -19,6 +19,7 @@ from lineart.core.camera import Camera
 from lineart.core.errors import OptionError
 from lineart.core.paths import Paths
 from lineart.lines.edges import LINE_LAYERS
+
 
 @dataclass
 class Layer:

@@ -18,7 +18,7 @@ import lineart
 from lineart.core.camera import Camera
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from common import require_gl  # noqa: E402
+from common import require_gl
 
 DATA = Path(__file__).parent / "data"
 
@@ -29,6 +29,7 @@ def gl() -> None:
 
 
 # --------------------------------------------------------------------------- camera agreement
+
 
 def _rotation(axis: np.ndarray, angle_deg: float) -> np.ndarray:
     a = np.asarray(axis, float) / np.linalg.norm(axis)
@@ -66,7 +67,6 @@ def _straddle_midpoints(region: np.ndarray) -> np.ndarray:
     """(K, 2) midpoints between 4-adjacent pixel centres of which exactly one is in ``region``:
     the region's true boundary crosses each such segment, uniformly within 0.5 px of its
     midpoint, so a line fitted through them is unbiased."""
-    h, w = region.shape
     jj, ii = np.nonzero(region[:, 1:] != region[:, :-1])
     horiz = np.stack([ii + 1.0, jj + 0.5], axis=1)
     jj, ii = np.nonzero(region[1:, :] != region[:-1, :])
@@ -161,7 +161,7 @@ def test_face_ids_match_rays_through_pixel_centres(name: str) -> None:
     mesh, _ = _cube()
     cam = CAMERAS[name]
     ids = render_face_ids(mesh, cam)
-    jj, ii = np.mgrid[0:cam.height, 0:cam.width]
+    jj, ii = np.mgrid[0 : cam.height, 0 : cam.width]
     o, d = cam.pixel_rays(np.stack([ii.ravel() + 0.5, jj.ravel() + 0.5], axis=1))
     face, _ = Occluder(mesh).intersect(o, d, np.full(len(o), 100.0))
     face = face.reshape(ids.shape)
@@ -189,7 +189,7 @@ def test_face_ids_on_a_real_mesh_agree_with_embree() -> None:
     r = lineart.Renderer(DATA / "nut.ply")
     cam = r.camera(view="iso", size=(320, 240))
     ids = render_face_ids(r.mesh, cam)
-    jj, ii = np.mgrid[0:cam.height, 0:cam.width]
+    jj, ii = np.mgrid[0 : cam.height, 0 : cam.width]
     o, d = cam.pixel_rays(np.stack([ii.ravel() + 0.5, jj.ravel() + 0.5], axis=1))
     face, _ = r.occluder.intersect(o, d, np.full(len(o), 1e3 * r.mesh.scale))
     face = face.reshape(ids.shape)
@@ -257,6 +257,7 @@ def test_apply_camera_sets_vtk_camera_and_fixed_clipping() -> None:
 
 # --------------------------------------------------------------------------------- preview
 
+
 def test_preview_screenshot_shows_layer_colours(tmp_path: Path) -> None:
     from PIL import Image
 
@@ -310,8 +311,10 @@ def test_preview_cli_screenshot(tmp_path: Path) -> None:
     from lineart.cli import main
 
     out = tmp_path / "shot.png"
-    assert main(["preview", str(DATA / "pinion.off"), "--view", "front", "--size", "200x150",
-                 "--screenshot", str(out)]) == 0
+    assert (
+        main(["preview", str(DATA / "pinion.off"), "--view", "front", "--size", "200x150", "--screenshot", str(out)])
+        == 0
+    )
     assert Image.open(out).size == (200, 150)
 
 
@@ -328,7 +331,7 @@ def test_preview_cli_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
 def test_preview_window_needs_a_display(tmp_path: Path) -> None:
     if not sys.platform.startswith("linux"):
         pytest.skip("headless detection is Linux-only")
-    code = "import sys; from lineart.cli import main; sys.exit(main(['preview', %r]))" % str(DATA / "nut.ply")
+    code = f"import sys; from lineart.cli import main; sys.exit(main(['preview', {str(DATA / 'nut.ply')!r}]))"
     res = _run(code, {})
     assert res.returncode == 2
     assert res.stderr.strip() == "lineart: error: no display to open a window on: use --screenshot OUT.png"
@@ -340,9 +343,11 @@ def _run(code: str, env: dict[str, str]) -> subprocess.CompletedProcess[str]:
     return subprocess.run([sys.executable, "-c", code], env=full, capture_output=True, text=True, timeout=120)
 
 
-_PROBE = ("import os, lineart.inspect.preview as P; p = P.new_plotter(16, 16); p.add_mesh(P.pyvista_module().Sphere()); "
-          "img = p.screenshot(return_img=True); print(os.environ.get('VTK_DEFAULT_OPENGL_WINDOW'), "
-          "p.render_window.GetClassName(), img.shape)")
+_PROBE = (
+    "import os, lineart.inspect.preview as P; p = P.new_plotter(16, 16); p.add_mesh(P.pyvista_module().Sphere()); "
+    "img = p.screenshot(return_img=True); print(os.environ.get('VTK_DEFAULT_OPENGL_WINDOW'), "
+    "p.render_window.GetClassName(), img.shape)"
+)
 
 
 def test_headless_window_choice() -> None:
@@ -357,3 +362,106 @@ def test_headless_window_choice() -> None:
     res = _run(_PROBE, {"VTK_DEFAULT_OPENGL_WINDOW": "vtkOSOpenGLRenderWindow"})
     assert res.returncode == 0, res.stderr
     assert res.stdout.split()[:2] == ["vtkOSOpenGLRenderWindow", "vtkOSOpenGLRenderWindow"]
+
+
+# ----------------------------------------------------------------------------- preview tones
+
+
+def _tone_images(mesh: str, view: str, smooth: bool) -> tuple[np.ndarray, np.ndarray]:
+    """(shown, drawn): per pixel the tone index the preview shows (-1: not a tone colour, i.e.
+    background or a line) and the tone of the drawing's region at the pixel centre (-1: none)."""
+    import shapely
+
+    from lineart.inspect.preview import preview, tone_table
+    from lineart.recipe import tone_options
+
+    r = lineart.Renderer(DATA / mesh)
+    options = lineart.Options.from_mapping({"tones": 3, "smooth_tones": smooth})
+    opts = tone_options(options)  # what lineart preview --tones 3 [--smooth-tones] shows
+    assert opts is not None and opts.smooth == smooth
+    d = r.render(view=view, size=(320, 240), options=options, hidden=False)
+    p = preview(r, drawing=d, tones=opts, off_screen=True)
+    try:
+        img = np.asarray(p.screenshot(return_img=True, transparent_background=False))[..., :3].astype(int)
+    finally:
+        p.close()
+    table = tone_table(r.mesh, opts)[0].astype(int)  # one material: (3 tones, RGB)
+    assert len(np.unique(table, axis=0)) == 3
+    match = (img[..., None, :] == table[None, None]).all(axis=-1)
+    shown = np.where(match.any(axis=-1), match.argmax(axis=-1), -1)
+    yy, xx = np.mgrid[0:240, 0:320] + 0.5
+    drawn = np.full((240, 320), -1)
+    for geom, tone in zip(d.regions.geometry, d.regions.tone, strict=True):
+        drawn[shapely.contains_xy(geom, xx, yy)] = tone
+    return shown, drawn
+
+
+@pytest.mark.parametrize("smooth", [False, True], ids=["flat", "smooth"])
+def test_preview_tones_match_the_drawing_regions(smooth: bool) -> None:
+    """Every pixel the preview paints in a tone colour shows the tone of the drawing's region
+    there (the preview is unlit: the colours are the regions' fills), all three tones appear,
+    and lines cover only a small part of the surface."""
+    shown, drawn = _tone_images("triceratops.off", "left", smooth)
+    both = (shown >= 0) & (drawn >= 0)
+    assert ((shown >= 0) & (drawn < 0)).sum() <= 0.01 * both.sum()  # no tone outside the regions
+    assert both.sum() >= 0.75 * (drawn >= 0).sum()
+    assert (shown[both] == drawn[both]).mean() >= 0.99
+    assert (np.bincount(shown[shown >= 0], minlength=3) > 0.1 * both.sum()).all()
+
+
+def test_preview_smooth_tones_differ_from_flat_ones() -> None:
+    flat, drawn_flat = _tone_images("triceratops.off", "left", False)
+    smooth, drawn_smooth = _tone_images("triceratops.off", "left", True)
+    both = (flat >= 0) & (smooth >= 0)
+    changed = both & (drawn_flat != drawn_smooth)
+    assert changed.sum() > 200  # the drawings differ there ...
+    assert (smooth[changed] == drawn_smooth[changed]).mean() >= 0.95  # ... and so do the previews
+    assert (flat[changed] == drawn_flat[changed]).mean() >= 0.95
+
+
+def test_preview_without_tones_stays_grey() -> None:
+    from lineart.inspect.preview import preview
+
+    p = preview(DATA / "pinion.off", view="front", size=(160, 120), off_screen=True)
+    try:
+        img = np.asarray(p.screenshot(return_img=True, transparent_background=False))[..., :3].astype(int)
+    finally:
+        p.close()
+    surface = np.ptp(img, axis=-1) <= 3
+    assert (surface & (img[..., 0] < 250)).mean() > 0.2  # shaded grey, not tone colours
+
+
+def test_preview_cli_tones(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from PIL import Image
+
+    from lineart.cli import main
+    from lineart.fills.options import ToneOptions
+    from lineart.inspect.preview import tone_table
+
+    out = tmp_path / "tones.png"
+    assert (
+        main(
+            [
+                "preview",
+                str(DATA / "pinion.off"),
+                "--view",
+                "front",
+                "--size",
+                "200x150",
+                "--tones",
+                "2",
+                "--screenshot",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    img = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    opts = ToneOptions.build(2)
+    assert opts is not None
+    table = tone_table(lineart.load(DATA / "pinion.off"), opts)[0].astype(int)
+    painted = [(img == c).all(axis=-1).sum() for c in table]
+    assert sum(painted) > 0.2 * img.shape[0] * img.shape[1]
+    assert main(["preview", str(DATA / "pinion.off"), "--tones", "9", "--screenshot", str(tmp_path / "x.png")]) == 2
+    assert "--tones must be between 2 and 8, got 9" in capsys.readouterr().err
+    assert not (tmp_path / "x.png").exists()

@@ -43,9 +43,12 @@ DEFAULT_SIZE = (1024, 1024)
 FRAME_MARGIN = 0.05
 
 _UP_AXES = {
-    "x": (1.0, 0.0, 0.0), "-x": (-1.0, 0.0, 0.0),
-    "y": (0.0, 1.0, 0.0), "-y": (0.0, -1.0, 0.0),
-    "z": (0.0, 0.0, 1.0), "-z": (0.0, 0.0, -1.0),
+    "x": (1.0, 0.0, 0.0),
+    "-x": (-1.0, 0.0, 0.0),
+    "y": (0.0, 1.0, 0.0),
+    "-y": (0.0, -1.0, 0.0),
+    "z": (0.0, 0.0, 1.0),
+    "-z": (0.0, 0.0, -1.0),
 }
 
 
@@ -130,7 +133,9 @@ class Camera:
         for name in ("width", "height"):
             value = getattr(self, name)
             if isinstance(value, bool) or not float(value).is_integer() or int(value) <= 0 or int(value) > 1 << 16:
-                raise CameraError(f"image {name} must be a positive whole number of pixels (at most 65536), got {value}")
+                raise CameraError(
+                    f"image {name} must be a positive whole number of pixels (at most 65536), got {value}"
+                )
             object.__setattr__(self, name, int(value))
 
     # ----------------------------------------------------------------- frame
@@ -267,7 +272,7 @@ class Camera:
         return json.dumps(self.to_dict(), indent=2)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "Camera":
+    def from_dict(cls, data: dict[str, Any]) -> Camera:
         """Build from a ``docs/camera.md`` JSON object; raises ``CameraError`` on missing or bad keys."""
         if not isinstance(data, dict):
             raise CameraError("camera must be a JSON object")
@@ -278,16 +283,19 @@ class Camera:
         oh = data.get("ortho_height")
         try:
             return cls(
-                eye=data["eye"], target=data["target"], up=data["up"],
+                eye=data["eye"],
+                target=data["target"],
+                up=data["up"],
                 fov_deg=None if fov is None else float(fov),
                 ortho_height=None if oh is None else float(oh),
-                width=data["width"], height=data["height"],
+                width=data["width"],
+                height=data["height"],
             )
         except (TypeError, ValueError) as exc:
             raise CameraError(f"camera has a malformed value: {exc}") from None
 
     @classmethod
-    def from_file(cls, path: str | Path) -> "Camera":
+    def from_file(cls, path: str | Path) -> Camera:
         """Read a camera JSON file (``docs/camera.md``)."""
         p = Path(path)
         try:
@@ -350,13 +358,13 @@ def named_view(
         # the shorter side spans 2r / fill world units; ortho_height spans the image height
         ortho_height = (2.0 * radius / fill) / aspect_short
         eye = centre + direction * (3.0 * radius)
-        return Camera(eye=eye, target=centre, up=up, fov_deg=None, ortho_height=ortho_height,
-                      width=width, height=height)
+        return Camera(
+            eye=eye, target=centre, up=up, fov_deg=None, ortho_height=ortho_height, width=width, height=height
+        )
     if not (0.0 < fov_deg < 180.0):
         raise CameraError(f"fov must be between 0 and 180 degrees (exclusive), got {fov_deg}")
     half_short = math.tan(math.radians(fov_deg) / 2.0) * aspect_short  # tan of the half-angle of the shorter side
     t = fill * half_short  # the sphere's tangent cone must have this half-angle tangent
     distance = radius * math.sqrt(1.0 + 1.0 / (t * t))
     eye = centre + direction * distance
-    return Camera(eye=eye, target=centre, up=up, fov_deg=fov_deg, ortho_height=None,
-                  width=width, height=height)
+    return Camera(eye=eye, target=centre, up=up, fov_deg=fov_deg, ortho_height=None, width=width, height=height)

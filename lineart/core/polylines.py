@@ -11,6 +11,7 @@ is vectorised over the flat vertex array (no loop per path or segment).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,7 +19,6 @@ import numpy as np
 from lineart.core.paths import Paths
 from lineart.core.ragged import offsets as _offsets
 from lineart.core.ragged import ranges as _ranges
-
 
 #: Parameter distance below which an inserted point counts as lying on a vertex.
 _T_EPS = 1e-9
@@ -43,12 +43,13 @@ class Lines:
         return len(self.offsets) - 1
 
     @staticmethod
-    def empty(names: tuple[str, ...] = ()) -> "Lines":
-        return Lines(np.zeros((0, 2)), np.zeros(1, dtype=np.int64), np.zeros(0, dtype=bool),
-                     {k: np.zeros(0) for k in names})
+    def empty(names: tuple[str, ...] = ()) -> Lines:
+        return Lines(
+            np.zeros((0, 2)), np.zeros(1, dtype=np.int64), np.zeros(0, dtype=bool), {k: np.zeros(0) for k in names}
+        )
 
     @staticmethod
-    def from_paths(paths: Paths, attrs: dict[str, np.ndarray] | None = None) -> "Lines":
+    def from_paths(paths: Paths, attrs: dict[str, np.ndarray] | None = None) -> Lines:
         """Open form of ``paths``; ``attrs`` (P,) per vertex of ``paths`` (repeated where a
         closed path repeats its first vertex)."""
         closed = paths.closed & (np.diff(paths.offsets) > 0)
@@ -99,20 +100,21 @@ class Lines:
         out[ne] = s[self.offsets[1:][ne] - 1]
         return out
 
-    def with_attrs(self, **attrs: np.ndarray) -> "Lines":
+    def with_attrs(self, **attrs: np.ndarray) -> Lines:
         new = dict(self.attrs)
         new.update({k: np.asarray(v, dtype=np.float64) for k, v in attrs.items()})
         return Lines(self.xy, self.offsets, self.closed, new)
 
-    def take_paths(self, mask: np.ndarray) -> "Lines":
+    def take_paths(self, mask: np.ndarray) -> Lines:
         """The paths where ``mask`` (n,) is true."""
         counts = np.diff(self.offsets)[mask]
         idx = _ranges(self.offsets[:-1][mask], counts)
-        return Lines(self.xy[idx], _offsets(counts), self.closed[mask].copy(),
-                     {k: v[idx] for k, v in self.attrs.items()})
+        return Lines(
+            self.xy[idx], _offsets(counts), self.closed[mask].copy(), {k: v[idx] for k, v in self.attrs.items()}
+        )
 
     @staticmethod
-    def concatenate(items: "list[Lines]") -> "Lines":
+    def concatenate(items: list[Lines]) -> Lines:
         items = [x for x in items if len(x)]
         if not items:
             return Lines.empty()
@@ -120,9 +122,12 @@ class Lines:
         for x in items[1:]:
             names &= set(x.attrs)
         counts = np.concatenate([np.diff(x.offsets) for x in items])
-        return Lines(np.concatenate([x.xy for x in items]), _offsets(counts),
-                     np.concatenate([x.closed for x in items]),
-                     {k: np.concatenate([x.attrs[k] for x in items]) for k in sorted(names)})
+        return Lines(
+            np.concatenate([x.xy for x in items]),
+            _offsets(counts),
+            np.concatenate([x.closed for x in items]),
+            {k: np.concatenate([x.attrs[k] for x in items]) for k in sorted(names)},
+        )
 
 
 def insert(lines: Lines, seg: np.ndarray, t: np.ndarray) -> Lines:
@@ -152,8 +157,7 @@ def insert(lines: Lines, seg: np.ndarray, t: np.ndarray) -> Lines:
 
     pid = lines.path_ids()
     counts = np.diff(lines.offsets) + np.bincount(pid[seg], minlength=len(lines))
-    return Lines(lerp(lines.xy), _offsets(counts), lines.closed.copy(),
-                 {k: lerp(v) for k, v in lines.attrs.items()})
+    return Lines(lerp(lines.xy), _offsets(counts), lines.closed.copy(), {k: lerp(v) for k, v in lines.attrs.items()})
 
 
 def insert_at(lines: Lines, path: np.ndarray, s: np.ndarray) -> Lines:
@@ -176,7 +180,7 @@ def insert_at(lines: Lines, path: np.ndarray, s: np.ndarray) -> Lines:
     return insert(lines, k, t)
 
 
-def insert_crossings(lines: Lines, values: np.ndarray, levels: np.ndarray) -> Lines:
+def insert_crossings(lines: Lines, values: np.ndarray, levels: np.ndarray | Sequence[float]) -> Lines:
     """Insert the points where the per-vertex ``values`` (Q,), linear along each segment,
     cross any of ``levels``."""
     values = np.asarray(values, dtype=np.float64)

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import weakref
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -26,7 +27,6 @@ import numpy as np
 
 from lineart.core.errors import OptionError
 from lineart.mesh.model import Mesh
-
 
 #: Edges whose face normals are less than this far apart (degrees) are smooth: normals are
 #: interpolated across them. Drawings use this or their crease angle, whichever is smaller (40
@@ -60,14 +60,18 @@ class Surface:
 _CACHE: dict[tuple[int, str], tuple[Any, Any]] = {}
 
 
-def _cached(mesh: Mesh, key: str, build):
+def _cached(mesh: Mesh, key: str, build: Callable[[], Any]) -> Any:
     """Per-mesh cache of view-independent data (dropped when the mesh is)."""
     k = (id(mesh), key)
     hit = _CACHE.get(k)
     if hit is not None and hit[0]() is mesh:
         return hit[1]
     value = build()
-    ref = weakref.ref(mesh, lambda _r, k=k: _CACHE.pop(k, None))
+
+    def drop(_ref: weakref.ref[Mesh]) -> None:
+        _CACHE.pop(k, None)
+
+    ref = weakref.ref(mesh, drop)
     _CACHE[k] = (ref, value)
     return value
 
@@ -93,7 +97,7 @@ def _build_surface(mesh: Mesh, smooth_deg: float) -> Surface:
     f0, f1 = pairs.f0[e], pairs.f1[e]
     links = []
     for k in range(2):  # both end vertices: their corners in the two faces are one smooth vertex
-        v = ends[:, k:k + 1]
+        v = ends[:, k : k + 1]
         c0 = 3 * f0 + np.argmax(F[f0] == v, axis=1)
         c1 = 3 * f1 + np.argmax(F[f1] == v, axis=1)
         links.append((c0, c1))
@@ -110,8 +114,9 @@ def _build_surface(mesh: Mesh, smooth_deg: float) -> Surface:
     # a group of zero total area (cannot happen after cleaning) keeps its first face's normal
     first = np.zeros(n_groups, dtype=np.int64)
     first[label[::-1]] = np.arange(3 * nf)[::-1] // 3
-    normals = np.where((length > 0)[:, None], acc / np.where(length > 0, length, 1.0)[:, None],
-                       mesh.face_normals[first])
+    normals = np.where(
+        (length > 0)[:, None], acc / np.where(length > 0, length, 1.0)[:, None], mesh.face_normals[first]
+    )
     return Surface(_ro(label.reshape(nf, 3)), _ro(group_vertex), _ro(normals), _ro(smooth), smooth_deg)
 
 
@@ -222,7 +227,7 @@ def _build_curvature(mesh: Mesh, surf: Surface) -> Curvature:
     det = (A + C) * (A * C - B * B)
     ok = np.abs(det) > 1e-12 * (A + C) ** 3
     inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-    ku = ((( A + C) * C - B * B) * m0 - B * C * m1 + B * B * m2) * inv
+    ku = (((A + C) * C - B * B) * m0 - B * C * m1 + B * B * m2) * inv
     kuv = (-B * C * m0 + A * C * m1 - A * B * m2) * inv
     kv = (B * B * m0 - A * B * m1 + (A * (A + C) - B * B) * m2) * inv
     # tangent frame per smooth vertex

@@ -35,6 +35,7 @@ from lineart.core.errors import LineartError, OptionError
 
 if TYPE_CHECKING:  # pragma: no cover
     from lineart.drawing import Drawing
+    from lineart.fills.options import ToneOptions
     from lineart.mesh.model import Mesh
 
 #: Colour (RGB 0..1) of each line layer in the preview.
@@ -50,6 +51,9 @@ LAYER_COLORS: dict[str, tuple[float, float, float]] = {
 SURFACE_GREY = 0.82
 #: The near plane of ``docs/camera.md``: this fraction of the scene's bounding-sphere diameter.
 NEAR_FRACTION = 1e-4
+#: Smooth tones in the preview: lookup-table steps per unit of ``n . L`` (tone boundaries are
+#: placed to within 1/this of the drawing's; the table is a 1D texture, kept under 16384).
+SMOOTH_TONE_STEPS = 512
 #: Face ids are coded in 24-bit colour: this many faces per rendering pass.
 _IDS_PER_PASS = (1 << 24) - 1
 
@@ -75,13 +79,15 @@ def pyvista_module() -> Any:
     try:
         import pyvista
     except ImportError as exc:
-        raise PreviewError(f"the preview needs pyvista, which cannot be imported ({exc}): "
-                           "pip install 'lineart[preview]'") from None
+        raise PreviewError(
+            f"the preview needs pyvista, which cannot be imported ({exc}): pip install 'lineart[preview]'"
+        ) from None
     return pyvista
 
 
-def new_plotter(width: int, height: int, *, off_screen: bool = True, notebook: bool | None = None,
-                lighting: str | None = "none") -> Any:
+def new_plotter(
+    width: int, height: int, *, off_screen: bool = True, notebook: bool | None = None, lighting: str | None = "none"
+) -> Any:
     """A ``pyvista.Plotter`` of exactly ``width`` x ``height`` pixels, no anti-aliasing.
 
     ``lighting="none"`` leaves the scene unlit (add lights yourself); ``None`` is pyvista's
@@ -89,20 +95,29 @@ def new_plotter(width: int, height: int, *, off_screen: bool = True, notebook: b
     """
     pv = pyvista_module()
     try:
-        p = pv.Plotter(off_screen=off_screen, notebook=notebook, window_size=(int(width), int(height)),
-                       lighting=lighting, image_scale=1)
+        p = pv.Plotter(
+            off_screen=off_screen,
+            notebook=notebook,
+            window_size=(int(width), int(height)),
+            lighting=lighting,
+            image_scale=1,
+        )
         p.disable_anti_aliasing()
         p.render_window.SetMultiSamples(0)
         p.set_background((1.0, 1.0, 1.0))
     except Exception as exc:  # noqa: BLE001 - VTK raises anything when GL is missing
-        raise PreviewError(f"cannot create a VTK render window ({exc}); on a headless Linux machine "
-                           "install Debian libegl1 libegl-mesa0 libgl1-mesa-dri (or libosmesa6 with "
-                           "VTK_DEFAULT_OPENGL_WINDOW=vtkOSOpenGLRenderWindow)") from None
+        raise PreviewError(
+            f"cannot create a VTK render window ({exc}); on a headless Linux machine "
+            "install Debian libegl1 libegl-mesa0 libgl1-mesa-dri (or libosmesa6 with "
+            "VTK_DEFAULT_OPENGL_WINDOW=vtkOSOpenGLRenderWindow)"
+        ) from None
     if not p.render_window.SupportsOpenGL():
         p.close()
-        raise PreviewError("VTK found no working OpenGL: on a headless Linux machine install Debian "
-                           "libegl1 libegl-mesa0 libgl1-mesa-dri (or libosmesa6 with "
-                           "VTK_DEFAULT_OPENGL_WINDOW=vtkOSOpenGLRenderWindow)")
+        raise PreviewError(
+            "VTK found no working OpenGL: on a headless Linux machine install Debian "
+            "libegl1 libegl-mesa0 libgl1-mesa-dri (or libosmesa6 with "
+            "VTK_DEFAULT_OPENGL_WINDOW=vtkOSOpenGLRenderWindow)"
+        )
     return p
 
 
@@ -131,9 +146,9 @@ def apply_camera(plotter: Any, camera: Camera, vertices: np.ndarray | None = Non
     if hasattr(vc, "parallel_projection"):  # pyvista's camera caches the flag: set it through pyvista
         vc.parallel_projection = not camera.perspective
     vc.SetParallelProjection(not camera.perspective)
-    if camera.perspective:
+    if camera.fov_deg is not None:  # perspective
         vc.SetViewAngle(float(camera.fov_deg))
-    else:
+    elif camera.ortho_height is not None:
         vc.SetParallelScale(float(camera.ortho_height) / 2.0)
     if vertices is None:
         b = np.asarray(plotter.renderer.ComputeVisiblePropBounds(), dtype=np.float64).reshape(3, 2)
@@ -142,21 +157,22 @@ def apply_camera(plotter: Any, camera: Camera, vertices: np.ndarray | None = Non
     plotter.camera_set = True
 
 
-def to_polydata(mesh: "Mesh") -> Any:
+def to_polydata(mesh: Mesh) -> Any:
     """The mesh as a ``pyvista.PolyData`` of triangles (same vertex and face order)."""
     pv = pyvista_module()
-    return pv.PolyData.from_regular_faces(np.asarray(mesh.vertices, dtype=np.float64),
-                                          np.asarray(mesh.faces, dtype=np.int64))
+    return pv.PolyData.from_regular_faces(
+        np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64)
+    )
 
 
 def _check_size(plotter: Any, camera: Camera, img: np.ndarray) -> None:
     if img.shape[:2] != (camera.height, camera.width):
-        raise PreviewError(f"VTK rendered {img.shape[1]}x{img.shape[0]} pixels instead of "
-                           f"{camera.width}x{camera.height}")
+        raise PreviewError(
+            f"VTK rendered {img.shape[1]}x{img.shape[0]} pixels instead of {camera.width}x{camera.height}"
+        )
 
 
-def render_face_ids(mesh: "Mesh", camera: Camera, plotter: Any | None = None, *,
-                    culling: str | None = None) -> np.ndarray:
+def render_face_ids(mesh: Mesh, camera: Camera, plotter: Any = None, *, culling: str | None = None) -> np.ndarray:
     """(H, W) int64: the mesh face seen at each pixel centre in a VTK render (-1: background).
 
     Faces are drawn unlit in flat colours that code ``face + 1`` in 24 bits (one pass per 2^24
@@ -178,8 +194,15 @@ def render_face_ids(mesh: "Mesh", camera: Camera, plotter: Any | None = None, *,
             rgb = np.stack([code & 255, (code >> 8) & 255, (code >> 16) & 255], axis=1).astype(np.uint8)
             poly.cell_data["lineart_id"] = rgb
             plotter.clear_actors()
-            plotter.add_mesh(poly, scalars="lineart_id", rgb=True, lighting=False, show_scalar_bar=False,
-                             interpolate_before_map=False, culling=culling or False)
+            plotter.add_mesh(
+                poly,
+                scalars="lineart_id",
+                rgb=True,
+                lighting=False,
+                show_scalar_bar=False,
+                interpolate_before_map=False,
+                culling=culling or False,
+            )
             apply_camera(plotter, camera, mesh.vertices)
             img = np.asarray(plotter.screenshot(return_img=True, transparent_background=False))
             _check_size(plotter, camera, img)
@@ -188,16 +211,16 @@ def render_face_ids(mesh: "Mesh", camera: Camera, plotter: Any | None = None, *,
             hit = c > 0
             ids[hit] = c[hit] - 1 + start
         if ids.max(initial=-1) >= n:
-            raise PreviewError("the VTK render returned colours that are not face codes "
-                               "(anti-aliasing or colour management is on)")
+            raise PreviewError(
+                "the VTK render returned colours that are not face codes (anti-aliasing or colour management is on)"
+            )
         return ids
     finally:
         if own:
             plotter.close()
 
 
-def render_shaded(mesh: "Mesh", camera: Camera, plotter: Any | None = None,
-                  grey: float = SURFACE_GREY) -> np.ndarray:
+def render_shaded(mesh: Mesh, camera: Camera, plotter: Any = None, grey: float = SURFACE_GREY) -> np.ndarray:
     """(H, W, 3) uint8: the mesh flat-shaded in grey with a headlight, on white, through ``camera``."""
     own = plotter is None
     if own:
@@ -208,8 +231,9 @@ def render_shaded(mesh: "Mesh", camera: Camera, plotter: Any | None = None,
         plotter.remove_all_lights()
         plotter.add_light(pv.Light(light_type="headlight"))
         plotter.set_background((1.0, 1.0, 1.0))
-        plotter.add_mesh(to_polydata(mesh), color=(grey, grey, grey), smooth_shading=False,
-                         show_scalar_bar=False, culling=False)
+        plotter.add_mesh(
+            to_polydata(mesh), color=(grey, grey, grey), smooth_shading=False, show_scalar_bar=False, culling=False
+        )
         apply_camera(plotter, camera, mesh.vertices)
         img = np.asarray(plotter.screenshot(return_img=True, transparent_background=False))[..., :3]
         _check_size(plotter, camera, img)
@@ -217,6 +241,70 @@ def render_shaded(mesh: "Mesh", camera: Camera, plotter: Any | None = None,
     finally:
         if own:
             plotter.close()
+
+
+def _hex_rgb(color: str) -> tuple[int, int, int]:
+    return int(color[1:3], 16), int(color[3:5], 16), int(color[5:7], 16)
+
+
+def tone_table(mesh: Mesh, options: ToneOptions) -> np.ndarray:
+    """(M, N, 3) uint8: the fill colour of each (material, tone), as the drawing's ``tones``
+    layer fills its regions (:meth:`lineart.fills.tones.Shading.fill`)."""
+    from lineart.mesh.model import DEFAULT_COLOR
+
+    ramp, shade = options.ramp, options.shading
+    mats = mesh.materials or ()
+    n_mat = max(len(mats), int(mesh.face_material.max(initial=0)) + 1)
+    base = [mats[m].color if m < len(mats) else DEFAULT_COLOR for m in range(n_mat)]
+    return np.array([[_hex_rgb(shade.fill(b, cel)) for cel in ramp.cel_colors] for b in base], dtype=np.uint8).reshape(
+        n_mat, ramp.n_tones, 3
+    )
+
+
+def tone_polydata(mesh: Mesh, camera: Camera, options: ToneOptions) -> tuple[Any, dict[str, Any]]:
+    """The mesh coloured by its cel tones for ``camera`` (``lineart.fills.tones``: the normal
+    turned towards the viewer, ``i = clip(n . L, 0, 1)``, tone = thresholds at or below ``i``)
+    and the ``add_mesh`` keywords that show it unlit.
+
+    Flat tones: one colour per face, exactly the tone the drawing gives the face. Smooth tones:
+    ``n . L`` from the vertex normals at each corner, interpolated across the face by the GPU
+    and looked up per pixel in a table of :data:`SMOOTH_TONE_STEPS` steps per unit of ``i``, so
+    tone boundaries are the drawing's iso-lines to within 1/``SMOOTH_TONE_STEPS`` of ``i``."""
+    from lineart.lines.edges import front_facing
+
+    pv = pyvista_module()
+    light = options.light_direction(camera)
+    side = np.where(front_facing(mesh, camera), 1.0, -1.0)
+    table = tone_table(mesh, options)
+    mat = np.asarray(mesh.face_material, dtype=np.int64)
+    ramp = options.ramp
+    if not options.smooth:
+        poly = to_polydata(mesh)
+        tone = ramp.tone((mesh.face_normals @ light) * side)
+        poly.cell_data["lineart_tone"] = table[mat, tone]
+        return poly, {"scalars": "lineart_tone", "rgb": True, "preference": "cell"}
+    # smooth: unshared corners carry 2*material + i, so one lookup table serves every material
+    n_faces = mesh.n_faces
+    corner = np.clip((mesh.vertex_normals @ light)[mesh.faces] * side[:, None], 0.0, 1.0)
+    poly = pv.PolyData.from_regular_faces(
+        np.asarray(mesh.vertices, dtype=np.float64)[mesh.faces].reshape(-1, 3),
+        np.arange(3 * n_faces, dtype=np.int64).reshape(n_faces, 3),
+    )
+    poly.point_data["lineart_tone"] = (2.0 * mat[:, None] + corner).reshape(-1)
+    n_mat = len(table)
+    x = (np.arange(2 * n_mat * SMOOTH_TONE_STEPS) + 0.5) / SMOOTH_TONE_STEPS  # step centres
+    m = np.floor(x / 2.0).astype(np.int64)
+    rgb = table[m, ramp.tone(np.minimum(x - 2.0 * m, 1.0))]
+    lut = pv.LookupTable()
+    lut.values = np.column_stack([rgb, np.full(len(rgb), 255, dtype=np.uint8)])
+    lut.scalar_range = (0.0, 2.0 * n_mat)
+    return poly, {
+        "scalars": "lineart_tone",
+        "cmap": lut,
+        "clim": (0.0, 2.0 * n_mat),
+        "interpolate_before_map": True,
+        "preference": "point",
+    }
 
 
 def _segments_polydata(world: np.ndarray) -> Any:
@@ -228,8 +316,7 @@ def _segments_polydata(world: np.ndarray) -> Any:
     return pv.PolyData(pts, lines=cells)
 
 
-def add_drawing(plotter: Any, drawing: "Drawing", *, line_width: float = 2.0,
-                hidden_opacity: float = 0.45) -> None:
+def add_drawing(plotter: Any, drawing: Drawing, *, line_width: float = 2.0, hidden_opacity: float = 0.45) -> None:
     """Add the drawing's pieces to ``plotter`` as 3D lines coloured per layer (see
     :data:`LAYER_COLORS`). Visible lines are depth-tested (the surface is pushed back with a
     polygon offset so lines on it win); hidden ones are drawn faint over everything.
@@ -238,20 +325,32 @@ def add_drawing(plotter: Any, drawing: "Drawing", *, line_width: float = 2.0,
 
     strokes = getattr(drawing, "strokes", None)
     if strokes is None:
-        raise OptionError("this drawing carries no 3D pieces (drawing.strokes is None): "
-                          "make it with lineart.render or lineart.Renderer")
+        raise OptionError(
+            "this drawing carries no 3D pieces (drawing.strokes is None): "
+            "make it with lineart.render or lineart.Renderer"
+        )
     visible = strokes.qi == 0
     for index, (name, _flag) in enumerate(LINE_LAYERS):
         sel = visible & (strokes.layer == index)
         if sel.any():
-            plotter.add_mesh(_segments_polydata(strokes.world[sel]), color=LAYER_COLORS.get(name, (0, 0, 0)),
-                             line_width=line_width, lighting=False, name=f"lineart-{name}",
-                             render_lines_as_tubes=False)
+            plotter.add_mesh(
+                _segments_polydata(strokes.world[sel]),
+                color=LAYER_COLORS.get(name, (0, 0, 0)),
+                line_width=line_width,
+                lighting=False,
+                name=f"lineart-{name}",
+                render_lines_as_tubes=False,
+            )
     hid = ~visible
     if hid.any() and "hidden" in drawing.layer_names:
-        actor = plotter.add_mesh(_segments_polydata(strokes.world[hid]), color=LAYER_COLORS["hidden"],
-                                 line_width=max(1.0, line_width / 2), opacity=hidden_opacity,
-                                 lighting=False, name="lineart-hidden")
+        actor = plotter.add_mesh(
+            _segments_polydata(strokes.world[hid]),
+            color=LAYER_COLORS["hidden"],
+            line_width=max(1.0, line_width / 2),
+            opacity=hidden_opacity,
+            lighting=False,
+            name="lineart-hidden",
+        )
         _draw_on_top(plotter, actor)
 
 
@@ -272,32 +371,66 @@ def _draw_on_top(plotter: Any, actor: Any) -> None:
     plotter._lineart_overlay = overlay  # keep a reference for the plotter's lifetime
 
 
-def preview(source: Any, camera: Camera | dict | str | None = None, *, drawing: "Drawing | None" = None,
-            view: str = "iso", ortho: bool = False, size: tuple[int, int] | None = None,
-            fov_deg: float | None = None, up_axis: str | None = None, crease_deg: float = 60.0,
-            hidden: bool = True, line_width: float = 2.0, off_screen: bool = False,
-            notebook: bool | None = None) -> Any:
+def preview(
+    source: Any,
+    camera: Camera | dict | str | None = None,
+    *,
+    drawing: Drawing | None = None,
+    view: str = "iso",
+    ortho: bool = False,
+    size: tuple[int, int] | None = None,
+    fov_deg: float | None = None,
+    up_axis: str | None = None,
+    crease_deg: float = 60.0,
+    hidden: bool = True,
+    line_width: float = 2.0,
+    off_screen: bool = False,
+    notebook: bool | None = None,
+    tones: ToneOptions | int | None = None,
+) -> Any:
     """A ``pyvista.Plotter`` with the mesh flat-shaded and its classified edges as coloured 3D
     lines, through the same camera :func:`lineart.render` would use.
 
     ``source``: a path, trimesh object, :class:`~lineart.mesh.Mesh` or a
     :class:`lineart.Renderer` (reused). ``drawing``: show this drawing's pieces instead of
     rendering one (its camera is used). ``hidden``: show hidden pieces faint. Camera arguments as
-    for :func:`lineart.render`. Call ``.show()`` on the result (a window, or inline in Jupyter)
-    or ``.screenshot(path)`` with ``off_screen=True``.
+    for :func:`lineart.render`. ``tones``: a number of tones (2 to 8) or
+    :class:`~lineart.fills.options.ToneOptions`: the surface is drawn unlit in its cel tone
+    colours (:func:`tone_polydata`) instead of flat-shaded grey. Call ``.show()`` on the result
+    (a window, or inline in Jupyter) or ``.screenshot(path)`` with ``off_screen=True``.
     """
     from lineart.recipe import Renderer
 
     renderer = source if isinstance(source, Renderer) else Renderer(source, up_axis=up_axis)
     if drawing is None:
-        drawing = renderer.render(camera, view=view, ortho=ortho, size=size, fov_deg=fov_deg,
-                                  up_axis=up_axis, crease_deg=crease_deg, hidden=hidden)
+        drawing = renderer.render(
+            camera,
+            view=view,
+            ortho=ortho,
+            size=size,
+            fov_deg=fov_deg,
+            up_axis=up_axis,
+            crease_deg=crease_deg,
+            hidden=hidden,
+        )
     cam = drawing.camera
     pv = pyvista_module()
     plotter = new_plotter(cam.width, cam.height, off_screen=off_screen, notebook=notebook)
     plotter.add_light(pv.Light(light_type="headlight"))
-    mesh_actor = plotter.add_mesh(to_polydata(renderer.mesh), color=(SURFACE_GREY,) * 3, smooth_shading=False,
-                                  show_scalar_bar=False, name="lineart-mesh")
+    from lineart.fills.options import ToneOptions
+
+    tone_opts = tones if isinstance(tones, ToneOptions) or tones is None else ToneOptions.build(tones)
+    if tone_opts is None:
+        mesh_actor = plotter.add_mesh(
+            to_polydata(renderer.mesh),
+            color=(SURFACE_GREY,) * 3,
+            smooth_shading=False,
+            show_scalar_bar=False,
+            name="lineart-mesh",
+        )
+    else:
+        poly, kwargs = tone_polydata(renderer.mesh, cam, tone_opts)
+        mesh_actor = plotter.add_mesh(poly, lighting=False, show_scalar_bar=False, name="lineart-mesh", **kwargs)
     mapper = mesh_actor.GetMapper()
     mapper.SetResolveCoincidentTopologyToPolygonOffset()
     mapper.SetRelativeCoincidentTopologyPolygonOffsetParameters(2.0, 2.0)
@@ -319,5 +452,20 @@ def screenshot(source: Any, path: str | Path, camera: Camera | dict | str | None
     atomic_write_bytes(Path(path), png_bytes(img))
 
 
-__all__ = ["preview", "screenshot", "has_display", "apply_camera", "clipping_range", "new_plotter", "render_face_ids",
-           "render_shaded", "add_drawing", "to_polydata", "pyvista_module", "PreviewError", "LAYER_COLORS"]
+__all__ = [
+    "preview",
+    "screenshot",
+    "has_display",
+    "apply_camera",
+    "clipping_range",
+    "new_plotter",
+    "render_face_ids",
+    "render_shaded",
+    "add_drawing",
+    "to_polydata",
+    "tone_polydata",
+    "tone_table",
+    "pyvista_module",
+    "PreviewError",
+    "LAYER_COLORS",
+]

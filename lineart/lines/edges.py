@@ -26,8 +26,8 @@ from enum import IntFlag
 
 import numpy as np
 
-from lineart.core.ragged import ranges
 from lineart.core.camera import Camera
+from lineart.core.ragged import ranges
 from lineart.mesh.model import Mesh
 
 
@@ -53,8 +53,9 @@ LINE_LAYERS: tuple[tuple[str, EdgeType], ...] = (
     ("material", EdgeType.MATERIAL),
     ("intersection", EdgeType.INTERSECTION),
 )
-DRAWN_TYPES = (EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.CREASE | EdgeType.MATERIAL
-               | EdgeType.FOLD | EdgeType.BEVEL)
+DRAWN_TYPES = (
+    EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.CREASE | EdgeType.MATERIAL | EdgeType.FOLD | EdgeType.BEVEL
+)
 #: Edges that can hide what lies behind them in the image (visibility changes where others cross).
 OCCLUDING_TYPES = EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.NON_MANIFOLD
 
@@ -91,7 +92,7 @@ class EdgeSet:
         """Number of candidate edges having ``flag``."""
         return int(((self.types & int(flag)) != 0).sum())
 
-    def select(self, mask: np.ndarray) -> "EdgeSet":
+    def select(self, mask: np.ndarray) -> EdgeSet:
         """The candidate edges where ``mask`` (K,) is true (the per-face data stays)."""
         return EdgeSet(self.edge[mask], self.types[mask], self.wedge[mask], self.front, self.crease_deg)
 
@@ -230,8 +231,7 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = 60.0, *, cull: bool
     keep = (types & int(DRAWN_TYPES)) != 0
     if cull:
         keep &= ~_cullable(mesh, camera, wedge, front)
-    return EdgeSet(edge=cand[keep], types=types[keep], wedge=wedge[keep], front=front,
-                   crease_deg=float(crease_deg))
+    return EdgeSet(edge=cand[keep], types=types[keep], wedge=wedge[keep], front=front, crease_deg=float(crease_deg))
 
 
 #: Faces seen more obliquely than this (cosine between normal and view) may show a fold.
@@ -256,7 +256,7 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
     if len(idx) == 0:
         return out
     e, a, b, mid, f = e[idx], a[idx], b[idx], mid[idx], pair[idx]
-    pa, depth = camera.project(a)
+    pa, _ = camera.project(a)
     pb, _ = camera.project(b)
     pm, dm = camera.project(mid)
     ok = (dm > 0) & np.isfinite(pa).all(1) & np.isfinite(pb).all(1)
@@ -269,11 +269,11 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
     p3, _ = camera.project(mesh.vertices[third])
     side = np.sign(((p3 - pm) * nrm).sum(1))
     side = np.where(side == 0, 1.0, side)
-    o0, d0 = camera.pixel_rays(pm + 0.5 * side[:, None] * nrm)   # ray on face 0's side
-    o1, d1 = camera.pixel_rays(pm - 0.5 * side[:, None] * nrm)   # ray on face 1's side
+    o0, d0 = camera.pixel_rays(pm + 0.5 * side[:, None] * nrm)  # ray on face 0's side
+    o1, d1 = camera.pixel_rays(pm - 0.5 * side[:, None] * nrm)  # ray on face 1's side
     n0, n1 = normals[f[:, 0]], normals[f[:, 1]]
 
-    def hit(o, d, n, q):
+    def hit(o: np.ndarray, d: np.ndarray, n: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         den = np.einsum("ij,ij->i", n, d)
         with np.errstate(divide="ignore", invalid="ignore"):
             s = np.einsum("ij,ij->i", n, q - o) / den

@@ -17,6 +17,7 @@ neighbours would otherwise report false hits).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -40,7 +41,7 @@ class PierceEvents:
         return len(self.edge)
 
 
-def pierce_events(mesh: Mesh, occluder, edge_ids: np.ndarray | None = None, rounds: int = 32) -> PierceEvents:
+def pierce_events(mesh: Mesh, occluder: Any, edge_ids: np.ndarray | None = None, rounds: int = 32) -> PierceEvents:
     """Every point where an edge (all of them, or ``edge_ids``) passes through a face.
 
     ``occluder``: the mesh's :class:`lineart.visibility.Occluder`. Each edge's ray runs a hair
@@ -152,5 +153,4 @@ def intersection_segments(mesh: Mesh, events: PierceEvents) -> IntersectionSegme
     e0, e1 = ev_id[two], ev_id[two + 1]
     world = np.stack([events.point[e0], events.point[e1]], axis=1)
     ok = np.linalg.norm(world[:, 1] - world[:, 0], axis=1) > 1e-9 * mesh.scale
-    return IntersectionSegments(world[ok], np.stack([lo[two], hi[two]], axis=1)[ok],
-                                np.stack([e0, e1], axis=1)[ok])
+    return IntersectionSegments(world[ok], np.stack([lo[two], hi[two]], axis=1)[ok], np.stack([e0, e1], axis=1)[ok])

@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import replace
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, overload
 
 import numpy as np
 
@@ -23,6 +23,10 @@ if TYPE_CHECKING:
 PLOT_KINDS = ("lines", "hatch")
 
 
+@overload
+def parse_scale(scale: None) -> None: ...
+@overload
+def parse_scale(scale: str | float) -> float: ...
 def parse_scale(scale: str | float | None) -> float | None:
     """A drawing scale ``1:N`` / ``N:1`` / ``A:B`` or a number -> millimetres per world unit
     (world units are taken as millimetres, so ``1:2`` is 0.5)."""
@@ -47,7 +51,7 @@ def format_scale(mm_per_unit: float) -> str:
     return f"1:{1.0 / mm_per_unit:.4g}"
 
 
-def page_for(page: "Page | str | None", landscape: bool, margin_mm: float, fit: str) -> "Page":
+def page_for(page: Page | str | None, landscape: bool, margin_mm: float, fit: str) -> Page:
     """The :class:`~lineart.core.units.Page` for a page name or ``WxHmm`` (a ``Page`` as it
     is), with the orientation, margin (mm) and fit (``image`` or ``content``)."""
     from lineart.core.units import Page
@@ -59,7 +63,7 @@ def page_for(page: "Page | str | None", landscape: bool, margin_mm: float, fit: 
     return page
 
 
-def page_transform(drawing: "Drawing", page: "Page", scale: float | None = None) -> tuple[float, float, float]:
+def page_transform(drawing: Drawing, page: Page, scale: float | None = None) -> tuple[float, float, float]:
     """``(s, tx, ty)``: page mm = s * pixel + (tx, ty). Without ``scale`` the image rectangle (or
     with ``page.fit == 'content'`` the drawing's bounds) is fitted into the printable area as
     :func:`lineart.output.svg.to_svg` does; with ``scale`` (mm per world unit) an orthographic drawing
@@ -81,7 +85,7 @@ def page_transform(drawing: "Drawing", page: "Page", scale: float | None = None)
     return s, page.width_mm / 2.0 - s * cx, page.height_mm / 2.0 - s * cy
 
 
-def hatch_at_scale(options: dict[str, Any], camera: "Any", mm_per_px: float) -> dict[str, Any]:
+def hatch_at_scale(options: dict[str, Any], camera: Any, mm_per_px: float) -> dict[str, Any]:
     """Render options (``tones`` / ``hatch``) whose hatch spacing in mm is measured at
     ``mm_per_px`` on ``camera``'s image: their hatch page becomes a virtual page exactly the
     size of the image at that scale, with no margin."""
@@ -90,7 +94,7 @@ def hatch_at_scale(options: dict[str, Any], camera: "Any", mm_per_px: float) -> 
     virtual = Page(camera.width * mm_per_px, camera.height * mm_per_px, 0.0, "image")
     out = dict(options)
     for key in ("tones", "hatch"):
-        val = out.get(key)
+        val: Any = out.get(key)
         spec = getattr(val, "hatch", None) if key == "tones" else val
         if spec is not None and getattr(spec, "unit", None) == "mm":
             spec = replace(spec, page=virtual)
@@ -98,7 +102,7 @@ def hatch_at_scale(options: dict[str, Any], camera: "Any", mm_per_px: float) -> 
     return out
 
 
-def scaled_tone_options(tone_opts: Any, camera: "Any", scale: str | float | None) -> Any:
+def scaled_tone_options(tone_opts: Any, camera: Any, scale: str | float | None) -> Any:
     """``tone_opts`` (:class:`lineart.fills.options.ToneOptions` or None) with hatch spacing in mm
     measured at the fixed drawing ``scale`` of an orthographic ``camera`` (unchanged without)."""
     mm_per_unit = parse_scale(scale)
@@ -116,8 +120,15 @@ def _bounds(items: list[Paths]) -> tuple[float, float, float, float] | None:
     return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
 
 
-def on_page(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: bool = False,
-            margin_mm: float = 10.0, fit: str = "image", scale: str | float | None = None) -> "Drawing":
+def on_page(
+    drawing: Drawing,
+    page: Page | str | None = "A4",
+    *,
+    landscape: bool = False,
+    margin_mm: float = 10.0,
+    fit: str = "image",
+    scale: str | float | None = None,
+) -> Drawing:
     """The drawing laid out on a page: a new :class:`Drawing` whose polyline layers are in page
     millimetres (``drawing.page`` set); layers that are not polylines (fills) are left out with
     a warning. ``scale``: a fixed drawing scale (``1:N``) for orthographic views; an error if
@@ -137,28 +148,44 @@ def on_page(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
             warnings.append(f"layer {layer.name!r} ({layer.kind}) is left out: a plotter draws polylines only")
             continue
         p = layer.paths
-        layers.append(replace(layer, paths=Paths(p.vertices * s + np.array([tx, ty]), p.offsets.copy(), p.closed.copy()),
-                              style=_page_style(layer)))
+        layers.append(
+            replace(
+                layer,
+                paths=Paths(p.vertices * s + np.array([tx, ty]), p.offsets.copy(), p.closed.copy()),
+                style=_page_style(layer),
+            )
+        )
     if mm_per_unit is not None:
         b = _bounds([layer.paths for layer in layers])
         if b is not None:
             e = 1e-6
-            if (b[0] < pg.margin_mm - e or b[1] < pg.margin_mm - e or b[2] > pg.width_mm - pg.margin_mm + e
-                    or b[3] > pg.height_mm - pg.margin_mm + e):
+            if (
+                b[0] < pg.margin_mm - e
+                or b[1] < pg.margin_mm - e
+                or b[2] > pg.width_mm - pg.margin_mm + e
+                or b[3] > pg.height_mm - pg.margin_mm + e
+            ):
                 raise OptionError(
                     f"at {format_scale(mm_per_unit)} the drawing is {b[2] - b[0]:.1f} x {b[3] - b[1]:.1f} mm and "
                     f"does not fit the printable {pg.width_mm - 2 * pg.margin_mm:g} x "
-                    f"{pg.height_mm - 2 * pg.margin_mm:g} mm of the page")
+                    f"{pg.height_mm - 2 * pg.margin_mm:g} mm of the page"
+                )
     settings = dict(drawing.settings)
-    settings["page"] = {"width_mm": pg.width_mm, "height_mm": pg.height_mm, "margin_mm": pg.margin_mm,
-                        "fit": pg.fit, "transform": [s, tx, ty]}
+    settings["page"] = {
+        "width_mm": pg.width_mm,
+        "height_mm": pg.height_mm,
+        "margin_mm": pg.margin_mm,
+        "fit": pg.fit,
+        "transform": [s, tx, ty],
+    }
     if mm_per_unit is not None:
         settings["scale"] = format_scale(mm_per_unit)
-    return Drawing(camera=drawing.camera, layers=layers, settings=settings, stats=dict(drawing.stats),
-                   warnings=warnings, page=pg)
+    return Drawing(
+        camera=drawing.camera, layers=layers, settings=settings, stats=dict(drawing.stats), warnings=warnings, page=pg
+    )
 
 
-def _page_style(layer: "Layer") -> dict[str, Any]:
+def _page_style(layer: Layer) -> dict[str, Any]:
     """The layer's style with its defaults filled in (so it survives renaming to a pen)."""
     from lineart.style.defaults import DEFAULT_STYLES
 
@@ -168,5 +195,13 @@ def _page_style(layer: "Layer") -> dict[str, Any]:
     return st
 
 
-__all__ = ["on_page", "page_for", "page_transform", "parse_scale", "format_scale", "hatch_at_scale",
-           "scaled_tone_options", "PLOT_KINDS"]
+__all__ = [
+    "on_page",
+    "page_for",
+    "page_transform",
+    "parse_scale",
+    "format_scale",
+    "hatch_at_scale",
+    "scaled_tone_options",
+    "PLOT_KINDS",
+]

@@ -50,11 +50,11 @@ from __future__ import annotations
 import fnmatch
 import math
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
 from lineart.core.errors import OptionError
-
 
 #: Millimetres per unit of the absolute length units.
 _MM_PER = {"mm": 1.0, "cm": 10.0, "in": 25.4, "pt": 25.4 / 72.0}
@@ -73,7 +73,7 @@ class Length:
     unit: str = "px"
 
     @staticmethod
-    def parse(value: Any, what: str = "length") -> "Length":
+    def parse(value: Any, what: str = "length") -> Length:
         """``1.5``, ``"1.5px"``, ``"0.3mm"``, ``"0.1in"``, ``"2pt"``, ``"0.05cm"`` (>= 0)."""
         if isinstance(value, Length):
             return value
@@ -118,12 +118,13 @@ def _unit_float(v: Any, what: str, lo: float = 0.0, hi: float = 1.0, lo_open: bo
     return x
 
 
-def _choice(options: tuple[str, ...]):
+def _choice(options: tuple[str, ...]) -> Callable[[Any, str], str]:
     def parse(v: Any, what: str) -> str:
         s = str(v).strip().lower()
         if s not in options:
             raise OptionError(f"{what} must be one of {', '.join(options)}, got {v!r}")
         return s
+
     return parse
 
 
@@ -193,7 +194,7 @@ class LayerStyle:
     sketch_wavelength: Length | None = None
 
     @staticmethod
-    def from_dict(d: dict[str, Any], where: str = "layer") -> "LayerStyle":
+    def from_dict(d: dict[str, Any], where: str = "layer") -> LayerStyle:
         if not isinstance(d, dict):
             raise OptionError(f"style [{where}] must be a table of settings, got {d!r}")
         kw: dict[str, Any] = {}
@@ -219,9 +220,11 @@ class LayerStyle:
             out[f.name] = v
         return out
 
-    def over(self, base: "LayerStyle") -> "LayerStyle":
+    def over(self, base: LayerStyle) -> LayerStyle:
         """This style's set fields over ``base``."""
-        return replace(base, **{f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None})
+        return replace(
+            base, **{f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None}
+        )
 
 
 _LAYER_KEYS: dict[str, Any] = {
@@ -254,10 +257,27 @@ def _nonzero(x: Length, what: str) -> Length:
 
 
 #: Fallback for every setting no table sets.
-BASE = LayerStyle(color="#000000", width=Length(1.0), opacity=1.0, dash=(), dash_offset=Length(0.0),
-                  cap="round", join="round", miter_limit=4.0, outer_width=None, depth_scale=(1.0, 1.0),
-                  depth_near="auto", depth_far="auto", taper=Length(0.0), taper_width=Length(0.0), taper_ends="free", sketch=0,
-                  sketch_amplitude=Length(1.0), sketch_overshoot=Length(4.0), sketch_wavelength=Length(80.0))
+BASE = LayerStyle(
+    color="#000000",
+    width=Length(1.0),
+    opacity=1.0,
+    dash=(),
+    dash_offset=Length(0.0),
+    cap="round",
+    join="round",
+    miter_limit=4.0,
+    outer_width=None,
+    depth_scale=(1.0, 1.0),
+    depth_near="auto",
+    depth_far="auto",
+    taper=Length(0.0),
+    taper_width=Length(0.0),
+    taper_ends="free",
+    sketch=0,
+    sketch_amplitude=Length(1.0),
+    sketch_overshoot=Length(4.0),
+    sketch_wavelength=Length(80.0),
+)
 
 
 @dataclass(frozen=True)
@@ -282,7 +302,7 @@ class LineStyle:
     # ------------------------------------------------------------------ reading
 
     @staticmethod
-    def from_dict(d: dict[str, Any], name: str | None = None) -> "LineStyle":
+    def from_dict(d: dict[str, Any], name: str | None = None) -> LineStyle:
         """A style from a dict shaped like the TOML file (see the module docstring)."""
         if not isinstance(d, dict):
             raise OptionError(f"a style must be a table of settings, got {type(d).__name__}")
@@ -318,14 +338,16 @@ class LineStyle:
             elif key in _LAYER_KEYS:
                 raise OptionError(f"style setting {key!r} belongs in a layer table: [default] or [layers.NAME]")
             else:
-                raise OptionError(f"unknown style setting {key!r} (known: name, seed, dash_geometry, plot_width, "
-                                  "pen_width, pass_spacing, pens, tolerance, [default], [layers.NAME])")
+                raise OptionError(
+                    f"unknown style setting {key!r} (known: name, seed, dash_geometry, plot_width, "
+                    "pen_width, pass_spacing, pens, tolerance, [default], [layers.NAME])"
+                )
         if name is not None and "name" not in kw:
             kw["name"] = name
         return LineStyle(**kw)
 
     @staticmethod
-    def from_toml(text: str, name: str | None = None) -> "LineStyle":
+    def from_toml(text: str, name: str | None = None) -> LineStyle:
         import tomllib
 
         try:
@@ -336,9 +358,14 @@ class LineStyle:
 
     def to_dict(self) -> dict[str, Any]:
         """The style as a dict of the TOML file's shape (JSON-serializable)."""
-        out: dict[str, Any] = {"name": self.name, "seed": self.seed, "plot_width": self.plot_width,
-                               "pen_width": str(self.pen_width), "pens": [str(p) for p in self.pens],
-                               "tolerance": str(self.tolerance)}
+        out: dict[str, Any] = {
+            "name": self.name,
+            "seed": self.seed,
+            "plot_width": self.plot_width,
+            "pen_width": str(self.pen_width),
+            "pens": [str(p) for p in self.pens],
+            "tolerance": str(self.tolerance),
+        }
         if self.dash_geometry is not None:
             out["dash_geometry"] = self.dash_geometry
         if self.pass_spacing is not None:
@@ -382,8 +409,12 @@ def _builtin(name: str, mm: bool) -> LayerStyle:
     d = DEFAULT_STYLES.get(name, DEFAULT_STYLES["crease"])
     unit = "mm" if mm else "px"
     dash = d.get(f"dash_{unit}")
-    return replace(BASE, color=str(d.get("stroke", "#000000")), width=Length(float(d.get(f"width_{unit}", 1.0)), unit),
-                   dash=tuple(Length(float(x), unit) for x in dash) if dash else ())
+    return replace(
+        BASE,
+        color=str(d.get("stroke", "#000000")),
+        width=Length(float(d.get(f"width_{unit}", 1.0)), unit),
+        dash=tuple(Length(float(x), unit) for x in dash) if dash else (),
+    )
 
 
 __all__ = ["Length", "LayerStyle", "LineStyle", "CSS_MM_PER_PX", "CAPS", "JOINS", "PLOT_WIDTHS"]
