@@ -34,11 +34,15 @@ from pathlib import Path
 from typing import Any
 
 HERE = Path(__file__).resolve().parent
-SIZES = {"100k": "bumpy_sphere_80k", "300k": "bumpy_sphere_330k", "1m": "bumpy_sphere_1m",
-         "5m": "bumpy_sphere_5m", "20m": "bumpy_sphere_20m"}
+SIZES = {
+    "100k": "bumpy_sphere_80k",
+    "300k": "bumpy_sphere_330k",
+    "1m": "bumpy_sphere_1m",
+    "5m": "bumpy_sphere_5m",
+    "20m": "bumpy_sphere_20m",
+}
 #: Stages shown per million faces, in pipeline order (``lineart render --stats`` names).
-STAGES = ("load", "clean", "embree_scene", "intersections", "classify", "visibility", "perceptual",
-          "chain", "outer")
+STAGES = ("load", "clean", "embree_scene", "intersections", "classify", "visibility", "perceptual", "chain", "outer")
 REVIEWS = ("front", "right", "top", "left")
 
 
@@ -53,8 +57,14 @@ def run(cmd: list[str]) -> dict[str, Any]:
         fo.seek(0)
         fe.seek(0)
         out, err = fo.read(), fe.read()
-    return {"wall": wall, "cpu": usage.ru_utime + usage.ru_stime, "maxrss_kb": int(usage.ru_maxrss),
-            "returncode": proc.returncode, "stdout": out, "stderr": err[-2000:]}
+    return {
+        "wall": wall,
+        "cpu": usage.ru_utime + usage.ru_stime,
+        "maxrss_kb": int(usage.ru_maxrss),
+        "returncode": proc.returncode,
+        "stdout": out,
+        "stderr": err[-2000:],
+    }
 
 
 def _json_tail(text: str) -> dict[str, Any]:
@@ -125,21 +135,28 @@ def sweep(names: list[str], repeat: int, threads: int | None) -> list[dict[str, 
             rr = run(rr_cmd)
             views = _json_tail(rr["stdout"]).get("views", []) if rr["returncode"] == 0 else []
             stages = {s: statistics.median(rep["seconds"].get(s, 0.0) for rep in reports) for s in STAGES}
-            rows.append({
-                "mesh": spec.name, "ok": True, "faces": faces, "runs": len(ok),
-                "floor_wall": statistics.median(f["wall"] for f, _ in ok),
-                "lineart_wall": statistics.median(la["wall"] for _, la in ok),
-                "ratio": statistics.median(la["wall"] / f["wall"] for f, la in ok),
-                "ratios": [la["wall"] / f["wall"] for f, la in ok],
-                "lineart_cpu": statistics.median(la["cpu"] for _, la in ok),
-                "floor_cpu": statistics.median(f["cpu"] for f, _ in ok),
-                "peak_rss_kb": max(la["maxrss_kb"] for _, la in ok),
-                "floor_rss_kb": max(f["maxrss_kb"] for f, _ in ok),
-                "stages": stages,
-                "rerender": statistics.median(v["wall"] for v in views) if views else None,
-                "rerender_classify": statistics.median(v["stages"].get("classify", 0.0) for v in views) if views else None,
-                "rerender_views": views,
-            })
+            rows.append(
+                {
+                    "mesh": spec.name,
+                    "ok": True,
+                    "faces": faces,
+                    "runs": len(ok),
+                    "floor_wall": statistics.median(f["wall"] for f, _ in ok),
+                    "lineart_wall": statistics.median(la["wall"] for _, la in ok),
+                    "ratio": statistics.median(la["wall"] / f["wall"] for f, la in ok),
+                    "ratios": [la["wall"] / f["wall"] for f, la in ok],
+                    "lineart_cpu": statistics.median(la["cpu"] for _, la in ok),
+                    "floor_cpu": statistics.median(f["cpu"] for f, _ in ok),
+                    "peak_rss_kb": max(la["maxrss_kb"] for _, la in ok),
+                    "floor_rss_kb": max(f["maxrss_kb"] for f, _ in ok),
+                    "stages": stages,
+                    "rerender": statistics.median(v["wall"] for v in views) if views else None,
+                    "rerender_classify": statistics.median(v["stages"].get("classify", 0.0) for v in views)
+                    if views
+                    else None,
+                    "rerender_views": views,
+                }
+            )
     return rows
 
 
@@ -162,11 +179,12 @@ def table(rows: list[dict[str, Any]]) -> str:
     add("re-render, new view (s)", lambda r: "-" if r["rerender"] is None else f"{r['rerender']:.3f}")
     add("  of it classify (s)", lambda r: "-" if r["rerender"] is None else f"{r['rerender_classify']:.3f}")
     add("peak RSS lineart (MiB)", lambda r: f"{r['peak_rss_kb'] / 1024:,.0f}")
-    add("peak RSS per M faces (GiB)", lambda r: f"{r['peak_rss_kb'] / 1024 ** 2 / (r['faces'] / 1e6):.2f}")
+    add("peak RSS per M faces (GiB)", lambda r: f"{r['peak_rss_kb'] / 1024**2 / (r['faces'] / 1e6):.2f}")
     add("peak RSS floor (MiB)", lambda r: f"{r['floor_rss_kb'] / 1024:,.0f}")
     widths = [max(len(row[i]) for row in lines) for i in range(len(head))]
-    return "\n".join("  ".join(c.ljust(widths[0]) if i == 0 else c.rjust(widths[i]) for i, c in enumerate(row))
-                     for row in lines)
+    return "\n".join(
+        "  ".join(c.ljust(widths[0]) if i == 0 else c.rjust(widths[i]) for i, c in enumerate(row)) for row in lines
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -195,9 +213,18 @@ def main(argv: list[str] | None = None) -> int:
     print(table(rows))
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps({"lineart": version, "date": time.strftime("%Y-%m-%d %H:%M"),
-                                               "cpus": os.cpu_count(), "loadavg_end": load, "rows": rows},
-                                              indent=2))
+        Path(args.json).write_text(
+            json.dumps(
+                {
+                    "lineart": version,
+                    "date": time.strftime("%Y-%m-%d %H:%M"),
+                    "cpus": os.cpu_count(),
+                    "loadavg_end": load,
+                    "rows": rows,
+                },
+                indent=2,
+            )
+        )
     return 0 if all(r.get("ok") for r in rows) else 1
 
 

@@ -23,16 +23,20 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import make_meshes  # noqa: E402
-from benchutil import lineart_version  # noqa: E402
+import make_meshes
+from benchutil import lineart_version
 
 
 def _post(port: int, token: str, path: str, body: dict) -> tuple[int, dict, float]:
     conn = http.client.HTTPConnection("127.0.0.1", port, timeout=600)
     data = json.dumps(body).encode()
     t = time.perf_counter()
-    conn.request("POST", path, body=data, headers={"Host": f"127.0.0.1:{port}", "X-Lineart-Token": token,
-                                                   "Content-Type": "application/json"})
+    conn.request(
+        "POST",
+        path,
+        body=data,
+        headers={"Host": f"127.0.0.1:{port}", "X-Lineart-Token": token, "Content-Type": "application/json"},
+    )
     resp = conn.getresponse()
     raw = resp.read()
     dt = time.perf_counter() - t
@@ -65,23 +69,37 @@ def bench(path: Path, frames: int, size: tuple[int, int]) -> dict:
         geometry = conn.getresponse().read()
         download = time.perf_counter() - t
         conn.close()
-        status, view, _ = _post(port, token, "/api/view", {"mesh": 0, "view": "iso", "width": size[0], "height": size[1]})
+        status, view, _ = _post(
+            port, token, "/api/view", {"mesh": 0, "view": "iso", "width": size[0], "height": size[1]}
+        )
         cam = view["camera"]
         status, out, first = _post(port, token, "/api/render", {"mesh": 0, "camera": cam, "options": {}})
         assert status == 200, out
         latency, server = [], []
         for k in range(1, frames + 1):
-            status, out, dt = _post(port, token, "/api/render", {"mesh": 0, "camera": _orbit(cam, 8.0 * k), "options": {}})
+            status, out, dt = _post(
+                port, token, "/api/render", {"mesh": 0, "camera": _orbit(cam, 8.0 * k), "options": {}}
+            )
             assert status == 200, out
             latency.append(dt)
             server.append(out["seconds"])
         faces = srv.session.slots[0].info()["faces"]
     finally:
         srv.stop()
-    return {"mesh": path.name, "faces": faces, "size": f"{size[0]}x{size[1]}", "setup_s": setup,
-            "mesh_bytes": len(geometry), "download_s": download, "first_s": first,
-            "latency_median_s": statistics.median(latency), "latency_min_s": min(latency),
-            "latency_max_s": max(latency), "server_median_s": statistics.median(server), "frames": frames}
+    return {
+        "mesh": path.name,
+        "faces": faces,
+        "size": f"{size[0]}x{size[1]}",
+        "setup_s": setup,
+        "mesh_bytes": len(geometry),
+        "download_s": download,
+        "first_s": first,
+        "latency_median_s": statistics.median(latency),
+        "latency_min_s": min(latency),
+        "latency_max_s": max(latency),
+        "server_median_s": statistics.median(server),
+        "frames": frames,
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -95,15 +113,20 @@ def main(argv: list[str] | None = None) -> int:
     specs = [make_meshes.spec(n) for n in args.meshes.split(",") if n.strip()]
     paths = make_meshes.ensure_in_subprocess(specs)
     print(lineart_version())
-    print(f"{'mesh':24} {'faces':>10} {'setup s':>8} {'mesh MB':>8} {'dl s':>6} {'first s':>8} "
-          f"{'re-render median s':>19} {'min':>6} {'max':>6} {'server s':>9}")
+    print(
+        f"{'mesh':24} {'faces':>10} {'setup s':>8} {'mesh MB':>8} {'dl s':>6} {'first s':>8} "
+        f"{'re-render median s':>19} {'min':>6} {'max':>6} {'server s':>9}"
+    )
     rows = []
     for path in paths:
         r = bench(path, args.frames, (w, h))
         rows.append(r)
-        print(f"{r['mesh']:24} {r['faces']:>10,} {r['setup_s']:>8.2f} {r['mesh_bytes'] / 1e6:>8.1f} "
-              f"{r['download_s']:>6.2f} {r['first_s']:>8.2f} {r['latency_median_s']:>19.2f} "
-              f"{r['latency_min_s']:>6.2f} {r['latency_max_s']:>6.2f} {r['server_median_s']:>9.2f}", flush=True)
+        print(
+            f"{r['mesh']:24} {r['faces']:>10,} {r['setup_s']:>8.2f} {r['mesh_bytes'] / 1e6:>8.1f} "
+            f"{r['download_s']:>6.2f} {r['first_s']:>8.2f} {r['latency_median_s']:>19.2f} "
+            f"{r['latency_min_s']:>6.2f} {r['latency_max_s']:>6.2f} {r['server_median_s']:>9.2f}",
+            flush=True,
+        )
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps({"version": lineart_version(), "results": rows}, indent=2) + "\n")

@@ -25,8 +25,16 @@ OUT = HERE / "output-pictures"
 
 
 def pdf_page() -> None:
-    d = lineart.render(DATA / "triceratops.off", view="iso", up_axis="y", size=(1000, 700), hidden=True,
-                       tones=3, hatch=True, style="sketch")
+    d = lineart.render(
+        DATA / "triceratops.off",
+        view="iso",
+        up_axis="y",
+        size=(1000, 700),
+        hidden=True,
+        tones=3,
+        hatch=True,
+        style="sketch",
+    )
     with tempfile.TemporaryDirectory() as tmp:
         pdf = Path(tmp) / "page.pdf"
         d.to_pdf(pdf, page="A4", landscape=True)
@@ -48,9 +56,11 @@ def dxf_render() -> None:
     cfg = config.Configuration(background_policy=config.BackgroundPolicy.WHITE)
     Frontend(RenderContext(doc), backend, config=cfg).draw_layout(doc.modelspace())
     w, h = s.page.width_mm, s.page.height_mm
-    text = backend.get_string(layout.Page(w, h, layout.Units.mm, margins=layout.Margins.all(0)),
-                              settings=layout.Settings(fit_page=False, scale=1.0),
-                              render_box=BoundingBox2d([(0, 0), (w, h)]))
+    text = backend.get_string(
+        layout.Page(w, h, layout.Units.mm, margins=layout.Margins.all(0)),
+        settings=layout.Settings(fit_page=False, scale=1.0),
+        render_box=BoundingBox2d([(0, 0), (w, h)]),
+    )
     (OUT / "dxf-render.png").write_bytes(svg_to_png(text, dpi=100))
 
 

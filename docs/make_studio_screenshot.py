@@ -14,9 +14,19 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync",
-        "--enable-unsafe-swiftshader", "--use-gl=angle", "--use-angle=swiftshader"]
+ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--enable-unsafe-swiftshader",
+    "--use-gl=angle",
+    "--use-angle=swiftshader",
+]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -45,8 +55,9 @@ def main(argv: list[str] | None = None) -> int:
             for k in range(1, 9):
                 page.mouse.move(x - 5 * k, y + 2 * k)
             page.mouse.up()
-            page.wait_for_function(f"Number(document.body.dataset.renders) > {n} && document.body.dataset.state === 'idle'",
-                                   timeout=60000)
+            page.wait_for_function(
+                f"Number(document.body.dataset.renders) > {n} && document.body.dataset.state === 'idle'", timeout=60000
+            )
             page.wait_for_timeout(500)  # the overlay fades in
             page.screenshot(path=args.output)
             browser.close()

@@ -15,8 +15,8 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
-from lineart.core.version import __version__
 from lineart.core.errors import LineartError, OptionError
+from lineart.core.version import __version__
 from lineart.options import add_arguments, from_namespace
 
 
@@ -68,7 +68,7 @@ def _check_output(path: str) -> None:
 
 def cmd_render(args: argparse.Namespace) -> int:
     from lineart.drawing import writer_formats
-    from lineart.recipe import Renderer, check, format_options, make
+    from lineart.recipe import Renderer, check, format_options, make, output_page
 
     out_kind = args.output.lower().rsplit(".", 1)[-1] if "." in args.output else ""
     if out_kind not in writer_formats():
@@ -122,8 +122,10 @@ def cmd_render(args: argparse.Namespace) -> int:
 def _compare_summary(result: Any, report: str) -> str:
     r = result.report()
     tone = "" if r["tone_agreement"] is None else f", tone agreement {r['tone_agreement']:.4f}"
-    return (f"lineart compare: line precision {r['line_precision']:.4f}, recall {r['line_recall']:.4f} "
-            f"at {r['tolerance_px']:g} px{tone} -> {report}")
+    return (
+        f"lineart compare: line precision {r['line_precision']:.4f}, recall {r['line_recall']:.4f} "
+        f"at {r['tolerance_px']:g} px{tone} -> {report}"
+    )
 
 
 def cmd_preview(args: argparse.Namespace) -> int:
@@ -177,6 +179,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
     import lineart.batch as batch
 
     spec = batch.load_spec(args.jobs) if args.jobs else {}
+
     # command-line paths are relative to the current folder, the file's to the file's folder
     def here(path: str | None, escape: bool = False) -> str | None:
         if not (args.jobs and path):
@@ -188,14 +191,21 @@ def cmd_batch(args: argparse.Namespace) -> int:
         value = overrides.get(key)
         if value and (key == "ramp" or value.lower().endswith(".toml")):
             overrides[key] = here(value)
-    overrides.update(meshes=[here(g, escape=True) for g in args.glob or []] or None, views=args.views,
-                     turntable=args.turntable, elevation=args.elevation, fps=args.fps,
-                     output=here(args.output), preview=here(args.preview))
+    overrides.update(
+        meshes=[here(g, escape=True) for g in args.glob or []] or None,
+        views=args.views,
+        turntable=args.turntable,
+        elevation=args.elevation,
+        fps=args.fps,
+        output=here(args.output),
+        preview=here(args.preview),
+    )
     plan = batch.plan(spec, os.path.dirname(args.jobs) if args.jobs else ".", overrides)
     bar = batch.ProgressBar(len(plan.jobs), enabled=not args.quiet)
     try:
-        report = batch.run(plan.jobs, workers=args.workers, dask=args.dask, resume=args.resume,
-                           results=args.results, on_result=bar)
+        report = batch.run(
+            plan.jobs, workers=args.workers, dask=args.dask, resume=args.resume, results=args.results, on_result=bar
+        )
     finally:
         bar.close()
     batch.write_previews(plan, report)
@@ -230,16 +240,23 @@ def cmd_info(args: argparse.Namespace) -> int:
         print(json.dumps(info, indent=2, sort_keys=True))
         return 0
     lo, hi = info["bounds"]
-    print(f"{info['name']}: {info['faces']} faces, {info['vertices']} vertices, {info['edges']} edges, "
-          f"{info['parts']} parts")
-    print(f"bounds: [{', '.join(f'{v:.6g}' for v in lo)}] .. [{', '.join(f'{v:.6g}' for v in hi)}]  (up: {info['up_axis']})")
-    print(f"watertight: {'yes' if info['watertight'] else 'no'}; border edges: {info['border_edges']}; "
-          f"non-manifold edges: {info['non_manifold_edges']}")
+    print(
+        f"{info['name']}: {info['faces']} faces, {info['vertices']} vertices, {info['edges']} edges, "
+        f"{info['parts']} parts"
+    )
+    lo_text, hi_text = ", ".join(f"{v:.6g}" for v in lo), ", ".join(f"{v:.6g}" for v in hi)
+    print(f"bounds: [{lo_text}] .. [{hi_text}]  (up: {info['up_axis']})")
+    print(
+        f"watertight: {'yes' if info['watertight'] else 'no'}; border edges: {info['border_edges']}; "
+        f"non-manifold edges: {info['non_manifold_edges']}"
+    )
     print("materials: " + (", ".join(m["name"] for m in info["materials"]) or "none"))
     print(f"cleaning: {info['cleaning']}")
     ec = info["edge_counts"]
-    print(f"edges for view {info['edge_counts_view']} (crease {opts.crease_deg:g} deg): silhouette {ec['silhouette']}, "
-          f"border {ec['border']}, crease {ec['crease']}, material {ec['material']}, non-manifold {ec['non_manifold']}")
+    print(
+        f"edges for view {info['edge_counts_view']} (crease {opts.crease_deg:g} deg): silhouette {ec['silhouette']}, "
+        f"border {ec['border']}, crease {ec['crease']}, material {ec['material']}, non-manifold {ec['non_manifold']}"
+    )
     return 0
 
 
@@ -252,21 +269,32 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("render", help="draw a mesh as a layered SVG (or PNG, HPGL, ...)")
     _allow_negative_values(r)
     r.add_argument("mesh", help="mesh file (OBJ, PLY, STL, OFF, GLB/glTF, ... anything trimesh reads)")
-    r.add_argument("-o", "--output", required=True,
-                   help="output file: .svg, .png (the drawing rasterized), .pdf, .dxf, .hpgl (plot-ready)")
+    r.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        help="output file: .svg, .png (the drawing rasterized), .pdf, .dxf, .hpgl (plot-ready)",
+    )
     add_arguments(r, "render")
     g = r.add_argument_group("Run")
     g.add_argument("--save-camera", metavar="CAM.json", help="write the camera used")
     g.add_argument("--stats", action="store_true", help="print counts and per-stage timings as JSON")
     g.add_argument("-q", "--quiet", action="store_true", help="no progress display")
-    g.add_argument("--compare", nargs="?", const="", metavar="REPORT.png",
-                   help="then compare with a pyvista render (default report: OUT-compare.png, with .json and -side.png)")
+    g.add_argument(
+        "--compare",
+        nargs="?",
+        const="",
+        metavar="REPORT.png",
+        help="then compare with a pyvista render (default report: OUT-compare.png, with .json and -side.png)",
+    )
     r.set_defaults(func=cmd_render)
 
     v = sub.add_parser("preview", help="pyvista view of the mesh with its classified edges (needs lineart[preview])")
     _allow_negative_values(v)
     v.add_argument("mesh", help="mesh file")
-    add_arguments(v, "render", groups=("camera", "input"), names=("crease_deg", "tones", "light_camera", "smooth_tones"))
+    add_arguments(
+        v, "render", groups=("camera", "input"), names=("crease_deg", "tones", "light_camera", "smooth_tones")
+    )
     v.add_argument("--no-hidden", action="store_true", help="leave hidden lines out (default: drawn faint)")
     v.add_argument("--line-width", type=float, default=2.0, help="line width in pixels (default 2)")
     v.add_argument("--screenshot", metavar="OUT.png", help="render off-screen to a PNG instead of opening a window")
@@ -275,8 +303,13 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("compare", help="score an SVG against a pyvista render of the mesh (needs lineart[preview])")
     c.add_argument("mesh", help="mesh file the SVG was drawn from")
     c.add_argument("--svg", required=True, help="the drawing (camera and crease default to its metadata)")
-    c.add_argument("-o", "--output", required=True, metavar="REPORT.png",
-                   help="overlay image; REPORT.json and REPORT-side.png are written beside it")
+    c.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        metavar="REPORT.png",
+        help="overlay image; REPORT.json and REPORT-side.png are written beside it",
+    )
     add_arguments(c, "render", groups=("camera",), names=("crease_deg",))
     c.add_argument("--tolerance", type=float, default=2.0, help="match distance in pixels (default 2)")
     c.add_argument("--json", action="store_true", help="print the report as JSON")
@@ -289,18 +322,28 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--glob", action="append", metavar="PATTERN", help="mesh files, e.g. 'parts/*.stl' (repeatable)")
     g.add_argument("--views", help="comma-separated named views or camera names (default iso)")
     g.add_argument("--turntable", type=int, metavar="N", help="N views around the up axis, one framing for all")
-    g.add_argument("--elevation", type=float, metavar="DEG",
-                   help="turntable camera height above the horizon, degrees (default 30)")
+    g.add_argument(
+        "--elevation", type=float, metavar="DEG", help="turntable camera height above the horizon, degrees (default 30)"
+    )
     g.add_argument("--preview", metavar="PATTERN", help="animated SVG of each turntable, e.g. 'out/{stem}-turn.svg'")
     g.add_argument("--fps", type=float, help="preview frames per second (default 12)")
-    g.add_argument("-o", "--output", metavar="PATTERN", help="output SVG pattern (default {stem}-{view}.svg): "
-                   "{stem} {name} {parent} {view} {style} {index}")
+    g.add_argument(
+        "-o",
+        "--output",
+        metavar="PATTERN",
+        help="output SVG pattern (default {stem}-{view}.svg): {stem} {name} {parent} {view} {style} {index}",
+    )
     g.add_argument("--workers", type=int, help="local worker processes, or size of --dask local (default: all cores)")
     g.add_argument("--dask", metavar="ADDRESS", help="run on Dask: 'local' (a LocalCluster) or tcp://host:8786")
-    g.add_argument("--results", choices=("write", "stream"), default="write",
-                   help="workers write the SVGs (default), or stream them back to be written here")
-    g.add_argument("--resume", action="store_true",
-                   help="skip outputs already made from the same input, camera and settings")
+    g.add_argument(
+        "--results",
+        choices=("write", "stream"),
+        default="write",
+        help="workers write the SVGs (default), or stream them back to be written here",
+    )
+    g.add_argument(
+        "--resume", action="store_true", help="skip outputs already made from the same input, camera and settings"
+    )
     g.add_argument("--manifest", metavar="OUT.json|OUT.csv", help="write a manifest of every job")
     g.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     add_arguments(b, "batch")  # the drawing options override the jobs file's top level

@@ -26,8 +26,8 @@ class Layer:
     """One layer: ``name`` (also its Inkscape label), ``kind`` (``lines``, ``regions`` or
     ``hatch``), its polylines in pixels (:class:`~lineart.core.paths.Paths`, with the per-vertex
     ``depth`` and ``outer`` attributes of :data:`lineart.core.paths.ATTRS` when drawn from a
-    mesh; empty for ``regions``) and a style dict (see :data:`DEFAULT_STYLES`). ``regions`` layers (and ``hatch`` layers,
-    for reference) carry the :class:`lineart.tones.Regions` they show in ``regions``."""
+    mesh; empty for ``regions``) and a style dict (see :data:`DEFAULT_STYLES`). ``regions`` layers
+    (and ``hatch`` layers, for reference) carry the :class:`lineart.tones.Regions` they show in ``regions``."""
 
     name: str
     paths: Paths
@@ -104,9 +104,11 @@ class Drawing:
             return self.layer(name).paths
         except KeyError:
             if not is_layer_name(name):
-                raise OptionError(f"no layer {name!r}: this drawing has {', '.join(self.layer_names) or 'none'}; "
-                                  f"lineart's layers are {', '.join(LAYER_NAMES)}, hatch-<tone>, "
-                                  f"<pen>-<layer> and <layer>-<pen>mm") from None
+                raise OptionError(
+                    f"no layer {name!r}: this drawing has {', '.join(self.layer_names) or 'none'}; "
+                    f"lineart's layers are {', '.join(LAYER_NAMES)}, hatch-<tone>, "
+                    f"<pen>-<layer> and <layer>-<pen>mm"
+                ) from None
             return Paths.empty()
 
     def polylines(self, name: str, close: bool = False) -> list[np.ndarray]:
@@ -143,8 +145,15 @@ class Drawing:
 
 #: The layers lineart draws, in drawing order (plus ``hatch-<tone>`` layers, and with pens
 #: ``<pen>-<layer>`` or width bands ``<layer>-<pen>mm``).
-LAYER_NAMES: tuple[str, ...] = ("tones", *(name for name, _ in LINE_LAYERS), "contour", "terminator",
-                                "suggestive", "hidden", "labels")
+LAYER_NAMES: tuple[str, ...] = (
+    "tones",
+    *(name for name, _ in LINE_LAYERS),
+    "contour",
+    "terminator",
+    "suggestive",
+    "hidden",
+    "labels",
+)
 
 
 def is_layer_name(name: str) -> bool:

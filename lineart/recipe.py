@@ -38,12 +38,26 @@ class Renderer(Scene):
     every drawing's ``warnings``.
     """
 
-    def __init__(self, source: Any, options: Options | None = None, *, progress: ProgressFn | None = None,
-                 tolerances: Tolerances | None = None, **changes: Any) -> None:
+    def __init__(
+        self,
+        source: Any,
+        options: Options | None = None,
+        *,
+        progress: ProgressFn | None = None,
+        tolerances: Tolerances | None = None,
+        **changes: Any,
+    ) -> None:
         opts = Options.from_mapping(changes, base=options) if changes else (options or DEFAULTS)
         tol = tolerances or Tolerances(seam=Tolerances().seam if opts.seam_tol is None else opts.seam_tol)
-        super().__init__(source, up_axis=opts.up_axis, tolerances=tol, progress=progress,
-                         max_faces=opts.max_faces, drop_nan=opts.drop_nan, threads=opts.threads)
+        super().__init__(
+            source,
+            up_axis=opts.up_axis,
+            tolerances=tol,
+            progress=progress,
+            max_faces=opts.max_faces,
+            drop_nan=opts.drop_nan,
+            threads=opts.threads,
+        )
         self.source_path: str | None = os.fspath(source) if isinstance(source, (str, os.PathLike)) else None
         self._digest: str | None = None
 
@@ -54,8 +68,9 @@ class Renderer(Scene):
             self._digest = file_digest(self.source_path)
         return self._digest
 
-    def render(self, camera: Camera | dict | str | None = None, options: Options | None = None,
-               **changes: Any) -> Drawing:
+    def render(
+        self, camera: Camera | dict | str | None = None, options: Options | None = None, **changes: Any
+    ) -> Drawing:
         """:func:`make` with this renderer: ``camera`` (default: the options' camera) and
         ``options`` / keyword ``changes`` (:class:`~lineart.options.Options` fields, e.g.
         ``crease_deg=40, hidden=True, tones=3, page="A4", plot=True``)."""
@@ -83,8 +98,12 @@ def camera_request(options: Options, camera: Camera | None = None) -> dict[str, 
         if camera is None:
             raise OptionError("an explicit camera must be resolved before hashing")
         return {"camera": camera.to_dict()}
-    return {"view": options.view, "ortho": options.ortho, "size": None if options.size is None else list(options.size),
-            "fov_deg": options.fov_deg}
+    return {
+        "view": options.view,
+        "ortho": options.ortho,
+        "size": None if options.size is None else list(options.size),
+        "fov_deg": options.fov_deg,
+    }
 
 
 def job_hash(options: Options, camera_req: dict[str, Any], digest: str | None, name: str) -> str:
@@ -95,9 +114,11 @@ def job_hash(options: Options, camera_req: dict[str, Any], digest: str | None, n
         "lineart": __version__,
         "input": {"sha256": digest, "name": name},
         "camera": camera_req,
-        "options": {k: v for k, v in options.changed().items()  # threads do not change the drawing
-                    if k not in ("camera", "view", "ortho", "eye", "target", "up", "fov_deg", "ortho_height", "size",
-                                 "threads")},
+        "options": {
+            k: v
+            for k, v in options.changed().items()  # threads do not change the drawing
+            if k not in ("camera", "view", "ortho", "eye", "target", "up", "fov_deg", "ortho_height", "size", "threads")
+        },
         "style_file": _style_text(options.style),
     }
     text = json.dumps(payload, sort_keys=True, separators=(",", ":"), default=str)
@@ -131,9 +152,11 @@ def tone_options(options: Options, page: Page | None = None) -> ToneOptions | No
     shading = None
     if options.ambient is not None or options.ambient_color is not None or options.diffuse is not None:
         d = Shading()
-        shading = Shading(d.ambient if options.ambient is None else options.ambient,
-                          d.ambient_color if options.ambient_color is None else options.ambient_color,
-                          d.diffuse if options.diffuse is None else options.diffuse)
+        shading = Shading(
+            d.ambient if options.ambient is None else options.ambient,
+            d.ambient_color if options.ambient_color is None else options.ambient_color,
+            d.diffuse if options.diffuse is None else options.diffuse,
+        )
     cel: list[Any] | None = None
     if options.cel_colors:
         cel = []
@@ -148,9 +171,18 @@ def tone_options(options: Options, page: Page | None = None) -> ToneOptions | No
     elif options.hatch is not None:  # API: a {tone: HatchStyle} dict or a HatchSpec
         hatch = HatchSpec.coerce(options.hatch)
     fill = options.fill_tones and not ((options.plot or options.sheet) and hatch is not None)
-    return ToneOptions.build(options.tones, light=options.light, light_camera=options.light_camera,
-                             thresholds=options.thresholds, ramp=options.ramp, smooth=options.smooth_tones,
-                             shading=shading, cel_colors=cel, fill=fill, hatch=hatch)
+    return ToneOptions.build(
+        options.tones,
+        light=options.light,
+        light_camera=options.light_camera,
+        thresholds=options.thresholds,
+        ramp=options.ramp,
+        smooth=options.smooth_tones,
+        shading=shading,
+        cel_colors=cel,
+        fill=fill,
+        hatch=hatch,
+    )
 
 
 def line_style(options: Options) -> Any:
@@ -182,8 +214,13 @@ def check(options: Options) -> None:
         parse_views(options.sheet)
 
 
-def make(renderer: Renderer | Scene, camera: Camera | dict | str | None = None,
-         options: Options | None = None, *, camera_req: dict[str, Any] | None = None) -> Drawing:
+def make(
+    renderer: Renderer | Scene,
+    camera: Camera | dict | str | None = None,
+    options: Options | None = None,
+    *,
+    camera_req: dict[str, Any] | None = None,
+) -> Drawing:
     """The drawing ``options`` ask for, from ``camera`` (default: the options' camera) with a
     kept ``renderer`` (see the module docstring). Its ``write_options`` hold the page,
     precision and stroke widths, so ``drawing.save(path)`` writes what ``lineart render`` writes.
@@ -199,13 +236,19 @@ def make(renderer: Renderer | Scene, camera: Camera | dict | str | None = None,
     if opts.sheet:
         from lineart.plot.sheet import sheet
 
-        drawing = sheet(renderer, opts.sheet, projection=opts.projection, scale=opts.scale, page=page,
-                        options=opts, tone_options=tones)
+        drawing = sheet(
+            renderer,
+            opts.sheet,
+            projection=opts.projection,
+            scale=opts.scale,
+            page=page,
+            options=opts,
+            tone_options=tones,
+        )
     else:
         from lineart.plot.layout import scaled_tone_options
 
-        drawing = renderer.draw(cam, opts, tone_options=scaled_tone_options(tones, cam, opts.scale),
-                                line_style=style)
+        drawing = renderer.draw(cam, opts, tone_options=scaled_tone_options(tones, cam, opts.scale), line_style=style)
     name = Path(renderer.source_path).name if getattr(renderer, "source_path", None) else renderer.mesh.name
     explicit = camera is not None or opts.camera is not None or opts.eye is not None
     req = camera_req if camera_req is not None else camera_request(opts, cam if explicit else None)
@@ -214,17 +257,31 @@ def make(renderer: Renderer | Scene, camera: Camera | dict | str | None = None,
         from lineart.plot.prepare import prepare
 
         renderer._say("preparing for the plotter")
-        drawing = prepare(drawing, page, scale=None if opts.sheet else opts.scale, simplify_mm=opts.simplify_mm,
-                          min_length_mm=opts.min_length_mm, pen_layers=opts.pen_layers, pens=opts.pens,
-                          optimize=opts.optimize, dedupe_segments=opts.dedupe, widths_mm=widths,
-                          precision=opts.precision, style=style if style is not None else "plotter",
-                          min_stroke_mm=opts.min_stroke_mm, coincide_mm=opts.coincide_mm)
+        drawing = prepare(
+            drawing,
+            page,
+            scale=None if opts.sheet else opts.scale,
+            simplify_mm=opts.simplify_mm,
+            min_length_mm=opts.min_length_mm,
+            pen_layers=opts.pen_layers,
+            pens=opts.pens,
+            optimize=opts.optimize,
+            dedupe_segments=opts.dedupe,
+            widths_mm=widths,
+            precision=opts.precision,
+            style=style if style is not None else "plotter",
+            min_stroke_mm=opts.min_stroke_mm,
+            coincide_mm=opts.coincide_mm,
+        )
     elif opts.scale and not opts.sheet:
         from lineart.plot.layout import on_page
 
         drawing = on_page(drawing, page, scale=opts.scale)
-    drawing.write_options = {"page": None if drawing.page is not None else page, "precision": opts.precision,
-                             "stroke_widths": widths}
+    drawing.write_options = {
+        "page": None if drawing.page is not None else page,
+        "precision": opts.precision,
+        "stroke_widths": widths,
+    }
     drawing.stats.setdefault("seconds", {})["recipe"] = time.perf_counter() - t0
     return drawing
 
@@ -239,8 +296,15 @@ def format_options(options: Options, fmt: str) -> dict[str, Any]:
     return {}
 
 
-def render(source: Any, camera: Camera | dict | str | None = None, options: Options | None = None, *,
-           progress: ProgressFn | None = None, tolerances: Tolerances | None = None, **changes: Any) -> Drawing:
+def render(
+    source: Any,
+    camera: Camera | dict | str | None = None,
+    options: Options | None = None,
+    *,
+    progress: ProgressFn | None = None,
+    tolerances: Tolerances | None = None,
+    **changes: Any,
+) -> Drawing:
     """Render ``source`` (a path, ``trimesh.Trimesh``/``Scene`` or :class:`~lineart.mesh.model.Mesh`)
     to a drawing with ``options`` / keyword ``changes`` (:class:`~lineart.options.Options` fields):
     ``lineart.render("part.stl", view="iso", crease_deg=40, hidden=True)``. ``camera``: a
@@ -255,5 +319,16 @@ def render(source: Any, camera: Camera | dict | str | None = None, options: Opti
     return drawing
 
 
-__all__ = ["Renderer", "make", "render", "check", "job_hash", "format_options", "camera_request", "file_digest",
-           "output_page", "tone_options", "line_style"]
+__all__ = [
+    "Renderer",
+    "make",
+    "render",
+    "check",
+    "job_hash",
+    "format_options",
+    "camera_request",
+    "file_digest",
+    "output_page",
+    "tone_options",
+    "line_style",
+]

@@ -13,28 +13,28 @@ from typing import Any
 
 import numpy as np
 
-
 import lineart.lines.chains as chains
 import lineart.lines.hidden as hidden_lines
+from lineart.core.camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, Camera, named_view, up_axis_rotation
 from lineart.core.paths import Paths
 from lineart.curves.contours import SPIKE_PX
-from lineart.core.camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, Camera, named_view, up_axis_rotation
 from lineart.drawing import Drawing, Layer
 from lineart.fills.options import ToneOptions
-from lineart.options import DEFAULTS, Options
 from lineart.lines.edges import LINE_LAYERS, EdgeSet, classify
-from lineart.mesh.clean import clean_mesh
-from lineart.mesh.io import check_max_faces, read
-from lineart.mesh.model import MAX_FACES, Mesh, Tolerances
 from lineart.lines.intersections import IntersectionSegments, PierceEvents, intersection_segments, pierce_events
 from lineart.lines.perceptual import add_bevels, drop_redundant_bevels, drop_redundant_folds, perceptible
 from lineart.lines.visibility import Candidates, Occluder, Strokes, resolve
+from lineart.mesh.clean import clean_mesh
+from lineart.mesh.io import check_max_faces, read
+from lineart.mesh.model import MAX_FACES, Mesh, Tolerances
+from lineart.options import DEFAULTS, Options
 
 ProgressFn = Callable[[str], None]
 
 
-def make_camera(mesh: Mesh, camera: Camera | dict | str | None = None, options: Options | None = None,
-                **changes: Any) -> Camera:
+def make_camera(
+    mesh: Mesh, camera: Camera | dict | str | None = None, options: Options | None = None, **changes: Any
+) -> Camera:
     """The camera of a drawing of ``mesh``: ``camera`` (a :class:`Camera`, a camera dict or a
     JSON file path, see ``docs/camera.md``) if given, else the options' camera: ``camera``
     (file), ``eye`` (with ``target``, ``up``, ``fov_deg`` or ``ortho_height``) or the named
@@ -62,8 +62,16 @@ def make_camera(mesh: Mesh, camera: Camera | dict | str | None = None, options: 
         if opts.ortho_height is not None:
             return Camera(opts.eye, target, up, None, opts.ortho_height, w, h)
         return Camera(opts.eye, target, up, DEFAULT_FOV_DEG if opts.fov_deg is None else opts.fov_deg, None, w, h)
-    return named_view(opts.view, mesh.used_vertices, up_axis=up_axis, ortho=opts.ortho, width=w, height=h,
-                      fov_deg=DEFAULT_FOV_DEG if opts.fov_deg is None else opts.fov_deg, sphere=mesh.bounding_sphere)
+    return named_view(
+        opts.view,
+        mesh.used_vertices,
+        up_axis=up_axis,
+        ortho=opts.ortho,
+        width=w,
+        height=h,
+        fov_deg=DEFAULT_FOV_DEG if opts.fov_deg is None else opts.fov_deg,
+        sphere=mesh.bounding_sphere,
+    )
 
 
 class Scene:
@@ -77,18 +85,40 @@ class Scene:
     ``warnings``: what loading dropped, repeated in every drawing's ``warnings``.
     """
 
-    def __init__(self, source: Any, *, up_axis: str | None = None,
-                 tolerances: Tolerances = Tolerances(), progress: ProgressFn | None = None,
-                 max_faces: int | None = MAX_FACES, drop_nan: bool = False, threads: int | None = None) -> None:
+    def __init__(
+        self,
+        source: Any,
+        *,
+        up_axis: str | None = None,
+        tolerances: Tolerances = Tolerances(),
+        progress: ProgressFn | None = None,
+        max_faces: int | None = MAX_FACES,
+        drop_nan: bool = False,
+        threads: int | None = None,
+    ) -> None:
         from lineart.core.threads import blas_threads, check_threads
 
         self.threads = check_threads(threads)
         with blas_threads(self.threads):
-            self._init(source, up_axis=up_axis, tolerances=tolerances, progress=progress,
-                       max_faces=max_faces, drop_nan=drop_nan)
+            self._init(
+                source,
+                up_axis=up_axis,
+                tolerances=tolerances,
+                progress=progress,
+                max_faces=max_faces,
+                drop_nan=drop_nan,
+            )
 
-    def _init(self, source: Any, *, up_axis: str | None, tolerances: Tolerances,
-              progress: ProgressFn | None, max_faces: int | None, drop_nan: bool) -> None:
+    def _init(
+        self,
+        source: Any,
+        *,
+        up_axis: str | None,
+        tolerances: Tolerances,
+        progress: ProgressFn | None,
+        max_faces: int | None,
+        drop_nan: bool,
+    ) -> None:
         self.timings: dict[str, float] = {}
         self._progress = progress
         self.warnings: list[str] = []
@@ -136,13 +166,21 @@ class Scene:
             self.timings["intersections"] = time.perf_counter() - t
         return self._intersections
 
-    def camera(self, camera: Camera | dict | str | None = None, options: Options | None = None,
-               **changes: Any) -> Camera:
+    def camera(
+        self, camera: Camera | dict | str | None = None, options: Options | None = None, **changes: Any
+    ) -> Camera:
         """See :func:`make_camera`."""
         return make_camera(self.mesh, camera, options, **changes)
 
-    def draw(self, camera: Camera | dict | str | None = None, options: Options | None = None, *,
-             tone_options: ToneOptions | None = None, line_style: Any = None, **changes: Any) -> Drawing:
+    def draw(
+        self,
+        camera: Camera | dict | str | None = None,
+        options: Options | None = None,
+        *,
+        tone_options: ToneOptions | None = None,
+        line_style: Any = None,
+        **changes: Any,
+    ) -> Drawing:
         """Draw the mesh from ``camera`` (default: the options' camera) in image pixels: the line
         layers (:mod:`lineart.lines`), the smooth-surface curves (:mod:`lineart.curves`) and
         the tones and hatching of ``tone_options`` (:mod:`lineart.fills`; resolved by the
@@ -156,8 +194,9 @@ class Scene:
         with blas_threads(self.threads):
             return self._draw(camera, opts, tone_options, line_style)
 
-    def _draw(self, camera: Camera | dict | str | None, opts: Options, tone_options: ToneOptions | None,
-              line_style: Any) -> Drawing:
+    def _draw(
+        self, camera: Camera | dict | str | None, opts: Options, tone_options: ToneOptions | None, line_style: Any
+    ) -> Drawing:
         crease_deg, hidden, max_qi = opts.crease_deg, opts.hidden, opts.max_qi
         intersections, perceptual, lines = opts.intersections, opts.perceptual, opts.lines
         light, light_camera = opts.light, opts.light_camera
@@ -201,8 +240,19 @@ class Scene:
         if curve_opts is not None:
             self._say("smooth-surface curves")
             strokes, curve_layers, curve_stats = curve_opts.draw(
-                self.mesh, cam, occluder, strokes, cands, crease_deg=crease_deg, tone_options=tone_opts,
-                light=light, light_camera=light_camera, max_qi=depth, hidden=hidden, timings=timings)
+                self.mesh,
+                cam,
+                occluder,
+                strokes,
+                cands,
+                crease_deg=crease_deg,
+                tone_options=tone_opts,
+                light=light,
+                light_camera=light_camera,
+                max_qi=depth,
+                hidden=hidden,
+                timings=timings,
+            )
 
         outer = None
         if lines:  # silhouette pieces with background beyond them, for styles' outer widths
@@ -226,9 +276,16 @@ class Scene:
         if tone_opts is not None:
             t = time.perf_counter()
             self._say("tone regions")
-            extra, regions = tone_layers(self.mesh, cam, occluder, tone_opts, segments=segments,
-                                         events=events, line_layers=layers if lines else [],
-                                         timings=timings)
+            extra, regions = tone_layers(
+                self.mesh,
+                cam,
+                occluder,
+                tone_opts,
+                segments=segments,
+                events=events,
+                line_layers=layers if lines else [],
+                timings=timings,
+            )
             layers = extra + layers  # the tones layer lies below the line layers
             timings["tones"] = time.perf_counter() - t
         if not lines:
@@ -281,8 +338,14 @@ def _edge_counts(edges: EdgeSet) -> dict[str, int]:
     return {name.lower(): edges.count(flag) for name, flag in EdgeType.__members__.items()}
 
 
-def build_layers(strokes: Strokes, *, hidden: bool = False, max_qi: int | None = None,
-                 camera: Camera | None = None, outer: np.ndarray | None = None) -> list[Layer]:
+def build_layers(
+    strokes: Strokes,
+    *,
+    hidden: bool = False,
+    max_qi: int | None = None,
+    camera: Camera | None = None,
+    outer: np.ndarray | None = None,
+) -> list[Layer]:
     """Chain visible pieces per line layer (and hidden ones into ``hidden``); empty layers are
     kept here and left out by the SVG writer. With ``camera`` the paths carry the ``depth``
     of every vertex, with ``outer`` ((N,) bool per piece, :func:`lineart.style.brush.outer_pieces`)
@@ -292,8 +355,9 @@ def build_layers(strokes: Strokes, *, hidden: bool = False, max_qi: int | None =
     def chain(sel: np.ndarray) -> Paths:
         ends = None if depth is None else {"depth": depth[sel]}
         pieces = None if outer is None else {"outer": np.asarray(outer, dtype=bool)[sel]}
-        return chains.merge_collinear(chains.join(strokes.nodes[sel], strokes.px[sel],
-                                                  end_attrs=ends, piece_attrs=pieces))
+        return chains.merge_collinear(
+            chains.join(strokes.nodes[sel], strokes.px[sel], end_attrs=ends, piece_attrs=pieces)
+        )
 
     layers: list[Layer] = []
     visible = strokes.qi == 0
@@ -309,10 +373,10 @@ def build_layers(strokes: Strokes, *, hidden: bool = False, max_qi: int | None =
 
 def finish_layers(layers: list[Layer], extra: dict[str, Paths], smooth: bool) -> list[Layer]:
     """The drawing's line layers with the curve layers in place: ``silhouette`` renamed
-    ``contour`` (with ``smooth``; hairpin spikes shorter than :data:`lineart.curves.contours.SPIKE_PX` removed: two cusps
-    a fraction of a pixel apart, a hand-over doubling back), ``terminator`` and ``suggestive``
-    after ``intersection`` (before ``hidden``); an extra ``hidden`` layer (the curves' hidden
-    pieces) joins the drawing's ``hidden`` layer."""
+    ``contour`` (with ``smooth``; hairpin spikes shorter than
+    :data:`lineart.curves.contours.SPIKE_PX` removed: two cusps a fraction of a pixel apart, a
+    hand-over doubling back), ``terminator`` and ``suggestive`` after ``intersection`` (before
+    ``hidden``); the curves' hidden pieces join the drawing's ``hidden`` layer."""
     out = []
     for layer in layers:
         if smooth and layer.name == "silhouette" and layer.kind == "lines":
@@ -331,10 +395,17 @@ def finish_layers(layers: list[Layer], extra: dict[str, Paths], smooth: bool) ->
     return out[:at] + curves + out[at:]
 
 
-def tone_layers(mesh: Mesh, camera: Camera, occluder: Occluder, options: Any, *,
-                segments: IntersectionSegments | None = None, events: PierceEvents | None = None,
-                line_layers: list[Layer] | None = None,
-                timings: dict[str, float] | None = None) -> tuple[list[Layer], Any]:
+def tone_layers(
+    mesh: Mesh,
+    camera: Camera,
+    occluder: Occluder,
+    options: Any,
+    *,
+    segments: IntersectionSegments | None = None,
+    events: PierceEvents | None = None,
+    line_layers: list[Layer] | None = None,
+    timings: dict[str, float] | None = None,
+) -> tuple[list[Layer], Any]:
     """The ``tones`` layer (kind ``regions``, if ``options.fill``) and the ``hatch-<tone>``
     layers (kind ``hatch``, if ``options.hatch``), in drawing order, and the regions
     (:class:`lineart.fills.tones.Regions`). ``line_layers`` give the drawing's bounds for
@@ -342,9 +413,18 @@ def tone_layers(mesh: Mesh, camera: Camera, occluder: Occluder, options: Any, *,
     from lineart.fills.hatch import hatch_tone_paths
     from lineart.fills.tones import regions as tone_regions
 
-    regs = tone_regions(mesh, camera, occluder, options.light_direction(camera), options.ramp,
-                        smooth=options.smooth, segments=segments, events=events, shading=options.shading,
-                        timings=timings)
+    regs = tone_regions(
+        mesh,
+        camera,
+        occluder,
+        options.light_direction(camera),
+        options.ramp,
+        smooth=options.smooth,
+        segments=segments,
+        events=events,
+        shading=options.shading,
+        timings=timings,
+    )
     layers: list[Layer] = []
     if options.fill:
         layers.append(Layer("tones", Paths.empty(), kind="regions", regions=regs))

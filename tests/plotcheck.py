@@ -71,8 +71,13 @@ def pen_up(drawing: Any) -> float:
     return total
 
 
-def double_ink(drawing: Any, step: float = 0.05, half_width: float | None = None, angle_deg: float = 15.0,
-               min_run_mm: float | None = None) -> dict[str, Any]:
+def double_ink(
+    drawing: Any,
+    step: float = 0.05,
+    half_width: float | None = None,
+    angle_deg: float = 15.0,
+    min_run_mm: float | None = None,
+) -> dict[str, Any]:
     """Double-inked length in mm (see the module docstring): ``{"length_mm", "runs",
     "flagged_mm" (all flagged samples, runs of any length), "samples"}``. ``half_width``:
     default half of each layer's ``width_mm`` (the smaller of the two layers' pens)."""
@@ -115,7 +120,7 @@ def double_ink(drawing: Any, step: float = 0.05, half_width: float | None = None
     cos_max = np.cos(np.radians(angle_deg))
     chunk = 200000
     for c0 in range(0, len(q), chunk):
-        qi, sj = tree.query(shapely.points(q[c0:c0 + chunk]), predicate="dwithin", distance=float(HW.max()))
+        qi, sj = tree.query(shapely.points(q[c0 : c0 + chunk]), predicate="dwithin", distance=float(HW.max()))
         qi = qi + c0
         si = sid[qi]
         keep = (sj != si) & ~((OWN[sj] == OWN[si]) & PASS[si])
@@ -138,21 +143,32 @@ def double_ink(drawing: Any, step: float = 0.05, half_width: float | None = None
     run_flag = flagged[new]
     min_run = 2.0 * float(np.min(HW)) if min_run_mm is None else float(min_run_mm)
     big = run_flag & (run_len > min_run)
-    return {"length_mm": float(run_len[big].sum()), "runs": int(big.sum()),
-            "flagged_mm": float(run_len[run_flag].sum()), "samples": int(len(q))}
+    return {
+        "length_mm": float(run_len[big].sum()),
+        "runs": int(big.sum()),
+        "flagged_mm": float(run_len[run_flag].sum()),
+        "samples": int(len(q)),
+    }
 
 
-def plot_precision_recall(plot_drawing: Any, px_drawing: Any, reference: np.ndarray, tol: float = 1.5) -> dict[str, float]:
+def plot_precision_recall(
+    plot_drawing: Any, px_drawing: Any, reference: np.ndarray, tol: float = 1.5
+) -> dict[str, float]:
     """Precision/recall of the plot's visible line layers (mm, mapped back to the image pixels
     of ``px_drawing``, the same view unplotted) against ``reference`` (oracle.reference_lines)."""
     import oracle
+
     from lineart.plot.layout import page_for, page_transform
 
     page = plot_drawing.page
     s, tx, ty = page_transform(px_drawing, page_for(page, False, 10.0, "image"))
     w, h = int(px_drawing.camera.width), int(px_drawing.camera.height)
-    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape" '
-             f'width="{w}" height="{h}" viewBox="0 0 {w} {h}">']
+    parts = [
+        (
+            f'<svg xmlns="http://www.w3.org/2000/svg" xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape" '
+            f'width="{w}" height="{h}" viewBox="0 0 {w} {h}">'
+        )
+    ]
     for layer in _layers(plot_drawing):
         parts.append(f'<g inkscape:groupmode="layer" inkscape:label="{layer.name}">')
         for p in layer.paths.as_list(close=True):

@@ -58,7 +58,7 @@ def test_no_import_cycles():
         state[m] = 1
         for n in sorted(graph[m]):
             if state.get(n) == 1:
-                cycle.extend(stack[stack.index(n):] + [n] if n in stack else [m, n])
+                cycle.extend(stack[stack.index(n) :] + [n] if n in stack else [m, n])
                 return True
             if n not in state and visit(n, stack + [n]):
                 return True
@@ -72,8 +72,11 @@ def test_no_import_cycles():
 
 
 def test_no_module_over_800_lines():
-    long = {str(p.relative_to(PACKAGE)): n for p in PACKAGE.rglob("*.py")
-            if (n := p.read_text(encoding="utf-8").count("\n")) > 800}
+    long = {
+        str(p.relative_to(PACKAGE)): n
+        for p in PACKAGE.rglob("*.py")
+        if (n := p.read_text(encoding="utf-8").count("\n")) > 800
+    }
     assert not long
 
 
@@ -91,15 +94,17 @@ def test_every_option_declared_once_with_its_help_and_flag():
     assert len(set(names)) == len(names) and len(set(flags)) == len(flags)
     assert all(f.help and f.flag.startswith("--") for f in FIELDS)
     # the API keywords are the options: an unknown one is refused with the known ones named
-    with pytest.raises(lineart.OptionError, match="unknown option 'creese'.*crease_deg"):
+    with pytest.raises(lineart.OptionError, match=r"unknown option 'creese'.*crease_deg"):
         lineart.render(DATA / "nut.ply", creese=40)
     # flags are accepted as keys too (jobs files write ``crease = 40``)
     assert Options.from_mapping({"crease": 40, "--smooth-angle": 20}) == Options(crease_deg=40, smooth_deg=20)
 
 
 def test_importing_lineart_leaves_numpy_process_state_alone():
-    code = ("import numpy as np; before = np._core.multiarray._get_madvise_hugepage(); import lineart; "
-            "print(before == np._core.multiarray._get_madvise_hugepage())")
+    code = (
+        "import numpy as np; before = np._core.multiarray._get_madvise_hugepage(); import lineart; "
+        "print(before == np._core.multiarray._get_madvise_hugepage())"
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     if "AttributeError" in r.stderr:
         pytest.skip("this numpy has no madvise hugepage switch")
@@ -118,7 +123,7 @@ def test_a_misspelt_layer_names_the_layers():
     d = lineart.render(DATA / "nut.ply", size=(200, 200))
     assert len(d.paths("hidden")) == 0  # a layer lineart makes, absent here
     assert len(d.paths("hatch-shadow")) == 0
-    with pytest.raises(lineart.OptionError, match="no layer 'silhoutte'.*silhouette"):
+    with pytest.raises(lineart.OptionError, match=r"no layer 'silhoutte'.*silhouette"):
         d.paths("silhoutte")
 
 

@@ -438,7 +438,10 @@ def test_plan_refuses_malformed_specs(tmp_path):
         ({"meshes": [{"path": nut, "styles": ["bold"]}]}, "unknown style 'bold'"),
         ({"meshes": [nut], "views": ["iso", "top"], "output": "x.svg"}, "two jobs would write "),
         ({"meshes": [nut], "output": "{stem}-{camera}.svg"}, "unknown placeholder {camera}"),
-        ({"meshes": [nut], "output": "{stem}.txt"}, "output must be a file ending in .dxf, .hpgl, .pdf, .png, .svg, got"),
+        (
+            {"meshes": [nut], "output": "{stem}.txt"},
+            "output must be a file ending in .dxf, .hpgl, .pdf, .png, .svg, got",
+        ),
         ({"meshes": [str(tmp_path / "*.stl")]}, "no files match"),
         ({"meshes": [nut], "size": "big"}, "size must be WIDTHxHEIGHT"),
         ({"meshes": [nut], "crease": 200}, "crease must be between 0 and 180"),
@@ -520,18 +523,38 @@ def test_batch_writes_pdf_and_dxf_like_lineart_render(tmp_path):
     _need("ezdxf")
     out = tmp_path / "out"
     for fmt in ("pdf", "dxf"):
-        argv = ["batch", "--glob", str(DATA / "nut.ply"), "--views", "front", "--size", SIZE,
-                "-o", str(out / f"{{stem}}-{{view}}.{fmt}"), "--workers", "1", "-q"]
+        argv = [
+            "batch",
+            "--glob",
+            str(DATA / "nut.ply"),
+            "--views",
+            "front",
+            "--size",
+            SIZE,
+            "-o",
+            str(out / f"{{stem}}-{{view}}.{fmt}"),
+            "--workers",
+            "1",
+            "-q",
+        ]
         assert main(argv) == 0
         single = tmp_path / f"single.{fmt}"
         assert main(["render", str(DATA / "nut.ply"), "-o", str(single), "--view", "front", "--size", SIZE, "-q"]) == 0
         assert (out / f"nut-front.{fmt}").read_bytes() == single.read_bytes()
-        plan = batch.plan({"meshes": [str(DATA / "nut.ply")], "views": ["front"], "size": SIZE,
-                           "output": str(out / f"{{stem}}-{{view}}.{fmt}")})
+        plan = batch.plan(
+            {
+                "meshes": [str(DATA / "nut.ply")],
+                "views": ["front"],
+                "size": SIZE,
+                "output": str(out / f"{{stem}}-{{view}}.{fmt}"),
+            }
+        )
         report = batch.run(plan.jobs, workers=1, resume=True)
         assert [r.status for r in report.results] == (["skipped"] if fmt == "pdf" else ["done"])
-    with pytest.raises(OptionError, match="a turntable preview is made of .svg frames"):
-        batch.plan({"meshes": [str(DATA / "nut.ply")], "turntable": 4, "preview": "x.svg", "output": "{stem}-{view}.pdf"})
+    with pytest.raises(OptionError, match=r"a turntable preview is made of \.svg frames"):
+        batch.plan(
+            {"meshes": [str(DATA / "nut.ply")], "turntable": 4, "preview": "x.svg", "output": "{stem}-{view}.pdf"}
+        )
 
 
 def test_output_options_of_dxf_and_hpgl_match_lineart_render(tmp_path):
@@ -541,8 +564,14 @@ def test_output_options_of_dxf_and_hpgl_match_lineart_render(tmp_path):
     _need("vpype")
     nut = str(DATA / "nut.ply")
     out = tmp_path / "out"
-    spec = {"meshes": [nut], "views": ["front"], "size": SIZE, "tones": 3,
-            "styles": {"filled": {}, "lines": {"dxf_tone_fills": False}}, "output": str(out / "{style}.dxf")}
+    spec = {
+        "meshes": [nut],
+        "views": ["front"],
+        "size": SIZE,
+        "tones": 3,
+        "styles": {"filled": {}, "lines": {"dxf_tone_fills": False}},
+        "output": str(out / "{style}.dxf"),
+    }
     assert [r.status for r in batch.run(batch.plan(spec).jobs, workers=1).results] == ["done", "done"]
     base = ["render", nut, "--view", "front", "--size", SIZE, "--tones", "3", "-q", "-o"]
     assert main(base + [str(tmp_path / "lines.dxf"), "--no-dxf-fills"]) == 0

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 import trimesh
@@ -176,14 +178,14 @@ def test_join_carries_end_and_piece_attributes_to_vertices():
     piece_of = {frozenset(ab): f for ab, f in zip(pairs, flag)}
     for i in range(len(p)):
         verts = [by_node[tuple(v)] for v in p[i]]
-        assert np.array_equal(p.attrs["depth"][p.offsets[i]:p.offsets[i + 1]], 10.0 * np.array(verts))
+        assert np.array_equal(p.attrs["depth"][p.offsets[i] : p.offsets[i + 1]], 10.0 * np.array(verts))
         ring = verts + verts[:1] if p.closed[i] else verts
-        want = [piece_of[frozenset((a, b))] for a, b in zip(ring[:-1], ring[1:])]
+        want = [piece_of[frozenset((a, b))] for a, b in itertools.pairwise(ring)]
         if not p.closed[i]:  # the last vertex repeats its incoming segment's flag
             want.append(want[-1])
-        assert p.attrs["outer"][p.offsets[i]:p.offsets[i + 1]].tolist() == want
-    with pytest.raises(ValueError):
-        p.attrs["depth"][0] = 1.0  # read-only
+        assert p.attrs["outer"][p.offsets[i] : p.offsets[i + 1]].tolist() == want
+    with pytest.raises(ValueError, match="read-only"):
+        p.attrs["depth"][0] = 1.0
     assert join(nodes[:0], px[:0], end_attrs={"depth": ends[:0]}).attrs["depth"].shape == (0,)
 
 
@@ -214,8 +216,12 @@ def test_dropped_near_duplicate_hands_its_segment_flag_to_the_kept_vertex():
     # 0 -> 1 -> 1' (1e-9 px on) -> 2: the zero-length piece 1-1' is not the outline, 1'-2 is
     pts = {0: (0.0, 0.0), 1: (1.0, 0.0), 2: (1.0 + 1e-9, 0.0), 3: (1.0, 2.0)}
     nodes, px = pieces(pts, [(0, 1), (1, 2), (2, 3)])
-    p = join(nodes, px, piece_attrs={"outer": np.array([False, False, True])},
-             end_attrs={"depth": np.array([[1.0, 2.0], [2.0, 2.0], [2.0, 3.0]])})
+    p = join(
+        nodes,
+        px,
+        piece_attrs={"outer": np.array([False, False, True])},
+        end_attrs={"depth": np.array([[1.0, 2.0], [2.0, 2.0], [2.0, 3.0]])},
+    )
     m = merge_collinear(p)
     assert len(m.vertices) == 3
     flags = dict(zip(map(tuple, np.round(m.vertices, 6)), m.attrs["outer"]))

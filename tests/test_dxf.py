@@ -56,8 +56,9 @@ CASES = {
 
 @pytest.fixture(scope="module")
 def drawings() -> dict[str, lineart.Drawing]:
-    return {k: lineart.render(DATA / v["mesh"], **{a: b for a, b in v.items() if a != "mesh"})
-            for k, v in CASES.items()}
+    return {
+        k: lineart.render(DATA / v["mesh"], **{a: b for a, b in v.items() if a != "mesh"}) for k, v in CASES.items()
+    }
 
 
 def read(text: str):
@@ -196,12 +197,14 @@ def render_back(text: str, width: float, height: float, mm: bool) -> np.ndarray:
 
     doc = ezdxf.read(io.StringIO(text))
     backend = svg.SVGBackend()
-    cfg = config.Configuration(background_policy=config.BackgroundPolicy.WHITE,
-                               lineweight_scaling=1.0 if mm else 96 / 25.4)
+    cfg = config.Configuration(
+        background_policy=config.BackgroundPolicy.WHITE, lineweight_scaling=1.0 if mm else 96 / 25.4
+    )
     Frontend(RenderContext(doc), backend, config=cfg).draw_layout(doc.modelspace())
     page = layout.Page(width, height, layout.Units.mm, margins=layout.Margins.all(0))
-    text = backend.get_string(page, settings=layout.Settings(fit_page=False, scale=1.0),
-                              render_box=BoundingBox2d([(0, 0), (width, height)]))
+    text = backend.get_string(
+        page, settings=layout.Settings(fit_page=False, scale=1.0), render_box=BoundingBox2d([(0, 0), (width, height)])
+    )
     return decode_png(svg_to_png(text, dpi=96.0 if mm else 25.4))[..., :3]
 
 
@@ -220,8 +223,10 @@ def test_dxf_renders_back_to_the_svg_picture(drawings, case, page):
     hh, ww = min(got.shape[0], ref.shape[0]), min(got.shape[1], ref.shape[1])
     assert abs(got.shape[0] - ref.shape[0]) <= 1 and abs(got.shape[1] - ref.shape[1]) <= 1
     s = line_scores(got[:hh, :ww].mean(-1) < INK, ref[:hh, :ww].mean(-1) < INK, 1.0)
-    print(f"{case} {page or 'px'}: DXF rendered back, line F1 {s['line_f1']:.4f} "
-          f"(P {s['line_precision']:.4f} R {s['line_recall']:.4f})")
+    print(
+        f"{case} {page or 'px'}: DXF rendered back, line F1 {s['line_f1']:.4f} "
+        f"(P {s['line_precision']:.4f} R {s['line_recall']:.4f})"
+    )
     assert s["line_f1"] >= 0.99
     # and it can fail: the SVG of other layers does not match
     if "hidden" in lines:
@@ -290,12 +295,19 @@ def test_same_bytes_in_every_process(fmt, tmp_path):
             if os.environ.get("CI") == "true":
                 pytest.fail("pikepdf is not installed (CI installs the lineart[pdf] extra)")
             pytest.skip("pikepdf is not installed (pip install 'lineart[pdf]')")
-    code = (f"import lineart; d = lineart.render({str(DATA / 'triceratops.off')!r}, size=(160, 120), view='front', "
-            f"tones=3, hidden=True); d.save({str(tmp_path / 'out')!r} + '.' + {fmt!r}, format={fmt!r}); "
-            f"print(open({str(tmp_path / 'out')!r} + '.' + {fmt!r}, 'rb').read().hex())")
+    code = (
+        f"import lineart; d = lineart.render({str(DATA / 'triceratops.off')!r}, size=(160, 120), view='front', "
+        f"tones=3, hidden=True); d.save({str(tmp_path / 'out')!r} + '.' + {fmt!r}, format={fmt!r}); "
+        f"print(open({str(tmp_path / 'out')!r} + '.' + {fmt!r}, 'rb').read().hex())"
+    )
     digests = set()
     for seed in ("1", "4", "11"):
-        run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                             env={**os.environ, "PYTHONHASHSEED": seed})
+        run = subprocess.run(
+            [sys.executable, "-c", code],
+            capture_output=True,
+            text=True,
+            check=True,
+            env={**os.environ, "PYTHONHASHSEED": seed},
+        )
         digests.add(hashlib.sha256(bytes.fromhex(run.stdout.strip())).hexdigest())
     assert len(digests) == 1

@@ -74,10 +74,14 @@ def parse(text: str) -> tuple[list[np.ndarray], int, int]:
 
 
 def test_vpype_gcode_writes_the_drawing_with_the_example_profile(tmp_path):
-    vp, vpype_cli, exe = need_gcode()
+    _vp, vpype_cli, exe = need_gcode()
     out = tmp_path / "nut.gcode"
-    run = subprocess.run([exe, "--config", str(PROFILE), *PIPELINE, "gwrite", "--profile", "grbl_pen", str(out)],
-                         capture_output=True, text=True, timeout=600)
+    run = subprocess.run(
+        [exe, "--config", str(PROFILE), *PIPELINE, "gwrite", "--profile", "grbl_pen", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert run.returncode == 0, run.stderr
     text = out.read_text()
     head = [ln.split(";")[0].strip() for ln in text.splitlines()[:8]]

@@ -271,8 +271,12 @@ def test_visible_wins_interpolates_vertex_attributes_where_it_cuts() -> None:
     from lineart.core.paths import Paths
     from lineart.lines.hidden import VISIBLE_WINS_PX, visible_wins
 
-    hidden = Paths(np.array([[0.0, 0.0], [10.0, 0.0]]), np.array([0, 2]), np.array([False]),
-                   {"depth": np.array([1.0, 3.0]), "outer": np.array([False, False])})
+    hidden = Paths(
+        np.array([[0.0, 0.0], [10.0, 0.0]]),
+        np.array([0, 2]),
+        np.array([False]),
+        {"depth": np.array([1.0, 3.0]), "outer": np.array([False, False])},
+    )
     visible = Paths(np.array([[5.0, -4.0], [5.0, 4.0]]), np.array([0, 2]), np.array([False]))
     for perspective in (True, False):
         out = visible_wins(hidden, [visible], perspective=perspective)
@@ -281,4 +285,6 @@ def test_visible_wins_interpolates_vertex_attributes_where_it_cuts() -> None:
         t = x / 10.0
         want = 1.0 / (1.0 + t * (1.0 / 3.0 - 1.0)) if perspective else 1.0 + 2.0 * t
         assert np.allclose(out.attrs["depth"], want, rtol=1e-12)
-        assert x.min() == 0.0 and x.max() == 10.0 and np.all(np.abs(x[(x > 0) & (x < 10)] - 5.0) >= VISIBLE_WINS_PX - 0.5)
+        assert (
+            x.min() == 0.0 and x.max() == 10.0 and np.all(np.abs(x[(x > 0) & (x < 10)] - 5.0) >= VISIBLE_WINS_PX - 0.5)
+        )

@@ -8,13 +8,16 @@ from lineart import OptionError
 from lineart.options import Options, field
 
 
-@pytest.mark.parametrize("values, name, message", [
-    ({"tones": 12}, "tones", "--tones must be between 2 and 8, got 12"),
-    ({"crease": "abc"}, "crease_deg", "--crease must be a number, got abc"),
-    ({"--max-qi": -1}, "max_qi", "--max-qi must be 0 or more, got -1"),
-    ({"contours": "wavy"}, "contours", "unknown contours 'wavy': use one of mesh, smooth"),
-    ({"light_camera": "1,2"}, "light_camera", "--light-camera must be 3 finite comma-separated numbers, got '1,2'"),
-])
+@pytest.mark.parametrize(
+    "values, name, message",
+    [
+        ({"tones": 12}, "tones", "--tones must be between 2 and 8, got 12"),
+        ({"crease": "abc"}, "crease_deg", "--crease must be a number, got abc"),
+        ({"--max-qi": -1}, "max_qi", "--max-qi must be 0 or more, got -1"),
+        ({"contours": "wavy"}, "contours", "unknown contours 'wavy': use one of mesh, smooth"),
+        ({"light_camera": "1,2"}, "light_camera", "--light-camera must be 3 finite comma-separated numbers, got '1,2'"),
+    ],
+)
 def test_field_errors_carry_the_field_name(values, name, message):
     with pytest.raises(OptionError) as info:
         Options.from_mapping(values)

@@ -57,8 +57,11 @@ def pdf_pixels(pdf: bytes, tmp_path: Path, dpi: float = 96.0) -> np.ndarray:
     exe = need_pdftoppm()
     src = tmp_path / "page.pdf"
     src.write_bytes(pdf)
-    subprocess.run([exe, "-r", f"{dpi:g}", "-png", "-singlefile", str(src), str(tmp_path / "page")],
-                   check=True, capture_output=True)
+    subprocess.run(
+        [exe, "-r", f"{dpi:g}", "-png", "-singlefile", str(src), str(tmp_path / "page")],
+        check=True,
+        capture_output=True,
+    )
     return decode_png((tmp_path / "page.png").read_bytes())[..., :3]
 
 
@@ -100,8 +103,9 @@ CASES = {
 
 @pytest.fixture(scope="module")
 def drawings() -> dict[str, lineart.Drawing]:
-    return {k: lineart.render(DATA / v["mesh"], **{a: b for a, b in v.items() if a != "mesh"})
-            for k, v in CASES.items()}
+    return {
+        k: lineart.render(DATA / v["mesh"], **{a: b for a, b in v.items() if a != "mesh"}) for k, v in CASES.items()
+    }
 
 
 @pytest.mark.parametrize("page", [None, "A4"])
@@ -176,8 +180,11 @@ def test_pdf_has_one_optional_content_group_per_layer_and_no_images(drawings, ca
 def test_pdf_page_size_is_the_svg_page(drawings, tmp_path):
     pikepdf = need_pikepdf()
     d = drawings["nut"]
-    for opts, size in (({}, (500 * 0.75, 400 * 0.75)), ({"page": "A4"}, (210 / 25.4 * 72, 297 / 25.4 * 72)),
-                       ({"page": "A4", "landscape": True}, (297 / 25.4 * 72, 210 / 25.4 * 72))):
+    for opts, size in (
+        ({}, (500 * 0.75, 400 * 0.75)),
+        ({"page": "A4"}, (210 / 25.4 * 72, 297 / 25.4 * 72)),
+        ({"page": "A4", "landscape": True}, (297 / 25.4 * 72, 210 / 25.4 * 72)),
+    ):
         d.to_pdf(tmp_path / "p.pdf", **opts)
         with pikepdf.open(tmp_path / "p.pdf") as pdf:
             box = [float(x) for x in pdf.pages[0].MediaBox]
@@ -200,7 +207,7 @@ def test_pdf_strokes_carry_the_svg_styles(drawings, tmp_path):
         layer = None
         seen: dict[str, dict] = {}
         for op in pikepdf.parse_content_stream(page):
-            name, args = str(op.operator), [a for a in op.operands]
+            name, args = str(op.operator), list(op.operands)
             if name == "BDC":
                 layer = str(props[str(args[1])].Name)
                 seen[layer] = {"S": 0}
@@ -219,7 +226,7 @@ def test_pdf_strokes_carry_the_svg_styles(drawings, tmp_path):
         g = want[name]
         assert got["w"] == pytest.approx(float(g.get("stroke-width")), abs=1e-9)
         colour = g.get("stroke").lstrip("#")
-        assert got["RG"] == tuple(int(colour[i:i + 2], 16) for i in (0, 2, 4))
+        assert got["RG"] == tuple(int(colour[i : i + 2], 16) for i in (0, 2, 4))
         dash = g.get("stroke-dasharray")
         assert got["d"] == ([float(x) for x in dash.split(",")] if dash else [])
         assert got["J"] == {"butt": 0, "round": 1, "square": 2}[g.get("stroke-linecap")]

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 import sys
-from functools import lru_cache
+from functools import cache
 
 import pytest
 
@@ -17,31 +17,55 @@ import lineart
 from lineart.plot.prepare import prepare
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import oracle  # noqa: E402
-import plotcheck  # noqa: E402
-from common import DATA, shared_meshes  # noqa: E402
+import oracle
+import plotcheck
+from common import DATA, shared_meshes
 
 MESHES = shared_meshes()
 
 #: Measured on this branch (fragments < 0.5 mm / paths, paths / chains, double-inked mm).
 OPEN = {
-    "fragments": {"airplane.ply": "13/50", "blobby-shuffled.off": "11/40", "diplodocus.off": "28/230",
-                  "openscad_example001.stl": "2/33", "three_peaks.off": "4/27", "triceratops.off": "22/152",
-                  "yxa.glb": "5/51", "regr01/regr01.obj": "8/80"},
-    "paths": {"airplane.ply": "1.22", "blobby-shuffled.off": "1.48", "openscad_example001.stl": "1.18",
-              "pinion.off": "1.71", "triceratops.off": "1.18"},
-    "double": {"airplane.ply": "1.5", "blobby-shuffled.off": "209", "diplodocus.off": "30.8", "pinion.off": "2.5",
-               "three_peaks.off": "2.2", "triceratops.off": "3.9", "yxa.glb": "1.7", "regr01/regr01.obj": "7.9"},
+    "fragments": {
+        "airplane.ply": "13/50",
+        "blobby-shuffled.off": "11/40",
+        "diplodocus.off": "28/230",
+        "openscad_example001.stl": "2/33",
+        "three_peaks.off": "4/27",
+        "triceratops.off": "22/152",
+        "yxa.glb": "5/51",
+        "regr01/regr01.obj": "8/80",
+    },
+    "paths": {
+        "airplane.ply": "1.22",
+        "blobby-shuffled.off": "1.48",
+        "openscad_example001.stl": "1.18",
+        "pinion.off": "1.71",
+        "triceratops.off": "1.18",
+    },
+    "double": {
+        "airplane.ply": "1.5",
+        "blobby-shuffled.off": "209",
+        "diplodocus.off": "30.8",
+        "pinion.off": "2.5",
+        "three_peaks.off": "2.2",
+        "triceratops.off": "3.9",
+        "yxa.glb": "1.7",
+        "regr01/regr01.obj": "7.9",
+    },
     "visible": {"regr01/regr01.obj": "precision -0.0024"},
 }
 
 
 def cases(kind: str) -> list:
-    return [pytest.param(m, marks=pytest.mark.xfail(strict=True, reason=f"measured {OPEN[kind][m]}"))
-            if m in OPEN[kind] else m for m in MESHES]
+    return [
+        pytest.param(m, marks=pytest.mark.xfail(strict=True, reason=f"measured {OPEN[kind][m]}"))
+        if m in OPEN[kind]
+        else m
+        for m in MESHES
+    ]
 
 
-@lru_cache(maxsize=None)
+@cache
 def drawings(name: str) -> tuple:
     d = lineart.render(DATA / name, view="iso")
     return d, lineart.render(DATA / name, view="iso", plot=True, page="A4")
@@ -85,7 +109,10 @@ def test_cutting_and_joining_keep_the_visible_lines(name: str) -> None:
     plain = prepare(d, "A4", style="plotter", coincide_mm=0.0, min_stroke_mm=0.0)
     before = plotcheck.plot_precision_recall(plain, d, ref)
     after = plotcheck.plot_precision_recall(p, d, ref)
-    assert after["recall"] >= before["recall"] - 0.002 and after["precision"] >= before["precision"] - 0.002, (before, after)
+    assert after["recall"] >= before["recall"] - 0.002 and after["precision"] >= before["precision"] - 0.002, (
+        before,
+        after,
+    )
     assert p.stats["plot"]["coincident_mm_removed"] >= 0.0
 
 
@@ -103,8 +130,11 @@ def test_double_ink_check_sees_a_near_duplicate() -> None:
     from lineart.core.units import Page
 
     page = Page.parse("A4")
-    two = Drawing(camera=d.camera, layers=[Layer("crease", a, style={"width_mm": 0.3}),
-                                           Layer("border", b, style={"width_mm": 0.3})], page=page)
+    two = Drawing(
+        camera=d.camera,
+        layers=[Layer("crease", a, style={"width_mm": 0.3}), Layer("border", b, style={"width_mm": 0.3})],
+        page=page,
+    )
     res = plotcheck.double_ink(two)
     assert res["length_mm"] == pytest.approx(2 * 8.0, abs=0.1)  # 8 mm each way
     from lineart.core.overlap import cut_coincident

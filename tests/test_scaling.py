@@ -9,8 +9,8 @@ import textwrap
 
 import numpy as np
 import pytest
-
 from common import DATA
+
 from lineart.core.errors import OptionError
 from lineart.core.sorting import argsort_keys, argsort_u64, float_sort_keys, sort_keys
 from lineart.mesh.clean import _cluster_all, _cluster_points, _weld_candidates, clean_mesh
@@ -96,7 +96,7 @@ def test_threads_1_starts_no_embree_worker():
     code = textwrap.dedent(f"""
         import os
         from lineart.renderer import Renderer
-        r = Renderer({str(DATA / 'nut.ply')!r}, threads=int(os.environ['N']))
+        r = Renderer({str(DATA / "nut.ply")!r}, threads=int(os.environ['N']))
         r.occluder
         print(len(os.listdir('/proc/self/task')))
     """)

@@ -15,17 +15,26 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from common import DATA
 
 from lineart import cli
 from lineart.options import Options
 from lineart.studio.server import make_server
 
-from common import DATA
-
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync",
-        "--enable-unsafe-swiftshader", "--use-gl=angle", "--use-angle=swiftshader"]
+ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--enable-unsafe-swiftshader",
+    "--use-gl=angle",
+    "--use-angle=swiftshader",
+]
 W, H = 480, 360
 
 
@@ -65,16 +74,20 @@ def renders(pg) -> int:
 
 
 def wait_render(pg, before: int) -> None:
-    pg.wait_for_function(f"Number(document.body.dataset.renders) > {before} && document.body.dataset.state === 'idle'",
-                         timeout=30000)
+    pg.wait_for_function(
+        f"Number(document.body.dataset.renders) > {before} && document.body.dataset.state === 'idle'", timeout=30000
+    )
 
 
 def wait_settled(pg, before: int) -> None:
     """Wait for the drawing of the camera as it is now (under load, the camera may rest, and be
     drawn, in the middle of a drag)."""
-    pg.wait_for_function(f"Number(document.body.dataset.renders) > {before} && document.body.dataset.state === 'idle'"
-                         " && studio.state.last && JSON.stringify(studio.state.last.sentCamera) === "
-                         "JSON.stringify(studio.state.camera)", timeout=30000)
+    pg.wait_for_function(
+        f"Number(document.body.dataset.renders) > {before} && document.body.dataset.state === 'idle'"
+        " && studio.state.last && JSON.stringify(studio.state.last.sentCamera) === "
+        "JSON.stringify(studio.state.camera)",
+        timeout=30000,
+    )
 
 
 def stage_image(pg, mode: str) -> np.ndarray:
@@ -110,8 +123,8 @@ def test_page_orbits_and_the_drawing_matches_the_webgl_silhouette(page):
     layers = [layer["name"] for layer in page.evaluate("studio.state.last.layers")]
     for name in layers:
         page.evaluate(f"studio.setLayer({json.dumps(name)}, {json.dumps(name == 'silhouette')})")
-    mesh = stage_image(page, "mesh-only") < 250          # the shaded mesh on white
-    lines = stage_image(page, "lines-only") < 160        # dark line pixels
+    mesh = stage_image(page, "mesh-only") < 250  # the shaded mesh on white
+    lines = stage_image(page, "lines-only") < 160  # dark line pixels
     for name in layers:
         page.evaluate(f"studio.setLayer({json.dumps(name)}, true)")
     assert mesh.shape == (H, W) and 0.05 < mesh.mean() < 0.9

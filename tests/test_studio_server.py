@@ -11,14 +11,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from common import DATA
 
 import lineart
 from lineart import cli
 from lineart.options import Options
 from lineart.output.svg import read_metadata
 from lineart.studio.server import MAX_BODY, make_server
-
-from common import DATA
 
 NUT = str(DATA / "nut.ply")
 PINION = str(DATA / "pinion.off")
@@ -72,15 +71,30 @@ def test_url_token_becomes_a_cookie(server):
     cookie = resp.getheader("Set-Cookie")
     assert cookie.startswith(f"lineart_studio={server.token};") and "HttpOnly" in cookie and "SameSite=Strict" in cookie
     assert server.token.encode() in html  # the page's own requests carry it
-    resp, data = request(server, "GET", "/api/session", token=False, headers={"Cookie": f"lineart_studio={server.token}"})
+    resp, data = request(
+        server, "GET", "/api/session", token=False, headers={"Cookie": f"lineart_studio={server.token}"}
+    )
     assert resp.status == 200
     info = json.loads(data)
     assert [m["name"] for m in info["meshes"]] == ["nut.ply", "pinion.off"]
     # the panel is lineart.options.schema("studio") less the camera, input and sheet groups
-    assert [g["name"] for g in info["groups"]] == ["lines", "curves", "tones", "hatch", "style", "page", "plot", "output"]
+    assert [g["name"] for g in info["groups"]] == [
+        "lines",
+        "curves",
+        "tones",
+        "hatch",
+        "style",
+        "page",
+        "plot",
+        "output",
+    ]
     fields = {f["name"]: f for g in info["groups"] for f in g["fields"]}
     assert fields["crease_deg"]["flag"] == "--crease" and fields["crease_deg"]["unit"] == "degrees"
-    assert (fields["crease_deg"]["minimum"], fields["crease_deg"]["maximum"], fields["crease_deg"]["default"]) == (0, 180, 60)
+    assert (fields["crease_deg"]["minimum"], fields["crease_deg"]["maximum"], fields["crease_deg"]["default"]) == (
+        0,
+        180,
+        60,
+    )
     assert fields["hatch"]["const"] == "default" and "ink" in fields["style"]["presets"]
     assert "view" not in fields and "up_axis" not in fields and "sheet" not in fields
     assert info["camera"]["width"] == 320 and info["camera"]["height"] == 240
@@ -88,7 +102,7 @@ def test_url_token_becomes_a_cookie(server):
 
 
 def test_foreign_host_and_origin_refused(server):
-    for host in ("evil.example:%d" % server.port, "127.0.0.1:1", "localhost.evil.example", ""):
+    for host in (f"evil.example:{server.port}", "127.0.0.1:1", "localhost.evil.example", ""):
         resp, data = request(server, "GET", "/api/session", headers={"Host": host})
         assert resp.status == 403, host
         assert b"Host" in data
@@ -96,16 +110,29 @@ def test_foreign_host_and_origin_refused(server):
     assert resp.status == 403 and b"Origin" in data
     resp, _ = request(server, "POST", "/api/view", {"mesh": 0}, headers={"Origin": "null"})
     assert resp.status == 403
-    resp, _ = request(server, "GET", "/api/session", headers={"Origin": f"http://127.0.0.1:{server.port}",
-                                                              "Host": f"localhost:{server.port}"})
+    resp, _ = request(
+        server,
+        "GET",
+        "/api/session",
+        headers={"Origin": f"http://127.0.0.1:{server.port}", "Host": f"localhost:{server.port}"},
+    )
     assert resp.status == 200
 
 
 def test_no_path_from_a_request_is_served(server):
     secret = (Path(lineart.__file__).parent / "studio" / "session.py").read_bytes()[:200]
-    for path in ("/static/../session.py", "/static/%2e%2e/session.py", "/static/..%2fsession.py",
-                 "/../../../../etc/passwd", "/static//etc/passwd", "/api/mesh/../../etc/passwd",
-                 "/api/mesh/2", "/api/mesh/-1", "/static/vendor/../../server.py", "/" + NUT):
+    for path in (
+        "/static/../session.py",
+        "/static/%2e%2e/session.py",
+        "/static/..%2fsession.py",
+        "/../../../../etc/passwd",
+        "/static//etc/passwd",
+        "/api/mesh/../../etc/passwd",
+        "/api/mesh/2",
+        "/api/mesh/-1",
+        "/static/vendor/../../server.py",
+        "/" + NUT,
+    ):
         resp, data = request(server, "GET", path)
         assert resp.status == 404, path
         assert secret not in data and b"root:" not in data
@@ -131,7 +158,9 @@ def test_bodies_and_images_are_bounded(server):
     assert status == 413 and b"too large" in data
     assert headers_only({})[0] == 411
     assert headers_only({"Transfer-Encoding": "chunked"})[0] == 411
-    resp, data = request(server, "POST", "/api/render", raw_body=b"{not json", headers={"Content-Type": "application/json"})
+    resp, data = request(
+        server, "POST", "/api/render", raw_body=b"{not json", headers={"Content-Type": "application/json"}
+    )
     assert resp.status == 400 and b"not valid JSON" in data
     cam = camera(server)
     resp, data = request(server, "POST", "/api/render", {"mesh": 0, "camera": dict(cam, width=9000, height=100)})
@@ -164,9 +193,15 @@ def test_render_is_lineart_render_byte_for_byte(server, tmp_path):
 
 def test_option_errors_are_the_cli_messages(server, capsys):
     cam = camera(server)
-    cases = [({"tones": 12}, "tones"), ({"crease": "abc"}, "crease_deg"), ({"page": "B17"}, "page"),
-             ({"hatch": "shadow=x"}, "hatch"), ({"lines": False}, "lines"), ({"pens": "silhouette"}, "pens"),
-             ({"hidden": True, "max_qi": -1}, "max_qi")]
+    cases = [
+        ({"tones": 12}, "tones"),
+        ({"crease": "abc"}, "crease_deg"),
+        ({"page": "B17"}, "page"),
+        ({"hatch": "shadow=x"}, "hatch"),
+        ({"lines": False}, "lines"),
+        ({"pens": "silhouette"}, "pens"),
+        ({"hidden": True, "max_qi": -1}, "max_qi"),
+    ]
     for options, field in cases:
         resp, data = request(server, "POST", "/api/render", {"mesh": 0, "camera": cam, "options": options})
         assert resp.status == 400, options
@@ -180,8 +215,13 @@ def test_option_errors_are_the_cli_messages(server, capsys):
     resp, data = request(server, "POST", "/api/render", {"mesh": 0, "camera": cam, "options": {"bogus": 1}})
     assert resp.status == 400 and json.loads(data) == {"error": "unknown option 'bogus'", "field": None}
     # camera and input options are the start-up's; the server opens no file a request names
-    for options, field in (({"view": "top"}, None), ({"up_axis": "y"}, None), ({"sheet": "front,top"}, None),
-                           ({"style": "/etc/passwd"}, "style"), ({"ramp": "/etc/passwd"}, "ramp")):
+    for options, field in (
+        ({"view": "top"}, None),
+        ({"up_axis": "y"}, None),
+        ({"sheet": "front,top"}, None),
+        ({"style": "/etc/passwd"}, "style"),
+        ({"ramp": "/etc/passwd"}, "ramp"),
+    ):
         resp, data = request(server, "POST", "/api/render", {"mesh": 0, "camera": cam, "options": options})
         err = json.loads(data)
         assert resp.status == 400 and err["field"] == field, (options, err)
@@ -196,12 +236,20 @@ def test_an_uploaded_style_is_used_and_a_bad_one_named(server, tmp_path):
 
     text = PRESETS["ink"].replace('name = "ink"', 'name = "mine"')
     assert 'name = "mine"' in text
-    resp, data = request(server, "POST", "/api/render",
-                         {"mesh": 0, "camera": cam, "options": {"style": {"name": "mine.toml", "toml": text}}})
+    resp, data = request(
+        server,
+        "POST",
+        "/api/render",
+        {"mesh": 0, "camera": cam, "options": {"style": {"name": "mine.toml", "toml": text}}},
+    )
     assert resp.status == 200, data
     assert read_metadata(json.loads(data)["svg"])["settings"]["style"] == "mine"
-    resp, data = request(server, "POST", "/api/render",
-                         {"mesh": 0, "camera": cam, "options": {"style": {"name": "bad.toml", "toml": "[[[ not toml"}}})
+    resp, data = request(
+        server,
+        "POST",
+        "/api/render",
+        {"mesh": 0, "camera": cam, "options": {"style": {"name": "bad.toml", "toml": "[[[ not toml"}}},
+    )
     err = json.loads(data)
     assert resp.status == 400 and err["field"] == "style" and err["error"].startswith("style bad.toml: ")
 
@@ -297,7 +345,9 @@ def test_a_failing_render_leaves_the_server_up(server):
     cam = camera(server, 0, "right")
     resp, data = request(server, "POST", "/api/render", {"mesh": 0, "camera": cam, "options": {"crease": 61}})
     assert resp.status == 500 and "simulated crash" in json.loads(data)["error"]
-    resp, data = request(server, "POST", "/api/render", {"mesh": 0, "camera": cam, "options": {"hidden": True, "max_qi": -1}})
+    resp, data = request(
+        server, "POST", "/api/render", {"mesh": 0, "camera": cam, "options": {"hidden": True, "max_qi": -1}}
+    )
     assert resp.status == 400
     err = json.loads(data)
     assert err["error"] == "--max-qi must be 0 or more, got -1" and err["field"] == "max_qi"
@@ -325,7 +375,9 @@ def test_exports(server, tmp_path):
     assert cli.main(argv + ["-q"]) == 0
     assert (tmp_path / "cli.svg").read_bytes() == data
     # without --plot in the panel it is plot-ready all the same; the shown SVG stays in pixels
-    resp, data = request(server, "POST", "/api/export", {"mesh": 0, "camera": cam, "options": {"page": "A5"}, "kind": "final"})
+    resp, data = request(
+        server, "POST", "/api/export", {"mesh": 0, "camera": cam, "options": {"page": "A5"}, "kind": "final"}
+    )
     meta = read_metadata(data.decode())
     assert resp.status == 200 and meta["units"] == "mm" and meta["settings"]["plot"]
     resp, data = request(server, "POST", "/api/render", body)
@@ -347,8 +399,8 @@ def test_geometry_is_the_cleaned_mesh(server):
     nv, nf = np.frombuffer(data[4:12], dtype="<u4")
     mesh = slot.renderer.mesh
     assert (nv, nf) == (len(mesh.vertices), mesh.n_faces)
-    pos = np.frombuffer(data[12:12 + 12 * nv], dtype="<f4").reshape(-1, 3)
-    faces = np.frombuffer(data[12 + 12 * nv:], dtype="<u4").reshape(-1, 3)
+    pos = np.frombuffer(data[12 : 12 + 12 * nv], dtype="<f4").reshape(-1, 3)
+    faces = np.frombuffer(data[12 + 12 * nv :], dtype="<u4").reshape(-1, 3)
     centre = np.asarray(server.session.slots[1].info()["centre"])
     np.testing.assert_allclose(pos + centre, mesh.vertices, atol=1e-4 * np.ptp(mesh.vertices))
     np.testing.assert_array_equal(faces, mesh.faces)
@@ -363,12 +415,37 @@ def test_lineart_studio_command(tmp_path):
     import sys
 
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).parent.parent))
-    bad = subprocess.run([sys.executable, "-m", "lineart", "studio", NUT, "--tones", "12", "--no-browser"],
-                         capture_output=True, text=True, env=env, timeout=60)
+    bad = subprocess.run(
+        [sys.executable, "-m", "lineart", "studio", NUT, "--tones", "12", "--no-browser"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=60,
+    )
     assert bad.returncode == 2 and bad.stderr.strip() == "lineart: error: --tones must be between 2 and 8, got 12"
-    proc = subprocess.Popen([sys.executable, "-m", "lineart", "studio", NUT, "--no-browser", "--crease", "40",
-                             "--hidden", "--view", "front", "--size", "300x200", "--up-axis", "y"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "lineart",
+            "studio",
+            NUT,
+            "--no-browser",
+            "--crease",
+            "40",
+            "--hidden",
+            "--view",
+            "front",
+            "--size",
+            "300x200",
+            "--up-axis",
+            "y",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
     try:
         url = proc.stdout.readline().strip()
         assert url.startswith("http://127.0.0.1:") and "/?token=" in url
@@ -379,10 +456,13 @@ def test_lineart_studio_command(tmp_path):
         assert info["options"] == {"crease_deg": 40.0, "hidden": True}
         assert (info["camera"]["width"], info["camera"]["height"]) == (300, 200)
         assert info["meshes"][0]["up_axis"] == "y"
-        resp, data = request(srv, "POST", "/api/render", {"mesh": 0, "camera": info["camera"], "options": info["options"]})
+        resp, data = request(
+            srv, "POST", "/api/render", {"mesh": 0, "camera": info["camera"], "options": info["options"]}
+        )
         out = json.loads(data)
         assert resp.status == 200 and out["command"].endswith(
-            "-o drawing.svg --up-axis y --crease 40 --hidden --camera camera.json")
+            "-o drawing.svg --up-axis y --crease 40 --hidden --camera camera.json"
+        )
         (tmp_path / "camera.json").write_text(out["camera_json"])
         argv = shlex.split(out["command"])[1:]
         argv[argv.index("drawing.svg")] = str(tmp_path / "cli.svg")

@@ -419,8 +419,9 @@ def test_widths_come_from_the_layer_vertex_depths():
     depth = np.array([2.0, 4.0, 6.0])
     layer = Layer("crease", Paths(xy, np.array([0, 3]), np.array([False]), {"depth": depth}))
     d = Drawing(camera=c, layers=[layer])
-    style = model.LineStyle.from_dict({"default": {"width": "8px", "depth_scale": [1.0, 0.25],
-                                                   "depth_near": 2.0, "depth_far": 6.0}})
+    style = model.LineStyle.from_dict(
+        {"default": {"width": "8px", "depth_scale": [1.0, 0.25], "depth_near": 2.0, "depth_far": 6.0}}
+    )
     sl = apply.styled_layers(d, style)["crease"]
     poly = shapely.union_all(sl.outline)
     for (a, za), (b, zb) in zip(zip(xy[:-1], depth[:-1]), zip(xy[1:], depth[1:])):
@@ -433,8 +434,9 @@ def test_widths_come_from_the_layer_vertex_depths():
     auto = model.LineStyle.from_dict({"default": {"width": "8px", "depth_scale": [1.0, 0.25]}})
     assert shapely.union_all(apply.styled_layers(d, auto)["crease"].outline).equals_exact(poly, 1e-9)
     with pytest.raises(OptionError, match="depths of the drawing's lines"):
-        apply.styled_layers(Drawing(camera=c, layers=[Layer("crease", Paths(xy, np.array([0, 3]), np.array([False])))]),
-                            style)
+        apply.styled_layers(
+            Drawing(camera=c, layers=[Layer("crease", Paths(xy, np.array([0, 3]), np.array([False])))]), style
+        )
 
 
 def test_outer_width_follows_the_segment_flags_of_the_layer():

@@ -63,8 +63,9 @@ class View:
     fov_deg: float | None = None
 
     @staticmethod
-    def named(name: str, *, ortho: bool = False, size: tuple[int, int] | None = None,
-              fov_deg: float | None = None) -> "View":
+    def named(
+        name: str, *, ortho: bool = False, size: tuple[int, int] | None = None, fov_deg: float | None = None
+    ) -> View:
         """A named view (``front back left right top bottom iso``), auto-framed."""
         key = str(name).strip().lower()
         if key not in NAMED_VIEWS:
@@ -72,8 +73,9 @@ class View:
         return View(key, name=key, ortho=bool(ortho), size=size, fov_deg=_fov(fov_deg))
 
     @staticmethod
-    def explicit(camera: Camera | Mapping[str, Any], label: str = "camera",
-                 size: tuple[int, int] | None = None) -> "View":
+    def explicit(
+        camera: Camera | Mapping[str, Any], label: str = "camera", size: tuple[int, int] | None = None
+    ) -> View:
         """A fixed camera (``size`` overrides its image size, as ``--camera`` with ``--size``)."""
         cam = camera if isinstance(camera, Camera) else Camera.from_dict(dict(camera))
         if size is not None:
@@ -81,8 +83,14 @@ class View:
         return View(label, name=None, camera=cam.to_dict())
 
     @staticmethod
-    def turntable(frames: int, *, elevation_deg: float = TURNTABLE_ELEVATION_DEG, ortho: bool = False,
-                  size: tuple[int, int] | None = None, fov_deg: float | None = None) -> list["View"]:
+    def turntable(
+        frames: int,
+        *,
+        elevation_deg: float = TURNTABLE_ELEVATION_DEG,
+        ortho: bool = False,
+        size: tuple[int, int] | None = None,
+        fov_deg: float | None = None,
+    ) -> list[View]:
         """``frames`` views around the world up axis, labelled ``turn000``, ``turn001``, ...
 
         Frame ``k`` looks from the front view's direction turned by ``360 k / frames`` degrees
@@ -97,8 +105,19 @@ class View:
         if not -90.0 < el < 90.0:
             raise OptionError(f"turntable elevation must be between -90 and 90 degrees (exclusive), got {el:g}")
         digits = max(3, len(str(n - 1)))
-        return [View(f"turn{k:0{digits}d}", name=None, frame=k, frames=n, elevation_deg=el,
-                     ortho=bool(ortho), size=size, fov_deg=_fov(fov_deg)) for k in range(n)]
+        return [
+            View(
+                f"turn{k:0{digits}d}",
+                name=None,
+                frame=k,
+                frames=n,
+                elevation_deg=el,
+                ortho=bool(ortho),
+                size=size,
+                fov_deg=_fov(fov_deg),
+            )
+            for k in range(n)
+        ]
 
     @property
     def kind(self) -> str:
@@ -112,12 +131,20 @@ class View:
         if self.kind == "camera":
             return {"camera": dict(self.camera)}  # type: ignore[arg-type]
         if self.kind == "named":  # as lineart render --view asks for it
-            return {"view": self.name, "ortho": self.ortho, "size": None if self.size is None else list(self.size),
-                    "fov_deg": self.fov_deg}
+            return {
+                "view": self.name,
+                "ortho": self.ortho,
+                "size": None if self.size is None else list(self.size),
+                "fov_deg": self.fov_deg,
+            }
         w, h = self.size or DEFAULT_SIZE
-        return {"ortho": self.ortho, "fov_deg": None if self.ortho else (self.fov_deg or DEFAULT_FOV_DEG),
-                "width": int(w), "height": int(h),
-                "turntable": {"frame": self.frame, "frames": self.frames, "elevation_deg": self.elevation_deg}}
+        return {
+            "ortho": self.ortho,
+            "fov_deg": None if self.ortho else (self.fov_deg or DEFAULT_FOV_DEG),
+            "width": int(w),
+            "height": int(h),
+            "turntable": {"frame": self.frame, "frames": self.frames, "elevation_deg": self.elevation_deg},
+        }
 
     def resolve(self, renderer: Any) -> Camera:
         """The :class:`Camera` of this view for ``renderer``'s mesh (a :class:`~lineart.api.Renderer`)."""
@@ -150,8 +177,9 @@ def turntable_camera(front: Camera, up_axis: str, frame: int, frames: int, eleva
     el = math.radians(elevation_deg)
     around = math.cos(a) * d0 + math.sin(a) * np.cross(up, d0)  # Rodrigues' rotation, d0 is normal to up
     direction = math.cos(el) * around + math.sin(el) * up
-    return Camera(front.target + dist * direction, front.target, up, front.fov_deg, front.ortho_height,
-                  front.width, front.height)
+    return Camera(
+        front.target + dist * direction, front.target, up, front.fov_deg, front.ortho_height, front.width, front.height
+    )
 
 
 @dataclass(frozen=True)
@@ -188,15 +216,15 @@ class Job:
             opts = opts.replace(plot=True)
         if self.view.kind != "named":
             return opts
-        return opts.replace(view=self.view.name, ortho=self.view.ortho, size=self.view.size,
-                            fov_deg=self.view.fov_deg)
+        return opts.replace(view=self.view.name, ortho=self.view.ortho, size=self.view.size, fov_deg=self.view.fov_deg)
 
 
 def job_hash(job: Job, digest: str | None = None) -> str:
     """The hash kept in a job's SVG metadata (``settings.job_hash``, :func:`lineart.recipe.job_hash`):
     equal to ``lineart render``'s for the same input, camera and options."""
-    return recipe.job_hash(job.drawing_options(), job.view.request(), digest or file_digest(job.mesh),
-                           Path(job.mesh).name)
+    return recipe.job_hash(
+        job.drawing_options(), job.view.request(), digest or file_digest(job.mesh), Path(job.mesh).name
+    )
 
 
 def failure_reason(exc: BaseException) -> str:

@@ -106,8 +106,10 @@ def _format(pattern: str, values: Mapping[str, Any], allowed: Sequence[str], wha
     try:
         return pattern.format_map(dict(values))
     except KeyError as exc:
-        raise OptionError(f"unknown placeholder {{{exc.args[0]}}} in {what} {pattern!r} "
-                          f"(use {', '.join('{' + f + '}' for f in allowed)})") from None
+        raise OptionError(
+            f"unknown placeholder {{{exc.args[0]}}} in {what} {pattern!r} "
+            f"(use {', '.join('{' + f + '}' for f in allowed)})"
+        ) from None
     except (ValueError, IndexError, AttributeError) as exc:
         raise OptionError(f"malformed {what} {pattern!r}: {exc}") from None
 
@@ -123,8 +125,9 @@ def _expand(path_or_glob: str, base: Path) -> list[Path]:
     return [full]  # a missing file becomes a job that fails with its reason
 
 
-def plan(spec: Mapping[str, Any], base_dir: str | os.PathLike[str] = ".",
-         overrides: Mapping[str, Any] | None = None) -> BatchPlan:
+def plan(
+    spec: Mapping[str, Any], base_dir: str | os.PathLike[str] = ".", overrides: Mapping[str, Any] | None = None
+) -> BatchPlan:
     """Turn a jobs spec into jobs.
 
     ``spec`` (a jobs file's table, see :func:`load_spec`):
@@ -203,14 +206,19 @@ def plan(spec: Mapping[str, Any], base_dir: str | os.PathLike[str] = ".",
         if not isinstance(entry, Mapping) or "path" not in entry:
             raise OptionError(f"{where} must be a path, a glob or a table with 'path'")
         own = _settings(entry, where, base, allowed=_MESH_KEYS)
-        get = lambda k: entry[k] if k in entry else spec.get(k)  # noqa: E731
+
+        def get(key: str, entry: Mapping[str, Any] = entry) -> Any:  # the entry's value, else the spec's
+            return entry[key] if key in entry else spec.get(key)
+
         style_names = [str(s) for s in _list(entry["styles"], f"{where}.styles")] if "styles" in entry else list(styles)
         for s in style_names:
             if s not in styles:
                 raise OptionError(f"{where}: unknown style {s!r} (styles: {', '.join(styles)})")
         frames = get("turntable")
         view_names = get("views")
-        view_names = ([] if frames is not None else ["iso"]) if view_names is None else _list(view_names, f"{where}.views")
+        view_names = (
+            ([] if frames is not None else ["iso"]) if view_names is None else _list(view_names, f"{where}.views")
+        )
         pattern = str(get("output") or "{stem}-{view}.svg")
         preview_pattern = get("preview")
         for path in _expand(str(entry["path"]), base):
@@ -219,30 +227,47 @@ def plan(spec: Mapping[str, Any], base_dir: str | os.PathLike[str] = ".",
                 try:
                     options = Options.from_mapping(s, where=where)
                     cam_kw = {"ortho": options.ortho, "size": options.size, "fov_deg": options.fov_deg}
-                    views = [View.explicit(cameras[v].camera, label=v, size=cam_kw["size"])  # type: ignore[arg-type]
-                             if v in cameras else View.named(v, **cam_kw) for v in map(str, view_names)]
-                    turn = View.turntable(frames, elevation_deg=get("elevation") if get("elevation") is not None
-                                          else TURNTABLE_ELEVATION_DEG, **cam_kw) if frames is not None else []
+                    views = [
+                        View.explicit(cameras[v].camera, label=v, size=cam_kw["size"])  # type: ignore[arg-type]
+                        if v in cameras
+                        else View.named(v, **cam_kw)
+                        for v in map(str, view_names)
+                    ]
+                    turn = (
+                        View.turntable(
+                            frames,
+                            elevation_deg=get("elevation") if get("elevation") is not None else TURNTABLE_ELEVATION_DEG,
+                            **cam_kw,
+                        )
+                        if frames is not None
+                        else []
+                    )
                     fields = {"stem": path.stem, "name": path.name, "parent": path.parent.name, "style": sname}
                     for view in views + turn:
-                        out = _format(pattern, {**fields, "view": view.label, "index": len(jobs)}, OUTPUT_FIELDS,
-                                      "output pattern")
+                        out = _format(
+                            pattern, {**fields, "view": view.label, "index": len(jobs)}, OUTPUT_FIELDS, "output pattern"
+                        )
                         if Path(out).suffix.lstrip(".").lower() not in writer_formats():
                             known = ", ".join("." + f for f in writer_formats())
                             raise OptionError(f"output must be a file ending in {known}, got {out!r}")
                         if frames is not None and preview_pattern and not out.lower().endswith(".svg"):
                             raise OptionError(f"a turntable preview is made of .svg frames, got {out!r}")
                         outp = Path(out).expanduser()
-                        jobs.append(Job(str(path), str(outp if outp.is_absolute() else base / outp), view, options,
-                                        sname))
+                        jobs.append(
+                            Job(str(path), str(outp if outp.is_absolute() else base / outp), view, options, sname)
+                        )
                 except LineartError as exc:
                     raise OptionError(f"{where} ({path.name}, style {sname!r}): {exc}") from None
                 if turn and preview_pattern:
                     out = _format(str(preview_pattern), fields, PREVIEW_FIELDS, "preview pattern")
                     outp = Path(out).expanduser()
-                    previews.append(Preview(str(outp if outp.is_absolute() else base / outp),
-                                            tuple(range(len(jobs) - len(turn), len(jobs))),
-                                            float(parse_number(spec.get("fps", 12.0), "fps"))))
+                    previews.append(
+                        Preview(
+                            str(outp if outp.is_absolute() else base / outp),
+                            tuple(range(len(jobs) - len(turn), len(jobs))),
+                            float(parse_number(spec.get("fps", 12.0), "fps")),
+                        )
+                    )
     check_unique([j.output for j in jobs] + [p.output for p in previews])
     return BatchPlan(jobs, previews)
 
@@ -252,5 +277,7 @@ def check_unique(outputs: Sequence[str]) -> None:
     for i, out in enumerate(outputs):
         key = os.path.abspath(out)
         if key in seen:
-            raise OptionError(f"two jobs would write {out}: put {{view}}, {{style}} or {{parent}} in the output pattern")
+            raise OptionError(
+                f"two jobs would write {out}: put {{view}}, {{style}} or {{parent}} in the output pattern"
+            )
         seen[key] = i

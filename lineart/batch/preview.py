@@ -1,5 +1,4 @@
-"""Turntable previews: the frames of a turntable (SVG outputs) as one animated, looping SVG.
-"""
+"""Turntable previews: the frames of a turntable (SVG outputs) as one animated, looping SVG."""
 
 from __future__ import annotations
 
@@ -11,7 +10,6 @@ from lineart.batch.jobs import failure_reason, write_output
 from lineart.batch.plan import BatchPlan
 from lineart.batch.report import BatchReport
 from lineart.core.errors import LineartError, OptionError
-
 
 SVG_NS = "http://www.w3.org/2000/svg"
 
@@ -28,8 +26,13 @@ def turntable_preview(frames: Sequence[str], fps: float = 12.0) -> str:
         raise OptionError("a preview needs at least one frame")
     if not (fps > 0 and math.isfinite(fps)):
         raise OptionError(f"fps must be positive, got {fps}")
-    for prefix, uri in (("", SVG_NS), ("inkscape", INKSCAPE_NS), ("lineart", LINEART_NS),
-                        ("xlink", "http://www.w3.org/1999/xlink"), ("ev", "http://www.w3.org/2001/xml-events")):
+    for prefix, uri in (
+        ("", SVG_NS),
+        ("inkscape", INKSCAPE_NS),
+        ("lineart", LINEART_NS),
+        ("xlink", "http://www.w3.org/1999/xlink"),
+        ("ev", "http://www.w3.org/2001/xml-events"),
+    ):
         ET.register_namespace(prefix, uri)
     n = len(frames)
     dur = f"{n / fps:g}s"
@@ -38,16 +41,26 @@ def turntable_preview(frames: Sequence[str], fps: float = 12.0) -> str:
         doc = ET.fromstring(text)
         if root is None:
             root = ET.Element(f"{{{SVG_NS}}}svg", {a: doc.get(a) for a in ("width", "height", "viewBox") if doc.get(a)})
-        g = ET.SubElement(root, f"{{{SVG_NS}}}g", {"id": f"frame-{k:04d}", "visibility": "visible" if k == 0 else "hidden"})
+        g = ET.SubElement(
+            root, f"{{{SVG_NS}}}g", {"id": f"frame-{k:04d}", "visibility": "visible" if k == 0 else "hidden"}
+        )
         for child in doc:
             if child.tag == f"{{{SVG_NS}}}g":
                 if child.get("id"):
                     child.set("id", f"frame-{k:04d}-{child.get('id')}")
                 g.append(child)
-        ET.SubElement(g, f"{{{SVG_NS}}}animate", {
-            "attributeName": "visibility", "calcMode": "discrete", "dur": dur, "repeatCount": "indefinite",
-            "values": "hidden;visible;hidden", "keyTimes": f"0;{k / n:.6g};{(k + 1) / n:.6g}",
-        })
+        ET.SubElement(
+            g,
+            f"{{{SVG_NS}}}animate",
+            {
+                "attributeName": "visibility",
+                "calcMode": "discrete",
+                "dur": dur,
+                "repeatCount": "indefinite",
+                "values": "hidden;visible;hidden",
+                "keyTimes": f"0;{k / n:.6g};{(k + 1) / n:.6g}",
+            },
+        )
     return ET.tostring(root, encoding="unicode")
 
 

@@ -1,5 +1,4 @@
-"""The command line's progress bar of a batch (tqdm, optional).
-"""
+"""The command line's progress bar of a batch (tqdm, optional)."""
 
 from __future__ import annotations
 
@@ -25,8 +24,7 @@ class ProgressBar:
             return
         import sys
 
-        self._bar = tqdm(total=total, unit="drawing", file=sys.stderr, disable=None, dynamic_ncols=True,
-                         smoothing=0.1)
+        self._bar = tqdm(total=total, unit="drawing", file=sys.stderr, disable=None, dynamic_ncols=True, smoothing=0.1)
 
     def __call__(self, result: JobResult) -> None:
         self.failed += result.status == "failed"

@@ -27,7 +27,8 @@ class JobResult:
     ``write``, ``total`` (this job's wall time) and ``cpu`` (CPU time of its worker process, all
     threads, during the job). ``mesh_seconds``: the once-per-mesh stages
     (load, clean, Embree scene, intersections) when this job paid for them, else empty.
-    ``counts``: polylines per layer. ``svg``: the document (SVG text, or the bytes of other formats), only while streaming.
+    ``counts``: polylines per layer. ``svg``: the document (SVG text, or the bytes of other
+    formats), only while streaming.
     """
 
     index: int
@@ -46,11 +47,21 @@ class JobResult:
         """The manifest entry (plain JSON types)."""
         st = self.job
         return {
-            "index": self.index, "status": self.status, "reason": self.reason,
-            "input": self.job.mesh, "output": self.job.output, "view": self.job.view.label,
-            "style": st.style, "style_settings": st.options.changed(), "job_hash": self.job_hash,
-            "camera": self.camera, "seconds": self.seconds, "mesh_seconds": self.mesh_seconds,
-            "lines": self.counts, "lines_total": int(sum(self.counts.values())), "warnings": self.warnings,
+            "index": self.index,
+            "status": self.status,
+            "reason": self.reason,
+            "input": self.job.mesh,
+            "output": self.job.output,
+            "view": self.job.view.label,
+            "style": st.style,
+            "style_settings": st.options.changed(),
+            "job_hash": self.job_hash,
+            "camera": self.camera,
+            "seconds": self.seconds,
+            "mesh_seconds": self.mesh_seconds,
+            "lines": self.counts,
+            "lines_total": int(sum(self.counts.values())),
+            "warnings": self.warnings,
         }
 
 
@@ -83,8 +94,10 @@ class BatchReport:
     def summary(self) -> str:
         """One line: counts, wall time and throughput."""
         rate = len(self.done) / self.seconds if self.seconds > 0 else 0.0
-        return (f"{len(self.done)} done, {len(self.failed)} failed, {len(self.skipped)} skipped "
-                f"in {self.seconds:.1f} s ({rate:.2f} drawings/s, {self.workers} {self.backend} workers)")
+        return (
+            f"{len(self.done)} done, {len(self.failed)} failed, {len(self.skipped)} skipped "
+            f"in {self.seconds:.1f} s ({rate:.2f} drawings/s, {self.workers} {self.backend} workers)"
+        )
 
     def manifest(self) -> list[dict[str, Any]]:
         """One entry per job (see :meth:`JobResult.row`)."""
@@ -99,14 +112,35 @@ class BatchReport:
         if p.suffix.lower() == ".json":
             text = json.dumps({"lineart": __version__, "summary": self.summary(), "jobs": rows}, indent=2) + "\n"
         elif p.suffix.lower() == ".csv":
-            cols = ["index", "status", "reason", "input", "output", "view", "style", "job_hash",
-                    "lines_total", "lines", "seconds", "mesh_seconds", "camera", "style_settings", "warnings"]
+            cols = [
+                "index",
+                "status",
+                "reason",
+                "input",
+                "output",
+                "view",
+                "style",
+                "job_hash",
+                "lines_total",
+                "lines",
+                "seconds",
+                "mesh_seconds",
+                "camera",
+                "style_settings",
+                "warnings",
+            ]
             buf = io.StringIO()
             w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n")
             w.writeheader()
             for r in rows:
-                w.writerow({c: (json.dumps(r[c], sort_keys=True) if isinstance(r[c], (dict, list)) or r[c] is None
-                                else r[c]) for c in cols})
+                w.writerow(
+                    {
+                        c: (
+                            json.dumps(r[c], sort_keys=True) if isinstance(r[c], (dict, list)) or r[c] is None else r[c]
+                        )
+                        for c in cols
+                    }
+                )
             text = buf.getvalue()
         else:
             raise OptionError(f"manifest must be a .json or .csv file, got {p.name!r}")

@@ -122,9 +122,15 @@ def run_task(task: Task, mode: str, emit: EmitFn) -> None:
             t2 = time.perf_counter()
             stages = dict(drawing.stats.get("seconds", {}))
             msg.update(
-                status="done", job_hash=drawing.settings["job_hash"], camera=drawing.camera.to_dict(),
-                seconds={**{k: float(v) for k, v in stages.items() if k not in MESH_STAGES},
-                         "write": t2 - t1, "total": t2 - t0, "cpu": time.process_time() - c0},
+                status="done",
+                job_hash=drawing.settings["job_hash"],
+                camera=drawing.camera.to_dict(),
+                seconds={
+                    **{k: float(v) for k, v in stages.items() if k not in MESH_STAGES},
+                    "write": t2 - t1,
+                    "total": t2 - t0,
+                    "cpu": time.process_time() - c0,
+                },
                 mesh_seconds={k: float(v) for k, v in renderer.timings.items()} if fresh else {},
                 counts={layer.name: len(layer) for layer in drawing.layers},
                 warnings=(list(getattr(renderer, "warnings", [])) if fresh else []) + list(drawing.warnings),
@@ -172,7 +178,7 @@ def make_tasks(items: Sequence[tuple[int, Job, str]], slots: int) -> list[Task]:
         if len(tasks[i]) < 2:
             break
         t = tasks.pop(i)
-        tasks[i:i] = [t[: len(t) // 2], t[len(t) // 2:]]
+        tasks[i:i] = [t[: len(t) // 2], t[len(t) // 2 :]]
 
     def cost(t: Task) -> float:
         try:
@@ -192,8 +198,9 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _pool_round(tasks: list[Task], workers: int, mode: str, handle: Callable[[dict[str, Any]], None],
-                task_fn: Callable[..., None]) -> tuple[set[int], str]:
+def _pool_round(
+    tasks: list[Task], workers: int, mode: str, handle: Callable[[dict[str, Any]], None], task_fn: Callable[..., None]
+) -> tuple[set[int], str]:
     """Run ``tasks`` on a fresh process pool. Returns (job indices started, crash message or "")."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -224,8 +231,12 @@ def _pool_round(tasks: list[Task], workers: int, mode: str, handle: Callable[[di
         try:
             # each worker gets its share of the cores, so N workers on N cores do not oversubscribe
             share = max(1, default_workers() // max(1, min(workers, len(tasks))))
-            with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=ctx,
-                                     initializer=_init_local_worker, initargs=(queue, share)) as pool:
+            with ProcessPoolExecutor(
+                max_workers=min(workers, len(tasks)),
+                mp_context=ctx,
+                initializer=_init_local_worker,
+                initargs=(queue, share),
+            ) as pool:
                 futures = {pool.submit(_local_entry, task_fn, t, mode): t for t in tasks}
                 for fut in as_completed(futures):
                     exc = fut.exception()
@@ -242,9 +253,14 @@ def _pool_round(tasks: list[Task], workers: int, mode: str, handle: Callable[[di
     return started, crash
 
 
-def _run_local(items: list[tuple[int, Job, str]], workers: int, mode: str,
-               handle: Callable[[dict[str, Any]], None], finished: Callable[[int], bool],
-               task_fn: Callable[..., None]) -> None:
+def _run_local(
+    items: list[tuple[int, Job, str]],
+    workers: int,
+    mode: str,
+    handle: Callable[[dict[str, Any]], None],
+    finished: Callable[[int], bool],
+    task_fn: Callable[..., None],
+) -> None:
     """Local processes, with crash recovery: after a worker dies, the jobs that were being
     rendered are retried one at a time, alone; one that crashes again fails alone."""
     todo = list(items)
@@ -267,8 +283,14 @@ def _run_local(items: list[tuple[int, Job, str]], workers: int, mode: str,
         todo = [it for it in left if not finished(it[0])]
 
 
-def _run_dask(items: list[tuple[int, Job, str]], address: str, workers: int, mode: str,
-              handle: Callable[[dict[str, Any]], None], task_fn: Callable[..., None]) -> int:
+def _run_dask(
+    items: list[tuple[int, Job, str]],
+    address: str,
+    workers: int,
+    mode: str,
+    handle: Callable[[dict[str, Any]], None],
+    task_fn: Callable[..., None],
+) -> int:
     """The same tasks on a Dask cluster (``local``: a ``LocalCluster`` of ``workers`` processes).
     Returns the number of worker threads used."""
     try:
@@ -278,8 +300,9 @@ def _run_dask(items: list[tuple[int, Job, str]], address: str, workers: int, mod
     cluster = None
     try:
         if address == "local":
-            cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                               dashboard_address=None)
+            cluster = distributed.LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+            )
             client = distributed.Client(cluster)
         else:
             client = distributed.Client(address, timeout="20s")
@@ -290,8 +313,10 @@ def _run_dask(items: list[tuple[int, Job, str]], address: str, workers: int, mod
     try:
         slots = max(1, sum(client.nthreads().values()))
         # workers may run in other folders: give them absolute paths
-        items = [(i, replace(job, mesh=os.path.abspath(job.mesh), output=os.path.abspath(job.output)), d)
-                 for i, job, d in items]
+        items = [
+            (i, replace(job, mesh=os.path.abspath(job.mesh), output=os.path.abspath(job.output)), d)
+            for i, job, d in items
+        ]
         tasks = make_tasks(items, 2 * slots)
         futures = {client.submit(_dask_entry, task_fn, t, mode, pure=False): t for t in tasks}
         for fut in distributed.as_completed(list(futures)):
@@ -310,9 +335,16 @@ def _run_dask(items: list[tuple[int, Job, str]], address: str, workers: int, mod
             cluster.close()
 
 
-def run(jobs: Sequence[Job], *, workers: int | None = None, dask: str | None = None, resume: bool = False,
-        results: str = "write", on_result: JobResultFn | None = None,
-        task_fn: Callable[[Task, str, EmitFn], None] = run_task) -> BatchReport:
+def run(
+    jobs: Sequence[Job],
+    *,
+    workers: int | None = None,
+    dask: str | None = None,
+    resume: bool = False,
+    results: str = "write",
+    on_result: JobResultFn | None = None,
+    task_fn: Callable[[Task, str, EmitFn], None] = run_task,
+) -> BatchReport:
     """Render ``jobs``; returns a :class:`BatchReport` (never raises for a failing job).
 
     ``workers``: local processes (default: all cores), or the size of a ``dask="local"``
@@ -353,10 +385,21 @@ def run(jobs: Sequence[Job], *, workers: int | None = None, dask: str | None = N
 
     def handle(msg: dict[str, Any]) -> None:
         index = int(msg["index"])
-        finish(JobResult(index, jobs[index], msg["status"], reason=msg.get("reason", ""),
-                         job_hash=msg.get("job_hash", hashes.get(index, "")), camera=msg.get("camera"),
-                         seconds=msg.get("seconds", {}), mesh_seconds=msg.get("mesh_seconds", {}),
-                         counts=msg.get("counts", {}), warnings=msg.get("warnings", []), svg=msg.get("svg")))
+        finish(
+            JobResult(
+                index,
+                jobs[index],
+                msg["status"],
+                reason=msg.get("reason", ""),
+                job_hash=msg.get("job_hash", hashes.get(index, "")),
+                camera=msg.get("camera"),
+                seconds=msg.get("seconds", {}),
+                mesh_seconds=msg.get("mesh_seconds", {}),
+                counts=msg.get("counts", {}),
+                warnings=msg.get("warnings", []),
+                svg=msg.get("svg"),
+            )
+        )
 
     digests: dict[str, str | BaseException] = {}
     hashes: dict[int, str] = {}
@@ -370,17 +413,26 @@ def run(jobs: Sequence[Job], *, workers: int | None = None, dask: str | None = N
                 digests[key] = exc
         digest = digests[key]
         if isinstance(digest, BaseException):
-            why = "no such file" if isinstance(digest, FileNotFoundError) else (
-                "is a directory, not a mesh file" if isinstance(digest, IsADirectoryError)
-                else (getattr(digest, "strerror", None) or str(digest)))
+            why = (
+                "no such file"
+                if isinstance(digest, FileNotFoundError)
+                else (
+                    "is a directory, not a mesh file"
+                    if isinstance(digest, IsADirectoryError)
+                    else (getattr(digest, "strerror", None) or str(digest))
+                )
+            )
             finish(JobResult(i, job, "failed", reason=f"{job.mesh}: {why}"))
             continue
         hashes[i] = job_hash(job, digest)
         if resume:
             meta = _stored_metadata(job.output)
             if meta and (meta.get("settings") or {}).get("job_hash") == hashes[i]:
-                finish(JobResult(i, job, "skipped", reason="output is up to date", job_hash=hashes[i],
-                                 camera=meta.get("camera")))
+                finish(
+                    JobResult(
+                        i, job, "skipped", reason="output is up to date", job_hash=hashes[i], camera=meta.get("camera")
+                    )
+                )
                 continue
         pending.append((i, job, digest))
 

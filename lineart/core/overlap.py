@@ -25,8 +25,9 @@ from lineart.core.ragged import ranges as _ranges
 COINCIDENT_DEG = 20.0
 
 
-def _covered(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray, tol: np.ndarray,
-             cos_max: float) -> tuple[np.ndarray, np.ndarray]:
+def _covered(
+    a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray, tol: np.ndarray, cos_max: float
+) -> tuple[np.ndarray, np.ndarray]:
     """For segment pairs (a->b later, c->d earlier): the parameter interval ``(t0, t1)`` of
     a->b whose points lie within ``tol`` of c->d, across it (the foot inside c->d), when the two
     run alike (angle at most ``acos(cos_max)``); empty intervals have ``t0 >= t1``."""
@@ -59,8 +60,14 @@ def _covered(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray, tol: np
     return np.where(ok, t0, 1.0), np.where(ok, t1, 0.0)
 
 
-def cut_coincident(layers: list[Paths], tol: float | list[float], *, own: list[bool] | None = None,
-                   angle_deg: float = COINCIDENT_DEG, min_piece: float = 0.0) -> tuple[list[Paths], float]:
+def cut_coincident(
+    layers: list[Paths],
+    tol: float | list[float],
+    *,
+    own: list[bool] | None = None,
+    angle_deg: float = COINCIDENT_DEG,
+    min_piece: float = 0.0,
+) -> tuple[list[Paths], float]:
     """Remove ink drawn twice: every part of a segment lying within ``tol`` (per layer: the
     smaller of the two layers' values counts) of an earlier segment (across it, the foot on
     that segment, the two at most ``angle_deg`` apart) is cut, taking ``layers`` and their paths
@@ -97,8 +104,7 @@ def cut_coincident(layers: list[Paths], tol: float | list[float], *, own: list[b
     skip_own = ~np.asarray(own)[layer_of_v[starts[i]]]
     sel = ~(same & skip_own)
     i, j = i[sel], j[sel]
-    t0, t1 = _covered(a[i], b[i], a[j], b[j], np.minimum(seg_tol[i], seg_tol[j]),
-                      math.cos(math.radians(angle_deg)))
+    t0, t1 = _covered(a[i], b[i], a[j], b[j], np.minimum(seg_tol[i], seg_tol[j]), math.cos(math.radians(angle_deg)))
     hit = t1 - t0 > 1e-9
     i, t0, t1 = i[hit], t0[hit], t1[hit]
     if len(i) == 0:
@@ -151,7 +157,7 @@ def cut_coincident(layers: list[Paths], tol: float | list[float], *, own: list[b
             out.append(p)
             sources.append(np.arange(len(p), dtype=np.int64))
             continue
-        off = refined.offsets[p0:p1 + 1] - v0
+        off = refined.offsets[p0 : p1 + 1] - v0
         out.append(_rebuild(refined.xy[v0:v1], off, p.closed, keep[v0:v1]))
         # the same cut of (path index, 0) points: each piece's first vertex names its path
         ids = np.stack([np.repeat(np.arange(p1 - p0, dtype=np.float64), np.diff(off)), np.zeros(v1 - v0)], axis=1)
@@ -160,8 +166,9 @@ def cut_coincident(layers: list[Paths], tol: float | list[float], *, own: list[b
     return out, removed, sources
 
 
-def _drop_short_runs(keep: np.ndarray, starts: np.ndarray, pid: np.ndarray, seg_len: np.ndarray,
-                     min_len: float) -> np.ndarray:
+def _drop_short_runs(
+    keep: np.ndarray, starts: np.ndarray, pid: np.ndarray, seg_len: np.ndarray, min_len: float
+) -> np.ndarray:
     """``keep`` with runs of kept segments shorter than ``min_len`` removed where a cut bounds
     them on both sides (slivers between two covered parts)."""
     idx = np.flatnonzero(starts)
@@ -188,8 +195,9 @@ def _ends(paths: Paths) -> tuple[np.ndarray, np.ndarray]:
     return paths.vertices[off[:-1]], paths.vertices[off[1:] - 1]
 
 
-def join_ends(paths: Paths, tol: float, eligible: np.ndarray | None = None, group: np.ndarray | None = None,
-              rounds: int = 4) -> tuple[Paths, np.ndarray, int]:
+def join_ends(
+    paths: Paths, tol: float, eligible: np.ndarray | None = None, group: np.ndarray | None = None, rounds: int = 4
+) -> tuple[Paths, np.ndarray, int]:
     """Join open paths end to end where an end of an ``eligible`` path (n,) bool, default all)
     lies within ``tol`` of an end of another open path (of the same ``group`` (n,) int, when
     given), nearest first, each path in at most one join a round, for up to ``rounds`` rounds;
@@ -202,7 +210,7 @@ def join_ends(paths: Paths, tol: float, eligible: np.ndarray | None = None, grou
         n = len(paths)
         if n < 2:
             break
-        elig = (~paths.closed if eligible is None else np.asarray(eligible) & ~paths.closed)
+        elig = ~paths.closed if eligible is None else np.asarray(eligible) & ~paths.closed
         if not elig.any():
             break
         first, last = _ends(paths)
@@ -244,8 +252,9 @@ def join_ends(paths: Paths, tol: float, eligible: np.ndarray | None = None, grou
     return paths, group, joined
 
 
-def join_fragments(paths: Paths, min_length: float, tol: float, rounds: int = 4,
-                   drop_below: float | None = None) -> tuple[Paths, int, int]:
+def join_fragments(
+    paths: Paths, min_length: float, tol: float, rounds: int = 4, drop_below: float | None = None
+) -> tuple[Paths, int, int]:
     """Strokes shorter than ``min_length`` (open paths) joined to another stroke whose end lies
     within ``tol`` of one of theirs (:func:`join_ends`); the short paths left that come within
     ``tol`` of no other path and are shorter than ``drop_below`` (default ``min_length``) are
@@ -287,8 +296,9 @@ def join_fragments(paths: Paths, min_length: float, tol: float, rounds: int = 4,
     return paths, joined, dropped
 
 
-def _join_pairs(paths: Paths, pa: np.ndarray, ea: np.ndarray, pb: np.ndarray, eb: np.ndarray,
-                used: np.ndarray) -> Paths:
+def _join_pairs(
+    paths: Paths, pa: np.ndarray, ea: np.ndarray, pb: np.ndarray, eb: np.ndarray, used: np.ndarray
+) -> Paths:
     """Join path ``pa[m]`` (at its last end when ``ea[m]``, else its first) to path ``pb[m]``
     (likewise ``eb``); the joined path replaces ``pa[m]``, others keep their order. Returns
     ``(paths, items)``: the input path at the head of each output path."""

@@ -46,18 +46,23 @@ class Paths:
         object.__setattr__(self, "attrs", MappingProxyType(frozen))
 
     @staticmethod
-    def empty(attrs: tuple[str, ...] = ()) -> "Paths":
+    def empty(attrs: tuple[str, ...] = ()) -> Paths:
         """No paths (with the attribute names ``attrs``, as float64)."""
-        return Paths(np.zeros((0, 2)), np.zeros(1, dtype=np.int64), np.zeros(0, dtype=bool),
-                     {k: np.zeros(0) for k in attrs})
+        return Paths(
+            np.zeros((0, 2)), np.zeros(1, dtype=np.int64), np.zeros(0, dtype=bool), {k: np.zeros(0) for k in attrs}
+        )
 
-    def gather(self, idx: np.ndarray, offsets: np.ndarray, closed: np.ndarray | None = None) -> "Paths":
+    def gather(self, idx: np.ndarray, offsets: np.ndarray, closed: np.ndarray | None = None) -> Paths:
         """The paths made of the vertices ``idx`` (Q,) (with their attributes), split at
         ``offsets`` (m + 1,); ``closed`` (m,) defaults to this one's (same number of paths)."""
-        return Paths(self.vertices[idx], offsets, self.closed.copy() if closed is None else closed,
-                     {k: v[idx] for k, v in self.attrs.items()})
+        return Paths(
+            self.vertices[idx],
+            offsets,
+            self.closed.copy() if closed is None else closed,
+            {k: v[idx] for k, v in self.attrs.items()},
+        )
 
-    def with_attrs(self, **attrs: np.ndarray) -> "Paths":
+    def with_attrs(self, **attrs: np.ndarray) -> Paths:
         """These paths with the given per-vertex attributes added (or replaced)."""
         return Paths(self.vertices, self.offsets, self.closed, {**self.attrs, **attrs})
 
@@ -65,7 +70,7 @@ class Paths:
         return len(self.offsets) - 1
 
     def __getitem__(self, i: int) -> np.ndarray:
-        return self.vertices[self.offsets[i]:self.offsets[i + 1]]
+        return self.vertices[self.offsets[i] : self.offsets[i + 1]]
 
     def __iter__(self):
         for i in range(len(self)):
@@ -110,7 +115,7 @@ class Paths:
         return total + float(np.linalg.norm(firsts - lasts, axis=1).sum())
 
     @staticmethod
-    def concatenate(items: "list[Paths]") -> "Paths":
+    def concatenate(items: list[Paths]) -> Paths:
         """The paths of all ``items`` in order, with the attributes every non-empty item has."""
         items = [p for p in items if len(p)]
         if not items:
@@ -122,8 +127,12 @@ class Paths:
             offs.append(p.offsets[1:] + base)
             base += len(p.vertices)
         names = [k for k in items[0].attrs if all(k in p.attrs for p in items[1:])]
-        return Paths(verts, np.concatenate(offs), np.concatenate([p.closed for p in items]),
-                     {k: np.concatenate([p.attrs[k] for p in items]) for k in names})
+        return Paths(
+            verts,
+            np.concatenate(offs),
+            np.concatenate([p.closed for p in items]),
+            {k: np.concatenate([p.attrs[k] for p in items]) for k in names},
+        )
 
 
 #: Per-vertex attributes of the pipeline's line layers (set by :func:`lineart.lines.chains.join`

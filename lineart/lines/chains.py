@@ -97,9 +97,14 @@ def _rank(succ: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return ptr, dist, cyclic
 
 
-def join(nodes: np.ndarray, px: np.ndarray, mend_px: float = 1e-3, *,
-         end_attrs: Mapping[str, np.ndarray] | None = None,
-         piece_attrs: Mapping[str, np.ndarray] | None = None) -> Paths:
+def join(
+    nodes: np.ndarray,
+    px: np.ndarray,
+    mend_px: float = 1e-3,
+    *,
+    end_attrs: Mapping[str, np.ndarray] | None = None,
+    piece_attrs: Mapping[str, np.ndarray] | None = None,
+) -> Paths:
     """Chain pieces into polylines.
 
     ``nodes`` (N, 2) int64 end-point ids (equal ids join exactly); ``px`` (N, 2, 2) float64 end
@@ -116,8 +121,12 @@ def join(nodes: np.ndarray, px: np.ndarray, mend_px: float = 1e-3, *,
     n = len(nodes)
     if n == 0:
         given = {**(end_attrs or {}), **(piece_attrs or {})}
-        return Paths(np.zeros((0, 2)), np.zeros(1, dtype=np.int64), np.zeros(0, dtype=bool),
-                     {k: np.zeros(0, dtype=np.asarray(v).dtype) for k, v in given.items()})
+        return Paths(
+            np.zeros((0, 2)),
+            np.zeros(1, dtype=np.int64),
+            np.zeros(0, dtype=bool),
+            {k: np.zeros(0, dtype=np.asarray(v).dtype) for k, v in given.items()},
+        )
     names = tuple(end_attrs or ()) + tuple(piece_attrs or ())
     # end slot 2p is the start of piece p, 2p + 1 its end
     node = nodes.reshape(-1)

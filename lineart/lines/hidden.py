@@ -30,8 +30,9 @@ STEP_PX = 0.5
 #: Hidden ink within this distance (pixels) of a visible line is not drawn.
 VISIBLE_WINS_PX = 1.5
 #: Types that make a hidden piece a line of the object (folds and bevels alone do not).
-GEOMETRIC_TYPES = int(EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.CREASE | EdgeType.MATERIAL
-                      | EdgeType.INTERSECTION)
+GEOMETRIC_TYPES = int(
+    EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.CREASE | EdgeType.MATERIAL | EdgeType.INTERSECTION
+)
 
 
 def hidden_mask(qi: np.ndarray, types: np.ndarray, max_qi: int | None = None) -> np.ndarray:
@@ -77,8 +78,13 @@ def _at(paths: Paths, ends: np.ndarray, t: np.ndarray, perspective: bool) -> dic
     return out
 
 
-def visible_wins(hidden: Paths, visible: Sequence[Paths], tol_px: float = VISIBLE_WINS_PX,
-                 step_px: float = STEP_PX, perspective: bool = True) -> Paths:
+def visible_wins(
+    hidden: Paths,
+    visible: Sequence[Paths],
+    tol_px: float = VISIBLE_WINS_PX,
+    step_px: float = STEP_PX,
+    perspective: bool = True,
+) -> Paths:
     """``hidden`` (pixels) less its parts within ``tol_px`` pixels of any of ``visible``.
 
     Each hidden segment is cut into ``ceil(length / step_px)`` equal sub-segments; a sub-segment
@@ -112,8 +118,7 @@ def visible_wins(hidden: Paths, visible: Sequence[Paths], tol_px: float = VISIBL
     dots = np.flatnonzero(counts == 1)
     dot_keep = np.ones(len(dots), dtype=bool)
     if len(dots):
-        qd, _ = tree.query(shapely.points(hidden.vertices[hidden.offsets[dots]]), predicate="dwithin",
-                           distance=tol_px)
+        qd, _ = tree.query(shapely.points(hidden.vertices[hidden.offsets[dots]]), predicate="dwithin", distance=tol_px)
         dot_keep[qd] = False
     path_of = owner[sub_of]
     whole = np.bincount(path_of, weights=~keep, minlength=len(hidden)) == 0  # nothing dropped
@@ -123,7 +128,7 @@ def visible_wins(hidden: Paths, visible: Sequence[Paths], tol_px: float = VISIBL
     run = np.cumsum(brk) - 1
     kept = np.flatnonzero(keep)
     run_k = run[kept]
-    uniq, first = np.unique(run_k, return_index=True)
+    _uniq, first = np.unique(run_k, return_index=True)
     last = np.append(first[1:], len(kept)) - 1
     # a run's vertices: start of its first sub-segment, then the end of every sub-segment
     nv = last - first + 2
@@ -156,8 +161,9 @@ def visible_wins(hidden: Paths, visible: Sequence[Paths], tol_px: float = VISIBL
     out = _drop_inner_splits(out, step_px)
     if len(dots) and dot_keep.any():
         di = hidden.offsets[dots[dot_keep]]
-        out = Paths.concatenate([out, hidden.gather(di, np.arange(len(di) + 1, dtype=np.int64),
-                                                    np.zeros(len(di), dtype=bool))])
+        out = Paths.concatenate(
+            [out, hidden.gather(di, np.arange(len(di) + 1, dtype=np.int64), np.zeros(len(di), dtype=bool))]
+        )
     return out
 
 

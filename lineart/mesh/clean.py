@@ -11,8 +11,18 @@ import numpy as np
 
 from lineart.core.errors import MeshError
 from lineart.core.sorting import argsort_keys, argsort_u64, bits_for, float_sort_keys
-from lineart.mesh.model import (CleanReport, Mesh, Tolerances, Topology, _norms, _readonly, build_topology,
-                                components, face_cross)
+from lineart.mesh.model import (
+    CleanReport,
+    Mesh,
+    Tolerances,
+    Topology,
+    _norms,
+    _readonly,
+    build_topology,
+    components,
+    face_cross,
+)
+
 
 def _union_find_pairs(n: int, pairs: np.ndarray) -> np.ndarray:
     """Representative (smallest index) of each of ``n`` items joined by ``pairs`` (P, 2)."""
@@ -97,7 +107,8 @@ def _cluster_points(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarra
 
 
 def _cluster_all(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarray:
-    """:func:`_cluster_points` on every point (no candidate filter). ``pts`` (N, 3) float64, ``group`` (N,) int. Exact duplicates are found by hashing,
+    """:func:`_cluster_points` on every point (no candidate filter). ``pts`` (N, 3) float64,
+    ``group`` (N,) int. Exact duplicates are found by hashing,
     near ones by a sweep along x (only points within ``tol`` in x can be within ``tol``),
     checked with a KD-tree. Returns (N,) int64."""
     from scipy.spatial import cKDTree
@@ -171,8 +182,9 @@ def _face_keys(faces: np.ndarray, n_vertices: int) -> np.ndarray:
     return _row_hash(s.astype(np.float64))
 
 
-def _drop_bad_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float,
-                    cross: np.ndarray | None = None) -> tuple[np.ndarray, int, int]:
+def _drop_bad_faces(
+    vertices: np.ndarray, faces: np.ndarray, area_tol: float, cross: np.ndarray | None = None
+) -> tuple[np.ndarray, int, int]:
     """Indices of faces to keep: not degenerate (repeated vertex or area <= area_tol) and not a
     duplicate of an earlier face (same vertex set). Returns (keep, n_degenerate, n_duplicate).
     ``cross``: the faces' :func:`face_cross`, if already known."""
@@ -195,8 +207,9 @@ def _drop_bad_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float,
     return unique_keep, int(degenerate.sum()), int(len(keep) - len(unique_keep))
 
 
-def _clean_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float,
-                 cross: np.ndarray) -> tuple[np.ndarray, int, int, Topology, tuple[np.ndarray, np.ndarray] | None]:
+def _clean_faces(
+    vertices: np.ndarray, faces: np.ndarray, area_tol: float, cross: np.ndarray
+) -> tuple[np.ndarray, int, int, Topology, tuple[np.ndarray, np.ndarray] | None]:
     """:func:`_drop_bad_faces` that looks for duplicates only where the topology allows them.
 
     Two faces with the same vertex set share all three edges. So a face with a border edge has
@@ -247,8 +260,9 @@ def _clean_faces(vertices: np.ndarray, faces: np.ndarray, area_tol: float,
     return unique_keep, n_degenerate, int(drop_mask.sum()), build_topology(f[unique_keep], len(vertices)), None
 
 
-def _stitch(vertices: np.ndarray, faces: np.ndarray, tol: float,
-            topo: "Topology") -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int]:
+def _stitch(
+    vertices: np.ndarray, faces: np.ndarray, tol: float, topo: Topology
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int]:
     """Stitch coincident border edges (within ``tol``, world units) across pieces and parts.
 
     1. Border vertices closer than ``tol`` that share no edge are merged (lowest index wins).
@@ -347,8 +361,14 @@ def _stitch(vertices: np.ndarray, faces: np.ndarray, tol: float,
     return vertices, faces_out, parent_out, n_stitched, int(sel.sum())
 
 
-def _orient(faces: np.ndarray, n_vertices: int, vertices: np.ndarray, topo: "Topology",
-            cross: np.ndarray, comps: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, int, int, "Topology", tuple[np.ndarray, np.ndarray], np.ndarray]:
+def _orient(
+    faces: np.ndarray,
+    n_vertices: int,
+    vertices: np.ndarray,
+    topo: Topology,
+    cross: np.ndarray,
+    comps: tuple[np.ndarray, np.ndarray] | None = None,
+) -> tuple[np.ndarray, int, int, Topology, tuple[np.ndarray, np.ndarray], np.ndarray]:
     """Make the winding consistent across manifold edges, component by component, and turn
     closed components outward (positive volume). Returns ``(faces, n_flipped, n_inverted,
     topology, (component labels, closed flags), cross)`` for the returned faces; ``cross`` is
@@ -451,14 +471,14 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
     repeated = (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 2] == faces[:, 0])
     if (repeated | (_norms(cross) <= 2.0 * area_tol)).all():
         raise MeshError(f"{mesh.name}: nothing left after cleaning (all faces are degenerate)")
-    keep, report.degenerate_faces, report.duplicate_faces, topo, comps = _clean_faces(vertices, faces, area_tol,
-                                                                                      cross)
+    keep, report.degenerate_faces, report.duplicate_faces, topo, comps = _clean_faces(vertices, faces, area_tol, cross)
     if len(keep) != len(faces):
         faces, mat, part, cross = faces[keep], mat[keep], part[keep], cross[keep]
     if tolerances.seam > 0:
         n_before = len(vertices)
         vertices, new_faces, parent, report.stitched_vertices, report.t_junctions = _stitch(
-            vertices, faces, tolerances.seam * diag, topo)
+            vertices, faces, tolerances.seam * diag, topo
+        )
         if report.stitched_vertices or report.t_junctions or len(vertices) != n_before:
             faces, mat, part = new_faces, mat[parent], part[parent]
             cross = face_cross(vertices, faces)
@@ -467,7 +487,8 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
             report.duplicate_faces += dup2
             faces, mat, part, cross = faces[keep], mat[keep], part[keep], cross[keep]
     faces, report.flipped_faces, report.inverted_components, topo, comps, cross = _orient(
-        faces, len(vertices), vertices, topo, cross, comps)
+        faces, len(vertices), vertices, topo, cross, comps
+    )
     # compact vertices (drop the unused ones); the renumbering keeps order, so the topology's
     # sorted edges stay sorted and only need their ids mapped
     used_mask = np.zeros(len(vertices), dtype=bool)
@@ -477,10 +498,14 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
     else:
         remap = np.cumsum(used_mask) - 1
         new_vertices, new_faces = vertices[used_mask], remap[faces]
-        topo = Topology(edges=_readonly(remap[topo.edges]), offsets=topo.offsets, faces=topo.faces,
-                        forward=topo.forward, face_edges=topo.face_edges)
-    out = Mesh(new_vertices, new_faces, mat, part, mesh.materials,
-               up_axis=mesh.up_axis, name=mesh.name, report=report)
+        topo = Topology(
+            edges=_readonly(remap[topo.edges]),
+            offsets=topo.offsets,
+            faces=topo.faces,
+            forward=topo.forward,
+            face_edges=topo.face_edges,
+        )
+    out = Mesh(new_vertices, new_faces, mat, part, mesh.materials, up_axis=mesh.up_axis, name=mesh.name, report=report)
     out.__dict__["_topology"] = topo  # pre-fill the cached properties
     out.__dict__["_components"] = comps
     out.__dict__["_face_cross"] = _readonly(cross)

@@ -33,5 +33,7 @@ def _dxf_text(drawing, **options):
     return to_dxf_text(drawing, **options)
 
 
-register_writer("pdf", Writer(_write_pdf, None, "layered vector PDF, one optional content group per layer (lineart[pdf])"))
+register_writer(
+    "pdf", Writer(_write_pdf, None, "layered vector PDF, one optional content group per layer (lineart[pdf])")
+)
 register_writer("dxf", Writer(_write_dxf, _dxf_text, "DXF R2010, one CAD layer per layer (lineart[dxf])"))

@@ -93,7 +93,7 @@ def _hatch(msp: Any, sh: Shapes, i: int, height: float, dxf_layer: str, color: s
         h.transparency = 1.0 - opacity
     a, b = int(sh.shape_offsets[i]), int(sh.shape_offsets[i + 1])
     for r in range(a, b):
-        ring = _flip(sh.xy[sh.ring_offsets[r]:sh.ring_offsets[r + 1]], height)
+        ring = _flip(sh.xy[sh.ring_offsets[r] : sh.ring_offsets[r + 1]], height)
         flags = BOUNDARY_PATH_POLYLINE | (BOUNDARY_PATH_EXTERNAL if sh.exterior[r] else 0)
         h.paths.add_polyline_path(ring.tolist(), is_closed=True, flags=flags)
 
@@ -109,8 +109,9 @@ def _linetype(doc: Any, layer: ResolvedLayer) -> str:
     return name
 
 
-def to_dxf_document(drawing: "Drawing", *, layers: list[str] | None = None, tone_fills: bool = True,
-                    **options: Any) -> Any:
+def to_dxf_document(
+    drawing: Drawing, *, layers: list[str] | None = None, tone_fills: bool = True, **options: Any
+) -> Any:
     """The drawing as an ``ezdxf`` document (see the module docstring). ``options`` as for
     :func:`lineart.output.svg.to_svg` (``page``, ``landscape``, ``margin_mm``, ``fit``,
     ``precision`` (unused: DXF keeps full double precision), ``stroke_widths``, ``style``);
@@ -170,12 +171,13 @@ def to_dxf_document(drawing: "Drawing", *, layers: list[str] | None = None, tone
             if lw is not None and lw != attrs.get("lineweight"):
                 da["lineweight"] = lw
             for j in range(len(st.paths)):
-                msp.add_lwpolyline(xy[off[j]:off[j + 1]].tolist(), format="xy", close=bool(st.paths.closed[j]),
-                                   dxfattribs=da)
+                msp.add_lwpolyline(
+                    xy[off[j] : off[j + 1]].tolist(), format="xy", close=bool(st.paths.closed[j]), dxfattribs=da
+                )
     return doc
 
 
-def to_dxf_text(drawing: "Drawing", **options: Any) -> str:
+def to_dxf_text(drawing: Drawing, **options: Any) -> str:
     """The DXF file's text (see :func:`to_dxf_document`), deterministic."""
     ezdxf = _ezdxf()
     buf = io.StringIO()
@@ -201,11 +203,12 @@ def _stable_classes(doc: Any) -> None:
     doc.classes.add_required_classes(doc.dxfversion)
     req = list(REQUIRED_CLASSES.get(doc.dxfversion, REQ_R2004))
     rank = {name: i for i, name in enumerate(req)}
-    doc.classes.classes = OrderedDict(sorted(doc.classes.classes.items(),
-                                             key=lambda kv: (rank.get(kv[0][0], len(req)), kv[0])))
+    doc.classes.classes = OrderedDict(
+        sorted(doc.classes.classes.items(), key=lambda kv: (rank.get(kv[0][0], len(req)), kv[0]))
+    )
 
 
-def write_dxf(drawing: "Drawing", path: str | Path, **options: Any) -> None:
+def write_dxf(drawing: Drawing, path: str | Path, **options: Any) -> None:
     """Write ``drawing`` as a DXF file, atomically; ``options`` as for :func:`to_dxf_document`."""
     atomic_write_text(Path(path), to_dxf_text(drawing, **options))
 

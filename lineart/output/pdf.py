@@ -84,8 +84,13 @@ def _strokes_ops(st: Strokes, precision: int, gstate: str | None) -> str:
         out.append(f"/{gstate} gs\n")
     if st.dash:
         dash = st.dash if len(st.dash) % 2 == 0 else st.dash * 2  # SVG repeats an odd list
-        out.append("[" + " ".join(_fmt(np.array(dash), precision).tolist()) + "] "
-                   + str(_fmt(np.array([st.dash_offset]), precision)[0]) + " d\n")
+        out.append(
+            "["
+            + " ".join(_fmt(np.array(dash), precision).tolist())
+            + "] "
+            + str(_fmt(np.array([st.dash_offset]), precision)[0])
+            + " d\n"
+        )
     else:
         out.append("[] 0 d\n")
     widths = _fmt(st.widths, max(precision, 3))
@@ -126,8 +131,7 @@ def _layer_ops(layer: ResolvedLayer, precision: int, gstates: dict[float, str]) 
         out.append(_shapes_ops(sh, precision, None, union=False))
     if layer.outlines is not None and len(layer.outlines):
         out.append(_shapes_ops(layer.outlines, precision, _gstate(gstates, layer.outlines.opacity, "ca"), union=True))
-    for st in layer.strokes:
-        out.append(_strokes_ops(st, precision, _gstate(gstates, st.opacity, "CA")))
+    out.extend(_strokes_ops(st, precision, _gstate(gstates, st.opacity, "CA")) for st in layer.strokes)
     return "".join(out)
 
 
@@ -139,7 +143,7 @@ def _gstate(gstates: dict[Any, str], opacity: float, key: str) -> str | None:
     return gstates.setdefault((key, round(float(opacity), 6)), f"G{len(gstates)}")
 
 
-def to_pdf_bytes(drawing: "Drawing", *, layers: list[str] | None = None, **options: Any) -> bytes:
+def to_pdf_bytes(drawing: Drawing, *, layers: list[str] | None = None, **options: Any) -> bytes:
     """The drawing as PDF bytes (see the module docstring). ``options`` as for
     :func:`lineart.output.svg.to_svg` (``page``, ``landscape``, ``margin_mm``, ``fit``,
     ``precision``, ``stroke_widths``, ``style``); ``layers``: only these (default all)."""
@@ -160,34 +164,43 @@ def to_pdf_bytes(drawing: "Drawing", *, layers: list[str] | None = None, **optio
     content = "".join(body).encode("ascii")
 
     pdf = pikepdf.new()
-    ocgs = [pdf.make_indirect(Dictionary(Type=Name.OCG, Name=String(layer.name),
-                                         Intent=Array([Name.View, Name.Design])))
-            for layer in res.layers]
+    ocgs = [
+        pdf.make_indirect(Dictionary(Type=Name.OCG, Name=String(layer.name), Intent=Array([Name.View, Name.Design])))
+        for layer in res.layers
+    ]
     pdf.Root.OCProperties = Dictionary(
         OCGs=Array(ocgs),
-        D=Dictionary(Name=String("lineart layers"), BaseState=Name.ON, ON=Array(ocgs), Order=Array(ocgs),
-                     ListMode=Name.AllPages))
+        D=Dictionary(
+            Name=String("lineart layers"), BaseState=Name.ON, ON=Array(ocgs), Order=Array(ocgs), ListMode=Name.AllPages
+        ),
+    )
     ext = Dictionary()
     for (key, op), name in gstates.items():
         ext[Name("/" + name)] = Dictionary(Type=Name.ExtGState, **{key: float(op)})
     resources = Dictionary(Properties=Dictionary({f"/L{i}": o for i, o in enumerate(ocgs)}))
     if gstates:
         resources.ExtGState = ext
-    page = pikepdf.Page(Dictionary(Type=Name.Page, MediaBox=Array([0, 0, w_pt, h_pt]),
-                                   Resources=resources, Contents=pdf.make_stream(content)))
+    page = pikepdf.Page(
+        Dictionary(
+            Type=Name.Page, MediaBox=Array([0, 0, w_pt, h_pt]), Resources=resources, Contents=pdf.make_stream(content)
+        )
+    )
     pdf.pages.append(page)
     from lineart.core.version import __version__
 
-    pdf.trailer.Info = pdf.make_indirect(Dictionary(
-        Creator=String(f"lineart {__version__}"), Producer=String(f"lineart {__version__} (pikepdf)"),
-        LineartRender=String(json.dumps(fr.metadata(drawing), sort_keys=True))))
+    pdf.trailer.Info = pdf.make_indirect(
+        Dictionary(
+            Creator=String(f"lineart {__version__}"),
+            Producer=String(f"lineart {__version__} (pikepdf)"),
+            LineartRender=String(json.dumps(fr.metadata(drawing), sort_keys=True)),
+        )
+    )
     buf = io.BytesIO()
-    pdf.save(buf, deterministic_id=True, compress_streams=True,
-             object_stream_mode=pikepdf.ObjectStreamMode.generate)
+    pdf.save(buf, deterministic_id=True, compress_streams=True, object_stream_mode=pikepdf.ObjectStreamMode.generate)
     return buf.getvalue()
 
 
-def write_pdf(drawing: "Drawing", path: str | Path, **options: Any) -> None:
+def write_pdf(drawing: Drawing, path: str | Path, **options: Any) -> None:
     """Write ``drawing`` as a layered PDF file, atomically; ``options`` as for :func:`to_pdf_bytes`."""
     atomic_write_bytes(Path(path), to_pdf_bytes(drawing, **options))
 

@@ -31,16 +31,35 @@ if TYPE_CHECKING:  # pragma: no cover
 SVG_NS = "http://www.w3.org/2000/svg"
 INKSCAPE_NS = "http://www.inkscape.org/namespaces/inkscape"
 #: The visible line layers (hidden lines, tones and hatching are not lines a render shows).
-LINE_LAYERS = ("silhouette", "border", "crease", "material", "intersection", "contour",
-               "suggestive", "terminator")
+LINE_LAYERS = ("silhouette", "border", "crease", "material", "intersection", "contour", "suggestive", "terminator")
 #: A pixel is covered when the anti-aliased alpha exceeds this share.
 ALPHA_THRESHOLD = 0.25
 
 _SHAPES = {"path", "line", "polyline", "polygon", "rect", "circle", "ellipse"}
-_PAINT_ATTRS = ("style", "class", "opacity", "fill", "fill-opacity", "fill-rule", "stroke", "stroke-width",
-                "stroke-opacity", "stroke-dasharray", "stroke-dashoffset", "stroke-linecap",
-                "stroke-linejoin", "stroke-miterlimit", "display", "visibility", "filter", "mask",
-                "marker-start", "marker-mid", "marker-end", "vector-effect")
+_PAINT_ATTRS = (
+    "style",
+    "class",
+    "opacity",
+    "fill",
+    "fill-opacity",
+    "fill-rule",
+    "stroke",
+    "stroke-width",
+    "stroke-opacity",
+    "stroke-dasharray",
+    "stroke-dashoffset",
+    "stroke-linecap",
+    "stroke-linejoin",
+    "stroke-miterlimit",
+    "display",
+    "visibility",
+    "filter",
+    "mask",
+    "marker-start",
+    "marker-mid",
+    "marker-end",
+    "vector-effect",
+)
 
 
 #: The largest raster lineart makes: its RGBA buffer (4 bytes a pixel) may take at most this
@@ -135,8 +154,15 @@ def _resvg() -> Any:
     return resvg_py
 
 
-def _render(svg_text: str, *, width: int | None = None, height: int | None = None, dpi: float = 96.0,
-            background: str | None = None, style_sheet: str | None = None) -> bytes:
+def _render(
+    svg_text: str,
+    *,
+    width: int | None = None,
+    height: int | None = None,
+    dpi: float = 96.0,
+    background: str | None = None,
+    style_sheet: str | None = None,
+) -> bytes:
     if width is not None and height is not None:
         check_raster_size(width, height)
     else:
@@ -196,8 +222,9 @@ def svg_to_png(svg_text: str, *, dpi: float = 96.0, background: str | None = "wh
     return _render(svg_text, dpi=dpi, background=background)
 
 
-def write_png(drawing: Drawing | str, path: str | Path, *, dpi: float = 96.0,
-              background: str | None = "white", **svg_options: Any) -> None:
+def write_png(
+    drawing: Drawing | str, path: str | Path, *, dpi: float = 96.0, background: str | None = "white", **svg_options: Any
+) -> None:
     """Rasterize a drawing (or SVG text) to a PNG file, atomically. ``svg_options`` as for
     :func:`lineart.svg.to_svg` (page, stroke widths, ...)."""
     from lineart.core.atomic import atomic_write_bytes
@@ -207,6 +234,7 @@ def write_png(drawing: Drawing | str, path: str | Path, *, dpi: float = 96.0,
 
 
 # ------------------------------------------------------------------------------ layer masks
+
 
 def _local(tag: Any) -> str:
     return tag.rsplit("}", 1)[-1] if isinstance(tag, str) else ""
@@ -281,13 +309,14 @@ def pixel_frame(svg_text: str, metadata: dict[str, Any] | None = None) -> tuple[
             return s, tx, ty
     mm = meta.get("units") == "mm" or re.search(r'<svg[^>]*\swidth="[0-9.]+mm"', svg_text) is not None
     if mm:
-        raise RasterError("this mm-sized SVG records no mapping from the camera's pixels to its page: "
-                          "compare a pixel-mode SVG of the same view")
+        raise RasterError(
+            "this mm-sized SVG records no mapping from the camera's pixels to its page: "
+            "compare a pixel-mode SVG of the same view"
+        )
     return 1.0, 0.0, 0.0
 
 
-def _in_frame(root: ET.Element, svg_text: str, width: int, height: int,
-              metadata: dict[str, Any] | None) -> float:
+def _in_frame(root: ET.Element, svg_text: str, width: int, height: int, metadata: dict[str, Any] | None) -> float:
     """Set the root's size and viewBox so the document shows the camera's pixel frame;
     returns ``s``, the document units per pixel."""
     s, tx, ty = pixel_frame(svg_text, metadata)
@@ -304,8 +333,9 @@ def _tostring(root: ET.Element) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
-def render_in_frame(svg_text: str, width: int, height: int, *, metadata: dict[str, Any] | None = None,
-                    background: str | None = "white") -> np.ndarray:
+def render_in_frame(
+    svg_text: str, width: int, height: int, *, metadata: dict[str, Any] | None = None, background: str | None = "white"
+) -> np.ndarray:
     """(height, width, 4) uint8 RGBA: the SVG as drawn (its own styles) in the camera's pixel
     frame (a page-mode SVG is mapped back to pixels, see :func:`pixel_frame`)."""
     root = _parse(svg_text)
@@ -316,8 +346,15 @@ def render_in_frame(svg_text: str, width: int, height: int, *, metadata: dict[st
     return rgba
 
 
-def layer_mask(svg_text: str, width: int, height: int, layers: Iterable[str] = LINE_LAYERS, *,
-               fill: bool = False, metadata: dict[str, Any] | None = None) -> np.ndarray:
+def layer_mask(
+    svg_text: str,
+    width: int,
+    height: int,
+    layers: Iterable[str] = LINE_LAYERS,
+    *,
+    fill: bool = False,
+    metadata: dict[str, Any] | None = None,
+) -> np.ndarray:
     """(height, width) bool: the SVG's layers ``layers`` (Inkscape labels; nested sub-layers of a
     chosen layer are included only if chosen too) rasterized in the camera's pixel frame.
 
@@ -345,8 +382,11 @@ def layer_mask(svg_text: str, width: int, height: int, layers: Iterable[str] = L
                 el.set("stroke", "black")
                 el.set("stroke-width", f"{s:.9g}")  # 1 px in document units
     text = _tostring(root)
-    paint = "fill: black !important; stroke: none !important;" if fill else (
-        "fill: none !important; stroke: black !important; stroke-dasharray: none !important;")
+    paint = (
+        "fill: black !important; stroke: none !important;"
+        if fill
+        else ("fill: none !important; stroke: black !important; stroke-dasharray: none !important;")
+    )
     sheet = ", ".join(sorted(_SHAPES)) + " { " + paint + " opacity: 1 !important; } g, svg { opacity: 1 !important; }"
     rgba = decode_png(_render(text, width=width, height=height, style_sheet=sheet))
     if rgba.shape[:2] != (height, width):
@@ -355,7 +395,19 @@ def layer_mask(svg_text: str, width: int, height: int, layers: Iterable[str] = L
 
 
 __all__ = [
-    "MAX_RASTER_BYTES", "check_raster_size", "check_png_request", "raster_size", "svg_to_png", "write_png",
-    "write_image", "png_bytes", "decode_png", "layer_mask", "render_in_frame", "layer_labels", "pixel_frame",
-    "RasterError", "LINE_LAYERS",
+    "MAX_RASTER_BYTES",
+    "check_raster_size",
+    "check_png_request",
+    "raster_size",
+    "svg_to_png",
+    "write_png",
+    "write_image",
+    "png_bytes",
+    "decode_png",
+    "layer_mask",
+    "render_in_frame",
+    "layer_labels",
+    "pixel_frame",
+    "RasterError",
+    "LINE_LAYERS",
 ]

@@ -28,13 +28,13 @@ from lineart.core.ragged import offsets as make_offsets
 from lineart.core.units import Page
 
 if TYPE_CHECKING:
-    from lineart.drawing import Drawing
-    from lineart.drawing import Layer
+    from lineart.drawing import Drawing, Layer
     from lineart.fills.tones import Regions
     from lineart.style.apply import StyledLayer
 
 INKSCAPE_NS = "http://www.inkscape.org/namespaces/inkscape"
 LINEART_NS = "https://github.com/lineart/lineart/ns/1"
+
 
 def _fmt(values: np.ndarray, precision: int) -> np.ndarray:
     """Numbers -> shortest fixed-point strings with at most ``precision`` decimals (no -0)."""
@@ -63,7 +63,7 @@ def path_data(vertices: np.ndarray, offsets: np.ndarray, closed: np.ndarray, pre
     return out
 
 
-def _transform(drawing: "Drawing", page: Page | None) -> tuple[float, float, float, float, float]:
+def _transform(drawing: Drawing, page: Page | None) -> tuple[float, float, float, float, float]:
     """(scale, tx, ty, doc_w, doc_h): document coordinates = scale * pixel + (tx, ty)."""
     if getattr(drawing, "page", None) is not None:  # already in mm on its page (plot, sheet)
         return 1.0, 0.0, 0.0, drawing.page.width_mm, drawing.page.height_mm
@@ -71,8 +71,11 @@ def _transform(drawing: "Drawing", page: Page | None) -> tuple[float, float, flo
         return 1.0, 0.0, 0.0, float(drawing.width), float(drawing.height)
     if page.fit == "content":
         allv = [layer.paths.vertices for layer in drawing.layers if len(layer.paths.vertices)]
-        allv += [layer.regions.bounds for layer in drawing.layers
-                 if layer.kind == "regions" and layer.regions is not None and layer.regions.bounds is not None]
+        allv += [
+            layer.regions.bounds
+            for layer in drawing.layers
+            if layer.kind == "regions" and layer.regions is not None and layer.regions.bounds is not None
+        ]
         if allv:
             v = np.concatenate(allv)
             x0, y0 = v.min(axis=0)
@@ -131,13 +134,13 @@ class Frame:
     page: Page | None
     precision: int
     style: Any = None
-    styled: "dict[str, StyledLayer] | None" = None
+    styled: dict[str, StyledLayer] | None = None
 
     @property
     def mm(self) -> bool:
         return self.page is not None
 
-    def metadata(self, drawing: "Drawing") -> dict[str, Any]:
+    def metadata(self, drawing: Drawing) -> dict[str, Any]:
         """The lineart metadata of the document (camera, settings, units, page transform)."""
         from lineart.core.version import __version__
 
@@ -147,9 +150,13 @@ class Frame:
             "camera": drawing.camera.to_dict(),
             "settings": drawing.settings,
             "units": "mm" if self.mm else "px",
-            "page": None if page is None else {
-                "width_mm": page.width_mm, "height_mm": page.height_mm,
-                "margin_mm": page.margin_mm, "fit": page.fit,
+            "page": None
+            if page is None
+            else {
+                "width_mm": page.width_mm,
+                "height_mm": page.height_mm,
+                "margin_mm": page.margin_mm,
+                "fit": page.fit,
                 "transform": [self.s, self.tx, self.ty],
             },
         }
@@ -158,9 +165,17 @@ class Frame:
         return info
 
 
-def document_frame(drawing: "Drawing", *, page: Page | str | None = None, landscape: bool = False,
-                   margin_mm: float = 10.0, fit: str = "image", precision: int | None = None,
-                   stroke_widths: dict[str, float] | None = None, style: Any = None) -> Frame:
+def document_frame(
+    drawing: Drawing,
+    *,
+    page: Page | str | None = None,
+    landscape: bool = False,
+    margin_mm: float = 10.0,
+    fit: str = "image",
+    precision: int | None = None,
+    stroke_widths: dict[str, float] | None = None,
+    style: Any = None,
+) -> Frame:
     """The page, transform and styled layers of ``drawing`` for a document writer (options as
     for :func:`to_svg`); shared by the SVG, PDF and DXF writers so they draw the same thing."""
     if isinstance(page, str):
@@ -187,10 +202,18 @@ def document_frame(drawing: "Drawing", *, page: Page | str | None = None, landsc
     return Frame(s, tx, ty, doc_w, doc_h, page, precision, style, styled)
 
 
-def to_svg(drawing: "Drawing", *, page: Page | str | None = None, landscape: bool = False,
-           margin_mm: float = 10.0, fit: str = "image", precision: int | None = None,
-           stroke_widths: dict[str, float] | None = None, layers: list[str] | None = None,
-           style: Any = None) -> str:
+def to_svg(
+    drawing: Drawing,
+    *,
+    page: Page | str | None = None,
+    landscape: bool = False,
+    margin_mm: float = 10.0,
+    fit: str = "image",
+    precision: int | None = None,
+    stroke_widths: dict[str, float] | None = None,
+    layers: list[str] | None = None,
+    style: Any = None,
+) -> str:
     """Serialize ``drawing`` as SVG text (see module docstring).
 
     ``stroke_widths``: per-layer width in the document unit (px, or mm in page mode).
@@ -198,12 +221,30 @@ def to_svg(drawing: "Drawing", *, page: Page | str | None = None, landscape: boo
     ``style``: a line style (:func:`lineart.styles.load`: preset name, ``.toml`` path, dict or
     Style; default ``drawing.style``); None writes the plain default strokes.
     """
-    import svgwrite
     from xml.etree import ElementTree as ET
 
-    fr = document_frame(drawing, page=page, landscape=landscape, margin_mm=margin_mm, fit=fit,
-                        precision=precision, stroke_widths=stroke_widths, style=style)
-    s, tx, ty, doc_w, doc_h, mm, precision, styled = fr.s, fr.tx, fr.ty, fr.doc_w, fr.doc_h, fr.mm, fr.precision, fr.styled
+    import svgwrite
+
+    fr = document_frame(
+        drawing,
+        page=page,
+        landscape=landscape,
+        margin_mm=margin_mm,
+        fit=fit,
+        precision=precision,
+        stroke_widths=stroke_widths,
+        style=style,
+    )
+    s, tx, ty, doc_w, doc_h, mm, precision, styled = (
+        fr.s,
+        fr.tx,
+        fr.ty,
+        fr.doc_w,
+        fr.doc_h,
+        fr.mm,
+        fr.precision,
+        fr.styled,
+    )
     size = (f"{doc_w:g}mm", f"{doc_h:g}mm") if mm else (f"{doc_w:g}", f"{doc_h:g}")
     dwg = svgwrite.Drawing(size=size, profile="full", debug=False)
     dwg.attribs["viewBox"] = f"0 0 {doc_w:g} {doc_h:g}"
@@ -250,12 +291,12 @@ def read_metadata(svg_text: str) -> dict[str, Any] | None:
         return None
 
 
-def write_svg(drawing: "Drawing", path: str | Path, **options: Any) -> None:
+def write_svg(drawing: Drawing, path: str | Path, **options: Any) -> None:
     """Write ``drawing`` as an SVG file, atomically; ``options`` as for :func:`to_svg`."""
     atomic_write_text(Path(path), to_svg(drawing, **options))
 
 
-def styled_group(dwg: Any, sl: "StyledLayer", s: float, tx: float, ty: float, mm: bool, precision: int) -> Any:
+def styled_group(dwg: Any, sl: StyledLayer, s: float, tx: float, ty: float, mm: bool, precision: int) -> Any:
     """The Inkscape layer group of a styled layer (svgwrite), in document units: coordinates
     ``s * px + (tx, ty)``, widths ``s * px``. Plain strokes as ``<path fill="none">`` (width
     on the layer group when all are equal, else on sub-groups per width); the outlines of the
@@ -280,8 +321,9 @@ def styled_group(dwg: Any, sl: "StyledLayer", s: float, tx: float, ty: float, mm
         n_coords = np.bincount(ring_of, minlength=len(rings))
         keep = np.ones(len(coords), dtype=bool)
         keep[np.cumsum(n_coords) - 1] = False  # each ring's repeated last point
-        d_rings = path_data(coords[keep] * s + shift, make_offsets(n_coords - 1),
-                            np.ones(len(rings), dtype=bool), precision)
+        d_rings = path_data(
+            coords[keep] * s + shift, make_offsets(n_coords - 1), np.ones(len(rings), dtype=bool), precision
+        )
         starts = np.flatnonzero(np.concatenate([[True], ring_poly[1:] != ring_poly[:-1]]))
         ends = np.concatenate([starts[1:], [len(rings)]])
         for a, b in zip(starts.tolist(), ends.tolist()):
@@ -322,13 +364,13 @@ def styled_group(dwg: Any, sl: "StyledLayer", s: float, tx: float, ty: float, mm
     return g
 
 
-def regions_group(dwg: Any, layer: "Layer", scale: float, tx: float, ty: float, mm: bool, precision: int) -> Any:
+def regions_group(dwg: Any, layer: Layer, scale: float, tx: float, ty: float, mm: bool, precision: int) -> Any:
     """The Inkscape layer of a ``regions`` layer: ``<g id="layer-tones">`` holding one
     sub-layer per tone present (dark to light), each with one filled ``<path>`` per material
     (``fill-rule="evenodd"``, no stroke). Returns None when there is nothing to draw."""
     import shapely
 
-    regs: "Regions | None" = layer.regions
+    regs: Regions | None = layer.regions
     if regs is None or len(regs) == 0:
         return None
     g = dwg.g(id=f"layer-{layer.name}")

@@ -31,7 +31,7 @@ def _vpype() -> Any:
 PX_PER_MM = 96.0 / 25.4
 
 
-def layer_ids(drawing: "Any") -> list[int]:
+def layer_ids(drawing: Any) -> list[int]:
     """The vpype layer id of every layer: its pen number when the layers are numbered pens
     (``1-silhouette``), else its position (1, 2, ...), as ``vpype read`` numbers the groups."""
     pens = drawing.settings.get("plot", {}).get("pen_layers", False)
@@ -42,7 +42,7 @@ def layer_ids(drawing: "Any") -> list[int]:
     return out
 
 
-def to_document(drawing: "Any") -> "Any":
+def to_document(drawing: Any) -> Any:
     """A :class:`vpype.Document` (CSS pixels) with one layer per polyline layer of ``drawing``,
     which must be laid out on its page in mm (``plot=True`` in :func:`lineart.make`, or
     :func:`lineart.plot.prepare.prepare`)."""
@@ -85,8 +85,14 @@ def _paper_name(width_mm: float, height_mm: float) -> str:
     raise OptionError(f"HPGL needs a standard paper size (A3, A4, letter ...), not {width_mm:g}x{height_mm:g} mm")
 
 
-def hpgl_string(drawing: "Any", device: str = "hp7475a", *, paper: str | None = None,
-                velocity: int | None = None, center: bool = False) -> tuple[str, list[str]]:
+def hpgl_string(
+    drawing: Any,
+    device: str = "hp7475a",
+    *,
+    paper: str | None = None,
+    velocity: int | None = None,
+    center: bool = False,
+) -> tuple[str, list[str]]:
     """HPGL for a drawing on a page, written by vpype's HPGL writer for ``device`` (one of
     vpype's configured plotters, e.g. ``hp7475a``, ``hp7440a``, ``designmate``). ``paper``
     defaults to the drawing's page (``a4``, ``a3``, ``letter`` ...). Returns ``(text, notes)``:
@@ -106,16 +112,31 @@ def hpgl_string(drawing: "Any", device: str = "hp7475a", *, paper: str | None = 
     doc = to_document(drawing)
     out = io.StringIO()
     try:
-        vp.write_hpgl(out, doc, page_size=paper, landscape=pg.width_mm > pg.height_mm, center=center,
-                      device=device, velocity=velocity, quiet=True)
+        vp.write_hpgl(
+            out,
+            doc,
+            page_size=paper,
+            landscape=pg.width_mm > pg.height_mm,
+            center=center,
+            device=device,
+            velocity=velocity,
+            quiet=True,
+        )
     except ValueError as exc:
         raise OptionError(f"HPGL: {exc}") from None
     notes = [s for s in (plotter.info, paper_cfg.info) if s]
     return out.getvalue(), notes
 
 
-def write_hpgl(drawing: "Any", path: str | Path, device: str = "hp7475a", paper: str | None = None,
-               velocity: int | None = None, center: bool = False, **_svg_options: Any) -> list[str]:
+def write_hpgl(
+    drawing: Any,
+    path: str | Path,
+    device: str = "hp7475a",
+    paper: str | None = None,
+    velocity: int | None = None,
+    center: bool = False,
+    **_svg_options: Any,
+) -> list[str]:
     """Write :func:`hpgl_string` atomically; returns vpype's notes for the plotter (also added
     to ``drawing.warnings``). SVG write options (page, precision) do not apply and are ignored."""
     from lineart.core.atomic import atomic_write_text

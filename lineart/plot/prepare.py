@@ -35,8 +35,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from lineart.core.errors import OptionError
-from lineart.core.pathops import DEFAULT_CORNER_DEG, dash, dedupe, drop_short, merge_touching, pen_up_length, simplify
 from lineart.core.overlap import cut_coincident, join_ends, join_fragments
+from lineart.core.pathops import DEFAULT_CORNER_DEG, dash, dedupe, drop_short, merge_touching, pen_up_length, simplify
 from lineart.core.paths import Paths
 from lineart.plot.layout import on_page, page_for, page_transform, parse_scale
 from lineart.plot.order import order_paths
@@ -70,9 +70,6 @@ def _squeeze(paths: Paths) -> Paths:
         return paths
     counts = np.bincount(pid[~rep], minlength=len(paths))
     return Paths(v[~rep], np.concatenate([[0], np.cumsum(counts)]).astype(np.int64), paths.closed & (counts >= 3))
-
-
-
 
 
 # --------------------------------------------------------------------------- pages and pens
@@ -136,15 +133,30 @@ def assign_pens(names: list[str], pens: dict[str, int] | None = None) -> list[in
 # --------------------------------------------------------------------------- the whole thing
 
 
-def prepare(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: bool = False,
-            margin_mm: float = 10.0, fit: str = "image", scale: str | float | None = None,
-            simplify_mm: float = DEFAULT_SIMPLIFY_MM, corner_deg: float = DEFAULT_CORNER_DEG,
-            min_length_mm: float = 0.0, dedupe_segments: bool = True, optimize: bool = True,
-            merge: bool = True, dashes: bool = True, pen_layers: bool = False,
-            pens: str | dict[str, int] | None = None, widths_mm: dict[str, float] | None = None,
-            start_mm: tuple[float, float] = (0.0, 0.0), precision: int = 3,
-            style: Any = None, min_stroke_mm: float = DEFAULT_MIN_STROKE_MM,
-            coincide_mm: float | None = None) -> "Drawing":
+def prepare(
+    drawing: Drawing,
+    page: Page | str | None = "A4",
+    *,
+    landscape: bool = False,
+    margin_mm: float = 10.0,
+    fit: str = "image",
+    scale: str | float | None = None,
+    simplify_mm: float = DEFAULT_SIMPLIFY_MM,
+    corner_deg: float = DEFAULT_CORNER_DEG,
+    min_length_mm: float = 0.0,
+    dedupe_segments: bool = True,
+    optimize: bool = True,
+    merge: bool = True,
+    dashes: bool = True,
+    pen_layers: bool = False,
+    pens: str | dict[str, int] | None = None,
+    widths_mm: dict[str, float] | None = None,
+    start_mm: tuple[float, float] = (0.0, 0.0),
+    precision: int = 3,
+    style: Any = None,
+    min_stroke_mm: float = DEFAULT_MIN_STROKE_MM,
+    coincide_mm: float | None = None,
+) -> Drawing:
     """A plot-ready copy of ``drawing``, laid out on ``page`` in millimetres (see the module
     docstring for what that means).
 
@@ -169,8 +181,12 @@ def prepare(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
     """
     from lineart.drawing import Drawing, Layer
 
-    for name, val in (("simplify", simplify_mm), ("min-length", min_length_mm), ("min-stroke", min_stroke_mm),
-                      ("coincide", 0.0 if coincide_mm is None else coincide_mm)):
+    for name, val in (
+        ("simplify", simplify_mm),
+        ("min-length", min_length_mm),
+        ("min-stroke", min_stroke_mm),
+        ("coincide", 0.0 if coincide_mm is None else coincide_mm),
+    ):
         if not (val >= 0 and math.isfinite(val)):
             raise OptionError(f"{name} must be 0 or more mm, got {val}")
     if not 0 < corner_deg <= 180:
@@ -209,8 +225,10 @@ def prepare(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
         if dedupe_segments:
             items, r3 = dedupe(items, precision)
             removed += r3
-    tols = [float(coincide_mm) if coincide_mm is not None else 0.5 * float(layer.style.get("width_mm") or PEN_MM)
-            for layer in layers]
+    tols = [
+        float(coincide_mm) if coincide_mm is not None else 0.5 * float(layer.style.get("width_mm") or PEN_MM)
+        for layer in layers
+    ]
     overlap_mm = 0.0
     if dedupe_segments and max(tols, default=0.0) > 0:
         own = [int(layer.style.get("passes") or 1) <= 1 for layer in layers]  # passes fill one stroke
@@ -220,12 +238,13 @@ def prepare(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
                 # a stroke's passes cut apart: its pieces join again where their ends meet across
                 # the stroke (within the widest gap between two of its passes)
                 gap = (int(layer.style["passes"]) - 1) * float(layer.style.get("pass_spacing_mm") or 2.0 * tols[i])
-                items[i] = join_ends(items[i], 1.01 * gap + 10.0 ** -precision, group=sources[i])[0]
+                items[i] = join_ends(items[i], 1.01 * gap + 10.0**-precision, group=sources[i])[0]
     n_joined = n_dropped = 0
     if min_stroke_mm > 0:
         for i in range(len(items)):
-            items[i], nj, nd = join_fragments(items[i], min_stroke_mm, max(tols[i], 10.0 ** -precision),
-                                               drop_below=min(min_stroke_mm, 2.0 * tols[i]))
+            items[i], nj, nd = join_fragments(
+                items[i], min_stroke_mm, max(tols[i], 10.0**-precision), drop_below=min(min_stroke_mm, 2.0 * tols[i])
+            )
             n_joined += nj
             n_dropped += nd
     if dedupe_segments and (overlap_mm > 0 or n_joined):  # cut points and joins on the output grid
@@ -262,20 +281,30 @@ def prepare(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
         kind = "hatch" if all(layers[i].kind == "hatch" for i in idx) else "lines"
         out_layers.append(Layer(name, paths, kind=kind, style=style))
         t = _layer_travel(paths)
-        t.update(pen=pen, sources=[names[i] for i in idx],
-                 pen_up_input_mm=float(sum(before[names[i]]["pen_up_mm"] for i in idx)),
-                 pen_up_unordered_mm=unordered)
+        t.update(
+            pen=pen,
+            sources=[names[i] for i in idx],
+            pen_up_input_mm=float(sum(before[names[i]]["pen_up_mm"] for i in idx)),
+            pen_up_unordered_mm=unordered,
+        )
         per_layer[name] = t
     if not use_pens and any(re.search(r"\d", layer.name) for layer in out_layers):
-        placed.warnings.append("layer names with digits are renumbered by vpype and AxiDraw; "
-                               "use pen layers (--pen-layers) to number them")
+        placed.warnings.append(
+            "layer names with digits are renumbered by vpype and AxiDraw; use pen layers (--pen-layers) to number them"
+        )
     settings = dict(placed.settings)
     settings["plot"] = {
-        "simplify_mm": float(simplify_mm), "corner_deg": float(corner_deg),
-        "min_length_mm": float(min_length_mm), "dedupe": bool(dedupe_segments),
-        "optimize": bool(optimize), "merge": bool(merge), "dashes": bool(dashes),
-        "pen_layers": bool(use_pens), "pens": {k: int(v) for k, v in pen_map.items()},
-        "precision": int(precision), "min_stroke_mm": float(min_stroke_mm),
+        "simplify_mm": float(simplify_mm),
+        "corner_deg": float(corner_deg),
+        "min_length_mm": float(min_length_mm),
+        "dedupe": bool(dedupe_segments),
+        "optimize": bool(optimize),
+        "merge": bool(merge),
+        "dashes": bool(dashes),
+        "pen_layers": bool(use_pens),
+        "pens": {k: int(v) for k, v in pen_map.items()},
+        "precision": int(precision),
+        "min_stroke_mm": float(min_stroke_mm),
         "coincide_mm": None if coincide_mm is None else float(coincide_mm),
     }
     stats = dict(placed.stats)
@@ -291,8 +320,14 @@ def prepare(drawing: "Drawing", page: "Page | str | None" = "A4", *, landscape: 
         "vertices_before_simplify": n_vertices_in,
         "vertices": int(sum(len(layer.paths.vertices) for layer in out_layers)),
     }
-    return Drawing(camera=placed.camera, layers=out_layers, settings=settings, stats=stats,
-                   warnings=list(placed.warnings), page=placed.page)
+    return Drawing(
+        camera=placed.camera,
+        layers=out_layers,
+        settings=settings,
+        stats=stats,
+        warnings=list(placed.warnings),
+        page=placed.page,
+    )
 
 
 def _layer_travel(paths: Paths) -> dict[str, Any]:
@@ -309,7 +344,7 @@ def _totals(per_layer: dict[str, dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
-def travel(drawing: "Drawing") -> dict[str, Any]:
+def travel(drawing: Drawing) -> dict[str, Any]:
     """Pen-down length, pen-up length and path count per polyline layer, in the drawing's unit
     (mm on a page, else px): ``{"units", "layers": {name: {...}}, "total": {...}}``. Pen-up is
     the travel between consecutive paths of a layer, as vpype counts it."""
@@ -317,8 +352,11 @@ def travel(drawing: "Drawing") -> dict[str, Any]:
     per = {}
     for layer in drawing.layers:
         if isinstance(layer.paths, Paths) and len(layer.paths):
-            per[layer.name] = {"paths": len(layer.paths), f"pen_down_{unit}": float(layer.paths.length()),
-                               f"pen_up_{unit}": pen_up_length(layer.paths)}
+            per[layer.name] = {
+                "paths": len(layer.paths),
+                f"pen_down_{unit}": float(layer.paths.length()),
+                f"pen_up_{unit}": pen_up_length(layer.paths),
+            }
     total: dict[str, Any] = {}
     for k in ("paths", f"pen_down_{unit}", f"pen_up_{unit}"):
         total[k] = sum(v[k] for v in per.values())

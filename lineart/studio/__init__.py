@@ -22,8 +22,15 @@ from .server import StudioServer, make_server
 _BACKGROUND: dict[tuple, StudioServer] = {}
 
 
-def serve(*meshes: Any, options: Options | None = None, host: str = "127.0.0.1", port: int = 0,
-          open_browser: bool = True, quiet: bool = True, **changes: Any) -> None:
+def serve(
+    *meshes: Any,
+    options: Options | None = None,
+    host: str = "127.0.0.1",
+    port: int = 0,
+    open_browser: bool = True,
+    quiet: bool = True,
+    **changes: Any,
+) -> None:
     """Serve the studio for ``meshes`` (paths or :class:`lineart.Renderer`) until Ctrl-C.
     ``options`` / keyword ``changes`` (:class:`~lineart.options.Options` fields): the start
     camera (``view``, ``size``, ``eye`` ...), the input options and the panel's start values.
@@ -51,16 +58,17 @@ def serve_until_stopped(server: StudioServer, open_browser: bool = True) -> None
         server.session.close()
 
 
-def show(*meshes: Any, width: int = 1200, height: int = 760, options: Options | None = None,
-         **changes: Any) -> Any:
+def show(*meshes: Any, width: int = 1200, height: int = 760, options: Options | None = None, **changes: Any) -> Any:
     """Show the studio in Jupyter: an iframe (``width`` x ``height`` CSS pixels) to a
     background server on 127.0.0.1, started once per set of meshes and options and kept for the
     kernel's life (``options`` / ``changes`` as for :func:`serve`). Returns an
     ``IPython.display.IFrame`` (its ``.src`` is the URL), or the URL as a string when IPython
     is not installed."""
     opts = Options.from_mapping(changes, base=options) if changes else (options or Options())
-    key = (tuple(str(m) if isinstance(m, (str, bytes)) or hasattr(m, "__fspath__") else id(m) for m in meshes),
-           repr(opts))
+    key = (
+        tuple(str(m) if isinstance(m, (str, bytes)) or hasattr(m, "__fspath__") else id(m) for m in meshes),
+        repr(opts),
+    )
     server = _BACKGROUND.get(key)
     if server is None:
         server = make_server(list(meshes), opts)

@@ -21,18 +21,24 @@ from .session import PANEL_GROUPS
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add ``studio`` to ``lineart``'s subparsers (an ``add_subparsers()`` action); returns it."""
-    s = subparsers.add_parser("studio", help="a local web page to orbit a mesh, tune the drawing live and export it",
-                              description="Serve a local page that shows the mesh in WebGL with lineart's drawing of "
-                              "the same camera over it. The camera options give the start camera (800x600 unless "
-                              "--size says otherwise), the input options load the meshes, the others are the start "
-                              "values of the page's panel.")
+    s = subparsers.add_parser(
+        "studio",
+        help="a local web page to orbit a mesh, tune the drawing live and export it",
+        description="Serve a local page that shows the mesh in WebGL with lineart's drawing of "
+        "the same camera over it. The camera options give the start camera (800x600 unless "
+        "--size says otherwise), the input options load the meshes, the others are the start "
+        "values of the page's panel.",
+    )
     # let values such as -0.5,0.6,0.8 through, as `lineart render` does
     s._negative_number_matcher = re.compile(r"^-\.?\d[\d.,eE+-]*$")  # type: ignore[attr-defined]
     s.add_argument("mesh", nargs="+", help="mesh files (anything lineart render reads)")
     g = s.add_argument_group("Server")
     g.add_argument("--port", type=int, default=0, help="port to listen on (default: any free port)")
-    g.add_argument("--host", default="127.0.0.1",
-                   help="address to listen on (default 127.0.0.1; anything else exposes the studio to the network)")
+    g.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="address to listen on (default 127.0.0.1; anything else exposes the studio to the network)",
+    )
     g.add_argument("--no-browser", action="store_true", help="do not open a browser, just print the URL")
     g.add_argument("--verbose", action="store_true", help="log every request on stderr")
     add_arguments(s, "studio", groups=("camera", "input", *PANEL_GROUPS))
@@ -52,8 +58,10 @@ def run(args: argparse.Namespace) -> int:
     options = from_namespace(args)
     check(options)  # the CLI's messages for bad start options, before the meshes are loaded
     if args.host not in ("127.0.0.1", "localhost", "::1"):
-        print(f"lineart: warning: studio listening on {args.host}: anyone who can reach it and has the URL "
-              "can use it", file=sys.stderr)
+        print(
+            f"lineart: warning: studio listening on {args.host}: anyone who can reach it and has the URL can use it",
+            file=sys.stderr,
+        )
     server = make_server(args.mesh, options, host=args.host, port=args.port, quiet=not args.verbose)
     serve_until_stopped(server, open_browser=not args.no_browser)
     return 0

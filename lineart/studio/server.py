@@ -46,9 +46,15 @@ from .session import MAX_PIXELS, MAX_SIDE, Session, Superseded, camera_from_requ
 #: Largest request body accepted, bytes (a style TOML file fits easily).
 MAX_BODY = 1 << 20
 COOKIE = "lineart_studio"
-_TYPES = {".html": "text/html; charset=utf-8", ".js": "text/javascript; charset=utf-8",
-          ".css": "text/css; charset=utf-8", ".png": "image/png", ".svg": "image/svg+xml", ".md": "text/plain; charset=utf-8",
-          "": "text/plain; charset=utf-8"}
+_TYPES = {
+    ".html": "text/html; charset=utf-8",
+    ".js": "text/javascript; charset=utf-8",
+    ".css": "text/css; charset=utf-8",
+    ".png": "image/png",
+    ".svg": "image/svg+xml",
+    ".md": "text/plain; charset=utf-8",
+    "": "text/plain; charset=utf-8",
+}
 _VIEWS = ("front", "back", "left", "right", "top", "bottom", "iso")
 
 
@@ -75,8 +81,9 @@ class StudioServer(ThreadingHTTPServer):
     daemon_threads = True
     allow_reuse_address = True
 
-    def __init__(self, session: Session, host: str = "127.0.0.1", port: int = 0, token: str | None = None,
-                 quiet: bool = True) -> None:
+    def __init__(
+        self, session: Session, host: str = "127.0.0.1", port: int = 0, token: str | None = None, quiet: bool = True
+    ) -> None:
         self.session = session
         self.token = token or secrets.token_urlsafe(24)
         self.quiet = quiet
@@ -124,7 +131,7 @@ class StudioHandler(BaseHTTPRequestHandler):
     server_version = "lineart-studio"
     sys_version = ""
 
-    def log_message(self, format: str, *args: Any) -> None:  # noqa: A002 - the base class's name
+    def log_message(self, format: str, *args: Any) -> None:
         if not self.server.quiet:
             sys.stderr.write(f"lineart studio: {self.address_string()} {format % args}\n")
 
@@ -143,7 +150,7 @@ class StudioHandler(BaseHTTPRequestHandler):
         cookie = SimpleCookie()
         try:
             cookie.load(self.headers.get("Cookie") or "")
-        except Exception:  # a malformed cookie header is just no cookie
+        except Exception:  # noqa: BLE001 - a malformed cookie header is just no cookie
             pass
         if COOKIE in cookie:
             given.append(cookie[COOKIE].value)
@@ -157,9 +164,11 @@ class StudioHandler(BaseHTTPRequestHandler):
         self.send_header("Cache-Control", "no-store")
         self.send_header("X-Content-Type-Options", "nosniff")
         self.send_header("Referrer-Policy", "no-referrer")
-        self.send_header("Content-Security-Policy",
-                         "default-src 'self'; img-src 'self' data: blob:; style-src 'self' 'unsafe-inline'; "
-                         "connect-src 'self'; frame-ancestors 'self' http://localhost:* http://127.0.0.1:*")
+        self.send_header(
+            "Content-Security-Policy",
+            "default-src 'self'; img-src 'self' data: blob:; style-src 'self' 'unsafe-inline'; "
+            "connect-src 'self'; frame-ancestors 'self' http://localhost:* http://127.0.0.1:*",
+        )
         for k, v in (extra or {}).items():
             self.send_header(k, v)
         if self.close_connection:
@@ -199,19 +208,19 @@ class StudioHandler(BaseHTTPRequestHandler):
             raise _HTTPError(400, "request body is not valid JSON") from None
 
     # ------------------------------------------------------------------ dispatch
-    def do_HEAD(self) -> None:  # noqa: N802 - http.server's naming
+    def do_HEAD(self) -> None:
         self.do_GET()
 
-    def do_GET(self) -> None:  # noqa: N802
+    def do_GET(self) -> None:
         self._dispatch("GET")
 
-    def do_POST(self) -> None:  # noqa: N802
+    def do_POST(self) -> None:
         self._dispatch("POST")
 
-    def do_PUT(self) -> None:  # noqa: N802
+    def do_PUT(self) -> None:
         self._dispatch("PUT")
 
-    def do_DELETE(self) -> None:  # noqa: N802
+    def do_DELETE(self) -> None:
         self._dispatch("DELETE")
 
     def _dispatch(self, method: str) -> None:
@@ -222,7 +231,9 @@ class StudioHandler(BaseHTTPRequestHandler):
             if not self._token_ok(query):
                 if method == "POST":
                     self.close_connection = True
-                raise _HTTPError(403, "forbidden: this page needs the session token (open the URL lineart studio printed)")
+                raise _HTTPError(
+                    403, "forbidden: this page needs the session token (open the URL lineart studio printed)"
+                )
             route = parts.path
             if method == "GET" and route in ("/", "/index.html"):
                 return self._index(query)
@@ -232,7 +243,7 @@ class StudioHandler(BaseHTTPRequestHandler):
             if method == "GET" and route == "/api/session":
                 return self._json(200, self._session_info())
             if method == "GET" and route.startswith("/api/mesh/"):
-                return self._mesh(route[len("/api/mesh/"):])
+                return self._mesh(route[len("/api/mesh/") :])
             if method == "POST" and route == "/api/view":
                 return self._view(self._body())
             if method == "POST" and route == "/api/render":
@@ -246,7 +257,7 @@ class StudioHandler(BaseHTTPRequestHandler):
             self._error(exc)
         except (BrokenPipeError, ConnectionResetError):
             self.close_connection = True
-        except Exception as exc:  # never let one request take the server down
+        except Exception as exc:  # noqa: BLE001 - never let one request take the server down
             import traceback
 
             traceback.print_exc()
@@ -331,20 +342,23 @@ class StudioHandler(BaseHTTPRequestHandler):
             return self._json(409, {"superseded": True, "error": "superseded by a newer request"})
         except LineartError as exc:
             raise _HTTPError(400, str(exc), getattr(exc, "field", None)) from None
-        except Exception as exc:
+        except Exception as exc:  # noqa: BLE001 - a failing render is reported, the server stays up
             raise _HTTPError(500, str(exc)) from None
         d = result.drawing
-        self._json(200, {
-            "svg": result.svg,
-            "seconds": result.seconds,
-            "request_seconds": time.perf_counter() - t,
-            "generation": result.generation,
-            "camera": cam.to_dict(),
-            "camera_json": cam.to_json() + "\n",
-            "command": command_line(opts, slot.path),
-            "layers": [{"name": layer.name, "kind": layer.kind, "count": len(layer)} for layer in d.layers],
-            "warnings": list(d.warnings),
-        })
+        self._json(
+            200,
+            {
+                "svg": result.svg,
+                "seconds": result.seconds,
+                "request_seconds": time.perf_counter() - t,
+                "generation": result.generation,
+                "camera": cam.to_dict(),
+                "camera_json": cam.to_json() + "\n",
+                "command": command_line(opts, slot.path),
+                "layers": [{"name": layer.name, "kind": layer.kind, "count": len(layer)} for layer in d.layers],
+                "warnings": list(d.warnings),
+            },
+        )
 
     def _export(self, data: Any) -> None:
         slot, cam, opts = self._prepare(data)
@@ -383,8 +397,16 @@ class StudioHandler(BaseHTTPRequestHandler):
         self._send(200, body, ctype, {"Content-Disposition": f'attachment; filename="{filename}"'})
 
 
-def make_server(meshes: list[Any], options: Options | None = None, *, host: str = "127.0.0.1", port: int = 0,
-                token: str | None = None, quiet: bool = True, style_dir: Path | None = None) -> StudioServer:
+def make_server(
+    meshes: list[Any],
+    options: Options | None = None,
+    *,
+    host: str = "127.0.0.1",
+    port: int = 0,
+    token: str | None = None,
+    quiet: bool = True,
+    style_dir: Path | None = None,
+) -> StudioServer:
     """Load ``meshes`` (paths or :class:`lineart.recipe.Renderer`) with the input ``options``,
     build their Embree scenes and bind the server (``port`` 0: any free port). ``options``: the
     start options (see :class:`~lineart.studio.session.Session`: start camera and panel values)."""

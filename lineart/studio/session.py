@@ -81,8 +81,9 @@ def input_options(options: Options) -> Options:
     return DEFAULTS.replace(**keep)
 
 
-def parse_request(values: Any, base: Options, allowed_paths: Mapping[str, set[str]] | None = None,
-                  style_dir: Path | None = None) -> Options:
+def parse_request(
+    values: Any, base: Options, allowed_paths: Mapping[str, set[str]] | None = None, style_dir: Path | None = None
+) -> Options:
     """A request's panel values (``{field name: value}``, as the page sends them) parsed over
     ``base`` by :meth:`Options.from_mapping` and checked by :func:`lineart.recipe.check`. A
     ``style`` given as ``{"name": ..., "toml": TEXT}`` (an uploaded file) is stored in
@@ -96,19 +97,31 @@ def parse_request(values: Any, base: Options, allowed_paths: Mapping[str, set[st
         if name not in _ALL_NAMES:
             raise _blamed(OptionError(f"unknown option {key!r}"), None)
         if name not in _PANEL_NAMES:
-            raise _blamed(OptionError(f"option {key!r} is not one of the studio's panel options "
-                                      "(camera and input options are given when it starts)"), None)
+            raise _blamed(
+                OptionError(
+                    f"option {key!r} is not one of the studio's panel options "
+                    "(camera and input options are given when it starts)"
+                ),
+                None,
+            )
         given[name] = value
     if isinstance(given.get("style"), Mapping):
         given["style"] = store_style(given["style"], style_dir)
     allowed = allowed_paths or {}
     for name in _PATH_FIELDS:
         value = given.get(name)
-        if value is not None and not (name == "style" and _is_preset_or_stored(value, style_dir)) \
-                and value not in allowed.get(name, set()):
-            raise _blamed(OptionError(f"{_options.field(name).flag} {value!r}: the studio only opens the files it was "
-                                      "started with" + (" (upload a style file in the panel)" if name == "style" else "")),
-                          name)
+        if (
+            value is not None
+            and not (name == "style" and _is_preset_or_stored(value, style_dir))
+            and value not in allowed.get(name, set())
+        ):
+            raise _blamed(
+                OptionError(
+                    f"{_options.field(name).flag} {value!r}: the studio only opens the files it was "
+                    "started with" + (" (upload a style file in the panel)" if name == "style" else "")
+                ),
+                name,
+            )
     try:
         opts = Options.from_mapping(given, base=base)
         check(opts)
@@ -188,8 +201,10 @@ def camera_from_request(data: Any) -> Camera:
     :class:`~lineart.core.errors.CameraError`."""
     cam = Camera.from_dict(data)
     if cam.width > MAX_SIDE or cam.height > MAX_SIDE or cam.width * cam.height > MAX_PIXELS:
-        raise CameraError(f"image {cam.width}x{cam.height} is too large for the studio "
-                          f"(at most {MAX_SIDE} pixels a side and {MAX_PIXELS} in all)")
+        raise CameraError(
+            f"image {cam.width}x{cam.height} is too large for the studio "
+            f"(at most {MAX_SIDE} pixels a side and {MAX_PIXELS} in all)"
+        )
     return cam
 
 
@@ -267,11 +282,18 @@ class MeshSlot:
     def info(self) -> dict[str, Any]:
         mesh = self.renderer.mesh
         lo, hi = mesh.bounds
-        return {"index": self.index, "name": Path(self.path).name, "path": self.path,
-                "faces": int(mesh.n_faces), "vertices": int(len(mesh.vertices)), "up_axis": mesh.up_axis,
-                "up": [float(x) for x in self.renderer.camera(view="front").up],
-                "bounds": [[float(x) for x in lo], [float(x) for x in hi]],
-                "centre": [float(x) for x in self.centre], "warnings": list(self.renderer.warnings)}
+        return {
+            "index": self.index,
+            "name": Path(self.path).name,
+            "path": self.path,
+            "faces": int(mesh.n_faces),
+            "vertices": int(len(mesh.vertices)),
+            "up_axis": mesh.up_axis,
+            "up": [float(x) for x in self.renderer.camera(view="front").up],
+            "bounds": [[float(x) for x in lo], [float(x) for x in hi]],
+            "centre": [float(x) for x in self.centre],
+            "warnings": list(self.renderer.warnings),
+        }
 
     def view(self, name: str, size: tuple[int, int], ortho: bool = False, fov_deg: float | None = None) -> Camera:
         """A named view, framed as ``lineart render --view``. Raises :class:`LineartError`."""
@@ -279,8 +301,9 @@ class MeshSlot:
         return camera_from_request(cam.to_dict())
 
     # -- rendering
-    def render(self, camera: Camera, options: Options, final: bool = False,
-               timeout: float = RENDER_TIMEOUT_S) -> Result:
+    def render(
+        self, camera: Camera, options: Options, final: bool = False, timeout: float = RENDER_TIMEOUT_S
+    ) -> Result:
         """Draw ``camera`` with ``options`` on this mesh's worker: their :func:`overlay_options`
         and :func:`shown_svg`, or (``final``) all of them and the SVG ``lineart render`` writes.
         Raises :class:`Superseded` when a newer request replaced this one, the render's own
@@ -333,7 +356,7 @@ class MeshSlot:
                 job.result = Result(drawing, job.options, job.camera, svg, job.seconds, job.generation)
             except LineartError as exc:
                 job.error = exc
-            except Exception as exc:  # a bug in one render must not stop the worker
+            except Exception as exc:  # noqa: BLE001 - a bug in one render must not stop the worker
                 traceback.print_exc()
                 job.error = RuntimeError(f"render failed: {type(exc).__name__}: {exc}")
             with self._cond:

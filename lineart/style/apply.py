@@ -23,8 +23,8 @@ import numpy as np
 
 import lineart.core.polylines as polylines
 import lineart.style.brush as brush
-from lineart.core.paths import Paths
 from lineart.core.errors import OptionError
+from lineart.core.paths import Paths
 from lineart.style.model import CSS_MM_PER_PX, LayerStyle, Length, LineStyle
 from lineart.style.presets import load
 
@@ -37,7 +37,8 @@ class StyledLayer:
     """One layer drawn with a style, in image pixels: ``strokes`` constant-width paths with
     ``widths`` (n,) px each, ``dash``/``dash_offset`` px for ``stroke-dasharray`` (empty when
     dashes are geometry), ``outline`` the filled outlines of the varying-width strokes ((m,)
-    shapely Polygons, see :func:`lineart.style.brush.outline`; None: none), and ``style`` (the filled-in :class:`LayerStyle`). For plot mode the
+    shapely Polygons, see :func:`lineart.style.brush.outline`; None: none), and ``style`` (the
+    filled-in :class:`LayerStyle`). For plot mode the
     varying-width strokes stay polylines: ``varying`` with per-vertex widths ``vary_width``."""
 
     name: str
@@ -64,12 +65,15 @@ class _Ends:
     junctions, not free ends, and are not tapered. One spatial index over every segment of the
     drawing's line layers."""
 
-    def __init__(self, drawing: "Drawing", tol_px: float = 0.5) -> None:
+    def __init__(self, drawing: Drawing, tol_px: float = 0.5) -> None:
         import shapely
 
         self.tol = tol_px
-        items = [(layer.name, layer.paths) for layer in drawing.layers
-                 if layer.kind == "lines" and isinstance(layer.paths, Paths) and len(layer.paths)]
+        items = [
+            (layer.name, layer.paths)
+            for layer in drawing.layers
+            if layer.kind == "lines" and isinstance(layer.paths, Paths) and len(layer.paths)
+        ]
         self.names = [n for n, _ in items]
         segs, owner_layer, owner_path = [], [], []
         for li, (_, paths) in enumerate(items):
@@ -131,7 +135,7 @@ def _smooth_flags(lines: polylines.Lines, flag: np.ndarray, min_len: float) -> n
     return out
 
 
-def _depth_range(drawing: "Drawing") -> tuple[float, float]:
+def _depth_range(drawing: Drawing) -> tuple[float, float]:
     """The camera depths of the drawing's nearest and farthest line ("auto" near and far): over
     the ends of all its pieces when it has them, else over its line layers' vertices."""
     st = drawing.strokes
@@ -140,17 +144,22 @@ def _depth_range(drawing: "Drawing") -> tuple[float, float]:
             return 0.0, 1.0
         _, z = drawing.camera.project(st.world.reshape(-1, 3))
         return float(np.min(z)), float(np.max(z))
-    depths = [layer.paths.attrs["depth"] for layer in drawing.layers
-              if isinstance(layer.paths, Paths) and len(layer.paths.attrs.get("depth", ()))]
+    depths = [
+        layer.paths.attrs["depth"]
+        for layer in drawing.layers
+        if isinstance(layer.paths, Paths) and len(layer.paths.attrs.get("depth", ()))
+    ]
     if not depths:
         return 0.0, 1.0
     return float(min(d.min() for d in depths)), float(max(d.max() for d in depths))
 
 
-def _has_depth(drawing: "Drawing") -> bool:
+def _has_depth(drawing: Drawing) -> bool:
     """Some line layer of ``drawing`` carries per-vertex depths."""
-    return any(layer.kind == "lines" and isinstance(layer.paths, Paths) and "depth" in layer.paths.attrs
-               for layer in drawing.layers)
+    return any(
+        layer.kind == "lines" and isinstance(layer.paths, Paths) and "depth" in layer.paths.attrs
+        for layer in drawing.layers
+    )
 
 
 def _widths_equal(w: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -165,9 +174,18 @@ def _widths_equal(w: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, np.nd
     return const, np.where(np.isfinite(hi), hi, 0.0)
 
 
-def style_layer(drawing: "Drawing", layer: "Layer", ls: LayerStyle, style: LineStyle, *, mm_per_px: float,
-                plot: bool = False, depth_range: tuple[float, float] | None = None,
-                width_override: Length | None = None, ends: "_Ends | None" = None) -> StyledLayer:
+def style_layer(
+    drawing: Drawing,
+    layer: Layer,
+    ls: LayerStyle,
+    style: LineStyle,
+    *,
+    mm_per_px: float,
+    plot: bool = False,
+    depth_range: tuple[float, float] | None = None,
+    width_override: Length | None = None,
+    ends: _Ends | None = None,
+) -> StyledLayer:
     """Apply the filled-in layer style ``ls`` to one polyline layer (see :class:`StyledLayer`).
     ``mm_per_px``: paper millimetres per image pixel (for ``mm`` lengths); ``plot``: dashes
     default to geometry and varying widths stay polylines."""
@@ -196,7 +214,9 @@ def style_layer(drawing: "Drawing", layer: "Layer", ls: LayerStyle, style: LineS
         if cam.perspective and len(lines.xy) > 1:
             ratio = np.zeros(len(zv))
             ratio[:-1] = np.abs(np.log(np.maximum(zv[1:], 1e-300) / np.maximum(zv[:-1], 1e-300)))
-            lines = polylines.subdivide(lines.with_attrs(**attrs), parts=np.ceil(ratio / math.log(1.05)).astype(np.int64))
+            lines = polylines.subdivide(
+                lines.with_attrs(**attrs), parts=np.ceil(ratio / math.log(1.05)).astype(np.int64)
+            )
             attrs = dict(lines.attrs)
     else:
         needs_depth = False
@@ -223,8 +243,9 @@ def style_layer(drawing: "Drawing", layer: "Layer", ls: LayerStyle, style: LineS
     groups: list[tuple[polylines.Lines, float]] = []
     if outer is not None and len(lines.xy):
         seg = np.floor(lines.attrs["_seg"]).astype(np.int64)
-        lines = polylines.Lines(lines.xy, lines.offsets, lines.closed,
-                                {k: v for k, v in lines.attrs.items() if k != "_seg"})
+        lines = polylines.Lines(
+            lines.xy, lines.offsets, lines.closed, {k: v for k, v in lines.attrs.items() if k != "_seg"}
+        )
         valid = lines.segment_starts()
         flag = valid & outer[seg].astype(bool)
         flag = _smooth_flags(lines, flag, 4.0 * max(outer_w, width))
@@ -235,9 +256,21 @@ def style_layer(drawing: "Drawing", layer: "Layer", ls: LayerStyle, style: LineS
     if ls.sketch:
         seq = np.random.SeedSequence([int(style.seed), zlib.crc32(layer.name.encode("utf-8"))])
         seeds = seq.spawn(len(groups))
-        groups = [(brush.sketch(g, strokes=int(ls.sketch), amplitude=px(ls.sketch_amplitude),
-                                overshoot=px(ls.sketch_overshoot), wavelength=px(ls.sketch_wavelength),
-                                seed=sd, extrapolate=("ds", "de")), w) for (g, w), sd in zip(groups, seeds)]
+        groups = [
+            (
+                brush.sketch(
+                    g,
+                    strokes=int(ls.sketch),
+                    amplitude=px(ls.sketch_amplitude),
+                    overshoot=px(ls.sketch_overshoot),
+                    wavelength=px(ls.sketch_wavelength),
+                    seed=sd,
+                    extrapolate=("ds", "de"),
+                ),
+                w,
+            )
+            for (g, w), sd in zip(groups, seeds)
+        ]
     near, far = ls.depth_near, ls.depth_far
     if needs_depth and (near == "auto" or far == "auto"):
         dn, df = depth_range if depth_range is not None else _depth_range(drawing)
@@ -275,14 +308,27 @@ def style_layer(drawing: "Drawing", layer: "Layer", ls: LayerStyle, style: LineS
         if plot:
             out.varying, out.vary_width = vary, vary.attrs["w"]
         else:
-            out.outline = brush.outline(vary, vary.attrs["w"], cap=ls.cap, join=ls.join,
-                                        miter_limit=float(ls.miter_limit), tol=px(style.tolerance))
+            out.outline = brush.outline(
+                vary,
+                vary.attrs["w"],
+                cap=ls.cap,
+                join=ls.join,
+                miter_limit=float(ls.miter_limit),
+                tol=px(style.tolerance),
+            )
     stats.update(paths=len(plain), outline_paths=len(vary))
     return out
 
 
-def styled_layers(drawing: "Drawing", style: Any, *, mm_per_px: float | None = None, mm: bool = False,
-                  plot: bool = False, widths: dict[str, float] | None = None) -> dict[str, StyledLayer]:
+def styled_layers(
+    drawing: Drawing,
+    style: Any,
+    *,
+    mm_per_px: float | None = None,
+    mm: bool = False,
+    plot: bool = False,
+    widths: dict[str, float] | None = None,
+) -> dict[str, StyledLayer]:
     """Every polyline layer the style applies to, styled (see :func:`style_layer`), by name.
     ``mm``: page mode (lengths of ``widths`` and the built-in defaults are then mm);
     ``mm_per_px`` defaults to CSS's 96 px per inch; ``widths``: per-layer width overrides in
@@ -302,7 +348,9 @@ def styled_layers(drawing: "Drawing", style: Any, *, mm_per_px: float | None = N
         if ls is None:
             continue
         if tuple(ls.depth_scale) != (1.0, 1.0) and not _has_depth(drawing):
-            raise OptionError("depth-weighted widths need the depths of the drawing's lines: draw it with lineart.render()")
+            raise OptionError(
+                "depth-weighted widths need the depths of the drawing's lines: draw it with lineart.render()"
+            )
         if depth_range is None and tuple(ls.depth_scale) != (1.0, 1.0):
             depth_range = _depth_range(drawing)
         override = None
@@ -310,8 +358,17 @@ def styled_layers(drawing: "Drawing", style: Any, *, mm_per_px: float | None = N
             override = Length(float(widths[layer.name]), "mm" if mm else "px")
         if ends is None and ls.taper.value > 0 and ls.taper_ends == "free":
             ends = _Ends(drawing)
-        out[layer.name] = style_layer(drawing, layer, ls, st, mm_per_px=mm_per_px, plot=plot,
-                                      depth_range=depth_range, width_override=override, ends=ends)
+        out[layer.name] = style_layer(
+            drawing,
+            layer,
+            ls,
+            st,
+            mm_per_px=mm_per_px,
+            plot=plot,
+            depth_range=depth_range,
+            width_override=override,
+            ends=ends,
+        )
     return out
 
 
@@ -321,13 +378,16 @@ def styled_layers(drawing: "Drawing", style: Any, *, mm_per_px: float | None = N
 # ------------------------------------------------------------------------------ plot mode
 
 
-def for_plot(drawing: "Drawing", style: Any = None, *, mm_per_px: float, widths_mm: dict[str, float] | None = None) -> "Drawing":
+def for_plot(
+    drawing: Drawing, style: Any = None, *, mm_per_px: float, widths_mm: dict[str, float] | None = None
+) -> Drawing:
     """The drawing with the style applied as plain polylines for a pen plotter, still in image
     pixels (lay it out with :func:`lineart.plot.prepare` afterwards): dashes are cut into real
     pieces (unless the style sets ``dash_geometry = false``), sketchy strokes are separate
     paths, and strokes wider than one pen become parallel ``passes`` of ``pen_width`` in the
     same layer (each stroke one path through its passes, :func:`lineart.style.brush.serpentine`;
-    the layer style's ``passes`` is the most passes side by side), or (``plot_width = "bands"``) layers ``NAME-<pen>mm`` per pen of ``pens``,
+    the layer style's ``passes`` is the most passes side by side), or (``plot_width = "bands"``)
+    layers ``NAME-<pen>mm`` per pen of ``pens``,
     the nearest pen to the local width. Layer styles carry ``width_mm`` (the pen) and
     ``width_px``. ``style`` defaults to the ``plotter`` preset; ``mm_per_px``: the page scale.
     Counts go to ``stats["style"]``: passes per layer and in all, or paths per band."""
@@ -356,7 +416,9 @@ def for_plot(drawing: "Drawing", style: Any = None, *, mm_per_px: float, widths_
         plain = polylines.Lines.from_paths(sl.strokes)
         pid = plain.path_ids()
         w_plain = sl.widths[pid] if len(pid) else np.zeros(0)
-        allv = polylines.Lines.concatenate([plain.with_attrs(w=w_plain)] + ([sl.varying] if sl.varying is not None else []))
+        allv = polylines.Lines.concatenate(
+            [plain.with_attrs(w=w_plain)] + ([sl.varying] if sl.varying is not None else [])
+        )
         if len(allv) == 0:
             continue
         w = allv.attrs["w"]
@@ -373,7 +435,16 @@ def for_plot(drawing: "Drawing", style: Any = None, *, mm_per_px: float, widths_
             # spacing: a 0.35 mm line stays one pass of a 0.3 mm pen
             # each stroke with its passes is one pen-down path (brush.serpentine)
             res, n_pass, parallel = brush.serpentine(allv, w, pen, spacing, dead_band=0.25 * spacing)
-            layers.append(_pen_layer(layer.name, res, pen, dict(base, passes=parallel, pass_spacing_mm=float(spacing * mm_per_px)), mm_per_px, layer.kind))
+            layers.append(
+                _pen_layer(
+                    layer.name,
+                    res,
+                    pen,
+                    dict(base, passes=parallel, pass_spacing_mm=float(spacing * mm_per_px)),
+                    mm_per_px,
+                    layer.kind,
+                )
+            )
             total_passes += n_pass
             info["layers"][layer.name] = {"paths": len(allv), "extra_passes": n_pass, "max_parallel": parallel}
     if st.plot_width == "passes":
@@ -382,14 +453,21 @@ def for_plot(drawing: "Drawing", style: Any = None, *, mm_per_px: float, widths_
     stats["style"] = info
     settings = dict(drawing.settings)
     settings["style"] = st.name
-    out = Drawing(camera=drawing.camera, layers=layers, settings=settings, stats=stats,
-                  warnings=list(drawing.warnings), page=drawing.page)
+    out = Drawing(
+        camera=drawing.camera,
+        layers=layers,
+        settings=settings,
+        stats=stats,
+        warnings=list(drawing.warnings),
+        page=drawing.page,
+    )
     out.strokes = drawing.strokes
     return out
 
 
-def _pen_layer(name: str, lines: polylines.Lines, pen_px: float, style: dict[str, Any], mm_per_px: float,
-               kind: str) -> "Layer":
+def _pen_layer(
+    name: str, lines: polylines.Lines, pen_px: float, style: dict[str, Any], mm_per_px: float, kind: str
+) -> Layer:
     """A plot layer drawn with one pen ``pen_px`` wide (its style carries both widths)."""
     from lineart.drawing import Layer
 

@@ -24,6 +24,7 @@ whole; the generic cuts and dashes it builds on are in :mod:`lineart.core.polyli
 
 from __future__ import annotations
 
+import itertools
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -103,9 +104,16 @@ def offset(lines: Lines, distance: np.ndarray | float, miter_limit: float = 2.0)
 # ------------------------------------------------------------------------------ sketchy strokes
 
 
-def sketch(lines: Lines, *, strokes: int = 2, amplitude: float = 1.0, overshoot: float = 4.0,
-           wavelength: float = 80.0, seed: int | np.random.SeedSequence = 0,
-           extrapolate: tuple[str, ...] = ()) -> Lines:
+def sketch(
+    lines: Lines,
+    *,
+    strokes: int = 2,
+    amplitude: float = 1.0,
+    overshoot: float = 4.0,
+    wavelength: float = 80.0,
+    seed: int | np.random.SeedSequence = 0,
+    extrapolate: tuple[str, ...] = (),
+) -> Lines:
     """Every path drawn as ``strokes`` open strokes that wander sideways (a constant shift of
     up to ``amplitude``/4 plus two sine waves of about ``wavelength`` and ``wavelength``/3,
     together at most 0.8 ``amplitude``) and overshoot each end by 20-100% of ``overshoot`` (at
@@ -133,9 +141,11 @@ def sketch(lines: Lines, *, strokes: int = 2, amplitude: float = 1.0, overshoot:
     ss = s[idx]
     lam1 = wavelength * (0.7 + 0.6 * p[:, 2])
     lam2 = wavelength / 3.0 * (0.7 + 0.6 * p[:, 5])
-    disp = amplitude * ((p[:, 0] - 0.5) * 0.5
-                        + (0.3 + 0.3 * p[:, 1]) * np.sin(2 * np.pi * (ss / lam1 + p[:, 3]))
-                        + (0.1 + 0.1 * p[:, 4]) * np.sin(2 * np.pi * (ss / lam2 + p[:, 6])))
+    disp = amplitude * (
+        (p[:, 0] - 0.5) * 0.5
+        + (0.3 + 0.3 * p[:, 1]) * np.sin(2 * np.pi * (ss / lam1 + p[:, 3]))
+        + (0.1 + 0.1 * p[:, 4]) * np.sin(2 * np.pi * (ss / lam2 + p[:, 6]))
+    )
     xy = src.xy[idx] + disp[:, None] * normal[idx]
     attrs = {k: v[idx] for k, v in src.attrs.items()}
     offs = _offsets(rcounts)
@@ -203,8 +213,9 @@ def _circles(c: np.ndarray, r: np.ndarray, tol: float) -> np.ndarray:
     return out
 
 
-def _hulls(c0: np.ndarray, c1: np.ndarray, r0: np.ndarray, r1: np.ndarray, tol: float,
-           back: np.ndarray | None = None) -> np.ndarray:
+def _hulls(
+    c0: np.ndarray, c1: np.ndarray, r0: np.ndarray, r1: np.ndarray, tol: float, back: np.ndarray | None = None
+) -> np.ndarray:
     """Convex hulls of the circle pairs (c0, r0), (c1, r1): the region a disk of linearly
     varying radius sweeps along each segment. (S,) shapely polygons. Where ``back`` (S,) is
     False the arc around circle 0 is left out (the polygon closes straight between the two
@@ -244,8 +255,15 @@ def _hulls(c0: np.ndarray, c1: np.ndarray, r0: np.ndarray, r1: np.ndarray, tol: 
     return out
 
 
-def outline(lines: Lines, width: np.ndarray, *, cap: str = "round", join: str = "round",
-            miter_limit: float = 4.0, tol: float = 0.02) -> np.ndarray:
+def outline(
+    lines: Lines,
+    width: np.ndarray,
+    *,
+    cap: str = "round",
+    join: str = "round",
+    miter_limit: float = 4.0,
+    tol: float = 0.02,
+) -> np.ndarray:
     """The filled outlines of strokes of per-vertex ``width`` (Q,) (full width, the vertices'
     unit; linear along each segment): (m,) array of shapely Polygons, each valid (no
     self-overlap, also at sharp turns), about one per path (paths of zero width are left out;
@@ -303,8 +321,9 @@ def _drop_repeats(lines: Lines) -> Lines:
         return lines
     keep = ~same
     counts = np.bincount(lines.path_ids()[keep], minlength=len(lines))
-    return Lines(lines.xy[keep], _offsets(counts), lines.closed & (counts >= 3),
-                 {k: v[keep] for k, v in lines.attrs.items()})
+    return Lines(
+        lines.xy[keep], _offsets(counts), lines.closed & (counts >= 3), {k: v[keep] for k, v in lines.attrs.items()}
+    )
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
@@ -367,8 +386,18 @@ def _round_outlines(lines: Lines, r: np.ndarray, tol: float) -> tuple[np.ndarray
     def points(ring: np.ndarray, comp: int, pos: np.ndarray, pts: np.ndarray, sign: int = 1) -> None:
         blocks.append((ring, np.full(len(ring), comp), pos, np.zeros(len(ring)), pts, sign))
 
-    def arcs(ring: np.ndarray, comp: int, pos: np.ndarray, centre: np.ndarray, rad: np.ndarray, a0: np.ndarray,
-             span: np.ndarray, stp: np.ndarray, inner_only: bool, sign: int = 1) -> None:
+    def arcs(
+        ring: np.ndarray,
+        comp: int,
+        pos: np.ndarray,
+        centre: np.ndarray,
+        rad: np.ndarray,
+        a0: np.ndarray,
+        span: np.ndarray,
+        stp: np.ndarray,
+        inner_only: bool,
+        sign: int = 1,
+    ) -> None:
         cnt = np.maximum(np.ceil(np.abs(span) / stp).astype(np.int64) + 1, 2)
         owner = np.repeat(np.arange(len(ring)), cnt)
         j = _ranges(np.zeros(len(cnt), dtype=np.int64), cnt)
@@ -532,8 +561,14 @@ def _pieces(lines: Lines, r: np.ndarray, cap: str, join: str, miter_limit: float
 # ------------------------------------------------------------------------------ plotters
 
 
-def passes(lines: Lines, width: np.ndarray, pen: float, spacing: float | None = None,
-           dead_band: float = 0.0, miter_limit: float = 2.0) -> tuple[Lines, int]:
+def passes(
+    lines: Lines,
+    width: np.ndarray,
+    pen: float,
+    spacing: float | None = None,
+    dead_band: float = 0.0,
+    miter_limit: float = 2.0,
+) -> tuple[Lines, int]:
     """Parallel pen passes that fill strokes of per-vertex ``width`` (Q,) with a pen ``pen``
     wide: the centre line, plus pairs of passes on either side, pair ``k`` at distance
     ``min(k * spacing, (width - pen) / 2)`` where the stroke is wider than
@@ -543,13 +578,17 @@ def passes(lines: Lines, width: np.ndarray, pen: float, spacing: float | None = 
     (or, where a pair runs all around a loop, closed) paths, centre lines first, and the largest
     number of passes drawn side by side. :func:`serpentine` draws them as one path a stroke."""
     pieces = _pass_pieces(lines, width, pen, spacing, dead_band, miter_limit)
-    out = [lines] + [Lines(x.xy, x.offsets, x.closed, {a: v for a, v in x.attrs.items() if not a.startswith("_")})
-                     for _, _, plus, minus in pieces for x in (plus, minus)]
+    out = [lines] + [
+        Lines(x.xy, x.offsets, x.closed, {a: v for a, v in x.attrs.items() if not a.startswith("_")})
+        for _, _, plus, minus in pieces
+        for x in (plus, minus)
+    ]
     return Lines.concatenate(out), 1 + 2 * len({k for k, *_ in pieces})
 
 
-def _pass_pieces(lines: Lines, width: np.ndarray, pen: float, spacing: float | None, dead_band: float,
-                 miter_limit: float) -> list[tuple[int, Lines, Lines, Lines]]:
+def _pass_pieces(
+    lines: Lines, width: np.ndarray, pen: float, spacing: float | None, dead_band: float, miter_limit: float
+) -> list[tuple[int, Lines, Lines, Lines]]:
     """The pass pairs of :func:`passes`: ``(k, centre, plus, minus)`` per level ``k``, piece
     ``i`` of ``plus`` and of ``minus`` cut from the same stretch ``centre`` piece ``i`` of the
     centre line (attributes ``_c`` (path index) and ``_s`` (arc length along it) included)."""
@@ -579,8 +618,14 @@ def _pass_pieces(lines: Lines, width: np.ndarray, pen: float, spacing: float | N
     return out
 
 
-def serpentine(lines: Lines, width: np.ndarray, pen: float, spacing: float | None = None,
-               dead_band: float = 0.0, miter_limit: float = 2.0) -> tuple[Lines, int, int]:
+def serpentine(
+    lines: Lines,
+    width: np.ndarray,
+    pen: float,
+    spacing: float | None = None,
+    dead_band: float = 0.0,
+    miter_limit: float = 2.0,
+) -> tuple[Lines, int, int]:
     """The passes of :func:`passes`, each stroke drawn as one pen-down path: along the centre
     line, and where a pair of side passes begins, out to the first along it, across to the
     other and back along it to where it began, then on along the centre (the links lie within
@@ -591,8 +636,14 @@ def serpentine(lines: Lines, width: np.ndarray, pen: float, spacing: float | Non
     if not pieces:
         return bare, 0, 1
     s = lines.arclength()
-    xy, cs, ss, pri, lev, loc = [lines.xy], [lines.path_ids()], [s], [np.zeros(len(s))], [np.zeros(len(s))], \
-        [np.arange(len(s), dtype=np.float64)]
+    xy, cs, ss, pri, lev, loc = (
+        [lines.xy],
+        [lines.path_ids()],
+        [s],
+        [np.zeros(len(s))],
+        [np.zeros(len(s))],
+        [np.arange(len(s), dtype=np.float64)],
+    )
     n_side = 0
     for k, centre, plus, minus in pieces:
         n = len(plus)
@@ -630,7 +681,7 @@ def bands(lines: Lines, width: np.ndarray, pens: list[float] | tuple[float, ...]
     w = np.asarray(width, dtype=np.float64)
     if len(pens) == 1:
         return [lines]
-    mids = np.array([(a + b) / 2 for a, b in zip(pens[:-1], pens[1:])])
+    mids = np.array([(a + b) / 2 for a, b in itertools.pairwise(pens)])
     ref = insert_crossings(lines.with_attrs(_w=w), w, mids)
     ww = ref.attrs["_w"]
     mid = np.zeros(len(ww))
@@ -647,8 +698,9 @@ def bands(lines: Lines, width: np.ndarray, pens: list[float] | tuple[float, ...]
 # ------------------------------------------------------------------------------ from the scene
 
 
-def outer_pieces(camera: "Camera", occluder: "Occluder", strokes: "Strokes", layers: tuple[int, ...] | None = None,
-                 probe_px: float = 1.0) -> np.ndarray:
+def outer_pieces(
+    camera: Camera, occluder: Occluder, strokes: Strokes, layers: tuple[int, ...] | None = None, probe_px: float = 1.0
+) -> np.ndarray:
     """(N,) bool per piece of ``strokes``: visible pieces (of the given line layers, indices into
     :data:`lineart.lines.edges.LINE_LAYERS`; default all) on the outline of the object's image, with
     background beyond them: a ray through the image point ``probe_px`` pixels to one side of
