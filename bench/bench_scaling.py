@@ -81,7 +81,7 @@ def rerender_worker(path: str, threads: int | None) -> None:
     import numpy as np
 
     np._core.multiarray._set_madvise_hugepage(False)  # as the CLI process does
-    from lineart.renderer import Renderer
+    from lineart.recipe import Renderer
 
     r = Renderer(path) if threads is None else Renderer(path, threads=threads)  # (older code: no threads)
     r.render(view="iso")

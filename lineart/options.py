@@ -11,7 +11,10 @@ the studio's side panel (:func:`schema`), the job hash and the SVG metadata
 The groups are a field's ``group``, not nested objects, so API keywords stay flat
 (``lineart.render(mesh, crease_deg=40, hidden=True)``) and names are unique across groups.
 
-Values are parsed once, at the edge: strings such as ``"1024x768"``, ``"0.2,0.3,1"``,
+The module is one concern and reads best whole: the table of every option (about 70 fields,
+one declaration each), and the few functions that turn it into flags, tables and schemas.
+
+Values are parsed once, at the edge (:mod:`lineart.core.units`): strings such as ``"1024x768"``, ``"0.2,0.3,1"``,
 ``"silhouette=1.5,crease=0.7"`` or ``"yes"`` become typed values; anything invalid raises
 :class:`~lineart.core.errors.OptionError` with one line naming the option.
 """
@@ -21,103 +24,21 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from lineart.core.camera import NAMED_VIEWS, up_axis_rotation
 from lineart.core.errors import CameraError, OptionError
-from lineart.core.units import Page
-
-# ------------------------------------------------------------------------------- parsers
-Parser = Callable[[Any, str], Any]
-
-
-def _bool(value: Any, name: str) -> bool:
-    if isinstance(value, bool):
-        return value
-    if isinstance(value, str) and value.strip().lower() in ("true", "yes", "on", "1", "false", "no", "off", "0"):
-        return value.strip().lower() in ("true", "yes", "on", "1")
-    raise OptionError(f"{name} must be true or false, got {value!r}")
-
-
-def _number(value: Any, name: str, integer: bool) -> float | int:
-    try:
-        if isinstance(value, bool):
-            raise ValueError
-        x = float(value)
-        if not math.isfinite(x) or (integer and x != int(x)):
-            raise ValueError
-    except (TypeError, ValueError):
-        raise OptionError(f"{name} must be {'a whole number' if integer else 'a number'}, got {value}") from None
-    return int(x) if integer else x
-
-
-def _floats(value: Any, name: str, n: int | None = None) -> tuple[float, ...]:
-    items: Iterable[Any]
-    if isinstance(value, str):
-        items = [v for v in value.replace(" ", "").split(",") if v != ""]
-    elif isinstance(value, (list, tuple)) or hasattr(value, "__array__"):
-        items = list(value)
-    else:
-        items = [value]
-    what = f"{n} finite comma-separated numbers" if n else "finite comma-separated numbers"
-    try:
-        out = tuple(float(v) for v in items if not isinstance(v, bool))
-    except (TypeError, ValueError):
-        raise OptionError(f"{name} must be {what}, got {value!r}") from None
-    if (n is not None and len(out) != n) or not out or not all(math.isfinite(v) for v in out):
-        raise OptionError(f"{name} must be {what}, got {value!r}")
-    return out
-
-
-def parse_size(value: Any, name: str = "size") -> tuple[int, int]:
-    """``"1024x768"`` or ``[1024, 768]`` -> ``(width, height)`` in pixels."""
-    parts = value.lower().replace(" ", "").split("x") if isinstance(value, str) else list(value)
-    try:
-        if len(parts) != 2 or any(isinstance(p, bool) or float(p) != int(float(p)) for p in parts):
-            raise ValueError
-        w, h = (int(float(p)) for p in parts)
-    except (TypeError, ValueError):
-        raise OptionError(f"{name} must be WIDTHxHEIGHT in pixels (e.g. 1024x768), got {value!r}") from None
-    if w <= 0 or h <= 0:
-        raise OptionError(f"{name} must be positive, got {value!r}")
-    return w, h
-
-
-def parse_widths(value: Any, name: str = "stroke-width") -> tuple[tuple[str, float], ...]:
-    """``"silhouette=1.5,crease=0.7"`` or a table -> sorted ``((layer, width), ...)``."""
-    if isinstance(value, Mapping):
-        items = [(str(k), v) for k, v in value.items()]
-    elif isinstance(value, str):
-        items = []
-        for item in value.split(","):
-            if not item.strip():
-                continue
-            if "=" not in item:
-                raise OptionError(f"{name} must be LAYER=WIDTH[,LAYER=WIDTH...], got {item!r}")
-            k, v = item.split("=", 1)
-            items.append((k.strip(), v))
-    elif isinstance(value, (list, tuple)):
-        items = [(str(k), v) for k, v in value]
-    else:
-        raise OptionError(f"{name} must be 'LAYER=WIDTH,...' or a table, got {value!r}")
-    out: dict[str, float] = {}
-    for k, v in items:
-        try:
-            w = float(v)
-        except (TypeError, ValueError):
-            raise OptionError(f"{name}: width of {k!r} is not a number: {v!r}") from None
-        if not (w > 0 and math.isfinite(w)):
-            raise OptionError(f"{name}: width of {k!r} must be positive")
-        out[k] = w
-    return tuple(sorted(out.items()))
-
-
-def _text(value: Any, name: str) -> str:
-    if isinstance(value, (dict, list, tuple)) or isinstance(value, bool):
-        raise OptionError(f"{name} must be text, got {value!r}")
-    return str(value)
+from lineart.core.units import (
+    Page,
+    parse_bool,
+    parse_floats,
+    parse_number,
+    parse_size,
+    parse_text,
+    parse_widths,
+)
 
 
 # ------------------------------------------------------------------------------- fields
@@ -164,7 +85,7 @@ class Field:
         if self.name == "hatch" and not isinstance(value, str):  # API: a {tone: HatchStyle} dict or HatchSpec
             return value
         if self.kind == "bool":
-            return _bool(value, label)
+            return parse_bool(value, label)
         if self.kind in ("int", "float"):
             if (
                 self.group == "camera"
@@ -173,7 +94,7 @@ class Field:
                 and not math.isfinite(value)
             ):
                 return value  # the camera says what is wrong with it
-            x = _number(value, label, self.kind == "int")
+            x = parse_number(value, label, self.kind == "int")
             if (self.minimum is not None and x < self.minimum) or (self.maximum is not None and x > self.maximum):
                 lo = "" if self.minimum is None else f"{self.minimum:g}"
                 hi = "" if self.maximum is None else f"{self.maximum:g}"
@@ -181,20 +102,20 @@ class Field:
                 raise OptionError(f"{label} must be {span}{' ' + self.unit if self.unit else ''}, got {value}")
             return x
         if self.kind == "choice":
-            v = _text(value, label).strip().lower()
+            v = parse_text(value, label).strip().lower()
             assert self.choices is not None
             if v not in self.choices:
                 raise OptionError(f"unknown {label.lstrip('-')} {value!r}: use one of {', '.join(self.choices)}")
             return v
         if self.kind == "vec3":
-            return _floats(value, label, 3)
+            return parse_floats(value, label, 3)
         if self.kind == "floats":
-            return _floats(value, label)
+            return parse_floats(value, label)
         if self.kind == "size":
             return parse_size(value, label)
         if self.kind == "widths":
             return parse_widths(value, label) or None
-        return _text(value, label)
+        return parse_text(value, label)
 
     def to_json(self) -> dict[str, Any]:
         """The field for the studio's panel and the docs (JSON types only)."""

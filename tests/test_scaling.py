@@ -82,7 +82,7 @@ def test_duplicate_faces_of_a_closed_mesh_are_found():
 
 def test_threads_option_is_checked_and_keeps_the_drawing():
     import lineart
-    from lineart.renderer import Renderer
+    from lineart.recipe import Renderer
 
     with pytest.raises(OptionError, match="threads"):
         Renderer(DATA / "nut.ply", threads=0)
@@ -95,7 +95,7 @@ def test_threads_option_is_checked_and_keeps_the_drawing():
 def test_threads_1_starts_no_embree_worker():
     code = textwrap.dedent(f"""
         import os
-        from lineart.renderer import Renderer
+        from lineart.recipe import Renderer
         r = Renderer({str(DATA / "nut.ply")!r}, threads=int(os.environ['N']))
         r.occluder
         print(len(os.listdir('/proc/self/task')))

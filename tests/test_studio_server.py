@@ -388,8 +388,36 @@ def test_exports(server, tmp_path):
     from lineart.output.raster import decode_png
 
     assert decode_png(data).shape[:2] == (cam["height"], cam["width"])
-    resp, data = request(server, "POST", "/api/export", dict(body, kind="pdf"))
+    resp, data = request(server, "POST", "/api/export", dict(body, kind="tiff"))
     assert resp.status == 400 and json.loads(data)["field"] == "kind"
+
+
+@pytest.mark.parametrize("fmt", ["pdf", "dxf"])
+def test_pdf_and_dxf_exports_are_what_the_command_writes(server, tmp_path, fmt):
+    pytest.importorskip("pikepdf" if fmt == "pdf" else "ezdxf")
+    cam = camera(server, 0, "iso")
+    body = {"mesh": 0, "camera": cam, "options": {"hidden": True, "tones": 3, "page": "A5"}}
+    resp, data = request(server, "POST", "/api/export", dict(body, kind=fmt))
+    assert resp.status == 200 and f'filename="nut.{fmt}"' in resp.getheader("Content-Disposition")
+    assert data.startswith(b"%PDF-") if fmt == "pdf" else b"LWPOLYLINE" in data
+    (tmp_path / "cam.json").write_text(lineart.Camera.from_dict(cam).to_json() + "\n")
+    out = tmp_path / f"cli.{fmt}"
+    argv = [
+        "render",
+        str(DATA / "nut.ply"),
+        "-o",
+        str(out),
+        "--camera",
+        str(tmp_path / "cam.json"),
+        "--hidden",
+        "--tones",
+        "3",
+        "--page",
+        "A5",
+        "-q",
+    ]
+    assert cli.main(argv) == 0
+    assert out.read_bytes() == data
 
 
 def test_geometry_is_the_cleaned_mesh(server):

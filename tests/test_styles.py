@@ -471,3 +471,39 @@ def test_rendered_layers_carry_the_analytic_depth_of_their_vertices():
         if layer.name == "silhouette":
             assert p.attrs["outer"].all()  # a lone box: its whole outline has background beyond
     assert matched >= 7 + 1  # the visible corners, and the hidden one
+
+
+def test_seed_on_the_command_line_sets_the_sketchy_noise(tmp_path):
+    """``--seed N`` (render, batch, the plugin: one option) overrides the style's seed: the same
+    seed gives the same bytes, another seed other strokes, and no seed the style file's own."""
+
+    def sketch(*extra: str) -> bytes:
+        out = tmp_path / f"s{len(list(tmp_path.iterdir()))}.svg"
+        assert (
+            main(
+                [
+                    "render",
+                    str(DATA / "pinion.off"),
+                    "-o",
+                    str(out),
+                    "--size",
+                    "300x300",
+                    "-q",
+                    "--style",
+                    "sketch",
+                    *extra,
+                ]
+            )
+            == 0
+        )
+        return out.read_bytes()
+
+    assert sketch("--seed", "3") == sketch("--seed", "3")
+    assert sketch("--seed", "3") != sketch("--seed", "4")
+    own = presets.load("sketch").seed
+
+    def strokes(svg: bytes) -> bytes:  # the drawing without its metadata (which records the options)
+        return re.sub(rb"<metadata>.*</metadata>", b"", svg, flags=re.S)
+
+    assert strokes(sketch()) == strokes(sketch("--seed", str(own)))
+    assert main(["render", str(DATA / "pinion.off"), "-o", str(tmp_path / "x.svg"), "--seed", "-1", "-q"]) == 2

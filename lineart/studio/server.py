@@ -18,8 +18,9 @@ API (JSON unless said): ``GET /api/session`` (meshes, option groups, start camer
 ``GET /api/mesh/N`` (binary geometry, see :meth:`MeshSlot.geometry`), ``POST /api/view``
 (a named view's camera), ``POST /api/render`` (``{"mesh", "camera", "options"}`` -> the SVG
 and timings; 409 when a newer request superseded it; 400 with ``error`` and ``field``),
-``POST /api/export`` (``kind``: ``svg`` as shown, ``final`` plot-ready, ``png``, ``camera``,
-``command``). A request's ``options`` are the panel's fields (:func:`~lineart.studio.session.parse_request`).
+``POST /api/export`` (``kind``: ``svg`` as shown, ``final`` plot-ready, ``png``, ``pdf``,
+``dxf``, ``camera``, ``command``). A request's ``options`` are the panel's fields
+(:func:`~lineart.studio.session.parse_request`).
 """
 
 from __future__ import annotations
@@ -369,8 +370,10 @@ class StudioHandler(BaseHTTPRequestHandler):
         if kind == "command":
             text = command_line(opts, slot.path, f"{stem}-camera.json", f"{stem}.svg")
             return self._download(text.encode() + b"\n", "text/plain; charset=utf-8", f"{stem}-command.txt")
-        if kind not in ("svg", "final", "png"):
-            raise _HTTPError(400, f"unknown export kind {kind!r}: use svg, final, png, camera or command", "kind")
+        if kind not in ("svg", "final", "png", *DOCUMENT_FORMATS):
+            raise _HTTPError(
+                400, f"unknown export kind {kind!r}: use svg, final, png, pdf, dxf, camera or command", "kind"
+            )
         if kind == "final":  # plot-ready: what `lineart render --plot` writes for this camera
             opts = opts.replace(plot=True)
         result = slot.cached(cam, opts, final=kind == "final")
@@ -385,6 +388,12 @@ class StudioHandler(BaseHTTPRequestHandler):
             return self._download(result.svg.encode(), "image/svg+xml", f"{stem}.svg")
         if kind == "final":
             return self._download(result.svg.encode(), "image/svg+xml", f"{stem}-plot.svg")
+        if kind in DOCUMENT_FORMATS:  # what `lineart render -o STEM.pdf` (or .dxf) writes
+            try:
+                body = document_bytes(result.drawing, opts, kind)
+            except LineartError as exc:
+                raise _HTTPError(400, str(exc)) from None
+            return self._download(body, DOCUMENT_FORMATS[kind], f"{stem}.{kind}")
         from lineart.output.raster import svg_to_png
 
         try:
@@ -395,6 +404,23 @@ class StudioHandler(BaseHTTPRequestHandler):
 
     def _download(self, body: bytes, ctype: str, filename: str) -> None:
         self._send(200, body, ctype, {"Content-Disposition": f'attachment; filename="{filename}"'})
+
+
+#: Export formats written by the drawing's own writers, with their media types.
+DOCUMENT_FORMATS = {"pdf": "application/pdf", "dxf": "image/vnd.dxf"}
+
+
+def document_bytes(drawing: Any, options: Any, fmt: str) -> bytes:
+    """The bytes ``lineart render -o FILE.<fmt>`` writes for this drawing and these options
+    (the writers write files atomically, so through a private temporary folder)."""
+    import tempfile
+
+    from lineart.recipe import format_options
+
+    with tempfile.TemporaryDirectory(prefix="lineart-studio-") as tmp:
+        out = Path(tmp) / f"export.{fmt}"
+        drawing.save(out, **format_options(options, fmt))
+        return out.read_bytes()
 
 
 def make_server(

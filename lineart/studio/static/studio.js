@@ -649,6 +649,8 @@ async function start() {
   $("export-svg").addEventListener("click", () => exportKind("svg"));
   $("export-final").addEventListener("click", () => exportKind("final"));
   $("export-png").addEventListener("click", () => exportKind("png"));
+  $("export-pdf").addEventListener("click", () => exportKind("pdf"));
+  $("export-dxf").addEventListener("click", () => exportKind("dxf"));
   $("export-camera").addEventListener("click", () => exportKind("camera"));
   $("copy-command").addEventListener("click", async () => {
     const t = $("command");
