@@ -141,3 +141,12 @@ def test_front_ends_only_parse_and_print():
         assert "make(" in text
         for engine_call in ("prepare(", ".draw(", "sheet(", "scaled_tone_options("):
             assert engine_call not in text, (module, engine_call)
+
+
+def test_python_dash_m_lineart_is_the_command():
+    r = subprocess.run([sys.executable, "-m", "lineart", "--version"], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.strip() == f"lineart {lineart.__version__}"
+    r = subprocess.run(
+        [sys.executable, "-m", "lineart", "render", "no-such.stl", "-o", "x.svg"], capture_output=True, text=True
+    )
+    assert r.returncode == 2 and r.stderr.startswith("lineart: error: ") and r.stderr.count("\n") == 1
