@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -28,6 +28,9 @@ from lineart.mesh.clean import clean_mesh
 from lineart.mesh.io import check_max_faces, read
 from lineart.mesh.model import MAX_FACES, Mesh, Tolerances
 from lineart.options import DEFAULTS, Options
+
+if TYPE_CHECKING:
+    from lineart.fills.tones import Regions
 
 ProgressFn = Callable[[str], None]
 
@@ -60,8 +63,9 @@ def make_camera(
         target = opts.target if opts.target is not None else tuple((mesh.bounds[0] + mesh.bounds[1]) / 2)
         up = opts.up if opts.up is not None else tuple(up_axis_rotation(up_axis) @ np.array([0.0, 0.0, 1.0]))
         if opts.ortho_height is not None:
-            return Camera(opts.eye, target, up, None, opts.ortho_height, w, h)
-        return Camera(opts.eye, target, up, DEFAULT_FOV_DEG if opts.fov_deg is None else opts.fov_deg, None, w, h)
+            return Camera(np.asarray(opts.eye), np.asarray(target), np.asarray(up), None, opts.ortho_height, w, h)
+        fov = DEFAULT_FOV_DEG if opts.fov_deg is None else opts.fov_deg
+        return Camera(np.asarray(opts.eye), np.asarray(target), np.asarray(up), fov, None, w, h)
     return named_view(
         opts.view,
         mesh.used_vertices,
@@ -272,7 +276,7 @@ class Scene:
                 if layer.kind == "lines" and layer.name == "hidden":
                     layer.paths = hidden_lines.visible_wins(layer.paths, visible, perspective=cam.perspective)
         timings["chain"] = time.perf_counter() - t
-        regions = None
+        regions: Regions | None = None
         if tone_opts is not None:
             t = time.perf_counter()
             self._say("tone regions")
@@ -321,7 +325,7 @@ class Scene:
         if curve_opts is not None:
             drawing.settings.update(curve_opts.settings(tone_opts, crease_deg))
             drawing.stats["curves"] = curve_stats
-        if tone_opts is not None:
+        if tone_opts is not None and regions is not None:  # regions are drawn exactly when tones are
             drawing.settings["tones"] = tone_opts.settings(cam)
             drawing.stats["regions"] = regions.stats
         if not lines:
@@ -405,7 +409,7 @@ def tone_layers(
     events: PierceEvents | None = None,
     line_layers: list[Layer] | None = None,
     timings: dict[str, float] | None = None,
-) -> tuple[list[Layer], Any]:
+) -> tuple[list[Layer], Regions]:
     """The ``tones`` layer (kind ``regions``, if ``options.fill``) and the ``hatch-<tone>``
     layers (kind ``hatch``, if ``options.hatch``), in drawing order, and the regions
     (:class:`lineart.fills.tones.Regions`). ``line_layers`` give the drawing's bounds for

@@ -67,7 +67,7 @@ def cut_coincident(
     own: list[bool] | None = None,
     angle_deg: float = COINCIDENT_DEG,
     min_piece: float = 0.0,
-) -> tuple[list[Paths], float]:
+) -> tuple[list[Paths], float, list[np.ndarray]]:
     """Remove ink drawn twice: every part of a segment lying within ``tol`` (per layer: the
     smaller of the two layers' values counts) of an earlier segment (across it, the foot on
     that segment, the two at most ``angle_deg`` apart) is cut, taking ``layers`` and their paths
@@ -81,7 +81,7 @@ def cut_coincident(
     if not layers:
         return [], 0.0, []
     unchanged = [np.arange(len(p), dtype=np.int64) for p in layers]
-    tols = [float(tol)] * len(layers) if np.isscalar(tol) else [float(x) for x in tol]
+    tols = [float(tol)] * len(layers) if isinstance(tol, (int, float, np.number)) else [float(x) for x in tol]
     own = [True] * len(layers) if own is None else list(own)
     lines = [Lines.from_paths(p) for p in layers]
     sizes = np.array([len(x.xy) for x in lines], dtype=np.int64)
@@ -298,7 +298,7 @@ def join_fragments(
 
 def _join_pairs(
     paths: Paths, pa: np.ndarray, ea: np.ndarray, pb: np.ndarray, eb: np.ndarray, used: np.ndarray
-) -> Paths:
+) -> tuple[Paths, np.ndarray]:
     """Join path ``pa[m]`` (at its last end when ``ea[m]``, else its first) to path ``pb[m]``
     (likewise ``eb``); the joined path replaces ``pa[m]``, others keep their order. Returns
     ``(paths, items)``: the input path at the head of each output path."""

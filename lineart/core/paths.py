@@ -8,7 +8,7 @@ the vertices through the operations that keep, reorder or concatenate them.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
@@ -72,7 +72,7 @@ class Paths:
     def __getitem__(self, i: int) -> np.ndarray:
         return self.vertices[self.offsets[i] : self.offsets[i + 1]]
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[np.ndarray]:
         for i in range(len(self)):
             yield self[i]
 

@@ -49,12 +49,12 @@ def sort_keys(key: np.ndarray, key_bits: int) -> tuple[np.ndarray, np.ndarray]:
     # two stable passes, least significant part first (LSD): low bits, then high bits
     k64 = key.astype(np.int64)
     rest = key_bits - room
-    low = k64 & np.int64((1 << rest) - 1)
-    first = argsort_keys(low, rest)
+    low_part = k64 & np.int64((1 << rest) - 1)
+    first = argsort_keys(low_part, rest)
     high = (k64 >> np.int64(rest))[first]
     second, high_sorted = sort_keys(high, room)
     order = first[second]
-    return order, (high_sorted << np.int64(rest)) | low[order]
+    return order, (high_sorted << np.int64(rest)) | low_part[order]
 
 
 def argsort_u64(key: np.ndarray) -> np.ndarray:

@@ -121,7 +121,7 @@ def _cluster_all(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarray:
     a, b = order[eq], order[eq + 1]
     pa, pb = pts[a], pts[b]
     same = (pa[:, 0] == pb[:, 0]) & (pa[:, 1] == pb[:, 1]) & (pa[:, 2] == pb[:, 2]) & (group[a] == group[b])
-    pairs = [np.stack([a[same], b[same]], axis=1)]
+    pair_parts = [np.stack([a[same], b[same]], axis=1)]
     if tol > 0 and n > 1:
         distinct = np.ones(n, dtype=bool)
         distinct[b[same]] = False
@@ -136,8 +136,8 @@ def _cluster_all(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarray:
             near = cKDTree(pts[members]).query_pairs(tol, output_type="ndarray")
             if len(near):
                 a, b = members[near[:, 0]], members[near[:, 1]]
-                pairs.append(np.stack([a, b], axis=1)[group[a] == group[b]])
-    pairs = np.concatenate(pairs)
+                pair_parts.append(np.stack([a, b], axis=1)[group[a] == group[b]])
+    pairs = np.concatenate(pair_parts)
     return _union_find_pairs(n, pairs) if len(pairs) else np.arange(n, dtype=np.int64)
 
 

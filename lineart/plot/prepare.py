@@ -79,6 +79,7 @@ def parse_pens(spec: str | dict[str, int] | None) -> dict[str, int]:
     """``silhouette=1,border=1,crease=2,hatch-*=3`` (layer names or fnmatch patterns) -> dict."""
     if spec is None:
         return {}
+    items: list[tuple[str, int | str]]
     if isinstance(spec, dict):
         items = list(spec.items())
     else:
@@ -88,8 +89,8 @@ def parse_pens(spec: str | dict[str, int] | None) -> dict[str, int]:
                 continue
             if "=" not in item:
                 raise OptionError(f"pen mapping must be LAYER=PEN[,LAYER=PEN...], got {item!r}")
-            k, v = item.split("=", 1)
-            items.append((k.strip(), v.strip()))
+            layer, pen_text = item.split("=", 1)
+            items.append((layer.strip(), pen_text.strip()))
     out: dict[str, int] = {}
     for k, v in items:
         try:

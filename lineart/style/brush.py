@@ -447,11 +447,11 @@ def _round_outlines(lines: Lines, r: np.ndarray, tol: float) -> tuple[np.ndarray
     points(ring, 2, m_.astype(np.float64), side_b[-1][la], -1)
     arcs(ring, 3, np.zeros(len(op)), c0[f], r0[f], ang[-1][f], -(2 * np.pi - 2.0 * half[f]), vstep[f], True)
     rk = np.concatenate([b[0] for b in blocks])
-    comp = np.concatenate([b[1] for b in blocks])
+    comps = np.concatenate([b[1] for b in blocks])
     pos = np.concatenate([b[2] * b[5] for b in blocks])
     loc = np.concatenate([b[3] * b[5] for b in blocks])
     pts = np.concatenate([b[4] for b in blocks])
-    order = np.lexsort((loc, pos, comp, rk))
+    order = np.lexsort((loc, pos, comps, rk))
     rk, pts = rk[order], pts[order]
     uniq, ring_index = np.unique(rk, return_inverse=True)
     rings = shapely.linearrings(pts, indices=ring_index)
