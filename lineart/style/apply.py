@@ -25,7 +25,7 @@ import lineart.core.polylines as polylines
 import lineart.style.brush as brush
 from lineart.core.errors import OptionError
 from lineart.core.paths import Paths
-from lineart.style.model import CSS_MM_PER_PX, LayerStyle, Length, LineStyle
+from lineart.style.model import CSS_MM_PER_PX, FilledLayerStyle, Length, LineStyle
 from lineart.style.presets import load
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -38,11 +38,11 @@ class StyledLayer:
     ``widths`` (n,) px each, ``dash``/``dash_offset`` px for ``stroke-dasharray`` (empty when
     dashes are geometry), ``outline`` the filled outlines of the varying-width strokes ((m,)
     shapely Polygons, see :func:`lineart.style.brush.outline`; None: none), and ``style`` (the
-    filled-in :class:`LayerStyle`). For plot mode the
+    filled-in :class:`~lineart.style.model.FilledLayerStyle`). For plot mode the
     varying-width strokes stay polylines: ``varying`` with per-vertex widths ``vary_width``."""
 
     name: str
-    style: LayerStyle
+    style: FilledLayerStyle
     strokes: Paths
     widths: np.ndarray
     dash: tuple[float, ...] = ()
@@ -177,7 +177,7 @@ def _widths_equal(w: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, np.nd
 def style_layer(
     drawing: Drawing,
     layer: Layer,
-    ls: LayerStyle,
+    ls: FilledLayerStyle,
     style: LineStyle,
     *,
     mm_per_px: float,
@@ -271,11 +271,13 @@ def style_layer(
             )
             for (g, w), sd in zip(groups, seeds)
         ]
-    near, far = ls.depth_near, ls.depth_far
-    if needs_depth and (near == "auto" or far == "auto"):
-        dn, df = depth_range if depth_range is not None else _depth_range(drawing)
-        near = dn if near == "auto" else near
-        far = df if far == "auto" else far
+    near = far = 0.0  # camera depths (world units) of the factors depth_scale, with needs_depth
+    if needs_depth:
+        dn = df = 0.0
+        if isinstance(ls.depth_near, str) or isinstance(ls.depth_far, str):  # "auto"
+            dn, df = depth_range if depth_range is not None else _depth_range(drawing)
+        near = dn if isinstance(ls.depth_near, str) else ls.depth_near
+        far = df if isinstance(ls.depth_far, str) else ls.depth_far
     end_w = px(ls.taper_width)
     pieces = []
     for g, base in groups:
@@ -407,7 +409,7 @@ def for_plot(
             layers.append(layer)
             continue
         ls = sl.style
-        base = {"stroke": ls.color, "linecap": ls.cap, "linejoin": ls.join}
+        base: dict[str, str | float | tuple[float, ...]] = {"stroke": ls.color, "linecap": ls.cap, "linejoin": ls.join}
         if ls.opacity is not None and ls.opacity < 1.0:
             base["opacity"] = float(ls.opacity)
         if sl.dash:  # dashes left to the plot stage / the SVG (dash_geometry = false)

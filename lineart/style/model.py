@@ -226,6 +226,44 @@ class LayerStyle:
             base, **{f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None}
         )
 
+    def filled(self) -> FilledLayerStyle:
+        """This style as a :class:`FilledLayerStyle`; every field but ``outer_width`` must be set
+        (a style laid over :data:`BASE` is)."""
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        unset = [k for k, v in values.items() if v is None and k not in _OPTIONAL_FILLED]
+        if unset:
+            raise ValueError(f"layer style is not filled in: {', '.join(unset)} unset")
+        return FilledLayerStyle(**values)
+
+
+_OPTIONAL_FILLED = frozenset({"outer_width"})
+
+
+@dataclass(frozen=True)
+class FilledLayerStyle:
+    """A :class:`LayerStyle` with every setting filled in (:meth:`LineStyle.layer_style`): the
+    same fields, none None but ``outer_width`` (None: outline lines as wide as the others)."""
+
+    color: str
+    width: Length
+    opacity: float
+    dash: tuple[Length, ...]
+    dash_offset: Length
+    cap: str
+    join: str
+    miter_limit: float
+    outer_width: Length | None
+    depth_scale: tuple[float, float]
+    depth_near: float | str
+    depth_far: float | str
+    taper: Length
+    taper_width: Length
+    taper_ends: str
+    sketch: int
+    sketch_amplitude: Length
+    sketch_overshoot: Length
+    sketch_wavelength: Length
+
 
 _LAYER_KEYS: dict[str, Any] = {
     "color": _color,
@@ -386,7 +424,7 @@ class LineStyle:
                 return st
         return None
 
-    def layer_style(self, name: str, kind: str = "lines", mm: bool = False) -> LayerStyle | None:
+    def layer_style(self, name: str, kind: str = "lines", mm: bool = False) -> FilledLayerStyle | None:
         """The filled-in style of a layer (None: the style leaves the layer as it is: hatch
         layers no ``[layers]`` pattern names). ``mm``: page mode (the built-in default widths
         and dashes are then the millimetre ones)."""
@@ -395,7 +433,7 @@ class LineStyle:
             return None
         base = _builtin(name, mm)
         st = self.default.over(base)
-        return own.over(st) if own is not None else st
+        return (own.over(st) if own is not None else st).filled()
 
 
 def _layer(value: Any, where: str) -> LayerStyle:
@@ -417,4 +455,4 @@ def _builtin(name: str, mm: bool) -> LayerStyle:
     )
 
 
-__all__ = ["Length", "LayerStyle", "LineStyle", "CSS_MM_PER_PX", "CAPS", "JOINS", "PLOT_WIDTHS"]
+__all__ = ["Length", "LayerStyle", "FilledLayerStyle", "LineStyle", "CSS_MM_PER_PX", "CAPS", "JOINS", "PLOT_WIDTHS"]
