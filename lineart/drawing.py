@@ -173,7 +173,7 @@ class Writer:
     """An output format: ``write(drawing, path, **options)`` writes a file atomically;
     ``text(drawing, **options)`` (text formats only) returns the document as a string."""
 
-    write: Callable[..., None]
+    write: Callable[..., object]  # what it returns is ignored
     text: Callable[..., str] | None = None
     description: str = ""
 

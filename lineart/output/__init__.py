@@ -2,7 +2,10 @@
 package registers them with :func:`lineart.drawing.register_writer` (``Drawing.save`` picks one
 by the file's suffix)."""
 
-from lineart.drawing import Writer, register_writer
+from pathlib import Path
+from typing import Any
+
+from lineart.drawing import Drawing, Writer, register_writer
 from lineart.output.raster import write_png
 from lineart.output.svg import to_svg, write_svg
 from lineart.output.vpype import write_hpgl
@@ -15,19 +18,19 @@ register_writer("hpgl", Writer(write_hpgl, None, "HPGL for pen plotters, through
 # PDF and DXF: their libraries (extras) are imported only when such a file is written
 
 
-def _write_pdf(drawing, path, **options):
+def _write_pdf(drawing: Drawing, path: str | Path, **options: Any) -> None:
     from lineart.output.pdf import write_pdf
 
     write_pdf(drawing, path, **options)
 
 
-def _write_dxf(drawing, path, **options):
+def _write_dxf(drawing: Drawing, path: str | Path, **options: Any) -> None:
     from lineart.output.dxf import write_dxf
 
     write_dxf(drawing, path, **options)
 
 
-def _dxf_text(drawing, **options):
+def _dxf_text(drawing: Drawing, **options: Any) -> str:
     from lineart.output.dxf import to_dxf_text
 
     return to_dxf_text(drawing, **options)

@@ -176,7 +176,9 @@ def to_pdf_bytes(drawing: Drawing, *, layers: list[str] | None = None, **options
     )
     ext = Dictionary()
     for (key, op), name in gstates.items():
-        ext[Name("/" + name)] = Dictionary(Type=Name.ExtGState, **{key: float(op)})
+        gs = Dictionary(Type=Name.ExtGState)
+        gs[Name("/" + key)] = float(op)
+        ext[Name("/" + name)] = gs
     resources = Dictionary(Properties=Dictionary({f"/L{i}": o for i, o in enumerate(ocgs)}))
     if gstates:
         resources.ExtGState = ext

@@ -178,19 +178,20 @@ def document_frame(
 ) -> Frame:
     """The page, transform and styled layers of ``drawing`` for a document writer (options as
     for :func:`to_svg`); shared by the SVG, PDF and DXF writers so they draw the same thing."""
-    if isinstance(page, str):
-        page = Page.parse(page, landscape=landscape, margin_mm=margin_mm, fit=fit)
+    pg: Page | None = (
+        Page.parse(page, landscape=landscape, margin_mm=margin_mm, fit=fit) if isinstance(page, str) else page
+    )
     if getattr(drawing, "page", None) is not None:
-        if page is not None and page != drawing.page:
+        if pg is not None and pg != drawing.page:
             raise OptionError("this drawing is already laid out on its page: write it without page=")
-        page = drawing.page
+        pg = drawing.page
     if precision is None:
         precision = 3
     if not (0 <= int(precision) <= 9):
         raise OptionError(f"precision must be 0 to 9 decimals, got {precision}")
     precision = int(precision)
-    s, tx, ty, doc_w, doc_h = _transform(drawing, page)
-    mm = page is not None
+    s, tx, ty, doc_w, doc_h = _transform(drawing, pg)
+    mm = pg is not None
     if style is None:
         style = getattr(drawing, "style", None)
     styled = None
@@ -199,7 +200,7 @@ def document_frame(
 
         style = styles.load(style)
         styled = styles.styled_layers(drawing, style, mm_per_px=s if mm else None, mm=mm, widths=stroke_widths)
-    return Frame(s, tx, ty, doc_w, doc_h, page, precision, style, styled)
+    return Frame(s, tx, ty, doc_w, doc_h, pg, precision, style, styled)
 
 
 def to_svg(
