@@ -249,7 +249,8 @@ def make(
         from lineart.plot.layout import scaled_tone_options
 
         drawing = renderer.draw(cam, opts, tone_options=scaled_tone_options(tones, cam, opts.scale), line_style=style)
-    name = Path(renderer.source_path).name if getattr(renderer, "source_path", None) else renderer.mesh.name
+    source_path = renderer.source_path if isinstance(renderer, Renderer) else None
+    name = Path(source_path).name if source_path else renderer.mesh.name
     explicit = camera is not None or opts.camera is not None or opts.eye is not None
     req = camera_req if camera_req is not None else camera_request(opts, cam if explicit else None)
     drawing.settings["job_hash"] = job_hash(opts, req, getattr(renderer, "digest", None), name)
