@@ -30,7 +30,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "values of the page's panel.",
     )
     # let values such as -0.5,0.6,0.8 through, as `lineart render` does
-    s._negative_number_matcher = re.compile(r"^-\.?\d[\d.,eE+-]*$")  # type: ignore[attr-defined]
+    s._negative_number_matcher = re.compile(r"^-\.?\d[\d.,eE+-]*$")
     s.add_argument("mesh", nargs="+", help="mesh files (anything lineart render reads)")
     g = s.add_argument_group("Server")
     g.add_argument("--port", type=int, default=0, help="port to listen on (default: any free port)")

@@ -220,7 +220,7 @@ class _Job:
     final: bool = False
     generation: int = 0
     done: threading.Event = field(default_factory=threading.Event)
-    result: Any = None
+    result: Result | None = None  # set when the render succeeded
     error: BaseException | None = None
     superseded: bool = False
     seconds: float = 0.0
@@ -329,6 +329,7 @@ class MeshSlot:
             raise Superseded()
         if job.error is not None:
             raise job.error
+        assert job.result is not None, "a finished job has a result, an error or was superseded"
         return job.result
 
     def cached(self, camera: Camera, options: Options, final: bool = False) -> Result | None:
@@ -340,9 +341,9 @@ class MeshSlot:
             with self._cond:
                 while self._pending is None and not self._closed:
                     self._cond.wait()
-                if self._closed:
-                    return
                 job = self._pending
+                if self._closed or job is None:  # the wait ends on close or with a job pending
+                    return
                 self._pending = None
             t = time.perf_counter()
             try:
