@@ -128,9 +128,9 @@ class View:
 
     def request(self) -> dict[str, Any]:
         """What the camera depends on besides the mesh, canonical (for the job hash)."""
-        if self.kind == "camera":
-            return {"camera": dict(self.camera)}  # type: ignore[arg-type]
-        if self.kind == "named":  # as lineart render --view asks for it
+        if self.camera is not None:
+            return {"camera": dict(self.camera)}
+        if self.frame is None:  # named, as lineart render --view asks for it
             return {
                 "view": self.name,
                 "ortho": self.ortho,
@@ -148,9 +148,9 @@ class View:
 
     def resolve(self, renderer: Any) -> Camera:
         """The :class:`Camera` of this view for ``renderer``'s mesh (a :class:`~lineart.api.Renderer`)."""
-        if self.kind == "camera":
-            return Camera.from_dict(dict(self.camera))  # type: ignore[arg-type]
-        if self.kind == "named":
+        if self.camera is not None:
+            return Camera.from_dict(dict(self.camera))
+        if self.frame is None or self.frames is None:  # named (a turntable frame has both)
             return renderer.camera(view=self.name, ortho=self.ortho, size=self.size, fov_deg=self.fov_deg)
         base = renderer.camera(view="front", ortho=self.ortho, size=self.size, fov_deg=self.fov_deg)
         return turntable_camera(base, renderer.mesh.up_axis, self.frame, self.frames, self.elevation_deg)

@@ -167,7 +167,7 @@ def plan(
             spec[canonical_name(key)] = value
     top = _settings(spec, "jobs", base, allowed=_SPEC_KEYS)
 
-    cameras: dict[str, View] = {}
+    cameras: dict[str, dict[str, Any]] = {}  # name -> its CAMERA.md dict, validated
     cam_table = spec.get("cameras") or {}
     if not isinstance(cam_table, Mapping):
         raise OptionError("jobs: 'cameras' must be a table of name = camera")
@@ -178,7 +178,7 @@ def plan(
         if not isinstance(value, Mapping):
             raise OptionError(f"camera {name!r} must be a CAMERA.md table or a JSON file path")
         try:
-            cameras[str(name)] = View.explicit(value, label=str(name))
+            cameras[str(name)] = Camera.from_dict(dict(value)).to_dict()
         except LineartError as exc:
             raise OptionError(f"camera {name!r}: {exc}") from None
 
@@ -223,21 +223,23 @@ def plan(
         preview_pattern = get("preview")
         for path in _expand(str(entry["path"]), base):
             for sname in style_names:
-                s = {**top, **styles[sname], **own}
+                settings = {**top, **styles[sname], **own}
                 try:
-                    options = Options.from_mapping(s, where=where)
-                    cam_kw = {"ortho": options.ortho, "size": options.size, "fov_deg": options.fov_deg}
+                    options = Options.from_mapping(settings, where=where)
+                    ortho, size, fov_deg = options.ortho, options.size, options.fov_deg
                     views = [
-                        View.explicit(cameras[v].camera, label=v, size=cam_kw["size"])  # type: ignore[arg-type]
+                        View.explicit(cameras[v], label=v, size=size)
                         if v in cameras
-                        else View.named(v, **cam_kw)
+                        else View.named(v, ortho=ortho, size=size, fov_deg=fov_deg)
                         for v in map(str, view_names)
                     ]
                     turn = (
                         View.turntable(
                             frames,
                             elevation_deg=get("elevation") if get("elevation") is not None else TURNTABLE_ELEVATION_DEG,
-                            **cam_kw,
+                            ortho=ortho,
+                            size=size,
+                            fov_deg=fov_deg,
                         )
                         if frames is not None
                         else []

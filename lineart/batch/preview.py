@@ -36,11 +36,10 @@ def turntable_preview(frames: Sequence[str], fps: float = 12.0) -> str:
         ET.register_namespace(prefix, uri)
     n = len(frames)
     dur = f"{n / fps:g}s"
-    root = None
+    first = ET.fromstring(frames[0])
+    root = ET.Element(f"{{{SVG_NS}}}svg", {a: v for a in ("width", "height", "viewBox") if (v := first.get(a))})
     for k, text in enumerate(frames):
-        doc = ET.fromstring(text)
-        if root is None:
-            root = ET.Element(f"{{{SVG_NS}}}svg", {a: doc.get(a) for a in ("width", "height", "viewBox") if doc.get(a)})
+        doc = first if k == 0 else ET.fromstring(text)
         g = ET.SubElement(
             root, f"{{{SVG_NS}}}g", {"id": f"frame-{k:04d}", "visibility": "visible" if k == 0 else "hidden"}
         )
