@@ -13,7 +13,7 @@ import re
 import sys
 import time
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NoReturn
 
 from lineart.core.errors import LineartError, OptionError
 from lineart.core.version import __version__
@@ -21,7 +21,7 @@ from lineart.options import add_arguments, from_namespace
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit 2 (argparse's own convention)
+    def error(self, message: str) -> NoReturn:  # one line, exit 2 (argparse's own convention)
         self.exit(2, f"lineart: error: {message}\n")
 
 
@@ -364,7 +364,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _allow_negative_values(p: argparse.ArgumentParser) -> None:
     """Let option values such as ``-0.5,0.6,0.8`` start with a minus (argparse would take them
     for options); these parsers have no option that looks like a negative number."""
-    p._negative_number_matcher = re.compile(r"^-\.?\d[\d.,eE+-]*$")  # type: ignore[attr-defined]
+    p._negative_number_matcher = re.compile(r"^-\.?\d[\d.,eE+-]*$")
 
 
 def _tune_process() -> None:
@@ -377,10 +377,11 @@ def _tune_process() -> None:
     import numpy as np
 
     if "NUMPY_MADVISE_HUGEPAGE" not in os.environ:
-        try:
-            np._core.multiarray._set_madvise_hugepage(False)
-        except AttributeError:  # pragma: no cover - other numpy layouts
-            pass
+        # numpy 2 keeps it in np._core, numpy 1 in np.core; neither is public, so looked up by name
+        core = getattr(np, "_core", None) or getattr(np, "core", None)
+        set_hugepage = getattr(getattr(core, "multiarray", None), "_set_madvise_hugepage", None)
+        if set_hugepage is not None:
+            set_hugepage(False)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
