@@ -54,13 +54,13 @@ class Drawing:
     stats: dict[str, Any] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
     page: Any = None
-    #: The pieces the layers were chained from (:class:`lineart.visibility.Strokes`, world and
+    #: The pieces the layers were chained from (:class:`lineart.visibility.Pieces`, world and
     #: pixel end points, type, QI), for the 3D preview; None for drawings made otherwise.
-    strokes: Any = field(default=None, repr=False, compare=False)
+    pieces: Any = field(default=None, repr=False, compare=False)
     #: The line style to write with (:class:`lineart.styles.Style`, from ``render(style=...)``);
     #: None: the plain default strokes.
     style: Any = field(default=None, repr=False, compare=False)
-    #: (N,) bool per piece of ``strokes``: a visible silhouette or border piece with background
+    #: (N,) bool per piece of ``pieces``: a visible silhouette or border piece with background
     #: beyond it (:func:`lineart.style.brush.outer_pieces`); the layers carry it per segment as
     #: their paths' ``outer`` attribute, which styles read; None if unknown.
     outer: Any = field(default=None, repr=False, compare=False)

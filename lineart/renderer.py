@@ -23,7 +23,7 @@ from lineart.fills.options import ToneOptions
 from lineart.lines.edges import LINE_LAYERS, EdgeSet, classify
 from lineart.lines.intersections import IntersectionSegments, PierceEvents, intersection_segments, pierce_events
 from lineart.lines.perceptual import add_bevels, drop_redundant_bevels, drop_redundant_folds, perceptible
-from lineart.lines.visibility import Candidates, Occluder, Strokes, resolve
+from lineart.lines.visibility import Candidates, Occluder, Pieces, resolve
 from lineart.mesh.clean import clean_mesh
 from lineart.mesh.io import check_max_faces, read
 from lineart.mesh.model import MAX_FACES, Mesh, Tolerances
@@ -317,7 +317,7 @@ class Scene:
                 "seconds": timings,
             },
         )
-        drawing.strokes = strokes
+        drawing.pieces = strokes
         drawing.outer = outer
         if line_style is not None:
             drawing.style = line_style
@@ -343,7 +343,7 @@ def _edge_counts(edges: EdgeSet) -> dict[str, int]:
 
 
 def build_layers(
-    strokes: Strokes,
+    strokes: Pieces,
     *,
     hidden: bool = False,
     max_qi: int | None = None,

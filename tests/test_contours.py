@@ -217,12 +217,12 @@ def test_capped_cylinder_outline_is_one_contour_and_its_rims_stay_creases(view):
 
 def _strokes(px, nodes, layer=0, qi=0):
     """Synthetic visible strokes in the image plane (world = (x, y, 0))."""
-    from lineart.lines.visibility import Strokes
+    from lineart.lines.visibility import Pieces
 
     px = np.asarray(px, dtype=np.float64)
     n = len(px)
     world = np.concatenate([px, np.zeros((n, 2, 1))], axis=2)
-    return Strokes(
+    return Pieces(
         source=np.arange(n, dtype=np.int64),
         edge=np.arange(n, dtype=np.int64),
         types=np.full(n, 1, dtype=np.uint8),

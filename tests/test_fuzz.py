@@ -515,7 +515,7 @@ def _pieces_of(renderer: lineart.Renderer, drawing, a: int, b: int) -> list[tupl
     ``lam`` measured from ``a``."""
     e = int(np.flatnonzero((np.sort(renderer.mesh.edges, axis=1) == sorted((a, b))).all(axis=1))[0])
     flip = renderer.mesh.edges[e, 0] != a
-    st_ = drawing.strokes
+    st_ = drawing.pieces
     out = []
     for i in np.flatnonzero(st_.edge == e):
         l0, l1 = sorted((1 - st_.lam[i]) if flip else st_.lam[i])

@@ -10,7 +10,7 @@ import trimesh
 import lineart
 from lineart.lines.edges import EdgeType, classify
 from lineart.lines.perceptual import perceptible
-from lineart.lines.visibility import Candidates, Strokes, resolve
+from lineart.lines.visibility import Candidates, Pieces, resolve
 
 
 @pytest.fixture(scope="module")
@@ -22,7 +22,7 @@ def box_scene():
     return r, cam, strokes
 
 
-def _speck(r, cam, node: int) -> Strokes:
+def _speck(r, cam, node: int) -> Pieces:
     """A visible piece 0.2 px long on the front face of the box, between pixel centres (it
     straddles no pixel pair), with free end nodes ``node``, ``node + 1``."""
     px = np.array([[100.6, 100.6], [100.8, 100.7]])
@@ -30,7 +30,7 @@ def _speck(r, cam, node: int) -> Strokes:
     face, t = r.occluder.intersect(o, d, np.full(2, 1e3))
     assert (face >= 0).all()
     world = o + t[:, None] * d
-    return Strokes(
+    return Pieces(
         source=np.full(1, -1, np.int64),
         edge=np.full(1, -1, np.int64),
         types=np.full(1, int(EdgeType.SILHOUETTE), np.uint8),
@@ -43,7 +43,7 @@ def _speck(r, cam, node: int) -> Strokes:
     )
 
 
-def _has_speck(out: Strokes) -> bool:
+def _has_speck(out: Pieces) -> bool:
     mid = 0.5 * (out.px[:, 0] + out.px[:, 1])
     return bool((np.linalg.norm(mid - [100.7, 100.65], axis=1) < 0.2).any())
 
@@ -69,7 +69,7 @@ def test_isolated_sub_pixel_piece_takes_no_keep_from_other_pieces(box_scene, whe
     vis = strokes.select(strokes.qi == 0)
     speck = _speck(r, cam, int(vis.nodes.max()) + 1)
     items = [vis, speck] if where == "after" else [speck, vis]
-    out = perceptible(r.mesh, cam, r.occluder, Strokes.concatenate(items), 60.0)
+    out = perceptible(r.mesh, cam, r.occluder, Pieces.concatenate(items), 60.0)
     assert not _has_speck(out)
     assert len(out) == len(vis)
 
@@ -80,5 +80,5 @@ def test_sub_pixel_piece_follows_the_piece_it_continues(box_scene):
     vis = strokes.select(strokes.qi == 0)
     speck = _speck(r, cam, int(vis.nodes.max()) + 1)
     speck.nodes[0, 0] = vis.nodes[0, 1]
-    out = perceptible(r.mesh, cam, r.occluder, Strokes.concatenate([speck, vis]), 60.0)
+    out = perceptible(r.mesh, cam, r.occluder, Pieces.concatenate([speck, vis]), 60.0)
     assert _has_speck(out)

@@ -300,7 +300,7 @@ def test_preview_plotter_uses_the_drawing_camera() -> None:
 
 def test_drawing_carries_its_strokes() -> None:
     d = lineart.render(DATA / "nut.ply", size=(128, 128), hidden=True)
-    s = d.strokes
+    s = d.pieces
     assert s is not None and s.world.shape[1:] == (2, 3)
     assert (s.qi == 0).any() and (s.qi > 0).any()
 

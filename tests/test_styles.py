@@ -277,7 +277,7 @@ def test_for_plot_reports_passes_and_keeps_polylines():
 
 def test_outer_pieces_of_a_cube_and_of_a_box_in_front_of_a_wall():
     d = lineart.render(trimesh.creation.box(), view="iso", size=(400, 400))
-    st = d.strokes
+    st = d.pieces
     vis = st.qi == 0
     sil = vis & (st.layer == 0)
     assert d.outer[sil].all() and not d.outer[vis & (st.layer == 2)].any()
@@ -287,7 +287,7 @@ def test_outer_pieces_of_a_cube_and_of_a_box_in_front_of_a_wall():
     scene = trimesh.util.concatenate([wall, small])
     camera = Camera((0, -10, 0), (0, 0, 0), (0, 0, 1), None, 12.0, 400, 400)
     d = lineart.render(scene, camera)
-    st = d.strokes
+    st = d.pieces
     # the small box's outline lies against the wall: inner; the wall's against the background
     mid = st.px.mean(axis=1)
     centre = np.linalg.norm(mid - 200, axis=1) < 40
@@ -307,7 +307,7 @@ def test_depth_weighted_width_at_sampled_points():
     beam = trimesh.creation.box(extents=(1, 12, 1))  # a long beam receding from the camera
     camera = Camera((3, -12, 2.5), (0, 0, 0), (0, 0, 1), 40.0, None, 600, 600)
     d = lineart.render(beam, camera)
-    st = d.strokes
+    st = d.pieces
     z_all = camera.project(st.world.reshape(-1, 3))[1]
     near, far = float(z_all.min()), float(z_all.max())
     style = model.LineStyle.from_dict(

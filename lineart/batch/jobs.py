@@ -17,28 +17,12 @@ import numpy as np
 import lineart.recipe as recipe
 from lineart.core.camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, NAMED_VIEWS, Camera, up_axis_rotation
 from lineart.core.errors import LineartError, OptionError, OutputError
+from lineart.core.units import parse_number
 from lineart.options import DEFAULTS, Options
 from lineart.recipe import file_digest
 
 #: Default camera elevation of turntable frames above the horizon, degrees.
 TURNTABLE_ELEVATION_DEG = 30.0
-
-
-def parse_number(value: Any, name: str, *, integer: bool = False, optional: bool = False) -> Any:
-    """``value`` as a finite float (or int with ``integer``; None passes with ``optional``), else
-    an :class:`OptionError` naming ``name``."""
-    if value is None and optional:
-        return None
-    try:
-        if isinstance(value, bool):
-            raise ValueError
-        x = float(value)
-        if not math.isfinite(x) or (integer and x != int(x)):
-            raise ValueError
-    except (TypeError, ValueError):
-        kind = "a whole number" if integer else "a number"
-        raise OptionError(f"{name} must be {kind}, got {value!r}") from None
-    return int(x) if integer else x
 
 
 @dataclass(frozen=True)
@@ -98,7 +82,7 @@ class View:
         raised by ``elevation_deg``. All frames share one framing, the bounding-sphere framing of
         ``CAMERA.md`` (same target, same distance or ``ortho_height``), so nothing zooms.
         """
-        n = parse_number(frames, "turntable frames", integer=True)
+        n = int(parse_number(frames, "turntable frames", integer=True))
         if n < 1:
             raise OptionError(f"a turntable needs at least 1 frame, got {frames}")
         el = parse_number(elevation_deg, "turntable elevation")

@@ -44,9 +44,10 @@ from lineart.curves.zerosets import contour_segments, suggestive_segments, termi
 from lineart.lines.chains import join, merge_collinear
 from lineart.lines.edges import DRAWN_TYPES, OCCLUDING_TYPES, EdgeType, primary_layer
 from lineart.mesh.model import Mesh
+from lineart.options import DEFAULTS
 
 if TYPE_CHECKING:
-    from lineart.lines.visibility import Candidates, Occluder, Strokes
+    from lineart.lines.visibility import Candidates, Occluder, Pieces
 
 #: Visible suggestive-contour chains shorter than this (pixels) are dropped.
 SUGGESTIVE_MIN_PX = 6.0
@@ -70,16 +71,16 @@ def _splitters(camera: Camera, cands: Candidates, replaced: np.ndarray, near: fl
     return np.stack([a, b], axis=1)
 
 
-def _next_id(strokes: Strokes, at_least: int) -> int:
+def _next_id(strokes: Pieces, at_least: int) -> int:
     """The first node id above every node of ``strokes`` and not below ``at_least``."""
     return max(int(at_least), int(strokes.nodes.max()) + 1 if len(strokes) else 0)
 
 
-def _pieces_to_strokes(p: CurvePieces, types: int, layer: int) -> Strokes:
-    from lineart.lines.visibility import Strokes
+def _pieces_to_strokes(p: CurvePieces, types: int, layer: int) -> Pieces:
+    from lineart.lines.visibility import Pieces
 
     n = len(p)
-    return Strokes(
+    return Pieces(
         source=np.full(n, -1, dtype=np.int64),
         edge=np.full(n, -1, dtype=np.int64),
         types=np.full(n, types, dtype=np.uint8),
@@ -111,7 +112,7 @@ def curve_lines(
     mesh: Mesh,
     camera: Camera,
     occluder: Occluder,
-    strokes: Strokes,
+    strokes: Pieces,
     cands: Candidates,
     *,
     smooth: bool = False,
@@ -121,9 +122,9 @@ def curve_lines(
     max_qi: int = 0,
     hidden: bool = False,
     smooth_deg: float = SMOOTH_DEG,
-    crease_deg: float = 60.0,
+    crease_deg: float = DEFAULTS.crease_deg,
     timings: dict[str, float] | None = None,
-) -> tuple[Strokes, dict[str, Paths], dict[str, int]]:
+) -> tuple[Pieces, dict[str, Paths], dict[str, int]]:
     """Add the smooth-surface curves to a drawing's pieces.
 
     ``strokes`` and ``cands``: the mesh lines as :func:`lineart.lines.visibility.resolve` decided them
@@ -138,7 +139,7 @@ def curve_lines(
     in draw order, and with ``hidden`` the ``hidden`` paths of their hidden pieces) and counts."""
     import time
 
-    from lineart.lines.visibility import Strokes
+    from lineart.lines.visibility import Pieces
 
     clock = time.perf_counter()
     surf = smooth_surface(mesh, smooth_deg)
@@ -203,7 +204,7 @@ def curve_lines(
             from lineart.lines.perceptual import perceptible
 
             tested = perceptible(mesh, camera, occluder, cs.select(sharp), crease_deg, node_base=free_id)
-            cs = Strokes.concatenate([cs.select(~sharp), tested])
+            cs = Pieces.concatenate([cs.select(~sharp), tested])
             free_id = _next_id(cs, free_id)
         # replaced silhouettes that are creases (or material lines) too: without the stretches
         # of sharp contour on them; where no smooth contour is near they stay outline (as the
@@ -212,7 +213,7 @@ def curve_lines(
         cut_ids = free_id  # ends cut from here on are new
         both = _subtract_edge_intervals(camera, strokes.select(relayer), sharp_edge, sharp_lam, free_id)
         free_id = _next_id(both, free_id)
-        filled = _gap_fill(camera, Strokes.concatenate([strokes.select(is_replaced & ~relayer), both]), cs, free_id)
+        filled = _gap_fill(camera, Pieces.concatenate([strokes.select(is_replaced & ~relayer), both]), cs, free_id)
         free_id = _next_id(filled, free_id)
         back = (filled.source >= 0) & other_role[np.maximum(filled.source, 0)]
         moved = _subtract_edge_intervals(camera, both, filled.edge[back], np.sort(filled.lam[back], axis=1), free_id)
@@ -222,10 +223,10 @@ def curve_lines(
         if len(filled):
             # where the mesh outline comes back, a smooth contour running alongside it yields
             yielded = _split_keep(camera, cs, lambda m: _alongside(m, filled.px, FILL_YIELD_PX), free_id, FILL_STEP_PX)
-            cs = Strokes.concatenate([yielded, cs.select(cs.qi != 0)])
-        strokes = Strokes.concatenate([kept, moved, cs, filled])
+            cs = Pieces.concatenate([yielded, cs.select(cs.qi != 0)])
+        strokes = Pieces.concatenate([kept, moved, cs, filled])
         bridges = _handover_bridges(strokes, camera)
-        strokes = Strokes.concatenate([strokes, bridges])
+        strokes = Pieces.concatenate([strokes, bridges])
         tick = _ticks(strokes)
         # what the sharp contour leaves of a crease (or material line) may be a stub at its end
         cut = np.zeros(len(strokes), dtype=bool)

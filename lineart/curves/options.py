@@ -15,9 +15,10 @@ from lineart.core.paths import Paths
 from lineart.curves.surface import SMOOTH_DEG
 from lineart.curves.zerosets import SUGGESTIVE_THRESHOLD
 from lineart.mesh.model import Mesh
+from lineart.options import DEFAULTS
 
 if TYPE_CHECKING:
-    from lineart.lines.visibility import Candidates, Occluder, Strokes
+    from lineart.lines.visibility import Candidates, Occluder, Pieces
 
 
 @dataclass(frozen=True)
@@ -85,17 +86,17 @@ class CurveOptions:
         mesh: Mesh,
         camera: Camera,
         occluder: Occluder,
-        strokes: Strokes,
+        strokes: Pieces,
         cands: Candidates,
         *,
-        crease_deg: float = 60.0,
+        crease_deg: float = DEFAULTS.crease_deg,
         tone_options: Any = None,
         light: Any = None,
         light_camera: Any = None,
         max_qi: int = 0,
         hidden: bool = False,
         timings: dict[str, float] | None = None,
-    ) -> tuple[Strokes, dict[str, Paths], dict[str, int]]:
+    ) -> tuple[Pieces, dict[str, Paths], dict[str, int]]:
         """:func:`curve_lines` with these options; the light is the tones' (``tone_options``) or
         ``light`` / ``light_camera`` (default: the tones' default light)."""
         from lineart.curves.contours import curve_lines
@@ -127,7 +128,7 @@ class CurveOptions:
             timings=timings,
         )
 
-    def settings(self, tone_options: Any = None, crease_deg: float = 60.0) -> dict[str, Any]:
+    def settings(self, tone_options: Any = None, crease_deg: float = DEFAULTS.crease_deg) -> dict[str, Any]:
         """Plain-type description for the SVG metadata."""
         levels = self.levels(tone_options)
         return {

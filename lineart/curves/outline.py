@@ -36,7 +36,7 @@ from lineart.curves.visibility import _components, _pair_nodes
 from lineart.lines.edges import EdgeType
 
 if TYPE_CHECKING:
-    from lineart.lines.visibility import Strokes
+    from lineart.lines.visibility import Pieces
 
 
 #: A visible mesh silhouette farther than this (pixels) from every visible smooth contour is kept
@@ -64,7 +64,7 @@ BRIDGE_PX = FILL_COVER_PX + FILL_STEP_PX
 BRIDGE_TURN_DEG = 90.0
 
 
-def _handover_bridges(strokes: Strokes, camera: Camera | None = None) -> Strokes:
+def _handover_bridges(strokes: Pieces, camera: Camera | None = None) -> Pieces:
     """Short straight pieces joining the free ends of the visible first-layer pieces of
     ``strokes`` (outline: smooth contours and the mesh silhouettes kept beside them) that are
     mutual nearest free ends within :data:`BRIDGE_PX` pixels, belong to different pieces and
@@ -79,7 +79,7 @@ def _handover_bridges(strokes: Strokes, camera: Camera | None = None) -> Strokes
     gentle diagonal instead of a step."""
     from scipy.spatial import cKDTree
 
-    from lineart.lines.visibility import Strokes
+    from lineart.lines.visibility import Pieces
 
     sel = np.flatnonzero((strokes.qi == 0) & (strokes.layer == 0))
     empty = strokes.select(np.zeros(len(strokes), dtype=bool))
@@ -118,7 +118,7 @@ def _handover_bridges(strokes: Strokes, camera: Camera | None = None) -> Strokes
         # ease the step: both pieces give up a little of their end, the bridge runs diagonally
         _pull_back(camera, strokes, np.concatenate([ri, rj]), np.concatenate([ei, ej]), BRIDGE_EASE_PX)
     n = len(i)
-    return Strokes(
+    return Pieces(
         source=np.full(n, -1, dtype=np.int64),
         edge=np.full(n, -1, dtype=np.int64),
         types=np.full(n, int(EdgeType.SILHOUETTE), dtype=np.uint8),
@@ -138,7 +138,7 @@ TICK_PX = BRIDGE_PX
 BRIDGE_EASE_PX = 2.0
 
 
-def _pull_back(camera: Camera, strokes: Strokes, rows: np.ndarray, ends: np.ndarray, dist_px: float) -> None:
+def _pull_back(camera: Camera, strokes: Pieces, rows: np.ndarray, ends: np.ndarray, dist_px: float) -> None:
     """Move end ``ends`` (0 or 1) of pieces ``rows`` of ``strokes`` back along the piece by
     ``dist_px`` pixels, at most a quarter of the piece (in place; image, world and edge
     parameter stay consistent, perspective-correct)."""
@@ -157,7 +157,7 @@ def _pull_back(camera: Camera, strokes: Strokes, rows: np.ndarray, ends: np.ndar
     strokes.lam[rows, ends] = lam[:, 0] + t * (lam[:, 1] - lam[:, 0])
 
 
-def _ticks(strokes: Strokes, layer: int = 0, eligible: np.ndarray | None = None) -> np.ndarray:
+def _ticks(strokes: Pieces, layer: int = 0, eligible: np.ndarray | None = None) -> np.ndarray:
     """(N,) bool: the visible pieces of ``strokes`` in ``layer`` that form ticks and specks: runs
     of pieces (between junctions and free ends) shorter than :data:`TICK_PX` pixels that end
     freely or touch no junction at all, made of ``eligible`` (N,) pieces only (default all).
@@ -183,12 +183,12 @@ def _ticks(strokes: Strokes, layer: int = 0, eligible: np.ndarray | None = None)
 
 
 def _subtract_edge_intervals(
-    camera: Camera, strokes: Strokes, edge: np.ndarray, lam: np.ndarray, node_base: int
-) -> Strokes:
+    camera: Camera, strokes: Pieces, edge: np.ndarray, lam: np.ndarray, node_base: int
+) -> Pieces:
     """``strokes`` (pieces of mesh edges) without the parameter intervals ``lam`` (M, 2) (from the
-    edge's lower vertex, as :attr:`Strokes.lam`) of mesh edges ``edge`` (M,) (intervals of one
+    edge's lower vertex, as :attr:`Pieces.lam`) of mesh edges ``edge`` (M,) (intervals of one
     edge do not overlap). Cut ends get fresh node ids from ``node_base`` on."""
-    from lineart.lines.visibility import Strokes
+    from lineart.lines.visibility import Pieces
 
     if len(strokes) == 0 or len(edge) == 0:
         return strokes
@@ -231,7 +231,7 @@ def _subtract_edge_intervals(
 
     wu = np.where((u == l0)[:, None], w0, np.where((u == l1)[:, None], w1, wu))
     wv = np.where((v == l0)[:, None], w0, np.where((v == l1)[:, None], w1, wv))
-    return Strokes(
+    return Pieces(
         source=strokes.source[row],
         edge=strokes.edge[row],
         types=strokes.types[row],
@@ -244,13 +244,11 @@ def _subtract_edge_intervals(
     )
 
 
-def _split_keep(
-    camera: Camera, strokes: Strokes, drop_fn: Callable[..., Any], node_base: int, step_px: float
-) -> Strokes:
+def _split_keep(camera: Camera, strokes: Pieces, drop_fn: Callable[..., Any], node_base: int, step_px: float) -> Pieces:
     """Visible ``strokes`` cut into sub-pieces of at most ``step_px`` pixels, the sub-pieces whose
     image midpoints ``drop_fn`` ((N, 2) -> (N,) bool) marks removed, the kept runs of each
     stroke merged back. Cut ends get fresh node ids from ``node_base`` on."""
-    from lineart.lines.visibility import Strokes
+    from lineart.lines.visibility import Pieces
 
     vis = strokes.select(strokes.qi == 0)
     if len(vis) == 0:
@@ -279,7 +277,7 @@ def _split_keep(
     nodes[r0 > 0, 0] = node_base + 2 * np.flatnonzero(r0 > 0)
     nodes[r1 < 1, 1] = node_base + 2 * np.flatnonzero(r1 < 1) + 1
     lam = vis.lam[ro]
-    return Strokes(
+    return Pieces(
         source=vis.source[ro],
         edge=vis.edge[ro],
         types=vis.types[ro],
@@ -324,7 +322,7 @@ def _alongside(points: np.ndarray, segs: np.ndarray, dist: float) -> np.ndarray:
     return out
 
 
-def _gap_fill(camera: Camera, mesh_strokes: Strokes, contour: Strokes, node_base: int) -> Strokes:
+def _gap_fill(camera: Camera, mesh_strokes: Pieces, contour: Pieces, node_base: int) -> Pieces:
     """The parts of the visible ``mesh_strokes`` (replaced mesh silhouettes) that no visible smooth
     ``contour`` piece comes near: sub-pieces of at most :data:`FILL_STEP_PX` whose midpoints are
     farther than :data:`FILL_COVER_PX` from every visible contour piece, runs (chained through

@@ -43,6 +43,7 @@ from scipy import ndimage
 
 from lineart.core.camera import Camera
 from lineart.core.errors import OptionError, OutputError
+from lineart.options import DEFAULTS
 from lineart.output.raster import LINE_LAYERS, layer_labels, layer_mask, render_in_frame, write_image
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -146,7 +147,7 @@ def _plane_gradient(mesh: Mesh, b: RenderBuffers) -> tuple[np.ndarray, np.ndarra
 
 
 def render_edges(
-    mesh: Mesh, buffers: RenderBuffers, *, crease_deg: float = 60.0, jump_px: float = DEFAULT_JUMP_PX
+    mesh: Mesh, buffers: RenderBuffers, *, crease_deg: float = DEFAULTS.crease_deg, jump_px: float = DEFAULT_JUMP_PX
 ) -> np.ndarray:
     """(H, W) bool: the render's own edges (see the module docstring). ``crease_deg``: degrees
     between normals; ``jump_px``: depth jump in pixel footprints."""
@@ -530,7 +531,7 @@ def compare(
         cam = Camera.from_dict(meta["camera"])
     else:
         cam = make_camera(mesh, camera)
-    crease = float(settings.get("crease_deg", 60.0)) if crease_deg is None else float(crease_deg)
+    crease = float(settings.get("crease_deg", DEFAULTS.crease_deg)) if crease_deg is None else float(crease_deg)
     if not (0.0 <= crease <= 180.0):
         raise OptionError(f"crease angle must be between 0 and 180 degrees, got {crease}")
 

@@ -32,6 +32,7 @@ import numpy as np
 
 from lineart.core.camera import Camera, bounding_sphere
 from lineart.core.errors import LineartError, OptionError
+from lineart.options import DEFAULTS
 
 if TYPE_CHECKING:  # pragma: no cover
     from lineart.drawing import Drawing
@@ -320,13 +321,13 @@ def add_drawing(plotter: Any, drawing: Drawing, *, line_width: float = 2.0, hidd
     """Add the drawing's pieces to ``plotter`` as 3D lines coloured per layer (see
     :data:`LAYER_COLORS`). Visible lines are depth-tested (the surface is pushed back with a
     polygon offset so lines on it win); hidden ones are drawn faint over everything.
-    ``drawing.strokes`` must be set (drawings made by :class:`lineart.Renderer` have it)."""
+    ``drawing.pieces`` must be set (drawings made by :class:`lineart.Renderer` have it)."""
     from lineart.lines.edges import LINE_LAYERS
 
-    strokes = getattr(drawing, "strokes", None)
+    strokes = getattr(drawing, "pieces", None)
     if strokes is None:
         raise OptionError(
-            "this drawing carries no 3D pieces (drawing.strokes is None): "
+            "this drawing carries no 3D pieces (drawing.pieces is None): "
             "make it with lineart.render or lineart.Renderer"
         )
     visible = strokes.qi == 0
@@ -381,7 +382,7 @@ def preview(
     size: tuple[int, int] | None = None,
     fov_deg: float | None = None,
     up_axis: str | None = None,
-    crease_deg: float = 60.0,
+    crease_deg: float = DEFAULTS.crease_deg,
     hidden: bool = True,
     line_width: float = 2.0,
     off_screen: bool = False,

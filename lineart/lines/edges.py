@@ -29,6 +29,7 @@ import numpy as np
 from lineart.core.camera import Camera
 from lineart.core.ragged import ranges
 from lineart.mesh.model import Mesh
+from lineart.options import DEFAULTS
 
 
 class EdgeType(IntFlag):
@@ -179,7 +180,7 @@ def _wedge_pairs(mesh: Mesh, camera: Camera, edge_ids: np.ndarray) -> tuple[np.n
     return pair, wedge, silhouette
 
 
-def classify(mesh: Mesh, camera: Camera, crease_deg: float = 60.0, *, cull: bool = True) -> EdgeSet:
+def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg, *, cull: bool = True) -> EdgeSet:
     """Classify every edge of ``mesh`` for ``camera``; keep those of a drawn type.
 
     ``crease_deg``: crease threshold in degrees, the angle between the two face normals

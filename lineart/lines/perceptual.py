@@ -17,7 +17,7 @@ from lineart.core.camera import Camera
 from lineart.core.clipping import lam_from_image
 from lineart.core.tolerances import COPLANAR_DEG, DEPTH_JUMP_FOOTPRINTS
 from lineart.lines.edges import EdgeSet, EdgeType
-from lineart.lines.visibility import Occluder, Strokes
+from lineart.lines.visibility import Occluder, Pieces
 from lineart.mesh.model import Mesh
 
 
@@ -91,7 +91,7 @@ def _pair_line(
 
 
 def _rebuild(
-    strokes: Strokes,
+    strokes: Pieces,
     vis: np.ndarray,
     owner: np.ndarray,
     mu0: np.ndarray,
@@ -100,7 +100,7 @@ def _rebuild(
     camera: Camera,
     world: np.ndarray,
     node_base: int | None = None,
-) -> Strokes:
+) -> Pieces:
     """Visible pieces cut into sub-pieces (image parameters ``mu0``..``mu1`` of piece
     ``owner``), of which ``keep`` survive: merge kept neighbours back into pieces. Cut ends get
     fresh node ids from ``node_base`` on (default: above every node of ``strokes``)."""
@@ -130,7 +130,7 @@ def _rebuild(
     cut1 = r_mu1 < 1
     nodes[cut0, 0] = fresh + 2 * np.flatnonzero(cut0)
     nodes[cut1, 1] = fresh + 2 * np.flatnonzero(cut1) + 1
-    kept = Strokes(
+    kept = Pieces(
         source=strokes.source[vis][ro],
         edge=strokes.edge[vis][ro],
         types=strokes.types[vis][ro],
@@ -142,10 +142,10 @@ def _rebuild(
         nodes=nodes,
     )
     hidden = strokes.select(strokes.qi != 0)
-    return Strokes.concatenate([kept, hidden])
+    return Pieces.concatenate([kept, hidden])
 
 
-def drop_redundant_folds(strokes: Strokes, tol_px: float = 3.0) -> Strokes:
+def drop_redundant_folds(strokes: Pieces, tol_px: float = 3.0) -> Pieces:
     """Drop visible fold pieces that run alongside a visible silhouette within ``tol_px``.
 
     On a finely tessellated smooth surface the faces next to the outline are seen so obliquely
@@ -218,13 +218,13 @@ def perceptible(
     mesh: Mesh,
     camera: Camera,
     occluder: Occluder,
-    strokes: Strokes,
+    strokes: Pieces,
     crease_deg: float,
     *,
     step_px: float = 4.0,
     min_share: float = 0.3,
     node_base: int | None = None,
-) -> Strokes:
+) -> Pieces:
     """Keep the parts of visible pieces that the image actually shows as a line.
 
     An exactly visible edge is not always a visible line at the drawing's resolution: a tiny
@@ -414,7 +414,7 @@ def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, c
     )
 
 
-def drop_redundant_bevels(mesh: Mesh, strokes: Strokes, tol_px: float = 1.5) -> Strokes:
+def drop_redundant_bevels(mesh: Mesh, strokes: Pieces, tol_px: float = 1.5) -> Pieces:
     """One line per bevel or fold narrower than a pixel: of bevel pieces running alongside
     another crease or bevel piece within ``tol_px`` (at start, middle and end), and of fold
     pieces running alongside another fold, keep only the one whose faces turn the most."""
@@ -422,7 +422,7 @@ def drop_redundant_bevels(mesh: Mesh, strokes: Strokes, tol_px: float = 1.5) -> 
     return _drop_alongside(mesh, strokes, EdgeType.FOLD, EdgeType.FOLD, tol_px)
 
 
-def _drop_alongside(mesh: Mesh, strokes: Strokes, kind: EdgeType, against: EdgeType, tol_px: float) -> Strokes:
+def _drop_alongside(mesh: Mesh, strokes: Pieces, kind: EdgeType, against: EdgeType, tol_px: float) -> Pieces:
     import shapely
 
     vis = strokes.qi == 0

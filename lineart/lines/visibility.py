@@ -153,7 +153,7 @@ class Candidates:
 
 
 @dataclass(frozen=True)
-class Strokes:
+class Pieces:
     """Pieces of candidate edges with their visibility, for one camera.
 
     * ``source`` (N,) int64 index into the :class:`Candidates` rows;
@@ -180,14 +180,14 @@ class Strokes:
     def __len__(self) -> int:
         return len(self.edge)
 
-    def select(self, mask: np.ndarray) -> Strokes:
-        """The pieces where ``mask`` is true (a new :class:`Strokes`)."""
-        return Strokes(**{k: getattr(self, k)[mask] for k in self.__dataclass_fields__})
+    def select(self, mask: np.ndarray) -> Pieces:
+        """The pieces where ``mask`` is true (a new :class:`Pieces`)."""
+        return Pieces(**{k: getattr(self, k)[mask] for k in self.__dataclass_fields__})
 
     @staticmethod
-    def concatenate(items: Sequence[Strokes]) -> Strokes:
+    def concatenate(items: Sequence[Pieces]) -> Pieces:
         """The pieces of all ``items`` in order (node ids are taken as they are)."""
-        return Strokes(**{k: np.concatenate([getattr(x, k) for x in items]) for k in Strokes.__dataclass_fields__})
+        return Pieces(**{k: np.concatenate([getattr(x, k) for x in items]) for k in Pieces.__dataclass_fields__})
 
 
 def resolve(
@@ -199,7 +199,7 @@ def resolve(
     events: PierceEvents | None = None,
     max_qi: int = 0,
     timings: dict[str, float] | None = None,
-) -> Strokes:
+) -> Pieces:
     """Split candidates where visibility can change and decide every piece by rays.
 
     ``events``: pierce points of mesh edges (:func:`lineart.intersections.pierce_events`); mesh
@@ -306,7 +306,7 @@ def resolve(
     wa = a[rsrc] + r_l0[:, None] * (b[rsrc] - a[rsrc])
     wb = a[rsrc] + r_l1[:, None] * (b[rsrc] - a[rsrc])
     px = np.stack([camera.project(wa)[0], camera.project(wb)[0]], axis=1)
-    return Strokes(
+    return Pieces(
         source=rsrc,
         edge=cands.edge[rsrc],
         types=cands.types[rsrc],

@@ -18,13 +18,14 @@ import numpy as np
 
 from lineart.core.ragged import ranges
 from lineart.core.sorting import bits_for, sort_keys
+from lineart.options import DEFAULTS
 
 #: Base colour of faces that have no material, linear RGB in [0, 1].
 DEFAULT_COLOR = (0.8, 0.8, 0.8)
 
 #: Default limit on the triangle count of an input (``max_faces``; ``--max-faces``): about
-#: 2 GB of memory per million faces is the budget, so 50M faces is about a 100 GB machine.
-MAX_FACES = 50_000_000
+#: 0.5 GB of memory per million faces is the budget (bench/README.md), so 50M faces need about 25 GB.
+MAX_FACES: int = DEFAULTS.max_faces
 
 
 @dataclass(frozen=True)

@@ -138,7 +138,7 @@ def _smooth_flags(lines: polylines.Lines, flag: np.ndarray, min_len: float) -> n
 def _depth_range(drawing: Drawing) -> tuple[float, float]:
     """The camera depths of the drawing's nearest and farthest line ("auto" near and far): over
     the ends of all its pieces when it has them, else over its line layers' vertices."""
-    st = drawing.strokes
+    st = drawing.pieces
     if st is not None:
         if len(st) == 0:
             return 0.0, 1.0
@@ -463,7 +463,7 @@ def for_plot(
         warnings=list(drawing.warnings),
         page=drawing.page,
     )
-    out.strokes = drawing.strokes
+    out.pieces = drawing.pieces
     return out
 
 

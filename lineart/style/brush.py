@@ -35,7 +35,7 @@ from lineart.core.ragged import ranges as _ranges
 
 if TYPE_CHECKING:  # pragma: no cover
     from lineart.core.camera import Camera
-    from lineart.lines.visibility import Occluder, Strokes
+    from lineart.lines.visibility import Occluder, Pieces
 
 #: Largest angle (radians) between arc vertices of outlines: chords stay within 0.5% of the
 #: radius, so even the smallest disks (a taper's tip) keep their width within 1%.
@@ -699,7 +699,7 @@ def bands(lines: Lines, width: np.ndarray, pens: list[float] | tuple[float, ...]
 
 
 def outer_pieces(
-    camera: Camera, occluder: Occluder, strokes: Strokes, layers: tuple[int, ...] | None = None, probe_px: float = 1.0
+    camera: Camera, occluder: Occluder, strokes: Pieces, layers: tuple[int, ...] | None = None, probe_px: float = 1.0
 ) -> np.ndarray:
     """(N,) bool per piece of ``strokes``: visible pieces (of the given line layers, indices into
     :data:`lineart.lines.edges.LINE_LAYERS`; default all) on the outline of the object's image, with
