@@ -16,17 +16,19 @@ import json
 import os
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from lineart.core.camera import Camera
 from lineart.core.errors import OptionError
 from lineart.core.units import Page
 from lineart.core.version import __version__
 from lineart.drawing import Drawing
-from lineart.fills.options import ToneOptions
 from lineart.mesh.model import Tolerances
 from lineart.options import DEFAULTS, Options
 from lineart.renderer import ProgressFn, Scene, make_camera
+
+if TYPE_CHECKING:
+    from lineart.fills.options import ToneOptions
 
 
 class Renderer(Scene):
@@ -147,6 +149,7 @@ def tone_options(options: Options, page: Page | None = None) -> ToneOptions | No
     """The tones and hatching ``options`` ask for (None: no tones). Hatch spacing is in mm on a
     ``page``, in pixels otherwise; plotted and sheet drawings hatch without fills."""
     from lineart.fills.hatch import HatchSpec
+    from lineart.fills.options import ToneOptions
     from lineart.fills.tones import Shading
 
     shading = None
@@ -227,7 +230,6 @@ def make(
     ``camera_req``: what the job hash records of the camera (default :func:`camera_request`;
     batch turntables give their frame, known before the mesh is loaded)."""
     opts = options or DEFAULTS
-    t0 = time.perf_counter()
     page = output_page(opts)
     tones = tone_options(opts, page)
     style = line_style(opts)
@@ -283,7 +285,6 @@ def make(
         "precision": opts.precision,
         "stroke_widths": widths,
     }
-    drawing.stats.setdefault("seconds", {})["recipe"] = time.perf_counter() - t0
     return drawing
 
 

@@ -17,12 +17,9 @@ import lineart.lines.chains as chains
 import lineart.lines.hidden as hidden_lines
 from lineart.core.camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, Camera, named_view, up_axis_rotation
 from lineart.core.paths import Paths
-from lineart.curves.contours import SPIKE_PX
 from lineart.drawing import Drawing, Layer
-from lineart.fills.options import ToneOptions
 from lineart.lines.edges import LINE_LAYERS, EdgeSet, classify
 from lineart.lines.intersections import IntersectionSegments, PierceEvents, intersection_segments, pierce_events
-from lineart.lines.perceptual import add_bevels, drop_redundant_bevels, drop_redundant_folds, perceptible
 from lineart.lines.visibility import Candidates, Occluder, Pieces, resolve
 from lineart.mesh.clean import clean_mesh
 from lineart.mesh.io import check_max_faces, read
@@ -30,6 +27,7 @@ from lineart.mesh.model import MAX_FACES, Mesh, Tolerances
 from lineart.options import DEFAULTS, Options
 
 if TYPE_CHECKING:
+    from lineart.fills.options import ToneOptions
     from lineart.fills.tones import Regions
 
 ProgressFn = Callable[[str], None]
@@ -205,6 +203,7 @@ class Scene:
         intersections, perceptual, lines = opts.intersections, opts.perceptual, opts.lines
         light, light_camera = opts.light, opts.light_camera
         from lineart.curves.options import CurveOptions
+        from lineart.lines.perceptual import add_bevels, drop_redundant_bevels, drop_redundant_folds, perceptible
 
         suggestive: Any = opts.suggestive_threshold if opts.suggestive_threshold is not None else opts.suggestive
         terminator: Any = opts.terminator_levels if opts.terminator_levels is not None else opts.terminator
@@ -385,6 +384,8 @@ def finish_layers(layers: list[Layer], extra: dict[str, Paths], smooth: bool) ->
     for layer in layers:
         if smooth and layer.name == "silhouette" and layer.kind == "lines":
             layer.name = "contour"
+            from lineart.curves.contours import SPIKE_PX
+
             layer.paths = chains.drop_spikes(layer.paths, SPIKE_PX)
         out.append(layer)
     curves = [Layer(name, paths) for name, paths in extra.items() if name != "hidden"]
