@@ -75,7 +75,7 @@ def evaluate(name: str, camera: str = "iso", size: int = 1024, max_qi: int = 3) 
     px = ref.samples.px
     pr = ho.precision_recall(hid, px[ref.hidden(shown=shown)], TOL)
     pr0 = ho.precision_recall(hid0, px[ref.hidden(visible_wins=False)], TOL)
-    qa = ho.qi_agreement(ref, levels.strokes, mesh.edges, cap=max_qi + 1)
+    qa = ho.qi_agreement(ref, levels.pieces, mesh.edges, cap=max_qi + 1)
     return {
         "precision": pr["precision"],
         "recall": pr["recall"],

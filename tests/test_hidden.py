@@ -79,7 +79,7 @@ def _measure(name: str, camera: str) -> dict:
         shown = oracle.reference_lines(oracle.load_mesh(DATA / name), cam)
         hid = ho.paths_ink(drawing.paths("hidden"))
         pr = ho.precision_recall(hid, ref.samples.px[ref.hidden(shown=shown)], TOL)
-        qa = ho.qi_agreement(ref, levels.strokes, mesh.edges, cap=MAX_QI + 1)
+        qa = ho.qi_agreement(ref, levels.pieces, mesh.edges, cap=MAX_QI + 1)
         _CACHE[key] = {**pr, "qi": qa["agreement"], "compared": qa["compared"]}
     return _CACHE[key]
 
