@@ -17,8 +17,7 @@ repos:
         types_or: [python, pyi]
       - id: mypy
         name: mypy (the lineart package, settings in pyproject.toml)
-        # as .ci/run: studio, output and batch followed but not yet checked (until they are typed)
-        entry: mypy --follow-imports=silent --exclude '^lineart/(studio|output|batch)' lineart
+        entry: mypy lineart
         language: system
         types: [python]
         files: ^lineart/
