@@ -187,6 +187,36 @@ def gallery_markdown() -> str:
                 "",
             ]
         lines += ["</div>", ""]
+    lines += [
+        "## Print and CAD",
+        "",
+        '<div class="grid" markdown>',
+        "",
+        "<div markdown>",
+        "",
+        "### A layered PDF page",
+        "",
+        "![a PDF page as poppler draws it](output-pictures/pdf-page.png)",
+        "",
+        "`-o drawing.pdf`: vector only, one PDF layer per drawing layer ([outputs](outputs.md)).",
+        "",
+        "</div>",
+        "",
+        "<div markdown>",
+        "",
+        "### A DXF drawn back by ezdxf",
+        "",
+        "![a DXF drawn back by ezdxf](output-pictures/dxf-render.png)",
+        "",
+        "`-o drawing.dxf`: one CAD layer per drawing layer, hidden lines with the HIDDEN linetype.",
+        "",
+        "</div>",
+        "",
+        "</div>",
+        "",
+        "These two are made by `python docs/make_output_pictures.py`.",
+        "",
+    ]
     return "\n".join(lines).rstrip() + "\n"
 
 
