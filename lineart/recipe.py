@@ -288,6 +288,17 @@ def make(
     return drawing
 
 
+def document_bytes(drawing: Drawing, options: Options, fmt: str) -> bytes:
+    """The bytes ``lineart render -o FILE.<fmt>`` writes for ``drawing`` and ``options`` (the
+    writers write files atomically, so this goes through a private temporary folder)."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="lineart-") as tmp:
+        path = Path(tmp) / f"drawing.{fmt}"
+        drawing.save(path, format=fmt, **format_options(options, fmt))
+        return path.read_bytes()
+
+
 def format_options(options: Options, fmt: str) -> dict[str, Any]:
     """The write options of one output format (a file suffix) besides a drawing's
     ``write_options``: the plotter of ``.hpgl`` (``device``), the tone fills of ``.dxf``."""

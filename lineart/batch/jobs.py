@@ -111,16 +111,12 @@ class View:
         return "turntable" if self.frame is not None else "named"
 
     def request(self) -> dict[str, Any]:
-        """What the camera depends on besides the mesh, canonical (for the job hash)."""
+        """What an explicit camera or a turntable frame depends on besides the mesh, canonical
+        (for the job hash); a named view's request is the recipe's (:meth:`Job.camera_request`)."""
         if self.camera is not None:
             return {"camera": dict(self.camera)}
-        if self.frame is None:  # named, as lineart render --view asks for it
-            return {
-                "view": self.name,
-                "ortho": self.ortho,
-                "size": None if self.size is None else list(self.size),
-                "fov_deg": self.fov_deg,
-            }
+        if self.frame is None:
+            raise ValueError("a named view's camera request comes from its options: Job.camera_request")
         w, h = self.size or DEFAULT_SIZE
         return {
             "ortho": self.ortho,
@@ -202,12 +198,19 @@ class Job:
             return opts
         return opts.replace(view=self.view.name, ortho=self.view.ortho, size=self.view.size, fov_deg=self.view.fov_deg)
 
+    def camera_request(self) -> dict[str, Any]:
+        """What the job hash records of the camera: for a named view exactly what
+        ``lineart render --view`` records (:func:`lineart.recipe.camera_request`)."""
+        if self.view.kind == "named":
+            return recipe.camera_request(self.drawing_options())
+        return self.view.request()
+
 
 def job_hash(job: Job, digest: str | None = None) -> str:
     """The hash kept in a job's SVG metadata (``settings.job_hash``, :func:`lineart.recipe.job_hash`):
     equal to ``lineart render``'s for the same input, camera and options."""
     return recipe.job_hash(
-        job.drawing_options(), job.view.request(), digest or file_digest(job.mesh), Path(job.mesh).name
+        job.drawing_options(), job.camera_request(), digest or file_digest(job.mesh), Path(job.mesh).name
     )
 
 

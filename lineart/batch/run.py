@@ -11,7 +11,6 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import replace
-from pathlib import Path
 from typing import Any
 
 import lineart.recipe as recipe
@@ -19,7 +18,6 @@ from lineart.batch.jobs import Job, failure_reason, job_hash, write_output
 from lineart.batch.plan import check_unique
 from lineart.batch.report import BatchReport, JobResult
 from lineart.core.errors import LineartError, OptionError
-from lineart.options import Options
 from lineart.recipe import file_digest
 
 #: Per-mesh stages of ``drawing.stats['seconds']``: paid once per loaded mesh, not per view.
@@ -37,23 +35,12 @@ def render_job(renderer: Any, job: Job, digest: str | None = None) -> tuple[Any,
     any format of :func:`lineart.drawing.writer_formats`), as ``lineart render -o`` writes it."""
     opts = job.drawing_options()
     cam = None if job.view.kind == "named" else job.view.resolve(renderer)
-    drawing = recipe.make(renderer, cam, opts, camera_req=job.view.request())
+    drawing = recipe.make(renderer, cam, opts, camera_req=job.camera_request())
     t = time.perf_counter()
     fmt = job.format
-    svg = drawing.svg_string() if fmt == "svg" else _document(drawing, fmt, opts)
+    svg = drawing.svg_string() if fmt == "svg" else recipe.document_bytes(drawing, opts, fmt)
     drawing.stats.setdefault("seconds", {})[fmt] = time.perf_counter() - t
     return drawing, svg
-
-
-def _document(drawing: Any, fmt: str, options: Options) -> bytes:
-    """The bytes of ``drawing`` written by the ``fmt`` writer (through a temporary file), with
-    the write options of that format (:func:`lineart.recipe.format_options`)."""
-    import tempfile
-
-    with tempfile.TemporaryDirectory(prefix="lineart-") as tmp:
-        path = Path(tmp) / f"drawing.{fmt}"
-        drawing.save(path, format=fmt, **recipe.format_options(options, fmt))
-        return path.read_bytes()
 
 
 def _stored_metadata(path: str) -> dict[str, Any] | None:

@@ -41,6 +41,7 @@ from urllib.parse import parse_qs, urlsplit
 from lineart.core.errors import LineartError, OptionError
 from lineart.core.version import __version__
 from lineart.options import Options
+from lineart.recipe import document_bytes
 
 from .session import MAX_PIXELS, MAX_SIDE, Session, Superseded, camera_from_request, command_line, panel_schema
 
@@ -408,19 +409,6 @@ class StudioHandler(BaseHTTPRequestHandler):
 
 #: Export formats written by the drawing's own writers, with their media types.
 DOCUMENT_FORMATS = {"pdf": "application/pdf", "dxf": "image/vnd.dxf"}
-
-
-def document_bytes(drawing: Any, options: Any, fmt: str) -> bytes:
-    """The bytes ``lineart render -o FILE.<fmt>`` writes for this drawing and these options
-    (the writers write files atomically, so through a private temporary folder)."""
-    import tempfile
-
-    from lineart.recipe import format_options
-
-    with tempfile.TemporaryDirectory(prefix="lineart-studio-") as tmp:
-        out = Path(tmp) / f"export.{fmt}"
-        drawing.save(out, **format_options(options, fmt))
-        return out.read_bytes()
 
 
 def make_server(
