@@ -22,6 +22,7 @@ import lineart.curves.visibility as cvis
 import lineart.curves.zerosets as zerosets
 from lineart.core.camera import Camera
 from lineart.core.errors import OptionError
+from lineart.core.graph import pair_nodes
 from lineart.core.paths import Paths
 from lineart.lines.chains import join
 from lineart.mesh.io import load
@@ -116,7 +117,7 @@ def test_torus_contour_generator_is_two_loops_with_four_cusps(eye):
     # the swallowtails at the ends of the hole: four cusps, where the cusp sign changes
     lengths = np.linalg.norm(px[:, 1] - px[:, 0], axis=1)
     sg = cvis._smooth_signs(sign, segs.node, lengths, cvis.CUSP_RUN_PX)
-    a, b = cvis._pair_nodes(segs.node, np.zeros(segs.node.shape, dtype=bool))
+    a, b = pair_nodes(segs.node, np.zeros(segs.node.shape, dtype=bool))
     assert int((sg[a] != sg[b]).sum()) == 4
 
 

@@ -31,8 +31,8 @@ import numpy as np
 
 from lineart.core.camera import Camera
 from lineart.core.clipping import lam_from_image
+from lineart.core.graph import components, pair_nodes
 from lineart.core.tolerances import COVER_PX
-from lineart.curves.visibility import _components, _pair_nodes
 from lineart.lines.edges import EdgeType
 
 if TYPE_CHECKING:
@@ -170,8 +170,8 @@ def _ticks(strokes: Pieces, layer: int = 0, eligible: np.ndarray | None = None) 
     nodes = strokes.nodes[sel]
     _, inv, count = np.unique(nodes.reshape(-1), return_inverse=True, return_counts=True)
     degree = count[inv].reshape(-1, 2)
-    a, b = _pair_nodes(nodes, degree != 2)
-    run = _components(len(sel), a, b)
+    a, b = pair_nodes(nodes, degree != 2)
+    run = components(len(sel), a, b)
     length = np.bincount(run, weights=np.linalg.norm(strokes.px[sel, 1] - strokes.px[sel, 0], axis=1))
     free = np.bincount(run, weights=(degree == 1).sum(axis=1))
     junction = np.bincount(run, weights=(degree >= 3).sum(axis=1))
@@ -332,8 +332,8 @@ def _gap_fill(camera: Camera, mesh_strokes: Pieces, contour: Pieces, node_base: 
     n = len(out)
     if n == 0:
         return out
-    a, b = _pair_nodes(out.nodes, np.zeros((n, 2), dtype=bool))
-    comp = _components(n, a, b)
+    a, b = pair_nodes(out.nodes, np.zeros((n, 2), dtype=bool))
+    comp = components(n, a, b)
     run_len = np.bincount(comp, weights=np.linalg.norm(out.px[:, 1] - out.px[:, 0], axis=1))
     keep = run_len >= FILL_MIN_PX
     # a short run that only prolongs a visible contour past its end (the mesh's T-junction or

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from lineart.core import vectors as vec
 from lineart.core.errors import OptionError
 from lineart.mesh.model import Mesh
 
@@ -110,7 +111,7 @@ def _build_surface(mesh: Mesh, smooth_deg: float) -> Surface:
     group_vertex[label] = F.reshape(-1)
     weighted = _corner_weighted_normals(mesh, NORMAL_WEIGHTS).reshape(-1, 3)
     acc = np.stack([np.bincount(label, weights=weighted[:, k], minlength=n_groups) for k in range(3)], axis=1)
-    length = _norm(acc)
+    length = vec.norm(acc)
     # a group of zero total area (cannot happen after cleaning) keeps its first face's normal
     first = np.zeros(n_groups, dtype=np.int64)
     first[label[::-1]] = np.arange(3 * nf)[::-1] // 3
@@ -135,37 +136,16 @@ def _corner_weighted_normals(mesh: Mesh, how: str) -> np.ndarray:
     if how == "area":
         return np.broadcast_to(n * mesh.face_areas[:, None, None], p.shape).copy()
     if how == "angle":
-        ang = np.arctan2(_norm(_cross(a, b)), _dot(a, b))
+        ang = np.arctan2(vec.norm(vec.cross(a, b)), vec.dot(a, b))
         return n * ang[..., None]
-    den = _dot(a, a) * _dot(b, b)
-    return _cross(a, b) / np.where(den > 0, den, 1.0)[..., None]
+    den = vec.dot(a, a) * vec.dot(b, b)
+    return vec.cross(a, b) / np.where(den > 0, den, 1.0)[..., None]
 
 
 def _ro(a: np.ndarray) -> np.ndarray:
     a = np.ascontiguousarray(a)
     a.setflags(write=False)
     return a
-
-
-def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Dot products of 3-vectors along the last axis (broadcasting)."""
-    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross products of 3-vectors along the last axis (broadcasting; faster than np.cross)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
-
-
-def _norm(a: np.ndarray) -> np.ndarray:
-    return np.sqrt(_dot(a, a))
-
-
-def _unit(a: np.ndarray) -> np.ndarray:
-    n = _norm(a)[..., None]
-    return a / np.where(n > 0, n, 1.0)
 
 
 @dataclass(frozen=True)
@@ -190,8 +170,8 @@ def curvature(mesh: Mesh, surface: Surface) -> Curvature:
 def _corner_areas(e: np.ndarray) -> np.ndarray:
     """(F, 3) mixed Voronoi corner areas (Meyer et al. 2003) from edges ``e`` (F, 3, 3), edge ``j``
     opposite corner ``j``."""
-    l2 = _dot(e, e)
-    area = 0.5 * _norm(_cross(e[:, 0], e[:, 1]))
+    l2 = vec.dot(e, e)
+    area = 0.5 * vec.norm(vec.cross(e[:, 0], e[:, 1]))
     ew = l2 * (l2.sum(axis=1, keepdims=True) - 2.0 * l2)  # l2[j] * (l2[j+1] + l2[j+2] - l2[j])
     with np.errstate(divide="ignore", invalid="ignore"):
         scale = 0.5 * area / ew.sum(axis=1)
@@ -199,8 +179,8 @@ def _corner_areas(e: np.ndarray) -> np.ndarray:
         for j in range(3):  # an obtuse corner j takes half the area, its neighbours the rest
             j1, j2 = (j + 1) % 3, (j + 2) % 3
             ob = ew[:, j] <= 0
-            c1 = -0.25 * l2[:, j2] * area / _dot(e[:, j], e[:, j2])
-            c2 = -0.25 * l2[:, j1] * area / _dot(e[:, j], e[:, j1])
+            c1 = -0.25 * l2[:, j2] * area / vec.dot(e[:, j], e[:, j2])
+            c2 = -0.25 * l2[:, j1] * area / vec.dot(e[:, j], e[:, j1])
             obt = np.zeros_like(ca)
             obt[:, j1], obt[:, j2] = c1, c2
             obt[:, j] = area - c1 - c2
@@ -215,11 +195,11 @@ def _build_curvature(mesh: Mesh, surf: Surface) -> Curvature:
     # edge j is opposite corner j (p[j+2] - p[j+1]); dn the matching difference of corner normals
     e = np.roll(p, -2, axis=1) - np.roll(p, -1, axis=1)
     dn = np.roll(cn, -2, axis=1) - np.roll(cn, -1, axis=1)
-    t = _unit(e[:, 0])
-    nf = _unit(_cross(e[:, 0], e[:, 1]))
-    b = _cross(nf, t)
-    eu, ev = _dot(e, t[:, None]), _dot(e, b[:, None])
-    nu, nv = _dot(dn, t[:, None]), _dot(dn, b[:, None])
+    t = vec.unit(e[:, 0])
+    nf = vec.unit(vec.cross(e[:, 0], e[:, 1]))
+    b = vec.cross(nf, t)
+    eu, ev = vec.dot(e, t[:, None]), vec.dot(e, b[:, None])
+    nu, nv = vec.dot(dn, t[:, None]), vec.dot(dn, b[:, None])
     # least squares per face: II (eu, ev) = (nu, nv) on the three edges; the normal equations
     # [[A, B, 0], [B, A + C, B], [0, B, C]] x = m have det (A + C)(AC - B^2)
     A, B, C = (eu * eu).sum(1), (eu * ev).sum(1), (ev * ev).sum(1)
@@ -233,19 +213,19 @@ def _build_curvature(mesh: Mesh, surf: Surface) -> Curvature:
     # tangent frame per smooth vertex
     n = surf.normals
     axis = np.eye(3)[np.argmin(np.abs(n), axis=1)]
-    u = _unit(_cross(n, axis))
-    v = _cross(n, u)
+    u = vec.unit(vec.cross(n, axis))
+    v = vec.cross(n, u)
     # each face's tensor in the frame of each of its corners, rotated into the face's plane
     cg = surf.corner_group
     gu, gv, gn = u[cg], v[cg], n[cg]  # (F, 3, 3)
     fn, ft, fb = nf[:, None, :], t[:, None, :], b[:, None, :]
-    ndot = _dot(gn, fn)
+    ndot = vec.dot(gn, fn)
     perp = fn - ndot[..., None] * gn
     flip = 1.0 + ndot <= 1e-12
     dperp = (gn + fn) / np.where(flip, 1.0, 1.0 + ndot)[..., None]
-    ru = np.where(flip[..., None], -gu, gu - dperp * _dot(perp, gu)[..., None])
-    rv = np.where(flip[..., None], -gv, gv - dperp * _dot(perp, gv)[..., None])
-    u1, v1, u2, v2 = _dot(ru, ft), _dot(ru, fb), _dot(rv, ft), _dot(rv, fb)
+    ru = np.where(flip[..., None], -gu, gu - dperp * vec.dot(perp, gu)[..., None])
+    rv = np.where(flip[..., None], -gv, gv - dperp * vec.dot(perp, gv)[..., None])
+    u1, v1, u2, v2 = vec.dot(ru, ft), vec.dot(ru, fb), vec.dot(rv, ft), vec.dot(rv, fb)
     a, c, d = ku[:, None], kuv[:, None], kv[:, None]
     k_uu = a * u1 * u1 + c * (2 * u1 * v1) + d * v1 * v1
     k_uv = a * u1 * u2 + c * (u1 * v2 + u2 * v1) + d * v1 * v2
@@ -256,7 +236,7 @@ def _build_curvature(mesh: Mesh, surf: Surface) -> Curvature:
     tot = np.bincount(g, weights=w, minlength=ng)
     tot = np.where(tot > 0, tot, 1.0)
     ii = np.stack([np.bincount(g, weights=w * k.reshape(-1), minlength=ng) / tot for k in (k_uu, k_uv, k_vv)], axis=1)
-    lengths = _norm(mesh.vertices[mesh.edges[:, 1]] - mesh.vertices[mesh.edges[:, 0]])
+    lengths = vec.norm(mesh.vertices[mesh.edges[:, 1]] - mesh.vertices[mesh.edges[:, 0]])
     fs = float(np.median(lengths)) if len(lengths) else 1.0
     return Curvature(_ro(u), _ro(v), _ro(ii), _ro(ca), fs if fs > 0 else 1.0)
 

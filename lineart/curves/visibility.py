@@ -41,6 +41,7 @@ import numpy as np
 
 from lineart.core.camera import Camera
 from lineart.core.clipping import clip_to_view, lam_from_image
+from lineart.core.graph import components, pair_nodes
 from lineart.core.tolerances import GRAZE_FOOTPRINTS
 from lineart.curves.zerosets import IsoSegments
 from lineart.mesh.model import Mesh
@@ -129,32 +130,6 @@ def _crossings(px: np.ndarray, splitters: np.ndarray, self_row: np.ndarray) -> t
     return qi[ok], s[ok]
 
 
-def _pair_nodes(nodes: np.ndarray, breaks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Pairs of segments joined through an end node shared by exactly two ends, neither of them a
-    break: ``(a (P,), b (P,))`` segment indices. ``nodes`` (S, 2) (-1: free), ``breaks`` (S, 2)."""
-    slot_node = nodes.reshape(-1)
-    ok = (slot_node >= 0) & ~breaks.reshape(-1)
-    slots = np.flatnonzero(ok)
-    order = slots[np.argsort(slot_node[slots], kind="stable")]
-    sn = slot_node[order]
-    start = np.ones(len(sn), dtype=bool)
-    start[1:] = sn[1:] != sn[:-1]
-    first = np.flatnonzero(start)
-    count = np.diff(np.append(first, len(sn)))
-    two = first[count == 2]
-    return order[two] >> 1, order[two + 1] >> 1
-
-
-def _components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    if n == 0:
-        return np.zeros(0, np.int64)
-    graph = coo_matrix((np.ones(len(a), dtype=np.int8), (a, b)), shape=(n, n))
-    return connected_components(graph, directed=False)[1].astype(np.int64)
-
-
 def _smooth_signs(sign: np.ndarray, nodes: np.ndarray, length_px: np.ndarray, min_px: float) -> np.ndarray:
     """Cusp signs with noise removed: undecided segments (0) and runs of one sign shorter than
     ``min_px`` (linked through shared nodes) take the sign of their longer neighbouring run."""
@@ -162,10 +137,10 @@ def _smooth_signs(sign: np.ndarray, nodes: np.ndarray, length_px: np.ndarray, mi
     n = len(sign)
     if n == 0:
         return sign
-    a, b = _pair_nodes(nodes, np.zeros_like(nodes, dtype=bool))
+    a, b = pair_nodes(nodes, np.zeros_like(nodes, dtype=bool))
     for _ in range(3):
         same = sign[a] == sign[b]
-        run = _components(n, a[same], b[same])
+        run = components(n, a[same], b[same])
         n_run = int(run.max()) + 1
         run_len = np.bincount(run, weights=length_px, minlength=n_run)
         run_sign = np.zeros(n_run, dtype=np.int64)
@@ -265,7 +240,7 @@ def resolve_curves(
         sg = _smooth_signs(sign[keep], nodes, length, CUSP_RUN_PX)
         # only closed (outward-oriented) solids have a side the negative branches hide behind
         local = (sg < 0) & mesh.face_closed[face]
-        a, b = _pair_nodes(nodes, np.zeros((k, 2), dtype=bool))
+        a, b = pair_nodes(nodes, np.zeros((k, 2), dtype=bool))
         flip = sg[a] != sg[b]
         for x, y in ((a[flip], b[flip]), (b[flip], a[flip])):
             shared = (nodes[x][:, :, None] == nodes[y][:, None, :]) & (nodes[x] >= 0)[:, :, None]
@@ -307,8 +282,8 @@ def resolve_curves(
     spx = px[owner, 0][:, None, :] + np.stack([t0, t1], axis=1)[:, :, None] * (px[owner, 1] - px[owner, 0])[:, None, :]
     s_len = length[owner] * (t1 - t0)
     # pieces: sub-segments joined through shared nodes that are not cuts or cusps
-    a, b = _pair_nodes(sub_nodes, sub_break)
-    piece = _components(len(owner), a, b)
+    a, b = pair_nodes(sub_nodes, sub_break)
+    piece = components(len(owner), a, b)
     s_local = local[owner]
     # rays for every sub-segment that may be visible (and for all with counted QI)
     ask = ~s_local if max_qi == 0 else np.ones(len(owner), dtype=bool)
@@ -366,7 +341,7 @@ def _collapse_short(p: CurvePieces, min_px: float = MIN_PIECE_PX) -> CurvePieces
         return p
     ids, inv = np.unique(p.nodes.reshape(-1), return_inverse=True)
     inv = inv.reshape(-1, 2)
-    lab = _components(len(ids), inv[short, 0], inv[short, 1])
+    lab = components(len(ids), inv[short, 0], inv[short, 1])
     # every class of merged nodes is named by its smallest id
     name = np.full(int(lab.max()) + 1, np.iinfo(np.int64).max, dtype=np.int64)
     np.minimum.at(name, lab, ids)

@@ -34,8 +34,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lineart.core import vectors as vec
 from lineart.core.camera import Camera
-from lineart.curves.surface import Curvature, Surface, _cross, _dot, _norm, _unit, curvature
+from lineart.curves.surface import Curvature, Surface, curvature
 from lineart.lines.edges import front_facing
 from lineart.mesh.model import Mesh
 
@@ -149,7 +150,7 @@ def zero_segments(
 
 def _view_unit(camera: Camera, points: np.ndarray) -> np.ndarray:
     """(N, 3) unit vectors from points towards the viewer."""
-    return _unit(np.asarray(camera.view_vectors(points), dtype=np.float64))
+    return vec.unit(np.asarray(camera.view_vectors(points), dtype=np.float64))
 
 
 def contour_segments(mesh: Mesh, camera: Camera, surface: Surface) -> tuple[IsoSegments, np.ndarray]:
@@ -159,7 +160,7 @@ def contour_segments(mesh: Mesh, camera: Camera, surface: Surface) -> tuple[IsoS
     n = surface.normals
     pv = mesh.vertices[surface.group_vertex]
     if camera.perspective:
-        g = _dot(n, pv - camera.eye)
+        g = vec.dot(n, pv - camera.eye)
     else:
         g = n @ camera.forward
     corner_g = g[surface.corner_group]
@@ -233,7 +234,7 @@ def sharp_contour_segments(mesh: Mesh, surface: Surface, corner_g: np.ndarray) -
     # convex when the far corner of the second face lies behind the first face's plane
     f1 = pairs.f1[e[row]]
     far = V[F[f1]].sum(axis=1) - p_lo - p_hi
-    convex = _dot(mesh.face_normals[fa[row]], far - p_lo) < 0
+    convex = vec.dot(mesh.face_normals[fa[row]], far - p_lo) < 0
     segs = IsoSegments(world, fa[row], ee, lam, corner, node)
     return segs, np.where(convex, 1, -1).astype(np.int8)
 
@@ -247,9 +248,9 @@ def _cusp_sign(mesh: Mesh, camera: Camera, surface: Surface, segs: IsoSegments, 
     k = np.arange(len(segs))
     front = tri[k, np.argmin(corner_g[segs.face], axis=1)]
     nf = mesh.face_normals[segs.face]
-    left = _dot(_cross(q1 - q0, front - q0), nf) > 0
+    left = vec.dot(vec.cross(q1 - q0, front - q0), nf) > 0
     direction = np.where(left, 1.0, -1.0)
-    normal = _unit(segs.interpolate(surface.corner_normals).mean(axis=1))
+    normal = vec.unit(segs.interpolate(surface.corner_normals).mean(axis=1))
     mid = 0.5 * (q0 + q1)
     px, depth = camera.project(
         np.concatenate(
@@ -274,9 +275,9 @@ def radial_curvature(
     ``sin(theta)``)."""
     n = surface.normals
     vhat = _view_unit(camera, mesh.vertices[surface.group_vertex])
-    ndotv = _dot(n, vhat)
+    ndotv = vec.dot(n, vhat)
     w = vhat - ndotv[:, None] * n
-    wu, wv = _dot(w, curv.u), _dot(w, curv.v)
+    wu, wv = vec.dot(w, curv.u), vec.dot(w, curv.v)
     ii = curv.ii
     kr = ii[:, 0] * wu * wu + 2.0 * ii[:, 1] * wu * wv + ii[:, 2] * wv * wv
     return kr, ndotv, w
@@ -288,11 +289,11 @@ def _vertex_gradient(mesh: Mesh, surface: Surface, curv: Curvature, values: np.n
     F = mesh.faces
     p = mesh.vertices[F]
     e = np.stack([p[:, 2] - p[:, 1], p[:, 0] - p[:, 2], p[:, 1] - p[:, 0]], axis=1)
-    cross = _cross(e[:, 0], e[:, 1])
-    area2 = _norm(cross)
+    cross = vec.cross(e[:, 0], e[:, 1])
+    area2 = vec.norm(cross)
     nf = cross / np.where(area2 > 0, area2, 1.0)[:, None]
     a = values[surface.corner_group]  # (F, 3)
-    grad = np.einsum("fj,fjk->fk", a, _cross(nf[:, None, :], e)) / np.where(area2 > 0, area2, 1.0)[:, None]
+    grad = np.einsum("fj,fjk->fk", a, vec.cross(nf[:, None, :], e)) / np.where(area2 > 0, area2, 1.0)[:, None]
     g = surface.corner_group.reshape(-1)
     w = curv.corner_area.reshape(-1)
     ng = len(surface.normals)
@@ -301,7 +302,7 @@ def _vertex_gradient(mesh: Mesh, surface: Surface, curv: Curvature, values: np.n
     gf = np.repeat(grad, 3, axis=0)
     out = np.stack([np.bincount(g, weights=w * gf[:, k], minlength=ng) / tot for k in range(3)], axis=1)
     n = surface.normals
-    return out - _dot(out, n)[:, None] * n
+    return out - vec.dot(out, n)[:, None] * n
 
 
 def suggestive_segments(
@@ -312,7 +313,7 @@ def suggestive_segments(
     components the side facing the viewer counts as the front."""
     curv = curvature(mesh, surface)
     kr, ndotv, w = radial_curvature(mesh, camera, surface, curv)
-    dkr = _dot(_vertex_gradient(mesh, surface, curv, kr), w)  # sin^3(theta) D_w kappa_r at zeros
+    dkr = vec.dot(_vertex_gradient(mesh, surface, curv, kr), w)  # sin^3(theta) D_w kappa_r at zeros
     # open surfaces are two-sided: turn the normal towards the viewer (flips kr and its derivative)
     gface = np.zeros(len(surface.normals), dtype=np.int64)
     gface[surface.corner_group.reshape(-1)] = np.repeat(np.arange(mesh.n_faces), 3)
@@ -320,7 +321,7 @@ def suggestive_segments(
     sigma = np.where(open_g & (ndotv < 0), -1.0, 1.0)
     kr, dkr, ndotv = kr * sigma, dkr * sigma, ndotv * sigma
     t = float(threshold) / curv.feature_size**2
-    test = dkr - t * _dot(w, w) * ndotv
+    test = dkr - t * vec.dot(w, w) * ndotv
     cg = surface.corner_group
     c_test, c_ndv = test[cg], ndotv[cg]
     # quick reject: faces with no corner passing both tests
@@ -368,7 +369,7 @@ def terminator_segments(
     direction towards the light; normals turned towards the viewer per face (two-sided, as the
     tones), faces that can never be seen left out (with ``hidden`` they are kept, with their
     outward normals: the terminator round the back of a solid)."""
-    L = _unit(np.asarray(light, dtype=np.float64).reshape(3))
+    L = vec.unit(np.asarray(light, dtype=np.float64).reshape(3))
     front = front_facing(mesh, camera)
     never = _never_visible(mesh, camera, front)
     side = np.where(front | never, 1.0, -1.0)

@@ -1,0 +1,31 @@
+"""Row-wise 3-vector arithmetic on numpy arrays (the last axis holds x, y, z).
+
+Written out component by component: on (N, 3) arrays this is several times faster than
+``np.cross`` / ``np.linalg.norm`` / ``einsum``, and it broadcasts over any leading axes."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Dot products of 3-vectors along the last axis (broadcasting)."""
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross products of 3-vectors along the last axis (broadcasting)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def norm(a: np.ndarray) -> np.ndarray:
+    """Euclidean lengths of 3-vectors along the last axis."""
+    return np.sqrt(dot(a, a))
+
+
+def unit(a: np.ndarray) -> np.ndarray:
+    """3-vectors scaled to length 1 (zero vectors stay zero)."""
+    n = norm(a)[..., None]
+    return a / np.where(n > 0, n, 1.0)
