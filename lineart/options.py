@@ -45,7 +45,10 @@ from lineart.core.units import (
 @dataclass(frozen=True)
 class Field:
     """What is declared about one option (see the module docstring). ``kind``: ``bool``,
-    ``int``, ``float``, ``str``, ``choice``, ``vec3``, ``floats``, ``size``, ``widths``.
+    ``int``, ``float``, ``str``, ``choice``, ``vec3``, ``floats``, ``size``, ``widths``, or
+    ``spec``: text everywhere, and from the API also the option's parsed object (e.g. the
+    ``{tone: HatchStyle}`` mapping of ``hatch``), which is passed on as it is and checked where
+    the spec is read.
     ``commands``: the front ends that offer it (``render``, ``batch``, ``vpype``, ``studio``);
     the API takes every field. ``flag`` of a bool that is on by default is its ``--no-`` form."""
 
@@ -82,7 +85,7 @@ class Field:
             return None
         if self.const is not None and isinstance(value, bool):  # hatch = true: the default spec
             return self.const if value else None
-        if self.name == "hatch" and not isinstance(value, str):  # API: a {tone: HatchStyle} dict or HatchSpec
+        if self.kind == "spec" and not isinstance(value, str):  # the API's parsed spec object
             return value
         if self.kind == "bool":
             return parse_bool(value, label)
@@ -414,7 +417,7 @@ class Options:
         None,
         "--hatch",
         "hatch",
-        "str",
+        "spec",
         "hatch-<tone> layers; SPEC e.g. shadow=4@45x,mid=6@45,highlight=none "
         "(spacing in px, or mm on a page; angle in degrees; x: cross-hatched)",
         metavar="SPEC",
