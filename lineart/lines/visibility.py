@@ -50,10 +50,8 @@ class Occluder:
     the process's first scene (:func:`lineart.core.threads.limit_embree_threads`)."""
 
     def __init__(self, mesh: Mesh, threads: int | None = None) -> None:
-        from embreex import rtcore_scene
-        from embreex.mesh_construction import TriangleMesh
-
         from lineart.core.threads import embree_started, limit_embree_threads
+        from lineart.lines.embree import attach_triangles, padded_vertices
 
         if threads is not None:  # asked for: fixes Embree's pool (process-wide, first scene only)
             limit_embree_threads(threads)
@@ -62,11 +60,9 @@ class Occluder:
         self.mesh = mesh
         self.centre = (mesh.bounds[0] + mesh.bounds[1]) / 2.0
         self.unit = 1.0 / mesh.scale  # world -> normalized
-        self.vertices32 = ((mesh.vertices - self.centre) * self.unit).astype(np.float32)
-        self._scene = rtcore_scene.EmbreeScene()
-        TriangleMesh(scene=self._scene, vertices=self.vertices32, indices=mesh.faces.astype(np.int32))
-        # Embree builds its BVH on the first query: do it now, so the cost is paid (and timed) here
-        self._scene.run(np.zeros((1, 3), np.float32), np.array([[0.0, 0.0, 1.0]], np.float32))
+        self.vertices32 = padded_vertices((mesh.vertices - self.centre) * self.unit)
+        # the scene and its BVH are built here, so the cost is paid (and timed) here
+        self._scene, self._buffers = attach_triangles(self.vertices32, mesh.faces)
         self._threads = threads if threads is not None else max(1, min(4, os.cpu_count() or 1))
 
     def _run(self, o: np.ndarray, d: np.ndarray, dist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
