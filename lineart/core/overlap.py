@@ -67,13 +67,19 @@ def cut_coincident(
     own: list[bool] | None = None,
     angle_deg: float = COINCIDENT_DEG,
     min_piece: float = 0.0,
+    extent: list[np.ndarray | None] | None = None,
 ) -> tuple[list[Paths], float, list[np.ndarray]]:
     """Remove ink drawn twice: every part of a segment lying within ``tol`` (per layer: the
     smaller of the two layers' values counts) of an earlier segment (across it, the foot on
     that segment, the two at most ``angle_deg`` apart) is cut, taking ``layers`` and their paths
-    in draw order. ``own[i]`` False: the paths of layer ``i`` are not checked against their own
+    in draw order. ``extent[i]`` (per vertex of layer ``i``, or None: 0): how far the ink of a
+    wide stroke reaches beyond its pen's centre line on either side (the outermost of its
+    parallel passes); the two segments' extents (the larger at their ends) add to the distance
+    between different paths (a path's own parts are compared by their centre lines).
+    ``own[i]`` False: the paths of layer ``i`` are not checked against their own
     other parts (passes that fill one wide stroke). Pieces left shorter than ``min_piece`` between
-    two cuts go too. Paths are split where parts are cut (a closed path becomes open). Returns
+    two cuts go too. Paths are split where parts are cut (a closed path becomes open); their
+    per-vertex attributes go with them (interpolated at the cuts). Returns
     ``(layers, length removed, sources)``, lengths in the vertices' unit; ``sources[i]`` (n_i,)
     is the input path of layer ``i`` each output path was cut from."""
     import shapely
@@ -83,7 +89,15 @@ def cut_coincident(
     unchanged = [np.arange(len(p), dtype=np.int64) for p in layers]
     tols = [float(tol)] * len(layers) if isinstance(tol, (int, float, np.number)) else [float(x) for x in tol]
     own = [True] * len(layers) if own is None else list(own)
-    lines = [Lines.from_paths(p) for p in layers]
+    names = sorted({k for p in layers for k in p.attrs})
+    ext = [
+        np.zeros(len(p.vertices)) if e is None else np.asarray(e, dtype=np.float64)
+        for p, e in zip(layers, extent if extent is not None else [None] * len(layers))
+    ]
+    lines = [
+        Lines.from_paths(p, {**{k: p.attrs.get(k, np.full(len(p.vertices), np.nan)) for k in names}, "_ext": e})
+        for p, e in zip(layers, ext)
+    ]
     sizes = np.array([len(x.xy) for x in lines], dtype=np.int64)
     allv = Lines.concatenate(lines) if sizes.sum() else None
     if allv is None or len(allv.xy) < 2:
@@ -96,15 +110,19 @@ def cut_coincident(
     keep_len = np.linalg.norm(b - a, axis=1) > 0
     starts, a, b = starts[keep_len], a[keep_len], b[keep_len]
     seg_tol = np.asarray(tols)[layer_of_v[starts]]
+    seg_ext = np.maximum(allv.attrs["_ext"][starts], allv.attrs["_ext"][starts + 1])
     tree = shapely.STRtree(shapely.linestrings(np.stack([a, b], axis=1)))
-    i, j = tree.query(shapely.linestrings(np.stack([a, b], axis=1)), predicate="dwithin", distance=float(seg_tol.max()))
+    reach = float(seg_tol.max() + 2.0 * seg_ext.max())
+    i, j = tree.query(shapely.linestrings(np.stack([a, b], axis=1)), predicate="dwithin", distance=reach)
     later = i > j  # segment order is draw order: cut the later one of each pair
     i, j = i[later], j[later]
     same = pid[starts[i]] == pid[starts[j]]
     skip_own = ~np.asarray(own)[layer_of_v[starts[i]]]
     sel = ~(same & skip_own)
     i, j = i[sel], j[sel]
-    t0, t1 = _covered(a[i], b[i], a[j], b[j], np.minimum(seg_tol[i], seg_tol[j]), math.cos(math.radians(angle_deg)))
+    same = pid[starts[i]] == pid[starts[j]]
+    pair_tol = np.minimum(seg_tol[i], seg_tol[j]) + np.where(same, 0.0, seg_ext[i] + seg_ext[j])
+    t0, t1 = _covered(a[i], b[i], a[j], b[j], pair_tol, math.cos(math.radians(angle_deg)))
     hit = t1 - t0 > 1e-9
     i, t0, t1 = i[hit], t0[hit], t1[hit]
     if len(i) == 0:
@@ -123,7 +141,7 @@ def cut_coincident(
     c0, c1 = (m_lo - seg_i) / squeeze, (m_hi - seg_i) / squeeze
     # split the segments at the cuts, then drop the covered sub-segments
     v_idx = np.arange(nv, dtype=np.float64)
-    lines_g = Lines(allv.xy, allv.offsets, allv.closed, {"_g": v_idx})
+    lines_g = Lines(allv.xy, allv.offsets, allv.closed, {**allv.attrs, "_g": v_idx})
     ks = starts[np.concatenate([seg_i, seg_i])]
     refined = insert(lines_g, ks, np.concatenate([c0, c1]))
     g = refined.attrs["_g"]
@@ -158,7 +176,8 @@ def cut_coincident(
             sources.append(np.arange(len(p), dtype=np.int64))
             continue
         off = refined.offsets[p0 : p1 + 1] - v0
-        out.append(_rebuild(refined.xy[v0:v1], off, p.closed, keep[v0:v1]))
+        attrs = {k: refined.attrs[k][v0:v1].astype(v.dtype) for k, v in p.attrs.items()}
+        out.append(_rebuild(refined.xy[v0:v1], off, p.closed, keep[v0:v1], attrs))
         # the same cut of (path index, 0) points: each piece's first vertex names its path
         ids = np.stack([np.repeat(np.arange(p1 - p0, dtype=np.float64), np.diff(off)), np.zeros(v1 - v0)], axis=1)
         tag = _rebuild(ids, off, p.closed, keep[v0:v1])
@@ -344,7 +363,7 @@ def _join_pairs(
     idx[pos_a] = ida
     idx[pos_b] = idb
     closed = np.where(is_pair, False, paths.closed[items])
-    return Paths(paths.vertices[idx], o, closed), items
+    return paths.gather(idx, o, closed), items
 
 
 __all__ = ["cut_coincident", "join_ends", "join_fragments", "COINCIDENT_DEG"]

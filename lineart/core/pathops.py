@@ -36,13 +36,29 @@ def open_form(paths: Paths) -> tuple[np.ndarray, np.ndarray]:
     return paths.vertices[idx], offsets
 
 
-def from_open_form(vertices: np.ndarray, offsets: np.ndarray, closed: np.ndarray) -> Paths:
-    """Inverse of :func:`open_form`: drop the repeated last vertex of closed paths."""
+def open_attrs(paths: Paths) -> dict[str, np.ndarray]:
+    """The per-vertex attributes of ``paths`` at the vertices of its :func:`open_form`."""
+    if not paths.attrs:
+        return {}
+    idx, _ = paths.open_index()
+    return {k: v[idx] for k, v in paths.attrs.items()}
+
+
+def from_open_form(
+    vertices: np.ndarray, offsets: np.ndarray, closed: np.ndarray, attrs: dict[str, np.ndarray] | None = None
+) -> Paths:
+    """Inverse of :func:`open_form`: drop the repeated last vertex of closed paths (``attrs``:
+    per open-form vertex, kept with their vertices)."""
     closed = np.asarray(closed, dtype=bool)
     keep = np.ones(len(vertices), dtype=bool)
     keep[offsets[1:][closed] - 1] = False
     counts = np.diff(offsets) - closed
-    return Paths(np.ascontiguousarray(vertices[keep], dtype=np.float64), _offsets(counts), closed.copy())
+    return Paths(
+        np.ascontiguousarray(vertices[keep], dtype=np.float64),
+        _offsets(counts),
+        closed.copy(),
+        {k: v[keep] for k, v in (attrs or {}).items()},
+    )
 
 
 def _segment_mask(offsets: np.ndarray, n_vertices: int) -> np.ndarray:
@@ -52,11 +68,18 @@ def _segment_mask(offsets: np.ndarray, n_vertices: int) -> np.ndarray:
     return valid
 
 
-def _rebuild(vertices: np.ndarray, offsets: np.ndarray, closed: np.ndarray, keep: np.ndarray) -> Paths:
+def _rebuild(
+    vertices: np.ndarray,
+    offsets: np.ndarray,
+    closed: np.ndarray,
+    keep: np.ndarray,
+    attrs: dict[str, np.ndarray] | None = None,
+) -> Paths:
     """Open-form polylines keeping only the segments with ``keep[k]`` (segment k starts at
     vertex k). Each run of kept segments becomes a path; a closed path keeps all its segments
     to stay closed, otherwise its runs are read from just after its first removed segment so
-    that the run through its start is one path."""
+    that the run through its start is one path. ``attrs`` (per open-form vertex) go with their
+    vertices."""
     n = len(offsets) - 1
     nv = len(vertices)
     valid = _segment_mask(offsets, nv)
@@ -77,7 +100,6 @@ def _rebuild(vertices: np.ndarray, offsets: np.ndarray, closed: np.ndarray, keep
         rep_r = np.repeat(r, m + 1)
         rep_m = np.repeat(m, m + 1)
         perm[_ranges(offsets[rp], m + 1)] = np.repeat(offsets[rp], m + 1) + (rep_r + local) % rep_m
-    v2 = vertices[perm]
     keep2 = keep[perm]
     keep2 &= valid  # in a rotated path, local segment j is the original segment (r + j) mod m
     prev = np.concatenate([[False], keep2[:-1]])
@@ -87,8 +109,8 @@ def _rebuild(vertices: np.ndarray, offsets: np.ndarray, closed: np.ndarray, keep
     counts = e - s + 2
     run_closed = keep_closed[pid[s]]
     out_off = _offsets(counts)
-    out_v = v2[_ranges(s, counts)]
-    return from_open_form(out_v, out_off, run_closed)
+    src = perm[_ranges(s, counts)]
+    return from_open_form(vertices[src], out_off, run_closed, {k: v[src] for k, v in (attrs or {}).items()})
 
 
 def path_lengths(paths: Paths) -> np.ndarray:
@@ -106,7 +128,7 @@ def select_paths(paths: Paths, mask: np.ndarray) -> Paths:
     """The paths where ``mask`` (n,) is true."""
     counts = np.diff(paths.offsets)[mask]
     idx = _ranges(paths.offsets[:-1][mask], counts)
-    return Paths(paths.vertices[idx], _offsets(counts), paths.closed[mask].copy())
+    return paths.gather(idx, _offsets(counts), paths.closed[mask].copy())
 
 
 def dedupe(layers: list[Paths], precision: int = 3) -> tuple[list[Paths], int]:
@@ -146,22 +168,30 @@ def dedupe(layers: list[Paths], precision: int = 3) -> tuple[list[Paths], int]:
         if k.all() or len(p) == 0:
             out.append(p)
         else:
-            out.append(_rebuild(v, o, p.closed, k))
+            out.append(_rebuild(v, o, p.closed, k, open_attrs(p)))
     return out, removed
 
 
-def simplify(paths: Paths, tolerance: float, corner_deg: float = DEFAULT_CORNER_DEG) -> Paths:
+def simplify(
+    paths: Paths,
+    tolerance: float,
+    corner_deg: float = DEFAULT_CORNER_DEG,
+    attr_tolerance: dict[str, float] | None = None,
+) -> Paths:
     """Douglas-Peucker within ``tolerance`` (the vertices' unit), vectorised over all paths.
 
     Kept vertices are a subset of the input (nothing moves); every removed vertex lies within
     ``tolerance`` of the segment that replaces it, so the simplified chain and the original are
     within ``tolerance`` of each other. The ends of every chain, every vertex turning by at
     least ``corner_deg`` degrees, and for closed paths the vertex farthest from the start are
-    always kept.
+    always kept. Attributes go with the kept vertices; ``attr_tolerance`` (name -> tolerance in
+    the attribute's unit): a vertex whose value differs by more than that from the value its two
+    neighbours give it (linear in arc length) is kept too (where a width steps or bends).
     """
     if tolerance <= 0 or len(paths.vertices) < 3:
         return paths
     v, off = open_form(paths)
+    va = open_attrs(paths)
     nv = len(v)
     pid = _path_ids(off)
     anchor = np.zeros(nv, dtype=bool)
@@ -183,6 +213,14 @@ def simplify(paths: Paths, tolerance: float, corner_deg: float = DEFAULT_CORNER_
         cos_turn = (d_in * d_out).sum(1) / (n_in * n_out)
     corner = interior & (n_in > 0) & (n_out > 0) & (cos_turn <= math.cos(math.radians(corner_deg)))
     anchor |= corner
+    for name, atol in (attr_tolerance or {}).items():
+        if name in va and np.any(interior):
+            w = va[name]
+            k = np.flatnonzero(interior)
+            s_in, s_out = n_in[k], n_out[k]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                f = np.where(s_in + s_out > 0, s_in / (s_in + s_out), 0.5)
+            anchor[k[np.abs(w[k] - (w[k - 1] + f * (w[k + 1] - w[k - 1]))) > atol]] = True
     # closed paths: also the vertex farthest from the start, so a loop never collapses
     cl = np.flatnonzero(paths.closed & nonempty)
     if len(cl):
@@ -228,7 +266,7 @@ def simplify(paths: Paths, tolerance: float, corner_deg: float = DEFAULT_CORNER_
         a = np.concatenate([a[iv_hit], m])
         b = np.concatenate([m, b[iv_hit]])
     counts = np.bincount(pid[anchor], minlength=len(off) - 1)
-    return from_open_form(v[anchor], _offsets(counts), paths.closed)
+    return from_open_form(v[anchor], _offsets(counts), paths.closed, {k: a[anchor] for k, a in va.items()})
 
 
 def drop_short(paths: Paths, min_length: float) -> Paths:
@@ -303,7 +341,7 @@ def merge_touching(paths: Paths) -> Paths:
     counts = np.bincount(group, weights=np.diff(off) - follower, minlength=int(group[-1]) + 1).astype(np.int64)
     closed = np.zeros(len(counts), dtype=bool)
     closed[group[~follower]] = paths.closed[~follower]
-    return Paths(paths.vertices[keep], _offsets(counts), closed)
+    return paths.gather(np.flatnonzero(keep), _offsets(counts), closed)
 
 
 def pen_up_length(paths: Paths, start: tuple[float, float] | None = None) -> float:
@@ -365,6 +403,7 @@ def total_turning(paths: Paths) -> float:
 __all__ = [
     "open_form",
     "from_open_form",
+    "open_attrs",
     "path_lengths",
     "pen_up_length",
     "total_turning",

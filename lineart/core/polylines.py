@@ -57,12 +57,18 @@ class Lines:
         out = {k: np.asarray(v, dtype=np.float64)[idx] for k, v in (attrs or {}).items()}
         return Lines(np.asarray(paths.vertices, dtype=np.float64)[idx], offsets, closed.copy(), out)
 
-    def to_paths(self) -> Paths:
-        """Back to :class:`~lineart.core.paths.Paths` (closed paths drop their repeated vertex)."""
+    def to_paths(self, attrs: tuple[str, ...] = ()) -> Paths:
+        """Back to :class:`~lineart.core.paths.Paths` (closed paths drop their repeated vertex),
+        with the attributes named in ``attrs``."""
         keep = np.ones(len(self.xy), dtype=bool)
         keep[self.offsets[1:][self.closed] - 1] = False
         counts = np.diff(self.offsets) - self.closed
-        return Paths(np.ascontiguousarray(self.xy[keep]), _offsets(counts), self.closed.copy())
+        return Paths(
+            np.ascontiguousarray(self.xy[keep]),
+            _offsets(counts),
+            self.closed.copy(),
+            {k: self.attrs[k][keep] for k in attrs},
+        )
 
     def path_ids(self) -> np.ndarray:
         """(Q,) path index of every vertex."""

@@ -151,7 +151,7 @@ def on_page(
         layers.append(
             replace(
                 layer,
-                paths=Paths(p.vertices * s + np.array([tx, ty]), p.offsets.copy(), p.closed.copy()),
+                paths=Paths(p.vertices * s + np.array([tx, ty]), p.offsets.copy(), p.closed.copy(), p.attrs),
                 style=_page_style(layer),
             )
         )

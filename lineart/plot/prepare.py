@@ -34,12 +34,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+import lineart.core.polylines as polylines
 from lineart.core.errors import OptionError
-from lineart.core.overlap import cut_coincident, join_ends, join_fragments
+from lineart.core.overlap import cut_coincident, join_fragments
 from lineart.core.pathops import DEFAULT_CORNER_DEG, dash, dedupe, drop_short, merge_touching, pen_up_length, simplify
 from lineart.core.paths import Paths
 from lineart.plot.layout import on_page, page_for, page_transform, parse_scale
 from lineart.plot.order import order_paths
+from lineart.style.apply import WIDTH_ATTR, expand_passes, pass_reach
 
 if TYPE_CHECKING:
     from lineart.core.units import Page
@@ -54,7 +56,7 @@ PEN_MM = 0.3
 
 
 def _round(paths: Paths, precision: int) -> Paths:
-    return Paths(np.round(paths.vertices, precision) + 0.0, paths.offsets, paths.closed)
+    return Paths(np.round(paths.vertices, precision) + 0.0, paths.offsets, paths.closed, paths.attrs)
 
 
 def _squeeze(paths: Paths) -> Paths:
@@ -69,7 +71,8 @@ def _squeeze(paths: Paths) -> Paths:
     if not rep.any():
         return paths
     counts = np.bincount(pid[~rep], minlength=len(paths))
-    return Paths(v[~rep], np.concatenate([[0], np.cumsum(counts)]).astype(np.int64), paths.closed & (counts >= 3))
+    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    return paths.gather(np.flatnonzero(~rep), offsets, paths.closed & (counts >= 3))
 
 
 # --------------------------------------------------------------------------- pages and pens
@@ -199,16 +202,23 @@ def prepare(
         from lineart.style.apply import for_plot
 
         mm_per_px = page_transform(drawing, page_for(page, landscape, margin_mm, fit), parse_scale(scale))[0]
-        drawing = for_plot(drawing, style, mm_per_px=mm_per_px, widths_mm=widths_mm)
+        drawing = for_plot(drawing, style, mm_per_px=mm_per_px, widths_mm=widths_mm, centre_lines=True)
     placed = on_page(drawing, page, landscape=landscape, margin_mm=margin_mm, fit=fit, scale=scale)
     layers = [layer for layer in placed.layers if len(layer.paths)]
-    before = {layer.name: _layer_travel(layer.paths) for layer in layers}
-    items = [_round(layer.paths, precision) for layer in layers]
+    # wide strokes are prepared as their centre lines, one path a stroke with its width per
+    # vertex, and drawn with their passes at the end (so a stroke and its passes stay one path)
+    wide = [WIDTH_ATTR in layer.paths.attrs for layer in layers]
+    items = [_bare(layer.paths, w) for layer, w in zip(layers, wide)]
+    before = {layer.name: _layer_travel(expand_passes(p, layer.style)) for layer, p in zip(layers, items)}
+    items = [_round(p, precision) for p in items]
     removed = 0
     if dedupe_segments:
         items, removed = dedupe(items, precision)
     n_vertices_in = int(sum(len(p.vertices) for p in items))
-    items = [_round(simplify(p, simplify_mm, corner_deg), precision) for p in items]
+    items = [
+        _round(simplify(p, simplify_mm, corner_deg, {WIDTH_ATTR: 0.1 * _pen(layer)} if w else None), precision)
+        for p, layer, w in zip(items, layers, wide)
+    ]
     if dedupe_segments:
         items, r2 = dedupe(items, precision)
         removed += r2
@@ -221,25 +231,23 @@ def prepare(
         for i, layer in enumerate(layers):
             pattern = layer.style.get("dash_mm")
             if pattern and len(pattern) >= 2:
-                items[i] = _round(dash(items[i], float(pattern[0]), float(pattern[1])), precision)
+                if wide[i]:
+                    lines = polylines.Lines.from_paths(items[i], dict(items[i].attrs))
+                    cut = polylines.dash(lines, (float(pattern[0]), float(pattern[1])))
+                    items[i] = _round(cut.to_paths((WIDTH_ATTR,)), precision)
+                else:
+                    items[i] = _round(dash(items[i], float(pattern[0]), float(pattern[1])), precision)
                 layers[i] = replace(layer, style={**layer.style, "dash_mm": None, "dash_px": None})  # drawn as dashes
         if dedupe_segments:
             items, r3 = dedupe(items, precision)
             removed += r3
-    tols = [
-        float(coincide_mm) if coincide_mm is not None else 0.5 * float(layer.style.get("width_mm") or PEN_MM)
-        for layer in layers
-    ]
+    tols = [float(coincide_mm) if coincide_mm is not None else 0.5 * _pen(layer) for layer in layers]
     overlap_mm = 0.0
     if dedupe_segments and max(tols, default=0.0) > 0:
-        own = [int(layer.style.get("passes") or 1) <= 1 for layer in layers]  # passes fill one stroke
-        items, overlap_mm, sources = cut_coincident(items, tols, own=own, min_piece=min(tols))
-        for i, layer in enumerate(layers):
-            if not own[i] and len(items[i]) > len(np.unique(sources[i])):
-                # a stroke's passes cut apart: its pieces join again where their ends meet across
-                # the stroke (within the widest gap between two of its passes)
-                gap = (int(layer.style["passes"]) - 1) * float(layer.style.get("pass_spacing_mm") or 2.0 * tols[i])
-                items[i] = join_ends(items[i], 1.01 * gap + 10.0**-precision, group=sources[i])[0]
+        # wide strokes are still their centre lines here: their own parts are checked too
+        own = [w or int(layer.style.get("passes") or 1) <= 1 for layer, w in zip(layers, wide)]
+        reach = [pass_reach(p, layer.style) for p, layer in zip(items, layers)]
+        items, overlap_mm, _ = cut_coincident(items, tols, own=own, min_piece=min(tols), extent=reach)
     n_joined = n_dropped = 0
     if min_stroke_mm > 0:
         for i in range(len(items)):
@@ -251,6 +259,9 @@ def prepare(
     if dedupe_segments and (overlap_mm > 0 or n_joined):  # cut points and joins on the output grid
         items, r4 = dedupe([_squeeze(_round(p, precision)) for p in items], precision)
         removed += r4
+    for i, layer in enumerate(layers):
+        if wide[i]:
+            items[i] = _squeeze(_round(expand_passes(items[i], layer.style), precision))
     names = [layer.name for layer in layers]
     use_pens = pen_layers or bool(pen_map)
     pen_of = assign_pens(names, pen_map) if use_pens else list(range(1, len(names) + 1))
@@ -329,6 +340,17 @@ def prepare(
         warnings=list(placed.warnings),
         page=placed.page,
     )
+
+
+def _pen(layer: Any) -> float:
+    """The pen width of a layer, mm (its style's ``width_mm``, else :data:`PEN_MM`)."""
+    return float(layer.style.get("width_mm") or PEN_MM)
+
+
+def _bare(paths: Paths, wide: bool) -> Paths:
+    """``paths`` with no attributes but the stroke width of wide strokes."""
+    keep = {WIDTH_ATTR: paths.attrs[WIDTH_ATTR]} if wide else {}
+    return Paths(paths.vertices, paths.offsets, paths.closed, keep)
 
 
 def _layer_travel(paths: Paths) -> dict[str, Any]:

@@ -135,6 +135,35 @@ def _smooth_flags(lines: polylines.Lines, flag: np.ndarray, min_len: float) -> n
     return out
 
 
+def _stepped_width(
+    lines: polylines.Lines, flag: np.ndarray, width: float, outer_w: float, ramp: float
+) -> tuple[polylines.Lines, np.ndarray]:
+    """``lines`` with a per-vertex width: ``outer_w`` along the segments with ``flag`` (per
+    vertex: the segment leaving it), ``width`` elsewhere. Where the flag changes at an inner
+    vertex, the width changes over the first ``ramp`` (at most half) of the segment after it (a
+    vertex is inserted there), so one path carries both widths. Returns ``(lines, width)``."""
+    valid = lines.segment_starts()
+    pid = lines.path_ids()
+    change = np.zeros(len(lines.xy), dtype=bool)
+    change[1:] = valid[1:] & (pid[1:] == pid[:-1]) & (flag[1:] != flag[:-1])
+    seg_len = lines.segment_lengths()
+    c = np.flatnonzero(change & (seg_len > 0))
+    lines = lines.with_attrs(_o=np.arange(len(lines.xy), dtype=np.float64))
+    if len(c):
+        lines = polylines.insert(lines, c, np.minimum(ramp, 0.5 * seg_len[c]) / seg_len[c])
+    o = lines.attrs["_o"]
+    lines = polylines.Lines(lines.xy, lines.offsets, lines.closed, {k: v for k, v in lines.attrs.items() if k != "_o"})
+    base = np.floor(o).astype(np.int64)  # the input segment each vertex starts (or ends)
+    inserted = o != base
+    w_seg = np.where(flag[base], outer_w, width)
+    w_prev = np.concatenate([w_seg[:1], w_seg[:-1]])
+    pid = lines.path_ids()
+    prev_same = np.zeros(len(o), dtype=bool)
+    prev_same[1:] = pid[1:] == pid[:-1]
+    use_in = prev_same & (~lines.segment_starts() | (~inserted & change[base]))
+    return lines, np.where(use_in, w_prev, w_seg)
+
+
 def _depth_range(drawing: Drawing) -> tuple[float, float]:
     """The camera depths of the drawing's nearest and farthest line ("auto" near and far): over
     the ends of all its pieces when it has them, else over its line layers' vertices."""
@@ -240,7 +269,7 @@ def style_layer(
         total = lines.lengths()[op]
         pos = np.concatenate([np.minimum(taper, total), np.maximum(total - taper, 0.0)])
         lines = polylines.insert_at(lines, np.concatenate([op, op]), pos)
-    groups: list[tuple[polylines.Lines, float]] = []
+    groups: list[tuple[polylines.Lines, float | np.ndarray]] = []
     if outer is not None and len(lines.xy):
         seg = np.floor(lines.attrs["_seg"]).astype(np.int64)
         lines = polylines.Lines(
@@ -249,8 +278,14 @@ def style_layer(
         valid = lines.segment_starts()
         flag = valid & outer[seg].astype(bool)
         flag = _smooth_flags(lines, flag, 4.0 * max(outer_w, width))
-        groups = [(polylines.cut(lines, flag), outer_w), (polylines.cut(lines, valid & ~flag), width)]
-        stats["outer_paths"] = len(groups[0][0])
+        if plot and style.plot_width == "passes" and not ls.sketch:
+            # one pen path along the whole chain: its passes begin and end where the outline does
+            lines, step_w = _stepped_width(lines, flag, width, outer_w, 0.5 * min(width, outer_w))
+            groups = [(lines, step_w)]
+            stats["outer_paths"] = int(len(np.unique(lines.path_ids()[step_w == outer_w])))
+        else:
+            groups = [(polylines.cut(lines, flag), outer_w), (polylines.cut(lines, valid & ~flag), width)]
+            stats["outer_paths"] = len(groups[0][0])
     if not groups:
         groups = [(lines, width)]
     if ls.sketch:
@@ -281,7 +316,7 @@ def style_layer(
     end_w = px(ls.taper_width)
     pieces = []
     for g, base in groups:
-        w = np.full(len(g.xy), base)
+        w = np.broadcast_to(np.asarray(base, dtype=np.float64), (len(g.xy),)).copy()
         if needs_depth:
             z = g.attrs["z"]
             z = 1.0 / np.maximum(z, 1e-300) if cam.perspective else z
@@ -380,8 +415,18 @@ def styled_layers(
 # ------------------------------------------------------------------------------ plot mode
 
 
+#: Per-vertex attribute of the centre lines :func:`for_plot` returns with ``centre_lines``: the
+#: stroke's full width there, mm (:func:`expand_passes` fills it with passes).
+WIDTH_ATTR = "width_mm"
+
+
 def for_plot(
-    drawing: Drawing, style: Any = None, *, mm_per_px: float, widths_mm: dict[str, float] | None = None
+    drawing: Drawing,
+    style: Any = None,
+    *,
+    mm_per_px: float,
+    widths_mm: dict[str, float] | None = None,
+    centre_lines: bool = False,
 ) -> Drawing:
     """The drawing with the style applied as plain polylines for a pen plotter, still in image
     pixels (lay it out with :func:`lineart.plot.prepare` afterwards): dashes are cut into real
@@ -392,6 +437,10 @@ def for_plot(
     layers ``NAME-<pen>mm`` per pen of ``pens``,
     the nearest pen to the local width. Layer styles carry ``width_mm`` (the pen) and
     ``width_px``. ``style`` defaults to the ``plotter`` preset; ``mm_per_px``: the page scale.
+    ``centre_lines``: layers drawn with passes keep their strokes' centre lines, one path a
+    stroke, with the stroke's width per vertex (:data:`WIDTH_ATTR`, mm) for
+    :func:`expand_passes` to fill in later (the plot preparation cuts and joins the centre lines
+    first, so that a stroke and its passes stay one path).
     Counts go to ``stats["style"]``: passes per layer and in all, or paths per band."""
     from lineart.drawing import Drawing
 
@@ -433,10 +482,11 @@ def for_plot(
                     counts[name] = len(part)
             info["layers"][layer.name] = {"bands": counts}
         else:
-            # a pair of passes is added only where it widens the line by more than half a
-            # spacing: a 0.35 mm line stays one pass of a 0.3 mm pen
             # each stroke with its passes is one pen-down path (brush.serpentine)
-            res, n_pass, parallel = brush.serpentine(allv, w, pen, spacing, dead_band=0.25 * spacing)
+            res, n_pass, parallel = brush.serpentine(allv, w, pen, spacing, dead_band=_DEAD_BAND * spacing)
+            keep: tuple[str, ...] = ()
+            if centre_lines and parallel > 1:
+                res, keep = allv.with_attrs(**{WIDTH_ATTR: w * mm_per_px}), (WIDTH_ATTR,)
             layers.append(
                 _pen_layer(
                     layer.name,
@@ -445,6 +495,7 @@ def for_plot(
                     dict(base, passes=parallel, pass_spacing_mm=float(spacing * mm_per_px)),
                     mm_per_px,
                     layer.kind,
+                    keep,
                 )
             )
             total_passes += n_pass
@@ -468,14 +519,60 @@ def for_plot(
 
 
 def _pen_layer(
-    name: str, lines: polylines.Lines, pen_px: float, style: dict[str, Any], mm_per_px: float, kind: str
+    name: str,
+    lines: polylines.Lines,
+    pen_px: float,
+    style: dict[str, Any],
+    mm_per_px: float,
+    kind: str,
+    attrs: tuple[str, ...] = (),
 ) -> Layer:
     """A plot layer drawn with one pen ``pen_px`` wide (its style carries both widths)."""
     from lineart.drawing import Layer
 
     stl = dict(style, width_px=float(pen_px), width_mm=float(pen_px * mm_per_px))
-    return Layer(name, lines.to_paths(), kind=kind, style=stl)
+    return Layer(name, lines.to_paths(attrs), kind=kind, style=stl)
+
+
+#: A pair of passes is added only where it widens the line by more than this share of a
+#: spacing: a 0.35 mm line stays one pass of a 0.3 mm pen.
+_DEAD_BAND = 0.25
+
+
+def pass_reach(paths: Paths, style: dict[str, Any]) -> np.ndarray | None:
+    """How far (mm, per vertex) the passes :func:`expand_passes` draws around the centre lines
+    ``paths`` of a layer with ``style`` reach beyond the centre line on either side (0 where the
+    stroke is one pass); None when the layer has no widths (:data:`WIDTH_ATTR`)."""
+    w = paths.attrs.get(WIDTH_ATTR)
+    if w is None:
+        return None
+    pen = float(style["width_mm"])
+    h = np.maximum((np.asarray(w) - pen) / 2.0, 0.0)
+    return np.where(h > _DEAD_BAND * float(style.get("pass_spacing_mm") or pen), h, 0.0)
+
+
+def expand_passes(paths: Paths, style: dict[str, Any]) -> Paths:
+    """The centre lines ``paths`` (mm, with :data:`WIDTH_ATTR`) of a layer with ``style`` (its
+    ``width_mm``: the pen; ``pass_spacing_mm``) drawn with their passes, one path a stroke
+    (:func:`lineart.style.brush.serpentine`), without attributes; unchanged without widths."""
+    w = paths.attrs.get(WIDTH_ATTR)
+    if w is None or len(paths) == 0:
+        return paths
+    pen = float(style["width_mm"])
+    spacing = float(style.get("pass_spacing_mm") or pen)
+    lines = polylines.Lines.from_paths(paths, {"w": w})
+    res, _, _ = brush.serpentine(lines, lines.attrs["w"], pen, spacing, dead_band=_DEAD_BAND * spacing)
+    return res.to_paths()
 
 
 #: ``load`` is here too: the writers take any style spec (:func:`lineart.style.presets.load`).
-__all__ = ["StyledLayer", "style_layer", "styled_layers", "for_plot", "load"]
+__all__ = [
+    "StyledLayer",
+    "style_layer",
+    "styled_layers",
+    "for_plot",
+    "expand_passes",
+    "pass_reach",
+    "WIDTH_ATTR",
+    "load",
+]
