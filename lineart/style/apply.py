@@ -483,7 +483,9 @@ def for_plot(
             info["layers"][layer.name] = {"bands": counts}
         else:
             # each stroke with its passes is one pen-down path (brush.serpentine)
-            res, n_pass, parallel = brush.serpentine(allv, w, pen, spacing, dead_band=_DEAD_BAND * spacing)
+            res, n_pass, parallel = brush.serpentine(
+                allv, w, pen, spacing, dead_band=_DEAD_BAND * spacing, end_inset=_END_INSET * pen
+            )
             keep: tuple[str, ...] = ()
             if centre_lines and parallel > 1:
                 res, keep = allv.with_attrs(**{WIDTH_ATTR: w * mm_per_px}), (WIDTH_ATTR,)
@@ -537,6 +539,10 @@ def _pen_layer(
 #: A pair of passes is added only where it widens the line by more than this share of a
 #: spacing: a 0.35 mm line stays one pass of a 0.3 mm pen.
 _DEAD_BAND = 0.25
+#: Side passes stop this many pen widths short of a stroke's open ends: their round caps end
+#: about where the stroke does, and the pen's move across them stays off a line the stroke
+#: ends on (a T-junction) instead of drawing along it.
+_END_INSET = 0.6
 
 
 def pass_reach(paths: Paths, style: dict[str, Any]) -> np.ndarray | None:
@@ -561,7 +567,9 @@ def expand_passes(paths: Paths, style: dict[str, Any]) -> Paths:
     pen = float(style["width_mm"])
     spacing = float(style.get("pass_spacing_mm") or pen)
     lines = polylines.Lines.from_paths(paths, {"w": w})
-    res, _, _ = brush.serpentine(lines, lines.attrs["w"], pen, spacing, dead_band=_DEAD_BAND * spacing)
+    res, _, _ = brush.serpentine(
+        lines, lines.attrs["w"], pen, spacing, dead_band=_DEAD_BAND * spacing, end_inset=_END_INSET * pen
+    )
     return res.to_paths()
 
 

@@ -568,16 +568,18 @@ def passes(
     spacing: float | None = None,
     dead_band: float = 0.0,
     miter_limit: float = 2.0,
+    end_inset: float = 0.0,
 ) -> tuple[Lines, int]:
     """Parallel pen passes that fill strokes of per-vertex ``width`` (Q,) with a pen ``pen``
     wide: the centre line, plus pairs of passes on either side, pair ``k`` at distance
     ``min(k * spacing, (width - pen) / 2)`` where the stroke is wider than
     ``pen + 2 ((k - 1) spacing + dead_band)`` (so the outermost pass's edge follows the
-    stroke's edge; ``dead_band`` keeps lines barely wider than the pen to fewer passes).
+    stroke's edge; ``dead_band`` keeps lines barely wider than the pen to fewer passes; the
+    side passes stop ``end_inset`` short of an open path's ends).
     ``spacing`` defaults to ``pen``. Returns ``(passes, max_parallel)``: all passes as open
     (or, where a pair runs all around a loop, closed) paths, centre lines first, and the largest
     number of passes drawn side by side. :func:`serpentine` draws them as one path a stroke."""
-    pieces = _pass_pieces(lines, width, pen, spacing, dead_band, miter_limit)
+    pieces = _pass_pieces(lines, width, pen, spacing, dead_band, miter_limit, end_inset)
     out = [lines] + [
         Lines(x.xy, x.offsets, x.closed, {a: v for a, v in x.attrs.items() if not a.startswith("_")})
         for _, _, plus, minus in pieces
@@ -587,7 +589,13 @@ def passes(
 
 
 def _pass_pieces(
-    lines: Lines, width: np.ndarray, pen: float, spacing: float | None, dead_band: float, miter_limit: float
+    lines: Lines,
+    width: np.ndarray,
+    pen: float,
+    spacing: float | None,
+    dead_band: float,
+    miter_limit: float,
+    end_inset: float = 0.0,
 ) -> list[tuple[int, Lines, Lines, Lines]]:
     """The pass pairs of :func:`passes`: ``(k, centre, plus, minus)`` per level ``k``, piece
     ``i`` of ``plus`` and of ``minus`` cut from the same stretch ``centre`` piece ``i`` of the
@@ -599,17 +607,26 @@ def _pass_pieces(
     h = (w - pen) / 2.0
     if len(lines.xy) == 0:
         return []
-    base = lines.with_attrs(_c=lines.path_ids().astype(np.float64), _s=lines.arclength(), _h=h)
+    s = lines.arclength()
+    pid = lines.path_ids()
+    # distance to the nearer open end along the path (loops: none)
+    e = np.where(lines.closed[pid], np.inf, np.minimum(s, lines.lengths()[pid] - s)) if len(s) else s
+    base = lines.with_attrs(_c=pid.astype(np.float64), _s=s, _h=h)
+    if end_inset > 0:
+        base = insert_crossings(base.with_attrs(_e=np.minimum(e, 1e300)), np.minimum(e, 1e300), [end_inset])
     kmax = int(np.ceil(max(float(h.max()), 0.0) / spacing - 1e-9))
     out = []
     for k in range(1, kmax + 1):
         level = (k - 1) * spacing + dead_band
-        ref = insert_crossings(base, h, [level])
+        ref = insert_crossings(base, base.attrs["_h"], [level])
         hh = ref.attrs["_h"]
         seg = ref.segment_starts()
         mid = np.zeros(len(hh))
         mid[:-1] = 0.5 * (hh[:-1] + hh[1:])
         keep = seg & (mid > level + 1e-12)
+        if end_inset > 0:
+            ee = ref.attrs["_e"]
+            keep &= np.concatenate([0.5 * (ee[:-1] + ee[1:]), [0.0]]) > end_inset
         if not keep.any():
             break
         dist = np.minimum(k * spacing, np.maximum(hh, level))
@@ -625,13 +642,14 @@ def serpentine(
     spacing: float | None = None,
     dead_band: float = 0.0,
     miter_limit: float = 2.0,
+    end_inset: float = 0.0,
 ) -> tuple[Lines, int, int]:
     """The passes of :func:`passes`, each stroke drawn as one pen-down path: along the centre
     line, and where a pair of side passes begins, out to the first along it, across to the
     other and back along it to where it began, then on along the centre (the links lie within
     the stroke's width). Returns ``(paths (one per path of lines, no attributes), side passes,
     max_parallel)``."""
-    pieces = _pass_pieces(lines, width, pen, spacing, dead_band, miter_limit)
+    pieces = _pass_pieces(lines, width, pen, spacing, dead_band, miter_limit, end_inset)
     bare = Lines(lines.xy, lines.offsets, lines.closed)
     if not pieces:
         return bare, 0, 1
