@@ -272,12 +272,19 @@ def join_ends(
 
 
 def join_fragments(
-    paths: Paths, min_length: float, tol: float, rounds: int = 4, drop_below: float | None = None
+    paths: Paths,
+    min_length: float,
+    tol: float,
+    rounds: int = 4,
+    drop_below: float | None = None,
+    others: Paths | None = None,
 ) -> tuple[Paths, int, int]:
     """Strokes shorter than ``min_length`` (open paths) joined to another stroke whose end lies
-    within ``tol`` of one of theirs (:func:`join_ends`); the short paths left that come within
-    ``tol`` of no other path and are shorter than ``drop_below`` (default ``min_length``) are
-    dropped. Returns ``(paths, joined, dropped)``."""
+    within ``tol`` of one of theirs (:func:`join_ends`); of the short paths left, those that
+    come within ``tol`` of another path (of ``paths`` or of ``others``, e.g. the other layers:
+    stubs at a T-junction, which no join draws without going over part of a line twice) and
+    those shorter than ``drop_below`` (default ``min_length``) that touch none are dropped.
+    Returns ``(paths, joined, dropped)``."""
     if min_length <= 0 or len(paths) < 1:
         return paths, 0, 0
     joined = 0
@@ -286,9 +293,11 @@ def join_fragments(
         joined += j
         if j == 0:
             break
-    # isolated short strokes: nothing else within tol
+    # short strokes left: stubs that touch another stroke (a T-junction: joining them would draw
+    # part of that stroke twice) and isolated ones below drop_below go
     length = path_lengths(paths)
-    short = length < (min_length if drop_below is None else drop_below)
+    tiny = length < (min_length if drop_below is None else drop_below)
+    short = length < min_length
     dropped = 0
     if short.any() and len(paths) > 0:
         import shapely
@@ -302,13 +311,19 @@ def join_fragments(
         if len(single):
             geoms = np.concatenate([geoms, shapely.points(v[off[single]])])
             owner = np.concatenate([owner, single])
-        tree = shapely.STRtree(geoms)
         mine = np.flatnonzero(short[owner])
+        if others is not None and len(others):
+            ov, oo = open_form(others)
+            os_ = np.flatnonzero(_segment_mask(oo, len(ov)))
+            if len(os_):
+                geoms = np.concatenate([geoms, shapely.linestrings(np.stack([ov[os_], ov[os_ + 1]], axis=1))])
+                owner = np.concatenate([owner, np.full(len(os_), -1, dtype=owner.dtype)])
+        tree = shapely.STRtree(geoms)
         qi, gj = tree.query(geoms[mine], predicate="dwithin", distance=tol)
         touches = np.zeros(len(paths), dtype=bool)
         other = owner[mine[qi]] != owner[gj]
         touches[owner[mine[qi[other]]]] = True
-        drop = short & ~touches
+        drop = (short & touches) | (tiny & ~touches)
         dropped = int(drop.sum())
         if dropped:
             paths = select_paths(paths, ~drop)

@@ -252,7 +252,11 @@ def prepare(
     if min_stroke_mm > 0:
         for i in range(len(items)):
             items[i], nj, nd = join_fragments(
-                items[i], min_stroke_mm, max(tols[i], 10.0**-precision), drop_below=min(min_stroke_mm, 2.0 * tols[i])
+                items[i],
+                min_stroke_mm,
+                max(tols[i], 10.0**-precision),
+                drop_below=min(min_stroke_mm, 2.0 * tols[i]),
+                others=Paths.concatenate([_bare(p, False) for j, p in enumerate(items) if j != i]),
             )
             n_joined += nj
             n_dropped += nd
