@@ -24,35 +24,11 @@ from common import DATA, shared_meshes
 MESHES = shared_meshes()
 
 #: Measured on this branch (fragments < 0.5 mm / paths, paths / chains, double-inked mm).
-OPEN = {
-    "fragments": {
-        "airplane.ply": "13/50",
-        "blobby-shuffled.off": "11/40",
-        "diplodocus.off": "28/230",
-        "openscad_example001.stl": "2/33",
-        "three_peaks.off": "4/27",
-        "triceratops.off": "22/152",
-        "yxa.glb": "5/51",
-        "regr01/regr01.obj": "8/80",
-    },
-    "paths": {
-        "airplane.ply": "1.22",
-        "blobby-shuffled.off": "1.48",
-        "openscad_example001.stl": "1.18",
-        "pinion.off": "1.71",
-        "triceratops.off": "1.18",
-    },
-    "double": {
-        "airplane.ply": "1.5",
-        "blobby-shuffled.off": "209",
-        "diplodocus.off": "30.8",
-        "pinion.off": "2.5",
-        "three_peaks.off": "2.2",
-        "triceratops.off": "3.9",
-        "yxa.glb": "1.7",
-        "regr01/regr01.obj": "7.9",
-    },
-    "visible": {"regr01/regr01.obj": "precision -0.0024"},
+OPEN: dict[str, dict[str, str]] = {
+    "fragments": {"triceratops.off": "6/115"},
+    "paths": {},
+    "double": {"three_peaks.off": "0.6", "triceratops.off": "1.2"},
+    "visible": {},
 }
 
 

@@ -278,13 +278,16 @@ def join_fragments(
     rounds: int = 4,
     drop_below: float | None = None,
     others: Paths | None = None,
+    reach: np.ndarray | None = None,
 ) -> tuple[Paths, int, int]:
     """Strokes shorter than ``min_length`` (open paths) joined to another stroke whose end lies
     within ``tol`` of one of theirs (:func:`join_ends`); of the short paths left, those that
     come within ``tol`` of another path (of ``paths`` or of ``others``, e.g. the other layers:
     stubs at a T-junction, which no join draws without going over part of a line twice) and
-    those shorter than ``drop_below`` (default ``min_length``) that touch none are dropped.
-    Returns ``(paths, joined, dropped)``."""
+    those shorter than ``drop_below`` (default ``min_length``) that touch none are dropped; a
+    stub touches a path within ``tol``, or a path of ``others`` within ``tol`` plus ``reach``
+    (per vertex of ``others``: how far its ink reaches beyond its centre line, the passes of a
+    wide stroke). Returns ``(paths, joined, dropped)``."""
     if min_length <= 0 or len(paths) < 1:
         return paths, 0, 0
     joined = 0
@@ -312,14 +315,19 @@ def join_fragments(
             geoms = np.concatenate([geoms, shapely.points(v[off[single]])])
             owner = np.concatenate([owner, single])
         mine = np.flatnonzero(short[owner])
+        extra = np.zeros(len(geoms))
         if others is not None and len(others):
             ov, oo = open_form(others)
             os_ = np.flatnonzero(_segment_mask(oo, len(ov)))
             if len(os_):
                 geoms = np.concatenate([geoms, shapely.linestrings(np.stack([ov[os_], ov[os_ + 1]], axis=1))])
                 owner = np.concatenate([owner, np.full(len(os_), -1, dtype=owner.dtype)])
+                r = np.zeros(len(ov)) if reach is None else np.asarray(reach, dtype=np.float64)[others.open_index()[0]]
+                extra = np.concatenate([extra, np.maximum(r[os_], r[os_ + 1])])
         tree = shapely.STRtree(geoms)
-        qi, gj = tree.query(geoms[mine], predicate="dwithin", distance=tol)
+        qi, gj = tree.query(geoms[mine], predicate="dwithin", distance=tol + float(extra.max(initial=0.0)))
+        near = shapely.distance(geoms[mine[qi]], geoms[gj]) <= tol + extra[gj]
+        qi, gj = qi[near], gj[near]
         touches = np.zeros(len(paths), dtype=bool)
         other = owner[mine[qi]] != owner[gj]
         touches[owner[mine[qi[other]]]] = True

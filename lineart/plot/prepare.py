@@ -250,6 +250,8 @@ def prepare(
         items, overlap_mm, _ = cut_coincident(items, tols, own=own, min_piece=min(tols), extent=reach)
     n_joined = n_dropped = 0
     if min_stroke_mm > 0:
+        reach = [pass_reach(p, layer.style) for p, layer in zip(items, layers)]
+        reach = [np.zeros(len(p.vertices)) if r is None else r for p, r in zip(items, reach)]
         for i in range(len(items)):
             items[i], nj, nd = join_fragments(
                 items[i],
@@ -257,6 +259,7 @@ def prepare(
                 max(tols[i], 10.0**-precision),
                 drop_below=min(min_stroke_mm, 2.0 * tols[i]),
                 others=Paths.concatenate([_bare(p, False) for j, p in enumerate(items) if j != i]),
+                reach=np.concatenate([reach[j] for j, p in enumerate(items) if j != i and len(p)] or [np.zeros(0)]),
             )
             n_joined += nj
             n_dropped += nd
