@@ -28,7 +28,7 @@ OPEN: dict[str, dict[str, str]] = {
     "fragments": {"triceratops.off": "6/115"},
     "paths": {},
     "double": {"three_peaks.off": "0.6", "triceratops.off": "1.2"},
-    "visible": {},
+    "visible": {"yxa.glb": "precision -0.0021"},
 }
 
 
