@@ -112,8 +112,8 @@ def cut_coincident(
     seg_tol = np.asarray(tols)[layer_of_v[starts]]
     seg_ext = np.maximum(allv.attrs["_ext"][starts], allv.attrs["_ext"][starts + 1])
     tree = shapely.STRtree(shapely.linestrings(np.stack([a, b], axis=1)))
-    reach = float(seg_tol.max() + 2.0 * seg_ext.max())
-    i, j = tree.query(shapely.linestrings(np.stack([a, b], axis=1)), predicate="dwithin", distance=reach)
+    far = float(seg_tol.max() + 2.0 * seg_ext.max())
+    i, j = tree.query(shapely.linestrings(np.stack([a, b], axis=1)), predicate="dwithin", distance=far)
     later = i > j  # segment order is draw order: cut the later one of each pair
     i, j = i[later], j[later]
     same = pid[starts[i]] == pid[starts[j]]
