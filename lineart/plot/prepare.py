@@ -179,8 +179,12 @@ def prepare(
     earlier line running alike are cut (:func:`lineart.core.overlap.cut_coincident`; default
     None: half of each layer's pen width, ``width_mm``, else of 0.3 mm); ``min_stroke_mm``:
     strokes shorter than this join a stroke of their layer whose end they touch (within the
-    coincidence distance) or, touching no line and no longer than the pen's width, are dropped
-    (:func:`lineart.core.overlap.join_fragments`; 0: off).
+    coincidence distance); those left that touch another stroke of any layer (stubs at a
+    T-junction) or, touching no line, are no longer than the pen's width are dropped
+    (:func:`lineart.core.overlap.join_fragments`; 0: off). Strokes the style draws with
+    parallel passes are prepared as their centre lines (with their width per vertex: a cut
+    reaches as far as their passes do) and get their passes last, one path a stroke
+    (:func:`lineart.style.apply.expand_passes`).
     Statistics go to ``stats["plot"]``.
     """
     from lineart.drawing import Drawing, Layer
