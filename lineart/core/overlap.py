@@ -338,6 +338,46 @@ def join_fragments(
     return paths, joined, dropped
 
 
+def end_reach(layers: list[Paths], reach: list[np.ndarray], tol: float) -> list[np.ndarray]:
+    """Per layer, (n, 2) for the first and last end of every path: the largest ``reach`` (per
+    vertex: how far a stroke's ink reaches beyond its centre line) of the strokes of any layer,
+    other than the path itself, whose centre line passes within ``tol`` plus that reach of the
+    end (0 where none does): how deep an end lies in another stroke's ink at a junction."""
+    import shapely
+
+    segs, seg_reach, owner = [], [], []
+    for li, (p, r) in enumerate(zip(layers, reach)):
+        v, off = open_form(p)
+        if len(v) < 2:
+            continue
+        ra = np.asarray(r, dtype=np.float64)[p.open_index()[0]]
+        k = np.flatnonzero(_segment_mask(off, len(v)))
+        segs.append(np.stack([v[k], v[k + 1]], axis=1))
+        seg_reach.append(np.maximum(ra[k], ra[k + 1]))
+        owner.append(np.stack([np.full(len(k), li), np.repeat(np.arange(len(p)), np.diff(off))[k]], axis=1))
+    out = [np.zeros((len(p), 2)) for p in layers]
+    if not segs:
+        return out
+    S, R, own = np.concatenate(segs), np.concatenate(seg_reach), np.concatenate(owner)
+    geoms = shapely.linestrings(S)
+    tree = shapely.STRtree(geoms)
+    for li, p in enumerate(layers):
+        if len(p) == 0:
+            continue
+        first, last = _ends(p)
+        pts = shapely.points(np.concatenate([first, last]))
+        qi, sj = tree.query(pts, predicate="dwithin", distance=tol + float(R.max(initial=0.0)))
+        path_of = np.tile(np.arange(len(p)), 2)
+        ok = ~((own[sj, 0] == li) & (own[sj, 1] == path_of[qi]))
+        qi, sj = qi[ok], sj[ok]
+        ok = shapely.distance(pts[qi], geoms[sj]) <= tol + R[sj]
+        qi, sj = qi[ok], sj[ok]
+        best = np.zeros(2 * len(p))
+        np.maximum.at(best, qi, R[sj])
+        out[li] = np.stack([best[: len(p)], best[len(p) :]], axis=1)
+    return out
+
+
 def _join_pairs(
     paths: Paths, pa: np.ndarray, ea: np.ndarray, pb: np.ndarray, eb: np.ndarray, used: np.ndarray
 ) -> tuple[Paths, np.ndarray]:
@@ -389,4 +429,4 @@ def _join_pairs(
     return paths.gather(idx, o, closed), items
 
 
-__all__ = ["cut_coincident", "join_ends", "join_fragments", "COINCIDENT_DEG"]
+__all__ = ["cut_coincident", "join_ends", "join_fragments", "end_reach", "COINCIDENT_DEG"]

@@ -36,7 +36,7 @@ import numpy as np
 
 import lineart.core.polylines as polylines
 from lineart.core.errors import OptionError
-from lineart.core.overlap import cut_coincident, join_fragments
+from lineart.core.overlap import cut_coincident, end_reach, join_fragments
 from lineart.core.pathops import DEFAULT_CORNER_DEG, dash, dedupe, drop_short, merge_touching, pen_up_length, simplify
 from lineart.core.paths import Paths
 from lineart.plot.layout import on_page, page_for, page_transform, parse_scale
@@ -270,9 +270,15 @@ def prepare(
     if dedupe_segments and (overlap_mm > 0 or n_joined):  # cut points and joins on the output grid
         items, r4 = dedupe([_squeeze(_round(p, precision)) for p in items], precision)
         removed += r4
-    for i, layer in enumerate(layers):
-        if wide[i]:
-            items[i] = _squeeze(_round(expand_passes(items[i], layer.style), precision))
+    if any(wide):
+        # side passes stop short of the ink of a stroke their end lies on (a T-junction)
+        reach = [pass_reach(p, layer.style) for p, layer in zip(items, layers)]
+        deep = end_reach(
+            items, [np.zeros(len(p.vertices)) if r is None else r for p, r in zip(items, reach)], max(tols, default=0.0)
+        )
+        for i, layer in enumerate(layers):
+            if wide[i]:
+                items[i] = _squeeze(_round(expand_passes(items[i], layer.style, deep[i]), precision))
     names = [layer.name for layer in layers]
     use_pens = pen_layers or bool(pen_map)
     pen_of = assign_pens(names, pen_map) if use_pens else list(range(1, len(names) + 1))

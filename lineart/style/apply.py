@@ -557,19 +557,20 @@ def pass_reach(paths: Paths, style: dict[str, Any]) -> np.ndarray | None:
     return np.where(h > _DEAD_BAND * float(style.get("pass_spacing_mm") or pen), h, 0.0)
 
 
-def expand_passes(paths: Paths, style: dict[str, Any]) -> Paths:
+def expand_passes(paths: Paths, style: dict[str, Any], end_inset_mm: np.ndarray | None = None) -> Paths:
     """The centre lines ``paths`` (mm, with :data:`WIDTH_ATTR`) of a layer with ``style`` (its
     ``width_mm``: the pen; ``pass_spacing_mm``) drawn with their passes, one path a stroke
-    (:func:`lineart.style.brush.serpentine`), without attributes; unchanged without widths."""
+    (:func:`lineart.style.brush.serpentine`), without attributes; unchanged without widths.
+    ``end_inset_mm`` (n, 2): how much further than usual the side passes stop short of each
+    path's first and last end (an end inside another stroke's ink)."""
     w = paths.attrs.get(WIDTH_ATTR)
     if w is None or len(paths) == 0:
         return paths
     pen = float(style["width_mm"])
     spacing = float(style.get("pass_spacing_mm") or pen)
     lines = polylines.Lines.from_paths(paths, {"w": w})
-    res, _, _ = brush.serpentine(
-        lines, lines.attrs["w"], pen, spacing, dead_band=_DEAD_BAND * spacing, end_inset=_END_INSET * pen
-    )
+    inset = _END_INSET * pen + (0.0 if end_inset_mm is None else np.asarray(end_inset_mm, dtype=np.float64))
+    res, _, _ = brush.serpentine(lines, lines.attrs["w"], pen, spacing, dead_band=_DEAD_BAND * spacing, end_inset=inset)
     return res.to_paths()
 
 

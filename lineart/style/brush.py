@@ -568,14 +568,15 @@ def passes(
     spacing: float | None = None,
     dead_band: float = 0.0,
     miter_limit: float = 2.0,
-    end_inset: float = 0.0,
+    end_inset: float | np.ndarray = 0.0,
 ) -> tuple[Lines, int]:
     """Parallel pen passes that fill strokes of per-vertex ``width`` (Q,) with a pen ``pen``
     wide: the centre line, plus pairs of passes on either side, pair ``k`` at distance
     ``min(k * spacing, (width - pen) / 2)`` where the stroke is wider than
     ``pen + 2 ((k - 1) spacing + dead_band)`` (so the outermost pass's edge follows the
     stroke's edge; ``dead_band`` keeps lines barely wider than the pen to fewer passes; the
-    side passes stop ``end_inset`` short of an open path's ends).
+    side passes stop ``end_inset`` short of an open path's ends: a length, or (n, 2) per path
+    at its first and its last end).
     ``spacing`` defaults to ``pen``. Returns ``(passes, max_parallel)``: all passes as open
     (or, where a pair runs all around a loop, closed) paths, centre lines first, and the largest
     number of passes drawn side by side. :func:`serpentine` draws them as one path a stroke."""
@@ -595,7 +596,7 @@ def _pass_pieces(
     spacing: float | None,
     dead_band: float,
     miter_limit: float,
-    end_inset: float = 0.0,
+    end_inset: float | np.ndarray = 0.0,
 ) -> list[tuple[int, Lines, Lines, Lines]]:
     """The pass pairs of :func:`passes`: ``(k, centre, plus, minus)`` per level ``k``, piece
     ``i`` of ``plus`` and of ``minus`` cut from the same stretch ``centre`` piece ``i`` of the
@@ -609,11 +610,17 @@ def _pass_pieces(
         return []
     s = lines.arclength()
     pid = lines.path_ids()
-    # distance to the nearer open end along the path (loops: none)
-    e = np.where(lines.closed[pid], np.inf, np.minimum(s, lines.lengths()[pid] - s)) if len(s) else s
     base = lines.with_attrs(_c=pid.astype(np.float64), _s=s, _h=h)
-    if end_inset > 0:
-        base = insert_crossings(base.with_attrs(_e=np.minimum(e, 1e300)), np.minimum(e, 1e300), [end_inset])
+    inset = np.zeros((len(lines), 2)) + np.asarray(end_inset, dtype=np.float64)
+    inset[lines.closed] = 0.0
+    use_inset = bool(np.any(inset > 0))
+    if use_inset:
+        # how far each vertex lies inside the stretch between the insets (negative: outside)
+        total = lines.lengths()
+        for name, end in (("_ia", 0), ("_ib", 1)):
+            bs, bp = base.attrs["_s"], base.path_ids()
+            val = bs - inset[bp, 0] if end == 0 else total[bp] - bs - inset[bp, 1]
+            base = insert_crossings(base.with_attrs(**{name: val}), val, [0.0])
     kmax = int(np.ceil(max(float(h.max()), 0.0) / spacing - 1e-9))
     out = []
     for k in range(1, kmax + 1):
@@ -624,9 +631,10 @@ def _pass_pieces(
         mid = np.zeros(len(hh))
         mid[:-1] = 0.5 * (hh[:-1] + hh[1:])
         keep = seg & (mid > level + 1e-12)
-        if end_inset > 0:
-            ee = ref.attrs["_e"]
-            keep &= np.concatenate([0.5 * (ee[:-1] + ee[1:]), [0.0]]) > end_inset
+        if use_inset:
+            for name in ("_ia", "_ib"):
+                ee = ref.attrs[name]
+                keep &= np.concatenate([0.5 * (ee[:-1] + ee[1:]), [0.0]]) > 0.0
         if not keep.any():
             break
         dist = np.minimum(k * spacing, np.maximum(hh, level))
@@ -642,7 +650,7 @@ def serpentine(
     spacing: float | None = None,
     dead_band: float = 0.0,
     miter_limit: float = 2.0,
-    end_inset: float = 0.0,
+    end_inset: float | np.ndarray = 0.0,
 ) -> tuple[Lines, int, int]:
     """The passes of :func:`passes`, each stroke drawn as one pen-down path: along the centre
     line, and where a pair of side passes begins, out to the first along it, across to the
