@@ -279,19 +279,20 @@ def join_fragments(
     drop_below: float | None = None,
     others: Paths | None = None,
     reach: np.ndarray | None = None,
+    touch: float | None = None,
 ) -> tuple[Paths, int, int]:
     """Strokes shorter than ``min_length`` (open paths) joined to another stroke whose end lies
     within ``tol`` of one of theirs (:func:`join_ends`); of the short paths left, those that
     come within ``tol`` of another path (of ``paths`` or of ``others``, e.g. the other layers:
     stubs at a T-junction, which no join draws without going over part of a line twice) and
     those shorter than ``drop_below`` (default ``min_length``) that touch none are dropped; a
-    stub touches a path within ``tol``, or a path of ``others`` within ``tol`` plus ``reach``
+    stub touches a path within ``touch`` (default ``tol``), or a path of ``others`` within that plus ``reach``
     (per vertex of ``others``: how far its ink reaches beyond its centre line, the passes of a
-    wide stroke). Returns ``(paths, joined, dropped)``."""
+    wide stroke). ``tol`` 0: nothing is joined, only dropped. Returns ``(paths, joined, dropped)``."""
     if min_length <= 0 or len(paths) < 1:
         return paths, 0, 0
     joined = 0
-    for _ in range(rounds):
+    for _ in range(rounds if tol > 0 else 0):  # tol 0: only drop
         paths, _, j = join_ends(paths, tol, eligible=path_lengths(paths) < min_length, rounds=1)
         joined += j
         if j == 0:
@@ -302,6 +303,7 @@ def join_fragments(
     tiny = length < (min_length if drop_below is None else drop_below)
     short = length < min_length
     dropped = 0
+    tol = tol if touch is None else float(touch)
     if short.any() and len(paths) > 0:
         import shapely
 

@@ -253,20 +253,34 @@ def prepare(
         reach = [pass_reach(p, layer.style) for p, layer in zip(items, layers)]
         items, overlap_mm, _ = cut_coincident(items, tols, own=own, min_piece=min(tols), extent=reach)
     n_joined = n_dropped = 0
-    if min_stroke_mm > 0:
+    rounds = 3 if min_stroke_mm > 0 else 0
+    for rnd in range(rounds):
+        last = rnd == rounds - 1  # the last round only drops what is left (no join, no new gap)
         reach = [pass_reach(p, layer.style) for p, layer in zip(items, layers)]
-        reach = [np.zeros(len(p.vertices)) if r is None else r for p, r in zip(items, reach)]
+        zeros = [np.zeros(len(p.vertices)) if r is None else r for p, r in zip(items, reach)]
+        joined = 0
         for i in range(len(items)):
             items[i], nj, nd = join_fragments(
                 items[i],
                 min_stroke_mm,
-                max(tols[i], 10.0**-precision),
+                0.0 if last else max(2.0 * tols[i], 10.0**-precision),
+                touch=max(tols[i], 10.0**-precision),
                 drop_below=min(min_stroke_mm, 2.0 * tols[i]),
                 others=Paths.concatenate([_bare(p, False) for j, p in enumerate(items) if j != i]),
-                reach=np.concatenate([reach[j] for j, p in enumerate(items) if j != i and len(p)] or [np.zeros(0)]),
+                reach=np.concatenate([zeros[j] for j, p in enumerate(items) if j != i and len(p)] or [np.zeros(0)]),
             )
-            n_joined += nj
+            joined += nj
             n_dropped += nd
+        n_joined += joined
+        if last or not (joined and dedupe_segments and max(tols, default=0.0) > 0):
+            break
+        # a join draws the gap between the two ends: where that runs along another line, it is
+        # cut again (and the pieces left are joined or dropped in the next round)
+        reach = [pass_reach(p, layer.style) for p, layer in zip(items, layers)]
+        items, again, _ = cut_coincident(items, tols, own=own, min_piece=min(tols), extent=reach)
+        overlap_mm += again
+        if again == 0:
+            break
     if dedupe_segments and (overlap_mm > 0 or n_joined):  # cut points and joins on the output grid
         items, r4 = dedupe([_squeeze(_round(p, precision)) for p in items], precision)
         removed += r4
