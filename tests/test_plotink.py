@@ -25,10 +25,12 @@ MESHES = shared_meshes()
 
 #: Measured on this branch (fragments < 0.5 mm / paths, paths / chains, double-inked mm).
 OPEN: dict[str, dict[str, str]] = {
-    "fragments": {"triceratops.off": "6/115"},
+    "fragments": {},
     "paths": {},
-    "double": {"three_peaks.off": "0.6", "triceratops.off": "1.2"},
-    "visible": {"yxa.glb": "precision -0.0021"},
+    "double": {},
+    # near-coincident lines 0.15 mm (0.8 px) apart, cut: 1,130 px of the raster, nearly all on a
+    # reference line, so the share of wrong ones rises
+    "visible": {"regr01/regr01.obj": "precision -0.0021"},
 }
 
 
