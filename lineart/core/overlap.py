@@ -67,13 +67,19 @@ def cut_coincident(
     own: list[bool] | None = None,
     angle_deg: float = COINCIDENT_DEG,
     min_piece: float = 0.0,
+    extent: list[np.ndarray | None] | None = None,
 ) -> tuple[list[Paths], float, list[np.ndarray]]:
     """Remove ink drawn twice: every part of a segment lying within ``tol`` (per layer: the
     smaller of the two layers' values counts) of an earlier segment (across it, the foot on
     that segment, the two at most ``angle_deg`` apart) is cut, taking ``layers`` and their paths
-    in draw order. ``own[i]`` False: the paths of layer ``i`` are not checked against their own
+    in draw order. ``extent[i]`` (per vertex of layer ``i``, or None: 0): how far the ink of a
+    wide stroke reaches beyond its pen's centre line on either side (the outermost of its
+    parallel passes); the two segments' extents (the larger at their ends) add to the distance
+    between different paths (a path's own parts are compared by their centre lines).
+    ``own[i]`` False: the paths of layer ``i`` are not checked against their own
     other parts (passes that fill one wide stroke). Pieces left shorter than ``min_piece`` between
-    two cuts go too. Paths are split where parts are cut (a closed path becomes open). Returns
+    two cuts go too. Paths are split where parts are cut (a closed path becomes open); their
+    per-vertex attributes go with them (interpolated at the cuts). Returns
     ``(layers, length removed, sources)``, lengths in the vertices' unit; ``sources[i]`` (n_i,)
     is the input path of layer ``i`` each output path was cut from."""
     import shapely
@@ -83,7 +89,15 @@ def cut_coincident(
     unchanged = [np.arange(len(p), dtype=np.int64) for p in layers]
     tols = [float(tol)] * len(layers) if isinstance(tol, (int, float, np.number)) else [float(x) for x in tol]
     own = [True] * len(layers) if own is None else list(own)
-    lines = [Lines.from_paths(p) for p in layers]
+    names = sorted({k for p in layers for k in p.attrs})
+    ext = [
+        np.zeros(len(p.vertices)) if e is None else np.asarray(e, dtype=np.float64)
+        for p, e in zip(layers, extent if extent is not None else [None] * len(layers))
+    ]
+    lines = [
+        Lines.from_paths(p, {**{k: p.attrs.get(k, np.full(len(p.vertices), np.nan)) for k in names}, "_ext": e})
+        for p, e in zip(layers, ext)
+    ]
     sizes = np.array([len(x.xy) for x in lines], dtype=np.int64)
     allv = Lines.concatenate(lines) if sizes.sum() else None
     if allv is None or len(allv.xy) < 2:
@@ -96,15 +110,19 @@ def cut_coincident(
     keep_len = np.linalg.norm(b - a, axis=1) > 0
     starts, a, b = starts[keep_len], a[keep_len], b[keep_len]
     seg_tol = np.asarray(tols)[layer_of_v[starts]]
+    seg_ext = np.maximum(allv.attrs["_ext"][starts], allv.attrs["_ext"][starts + 1])
     tree = shapely.STRtree(shapely.linestrings(np.stack([a, b], axis=1)))
-    i, j = tree.query(shapely.linestrings(np.stack([a, b], axis=1)), predicate="dwithin", distance=float(seg_tol.max()))
+    far = float(seg_tol.max() + 2.0 * seg_ext.max())
+    i, j = tree.query(shapely.linestrings(np.stack([a, b], axis=1)), predicate="dwithin", distance=far)
     later = i > j  # segment order is draw order: cut the later one of each pair
     i, j = i[later], j[later]
     same = pid[starts[i]] == pid[starts[j]]
     skip_own = ~np.asarray(own)[layer_of_v[starts[i]]]
     sel = ~(same & skip_own)
     i, j = i[sel], j[sel]
-    t0, t1 = _covered(a[i], b[i], a[j], b[j], np.minimum(seg_tol[i], seg_tol[j]), math.cos(math.radians(angle_deg)))
+    same = pid[starts[i]] == pid[starts[j]]
+    pair_tol = np.minimum(seg_tol[i], seg_tol[j]) + np.where(same, 0.0, seg_ext[i] + seg_ext[j])
+    t0, t1 = _covered(a[i], b[i], a[j], b[j], pair_tol, math.cos(math.radians(angle_deg)))
     hit = t1 - t0 > 1e-9
     i, t0, t1 = i[hit], t0[hit], t1[hit]
     if len(i) == 0:
@@ -123,7 +141,7 @@ def cut_coincident(
     c0, c1 = (m_lo - seg_i) / squeeze, (m_hi - seg_i) / squeeze
     # split the segments at the cuts, then drop the covered sub-segments
     v_idx = np.arange(nv, dtype=np.float64)
-    lines_g = Lines(allv.xy, allv.offsets, allv.closed, {"_g": v_idx})
+    lines_g = Lines(allv.xy, allv.offsets, allv.closed, {**allv.attrs, "_g": v_idx})
     ks = starts[np.concatenate([seg_i, seg_i])]
     refined = insert(lines_g, ks, np.concatenate([c0, c1]))
     g = refined.attrs["_g"]
@@ -158,7 +176,8 @@ def cut_coincident(
             sources.append(np.arange(len(p), dtype=np.int64))
             continue
         off = refined.offsets[p0 : p1 + 1] - v0
-        out.append(_rebuild(refined.xy[v0:v1], off, p.closed, keep[v0:v1]))
+        attrs = {k: refined.attrs[k][v0:v1].astype(v.dtype) for k, v in p.attrs.items()}
+        out.append(_rebuild(refined.xy[v0:v1], off, p.closed, keep[v0:v1], attrs))
         # the same cut of (path index, 0) points: each piece's first vertex names its path
         ids = np.stack([np.repeat(np.arange(p1 - p0, dtype=np.float64), np.diff(off)), np.zeros(v1 - v0)], axis=1)
         tag = _rebuild(ids, off, p.closed, keep[v0:v1])
@@ -253,24 +272,38 @@ def join_ends(
 
 
 def join_fragments(
-    paths: Paths, min_length: float, tol: float, rounds: int = 4, drop_below: float | None = None
+    paths: Paths,
+    min_length: float,
+    tol: float,
+    rounds: int = 4,
+    drop_below: float | None = None,
+    others: Paths | None = None,
+    reach: np.ndarray | None = None,
+    touch: float | None = None,
 ) -> tuple[Paths, int, int]:
     """Strokes shorter than ``min_length`` (open paths) joined to another stroke whose end lies
-    within ``tol`` of one of theirs (:func:`join_ends`); the short paths left that come within
-    ``tol`` of no other path and are shorter than ``drop_below`` (default ``min_length``) are
-    dropped. Returns ``(paths, joined, dropped)``."""
+    within ``tol`` of one of theirs (:func:`join_ends`); of the short paths left, those that
+    come within ``tol`` of another path (of ``paths`` or of ``others``, e.g. the other layers:
+    stubs at a T-junction, which no join draws without going over part of a line twice) and
+    those shorter than ``drop_below`` (default ``min_length``) that touch none are dropped; a
+    stub touches a path within ``touch`` (default ``tol``), or a path of ``others`` within that plus ``reach``
+    (per vertex of ``others``: how far its ink reaches beyond its centre line, the passes of a
+    wide stroke). ``tol`` 0: nothing is joined, only dropped. Returns ``(paths, joined, dropped)``."""
     if min_length <= 0 or len(paths) < 1:
         return paths, 0, 0
     joined = 0
-    for _ in range(rounds):
+    for _ in range(rounds if tol > 0 else 0):  # tol 0: only drop
         paths, _, j = join_ends(paths, tol, eligible=path_lengths(paths) < min_length, rounds=1)
         joined += j
         if j == 0:
             break
-    # isolated short strokes: nothing else within tol
+    # short strokes left: stubs that touch another stroke (a T-junction: joining them would draw
+    # part of that stroke twice) and isolated ones below drop_below go
     length = path_lengths(paths)
-    short = length < (min_length if drop_below is None else drop_below)
+    tiny = length < (min_length if drop_below is None else drop_below)
+    short = length < min_length
     dropped = 0
+    tol = tol if touch is None else float(touch)
     if short.any() and len(paths) > 0:
         import shapely
 
@@ -283,17 +316,68 @@ def join_fragments(
         if len(single):
             geoms = np.concatenate([geoms, shapely.points(v[off[single]])])
             owner = np.concatenate([owner, single])
-        tree = shapely.STRtree(geoms)
         mine = np.flatnonzero(short[owner])
-        qi, gj = tree.query(geoms[mine], predicate="dwithin", distance=tol)
+        extra = np.zeros(len(geoms))
+        if others is not None and len(others):
+            ov, oo = open_form(others)
+            os_ = np.flatnonzero(_segment_mask(oo, len(ov)))
+            if len(os_):
+                geoms = np.concatenate([geoms, shapely.linestrings(np.stack([ov[os_], ov[os_ + 1]], axis=1))])
+                owner = np.concatenate([owner, np.full(len(os_), -1, dtype=owner.dtype)])
+                r = np.zeros(len(ov)) if reach is None else np.asarray(reach, dtype=np.float64)[others.open_index()[0]]
+                extra = np.concatenate([extra, np.maximum(r[os_], r[os_ + 1])])
+        tree = shapely.STRtree(geoms)
+        qi, gj = tree.query(geoms[mine], predicate="dwithin", distance=tol + float(extra.max(initial=0.0)))
+        near = shapely.distance(geoms[mine[qi]], geoms[gj]) <= tol + extra[gj]
+        qi, gj = qi[near], gj[near]
         touches = np.zeros(len(paths), dtype=bool)
         other = owner[mine[qi]] != owner[gj]
         touches[owner[mine[qi[other]]]] = True
-        drop = short & ~touches
+        drop = (short & touches) | (tiny & ~touches)
         dropped = int(drop.sum())
         if dropped:
             paths = select_paths(paths, ~drop)
     return paths, joined, dropped
+
+
+def end_reach(layers: list[Paths], reach: list[np.ndarray], tol: float) -> list[np.ndarray]:
+    """Per layer, (n, 2) for the first and last end of every path: the largest ``reach`` (per
+    vertex: how far a stroke's ink reaches beyond its centre line) of the strokes of any layer,
+    other than the path itself, whose centre line passes within ``tol`` plus that reach of the
+    end (0 where none does): how deep an end lies in another stroke's ink at a junction."""
+    import shapely
+
+    segs, seg_reach, owner = [], [], []
+    for li, (p, r) in enumerate(zip(layers, reach)):
+        v, off = open_form(p)
+        if len(v) < 2:
+            continue
+        ra = np.asarray(r, dtype=np.float64)[p.open_index()[0]]
+        k = np.flatnonzero(_segment_mask(off, len(v)))
+        segs.append(np.stack([v[k], v[k + 1]], axis=1))
+        seg_reach.append(np.maximum(ra[k], ra[k + 1]))
+        owner.append(np.stack([np.full(len(k), li), np.repeat(np.arange(len(p)), np.diff(off))[k]], axis=1))
+    out = [np.zeros((len(p), 2)) for p in layers]
+    if not segs:
+        return out
+    S, R, own = np.concatenate(segs), np.concatenate(seg_reach), np.concatenate(owner)
+    geoms = shapely.linestrings(S)
+    tree = shapely.STRtree(geoms)
+    for li, p in enumerate(layers):
+        if len(p) == 0:
+            continue
+        first, last = _ends(p)
+        pts = shapely.points(np.concatenate([first, last]))
+        qi, sj = tree.query(pts, predicate="dwithin", distance=tol + float(R.max(initial=0.0)))
+        path_of = np.tile(np.arange(len(p)), 2)
+        ok = ~((own[sj, 0] == li) & (own[sj, 1] == path_of[qi]))
+        qi, sj = qi[ok], sj[ok]
+        ok = shapely.distance(pts[qi], geoms[sj]) <= tol + R[sj]
+        qi, sj = qi[ok], sj[ok]
+        best = np.zeros(2 * len(p))
+        np.maximum.at(best, qi, R[sj])
+        out[li] = np.stack([best[: len(p)], best[len(p) :]], axis=1)
+    return out
 
 
 def _join_pairs(
@@ -344,7 +428,7 @@ def _join_pairs(
     idx[pos_a] = ida
     idx[pos_b] = idb
     closed = np.where(is_pair, False, paths.closed[items])
-    return Paths(paths.vertices[idx], o, closed), items
+    return paths.gather(idx, o, closed), items
 
 
-__all__ = ["cut_coincident", "join_ends", "join_fragments", "COINCIDENT_DEG"]
+__all__ = ["cut_coincident", "join_ends", "join_fragments", "end_reach", "COINCIDENT_DEG"]
