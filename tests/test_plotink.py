@@ -30,8 +30,13 @@ OPEN: dict[str, dict[str, str]] = {
     "fragments": {},
     "paths": {},
     "double": {},
-    # near-coincident lines 0.15 mm (0.8 px) apart, cut: 1,130 px of the raster, nearly all on a
-    # reference line, so the share of wrong ones rises
+    # edges drawn twice 0.02-0.12 mm (0.1-0.65 px) apart (a thin wall's two faces, parts that
+    # touch): 387 mm of crease and 53 mm of silhouette lie within reach of an earlier line and are
+    # cut, as the no-double-ink target needs. That takes 1,122 px off the raster, 1,090 of them within
+    # 1.5 px of the reference (97% against 95.3% for the whole plot, whose wrong pixels are the
+    # outer fringe of the 0.6 mm outline's side passes), so the share of wrong ones rises. On the
+    # centre lines alone the cut raises precision (0.9944 -> 0.9959). Open: fill the union of two
+    # overlapping wide strokes with the earlier one's passes (607 of the 1,122 px)
     "visible": {"regr01/regr01.obj": "precision -0.0021"},
 }
 
