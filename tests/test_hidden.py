@@ -130,6 +130,32 @@ def test_reference_counts_sheets_of_stacked_boxes() -> None:
     assert set(np.unique(s.qi[on_back]).tolist()) == {2}
 
 
+@pytest.mark.parametrize("angle_deg", [0.3, 1.0, 2.0])
+def test_sheet_at_grazing_angle_counts_once(angle_deg: float) -> None:
+    """A ray crossing one sheet at a grazing angle meets it once: the sheet walk does not count
+    the float32 re-hit of the face just behind its step (it did on 1-30% of such rays)."""
+    from lineart.lines.visibility import count_sheets
+
+    rng = np.random.default_rng(2)
+    n = np.array([0.3, 0.9, 0.31]) / np.linalg.norm([0.3, 0.9, 0.31])
+    u = np.cross(n, [0.0, 0.0, 1.0])
+    u /= np.linalg.norm(u)
+    w = np.cross(n, u)
+    shift = np.array([3.1, -2.7, 1.3])
+    sheet = [2.0 * (sx * u + sy * w) + shift for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+    far = [[40.0, 40.0, 30.0], [41.0, 40.0, 30.0], [40.0, 41.0, 30.0]]  # moves the model's centre away
+    renderer = lineart.Renderer(
+        trimesh.Trimesh(np.array(sheet + far), [[0, 1, 2], [0, 2, 3], [4, 5, 6]], process=False)
+    )
+    m = 20000
+    target = rng.uniform(-1.5, 1.5, (m, 1)) * u + rng.uniform(-1.5, 1.5, (m, 1)) * w + shift
+    ang = np.radians(angle_deg)
+    d = np.tile(np.cos(ang) * w - np.sin(ang) * n, (m, 1))
+    none = lambda idx, face, t: np.zeros(len(idx), dtype=bool)  # noqa: E731
+    qi = count_sheets(renderer.mesh, renderer.occluder, target - 30.0 * d, d, np.full(m, 31.0), 3, none)
+    assert (qi == 1).all(), np.bincount(qi)
+
+
 def _cube_drawing(**kw) -> lineart.Drawing:
     cube = trimesh.creation.box(extents=(1, 1, 1))
     return lineart.render(cube, view="iso", size=(400, 400), hidden=True, **kw)

@@ -438,6 +438,13 @@ def _crossings(
     return qi, lam
 
 
+#: Step of the sheet walk beyond each hit, as a fraction of the model size (its diagonal).
+WALK_STEP = 1e-6
+#: A hit within this many walk steps of the previous one, on the same face or on one sharing an
+#: edge with it, is the previous crossing again (:func:`count_sheets`).
+REHIT_STEPS = 10.0
+
+
 def count_sheets(
     mesh: Mesh,
     occluder: Occluder,
@@ -453,16 +460,24 @@ def count_sheets(
     hits (rays ``idx``, faces, distances) do not count; of the others, front faces of closed
     components and every face of open ones add to the QI. ``max_qi == 0``: 0 or 1 (the first
     counted hit ends a ray); else up to ``max_qi + 1``. A point behind only back faces of a
-    closed solid (eye inside it) is still hidden."""
+    closed solid (eye inside it) is still hidden.
+
+    Each sheet is crossed once: after a hit the walk goes on :data:`WALK_STEP` x the model size
+    beyond it, and a hit right there (within :data:`REHIT_STEPS` steps) on the same face, or on
+    a face sharing an edge with it (the ray through their common edge), is the same crossing met
+    again in float32 (a face at a grazing angle lies within float precision of the new origin)
+    and does not count."""
     n = len(origins)
     qi = np.zeros(n, dtype=np.int64)
     need = max_qi + 1 if max_qi > 0 else 1
     closed = mesh.face_closed
     normals = mesh.face_normals
+    F = mesh.faces
     occluded = np.zeros(n, dtype=bool)
     idx = np.arange(n)
     t0 = np.zeros(n)
-    eps = 1e-6 * mesh.scale
+    eps = WALK_STEP * mesh.scale
+    last = np.full(n, -1, dtype=np.int64)  # the face of the previous hit of each ray
     for _ in range(rounds):
         tm = tmax[idx]
         live = tm > t0
@@ -473,7 +488,11 @@ def count_sheets(
         hit = face >= 0
         idx, t0, face, th = idx[hit], t0[hit], face[hit], th[hit]
         t_hit = t0 + th
-        counted = ~ignored(idx, face, t_hit)
+        prev = last[idx]
+        shared = (F[face][:, :, None] == F[np.maximum(prev, 0)][:, None, :]).any(axis=2).sum(axis=1)
+        again = (prev >= 0) & (th < REHIT_STEPS * eps) & ((face == prev) | (shared >= 2))
+        last[idx] = face
+        counted = ~again & ~ignored(idx, face, t_hit)
         facing = np.einsum("ij,ij->i", normals[face], -dirs[idx]) > 0
         qi[idx] += counted & (facing | ~closed[face])
         occluded[idx] |= counted
