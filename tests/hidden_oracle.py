@@ -16,18 +16,41 @@ does everything else itself, in float64 numpy:
    image and in front of the near plane.
 3. **Quantitative invisibility** of each sample: the ray from the eye (perspective) or along
    the view direction (orthographic) to the sample is tested against every triangle whose image
-   bounding box holds the sample (image tiles as the broad phase, Moeller-Trumbore in float64 as
-   the exact test). Hits on the feature's own faces and hits within :data:`DEPTH_TOL_PX` pixel
-   footprints in front of the sample do not count; hits on one component at the same distance
-   (a ray through a shared edge or vertex) count once. A component that is closed (every edge
-   has two faces) counts ``ceil(n / 2)`` for its ``n`` hits (the sheets it puts in front,
-   whatever its winding), an open component counts every hit.
+   bounding box holds the sample (image tiles as the broad phase, the sample's pixel inside the
+   triangle's image and the distance to its plane in float64 as the exact test). Hits on the
+   feature's own faces do not count, nor surfaces *at* the sample (within
+   :data:`SAME_DEPTH_PX` pixel footprints of its depth: the sample lies on them), nor
+   *grazing* hits: faces holding a vertex of the feature less than :data:`DEPTH_TOL_PX`
+   footprints in front (a polyhedral silhouette's own neighbourhood). Every other face in front
+   counts, however close. Hits of one surface at one distance that share a vertex (a ray through
+   a shared edge or vertex) count once. A component that is closed (every edge has two faces)
+   counts ``ceil(n / 2)`` for its ``n`` hits (the sheets it puts in front, whatever its
+   winding), an open component counts every hit.
+4. **Ambiguous samples**, where the count is not defined by the geometry (or only by a
+   tolerance), are marked (:attr:`Samples.ambiguous`) and left out of the comparisons:
 
-The reference hidden set is then the samples with QI >= 1, less those within
-:data:`VISIBLE_WINS_PX` of a visible (QI 0) sample ("visible wins": a hidden line that
-coincides with a visible one is not drawn). Drawings are compared by sampling their polylines
-(vector ink, no rasterizer): precision = share of drawn ink within ``tol`` px of a reference
-sample, recall = share of reference samples within ``tol`` px of drawn ink.
+   * *edge-on*: a face in front whose image is a sliver narrower than :data:`EDGE_ON_PX`
+     passes through the sample's pixel: the ray runs in the face's plane (axis-aligned
+     orthographic views of CAD parts: silhouettes lying in edge-on faces);
+   * *on a contour*: the ray passes within :data:`CONTOUR_PX` of the image of an occluding
+     contour (silhouette, border, non-manifold edge) in front: the count jumps there (a hidden
+     edge exactly behind a visible outline);
+   * *coincident sheets*: two faces in front at one depth (within :data:`SAME_DEPTH_PX`) that
+     share no vertex, or belong to different components: duplicated or touching sheets, or
+     sheets crossing exactly there; whether they are one sheet or two is a convention;
+   * *grazing*: a grazing hit was left out (above): the exact count would include it, the
+     drawing's tolerance does not.
+
+The reference hidden set is then the samples with QI >= 1 that are not ambiguous, less those
+within :data:`VISIBLE_WINS_PX` of a visible (QI 0) line sample ("visible wins": a hidden line
+that coincides with a visible one is not drawn) and the *neutral* ones
+(:meth:`HiddenReference.neutral`: ambiguous samples, and hidden ones within
+:data:`VISIBLE_WINS_PX` of an ambiguous sample the image shows as a line, where either choice
+is right). Drawings are compared by sampling their polylines (vector ink, no rasterizer):
+precision = share of drawn ink within ``tol`` px of a reference sample (ink near a neutral
+sample and no reference one counts neither way), recall = share of reference samples within
+``tol`` px of drawn ink. QI levels are compared on the samples that are not ambiguous
+(:func:`qi_agreement`).
 
 Units: world units for positions and depths, pixels for image coordinates, degrees for angles.
 Image coordinates follow ``CAMERA.md`` (x right, y down, pixel (i, j) covers [i, i+1) x [j, j+1)).
@@ -49,8 +72,18 @@ from scipy.spatial import cKDTree
 
 #: Sample spacing along feature images, pixels.
 STEP_PX = 0.5
-#: Hits less than this many pixel footprints in front of a sample do not hide it.
+#: Hits on faces holding a vertex of the feature less than this many pixel footprints in front
+#: of a sample do not hide it (grazing: a polyhedral silhouette's own neighbourhood).
 DEPTH_TOL_PX = 2.0
+#: A surface within this many pixel footprints (plus :data:`SAME_DEPTH_REL` of the scene
+#: diagonal) of a depth is *at* that depth: a sample lying on another surface, coincident sheets.
+SAME_DEPTH_PX = 0.05
+SAME_DEPTH_REL = 1e-6
+#: A face whose image is narrower than this (pixels) is edge-on: the view ray lies in its plane.
+EDGE_ON_PX = 1e-3
+#: A ray passing within this distance (pixels, in the image) of an occluding contour in front
+#: passes through it: the count jumps there.
+CONTOUR_PX = 1e-3
 #: Hidden samples within this distance (pixels) of a visible line sample are not drawn.
 VISIBLE_WINS_PX = 1.5
 #: A visible (QI 0) sample is a visible *line* when the per-pixel reference (tests/oracle.py)
@@ -306,7 +339,8 @@ def intersections(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 class Samples:
     """Feature samples: ``px`` (N, 2) pixels, ``point`` (N, 3) world, ``depth`` (N,) camera
     depth, ``line`` (N,) feature index, ``edge`` (N,) topology edge (-1: intersection), ``lam``
-    (N,) parameter along the edge from ``edges[e, 0]``, ``kind`` (N,) bitmask, ``qi`` (N,) int64."""
+    (N,) parameter along the edge from ``edges[e, 0]``, ``kind`` (N,) bitmask, ``qi`` (N,) int64,
+    ``ambiguous`` (N,) bool: the count is not defined there (see module docstring)."""
 
     px: np.ndarray
     point: np.ndarray
@@ -316,6 +350,7 @@ class Samples:
     lam: np.ndarray
     kind: np.ndarray
     qi: np.ndarray
+    ambiguous: np.ndarray
 
 
 def _sample(feat: Features, cam: Camera, near: float, step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -348,6 +383,24 @@ def _sample(feat: Features, cam: Camera, near: float, step: float) -> tuple[np.n
     return line, lam, point
 
 
+def _edge_on_entry(t: np.ndarray, n: np.ndarray, o: np.ndarray, d: np.ndarray, tol: np.ndarray) -> np.ndarray:
+    """(N,) distance along rays ``o + s d`` (N, 3; ``d`` unit) where they enter triangles ``t``
+    (N, 3, 3) lying in a plane through the ray (unit normals ``n`` (N, 3)), +inf where the ray
+    misses; ``tol`` (N,) world: how far from the ray a point still counts as on it."""
+    rel = t - o[:, None, :]
+    a = np.einsum("nkj,nj->nk", rel, d)  # along the ray
+    side = np.cross(n, d)
+    side /= np.maximum(np.linalg.norm(side, axis=1, keepdims=True), 1e-300)
+    b = np.einsum("nkj,nj->nk", rel, side)  # across the ray, in the plane
+    b = np.where(np.abs(b) <= tol[:, None], 0.0, b)
+    best = np.where(b == 0.0, a, np.inf).min(axis=1)
+    b1, a1 = np.roll(b, -1, axis=1), np.roll(a, -1, axis=1)
+    cross = b * b1 < 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        at = a + (a1 - a) * b / np.where(cross, b - b1, 1.0)
+    return np.minimum(best, np.where(cross, at, np.inf).min(axis=1))
+
+
 def count_in_front(
     v: np.ndarray,
     f: np.ndarray,
@@ -357,12 +410,21 @@ def count_in_front(
     px: np.ndarray,
     own: np.ndarray,
     near: float,
-) -> np.ndarray:
-    """(N,) int64 quantitative invisibility of world ``point`` (N, 3) at pixels ``px`` (N, 2),
-    ignoring the faces ``own`` (N, M) (see module docstring)."""
+    feature_verts: np.ndarray | None = None,
+    occluding: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Quantitative invisibility of world ``point`` (N, 3) at pixels ``px`` (N, 2), ignoring the
+    faces ``own`` (N, M) and grazing hits on faces holding one of ``feature_verts`` (N, K; -1
+    padded); ``occluding`` (F, 3) bool: the face's edge k -> k + 1 is an occluding contour
+    (silhouette, border, non-manifold). Returns ``(qi (N,) int64, ambiguous (N,) bool)`` (see
+    module docstring)."""
     n = len(point)
     if n == 0:
-        return np.zeros(0, dtype=np.int64)
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=bool)
+    if feature_verts is None:
+        feature_verts = np.full((n, 1), -1, dtype=np.int64)
+    if occluding is None:
+        occluding = np.zeros((len(f), 3), dtype=bool)
     W, H = cam.width, cam.height
     nx, ny = -(-W // TILE_PX), -(-H // TILE_PX)
     tri = v[f]
@@ -370,8 +432,16 @@ def count_in_front(
     tp, tz = tp.reshape(-1, 3, 2), tz.reshape(-1, 3)
     behind = (tz <= near).any(axis=1)  # projection unusable: test against every tile
     bad = behind | ~np.isfinite(tp).all(axis=(1, 2))
-    tlo = np.where(bad[:, None], 0.0, np.nan_to_num(tp.min(axis=1)))
-    thi = np.where(bad[:, None], float(max(W, H)), np.nan_to_num(tp.max(axis=1)))
+    P = np.where(bad[:, None, None], 0.0, np.nan_to_num(tp))
+    Q = np.roll(P, -1, axis=1)
+    edge_len = np.linalg.norm(Q - P, axis=2)  # (F, 3) image edge lengths, px
+    u, w = P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]
+    area2 = np.abs(u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0])
+    # edge-on faces: the image is a sliver narrower than EDGE_ON_PX (the view ray lies in the plane)
+    edge_on = ~bad & (area2 < EDGE_ON_PX * np.maximum(edge_len.max(axis=1), 1e-300))
+    grow = np.where(edge_on, EDGE_ON_PX, 0.0)  # edge-on faces: pixels within EDGE_ON_PX of the sliver
+    tlo = np.where(bad[:, None], 0.0, np.nan_to_num(tp.min(axis=1)) - grow[:, None])
+    thi = np.where(bad[:, None], float(max(W, H)), np.nan_to_num(tp.max(axis=1)) + grow[:, None])
     inside = (thi[:, 0] >= 0) & (thi[:, 1] >= 0) & (tlo[:, 0] <= W) & (tlo[:, 1] <= H)
     inside &= tz.max(axis=1) > near
     tri_id = np.flatnonzero(inside)
@@ -407,24 +477,26 @@ def count_in_front(
         o_all = np.broadcast_to(cam.eye, point.shape)
         foot = (vec @ cam.forward) / cam.scale
     diag = float(np.linalg.norm(v.max(0) - v.min(0)))
-    t_max = t_s - (DEPTH_TOL_PX * foot + 1e-7 * diag)
+    same = SAME_DEPTH_PX * foot + SAME_DEPTH_REL * diag  # (N,) world: "at the sample's depth"
+    graze = DEPTH_TOL_PX * foot  # (N,) world: grazing hits of the feature's own neighbourhood
     t_min = near
     # exact test, two steps: the sample's pixel inside the triangle's image (edge functions, for
     # triangles wholly in front of the near plane; that is the ray from the eye meeting the
     # triangle), then the distance along the ray to the triangle's plane
-    P = np.where(bad[:, None, None], 0.0, np.nan_to_num(tp))
-    Q = np.roll(P, -1, axis=1)
     ea = P[:, :, 1] - Q[:, :, 1]  # edge function a x + b y + c, positive inside for either winding
     eb = Q[:, :, 0] - P[:, :, 0]
     ec = P[:, :, 0] * Q[:, :, 1] - Q[:, :, 0] * P[:, :, 1]
     area = ec.sum(axis=1)
     sgn = np.where(area < 0, -1.0, 1.0)
     coef = np.stack([ea, eb, ec], axis=-1) * sgn[:, None, None]  # (F, 3 edges, 3)
+    # edge-on faces: distances in pixels to each edge's line, positive on the sliver's side
+    coef = np.where(edge_on[:, None, None], coef / np.maximum(edge_len, 1e-300)[:, :, None], coef)
     coef = coef.reshape(len(f), 9)
-    slack = 1e-9 * np.abs(coef[:, [2, 5, 8]]).max(axis=1) + 1e-12
+    slack = np.where(edge_on, EDGE_ON_PX, 1e-9 * np.abs(coef[:, [2, 5, 8]]).max(axis=1) + 1e-12)
     tn = _unit_normals(v, f)
     V0 = tri[:, 0]
-    hit_s, hit_f, hit_t = [], [], []
+    amb = np.zeros(n, dtype=bool)
+    hit_s, hit_f, hit_t, hit_c = [], [], [], []
     bounds = np.searchsorted(np.cumsum(per_entry), np.arange(0, per_entry.sum() + BATCH_PAIRS, BATCH_PAIRS))
     bounds = np.unique(np.clip(np.append(0, bounds), 0, len(e_tri)))
     for lo_i, hi_i in pairwise(bounds):
@@ -439,15 +511,28 @@ def count_in_front(
             & (c[:, 3] * x + c[:, 4] * y + c[:, 5] >= -sl)
             & (c[:, 6] * x + c[:, 7] * y + c[:, 8] >= -sl)
         )
-        ft, s = ft[inside], s[inside]
+        ft, s, x, y, c = ft[inside], s[inside], x[inside], y[inside], c[inside]
         fine = ~(own[s] == ft[:, None]).any(axis=1)
-        ft, s = ft[fine], s[fine]
+        ft, s, x, y, c = ft[fine], s[fine], x[fine], y[fine], c[fine]
+        # an edge-on face in front of the sample, its sliver through the sample's pixel: the ray
+        # runs in its plane and the count is not defined; edge-on faces never count
+        eo = np.flatnonzero(edge_on[ft])
+        if len(eo):
+            front = _edge_on_entry(tri[ft[eo]], tn[ft[eo]], o_all[s[eo]], d_all[s[eo]], EDGE_ON_PX * foot[s[eo]])
+            front = s[eo[front < t_s[s[eo]] - same[s[eo]]]]
+            amb[front] = True
+        eo = edge_on[ft]
+        ft, s, x, y, c = ft[~eo], s[~eo], x[~eo], y[~eo], c[~eo]
+        # the pixel within CONTOUR_PX of the image of one of the face's occluding edges
+        dist = np.stack([c[:, 3 * j] * x + c[:, 3 * j + 1] * y + c[:, 3 * j + 2] for j in range(3)], axis=1)
+        dist = np.abs(dist) / np.maximum(edge_len[ft], 1e-300)
+        on_contour = (occluding[ft] & (dist <= CONTOUR_PX)).any(axis=1) & ~bad[ft]
         d, o = d_all[s], o_all[s]
         nrm = tn[ft]
         den = np.einsum("ij,ij->i", nrm, d)
         ok = np.abs(den) > 1e-12
         t = np.einsum("ij,ij->i", nrm, V0[ft] - o) / np.where(ok, den, 1.0)
-        ok &= (t > t_min) & (t < t_max[s])
+        ok &= (t > t_min) & (t < t_s[s] + same[s])
         b = np.flatnonzero(ok & bad[ft])  # near-plane triangles: the full 3D test
         if len(b):
             hit3 = _ray_triangle(o[b], d[b], tri[ft[b]])
@@ -455,25 +540,45 @@ def count_in_front(
         hit_s.append(s[ok])
         hit_f.append(ft[ok])
         hit_t.append(t[ok])
+        hit_c.append(on_contour[ok])
     hs = np.concatenate(hit_s) if hit_s else np.zeros(0, np.int64)
     hf = np.concatenate(hit_f) if hit_f else np.zeros(0, np.int64)
     ht = np.concatenate(hit_t) if hit_t else np.zeros(0)
+    hc = np.concatenate(hit_c) if hit_c else np.zeros(0, dtype=bool)
+    # a surface through the sample (within `same` of its depth) does not hide it: the sample lies
+    # on it. Grazing: faces holding a vertex of the feature, less than DEPTH_TOL_PX footprints in
+    # front: whether they hide it is a matter of tolerance
+    gap = t_s[hs] - ht
+    fv = f[hf]
+    touch = ((fv[:, :, None] == feature_verts[hs][:, None, :]) & (feature_verts[hs][:, None, :] >= 0)).any(axis=(1, 2))
+    grazing = touch & (gap > same[hs]) & (gap < graze[hs])
+    amb[hs[grazing]] = True
+    count = (gap > same[hs]) & ~grazing
+    # the ray through an occluding contour in front: the count jumps there
+    amb[hs[count & hc]] = True
+    hs, hf, ht = hs[count], hf[count], ht[count]
+    order = np.lexsort((ht, hs))
+    hs, hf, ht = hs[order], hf[order], ht[order]
     comp = topo.component[hf]
-    order = np.lexsort((ht, comp, hs))
-    hs, hf, ht, comp = hs[order], hf[order], ht[order], comp[order]
-    # a ray through a shared edge or vertex of one component hits several faces at one distance
-    same = np.zeros(len(hs), dtype=bool)
-    same[1:] = (hs[1:] == hs[:-1]) & (comp[1:] == comp[:-1]) & (np.abs(ht[1:] - ht[:-1]) <= 1e-9 * diag)
-    hs, hf, comp = hs[~same], hf[~same], comp[~same]
+    # consecutive hits of one sample at one depth: through a shared edge or vertex of one surface
+    # they count once; faces sharing no vertex there are coincident sheets (or sheets crossing
+    # exactly there): the count is not defined
+    tie = np.zeros(len(hs), dtype=bool)
+    tie[1:] = (hs[1:] == hs[:-1]) & (np.abs(ht[1:] - ht[:-1]) <= same[hs[1:]])
+    fv = f[hf]
+    shared = np.zeros(len(hs), dtype=bool)
+    shared[1:] = (fv[1:, :, None] == fv[:-1, None, :]).any(axis=(1, 2))
+    amb[hs[tie & ~(shared & (comp == np.roll(comp, 1)))]] = True
+    dup = tie & shared & (comp == np.roll(comp, 1))
+    hs, comp = hs[~dup], comp[~dup]
     # per (sample, component): n hits; closed -> ceil(n / 2) sheets, open -> n
-    key = np.unique(hs * (int(topo.component.max()) + 1) + comp, return_counts=True)
-    ks, kc = key
     ncomp = int(topo.component.max()) + 1
+    ks, kc = np.unique(hs * ncomp + comp, return_counts=True)
     sample_of, comp_of = ks // ncomp, ks % ncomp
     comp_closed = np.zeros(ncomp, dtype=bool)
     comp_closed[topo.component] = topo.closed
     sheets = np.where(comp_closed[comp_of], (kc + 1) // 2, kc)
-    return np.bincount(sample_of, weights=sheets, minlength=n).astype(np.int64)
+    return np.bincount(sample_of, weights=sheets, minlength=n).astype(np.int64), amb
 
 
 @dataclass
@@ -502,13 +607,20 @@ class HiddenReference:
         return vis
 
     def hidden(
-        self, max_qi: int | None = None, visible_wins: bool = True, shown: np.ndarray | None = None
+        self,
+        max_qi: int | None = None,
+        visible_wins: bool = True,
+        shown: np.ndarray | None = None,
+        ambiguous: bool = False,
     ) -> np.ndarray:
-        """(N,) bool: samples that the hidden layer should draw: QI >= 1 (and <= ``max_qi``),
-        less (with ``visible_wins``) those within :data:`VISIBLE_WINS_PX` of a visible line
-        sample (``shown``: see :meth:`visible`)."""
+        """(N,) bool: samples that the hidden layer should draw: QI >= 1 (and <= ``max_qi``)
+        and not ambiguous, less (with ``visible_wins``) those within :data:`VISIBLE_WINS_PX` of
+        a visible line sample (``shown``: see :meth:`visible`) and the :meth:`neutral` ones.
+        ``ambiguous=True``: ambiguous and neutral samples kept (by their count)."""
         qi = self.samples.qi
         sel = qi >= 1
+        if not ambiguous:
+            sel &= ~self.samples.ambiguous
         if max_qi is not None and max_qi > 0:
             sel &= qi <= max_qi
         if visible_wins:
@@ -519,7 +631,37 @@ class HiddenReference:
                 )
                 idx = np.flatnonzero(sel)
                 sel[idx[d <= VISIBLE_WINS_PX]] = False
+            if not ambiguous:
+                sel &= ~self.neutral(shown=shown)
         return sel
+
+    def neutral(self, visible_wins: bool = True, shown: np.ndarray | None = None) -> np.ndarray:
+        """(N,) bool: samples where drawing hidden ink or not is right alike: the ambiguous ones
+        and (with ``visible_wins``) hidden ones within :data:`VISIBLE_WINS_PX` of an ambiguous
+        sample that the image shows as a line (``shown``: see :meth:`visible`; it may be a
+        visible line)."""
+        s = self.samples
+        amb = s.ambiguous.copy()
+        sel = (s.qi >= 1) & ~amb
+        if not visible_wins or not sel.any():
+            return amb
+        shown_amb = amb & self._shown(shown)
+        if shown_amb.any():
+            d, _ = cKDTree(s.px[shown_amb]).query(s.px[sel], distance_upper_bound=VISIBLE_WINS_PX + 1e-9)
+            amb[np.flatnonzero(sel)[d <= VISIBLE_WINS_PX]] = True
+        return amb
+
+    def _shown(self, shown: np.ndarray | None) -> np.ndarray:
+        """(N,) bool: samples within :data:`SHOWN_PX` of a line pixel of ``shown`` (all when None)."""
+        out = np.ones(len(self.samples.qi), dtype=bool)
+        if shown is None:
+            return out
+        jj, ii = np.nonzero(shown)
+        if len(ii) == 0:
+            return ~out
+        centres = np.stack([ii + 0.5, jj + 0.5], axis=1)
+        d, _ = cKDTree(centres).query(self.samples.px, distance_upper_bound=SHOWN_PX + 1e-9)
+        return d <= SHOWN_PX
 
 
 def reference(
@@ -559,8 +701,22 @@ def reference(
     px, depth = cam.project(point)
     ok = (px[:, 0] >= 0) & (px[:, 0] <= cam.width) & (px[:, 1] >= 0) & (px[:, 1] <= cam.height) & (depth > near)
     line, lam, point, px, depth = line[ok], lam[ok], point[ok], px[ok], depth[ok]
-    qi = count_in_front(v, f, topo, cam, point, px, feat.own[line], near)
-    samples = Samples(px, point, depth, line, feat.edge[line], lam, feat.kind[line], qi)
+    # the feature's vertices: the edge's two, or the vertices of an intersection's two faces
+    fverts = np.full((len(feat.edge), 6), -1, dtype=np.int64)
+    is_edge = feat.edge >= 0
+    fverts[is_edge, :2] = topo.edges[feat.edge[is_edge]]
+    own2 = feat.own[~is_edge, :2]
+    fverts[~is_edge] = np.where(np.repeat(own2 >= 0, 3, axis=1), f[np.maximum(own2, 0)].reshape(-1, 6), -1)
+    # occluding contours per face edge k -> k + 1
+    occ_edge = np.zeros(len(topo.edges), dtype=bool)
+    is_occ = is_edge & ((feat.kind & (BORDER | SILHOUETTE | NON_MANIFOLD)) != 0)
+    occ_edge[feat.edge[is_occ]] = True
+    nv = len(v)
+    fa, fb = f, np.roll(f, -1, axis=1)
+    fkey = np.minimum(fa, fb) * nv + np.maximum(fa, fb)
+    occluding = occ_edge[np.searchsorted(topo.edges[:, 0] * nv + topo.edges[:, 1], fkey)]
+    qi, amb = count_in_front(v, f, topo, cam, point, px, feat.own[line], near, fverts[line], occluding)
+    samples = Samples(px, point, depth, line, feat.edge[line], lam, feat.kind[line], qi, amb)
     return HiddenReference(samples, topo, cam, n_int)
 
 
@@ -601,6 +757,14 @@ def paths_ink(paths: Any, step: float = 0.25) -> np.ndarray:
     return ink(paths.vertices, paths.offsets, paths.closed, step)
 
 
+def _near(points: np.ndarray, targets: np.ndarray, tol: float) -> np.ndarray:
+    """(N,) bool: ``points`` within ``tol`` px of some ``targets`` point."""
+    if len(targets) == 0 or len(points) == 0:
+        return np.zeros(len(points), dtype=bool)
+    d, _ = cKDTree(targets).query(points, distance_upper_bound=tol + 1e-9)
+    return d <= tol
+
+
 def near_fraction(points: np.ndarray, targets: np.ndarray, tol: float) -> float:
     """Share of ``points`` (N, 2) within ``tol`` px of some ``targets`` point (1.0 when no points,
     0.0 when points but no targets)."""
@@ -612,9 +776,17 @@ def near_fraction(points: np.ndarray, targets: np.ndarray, tol: float) -> float:
     return float((d <= tol).mean())
 
 
-def precision_recall(drawn: np.ndarray, reference_px: np.ndarray, tol: float = 1.5) -> dict[str, float]:
+def precision_recall(
+    drawn: np.ndarray, reference_px: np.ndarray, tol: float = 1.5, neutral_px: np.ndarray | None = None
+) -> dict[str, float]:
     """precision = share of drawn ink points within ``tol`` px of a reference sample; recall =
-    share of reference samples within ``tol`` px of drawn ink."""
+    share of reference samples within ``tol`` px of drawn ink. ``neutral_px``: samples where
+    drawing or not is right alike (ambiguous ones): ink within ``tol`` of one of them and of no
+    reference sample counts neither way."""
+    if neutral_px is not None and len(neutral_px) and len(drawn):
+        d, _ = cKDTree(neutral_px).query(drawn, distance_upper_bound=tol + 1e-9)
+        near_ref = _near(drawn, reference_px, tol)
+        drawn = drawn[near_ref | (d > tol)]
     return {
         "precision": near_fraction(drawn, reference_px, tol),
         "recall": near_fraction(reference_px, drawn, tol),
@@ -632,9 +804,10 @@ def qi_agreement(
     ``px`` (P, 2, 2) end pixels, ``qi`` (P,)); ``mesh_edges`` (E, 2) the vertex pairs of those
     edge ids; ``cap``: the largest QI lineart reports (``max_qi + 1``). Samples on mesh edges
     are matched to the piece holding them; samples within ``split_px`` of a piece end inside its
-    edge (a split point) are left out. Returns ``agreement`` (share of matched samples with
-    ``min(qi, cap)`` equal to the piece's QI), ``matched`` (share of mesh-edge samples that lie
-    on some piece) and ``compared`` (their number)."""
+    edge (a split point) and ambiguous samples are left out. Returns ``agreement`` (share of
+    matched samples with ``min(qi, cap)`` equal to the piece's QI), ``matched`` (share of
+    mesh-edge samples that lie on some piece), ``compared`` (their number), ``ambiguous`` (share
+    of the matched samples left out as ambiguous) and ``disagree_idx`` (sample indices)."""
     s = ref.samples
     on_edge = np.flatnonzero(s.edge >= 0)
     if len(on_edge) == 0 or len(strokes.edge) == 0:
@@ -673,12 +846,14 @@ def qi_agreement(
     if len(splits):
         d, _ = cKDTree(splits).query(spx, distance_upper_bound=split_px + 1e-9)
         away = d > split_px
-    use = hit & away
+    amb = s.ambiguous[on_edge]
+    use = hit & away & ~amb
     ref_qi = np.minimum(s.qi[on_edge][use], cap)
     agree = ref_qi == pqi[cand[use]]
     return {
         "agreement": float(agree.mean()) if use.any() else 1.0,
         "matched": float(hit.mean()),
         "compared": float(use.sum()),
+        "ambiguous": float((hit & amb).sum() / max(hit.sum(), 1)),
         "disagree_idx": on_edge[use][~agree],
     }

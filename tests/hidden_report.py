@@ -5,15 +5,18 @@ Usage (from the repository root or anywhere)::
     python tests/hidden_report.py [MESH ...] [--cameras iso,front-ortho] [--size N] [--max-qi N]
 
 For every mesh (default: all of tests/data) and camera (``iso``: the auto-framed perspective iso
-view of tests/test_oracle_pipeline.py; ``front-ortho``: the orthographic front view; any other
-named view, with ``-ortho`` for orthographic) it prints:
+view of tests/test_oracle_pipeline.py, 1024 px; ``front-ortho``: the orthographic front view,
+512 px, as in tests/test_hidden.py; any other named view, with ``-ortho`` for orthographic, at
+``--size``, default 1024) it prints:
 
 * ``P`` / ``R``: hidden-layer precision and recall at 1.5 px against the reference hidden
-  samples (tests/hidden_oracle.py), visible wins applied on both sides;
+  samples (tests/hidden_oracle.py), visible wins applied on both sides, neutral samples left out;
 * ``P0`` / ``R0``: the same with ``hidden_under_visible=True`` against the reference without
   the visible-wins rule;
-* ``QI``: share of reference samples (away from split points) whose count, capped at
-  ``max_qi + 1``, equals the QI of the lineart piece holding them (``--max-qi``, default 3);
+* ``QI``: share of reference samples (away from split points, not ambiguous) whose count, capped
+  at ``max_qi + 1``, equals the QI of the lineart piece holding them (``--max-qi``, default 3);
+  ``amb``: share of the matched samples left out as ambiguous; ``neut``: share of the hidden
+  samples (QI >= 1, less visible wins) left out of P/R as neutral;
   ``matched``: share of mesh-edge samples lying on some lineart piece;
 * ``over0 -> over``: share of hidden ink within 1.5 px of visible ink, without and with the
   visible-wins rule;
@@ -41,6 +44,8 @@ from common import shared_meshes  # noqa: E402
 DATA = HERE / "data"
 TOL = 1.5
 CAMERAS = ("iso", "front-ortho")
+#: Image sizes of the cameras of tests/test_hidden.py (others: ``--size``).
+SIZES = {"iso": 1024, "front-ortho": 512}
 
 
 def _ink(drawing: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -51,11 +56,12 @@ def _ink(drawing: Any) -> tuple[np.ndarray, np.ndarray]:
     return hid, vis
 
 
-def evaluate(name: str, camera: str = "iso", size: int = 1024, max_qi: int = 3) -> dict[str, float]:
+def evaluate(name: str, camera: str = "iso", size: int | None = None, max_qi: int = 3) -> dict[str, float]:
     """All the figures of the module docstring for one mesh (a tests/data name or a path) and
-    camera (a view name, ``-ortho`` suffix for orthographic)."""
+    camera (a view name, ``-ortho`` suffix for orthographic; ``size`` None: :data:`SIZES` or 1024)."""
     import lineart
 
+    size = size or SIZES.get(camera, 1024)
     path = DATA / name if (DATA / name).exists() else Path(name)
     view, _, ortho = camera.partition("-")
     t0 = time.perf_counter()
@@ -73,8 +79,13 @@ def evaluate(name: str, camera: str = "iso", size: int = 1024, max_qi: int = 3) 
     hid, vis = _ink(drawing)
     hid0, vis0 = _ink(kept)
     px = ref.samples.px
-    pr = ho.precision_recall(hid, px[ref.hidden(shown=shown)], TOL)
-    pr0 = ho.precision_recall(hid0, px[ref.hidden(visible_wins=False)], TOL)
+    neutral = ref.neutral(shown=shown)
+    pr = ho.precision_recall(hid, px[ref.hidden(shown=shown)], TOL, neutral_px=px[neutral])
+    pr0 = ho.precision_recall(
+        hid0, px[ref.hidden(visible_wins=False)], TOL, neutral_px=px[ref.neutral(visible_wins=False)]
+    )
+    # hidden samples that the layer would draw (QI >= 1, less visible wins) left out as neutral
+    base = ref.hidden(shown=shown, ambiguous=True)
     qa = ho.qi_agreement(ref, levels.pieces, mesh.edges, cap=max_qi + 1)
     return {
         "precision": pr["precision"],
@@ -83,6 +94,8 @@ def evaluate(name: str, camera: str = "iso", size: int = 1024, max_qi: int = 3) 
         "recall_keep": pr0["recall"],
         "qi_agreement": qa["agreement"],
         "qi_matched": qa["matched"],
+        "qi_ambiguous": qa["ambiguous"],
+        "neutral": float((base & neutral).sum() / max(base.sum(), 1)),
         "qi_compared": qa["compared"],
         "over_keep": ho.near_fraction(hid0, vis0, TOL) if len(hid0) else 0.0,
         "over": ho.near_fraction(hid, vis, TOL) if len(hid) else 0.0,
@@ -99,12 +112,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("meshes", nargs="*", help="mesh names under tests/data, or paths")
     parser.add_argument("--cameras", default=",".join(CAMERAS), help="comma-separated: iso, front-ortho, top, ...")
-    parser.add_argument("--size", type=int, default=1024, help="image size, pixels (square)")
+    parser.add_argument("--size", type=int, default=None, help="image size, pixels (square; default per camera)")
     parser.add_argument("--max-qi", type=int, default=3, help="QI levels compared (default 3)")
     args = parser.parse_args(argv)
     names = args.meshes or shared_meshes()
     head = (
-        f"{'mesh':24s} {'camera':11s} {'P':>6s} {'R':>6s} {'P0':>6s} {'R0':>6s} {'QI':>6s} {'matched':>7s} "
+        f"{'mesh':24s} {'camera':11s} {'P':>6s} {'R':>6s} {'P0':>6s} {'R0':>6s} {'QI':>6s} {'amb':>5s} "
+        f"{'neut':>5s} {'matched':>7s} "
         f"{'over0':>6s} {'over':>6s} {'ink px':>7s} {'lineart s':>9s} {'ref s':>6s}"
     )
     print(head)
@@ -121,7 +135,8 @@ def main(argv: list[str] | None = None) -> int:
             worst = min(worst, r["precision"], r["recall"])
             print(
                 f"{name:24s} {camera:11s} {r['precision']:6.4f} {r['recall']:6.4f} {r['precision_keep']:6.4f} "
-                f"{r['recall_keep']:6.4f} {r['qi_agreement']:6.4f} {r['qi_matched']:7.3f} {r['over_keep']:6.3f} "
+                f"{r['recall_keep']:6.4f} {r['qi_agreement']:6.4f} {r['qi_ambiguous']:5.3f} {r['neutral']:5.3f} "
+                f"{r['qi_matched']:7.3f} {r['over_keep']:6.3f} "
                 f"{r['over']:6.3f} {r['hidden_ink_px']:7.0f} {r['lineart_s']:9.2f} {r['reference_s']:6.2f}"
             )
     return 0 if worst >= 0.98 else 1
