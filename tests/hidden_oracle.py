@@ -26,8 +26,8 @@ does everything else itself, in float64 numpy:
    a shared edge or vertex) count once. A component that is closed (every edge has two faces)
    counts ``ceil(n / 2)`` for its ``n`` hits (the sheets it puts in front, whatever its
    winding), an open component counts every hit.
-4. **Ambiguous samples**, where the count is not defined by the geometry (or only by a
-   tolerance), are marked (:attr:`Samples.ambiguous`) and left out of the comparisons:
+4. **Ambiguous samples**, where the count is not defined by the geometry, are marked
+   (:attr:`Samples.ambiguous`) and left out of the comparisons:
 
    * *edge-on*: a face in front whose image is a sliver narrower than :data:`EDGE_ON_PX`
      passes through the sample's pixel: the ray runs in the face's plane (axis-aligned
@@ -37,20 +37,21 @@ does everything else itself, in float64 numpy:
      edge exactly behind a visible outline);
    * *coincident sheets*: two faces in front at one depth (within :data:`SAME_DEPTH_PX`) that
      share no vertex, or belong to different components: duplicated or touching sheets, or
-     sheets crossing exactly there; whether they are one sheet or two is a convention;
-   * *grazing*: a grazing hit was left out (above): the exact count would include it, the
-     drawing's tolerance does not.
+     sheets crossing exactly there; whether they are one sheet or two is a convention.
+
+   A sample with a grazing hit has two counts, both right: without it (``qi``, the drawing's
+   tolerance) and with it (``qi_graze``, the exact geometry); lineart may give either.
 
 The reference hidden set is then the samples with QI >= 1 that are not ambiguous, less those
 within :data:`VISIBLE_WINS_PX` of a visible (QI 0) line sample ("visible wins": a hidden line
 that coincides with a visible one is not drawn) and the *neutral* ones
-(:meth:`HiddenReference.neutral`: ambiguous samples, and hidden ones within
-:data:`VISIBLE_WINS_PX` of an ambiguous sample the image shows as a line, where either choice
-is right). Drawings are compared by sampling their polylines (vector ink, no rasterizer):
-precision = share of drawn ink within ``tol`` px of a reference sample (ink near a neutral
-sample and no reference one counts neither way), recall = share of reference samples within
-``tol`` px of drawn ink. QI levels are compared on the samples that are not ambiguous
-(:func:`qi_agreement`).
+(:meth:`HiddenReference.neutral`: ambiguous samples, samples hidden only with their grazing
+hits, and hidden ones within :data:`VISIBLE_WINS_PX` of one of those that the image shows as a
+line; either choice is right there). Drawings are compared by sampling their polylines (vector
+ink, no rasterizer): precision = share of drawn ink within ``tol`` px of a reference sample
+(ink near a neutral sample and no reference one counts neither way), recall = share of
+reference samples within ``tol`` px of drawn ink. QI levels are compared on the samples that
+are not ambiguous, either count accepted (:func:`qi_agreement`).
 
 Units: world units for positions and depths, pixels for image coordinates, degrees for angles.
 Image coordinates follow ``CAMERA.md`` (x right, y down, pixel (i, j) covers [i, i+1) x [j, j+1)).
@@ -340,7 +341,9 @@ class Samples:
     """Feature samples: ``px`` (N, 2) pixels, ``point`` (N, 3) world, ``depth`` (N,) camera
     depth, ``line`` (N,) feature index, ``edge`` (N,) topology edge (-1: intersection), ``lam``
     (N,) parameter along the edge from ``edges[e, 0]``, ``kind`` (N,) bitmask, ``qi`` (N,) int64,
-    ``ambiguous`` (N,) bool: the count is not defined there (see module docstring)."""
+    ``qi_graze`` (N,) int64 the count with the grazing hits (>= ``qi``; differs where whether the
+    sample is hidden is a matter of tolerance), ``ambiguous`` (N,) bool: the count is not defined
+    there (see module docstring)."""
 
     px: np.ndarray
     point: np.ndarray
@@ -350,6 +353,7 @@ class Samples:
     lam: np.ndarray
     kind: np.ndarray
     qi: np.ndarray
+    qi_graze: np.ndarray
     ambiguous: np.ndarray
 
 
@@ -416,11 +420,11 @@ def count_in_front(
     """Quantitative invisibility of world ``point`` (N, 3) at pixels ``px`` (N, 2), ignoring the
     faces ``own`` (N, M) and grazing hits on faces holding one of ``feature_verts`` (N, K; -1
     padded); ``occluding`` (F, 3) bool: the face's edge k -> k + 1 is an occluding contour
-    (silhouette, border, non-manifold). Returns ``(qi (N,) int64, ambiguous (N,) bool)`` (see
-    module docstring)."""
+    (silhouette, border, non-manifold). Returns ``(qi (N,) int64, qi_graze (N,) int64: the
+    count with the grazing hits, ambiguous (N,) bool)`` (see module docstring)."""
     n = len(point)
     if n == 0:
-        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=bool)
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=bool)
     if feature_verts is None:
         feature_verts = np.full((n, 1), -1, dtype=np.int64)
     if occluding is None:
@@ -547,16 +551,25 @@ def count_in_front(
     hc = np.concatenate(hit_c) if hit_c else np.zeros(0, dtype=bool)
     # a surface through the sample (within `same` of its depth) does not hide it: the sample lies
     # on it. Grazing: faces holding a vertex of the feature, less than DEPTH_TOL_PX footprints in
-    # front: whether they hide it is a matter of tolerance
+    # front: whether they hide it is a matter of tolerance (both counts are kept)
     gap = t_s[hs] - ht
     fv = f[hf]
     touch = ((fv[:, :, None] == feature_verts[hs][:, None, :]) & (feature_verts[hs][:, None, :] >= 0)).any(axis=(1, 2))
     grazing = touch & (gap > same[hs]) & (gap < graze[hs])
-    amb[hs[grazing]] = True
     count = (gap > same[hs]) & ~grazing
     # the ray through an occluding contour in front: the count jumps there
     amb[hs[count & hc]] = True
-    hs, hf, ht = hs[count], hf[count], ht[count]
+    qi, tie_amb = _sheets(hs[count], hf[count], ht[count], n, f, topo, same)
+    qi_graze, tie_graze = _sheets(hs[count | grazing], hf[count | grazing], ht[count | grazing], n, f, topo, same)
+    return qi, qi_graze, amb | tie_amb | tie_graze
+
+
+def _sheets(
+    hs: np.ndarray, hf: np.ndarray, ht: np.ndarray, n: int, f: np.ndarray, topo: Topology, same: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Sheets in front of ``n`` samples from their counted hits (sample ``hs``, face ``hf``,
+    distance ``ht``): ``(qi (n,) int64, ambiguous (n,) bool: coincident sheets)``."""
+    amb = np.zeros(n, dtype=bool)
     order = np.lexsort((ht, hs))
     hs, hf, ht = hs[order], hf[order], ht[order]
     comp = topo.component[hf]
@@ -568,8 +581,9 @@ def count_in_front(
     fv = f[hf]
     shared = np.zeros(len(hs), dtype=bool)
     shared[1:] = (fv[1:, :, None] == fv[:-1, None, :]).any(axis=(1, 2))
-    amb[hs[tie & ~(shared & (comp == np.roll(comp, 1)))]] = True
-    dup = tie & shared & (comp == np.roll(comp, 1))
+    one = shared & (comp == np.roll(comp, 1))
+    amb[hs[tie & ~one]] = True
+    dup = tie & one
     hs, comp = hs[~dup], comp[~dup]
     # per (sample, component): n hits; closed -> ceil(n / 2) sheets, open -> n
     ncomp = int(topo.component.max()) + 1
@@ -636,20 +650,20 @@ class HiddenReference:
         return sel
 
     def neutral(self, visible_wins: bool = True, shown: np.ndarray | None = None) -> np.ndarray:
-        """(N,) bool: samples where drawing hidden ink or not is right alike: the ambiguous ones
-        and (with ``visible_wins``) hidden ones within :data:`VISIBLE_WINS_PX` of an ambiguous
-        sample that the image shows as a line (``shown``: see :meth:`visible`; it may be a
-        visible line)."""
+        """(N,) bool: samples where drawing hidden ink or not is right alike: the ambiguous ones,
+        those hidden only with the grazing hits (``qi == 0 < qi_graze``) and (with
+        ``visible_wins``) hidden ones within :data:`VISIBLE_WINS_PX` of one of those that the
+        image shows as a line (``shown``: see :meth:`visible`; it may be a visible line)."""
         s = self.samples
-        amb = s.ambiguous.copy()
-        sel = (s.qi >= 1) & ~amb
+        out = s.ambiguous | ((s.qi == 0) & (s.qi_graze >= 1))
+        sel = (s.qi >= 1) & ~out
         if not visible_wins or not sel.any():
-            return amb
-        shown_amb = amb & self._shown(shown)
-        if shown_amb.any():
-            d, _ = cKDTree(s.px[shown_amb]).query(s.px[sel], distance_upper_bound=VISIBLE_WINS_PX + 1e-9)
-            amb[np.flatnonzero(sel)[d <= VISIBLE_WINS_PX]] = True
-        return amb
+            return out
+        src = out & self._shown(shown)
+        if src.any():
+            d, _ = cKDTree(s.px[src]).query(s.px[sel], distance_upper_bound=VISIBLE_WINS_PX + 1e-9)
+            out[np.flatnonzero(sel)[d <= VISIBLE_WINS_PX]] = True
+        return out
 
     def _shown(self, shown: np.ndarray | None) -> np.ndarray:
         """(N,) bool: samples within :data:`SHOWN_PX` of a line pixel of ``shown`` (all when None)."""
@@ -715,8 +729,8 @@ def reference(
     fa, fb = f, np.roll(f, -1, axis=1)
     fkey = np.minimum(fa, fb) * nv + np.maximum(fa, fb)
     occluding = occ_edge[np.searchsorted(topo.edges[:, 0] * nv + topo.edges[:, 1], fkey)]
-    qi, amb = count_in_front(v, f, topo, cam, point, px, feat.own[line], near, fverts[line], occluding)
-    samples = Samples(px, point, depth, line, feat.edge[line], lam, feat.kind[line], qi, amb)
+    qi, qi_graze, amb = count_in_front(v, f, topo, cam, point, px, feat.own[line], near, fverts[line], occluding)
+    samples = Samples(px, point, depth, line, feat.edge[line], lam, feat.kind[line], qi, qi_graze, amb)
     return HiddenReference(samples, topo, cam, n_int)
 
 
@@ -805,9 +819,11 @@ def qi_agreement(
     edge ids; ``cap``: the largest QI lineart reports (``max_qi + 1``). Samples on mesh edges
     are matched to the piece holding them; samples within ``split_px`` of a piece end inside its
     edge (a split point) and ambiguous samples are left out. Returns ``agreement`` (share of
-    matched samples with ``min(qi, cap)`` equal to the piece's QI), ``matched`` (share of
-    mesh-edge samples that lie on some piece), ``compared`` (their number), ``ambiguous`` (share
-    of the matched samples left out as ambiguous) and ``disagree_idx`` (sample indices)."""
+    compared samples where the piece's QI equals ``min(qi, cap)`` or ``min(qi_graze, cap)``: with
+    or without the grazing hits), ``matched`` (share of mesh-edge samples that lie on some
+    piece), ``compared`` (their number), ``ambiguous`` (share of the matched samples left out as
+    ambiguous), ``two_counts`` (share of the compared samples where the two counts differ) and
+    ``disagree_idx`` (sample indices)."""
     s = ref.samples
     on_edge = np.flatnonzero(s.edge >= 0)
     if len(on_edge) == 0 or len(strokes.edge) == 0:
@@ -849,11 +865,14 @@ def qi_agreement(
     amb = s.ambiguous[on_edge]
     use = hit & away & ~amb
     ref_qi = np.minimum(s.qi[on_edge][use], cap)
-    agree = ref_qi == pqi[cand[use]]
+    ref_graze = np.minimum(s.qi_graze[on_edge][use], cap)
+    got = pqi[cand[use]]
+    agree = (ref_qi == got) | (ref_graze == got)
     return {
         "agreement": float(agree.mean()) if use.any() else 1.0,
         "matched": float(hit.mean()),
         "compared": float(use.sum()),
         "ambiguous": float((hit & amb).sum() / max(hit.sum(), 1)),
+        "two_counts": float((ref_qi != ref_graze).sum() / max(use.sum(), 1)),
         "disagree_idx": on_edge[use][~agree],
     }
