@@ -27,5 +27,9 @@ COVER_PX = 1.5
 #: grazing hits of its own neighbourhood and ignored (edge and curve visibility).
 GRAZE_FOOTPRINTS = 2.0
 
+#: A face whose image is thinner than this (pixels) across is seen edge-on: a ray meeting it runs
+#: in its plane, and it adds no sheet to the quantitative invisibility (edge and curve QI).
+EDGE_ON_PX = 1e-3
 
-__all__ = ["DEPTH_JUMP_FOOTPRINTS", "COPLANAR_DEG", "COVER_PX", "GRAZE_FOOTPRINTS"]
+
+__all__ = ["DEPTH_JUMP_FOOTPRINTS", "COPLANAR_DEG", "COVER_PX", "GRAZE_FOOTPRINTS", "EDGE_ON_PX"]

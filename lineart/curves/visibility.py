@@ -41,7 +41,7 @@ import numpy as np
 
 from lineart.core.camera import Camera
 from lineart.core.clipping import clip_to_view, lam_from_image
-from lineart.core.tolerances import GRAZE_FOOTPRINTS
+from lineart.core.tolerances import EDGE_ON_PX, GRAZE_FOOTPRINTS
 from lineart.curves.zerosets import IsoSegments
 from lineart.mesh.model import Mesh
 
@@ -108,7 +108,7 @@ def _curve_qi(
         return near
 
     tmax = dist - (1e-6 * mesh.scale + GRAZE_FOOTPRINTS * foot)
-    return count_sheets(mesh, occluder, origins, dirs, tmax, max_qi, ignored, rounds)
+    return count_sheets(mesh, occluder, origins, dirs, tmax, max_qi, ignored, rounds, flat=EDGE_ON_PX * foot)
 
 
 def _crossings(px: np.ndarray, splitters: np.ndarray, self_row: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -35,7 +35,7 @@ import numpy as np
 from lineart.core.camera import Camera
 from lineart.core.clipping import clip_to_view, lam_from_image
 from lineart.core.timing import Clock
-from lineart.core.tolerances import GRAZE_FOOTPRINTS
+from lineart.core.tolerances import EDGE_ON_PX, GRAZE_FOOTPRINTS
 from lineart.lines.edges import OCCLUDING_TYPES, EdgeSet, primary_layer
 from lineart.lines.intersections import PierceEvents
 from lineart.mesh.model import Mesh
@@ -454,6 +454,7 @@ def count_sheets(
     max_qi: int,
     ignored: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
     rounds: int = 64,
+    flat: np.ndarray | None = None,
 ) -> np.ndarray:
     """Quantitative invisibility along rays ``origins`` + t ``dirs`` (N, 3), t < ``tmax`` (N,):
     the sheets hit in front, walking from hit to hit. ``ignored(idx, face, t_hit)`` says which
@@ -466,13 +467,16 @@ def count_sheets(
     beyond it, and a hit right there (within :data:`REHIT_STEPS` steps) on the same face, or on
     a face sharing an edge with it (the ray through their common edge), is the same crossing met
     again in float32 (a face at a grazing angle lies within float precision of the new origin)
-    and does not count."""
+    and does not count. ``flat`` (N,) world lengths, if given: a hit face whose image is thinner
+    than that across (``|n . d|`` x its longest edge) is seen edge-on and adds no sheet (the
+    ray runs in its plane); it still hides the point (``max_qi == 0``, and QI 1 at least)."""
     n = len(origins)
     qi = np.zeros(n, dtype=np.int64)
     need = max_qi + 1 if max_qi > 0 else 1
     closed = mesh.face_closed
     normals = mesh.face_normals
     F = mesh.faces
+    V = mesh.vertices
     occluded = np.zeros(n, dtype=bool)
     idx = np.arange(n)
     t0 = np.zeros(n)
@@ -493,8 +497,14 @@ def count_sheets(
         again = (prev >= 0) & (th < REHIT_STEPS * eps) & ((face == prev) | (shared >= 2))
         last[idx] = face
         counted = ~again & ~ignored(idx, face, t_hit)
-        facing = np.einsum("ij,ij->i", normals[face], -dirs[idx]) > 0
-        qi[idx] += counted & (facing | ~closed[face])
+        nd = np.einsum("ij,ij->i", normals[face], -dirs[idx])
+        facing = nd > 0
+        sheet = counted & (facing | ~closed[face])
+        if flat is not None:  # a face seen edge-on is no sheet in front
+            tri = V[F[face]]
+            extent = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1)
+            sheet &= np.abs(nd) * extent >= flat[idx]
+        qi[idx] += sheet
         occluded[idx] |= counted
         stop = counted if max_qi == 0 else qi[idx] >= need
         idx, t0 = idx[~stop], t_hit[~stop] + eps
@@ -541,4 +551,4 @@ def _qi(
         return (has0 & has1) | is_own | grazing
 
     tmax = dist - (1e-6 * mesh.scale + 0.02 * foot)
-    return count_sheets(mesh, occluder, origins, dirs, tmax, max_qi, ignored, rounds)
+    return count_sheets(mesh, occluder, origins, dirs, tmax, max_qi, ignored, rounds, flat=EDGE_ON_PX * foot)
