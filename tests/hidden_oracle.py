@@ -39,6 +39,9 @@ does everything else itself, in float64 numpy:
      share no vertex, or belong to different components: duplicated or touching sheets, or
      sheets crossing exactly there; whether they are one sheet or two is a convention.
 
+   The counts of the rays :data:`NUDGE_PX` beside an ambiguous sample are its *limits*
+   (:attr:`Samples.limits`): a stricter comparison accepts its own count or one of them.
+
    A sample with a grazing hit has two counts, both right: without it (``qi``, the drawing's
    tolerance) and with it (``qi_graze``, the exact geometry); lineart may give either.
 
@@ -85,6 +88,8 @@ EDGE_ON_PX = 1e-3
 #: A ray passing within this distance (pixels, in the image) of an occluding contour in front
 #: passes through it: the count jumps there.
 CONTOUR_PX = 1e-3
+#: An ambiguous sample's count has the limits of the rays this far (pixels) beside it.
+NUDGE_PX = 0.01
 #: Hidden samples within this distance (pixels) of a visible line sample are not drawn.
 VISIBLE_WINS_PX = 1.5
 #: A visible (QI 0) sample is a visible *line* when the per-pixel reference (tests/oracle.py)
@@ -343,7 +348,9 @@ class Samples:
     (N,) parameter along the edge from ``edges[e, 0]``, ``kind`` (N,) bitmask, ``qi`` (N,) int64,
     ``qi_graze`` (N,) int64 the count with the grazing hits (>= ``qi``; differs where whether the
     sample is hidden is a matter of tolerance), ``ambiguous`` (N,) bool: the count is not defined
-    there (see module docstring)."""
+    there (see module docstring), ``limits`` (N, 4, 2) int64: for ambiguous samples, ``qi`` and
+    ``qi_graze`` of the rays :data:`NUDGE_PX` beside them (right, left, down, up; -1 where that
+    ray is ambiguous too or the sample is not)."""
 
     px: np.ndarray
     point: np.ndarray
@@ -355,6 +362,7 @@ class Samples:
     qi: np.ndarray
     qi_graze: np.ndarray
     ambiguous: np.ndarray
+    limits: np.ndarray
 
 
 def _sample(feat: Features, cam: Camera, near: float, step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -730,7 +738,20 @@ def reference(
     fkey = np.minimum(fa, fb) * nv + np.maximum(fa, fb)
     occluding = occ_edge[np.searchsorted(topo.edges[:, 0] * nv + topo.edges[:, 1], fkey)]
     qi, qi_graze, amb = count_in_front(v, f, topo, cam, point, px, feat.own[line], near, fverts[line], occluding)
-    samples = Samples(px, point, depth, line, feat.edge[line], lam, feat.kind[line], qi, qi_graze, amb)
+    # the limits of an ambiguous sample's count: the rays NUDGE_PX beside it (right, left, down, up)
+    alt = np.full((len(qi), 4, 2), -1, dtype=np.int64)
+    i = np.flatnonzero(amb)
+    if len(i):
+        z = (point[i] - cam.eye) @ cam.forward
+        foot = np.full(len(i), 1.0 / cam.scale) if cam.ortho else z / cam.scale
+        for k, (dx, dy) in enumerate(((NUDGE_PX, 0.0), (-NUDGE_PX, 0.0), (0.0, NUDGE_PX), (0.0, -NUDGE_PX))):
+            p2 = point[i] + (dx * cam.right - dy * cam.true_up)[None, :] * foot[:, None]
+            q2, g2, a2 = count_in_front(
+                v, f, topo, cam, p2, px[i] + [dx, dy], feat.own[line[i]], near, fverts[line[i]], occluding
+            )
+            alt[i, k, 0] = np.where(a2, -1, q2)
+            alt[i, k, 1] = np.where(a2, -1, g2)
+    samples = Samples(px, point, depth, line, feat.edge[line], lam, feat.kind[line], qi, qi_graze, amb, alt)
     return HiddenReference(samples, topo, cam, n_int)
 
 
@@ -810,7 +831,12 @@ def precision_recall(
 
 
 def qi_agreement(
-    ref: HiddenReference, strokes: Any, mesh_edges: np.ndarray, cap: int, split_px: float = 1.0
+    ref: HiddenReference,
+    strokes: Any,
+    mesh_edges: np.ndarray,
+    cap: int,
+    split_px: float = 1.0,
+    limits: bool = False,
 ) -> dict[str, float]:
     """Agreement of lineart's per-piece QI with the sample counts.
 
@@ -818,12 +844,14 @@ def qi_agreement(
     ``px`` (P, 2, 2) end pixels, ``qi`` (P,)); ``mesh_edges`` (E, 2) the vertex pairs of those
     edge ids; ``cap``: the largest QI lineart reports (``max_qi + 1``). Samples on mesh edges
     are matched to the piece holding them; samples within ``split_px`` of a piece end inside its
-    edge (a split point) and ambiguous samples are left out. Returns ``agreement`` (share of
-    compared samples where the piece's QI equals ``min(qi, cap)`` or ``min(qi_graze, cap)``: with
-    or without the grazing hits), ``matched`` (share of mesh-edge samples that lie on some
-    piece), ``compared`` (their number), ``ambiguous`` (share of the matched samples left out as
-    ambiguous), ``two_counts`` (share of the compared samples where the two counts differ) and
-    ``disagree_idx`` (sample indices)."""
+    edge (a split point) and ambiguous samples are left out (``limits``: only those without a
+    limit, the others are compared with their own counts and their :attr:`Samples.limits`).
+    Returns ``agreement`` (share of compared samples where the piece's QI equals
+    ``min(qi, cap)`` or ``min(qi_graze, cap)``, with or without the grazing hits, or one of the
+    limits), ``matched`` (share of mesh-edge samples that lie on some piece), ``compared``
+    (their number), ``ambiguous`` (share of the matched samples left out), ``two_counts`` (share
+    of the compared samples where the two counts differ) and ``disagree_idx`` (sample
+    indices)."""
     s = ref.samples
     on_edge = np.flatnonzero(s.edge >= 0)
     if len(on_edge) == 0 or len(strokes.edge) == 0:
@@ -862,17 +890,23 @@ def qi_agreement(
     if len(splits):
         d, _ = cKDTree(splits).query(spx, distance_upper_bound=split_px + 1e-9)
         away = d > split_px
-    amb = s.ambiguous[on_edge]
+    lim = s.limits[on_edge]  # (M, 4, 2)
+    has_limit = (lim >= 0).any(axis=(1, 2)) if limits else np.zeros(len(on_edge), dtype=bool)
+    amb = s.ambiguous[on_edge] & ~has_limit  # left out
     use = hit & away & ~amb
+    got = pqi[cand[use]]
     ref_qi = np.minimum(s.qi[on_edge][use], cap)
     ref_graze = np.minimum(s.qi_graze[on_edge][use], cap)
-    got = pqi[cand[use]]
+    limited = s.ambiguous[on_edge][use]
     agree = (ref_qi == got) | (ref_graze == got)
+    lim_u = lim[use]
+    agree |= limited & ((np.minimum(lim_u, cap) == got[:, None, None]) & (lim_u >= 0)).any(axis=(1, 2))
     return {
         "agreement": float(agree.mean()) if use.any() else 1.0,
         "matched": float(hit.mean()),
         "compared": float(use.sum()),
         "ambiguous": float((hit & amb).sum() / max(hit.sum(), 1)),
-        "two_counts": float((ref_qi != ref_graze).sum() / max(use.sum(), 1)),
+        "limited": float(limited.sum() / max(use.sum(), 1)),
+        "two_counts": float(((ref_qi != ref_graze) & ~limited).sum() / max(use.sum(), 1)),
         "disagree_idx": on_edge[use][~agree],
     }

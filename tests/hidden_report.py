@@ -17,7 +17,9 @@ view of tests/test_oracle_pipeline.py, 1024 px; ``front-ortho``: the orthographi
   of its two counts), capped at ``max_qi + 1``, equals the QI of the lineart piece holding them
   (``--max-qi``, default 3);
   ``amb``: share of the matched samples left out as ambiguous; ``two``: share of the compared
-  samples with two right counts (with and without grazing hits); ``neut``: share of the hidden
+  samples with two right counts (with and without grazing hits); ``QIlim``: the same agreement
+  with the ambiguous samples compared too, by their own count or a limit (the counts of the rays
+  0.01 px beside them); ``neut``: share of the hidden
   samples (QI >= 1, less visible wins) left out of P/R as neutral;
   ``matched``: share of mesh-edge samples lying on some lineart piece;
 * ``over0 -> over``: share of hidden ink within 1.5 px of visible ink, without and with the
@@ -89,6 +91,7 @@ def evaluate(name: str, camera: str = "iso", size: int | None = None, max_qi: in
     # hidden samples that the layer would draw (QI >= 1, less visible wins) left out as neutral
     base = ref.hidden(shown=shown, ambiguous=True)
     qa = ho.qi_agreement(ref, levels.pieces, mesh.edges, cap=max_qi + 1)
+    ql = ho.qi_agreement(ref, levels.pieces, mesh.edges, cap=max_qi + 1, limits=True)
     return {
         "precision": pr["precision"],
         "recall": pr["recall"],
@@ -98,6 +101,7 @@ def evaluate(name: str, camera: str = "iso", size: int | None = None, max_qi: in
         "qi_matched": qa["matched"],
         "qi_ambiguous": qa["ambiguous"],
         "qi_two_counts": qa["two_counts"],
+        "qi_limits": ql["agreement"],
         "neutral": float((base & neutral).sum() / max(base.sum(), 1)),
         "qi_compared": qa["compared"],
         "over_keep": ho.near_fraction(hid0, vis0, TOL) if len(hid0) else 0.0,
@@ -121,7 +125,7 @@ def main(argv: list[str] | None = None) -> int:
     names = args.meshes or shared_meshes()
     head = (
         f"{'mesh':24s} {'camera':11s} {'P':>6s} {'R':>6s} {'P0':>6s} {'R0':>6s} {'QI':>6s} {'amb':>5s} {'two':>5s} "
-        f"{'neut':>5s} {'matched':>7s} "
+        f"{'QIlim':>6s} {'neut':>5s} {'matched':>7s} "
         f"{'over0':>6s} {'over':>6s} {'ink px':>7s} {'lineart s':>9s} {'ref s':>6s}"
     )
     print(head)
@@ -139,6 +143,7 @@ def main(argv: list[str] | None = None) -> int:
             print(
                 f"{name:24s} {camera:11s} {r['precision']:6.4f} {r['recall']:6.4f} {r['precision_keep']:6.4f} "
                 f"{r['recall_keep']:6.4f} {r['qi_agreement']:6.4f} {r['qi_ambiguous']:5.3f} {r['qi_two_counts']:5.3f} "
+                f"{r['qi_limits']:6.4f} "
                 f"{r['neutral']:5.3f} "
                 f"{r['qi_matched']:7.3f} {r['over_keep']:6.3f} "
                 f"{r['over']:6.3f} {r['hidden_ink_px']:7.0f} {r['lineart_s']:9.2f} {r['reference_s']:6.2f}"

@@ -43,7 +43,16 @@ MAX_QI = 3
 CAMERAS = {"iso": dict(view="iso", size=(1024, 1024)), "front-ortho": dict(view="front", ortho=True, size=(512, 512))}
 
 #: (mesh, camera, what) -> reason, for the pairs measured below a threshold (see the report).
-KNOWN: dict[tuple[str, str, str], str] = {}
+KNOWN: dict[tuple[str, str, str], str] = {
+    ("openscad_example001.stl", "front-ortho", "limits"): (
+        "0.955: hidden edges exactly behind outlines of the axis-aligned part: lineart's piece QI "
+        "is off the counts at and beside the ray, 1 where they are 0 and 2, 2 where they are 0 and 1"
+    ),
+    ("regr01/regr01.obj", "front-ortho", "limits"): (
+        "0.923: as openscad, in the stacked plates of the axis-aligned assembly: lineart 2-3 where "
+        "the counts at and beside the ray are 3-8"
+    ),
+}
 
 _CACHE: dict[tuple[str, str], dict] = {}
 
@@ -62,7 +71,15 @@ def _measure(name: str, camera: str) -> dict:
         px = ref.samples.px
         pr = ho.precision_recall(hid, px[ref.hidden(shown=shown)], TOL, neutral_px=px[ref.neutral(shown=shown)])
         qa = ho.qi_agreement(ref, levels.pieces, mesh.edges, cap=MAX_QI + 1)
-        _CACHE[key] = {**pr, "qi": qa["agreement"], "compared": qa["compared"], "ambiguous": qa["ambiguous"]}
+        ql = ho.qi_agreement(ref, levels.pieces, mesh.edges, cap=MAX_QI + 1, limits=True)
+        _CACHE[key] = {
+            **pr,
+            "qi": qa["agreement"],
+            "compared": qa["compared"],
+            "ambiguous": qa["ambiguous"],
+            "qi_limits": ql["agreement"],
+            "limited": ql["limited"],
+        }
     return _CACHE[key]
 
 
@@ -92,6 +109,16 @@ def test_qi_levels_match_reference(name: str, camera: str) -> None:
     assert r["qi"] >= MIN_QI, (
         f"{name} {camera}: QI agreement {r['qi']:.4f} on {r['compared']:.0f} samples "
         f"({r['ambiguous']:.3f} left out as ambiguous)"
+    )
+
+
+@pytest.mark.parametrize("name,camera", _cases("limits"))
+def test_qi_levels_match_limits_where_undefined(name: str, camera: str) -> None:
+    """Stricter: ambiguous samples compared too, with their own count or a limit (the counts of
+    the rays 0.01 px beside them)."""
+    r = _measure(name, camera)
+    assert r["qi_limits"] >= MIN_QI, (
+        f"{name} {camera}: QI agreement with limits {r['qi_limits']:.4f} ({r['limited']:.3f} of the samples by a limit)"
     )
 
 
