@@ -45,12 +45,13 @@ does everything else itself, in float64 numpy:
    A sample with a grazing hit has two counts, both right: without it (``qi``, the drawing's
    tolerance) and with it (``qi_graze``, the exact geometry); lineart may give either.
 
-The reference hidden set is then the samples with QI >= 1 that are not ambiguous, less those
-within :data:`VISIBLE_WINS_PX` of a visible (QI 0) line sample ("visible wins": a hidden line
-that coincides with a visible one is not drawn) and the *neutral* ones
-(:meth:`HiddenReference.neutral`: ambiguous samples, samples hidden only with their grazing
-hits, and hidden ones within :data:`VISIBLE_WINS_PX` of one of those that the image shows as a
-line; either choice is right there). Drawings are compared by sampling their polylines (vector
+The reference hidden set is then the samples all of whose right counts (:meth:`HiddenReference.bounds`:
+``qi``, ``qi_graze`` and, for an ambiguous sample, its limits; anything for an ambiguous sample
+without limits) are >= 1, less those within :data:`VISIBLE_WINS_PX` of a visible (QI 0) line
+sample ("visible wins": a hidden line that coincides with a visible one is not drawn) and the
+*neutral* ones (:meth:`HiddenReference.neutral`: samples whose right counts include 0 and more,
+and hidden ones within :data:`VISIBLE_WINS_PX` of one of those that the image shows as a line;
+either choice is right there). Drawings are compared by sampling their polylines (vector
 ink, no rasterizer): precision = share of drawn ink within ``tol`` px of a reference sample
 (ink near a neutral sample and no reference one counts neither way), recall = share of
 reference samples within ``tol`` px of drawn ink. QI levels are compared on the samples that
@@ -635,14 +636,15 @@ class HiddenReference:
         shown: np.ndarray | None = None,
         ambiguous: bool = False,
     ) -> np.ndarray:
-        """(N,) bool: samples that the hidden layer should draw: QI >= 1 (and <= ``max_qi``)
-        and not ambiguous, less (with ``visible_wins``) those within :data:`VISIBLE_WINS_PX` of
-        a visible line sample (``shown``: see :meth:`visible`) and the :meth:`neutral` ones.
-        ``ambiguous=True``: ambiguous and neutral samples kept (by their count)."""
+        """(N,) bool: samples that the hidden layer should draw: every right count >= 1
+        (:meth:`bounds`; QI <= ``max_qi``), less (with ``visible_wins``) those within
+        :data:`VISIBLE_WINS_PX` of a visible line sample (``shown``: see :meth:`visible`) and the
+        :meth:`neutral` ones. ``ambiguous=True``: QI >= 1 only, less visible wins."""
         qi = self.samples.qi
         sel = qi >= 1
         if not ambiguous:
-            sel &= ~self.samples.ambiguous
+            lo, _ = self.bounds()
+            sel = lo >= 1
         if max_qi is not None and max_qi > 0:
             sel &= qi <= max_qi
         if visible_wins:
@@ -658,13 +660,14 @@ class HiddenReference:
         return sel
 
     def neutral(self, visible_wins: bool = True, shown: np.ndarray | None = None) -> np.ndarray:
-        """(N,) bool: samples where drawing hidden ink or not is right alike: the ambiguous ones,
-        those hidden only with the grazing hits (``qi == 0 < qi_graze``) and (with
-        ``visible_wins``) hidden ones within :data:`VISIBLE_WINS_PX` of one of those that the
-        image shows as a line (``shown``: see :meth:`visible`; it may be a visible line)."""
+        """(N,) bool: samples where drawing hidden ink or not is right alike: those whose right
+        counts (:meth:`bounds`) include 0 and more, and (with ``visible_wins``) hidden ones
+        within :data:`VISIBLE_WINS_PX` of one of those that the image shows as a line (``shown``:
+        see :meth:`visible`; it may be a visible line)."""
         s = self.samples
-        out = s.ambiguous | ((s.qi == 0) & (s.qi_graze >= 1))
-        sel = (s.qi >= 1) & ~out
+        lo, hi = self.bounds()
+        out = (lo == 0) & (hi >= 1)
+        sel = lo >= 1
         if not visible_wins or not sel.any():
             return out
         src = out & self._shown(shown)
@@ -672,6 +675,21 @@ class HiddenReference:
             d, _ = cKDTree(s.px[src]).query(s.px[sel], distance_upper_bound=VISIBLE_WINS_PX + 1e-9)
             out[np.flatnonzero(sel)[d <= VISIBLE_WINS_PX]] = True
         return out
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lo, hi)`` (N,) int64: the smallest and largest right count of each sample:
+        ``qi`` and ``qi_graze``; for an ambiguous sample, those and its limits (``lo`` 0 and
+        ``hi`` a large number where it has no limit: anything goes)."""
+        s = self.samples
+        lo, hi = s.qi.copy(), s.qi_graze.copy()
+        a = np.flatnonzero(s.ambiguous)
+        if len(a):
+            lim = s.limits[a].reshape(len(a), -1)
+            ok = lim >= 0
+            has = ok.any(axis=1)
+            lo[a] = np.where(has, np.minimum(lo[a], np.where(ok, lim, np.iinfo(np.int64).max).min(axis=1)), 0)
+            hi[a] = np.where(has, np.maximum(hi[a], np.where(ok, lim, -1).max(axis=1)), np.iinfo(np.int32).max)
+        return lo, hi
 
     def _shown(self, shown: np.ndarray | None) -> np.ndarray:
         """(N,) bool: samples within :data:`SHOWN_PX` of a line pixel of ``shown`` (all when None)."""
