@@ -64,20 +64,23 @@ def _weld_candidates(pts: np.ndarray, tol: float) -> np.ndarray:
     no partner. One value sort of the cube keys finds the shared cubes: O(n), no neighbour
     search. On a clean mesh a few percent of the points remain."""
     n = len(pts)
-    lo = pts.min(axis=0)
-    extent = float((pts.max(axis=0) - lo).max())
+    if n == 0:
+        return np.zeros(0, dtype=np.int64)
+    cols = [pts[:, k] for k in range(3)]
+    lo = [float(col.min()) for col in cols]  # per column: an axis-0 reduction of (N, 3) is slow
+    extent = max(float(col.max()) - low for col, low in zip(cols, lo))
     c = max(CELL_TOLERANCES * tol, extent / float(1 << 20), 1e-300)
-    u = (pts - lo) / c
-    q = np.floor(u)
-    u -= q
     margin = 2.0 * tol / c
-    edge = (u < margin) | (u > 1.0 - margin)
-    del u
-    near = edge[:, 0] | edge[:, 1] | edge[:, 2]
-    qi = q.astype(np.int64)
-    del q
-    key = (qi[:, 0] << np.int64(42)) | (qi[:, 1] << np.int64(21)) | qi[:, 2]
-    del qi
+    near = np.zeros(n, dtype=bool)
+    key = np.zeros(n, dtype=np.int64)
+    for k, (col, low) in enumerate(zip(cols, lo)):
+        u = (col - low) / c
+        q = np.floor(u)
+        u -= q
+        near |= u < margin
+        near |= u > 1.0 - margin
+        key |= q.astype(np.int64) << np.int64(42 - 21 * k)
+    del u, q
     skey = np.sort(key)
     rep = skey[1:][skey[1:] == skey[:-1]]
     if len(rep) > n // 8:  # a soup (shared corners everywhere): every point is a candidate
@@ -86,7 +89,7 @@ def _weld_candidates(pts: np.ndarray, tol: float) -> np.ndarray:
         rep = rep[np.concatenate([[True], rep[1:] != rep[:-1]])]  # sorted already: unique runs
         pos = np.minimum(np.searchsorted(rep, key), len(rep) - 1)
         near |= rep[pos] == key
-    return np.flatnonzero(near) if n else np.zeros(0, dtype=np.int64)
+    return np.flatnonzero(near)
 
 
 def _cluster_points(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarray:
@@ -141,18 +144,26 @@ def _cluster_all(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarray:
     return _union_find_pairs(n, pairs) if len(pairs) else np.arange(n, dtype=np.int64)
 
 
-def _weld(vertices: np.ndarray, faces: np.ndarray, group: np.ndarray, tol: float) -> tuple[np.ndarray, int]:
+def _weld(
+    vertices: np.ndarray, faces: np.ndarray, group: np.ndarray, tol: float, used: np.ndarray | None = None
+) -> tuple[np.ndarray, int]:
     """Weld vertices closer than ``tol`` (world units) that are used by faces of one ``group``.
 
-    Returns the new faces (each cluster's lowest original vertex index) and the number of
-    vertices merged away. ``group`` (F,) gives each face's part: a vertex shared by two parts
-    is welded separately in each (see :func:`_cluster_points`).
+    Returns the new faces (each cluster's lowest original vertex index; ``faces`` itself when
+    nothing merges) and the number of vertices merged away. ``group`` (F,) gives each face's
+    part: a vertex shared by two parts is welded separately in each (see
+    :func:`_cluster_points`). ``used``: the (V,) mask of the vertices ``faces`` use, if known.
     """
     n_v = np.int64(len(vertices))
     vid = faces.reshape(-1)
     if group.min() == group.max():
-        used = np.zeros(len(vertices), dtype=bool)
-        used[vid] = True
+        if used is None:
+            used = np.zeros(len(vertices), dtype=bool)
+            used[vid] = True
+        if used.all():  # every vertex: no renumbering
+            root = _cluster_points(vertices, np.zeros(len(vertices), dtype=np.int64), tol)
+            merged = int((root != np.arange(len(root))).sum())
+            return (root[faces] if merged else faces), merged
         uv = np.flatnonzero(used)
         ug = np.zeros(len(uv), dtype=np.int64)
         lookup = np.full(len(vertices), -1, dtype=np.int64)
@@ -169,9 +180,10 @@ def _weld(vertices: np.ndarray, faces: np.ndarray, group: np.ndarray, tol: float
         inverse[order] = np.cumsum(first) - 1
         uv, ug = ukey % n_v, ukey // n_v
     root = _cluster_points(vertices[uv], ug, tol)
-    new_vid = uv[root][inverse]
     merged = int((root != np.arange(len(root))).sum())  # each cluster keeps its lowest index
-    return new_vid.reshape(-1, 3), merged
+    if not merged:
+        return faces, 0
+    return uv[root][inverse].reshape(-1, 3), merged
 
 
 def _face_keys(faces: np.ndarray, n_vertices: int) -> np.ndarray:
@@ -207,8 +219,21 @@ def _drop_bad_faces(
     return unique_keep, int(degenerate.sum()), int(len(keep) - len(unique_keep))
 
 
+def _degenerate(faces: np.ndarray, cross: np.ndarray, area_tol: float) -> np.ndarray:
+    """(F,) bool: the face repeats a vertex or its area is at most ``area_tol``."""
+    out = faces[:, 0] == faces[:, 1]
+    out |= faces[:, 1] == faces[:, 2]
+    out |= faces[:, 2] == faces[:, 0]
+    out |= _norms(cross) <= 2.0 * area_tol
+    return out
+
+
 def _clean_faces(
-    vertices: np.ndarray, faces: np.ndarray, area_tol: float, cross: np.ndarray
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    area_tol: float,
+    cross: np.ndarray,
+    degenerate: np.ndarray | None = None,
 ) -> tuple[np.ndarray, int, int, Topology, tuple[np.ndarray, np.ndarray] | None]:
     """:func:`_drop_bad_faces` that looks for duplicates only where the topology allows them.
 
@@ -217,11 +242,12 @@ def _clean_faces(
     the same across all three; when every edge has two faces, the two then form a component of
     their own. Only the remaining faces (on a non-manifold edge, with one neighbour thrice, in a
     two-face component) are compared by key; on a clean mesh there are none, and the topology
-    built for the check is the one returned. Returns ``(keep, n_degenerate, n_duplicate,
-    topology of faces[keep], its components or None)``."""
+    built for the check is the one returned. ``degenerate``: :func:`_degenerate`, if known.
+    Returns ``(keep, n_degenerate, n_duplicate, topology of faces[keep], its components or
+    None)``."""
     f = faces
-    repeated = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 2] == f[:, 0])
-    degenerate = repeated | (_norms(cross) <= 2.0 * area_tol)
+    if degenerate is None:
+        degenerate = _degenerate(f, cross, area_tol)
     n_degenerate = int(degenerate.sum())
     keep = np.flatnonzero(~degenerate) if n_degenerate else np.arange(len(f))
     kept = f[keep] if n_degenerate else f
@@ -231,7 +257,8 @@ def _clean_faces(
     if (val == 2).all():
         # every edge has two faces: a face and its duplicate are then a component of their own
         comps = components(topo, len(kept))
-        cand = np.flatnonzero(np.bincount(comps[0])[comps[0]] == 2)
+        size = np.bincount(comps[0])
+        cand = np.flatnonzero(size[comps[0]] == 2) if (size == 2).any() else np.zeros(0, dtype=np.int64)
     else:
         fe = topo.face_edges
         v = val[fe]
@@ -378,13 +405,16 @@ def _orient(
     from scipy.sparse.csgraph import breadth_first_order, connected_components
 
     val = np.diff(topo.offsets)
-    manifold = np.flatnonzero(val == 2)
-    i0 = topo.offsets[manifold]
-    fa, fb = topo.faces[i0], topo.faces[i0 + 1]
-    same_dir = topo.forward[i0] == topo.forward[i0 + 1]  # inconsistent pair: one must flip
+    if len(topo.faces) == 2 * len(val) and bool((val == 2).all()):  # every edge manifold
+        same_dir = topo.forward[0::2] == topo.forward[1::2]  # inconsistent pair: one must flip
+    else:
+        i0 = topo.offsets[np.flatnonzero(val == 2)]
+        same_dir = topo.forward[i0] == topo.forward[i0 + 1]
     n_faces = len(faces)
     flip = np.zeros(n_faces, dtype=bool)
     if same_dir.any():
+        i0 = topo.offsets[np.flatnonzero(val == 2)]
+        fa, fb = topo.faces[i0], topo.faces[i0 + 1]
         # weights 1 (keep) / 2 (flip relative to neighbour); a super-root links every component
         w = np.where(same_dir, 2, 1).astype(np.int8)
         g = coo_matrix((w, (fa, fb)), shape=(n_faces, n_faces)).tocsr()
@@ -426,8 +456,9 @@ def _orient(
     # signed volume about the centre (no cancellation far from the origin): v0 . (v1 x v2)
     # equals v0 . ((v1 - v0) x (v2 - v0))
     # (the cross product does not change with the centring)
-    p0 = vertices[faces[:, 0]]
-    centre = p0.mean(axis=0)
+    p0 = np.take(vertices, faces[:, 0], axis=0)
+    # the mean as p0.mean(axis=0) sums (in order, per column), without its slow axis-0 loop
+    centre = np.array([np.cumsum(p0[:, k])[-1] for k in range(3)]) / len(p0)
     p0 -= centre
     vol = np.einsum("ij,ij->i", p0, cross)
     del p0
@@ -457,21 +488,31 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
     faces = np.asarray(mesh.faces, dtype=np.int64)
     mat = np.asarray(mesh.face_material)
     part = np.asarray(mesh.part)
-    used = mesh.used_vertices
-    with np.errstate(over="ignore", invalid="ignore"):
-        diag = float(np.linalg.norm(used.max(axis=0) - used.min(axis=0)))
+    used = np.zeros(len(vertices), dtype=bool)
+    used[faces.reshape(-1)] = True
+    all_used = bool(used.all())
+    pts = vertices if all_used else vertices[used]
+    with np.errstate(over="ignore", invalid="ignore"):  # per column: an axis-0 reduction is slow
+        diag = float(np.linalg.norm([float(pts[:, k].max()) - float(pts[:, k].min()) for k in range(3)]))
+    del pts
     if not diag > 0:
         raise MeshError(f"{mesh.name}: all vertices coincide (zero-size mesh)")
     if not (np.isfinite(diag) and diag < 1e150):
         raise MeshError(f"{mesh.name}: coordinates are too large to compute with (bounding box {diag:.3g} across)")
     weld_tol = tolerances.weld * diag
-    faces, report.welded_vertices = _weld(vertices, faces, part, weld_tol)
+    faces, report.welded_vertices = _weld(vertices, faces, part, weld_tol, used)
+    del used
     area_tol = (1e-6 * weld_tol) ** 2 if weld_tol > 0 else 0.0
     cross = face_cross(vertices, faces)
-    repeated = (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 2] == faces[:, 0])
-    if (repeated | (_norms(cross) <= 2.0 * area_tol)).all():
+    degenerate = _degenerate(faces, cross, area_tol)
+    if degenerate.all():
         raise MeshError(f"{mesh.name}: nothing left after cleaning (all faces are degenerate)")
-    keep, report.degenerate_faces, report.duplicate_faces, topo, comps = _clean_faces(vertices, faces, area_tol, cross)
+    keep, report.degenerate_faces, report.duplicate_faces, topo, comps = _clean_faces(
+        vertices, faces, area_tol, cross, degenerate
+    )
+    del degenerate
+    # only welding, dropping and stitching can leave a vertex unused
+    maybe_unused = not all_used or report.welded_vertices > 0 or len(keep) != len(faces)
     if len(keep) != len(faces):
         faces, mat, part, cross = faces[keep], mat[keep], part[keep], cross[keep]
     if tolerances.seam > 0:
@@ -480,6 +521,7 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
             vertices, faces, tolerances.seam * diag, topo
         )
         if report.stitched_vertices or report.t_junctions or len(vertices) != n_before:
+            maybe_unused = True
             faces, mat, part = new_faces, mat[parent], part[parent]
             cross = face_cross(vertices, faces)
             keep, deg2, dup2, topo, comps = _clean_faces(vertices, faces, area_tol, cross)
@@ -491,8 +533,10 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
     )
     # compact vertices (drop the unused ones); the renumbering keeps order, so the topology's
     # sorted edges stay sorted and only need their ids mapped
-    used_mask = np.zeros(len(vertices), dtype=bool)
-    used_mask[faces.reshape(-1)] = True
+    used_mask = np.ones(len(vertices), dtype=bool)
+    if maybe_unused:
+        used_mask[:] = False
+        used_mask[faces.reshape(-1)] = True
     if used_mask.all():
         new_vertices, new_faces = vertices, faces
     else:

@@ -10,6 +10,7 @@ model's bounding-box diagonal (:class:`Tolerances`).
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -67,14 +68,27 @@ class CleanReport:
 
 
 def face_cross(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """(F, 3) float64 ``(v1 - v0) x (v2 - v0)`` per face: twice the area along the normal."""
-    v0 = vertices[faces[:, 0]]
-    e1 = vertices[faces[:, 1]] - v0
-    e2 = vertices[faces[:, 2]] - v0
-    out = np.empty_like(e1)
-    out[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
-    out[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
-    out[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    """(F, 3) float64 ``(v1 - v0) x (v2 - v0)`` per face: twice the area along the normal.
+
+    Computed column by column (contiguous 1-D gathers and products, no strided rows)."""
+    vertices = np.asarray(vertices, dtype=np.float64)
+    faces = np.asarray(faces)
+    cols = [np.ascontiguousarray(vertices[:, k]) for k in range(3)]
+    corner = [np.ascontiguousarray(faces[:, k]) for k in range(3)]
+    x0, y0, z0 = (np.take(c, corner[0]) for c in cols)
+    ax, ay, az = (np.take(c, corner[1]) for c in cols)
+    bx, by, bz = (np.take(c, corner[2]) for c in cols)
+    del corner, cols
+    for a, o in ((ax, x0), (ay, y0), (az, z0), (bx, x0), (by, y0), (bz, z0)):
+        a -= o
+    del x0, y0, z0
+    out = np.empty((len(faces), 3))
+    np.multiply(ay, bz, out=out[:, 0])
+    out[:, 0] -= az * by
+    np.multiply(az, bx, out=out[:, 1])
+    out[:, 1] -= ax * bz
+    np.multiply(ax, by, out=out[:, 2])
+    out[:, 2] -= ay * bx
     return out
 
 
@@ -342,38 +356,101 @@ class Topology:
 def build_topology(faces: np.ndarray, n_vertices: int) -> Topology:
     """Unique edges and the edge -> faces CSR table of ``faces`` (F, 3) int.
 
-    One stable sort of the 3F half-edges by their undirected key (:func:`argsort_keys`, linear
-    in practice); runs of equal keys are edges, with their faces in ascending order.
+    Half-edge ``h = 3 f + k`` runs from ``faces[f, k]`` to ``faces[f, (k + 1) % 3]``. Each is
+    packed into one int64 ``(lo, hi, h, forward)``: its undirected key, its index and its
+    direction, so one ``np.sort`` of the values (no argsort, no gather) gives the edges in
+    order, their faces ascending within each. Above about 2M faces the vertex ids are too wide
+    for all of ``hi`` to fit beside the index: the key then holds its low bits only, and a
+    stable argsort by the exact key finishes the order. That input is sorted already except
+    within the half-edges of one ``lo`` vertex (a few each), which timsort does in linear time.
     """
-    small = n_vertices < (1 << 31)
-    faces = np.asarray(faces, dtype=np.int32 if small else np.int64)  # int32 halves the traffic
+    faces = np.asarray(faces)
     n_faces = len(faces)
-    start_v = faces.reshape(-1)  # half-edge k of face f is row 3f + k: faces[f, k] -> faces[f, k+1]
-    end_v = np.roll(faces, -1, axis=1).reshape(-1)
-    lo = np.minimum(start_v, end_v)
+    nv = max(int(n_vertices), 1)
+    n_he = 3 * n_faces
+    vb, hb = bits_for(nv), bits_for(max(n_he, 1))
+    if vb + hb > 62:  # not even lo and the index fit: numpy's stable argsort of the keys
+        return _build_topology_wide(faces, nv)
+    hib = min(vb, 62 - hb - vb)  # bits of hi in the packed key: all of them when they fit
+    f = np.asarray(faces, dtype=np.int32 if nv < (1 << 31) else np.int64)  # half the traffic
+    start_v = f.reshape(-1)
+    end_v = np.empty_like(f)
+    end_v[:, :2] = f[:, 1:]
+    end_v[:, 2] = f[:, 0]
+    end_v = end_v.reshape(-1)
     hi = np.maximum(start_v, end_v)
-    forward_he = start_v < end_v
-    nv = max(n_vertices, 1)
-    key = lo.astype(np.int64) * np.int64(nv) + hi
-    order, skey = sort_keys(key, bits_for(nv * nv))  # stable: ascending half-edge (face) within an edge
-    del key
-    start = np.ones(len(skey), dtype=bool)
-    start[1:] = skey[1:] != skey[:-1]
-    del skey
-    run_id = np.cumsum(start) - 1
-    first = np.flatnonzero(start)
-    offsets = np.append(first, len(start)).astype(np.int64)
-    of = order[first]
-    edges = np.stack([lo[of], hi[of]], axis=1).astype(np.int64)
-    edge_faces = order // 3
-    forward = forward_he[order]
-    face_edges = np.empty(3 * n_faces, dtype=np.int64)
-    face_edges[order] = run_id
+    packed = np.left_shift(np.minimum(start_v, end_v), hib, dtype=np.int64)
+    packed |= hi & np.asarray((1 << hib) - 1, dtype=hi.dtype) if hib < vb else hi
+    packed <<= np.int64(hb + 1)
+    packed |= np.arange(0, 2 * n_he, 2, dtype=np.int64)
+    packed |= start_v < end_v
+    del start_v, end_v, f
+    packed.sort()
+    forward = _low_bit(packed)
+    packed >>= np.int64(1)
+    he = packed & np.int64((1 << hb) - 1)  # the half-edges in edge order
+    packed >>= np.int64(hb)
+    key = packed  # (lo, hi or its low bits)
+    if hib < vb:  # the exact key (lo, hi): sorted by lo already, by hi only within each lo
+        key >>= np.int64(hib)
+        key <<= np.int64(vb)
+        key |= np.take(hi, he)
+        if n_he > 1 and bool((key[1:] < key[:-1]).any()):
+            order = np.argsort(key, kind="stable")
+            key, he, forward = np.take(key, order), np.take(he, order), np.take(forward, order)
+            del order
+    del hi
+    change = np.empty(n_he, dtype=bool)
+    change[:1] = True
+    np.not_equal(key[1:], key[:-1], out=change[1:])
+    first = np.flatnonzero(change)
+    ek = np.take(key, first)
+    del key, packed
+    edges = np.empty((len(ek), 2), dtype=np.int64)
+    np.right_shift(ek, np.int64(vb), out=edges[:, 0])
+    np.bitwise_and(ek, np.int64((1 << vb) - 1), out=edges[:, 1])
+    del ek
+    run_id: np.ndarray = np.cumsum(change, dtype=np.int32 if n_he < (1 << 31) else np.int64)
+    np.subtract(run_id, 1, out=run_id)
+    del change
+    face_edges = np.empty(n_he, dtype=np.int64)
+    face_edges[he] = run_id
+    del run_id
     return Topology(
         edges=_readonly(edges),
-        offsets=_readonly(offsets),
-        faces=_readonly(edge_faces),
+        offsets=_readonly(np.append(first, n_he).astype(np.int64)),
+        faces=_readonly(he // 3),
         forward=_readonly(forward),
+        face_edges=_readonly(face_edges.reshape(n_faces, 3)),
+    )
+
+
+def _low_bit(a: np.ndarray) -> np.ndarray:
+    """(N,) bool: the lowest bit of each value of the int64 array ``a`` (N,)."""
+    if sys.byteorder == "little" and a.flags.c_contiguous:
+        return (a.view(np.uint8)[::8] & np.uint8(1)).view(bool)
+    return (a & 1).astype(bool)
+
+
+def _build_topology_wide(faces: np.ndarray, nv: int) -> Topology:
+    """:func:`build_topology` for vertex ids too wide to pack (:func:`sort_keys`)."""
+    faces = np.asarray(faces, dtype=np.int64)
+    n_faces = len(faces)
+    start_v = faces.reshape(-1)
+    end_v = faces[:, [1, 2, 0]].reshape(-1)
+    lo = np.minimum(start_v, end_v)
+    hi = np.maximum(start_v, end_v)
+    order, skey = sort_keys(lo * np.int64(nv) + hi, bits_for(nv * nv))
+    start = np.ones(len(skey), dtype=bool)
+    start[1:] = skey[1:] != skey[:-1]
+    first = np.flatnonzero(start)
+    face_edges = np.empty(3 * n_faces, dtype=np.int64)
+    face_edges[order] = np.cumsum(start) - 1
+    return Topology(
+        edges=_readonly(np.stack([lo[order[first]], hi[order[first]]], axis=1)),
+        offsets=_readonly(np.append(first, len(start)).astype(np.int64)),
+        faces=_readonly(order // 3),
+        forward=_readonly((start_v < end_v)[order]),
         face_edges=_readonly(face_edges.reshape(n_faces, 3)),
     )
 
@@ -388,6 +465,8 @@ def components(topo: Topology, n_faces: int) -> tuple[np.ndarray, np.ndarray]:
     from scipy.sparse.csgraph import connected_components
 
     val = np.diff(topo.offsets)
+    if len(topo.faces) == 2 * len(val) and bool((val == 2).all()):
+        return _manifold_components(topo, n_faces)
     i0 = topo.offsets[np.flatnonzero(val == 2)]
     adj = coo_matrix((np.ones(len(i0), np.int8), (topo.faces[i0], topo.faces[i0 + 1])), shape=(n_faces, n_faces))
     ncomp, labels = connected_components(adj, directed=False)
@@ -399,3 +478,37 @@ def components(topo: Topology, n_faces: int) -> tuple[np.ndarray, np.ndarray]:
     open_face[topo.faces[i0[inconsistent]]] = True
     comp_open = np.bincount(labels, weights=open_face, minlength=ncomp) > 0
     return _readonly(labels.astype(np.int64)), _readonly(~comp_open[labels])
+
+
+def _manifold_components(topo: Topology, n_faces: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`components` when every edge has two faces. The face graph is then each face's
+    three neighbours, a symmetric CSR matrix with rows of three built without a COO
+    conversion; its strongly connected components are the components, found without the
+    transpose that an undirected search builds. Labels are numbered by their lowest face, as
+    an undirected search numbers them."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    ef = topo.faces
+    small = n_faces < (1 << 31) // 3
+    pair = (ef[0::2] + ef[1::2]).astype(np.int32 if small else np.int64)
+    nbr = np.take(pair, topo.face_edges)  # the face across each edge: pair - self
+    nbr -= np.arange(n_faces, dtype=nbr.dtype)[:, None]
+    indptr = np.arange(0, 3 * n_faces + 1, 3, dtype=nbr.dtype)
+    graph = csr_matrix((np.ones(3 * n_faces), nbr.reshape(-1), indptr), shape=(n_faces, n_faces))
+    ncomp, labels = connected_components(graph, directed=True, connection="strong")
+    del graph, nbr
+    if ncomp == 1:
+        labels = np.zeros(n_faces, dtype=np.int64)
+    else:  # number the components by their lowest face
+        lowest = np.full(ncomp, n_faces, dtype=np.int64)
+        np.minimum.at(lowest, labels, np.arange(n_faces, dtype=np.int64))
+        rank = np.empty(ncomp, dtype=np.int64)
+        rank[np.argsort(lowest)] = np.arange(ncomp)
+        labels = rank[labels]
+    inconsistent = np.flatnonzero(topo.forward[0::2] == topo.forward[1::2])
+    if len(inconsistent) == 0:
+        return _readonly(labels), _readonly(np.ones(n_faces, dtype=bool))
+    comp_open = np.zeros(ncomp, dtype=bool)
+    comp_open[labels[ef[2 * inconsistent]]] = True
+    return _readonly(labels), _readonly(~comp_open[labels])
