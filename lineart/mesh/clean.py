@@ -10,17 +10,20 @@ from __future__ import annotations
 import numpy as np
 
 from lineart.core.errors import MeshError
+from lineart.core.ragged import ranges
 from lineart.core.sorting import argsort_keys, argsort_u64, bits_for, float_sort_keys
 from lineart.mesh.model import (
     CleanReport,
     Mesh,
     Tolerances,
     Topology,
+    _face_cross_norms,
     _norms,
     _readonly,
     build_topology,
     components,
     face_cross,
+    topology_and_neighbours,
 )
 
 
@@ -40,11 +43,17 @@ def _union_find_pairs(n: int, pairs: np.ndarray) -> np.ndarray:
 
 def _row_hash(rows: np.ndarray) -> np.ndarray:
     """(N, k) float64 -> (N,) uint64 hash of the exact bit patterns (-0.0 counts as 0.0)."""
-    bits = np.ascontiguousarray(rows + 0.0).view(np.uint64)
-    h = np.full(len(rows), np.uint64(0x9E3779B97F4A7C15))
+    return _column_hash([rows[:, k] for k in range(rows.shape[1])])
+
+
+def _column_hash(columns: list[np.ndarray]) -> np.ndarray:
+    """:func:`_row_hash` of the rows whose columns (each (N,) float64) are ``columns``, without
+    building the (N, k) array (a strided column of a tall array reads all of its rows)."""
+    h = np.full(len(columns[0]), np.uint64(0x9E3779B97F4A7C15))
     mult = np.uint64(0xBF58476D1CE4E5B9)
-    for k in range(bits.shape[1]):
-        h = (h ^ bits[:, k]) * mult
+    for col in columns:
+        h ^= (np.asarray(col, dtype=np.float64) + 0.0).view(np.uint64)
+        h *= mult
         h ^= h >> np.uint64(31)
     return h
 
@@ -109,39 +118,81 @@ def _cluster_points(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarra
     return root
 
 
+def _equal_neighbours(same_key: np.ndarray, cols: list[np.ndarray]) -> np.ndarray:
+    """(N - 1,) bool: element i + 1 equals element i in ``same_key`` and in every column."""
+    eq = same_key.copy()
+    for c in cols:
+        eq &= c[1:] == c[:-1]
+    return eq
+
+
 def _cluster_all(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarray:
     """:func:`_cluster_points` on every point (no candidate filter). ``pts`` (N, 3) float64,
-    ``group`` (N,) int. Exact duplicates are found by hashing,
-    near ones by a sweep along x (only points within ``tol`` in x can be within ``tol``),
-    checked with a KD-tree. Returns (N,) int64."""
+    ``group`` (N,) int. Returns (N,) int64.
+
+    Exact duplicates (same coordinates and group): one ``np.sort`` of the row hashes' high bits
+    packed with the index; runs of equal rows in that order are the duplicate classes (rows
+    are compared, so a hash collision never merges; the rare runs of equal high bits holding
+    different rows are sorted by their rows first). Near ones: among one point per class, the
+    :func:`_weld_candidates` filter and then a sweep along x (only points within ``tol`` in x
+    can be within ``tol``), checked with a KD-tree. Linear apart from that small search."""
     from scipy.spatial import cKDTree
 
     n = len(pts)
-    h = _row_hash(np.concatenate([pts, group[:, None].astype(np.float64)], axis=1))
-    order = argsort_u64(h)
-    hs = h[order]
-    eq = np.flatnonzero(hs[1:] == hs[:-1])  # equal hashes: compare the rows themselves
-    a, b = order[eq], order[eq + 1]
-    pa, pb = pts[a], pts[b]
-    same = (pa[:, 0] == pb[:, 0]) & (pa[:, 1] == pb[:, 1]) & (pa[:, 2] == pb[:, 2]) & (group[a] == group[b])
-    pair_parts = [np.stack([a[same], b[same]], axis=1)]
-    if tol > 0 and n > 1:
-        distinct = np.ones(n, dtype=bool)
-        distinct[b[same]] = False
-        d_idx = np.flatnonzero(distinct)
-        xo = d_idx[argsort_u64(float_sort_keys(pts[d_idx, 0]))]
-        close = np.diff(pts[xo, 0]) <= tol
-        if close.any():
-            mark = np.zeros(n, dtype=bool)
-            mark[xo[:-1][close]] = True
-            mark[xo[1:][close]] = True
-            members = np.flatnonzero(mark)
-            near = cKDTree(pts[members]).query_pairs(tol, output_type="ndarray")
-            if len(near):
-                a, b = members[near[:, 0]], members[near[:, 1]]
-                pair_parts.append(np.stack([a, b], axis=1)[group[a] == group[b]])
-    pairs = np.concatenate(pair_parts)
-    return _union_find_pairs(n, pairs) if len(pairs) else np.arange(n, dtype=np.int64)
+    if n < 2:
+        return np.arange(n, dtype=np.int64)
+    ib = bits_for(n)
+    h = _column_hash([pts[:, 0], pts[:, 1], pts[:, 2], group.astype(np.float64)])
+    packed = (h >> np.uint64(ib + 1)).astype(np.int64)  # the hash's top 63 - ib bits
+    del h
+    packed <<= np.int64(ib)
+    packed |= np.arange(n, dtype=np.int64)
+    packed.sort()
+    order = packed & np.int64((1 << ib) - 1)
+    packed >>= np.int64(ib)
+    cols = [np.take(np.ascontiguousarray(pts[:, k]), order) for k in range(3)] + [np.take(group, order)]
+    same_key = packed[1:] == packed[:-1]
+    del packed
+
+    eq = _equal_neighbours(same_key, cols)
+    mixed = np.flatnonzero(same_key & ~eq)
+    if len(mixed):  # runs of equal high bits holding different rows: sort those runs by row
+        starts = np.flatnonzero(np.concatenate([[True], ~same_key]))
+        run = np.searchsorted(starts, mixed, side="right") - 1
+        run = np.unique(run)
+        ends = np.append(starts[1:], n)
+        pos = ranges(starts[run], ends[run] - starts[run])
+        run_of = np.repeat(np.arange(len(run)), ends[run] - starts[run])
+        sub = [c[pos] for c in cols]
+        perm = pos[np.lexsort((order[pos], sub[3], sub[2], sub[1], sub[0], run_of))]
+        order[pos] = order[perm]
+        for c in cols:
+            c[pos] = c[perm]
+        eq = _equal_neighbours(same_key, cols)
+    del same_key, cols
+    start = np.flatnonzero(np.concatenate([[True], ~eq]))  # the exact-duplicate classes
+    rep = np.minimum.reduceat(order, start)  # each class's lowest index
+    root = np.empty(n, dtype=np.int64)
+    root[order] = np.repeat(rep, np.diff(np.append(start, n)))
+    del order
+    if tol > 0 and len(rep) > 1:
+        rep.sort()
+        cand = rep[_weld_candidates(pts[rep], tol)]  # one point per class; both ends of a near pair pass
+        if len(cand) > 1:
+            xo = cand[argsort_u64(float_sort_keys(pts[cand, 0]))]
+            close = np.diff(pts[xo, 0]) <= tol
+            if close.any():
+                mark = np.zeros(n, dtype=bool)
+                mark[xo[:-1][close]] = True
+                mark[xo[1:][close]] = True
+                members = np.flatnonzero(mark)
+                near = cKDTree(pts[members]).query_pairs(tol, output_type="ndarray")
+                if len(near):
+                    a, b = members[near[:, 0]], members[near[:, 1]]
+                    keep = group[a] == group[b]
+                    if keep.any():  # join the classes: lowest index of each union
+                        root = _union_find_pairs(n, np.stack([a[keep], b[keep]], axis=1))[root]
+    return root
 
 
 def _weld(
@@ -219,12 +270,13 @@ def _drop_bad_faces(
     return unique_keep, int(degenerate.sum()), int(len(keep) - len(unique_keep))
 
 
-def _degenerate(faces: np.ndarray, cross: np.ndarray, area_tol: float) -> np.ndarray:
-    """(F,) bool: the face repeats a vertex or its area is at most ``area_tol``."""
+def _degenerate(faces: np.ndarray, cross: np.ndarray, area_tol: float, norms: np.ndarray | None = None) -> np.ndarray:
+    """(F,) bool: the face repeats a vertex or its area is at most ``area_tol``. ``norms``:
+    the row norms of ``cross``, if known."""
     out = faces[:, 0] == faces[:, 1]
     out |= faces[:, 1] == faces[:, 2]
     out |= faces[:, 2] == faces[:, 0]
-    out |= _norms(cross) <= 2.0 * area_tol
+    out |= (_norms(cross) if norms is None else norms) <= 2.0 * area_tol
     return out
 
 
@@ -251,12 +303,13 @@ def _clean_faces(
     n_degenerate = int(degenerate.sum())
     keep = np.flatnonzero(~degenerate) if n_degenerate else np.arange(len(f))
     kept = f[keep] if n_degenerate else f
-    topo = build_topology(kept, len(vertices))
+    topo, neighbours = topology_and_neighbours(kept, len(vertices))
     val = np.diff(topo.offsets)
     comps = None
     if (val == 2).all():
         # every edge has two faces: a face and its duplicate are then a component of their own
-        comps = components(topo, len(kept))
+        comps = components(topo, len(kept), neighbours)
+        del neighbours
         size = np.bincount(comps[0])
         cand = np.flatnonzero(size[comps[0]] == 2) if (size == 2).any() else np.zeros(0, dtype=np.int64)
     else:
@@ -503,8 +556,9 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
     faces, report.welded_vertices = _weld(vertices, faces, part, weld_tol, used)
     del used
     area_tol = (1e-6 * weld_tol) ** 2 if weld_tol > 0 else 0.0
-    cross = face_cross(vertices, faces)
-    degenerate = _degenerate(faces, cross, area_tol)
+    cross, norms = _face_cross_norms(vertices, faces)
+    degenerate = _degenerate(faces, cross, area_tol, norms)
+    del norms
     if degenerate.all():
         raise MeshError(f"{mesh.name}: nothing left after cleaning (all faces are degenerate)")
     keep, report.degenerate_faces, report.duplicate_faces, topo, comps = _clean_faces(

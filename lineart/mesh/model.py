@@ -68,9 +68,13 @@ class CleanReport:
 
 
 def face_cross(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """(F, 3) float64 ``(v1 - v0) x (v2 - v0)`` per face: twice the area along the normal.
+    """(F, 3) float64 ``(v1 - v0) x (v2 - v0)`` per face: twice the area along the normal."""
+    return _face_cross_norms(vertices, faces)[0]
 
-    Computed column by column (contiguous 1-D gathers and products, no strided rows)."""
+
+def _face_cross_norms(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`face_cross` and its row norms (as :func:`_norms`), computed column by column:
+    contiguous 1-D gathers and products, no strided rows, few temporaries."""
     vertices = np.asarray(vertices, dtype=np.float64)
     faces = np.asarray(faces)
     cols = [np.ascontiguousarray(vertices[:, k]) for k in range(3)]
@@ -81,15 +85,18 @@ def face_cross(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     del corner, cols
     for a, o in ((ax, x0), (ay, y0), (az, z0), (bx, x0), (by, y0), (bz, z0)):
         a -= o
-    del x0, y0, z0
-    out = np.empty((len(faces), 3))
-    np.multiply(ay, bz, out=out[:, 0])
-    out[:, 0] -= az * by
-    np.multiply(az, bx, out=out[:, 1])
-    out[:, 1] -= ax * bz
-    np.multiply(ax, by, out=out[:, 2])
-    out[:, 2] -= ay * bx
-    return out
+    cx = ay * bz
+    cx -= np.multiply(az, by, out=x0)
+    cy = az * bx
+    cy -= np.multiply(ax, bz, out=y0)
+    cz = ax * by
+    cz -= np.multiply(ay, bx, out=z0)
+    del ax, ay, az, bx, by, bz
+    out = np.stack([cx, cy, cz], axis=1)
+    norms = np.multiply(cx, cx, out=x0)
+    norms += np.multiply(cy, cy, out=y0)
+    norms += np.multiply(cz, cz, out=z0)
+    return out, np.sqrt(norms, out=norms)
 
 
 def _norms(v: np.ndarray) -> np.ndarray:
@@ -354,7 +361,14 @@ class Topology:
 
 
 def build_topology(faces: np.ndarray, n_vertices: int) -> Topology:
-    """Unique edges and the edge -> faces CSR table of ``faces`` (F, 3) int.
+    """Unique edges and the edge -> faces CSR table of ``faces`` (F, 3) int
+    (:func:`topology_and_neighbours`)."""
+    return topology_and_neighbours(faces, n_vertices)[0]
+
+
+def topology_and_neighbours(faces: np.ndarray, n_vertices: int) -> tuple[Topology, np.ndarray | None]:
+    """:func:`build_topology` of ``faces`` (F, 3) int, and when every edge has two faces the
+    (F, 3) int32 face across each face edge (as ``face_edges``), else None.
 
     Half-edge ``h = 3 f + k`` runs from ``faces[f, k]`` to ``faces[f, (k + 1) % 3]``. Each is
     packed into one int64 ``(lo, hi, h, forward)``: its undirected key, its index and its
@@ -370,14 +384,13 @@ def build_topology(faces: np.ndarray, n_vertices: int) -> Topology:
     n_he = 3 * n_faces
     vb, hb = bits_for(nv), bits_for(max(n_he, 1))
     if vb + hb > 62:  # not even lo and the index fit: numpy's stable argsort of the keys
-        return _build_topology_wide(faces, nv)
+        return _build_topology_wide(faces, nv), None
     hib = min(vb, 62 - hb - vb)  # bits of hi in the packed key: all of them when they fit
     f = np.asarray(faces, dtype=np.int32 if nv < (1 << 31) else np.int64)  # half the traffic
     start_v = f.reshape(-1)
-    end_v = np.empty_like(f)
-    end_v[:, :2] = f[:, 1:]
-    end_v[:, 2] = f[:, 0]
-    end_v = end_v.reshape(-1)
+    end_v = np.empty_like(start_v)  # faces[f, (k + 1) % 3]: the next value, or the face's first
+    end_v[:-1] = start_v[1:]
+    end_v[2::3] = start_v[0::3]
     hi = np.maximum(start_v, end_v)
     packed = np.left_shift(np.minimum(start_v, end_v), hib, dtype=np.int64)
     packed |= hi & np.asarray((1 << hib) - 1, dtype=hi.dtype) if hib < vb else hi
@@ -410,19 +423,39 @@ def build_topology(faces: np.ndarray, n_vertices: int) -> Topology:
     np.right_shift(ek, np.int64(vb), out=edges[:, 0])
     np.bitwise_and(ek, np.int64((1 << vb) - 1), out=edges[:, 1])
     del ek
-    run_id: np.ndarray = np.cumsum(change, dtype=np.int32 if n_he < (1 << 31) else np.int64)
-    np.subtract(run_id, 1, out=run_id)
-    del change
-    face_edges = np.empty(n_he, dtype=np.int64)
-    face_edges[he] = run_id
-    del run_id
-    return Topology(
+    edge_faces = he // 3
+    neighbours = None
+    if 0 < n_he < (1 << 31) and 2 * len(first) == n_he and not change[1::2].any():
+        # every edge has two faces (runs of two): edge id = position // 2, and one scatter
+        # writes each half-edge's edge id and the face across it
+        del change
+        value = np.empty((n_he // 2, 2), dtype=np.int64)
+        edge_id = np.arange(n_he // 2, dtype=np.int64)
+        edge_id <<= np.int64(32)
+        np.bitwise_or(edge_id, edge_faces[1::2], out=value[:, 0])
+        np.bitwise_or(edge_id, edge_faces[0::2], out=value[:, 1])
+        del edge_id
+        both = np.empty(n_he, dtype=np.int64)
+        both[he] = value.reshape(-1)
+        del value
+        neighbours = (both & np.int64(0xFFFFFFFF)).astype(np.int32).reshape(n_faces, 3)
+        both >>= np.int64(32)
+        face_edges = both
+    else:
+        run_id: np.ndarray = np.cumsum(change, dtype=np.int32 if n_he < (1 << 31) else np.int64)
+        np.subtract(run_id, 1, out=run_id)
+        del change
+        face_edges = np.empty(n_he, dtype=np.int64)
+        face_edges[he] = run_id
+        del run_id
+    topo = Topology(
         edges=_readonly(edges),
         offsets=_readonly(np.append(first, n_he).astype(np.int64)),
-        faces=_readonly(he // 3),
+        faces=_readonly(edge_faces),
         forward=_readonly(forward),
         face_edges=_readonly(face_edges.reshape(n_faces, 3)),
     )
+    return topo, neighbours
 
 
 def _low_bit(a: np.ndarray) -> np.ndarray:
@@ -455,18 +488,19 @@ def _build_topology_wide(faces: np.ndarray, nv: int) -> Topology:
     )
 
 
-def components(topo: Topology, n_faces: int) -> tuple[np.ndarray, np.ndarray]:
+def components(topo: Topology, n_faces: int, neighbours: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Face components through manifold edges and whether each is closed.
 
     Returns ``(labels (F,) int64, closed (F,) bool)``: a component is closed when none of its
     faces touches a border or non-manifold edge and every manifold edge is traversed in
-    opposite directions by its two faces (consistent winding)."""
+    opposite directions by its two faces (consistent winding). ``neighbours``: the second
+    result of :func:`topology_and_neighbours`, if known."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
     val = np.diff(topo.offsets)
     if len(topo.faces) == 2 * len(val) and bool((val == 2).all()):
-        return _manifold_components(topo, n_faces)
+        return _manifold_components(topo, n_faces, neighbours)
     i0 = topo.offsets[np.flatnonzero(val == 2)]
     adj = coo_matrix((np.ones(len(i0), np.int8), (topo.faces[i0], topo.faces[i0 + 1])), shape=(n_faces, n_faces))
     ncomp, labels = connected_components(adj, directed=False)
@@ -480,7 +514,9 @@ def components(topo: Topology, n_faces: int) -> tuple[np.ndarray, np.ndarray]:
     return _readonly(labels.astype(np.int64)), _readonly(~comp_open[labels])
 
 
-def _manifold_components(topo: Topology, n_faces: int) -> tuple[np.ndarray, np.ndarray]:
+def _manifold_components(
+    topo: Topology, n_faces: int, neighbours: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """:func:`components` when every edge has two faces. The face graph is then each face's
     three neighbours, a symmetric CSR matrix with rows of three built without a COO
     conversion; its strongly connected components are the components, found without the
@@ -490,14 +526,16 @@ def _manifold_components(topo: Topology, n_faces: int) -> tuple[np.ndarray, np.n
     from scipy.sparse.csgraph import connected_components
 
     ef = topo.faces
-    small = n_faces < (1 << 31) // 3
-    pair = (ef[0::2] + ef[1::2]).astype(np.int32 if small else np.int64)
-    nbr = np.take(pair, topo.face_edges)  # the face across each edge: pair - self
-    nbr -= np.arange(n_faces, dtype=nbr.dtype)[:, None]
+    nbr = neighbours
+    if nbr is None:
+        pair = (ef[0::2] + ef[1::2]).astype(np.int32 if n_faces < (1 << 31) // 3 else np.int64)
+        nbr = np.take(pair, topo.face_edges)  # the face across each edge: pair - self
+        nbr -= np.arange(n_faces, dtype=nbr.dtype)[:, None]
+        del pair
     indptr = np.arange(0, 3 * n_faces + 1, 3, dtype=nbr.dtype)
     graph = csr_matrix((np.ones(3 * n_faces), nbr.reshape(-1), indptr), shape=(n_faces, n_faces))
     ncomp, labels = connected_components(graph, directed=True, connection="strong")
-    del graph, nbr
+    del graph
     if ncomp == 1:
         labels = np.zeros(n_faces, dtype=np.int64)
     else:  # number the components by their lowest face
