@@ -375,8 +375,8 @@ def topology_and_neighbours(faces: np.ndarray, n_vertices: int) -> tuple[Topolog
     direction, so one ``np.sort`` of the values (no argsort, no gather) gives the edges in
     order, their faces ascending within each. Above about 2M faces the vertex ids are too wide
     for all of ``hi`` to fit beside the index: the key then holds its low bits only, and a
-    stable argsort by the exact key finishes the order. That input is sorted already except
-    within the half-edges of one ``lo`` vertex (a few each), which timsort does in linear time.
+    stable sort by the exact key finishes the order, of only the half-edges of the ``lo``
+    vertices whose ``hi`` do not all agree with their low bits' order (a few percent).
     """
     faces = np.asarray(faces)
     n_faces = len(faces)
@@ -408,10 +408,15 @@ def topology_and_neighbours(faces: np.ndarray, n_vertices: int) -> tuple[Topolog
         key >>= np.int64(hib)
         key <<= np.int64(vb)
         key |= np.take(hi, he)
-        if n_he > 1 and bool((key[1:] < key[:-1]).any()):
-            order = np.argsort(key, kind="stable")
-            key, he, forward = np.take(key, order), np.take(he, order), np.take(forward, order)
-            del order
+        descent = np.flatnonzero(key[1:] < key[:-1])
+        if len(descent):  # sort the lo groups that are out of order (few: hi rarely wraps)
+            lo_out = np.unique(key[descent] >> np.int64(vb))
+            a = np.searchsorted(key, lo_out << np.int64(vb))  # the lo part of key is sorted
+            b = np.searchsorted(key, (lo_out + 1) << np.int64(vb))
+            pos = ranges(a, b - a)
+            order = pos[np.argsort(key[pos], kind="stable")]
+            key[pos], he[pos], forward[pos] = key[order], he[order], forward[order]
+            del order, pos
     del hi
     change = np.empty(n_he, dtype=bool)
     change[:1] = True
@@ -500,7 +505,9 @@ def components(topo: Topology, n_faces: int, neighbours: np.ndarray | None = Non
 
     val = np.diff(topo.offsets)
     if len(topo.faces) == 2 * len(val) and bool((val == 2).all()):
-        return _manifold_components(topo, n_faces, neighbours)
+        found = _manifold_components(topo, n_faces, neighbours)
+        if found is not None:
+            return found
     i0 = topo.offsets[np.flatnonzero(val == 2)]
     adj = coo_matrix((np.ones(len(i0), np.int8), (topo.faces[i0], topo.faces[i0 + 1])), shape=(n_faces, n_faces))
     ncomp, labels = connected_components(adj, directed=False)
@@ -516,12 +523,13 @@ def components(topo: Topology, n_faces: int, neighbours: np.ndarray | None = Non
 
 def _manifold_components(
     topo: Topology, n_faces: int, neighbours: np.ndarray | None = None
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray] | None:
     """:func:`components` when every edge has two faces. The face graph is then each face's
     three neighbours, a symmetric CSR matrix with rows of three built without a COO
     conversion; its strongly connected components are the components, found without the
     transpose that an undirected search builds. Labels are numbered by their lowest face, as
-    an undirected search numbers them."""
+    an undirected search numbers them. None when a face has the same neighbour across two of
+    its edges (scipy 1.17's strong search does not return on a row with a repeated column)."""
     from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import connected_components
 
@@ -532,6 +540,12 @@ def _manifold_components(
         nbr = np.take(pair, topo.face_edges)  # the face across each edge: pair - self
         nbr -= np.arange(n_faces, dtype=nbr.dtype)[:, None]
         del pair
+    twice = nbr[:, 0] == nbr[:, 1]
+    twice |= nbr[:, 1] == nbr[:, 2]
+    twice |= nbr[:, 2] == nbr[:, 0]
+    if twice.any():  # two faces share two edges (the same vertices): scipy's strong search
+        return None  # loops on a row that names a neighbour twice
+    del twice
     indptr = np.arange(0, 3 * n_faces + 1, 3, dtype=nbr.dtype)
     graph = csr_matrix((np.ones(3 * n_faces), nbr.reshape(-1), indptr), shape=(n_faces, n_faces))
     ncomp, labels = connected_components(graph, directed=True, connection="strong")
