@@ -9,6 +9,7 @@ import textwrap
 
 import numpy as np
 import pytest
+import trimesh
 from common import DATA
 
 from lineart.core.errors import OptionError
@@ -108,3 +109,89 @@ def test_threads_1_starts_no_embree_worker():
     if len(os.sched_getaffinity(0)) < 2:
         pytest.skip("one usable CPU: Embree starts no worker either way")
     assert counts["1"] < counts["2"]
+
+
+def _reference_topology(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """build_topology's arrays by numpy's stable argsort of exact (lo, hi) pairs."""
+    start = faces.reshape(-1).astype(np.int64)
+    end = np.roll(faces, -1, axis=1).reshape(-1).astype(np.int64)
+    lo, hi = np.minimum(start, end), np.maximum(start, end)
+    order = np.lexsort((np.arange(len(lo)), hi, lo))
+    key = np.stack([lo[order], hi[order]], axis=1)
+    first = np.flatnonzero(np.concatenate([[True], (key[1:] != key[:-1]).any(axis=1)]))
+    face_edges = np.empty(len(lo), dtype=np.int64)
+    face_edges[order] = np.cumsum(np.isin(np.arange(len(lo)), first)) - 1
+    return key[first], np.append(first, len(lo)), order // 3, (start < end)[order], face_edges.reshape(-1, 3)
+
+
+@pytest.mark.parametrize("n_vertices", [1 << 12, 1 << 30])
+def test_build_topology_one_sort_matches_a_lexsort(n_vertices):
+    """Small ids fit the packed key whole; ids near 2**30 leave only the low bits of hi in it:
+    ids that agree in those bits and lo groups out of their order must come out exact."""
+    from lineart.mesh.model import build_topology, topology_and_neighbours
+
+    rng = np.random.default_rng(5)
+    base = rng.integers(0, 40, (3000, 3))
+    if n_vertices > 1 << 12:  # the same low 12 bits, different high bits: collisions and wraps
+        base = base * (1 << 20) + rng.integers(0, 4, (3000, 3)) * (1 << 12)
+    base[::97, 2] = base[::97, 0]  # a few faces repeat a vertex
+    t = build_topology(base, n_vertices)
+    edges, offsets, edge_faces, forward, face_edges = _reference_topology(base)
+    assert np.array_equal(t.edges, edges) and t.edges.dtype == np.int64
+    assert np.array_equal(t.offsets, offsets)
+    assert np.array_equal(t.faces, edge_faces)
+    assert np.array_equal(t.forward, forward)
+    assert np.array_equal(t.face_edges, face_edges)
+    assert topology_and_neighbours(base, n_vertices)[1] is None  # not every edge has two faces
+
+
+def test_neighbours_and_components_of_closed_shells():
+    """Three closed shells, faces shuffled: each face's neighbour across each edge, and
+    components numbered by their lowest face as an undirected search numbers them."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from lineart.mesh.model import components, topology_and_neighbours
+
+    parts = [trimesh.creation.icosphere(2), trimesh.creation.box(), trimesh.creation.icosphere(1)]
+    v = np.concatenate([p.vertices + 3.0 * i for i, p in enumerate(parts)])
+    offsets = np.cumsum([0] + [len(p.vertices) for p in parts])
+    f = np.concatenate([p.faces + o for p, o in zip(parts, offsets)])
+    f = f[np.random.default_rng(2).permutation(len(f))]
+    t, nbr = topology_and_neighbours(f, len(v))
+    assert nbr is not None and nbr.dtype == np.int32
+    for k in range(3):  # the face across edge k shares that edge
+        other = nbr[:, k]
+        assert (t.face_edges[other] == t.face_edges[:, k][:, None]).any(axis=1).all()
+        assert (other != np.arange(len(f))).all()
+    labels, closed = components(t, len(f), nbr)
+    pairs = t.faces.reshape(-1, 2)
+    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(f), len(f)))
+    assert np.array_equal(labels, connected_components(g, directed=False)[1])
+    assert labels.max() == 2 and closed.all()
+    assert np.array_equal(components(t, len(f))[0], labels)  # neighbours found again when not given
+
+
+def test_cluster_all_with_colliding_hash_bits(monkeypatch):
+    """Exact duplicates come from one sort of the hashes' high bits: when those bits agree for
+    different points the runs are sorted by the points themselves, and nothing else changes."""
+    import lineart.mesh.clean as clean
+
+    rng = np.random.default_rng(11)
+    base = rng.random((300, 3))
+    pts = base[rng.integers(0, 300, 2000)]
+    pts[::50] += 2e-7  # near, not equal
+    pts[::7, 0] = np.where(pts[::7, 0] > 0.5, -0.0, 0.0)  # -0.0 and 0.0 are one value
+    group = rng.integers(0, 2, len(pts))
+    tol = 1e-6
+    # the lowest index of each point's class, by brute force over the pairs within tol
+    d = np.linalg.norm(pts[:, None] - pts[None], axis=2)
+    adj = (d <= tol) & (group[:, None] == group[None])
+    from scipy.sparse.csgraph import connected_components
+
+    _, lab = connected_components(adj, directed=False)
+    want = np.array([np.flatnonzero(lab == lab[i]).min() for i in range(len(pts))])
+    assert np.array_equal(_cluster_all(pts, group, tol), want)
+    weak = clean._column_hash
+    monkeypatch.setattr(clean, "_column_hash", lambda cols: (weak(cols) & np.uint64(3)) << np.uint64(62))
+    assert np.array_equal(_cluster_all(pts, group, tol), want)
