@@ -505,7 +505,10 @@ def _orient(
     labels, closed = components(topo, n_faces) if (n_flipped or comps is None) else comps
     ncomp = int(labels.max()) + 1
     comp_open = np.ones(ncomp, dtype=bool)
-    comp_open[labels[closed]] = False
+    if closed.all():
+        comp_open[:] = False
+    else:
+        comp_open[labels[closed]] = False
     # signed volume about the centre (no cancellation far from the origin): v0 . (v1 x v2)
     # equals v0 . ((v1 - v0) x (v2 - v0))
     # (the cross product does not change with the centring)

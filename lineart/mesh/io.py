@@ -45,7 +45,12 @@ def _material_of(geom: Any, fallback_name: str) -> Material:
     return Material(str(name) if name else fallback_name, rgb)  # type: ignore[arg-type]
 
 
-def _flatten_scene(scene: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple[Material, ...]]:
+def _flatten_scene(
+    scene: Any, copy: bool = True
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple[Material, ...]]:
+    """Every geometry instance of ``scene`` with its transform, as one set of arrays:
+    ``(vertices, faces, face_material, part, materials)``. ``copy=False``: a scene of one
+    untransformed geometry hands over its own arrays (for a scene nothing else holds)."""
     import trimesh
 
     verts: list[np.ndarray] = []
@@ -70,7 +75,7 @@ def _flatten_scene(scene: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
         mat = _material_of(geom, str(geom_name))
         mid = materials.setdefault(mat, len(materials))
         verts.append(v)
-        faces.append(f + offset)
+        faces.append(f + offset if offset else f)
         mats.append(np.full(len(f), mid, dtype=np.int32))
         parts.append(np.full(len(f), part_id, dtype=np.int32))
         offset += len(v)
@@ -83,6 +88,8 @@ def _flatten_scene(scene: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
             np.zeros(0, np.int32),
             (Material("default"),),
         )
+    if len(faces) == 1 and not copy:
+        return verts[0], faces[0], mats[0], parts[0], tuple(materials)
     return (np.concatenate(verts), np.concatenate(faces), np.concatenate(mats), np.concatenate(parts), tuple(materials))
 
 
@@ -295,16 +302,18 @@ def read(source: Any, *, up_axis: str | None = None, max_faces: int | None = MAX
     else:
         raise MeshError(f"cannot read a mesh from a {type(source).__name__}")
     check_max_faces(name, _scene_face_count(scene), max_faces)
-    vertices, faces, face_material, part, materials = _flatten_scene(scene)
+    from_file = isinstance(source, (str, os.PathLike))  # a scene read here is ours alone: no copy
+    vertices, faces, face_material, part, materials = _flatten_scene(scene, copy=not from_file)
     if len(faces) == 0:
         if not hint and isinstance(source, (str, os.PathLike)):
             hint = _truncation_hint(path, head, ext, declared)
         raise MeshError(f"{name}: contains no triangle faces (point cloud, lines or empty scene?){hint}")
     if faces.min() < 0 or faces.max() >= len(vertices):
         raise MeshError(f"{name}: face indices out of range")
-    bad = ~np.isfinite(vertices).all(axis=1)
     notes: list[str] = []
-    if bad.any():
+    # a finite sum proves every coordinate finite (one NaN or infinity makes it NaN or infinite)
+    bad = None if np.isfinite(vertices.sum()) else ~np.isfinite(vertices).all(axis=1)
+    if bad is not None and bad.any():
         bad_face = bad[faces].any(axis=1)
         used_bad = int(bad_face.sum())
         if not drop_nan:

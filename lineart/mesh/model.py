@@ -547,7 +547,8 @@ def _manifold_components(
         return None  # loops on a row that names a neighbour twice
     del twice
     indptr = np.arange(0, 3 * n_faces + 1, 3, dtype=nbr.dtype)
-    graph = csr_matrix((np.ones(3 * n_faces), nbr.reshape(-1), indptr), shape=(n_faces, n_faces))
+    weights = np.broadcast_to(np.float64(1.0), (3 * n_faces,))  # unread by the search: no array
+    graph = csr_matrix((weights, nbr.reshape(-1), indptr), shape=(n_faces, n_faces))
     ncomp, labels = connected_components(graph, directed=True, connection="strong")
     del graph
     if ncomp == 1:
