@@ -124,16 +124,17 @@ def _reference_topology(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.n
     return key[first], np.append(first, len(lo)), order // 3, (start < end)[order], face_edges.reshape(-1, 3)
 
 
-@pytest.mark.parametrize("n_vertices", [1 << 12, 1 << 30])
+@pytest.mark.parametrize("n_vertices", [1 << 12, 1 << 30, 1 << 33])
 def test_build_topology_one_sort_matches_a_lexsort(n_vertices):
     """Small ids fit the packed key whole; ids near 2**30 leave only the low bits of hi in it:
-    ids that agree in those bits and lo groups out of their order must come out exact."""
+    ids that agree in those bits and lo groups out of their order must come out exact; ids
+    over 2**31 do not pack at all."""
     from lineart.mesh.model import build_topology, topology_and_neighbours
 
     rng = np.random.default_rng(5)
     base = rng.integers(0, 40, (3000, 3))
     if n_vertices > 1 << 12:  # the same low 12 bits, different high bits: collisions and wraps
-        base = base * (1 << 20) + rng.integers(0, 4, (3000, 3)) * (1 << 12)
+        base = base * (n_vertices >> 10) + rng.integers(0, 4, (3000, 3)) * (1 << 12)
     base[::97, 2] = base[::97, 0]  # a few faces repeat a vertex
     t = build_topology(base, n_vertices)
     edges, offsets, edge_faces, forward, face_edges = _reference_topology(base)

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from lineart.core.ragged import ranges
-from lineart.core.sorting import bits_for, sort_keys
+from lineart.core.sorting import bits_for
 from lineart.options import DEFAULTS
 
 #: Base colour of faces that have no material, linear RGB in [0, 1].
@@ -383,8 +383,8 @@ def topology_and_neighbours(faces: np.ndarray, n_vertices: int) -> tuple[Topolog
     nv = max(int(n_vertices), 1)
     n_he = 3 * n_faces
     vb, hb = bits_for(nv), bits_for(max(n_he, 1))
-    if vb + hb > 62:  # not even lo and the index fit: numpy's stable argsort of the keys
-        return _build_topology_wide(faces, nv), None
+    if vb + hb > 62 or 2 * vb > 62:  # ids too wide to pack (over 2**31 vertices): a lexsort
+        return _build_topology_wide(faces), None
     hib = min(vb, 62 - hb - vb)  # bits of hi in the packed key: all of them when they fit
     f = np.asarray(faces, dtype=np.int32 if nv < (1 << 31) else np.int64)  # half the traffic
     start_v = f.reshape(-1)
@@ -470,22 +470,23 @@ def _low_bit(a: np.ndarray) -> np.ndarray:
     return (a & 1).astype(bool)
 
 
-def _build_topology_wide(faces: np.ndarray, nv: int) -> Topology:
-    """:func:`build_topology` for vertex ids too wide to pack (:func:`sort_keys`)."""
+def _build_topology_wide(faces: np.ndarray) -> Topology:
+    """:func:`build_topology` for vertex ids too wide to pack: numpy's lexsort."""
     faces = np.asarray(faces, dtype=np.int64)
     n_faces = len(faces)
     start_v = faces.reshape(-1)
     end_v = faces[:, [1, 2, 0]].reshape(-1)
     lo = np.minimum(start_v, end_v)
     hi = np.maximum(start_v, end_v)
-    order, skey = sort_keys(lo * np.int64(nv) + hi, bits_for(nv * nv))
-    start = np.ones(len(skey), dtype=bool)
-    start[1:] = skey[1:] != skey[:-1]
+    order = np.lexsort((np.arange(len(lo)), hi, lo))
+    lo, hi = lo[order], hi[order]
+    start = np.ones(len(lo), dtype=bool)
+    start[1:] = (lo[1:] != lo[:-1]) | (hi[1:] != hi[:-1])
     first = np.flatnonzero(start)
     face_edges = np.empty(3 * n_faces, dtype=np.int64)
     face_edges[order] = np.cumsum(start) - 1
     return Topology(
-        edges=_readonly(np.stack([lo[order[first]], hi[order[first]]], axis=1)),
+        edges=_readonly(np.stack([lo[first], hi[first]], axis=1)),
         offsets=_readonly(np.append(first, len(start)).astype(np.int64)),
         faces=_readonly(order // 3),
         forward=_readonly((start_v < end_v)[order]),
