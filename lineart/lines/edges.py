@@ -241,6 +241,35 @@ FOLD_GRAZING_COS = 0.25
 FOLD_FOOTPRINTS = 6.0
 
 
+def _surely_continuous(
+    camera: Camera, tangent: np.ndarray, vn: np.ndarray, c0: np.ndarray, c1: np.ndarray, cos: np.ndarray
+) -> np.ndarray:
+    """(N,) bool: edges whose fold test (:func:`_folds`) is sure to find the surface continuous,
+    decided without projecting anything, so that only the others are tested.
+
+    ``tangent`` (N, 3) edge vectors, ``vn`` (N, 3) unit vectors from the edge midpoints to the
+    viewer, ``c0``, ``c1`` (N,) ``|n . vn|`` of the two faces, ``cos`` (N,) cosine between their
+    normals. A probe ray half a pixel off the edge's image hits a face plane at a point ``P``
+    within half a footprint of the plane through the eye and the edge, so at most
+    ``0.5 foot g / c`` from the edge inside that face (``g = |vn x t|``, ``t`` the unit tangent);
+    the other plane lies ``sin(angle) * that`` away from ``P``, which along the ray (whose
+    cosine with the other normal is at least ``c' - delta``, ``delta`` the half-pixel angle) is
+    a gap of at most ``0.5 foot g sin / (c (c' - delta))``. Where that bound is at most half
+    of :data:`FOLD_FOOTPRINTS` footprints for one of the two rays the full test would find a
+    gap within the limit; the factor 2 keeps rounding from ever deciding."""
+    tt = np.einsum("ij,ij->i", tangent, tangent)
+    tv = np.einsum("ij,ij->i", tangent, vn)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g = np.sqrt(np.maximum(0.0, 1.0 - tv * tv / tt))
+    sin = np.sqrt(np.maximum(0.0, 1.0 - cos * cos)) + 1e-7  # an upper bound despite rounding
+    delta = 0.5 / camera.scale if camera.perspective else 0.0
+    lhs = sin * g  # bound <= FOLD_FOOTPRINTS / 2  <=>  sin g <= FOLD_FOOTPRINTS c (c' - delta)
+    with np.errstate(invalid="ignore"):
+        sure1 = (c0 > delta) & (c1 > 0) & (lhs <= FOLD_FOOTPRINTS * c1 * (c0 - delta))
+        sure0 = (c1 > delta) & (c0 > 0) & (lhs <= FOLD_FOOTPRINTS * c0 * (c1 - delta))
+    return (sure0 | sure1) & np.isfinite(lhs)
+
+
 def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -> np.ndarray:
     """(N,) bool: edges between two faces seen from one side whose image shows a depth jump
     (see module docstring)."""
@@ -253,7 +282,9 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
     c0 = np.abs(np.einsum("ij,ij->i", normals[pair[:, 0]], vn))
     c1 = np.abs(np.einsum("ij,ij->i", normals[pair[:, 1]], vn))
     out = np.zeros(len(edge_ids), dtype=bool)
-    idx = np.flatnonzero(np.minimum(c0, c1) < FOLD_GRAZING_COS)
+    maybe = np.minimum(c0, c1) < FOLD_GRAZING_COS
+    maybe &= ~_surely_continuous(camera, b - a, vn, c0, c1, mesh.edge_pairs.cos[edge_ids])
+    idx = np.flatnonzero(maybe)
     if len(idx) == 0:
         return out
     e, a, b, mid, f = e[idx], a[idx], b[idx], mid[idx], pair[idx]
