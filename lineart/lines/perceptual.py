@@ -15,6 +15,7 @@ import numpy as np
 
 from lineart.core.camera import Camera
 from lineart.core.clipping import lam_from_image
+from lineart.core.proximity import points_near_segments
 from lineart.core.tolerances import COPLANAR_DEG, DEPTH_JUMP_FOOTPRINTS
 from lineart.lines.edges import EdgeSet, EdgeType
 from lineart.lines.visibility import Occluder, Pieces
@@ -152,8 +153,6 @@ def drop_redundant_folds(strokes: Pieces, tol_px: float = 3.0) -> Pieces:
     that their edges pass the fold test too; drawn, they would double the outline a pixel
     inside it. A fold that continues a silhouette (past a cusp) touches it only at one end and
     is kept: the test is on the piece's midpoint and both ends."""
-    import shapely
-
     fold = (
         (strokes.qi == 0)
         & ((strokes.types & int(EdgeType.FOLD)) != 0)
@@ -163,16 +162,13 @@ def drop_redundant_folds(strokes: Pieces, tol_px: float = 3.0) -> Pieces:
     fi, si = np.flatnonzero(fold), np.flatnonzero(sil)
     if len(fi) == 0 or len(si) == 0:
         return strokes
-    tree = shapely.STRtree(shapely.linestrings(strokes.px[si]))
-    close = np.zeros(len(fi), dtype=bool)
-    probes = (strokes.px[fi, 0], 0.5 * (strokes.px[fi, 0] + strokes.px[fi, 1]), strokes.px[fi, 1])
-    hits = []
-    for pt in probes:
-        q, _ = tree.query(shapely.points(pt), predicate="dwithin", distance=tol_px)
-        h = np.zeros(len(fi), dtype=bool)
-        h[q] = True
-        hits.append(h)
-    close = hits[0] & hits[1] & hits[2]
+    px, segs = strokes.px, strokes.px[si]
+    close = np.ones(len(fi), dtype=bool)
+    for probe in (lambda f: px[f, 0], lambda f: 0.5 * (px[f, 0] + px[f, 1]), lambda f: px[f, 1]):
+        live = np.flatnonzero(close)  # a piece is close when all three probes are: stop at a miss
+        q, _ = points_near_segments(probe(fi[live]), segs, tol_px)
+        close[:] = False
+        close[live[q]] = True
     keep = np.ones(len(strokes), dtype=bool)
     keep[fi[close]] = False
     return strokes.select(keep)
@@ -423,8 +419,6 @@ def drop_redundant_bevels(mesh: Mesh, strokes: Pieces, tol_px: float = 1.5) -> P
 
 
 def _drop_alongside(mesh: Mesh, strokes: Pieces, kind: EdgeType, against: EdgeType, tol_px: float) -> Pieces:
-    import shapely
-
     vis = strokes.qi == 0
     strong = int(EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.CREASE) & ~int(against)
     cand = np.flatnonzero(vis & ((strokes.types & int(kind)) != 0) & ((strokes.types & strong) == 0))
@@ -432,18 +426,17 @@ def _drop_alongside(mesh: Mesh, strokes: Pieces, kind: EdgeType, against: EdgeTy
     if len(cand) == 0 or len(other) == 0:
         return strokes
     cos = np.where(strokes.edge >= 0, mesh.edge_pairs.cos[np.maximum(strokes.edge, 0)], 1.0)
-    tree = shapely.STRtree(shapely.linestrings(strokes.px[other]))
-    near = None
-    for pt in (strokes.px[cand, 0], 0.5 * (strokes.px[cand, 0] + strokes.px[cand, 1]), strokes.px[cand, 1]):
-        q, t = tree.query(shapely.points(pt), predicate="dwithin", distance=tol_px)
-        # a neighbour that turns more (smaller cosine; ties: the lower edge id) wins
-        o, b = other[t], cand[q]
-        sharper = (strokes.edge[o] != strokes.edge[b]) & (
-            (cos[o] < cos[b]) | ((cos[o] == cos[b]) & (strokes.edge[o] < strokes.edge[b]))
-        )
-        hit = np.zeros(len(cand), dtype=bool)
-        hit[q[sharper]] = True
-        near = hit if near is None else near & hit
+    n = len(cand)
+    probes = np.concatenate([strokes.px[cand, 0], 0.5 * (strokes.px[cand, 0] + strokes.px[cand, 1]), strokes.px[cand, 1]])
+    q, t = points_near_segments(probes, strokes.px[other], tol_px)
+    # a neighbour that turns more (smaller cosine; ties: the lower edge id) wins
+    o, b = other[t], cand[q % n]
+    sharper = (strokes.edge[o] != strokes.edge[b]) & (
+        (cos[o] < cos[b]) | ((cos[o] == cos[b]) & (strokes.edge[o] < strokes.edge[b]))
+    )
+    hit = np.zeros(3 * n, dtype=bool)
+    hit[q[sharper]] = True
+    near = hit[:n] & hit[n : 2 * n] & hit[2 * n :]
     keep = np.ones(len(strokes), dtype=bool)
     keep[cand[near]] = False
     return strokes.select(keep)

@@ -1,0 +1,191 @@
+"""Image-space proximity on a uniform grid, linear in the input: which points lie within a
+distance of which segments (:func:`points_near_segments`), and which segments may come within a
+distance of each other (:func:`segment_pairs`).
+
+A shapely ``STRtree`` answers the same questions one GEOS call per query geometry; these do it
+in a handful of vectorized passes. Long segments are cut, for the grid only, into pieces about
+one cell long, so a diagonal segment is entered in the cells along it, not in every cell of its
+bounding box. Units are whatever the coordinates are in (pixels, here).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lineart.core.ragged import ranges
+
+
+def _cell_size(segs: np.ndarray, tol: float) -> float:
+    """A cell about twice the tolerance and no smaller than a typical segment."""
+    ext = np.abs(segs[:, 1] - segs[:, 0]).max(axis=1) if len(segs) else np.zeros(1)
+    h = max(2.0 * float(tol), float(np.median(ext)) if len(ext) else 0.0)
+    if not (np.isfinite(h) and h > 0):
+        h = 1.0
+    return h
+
+
+def _pieces(segs: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Segments cut into pieces at most ``h`` long (in each coordinate): ``(parent (P,), lo (P,
+    2), hi (P, 2))`` the pieces' bounding boxes."""
+    a, b = segs[:, 0], segs[:, 1]
+    n = np.maximum(1, np.ceil(np.abs(b - a).max(axis=1) / h)).astype(np.int64)
+    parent = np.repeat(np.arange(len(segs)), n)
+    k = np.arange(len(parent)) - np.repeat(np.cumsum(n) - n, n)
+    nn = n[parent].astype(np.float64)
+    d = (b - a)[parent]
+    p0 = a[parent] + (k / nn)[:, None] * d
+    p1 = a[parent] + ((k + 1) / nn)[:, None] * d
+    return parent, np.minimum(p0, p1), np.maximum(p0, p1)
+
+
+def _cell_table(
+    parent: np.ndarray, lo: np.ndarray, hi: np.ndarray, origin: np.ndarray, h: float, ny: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The grid cells the boxes ``lo``..``hi`` (P, 2) of pieces of segments ``parent`` (P,)
+    touch, one entry per (cell, segment): ``(cell key (K,) ascending, segment (K,))``."""
+    box, key = _entries(lo, hi, origin, h, ny)
+    seg = parent[box]
+    n_seg = int(parent.max()) + 1 if len(parent) else 1
+    if len(key) and int(key.max()) < (1 << 62) // n_seg:
+        order = np.argsort(key * n_seg + seg)
+    else:
+        order = np.lexsort((seg, key))
+    key, seg = key[order], seg[order]
+    first = np.ones(len(key), dtype=bool)
+    first[1:] = (key[1:] != key[:-1]) | (seg[1:] != seg[:-1])
+    return key[first], seg[first]
+
+
+def _entries(lo: np.ndarray, hi: np.ndarray, origin: np.ndarray, h: float, ny: int) -> tuple[np.ndarray, np.ndarray]:
+    """Every grid cell each box ``lo``..``hi`` (P, 2) touches: ``(box (K,), cell key (K,))``."""
+    c0 = np.floor((lo - origin) / h).astype(np.int64)
+    c1 = np.floor((hi - origin) / h).astype(np.int64)
+    wx = c1[:, 0] - c0[:, 0] + 1
+    wy = c1[:, 1] - c0[:, 1] + 1
+    count = wx * wy
+    box = np.repeat(np.arange(len(lo)), count)
+    k = np.arange(len(box)) - np.repeat(np.cumsum(count) - count, count)
+    w = wy[box]
+    cx = c0[box, 0] + k // w
+    cy = c0[box, 1] + k % w
+    return box, cx * ny + cy
+
+
+def points_near_segments(points: np.ndarray, segs: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs ``(point (M,), segment (M,))`` with the point at most ``tol`` from the segment,
+    ascending by point then segment. ``points`` (N, 2), ``segs`` (S, 2, 2).
+
+    The distance is computed as GEOS computes point-to-segment distances (the foot parameter,
+    then the end distance or the perpendicular one), so the pairs are those of shapely's
+    ``STRtree.query(points, predicate="dwithin", distance=tol)`` on two-point linestrings.
+    Non-finite coordinates are never near anything."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    segs = np.asarray(segs, dtype=np.float64).reshape(-1, 2, 2)
+    empty = np.zeros(0, dtype=np.int64)
+    pok = np.flatnonzero(np.isfinite(points).all(axis=1))
+    sok = np.flatnonzero(np.isfinite(segs).all(axis=(1, 2)))
+    if len(pok) == 0 or len(sok) == 0 or not tol >= 0:
+        return empty, empty
+    pts, sg = points[pok], segs[sok]
+    h = _cell_size(sg, tol)
+    parent, lo, hi = _pieces(sg, h)
+    pad = float(tol) + 1e-9 * h  # boxes grown by the tolerance (and a hair, for the cut points)
+    lo -= pad
+    hi += pad
+    origin = np.minimum(lo.min(axis=0), pts.min(axis=0))
+    top = np.maximum(hi.max(axis=0), pts.max(axis=0))
+    ny = int(np.floor((top[1] - origin[1]) / h)) + 2
+    key, cell_seg = _cell_table(parent, lo, hi, origin, h, ny)
+    c = np.floor((pts - origin) / h).astype(np.int64)
+    pkey = c[:, 0] * ny + c[:, 1]
+    first = np.searchsorted(key, pkey, side="left")
+    count = np.searchsorted(key, pkey, side="right") - first
+    # each point lies in one cell, each segment is entered once per cell: no pair twice
+    pi = np.repeat(np.arange(len(pts)), count)
+    si = cell_seg[ranges(first, count)]
+    if len(pi) == 0:
+        return empty, empty
+    cols = [np.take(np.ascontiguousarray(pts[:, k]), pi) for k in (0, 1)]
+    cols += [np.take(np.ascontiguousarray(sg[:, e, k]), si) for e in (0, 1) for k in (0, 1)]
+    near = _distance(*cols) <= tol
+    return pok[pi[near]], sok[si[near]]
+
+
+def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N,) distances of points ``p`` to segments ``a -> b`` (all (N, 2)), by GEOS's formula
+    (``Distance::pointToSegment``), operation for operation."""
+    return _distance(p[:, 0], p[:, 1], a[:, 0], a[:, 1], b[:, 0], b[:, 1])
+
+
+def _distance(
+    px: np.ndarray, py: np.ndarray, ax: np.ndarray, ay: np.ndarray, bx: np.ndarray, by: np.ndarray
+) -> np.ndarray:
+    """:func:`point_segment_distance` on coordinate columns (N,) each, few temporaries."""
+    ux = bx - ax
+    uy = by - ay
+    len2 = ux * ux
+    len2 += uy * uy
+    dxa = px - ax  # p - a
+    dya = py - ay
+    r = dxa * ux
+    t = dya * uy
+    r += t
+    # s = ((ay - py) ux - (ax - px) uy) / len2, with (ay - py) = -dya and (ax - px) = -dxa exactly
+    s = np.multiply(dya, ux, out=t)
+    s -= dxa * uy
+    da = dxa * dxa
+    da += np.multiply(dya, dya, out=dya)
+    np.sqrt(da, out=da)
+    dxb = np.subtract(px, bx, out=dxa)
+    dyb = np.subtract(py, by, out=ux)
+    db = np.multiply(dxb, dxb, out=dxb)
+    db += np.multiply(dyb, dyb, out=dyb)
+    np.sqrt(db, out=db)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r /= len2
+        s /= len2
+        np.abs(s, out=s)
+        s *= np.sqrt(len2, out=uy)
+    same = (ax == bx) & (ay == by)
+    np.copyto(s, db, where=r >= 1.0)
+    np.copyto(s, da, where=same | (r <= 0.0))
+    return s
+
+
+def segment_pairs(a: np.ndarray, b: np.ndarray, pad: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs ``(i (M,), j (M,))`` of segments ``a[i]`` (N, 2, 2) and ``b[j]`` (S, 2, 2) that may
+    come within ``pad`` of each other (in each coordinate): every such pair is there, each once
+    (ascending by ``i`` then ``j``), among others whose pieces' grown bounding boxes share a
+    cell. Non-finite segments pair with nothing."""
+    a = np.asarray(a, dtype=np.float64).reshape(-1, 2, 2)
+    b = np.asarray(b, dtype=np.float64).reshape(-1, 2, 2)
+    empty = np.zeros(0, dtype=np.int64)
+    aok = np.flatnonzero(np.isfinite(a).all(axis=(1, 2)))
+    bok = np.flatnonzero(np.isfinite(b).all(axis=(1, 2)))
+    if len(aok) == 0 or len(bok) == 0:
+        return empty, empty
+    sa, sb = a[aok], b[bok]
+    h = _cell_size(np.concatenate([sa, sb]), pad)
+    pa, lo_a, hi_a = _pieces(sa, h)
+    pb, lo_b, hi_b = _pieces(sb, h)
+    grow = float(pad) + 1e-9 * h  # the cut points are rounded: grow the boxes by a hair more
+    lo_a -= grow
+    hi_a += grow
+    origin = np.minimum(lo_a.min(axis=0), lo_b.min(axis=0))
+    top = np.maximum(hi_a.max(axis=0), hi_b.max(axis=0))
+    ny = int(np.floor((top[1] - origin[1]) / h)) + 2
+    box_a, key_a = _entries(lo_a, hi_a, origin, h, ny)
+    box_b, key_b = _entries(lo_b, hi_b, origin, h, ny)
+    order = np.argsort(key_b, kind="stable")
+    key_b, seg_b = key_b[order], pb[box_b[order]]
+    first = np.searchsorted(key_b, key_a, side="left")
+    count = np.searchsorted(key_b, key_a, side="right") - first
+    i = np.repeat(pa[box_a], count)
+    j = seg_b[ranges(first, count)]
+    if len(i) == 0:
+        return empty, empty
+    pair = np.unique(i * np.int64(len(sb)) + j)
+    return aok[pair // len(sb)], bok[pair % len(sb)]
+
+
+__all__ = ["points_near_segments", "point_segment_distance", "segment_pairs"]
