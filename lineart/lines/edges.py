@@ -180,6 +180,70 @@ def _wedge_pairs(mesh: Mesh, camera: Camera, edge_ids: np.ndarray) -> tuple[np.n
     return pair, wedge, silhouette
 
 
+@dataclass(frozen=True)
+class _Statics:
+    """View-independent per-edge data of a mesh at one crease angle (cached per mesh).
+
+    ``flags`` (E,) uint8: :data:`_CONSISTENT` (two faces wound consistently), :data:`_FLIPPED`
+    (two faces wound inconsistently); ``types`` (E,) uint8 the view-independent type bits
+    (``BORDER``, ``CREASE``, ``MATERIAL``); ``drawn`` (E,) uint8, 1 where the edge is a
+    candidate from any camera (one of those types, or non-manifold); ``nonman`` (M,) int64 the
+    non-manifold edges; ``reach`` (F,) float32 the longest edge of each face, rounded up."""
+
+    flags: np.ndarray
+    types: np.ndarray
+    drawn: np.ndarray
+    nonman: np.ndarray
+    reach: np.ndarray
+
+
+_CONSISTENT = np.uint8(1)
+_FLIPPED = np.uint8(2)
+#: Per-face code bits of one view (see :func:`classify`).
+_FRONT, _SEEN, _GRAZING = np.uint8(1), np.uint8(2), np.uint8(4)
+
+
+def _face_reach(mesh: Mesh) -> np.ndarray:
+    """(F,) float32: each face's longest edge, world units, rounded up (chunked: no (F, 3, 3)
+    temporaries)."""
+    V, F = mesh.vertices, mesh.faces
+    out = np.empty(len(F), dtype=np.float32)
+    step = 1 << 18
+    for s in range(0, len(F), step):
+        f = F[s : s + step]
+        p = [V[f[:, k]] for k in range(3)]
+        longest = np.zeros(len(f))
+        for i, j in ((0, 1), (1, 2), (2, 0)):
+            d = p[j] - p[i]
+            np.maximum(longest, np.sqrt(np.einsum("ij,ij->i", d, d)), out=longest)
+        out[s : s + step] = np.nextafter(longest.astype(np.float32), np.float32(np.inf))
+    return out
+
+
+def _statics(mesh: Mesh, crease_deg: float) -> _Statics:
+    from lineart.lines.cache import cached
+
+    def reach() -> np.ndarray:
+        return _face_reach(mesh)
+
+    def make() -> _Statics:
+        pairs = mesh.edge_pairs
+        val = mesh.edge_valence
+        two = pairs.f1 >= 0
+        flags = np.where(two & pairs.consistent, _CONSISTENT, np.uint8(0))
+        flags[two & ~pairs.consistent] = _FLIPPED
+        cos_crease = math.cos(math.radians(crease_deg))
+        types = np.where(val == 1, np.uint8(EdgeType.BORDER), np.uint8(0))
+        types[two & (pairs.cos <= cos_crease + 1e-12)] |= np.uint8(EdgeType.CREASE)  # slack: exact angles
+        types[pairs.diff_material] |= np.uint8(EdgeType.MATERIAL)
+        drawn = (types != 0).view(np.uint8)
+        nonman = np.flatnonzero(val >= 3)
+        drawn[nonman] = 1
+        return _Statics(flags, types, drawn, nonman, cached(mesh, "face_reach", reach))
+
+    return cached(mesh, ("classify", float(crease_deg)), make)
+
+
 def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg, *, cull: bool = True) -> EdgeSet:
     """Classify every edge of ``mesh`` for ``camera``; keep those of a drawn type.
 
@@ -187,38 +251,39 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
     (Blender's crease setting is 180 minus this). ``cull``: drop edges whose deciding faces are
     both back-facing on a closed, consistently wound component whose bounding box does not hold
     the eye (they cannot be visible); pass ``False`` to keep them (``--hidden``).
-    The view-independent part (face pairs, normal angles, materials) is cached on the mesh.
+    The view-independent part (face pairs, normal angles, materials, static types) is cached
+    per mesh; a view costs a few passes over the faces and two byte gathers per edge.
     """
+    st = _statics(mesh, crease_deg)
     pairs = mesh.edge_pairs
-    val = mesh.edge_valence
     dot, dist = _facing_dots(mesh, camera)
     front = dot > 1e-9 * (mesh.scale if camera.perspective else 1.0)
-    f0, f1 = pairs.f0, pairs.f1
-    two = f1 >= 0
-    g1 = np.where(two, f1, f0)
-    fr0, fr1 = front[f0], front[g1]
-    cos_crease = math.cos(math.radians(crease_deg))
-    # manifold: silhouette where facing differs (same facing if the winding is inconsistent)
-    sil = two & ((fr0 != fr1) == pairs.consistent)
-    crease = two & (pairs.cos <= cos_crease + 1e-12)  # slack: exact threshold angles are stable
-    border = val == 1
-    # folds need a grazing face: test only edges between two faces seen from the same side
-    # (front-front, or back-back on open surfaces, which are seen from behind) with one
+    f0, f1 = pairs.f0, pairs.f1  # f1 is -1 where there is no second face: masked by the flags
+    # per face: front-facing, seen (front, or any side of an open surface, seen from behind),
+    # grazing (seen, more obliquely than FOLD_GRAZING_COS): folds need a grazing face
     seen = front | ~mesh.face_closed
-    grazing = seen & (np.abs(dot) < FOLD_GRAZING_COS * dist)
-    maybe_fold = two & (fr0 == fr1) & seen[f0] & seen[g1] & ~sil & (grazing[f0] | grazing[g1])
-    nonman = np.flatnonzero(val >= 3)
-    cand = np.flatnonzero(sil | crease | border | pairs.diff_material | maybe_fold | (val >= 3))
-    types = np.zeros(len(cand), dtype=np.uint8)
-    types[border[cand]] |= np.uint8(EdgeType.BORDER)
-    types[sil[cand]] |= np.uint8(EdgeType.SILHOUETTE)
-    types[crease[cand]] |= np.uint8(EdgeType.CREASE)
-    types[pairs.diff_material[cand]] |= np.uint8(EdgeType.MATERIAL)
+    code = front.view(np.uint8) | (seen.view(np.uint8) << 1)
+    code |= (seen & (np.abs(dot) < FOLD_GRAZING_COS * dist)).view(np.uint8) << 2
+    c0 = code[f0]
+    c1 = code[f1]
+    differ = (c0 ^ c1) & _FRONT
+    # manifold: silhouette where facing differs (same facing if the winding is inconsistent)
+    sil = ((st.flags & _CONSISTENT) & differ) | ((st.flags >> 1) & (differ ^ _FRONT))
+    # fold candidates: two faces wound alike, facing alike, both seen, one grazing
+    both = c0 & c1
+    maybe_fold = (st.flags & _CONSISTENT) & (differ ^ _FRONT) & (both >> 1) & ((c0 | c1) >> 2)
+    del c0, c1, both, differ
+    cand = np.flatnonzero(st.drawn | sil | maybe_fold)
+    types = st.types[cand]
+    types |= sil[cand] * np.uint8(EdgeType.SILHOUETTE)
     wedge = np.stack([f0[cand], f1[cand]], axis=1)
     mf = np.flatnonzero(maybe_fold[cand])
     if len(mf):
+        mf = mf[_maybe_folds(camera, dot, dist, st.reach, pairs.cos[cand[mf]], wedge[mf])]
+    if len(mf):
         is_fold = _folds(mesh, camera, cand[mf], wedge[mf])
         types[mf[is_fold]] |= np.uint8(EdgeType.FOLD)
+    nonman = st.nonman
     if len(nonman):
         pos = np.searchsorted(cand, nonman)
         pair, wangle, nsil = _wedge_pairs(mesh, camera, nonman)
@@ -233,6 +298,39 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
     if cull:
         keep &= ~_cullable(mesh, camera, wedge, front)
     return EdgeSet(edge=cand[keep], types=types[keep], wedge=wedge[keep], front=front, crease_deg=float(crease_deg))
+
+
+def _maybe_folds(
+    camera: Camera, dot: np.ndarray, dist: np.ndarray, reach: np.ndarray, cos: np.ndarray, pair: np.ndarray
+) -> np.ndarray:
+    """(N,) bool: fold candidates (face pairs ``pair`` (N, 2), cosine ``cos`` (N,) between
+    their normals) that :func:`_folds` may find to be folds, from per-face data alone.
+
+    ``|n . v|`` at the edge's midpoint (what :func:`_folds` tests) differs from its value at the
+    face's first vertex (``|dot| / dist``) by at most ``eps = reach / (dist - reach)`` (the unit
+    view vector turns by at most that between two points of the face), so an edge whose faces
+    are both surely not grazing there, or whose fold bound (:func:`_surely_continuous`, with
+    ``g <= 1``) is surely met, is no fold; the rest go to the exact test."""
+    n = len(pair)
+    lo = np.empty((2, n))
+    for k in (0, 1):
+        f = pair[:, k]
+        d = dist[f]
+        c = np.abs(dot[f]) / d
+        if camera.perspective:
+            r = reach[f].astype(np.float64)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                eps = np.where(d > 2.0 * r, r / (d - r), np.inf)
+        else:
+            eps = np.zeros(n)
+        lo[k] = c - eps - 1e-12  # rounding of both sides
+    not_grazing = np.minimum(lo[0], lo[1]) >= FOLD_GRAZING_COS
+    sin = np.sqrt(np.maximum(0.0, 1.0 - cos * cos)) + 1e-7
+    delta = 0.5 / camera.scale if camera.perspective else 0.0
+    with np.errstate(invalid="ignore"):
+        sure = (lo[0] > delta) & (lo[1] > 0) & (sin <= FOLD_FOOTPRINTS * lo[1] * (lo[0] - delta))
+        sure |= (lo[1] > delta) & (lo[0] > 0) & (sin <= FOLD_FOOTPRINTS * lo[0] * (lo[1] - delta))
+    return ~(not_grazing | sure)
 
 
 #: Faces seen more obliquely than this (cosine between normal and view) may show a fold.
