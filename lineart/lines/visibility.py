@@ -34,6 +34,7 @@ import numpy as np
 
 from lineart.core.camera import Camera
 from lineart.core.clipping import clip_to_view, lam_from_image
+from lineart.core.proximity import segment_pairs
 from lineart.core.timing import Clock
 from lineart.core.tolerances import GRAZE_FOOTPRINTS
 from lineart.lines.edges import OCCLUDING_TYPES, EdgeSet, primary_layer
@@ -345,6 +346,10 @@ def _event_splits(
     return c[inside], lam[inside]
 
 
+#: Tolerance of the crossing test of candidate images with occluding contours, pixels.
+CROSS_TOL_PX = 1e-6
+
+
 def segment_crossings(
     a0: np.ndarray, a1: np.ndarray, b0: np.ndarray, b1: np.ndarray, tol_px: float = 1e-6
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -370,6 +375,12 @@ def segment_crossings(
 def _near_cuts(mesh: Mesh, camera: Camera, near: float) -> np.ndarray:
     """(S, 2, 2) pixel segments where faces crossing the near plane are cut by it: the edge of
     their visible part, an occluding boundary in the image like a silhouette."""
+    # depth is linear: if every corner of the bounding box lies beyond the near plane (with a
+    # margin far above rounding), so does every vertex, and nothing is cut
+    lo, hi = mesh.bounds
+    corners = np.stack(np.meshgrid(*zip(lo, hi), indexing="ij"), -1).reshape(-1, 3)
+    if camera.camera_coords(corners)[:, 2].min() >= near + 1e-9 * mesh.scale:
+        return np.zeros((0, 2, 2))
     depth = camera.camera_coords(mesh.vertices)[:, 2]
     if depth.min() >= near:
         return np.zeros((0, 2, 2))
@@ -406,13 +417,12 @@ def _crossings(
     persp: bool,
     extra: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Crossings of candidate images with occluding-contour images (STR-tree over bounding boxes,
-    then an exact segment test with a 1e-6 px tolerance; a contour ending on a candidate counts).
+    """Crossings of candidate images with occluding-contour images (pairs from a grid, those
+    whose bounding boxes meet, then an exact segment test with a :data:`CROSS_TOL_PX`
+    tolerance; a contour ending on a candidate counts).
     ``extra`` (S, 2, 2): more occluding boundaries in pixels (near-plane cuts).
 
     Returns ``(candidate index (M,), edge parameter (M,))`` of interior split points."""
-    import shapely
-
     occ = np.flatnonzero((types & int(OCCLUDING_TYPES)) != 0)
     n_extra = 0 if extra is None else len(extra)
     if (len(occ) == 0 and n_extra == 0) or len(types) == 0:
@@ -422,9 +432,13 @@ def _crossings(
     S = segs[occ] if n_extra == 0 else np.concatenate([segs[occ], extra])
     s_id = np.concatenate([occ, np.full(n_extra, -1, dtype=np.int64)])
     s_ev = np.concatenate([ev[occ], np.full((n_extra, 2), -2, dtype=np.int64)])
-    tree = shapely.STRtree(shapely.linestrings(S))
-    qi, si = tree.query(shapely.linestrings(segs))  # bounding-box candidates
-    keep = qi != s_id[si]
+    # the pairs whose bounding boxes meet (those of an STR-tree query), that can cross within
+    # the segment test's tolerance: from a grid, then the exact box test
+    qi, si = segment_pairs(segs, S, pad=CROSS_TOL_PX * 4)
+    lo_q, hi_q = np.minimum(P0[qi], P1[qi]), np.maximum(P0[qi], P1[qi])
+    lo_s, hi_s = np.minimum(S[si, 0], S[si, 1]), np.maximum(S[si, 0], S[si, 1])
+    keep = (lo_q <= hi_s).all(axis=1) & (lo_s <= hi_q).all(axis=1)
+    keep &= qi != s_id[si]
     # segments sharing a mesh vertex meet only there (unless collinear): skip them
     e_q, e_s = ev[qi], s_ev[si]
     sv = ((e_q[:, 0] == e_s[:, 0]) | (e_q[:, 0] == e_s[:, 1]) | (e_q[:, 1] == e_s[:, 0]) | (e_q[:, 1] == e_s[:, 1])) & (
@@ -432,7 +446,7 @@ def _crossings(
     )
     keep &= ~sv
     qi, si = qi[keep], si[keep]
-    ok, s = segment_crossings(P0[qi], P1[qi], S[si, 0], S[si, 1])
+    ok, s = segment_crossings(P0[qi], P1[qi], S[si, 0], S[si, 1], CROSS_TOL_PX)
     qi, s = qi[ok], s[ok]
     lam = L0[qi] + lam_from_image(s, Z0[qi], Z1[qi], persp) * (L1[qi] - L0[qi])
     return qi, lam
