@@ -1,11 +1,11 @@
 """Image-space proximity on a uniform grid, linear in the input: which points lie within a
-distance of which segments (:func:`points_near_segments`), and which segments may come within a
-distance of each other (:func:`segment_pairs`).
+distance of which segments (:func:`points_near_segments`).
 
-A shapely ``STRtree`` answers the same questions one GEOS call per query geometry; these do it
-in a handful of vectorized passes. Long segments are cut, for the grid only, into pieces about
-one cell long, so a diagonal segment is entered in the cells along it, not in every cell of its
-bounding box. Units are whatever the coordinates are in (pixels, here).
+A shapely ``STRtree`` ``dwithin`` query answers the same question with one GEOS distance call
+per candidate pair; this does it in a handful of vectorized passes. Long segments are cut, for
+the grid only, into pieces about one cell long, so a diagonal segment is entered in the cells
+along it, not in every cell of its bounding box. Units are whatever the coordinates are in
+(pixels, here).
 """
 
 from __future__ import annotations
@@ -17,7 +17,8 @@ from lineart.core.ragged import ranges
 
 def _cell_size(segs: np.ndarray, tol: float) -> float:
     """A cell about twice the tolerance and no smaller than a typical segment."""
-    ext = np.abs(segs[:, 1] - segs[:, 0]).max(axis=1) if len(segs) else np.zeros(1)
+    d = segs[:, 1] - segs[:, 0]
+    ext = np.maximum(np.abs(d[:, 0]), np.abs(d[:, 1]))
     h = max(2.0 * float(tol), float(np.median(ext)) if len(ext) else 0.0)
     if not (np.isfinite(h) and h > 0):
         h = 1.0
@@ -28,11 +29,12 @@ def _pieces(segs: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndar
     """Segments cut into pieces at most ``h`` long (in each coordinate): ``(parent (P,), lo (P,
     2), hi (P, 2))`` the pieces' bounding boxes."""
     a, b = segs[:, 0], segs[:, 1]
-    n = np.maximum(1, np.ceil(np.abs(b - a).max(axis=1) / h)).astype(np.int64)
+    d = b - a
+    n = np.maximum(1, np.ceil(np.maximum(np.abs(d[:, 0]), np.abs(d[:, 1])) / h)).astype(np.int64)
     parent = np.repeat(np.arange(len(segs)), n)
     k = np.arange(len(parent)) - np.repeat(np.cumsum(n) - n, n)
     nn = n[parent].astype(np.float64)
-    d = (b - a)[parent]
+    d = d[parent]
     p0 = a[parent] + (k / nn)[:, None] * d
     p1 = a[parent] + ((k + 1) / nn)[:, None] * d
     return parent, np.minimum(p0, p1), np.maximum(p0, p1)
@@ -152,40 +154,4 @@ def _distance(
     return s
 
 
-def segment_pairs(a: np.ndarray, b: np.ndarray, pad: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """Pairs ``(i (M,), j (M,))`` of segments ``a[i]`` (N, 2, 2) and ``b[j]`` (S, 2, 2) that may
-    come within ``pad`` of each other (in each coordinate): every such pair is there, each once
-    (ascending by ``i`` then ``j``), among others whose pieces' grown bounding boxes share a
-    cell. Non-finite segments pair with nothing."""
-    a = np.asarray(a, dtype=np.float64).reshape(-1, 2, 2)
-    b = np.asarray(b, dtype=np.float64).reshape(-1, 2, 2)
-    empty = np.zeros(0, dtype=np.int64)
-    aok = np.flatnonzero(np.isfinite(a).all(axis=(1, 2)))
-    bok = np.flatnonzero(np.isfinite(b).all(axis=(1, 2)))
-    if len(aok) == 0 or len(bok) == 0:
-        return empty, empty
-    sa, sb = a[aok], b[bok]
-    h = _cell_size(np.concatenate([sa, sb]), pad)
-    pa, lo_a, hi_a = _pieces(sa, h)
-    pb, lo_b, hi_b = _pieces(sb, h)
-    grow = float(pad) + 1e-9 * h  # the cut points are rounded: grow the boxes by a hair more
-    lo_a -= grow
-    hi_a += grow
-    origin = np.minimum(lo_a.min(axis=0), lo_b.min(axis=0))
-    top = np.maximum(hi_a.max(axis=0), hi_b.max(axis=0))
-    ny = int(np.floor((top[1] - origin[1]) / h)) + 2
-    box_a, key_a = _entries(lo_a, hi_a, origin, h, ny)
-    box_b, key_b = _entries(lo_b, hi_b, origin, h, ny)
-    order = np.argsort(key_b, kind="stable")
-    key_b, seg_b = key_b[order], pb[box_b[order]]
-    first = np.searchsorted(key_b, key_a, side="left")
-    count = np.searchsorted(key_b, key_a, side="right") - first
-    i = np.repeat(pa[box_a], count)
-    j = seg_b[ranges(first, count)]
-    if len(i) == 0:
-        return empty, empty
-    pair = np.unique(i * np.int64(len(sb)) + j)
-    return aok[pair // len(sb)], bok[pair % len(sb)]
-
-
-__all__ = ["points_near_segments", "point_segment_distance", "segment_pairs"]
+__all__ = ["points_near_segments", "point_segment_distance"]

@@ -77,7 +77,9 @@ class EdgeSet:
     * ``types`` (K,) uint8 :class:`EdgeType` bitmask (full type set kept);
     * ``wedge`` (K, 2) int64 the two faces that decide the edge (second is -1 for a border);
     * ``front`` (F,) bool per-face front-facing flag for this camera;
-    * ``crease_deg`` the crease threshold used, degrees.
+    * ``crease_deg`` the crease threshold used, degrees;
+    * ``facing`` (optional) ``(dot (F,), dist (F,))`` of :func:`front_facing`'s test, kept for
+      the later stages' per-face bounds.
     """
 
     edge: np.ndarray
@@ -85,6 +87,7 @@ class EdgeSet:
     wedge: np.ndarray
     front: np.ndarray
     crease_deg: float
+    facing: tuple[np.ndarray, np.ndarray] | None = None
 
     def __len__(self) -> int:
         return len(self.edge)
@@ -95,7 +98,7 @@ class EdgeSet:
 
     def select(self, mask: np.ndarray) -> EdgeSet:
         """The candidate edges where ``mask`` (K,) is true (the per-face data stays)."""
-        return EdgeSet(self.edge[mask], self.types[mask], self.wedge[mask], self.front, self.crease_deg)
+        return EdgeSet(self.edge[mask], self.types[mask], self.wedge[mask], self.front, self.crease_deg, self.facing)
 
 
 def _facing_dots(mesh: Mesh, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
@@ -220,11 +223,16 @@ def _face_reach(mesh: Mesh) -> np.ndarray:
     return out
 
 
-def _statics(mesh: Mesh, crease_deg: float) -> _Statics:
+def face_reach(mesh: Mesh) -> np.ndarray:
+    """(F,) float32: each face's longest edge, world units, rounded up (cached per mesh): how far
+    apart two points of one face can be."""
     from lineart.lines.cache import cached
 
-    def reach() -> np.ndarray:
-        return _face_reach(mesh)
+    return cached(mesh, "face_reach", lambda: _face_reach(mesh))
+
+
+def _statics(mesh: Mesh, crease_deg: float) -> _Statics:
+    from lineart.lines.cache import cached
 
     def make() -> _Statics:
         pairs = mesh.edge_pairs
@@ -239,7 +247,7 @@ def _statics(mesh: Mesh, crease_deg: float) -> _Statics:
         drawn = (types != 0).view(np.uint8)
         nonman = np.flatnonzero(val >= 3)
         drawn[nonman] = 1
-        return _Statics(flags, types, drawn, nonman, cached(mesh, "face_reach", reach))
+        return _Statics(flags, types, drawn, nonman, face_reach(mesh))
 
     return cached(mesh, ("classify", float(crease_deg)), make)
 
@@ -297,7 +305,14 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
     keep = (types & int(DRAWN_TYPES)) != 0
     if cull:
         keep &= ~_cullable(mesh, camera, wedge, front)
-    return EdgeSet(edge=cand[keep], types=types[keep], wedge=wedge[keep], front=front, crease_deg=float(crease_deg))
+    return EdgeSet(
+        edge=cand[keep],
+        types=types[keep],
+        wedge=wedge[keep],
+        front=front,
+        crease_deg=float(crease_deg),
+        facing=(dot, dist),
+    )
 
 
 def _maybe_folds(

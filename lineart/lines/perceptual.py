@@ -11,12 +11,15 @@ Tolerances: :data:`lineart.core.tolerances.DEPTH_JUMP_FOOTPRINTS` and
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from lineart.core.camera import Camera
 from lineart.core.clipping import lam_from_image
 from lineart.core.proximity import points_near_segments
 from lineart.core.tolerances import COPLANAR_DEG, DEPTH_JUMP_FOOTPRINTS
+from lineart.lines.cache import cached
 from lineart.lines.edges import EdgeSet, EdgeType
 from lineart.lines.visibility import Occluder, Pieces
 from lineart.mesh.model import Mesh
@@ -309,6 +312,82 @@ def _follow_neighbours(keep: np.ndarray, none: np.ndarray, owner: np.ndarray, no
 BEVEL_MIN_DEG = 2.0
 
 
+@dataclass(frozen=True)
+class _BevelStatics:
+    """View-independent data of the edges that may be bevels at one crease angle (two faces
+    turning by :data:`BEVEL_MIN_DEG` up to the crease angle): ``edge`` (B,) int64 ascending,
+    ``f0``, ``f1`` (B,) int64 their faces, ``height`` (2, B) float32 the distance of each face's
+    third vertex from the edge's line (world units, rounded down)."""
+
+    edge: np.ndarray
+    f0: np.ndarray
+    f1: np.ndarray
+    height: np.ndarray
+
+
+def _bevel_statics(mesh: Mesh, crease_deg: float) -> _BevelStatics:
+    def make() -> _BevelStatics:
+        pairs = mesh.edge_pairs
+        cos_min = np.cos(np.radians(BEVEL_MIN_DEG))
+        cos_crease = np.cos(np.radians(crease_deg))
+        edge = np.flatnonzero((pairs.f1 >= 0) & (pairs.cos < cos_min) & (pairs.cos > cos_crease + 1e-12))
+        f0, f1 = pairs.f0[edge], pairs.f1[edge]
+        ev = mesh.edges[edge]
+        V = mesh.vertices
+        a = V[ev[:, 0]]
+        t = V[ev[:, 1]] - a
+        tl = np.sqrt(np.einsum("ij,ij->i", t, t))
+        height = np.empty((2, len(edge)), dtype=np.float32)
+        for k, f in enumerate((f0, f1)):
+            fv = mesh.faces[f]
+            third = np.where((fv != ev[:, 0:1]) & (fv != ev[:, 1:2]), fv, -1).max(axis=1)
+            c = np.cross(t, V[third] - a)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                h = np.sqrt(np.einsum("ij,ij->i", c, c)) / tl * (1.0 - 1e-9)
+            h32 = np.nan_to_num(h, nan=0.0).astype(np.float32)
+            height[k] = np.nextafter(h32, np.float32(0.0))
+        return _BevelStatics(edge, f0, f1, height)
+
+    return cached(mesh, ("bevels", float(crease_deg)), make)
+
+
+def _maybe_narrow(mesh: Mesh, camera: Camera, edges: EdgeSet, st: _BevelStatics, idx: np.ndarray) -> np.ndarray:
+    """(n,) bool over bevel candidates ``idx`` (into ``st``): those :func:`add_bevels` may
+    find narrower than half a pixel across the edge on one side, from per-face data alone.
+
+    A face's image width across its edge is at least ``s h (c - eps) / z``: ``h`` its height
+    over the edge, ``c = |n . v|`` at its first vertex, ``eps`` the most that can change over
+    the face (``reach / (dist - reach)``), ``z <= dist + reach`` the depth of its third vertex,
+    ``s`` pixels per unit at depth 1 (``s h c`` in orthographic views). Both faces surely wider
+    than half a pixel: not narrow. Without the per-face data, or with any of the mesh behind the
+    eye, every candidate may be narrow."""
+    if edges.facing is None or len(idx) == 0:
+        return np.ones(len(idx), dtype=bool)
+    if camera.perspective:
+        lo, hi = mesh.bounds
+        corners = np.stack(np.meshgrid(*zip(lo, hi), indexing="ij"), -1).reshape(-1, 3)
+        if camera.camera_coords(corners)[:, 2].min() <= 1e-9 * mesh.scale:
+            return np.ones(len(idx), dtype=bool)
+    from lineart.lines.edges import face_reach
+
+    dot, dist = edges.facing
+    reach = face_reach(mesh)
+    wide = np.ones(len(idx), dtype=bool)
+    for k, f in enumerate((st.f0[idx], st.f1[idx])):
+        d = dist[f]
+        c = np.abs(dot[f]) / d
+        h = st.height[k, idx].astype(np.float64)
+        if camera.perspective:
+            r = reach[f].astype(np.float64)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                eps = np.where(d > 2.0 * r, r / (d - r), np.inf)
+                width = camera.scale * h * (c - eps - 1e-12) / (d + r)
+        else:
+            width = camera.scale * h * (c - 1e-12)
+        wide &= width > 0.5 + 1e-6
+    return ~wide
+
+
 def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, crease_deg: float) -> EdgeSet:
     """Add ``BEVEL`` candidates: edges of roundings and chamfers narrower than a pixel.
 
@@ -322,21 +401,16 @@ def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, c
     edges of one bevel or fold may pass; :func:`drop_redundant_bevels` keeps the sharpest."""
     pairs = mesh.edge_pairs
     front = edges.front
-    two = pairs.f1 >= 0
-    g1 = np.where(two, pairs.f1, pairs.f0)
-    cos_min = np.cos(np.radians(BEVEL_MIN_DEG))
     cos_crease = np.cos(np.radians(crease_deg))
+    st = _bevel_statics(mesh, crease_deg)
     # faces seen from the same side: front-front, or back-back on open surfaces (seen from behind)
     seen = front | ~mesh.face_closed
-    cand = np.flatnonzero(
-        two
-        & (front[pairs.f0] == front[g1])
-        & seen[pairs.f0]
-        & seen[g1]
-        & (pairs.cos < cos_min)
-        & (pairs.cos > cos_crease + 1e-12)
-    )
-    cand = np.setdiff1d(cand, edges.edge, assume_unique=True)
+    keep = (front[st.f0] == front[st.f1]) & seen[st.f0] & seen[st.f1]
+    if len(edges.edge):  # not already a candidate (both lists ascending)
+        pos = np.minimum(np.searchsorted(edges.edge, st.edge), len(edges.edge) - 1)
+        keep &= edges.edge[pos] != st.edge
+    keep[keep] = _maybe_narrow(mesh, camera, edges, st, np.flatnonzero(keep))
+    cand = st.edge[keep]
     if len(cand) == 0:
         return edges
     e = mesh.edges[cand]

@@ -34,7 +34,6 @@ import numpy as np
 
 from lineart.core.camera import Camera
 from lineart.core.clipping import clip_to_view, lam_from_image
-from lineart.core.proximity import segment_pairs
 from lineart.core.timing import Clock
 from lineart.core.tolerances import GRAZE_FOOTPRINTS
 from lineart.lines.edges import OCCLUDING_TYPES, EdgeSet, primary_layer
@@ -417,12 +416,14 @@ def _crossings(
     persp: bool,
     extra: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Crossings of candidate images with occluding-contour images (pairs from a grid, those
-    whose bounding boxes meet, then an exact segment test with a :data:`CROSS_TOL_PX`
-    tolerance; a contour ending on a candidate counts).
+    """Crossings of candidate images with occluding-contour images (STR-tree over bounding boxes,
+    then an exact segment test with a :data:`CROSS_TOL_PX` tolerance; a contour ending on a
+    candidate counts).
     ``extra`` (S, 2, 2): more occluding boundaries in pixels (near-plane cuts).
 
     Returns ``(candidate index (M,), edge parameter (M,))`` of interior split points."""
+    import shapely
+
     occ = np.flatnonzero((types & int(OCCLUDING_TYPES)) != 0)
     n_extra = 0 if extra is None else len(extra)
     if (len(occ) == 0 and n_extra == 0) or len(types) == 0:
@@ -432,13 +433,9 @@ def _crossings(
     S = segs[occ] if n_extra == 0 else np.concatenate([segs[occ], extra])
     s_id = np.concatenate([occ, np.full(n_extra, -1, dtype=np.int64)])
     s_ev = np.concatenate([ev[occ], np.full((n_extra, 2), -2, dtype=np.int64)])
-    # the pairs whose bounding boxes meet (those of an STR-tree query), that can cross within
-    # the segment test's tolerance: from a grid, then the exact box test
-    qi, si = segment_pairs(segs, S, pad=CROSS_TOL_PX * 4)
-    lo_q, hi_q = np.minimum(P0[qi], P1[qi]), np.maximum(P0[qi], P1[qi])
-    lo_s, hi_s = np.minimum(S[si, 0], S[si, 1]), np.maximum(S[si, 0], S[si, 1])
-    keep = (lo_q <= hi_s).all(axis=1) & (lo_s <= hi_q).all(axis=1)
-    keep &= qi != s_id[si]
+    tree = shapely.STRtree(shapely.linestrings(S))
+    qi, si = tree.query(shapely.linestrings(segs))  # bounding-box candidates
+    keep = qi != s_id[si]
     # segments sharing a mesh vertex meet only there (unless collinear): skip them
     e_q, e_s = ev[qi], s_ev[si]
     sv = ((e_q[:, 0] == e_s[:, 0]) | (e_q[:, 0] == e_s[:, 1]) | (e_q[:, 1] == e_s[:, 0]) | (e_q[:, 1] == e_s[:, 1])) & (
