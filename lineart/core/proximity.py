@@ -73,21 +73,17 @@ def _entries(lo: np.ndarray, hi: np.ndarray, origin: np.ndarray, h: float, ny: i
     return box, cx * ny + cy
 
 
-def points_near_segments(points: np.ndarray, segs: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
-    """Pairs ``(point (M,), segment (M,))`` with the point at most ``tol`` from the segment,
-    ascending by point then segment. ``points`` (N, 2), ``segs`` (S, 2, 2).
-
-    The distance is computed as GEOS computes point-to-segment distances (the foot parameter,
-    then the end distance or the perpendicular one), so the pairs are those of shapely's
-    ``STRtree.query(points, predicate="dwithin", distance=tol)`` on two-point linestrings.
-    Non-finite coordinates are never near anything."""
+def _candidates(points: np.ndarray, segs: np.ndarray, tol: float) -> tuple[np.ndarray, ...] | None:
+    """Grid candidates for :func:`points_near_segments`: ``(pok, sok, pi, si)`` the finite
+    points and segments (indices into the inputs) and the pairs ``(pi, si)`` (into those)
+    whose point lies in a cell of a piece of the segment grown by ``tol``, each pair once; or
+    None when there is nothing to pair."""
     points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     segs = np.asarray(segs, dtype=np.float64).reshape(-1, 2, 2)
-    empty = np.zeros(0, dtype=np.int64)
     pok = np.flatnonzero(np.isfinite(points).all(axis=1))
     sok = np.flatnonzero(np.isfinite(segs).all(axis=(1, 2)))
     if len(pok) == 0 or len(sok) == 0 or not tol >= 0:
-        return empty, empty
+        return None
     pts, sg = points[pok], segs[sok]
     h = _cell_size(sg, tol)
     parent, lo, hi = _pieces(sg, h)
@@ -105,12 +101,57 @@ def points_near_segments(points: np.ndarray, segs: np.ndarray, tol: float) -> tu
     # each point lies in one cell, each segment is entered once per cell: no pair twice
     pi = np.repeat(np.arange(len(pts)), count)
     si = cell_seg[ranges(first, count)]
-    if len(pi) == 0:
-        return empty, empty
+    return pok, sok, pts, sg, pi, si
+
+
+def _columns(pts: np.ndarray, sg: np.ndarray, pi: np.ndarray, si: np.ndarray) -> list[np.ndarray]:
+    """The pairs' coordinates as contiguous columns: point x, y, then a x, y, b x, y."""
     cols = [np.take(np.ascontiguousarray(pts[:, k]), pi) for k in (0, 1)]
-    cols += [np.take(np.ascontiguousarray(sg[:, e, k]), si) for e in (0, 1) for k in (0, 1)]
-    near = _distance(*cols) <= tol
+    return cols + [np.take(np.ascontiguousarray(sg[:, e, k]), si) for e in (0, 1) for k in (0, 1)]
+
+
+def points_near_segments(points: np.ndarray, segs: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs ``(point (M,), segment (M,))`` with the point at most ``tol`` from the segment,
+    ascending by point then segment. ``points`` (N, 2), ``segs`` (S, 2, 2).
+
+    The distance is computed as GEOS computes point-to-segment distances (the foot parameter,
+    then the end distance or the perpendicular one), so the pairs are those of shapely's
+    ``STRtree.query(points, predicate="dwithin", distance=tol)`` on two-point linestrings.
+    Non-finite coordinates are never near anything."""
+    empty = np.zeros(0, dtype=np.int64)
+    got = _candidates(points, segs, tol)
+    if got is None or len(got[4]) == 0:
+        return empty, empty
+    pok, sok, pts, sg, pi, si = got
+    near = _distance(*_columns(pts, sg, pi, si)) <= tol
     return pok[pi[near]], sok[si[near]]
+
+
+def points_near_any(points: np.ndarray, segs: np.ndarray, tol: float) -> np.ndarray:
+    """(N,) bool: the point is at most ``tol`` from some segment (the points of
+    :func:`points_near_segments`). Pairs with an end surely within ``tol`` (squared distance
+    below ``tol**2 (1 - 1e-9)``, far from rounding) settle their point without the exact
+    distance; only the points left are tested exactly."""
+    out = np.zeros(len(np.asarray(points).reshape(-1, 2)), dtype=bool)
+    got = _candidates(points, segs, tol)
+    if got is None or len(got[4]) == 0:
+        return out
+    pok, sok, pts, sg, pi, si = got
+    px, py, ax, ay, bx, by = _columns(pts, sg, pi, si)
+    limit = float(tol) * float(tol) * (1.0 - 1e-9)
+    dx, dy = px - ax, py - ay
+    sure = dx * dx + dy * dy <= limit
+    np.subtract(px, bx, out=dx)
+    np.subtract(py, by, out=dy)
+    sure |= dx * dx + dy * dy <= limit
+    hit = np.zeros(len(pts), dtype=bool)
+    hit[pi[sure]] = True
+    rest = np.flatnonzero(~hit[pi])
+    if len(rest):
+        cols = [c[rest] for c in (px, py, ax, ay, bx, by)]
+        hit[pi[rest[_distance(*cols) <= tol]]] = True
+    out[pok] = hit
+    return out
 
 
 def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -154,4 +195,4 @@ def _distance(
     return s
 
 
-__all__ = ["points_near_segments", "point_segment_distance"]
+__all__ = ["points_near_segments", "points_near_any", "point_segment_distance"]

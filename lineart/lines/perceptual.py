@@ -17,7 +17,7 @@ import numpy as np
 
 from lineart.core.camera import Camera
 from lineart.core.clipping import lam_from_image
-from lineart.core.proximity import points_near_segments
+from lineart.core.proximity import points_near_any, points_near_segments
 from lineart.core.tolerances import COPLANAR_DEG, DEPTH_JUMP_FOOTPRINTS
 from lineart.lines.cache import cached
 from lineart.lines.edges import EdgeSet, EdgeType
@@ -82,12 +82,15 @@ def _pair_line(
     diff_mat = mat[fa[i]] != mat[fb[i]]
     cos_cop = np.cos(np.radians(COPLANAR_DEG))
     coplanar = cos2 >= cos_cop
-    # touching parts share vertex positions, not vertex indices: compare positions
-    pa3 = V[mesh.faces[fa[i]]]
-    pb3 = V[mesh.faces[fb[i]]]
-    gap = np.abs(pa3[:, :, None, :] - pb3[:, None, :, :]).max(axis=-1)
-    share = (gap <= 1e-7 * mesh.scale).any(axis=(1, 2))
-    copies = coplanar & ~share
+    # touching parts share vertex positions, not vertex indices: compare positions (only where
+    # it decides anything: coplanar faces of different materials)
+    copies = diff_mat & coplanar
+    j = np.flatnonzero(copies)
+    if len(j):
+        pa3 = V[mesh.faces[fa[i[j]]]]
+        pb3 = V[mesh.faces[fb[i[j]]]]
+        gap = np.abs(pa3[:, :, None, :] - pb3[:, None, :, :]).max(axis=-1)
+        copies[j] = ~(gap <= 1e-7 * mesh.scale).any(axis=(1, 2))
     back_to_back = np.einsum("ij,ij->i", na, nb) <= -cos_cop
     mat_line = diff_mat & ~copies & ~back_to_back
     line[i] = ~cont | crease | mat_line
@@ -169,9 +172,7 @@ def drop_redundant_folds(strokes: Pieces, tol_px: float = 3.0) -> Pieces:
     close = np.ones(len(fi), dtype=bool)
     for probe in (lambda f: px[f, 0], lambda f: 0.5 * (px[f, 0] + px[f, 1]), lambda f: px[f, 1]):
         live = np.flatnonzero(close)  # a piece is close when all three probes are: stop at a miss
-        q, _ = points_near_segments(probe(fi[live]), segs, tol_px)
-        close[:] = False
-        close[live[q]] = True
+        close[live] = points_near_any(probe(fi[live]), segs, tol_px)
     keep = np.ones(len(strokes), dtype=bool)
     keep[fi[close]] = False
     return strokes.select(keep)
