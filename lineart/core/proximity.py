@@ -73,11 +73,14 @@ def _entries(lo: np.ndarray, hi: np.ndarray, origin: np.ndarray, h: float, ny: i
     return box, cx * ny + cy
 
 
-def _candidates(points: np.ndarray, segs: np.ndarray, tol: float) -> tuple[np.ndarray, ...] | None:
-    """Grid candidates for :func:`points_near_segments`: ``(pok, sok, pi, si)`` the finite
-    points and segments (indices into the inputs) and the pairs ``(pi, si)`` (into those)
-    whose point lies in a cell of a piece of the segment grown by ``tol``, each pair once; or
-    None when there is nothing to pair."""
+_Candidates = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+def _candidates(points: np.ndarray, segs: np.ndarray, tol: float) -> _Candidates | None:
+    """Grid candidates for :func:`points_near_segments`: ``(pok, sok, pts, sg, pi, si)`` the
+    finite points and segments (indices into the inputs, and their coordinates) and the pairs
+    ``(pi, si)`` (into those) whose point lies in a cell of a piece of the segment grown by
+    ``tol``, each pair once; or None when there is nothing to pair."""
     points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     segs = np.asarray(segs, dtype=np.float64).reshape(-1, 2, 2)
     pok = np.flatnonzero(np.isfinite(points).all(axis=1))
@@ -136,7 +139,7 @@ def points_near_any(points: np.ndarray, segs: np.ndarray, tol: float) -> np.ndar
     got = _candidates(points, segs, tol)
     if got is None or len(got[4]) == 0:
         return out
-    pok, sok, pts, sg, pi, si = got
+    pok, _, pts, sg, pi, si = got
     px, py, ax, ay, bx, by = _columns(pts, sg, pi, si)
     limit = float(tol) * float(tol) * (1.0 - 1e-9)
     dx, dy = px - ax, py - ay

@@ -28,7 +28,7 @@ def cached(mesh: Mesh, key: Hashable, make: Callable[[], T]) -> T:
     with _LOCK:
         per = _CACHE.get(mesh)
         if per is not None and key in per:
-            return per[key]  # type: ignore[no-any-return]
+            return per[key]
     value = make()
     with _LOCK:
         per = _CACHE.setdefault(mesh, {})

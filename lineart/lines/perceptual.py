@@ -502,7 +502,9 @@ def _drop_alongside(mesh: Mesh, strokes: Pieces, kind: EdgeType, against: EdgeTy
         return strokes
     cos = np.where(strokes.edge >= 0, mesh.edge_pairs.cos[np.maximum(strokes.edge, 0)], 1.0)
     n = len(cand)
-    probes = np.concatenate([strokes.px[cand, 0], 0.5 * (strokes.px[cand, 0] + strokes.px[cand, 1]), strokes.px[cand, 1]])
+    probes = np.concatenate(
+        [strokes.px[cand, 0], 0.5 * (strokes.px[cand, 0] + strokes.px[cand, 1]), strokes.px[cand, 1]]
+    )
     q, t = points_near_segments(probes, strokes.px[other], tol_px)
     # a neighbour that turns more (smaller cosine; ties: the lower edge id) wins
     o, b = other[t], cand[q % n]

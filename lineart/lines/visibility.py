@@ -40,6 +40,10 @@ from lineart.lines.edges import OCCLUDING_TYPES, EdgeSet, primary_layer
 from lineart.lines.intersections import PierceEvents
 from lineart.mesh.model import Mesh
 
+#: Queries of at least this many rays are split over the occluder's threads (fewer: one call,
+#: the threads' start-up costs more than they save).
+PARALLEL_RAYS = 16384
+
 
 class Occluder:
     """One Embree scene over a mesh, in a normalized frame (centre 0, diagonal 1).
@@ -82,7 +86,7 @@ class Occluder:
         o = np.ascontiguousarray(o, dtype=np.float32)
         d = np.ascontiguousarray(d, dtype=np.float32)
         dist = np.ascontiguousarray(dist, dtype=np.float32)
-        parts = self._threads if n >= 65536 else 1
+        parts = self._threads if n >= PARALLEL_RAYS else 1
         bounds = np.linspace(0, n, parts + 1).astype(np.int64)
         chunks = list(pairwise(bounds))
         if len(chunks) > 1:

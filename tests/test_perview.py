@@ -1,0 +1,144 @@
+"""The per-view stages' shortcuts change nothing: the exact pre-screens of the fold test and of
+the bevel probes (lineart.lines.edges, lineart.lines.perceptual), the per-mesh caches of
+view-independent arrays (lineart.lines.cache) and the grid proximity queries
+(lineart.core.proximity), against the unscreened tests and shapely's STR-tree."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+from common import DATA
+
+import lineart
+import lineart.lines.edges as edges_mod
+import lineart.lines.perceptual as perceptual_mod
+from lineart.core.camera import Camera
+from lineart.core.proximity import points_near_any, points_near_segments
+from lineart.lines.edges import EdgeType, classify
+from lineart.lines.perceptual import add_bevels
+
+MESHES = ["nut.ply", "pinion.off", "triceratops.off", "blobby-shuffled.off", "three_peaks.off", "airplane.ply"]
+
+
+def _cameras(mesh: lineart.mesh.Mesh) -> list[Camera]:
+    """Named views, a close perspective eye and an orthographic one, at two sizes."""
+    c = (mesh.bounds[0] + mesh.bounds[1]) / 2
+    R = mesh.scale
+    up = np.array([0.0, 0.0, 1.0])
+    out = [
+        Camera(c + R * np.array([1.2, -1.5, 0.9]), c, up, 35.0, None, 800, 600),
+        Camera(c + R * np.array([0.31, 0.42, 0.2]), c, up, 70.0, None, 1500, 900),
+        Camera(c + R * np.array([-2.0, 0.7, 1.1]), c, up, None, 0.6 * R, 640, 480),
+        Camera(c + R * np.array([0.0, 0.05, 3.0]), c, np.array([0.0, 1.0, 0.0]), 20.0, None, 300, 300),
+    ]
+    return out
+
+
+def _classified(mesh, cam, occluder, crease: float, cull: bool):
+    e = classify(mesh, cam, crease, cull=cull)
+    return e, add_bevels(mesh, cam, occluder, e, crease)
+
+
+@pytest.mark.parametrize("name", MESHES)
+def test_screens_change_nothing(name, monkeypatch):
+    r = lineart.Renderer(str(DATA / name))
+    mesh = r.mesh
+    runs = [(cam, crease, cull) for cam in _cameras(mesh) for crease, cull in ((60.0, True), (30.0, False))]
+    screened = [_classified(mesh, cam, r.occluder, crease, cull) for cam, crease, cull in runs]
+    # every edge to the exact tests: no pre-screen of folds, no width bound of bevel probes
+    monkeypatch.setattr(edges_mod, "_maybe_folds", lambda camera, dot, dist, reach, cos, pair: np.ones(len(pair), bool))
+    monkeypatch.setattr(edges_mod, "_surely_continuous", lambda *a: np.zeros(len(a[1]), bool))
+    monkeypatch.setattr(perceptual_mod, "_maybe_narrow", lambda mesh, camera, edges, st, idx: np.ones(len(idx), bool))
+    folds = 0
+    for (cam, crease, cull), (e1, b1) in zip(runs, screened):
+        e0, b0 = _classified(mesh, cam, r.occluder, crease, cull)
+        for a, b in ((e0, e1), (b0, b1)):
+            assert np.array_equal(a.edge, b.edge)
+            assert np.array_equal(a.types, b.types)
+            assert np.array_equal(a.wedge, b.wedge)
+        folds += e0.count(EdgeType.FOLD)
+    assert folds > 0  # the fold test had something to decide
+
+
+def test_fold_screen_rules_out_most_grazing_edges():
+    """On a finely tessellated smooth surface most grazing edges are decided without rays."""
+    r = lineart.Renderer(str(DATA / "blobby-shuffled.off"))
+    cam = r.camera(view="iso", size=(1024, 1024))
+    seen = {}
+
+    def spy(camera, dot, dist, reach, cos, pair):
+        out = screen(camera, dot, dist, reach, cos, pair)
+        seen["n"], seen["kept"] = len(pair), int(out.sum())
+        return out
+
+    screen = edges_mod._maybe_folds
+    edges_mod._maybe_folds = spy
+    try:
+        classify(r.mesh, cam, 60.0)
+    finally:
+        edges_mod._maybe_folds = screen
+    assert seen["n"] > 100
+    assert seen["kept"] < 0.5 * seen["n"]
+
+
+def test_kept_renderer_matches_fresh_ones():
+    """Cached view-independent arrays: views and crease angles on one kept renderer draw what
+    fresh renderers draw."""
+    path = str(DATA / "pinion.off")
+    kept = lineart.Renderer(path)
+    for view, crease in (("iso", 60.0), ("front", 30.0), ("top", 60.0), ("iso", 45.0)):
+        fresh = lineart.Renderer(path)
+        assert (
+            kept.render(view=view, crease_deg=crease).svg_string()
+            == fresh.render(view=view, crease_deg=crease).svg_string()
+        )
+
+
+def _dwithin(points: np.ndarray, segs: np.ndarray, tol: float) -> set[tuple[int, int]]:
+    tree = shapely.STRtree(shapely.linestrings(segs))
+    q, t = tree.query(shapely.points(points), predicate="dwithin", distance=tol)
+    return set(zip(q.tolist(), t.tolist()))
+
+
+def test_points_near_segments_is_shapely_dwithin():
+    rng = np.random.default_rng(3)
+    for trial in range(60):
+        n, m = int(rng.integers(1, 300)), int(rng.integers(1, 200))
+        scale = 10 ** rng.uniform(-1, 3)
+        pts = rng.uniform(0, scale, (n, 2))
+        a = rng.uniform(0, scale, (m, 2))
+        segs = np.stack([a, a + rng.normal(0, 10 ** rng.uniform(-3, 0) * scale, (m, 2))], axis=1)
+        if trial % 4 == 0:
+            segs[: m // 3, 1] = segs[: m // 3, 0]  # points as segments
+        if trial % 5 == 0:
+            pts[: n // 2] = segs[rng.integers(0, m, n // 2), rng.integers(0, 2)]  # on the ends
+        tol = 0.0 if trial % 9 == 0 else float(10 ** rng.uniform(-3, 0) * scale)
+        ref = _dwithin(pts, segs, tol)
+        pi, si = points_near_segments(pts, segs, tol)
+        assert set(zip(pi.tolist(), si.tolist())) == ref
+        near = np.zeros(n, dtype=bool)
+        near[[p for p, _ in ref]] = True
+        assert np.array_equal(points_near_any(pts, segs, tol), near)
+
+
+def test_points_near_segments_on_a_drawing():
+    """The fold-drop query of a real drawing: probes of every visible piece against the
+    silhouette pieces, 3 px."""
+    d = lineart.render(str(DATA / "triceratops.off"), up_axis="y", size=(800, 800))
+    p = d.pieces
+    vis = p.qi == 0
+    sil = p.px[vis & ((p.types & int(EdgeType.SILHOUETTE)) != 0)]
+    probes = np.concatenate([p.px[vis, 0], 0.5 * (p.px[vis, 0] + p.px[vis, 1]), p.px[vis, 1]])
+    ref = _dwithin(probes, sil, 3.0)
+    pi, si = points_near_segments(probes, sil, 3.0)
+    assert len(ref) > 100
+    assert set(zip(pi.tolist(), si.tolist())) == ref
+
+
+def test_points_near_segments_ignores_non_finite():
+    segs = np.array([[[0.0, 0.0], [1.0, 0.0]], [[np.nan, 0.0], [1.0, 1.0]]])
+    pts = np.array([[0.5, 0.1], [np.inf, 0.0], [0.5, 2.0]])
+    pi, si = points_near_segments(pts, segs, 0.2)
+    assert pi.tolist() == [0] and si.tolist() == [0]
+    assert points_near_any(pts, segs, 0.2).tolist() == [True, False, False]
