@@ -323,29 +323,28 @@ def _maybe_folds(
 
     ``|n . v|`` at the edge's midpoint (what :func:`_folds` tests) differs from its value at the
     face's first vertex (``|dot| / dist``) by at most ``eps = reach / (dist - reach)`` (the unit
-    view vector turns by at most that between two points of the face), so an edge whose faces
-    are both surely not grazing there, or whose fold bound (:func:`_surely_continuous`, with
-    ``g <= 1``) is surely met, is no fold; the rest go to the exact test."""
+    view vector turns by at most that between two points of the face), so an edge whose fold
+    bound (:func:`_surely_continuous`, with ``g <= 1``) is surely met with ``c - eps`` is no
+    fold; the rest go to the exact test."""
     n = len(pair)
     lo = np.empty((2, n))
     for k in (0, 1):
         f = pair[:, k]
-        d = dist[f]
-        c = np.abs(dot[f]) / d
+        d = np.take(dist, f)
+        c = np.abs(np.take(dot, f)) / d
         if camera.perspective:
-            r = reach[f].astype(np.float64)
+            r = np.take(reach, f).astype(np.float64)
             with np.errstate(divide="ignore", invalid="ignore"):
                 eps = np.where(d > 2.0 * r, r / (d - r), np.inf)
         else:
             eps = np.zeros(n)
         lo[k] = c - eps - 1e-12  # rounding of both sides
-    not_grazing = np.minimum(lo[0], lo[1]) >= FOLD_GRAZING_COS
     sin = np.sqrt(np.maximum(0.0, 1.0 - cos * cos)) + 1e-7
     delta = 0.5 / camera.scale if camera.perspective else 0.0
     with np.errstate(invalid="ignore"):
         sure = (lo[0] > delta) & (lo[1] > 0) & (sin <= FOLD_FOOTPRINTS * lo[1] * (lo[0] - delta))
         sure |= (lo[1] > delta) & (lo[0] > 0) & (sin <= FOLD_FOOTPRINTS * lo[0] * (lo[1] - delta))
-    return ~(not_grazing | sure)
+    return ~sure
 
 
 #: Faces seen more obliquely than this (cosine between normal and view) may show a fold.
@@ -388,12 +387,12 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
     (see module docstring)."""
     normals = mesh.face_normals
     e = mesh.edges[edge_ids]
-    a, b = mesh.vertices[e[:, 0]], mesh.vertices[e[:, 1]]
+    a, b = np.take(mesh.vertices, e[:, 0], axis=0), np.take(mesh.vertices, e[:, 1], axis=0)
     mid = 0.5 * (a + b)
     view = camera.view_vectors(mid)
     vn = view / np.linalg.norm(view, axis=1, keepdims=True)
-    c0 = np.abs(np.einsum("ij,ij->i", normals[pair[:, 0]], vn))
-    c1 = np.abs(np.einsum("ij,ij->i", normals[pair[:, 1]], vn))
+    c0 = np.abs(np.einsum("ij,ij->i", np.take(normals, pair[:, 0], axis=0), vn))
+    c1 = np.abs(np.einsum("ij,ij->i", np.take(normals, pair[:, 1], axis=0), vn))
     out = np.zeros(len(edge_ids), dtype=bool)
     maybe = np.minimum(c0, c1) < FOLD_GRAZING_COS
     maybe &= ~_surely_continuous(camera, b - a, vn, c0, c1, mesh.edge_pairs.cos[edge_ids])
@@ -411,12 +410,12 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
     # the side of the image line each face lies on: its third vertex, projected
     fv = mesh.faces[f[:, 0]]
     third = np.where((fv != e[:, 0:1]) & (fv != e[:, 1:2]), fv, -1).max(axis=1)
-    p3, _ = camera.project(mesh.vertices[third])
+    p3, _ = camera.project(np.take(mesh.vertices, third, axis=0))
     side = np.sign(((p3 - pm) * nrm).sum(1))
     side = np.where(side == 0, 1.0, side)
     o0, d0 = camera.pixel_rays(pm + 0.5 * side[:, None] * nrm)  # ray on face 0's side
     o1, d1 = camera.pixel_rays(pm - 0.5 * side[:, None] * nrm)  # ray on face 1's side
-    n0, n1 = normals[f[:, 0]], normals[f[:, 1]]
+    n0, n1 = np.take(normals, f[:, 0], axis=0), np.take(normals, f[:, 1], axis=0)
 
     def hit(o: np.ndarray, d: np.ndarray, n: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         den = np.einsum("ij,ij->i", n, d)

@@ -53,8 +53,8 @@ def pierce_events(mesh: Mesh, occluder: Any, edge_ids: np.ndarray | None = None,
     E = mesh.edges if all_edges else mesh.edges[ids]
     # rays in Embree's normalized frame, float32 throughout (2 rays' worth of memory per edge)
     vn = occluder.vertices32
-    a32 = vn[E[:, 0]]
-    d32 = vn[E[:, 1]]
+    a32 = np.take(vn, E[:, 0], axis=0)  # take: several times faster than fancy row indexing
+    d32 = np.take(vn, E[:, 1], axis=0)
     d32 -= a32
     len32 = np.sqrt(np.einsum("ij,ij->i", d32, d32))
     d32 /= np.maximum(len32, np.float32(1e-30))[:, None]
@@ -64,7 +64,8 @@ def pierce_events(mesh: Mesh, occluder: Any, edge_ids: np.ndarray | None = None,
     f1 = pairs.f1 if all_edges else pairs.f1[ids]
     N32 = mesh.face_normals.astype(np.float32)
     two = f1 >= 0
-    lift = N32[f0] + N32[np.where(two, f1, f0)]  # twice n0 where there is one face: same direction
+    lift = np.take(N32, f0, axis=0)
+    lift += np.take(N32, np.where(two, f1, f0), axis=0)  # twice n0 where there is one face: same direction
     lift_len = np.sqrt(np.einsum("ij,ij->i", lift, lift))
     flat = lift_len <= 1e-3  # a knife edge: its two faces back to back
     if flat.any():

@@ -53,10 +53,10 @@ def _pair_line(
     if len(i) == 0:
         return line
     N = mesh.face_normals
-    na, nb = N[fa[i]], N[fb[i]]
+    na, nb = np.take(N, fa[i], axis=0), np.take(N, fb[i], axis=0)
     V = mesh.vertices
-    qa = V[mesh.faces[fa[i], 0]]
-    qb = V[mesh.faces[fb[i], 0]]
+    qa = np.take(V, mesh.faces[fa[i], 0], axis=0)
+    qb = np.take(V, mesh.faces[fb[i], 0], axis=0)
 
     def plane_gap(n_plane: np.ndarray, q_plane: np.ndarray, p_hit: np.ndarray, d_ray: np.ndarray) -> np.ndarray:
         # distance along ray (through p_hit, direction d_ray) from the hit to the other plane
@@ -415,7 +415,7 @@ def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, c
     if len(cand) == 0:
         return edges
     e = mesh.edges[cand]
-    a, b = mesh.vertices[e[:, 0]], mesh.vertices[e[:, 1]]
+    a, b = np.take(mesh.vertices, e[:, 0], axis=0), np.take(mesh.vertices, e[:, 1], axis=0)
     pa, za = camera.project(a)
     pb, zb = camera.project(b)
     ok = (za > 0) & (zb > 0) & np.isfinite(pa).all(1) & np.isfinite(pb).all(1)
@@ -432,7 +432,7 @@ def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, c
     for f in (f0, f1):
         fv = mesh.faces[f]
         third = np.where((fv != ev[:, 0:1]) & (fv != ev[:, 1:2]), fv, -1).max(axis=1)
-        p3, _ = camera.project(mesh.vertices[third])
+        p3, _ = camera.project(np.take(mesh.vertices, third, axis=0))
         width = np.abs(seg[:, 0] * (p3[:, 1] - pa[:, 1]) - seg[:, 1] * (p3[:, 0] - pa[:, 0])) / seg_len
         narrow |= width < 0.5
     cand, pa, pb, mid = cand[narrow], pa[narrow], pb[narrow], mid[narrow]

@@ -220,8 +220,9 @@ def resolve(
     cand, L0, L1 = clip_to_view(camera, cands.world, near, ca, cb)
     persp = camera.perspective
     dz = cb[:, 2] - ca[:, 2]
-    P0 = camera.project_camera(ca[cand] + L0[:, None] * (cb[cand] - ca[cand]))
-    P1 = camera.project_camera(ca[cand] + L1[:, None] * (cb[cand] - ca[cand]))
+    cac, cbc = np.take(ca, cand, axis=0), np.take(cb, cand, axis=0)  # take: faster than fancy rows
+    P0 = camera.project_camera(cac + L0[:, None] * (cbc - cac))
+    P1 = camera.project_camera(cac + L1[:, None] * (cbc - cac))
     Z0 = ca[cand, 2] + L0 * dz[cand]
     Z1 = ca[cand, 2] + L1 * dz[cand]
     cv = cands.verts[cand]
@@ -258,7 +259,8 @@ def resolve(
     zi = ca[src, 2] + pl0 * dz[src]
     zj = ca[src, 2] + pl1 * dz[src]
     lm = pl0 + lam_from_image(np.full(len(pl0), 0.5), zi, zj, persp) * (pl1 - pl0)
-    mid = a[src] + lm[:, None] * (b[src] - a[src])
+    a_s, b_s = np.take(a, src, axis=0), np.take(b, src, axis=0)
+    mid = a_s + lm[:, None] * (b_s - a_s)
     clock("pieces")
     grazed = np.zeros(len(mid), dtype=bool)
     qi = _qi(mesh, occluder, camera, mid, cands.verts[src], cands.own[src], max_qi, grazed=grazed)
@@ -307,8 +309,9 @@ def resolve(
     r_l0, r_l1 = pl0[first], pl1[lastp]
     node0 = start_id[first]
     node1 = end_id[lastp]
-    wa = a[rsrc] + r_l0[:, None] * (b[rsrc] - a[rsrc])
-    wb = a[rsrc] + r_l1[:, None] * (b[rsrc] - a[rsrc])
+    a_r, b_r = np.take(a, rsrc, axis=0), np.take(b, rsrc, axis=0)
+    wa = a_r + r_l0[:, None] * (b_r - a_r)
+    wb = a_r + r_l1[:, None] * (b_r - a_r)
     px = np.stack([camera.project(wa)[0], camera.project(wb)[0]], axis=1)
     return Pieces(
         source=rsrc,
@@ -484,12 +487,13 @@ def count_sheets(
         idx, t0, tm = idx[live], t0[live], tm[live]
         if len(idx) == 0:
             break
-        face, th = occluder.intersect(origins[idx] + t0[:, None] * dirs[idx], dirs[idx], tm - t0)
+        d_i = np.take(dirs, idx, axis=0)
+        face, th = occluder.intersect(np.take(origins, idx, axis=0) + t0[:, None] * d_i, d_i, tm - t0)
         hit = face >= 0
         idx, t0, face, th = idx[hit], t0[hit], face[hit], th[hit]
         t_hit = t0 + th
         counted = ~ignored(idx, face, t_hit)
-        facing = np.einsum("ij,ij->i", normals[face], -dirs[idx]) > 0
+        facing = np.einsum("ij,ij->i", np.take(normals, face, axis=0), -d_i[hit]) > 0
         qi[idx] += counted & (facing | ~closed[face])
         occluded[idx] |= counted
         stop = counted if max_qi == 0 else qi[idx] >= need
@@ -527,7 +531,7 @@ def _qi(
     F = mesh.faces
 
     def ignored(idx: np.ndarray, face: np.ndarray, t_hit: np.ndarray) -> np.ndarray:
-        fv = F[face]
+        fv = np.take(F, face, axis=0)
         has0 = (fv == ev[idx, 0:1]).any(1) & (ev[idx, 0] >= 0)
         has1 = (fv == ev[idx, 1:2]).any(1) & (ev[idx, 1] >= 0)
         is_own = (face == own[idx, 0]) | (face == own[idx, 1])
