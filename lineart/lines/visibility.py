@@ -364,16 +364,16 @@ def segment_crossings(
     Returns ``(ok (N,) bool, s (N,))``: the crossing lies strictly inside segment a (more than
     ``tol_px`` from its ends) and on segment b, ends included (a segment b ending on a counts),
     at parameter ``s`` along a. Parallel pairs never cross."""
-    r = a1 - a0
-    u = b1 - b0
-    den = r[:, 0] * u[:, 1] - r[:, 1] * u[:, 0]
-    qp = b0 - a0
-    lr = np.linalg.norm(r, axis=1)
-    lu = np.linalg.norm(u, axis=1)
+    rx, ry = a1[:, 0] - a0[:, 0], a1[:, 1] - a0[:, 1]  # columns: the same sums as on rows
+    ux, uy = b1[:, 0] - b0[:, 0], b1[:, 1] - b0[:, 1]
+    den = rx * uy - ry * ux
+    qx, qy = b0[:, 0] - a0[:, 0], b0[:, 1] - a0[:, 1]
+    lr = np.sqrt(rx * rx + ry * ry)
+    lu = np.sqrt(ux * ux + uy * uy)
     ok = np.abs(den) > 1e-12 * lr * lu
     dd = np.where(ok, den, 1.0)
-    s = (qp[:, 0] * u[:, 1] - qp[:, 1] * u[:, 0]) / dd
-    t = (qp[:, 0] * r[:, 1] - qp[:, 1] * r[:, 0]) / dd
+    s = (qx * uy - qy * ux) / dd
+    t = (qx * ry - qy * rx) / dd
     ok &= (s * lr > tol_px) & ((1.0 - s) * lr > tol_px) & (t * lu >= -tol_px) & ((1.0 - t) * lu >= -tol_px)
     return ok, s
 
@@ -440,17 +440,18 @@ def _crossings(
     S = segs[occ] if n_extra == 0 else np.concatenate([segs[occ], extra])
     s_id = np.concatenate([occ, np.full(n_extra, -1, dtype=np.int64)])
     s_ev = np.concatenate([ev[occ], np.full((n_extra, 2), -2, dtype=np.int64)])
-    tree = shapely.STRtree(shapely.linestrings(S))
-    qi, si = tree.query(shapely.linestrings(segs))  # bounding-box candidates
+    lines = shapely.linestrings(segs)
+    splitters = lines[occ] if n_extra == 0 else np.concatenate([lines[occ], shapely.linestrings(extra)])
+    qi, si = shapely.STRtree(splitters).query(lines)  # bounding-box candidates
     keep = qi != s_id[si]
     # segments sharing a mesh vertex meet only there (unless collinear): skip them
-    e_q, e_s = ev[qi], s_ev[si]
+    e_q, e_s = np.take(ev, qi, axis=0), np.take(s_ev, si, axis=0)
     sv = ((e_q[:, 0] == e_s[:, 0]) | (e_q[:, 0] == e_s[:, 1]) | (e_q[:, 1] == e_s[:, 0]) | (e_q[:, 1] == e_s[:, 1])) & (
         e_q[:, 0] >= 0
     )
     keep &= ~sv
     qi, si = qi[keep], si[keep]
-    ok, s = segment_crossings(P0[qi], P1[qi], S[si, 0], S[si, 1], CROSS_TOL_PX)
+    ok, s = segment_crossings(np.take(P0, qi, axis=0), np.take(P1, qi, axis=0), S[si, 0], S[si, 1], CROSS_TOL_PX)
     qi, s = qi[ok], s[ok]
     lam = L0[qi] + lam_from_image(s, Z0[qi], Z1[qi], persp) * (L1[qi] - L0[qi])
     return qi, lam
