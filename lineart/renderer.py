@@ -7,6 +7,7 @@ single step on big meshes).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
@@ -219,6 +220,7 @@ class Scene:
         edges = classify(self.mesh, cam, crease_deg, cull=not hidden)
         if perceptual and lines:
             edges = add_bevels(self.mesh, cam, occluder, edges, crease_deg)
+        edges = dataclasses.replace(edges, facing=None)  # per-face arrays: not kept past here
         timings["classify"] = time.perf_counter() - t
 
         events, segments = self.intersections

@@ -19,7 +19,8 @@ T = TypeVar("T")
 
 _CACHE: weakref.WeakKeyDictionary[Mesh, dict[Hashable, Any]] = weakref.WeakKeyDictionary()
 _LOCK = threading.Lock()
-#: Entries kept per mesh (the oldest goes first): a few crease angles' worth.
+#: Entries kept per mesh (the least recently used goes first): a few crease angles' worth (each costs a byte
+#: per edge), so that scrubbing the crease angle in the studio cannot pile them up.
 MAX_ENTRIES = 12
 
 
@@ -28,7 +29,8 @@ def cached(mesh: Mesh, key: Hashable, make: Callable[[], T]) -> T:
     with _LOCK:
         per = _CACHE.get(mesh)
         if per is not None and key in per:
-            return per[key]
+            per[key] = value = per.pop(key)  # the most recently used goes last
+            return value
     value = make()
     with _LOCK:
         per = _CACHE.setdefault(mesh, {})

@@ -185,17 +185,17 @@ def _wedge_pairs(mesh: Mesh, camera: Camera, edge_ids: np.ndarray) -> tuple[np.n
 
 @dataclass(frozen=True)
 class _Statics:
-    """View-independent per-edge data of a mesh at one crease angle (cached per mesh).
+    """View-independent per-edge data of a mesh for classification (cached per mesh).
 
     ``flags`` (E,) uint8: :data:`_CONSISTENT` (two faces wound consistently), :data:`_FLIPPED`
-    (two faces wound inconsistently); ``types`` (E,) uint8 the view-independent type bits
-    (``BORDER``, ``CREASE``, ``MATERIAL``); ``drawn`` (E,) uint8, 1 where the edge is a
-    candidate from any camera (one of those types, or non-manifold); ``nonman`` (M,) int64 the
-    non-manifold edges; ``reach`` (F,) float32 the longest edge of each face, rounded up."""
+    (two faces wound inconsistently); ``types`` (E,) uint8 the view-independent type bits at
+    the crease angle (``BORDER``, ``CREASE``, ``MATERIAL``, and ``NON_MANIFOLD`` for edges of 3+
+    faces, whose types each view decides): an edge with any is a candidate from every camera;
+    ``nonman`` (M,) int64 the non-manifold edges; ``reach`` (F,) float32 the longest edge of
+    each face, rounded up. One byte per edge depends on the crease angle."""
 
     flags: np.ndarray
     types: np.ndarray
-    drawn: np.ndarray
     nonman: np.ndarray
     reach: np.ndarray
 
@@ -234,22 +234,25 @@ def face_reach(mesh: Mesh) -> np.ndarray:
 def _statics(mesh: Mesh, crease_deg: float) -> _Statics:
     from lineart.lines.cache import cached
 
-    def make() -> _Statics:
-        pairs = mesh.edge_pairs
-        val = mesh.edge_valence
-        two = pairs.f1 >= 0
-        flags = np.where(two & pairs.consistent, _CONSISTENT, np.uint8(0))
-        flags[two & ~pairs.consistent] = _FLIPPED
-        cos_crease = math.cos(math.radians(crease_deg))
-        types = np.where(val == 1, np.uint8(EdgeType.BORDER), np.uint8(0))
-        types[two & (pairs.cos <= cos_crease + 1e-12)] |= np.uint8(EdgeType.CREASE)  # slack: exact angles
-        types[pairs.diff_material] |= np.uint8(EdgeType.MATERIAL)
-        drawn = (types != 0).view(np.uint8)
-        nonman = np.flatnonzero(val >= 3)
-        drawn[nonman] = 1
-        return _Statics(flags, types, drawn, nonman, face_reach(mesh))
+    pairs = mesh.edge_pairs
+    val = mesh.edge_valence
 
-    return cached(mesh, ("classify", float(crease_deg)), make)
+    def flags() -> tuple[np.ndarray, np.ndarray]:
+        two = pairs.f1 >= 0
+        out = np.where(two & pairs.consistent, _CONSISTENT, np.uint8(0))
+        out[two & ~pairs.consistent] = _FLIPPED
+        return out, np.flatnonzero(val >= 3)
+
+    def types() -> np.ndarray:
+        cos_crease = math.cos(math.radians(crease_deg))
+        out = np.where(val == 1, np.uint8(EdgeType.BORDER), np.uint8(0))
+        out[(pairs.f1 >= 0) & (pairs.cos <= cos_crease + 1e-12)] |= np.uint8(EdgeType.CREASE)  # slack: exact angles
+        out[pairs.diff_material] |= np.uint8(EdgeType.MATERIAL)
+        out[val >= 3] = np.uint8(EdgeType.NON_MANIFOLD)
+        return out
+
+    fl, nonman = cached(mesh, "classify_flags", flags)
+    return _Statics(fl, cached(mesh, ("classify_types", float(crease_deg)), types), nonman, face_reach(mesh))
 
 
 def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg, *, cull: bool = True) -> EdgeSet:
@@ -281,8 +284,8 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
     both = c0 & c1
     maybe_fold = (st.flags & _CONSISTENT) & (differ ^ _FRONT) & (both >> 1) & ((c0 | c1) >> 2)
     del c0, c1, both, differ
-    cand = np.flatnonzero(st.drawn | sil | maybe_fold)
-    types = st.types[cand]
+    cand = np.flatnonzero(st.types | sil | maybe_fold)
+    types = st.types[cand]  # non-manifold edges: decided below
     types |= sil[cand] * np.uint8(EdgeType.SILHOUETTE)
     wedge = np.stack([f0[cand], f1[cand]], axis=1)
     mf = np.flatnonzero(maybe_fold[cand])
