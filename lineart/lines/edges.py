@@ -214,7 +214,7 @@ def _face_reach(mesh: Mesh) -> np.ndarray:
     step = 1 << 18
     for s in range(0, len(F), step):
         f = F[s : s + step]
-        p = [V[f[:, k]] for k in range(3)]
+        p = [np.take(V, np.ascontiguousarray(f[:, k]), axis=0) for k in range(3)]
         longest = np.zeros(len(f))
         for i, j in ((0, 1), (1, 2), (2, 0)):
             d = p[j] - p[i]
@@ -237,18 +237,22 @@ def _statics(mesh: Mesh, crease_deg: float) -> _Statics:
     pairs = mesh.edge_pairs
     val = mesh.edge_valence
 
+    def byte(mask: np.ndarray, value: int) -> np.ndarray:
+        return mask.view(np.uint8) * np.uint8(value)
+
     def flags() -> tuple[np.ndarray, np.ndarray]:
-        two = pairs.f1 >= 0
-        out = np.where(two & pairs.consistent, _CONSISTENT, np.uint8(0))
-        out[two & ~pairs.consistent] = _FLIPPED
-        return out, np.flatnonzero(val >= 3)
+        two = (pairs.f1 >= 0).view(np.uint8)
+        # two faces: 1 wound consistently, 2 not; else 0
+        return two * (np.uint8(2) - pairs.consistent.view(np.uint8)), np.flatnonzero(val >= 3)
 
     def types() -> np.ndarray:
         cos_crease = math.cos(math.radians(crease_deg))
-        out = np.where(val == 1, np.uint8(EdgeType.BORDER), np.uint8(0))
-        out[(pairs.f1 >= 0) & (pairs.cos <= cos_crease + 1e-12)] |= np.uint8(EdgeType.CREASE)  # slack: exact angles
-        out[pairs.diff_material] |= np.uint8(EdgeType.MATERIAL)
-        out[val >= 3] = np.uint8(EdgeType.NON_MANIFOLD)
+        # the bits are exclusive where they must be: a crease or a material change needs two
+        # faces (never a border, never non-manifold)
+        out = byte(val == 1, EdgeType.BORDER)
+        out |= byte((pairs.f1 >= 0) & (pairs.cos <= cos_crease + 1e-12), EdgeType.CREASE)  # slack: exact angles
+        out |= byte(pairs.diff_material, EdgeType.MATERIAL)
+        out |= byte(val >= 3, EdgeType.NON_MANIFOLD)
         return out
 
     fl, nonman = cached(mesh, "classify_flags", flags)
