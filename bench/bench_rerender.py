@@ -138,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     sums = {k: summary(v) for k, v in runs.items()}
     cols = list(trees)
     title = f"new view, mean of {len(VIEWS)} (s)"
-    head = f"{title:34s}" + "".join(f"{c + ' wall':>14s}{c + ' cpu':>12s}" for c in cols)
+    head = f"{title:34s}" + "".join(f"{c + ' wall':>16s}{c + ' cpu':>14s}" for c in cols)
     if "baseline" in sums:
         head += f"{'speed-up':>11s}"
     print(f"mesh: {Path(mesh).name}")
@@ -147,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
         cells = []
         for c in cols:
             s = sums[c] if label == "render" else sums[c][label]
-            cells.append(f"{s['wall']:14.3f}{s['cpu']:12.3f}")
+            cells.append(f"{s['wall']:16.3f}{s['cpu']:14.3f}")
         line = f"{label:34s}" + "".join(cells)
         if "baseline" in sums:
             a = sums["this"] if label == "render" else sums["this"][label]

@@ -47,7 +47,7 @@ def test_screens_change_nothing(name, monkeypatch):
     runs = [(cam, crease, cull) for cam in _cameras(mesh) for crease, cull in ((60.0, True), (30.0, False))]
     screened = [_classified(mesh, cam, r.occluder, crease, cull) for cam, crease, cull in runs]
     # every edge to the exact tests: no pre-screen of folds, no width bound of bevel probes
-    monkeypatch.setattr(edges_mod, "_maybe_folds", lambda camera, dot, dist, reach, cos, pair: np.ones(len(pair), bool))
+    monkeypatch.setattr(edges_mod, "_maybe_folds", lambda camera, low, cos, pair: np.ones(len(pair), bool))
     monkeypatch.setattr(edges_mod, "_surely_continuous", lambda *a: np.zeros(len(a[1]), bool))
     monkeypatch.setattr(perceptual_mod, "_maybe_narrow", lambda mesh, camera, edges, st, idx: np.ones(len(idx), bool))
     folds = 0
@@ -67,8 +67,8 @@ def test_fold_screen_rules_out_most_grazing_edges():
     cam = r.camera(view="iso", size=(1024, 1024))
     seen = {}
 
-    def spy(camera, dot, dist, reach, cos, pair):
-        out = screen(camera, dot, dist, reach, cos, pair)
+    def spy(camera, low, cos, pair):
+        out = screen(camera, low, cos, pair)
         seen["n"], seen["kept"] = len(pair), int(out.sum())
         return out
 

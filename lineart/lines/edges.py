@@ -101,22 +101,35 @@ class EdgeSet:
         return EdgeSet(self.edge[mask], self.types[mask], self.wedge[mask], self.front, self.crease_deg, self.facing)
 
 
+#: Faces or edges per block of the per-view passes: temporaries stay in cache and are reused
+#: (full-size temporaries of a 5M-face mesh cost more in page faults than in arithmetic).
+BLOCK = 1 << 16
+
+
 def _facing_dots(mesh: Mesh, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
     """Per face: ``n . (eye - p)`` (``n . -f`` for ortho) and the length of ``eye - p`` (1 for
     ortho), with ``p`` the face's first vertex."""
     if camera.perspective:  # columns cached on the mesh: elementwise passes only, same sums
         nx, ny, nz, px, py, pz = mesh.facing_columns
         ex, ey, ez = (float(c) for c in camera.eye)
-        vx, vy, vz = ex - px, ey - py, ez - pz
-        dot = nx * vx
-        dot += ny * vy
-        dot += nz * vz
-        vx *= vx
-        vy *= vy
-        vz *= vz
-        vx += vy
-        vx += vz
-        dist = np.sqrt(vx, out=vx)
+        n = len(nx)
+        dot, dist = np.empty(n), np.empty(n)
+        buf = np.empty((4, min(n, BLOCK)))
+        for s in range(0, n, BLOCK):
+            e = min(n, s + BLOCK)
+            vx, vy, vz, t = buf[:, : e - s]
+            np.subtract(ex, px[s:e], out=vx)
+            np.subtract(ey, py[s:e], out=vy)
+            np.subtract(ez, pz[s:e], out=vz)
+            d = np.multiply(nx[s:e], vx, out=dot[s:e])
+            d += np.multiply(ny[s:e], vy, out=t)
+            d += np.multiply(nz[s:e], vz, out=t)
+            vx *= vx
+            vy *= vy
+            vz *= vz
+            vx += vy
+            vx += vz
+            np.sqrt(vx, out=dist[s:e])
     else:
         dot = np.einsum("ij,j->i", mesh.face_normals, -camera.forward)
         dist = np.ones(len(dot))
@@ -273,28 +286,16 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
     pairs = mesh.edge_pairs
     dot, dist = _facing_dots(mesh, camera)
     front = dot > 1e-9 * (mesh.scale if camera.perspective else 1.0)
-    f0, f1 = pairs.f0, pairs.f1  # f1 is -1 where there is no second face: masked by the flags
-    # per face: front-facing, seen (front, or any side of an open surface, seen from behind),
-    # grazing (seen, more obliquely than FOLD_GRAZING_COS): folds need a grazing face
-    seen = front | ~mesh.face_closed
-    code = front.view(np.uint8) | (seen.view(np.uint8) << 1)
-    code |= (seen & (np.abs(dot) < FOLD_GRAZING_COS * dist)).view(np.uint8) << 2
-    c0 = code[f0]
-    c1 = code[f1]
-    differ = (c0 ^ c1) & _FRONT
-    # manifold: silhouette where facing differs (same facing if the winding is inconsistent)
-    sil = ((st.flags & _CONSISTENT) & differ) | ((st.flags >> 1) & (differ ^ _FRONT))
-    # fold candidates: two faces wound alike, facing alike, both seen, one grazing
-    both = c0 & c1
-    maybe_fold = (st.flags & _CONSISTENT) & (differ ^ _FRONT) & (both >> 1) & ((c0 | c1) >> 2)
-    del c0, c1, both, differ
-    cand = np.flatnonzero(st.types | sil | maybe_fold)
+    code = _face_codes(mesh, front, dot, dist)
+    cand, sil, maybe_fold = _edge_pass(pairs.f0, pairs.f1, st, code)
+    f0, f1 = pairs.f0, pairs.f1
     types = st.types[cand]  # non-manifold edges: decided below
-    types |= sil[cand] * np.uint8(EdgeType.SILHOUETTE)
+    types |= sil * np.uint8(EdgeType.SILHOUETTE)
     wedge = np.stack([f0[cand], f1[cand]], axis=1)
-    mf = np.flatnonzero(maybe_fold[cand])
+    mf = np.flatnonzero(maybe_fold)
     if len(mf):
-        mf = mf[_maybe_folds(camera, dot, dist, st.reach, pairs.cos[cand[mf]], wedge[mf])]
+        low = _face_low_cos(camera, dot, dist, st.reach)
+        mf = mf[_maybe_folds(camera, low, pairs.cos[cand[mf]], wedge[mf])]
     if len(mf):
         is_fold = _folds(mesh, camera, cand[mf], wedge[mf])
         types[mf[is_fold]] |= np.uint8(EdgeType.FOLD)
@@ -322,35 +323,90 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
     )
 
 
-def _maybe_folds(
-    camera: Camera, dot: np.ndarray, dist: np.ndarray, reach: np.ndarray, cos: np.ndarray, pair: np.ndarray
-) -> np.ndarray:
-    """(N,) bool: fold candidates (face pairs ``pair`` (N, 2), cosine ``cos`` (N,) between
-    their normals) that :func:`_folds` may find to be folds, from per-face data alone.
+def _face_codes(mesh: Mesh, front: np.ndarray, dot: np.ndarray, dist: np.ndarray) -> np.ndarray:
+    """(F,) uint8 per face: ``_FRONT`` front-facing, ``_SEEN`` seen (front, or any side of an
+    open surface, seen from behind), ``_GRAZING`` seen more obliquely than
+    :data:`FOLD_GRAZING_COS` (folds need a grazing face). In blocks of :data:`BLOCK` faces."""
+    n = len(front)
+    code = np.empty(n, dtype=np.uint8)
+    closed = mesh.face_closed
+    for s in range(0, n, BLOCK):
+        e = min(n, s + BLOCK)
+        fr = front[s:e]
+        seen = fr | ~closed[s:e]
+        c = code[s:e]
+        np.left_shift(seen.view(np.uint8), 1, out=c)
+        c |= fr.view(np.uint8)
+        seen &= np.abs(dot[s:e]) < FOLD_GRAZING_COS * dist[s:e]
+        c |= seen.view(np.uint8) << 2
+    return code
 
-    ``|n . v|`` at the edge's midpoint (what :func:`_folds` tests) differs from its value at the
-    face's first vertex (``|dot| / dist``) by at most ``eps = reach / (dist - reach)`` (the unit
-    view vector turns by at most that between two points of the face), so an edge whose fold
-    bound (:func:`_surely_continuous`, with ``g <= 1``) is surely met with ``c - eps`` is no
-    fold; the rest go to the exact test."""
-    n = len(pair)
-    lo = np.empty((2, n))
-    for k in (0, 1):
-        f = pair[:, k]
-        d = np.take(dist, f)
-        c = np.abs(np.take(dot, f)) / d
+
+def _edge_pass(
+    f0: np.ndarray, f1: np.ndarray, st: _Statics, code: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Candidate edges of a view from the per-face codes, in blocks of :data:`BLOCK` edges:
+    ``(cand (K,) ascending, silhouette (K,) uint8 0/1, maybe_fold (K,) uint8 0/1)``.
+
+    Silhouette: two faces, facing different ways where wound consistently (alike where not).
+    Fold candidates: two faces wound alike, facing alike, both seen, one grazing. ``f1`` is -1
+    where there is no second face: its code is then masked by the flags."""
+    out_c, out_s, out_m = [], [], []
+    n = len(f0)
+    for s in range(0, n, BLOCK):
+        e = min(n, s + BLOCK)
+        c0 = np.take(code, f0[s:e])
+        c1 = np.take(code, f1[s:e])
+        flags = st.flags[s:e]
+        differ = (c0 ^ c1) & _FRONT
+        same = differ ^ _FRONT
+        sil = ((flags & _CONSISTENT) & differ) | ((flags >> 1) & same)
+        both = c0 & c1
+        mf = (flags & _CONSISTENT) & same & (both >> 1) & ((c0 | c1) >> 2)
+        idx = np.flatnonzero(st.types[s:e] | sil | mf)
+        out_c.append(idx + s)
+        out_s.append(sil[idx])
+        out_m.append(mf[idx])
+    if not out_c:
+        z = np.zeros(0, dtype=np.uint8)
+        return np.zeros(0, dtype=np.int64), z, z
+    return np.concatenate(out_c), np.concatenate(out_s), np.concatenate(out_m)
+
+
+def _face_low_cos(camera: Camera, dot: np.ndarray, dist: np.ndarray, reach: np.ndarray) -> np.ndarray:
+    """(F,) a lower bound of ``|n . v|`` anywhere on each face: ``|dot| / dist - eps - 1e-12``
+    with ``eps = reach / (dist - reach)`` (the most the unit view vector turns between two
+    points of the face; infinite within two face lengths of the eye; 0 for orthographic views,
+    whose view vector is one), the 1e-12 for rounding. In blocks of :data:`BLOCK` faces."""
+    n = len(dot)
+    out = np.empty(n)
+    for s in range(0, n, BLOCK):
+        e = min(n, s + BLOCK)
+        d = dist[s:e]
+        c = np.abs(dot[s:e]) / d
         if camera.perspective:
-            r = np.take(reach, f).astype(np.float64)
+            r = reach[s:e].astype(np.float64)
             with np.errstate(divide="ignore", invalid="ignore"):
                 eps = np.where(d > 2.0 * r, r / (d - r), np.inf)
         else:
-            eps = np.zeros(n)
-        lo[k] = c - eps - 1e-12  # rounding of both sides
+            eps = np.zeros(e - s)
+        np.subtract(c - eps, 1e-12, out=out[s:e])
+    return out
+
+
+def _maybe_folds(camera: Camera, low: np.ndarray, cos: np.ndarray, pair: np.ndarray) -> np.ndarray:
+    """(N,) bool: fold candidates (face pairs ``pair`` (N, 2), cosine ``cos`` (N,) between
+    their normals) that :func:`_folds` may find to be folds, from per-face data alone.
+
+    ``|n . v|`` at the edge's midpoint (what :func:`_folds` tests) is at least the face's
+    ``low`` (:func:`_face_low_cos`), so an edge whose fold bound (:func:`_surely_continuous`,
+    with ``g <= 1``) is surely met with those is no fold; the rest go to the exact test."""
+    lo0, lo1 = np.take(low, pair[:, 0]), np.take(low, pair[:, 1])
     sin = np.sqrt(np.maximum(0.0, 1.0 - cos * cos)) + 1e-7
     delta = 0.5 / camera.scale if camera.perspective else 0.0
     with np.errstate(invalid="ignore"):
-        sure = (lo[0] > delta) & (lo[1] > 0) & (sin <= FOLD_FOOTPRINTS * lo[1] * (lo[0] - delta))
-        sure |= (lo[1] > delta) & (lo[0] > 0) & (sin <= FOLD_FOOTPRINTS * lo[0] * (lo[1] - delta))
+        sure = (lo0 > delta) & (lo1 > 0) & (sin <= FOLD_FOOTPRINTS * lo1 * (lo0 - delta))
+        sure |= (lo1 > delta) & (lo0 > 0) & (sin <= FOLD_FOOTPRINTS * lo0 * (lo1 - delta))
     return ~sure
 
 
