@@ -503,19 +503,28 @@ def never_visible(mesh: Mesh, camera: Camera, front: np.ndarray) -> np.ndarray:
     """(F,) bool: faces that cannot be seen from ``camera``: back faces of closed, consistently
     wound components whose bounding box does not hold the eye (perspective) or lies wholly in
     front of the eye plane (orthographic: the eye sees along a line). ``front``: (F,) facing."""
-    comp = mesh.face_component
+    return mesh.face_closed & _outside(mesh, camera)[mesh.face_component] & ~front
+
+
+def _outside(mesh: Mesh, camera: Camera) -> np.ndarray:
+    """(C,) bool per component: the eye is outside its bounding box (see :func:`never_visible`)."""
     lo, hi = mesh.component_bounds
     if camera.perspective:
-        outside = np.any((camera.eye < lo) | (camera.eye > hi), axis=1)
-    else:
-        corners = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), -1).reshape(-1, 3)
-        box = np.where(corners[None, :, :] == 0, lo[:, None, :], hi[:, None, :])
-        outside = np.einsum("ijk,k->ij", box - camera.eye, camera.forward).min(axis=1) > 0
-    return mesh.face_closed & outside[comp] & ~front
+        return np.any((camera.eye < lo) | (camera.eye > hi), axis=1)
+    corners = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), -1).reshape(-1, 3)
+    box = np.where(corners[None, :, :] == 0, lo[:, None, :], hi[:, None, :])
+    return np.einsum("ijk,k->ij", box - camera.eye, camera.forward).min(axis=1) > 0
 
 
 def _cullable(mesh: Mesh, camera: Camera, wedge: np.ndarray, front: np.ndarray) -> np.ndarray:
-    """(K,) bool: both deciding faces of the edge can never be seen (see :func:`never_visible`)."""
-    hidden = never_visible(mesh, camera, front)
-    f1 = np.where(wedge[:, 1] >= 0, wedge[:, 1], wedge[:, 0])
-    return hidden[wedge[:, 0]] & hidden[f1] & (wedge[:, 1] >= 0)
+    """(K,) bool: both deciding faces of the edge can never be seen (see :func:`never_visible`),
+    decided at those faces only."""
+    outside = _outside(mesh, camera)
+    comp, closed = mesh.face_component, mesh.face_closed
+    two = wedge[:, 1] >= 0
+    f1 = np.where(two, wedge[:, 1], wedge[:, 0])
+
+    def hidden(f: np.ndarray) -> np.ndarray:
+        return closed[f] & outside[comp[f]] & ~front[f]
+
+    return hidden(wedge[:, 0]) & hidden(f1) & two
