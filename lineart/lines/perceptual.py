@@ -335,14 +335,14 @@ def _bevel_statics(mesh: Mesh, crease_deg: float) -> _BevelStatics:
         f0, f1 = pairs.f0[edge], pairs.f1[edge]
         ev = mesh.edges[edge]
         V = mesh.vertices
-        a = V[ev[:, 0]]
-        t = V[ev[:, 1]] - a
+        a = np.take(V, ev[:, 0], axis=0)
+        t = np.take(V, ev[:, 1], axis=0) - a
         tl = np.sqrt(np.einsum("ij,ij->i", t, t))
         height = np.empty((2, len(edge)), dtype=np.float32)
         for k, f in enumerate((f0, f1)):
             fv = mesh.faces[f]
             third = np.where((fv != ev[:, 0:1]) & (fv != ev[:, 1:2]), fv, -1).max(axis=1)
-            c = np.cross(t, V[third] - a)
+            c = np.cross(t, np.take(V, third, axis=0) - a)
             with np.errstate(divide="ignore", invalid="ignore"):
                 h = np.sqrt(np.einsum("ij,ij->i", c, c)) / tl * (1.0 - 1e-9)
             h32 = np.nan_to_num(h, nan=0.0).astype(np.float32)

@@ -152,7 +152,9 @@ class Mesh:
         """Near-plane depth of ``CAMERA.md``: 1e-4 of the bounding-sphere diameter, world units."""
         from lineart.core.camera import bounding_sphere
 
-        return 1e-4 * 2.0 * bounding_sphere(self.vertices)[1]
+        # the framing sphere's when every vertex is used (the same array, the same sphere)
+        sphere = self.bounding_sphere if self.used_vertices is self.vertices else bounding_sphere(self.vertices)
+        return 1e-4 * 2.0 * sphere[1]
 
     @cached_property
     def _face_cross(self) -> np.ndarray:
@@ -279,8 +281,8 @@ class Mesh:
         N = self.face_normals
         cos = np.ones(n)
         g0, g1 = f0[has2], f1[has2]
-        c = N[g0]
-        c *= N[g1]
+        c = np.take(N, g0, axis=0)  # take: several times faster than fancy row indexing
+        c *= np.take(N, g1, axis=0)
         c = c[:, 0] + c[:, 1] + c[:, 2]  # the row sums, in order, without a slow axis reduction
         cos[has2] = np.where(consistent[has2], c, -c)
         diff_mat = np.zeros(n, dtype=bool)
