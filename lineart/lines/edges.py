@@ -77,7 +77,9 @@ class EdgeSet:
     * ``types`` (K,) uint8 :class:`EdgeType` bitmask (full type set kept);
     * ``wedge`` (K, 2) int64 the two faces that decide the edge (second is -1 for a border);
     * ``front`` (F,) bool per-face front-facing flag for this camera;
-    * ``crease_deg`` the crease threshold used, degrees.
+    * ``crease_deg`` the crease threshold used, degrees;
+    * ``facing`` (optional) ``(dot (F,), dist (F,))`` of :func:`front_facing`'s test, kept for
+      the later stages' per-face bounds.
     """
 
     edge: np.ndarray
@@ -85,6 +87,7 @@ class EdgeSet:
     wedge: np.ndarray
     front: np.ndarray
     crease_deg: float
+    facing: tuple[np.ndarray, np.ndarray] | None = None
 
     def __len__(self) -> int:
         return len(self.edge)
@@ -95,7 +98,12 @@ class EdgeSet:
 
     def select(self, mask: np.ndarray) -> EdgeSet:
         """The candidate edges where ``mask`` (K,) is true (the per-face data stays)."""
-        return EdgeSet(self.edge[mask], self.types[mask], self.wedge[mask], self.front, self.crease_deg)
+        return EdgeSet(self.edge[mask], self.types[mask], self.wedge[mask], self.front, self.crease_deg, self.facing)
+
+
+#: Faces or edges per block of the per-view passes: temporaries stay in cache and are reused
+#: (full-size temporaries of a 5M-face mesh cost more in page faults than in arithmetic).
+BLOCK = 1 << 16
 
 
 def _facing_dots(mesh: Mesh, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
@@ -104,16 +112,24 @@ def _facing_dots(mesh: Mesh, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
     if camera.perspective:  # columns cached on the mesh: elementwise passes only, same sums
         nx, ny, nz, px, py, pz = mesh.facing_columns
         ex, ey, ez = (float(c) for c in camera.eye)
-        vx, vy, vz = ex - px, ey - py, ez - pz
-        dot = nx * vx
-        dot += ny * vy
-        dot += nz * vz
-        vx *= vx
-        vy *= vy
-        vz *= vz
-        vx += vy
-        vx += vz
-        dist = np.sqrt(vx, out=vx)
+        n = len(nx)
+        dot, dist = np.empty(n), np.empty(n)
+        buf = np.empty((4, min(n, BLOCK)))
+        for s in range(0, n, BLOCK):
+            e = min(n, s + BLOCK)
+            vx, vy, vz, t = buf[:, : e - s]
+            np.subtract(ex, px[s:e], out=vx)
+            np.subtract(ey, py[s:e], out=vy)
+            np.subtract(ez, pz[s:e], out=vz)
+            d = np.multiply(nx[s:e], vx, out=dot[s:e])
+            d += np.multiply(ny[s:e], vy, out=t)
+            d += np.multiply(nz[s:e], vz, out=t)
+            vx *= vx
+            vy *= vy
+            vz *= vz
+            vx += vy
+            vx += vz
+            np.sqrt(vx, out=dist[s:e])
     else:
         dot = np.einsum("ij,j->i", mesh.face_normals, -camera.forward)
         dist = np.ones(len(dot))
@@ -180,6 +196,82 @@ def _wedge_pairs(mesh: Mesh, camera: Camera, edge_ids: np.ndarray) -> tuple[np.n
     return pair, wedge, silhouette
 
 
+@dataclass(frozen=True)
+class _Statics:
+    """View-independent per-edge data of a mesh for classification (cached per mesh).
+
+    ``flags`` (E,) uint8: :data:`_CONSISTENT` (two faces wound consistently), :data:`_FLIPPED`
+    (two faces wound inconsistently); ``types`` (E,) uint8 the view-independent type bits at
+    the crease angle (``BORDER``, ``CREASE``, ``MATERIAL``, and ``NON_MANIFOLD`` for edges of 3+
+    faces, whose types each view decides): an edge with any is a candidate from every camera;
+    ``nonman`` (M,) int64 the non-manifold edges; ``reach`` (F,) float32 the longest edge of
+    each face, rounded up. One byte per edge depends on the crease angle."""
+
+    flags: np.ndarray
+    types: np.ndarray
+    nonman: np.ndarray
+    reach: np.ndarray
+
+
+_CONSISTENT = np.uint8(1)
+_FLIPPED = np.uint8(2)
+#: Per-face code bits of one view (see :func:`classify`).
+_FRONT, _SEEN, _GRAZING = np.uint8(1), np.uint8(2), np.uint8(4)
+
+
+def _face_reach(mesh: Mesh) -> np.ndarray:
+    """(F,) float32: each face's longest edge, world units, rounded up (chunked: no (F, 3, 3)
+    temporaries)."""
+    V, F = mesh.vertices, mesh.faces
+    out = np.empty(len(F), dtype=np.float32)
+    step = 1 << 18
+    for s in range(0, len(F), step):
+        f = F[s : s + step]
+        p = [np.take(V, np.ascontiguousarray(f[:, k]), axis=0) for k in range(3)]
+        longest = np.zeros(len(f))
+        for i, j in ((0, 1), (1, 2), (2, 0)):
+            d = p[j] - p[i]
+            np.maximum(longest, np.sqrt(np.einsum("ij,ij->i", d, d)), out=longest)
+        out[s : s + step] = np.nextafter(longest.astype(np.float32), np.float32(np.inf))
+    return out
+
+
+def face_reach(mesh: Mesh) -> np.ndarray:
+    """(F,) float32: each face's longest edge, world units, rounded up (cached per mesh): how far
+    apart two points of one face can be."""
+    from lineart.lines.cache import cached
+
+    return cached(mesh, "face_reach", lambda: _face_reach(mesh))
+
+
+def _statics(mesh: Mesh, crease_deg: float) -> _Statics:
+    from lineart.lines.cache import cached
+
+    pairs = mesh.edge_pairs
+    val = mesh.edge_valence
+
+    def byte(mask: np.ndarray, value: int) -> np.ndarray:
+        return mask.view(np.uint8) * np.uint8(value)
+
+    def flags() -> tuple[np.ndarray, np.ndarray]:
+        two = (pairs.f1 >= 0).view(np.uint8)
+        # two faces: 1 wound consistently, 2 not; else 0
+        return two * (np.uint8(2) - pairs.consistent.view(np.uint8)), np.flatnonzero(val >= 3)
+
+    def types() -> np.ndarray:
+        cos_crease = math.cos(math.radians(crease_deg))
+        # the bits are exclusive where they must be: a crease or a material change needs two
+        # faces (never a border, never non-manifold)
+        out = byte(val == 1, EdgeType.BORDER)
+        out |= byte((pairs.f1 >= 0) & (pairs.cos <= cos_crease + 1e-12), EdgeType.CREASE)  # slack: exact angles
+        out |= byte(pairs.diff_material, EdgeType.MATERIAL)
+        out |= byte(val >= 3, EdgeType.NON_MANIFOLD)
+        return out
+
+    fl, nonman = cached(mesh, "classify_flags", flags)
+    return _Statics(fl, cached(mesh, ("classify_types", float(crease_deg)), types), nonman, face_reach(mesh))
+
+
 def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg, *, cull: bool = True) -> EdgeSet:
     """Classify every edge of ``mesh`` for ``camera``; keep those of a drawn type.
 
@@ -187,38 +279,27 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
     (Blender's crease setting is 180 minus this). ``cull``: drop edges whose deciding faces are
     both back-facing on a closed, consistently wound component whose bounding box does not hold
     the eye (they cannot be visible); pass ``False`` to keep them (``--hidden``).
-    The view-independent part (face pairs, normal angles, materials) is cached on the mesh.
+    The view-independent part (face pairs, normal angles, materials, static types) is cached
+    per mesh; a view costs a few passes over the faces and two byte gathers per edge.
     """
+    st = _statics(mesh, crease_deg)
     pairs = mesh.edge_pairs
-    val = mesh.edge_valence
     dot, dist = _facing_dots(mesh, camera)
     front = dot > 1e-9 * (mesh.scale if camera.perspective else 1.0)
+    code = _face_codes(mesh, front, dot, dist)
+    cand, sil, maybe_fold = _edge_pass(pairs.f0, pairs.f1, st, code)
     f0, f1 = pairs.f0, pairs.f1
-    two = f1 >= 0
-    g1 = np.where(two, f1, f0)
-    fr0, fr1 = front[f0], front[g1]
-    cos_crease = math.cos(math.radians(crease_deg))
-    # manifold: silhouette where facing differs (same facing if the winding is inconsistent)
-    sil = two & ((fr0 != fr1) == pairs.consistent)
-    crease = two & (pairs.cos <= cos_crease + 1e-12)  # slack: exact threshold angles are stable
-    border = val == 1
-    # folds need a grazing face: test only edges between two faces seen from the same side
-    # (front-front, or back-back on open surfaces, which are seen from behind) with one
-    seen = front | ~mesh.face_closed
-    grazing = seen & (np.abs(dot) < FOLD_GRAZING_COS * dist)
-    maybe_fold = two & (fr0 == fr1) & seen[f0] & seen[g1] & ~sil & (grazing[f0] | grazing[g1])
-    nonman = np.flatnonzero(val >= 3)
-    cand = np.flatnonzero(sil | crease | border | pairs.diff_material | maybe_fold | (val >= 3))
-    types = np.zeros(len(cand), dtype=np.uint8)
-    types[border[cand]] |= np.uint8(EdgeType.BORDER)
-    types[sil[cand]] |= np.uint8(EdgeType.SILHOUETTE)
-    types[crease[cand]] |= np.uint8(EdgeType.CREASE)
-    types[pairs.diff_material[cand]] |= np.uint8(EdgeType.MATERIAL)
+    types = st.types[cand]  # non-manifold edges: decided below
+    types |= sil * np.uint8(EdgeType.SILHOUETTE)
     wedge = np.stack([f0[cand], f1[cand]], axis=1)
-    mf = np.flatnonzero(maybe_fold[cand])
+    mf = np.flatnonzero(maybe_fold)
+    if len(mf):
+        low = _face_low_cos(camera, dot, dist, st.reach)
+        mf = mf[_maybe_folds(camera, low, pairs.cos[cand[mf]], wedge[mf])]
     if len(mf):
         is_fold = _folds(mesh, camera, cand[mf], wedge[mf])
         types[mf[is_fold]] |= np.uint8(EdgeType.FOLD)
+    nonman = st.nonman
     if len(nonman):
         pos = np.searchsorted(cand, nonman)
         pair, wangle, nsil = _wedge_pairs(mesh, camera, nonman)
@@ -232,7 +313,101 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
     keep = (types & int(DRAWN_TYPES)) != 0
     if cull:
         keep &= ~_cullable(mesh, camera, wedge, front)
-    return EdgeSet(edge=cand[keep], types=types[keep], wedge=wedge[keep], front=front, crease_deg=float(crease_deg))
+    return EdgeSet(
+        edge=cand[keep],
+        types=types[keep],
+        wedge=wedge[keep],
+        front=front,
+        crease_deg=float(crease_deg),
+        facing=(dot, dist),
+    )
+
+
+def _face_codes(mesh: Mesh, front: np.ndarray, dot: np.ndarray, dist: np.ndarray) -> np.ndarray:
+    """(F,) uint8 per face: ``_FRONT`` front-facing, ``_SEEN`` seen (front, or any side of an
+    open surface, seen from behind), ``_GRAZING`` seen more obliquely than
+    :data:`FOLD_GRAZING_COS` (folds need a grazing face). In blocks of :data:`BLOCK` faces."""
+    n = len(front)
+    code = np.empty(n, dtype=np.uint8)
+    closed = mesh.face_closed
+    for s in range(0, n, BLOCK):
+        e = min(n, s + BLOCK)
+        fr = front[s:e]
+        seen = fr | ~closed[s:e]
+        c = code[s:e]
+        np.left_shift(seen.view(np.uint8), 1, out=c)
+        c |= fr.view(np.uint8)
+        seen &= np.abs(dot[s:e]) < FOLD_GRAZING_COS * dist[s:e]
+        c |= seen.view(np.uint8) << 2
+    return code
+
+
+def _edge_pass(
+    f0: np.ndarray, f1: np.ndarray, st: _Statics, code: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Candidate edges of a view from the per-face codes, in blocks of :data:`BLOCK` edges:
+    ``(cand (K,) ascending, silhouette (K,) uint8 0/1, maybe_fold (K,) uint8 0/1)``.
+
+    Silhouette: two faces, facing different ways where wound consistently (alike where not).
+    Fold candidates: two faces wound alike, facing alike, both seen, one grazing. ``f1`` is -1
+    where there is no second face: its code is then masked by the flags."""
+    out_c, out_s, out_m = [], [], []
+    n = len(f0)
+    for s in range(0, n, BLOCK):
+        e = min(n, s + BLOCK)
+        c0 = np.take(code, f0[s:e])
+        c1 = np.take(code, f1[s:e])
+        flags = st.flags[s:e]
+        differ = (c0 ^ c1) & _FRONT
+        same = differ ^ _FRONT
+        sil = ((flags & _CONSISTENT) & differ) | ((flags >> 1) & same)
+        both = c0 & c1
+        mf = (flags & _CONSISTENT) & same & (both >> 1) & ((c0 | c1) >> 2)
+        idx = np.flatnonzero(st.types[s:e] | sil | mf)
+        out_c.append(idx + s)
+        out_s.append(sil[idx])
+        out_m.append(mf[idx])
+    if not out_c:
+        z = np.zeros(0, dtype=np.uint8)
+        return np.zeros(0, dtype=np.int64), z, z
+    return np.concatenate(out_c), np.concatenate(out_s), np.concatenate(out_m)
+
+
+def _face_low_cos(camera: Camera, dot: np.ndarray, dist: np.ndarray, reach: np.ndarray) -> np.ndarray:
+    """(F,) a lower bound of ``|n . v|`` anywhere on each face: ``|dot| / dist - eps - 1e-12``
+    with ``eps = reach / (dist - reach)`` (the most the unit view vector turns between two
+    points of the face; infinite within two face lengths of the eye; 0 for orthographic views,
+    whose view vector is one), the 1e-12 for rounding. In blocks of :data:`BLOCK` faces."""
+    n = len(dot)
+    out = np.empty(n)
+    for s in range(0, n, BLOCK):
+        e = min(n, s + BLOCK)
+        d = dist[s:e]
+        c = np.abs(dot[s:e]) / d
+        if camera.perspective:
+            r = reach[s:e].astype(np.float64)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                eps = np.where(d > 2.0 * r, r / (d - r), np.inf)
+        else:
+            eps = np.zeros(e - s)
+        np.subtract(c - eps, 1e-12, out=out[s:e])
+    return out
+
+
+def _maybe_folds(camera: Camera, low: np.ndarray, cos: np.ndarray, pair: np.ndarray) -> np.ndarray:
+    """(N,) bool: fold candidates (face pairs ``pair`` (N, 2), cosine ``cos`` (N,) between
+    their normals) that :func:`_folds` may find to be folds, from per-face data alone.
+
+    ``|n . v|`` at the edge's midpoint (what :func:`_folds` tests) is at least the face's
+    ``low`` (:func:`_face_low_cos`), so an edge whose fold bound (:func:`_surely_continuous`,
+    with ``g <= 1``) is surely met with those is no fold; the rest go to the exact test."""
+    lo0, lo1 = np.take(low, pair[:, 0]), np.take(low, pair[:, 1])
+    sin = np.sqrt(np.maximum(0.0, 1.0 - cos * cos)) + 1e-7
+    delta = 0.5 / camera.scale if camera.perspective else 0.0
+    with np.errstate(invalid="ignore"):
+        sure = (lo0 > delta) & (lo1 > 0) & (sin <= FOLD_FOOTPRINTS * lo1 * (lo0 - delta))
+        sure |= (lo1 > delta) & (lo0 > 0) & (sin <= FOLD_FOOTPRINTS * lo0 * (lo1 - delta))
+    return ~sure
 
 
 #: Faces seen more obliquely than this (cosine between normal and view) may show a fold.
@@ -241,19 +416,50 @@ FOLD_GRAZING_COS = 0.25
 FOLD_FOOTPRINTS = 6.0
 
 
+def _surely_continuous(
+    camera: Camera, tangent: np.ndarray, vn: np.ndarray, c0: np.ndarray, c1: np.ndarray, cos: np.ndarray
+) -> np.ndarray:
+    """(N,) bool: edges whose fold test (:func:`_folds`) is sure to find the surface continuous,
+    decided without projecting anything, so that only the others are tested.
+
+    ``tangent`` (N, 3) edge vectors, ``vn`` (N, 3) unit vectors from the edge midpoints to the
+    viewer, ``c0``, ``c1`` (N,) ``|n . vn|`` of the two faces, ``cos`` (N,) cosine between their
+    normals. A probe ray half a pixel off the edge's image hits a face plane at a point ``P``
+    within half a footprint of the plane through the eye and the edge, so at most
+    ``0.5 foot g / c`` from the edge inside that face (``g = |vn x t|``, ``t`` the unit tangent);
+    the other plane lies ``sin(angle) * that`` away from ``P``, which along the ray (whose
+    cosine with the other normal is at least ``c' - delta``, ``delta`` the half-pixel angle) is
+    a gap of at most ``0.5 foot g sin / (c (c' - delta))``. Where that bound is at most half
+    of :data:`FOLD_FOOTPRINTS` footprints for one of the two rays the full test would find a
+    gap within the limit; the factor 2 keeps rounding from ever deciding."""
+    tt = np.einsum("ij,ij->i", tangent, tangent)
+    tv = np.einsum("ij,ij->i", tangent, vn)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g = np.sqrt(np.maximum(0.0, 1.0 - tv * tv / tt))
+    sin = np.sqrt(np.maximum(0.0, 1.0 - cos * cos)) + 1e-7  # an upper bound despite rounding
+    delta = 0.5 / camera.scale if camera.perspective else 0.0
+    lhs = sin * g  # bound <= FOLD_FOOTPRINTS / 2  <=>  sin g <= FOLD_FOOTPRINTS c (c' - delta)
+    with np.errstate(invalid="ignore"):
+        sure1 = (c0 > delta) & (c1 > 0) & (lhs <= FOLD_FOOTPRINTS * c1 * (c0 - delta))
+        sure0 = (c1 > delta) & (c0 > 0) & (lhs <= FOLD_FOOTPRINTS * c0 * (c1 - delta))
+    return (sure0 | sure1) & np.isfinite(lhs)
+
+
 def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -> np.ndarray:
     """(N,) bool: edges between two faces seen from one side whose image shows a depth jump
     (see module docstring)."""
     normals = mesh.face_normals
     e = mesh.edges[edge_ids]
-    a, b = mesh.vertices[e[:, 0]], mesh.vertices[e[:, 1]]
+    a, b = np.take(mesh.vertices, e[:, 0], axis=0), np.take(mesh.vertices, e[:, 1], axis=0)
     mid = 0.5 * (a + b)
     view = camera.view_vectors(mid)
     vn = view / np.linalg.norm(view, axis=1, keepdims=True)
-    c0 = np.abs(np.einsum("ij,ij->i", normals[pair[:, 0]], vn))
-    c1 = np.abs(np.einsum("ij,ij->i", normals[pair[:, 1]], vn))
+    c0 = np.abs(np.einsum("ij,ij->i", np.take(normals, pair[:, 0], axis=0), vn))
+    c1 = np.abs(np.einsum("ij,ij->i", np.take(normals, pair[:, 1], axis=0), vn))
     out = np.zeros(len(edge_ids), dtype=bool)
-    idx = np.flatnonzero(np.minimum(c0, c1) < FOLD_GRAZING_COS)
+    maybe = np.minimum(c0, c1) < FOLD_GRAZING_COS
+    maybe &= ~_surely_continuous(camera, b - a, vn, c0, c1, mesh.edge_pairs.cos[edge_ids])
+    idx = np.flatnonzero(maybe)
     if len(idx) == 0:
         return out
     e, a, b, mid, f = e[idx], a[idx], b[idx], mid[idx], pair[idx]
@@ -267,12 +473,12 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
     # the side of the image line each face lies on: its third vertex, projected
     fv = mesh.faces[f[:, 0]]
     third = np.where((fv != e[:, 0:1]) & (fv != e[:, 1:2]), fv, -1).max(axis=1)
-    p3, _ = camera.project(mesh.vertices[third])
+    p3, _ = camera.project(np.take(mesh.vertices, third, axis=0))
     side = np.sign(((p3 - pm) * nrm).sum(1))
     side = np.where(side == 0, 1.0, side)
     o0, d0 = camera.pixel_rays(pm + 0.5 * side[:, None] * nrm)  # ray on face 0's side
     o1, d1 = camera.pixel_rays(pm - 0.5 * side[:, None] * nrm)  # ray on face 1's side
-    n0, n1 = normals[f[:, 0]], normals[f[:, 1]]
+    n0, n1 = np.take(normals, f[:, 0], axis=0), np.take(normals, f[:, 1], axis=0)
 
     def hit(o: np.ndarray, d: np.ndarray, n: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         den = np.einsum("ij,ij->i", n, d)
@@ -297,19 +503,28 @@ def never_visible(mesh: Mesh, camera: Camera, front: np.ndarray) -> np.ndarray:
     """(F,) bool: faces that cannot be seen from ``camera``: back faces of closed, consistently
     wound components whose bounding box does not hold the eye (perspective) or lies wholly in
     front of the eye plane (orthographic: the eye sees along a line). ``front``: (F,) facing."""
-    comp = mesh.face_component
+    return mesh.face_closed & _outside(mesh, camera)[mesh.face_component] & ~front
+
+
+def _outside(mesh: Mesh, camera: Camera) -> np.ndarray:
+    """(C,) bool per component: the eye is outside its bounding box (see :func:`never_visible`)."""
     lo, hi = mesh.component_bounds
     if camera.perspective:
-        outside = np.any((camera.eye < lo) | (camera.eye > hi), axis=1)
-    else:
-        corners = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), -1).reshape(-1, 3)
-        box = np.where(corners[None, :, :] == 0, lo[:, None, :], hi[:, None, :])
-        outside = np.einsum("ijk,k->ij", box - camera.eye, camera.forward).min(axis=1) > 0
-    return mesh.face_closed & outside[comp] & ~front
+        return np.any((camera.eye < lo) | (camera.eye > hi), axis=1)
+    corners = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), -1).reshape(-1, 3)
+    box = np.where(corners[None, :, :] == 0, lo[:, None, :], hi[:, None, :])
+    return np.einsum("ijk,k->ij", box - camera.eye, camera.forward).min(axis=1) > 0
 
 
 def _cullable(mesh: Mesh, camera: Camera, wedge: np.ndarray, front: np.ndarray) -> np.ndarray:
-    """(K,) bool: both deciding faces of the edge can never be seen (see :func:`never_visible`)."""
-    hidden = never_visible(mesh, camera, front)
-    f1 = np.where(wedge[:, 1] >= 0, wedge[:, 1], wedge[:, 0])
-    return hidden[wedge[:, 0]] & hidden[f1] & (wedge[:, 1] >= 0)
+    """(K,) bool: both deciding faces of the edge can never be seen (see :func:`never_visible`),
+    decided at those faces only."""
+    outside = _outside(mesh, camera)
+    comp, closed = mesh.face_component, mesh.face_closed
+    two = wedge[:, 1] >= 0
+    f1 = np.where(two, wedge[:, 1], wedge[:, 0])
+
+    def hidden(f: np.ndarray) -> np.ndarray:
+        return closed[f] & outside[comp[f]] & ~front[f]
+
+    return hidden(wedge[:, 0]) & hidden(f1) & two

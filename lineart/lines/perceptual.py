@@ -11,11 +11,15 @@ Tolerances: :data:`lineart.core.tolerances.DEPTH_JUMP_FOOTPRINTS` and
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from lineart.core.camera import Camera
 from lineart.core.clipping import lam_from_image
+from lineart.core.proximity import points_near_any, points_near_segments
 from lineart.core.tolerances import COPLANAR_DEG, DEPTH_JUMP_FOOTPRINTS
+from lineart.lines.cache import cached
 from lineart.lines.edges import EdgeSet, EdgeType
 from lineart.lines.visibility import Occluder, Pieces
 from lineart.mesh.model import Mesh
@@ -49,10 +53,10 @@ def _pair_line(
     if len(i) == 0:
         return line
     N = mesh.face_normals
-    na, nb = N[fa[i]], N[fb[i]]
+    na, nb = np.take(N, fa[i], axis=0), np.take(N, fb[i], axis=0)
     V = mesh.vertices
-    qa = V[mesh.faces[fa[i], 0]]
-    qb = V[mesh.faces[fb[i], 0]]
+    qa = np.take(V, mesh.faces[fa[i], 0], axis=0)
+    qb = np.take(V, mesh.faces[fb[i], 0], axis=0)
 
     def plane_gap(n_plane: np.ndarray, q_plane: np.ndarray, p_hit: np.ndarray, d_ray: np.ndarray) -> np.ndarray:
         # distance along ray (through p_hit, direction d_ray) from the hit to the other plane
@@ -78,12 +82,15 @@ def _pair_line(
     diff_mat = mat[fa[i]] != mat[fb[i]]
     cos_cop = np.cos(np.radians(COPLANAR_DEG))
     coplanar = cos2 >= cos_cop
-    # touching parts share vertex positions, not vertex indices: compare positions
-    pa3 = V[mesh.faces[fa[i]]]
-    pb3 = V[mesh.faces[fb[i]]]
-    gap = np.abs(pa3[:, :, None, :] - pb3[:, None, :, :]).max(axis=-1)
-    share = (gap <= 1e-7 * mesh.scale).any(axis=(1, 2))
-    copies = coplanar & ~share
+    # touching parts share vertex positions, not vertex indices: compare positions (only where
+    # it decides anything: coplanar faces of different materials)
+    copies = diff_mat & coplanar
+    j = np.flatnonzero(copies)
+    if len(j):
+        pa3 = V[mesh.faces[fa[i[j]]]]
+        pb3 = V[mesh.faces[fb[i[j]]]]
+        gap = np.abs(pa3[:, :, None, :] - pb3[:, None, :, :]).max(axis=-1)
+        copies[j] = ~(gap <= 1e-7 * mesh.scale).any(axis=(1, 2))
     back_to_back = np.einsum("ij,ij->i", na, nb) <= -cos_cop
     mat_line = diff_mat & ~copies & ~back_to_back
     line[i] = ~cont | crease | mat_line
@@ -152,8 +159,6 @@ def drop_redundant_folds(strokes: Pieces, tol_px: float = 3.0) -> Pieces:
     that their edges pass the fold test too; drawn, they would double the outline a pixel
     inside it. A fold that continues a silhouette (past a cusp) touches it only at one end and
     is kept: the test is on the piece's midpoint and both ends."""
-    import shapely
-
     fold = (
         (strokes.qi == 0)
         & ((strokes.types & int(EdgeType.FOLD)) != 0)
@@ -163,16 +168,11 @@ def drop_redundant_folds(strokes: Pieces, tol_px: float = 3.0) -> Pieces:
     fi, si = np.flatnonzero(fold), np.flatnonzero(sil)
     if len(fi) == 0 or len(si) == 0:
         return strokes
-    tree = shapely.STRtree(shapely.linestrings(strokes.px[si]))
-    close = np.zeros(len(fi), dtype=bool)
-    probes = (strokes.px[fi, 0], 0.5 * (strokes.px[fi, 0] + strokes.px[fi, 1]), strokes.px[fi, 1])
-    hits = []
-    for pt in probes:
-        q, _ = tree.query(shapely.points(pt), predicate="dwithin", distance=tol_px)
-        h = np.zeros(len(fi), dtype=bool)
-        h[q] = True
-        hits.append(h)
-    close = hits[0] & hits[1] & hits[2]
+    px, segs = strokes.px, strokes.px[si]
+    close = np.ones(len(fi), dtype=bool)
+    for probe in (lambda f: px[f, 0], lambda f: 0.5 * (px[f, 0] + px[f, 1]), lambda f: px[f, 1]):
+        live = np.flatnonzero(close)  # a piece is close when all three probes are: stop at a miss
+        close[live] = points_near_any(probe(fi[live]), segs, tol_px)
     keep = np.ones(len(strokes), dtype=bool)
     keep[fi[close]] = False
     return strokes.select(keep)
@@ -313,6 +313,82 @@ def _follow_neighbours(keep: np.ndarray, none: np.ndarray, owner: np.ndarray, no
 BEVEL_MIN_DEG = 2.0
 
 
+@dataclass(frozen=True)
+class _BevelStatics:
+    """View-independent data of the edges that may be bevels at one crease angle (two faces
+    turning by :data:`BEVEL_MIN_DEG` up to the crease angle): ``edge`` (B,) int64 ascending,
+    ``f0``, ``f1`` (B,) int64 their faces, ``height`` (2, B) float32 the distance of each face's
+    third vertex from the edge's line (world units, rounded down)."""
+
+    edge: np.ndarray
+    f0: np.ndarray
+    f1: np.ndarray
+    height: np.ndarray
+
+
+def _bevel_statics(mesh: Mesh, crease_deg: float) -> _BevelStatics:
+    def make() -> _BevelStatics:
+        pairs = mesh.edge_pairs
+        cos_min = np.cos(np.radians(BEVEL_MIN_DEG))
+        cos_crease = np.cos(np.radians(crease_deg))
+        edge = np.flatnonzero((pairs.f1 >= 0) & (pairs.cos < cos_min) & (pairs.cos > cos_crease + 1e-12))
+        f0, f1 = pairs.f0[edge], pairs.f1[edge]
+        ev = mesh.edges[edge]
+        V = mesh.vertices
+        a = np.take(V, ev[:, 0], axis=0)
+        t = np.take(V, ev[:, 1], axis=0) - a
+        tl = np.sqrt(np.einsum("ij,ij->i", t, t))
+        height = np.empty((2, len(edge)), dtype=np.float32)
+        for k, f in enumerate((f0, f1)):
+            fv = mesh.faces[f]
+            third = np.where((fv != ev[:, 0:1]) & (fv != ev[:, 1:2]), fv, -1).max(axis=1)
+            c = np.cross(t, np.take(V, third, axis=0) - a)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                h = np.sqrt(np.einsum("ij,ij->i", c, c)) / tl * (1.0 - 1e-9)
+            h32 = np.nan_to_num(h, nan=0.0).astype(np.float32)
+            height[k] = np.nextafter(h32, np.float32(0.0))
+        return _BevelStatics(edge, f0, f1, height)
+
+    return cached(mesh, ("bevels", float(crease_deg)), make)
+
+
+def _maybe_narrow(mesh: Mesh, camera: Camera, edges: EdgeSet, st: _BevelStatics, idx: np.ndarray) -> np.ndarray:
+    """(n,) bool over bevel candidates ``idx`` (into ``st``): those :func:`add_bevels` may
+    find narrower than half a pixel across the edge on one side, from per-face data alone.
+
+    A face's image width across its edge is at least ``s h (c - eps) / z``: ``h`` its height
+    over the edge, ``c = |n . v|`` at its first vertex, ``eps`` the most that can change over
+    the face (``reach / (dist - reach)``), ``z <= dist + reach`` the depth of its third vertex,
+    ``s`` pixels per unit at depth 1 (``s h c`` in orthographic views). Both faces surely wider
+    than half a pixel: not narrow. Without the per-face data, or with any of the mesh behind the
+    eye, every candidate may be narrow."""
+    if edges.facing is None or len(idx) == 0:
+        return np.ones(len(idx), dtype=bool)
+    if camera.perspective:
+        lo, hi = mesh.bounds
+        corners = np.stack(np.meshgrid(*zip(lo, hi), indexing="ij"), -1).reshape(-1, 3)
+        if camera.camera_coords(corners)[:, 2].min() <= 1e-9 * mesh.scale:
+            return np.ones(len(idx), dtype=bool)
+    from lineart.lines.edges import face_reach
+
+    dot, dist = edges.facing
+    reach = face_reach(mesh)
+    wide = np.ones(len(idx), dtype=bool)
+    for k, f in enumerate((st.f0[idx], st.f1[idx])):
+        d = dist[f]
+        c = np.abs(dot[f]) / d
+        h = st.height[k, idx].astype(np.float64)
+        if camera.perspective:
+            r = reach[f].astype(np.float64)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                eps = np.where(d > 2.0 * r, r / (d - r), np.inf)
+                width = camera.scale * h * (c - eps - 1e-12) / (d + r)
+        else:
+            width = camera.scale * h * (c - 1e-12)
+        wide &= width > 0.5 + 1e-6
+    return ~wide
+
+
 def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, crease_deg: float) -> EdgeSet:
     """Add ``BEVEL`` candidates: edges of roundings and chamfers narrower than a pixel.
 
@@ -326,25 +402,20 @@ def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, c
     edges of one bevel or fold may pass; :func:`drop_redundant_bevels` keeps the sharpest."""
     pairs = mesh.edge_pairs
     front = edges.front
-    two = pairs.f1 >= 0
-    g1 = np.where(two, pairs.f1, pairs.f0)
-    cos_min = np.cos(np.radians(BEVEL_MIN_DEG))
     cos_crease = np.cos(np.radians(crease_deg))
+    st = _bevel_statics(mesh, crease_deg)
     # faces seen from the same side: front-front, or back-back on open surfaces (seen from behind)
     seen = front | ~mesh.face_closed
-    cand = np.flatnonzero(
-        two
-        & (front[pairs.f0] == front[g1])
-        & seen[pairs.f0]
-        & seen[g1]
-        & (pairs.cos < cos_min)
-        & (pairs.cos > cos_crease + 1e-12)
-    )
-    cand = np.setdiff1d(cand, edges.edge, assume_unique=True)
+    keep = (front[st.f0] == front[st.f1]) & seen[st.f0] & seen[st.f1]
+    if len(edges.edge):  # not already a candidate (both lists ascending)
+        pos = np.minimum(np.searchsorted(edges.edge, st.edge), len(edges.edge) - 1)
+        keep &= edges.edge[pos] != st.edge
+    keep[keep] = _maybe_narrow(mesh, camera, edges, st, np.flatnonzero(keep))
+    cand = st.edge[keep]
     if len(cand) == 0:
         return edges
     e = mesh.edges[cand]
-    a, b = mesh.vertices[e[:, 0]], mesh.vertices[e[:, 1]]
+    a, b = np.take(mesh.vertices, e[:, 0], axis=0), np.take(mesh.vertices, e[:, 1], axis=0)
     pa, za = camera.project(a)
     pb, zb = camera.project(b)
     ok = (za > 0) & (zb > 0) & np.isfinite(pa).all(1) & np.isfinite(pb).all(1)
@@ -361,7 +432,7 @@ def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, c
     for f in (f0, f1):
         fv = mesh.faces[f]
         third = np.where((fv != ev[:, 0:1]) & (fv != ev[:, 1:2]), fv, -1).max(axis=1)
-        p3, _ = camera.project(mesh.vertices[third])
+        p3, _ = camera.project(np.take(mesh.vertices, third, axis=0))
         width = np.abs(seg[:, 0] * (p3[:, 1] - pa[:, 1]) - seg[:, 1] * (p3[:, 0] - pa[:, 0])) / seg_len
         narrow |= width < 0.5
     cand, pa, pb, mid = cand[narrow], pa[narrow], pb[narrow], mid[narrow]
@@ -423,8 +494,6 @@ def drop_redundant_bevels(mesh: Mesh, strokes: Pieces, tol_px: float = 1.5) -> P
 
 
 def _drop_alongside(mesh: Mesh, strokes: Pieces, kind: EdgeType, against: EdgeType, tol_px: float) -> Pieces:
-    import shapely
-
     vis = strokes.qi == 0
     strong = int(EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.CREASE) & ~int(against)
     cand = np.flatnonzero(vis & ((strokes.types & int(kind)) != 0) & ((strokes.types & strong) == 0))
@@ -432,18 +501,19 @@ def _drop_alongside(mesh: Mesh, strokes: Pieces, kind: EdgeType, against: EdgeTy
     if len(cand) == 0 or len(other) == 0:
         return strokes
     cos = np.where(strokes.edge >= 0, mesh.edge_pairs.cos[np.maximum(strokes.edge, 0)], 1.0)
-    tree = shapely.STRtree(shapely.linestrings(strokes.px[other]))
-    near = None
-    for pt in (strokes.px[cand, 0], 0.5 * (strokes.px[cand, 0] + strokes.px[cand, 1]), strokes.px[cand, 1]):
-        q, t = tree.query(shapely.points(pt), predicate="dwithin", distance=tol_px)
-        # a neighbour that turns more (smaller cosine; ties: the lower edge id) wins
-        o, b = other[t], cand[q]
-        sharper = (strokes.edge[o] != strokes.edge[b]) & (
-            (cos[o] < cos[b]) | ((cos[o] == cos[b]) & (strokes.edge[o] < strokes.edge[b]))
-        )
-        hit = np.zeros(len(cand), dtype=bool)
-        hit[q[sharper]] = True
-        near = hit if near is None else near & hit
+    n = len(cand)
+    probes = np.concatenate(
+        [strokes.px[cand, 0], 0.5 * (strokes.px[cand, 0] + strokes.px[cand, 1]), strokes.px[cand, 1]]
+    )
+    q, t = points_near_segments(probes, strokes.px[other], tol_px)
+    # a neighbour that turns more (smaller cosine; ties: the lower edge id) wins
+    o, b = other[t], cand[q % n]
+    sharper = (strokes.edge[o] != strokes.edge[b]) & (
+        (cos[o] < cos[b]) | ((cos[o] == cos[b]) & (strokes.edge[o] < strokes.edge[b]))
+    )
+    hit = np.zeros(3 * n, dtype=bool)
+    hit[q[sharper]] = True
+    near = hit[:n] & hit[n : 2 * n] & hit[2 * n :]
     keep = np.ones(len(strokes), dtype=bool)
     keep[cand[near]] = False
     return strokes.select(keep)

@@ -40,6 +40,10 @@ from lineart.lines.edges import OCCLUDING_TYPES, EdgeSet, primary_layer
 from lineart.lines.intersections import PierceEvents
 from lineart.mesh.model import Mesh
 
+#: Queries of at least this many rays are split over the occluder's threads (fewer: one call,
+#: the threads' start-up costs more than they save).
+PARALLEL_RAYS = 16384
+
 
 class Occluder:
     """One Embree scene over a mesh, in a normalized frame (centre 0, diagonal 1).
@@ -78,7 +82,7 @@ class Occluder:
         o = np.ascontiguousarray(o, dtype=np.float32)
         d = np.ascontiguousarray(d, dtype=np.float32)
         dist = np.ascontiguousarray(dist, dtype=np.float32)
-        parts = self._threads if n >= 65536 else 1
+        parts = self._threads if n >= PARALLEL_RAYS else 1
         bounds = np.linspace(0, n, parts + 1).astype(np.int64)
         chunks = list(pairwise(bounds))
         if len(chunks) > 1:
@@ -212,8 +216,9 @@ def resolve(
     cand, L0, L1 = clip_to_view(camera, cands.world, near, ca, cb)
     persp = camera.perspective
     dz = cb[:, 2] - ca[:, 2]
-    P0 = camera.project_camera(ca[cand] + L0[:, None] * (cb[cand] - ca[cand]))
-    P1 = camera.project_camera(ca[cand] + L1[:, None] * (cb[cand] - ca[cand]))
+    cac, cbc = np.take(ca, cand, axis=0), np.take(cb, cand, axis=0)  # take: faster than fancy rows
+    P0 = camera.project_camera(cac + L0[:, None] * (cbc - cac))
+    P1 = camera.project_camera(cac + L1[:, None] * (cbc - cac))
     Z0 = ca[cand, 2] + L0 * dz[cand]
     Z1 = ca[cand, 2] + L1 * dz[cand]
     cv = cands.verts[cand]
@@ -250,7 +255,8 @@ def resolve(
     zi = ca[src, 2] + pl0 * dz[src]
     zj = ca[src, 2] + pl1 * dz[src]
     lm = pl0 + lam_from_image(np.full(len(pl0), 0.5), zi, zj, persp) * (pl1 - pl0)
-    mid = a[src] + lm[:, None] * (b[src] - a[src])
+    a_s, b_s = np.take(a, src, axis=0), np.take(b, src, axis=0)
+    mid = a_s + lm[:, None] * (b_s - a_s)
     clock("pieces")
     grazed = np.zeros(len(mid), dtype=bool)
     qi = _qi(mesh, occluder, camera, mid, cands.verts[src], cands.own[src], max_qi, grazed=grazed)
@@ -299,8 +305,9 @@ def resolve(
     r_l0, r_l1 = pl0[first], pl1[lastp]
     node0 = start_id[first]
     node1 = end_id[lastp]
-    wa = a[rsrc] + r_l0[:, None] * (b[rsrc] - a[rsrc])
-    wb = a[rsrc] + r_l1[:, None] * (b[rsrc] - a[rsrc])
+    a_r, b_r = np.take(a, rsrc, axis=0), np.take(b, rsrc, axis=0)
+    wa = a_r + r_l0[:, None] * (b_r - a_r)
+    wb = a_r + r_l1[:, None] * (b_r - a_r)
     px = np.stack([camera.project(wa)[0], camera.project(wb)[0]], axis=1)
     return Pieces(
         source=rsrc,
@@ -341,6 +348,10 @@ def _event_splits(
     return c[inside], lam[inside]
 
 
+#: Tolerance of the crossing test of candidate images with occluding contours, pixels.
+CROSS_TOL_PX = 1e-6
+
+
 def segment_crossings(
     a0: np.ndarray, a1: np.ndarray, b0: np.ndarray, b1: np.ndarray, tol_px: float = 1e-6
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -349,16 +360,16 @@ def segment_crossings(
     Returns ``(ok (N,) bool, s (N,))``: the crossing lies strictly inside segment a (more than
     ``tol_px`` from its ends) and on segment b, ends included (a segment b ending on a counts),
     at parameter ``s`` along a. Parallel pairs never cross."""
-    r = a1 - a0
-    u = b1 - b0
-    den = r[:, 0] * u[:, 1] - r[:, 1] * u[:, 0]
-    qp = b0 - a0
-    lr = np.linalg.norm(r, axis=1)
-    lu = np.linalg.norm(u, axis=1)
+    rx, ry = a1[:, 0] - a0[:, 0], a1[:, 1] - a0[:, 1]  # columns: the same sums as on rows
+    ux, uy = b1[:, 0] - b0[:, 0], b1[:, 1] - b0[:, 1]
+    den = rx * uy - ry * ux
+    qx, qy = b0[:, 0] - a0[:, 0], b0[:, 1] - a0[:, 1]
+    lr = np.sqrt(rx * rx + ry * ry)
+    lu = np.sqrt(ux * ux + uy * uy)
     ok = np.abs(den) > 1e-12 * lr * lu
     dd = np.where(ok, den, 1.0)
-    s = (qp[:, 0] * u[:, 1] - qp[:, 1] * u[:, 0]) / dd
-    t = (qp[:, 0] * r[:, 1] - qp[:, 1] * r[:, 0]) / dd
+    s = (qx * uy - qy * ux) / dd
+    t = (qx * ry - qy * rx) / dd
     ok &= (s * lr > tol_px) & ((1.0 - s) * lr > tol_px) & (t * lu >= -tol_px) & ((1.0 - t) * lu >= -tol_px)
     return ok, s
 
@@ -366,6 +377,12 @@ def segment_crossings(
 def _near_cuts(mesh: Mesh, camera: Camera, near: float) -> np.ndarray:
     """(S, 2, 2) pixel segments where faces crossing the near plane are cut by it: the edge of
     their visible part, an occluding boundary in the image like a silhouette."""
+    # depth is linear: if every corner of the bounding box lies beyond the near plane (with a
+    # margin far above rounding), so does every vertex, and nothing is cut
+    lo, hi = mesh.bounds
+    corners = np.stack(np.meshgrid(*zip(lo, hi), indexing="ij"), -1).reshape(-1, 3)
+    if camera.camera_coords(corners)[:, 2].min() >= near + 1e-9 * mesh.scale:
+        return np.zeros((0, 2, 2))
     depth = camera.camera_coords(mesh.vertices)[:, 2]
     if depth.min() >= near:
         return np.zeros((0, 2, 2))
@@ -403,7 +420,8 @@ def _crossings(
     extra: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Crossings of candidate images with occluding-contour images (STR-tree over bounding boxes,
-    then an exact segment test with a 1e-6 px tolerance; a contour ending on a candidate counts).
+    then an exact segment test with a :data:`CROSS_TOL_PX` tolerance; a contour ending on a
+    candidate counts).
     ``extra`` (S, 2, 2): more occluding boundaries in pixels (near-plane cuts).
 
     Returns ``(candidate index (M,), edge parameter (M,))`` of interior split points."""
@@ -418,17 +436,18 @@ def _crossings(
     S = segs[occ] if n_extra == 0 else np.concatenate([segs[occ], extra])
     s_id = np.concatenate([occ, np.full(n_extra, -1, dtype=np.int64)])
     s_ev = np.concatenate([ev[occ], np.full((n_extra, 2), -2, dtype=np.int64)])
-    tree = shapely.STRtree(shapely.linestrings(S))
-    qi, si = tree.query(shapely.linestrings(segs))  # bounding-box candidates
+    lines = shapely.linestrings(segs)
+    splitters = lines[occ] if n_extra == 0 else np.concatenate([lines[occ], shapely.linestrings(extra)])
+    qi, si = shapely.STRtree(splitters).query(lines)  # bounding-box candidates
     keep = qi != s_id[si]
     # segments sharing a mesh vertex meet only there (unless collinear): skip them
-    e_q, e_s = ev[qi], s_ev[si]
+    e_q, e_s = np.take(ev, qi, axis=0), np.take(s_ev, si, axis=0)
     sv = ((e_q[:, 0] == e_s[:, 0]) | (e_q[:, 0] == e_s[:, 1]) | (e_q[:, 1] == e_s[:, 0]) | (e_q[:, 1] == e_s[:, 1])) & (
         e_q[:, 0] >= 0
     )
     keep &= ~sv
     qi, si = qi[keep], si[keep]
-    ok, s = segment_crossings(P0[qi], P1[qi], S[si, 0], S[si, 1])
+    ok, s = segment_crossings(np.take(P0, qi, axis=0), np.take(P1, qi, axis=0), S[si, 0], S[si, 1], CROSS_TOL_PX)
     qi, s = qi[ok], s[ok]
     lam = L0[qi] + lam_from_image(s, Z0[qi], Z1[qi], persp) * (L1[qi] - L0[qi])
     return qi, lam
@@ -484,7 +503,8 @@ def count_sheets(
         idx, t0, tm = idx[live], t0[live], tm[live]
         if len(idx) == 0:
             break
-        face, th = occluder.intersect(origins[idx] + t0[:, None] * dirs[idx], dirs[idx], tm - t0)
+        d_i = np.take(dirs, idx, axis=0)
+        face, th = occluder.intersect(np.take(origins, idx, axis=0) + t0[:, None] * d_i, d_i, tm - t0)
         hit = face >= 0
         idx, t0, face, th = idx[hit], t0[hit], face[hit], th[hit]
         t_hit = t0 + th
@@ -493,7 +513,7 @@ def count_sheets(
         again = (prev >= 0) & (th < REHIT_STEPS * eps) & ((face == prev) | (shared >= 2))
         last[idx] = face
         counted = ~again & ~ignored(idx, face, t_hit)
-        nd = np.einsum("ij,ij->i", normals[face], -dirs[idx])
+        nd = np.einsum("ij,ij->i", np.take(normals, face, axis=0), -d_i[hit])
         facing = nd > 0
         sheet = counted & (facing | ~closed[face])
         if flat is not None:  # a face seen edge-on is no sheet in front
@@ -537,7 +557,7 @@ def _qi(
     F = mesh.faces
 
     def ignored(idx: np.ndarray, face: np.ndarray, t_hit: np.ndarray) -> np.ndarray:
-        fv = F[face]
+        fv = np.take(F, face, axis=0)
         has0 = (fv == ev[idx, 0:1]).any(1) & (ev[idx, 0] >= 0)
         has1 = (fv == ev[idx, 1:2]).any(1) & (ev[idx, 1] >= 0)
         is_own = (face == own[idx, 0]) | (face == own[idx, 1])
