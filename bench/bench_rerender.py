@@ -8,7 +8,7 @@ view-independent arrays are then built), then draws the ``front``, ``right``, ``
 ``left`` views, and prints per view the wall and CPU seconds of the whole ``render()`` call and
 of each per-view stage (``classify``, ``add_bevels``, ``resolve``, ``perceptible``,
 ``drop_redundant_folds``, ``drop_redundant_bevels``, ``outer_pieces``, ``build_layers``).
-``--baseline DIR`` is another lineart source tree (e.g. ``git worktree add /tmp/old main``); its
+``--baseline DIR`` is another lineart source tree (e.g. ``git worktree add ../lineart-old main``); its
 figures are printed beside this tree's, with the ratios. CPU seconds are steadier than wall
 seconds on a busy machine. Nothing is asserted: it only measures.
 """

@@ -1,6 +1,6 @@
 """The per-view stages' shortcuts change nothing: the exact pre-screens of the fold test and of
 the bevel probes (lineart.lines.edges, lineart.lines.perceptual), the per-mesh caches of
-view-independent arrays (lineart.lines.cache) and the grid proximity queries
+view-independent arrays (lineart.mesh.cache) and the grid proximity queries
 (lineart.core.proximity), against the unscreened tests and shapely's STR-tree."""
 
 from __future__ import annotations

@@ -18,15 +18,13 @@ corner areas (:func:`curvature`). Lengths are world units.
 from __future__ import annotations
 
 import math
-import weakref
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from lineart.core import vectors as vec
 from lineart.core.errors import OptionError
+from lineart.mesh.cache import cached
 from lineart.mesh.model import Mesh
 
 #: Edges whose face normals are less than this far apart (degrees) are smooth: normals are
@@ -58,30 +56,11 @@ class Surface:
         return self.normals[self.corner_group]
 
 
-_CACHE: dict[tuple[int, str], tuple[Any, Any]] = {}
-
-
-def _cached(mesh: Mesh, key: str, build: Callable[[], Any]) -> Any:
-    """Per-mesh cache of view-independent data (dropped when the mesh is)."""
-    k = (id(mesh), key)
-    hit = _CACHE.get(k)
-    if hit is not None and hit[0]() is mesh:
-        return hit[1]
-    value = build()
-
-    def drop(_ref: weakref.ref[Mesh]) -> None:
-        _CACHE.pop(k, None)
-
-    ref = weakref.ref(mesh, drop)
-    _CACHE[k] = (ref, value)
-    return value
-
-
 def smooth_surface(mesh: Mesh, smooth_deg: float = SMOOTH_DEG) -> Surface:
     """Corner groups and interpolated normals of ``mesh`` (see the module docstring); cached."""
     if not (0.0 <= float(smooth_deg) <= 180.0):
         raise OptionError(f"smoothing angle must be between 0 and 180 degrees, got {smooth_deg}")
-    return _cached(mesh, f"surface:{float(smooth_deg)!r}", lambda: _build_surface(mesh, float(smooth_deg)))
+    return cached(mesh, f"surface:{float(smooth_deg)!r}", lambda: _build_surface(mesh, float(smooth_deg)))
 
 
 def _build_surface(mesh: Mesh, smooth_deg: float) -> Surface:
@@ -164,7 +143,7 @@ class Curvature:
 
 def curvature(mesh: Mesh, surface: Surface) -> Curvature:
     """Per-vertex curvature tensors (Rusinkiewicz 2004), vectorized; cached per mesh."""
-    return _cached(mesh, f"curvature:{surface.smooth_deg!r}", lambda: _build_curvature(mesh, surface))
+    return cached(mesh, f"curvature:{surface.smooth_deg!r}", lambda: _build_curvature(mesh, surface))
 
 
 def _corner_areas(e: np.ndarray) -> np.ndarray:

@@ -239,13 +239,13 @@ def _face_reach(mesh: Mesh) -> np.ndarray:
 def face_reach(mesh: Mesh) -> np.ndarray:
     """(F,) float32: each face's longest edge, world units, rounded up (cached per mesh): how far
     apart two points of one face can be."""
-    from lineart.lines.cache import cached
+    from lineart.mesh.cache import cached
 
     return cached(mesh, "face_reach", lambda: _face_reach(mesh))
 
 
 def _statics(mesh: Mesh, crease_deg: float) -> _Statics:
-    from lineart.lines.cache import cached
+    from lineart.mesh.cache import cached
 
     pairs = mesh.edge_pairs
     val = mesh.edge_valence

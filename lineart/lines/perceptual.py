@@ -19,9 +19,9 @@ from lineart.core.camera import Camera
 from lineart.core.clipping import lam_from_image
 from lineart.core.proximity import points_near_any, points_near_segments
 from lineart.core.tolerances import COPLANAR_DEG, DEPTH_JUMP_FOOTPRINTS
-from lineart.lines.cache import cached
 from lineart.lines.edges import EdgeSet, EdgeType
 from lineart.lines.visibility import Occluder, Pieces
+from lineart.mesh.cache import cached
 from lineart.mesh.model import Mesh
 
 

@@ -1,4 +1,4 @@
-"""Per-mesh caches of view-independent arrays for the per-view stages.
+"""Per-mesh caches of view-independent arrays (the per-view stages, the smooth surface).
 
 A new camera on a kept :class:`lineart.Renderer` should cost only what depends on the camera:
 the stages keep what does not (per-edge flags, static type bits, candidate lists) here, keyed
