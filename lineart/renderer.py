@@ -137,7 +137,7 @@ class Scene:
             self.timings["load"] = time.perf_counter() - t
             t = time.perf_counter()
             self._say("cleaning mesh")
-            self.mesh = clean_mesh(raw, tolerances)
+            self.mesh = clean_mesh(raw, tolerances, threads=self.threads)
             self.timings["clean"] = time.perf_counter() - t
         self._occluder: Occluder | None = None
         self._intersections: tuple[PierceEvents, IntersectionSegments] | None = None

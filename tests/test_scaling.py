@@ -129,7 +129,7 @@ def test_build_topology_one_sort_matches_a_lexsort(n_vertices):
     """Small ids fit the packed key whole; ids near 2**30 leave only the low bits of hi in it:
     ids that agree in those bits and lo groups out of their order must come out exact; ids
     over 2**31 do not pack at all."""
-    from lineart.mesh.model import build_topology, topology_and_neighbours
+    from lineart.mesh.topology import build_topology, topology_and_neighbours
 
     rng = np.random.default_rng(5)
     base = rng.integers(0, 40, (3000, 3))
@@ -152,7 +152,7 @@ def test_neighbours_and_components_of_closed_shells():
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    from lineart.mesh.model import components, topology_and_neighbours
+    from lineart.mesh.topology import components, topology_and_neighbours
 
     parts = [trimesh.creation.icosphere(2), trimesh.creation.box(), trimesh.creation.icosphere(1)]
     v = np.concatenate([p.vertices + 3.0 * i for i, p in enumerate(parts)])

@@ -18,7 +18,8 @@ from __future__ import annotations
 import contextlib
 import os
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from typing import Any
 
 _lock = threading.Lock()
 _embree_started = False
@@ -88,3 +89,42 @@ def blas_threads(threads: int | None) -> Iterator[None]:
 
     with threadpool_limits(limits=threads):
         yield
+
+
+class Background:
+    """``fn(*args)`` run in a thread of its own when ``start`` (numpy releases the GIL in its
+    large array operations), else in the caller's when :meth:`result` first asks for it.
+    :meth:`discard` waits for a started call and drops its result (never leave work behind)."""
+
+    def __init__(self, fn: Callable[..., Any], *args: Any, start: bool) -> None:
+        self._fn, self._args = fn, args
+        self._ran = False
+        self._value: Any = None
+        self._error: BaseException | None = None
+        self._thread: threading.Thread | None = None
+        if start:
+            self._thread = threading.Thread(target=self._run, name="lineart-background", daemon=True)
+            self._thread.start()
+
+    def _run(self) -> None:
+        try:
+            self._value = self._fn(*self._args)
+        except Exception as e:  # noqa: BLE001 - re-raised in the caller's thread by result()
+            self._error = e
+        self._ran = True
+
+    def result(self) -> Any:
+        """The call's value (raises its exception)."""
+        if self._thread is not None:
+            self._thread.join()
+        elif not self._ran:
+            self._run()
+        if self._error is not None:
+            raise self._error
+        return self._value
+
+    def discard(self) -> None:
+        """Wait for a started call to finish; its value and any exception are dropped."""
+        if self._thread is not None:
+            self._thread.join()
+        self._value = None

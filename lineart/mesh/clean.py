@@ -12,19 +12,9 @@ import numpy as np
 from lineart.core.errors import MeshError
 from lineart.core.ragged import ranges
 from lineart.core.sorting import argsort_keys, argsort_u64, bits_for, float_sort_keys
-from lineart.mesh.model import (
-    CleanReport,
-    Mesh,
-    Tolerances,
-    Topology,
-    _face_cross_norms,
-    _norms,
-    _readonly,
-    build_topology,
-    components,
-    face_cross,
-    topology_and_neighbours,
-)
+from lineart.core.threads import Background, usable_cores
+from lineart.mesh.model import CleanReport, Mesh, Tolerances, _norms, _readonly, face_cross, face_pass, face_volumes
+from lineart.mesh.topology import Topology, build_topology, components, manifold_neighbours, topology_and_neighbours
 
 
 def _union_find_pairs(n: int, pairs: np.ndarray) -> np.ndarray:
@@ -270,13 +260,12 @@ def _drop_bad_faces(
     return unique_keep, int(degenerate.sum()), int(len(keep) - len(unique_keep))
 
 
-def _degenerate(faces: np.ndarray, cross: np.ndarray, area_tol: float, norms: np.ndarray | None = None) -> np.ndarray:
-    """(F,) bool: the face repeats a vertex or its area is at most ``area_tol``. ``norms``:
-    the row norms of ``cross``, if known."""
+def _degenerate(faces: np.ndarray, cross: np.ndarray, area_tol: float) -> np.ndarray:
+    """(F,) bool: the face repeats a vertex or its area is at most ``area_tol``."""
     out = faces[:, 0] == faces[:, 1]
     out |= faces[:, 1] == faces[:, 2]
     out |= faces[:, 2] == faces[:, 0]
-    out |= (_norms(cross) if norms is None else norms) <= 2.0 * area_tol
+    out |= _norms(cross) <= 2.0 * area_tol
     return out
 
 
@@ -286,32 +275,35 @@ def _clean_faces(
     area_tol: float,
     cross: np.ndarray,
     degenerate: np.ndarray | None = None,
-) -> tuple[np.ndarray, int, int, Topology, tuple[np.ndarray, np.ndarray] | None]:
+    known: tuple[Topology, np.ndarray | None] | None = None,
+) -> tuple[np.ndarray, int, int, Topology, np.ndarray | None]:
     """:func:`_drop_bad_faces` that looks for duplicates only where the topology allows them.
 
     Two faces with the same vertex set share all three edges. So a face with a border edge has
     no duplicate, and a face whose three edges are manifold has one only if the other face is
-    the same across all three; when every edge has two faces, the two then form a component of
-    their own. Only the remaining faces (on a non-manifold edge, with one neighbour thrice, in a
-    two-face component) are compared by key; on a clean mesh there are none, and the topology
-    built for the check is the one returned. ``degenerate``: :func:`_degenerate`, if known.
-    Returns ``(keep, n_degenerate, n_duplicate, topology of faces[keep], its components or
-    None)``."""
+    the same across all three (when every edge has two faces, the two then form a component
+    of their own). Only the remaining faces (on a non-manifold edge, or with one neighbour
+    thrice) are compared by key; on a clean mesh there are none, and the topology built for
+    the check is the one returned. ``degenerate``: :func:`_degenerate`, if known. ``known``:
+    :func:`topology_and_neighbours` of ``faces``, if already built (used when no face is
+    degenerate). Returns ``(keep, n_degenerate, n_duplicate, topology of faces[keep], its
+    neighbours or None)``."""
     f = faces
     if degenerate is None:
         degenerate = _degenerate(f, cross, area_tol)
     n_degenerate = int(degenerate.sum())
     keep = np.flatnonzero(~degenerate) if n_degenerate else np.arange(len(f))
     kept = f[keep] if n_degenerate else f
-    topo, neighbours = topology_and_neighbours(kept, len(vertices))
-    val = np.diff(topo.offsets)
-    comps = None
-    if (val == 2).all():
-        # every edge has two faces: a face and its duplicate are then a component of their own
-        comps = components(topo, len(kept), neighbours)
-        del neighbours
-        size = np.bincount(comps[0])
-        cand = np.flatnonzero(size[comps[0]] == 2) if (size == 2).any() else np.zeros(0, dtype=np.int64)
+    topo, neighbours = known if known is not None and not n_degenerate else topology_and_neighbours(kept, len(vertices))
+    other = neighbours
+    if other is None:
+        val = np.diff(topo.offsets)
+        if (val == 2).all():  # every edge has two faces, ids too wide for the packed topology
+            other = manifold_neighbours(topo, len(kept))
+    if other is not None:  # every edge has two faces: only a face with one neighbour thrice
+        thrice = other[:, 0] == other[:, 1]
+        thrice &= other[:, 1] == other[:, 2]
+        cand = np.flatnonzero(thrice)
     else:
         fe = topo.face_edges
         v = val[fe]
@@ -322,22 +314,24 @@ def _clean_faces(
         many = (v[:, 0] >= 3) | (v[:, 1] >= 3) | (v[:, 2] >= 3)
         maybe = ~border & (many | ((other[:, 0] == other[:, 1]) & (other[:, 1] == other[:, 2])))
         cand = np.flatnonzero(maybe)
+    del other
     if len(cand) < 2:
-        return keep, n_degenerate, 0, topo, comps
+        return keep, n_degenerate, 0, topo, neighbours
     key = _face_keys(kept[cand], len(vertices))
     order = argsort_u64(key)
     sk = key[order]
     dup = np.zeros(len(sk), dtype=bool)
     dup[1:] = sk[1:] == sk[:-1]
     if not dup.any():
-        return keep, n_degenerate, 0, topo, comps
+        return keep, n_degenerate, 0, topo, neighbours
     # of each run of equal faces keep the earliest
     run_start = np.flatnonzero(~dup)
     drop_mask = np.zeros(len(kept), dtype=bool)
     drop_mask[cand] = True
     drop_mask[cand[np.minimum.reduceat(order, run_start)]] = False
     unique_keep = keep[~drop_mask]
-    return unique_keep, n_degenerate, int(drop_mask.sum()), build_topology(f[unique_keep], len(vertices)), None
+    topo, neighbours = topology_and_neighbours(f[unique_keep], len(vertices))
+    return unique_keep, n_degenerate, int(drop_mask.sum()), topo, neighbours
 
 
 def _stitch(
@@ -447,25 +441,34 @@ def _orient(
     vertices: np.ndarray,
     topo: Topology,
     cross: np.ndarray,
+    centre: np.ndarray,
     comps: tuple[np.ndarray, np.ndarray] | None = None,
+    neighbours: np.ndarray | None = None,
+    volume: np.ndarray | None = None,
 ) -> tuple[np.ndarray, int, int, Topology, tuple[np.ndarray, np.ndarray], np.ndarray]:
     """Make the winding consistent across manifold edges, component by component, and turn
-    closed components outward (positive volume). Returns ``(faces, n_flipped, n_inverted,
-    topology, (component labels, closed flags), cross)`` for the returned faces; ``cross`` is
-    the faces' :func:`face_cross` (negated where a face is flipped). ``comps``: the components
-    of ``topo``, if already known (used when no face flips)."""
+    closed components outward (positive volume about ``centre`` (3,), world units). Returns
+    ``(faces, n_flipped, n_inverted, topology, (component labels, closed flags), cross)`` for
+    the returned faces; ``cross`` is the faces' :func:`face_cross` (negated where a face is
+    flipped). Known for ``topo`` (used while no face flips): ``comps`` its components,
+    ``neighbours`` those of :func:`topology_and_neighbours`, ``volume`` the faces' signed
+    volumes of :func:`face_pass` about ``centre``."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import breadth_first_order, connected_components
 
-    val = np.diff(topo.offsets)
-    if len(topo.faces) == 2 * len(val) and bool((val == 2).all()):  # every edge manifold
+    if neighbours is not None:  # every edge has two faces
         same_dir = topo.forward[0::2] == topo.forward[1::2]  # inconsistent pair: one must flip
     else:
-        i0 = topo.offsets[np.flatnonzero(val == 2)]
-        same_dir = topo.forward[i0] == topo.forward[i0 + 1]
+        val = np.diff(topo.offsets)
+        if len(topo.faces) == 2 * len(val) and bool((val == 2).all()):  # every edge manifold
+            same_dir = topo.forward[0::2] == topo.forward[1::2]
+        else:
+            i0 = topo.offsets[np.flatnonzero(val == 2)]
+            same_dir = topo.forward[i0] == topo.forward[i0 + 1]
     n_faces = len(faces)
     flip = np.zeros(n_faces, dtype=bool)
     if same_dir.any():
+        val = np.diff(topo.offsets)
         i0 = topo.offsets[np.flatnonzero(val == 2)]
         fa, fb = topo.faces[i0], topo.faces[i0 + 1]
         # weights 1 (keep) / 2 (flip relative to neighbour); a super-root links every component
@@ -501,23 +504,21 @@ def _orient(
     n_flipped = int(flip.sum())
     # closed components seen from outside: make their signed volume positive
     n_inverted = 0
-    topo = build_topology(faces, n_vertices) if n_flipped else topo
-    labels, closed = components(topo, n_faces) if (n_flipped or comps is None) else comps
+    if n_flipped:
+        topo, neighbours = topology_and_neighbours(faces, n_vertices)
+    if n_flipped or comps is None:
+        comps = components(topo, n_faces, neighbours)
+    labels, closed = comps
     ncomp = int(labels.max()) + 1
     comp_open = np.ones(ncomp, dtype=bool)
     if closed.all():
         comp_open[:] = False
     else:
         comp_open[labels[closed]] = False
-    # signed volume about the centre (no cancellation far from the origin): v0 . (v1 x v2)
-    # equals v0 . ((v1 - v0) x (v2 - v0))
-    # (the cross product does not change with the centring)
-    p0 = np.take(vertices, faces[:, 0], axis=0)
-    # the mean as p0.mean(axis=0) sums (in order, per column), without its slow axis-0 loop
-    centre = np.array([np.cumsum(p0[:, k])[-1] for k in range(3)]) / len(p0)
-    p0 -= centre
-    vol = np.einsum("ij,ij->i", p0, cross)
-    del p0
+    # signed volume about the centre (no cancellation far from the origin): (v0 - c) . cross
+    if n_flipped or volume is None:
+        volume = face_volumes(vertices, faces, cross, centre)
+    vol = volume
     comp_vol = np.bincount(labels, weights=vol, minlength=ncomp)
     invert = (~comp_open) & (comp_vol < 0)
     if invert.any():
@@ -525,23 +526,42 @@ def _orient(
         faces = np.where(fl[:, None], faces[:, ::-1], faces)
         cross = np.where(fl[:, None], -cross, cross)
         n_inverted = int(invert.sum())
-        topo = build_topology(faces, n_vertices)
-        labels, closed = components(topo, n_faces)
+        topo, neighbours = topology_and_neighbours(faces, n_vertices)
+        labels, closed = components(topo, n_faces, neighbours)
     return faces, n_flipped, n_inverted, topo, (labels, closed), cross
 
 
-def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
+#: Meshes of at least this many faces build their topology in a second thread beside welding
+#: and the face pass, when two threads may run (below, the thread costs more than it saves).
+PARALLEL_FACES = 1 << 15
+
+
+def _topology_and_components(
+    faces: np.ndarray, n_vertices: int
+) -> tuple[Topology, np.ndarray | None, tuple[np.ndarray, np.ndarray] | None]:
+    """:func:`topology_and_neighbours` of ``faces`` and, when every edge has two faces, its
+    components."""
+    topo, neighbours = topology_and_neighbours(faces, n_vertices)
+    return topo, neighbours, (components(topo, len(faces), neighbours) if neighbours is not None else None)
+
+
+def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances(), threads: int | None = None) -> Mesh:
     """Return a cleaned copy of ``mesh`` and what changed in ``mesh.report`` (see module doc).
 
     Steps: weld within parts (``tolerances.weld``); drop degenerate and duplicate faces; stitch
     coincident border edges and T-junctions across pieces and parts (``tolerances.seam``); make
     the winding consistent and closed components outward; drop unused vertices. The topology is
-    built once (again only where a step changed the faces) and handed to the new mesh.
-    Raises :class:`MeshError` when nothing is left.
+    built once (again only where a step changed the faces) and handed to the new mesh. With
+    ``threads`` None (all usable cores) or 2 or more, the topology of the faces as given is
+    built in a second thread while welding and the face pass run: it is the one needed when
+    nothing welds and no face is degenerate (an already clean mesh); the result is the same
+    either way. Raises :class:`MeshError` when nothing is left.
     """
     report = CleanReport(notes=list(mesh.report.notes))  # what reading changed (dropped NaN faces)
     vertices = np.asarray(mesh.vertices, dtype=np.float64)
     faces = np.asarray(mesh.faces, dtype=np.int64)
+    parallel = len(faces) >= PARALLEL_FACES and (usable_cores() if threads is None else threads) >= 2
+    early = Background(_topology_and_components, faces, len(vertices), start=parallel)
     mat = np.asarray(mesh.face_material)
     part = np.asarray(mesh.part)
     used = np.zeros(len(vertices), dtype=bool)
@@ -549,30 +569,44 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
     all_used = bool(used.all())
     pts = vertices if all_used else vertices[used]
     with np.errstate(over="ignore", invalid="ignore"):  # per column: an axis-0 reduction is slow
-        diag = float(np.linalg.norm([float(pts[:, k].max()) - float(pts[:, k].min()) for k in range(3)]))
+        lo = np.array([float(pts[:, k].min()) for k in range(3)]) if len(pts) else np.zeros(3)
+        hi = np.array([float(pts[:, k].max()) for k in range(3)]) if len(pts) else np.zeros(3)
+        diag = float(np.linalg.norm(hi - lo))
+        centre = 0.5 * (lo + hi)
     del pts
     if not diag > 0:
+        early.discard()
         raise MeshError(f"{mesh.name}: all vertices coincide (zero-size mesh)")
     if not (np.isfinite(diag) and diag < 1e150):
+        early.discard()
         raise MeshError(f"{mesh.name}: coordinates are too large to compute with (bounding box {diag:.3g} across)")
     weld_tol = tolerances.weld * diag
-    faces, report.welded_vertices = _weld(vertices, faces, part, weld_tol, used)
+    welded, report.welded_vertices = _weld(vertices, faces, part, weld_tol, used)
     del used
     area_tol = (1e-6 * weld_tol) ** 2 if weld_tol > 0 else 0.0
-    cross, norms = _face_cross_norms(vertices, faces)
-    degenerate = _degenerate(faces, cross, area_tol, norms)
-    del norms
+    cross, degenerate, volume = face_pass(vertices, welded, area_tol, centre)
+    assert degenerate is not None and volume is not None
+    known = None
+    if welded is faces and not degenerate.any():  # the faces as given: their topology is the one
+        topo, neighbours, comps = early.result()
+        known = (topo, neighbours)
+    else:
+        early.discard()
+        comps = None
+    faces = welded
     if degenerate.all():
         raise MeshError(f"{mesh.name}: nothing left after cleaning (all faces are degenerate)")
-    keep, report.degenerate_faces, report.duplicate_faces, topo, comps = _clean_faces(
-        vertices, faces, area_tol, cross, degenerate
+    keep, report.degenerate_faces, report.duplicate_faces, topo, neighbours = _clean_faces(
+        vertices, faces, area_tol, cross, degenerate, known
     )
     del degenerate
+    if known is None or topo is not known[0]:
+        comps = None
     # only welding, dropping and stitching can leave a vertex unused
     maybe_unused = not all_used or report.welded_vertices > 0 or len(keep) != len(faces)
     if len(keep) != len(faces):
-        faces, mat, part, cross = faces[keep], mat[keep], part[keep], cross[keep]
-    if tolerances.seam > 0:
+        faces, mat, part, cross, volume = faces[keep], mat[keep], part[keep], cross[keep], volume[keep]
+    if tolerances.seam > 0 and neighbours is None:  # with neighbours: no border edge to stitch
         n_before = len(vertices)
         vertices, new_faces, parent, report.stitched_vertices, report.t_junctions = _stitch(
             vertices, faces, tolerances.seam * diag, topo
@@ -581,12 +615,13 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances()) -> Mesh:
             maybe_unused = True
             faces, mat, part = new_faces, mat[parent], part[parent]
             cross = face_cross(vertices, faces)
-            keep, deg2, dup2, topo, comps = _clean_faces(vertices, faces, area_tol, cross)
+            keep, deg2, dup2, topo, neighbours = _clean_faces(vertices, faces, area_tol, cross)
             report.degenerate_faces += deg2
             report.duplicate_faces += dup2
             faces, mat, part, cross = faces[keep], mat[keep], part[keep], cross[keep]
+            comps, volume = None, face_volumes(vertices, faces, cross, centre)
     faces, report.flipped_faces, report.inverted_components, topo, comps, cross = _orient(
-        faces, len(vertices), vertices, topo, cross, comps
+        faces, len(vertices), vertices, topo, cross, centre, comps, neighbours, volume
     )
     # compact vertices (drop the unused ones); the renumbering keeps order, so the topology's
     # sorted edges stay sorted and only need their ids mapped

@@ -10,15 +10,13 @@ model's bounding-box diagonal (:class:`Tolerances`).
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
 import numpy as np
 
-from lineart.core.ragged import ranges
-from lineart.core.sorting import bits_for
+from lineart.mesh.topology import Topology, build_topology, components
 from lineart.options import DEFAULTS
 
 #: Base colour of faces that have no material, linear RGB in [0, 1].
@@ -67,36 +65,87 @@ class CleanReport:
         return ", ".join(parts + self.notes) if parts or self.notes else "nothing to clean"
 
 
+#: Faces per block of :func:`face_pass`: a block's gathers and products stay in the caches.
+FACE_BLOCK = 1 << 13
+
+
 def face_cross(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """(F, 3) float64 ``(v1 - v0) x (v2 - v0)`` per face: twice the area along the normal."""
-    return _face_cross_norms(vertices, faces)[0]
+    return face_pass(vertices, faces)[0]
 
 
-def _face_cross_norms(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`face_cross` and its row norms (as :func:`_norms`), computed column by column:
-    contiguous 1-D gathers and products, no strided rows, few temporaries."""
+def face_pass(
+    vertices: np.ndarray, faces: np.ndarray, area_tol: float | None = None, centre: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """One pass over the faces, :data:`FACE_BLOCK` at a time: ``(cross, degenerate, volume)``.
+
+    ``cross`` (F, 3) float64 is :func:`face_cross`. With ``area_tol`` (world units squared),
+    ``degenerate`` (F,) bool: the face repeats a vertex or its cross product's norm (twice its
+    area) is at most ``2 area_tol``. With ``centre`` (3,), ``volume`` (F,) float64: six times the
+    signed volume of the tetrahedron (centre, v0, v1, v2), ``(v0 - centre) . cross``. Each block
+    gathers its corners from the vertex columns and computes in the caches (no (F, 3) rows read,
+    no full-size temporaries)."""
     vertices = np.asarray(vertices, dtype=np.float64)
     faces = np.asarray(faces)
+    n = len(faces)
     cols = [np.ascontiguousarray(vertices[:, k]) for k in range(3)]
-    corner = [np.ascontiguousarray(faces[:, k]) for k in range(3)]
-    x0, y0, z0 = (np.take(c, corner[0]) for c in cols)
-    ax, ay, az = (np.take(c, corner[1]) for c in cols)
-    bx, by, bz = (np.take(c, corner[2]) for c in cols)
-    del corner, cols
-    for a, o in ((ax, x0), (ay, y0), (az, z0), (bx, x0), (by, y0), (bz, z0)):
-        a -= o
-    cx = ay * bz
-    cx -= np.multiply(az, by, out=x0)
-    cy = az * bx
-    cy -= np.multiply(ax, bz, out=y0)
-    cz = ax * by
-    cz -= np.multiply(ay, bx, out=z0)
-    del ax, ay, az, bx, by, bz
-    out = np.stack([cx, cy, cz], axis=1)
-    norms = np.multiply(cx, cx, out=x0)
-    norms += np.multiply(cy, cy, out=y0)
-    norms += np.multiply(cz, cz, out=z0)
-    return out, np.sqrt(norms, out=norms)
+    cross = np.empty((n, 3), dtype=np.float64)
+    degenerate = None if area_tol is None else np.empty(n, dtype=bool)
+    volume = None if centre is None else np.empty(n, dtype=np.float64)
+    limit = 0.0 if area_tol is None else 2.0 * area_tol
+    for a in range(0, n, FACE_BLOCK):
+        b = min(a + FACE_BLOCK, n)
+        corner = np.ascontiguousarray(faces[a:b].T)
+        x0, y0, z0 = (np.take(c, corner[0]) for c in cols)
+        ax, ay, az = (np.take(c, corner[1]) for c in cols)
+        bx, by, bz = (np.take(c, corner[2]) for c in cols)
+        for u, o in ((ax, x0), (ay, y0), (az, z0), (bx, x0), (by, y0), (bz, z0)):
+            u -= o
+        t = np.empty_like(ax)
+        cx = ay * bz
+        cx -= np.multiply(az, by, out=t)
+        cy = az * bx
+        cy -= np.multiply(ax, bz, out=t)
+        cz = ax * by
+        cz -= np.multiply(ay, bx, out=t)
+        cross[a:b, 0], cross[a:b, 1], cross[a:b, 2] = cx, cy, cz
+        if degenerate is not None:
+            norm = np.multiply(cx, cx, out=ax)
+            norm += np.multiply(cy, cy, out=t)
+            norm += np.multiply(cz, cz, out=t)
+            np.sqrt(norm, out=norm)
+            d = np.less_equal(norm, limit, out=degenerate[a:b])
+            d |= corner[0] == corner[1]
+            d |= corner[1] == corner[2]
+            d |= corner[2] == corner[0]
+        if volume is not None:
+            assert centre is not None
+            x0 -= centre[0]
+            y0 -= centre[1]
+            z0 -= centre[2]
+            v = np.multiply(x0, cx, out=volume[a:b])
+            v += np.multiply(y0, cy, out=t)
+            v += np.multiply(z0, cz, out=t)
+    return cross, degenerate, volume
+
+
+def face_volumes(vertices: np.ndarray, faces: np.ndarray, cross: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """(F,) float64 ``(v0 - centre) . cross`` per face, as :func:`face_pass` computes it, for a
+    given ``cross`` (F, 3) (e.g. negated where faces were flipped)."""
+    vertices = np.asarray(vertices, dtype=np.float64)
+    n = len(faces)
+    cols = [np.ascontiguousarray(vertices[:, k]) for k in range(3)]
+    volume = np.empty(n, dtype=np.float64)
+    for a in range(0, n, FACE_BLOCK):
+        b = min(a + FACE_BLOCK, n)
+        first = np.ascontiguousarray(faces[a:b, 0])
+        p = [np.take(c, first) for c in cols]
+        for k in range(3):
+            p[k] -= centre[k]
+        v = np.multiply(p[0], cross[a:b, 0], out=volume[a:b])
+        v += np.multiply(p[1], cross[a:b, 1], out=p[1])
+        v += np.multiply(p[2], cross[a:b, 2], out=p[2])
+    return volume
 
 
 def _norms(v: np.ndarray) -> np.ndarray:
@@ -349,222 +398,3 @@ class EdgePairs:
     consistent: np.ndarray
     cos: np.ndarray
     diff_material: np.ndarray
-
-
-@dataclass(frozen=True)
-class Topology:
-    """Unique edges and the edge->face CSR table of a face array (see :class:`Mesh`)."""
-
-    edges: np.ndarray
-    offsets: np.ndarray
-    faces: np.ndarray
-    forward: np.ndarray
-    face_edges: np.ndarray
-
-
-def build_topology(faces: np.ndarray, n_vertices: int) -> Topology:
-    """Unique edges and the edge -> faces CSR table of ``faces`` (F, 3) int
-    (:func:`topology_and_neighbours`)."""
-    return topology_and_neighbours(faces, n_vertices)[0]
-
-
-def topology_and_neighbours(faces: np.ndarray, n_vertices: int) -> tuple[Topology, np.ndarray | None]:
-    """:func:`build_topology` of ``faces`` (F, 3) int, and when every edge has two faces the
-    (F, 3) int32 face across each face edge (as ``face_edges``), else None.
-
-    Half-edge ``h = 3 f + k`` runs from ``faces[f, k]`` to ``faces[f, (k + 1) % 3]``. Each is
-    packed into one int64 ``(lo, hi, h, forward)``: its undirected key, its index and its
-    direction, so one ``np.sort`` of the values (no argsort, no gather) gives the edges in
-    order, their faces ascending within each. Above about 2M faces the vertex ids are too wide
-    for all of ``hi`` to fit beside the index: the key then holds its low bits only, and a
-    stable sort by the exact key finishes the order, of only the half-edges of the ``lo``
-    vertices whose ``hi`` do not all agree with their low bits' order (a few percent).
-    """
-    faces = np.asarray(faces)
-    n_faces = len(faces)
-    nv = max(int(n_vertices), 1)
-    n_he = 3 * n_faces
-    vb, hb = bits_for(nv), bits_for(max(n_he, 1))
-    if vb + hb > 62 or 2 * vb > 62:  # ids too wide to pack (over 2**31 vertices): a lexsort
-        return _build_topology_wide(faces), None
-    hib = min(vb, 62 - hb - vb)  # bits of hi in the packed key: all of them when they fit
-    f = np.asarray(faces, dtype=np.int32 if nv < (1 << 31) else np.int64)  # half the traffic
-    start_v = f.reshape(-1)
-    end_v = np.empty_like(start_v)  # faces[f, (k + 1) % 3]: the next value, or the face's first
-    end_v[:-1] = start_v[1:]
-    end_v[2::3] = start_v[0::3]
-    hi = np.maximum(start_v, end_v)
-    packed = np.left_shift(np.minimum(start_v, end_v), hib, dtype=np.int64)
-    packed |= hi & np.asarray((1 << hib) - 1, dtype=hi.dtype) if hib < vb else hi
-    packed <<= np.int64(hb + 1)
-    packed |= np.arange(0, 2 * n_he, 2, dtype=np.int64)
-    packed |= start_v < end_v
-    del start_v, end_v, f
-    packed.sort()
-    forward = _low_bit(packed)
-    packed >>= np.int64(1)
-    he = packed & np.int64((1 << hb) - 1)  # the half-edges in edge order
-    packed >>= np.int64(hb)
-    key = packed  # (lo, hi or its low bits)
-    if hib < vb:  # the exact key (lo, hi): sorted by lo already, by hi only within each lo
-        key >>= np.int64(hib)
-        key <<= np.int64(vb)
-        key |= np.take(hi, he)
-        descent = np.flatnonzero(key[1:] < key[:-1])
-        if len(descent):  # sort the lo groups that are out of order (few: hi rarely wraps)
-            lo_out = np.unique(key[descent] >> np.int64(vb))
-            a = np.searchsorted(key, lo_out << np.int64(vb))  # the lo part of key is sorted
-            b = np.searchsorted(key, (lo_out + 1) << np.int64(vb))
-            pos = ranges(a, b - a)
-            order = pos[np.argsort(key[pos], kind="stable")]
-            key[pos], he[pos], forward[pos] = key[order], he[order], forward[order]
-            del order, pos
-    del hi
-    change = np.empty(n_he, dtype=bool)
-    change[:1] = True
-    np.not_equal(key[1:], key[:-1], out=change[1:])
-    first = np.flatnonzero(change)
-    ek = np.take(key, first)
-    del key, packed
-    edges = np.empty((len(ek), 2), dtype=np.int64)
-    np.right_shift(ek, np.int64(vb), out=edges[:, 0])
-    np.bitwise_and(ek, np.int64((1 << vb) - 1), out=edges[:, 1])
-    del ek
-    edge_faces = he // 3
-    neighbours = None
-    if 0 < n_he < (1 << 31) and 2 * len(first) == n_he and not change[1::2].any():
-        # every edge has two faces (runs of two): edge id = position // 2, and one scatter
-        # writes each half-edge's edge id and the face across it
-        del change
-        value = np.empty((n_he // 2, 2), dtype=np.int64)
-        edge_id = np.arange(n_he // 2, dtype=np.int64)
-        edge_id <<= np.int64(32)
-        np.bitwise_or(edge_id, edge_faces[1::2], out=value[:, 0])
-        np.bitwise_or(edge_id, edge_faces[0::2], out=value[:, 1])
-        del edge_id
-        both = np.empty(n_he, dtype=np.int64)
-        both[he] = value.reshape(-1)
-        del value
-        neighbours = (both & np.int64(0xFFFFFFFF)).astype(np.int32).reshape(n_faces, 3)
-        both >>= np.int64(32)
-        face_edges = both
-    else:
-        run_id: np.ndarray = np.cumsum(change, dtype=np.int32 if n_he < (1 << 31) else np.int64)
-        np.subtract(run_id, 1, out=run_id)
-        del change
-        face_edges = np.empty(n_he, dtype=np.int64)
-        face_edges[he] = run_id
-        del run_id
-    topo = Topology(
-        edges=_readonly(edges),
-        offsets=_readonly(np.append(first, n_he).astype(np.int64)),
-        faces=_readonly(edge_faces),
-        forward=_readonly(forward),
-        face_edges=_readonly(face_edges.reshape(n_faces, 3)),
-    )
-    return topo, neighbours
-
-
-def _low_bit(a: np.ndarray) -> np.ndarray:
-    """(N,) bool: the lowest bit of each value of the int64 array ``a`` (N,)."""
-    if sys.byteorder == "little" and a.flags.c_contiguous:
-        return (a.view(np.uint8)[::8] & np.uint8(1)).view(bool)
-    return (a & 1).astype(bool)
-
-
-def _build_topology_wide(faces: np.ndarray) -> Topology:
-    """:func:`build_topology` for vertex ids too wide to pack: numpy's lexsort."""
-    faces = np.asarray(faces, dtype=np.int64)
-    n_faces = len(faces)
-    start_v = faces.reshape(-1)
-    end_v = faces[:, [1, 2, 0]].reshape(-1)
-    lo = np.minimum(start_v, end_v)
-    hi = np.maximum(start_v, end_v)
-    order = np.lexsort((np.arange(len(lo)), hi, lo))
-    lo, hi = lo[order], hi[order]
-    start = np.ones(len(lo), dtype=bool)
-    start[1:] = (lo[1:] != lo[:-1]) | (hi[1:] != hi[:-1])
-    first = np.flatnonzero(start)
-    face_edges = np.empty(3 * n_faces, dtype=np.int64)
-    face_edges[order] = np.cumsum(start) - 1
-    return Topology(
-        edges=_readonly(np.stack([lo[first], hi[first]], axis=1)),
-        offsets=_readonly(np.append(first, len(start)).astype(np.int64)),
-        faces=_readonly(order // 3),
-        forward=_readonly((start_v < end_v)[order]),
-        face_edges=_readonly(face_edges.reshape(n_faces, 3)),
-    )
-
-
-def components(topo: Topology, n_faces: int, neighbours: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Face components through manifold edges and whether each is closed.
-
-    Returns ``(labels (F,) int64, closed (F,) bool)``: a component is closed when none of its
-    faces touches a border or non-manifold edge and every manifold edge is traversed in
-    opposite directions by its two faces (consistent winding). ``neighbours``: the second
-    result of :func:`topology_and_neighbours`, if known."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    val = np.diff(topo.offsets)
-    if len(topo.faces) == 2 * len(val) and bool((val == 2).all()):
-        found = _manifold_components(topo, n_faces, neighbours)
-        if found is not None:
-            return found
-    i0 = topo.offsets[np.flatnonzero(val == 2)]
-    adj = coo_matrix((np.ones(len(i0), np.int8), (topo.faces[i0], topo.faces[i0 + 1])), shape=(n_faces, n_faces))
-    ncomp, labels = connected_components(adj, directed=False)
-    open_face = np.zeros(n_faces, dtype=bool)
-    bad_edges = np.flatnonzero(val != 2)
-    if len(bad_edges):  # faces on a border or non-manifold edge belong to open components
-        open_face[topo.faces[ranges(topo.offsets[bad_edges], val[bad_edges])]] = True
-    inconsistent = topo.forward[i0] == topo.forward[i0 + 1]
-    open_face[topo.faces[i0[inconsistent]]] = True
-    comp_open = np.bincount(labels, weights=open_face, minlength=ncomp) > 0
-    return _readonly(labels.astype(np.int64)), _readonly(~comp_open[labels])
-
-
-def _manifold_components(
-    topo: Topology, n_faces: int, neighbours: np.ndarray | None = None
-) -> tuple[np.ndarray, np.ndarray] | None:
-    """:func:`components` when every edge has two faces. The face graph is then each face's
-    three neighbours, a symmetric CSR matrix with rows of three built without a COO
-    conversion; its strongly connected components are the components, found without the
-    transpose that an undirected search builds. Labels are numbered by their lowest face, as
-    an undirected search numbers them. None when a face has the same neighbour across two of
-    its edges (scipy 1.17's strong search does not return on a row with a repeated column)."""
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    ef = topo.faces
-    nbr = neighbours
-    if nbr is None:
-        pair = (ef[0::2] + ef[1::2]).astype(np.int32 if n_faces < (1 << 31) // 3 else np.int64)
-        nbr = np.take(pair, topo.face_edges)  # the face across each edge: pair - self
-        nbr -= np.arange(n_faces, dtype=nbr.dtype)[:, None]
-        del pair
-    twice = nbr[:, 0] == nbr[:, 1]
-    twice |= nbr[:, 1] == nbr[:, 2]
-    twice |= nbr[:, 2] == nbr[:, 0]
-    if twice.any():  # two faces share two edges (the same vertices): scipy's strong search
-        return None  # loops on a row that names a neighbour twice
-    del twice
-    indptr = np.arange(0, 3 * n_faces + 1, 3, dtype=nbr.dtype)
-    weights = np.broadcast_to(np.float64(1.0), (3 * n_faces,))  # unread by the search: no array
-    graph = csr_matrix((weights, nbr.reshape(-1), indptr), shape=(n_faces, n_faces))
-    ncomp, labels = connected_components(graph, directed=True, connection="strong")
-    del graph
-    if ncomp == 1:
-        labels = np.zeros(n_faces, dtype=np.int64)
-    else:  # number the components by their lowest face
-        lowest = np.full(ncomp, n_faces, dtype=np.int64)
-        np.minimum.at(lowest, labels, np.arange(n_faces, dtype=np.int64))
-        rank = np.empty(ncomp, dtype=np.int64)
-        rank[np.argsort(lowest)] = np.arange(ncomp)
-        labels = rank[labels]
-    inconsistent = np.flatnonzero(topo.forward[0::2] == topo.forward[1::2])
-    if len(inconsistent) == 0:
-        return _readonly(labels), _readonly(np.ones(n_faces, dtype=bool))
-    comp_open = np.zeros(ncomp, dtype=bool)
-    comp_open[labels[ef[2 * inconsistent]]] = True
-    return _readonly(labels), _readonly(~comp_open[labels])

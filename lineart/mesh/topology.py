@@ -1,0 +1,318 @@
+"""Mesh topology: the unique edges of a face array and its edge -> faces CSR table
+(:class:`Topology`), each face's neighbours across its edges, and face components.
+
+The passes over the 3F half-edges run block by block (:data:`BLOCK` half-edges at a time): the
+temporaries of a block stay in the caches, and the only full-size arrays are the sort's input
+and the results, so the time per face stays about flat with the size.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+
+from lineart.core.ragged import ranges
+from lineart.core.sorting import bits_for
+
+#: Half-edges per block of the streaming passes (a multiple of 6: whole faces, whole edge
+#: pairs): 48k int64 values, 384 KiB, fit a core's L2 cache.
+BLOCK = 6 << 13
+
+
+@dataclass(frozen=True)
+class Topology:
+    """Unique edges and the edge->face CSR table of a face array (see :class:`~lineart.mesh.model.Mesh`)."""
+
+    edges: np.ndarray
+    offsets: np.ndarray
+    faces: np.ndarray
+    forward: np.ndarray
+    face_edges: np.ndarray
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+def build_topology(faces: np.ndarray, n_vertices: int) -> Topology:
+    """Unique edges and the edge -> faces CSR table of ``faces`` (F, 3) int
+    (:func:`topology_and_neighbours`)."""
+    return topology_and_neighbours(faces, n_vertices)[0]
+
+
+def _pack(faces: np.ndarray, vb: int, hb: int, hib: int, keep_hi: bool) -> tuple[np.ndarray, np.ndarray | None]:
+    """(3F,) int64 packed half-edges ``(lo, hi's low hib bits, h, forward)`` of ``faces`` (F, 3)
+    int, block by block; and, when ``keep_hi``, (3F,) int32 ``hi`` of every half-edge."""
+    n_faces = len(faces)
+    n_he = 3 * n_faces
+    packed = np.empty(n_he, dtype=np.int64)
+    hi_all = np.empty(n_he, dtype=np.int32) if keep_hi else None
+    fb = BLOCK // 3
+    twice = np.arange(0, 2 * BLOCK, 2, dtype=np.int64)  # 2 h of a block's half-edges, from 0
+    low = np.int64((1 << hib) - 1)
+    for a in range(0, n_faces, fb):
+        b = min(a + fb, n_faces)
+        n = 3 * (b - a)
+        start_v = np.ascontiguousarray(faces[a:b], dtype=np.int64).reshape(-1)
+        end_v = np.empty_like(start_v)  # faces[f, (k + 1) % 3]: the next value, or the face's first
+        end_v[:-1] = start_v[1:]
+        end_v[2::3] = start_v[0::3]
+        hi = np.maximum(start_v, end_v)
+        if hi_all is not None:
+            hi_all[3 * a : 3 * b] = hi
+        out = packed[3 * a : 3 * b]
+        np.minimum(start_v, end_v, out=out)
+        out <<= np.int64(hib)
+        if hib < vb:
+            hi &= low
+        out |= hi
+        out <<= np.int64(hb + 1)
+        idx = np.add(twice[:n], np.int64(6 * a), out=hi)
+        idx |= start_v < end_v
+        out |= idx
+    return packed, hi_all
+
+
+def topology_and_neighbours(faces: np.ndarray, n_vertices: int) -> tuple[Topology, np.ndarray | None]:
+    """:func:`build_topology` of ``faces`` (F, 3) int, and when every edge has two faces the
+    (F, 3) int32 face across each face edge (as ``face_edges``), else None.
+
+    Half-edge ``h = 3 f + k`` runs from ``faces[f, k]`` to ``faces[f, (k + 1) % 3]``. Each is
+    packed into one int64 ``(lo, hi, h, forward)``: its undirected key, its index and its
+    direction, so one ``np.sort`` of the values (no argsort, no gather) gives the edges in
+    order, their faces ascending within each. Above about 2M faces the vertex ids are too wide
+    for all of ``hi`` to fit beside the index: the key then holds its low bits only, and a
+    stable sort by the exact key finishes the order, of only the half-edges of the ``lo``
+    vertices whose ``hi`` do not all agree with their low bits' order (a few percent).
+    """
+    faces = np.asarray(faces)
+    n_faces = len(faces)
+    nv = max(int(n_vertices), 1)
+    n_he = 3 * n_faces
+    vb, hb = bits_for(nv), bits_for(max(n_he, 1))
+    if vb + hb > 62 or 2 * vb > 62 or n_he >= (1 << 31):  # too wide to pack: a lexsort
+        return _build_topology_wide(faces), None
+    hib = min(vb, 62 - hb - vb)  # bits of hi in the packed key: all of them when they fit
+    narrow = hib == vb
+    packed, hi_all = _pack(faces, vb, hb, hib, keep_hi=not narrow)
+    packed.sort()
+
+    # one blocked pass over the sorted values: half-edge, face, direction, and the key change
+    he = np.empty(n_he, dtype=np.int32)
+    edge_faces = np.empty(n_he, dtype=np.int64)
+    forward = np.empty(n_he, dtype=bool)
+    change = np.empty(n_he, dtype=bool)
+    key = None if narrow else np.empty(n_he, dtype=np.int64)
+    he_mask = np.int64((1 << hb) - 1)
+    shift = np.int64(hb + 1)
+    prev = np.int64(-1)
+    for p in range(0, n_he, BLOCK):
+        q = min(p + BLOCK, n_he)
+        blk = packed[p:q]
+        forward[p:q] = _low_bit(blk)
+        h = blk >> np.int64(1)
+        h &= he_mask
+        he[p:q] = h
+        np.floor_divide(h, np.int64(3), out=edge_faces[p:q])
+        k = np.right_shift(blk, shift, out=h)
+        if key is not None:  # the exact key (lo, hi): sorted by lo already, by hi only within each lo
+            assert hi_all is not None
+            k >>= np.int64(hib)
+            k <<= np.int64(vb)
+            k |= np.take(hi_all, he[p:q])
+            key[p:q] = k
+            continue
+        change[p] = k[0] != prev
+        np.not_equal(k[1:], k[:-1], out=change[p + 1 : q])
+        prev = k[-1]
+    del hi_all
+    if key is not None:
+        descent = np.flatnonzero(key[1:] < key[:-1])
+        if len(descent):  # sort the lo groups that are out of order (few: hi rarely wraps)
+            lo_out = np.unique(key[descent] >> np.int64(vb))
+            a = np.searchsorted(key, lo_out << np.int64(vb))  # the lo part of key is sorted
+            b = np.searchsorted(key, (lo_out + 1) << np.int64(vb))
+            pos = ranges(a, b - a)
+            order = pos[np.argsort(key[pos], kind="stable")]
+            key[pos], he[pos], forward[pos], edge_faces[pos] = key[order], he[order], forward[order], edge_faces[order]
+            del order, pos
+        change[:1] = True
+        np.not_equal(key[1:], key[:-1], out=change[1:])
+    # the sorted keys: the exact ones, or those packed (with their low hb + 1 bits to drop)
+    src, src_shift = (key, np.int64(0)) if key is not None else (packed, shift)
+    del key, packed
+    first = np.flatnonzero(change)
+    n_edges = len(first)
+    manifold = n_he > 0 and 2 * n_edges == n_he and not change[1::2].any()
+    del change
+    edges = np.empty((n_edges, 2), dtype=np.int64)
+    vmask = np.int64((1 << vb) - 1)
+    if manifold:  # every edge has two faces (runs of two): edge e starts at 2 e
+        eb = BLOCK // 2
+        for e in range(0, n_edges, eb):
+            f = min(e + eb, n_edges)
+            ek = src[2 * e : 2 * f : 2] >> src_shift
+            np.right_shift(ek, np.int64(vb), out=edges[e:f, 0])
+            np.bitwise_and(ek, vmask, out=edges[e:f, 1])
+        offsets = np.arange(0, n_he + 1, 2, dtype=np.int64)
+    else:
+        ek = src[first] >> src_shift
+        np.right_shift(ek, np.int64(vb), out=edges[:, 0])
+        np.bitwise_and(ek, vmask, out=edges[:, 1])
+        del ek
+        offsets = np.append(first, n_he).astype(np.int64)
+    del src
+    neighbours = None
+    if manifold:
+        # edge id = position // 2; one scatter writes each half-edge's edge id (high 32 bits)
+        # and the face across it (low 32 bits)
+        both = np.empty(n_he, dtype=np.int64)
+        for p in range(0, n_he, BLOCK):
+            q = min(p + BLOCK, n_he)
+            value = np.empty(q - p, dtype=np.int64)
+            edge_id = np.arange(p // 2, q // 2, dtype=np.int64)
+            edge_id <<= np.int64(32)
+            np.bitwise_or(edge_id, edge_faces[p + 1 : q : 2], out=value[0::2])
+            np.bitwise_or(edge_id, edge_faces[p:q:2], out=value[1::2])
+            both[he[p:q]] = value
+        del he
+        if sys.byteorder == "little":
+            neighbours = np.ascontiguousarray(both.view(np.int32)[0::2]).reshape(n_faces, 3)
+        else:  # pragma: no cover - big-endian
+            neighbours = (both & np.int64(0xFFFFFFFF)).astype(np.int32).reshape(n_faces, 3)
+        both >>= np.int64(32)
+        face_edges = both
+    else:
+        face_edges = np.empty(n_he, dtype=np.int64)
+        run = np.zeros(n_he, dtype=np.int32)
+        run[first[1:]] = 1
+        np.cumsum(run, out=run)
+        face_edges[he] = run
+        del run, he
+    topo = Topology(
+        edges=_readonly(edges),
+        offsets=_readonly(offsets),
+        faces=_readonly(edge_faces),
+        forward=_readonly(forward),
+        face_edges=_readonly(face_edges.reshape(n_faces, 3)),
+    )
+    return topo, neighbours
+
+
+def _low_bit(a: np.ndarray) -> np.ndarray:
+    """(N,) bool: the lowest bit of each value of the int64 array ``a`` (N,)."""
+    if sys.byteorder == "little" and a.flags.c_contiguous:
+        return (a.view(np.uint8)[::8] & np.uint8(1)).view(bool)
+    return (a & 1).astype(bool)
+
+
+def _build_topology_wide(faces: np.ndarray) -> Topology:
+    """:func:`build_topology` for vertex ids too wide to pack: numpy's lexsort."""
+    faces = np.asarray(faces, dtype=np.int64)
+    n_faces = len(faces)
+    start_v = faces.reshape(-1)
+    end_v = faces[:, [1, 2, 0]].reshape(-1)
+    lo = np.minimum(start_v, end_v)
+    hi = np.maximum(start_v, end_v)
+    order = np.lexsort((np.arange(len(lo)), hi, lo))
+    lo, hi = lo[order], hi[order]
+    start = np.ones(len(lo), dtype=bool)
+    start[1:] = (lo[1:] != lo[:-1]) | (hi[1:] != hi[:-1])
+    first = np.flatnonzero(start)
+    face_edges = np.empty(3 * n_faces, dtype=np.int64)
+    face_edges[order] = np.cumsum(start) - 1
+    return Topology(
+        edges=_readonly(np.stack([lo[first], hi[first]], axis=1)),
+        offsets=_readonly(np.append(first, len(start)).astype(np.int64)),
+        faces=_readonly(order // 3),
+        forward=_readonly((start_v < end_v)[order]),
+        face_edges=_readonly(face_edges.reshape(n_faces, 3)),
+    )
+
+
+def components(topo: Topology, n_faces: int, neighbours: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Face components through manifold edges and whether each is closed.
+
+    Returns ``(labels (F,) int64, closed (F,) bool)``: a component is closed when none of its
+    faces touches a border or non-manifold edge and every manifold edge is traversed in
+    opposite directions by its two faces (consistent winding). ``neighbours``: the second
+    result of :func:`topology_and_neighbours`, if known."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    val = np.diff(topo.offsets)
+    if len(topo.faces) == 2 * len(val) and bool((val == 2).all()):
+        found = _manifold_components(topo, n_faces, neighbours)
+        if found is not None:
+            return found
+    i0 = topo.offsets[np.flatnonzero(val == 2)]
+    adj = coo_matrix((np.ones(len(i0), np.int8), (topo.faces[i0], topo.faces[i0 + 1])), shape=(n_faces, n_faces))
+    ncomp, labels = connected_components(adj, directed=False)
+    open_face = np.zeros(n_faces, dtype=bool)
+    bad_edges = np.flatnonzero(val != 2)
+    if len(bad_edges):  # faces on a border or non-manifold edge belong to open components
+        open_face[topo.faces[ranges(topo.offsets[bad_edges], val[bad_edges])]] = True
+    inconsistent = topo.forward[i0] == topo.forward[i0 + 1]
+    open_face[topo.faces[i0[inconsistent]]] = True
+    comp_open = np.bincount(labels, weights=open_face, minlength=ncomp) > 0
+    return _readonly(labels.astype(np.int64)), _readonly(~comp_open[labels])
+
+
+def manifold_neighbours(topo: Topology, n_faces: int) -> np.ndarray:
+    """(F, 3) the face across each face edge (as ``face_edges``) of a topology whose every edge
+    has two faces (int32 when ids fit)."""
+    ef = topo.faces
+    pair = (ef[0::2] + ef[1::2]).astype(np.int32 if n_faces < (1 << 31) // 3 else np.int64)
+    nbr = np.take(pair, topo.face_edges)  # the face across each edge: pair - self
+    nbr -= np.arange(n_faces, dtype=nbr.dtype)[:, None]
+    return nbr
+
+
+def _manifold_components(
+    topo: Topology, n_faces: int, neighbours: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """:func:`components` when every edge has two faces. The face graph is then each face's
+    three neighbours, a symmetric CSR matrix with rows of three built without a COO
+    conversion; its strongly connected components are the components, found without the
+    transpose that an undirected search builds. Labels are numbered by their lowest face, as
+    an undirected search numbers them. None when a face has the same neighbour across two of
+    its edges (scipy 1.17's strong search does not return on a row with a repeated column)."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import breadth_first_order, connected_components
+
+    ef = topo.faces
+    nbr = manifold_neighbours(topo, n_faces) if neighbours is None else neighbours
+    twice = nbr[:, 0] == nbr[:, 1]
+    twice |= nbr[:, 1] == nbr[:, 2]
+    twice |= nbr[:, 2] == nbr[:, 0]
+    if twice.any():  # two faces share two edges (the same vertices): scipy's strong search
+        return None  # loops on a row that names a neighbour twice
+    del twice
+    indptr = np.arange(0, 3 * n_faces + 1, 3, dtype=nbr.dtype)
+    weights = np.broadcast_to(np.float64(1.0), (3 * n_faces,))  # unread by the search: no array
+    graph = csr_matrix((weights, nbr.reshape(-1), indptr), shape=(n_faces, n_faces))
+    # a breadth-first search from face 0 that reaches every face proves one component, in
+    # less than half the time of the strong search (run only when it does not)
+    if n_faces == 0 or len(breadth_first_order(graph, 0, directed=True, return_predecessors=False)) == n_faces:
+        ncomp, labels = 1, np.zeros(n_faces, dtype=np.int64)
+    else:
+        ncomp, labels = connected_components(graph, directed=True, connection="strong")
+        if ncomp == 1:
+            labels = np.zeros(n_faces, dtype=np.int64)
+        else:  # number the components by their lowest face
+            lowest = np.full(ncomp, n_faces, dtype=np.int64)
+            np.minimum.at(lowest, labels, np.arange(n_faces, dtype=np.int64))
+            rank = np.empty(ncomp, dtype=np.int64)
+            rank[np.argsort(lowest)] = np.arange(ncomp)
+            labels = rank[labels]
+    del graph
+    inconsistent = np.flatnonzero(topo.forward[0::2] == topo.forward[1::2])
+    if len(inconsistent) == 0:
+        return _readonly(labels), _readonly(np.ones(n_faces, dtype=bool))
+    comp_open = np.zeros(ncomp, dtype=bool)
+    comp_open[labels[ef[2 * inconsistent]]] = True
+    return _readonly(labels), _readonly(~comp_open[labels])
