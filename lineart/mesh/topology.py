@@ -44,13 +44,14 @@ def build_topology(faces: np.ndarray, n_vertices: int) -> Topology:
     return topology_and_neighbours(faces, n_vertices)[0]
 
 
-def _pack(faces: np.ndarray, vb: int, hb: int, hib: int, keep_hi: bool) -> tuple[np.ndarray, np.ndarray | None]:
+def _pack(faces: np.ndarray, vb: int, hb: int, hib: int) -> tuple[np.ndarray, np.ndarray | None]:
     """(3F,) int64 packed half-edges ``(lo, hi's low hib bits, h, forward)`` of ``faces`` (F, 3)
-    int, block by block; and, when ``keep_hi``, (3F,) int32 ``hi`` of every half-edge."""
+    int, block by block; and, when ``hib < vb``, (3F,) uint8 or uint16 ``hi >> hib`` of every
+    half-edge (the bits left out, at most 16)."""
     n_faces = len(faces)
     n_he = 3 * n_faces
     packed = np.empty(n_he, dtype=np.int64)
-    hi_all = np.empty(n_he, dtype=np.int32) if keep_hi else None
+    hi_top = np.empty(n_he, dtype=np.uint8 if vb - hib <= 8 else np.uint16) if hib < vb else None
     fb = BLOCK // 3
     twice = np.arange(0, 2 * BLOCK, 2, dtype=np.int64)  # 2 h of a block's half-edges, from 0
     low = np.int64((1 << hib) - 1)
@@ -62,8 +63,8 @@ def _pack(faces: np.ndarray, vb: int, hb: int, hib: int, keep_hi: bool) -> tuple
         end_v[:-1] = start_v[1:]
         end_v[2::3] = start_v[0::3]
         hi = np.maximum(start_v, end_v)
-        if hi_all is not None:
-            hi_all[3 * a : 3 * b] = hi
+        if hi_top is not None:
+            np.right_shift(hi, np.int64(hib), out=hi_top[3 * a : 3 * b], casting="unsafe")
         out = packed[3 * a : 3 * b]
         np.minimum(start_v, end_v, out=out)
         out <<= np.int64(hib)
@@ -74,7 +75,7 @@ def _pack(faces: np.ndarray, vb: int, hb: int, hib: int, keep_hi: bool) -> tuple
         idx = np.add(twice[:n], np.int64(6 * a), out=hi)
         idx |= start_v < end_v
         out |= idx
-    return packed, hi_all
+    return packed, hi_top
 
 
 def topology_and_neighbours(faces: np.ndarray, n_vertices: int) -> tuple[Topology, np.ndarray | None]:
@@ -97,17 +98,21 @@ def topology_and_neighbours(faces: np.ndarray, n_vertices: int) -> tuple[Topolog
     if vb + hb > 62 or 2 * vb > 62 or n_he >= (1 << 31):  # too wide to pack: a lexsort
         return _build_topology_wide(faces), None
     hib = min(vb, 62 - hb - vb)  # bits of hi in the packed key: all of them when they fit
-    narrow = hib == vb
-    packed, hi_all = _pack(faces, vb, hb, hib, keep_hi=not narrow)
+    if vb - hib > 16:  # more than 16 bits of hi left out (about 2**27 faces): a lexsort
+        return _build_topology_wide(faces), None
+    packed, hi_top = _pack(faces, vb, hb, hib)
     packed.sort()
 
-    # one blocked pass over the sorted values: half-edge, face, direction, and the key change
+    # one blocked pass over the sorted values: half-edge, face, direction, the key change and,
+    # when hi did not fit whole, the exact keys (lo, hi) and where they descend
     he = np.empty(n_he, dtype=np.int32)
     edge_faces = np.empty(n_he, dtype=np.int64)
     forward = np.empty(n_he, dtype=bool)
     change = np.empty(n_he, dtype=bool)
-    key = None if narrow else np.empty(n_he, dtype=np.int64)
+    key = None if hi_top is None else np.empty(n_he, dtype=np.int64)
+    descents: list[np.ndarray] = []
     he_mask = np.int64((1 << hb) - 1)
+    low = np.int64((1 << hib) - 1)
     shift = np.int64(hb + 1)
     prev = np.int64(-1)
     for p in range(0, n_he, BLOCK):
@@ -120,28 +125,33 @@ def topology_and_neighbours(faces: np.ndarray, n_vertices: int) -> tuple[Topolog
         np.floor_divide(h, np.int64(3), out=edge_faces[p:q])
         k = np.right_shift(blk, shift, out=h)
         if key is not None:  # the exact key (lo, hi): sorted by lo already, by hi only within each lo
-            assert hi_all is not None
-            k >>= np.int64(hib)
-            k <<= np.int64(vb)
-            k |= np.take(hi_all, he[p:q])
-            key[p:q] = k
-            continue
+            assert hi_top is not None
+            ex = np.right_shift(k, np.int64(hib), out=key[p:q])
+            ex <<= np.int64(vb - hib)
+            ex |= np.take(hi_top, he[p:q])
+            ex <<= np.int64(hib)
+            k &= low
+            ex |= k
+            k = ex
+            if k[0] < prev or (k[1:] < k[:-1]).any():
+                descents.append(p + np.flatnonzero(np.concatenate([[k[0] < prev], k[1:] < k[:-1]])) - 1)
         change[p] = k[0] != prev
         np.not_equal(k[1:], k[:-1], out=change[p + 1 : q])
         prev = k[-1]
-    del hi_all
-    if key is not None:
-        descent = np.flatnonzero(key[1:] < key[:-1])
-        if len(descent):  # sort the lo groups that are out of order (few: hi rarely wraps)
-            lo_out = np.unique(key[descent] >> np.int64(vb))
-            a = np.searchsorted(key, lo_out << np.int64(vb))  # the lo part of key is sorted
-            b = np.searchsorted(key, (lo_out + 1) << np.int64(vb))
-            pos = ranges(a, b - a)
-            order = pos[np.argsort(key[pos], kind="stable")]
-            key[pos], he[pos], forward[pos], edge_faces[pos] = key[order], he[order], forward[order], edge_faces[order]
-            del order, pos
-        change[:1] = True
-        np.not_equal(key[1:], key[:-1], out=change[1:])
+    del hi_top
+    if key is not None and descents:  # sort the lo groups that are out of order (few: hi rarely wraps)
+        lo_out = np.concatenate(descents)
+        lo_out = key[lo_out] >> np.int64(vb)  # ascending (the lo part is sorted): unique by runs
+        lo_out = lo_out[np.concatenate([[True], lo_out[1:] != lo_out[:-1]])]
+        a = np.searchsorted(key, lo_out << np.int64(vb))
+        b = np.searchsorted(key, (lo_out + 1) << np.int64(vb))
+        pos = ranges(a, b - a)
+        order = pos[np.argsort(key[pos], kind="stable")]
+        key[pos], he[pos], forward[pos], edge_faces[pos] = key[order], he[order], forward[order], edge_faces[order]
+        del order
+        pos = pos[pos > 0]  # the changes inside the groups, again (each group starts with one)
+        change[pos] = key[pos] != key[pos - 1]
+        del pos
     # the sorted keys: the exact ones, or those packed (with their low hb + 1 bits to drop)
     src, src_shift = (key, np.int64(0)) if key is not None else (packed, shift)
     del key, packed
