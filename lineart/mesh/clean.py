@@ -52,8 +52,13 @@ def _column_hash(columns: list[np.ndarray]) -> np.ndarray:
 #: side is a weld candidate, so about 6 / CELL_TOLERANCES of the points of a clean mesh are.
 CELL_TOLERANCES = 256
 
+#: Points per block of :func:`_weld_candidates`'s pass over the coordinates.
+WELD_BLOCK = 1 << 14
 
-def _weld_candidates(pts: np.ndarray, tol: float) -> np.ndarray:
+
+def _weld_candidates(
+    pts: np.ndarray, tol: float, lo: list[float] | None = None, hi: list[float] | None = None
+) -> np.ndarray:
     """Indices (ascending) of the points that may lie within ``tol`` of another point.
 
     The points are binned into a grid of cubes of side ``c >= 256 tol``. Two points within ``tol``
@@ -61,25 +66,32 @@ def _weld_candidates(pts: np.ndarray, tol: float) -> np.ndarray:
     of the face between (per axis their coordinates differ by at most ``tol``). So the points
     alone in their cube and farther than ``tol`` from its sides (twice that, for rounding) have
     no partner. One value sort of the cube keys finds the shared cubes: O(n), no neighbour
-    search. On a clean mesh a few percent of the points remain."""
+    search. On a clean mesh a few percent of the points remain. ``lo``, ``hi``: the per-axis
+    minimum and maximum of ``pts``, if known."""
     n = len(pts)
     if n == 0:
         return np.zeros(0, dtype=np.int64)
     cols = [pts[:, k] for k in range(3)]
-    lo = [float(col.min()) for col in cols]  # per column: an axis-0 reduction of (N, 3) is slow
-    extent = max(float(col.max()) - low for col, low in zip(cols, lo))
+    if lo is None or hi is None:  # per column: an axis-0 reduction of (N, 3) is slow
+        lo, hi = [float(col.min()) for col in cols], [float(col.max()) for col in cols]
+    extent = max(high - low for high, low in zip(hi, lo))
     c = max(CELL_TOLERANCES * tol, extent / float(1 << 20), 1e-300)
     margin = 2.0 * tol / c
     near = np.zeros(n, dtype=bool)
     key = np.zeros(n, dtype=np.int64)
-    for k, (col, low) in enumerate(zip(cols, lo)):
-        u = (col - low) / c
-        q = np.floor(u)
-        u -= q
-        near |= u < margin
-        near |= u > 1.0 - margin
-        key |= q.astype(np.int64) << np.int64(42 - 21 * k)
-    del u, q
+    for a in range(0, n, WELD_BLOCK):  # block by block: the temporaries stay in the caches
+        b = min(a + WELD_BLOCK, n)
+        near_b, key_b = near[a:b], key[a:b]
+        for k, (col, low) in enumerate(zip(cols, lo)):
+            u = col[a:b] - low
+            u /= c
+            q = np.floor(u)
+            u -= q
+            near_b |= u < margin
+            near_b |= u > 1.0 - margin
+            cell = q.astype(np.int64)
+            cell <<= np.int64(42 - 21 * k)
+            key_b |= cell
     skey = np.sort(key)
     rep = skey[1:][skey[1:] == skey[:-1]]
     if len(rep) > n // 8:  # a soup (shared corners everywhere): every point is a candidate
@@ -91,7 +103,9 @@ def _weld_candidates(pts: np.ndarray, tol: float) -> np.ndarray:
     return np.flatnonzero(near)
 
 
-def _cluster_points(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarray:
+def _cluster_points(
+    pts: np.ndarray, group: np.ndarray, tol: float, lo: list[float] | None = None, hi: list[float] | None = None
+) -> np.ndarray:
     """Representative (lowest index) of each point among those of its ``group`` closer than
     ``tol``. ``pts`` (N, 3) float64, ``group`` (N,) int. Only the candidates of
     :func:`_weld_candidates` are searched (:func:`_cluster_all`). Returns (N,) int64."""
@@ -99,7 +113,7 @@ def _cluster_points(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarra
     root = np.arange(n, dtype=np.int64)
     if n < 2:
         return root
-    cand = _weld_candidates(pts, tol)
+    cand = _weld_candidates(pts, tol, lo, hi)
     if len(cand) == 0:
         return root
     if len(cand) == n:
@@ -186,14 +200,20 @@ def _cluster_all(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarray:
 
 
 def _weld(
-    vertices: np.ndarray, faces: np.ndarray, group: np.ndarray, tol: float, used: np.ndarray | None = None
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    group: np.ndarray,
+    tol: float,
+    used: np.ndarray | None = None,
+    bounds: tuple[list[float], list[float]] | None = None,
 ) -> tuple[np.ndarray, int]:
     """Weld vertices closer than ``tol`` (world units) that are used by faces of one ``group``.
 
     Returns the new faces (each cluster's lowest original vertex index; ``faces`` itself when
     nothing merges) and the number of vertices merged away. ``group`` (F,) gives each face's
     part: a vertex shared by two parts is welded separately in each (see
-    :func:`_cluster_points`). ``used``: the (V,) mask of the vertices ``faces`` use, if known.
+    :func:`_cluster_points`). ``used``: the (V,) mask of the vertices ``faces`` use, if known;
+    ``bounds``: the per-axis ``(min, max)`` of the used vertices, if known.
     """
     n_v = np.int64(len(vertices))
     vid = faces.reshape(-1)
@@ -202,7 +222,8 @@ def _weld(
             used = np.zeros(len(vertices), dtype=bool)
             used[vid] = True
         if used.all():  # every vertex: no renumbering
-            root = _cluster_points(vertices, np.zeros(len(vertices), dtype=np.int64), tol)
+            lo, hi = bounds if bounds is not None else (None, None)
+            root = _cluster_points(vertices, np.zeros(len(vertices), dtype=np.int64), tol, lo, hi)
             merged = int((root != np.arange(len(root))).sum())
             return (root[faces] if merged else faces), merged
         uv = np.flatnonzero(used)
@@ -569,10 +590,10 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances(), threads: int |
     all_used = bool(used.all())
     pts = vertices if all_used else vertices[used]
     with np.errstate(over="ignore", invalid="ignore"):  # per column: an axis-0 reduction is slow
-        lo = np.array([float(pts[:, k].min()) for k in range(3)]) if len(pts) else np.zeros(3)
-        hi = np.array([float(pts[:, k].max()) for k in range(3)]) if len(pts) else np.zeros(3)
-        diag = float(np.linalg.norm(hi - lo))
-        centre = 0.5 * (lo + hi)
+        lo = [float(pts[:, k].min()) for k in range(3)] if len(pts) else [0.0] * 3
+        hi = [float(pts[:, k].max()) for k in range(3)] if len(pts) else [0.0] * 3
+        diag = float(np.linalg.norm(np.subtract(hi, lo)))
+        centre = 0.5 * np.add(lo, hi)
     del pts
     if not diag > 0:
         early.discard()
@@ -581,7 +602,7 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances(), threads: int |
         early.discard()
         raise MeshError(f"{mesh.name}: coordinates are too large to compute with (bounding box {diag:.3g} across)")
     weld_tol = tolerances.weld * diag
-    welded, report.welded_vertices = _weld(vertices, faces, part, weld_tol, used)
+    welded, report.welded_vertices = _weld(vertices, faces, part, weld_tol, used, (lo, hi))
     del used
     area_tol = (1e-6 * weld_tol) ** 2 if weld_tol > 0 else 0.0
     cross, degenerate, volume = face_pass(vertices, welded, area_tol, centre)
