@@ -161,3 +161,13 @@ def test_neighbours_of_a_closed_mesh_across_many_blocks():
         other = nbr[:, k]
         assert (t.face_edges[other] == t.face_edges[:, k][:, None]).any(axis=1).all()
         assert (other != np.arange(len(f))).all()
+
+
+def test_an_odd_number_of_half_edges_is_not_all_pairs():
+    """Two faces closed on each other and one apart: 9 half-edges, the last edge alone, so no
+    neighbours (not every edge has two faces), and offsets as the reference gives them."""
+    f = np.array([[0, 1, 2], [0, 2, 1], [3, 4, 5]])
+    t, nbr = topology.topology_and_neighbours(f, 6)
+    assert nbr is None
+    assert np.array_equal(t.offsets, _reference_topology(f)[1])
+    assert np.array_equal(t.offsets, [0, 2, 4, 6, 7, 8, 9])

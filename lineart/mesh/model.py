@@ -66,7 +66,7 @@ class CleanReport:
 
 
 #: Faces per block of :func:`face_pass`: a block's gathers and products stay in the caches.
-FACE_BLOCK = 1 << 13
+FACE_BLOCK = 1 << 14
 
 
 def face_cross(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:

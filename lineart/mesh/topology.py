@@ -155,9 +155,10 @@ def topology_and_neighbours(faces: np.ndarray, n_vertices: int) -> tuple[Topolog
     # the sorted keys: the exact ones, or those packed (with their low hb + 1 bits to drop)
     src, src_shift = (key, np.int64(0)) if key is not None else (packed, shift)
     del key, packed
-    first = np.flatnonzero(change)
-    n_edges = len(first)
-    manifold = n_he > 0 and 2 * n_edges == n_he and not change[1::2].any()
+    # every edge has two faces: the key changes at every even position and at no odd one
+    manifold = n_he > 0 and n_he % 2 == 0 and bool(change[0::2].all()) and not change[1::2].any()
+    first = np.zeros(0, dtype=np.int64) if manifold else np.flatnonzero(change)
+    n_edges = n_he // 2 if manifold else len(first)
     del change
     edges = np.empty((n_edges, 2), dtype=np.int64)
     vmask = np.int64((1 << vb) - 1)
