@@ -3,8 +3,9 @@ tolerances of cleaning (:class:`Tolerances`) and what cleaning changed (:class:`
 
 A :class:`Mesh` is plain read-only arrays (vertices, faces, per-face material and part ids) plus
 the derived topology every later stage needs (unique edges and an edge->faces table in CSR form,
-so borders, manifold edges, non-manifold edges and stitched seams all fit). Reading files is
-:mod:`lineart.mesh.io`; cleaning is :mod:`lineart.mesh.clean`. Every tolerance is relative to the
+so borders, manifold edges, non-manifold edges and stitched seams all fit; built by
+:mod:`lineart.mesh.topology`). Reading files is :mod:`lineart.mesh.io`; cleaning is
+:mod:`lineart.mesh.clean`. Every tolerance is relative to the
 model's bounding-box diagonal (:class:`Tolerances`).
 """
 
