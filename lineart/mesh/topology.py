@@ -109,7 +109,9 @@ def topology_and_neighbours(faces: np.ndarray, n_vertices: int) -> tuple[Topolog
     edge_faces = np.empty(n_he, dtype=np.int64)
     forward = np.empty(n_he, dtype=bool)
     change = np.empty(n_he, dtype=bool)
-    key = None if hi_top is None else np.empty(n_he, dtype=np.int64)
+    # the exact keys overwrite the packed values they come from (read first, block by block):
+    # one fewer full-size array to fault in
+    key = None if hi_top is None else packed
     descents: list[np.ndarray] = []
     he_mask = np.int64((1 << hb) - 1)
     low = np.int64((1 << hib) - 1)
@@ -176,12 +178,11 @@ def topology_and_neighbours(faces: np.ndarray, n_vertices: int) -> tuple[Topolog
         np.bitwise_and(ek, vmask, out=edges[:, 1])
         del ek
         offsets = np.append(first, n_he).astype(np.int64)
-    del src
     neighbours = None
     if manifold:
         # edge id = position // 2; one scatter writes each half-edge's edge id (high 32 bits)
-        # and the face across it (low 32 bits)
-        both = np.empty(n_he, dtype=np.int64)
+        # and the face across it (low 32 bits), into the sorted keys' buffer (read by now)
+        both = src
         for p in range(0, n_he, BLOCK):
             q = min(p + BLOCK, n_he)
             value = np.empty(q - p, dtype=np.int64)
@@ -190,15 +191,18 @@ def topology_and_neighbours(faces: np.ndarray, n_vertices: int) -> tuple[Topolog
             np.bitwise_or(edge_id, edge_faces[p + 1 : q : 2], out=value[0::2])
             np.bitwise_or(edge_id, edge_faces[p:q:2], out=value[1::2])
             both[he[p:q]] = value
-        del he
-        if sys.byteorder == "little":
-            neighbours = np.ascontiguousarray(both.view(np.int32)[0::2]).reshape(n_faces, 3)
+        del src
+        if sys.byteorder == "little":  # the low 32 bits, into the half-edges' buffer (read by now)
+            np.copyto(he, both.view(np.int32)[0::2])
         else:  # pragma: no cover - big-endian
-            neighbours = (both & np.int64(0xFFFFFFFF)).astype(np.int32).reshape(n_faces, 3)
+            np.copyto(he, both & np.int64(0xFFFFFFFF), casting="unsafe")
+        neighbours = he.reshape(n_faces, 3)
+        del he
         both >>= np.int64(32)
         face_edges = both
     else:
-        face_edges = np.empty(n_he, dtype=np.int64)
+        face_edges = src  # the sorted keys' buffer, read by now (he is a permutation: all written)
+        del src
         run = np.zeros(n_he, dtype=np.int32)
         run[first[1:]] = 1
         np.cumsum(run, out=run)
