@@ -554,7 +554,7 @@ def _orient(
 
 #: Meshes of at least this many faces build their topology in a second thread beside welding
 #: and the face pass, when two threads may run (below, the thread costs more than it saves).
-PARALLEL_FACES = 1 << 15
+PARALLEL_FACES = 1 << 17
 
 
 def _topology_and_components(
