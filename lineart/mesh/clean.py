@@ -297,7 +297,7 @@ def _clean_faces(
     cross: np.ndarray,
     degenerate: np.ndarray | None = None,
     known: tuple[Topology, np.ndarray | None] | None = None,
-) -> tuple[np.ndarray, int, int, Topology, np.ndarray | None]:
+) -> tuple[np.ndarray | None, int, int, Topology, np.ndarray | None]:
     """:func:`_drop_bad_faces` that looks for duplicates only where the topology allows them.
 
     Two faces with the same vertex set share all three edges. So a face with a border edge has
@@ -308,13 +308,13 @@ def _clean_faces(
     the check is the one returned. ``degenerate``: :func:`_degenerate`, if known. ``known``:
     :func:`topology_and_neighbours` of ``faces``, if already built (used when no face is
     degenerate). Returns ``(keep, n_degenerate, n_duplicate, topology of faces[keep], its
-    neighbours or None)``."""
+    neighbours or None)``; ``keep`` is None when every face is kept."""
     f = faces
     if degenerate is None:
         degenerate = _degenerate(f, cross, area_tol)
     n_degenerate = int(degenerate.sum())
-    keep = np.flatnonzero(~degenerate) if n_degenerate else np.arange(len(f))
-    kept = f[keep] if n_degenerate else f
+    keep = np.flatnonzero(~degenerate) if n_degenerate else None  # None: every face
+    kept = f[keep] if keep is not None else f
     topo, neighbours = known if known is not None and not n_degenerate else topology_and_neighbours(kept, len(vertices))
     other = neighbours
     if other is None:
@@ -350,7 +350,7 @@ def _clean_faces(
     drop_mask = np.zeros(len(kept), dtype=bool)
     drop_mask[cand] = True
     drop_mask[cand[np.minimum.reduceat(order, run_start)]] = False
-    unique_keep = keep[~drop_mask]
+    unique_keep = np.flatnonzero(~drop_mask) if keep is None else keep[~drop_mask]
     topo, neighbours = topology_and_neighbours(f[unique_keep], len(vertices))
     return unique_keep, n_degenerate, int(drop_mask.sum()), topo, neighbours
 
@@ -624,8 +624,8 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances(), threads: int |
     if known is None or topo is not known[0]:
         comps = None
     # only welding, dropping and stitching can leave a vertex unused
-    maybe_unused = not all_used or report.welded_vertices > 0 or len(keep) != len(faces)
-    if len(keep) != len(faces):
+    maybe_unused = not all_used or report.welded_vertices > 0 or keep is not None
+    if keep is not None:
         faces, mat, part, cross, volume = faces[keep], mat[keep], part[keep], cross[keep], volume[keep]
     if tolerances.seam > 0 and neighbours is None:  # with neighbours: no border edge to stitch
         n_before = len(vertices)
@@ -639,7 +639,8 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances(), threads: int |
             keep, deg2, dup2, topo, neighbours = _clean_faces(vertices, faces, area_tol, cross)
             report.degenerate_faces += deg2
             report.duplicate_faces += dup2
-            faces, mat, part, cross = faces[keep], mat[keep], part[keep], cross[keep]
+            if keep is not None:
+                faces, mat, part, cross = faces[keep], mat[keep], part[keep], cross[keep]
             comps, volume = None, face_volumes(vertices, faces, cross, centre)
     faces, report.flipped_faces, report.inverted_components, topo, comps, cross = _orient(
         faces, len(vertices), vertices, topo, cross, centre, comps, neighbours, volume
