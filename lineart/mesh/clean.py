@@ -477,7 +477,9 @@ def _orient(
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import breadth_first_order, connected_components
 
-    if neighbours is not None:  # every edge has two faces
+    if neighbours is not None and comps is not None and bool(comps[1].all()):
+        same_dir = np.zeros(1, dtype=bool)  # every edge has two faces and closed: all consistent
+    elif neighbours is not None:  # every edge has two faces
         same_dir = topo.forward[0::2] == topo.forward[1::2]  # inconsistent pair: one must flip
     else:
         val = np.diff(topo.offsets)
