@@ -84,9 +84,9 @@ def test_a_clean_mesh_builds_its_topology_and_components_once(monkeypatch):
     calls = {"topology": 0, "components": 0}
     built = []
 
-    def counted_topology(faces, n_vertices):
+    def counted_topology(faces, n_vertices, threads=1):
         calls["topology"] += 1
-        built.append(topology.topology_and_neighbours(faces, n_vertices)[0])
+        built.append(topology.topology_and_neighbours(faces, n_vertices, threads)[0])
         return built[-1], topology.topology_and_neighbours(faces, n_vertices)[1]
 
     def counted_components(*args):
@@ -131,29 +131,35 @@ def _reference_topology(faces: np.ndarray) -> tuple[np.ndarray, ...]:
     return key[first], np.append(first, len(lo)), order // 3, (start < end)[order], face_edges.reshape(-1, 3)
 
 
+@pytest.mark.parametrize("threads", [1, 2])
 @pytest.mark.parametrize("n_vertices", [1 << 12, 1 << 26, 1 << 30])
-def test_topology_across_many_blocks(n_vertices):
+def test_topology_across_many_blocks(n_vertices, threads):
     """Over several blocks of half-edges (key changes and descents across block boundaries):
     ids that fit the packed key whole, ids whose left-out high bits of hi fit a uint8 (2**26)
-    and a uint16 (2**30), with equal low bits and lo groups out of order."""
+    and a uint16 (2**30), with equal low bits and lo groups out of order; in one thread and
+    with the passes after the sort split over two (half the positions each)."""
     rng = np.random.default_rng(9)
     n_faces = (5 * topology.BLOCK) // 3 + 7
     base = rng.integers(0, 3000, (n_faces, 3))
     if n_vertices > 1 << 12:
         base = base * (n_vertices >> 13) + rng.integers(0, 4, (n_faces, 3)) * (1 << 10)
     base[::97, 2] = base[::97, 0]  # a few faces repeat a vertex
-    t = topology.build_topology(base, n_vertices)
+    t = topology.topology_and_neighbours(base, n_vertices, threads)[0]
     for got, want in zip((t.edges, t.offsets, t.faces, t.forward, t.face_edges), _reference_topology(base)):
         assert got.dtype == want.dtype and np.array_equal(got, want)
 
 
-def test_neighbours_of_a_closed_mesh_across_many_blocks():
+@pytest.mark.parametrize("threads", [1, 2])
+def test_neighbours_of_a_closed_mesh_across_many_blocks(threads):
     """A closed mesh of more half-edges than a few blocks: the one-scatter manifold path gives
-    the reference arrays, and each face's neighbour shares the edge."""
+    the reference arrays, and each face's neighbour shares the edge (in one thread and split
+    over two)."""
     s = trimesh.creation.icosphere(5)  # 20,480 faces: 61,440 half-edges
     f = s.faces[np.random.default_rng(4).permutation(len(s.faces))]
     assert 3 * len(f) > topology.BLOCK
-    t, nbr = topology.topology_and_neighbours(f, len(s.vertices))
+    t, nbr = topology.topology_and_neighbours(f, len(s.vertices), threads)
+    if threads == 1:
+        assert np.array_equal(nbr, topology.topology_and_neighbours(f, len(s.vertices), 2)[1])
     for got, want in zip((t.edges, t.offsets, t.faces, t.forward, t.face_edges), _reference_topology(f)):
         assert np.array_equal(got, want)
     assert nbr is not None

@@ -560,11 +560,11 @@ PARALLEL_FACES = 1 << 17
 
 
 def _topology_and_components(
-    faces: np.ndarray, n_vertices: int
+    faces: np.ndarray, n_vertices: int, threads: int = 1
 ) -> tuple[Topology, np.ndarray | None, tuple[np.ndarray, np.ndarray] | None]:
-    """:func:`topology_and_neighbours` of ``faces`` and, when every edge has two faces, its
-    components."""
-    topo, neighbours = topology_and_neighbours(faces, n_vertices)
+    """:func:`topology_and_neighbours` of ``faces`` (in ``threads``) and, when every edge has
+    two faces, its components."""
+    topo, neighbours = topology_and_neighbours(faces, n_vertices, threads)
     return topo, neighbours, (components(topo, len(faces), neighbours) if neighbours is not None else None)
 
 
@@ -584,7 +584,7 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances(), threads: int |
     vertices = np.asarray(mesh.vertices, dtype=np.float64)
     faces = np.asarray(mesh.faces, dtype=np.int64)
     parallel = len(faces) >= PARALLEL_FACES and (usable_cores() if threads is None else threads) >= 2
-    early = Background(_topology_and_components, faces, len(vertices), start=parallel)
+    early = Background(_topology_and_components, faces, len(vertices), 2 if parallel else 1, start=parallel)
     mat = np.asarray(mesh.face_material)
     part = np.asarray(mesh.part)
     used = np.zeros(len(vertices), dtype=bool)

@@ -9,12 +9,15 @@ and the results, so the time per face stays about flat with the size.
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
 from lineart.core.ragged import ranges
 from lineart.core.sorting import bits_for
+from lineart.core.threads import Background
 
 #: Half-edges per block of the streaming passes (a multiple of 6: whole faces, whole edge
 #: pairs): 48k int64 values, 384 KiB, fit a core's L2 cache.
@@ -78,7 +81,88 @@ def _pack(faces: np.ndarray, vb: int, hb: int, hib: int) -> tuple[np.ndarray, np
     return packed, hi_top
 
 
-def topology_and_neighbours(faces: np.ndarray, n_vertices: int) -> tuple[Topology, np.ndarray | None]:
+def _unpack(
+    packed: np.ndarray,
+    hi_top: np.ndarray | None,
+    he: np.ndarray,
+    edge_faces: np.ndarray,
+    forward: np.ndarray,
+    change: np.ndarray,
+    bits: tuple[int, int, int],
+    p0: int,
+    p1: int,
+    prev: np.int64,
+) -> list[np.ndarray]:
+    """The blocked pass over the sorted values at positions ``p0 .. p1`` of
+    :func:`topology_and_neighbours`: each half-edge, its face and direction, and whether the key
+    changes; when ``hi_top`` is given the exact keys (lo, hi) overwrite ``packed``. ``bits``:
+    ``(vb, hb, hib)``; ``prev``: the exact key at ``p0 - 1`` (-1 at 0). Returns the positions
+    ``i`` where the exact key descends (``key[i + 1] < key[i]``)."""
+    vb, hb, hib = bits
+    he_mask = np.int64((1 << hb) - 1)
+    low = np.int64((1 << hib) - 1)
+    shift = np.int64(hb + 1)
+    descents = []
+    for p in range(p0, p1, BLOCK):
+        q = min(p + BLOCK, p1)
+        blk = packed[p:q]
+        forward[p:q] = _low_bit(blk)
+        h = blk >> np.int64(1)
+        h &= he_mask
+        he[p:q] = h
+        np.floor_divide(h, np.int64(3), out=edge_faces[p:q])
+        k = np.right_shift(blk, shift, out=h)
+        if hi_top is not None:  # the exact key (lo, hi): sorted by lo already, by hi only within each lo
+            ex = np.right_shift(k, np.int64(hib), out=blk)  # blk is read by now
+            ex <<= np.int64(vb - hib)
+            ex |= np.take(hi_top, he[p:q])
+            ex <<= np.int64(hib)
+            k &= low
+            ex |= k
+            k = ex
+            if k[0] < prev or (k[1:] < k[:-1]).any():
+                descents.append(p + np.flatnonzero(np.concatenate([[k[0] < prev], k[1:] < k[:-1]])) - 1)
+        change[p] = k[0] != prev
+        np.not_equal(k[1:], k[:-1], out=change[p + 1 : q])
+        prev = k[-1]
+    return descents
+
+
+def _edge_rows(src: np.ndarray, src_shift: np.int64, edges: np.ndarray, vb: int, e0: int, e1: int) -> None:
+    """Rows ``e0 .. e1`` of the edges of a topology whose every edge has two faces: edge ``e``'s
+    key is ``src[2 e] >> src_shift``, ``(lo << vb) | hi``."""
+    vmask = np.int64((1 << vb) - 1)
+    for e in range(e0, e1, BLOCK // 2):
+        f = min(e + BLOCK // 2, e1)
+        ek = src[2 * e : 2 * f : 2] >> src_shift
+        np.right_shift(ek, np.int64(vb), out=edges[e:f, 0])
+        np.bitwise_and(ek, vmask, out=edges[e:f, 1])
+
+
+def _scatter(both: np.ndarray, he: np.ndarray, edge_faces: np.ndarray, p0: int, p1: int) -> None:
+    """For sorted positions ``p0 .. p1`` (even) of a topology whose every edge has two faces:
+    ``both[he[p]]`` = the edge id ``p // 2`` (high 32 bits) and the face across (low 32 bits)."""
+    for p in range(p0, p1, BLOCK):
+        q = min(p + BLOCK, p1)
+        value = np.empty(q - p, dtype=np.int64)
+        edge_id = np.arange(p // 2, q // 2, dtype=np.int64)
+        edge_id <<= np.int64(32)
+        np.bitwise_or(edge_id, edge_faces[p + 1 : q : 2], out=value[0::2])
+        np.bitwise_or(edge_id, edge_faces[p:q:2], out=value[1::2])
+        both[he[p:q]] = value
+
+
+def _halves(fn: Callable[[int, int], None], a: int, mid: int, b: int, split: bool) -> None:
+    """``fn(a, b)``, as ``fn(mid, b)`` in a second thread beside ``fn(a, mid)`` when ``split``."""
+    if not split:
+        fn(a, b)
+        return
+    second = Background(fn, mid, b, start=True)
+    fn(a, mid)
+    second.result()
+
+
+def topology_and_neighbours(faces: np.ndarray, n_vertices: int, threads: int = 1) -> tuple[Topology, np.ndarray | None]:
     """:func:`build_topology` of ``faces`` (F, 3) int, and when every edge has two faces the
     (F, 3) int32 face across each face edge (as ``face_edges``), else None.
 
@@ -88,7 +172,9 @@ def topology_and_neighbours(faces: np.ndarray, n_vertices: int) -> tuple[Topolog
     order, their faces ascending within each. Above about 2M faces the vertex ids are too wide
     for all of ``hi`` to fit beside the index: the key then holds its low bits only, and a
     stable sort by the exact key finishes the order, of only the half-edges of the ``lo``
-    vertices whose ``hi`` do not all agree with their low bits' order (a few percent).
+    vertices whose ``hi`` do not all agree with their low bits' order (a few percent). With
+    ``threads`` 2 or more, the passes after the sort run in two threads, half the positions
+    each (the same arrays).
     """
     faces = np.asarray(faces)
     n_faces = len(faces)
@@ -112,34 +198,23 @@ def topology_and_neighbours(faces: np.ndarray, n_vertices: int) -> tuple[Topolog
     # the exact keys overwrite the packed values they come from (read first, block by block):
     # one fewer full-size array to fault in
     key = None if hi_top is None else packed
-    descents: list[np.ndarray] = []
     he_mask = np.int64((1 << hb) - 1)
     low = np.int64((1 << hib) - 1)
     shift = np.int64(hb + 1)
-    prev = np.int64(-1)
-    for p in range(0, n_he, BLOCK):
-        q = min(p + BLOCK, n_he)
-        blk = packed[p:q]
-        forward[p:q] = _low_bit(blk)
-        h = blk >> np.int64(1)
-        h &= he_mask
-        he[p:q] = h
-        np.floor_divide(h, np.int64(3), out=edge_faces[p:q])
-        k = np.right_shift(blk, shift, out=h)
-        if key is not None:  # the exact key (lo, hi): sorted by lo already, by hi only within each lo
-            assert hi_top is not None
-            ex = np.right_shift(k, np.int64(hib), out=key[p:q])
-            ex <<= np.int64(vb - hib)
-            ex |= np.take(hi_top, he[p:q])
-            ex <<= np.int64(hib)
-            k &= low
-            ex |= k
-            k = ex
-            if k[0] < prev or (k[1:] < k[:-1]).any():
-                descents.append(p + np.flatnonzero(np.concatenate([[k[0] < prev], k[1:] < k[:-1]])) - 1)
-        change[p] = k[0] != prev
-        np.not_equal(k[1:], k[:-1], out=change[p + 1 : q])
-        prev = k[-1]
+
+    # with a second thread: the second half of the positions in it (from a block boundary)
+    mid = BLOCK * ((-(-n_he // BLOCK) + 1) // 2)
+    split = threads >= 2 and 0 < mid < n_he
+    unpack = partial(_unpack, packed, hi_top, he, edge_faces, forward, change, (vb, hb, hib))
+    if split:
+        k = packed[mid - 1] >> shift
+        if hi_top is not None:  # the exact key before mid, from the packed value and hi's top
+            h = (packed[mid - 1] >> np.int64(1)) & he_mask
+            k = (((k >> np.int64(hib)) << np.int64(vb - hib)) | np.int64(hi_top[h])) << np.int64(hib) | (k & low)
+        second = Background(unpack, mid, n_he, np.int64(k), start=True)
+        descents = unpack(0, mid, np.int64(-1)) + second.result()
+    else:
+        descents = unpack(0, n_he, np.int64(-1))
     del hi_top
     if key is not None and descents:  # sort the lo groups that are out of order (few: hi rarely wraps)
         lo_out = np.concatenate(descents)
@@ -165,12 +240,7 @@ def topology_and_neighbours(faces: np.ndarray, n_vertices: int) -> tuple[Topolog
     edges = np.empty((n_edges, 2), dtype=np.int64)
     vmask = np.int64((1 << vb) - 1)
     if manifold:  # every edge has two faces (runs of two): edge e starts at 2 e
-        eb = BLOCK // 2
-        for e in range(0, n_edges, eb):
-            f = min(e + eb, n_edges)
-            ek = src[2 * e : 2 * f : 2] >> src_shift
-            np.right_shift(ek, np.int64(vb), out=edges[e:f, 0])
-            np.bitwise_and(ek, vmask, out=edges[e:f, 1])
+        _halves(partial(_edge_rows, src, src_shift, edges, vb), 0, mid // 2, n_edges, split)
         offsets = np.arange(0, n_he + 1, 2, dtype=np.int64)
     else:
         ek = src[first] >> src_shift
@@ -183,14 +253,8 @@ def topology_and_neighbours(faces: np.ndarray, n_vertices: int) -> tuple[Topolog
         # edge id = position // 2; one scatter writes each half-edge's edge id (high 32 bits)
         # and the face across it (low 32 bits), into the sorted keys' buffer (read by now)
         both = src
-        for p in range(0, n_he, BLOCK):
-            q = min(p + BLOCK, n_he)
-            value = np.empty(q - p, dtype=np.int64)
-            edge_id = np.arange(p // 2, q // 2, dtype=np.int64)
-            edge_id <<= np.int64(32)
-            np.bitwise_or(edge_id, edge_faces[p + 1 : q : 2], out=value[0::2])
-            np.bitwise_or(edge_id, edge_faces[p:q:2], out=value[1::2])
-            both[he[p:q]] = value
+
+        _halves(partial(_scatter, both, he, edge_faces), 0, mid, n_he, split)  # he: a permutation
         del src
         if sys.byteorder == "little":  # the low 32 bits, into the half-edges' buffer (read by now)
             np.copyto(he, both.view(np.int32)[0::2])
