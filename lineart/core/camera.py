@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -144,22 +145,32 @@ class Camera:
         """True for a perspective camera, False for orthographic."""
         return self.fov_deg is not None
 
+    @cached_property
+    def _frame(self) -> np.ndarray:
+        """(3, 3) read-only rows ``r``, ``u``, ``f`` (see :attr:`rotation`), computed once: the
+        per-view stages ask for them on every projection."""
+        v = self.target - self.eye
+        f = v / np.linalg.norm(v)
+        r = np.cross(f, self.up)
+        r = r / np.linalg.norm(r)
+        frame = np.stack([r, np.cross(r, f), f])
+        frame.setflags(write=False)
+        return frame
+
     @property
     def forward(self) -> np.ndarray:
         """(3,) unit view direction ``f``."""
-        v = self.target - self.eye
-        return v / np.linalg.norm(v)
+        return self._frame[2].copy()
 
     @property
     def right(self) -> np.ndarray:
         """(3,) unit image-right vector ``r = normalize(f x up)``."""
-        r = np.cross(self.forward, self.up)
-        return r / np.linalg.norm(r)
+        return self._frame[0].copy()
 
     @property
     def true_up(self) -> np.ndarray:
         """(3,) unit image-up vector ``u = r x f``."""
-        return np.cross(self.right, self.forward)
+        return self._frame[1].copy()
 
     @property
     def scale(self) -> float:
@@ -171,7 +182,7 @@ class Camera:
     @property
     def rotation(self) -> np.ndarray:
         """(3, 3) world-to-camera rotation; rows are ``r``, ``u``, ``f``."""
-        return np.stack([self.right, self.true_up, self.forward])
+        return self._frame.copy()
 
     def camera_coords(self, points: np.ndarray) -> np.ndarray:
         """(N, 3) world points -> (N, 3) camera coordinates ``(x, y, z)``, z = depth."""
