@@ -335,17 +335,15 @@ def _bevel_statics(mesh: Mesh, crease_deg: float) -> _BevelStatics:
         f0, f1 = pairs.f0[edge], pairs.f1[edge]
         ev = mesh.edges[edge]
         V = mesh.vertices
-        a = np.take(V, ev[:, 0], axis=0)
-        t = np.take(V, ev[:, 1], axis=0) - a
+        t = np.take(V, ev[:, 1], axis=0) - np.take(V, ev[:, 0], axis=0)
         tl = np.sqrt(np.einsum("ij,ij->i", t, t))
+        # a face's height over one of its edges: twice its area over the edge's length
+        area2 = 2.0 * mesh.face_areas
         height = np.empty((2, len(edge)), dtype=np.float32)
         for k, f in enumerate((f0, f1)):
-            fv = mesh.faces[f]
-            third = np.where((fv != ev[:, 0:1]) & (fv != ev[:, 1:2]), fv, -1).max(axis=1)
-            c = np.cross(t, np.take(V, third, axis=0) - a)
             with np.errstate(divide="ignore", invalid="ignore"):
-                h = np.sqrt(np.einsum("ij,ij->i", c, c)) / tl * (1.0 - 1e-9)
-            h32 = np.nan_to_num(h, nan=0.0).astype(np.float32)
+                h = np.take(area2, f) / tl * (1.0 - 1e-9)
+            h32 = np.nan_to_num(h, nan=0.0, posinf=0.0).astype(np.float32)  # no length: no bound
             height[k] = np.nextafter(h32, np.float32(0.0))
         return _BevelStatics(edge, f0, f1, height)
 
