@@ -13,13 +13,24 @@ lays the SVG lineart renders for that exact camera over it, pixel for pixel.
 from __future__ import annotations
 
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from lineart.options import Options
 
-from .server import StudioServer, make_server
+if TYPE_CHECKING:
+    from .server import StudioServer, make_server
 
 _BACKGROUND: dict[tuple, StudioServer] = {}
+
+
+def __getattr__(name: str) -> Any:
+    """``make_server`` and ``StudioServer`` on first use: the HTTP server modules are not
+    imported by every ``lineart`` command (``lineart.studio.cli`` registers the subcommand)."""
+    if name in ("make_server", "StudioServer"):
+        from . import server
+
+        return getattr(server, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def serve(
@@ -35,6 +46,8 @@ def serve(
     ``options`` / keyword ``changes`` (:class:`~lineart.options.Options` fields): the start
     camera (``view``, ``size``, ``eye`` ...), the input options and the panel's start values.
     Prints one line with the URL (``http://127.0.0.1:PORT/?token=...``)."""
+    from .server import make_server
+
     opts = Options.from_mapping(changes, base=options) if changes else options
     server = make_server(list(meshes), opts, host=host, port=port, quiet=quiet)
     serve_until_stopped(server, open_browser=open_browser)
@@ -71,6 +84,8 @@ def show(*meshes: Any, width: int = 1200, height: int = 760, options: Options | 
     )
     server = _BACKGROUND.get(key)
     if server is None:
+        from .server import make_server
+
         server = make_server(list(meshes), opts)
         server.start_background()
         _BACKGROUND[key] = server
