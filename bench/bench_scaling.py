@@ -14,10 +14,13 @@ shared machine hits both alike:
 
 Reported per size: the median of the per-repeat ratios lineart / floor (the pairs are measured
 side by side, so the ratio is steadier than either time), the median times, CPU seconds (user +
-sys from ``wait4``), the median seconds per million faces of each stage, peak RSS (the largest
-``ru_maxrss`` of the lineart runs, also per million faces), and the **re-render** time: a new
-camera on a kept ``Renderer`` (median over four views after a first iso render, in a separate
-process). Nothing here asserts a time: it only measures.
+sys from ``wait4``), the median seconds per million faces of each stage, and for the stages that
+scale with the outline rather than the faces (:data:`PER_COUNT`) milliseconds per 1000 candidate
+edges or pieces, with those counts; the floor's own import time (lineart's ``load`` includes
+``import trimesh``, the bulk of that import), peak RSS (the largest ``ru_maxrss`` of the lineart
+runs, also per million faces), and the **re-render** time: a new camera on a kept ``Renderer``
+(median over four views after a first iso render, in a separate process). Nothing here asserts
+a time: it only measures.
 """
 
 from __future__ import annotations
@@ -43,6 +46,10 @@ SIZES = {
 }
 #: Stages shown per million faces, in pipeline order (``lineart render --stats`` names).
 STAGES = ("load", "clean", "embree_scene", "intersections", "classify", "visibility", "perceptual", "chain", "outer")
+#: Output-sensitive stages: seconds per 1000 of what they are linear in (``--stats`` counts):
+#: visibility splits and tests the candidate edges; the per-pixel test, the chaining and the
+#: outer-width pass work on the visible pieces.
+PER_COUNT = (("visibility", "candidate_edges"), ("perceptual", "pieces"), ("chain", "pieces"), ("outer", "pieces"))
 REVIEWS = ("front", "right", "top", "left")
 
 
@@ -128,6 +135,7 @@ def sweep(names: list[str], repeat: int, threads: int | None) -> list[dict[str, 
                 continue
             reports = [_json_tail(la["stdout"]) for _, la in ok]
             faces = int(reports[0].get("faces", 0))
+            floor_steps = [_json_tail(f["stdout"]) for f, _ in ok]
             print(f"[{spec.name}] re-render", file=sys.stderr, flush=True)
             rr_cmd = [sys.executable, str(HERE / "bench_scaling.py"), "--rerender-worker", path]
             if threads:
@@ -150,6 +158,15 @@ def sweep(names: list[str], repeat: int, threads: int | None) -> list[dict[str, 
                     "peak_rss_kb": max(la["maxrss_kb"] for _, la in ok),
                     "floor_rss_kb": max(f["maxrss_kb"] for f, _ in ok),
                     "stages": stages,
+                    "counts": {
+                        "candidate_edges": int(reports[0].get("candidate_edges", 0)),
+                        "pieces": int(reports[0].get("pieces", 0)),
+                        "pen_down_px": float(reports[0].get("travel", {}).get("total", {}).get("pen_down_px", 0.0)),
+                    },
+                    "floor_steps": {
+                        k: statistics.median(float(r.get(k, 0.0)) for r in floor_steps)
+                        for k in ("import", "load", "embree_scene")
+                    },
                     "rerender": statistics.median(v["wall"] for v in views) if views else None,
                     "rerender_classify": statistics.median(v["stages"].get("classify", 0.0) for v in views)
                     if views
@@ -176,6 +193,15 @@ def table(rows: list[dict[str, Any]]) -> str:
     add("lineart CPU (s)", lambda r: f"{r['lineart_cpu']:.2f}")
     for s in STAGES:
         add(f"  {s} (s per M faces)", lambda r, s=s: f"{r['stages'][s] / (r['faces'] / 1e6):.3f}")
+    add("floor's import of numpy, trimesh, embreex (s)", lambda r: f"{r['floor_steps']['import']:.3f}")
+    add("candidate edges", lambda r: f"{r['counts']['candidate_edges']:,}")
+    add("pieces", lambda r: f"{r['counts']['pieces']:,}")
+    for s, count in PER_COUNT:
+        name = count.replace("_", " ")
+        add(
+            f"  {s} (ms per 1000 {name})",
+            lambda r, s=s, c=count: "-" if not r["counts"][c] else f"{1e6 * r['stages'][s] / r['counts'][c]:.2f}",
+        )
     add("re-render, new view (s)", lambda r: "-" if r["rerender"] is None else f"{r['rerender']:.3f}")
     add("  of it classify (s)", lambda r: "-" if r["rerender"] is None else f"{r['rerender_classify']:.3f}")
     add("peak RSS lineart (MiB)", lambda r: f"{r['peak_rss_kb'] / 1024:,.0f}")
