@@ -16,7 +16,7 @@ Reported per size: the median of the per-repeat ratios lineart / floor (the pair
 side by side, so the ratio is steadier than either time), the median times, CPU seconds (user +
 sys from ``wait4``), the median seconds per million faces of each stage, and for the stages that
 scale with the outline rather than the faces (:data:`PER_COUNT`) milliseconds per 1000 candidate
-edges or pieces, with those counts; the floor's own import time (lineart's ``load`` includes
+edges, pieces or pixels drawn, with those counts; the floor's own import time (lineart's ``load`` includes
 ``import trimesh``, the bulk of that import), peak RSS (the largest ``ru_maxrss`` of the lineart
 runs, also per million faces), and the **re-render** time: a new camera on a kept ``Renderer``
 (median over four views after a first iso render, in a separate process). Nothing here asserts
@@ -47,9 +47,16 @@ SIZES = {
 #: Stages shown per million faces, in pipeline order (``lineart render --stats`` names).
 STAGES = ("load", "clean", "embree_scene", "intersections", "classify", "visibility", "perceptual", "chain", "outer")
 #: Output-sensitive stages: seconds per 1000 of what they are linear in (``--stats`` counts):
-#: visibility splits and tests the candidate edges; the per-pixel test, the chaining and the
-#: outer-width pass work on the visible pieces.
-PER_COUNT = (("visibility", "candidate_edges"), ("perceptual", "pieces"), ("chain", "pieces"), ("outer", "pieces"))
+#: visibility splits and tests the candidate edges; the per-pixel test casts a ray per pixel
+#: centre along the visible lines (``pen_down_px``: the drawn length, pixels); the chaining and
+#: the outer-width pass work on the pieces.
+PER_COUNT = (
+    ("visibility", "candidate_edges"),
+    ("perceptual", "pieces"),
+    ("perceptual", "pen_down_px"),
+    ("chain", "pieces"),
+    ("outer", "pieces"),
+)
 REVIEWS = ("front", "right", "top", "left")
 
 
@@ -196,8 +203,9 @@ def table(rows: list[dict[str, Any]]) -> str:
     add("floor's import of numpy, trimesh, embreex (s)", lambda r: f"{r['floor_steps']['import']:.3f}")
     add("candidate edges", lambda r: f"{r['counts']['candidate_edges']:,}")
     add("pieces", lambda r: f"{r['counts']['pieces']:,}")
+    add("drawn length (px)", lambda r: f"{r['counts']['pen_down_px']:,.0f}")
     for s, count in PER_COUNT:
-        name = count.replace("_", " ")
+        name = "px drawn" if count == "pen_down_px" else count.replace("_", " ")
         add(
             f"  {s} (ms per 1000 {name})",
             lambda r, s=s, c=count: "-" if not r["counts"][c] else f"{1e6 * r['stages'][s] / r['counts'][c]:.2f}",
