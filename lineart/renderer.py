@@ -8,6 +8,7 @@ single step on big meshes).
 from __future__ import annotations
 
 import dataclasses
+import threading
 import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
@@ -140,6 +141,7 @@ class Scene:
             self.mesh = clean_mesh(raw, tolerances)
             self.timings["clean"] = time.perf_counter() - t
         self._occluder: Occluder | None = None
+        self._building: _Build | None = None
         self._intersections: tuple[PierceEvents, IntersectionSegments] | None = None
 
     def _say(self, msg: str) -> None:
@@ -148,13 +150,35 @@ class Scene:
 
     @property
     def occluder(self) -> Occluder:
-        """The Embree scene (built on first use, then reused)."""
+        """The Embree scene (built on first use, then reused; waits for a build
+        :meth:`_start_occluder` began)."""
         if self._occluder is None:
+            if self._building is not None:
+                building, self._building = self._building, None
+                self._occluder = building.result()  # re-raises what the build raised
+                self.timings["embree_scene"] = building.seconds
+                return self._occluder
             self._say("building ray-tracing scene")
             t = time.perf_counter()
             self._occluder = Occluder(self.mesh, threads=self.threads)
             self.timings["embree_scene"] = time.perf_counter() - t
         return self._occluder
+
+    def _start_occluder(self) -> None:
+        """Begin building the Embree scene in a thread when it is not built yet, so that work
+        needing no rays (the first view's classification) runs meanwhile; :attr:`occluder`
+        joins it. Not with ``threads=1`` (one core asked for: the build runs where it is
+        needed). The scene is the same either way: only when it is built changes."""
+        if self._occluder is not None or self._building is not None or self.threads == 1:
+            return
+        if self.threads is not None:  # the pool size is fixed here, in the calling thread
+            from lineart.core.threads import limit_embree_threads
+
+            limit_embree_threads(self.threads)
+        mesh = self.mesh
+        _ = mesh.bounds, mesh.scale  # cached here, not raced for by the two threads
+        self._say("building ray-tracing scene")
+        self._building = _Build(lambda: Occluder(mesh, threads=self.threads))
 
     @property
     def intersections(self) -> tuple[PierceEvents, IntersectionSegments]:
@@ -211,17 +235,20 @@ class Scene:
         curve_opts = CurveOptions.build(opts.contours, suggestive, terminator, opts.smooth_deg)
         tone_opts = tone_options
         cam = make_camera(self.mesh, camera, opts)
-        timings: dict[str, float] = dict(self.timings)
-        occluder = self.occluder
-        timings["embree_scene"] = self.timings.get("embree_scene", 0.0)
+        self._start_occluder()  # built while the edges are classified (no rays needed there)
 
         t = time.perf_counter()
         self._say("classifying edges")
         edges = classify(self.mesh, cam, crease_deg, cull=not hidden)
+        seconds = time.perf_counter() - t
+        occluder = self.occluder  # the first ray is cast below
+        t = time.perf_counter()
         if perceptual and lines:
             edges = add_bevels(self.mesh, cam, occluder, edges, crease_deg)
         edges = dataclasses.replace(edges, facing=None)  # per-face arrays: not kept past here
-        timings["classify"] = time.perf_counter() - t
+        timings: dict[str, float] = dict(self.timings)
+        timings["embree_scene"] = self.timings.get("embree_scene", 0.0)
+        timings["classify"] = seconds + time.perf_counter() - t
 
         events, segments = self.intersections
         timings["intersections"] = self.timings.get("intersections", 0.0)
@@ -335,6 +362,34 @@ class Scene:
             drawing.warnings.append("nothing of the mesh is visible from this camera (empty drawing)")
         drawing.warnings[:0] = self.warnings
         return drawing
+
+
+class _Build:
+    """``make()`` run in a thread: :meth:`result` waits for it and returns its value or
+    re-raises its exception; ``seconds`` is how long it ran (wall)."""
+
+    def __init__(self, make: Callable[[], Occluder]) -> None:
+        self._make = make
+        self._value: Occluder | None = None
+        self._error: BaseException | None = None
+        self.seconds = 0.0
+        self._thread = threading.Thread(target=self._run, name="lineart-embree-build", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        t = time.perf_counter()
+        try:
+            self._value = self._make()
+        except BaseException as exc:  # noqa: BLE001 - handed to the waiting thread as is
+            self._error = exc
+        self.seconds = time.perf_counter() - t
+
+    def result(self) -> Occluder:
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        assert self._value is not None
+        return self._value
 
 
 def _edge_counts(edges: EdgeSet) -> dict[str, int]:
