@@ -220,19 +220,25 @@ _FRONT, _SEEN, _GRAZING = np.uint8(1), np.uint8(2), np.uint8(4)
 
 
 def _face_reach(mesh: Mesh) -> np.ndarray:
-    """(F,) float32: each face's longest edge, world units, rounded up (chunked: no (F, 3, 3)
-    temporaries)."""
-    V, F = mesh.vertices, mesh.faces
+    """(F,) float32: each face's longest edge, world units, rounded up (in blocks, by columns:
+    contiguous 1-D gathers, no (F, 3, 3) temporaries; the square root once, of the largest
+    square, which is the largest root)."""
+    cols = [np.ascontiguousarray(mesh.vertices[:, k]) for k in range(3)]
+    F = mesh.faces
     out = np.empty(len(F), dtype=np.float32)
-    step = 1 << 18
+    step = 1 << 16
     for s in range(0, len(F), step):
         f = F[s : s + step]
-        p = [np.take(V, np.ascontiguousarray(f[:, k]), axis=0) for k in range(3)]
-        longest = np.zeros(len(f))
+        corner = [np.ascontiguousarray(f[:, k]) for k in range(3)]
+        p = [[np.take(c, corner[k]) for c in cols] for k in range(3)]
+        longest = None
         for i, j in ((0, 1), (1, 2), (2, 0)):
-            d = p[j] - p[i]
-            np.maximum(longest, np.sqrt(np.einsum("ij,ij->i", d, d)), out=longest)
-        out[s : s + step] = np.nextafter(longest.astype(np.float32), np.float32(np.inf))
+            dx, dy, dz = (p[j][a] - p[i][a] for a in range(3))
+            sq = dx * dx
+            sq += dy * dy
+            sq += dz * dz
+            longest = sq if longest is None else np.maximum(longest, sq, out=longest)
+        out[s : s + step] = np.nextafter(np.sqrt(longest).astype(np.float32), np.float32(np.inf))
     return out
 
 
