@@ -231,13 +231,14 @@ def _face_reach(mesh: Mesh) -> np.ndarray:
         f = F[s : s + step]
         corner = [np.ascontiguousarray(f[:, k]) for k in range(3)]
         p = [[np.take(c, corner[k]) for c in cols] for k in range(3)]
-        longest = None
+        squares = []
         for i, j in ((0, 1), (1, 2), (2, 0)):
             dx, dy, dz = (p[j][a] - p[i][a] for a in range(3))
             sq = dx * dx
             sq += dy * dy
             sq += dz * dz
-            longest = sq if longest is None else np.maximum(longest, sq, out=longest)
+            squares.append(sq)
+        longest = np.maximum(np.maximum(squares[0], squares[1], out=squares[0]), squares[2], out=squares[0])
         out[s : s + step] = np.nextafter(np.sqrt(longest).astype(np.float32), np.float32(np.inf))
     return out
 
