@@ -45,7 +45,19 @@ SIZES = {
     "20m": "bumpy_sphere_20m",
 }
 #: Stages shown per million faces, in pipeline order (``lineart render --stats`` names).
-STAGES = ("load", "clean", "embree_scene", "intersections", "classify", "visibility", "perceptual", "chain", "outer")
+#: ``embree_overlap``: the seconds the Embree build ran beside the classification, counted in both.
+STAGES = (
+    "load",
+    "clean",
+    "embree_scene",
+    "intersections",
+    "classify",
+    "embree_overlap",
+    "visibility",
+    "perceptual",
+    "chain",
+    "outer",
+)
 #: Output-sensitive stages: seconds per 1000 of what they are linear in (``--stats`` counts):
 #: visibility splits and tests the candidate edges; the per-pixel test casts a ray per pixel
 #: centre along the visible lines (``pen_down_px``: the drawn length, pixels); the chaining and

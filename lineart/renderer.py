@@ -86,7 +86,10 @@ class Scene:
     (used as is). ``up_axis`` overrides the format's world up; ``tolerances`` the cleaning.
     ``max_faces``: refuse inputs with more triangles (None: no limit), checked before the heavy
     work; ``drop_nan``: drop faces using NaN/inf vertices (a warning) instead of refusing.
-    ``warnings``: what loading dropped, repeated in every drawing's ``warnings``.
+    ``warnings``: what loading dropped, repeated in every drawing's ``warnings``. The Embree scene
+    is built on first use; the first :meth:`draw` builds it in a thread while it classifies the
+    edges (``timings['embree_scene']`` is then that thread's time, and the drawing's
+    ``stats['seconds']['embree_overlap']`` the seconds it shared with ``classify``).
     """
 
     def __init__(
@@ -236,19 +239,22 @@ class Scene:
         tone_opts = tone_options
         cam = make_camera(self.mesh, camera, opts)
         self._start_occluder()  # built while the edges are classified (no rays needed there)
+        building = self._building
 
         t = time.perf_counter()
         self._say("classifying edges")
         edges = classify(self.mesh, cam, crease_deg, cull=not hidden)
-        seconds = time.perf_counter() - t
+        t_classified = time.perf_counter()
         occluder = self.occluder  # the first ray is cast below
-        t = time.perf_counter()
+        t_joined = time.perf_counter()
         if perceptual and lines:
             edges = add_bevels(self.mesh, cam, occluder, edges, crease_deg)
         edges = dataclasses.replace(edges, facing=None)  # per-face arrays: not kept past here
         timings: dict[str, float] = dict(self.timings)
         timings["embree_scene"] = self.timings.get("embree_scene", 0.0)
-        timings["classify"] = seconds + time.perf_counter() - t
+        timings["classify"] = (t_classified - t) + (time.perf_counter() - t_joined)
+        if building is not None:  # the seconds counted in both embree_scene and classify
+            timings["embree_overlap"] = max(0.0, min(building.ended, t_classified) - max(building.started, t))
 
         events, segments = self.intersections
         timings["intersections"] = self.timings.get("intersections", 0.0)
@@ -366,23 +372,27 @@ class Scene:
 
 class _Build:
     """``make()`` run in a thread: :meth:`result` waits for it and returns its value or
-    re-raises its exception; ``seconds`` is how long it ran (wall)."""
+    re-raises its exception; ``started`` / ``ended`` (``perf_counter``) when it ran."""
 
     def __init__(self, make: Callable[[], Occluder]) -> None:
         self._make = make
         self._value: Occluder | None = None
         self._error: BaseException | None = None
-        self.seconds = 0.0
+        self.started = self.ended = time.perf_counter()
         self._thread = threading.Thread(target=self._run, name="lineart-embree-build", daemon=True)
         self._thread.start()
 
+    @property
+    def seconds(self) -> float:
+        return self.ended - self.started
+
     def _run(self) -> None:
-        t = time.perf_counter()
+        self.started = time.perf_counter()
         try:
             self._value = self._make()
         except BaseException as exc:  # noqa: BLE001 - handed to the waiting thread as is
             self._error = exc
-        self.seconds = time.perf_counter() - t
+        self.ended = time.perf_counter()
 
     def result(self) -> Occluder:
         self._thread.join()

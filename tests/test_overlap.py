@@ -32,8 +32,13 @@ def test_scene_is_built_beside_classification_unless_one_thread(monkeypatch, thr
     monkeypatch.setattr(renderer, "Occluder", _Recorded)
     _Recorded.built_in = []
     r = Renderer(DATA / "nut.ply", threads=threads)
-    svg = r.render(view="iso").svg_string()
-    r.render(view="front")  # a second view reuses the scene: no second build
+    first = r.render(view="iso")
+    svg = first.svg_string()
+    second = r.render(view="front")  # a second view reuses the scene: no second build
+    seconds = first.stats["seconds"]
+    assert ("embree_overlap" in seconds) == overlapped and "embree_overlap" not in second.stats["seconds"]
+    if overlapped:  # the shared seconds lie within both stages
+        assert 0.0 <= seconds["embree_overlap"] <= min(seconds["embree_scene"], seconds["classify"]) + 1e-9
     assert len(_Recorded.built_in) == 1
     assert (_Recorded.built_in[0] != threading.main_thread().name) == overlapped
     assert svg == Renderer(DATA / "nut.ply", threads=1).render(view="iso").svg_string()
