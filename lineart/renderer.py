@@ -87,8 +87,8 @@ class Scene:
     ``max_faces``: refuse inputs with more triangles (None: no limit), checked before the heavy
     work; ``drop_nan``: drop faces using NaN/inf vertices (a warning) instead of refusing.
     ``warnings``: what loading dropped, repeated in every drawing's ``warnings``. The Embree scene
-    is built on first use; the first :meth:`draw` builds it in a thread while it classifies the
-    edges (``timings['embree_scene']`` is then that thread's time, and the drawing's
+    is built on first use; without a ``threads`` limit the first :meth:`draw` builds it in a
+    thread while it classifies the edges (``timings['embree_scene']`` is then that thread's time, and the drawing's
     ``stats['seconds']['embree_overlap']`` the seconds it shared with ``classify``).
     """
 
@@ -170,18 +170,15 @@ class Scene:
     def _start_occluder(self) -> None:
         """Begin building the Embree scene in a thread when it is not built yet, so that work
         needing no rays (the first view's classification) runs meanwhile; :attr:`occluder`
-        joins it. Not with ``threads=1`` (one core asked for: the build runs where it is
-        needed). The scene is the same either way: only when it is built changes."""
-        if self._occluder is not None or self._building is not None or self.threads == 1:
+        joins it. Only with the libraries' own thread counts (``threads=None``): under a
+        ``threads`` limit the build runs where it is needed, so that no more threads work at
+        once than the limit. The scene is the same either way: only when it is built changes."""
+        if self._occluder is not None or self._building is not None or self.threads is not None:
             return
-        if self.threads is not None:  # the pool size is fixed here, in the calling thread
-            from lineart.core.threads import limit_embree_threads
-
-            limit_embree_threads(self.threads)
         mesh = self.mesh
         _ = mesh.bounds, mesh.scale  # cached here, not raced for by the two threads
         self._say("building ray-tracing scene")
-        self._building = _Build(lambda: Occluder(mesh, threads=self.threads))
+        self._building = _Build(lambda: Occluder(mesh))
 
     @property
     def intersections(self) -> tuple[PierceEvents, IntersectionSegments]:

@@ -1,6 +1,6 @@
 """The Embree scene built in a thread while the first view's edges are classified
-(lineart.renderer.Scene._start_occluder): same drawing, errors reach the caller, ``threads=1``
-builds it in the calling thread."""
+(lineart.renderer.Scene._start_occluder): same drawing, errors reach the caller; under a
+``threads`` limit the scene is built in the calling thread."""
 
 from __future__ import annotations
 
@@ -27,7 +27,7 @@ class _Recorded(renderer.Occluder):
         super().__init__(*args, **kwargs)
 
 
-@pytest.mark.parametrize("threads, overlapped", [(None, True), (2, True), (1, False)])
+@pytest.mark.parametrize("threads, overlapped", [(None, True), (2, False), (1, False)])
 def test_scene_is_built_beside_classification_unless_one_thread(monkeypatch, threads, overlapped):
     monkeypatch.setattr(renderer, "Occluder", _Recorded)
     _Recorded.built_in = []
