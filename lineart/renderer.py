@@ -88,8 +88,9 @@ class Scene:
     work; ``drop_nan``: drop faces using NaN/inf vertices (a warning) instead of refusing.
     ``warnings``: what loading dropped, repeated in every drawing's ``warnings``. The Embree scene
     is built on first use; without a ``threads`` limit the first :meth:`draw` builds it in a
-    thread while it classifies the edges (``timings['embree_scene']`` is then that thread's time, and the drawing's
-    ``stats['seconds']['embree_overlap']`` the seconds it shared with ``classify``).
+    thread while it classifies the edges (``timings['embree_scene']`` is then that thread's
+    time, and the drawing's ``stats['seconds']['embree_overlap']`` the seconds it shared with
+    ``classify``).
     """
 
     def __init__(
