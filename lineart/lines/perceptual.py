@@ -337,12 +337,15 @@ def _bevel_statics(mesh: Mesh, crease_deg: float) -> _BevelStatics:
         V = mesh.vertices
         t = np.take(V, ev[:, 1], axis=0) - np.take(V, ev[:, 0], axis=0)
         tl = np.sqrt(np.einsum("ij,ij->i", t, t))
-        # a face's height over one of its edges: twice its area over the edge's length
-        area2 = 2.0 * mesh.face_areas
+        # a face's height over one of its edges: twice its area (the norm of its cross product,
+        # which the mesh keeps for its normals: 2 * face_areas exactly) over the edge's length
+        cross = mesh._face_cross
         height = np.empty((2, len(edge)), dtype=np.float32)
         for k, f in enumerate((f0, f1)):
+            c = np.take(cross, f, axis=0)
+            area2 = np.sqrt(c[:, 0] * c[:, 0] + c[:, 1] * c[:, 1] + c[:, 2] * c[:, 2])
             with np.errstate(divide="ignore", invalid="ignore"):
-                h = np.take(area2, f) / tl * (1.0 - 1e-9)
+                h = area2 / tl * (1.0 - 1e-9)
             h32 = np.nan_to_num(h, nan=0.0, posinf=0.0).astype(np.float32)  # no length: no bound
             height[k] = np.nextafter(h32, np.float32(0.0))
         return _BevelStatics(edge, f0, f1, height)
