@@ -8,6 +8,7 @@ single step on big meshes).
 from __future__ import annotations
 
 import dataclasses
+import threading
 import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
@@ -85,7 +86,11 @@ class Scene:
     (used as is). ``up_axis`` overrides the format's world up; ``tolerances`` the cleaning.
     ``max_faces``: refuse inputs with more triangles (None: no limit), checked before the heavy
     work; ``drop_nan``: drop faces using NaN/inf vertices (a warning) instead of refusing.
-    ``warnings``: what loading dropped, repeated in every drawing's ``warnings``.
+    ``warnings``: what loading dropped, repeated in every drawing's ``warnings``. The Embree scene
+    is built on first use; without a ``threads`` limit the first :meth:`draw` builds it in a
+    thread while it classifies the edges (``timings['embree_scene']`` is then that thread's
+    time, and the drawing's ``stats['seconds']['embree_overlap']`` the seconds it shared with
+    ``classify``).
     """
 
     def __init__(
@@ -140,6 +145,7 @@ class Scene:
             self.mesh = clean_mesh(raw, tolerances, threads=self.threads)
             self.timings["clean"] = time.perf_counter() - t
         self._occluder: Occluder | None = None
+        self._building: _Build | None = None
         self._intersections: tuple[PierceEvents, IntersectionSegments] | None = None
 
     def _say(self, msg: str) -> None:
@@ -148,13 +154,32 @@ class Scene:
 
     @property
     def occluder(self) -> Occluder:
-        """The Embree scene (built on first use, then reused)."""
+        """The Embree scene (built on first use, then reused; waits for a build
+        :meth:`_start_occluder` began)."""
         if self._occluder is None:
+            if self._building is not None:
+                building, self._building = self._building, None
+                self._occluder = building.result()  # re-raises what the build raised
+                self.timings["embree_scene"] = building.seconds
+                return self._occluder
             self._say("building ray-tracing scene")
             t = time.perf_counter()
             self._occluder = Occluder(self.mesh, threads=self.threads)
             self.timings["embree_scene"] = time.perf_counter() - t
         return self._occluder
+
+    def _start_occluder(self) -> None:
+        """Begin building the Embree scene in a thread when it is not built yet, so that work
+        needing no rays (the first view's classification) runs meanwhile; :attr:`occluder`
+        joins it. Only with the libraries' own thread counts (``threads=None``): under a
+        ``threads`` limit the build runs where it is needed, so that no more threads work at
+        once than the limit. The scene is the same either way: only when it is built changes."""
+        if self._occluder is not None or self._building is not None or self.threads is not None:
+            return
+        mesh = self.mesh
+        _ = mesh.bounds, mesh.scale  # cached here, not raced for by the two threads
+        self._say("building ray-tracing scene")
+        self._building = _Build(lambda: Occluder(mesh))
 
     @property
     def intersections(self) -> tuple[PierceEvents, IntersectionSegments]:
@@ -211,17 +236,23 @@ class Scene:
         curve_opts = CurveOptions.build(opts.contours, suggestive, terminator, opts.smooth_deg)
         tone_opts = tone_options
         cam = make_camera(self.mesh, camera, opts)
-        timings: dict[str, float] = dict(self.timings)
-        occluder = self.occluder
-        timings["embree_scene"] = self.timings.get("embree_scene", 0.0)
+        self._start_occluder()  # built while the edges are classified (no rays needed there)
+        building = self._building
 
         t = time.perf_counter()
         self._say("classifying edges")
         edges = classify(self.mesh, cam, crease_deg, cull=not hidden)
+        t_classified = time.perf_counter()
+        occluder = self.occluder  # the first ray is cast below
+        t_joined = time.perf_counter()
         if perceptual and lines:
             edges = add_bevels(self.mesh, cam, occluder, edges, crease_deg)
         edges = dataclasses.replace(edges, facing=None)  # per-face arrays: not kept past here
-        timings["classify"] = time.perf_counter() - t
+        timings: dict[str, float] = dict(self.timings)
+        timings["embree_scene"] = self.timings.get("embree_scene", 0.0)
+        timings["classify"] = (t_classified - t) + (time.perf_counter() - t_joined)
+        if building is not None:  # the seconds counted in both embree_scene and classify
+            timings["embree_overlap"] = max(0.0, min(building.ended, t_classified) - max(building.started, t))
 
         events, segments = self.intersections
         timings["intersections"] = self.timings.get("intersections", 0.0)
@@ -335,6 +366,38 @@ class Scene:
             drawing.warnings.append("nothing of the mesh is visible from this camera (empty drawing)")
         drawing.warnings[:0] = self.warnings
         return drawing
+
+
+class _Build:
+    """``make()`` run in a thread: :meth:`result` waits for it and returns its value or
+    re-raises its exception; ``started`` / ``ended`` (``perf_counter``) when it ran."""
+
+    def __init__(self, make: Callable[[], Occluder]) -> None:
+        self._make = make
+        self._value: Occluder | None = None
+        self._error: BaseException | None = None
+        self.started = self.ended = time.perf_counter()
+        self._thread = threading.Thread(target=self._run, name="lineart-embree-build", daemon=True)
+        self._thread.start()
+
+    @property
+    def seconds(self) -> float:
+        return self.ended - self.started
+
+    def _run(self) -> None:
+        self.started = time.perf_counter()
+        try:
+            self._value = self._make()
+        except BaseException as exc:  # noqa: BLE001 - handed to the waiting thread as is
+            self._error = exc
+        self.ended = time.perf_counter()
+
+    def result(self) -> Occluder:
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        assert self._value is not None
+        return self._value
 
 
 def _edge_counts(edges: EdgeSet) -> dict[str, int]:
