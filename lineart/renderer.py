@@ -8,7 +8,6 @@ single step on big meshes).
 from __future__ import annotations
 
 import dataclasses
-import threading
 import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
@@ -19,6 +18,7 @@ import lineart.lines.chains as chains
 import lineart.lines.hidden as hidden_lines
 from lineart.core.camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, Camera, named_view, up_axis_rotation
 from lineart.core.paths import Paths
+from lineart.core.threads import Background
 from lineart.drawing import Drawing, Layer
 from lineart.lines.edges import LINE_LAYERS, EdgeSet, classify
 from lineart.lines.intersections import IntersectionSegments, PierceEvents, intersection_segments, pierce_events
@@ -145,7 +145,7 @@ class Scene:
             self.mesh = clean_mesh(raw, tolerances, threads=self.threads)
             self.timings["clean"] = time.perf_counter() - t
         self._occluder: Occluder | None = None
-        self._building: _Build | None = None
+        self._building: Background | None = None
         self._intersections: tuple[PierceEvents, IntersectionSegments] | None = None
 
     def _say(self, msg: str) -> None:
@@ -179,7 +179,7 @@ class Scene:
         mesh = self.mesh
         _ = mesh.bounds, mesh.scale  # cached here, not raced for by the two threads
         self._say("building ray-tracing scene")
-        self._building = _Build(lambda: Occluder(mesh))
+        self._building = Background(lambda: Occluder(mesh), start=True)
 
     @property
     def intersections(self) -> tuple[PierceEvents, IntersectionSegments]:
@@ -366,38 +366,6 @@ class Scene:
             drawing.warnings.append("nothing of the mesh is visible from this camera (empty drawing)")
         drawing.warnings[:0] = self.warnings
         return drawing
-
-
-class _Build:
-    """``make()`` run in a thread: :meth:`result` waits for it and returns its value or
-    re-raises its exception; ``started`` / ``ended`` (``perf_counter``) when it ran."""
-
-    def __init__(self, make: Callable[[], Occluder]) -> None:
-        self._make = make
-        self._value: Occluder | None = None
-        self._error: BaseException | None = None
-        self.started = self.ended = time.perf_counter()
-        self._thread = threading.Thread(target=self._run, name="lineart-embree-build", daemon=True)
-        self._thread.start()
-
-    @property
-    def seconds(self) -> float:
-        return self.ended - self.started
-
-    def _run(self) -> None:
-        self.started = time.perf_counter()
-        try:
-            self._value = self._make()
-        except BaseException as exc:  # noqa: BLE001 - handed to the waiting thread as is
-            self._error = exc
-        self.ended = time.perf_counter()
-
-    def result(self) -> Occluder:
-        self._thread.join()
-        if self._error is not None:
-            raise self._error
-        assert self._value is not None
-        return self._value
 
 
 def _edge_counts(edges: EdgeSet) -> dict[str, int]:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import os
 import threading
+import time
 from collections.abc import Callable, Iterator
 from typing import Any
 
@@ -94,7 +95,8 @@ def blas_threads(threads: int | None) -> Iterator[None]:
 class Background:
     """``fn(*args)`` run in a thread of its own when ``start`` (numpy releases the GIL in its
     large array operations), else in the caller's when :meth:`result` first asks for it.
-    :meth:`discard` waits for a started call and drops its result (never leave work behind)."""
+    :meth:`discard` waits for a started call and drops its result (never leave work behind).
+    ``started`` / ``ended`` are the ``time.perf_counter()`` seconds when the call ran."""
 
     def __init__(self, fn: Callable[..., Any], *args: Any, start: bool) -> None:
         self._fn, self._args = fn, args
@@ -102,15 +104,23 @@ class Background:
         self._value: Any = None
         self._error: BaseException | None = None
         self._thread: threading.Thread | None = None
+        self.started = self.ended = time.perf_counter()
         if start:
             self._thread = threading.Thread(target=self._run, name="lineart-background", daemon=True)
             self._thread.start()
 
+    @property
+    def seconds(self) -> float:
+        """How long the call ran (0 before it ran)."""
+        return self.ended - self.started
+
     def _run(self) -> None:
+        self.started = time.perf_counter()
         try:
             self._value = self._fn(*self._args)
         except Exception as e:  # noqa: BLE001 - re-raised in the caller's thread by result()
             self._error = e
+        self.ended = time.perf_counter()
         self._ran = True
 
     def result(self) -> Any:
