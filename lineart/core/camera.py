@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -85,6 +86,11 @@ def _vec3(value: Any, name: str) -> np.ndarray:
     return arr
 
 
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
+
+
 @dataclass(frozen=True)
 class Camera:
     """A validated camera (``docs/camera.md``). Exactly one of ``fov_deg`` / ``ortho_height`` is set.
@@ -144,34 +150,36 @@ class Camera:
         """True for a perspective camera, False for orthographic."""
         return self.fov_deg is not None
 
-    @property
+    # The frame is computed once per camera (eye, target and up are read-only) and returned as
+    # read-only arrays: the per-view stages ask for it hundreds of times.
+    @cached_property
     def forward(self) -> np.ndarray:
         """(3,) unit view direction ``f``."""
         v = self.target - self.eye
-        return v / np.linalg.norm(v)
+        return _frozen(v / np.linalg.norm(v))
 
-    @property
+    @cached_property
     def right(self) -> np.ndarray:
         """(3,) unit image-right vector ``r = normalize(f x up)``."""
         r = np.cross(self.forward, self.up)
-        return r / np.linalg.norm(r)
+        return _frozen(r / np.linalg.norm(r))
 
-    @property
+    @cached_property
     def true_up(self) -> np.ndarray:
         """(3,) unit image-up vector ``u = r x f``."""
-        return np.cross(self.right, self.forward)
+        return _frozen(np.cross(self.right, self.forward))
 
-    @property
+    @cached_property
     def scale(self) -> float:
         """``s`` of ``docs/camera.md``: pixels per unit of ``x/z`` (perspective) or per world unit (ortho)."""
         if self.fov_deg is not None:
             return (self.height / 2.0) / math.tan(math.radians(self.fov_deg) / 2.0)
         return self.height / float(self.ortho_height)  # type: ignore[arg-type]
 
-    @property
+    @cached_property
     def rotation(self) -> np.ndarray:
         """(3, 3) world-to-camera rotation; rows are ``r``, ``u``, ``f``."""
-        return np.stack([self.right, self.true_up, self.forward])
+        return _frozen(np.stack([self.right, self.true_up, self.forward]))
 
     def camera_coords(self, points: np.ndarray) -> np.ndarray:
         """(N, 3) world points -> (N, 3) camera coordinates ``(x, y, z)``, z = depth."""

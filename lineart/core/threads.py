@@ -18,12 +18,19 @@ from __future__ import annotations
 import contextlib
 import os
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from typing import TypeVar
+
+T = TypeVar("T")
+R = TypeVar("R")
 
 _lock = threading.Lock()
 _embree_started = False
 _embree_threads: int | None = None
 _device = None  # the device that fixed the pool, kept alive with it
+_pools: dict[tuple[int, int], ThreadPoolExecutor] = {}
+_local = threading.local()
 
 
 def usable_cores() -> int:
@@ -88,3 +95,34 @@ def blas_threads(threads: int | None) -> Iterator[None]:
 
     with threadpool_limits(limits=threads):
         yield
+
+
+def shared_pool(threads: int) -> ThreadPoolExecutor:
+    """A process-wide pool of ``threads`` worker threads, created once per size and process and
+    then kept (starting threads per call costs milliseconds on a busy machine). Keyed by the
+    process id too: a forked child never reuses its parent's (dead) workers."""
+    key = (os.getpid(), threads)
+    with _lock:
+        pool = _pools.get(key)
+        if pool is None:
+            pool = _pools[key] = ThreadPoolExecutor(threads, thread_name_prefix="lineart")
+        return pool
+
+
+def parallel_map(fn: Callable[[T], R], items: Sequence[T], threads: int) -> list[R]:
+    """``[fn(x) for x in items]`` in order, the first item in the calling thread and the others on
+    :func:`shared_pool` (``threads - 1`` workers) when ``threads`` > 1: numpy and Embree release
+    the GIL on large arrays. Called from a pool worker, it runs in that thread (no nesting)."""
+    if threads <= 1 or len(items) <= 1 or getattr(_local, "worker", False):
+        return [fn(x) for x in items]
+
+    def job(x: T) -> R:
+        _local.worker = True
+        try:
+            return fn(x)
+        finally:
+            _local.worker = False
+
+    futures = [shared_pool(threads - 1).submit(job, x) for x in items[1:]]
+    first = fn(items[0])
+    return [first, *(f.result() for f in futures)]

@@ -21,6 +21,7 @@ the slab while a real fold still does.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import IntFlag
 
@@ -294,7 +295,9 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
     wedge = np.stack([f0[cand], f1[cand]], axis=1)
     mf = np.flatnonzero(maybe_fold)
     if len(mf):
-        low = _face_low_cos(camera, dot, dist, st.reach)
+        def low(f: np.ndarray) -> np.ndarray:  # at the faces asked for only
+            return _face_low_cos(camera, np.take(dot, f), np.take(dist, f), np.take(st.reach, f))
+
         mf = mf[_maybe_folds(camera, low, pairs.cos[cand[mf]], wedge[mf])]
     if len(mf):
         is_fold = _folds(mesh, camera, cand[mf], wedge[mf])
@@ -374,7 +377,8 @@ def _edge_pass(
 
 
 def _face_low_cos(camera: Camera, dot: np.ndarray, dist: np.ndarray, reach: np.ndarray) -> np.ndarray:
-    """(F,) a lower bound of ``|n . v|`` anywhere on each face: ``|dot| / dist - eps - 1e-12``
+    """(N,) a lower bound of ``|n . v|`` anywhere on each face (of the faces whose ``dot``, ``dist``
+    and ``reach`` (N,) are given): ``|dot| / dist - eps - 1e-12``
     with ``eps = reach / (dist - reach)`` (the most the unit view vector turns between two
     points of the face; infinite within two face lengths of the eye; 0 for orthographic views,
     whose view vector is one), the 1e-12 for rounding. In blocks of :data:`BLOCK` faces."""
@@ -394,14 +398,17 @@ def _face_low_cos(camera: Camera, dot: np.ndarray, dist: np.ndarray, reach: np.n
     return out
 
 
-def _maybe_folds(camera: Camera, low: np.ndarray, cos: np.ndarray, pair: np.ndarray) -> np.ndarray:
+def _maybe_folds(
+    camera: Camera, low: Callable[[np.ndarray], np.ndarray], cos: np.ndarray, pair: np.ndarray
+) -> np.ndarray:
     """(N,) bool: fold candidates (face pairs ``pair`` (N, 2), cosine ``cos`` (N,) between
     their normals) that :func:`_folds` may find to be folds, from per-face data alone.
 
     ``|n . v|`` at the edge's midpoint (what :func:`_folds` tests) is at least the face's
-    ``low`` (:func:`_face_low_cos`), so an edge whose fold bound (:func:`_surely_continuous`,
-    with ``g <= 1``) is surely met with those is no fold; the rest go to the exact test."""
-    lo0, lo1 = np.take(low, pair[:, 0]), np.take(low, pair[:, 1])
+    ``low(faces)`` (:func:`_face_low_cos` at those faces), so an edge whose fold bound
+    (:func:`_surely_continuous`, with ``g <= 1``) is surely met with those is no fold; the rest
+    go to the exact test."""
+    lo0, lo1 = low(pair[:, 0]), low(pair[:, 1])
     sin = np.sqrt(np.maximum(0.0, 1.0 - cos * cos)) + 1e-7
     delta = 0.5 / camera.scale if camera.perspective else 0.0
     with np.errstate(invalid="ignore"):

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from itertools import pairwise
 from typing import Any
@@ -86,8 +85,11 @@ class Occluder:
         bounds = np.linspace(0, n, parts + 1).astype(np.int64)
         chunks = list(pairwise(bounds))
         if len(chunks) > 1:
-            with ThreadPoolExecutor(len(chunks)) as pool:
-                results = list(pool.map(lambda c: self._run(o[c[0] : c[1]], d[c[0] : c[1]], dist[c[0] : c[1]]), chunks))
+            from lineart.core.threads import parallel_map
+
+            results = parallel_map(
+                lambda c: self._run(o[c[0] : c[1]], d[c[0] : c[1]], dist[c[0] : c[1]]), chunks, self._threads
+            )
             return np.concatenate([r[0] for r in results]), np.concatenate([r[1] for r in results])
         return self._run(o, d, dist)
 
@@ -509,17 +511,20 @@ def count_sheets(
         idx, t0, face, th = idx[hit], t0[hit], face[hit], th[hit]
         t_hit = t0 + th
         prev = last[idx]
-        shared = (F[face][:, :, None] == F[np.maximum(prev, 0)][:, None, :]).any(axis=2).sum(axis=1)
-        again = (prev >= 0) & (th < REHIT_STEPS * eps) & ((face == prev) | (shared >= 2))
+        again = (prev >= 0) & (th < REHIT_STEPS * eps)
+        j = np.flatnonzero(again)  # only these can be the previous crossing again
+        if len(j):
+            fj, pj = np.take(F, face[j], axis=0), np.take(F, prev[j], axis=0)
+            shared = sum(((fj[:, k : k + 1] == pj).any(axis=1)).view(np.uint8) for k in range(3))
+            again[j] = (face[j] == prev[j]) | (shared >= 2)
         last[idx] = face
         counted = ~again & ~ignored(idx, face, t_hit)
         nd = np.einsum("ij,ij->i", np.take(normals, face, axis=0), -d_i[hit])
         facing = nd > 0
         sheet = counted & (facing | ~closed[face])
         if flat is not None:  # a face seen edge-on is no sheet in front
-            tri = V[F[face]]
-            extent = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1)
-            sheet &= np.abs(nd) * extent >= flat[idx]
+            j = np.flatnonzero(sheet)
+            sheet[j] = np.abs(nd[j]) * _face_extent(V, np.take(F, face[j], axis=0)) >= flat[idx[j]]
         qi[idx] += sheet
         occluded[idx] |= counted
         stop = counted if max_qi == 0 else qi[idx] >= need
@@ -527,6 +532,20 @@ def count_sheets(
     if max_qi == 0:
         return occluded.astype(np.int64)
     return np.minimum(np.where(occluded & (qi == 0), 1, qi), need)
+
+
+def _face_extent(V: np.ndarray, fv: np.ndarray) -> np.ndarray:
+    """(N,) the longest edge of the triangles ``fv`` (N, 3) vertex ids, world units (column
+    arithmetic: the sums of ``np.linalg.norm`` over rows, in the same order)."""
+    p = [np.take(V, fv[:, k], axis=0) for k in range(3)]
+    out = None
+    for a, b in ((0, 2), (1, 0), (2, 1)):
+        d = p[a] - p[b]
+        x, y, z = d[:, 0], d[:, 1], d[:, 2]
+        n = np.sqrt(x * x + y * y + z * z)
+        out = n if out is None else np.maximum(out, n)
+    assert out is not None
+    return out
 
 
 def _qi(
@@ -558,8 +577,10 @@ def _qi(
 
     def ignored(idx: np.ndarray, face: np.ndarray, t_hit: np.ndarray) -> np.ndarray:
         fv = np.take(F, face, axis=0)
-        has0 = (fv == ev[idx, 0:1]).any(1) & (ev[idx, 0] >= 0)
-        has1 = (fv == ev[idx, 1:2]).any(1) & (ev[idx, 1] >= 0)
+        f0, f1, f2 = fv[:, 0], fv[:, 1], fv[:, 2]
+        e0, e1 = ev[idx, 0], ev[idx, 1]
+        has0 = ((f0 == e0) | (f1 == e0) | (f2 == e0)) & (e0 >= 0)
+        has1 = ((f0 == e1) | (f1 == e1) | (f2 == e1)) & (e1 >= 0)
         is_own = (face == own[idx, 0]) | (face == own[idx, 1])
         grazing = (has0 | has1) & (dist[idx] - t_hit < graze[idx])
         if grazed is not None:
