@@ -295,6 +295,7 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
     wedge = np.stack([f0[cand], f1[cand]], axis=1)
     mf = np.flatnonzero(maybe_fold)
     if len(mf):
+
         def low(f: np.ndarray) -> np.ndarray:  # at the faces asked for only
             return _face_low_cos(camera, np.take(dot, f), np.take(dist, f), np.take(st.reach, f))
 
