@@ -191,10 +191,10 @@ class Scene:
         writes itself with. ``options`` / ``changes``: :class:`lineart.options.Options` (lines,
         curves, light). Page, sheet and plot preparation are the recipe's
         (:func:`lineart.recipe.make`)."""
-        from lineart.core.threads import blas_threads
+        from lineart.core.threads import blas_threads, stage_threads
 
         opts = Options.from_mapping(changes, base=options) if changes else (options or DEFAULTS)
-        with blas_threads(self.threads):
+        with blas_threads(self.threads), stage_threads(self.threads):
             return self._draw(camera, opts, tone_options, line_style)
 
     def _draw(

@@ -16,6 +16,7 @@ batch worker's share of the cores): a library must not change process-wide state
 from __future__ import annotations
 
 import contextlib
+import itertools
 import os
 import threading
 from collections.abc import Callable, Iterator, Sequence
@@ -124,5 +125,38 @@ def parallel_map(fn: Callable[[T], R], items: Sequence[T], threads: int) -> list
             _local.worker = False
 
     futures = [shared_pool(threads - 1).submit(job, x) for x in items[1:]]
-    first = fn(items[0])
+    first = job(items[0])  # the caller is a worker too meanwhile: nested calls stay in it
     return [first, *(f.result() for f in futures)]
+
+
+def default_threads() -> int:
+    """Threads a stage splits its arrays over unless told: the usable cores, at most 4."""
+    return min(4, usable_cores())
+
+
+def work_threads() -> int:
+    """Threads the per-view stages split their arrays over: the innermost :func:`stage_threads`
+    setting, else :func:`default_threads`."""
+    work = getattr(_local, "work", None)
+    return work if work is not None else default_threads()
+
+
+@contextlib.contextmanager
+def stage_threads(threads: int | None) -> Iterator[None]:
+    """Inside the block (in this thread) the per-view stages split their arrays over ``threads``
+    threads (None: :func:`default_threads`); a ``Renderer(threads=N)`` draws inside
+    ``stage_threads(N)``."""
+    old = getattr(_local, "work", None)
+    _local.work = threads
+    try:
+        yield
+    finally:
+        _local.work = old
+
+
+def split_rows(n: int, min_rows: int) -> list[tuple[int, int]]:
+    """``[(start, stop), ...]``: ``range(n)`` cut into :func:`work_threads` contiguous parts of
+    at least ``min_rows`` rows (one part when ``n`` is smaller)."""
+    parts = max(1, min(work_threads(), n // max(1, min_rows)))
+    bounds = [n * k // parts for k in range(parts + 1)]
+    return list(itertools.pairwise(bounds))

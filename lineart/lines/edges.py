@@ -24,6 +24,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import IntFlag
+from typing import TypeVar
 
 import numpy as np
 
@@ -31,6 +32,8 @@ from lineart.core.camera import Camera
 from lineart.core.ragged import ranges
 from lineart.mesh.model import Mesh
 from lineart.options import DEFAULTS
+
+T = TypeVar("T")
 
 
 class EdgeType(IntFlag):
@@ -105,6 +108,19 @@ class EdgeSet:
 #: Faces or edges per block of the per-view passes: temporaries stay in cache and are reused
 #: (full-size temporaries of a 5M-face mesh cost more in page faults than in arithmetic).
 BLOCK = 1 << 16
+#: Blocks per thread at least when a pass is split over threads.
+THREAD_BLOCKS = 4
+
+
+def _spans(n: int, run: Callable[[range], T]) -> list[T]:
+    """``run(starts)`` for contiguous runs of block starts over ``range(0, n, BLOCK)``, one run
+    per thread (:func:`lineart.core.threads.work_threads`, at least :data:`THREAD_BLOCKS`
+    blocks each), in order. Every block's result is the same however the runs are cut."""
+    from lineart.core.threads import parallel_map, split_rows
+
+    starts = range(0, n, BLOCK)
+    spans = split_rows(len(starts), THREAD_BLOCKS)
+    return parallel_map(lambda sp: run(starts[sp[0] : sp[1]]), spans, len(spans))
 
 
 def _facing_dots(mesh: Mesh, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
@@ -115,22 +131,26 @@ def _facing_dots(mesh: Mesh, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
         ex, ey, ez = (float(c) for c in camera.eye)
         n = len(nx)
         dot, dist = np.empty(n), np.empty(n)
-        buf = np.empty((4, min(n, BLOCK)))
-        for s in range(0, n, BLOCK):
-            e = min(n, s + BLOCK)
-            vx, vy, vz, t = buf[:, : e - s]
-            np.subtract(ex, px[s:e], out=vx)
-            np.subtract(ey, py[s:e], out=vy)
-            np.subtract(ez, pz[s:e], out=vz)
-            d = np.multiply(nx[s:e], vx, out=dot[s:e])
-            d += np.multiply(ny[s:e], vy, out=t)
-            d += np.multiply(nz[s:e], vz, out=t)
-            vx *= vx
-            vy *= vy
-            vz *= vz
-            vx += vy
-            vx += vz
-            np.sqrt(vx, out=dist[s:e])
+
+        def run(starts: range) -> None:
+            buf = np.empty((4, min(n, BLOCK)))
+            for s in starts:
+                e = min(n, s + BLOCK)
+                vx, vy, vz, t = buf[:, : e - s]
+                np.subtract(ex, px[s:e], out=vx)
+                np.subtract(ey, py[s:e], out=vy)
+                np.subtract(ez, pz[s:e], out=vz)
+                d = np.multiply(nx[s:e], vx, out=dot[s:e])
+                d += np.multiply(ny[s:e], vy, out=t)
+                d += np.multiply(nz[s:e], vz, out=t)
+                vx *= vx
+                vy *= vy
+                vz *= vz
+                vx += vy
+                vx += vz
+                np.sqrt(vx, out=dist[s:e])
+
+        _spans(n, run)
     else:
         dot = np.einsum("ij,j->i", mesh.face_normals, -camera.forward)
         dist = np.ones(len(dot))
@@ -202,11 +222,12 @@ class _Statics:
     """View-independent per-edge data of a mesh for classification (cached per mesh).
 
     ``flags`` (E,) uint8: :data:`_CONSISTENT` (two faces wound consistently), :data:`_FLIPPED`
-    (two faces wound inconsistently); ``types`` (E,) uint8 the view-independent type bits at
-    the crease angle (``BORDER``, ``CREASE``, ``MATERIAL``, and ``NON_MANIFOLD`` for edges of 3+
-    faces, whose types each view decides): an edge with any is a candidate from every camera;
-    ``nonman`` (M,) int64 the non-manifold edges; ``reach`` (F,) float32 the longest edge of
-    each face, rounded up. One byte per edge depends on the crease angle."""
+    (two faces wound inconsistently), shifted left by 6 (the high bits of the edge table's key);
+    ``types`` (E,) uint8 the view-independent type bits at the crease angle (``BORDER``,
+    ``CREASE``, ``MATERIAL``, and ``NON_MANIFOLD`` for edges of 3+ faces, whose types each view
+    decides): an edge with any is a candidate from every camera; ``nonman`` (M,) int64 the
+    non-manifold edges; ``reach`` (F,) float32 the longest edge of each face, rounded up. One
+    byte per edge depends on the crease angle."""
 
     flags: np.ndarray
     types: np.ndarray
@@ -256,8 +277,9 @@ def _statics(mesh: Mesh, crease_deg: float) -> _Statics:
 
     def flags() -> tuple[np.ndarray, np.ndarray]:
         two = (pairs.f1 >= 0).view(np.uint8)
-        # two faces: 1 wound consistently, 2 not; else 0
-        return two * (np.uint8(2) - pairs.consistent.view(np.uint8)), np.flatnonzero(val >= 3)
+        # two faces: 1 wound consistently, 2 not; else 0 (in bits 6-7, for the edge table)
+        flags = two * (np.uint8(2) - pairs.consistent.view(np.uint8))
+        return flags << np.uint8(6), np.flatnonzero(val >= 3)
 
     def types() -> np.ndarray:
         cos_crease = math.cos(math.radians(crease_deg))
@@ -301,7 +323,7 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
 
         mf = mf[_maybe_folds(camera, low, pairs.cos[cand[mf]], wedge[mf])]
     if len(mf):
-        is_fold = _folds(mesh, camera, cand[mf], wedge[mf])
+        is_fold = _split(lambda r: _folds(mesh, camera, cand[mf[r]], wedge[mf[r]]), len(mf))
         types[mf[is_fold]] |= np.uint8(EdgeType.FOLD)
     nonman = st.nonman
     if len(nonman):
@@ -327,6 +349,17 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
     )
 
 
+def _split(fn: Callable[[slice], np.ndarray], n: int) -> np.ndarray:
+    """``fn(slice(0, n))`` computed as the concatenation of ``fn`` over contiguous parts of
+    ``range(n)``, one per thread (:func:`lineart.core.threads.work_threads`, at least
+    :data:`BLOCK` / 8 rows each): for row-wise ``fn`` only."""
+    from lineart.core.threads import parallel_map, split_rows
+
+    spans = split_rows(n, BLOCK // 8)
+    parts = parallel_map(lambda sp: fn(slice(sp[0], sp[1])), spans, len(spans))
+    return parts[0] if len(parts) == 1 else np.concatenate(parts)
+
+
 def _face_codes(mesh: Mesh, front: np.ndarray, dot: np.ndarray, dist: np.ndarray) -> np.ndarray:
     """(F,) uint8 per face: ``_FRONT`` front-facing, ``_SEEN`` seen (front, or any side of an
     open surface, seen from behind), ``_GRAZING`` seen more obliquely than
@@ -334,16 +367,36 @@ def _face_codes(mesh: Mesh, front: np.ndarray, dot: np.ndarray, dist: np.ndarray
     n = len(front)
     code = np.empty(n, dtype=np.uint8)
     closed = mesh.face_closed
-    for s in range(0, n, BLOCK):
-        e = min(n, s + BLOCK)
-        fr = front[s:e]
-        seen = fr | ~closed[s:e]
-        c = code[s:e]
-        np.left_shift(seen.view(np.uint8), 1, out=c)
-        c |= fr.view(np.uint8)
-        seen &= np.abs(dot[s:e]) < FOLD_GRAZING_COS * dist[s:e]
-        c |= seen.view(np.uint8) << 2
+
+    def run(starts: range) -> None:
+        for s in starts:
+            e = min(n, s + BLOCK)
+            fr = front[s:e]
+            seen = fr | ~closed[s:e]
+            c = code[s:e]
+            np.left_shift(seen.view(np.uint8), 1, out=c)
+            c |= fr.view(np.uint8)
+            seen &= np.abs(dot[s:e]) < FOLD_GRAZING_COS * dist[s:e]
+            c |= seen.view(np.uint8) << 2
+
+    _spans(n, run)
     return code
+
+
+def _edge_table() -> np.ndarray:
+    """(256,) uint8 per edge key ``code0 | code1 << 3 | flags << 6`` (the two faces' codes, the
+    edge's winding flags): bit 0 silhouette, bit 1 fold candidate (see :func:`_edge_pass`)."""
+    k = np.arange(256, dtype=np.uint8)
+    c0, c1, flags = k & 7, (k >> 3) & 7, k >> 6
+    differ = (c0 ^ c1) & _FRONT
+    same = differ ^ _FRONT
+    sil = ((flags & _CONSISTENT) & differ) | ((flags >> 1) & same)
+    both = c0 & c1
+    mf = (flags & _CONSISTENT) & same & (both >> 1) & ((c0 | c1) >> 2)
+    return (sil | (mf << 1)).astype(np.uint8)
+
+
+_EDGE_TABLE = _edge_table()
 
 
 def _edge_pass(
@@ -355,22 +408,23 @@ def _edge_pass(
     Silhouette: two faces, facing different ways where wound consistently (alike where not).
     Fold candidates: two faces wound alike, facing alike, both seen, one grazing. ``f1`` is -1
     where there is no second face: its code is then masked by the flags."""
-    out_c, out_s, out_m = [], [], []
     n = len(f0)
-    for s in range(0, n, BLOCK):
-        e = min(n, s + BLOCK)
-        c0 = np.take(code, f0[s:e])
-        c1 = np.take(code, f1[s:e])
-        flags = st.flags[s:e]
-        differ = (c0 ^ c1) & _FRONT
-        same = differ ^ _FRONT
-        sil = ((flags & _CONSISTENT) & differ) | ((flags >> 1) & same)
-        both = c0 & c1
-        mf = (flags & _CONSISTENT) & same & (both >> 1) & ((c0 | c1) >> 2)
-        idx = np.flatnonzero(st.types[s:e] | sil | mf)
-        out_c.append(idx + s)
-        out_s.append(sil[idx])
-        out_m.append(mf[idx])
+
+    def run(starts: range) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        out = []
+        for s in starts:
+            e = min(n, s + BLOCK)
+            key = np.take(code, f0[s:e])
+            key |= np.take(code, f1[s:e]) << 3
+            key |= st.flags[s:e]
+            both = np.take(_EDGE_TABLE, key)  # bit 0: silhouette, bit 1: fold candidate
+            idx = np.flatnonzero(st.types[s:e] | both)
+            got = both[idx]
+            out.append((idx + s, got & 1, got >> 1))
+        return out
+
+    blocks = [b for part in _spans(n, run) for b in part]
+    out_c, out_s, out_m = [b[0] for b in blocks], [b[1] for b in blocks], [b[2] for b in blocks]
     if not out_c:
         z = np.zeros(0, dtype=np.uint8)
         return np.zeros(0, dtype=np.int64), z, z

@@ -68,6 +68,11 @@ class Occluder:
         self._scene, self._buffers = attach_triangles(self.vertices32, mesh.faces)
         self._threads = threads if threads is not None else max(1, min(4, os.cpu_count() or 1))
 
+    @property
+    def threads(self) -> int:
+        """Threads that queries are split over."""
+        return self._threads
+
     def _run(self, o: np.ndarray, d: np.ndarray, dist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         res = self._scene.run(o, d, dists=dist, output=1)
         return res["primID"], res["tfar"]
@@ -495,40 +500,47 @@ def count_sheets(
     F = mesh.faces
     V = mesh.vertices
     occluded = np.zeros(n, dtype=bool)
-    idx = np.arange(n)
-    t0 = np.zeros(n)
     eps = WALK_STEP * mesh.scale
     last = np.full(n, -1, dtype=np.int64)  # the face of the previous hit of each ray
-    for _ in range(rounds):
-        tm = tmax[idx]
-        live = tm > t0
-        idx, t0, tm = idx[live], t0[live], tm[live]
-        if len(idx) == 0:
-            break
-        d_i = np.take(dirs, idx, axis=0)
-        face, th = occluder.intersect(np.take(origins, idx, axis=0) + t0[:, None] * d_i, d_i, tm - t0)
-        hit = face >= 0
-        idx, t0, face, th = idx[hit], t0[hit], face[hit], th[hit]
-        t_hit = t0 + th
-        prev = last[idx]
-        again = (prev >= 0) & (th < REHIT_STEPS * eps)
-        j = np.flatnonzero(again)  # only these can be the previous crossing again
-        if len(j):
-            fj, pj = np.take(F, face[j], axis=0), np.take(F, prev[j], axis=0)
-            shared = sum(((fj[:, k : k + 1] == pj).any(axis=1)).view(np.uint8) for k in range(3))
-            again[j] = (face[j] == prev[j]) | (shared >= 2)
-        last[idx] = face
-        counted = ~again & ~ignored(idx, face, t_hit)
-        nd = np.einsum("ij,ij->i", np.take(normals, face, axis=0), -d_i[hit])
-        facing = nd > 0
-        sheet = counted & (facing | ~closed[face])
-        if flat is not None:  # a face seen edge-on is no sheet in front
-            j = np.flatnonzero(sheet)
-            sheet[j] = np.abs(nd[j]) * _face_extent(V, np.take(F, face[j], axis=0)) >= flat[idx[j]]
-        qi[idx] += sheet
-        occluded[idx] |= counted
-        stop = counted if max_qi == 0 else qi[idx] >= need
-        idx, t0 = idx[~stop], t_hit[~stop] + eps
+
+    def walk(idx: np.ndarray) -> None:  # rays ``idx``; they write only their own entries
+        t0 = np.zeros(len(idx))
+        for _ in range(rounds):
+            tm = tmax[idx]
+            live = tm > t0
+            idx, t0, tm = idx[live], t0[live], tm[live]
+            if len(idx) == 0:
+                break
+            d_i = np.take(dirs, idx, axis=0)
+            face, th = occluder.intersect(np.take(origins, idx, axis=0) + t0[:, None] * d_i, d_i, tm - t0)
+            hit = face >= 0
+            idx, t0, face, th = idx[hit], t0[hit], face[hit], th[hit]
+            t_hit = t0 + th
+            prev = last[idx]
+            again = (prev >= 0) & (th < REHIT_STEPS * eps)
+            j = np.flatnonzero(again)  # only these can be the previous crossing again
+            if len(j):
+                fj, pj = np.take(F, face[j], axis=0), np.take(F, prev[j], axis=0)
+                shared = sum(((fj[:, k : k + 1] == pj).any(axis=1)).view(np.uint8) for k in range(3))
+                again[j] = (face[j] == prev[j]) | (shared >= 2)
+            last[idx] = face
+            counted = ~again & ~ignored(idx, face, t_hit)
+            nd = np.einsum("ij,ij->i", np.take(normals, face, axis=0), -d_i[hit])
+            facing = nd > 0
+            sheet = counted & (facing | ~closed[face])
+            if flat is not None:  # a face seen edge-on is no sheet in front
+                j = np.flatnonzero(sheet)
+                sheet[j] = np.abs(nd[j]) * _face_extent(V, np.take(F, face[j], axis=0)) >= flat[idx[j]]
+            qi[idx] += sheet
+            occluded[idx] |= counted
+            stop = counted if max_qi == 0 else qi[idx] >= need
+            idx, t0 = idx[~stop], t_hit[~stop] + eps
+
+    # rays are independent: large queries walk in parts, one per occluder thread
+    parts = occluder.threads if n >= PARALLEL_RAYS else 1
+    from lineart.core.threads import parallel_map
+
+    parallel_map(walk, np.array_split(np.arange(n), parts), parts)
     if max_qi == 0:
         return occluded.astype(np.int64)
     return np.minimum(np.where(occluded & (qi == 0), 1, qi), need)
