@@ -169,10 +169,9 @@ def drop_redundant_folds(strokes: Pieces, tol_px: float = 3.0) -> Pieces:
     if len(fi) == 0 or len(si) == 0:
         return strokes
     px, segs = strokes.px, strokes.px[si]
-    close = np.ones(len(fi), dtype=bool)
-    for probe in (lambda f: px[f, 0], lambda f: 0.5 * (px[f, 0] + px[f, 1]), lambda f: px[f, 1]):
-        live = np.flatnonzero(close)  # a piece is close when all three probes are: stop at a miss
-        close[live] = points_near_any(probe(fi[live]), segs, tol_px)
+    # a piece is close when all three probes are (each point's answer is its own: one query)
+    probes = np.concatenate([px[fi, 0], 0.5 * (px[fi, 0] + px[fi, 1]), px[fi, 1]])
+    close = points_near_any(probes, segs, tol_px).reshape(3, len(fi)).all(axis=0)
     keep = np.ones(len(strokes), dtype=bool)
     keep[fi[close]] = False
     return strokes.select(keep)

@@ -188,8 +188,15 @@ class Pieces:
         return len(self.edge)
 
     def select(self, mask: np.ndarray) -> Pieces:
-        """The pieces where ``mask`` is true (a new :class:`Pieces`)."""
-        return Pieces(**{k: getattr(self, k)[mask] for k in self.__dataclass_fields__})
+        """The pieces where ``mask`` is true (a new :class:`Pieces`); ``mask`` may also be indices."""
+        mask = np.asarray(mask)
+        if mask.dtype == bool:
+            if mask.shape != (len(self),):
+                raise IndexError(f"mask of {mask.shape} for {len(self)} pieces")
+            idx = np.flatnonzero(mask)  # one pass, then gathers
+        else:
+            idx = mask if mask.size else np.zeros(0, dtype=np.int64)
+        return Pieces(**{k: np.take(getattr(self, k), idx, axis=0) for k in self.__dataclass_fields__})
 
     @staticmethod
     def concatenate(items: Sequence[Pieces]) -> Pieces:
