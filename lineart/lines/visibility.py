@@ -41,7 +41,7 @@ from lineart.mesh.model import Mesh
 
 #: Queries of at least this many rays are split over the occluder's threads (fewer: one call,
 #: the threads' start-up costs more than they save).
-PARALLEL_RAYS = 16384
+PARALLEL_RAYS = 4096
 
 
 class Occluder:
@@ -364,6 +364,8 @@ def _event_splits(
 
 #: Tolerance of the crossing test of candidate images with occluding contours, pixels.
 CROSS_TOL_PX = 1e-6
+#: Candidates per thread at least when the crossing test is split over threads.
+CROSS_PART = 4096
 
 
 def segment_crossings(
@@ -450,20 +452,33 @@ def _crossings(
     S = segs[occ] if n_extra == 0 else np.concatenate([segs[occ], extra])
     s_id = np.concatenate([occ, np.full(n_extra, -1, dtype=np.int64)])
     s_ev = np.concatenate([ev[occ], np.full((n_extra, 2), -2, dtype=np.int64)])
-    lines = shapely.linestrings(segs)
+    from lineart.core.threads import parallel_map, split_rows
+
+    # shapely releases the GIL: geometries and queries go in parts, one per stage thread
+    spans = split_rows(len(segs), CROSS_PART)
+    lines = np.concatenate(parallel_map(lambda sp: shapely.linestrings(segs[sp[0] : sp[1]]), spans, len(spans)))
     splitters = lines[occ] if n_extra == 0 else np.concatenate([lines[occ], shapely.linestrings(extra)])
-    qi, si = shapely.STRtree(splitters).query(lines)  # bounding-box candidates
-    keep = qi != s_id[si]
-    # segments sharing a mesh vertex meet only there (unless collinear): skip them
-    e_q, e_s = np.take(ev, qi, axis=0), np.take(s_ev, si, axis=0)
-    sv = ((e_q[:, 0] == e_s[:, 0]) | (e_q[:, 0] == e_s[:, 1]) | (e_q[:, 1] == e_s[:, 0]) | (e_q[:, 1] == e_s[:, 1])) & (
-        e_q[:, 0] >= 0
-    )
-    keep &= ~sv
-    qi, si = qi[keep], si[keep]
-    ok, s = segment_crossings(np.take(P0, qi, axis=0), np.take(P1, qi, axis=0), S[si, 0], S[si, 1], CROSS_TOL_PX)
-    qi, s = qi[ok], s[ok]
-    lam = L0[qi] + lam_from_image(s, Z0[qi], Z1[qi], persp) * (L1[qi] - L0[qi])
+    tree = shapely.STRtree(splitters)
+
+    def part(sp: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+        qi, si = tree.query(lines[sp[0] : sp[1]])  # bounding-box candidates
+        qi = qi + sp[0]
+        keep = qi != s_id[si]
+        # segments sharing a mesh vertex meet only there (unless collinear): skip them
+        e_q, e_s = np.take(ev, qi, axis=0), np.take(s_ev, si, axis=0)
+        q0, q1, s0, s1 = e_q[:, 0], e_q[:, 1], e_s[:, 0], e_s[:, 1]
+        keep &= ~(((q0 == s0) | (q0 == s1) | (q1 == s0) | (q1 == s1)) & (q0 >= 0))
+        qi, si = qi[keep], si[keep]
+        ok, s = segment_crossings(np.take(P0, qi, axis=0), np.take(P1, qi, axis=0), S[si, 0], S[si, 1], CROSS_TOL_PX)
+        qi, s = qi[ok], s[ok]
+        return qi, L0[qi] + lam_from_image(s, Z0[qi], Z1[qi], persp) * (L1[qi] - L0[qi])
+
+    if len(spans) > 1:
+        tree.query(lines[:1])  # the tree is built before the threads share it
+    got = parallel_map(part, spans, len(spans))
+    # the split points of all parts (their order does not matter: resolve sorts them)
+    qi = np.concatenate([g[0] for g in got])
+    lam = np.concatenate([g[1] for g in got])
     return qi, lam
 
 
