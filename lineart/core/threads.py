@@ -160,3 +160,11 @@ def split_rows(n: int, min_rows: int) -> list[tuple[int, int]]:
     parts = max(1, min(work_threads(), n // max(1, min_rows)))
     bounds = [n * k // parts for k in range(parts + 1)]
     return list(itertools.pairwise(bounds))
+
+
+def split_apply(fn: Callable[[slice], R], n: int, min_rows: int) -> list[R]:
+    """``[fn(slice(a, b)), ...]`` over the parts of :func:`split_rows` ``(n, min_rows)``, in order,
+    one per thread: for ``fn`` whose rows are independent, the parts' results concatenated are
+    the result of one call over all rows."""
+    spans = split_rows(n, min_rows)
+    return parallel_map(lambda sp: fn(slice(sp[0], sp[1])), spans, len(spans))

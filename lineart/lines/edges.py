@@ -321,7 +321,7 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
         def low(f: np.ndarray) -> np.ndarray:  # at the faces asked for only
             return _face_low_cos(camera, np.take(dot, f), np.take(dist, f), np.take(st.reach, f))
 
-        mf = mf[_maybe_folds(camera, low, pairs.cos[cand[mf]], wedge[mf])]
+        mf = mf[_split(lambda r: _maybe_folds(camera, low, pairs.cos[cand[mf[r]]], wedge[mf[r]]), len(mf))]
     if len(mf):
         is_fold = _split(lambda r: _folds(mesh, camera, cand[mf[r]], wedge[mf[r]]), len(mf))
         types[mf[is_fold]] |= np.uint8(EdgeType.FOLD)
@@ -353,10 +353,9 @@ def _split(fn: Callable[[slice], np.ndarray], n: int) -> np.ndarray:
     """``fn(slice(0, n))`` computed as the concatenation of ``fn`` over contiguous parts of
     ``range(n)``, one per thread (:func:`lineart.core.threads.work_threads`, at least
     :data:`BLOCK` / 8 rows each): for row-wise ``fn`` only."""
-    from lineart.core.threads import parallel_map, split_rows
+    from lineart.core.threads import split_apply
 
-    spans = split_rows(n, BLOCK // 8)
-    parts = parallel_map(lambda sp: fn(slice(sp[0], sp[1])), spans, len(spans))
+    parts = split_apply(fn, n, BLOCK // 8)
     return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
 

@@ -18,6 +18,7 @@ import numpy as np
 from lineart.core.camera import Camera
 from lineart.core.clipping import lam_from_image
 from lineart.core.proximity import points_near_any, points_near_segments
+from lineart.core.threads import split_apply
 from lineart.core.tolerances import COPLANAR_DEG, DEPTH_JUMP_FOOTPRINTS
 from lineart.lines.edges import EdgeSet, EdgeType
 from lineart.lines.visibility import Occluder, Pieces
@@ -388,31 +389,20 @@ def _maybe_narrow(mesh: Mesh, camera: Camera, edges: EdgeSet, st: _BevelStatics,
     return ~wide
 
 
-def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, crease_deg: float) -> EdgeSet:
-    """Add ``BEVEL`` candidates: edges of roundings and chamfers narrower than a pixel.
-
-    A rounded ridge made of several faces, each turning by less than the crease angle, shows at
-    the drawing's resolution as one crease: the surfaces half a pixel to either side differ by
-    more than the crease angle. For every edge between two faces seen from one side turning by at least
-    :data:`BEVEL_MIN_DEG` that is not a crease, two rays half a pixel to either side of its
-    image midpoint test exactly that (continuous surface, two-sided normals). The same rays find
-    ``FOLD`` edges the analytic test of :mod:`lineart.lines.edges` cannot see: a surface seen at a
-    grazing angle through several sub-pixel faces, whose depth jumps across the pixel. Several
-    edges of one bevel or fold may pass; :func:`drop_redundant_bevels` keeps the sharpest."""
+def _bevel_tests(
+    mesh: Mesh,
+    camera: Camera,
+    occluder: Occluder,
+    edges: EdgeSet,
+    st: _BevelStatics,
+    idx: np.ndarray,
+    cos_crease: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The probes of :func:`add_bevels` for the bevel candidates ``idx`` (into ``st``), each
+    decided on its own: ``(edges (n,) probed, is_bevel (n,), is_fold (n,))``."""
     pairs = mesh.edge_pairs
-    front = edges.front
-    cos_crease = np.cos(np.radians(crease_deg))
-    st = _bevel_statics(mesh, crease_deg)
-    # faces seen from the same side: front-front, or back-back on open surfaces (seen from behind)
-    seen = front | ~mesh.face_closed
-    keep = (front[st.f0] == front[st.f1]) & seen[st.f0] & seen[st.f1]
-    if len(edges.edge):  # not already a candidate (both lists ascending)
-        pos = np.minimum(np.searchsorted(edges.edge, st.edge), len(edges.edge) - 1)
-        keep &= edges.edge[pos] != st.edge
-    keep[keep] = _maybe_narrow(mesh, camera, edges, st, np.flatnonzero(keep))
-    cand = st.edge[keep]
-    if len(cand) == 0:
-        return edges
+    keep = _maybe_narrow(mesh, camera, edges, st, idx)
+    cand = st.edge[idx[keep]]
     e = mesh.edges[cand]
     a, b = np.take(mesh.vertices, e[:, 0], axis=0), np.take(mesh.vertices, e[:, 1], axis=0)
     pa, za = camera.project(a)
@@ -436,7 +426,7 @@ def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, c
         narrow |= width < 0.5
     cand, pa, pb, mid = cand[narrow], pa[narrow], pb[narrow], mid[narrow]
     if len(cand) == 0:
-        return edges
+        return cand, np.zeros(0, dtype=bool), np.zeros(0, dtype=bool)
     t = pb - pa
     t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-300)
     nrm = np.stack([-t[:, 1], t[:, 0]], axis=1)
@@ -463,13 +453,42 @@ def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, c
         bevel = line & (cos2 <= cos_crease + 1e-12)
         is_bevel[i] = bevel
         is_fold[i] = line & ~bevel & (mesh.face_material[fa[i]] == mesh.face_material[fb[i]])
-    new = np.concatenate([cand[is_bevel], cand[is_fold]])
+    return cand, is_bevel, is_fold
+
+
+def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, crease_deg: float) -> EdgeSet:
+    """Add ``BEVEL`` candidates: edges of roundings and chamfers narrower than a pixel.
+
+    A rounded ridge made of several faces, each turning by less than the crease angle, shows at
+    the drawing's resolution as one crease: the surfaces half a pixel to either side differ by
+    more than the crease angle. For every edge between two faces seen from one side turning by at least
+    :data:`BEVEL_MIN_DEG` that is not a crease, two rays half a pixel to either side of its
+    image midpoint test exactly that (continuous surface, two-sided normals). The same rays find
+    ``FOLD`` edges the analytic test of :mod:`lineart.lines.edges` cannot see: a surface seen at a
+    grazing angle through several sub-pixel faces, whose depth jumps across the pixel. Several
+    edges of one bevel or fold may pass; :func:`drop_redundant_bevels` keeps the sharpest."""
+    pairs = mesh.edge_pairs
+    front = edges.front
+    cos_crease = np.cos(np.radians(crease_deg))
+    st = _bevel_statics(mesh, crease_deg)
+    # faces seen from the same side: front-front, or back-back on open surfaces (seen from behind)
+    seen = front | ~mesh.face_closed
+    keep = (front[st.f0] == front[st.f1]) & seen[st.f0] & seen[st.f1]
+    if len(edges.edge):  # not already a candidate (both lists ascending)
+        pos = np.minimum(np.searchsorted(edges.edge, st.edge), len(edges.edge) - 1)
+        keep &= edges.edge[pos] != st.edge
+    idx = np.flatnonzero(keep)
+    # every candidate is decided on its own: in parts, one per stage thread
+    parts = split_apply(lambda r: _bevel_tests(mesh, camera, occluder, edges, st, idx[r], cos_crease), len(idx), 4096)
+    bevels = np.concatenate([c[b] for c, b, _ in parts])  # ascending, as the parts are
+    folds = np.concatenate([c[f] for c, _, f in parts])
+    new = np.concatenate([bevels, folds])
     if len(new) == 0:
         return edges
     new_types = np.concatenate(
         [
-            np.full(int(is_bevel.sum()), int(EdgeType.BEVEL), dtype=np.uint8),
-            np.full(int(is_fold.sum()), int(EdgeType.FOLD), dtype=np.uint8),
+            np.full(len(bevels), int(EdgeType.BEVEL), dtype=np.uint8),
+            np.full(len(folds), int(EdgeType.FOLD), dtype=np.uint8),
         ]
     )
     order = np.argsort(np.concatenate([edges.edge, new]), kind="stable")

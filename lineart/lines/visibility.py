@@ -40,7 +40,7 @@ from lineart.lines.intersections import PierceEvents
 from lineart.mesh.model import Mesh
 
 #: Queries of at least this many rays are split over the occluder's threads (fewer: one call,
-#: the threads' start-up costs more than they save).
+#: handing work to the kept pool costs more than it saves).
 PARALLEL_RAYS = 4096
 
 
