@@ -172,7 +172,8 @@ def drop_redundant_folds(strokes: Pieces, tol_px: float = 3.0) -> Pieces:
     px, segs = strokes.px, strokes.px[si]
     # a piece is close when all three probes are (each point's answer is its own: one query)
     probes = np.concatenate([px[fi, 0], 0.5 * (px[fi, 0] + px[fi, 1]), px[fi, 1]])
-    close = points_near_any(probes, segs, tol_px).reshape(3, len(fi)).all(axis=0)
+    near = np.concatenate(split_apply(lambda r: points_near_any(probes[r], segs, tol_px), len(probes), 8192))
+    close = near.reshape(3, len(fi)).all(axis=0)
     keep = np.ones(len(strokes), dtype=bool)
     keep[fi[close]] = False
     return strokes.select(keep)
@@ -267,7 +268,12 @@ def perceptible(
     p = o + np.where(np.isfinite(t), t, 0.0)[:, None] * d
     ia, ib = inv[: len(sp)], inv[len(sp) :]
     cc = float(np.cos(np.radians(crease_deg)))
-    ok = _pair_line(mesh, camera, face[ia], p[ia], d[ia], face[ib], p[ib], d[ib], cc)
+    parts = split_apply(
+        lambda r: _pair_line(mesh, camera, face[ia[r]], p[ia[r]], d[ia[r]], face[ib[r]], p[ib[r]], d[ib[r]], cc),
+        len(ia),
+        4096,
+    )  # each pair on its own: in parts, one per stage thread
+    ok = np.concatenate(parts)
     # each pair belongs to the sub-piece holding its parameter
     sub_of = np.repeat(np.cumsum(nsub) - nsub, 1)[sp] + np.minimum((tt * nsub[sp]).astype(np.int64), nsub[sp] - 1)
     n_sub = int(nsub.sum())
