@@ -142,3 +142,45 @@ def test_points_near_segments_ignores_non_finite():
     pi, si = points_near_segments(pts, segs, 0.2)
     assert pi.tolist() == [0] and si.tolist() == [0]
     assert points_near_any(pts, segs, 0.2).tolist() == [True, False, False]
+
+
+def test_parallel_map_keeps_order_nests_in_place_and_waits_for_every_part():
+    from lineart.core import threads
+
+    def nested(x: int) -> list[int]:  # a call inside a part runs in that thread
+        return threads.parallel_map(lambda y: y * x, [1, 2, 3], 2)
+
+    assert threads.parallel_map(nested, [1, 2, 3, 4], 3) == [[x, 2 * x, 3 * x] for x in (1, 2, 3, 4)]
+    done = []
+
+    def part(x: int) -> int:
+        if x == 0:
+            raise ValueError("first part")
+        done.append(x)
+        return x
+
+    with pytest.raises(ValueError, match="first part"):
+        threads.parallel_map(part, [0, 1, 2], 3)
+    assert sorted(done) == [1, 2]  # the other parts had finished when the error came through
+    with threads.stage_threads(3):
+        assert threads.split_rows(10, 3) == [(0, 3), (3, 6), (6, 10)]
+        assert threads.split_rows(10, 6) == [(0, 10)]
+
+
+@pytest.mark.parametrize("name", ["triceratops.off", "blobby-shuffled.off", "pinion.off"])
+def test_stages_split_over_threads_draw_the_same(name, monkeypatch):
+    """Every per-view stage split over threads (parts far smaller than by default, so that these
+    meshes are cut too) draws byte for byte what one thread draws."""
+    import lineart.lines.visibility as visibility_mod
+
+    path = str(DATA / name)
+    views = [dict(view="iso"), dict(view="front", hidden=True, max_qi=2), dict(view="top", ortho=True)]
+    one = [lineart.Renderer(path, threads=1).render(**v).svg_string() for v in views]
+    monkeypatch.setattr(edges_mod, "BLOCK", 512)
+    monkeypatch.setattr(edges_mod, "THREAD_BLOCKS", 1)
+    monkeypatch.setattr(edges_mod, "SPLIT_ROWS", 16)
+    monkeypatch.setattr(perceptual_mod, "SPLIT_ROWS", 16)
+    monkeypatch.setattr(visibility_mod, "PARALLEL_RAYS", 16)
+    monkeypatch.setattr(visibility_mod, "CROSS_PART", 16)
+    many = lineart.Renderer(path, threads=3)
+    assert [many.render(**v).svg_string() for v in views] == one

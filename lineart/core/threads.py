@@ -20,7 +20,7 @@ import itertools
 import os
 import threading
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, wait
 from typing import TypeVar
 
 T = TypeVar("T")
@@ -125,7 +125,10 @@ def parallel_map(fn: Callable[[T], R], items: Sequence[T], threads: int) -> list
             _local.worker = False
 
     futures = [shared_pool(threads - 1).submit(job, x) for x in items[1:]]
-    first = job(items[0])  # the caller is a worker too meanwhile: nested calls stay in it
+    try:
+        first = job(items[0])  # the caller is a worker too meanwhile: nested calls stay in it
+    finally:
+        wait(futures)  # no part outlives the call, even when one fails
     return [first, *(f.result() for f in futures)]
 
 

@@ -110,6 +110,8 @@ class EdgeSet:
 BLOCK = 1 << 16
 #: Blocks per thread at least when a pass is split over threads.
 THREAD_BLOCKS = 4
+#: Rows per thread at least when a per-edge test is split over threads.
+SPLIT_ROWS = 8192
 
 
 def _spans(n: int, run: Callable[[range], T]) -> list[T]:
@@ -352,10 +354,10 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
 def _split(fn: Callable[[slice], np.ndarray], n: int) -> np.ndarray:
     """``fn(slice(0, n))`` computed as the concatenation of ``fn`` over contiguous parts of
     ``range(n)``, one per thread (:func:`lineart.core.threads.work_threads`, at least
-    :data:`BLOCK` / 8 rows each): for row-wise ``fn`` only."""
+    :data:`SPLIT_ROWS` rows each): for row-wise ``fn`` only."""
     from lineart.core.threads import split_apply
 
-    parts = split_apply(fn, n, BLOCK // 8)
+    parts = split_apply(fn, n, SPLIT_ROWS)
     return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
 

@@ -25,6 +25,9 @@ from lineart.lines.visibility import Occluder, Pieces
 from lineart.mesh.cache import cached
 from lineart.mesh.model import Mesh
 
+#: Rows per thread at least when a per-row test here is split over the stage threads.
+SPLIT_ROWS = 4096
+
 
 def _pair_line(
     mesh: Mesh,
@@ -172,7 +175,7 @@ def drop_redundant_folds(strokes: Pieces, tol_px: float = 3.0) -> Pieces:
     px, segs = strokes.px, strokes.px[si]
     # a piece is close when all three probes are (each point's answer is its own: one query)
     probes = np.concatenate([px[fi, 0], 0.5 * (px[fi, 0] + px[fi, 1]), px[fi, 1]])
-    near = np.concatenate(split_apply(lambda r: points_near_any(probes[r], segs, tol_px), len(probes), 8192))
+    near = np.concatenate(split_apply(lambda r: points_near_any(probes[r], segs, tol_px), len(probes), 2 * SPLIT_ROWS))
     close = near.reshape(3, len(fi)).all(axis=0)
     keep = np.ones(len(strokes), dtype=bool)
     keep[fi[close]] = False
@@ -271,7 +274,7 @@ def perceptible(
     parts = split_apply(
         lambda r: _pair_line(mesh, camera, face[ia[r]], p[ia[r]], d[ia[r]], face[ib[r]], p[ib[r]], d[ib[r]], cc),
         len(ia),
-        4096,
+        SPLIT_ROWS,
     )  # each pair on its own: in parts, one per stage thread
     ok = np.concatenate(parts)
     # each pair belongs to the sub-piece holding its parameter
@@ -484,8 +487,12 @@ def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, c
         pos = np.minimum(np.searchsorted(edges.edge, st.edge), len(edges.edge) - 1)
         keep &= edges.edge[pos] != st.edge
     idx = np.flatnonzero(keep)
+
     # every candidate is decided on its own: in parts, one per stage thread
-    parts = split_apply(lambda r: _bevel_tests(mesh, camera, occluder, edges, st, idx[r], cos_crease), len(idx), 4096)
+    def tests(r: slice) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return _bevel_tests(mesh, camera, occluder, edges, st, idx[r], cos_crease)
+
+    parts = split_apply(tests, len(idx), SPLIT_ROWS)
     bevels = np.concatenate([c[b] for c, b, _ in parts])  # ascending, as the parts are
     folds = np.concatenate([c[f] for c, _, f in parts])
     new = np.concatenate([bevels, folds])
