@@ -125,14 +125,22 @@ def _spans(n: int, run: Callable[[range], T]) -> list[T]:
     return parallel_map(lambda sp: run(starts[sp[0] : sp[1]]), spans, len(spans))
 
 
-def _facing_dots(mesh: Mesh, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
+def _facing_dots(
+    mesh: Mesh, camera: Camera, codes: bool = False
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:
     """Per face: ``n . (eye - p)`` (``n . -f`` for ortho) and the length of ``eye - p`` (1 for
-    ortho), with ``p`` the face's first vertex."""
+    ortho), with ``p`` the face's first vertex; with ``codes`` also the front-facing flags (the
+    test of :func:`front_facing`) and the codes of :func:`_face_codes`, computed in the same
+    blocks while they are in cache (else None, None)."""
+    thr = 1e-9 * (mesh.scale if camera.perspective else 1.0)
     if camera.perspective:  # columns cached on the mesh: elementwise passes only, same sums
         nx, ny, nz, px, py, pz = mesh.facing_columns
         ex, ey, ez = (float(c) for c in camera.eye)
         n = len(nx)
         dot, dist = np.empty(n), np.empty(n)
+        front = np.empty(n, dtype=bool) if codes else None
+        code = np.empty(n, dtype=np.uint8) if codes else None
+        closed = mesh.face_closed
 
         def run(starts: range) -> None:
             buf = np.empty((4, min(n, BLOCK)))
@@ -151,12 +159,17 @@ def _facing_dots(mesh: Mesh, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
                 vx += vy
                 vx += vz
                 np.sqrt(vx, out=dist[s:e])
+                if front is not None and code is not None:
+                    _block_codes(np.greater(d, thr, out=front[s:e]), closed[s:e], d, dist[s:e], code[s:e])
 
         _spans(n, run)
-    else:
-        dot = np.einsum("ij,j->i", mesh.face_normals, -camera.forward)
-        dist = np.ones(len(dot))
-    return dot, dist
+        return dot, dist, front, code
+    dot = np.einsum("ij,j->i", mesh.face_normals, -camera.forward)
+    dist = np.ones(len(dot))
+    if not codes:
+        return dot, dist, None, None
+    front = dot > thr
+    return dot, dist, front, _face_codes(mesh, front, dot, dist)
 
 
 def front_facing(mesh: Mesh, camera: Camera) -> np.ndarray:
@@ -164,7 +177,7 @@ def front_facing(mesh: Mesh, camera: Camera) -> np.ndarray:
 
     Exactly edge-on faces count as back-facing. ``eps`` is relative: ``1e-9`` of the scene
     diagonal (perspective) or ``1e-9`` (unit vectors, orthographic)."""
-    dot, _ = _facing_dots(mesh, camera)
+    dot, _, _, _ = _facing_dots(mesh, camera)
     return dot > 1e-9 * (mesh.scale if camera.perspective else 1.0)
 
 
@@ -309,9 +322,8 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
     """
     st = _statics(mesh, crease_deg)
     pairs = mesh.edge_pairs
-    dot, dist = _facing_dots(mesh, camera)
-    front = dot > 1e-9 * (mesh.scale if camera.perspective else 1.0)
-    code = _face_codes(mesh, front, dot, dist)
+    dot, dist, front, code = _facing_dots(mesh, camera, codes=True)
+    assert front is not None and code is not None
     cand, sil, maybe_fold = _edge_pass(pairs.f0, pairs.f1, st, code)
     f0, f1 = pairs.f0, pairs.f1
     types = st.types[cand]  # non-manifold edges: decided below
@@ -372,16 +384,19 @@ def _face_codes(mesh: Mesh, front: np.ndarray, dot: np.ndarray, dist: np.ndarray
     def run(starts: range) -> None:
         for s in starts:
             e = min(n, s + BLOCK)
-            fr = front[s:e]
-            seen = fr | ~closed[s:e]
-            c = code[s:e]
-            np.left_shift(seen.view(np.uint8), 1, out=c)
-            c |= fr.view(np.uint8)
-            seen &= np.abs(dot[s:e]) < FOLD_GRAZING_COS * dist[s:e]
-            c |= seen.view(np.uint8) << 2
+            _block_codes(front[s:e], closed[s:e], dot[s:e], dist[s:e], code[s:e])
 
     _spans(n, run)
     return code
+
+
+def _block_codes(fr: np.ndarray, closed: np.ndarray, dot: np.ndarray, dist: np.ndarray, c: np.ndarray) -> None:
+    """:func:`_face_codes` of one block of faces, into ``c``."""
+    seen = fr | ~closed
+    np.left_shift(seen.view(np.uint8), 1, out=c)
+    c |= fr.view(np.uint8)
+    seen &= np.abs(dot) < FOLD_GRAZING_COS * dist
+    c |= seen.view(np.uint8) << 2
 
 
 def _edge_table() -> np.ndarray:
