@@ -273,7 +273,8 @@ class Options:
         "--threads",
         "input",
         "int",
-        "at most N threads for ray casting and numpy's BLAS (default: all cores; batch gives each worker its share)",
+        "at most N threads for ray casting, the per-view stages and numpy's BLAS (default: the cores, at most 4 "
+        "for rays and stages; batch gives each worker its share)",
         minimum=1,
         metavar="N",
         commands=frozenset({"render", "vpype", "studio"}),
