@@ -11,6 +11,13 @@ batch worker's share of the cores): a library must not change process-wide state
   once. It only works before the process's first Embree device; it says whether it did.
 * BLAS (OpenBLAS, MKL, ...): :func:`blas_threads` limits them for the duration of a ``with``
   block through ``threadpoolctl``, then restores them.
+* The per-view stages: numpy, shapely and Embree release the GIL on large arrays, so a stage
+  whose rows are independent (faces, edges, rays, pixel pairs) cuts them into contiguous parts
+  (:func:`split_rows`, :func:`split_apply`) run at once by :func:`parallel_map`: one in the
+  calling thread, the others on a pool kept per process (:func:`shared_pool`). Each row's
+  result is the same whichever part holds it, so the drawing does not depend on the thread
+  count. The count is :func:`stage_threads`'s (a ``Renderer(threads=N)`` draws inside
+  ``stage_threads(N)``), by default the usable cores, at most 4.
 """
 
 from __future__ import annotations
