@@ -182,5 +182,6 @@ def test_stages_split_over_threads_draw_the_same(name, monkeypatch):
     monkeypatch.setattr(perceptual_mod, "SPLIT_ROWS", 16)
     monkeypatch.setattr(visibility_mod, "PARALLEL_RAYS", 16)
     monkeypatch.setattr(visibility_mod, "CROSS_PART", 16)
+    monkeypatch.setattr(visibility_mod, "CLIP_PART", 16)
     many = lineart.Renderer(path, threads=3)
     assert [many.render(**v).svg_string() for v in views] == one

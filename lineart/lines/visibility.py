@@ -221,20 +221,28 @@ def resolve(
     get ``qi = 1``); ``N > 0`` counts the sheets in front up to ``N + 1``. ``timings``: if given,
     seconds per sub-step are added to it (``split``, ``pieces``, ``rays``).
     """
+    from lineart.core.threads import split_apply
+
     clock = Clock(timings)
     a, b = cands.world[:, 0], cands.world[:, 1]
-    ca, cb = camera.camera_coords(a), camera.camera_coords(b)
     near = mesh.near_depth
-
-    # ---- 1-2. near-plane and image clip
-    cand, L0, L1 = clip_to_view(camera, cands.world, near, ca, cb)
     persp = camera.perspective
+
+    # ---- 1-2. near-plane and image clip (each candidate on its own: in parts, one per thread)
+    def clip(r: slice) -> tuple[np.ndarray, ...]:
+        ca, cb = camera.camera_coords(a[r]), camera.camera_coords(b[r])
+        cand, L0, L1 = clip_to_view(camera, cands.world[r], near, ca, cb)
+        dz = cb[:, 2] - ca[:, 2]
+        cac, cbc = np.take(ca, cand, axis=0), np.take(cb, cand, axis=0)  # take: faster than fancy rows
+        P0 = camera.project_camera(cac + L0[:, None] * (cbc - cac))
+        P1 = camera.project_camera(cac + L1[:, None] * (cbc - cac))
+        Z0 = ca[cand, 2] + L0 * dz[cand]
+        Z1 = ca[cand, 2] + L1 * dz[cand]
+        return ca, cb, cand + (r.start or 0), L0, L1, P0, P1, Z0, Z1
+
+    parts = split_apply(clip, len(cands), CLIP_PART)
+    ca, cb, cand, L0, L1, P0, P1, Z0, Z1 = (np.concatenate([p[k] for p in parts]) for k in range(9))
     dz = cb[:, 2] - ca[:, 2]
-    cac, cbc = np.take(ca, cand, axis=0), np.take(cb, cand, axis=0)  # take: faster than fancy rows
-    P0 = camera.project_camera(cac + L0[:, None] * (cbc - cac))
-    P1 = camera.project_camera(cac + L1[:, None] * (cbc - cac))
-    Z0 = ca[cand, 2] + L0 * dz[cand]
-    Z1 = ca[cand, 2] + L1 * dz[cand]
     cv = cands.verts[cand]
 
     # ---- 3. image-space crossings with occluding contours
@@ -366,6 +374,8 @@ def _event_splits(
 CROSS_TOL_PX = 1e-6
 #: Candidates per thread at least when the crossing test is split over threads.
 CROSS_PART = 4096
+#: Candidates per thread at least when the clip to the view is split over threads.
+CLIP_PART = 8192
 
 
 def segment_crossings(
