@@ -141,7 +141,7 @@ class Candidates:
         from lineart.lines.edges import EdgeType
 
         ev = mesh.edges[edges.edge]
-        world = mesh.vertices[ev]
+        world = np.take(mesh.vertices, ev, axis=0)  # take: faster than fancy rows
         types = edges.types
         edge = edges.edge
         verts = ev
