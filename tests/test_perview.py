@@ -185,3 +185,35 @@ def test_stages_split_over_threads_draw_the_same(name, monkeypatch):
     monkeypatch.setattr(visibility_mod, "CLIP_PART", 16)
     many = lineart.Renderer(path, threads=3)
     assert [many.render(**v).svg_string() for v in views] == one
+
+
+def test_sorted_split_points_are_a_stable_lexsort():
+    """resolve's split points sorted by candidate and parameter, only the splits sorted: the
+    order of a stable lexsort of ends and splits, ties (a split on an end, zero-length
+    candidates, a split past L1, one before L0 for the fallback) included."""
+    from lineart.lines.visibility import _sorted_points
+
+    rng = np.random.default_rng(7)
+    grid = np.linspace(0.0, 1.0, 9)
+    fallbacks = 0
+    for trial in range(300):
+        n = int(rng.integers(1, 40))
+        m = int(rng.integers(0, 60))
+        L0 = rng.choice(grid[:5], n)
+        L1 = np.maximum(L0, rng.choice(grid[3:], n))
+        sc = rng.integers(0, n, m)
+        sl = L0[sc] + rng.choice(grid, m) * (L1[sc] - L0[sc])
+        if m and trial % 5 == 0:
+            sl[0] = L1[sc[0]] + 0.01
+        if m and trial % 9 == 0:
+            sl[-1] = L0[sc[-1]] - 0.01
+            fallbacks += 1
+        a = np.arange(n)
+        all_c = np.concatenate([a, a, sc])
+        all_l = np.concatenate([L0, L1, sl])
+        is_split = np.concatenate([np.zeros(2 * n, bool), np.ones(m, bool)])
+        order = np.lexsort((all_l, all_c))
+        got = _sorted_points(L0, L1, sc, sl)
+        for want, have in zip((all_c[order], all_l[order], is_split[order]), got):
+            assert np.array_equal(want, have)
+    assert fallbacks > 10

@@ -253,11 +253,7 @@ def resolve(
     pc, pl = _event_splits(cands.edge[cand], events, L0, L1)
     clock("split")
     # ---- 5. pieces between consecutive split parameters
-    all_c = np.concatenate([np.arange(len(cand)), np.arange(len(cand)), split_c, pc])
-    all_l = np.concatenate([L0, L1, split_l, pl])
-    is_split = np.concatenate([np.zeros(2 * len(cand), bool), np.ones(len(split_c) + len(pc), bool)])
-    order = np.lexsort((all_l, all_c))
-    all_c, all_l, is_split = all_c[order], all_l[order], is_split[order]
+    all_c, all_l, is_split = _sorted_points(L0, L1, np.concatenate([split_c, pc]), np.concatenate([split_l, pl]))
     # drop split points within 1e-3 px of the previous point on the same edge (tiny pieces);
     # the clip ends of an edge are always kept, a split close to its end goes instead
     seg_px = np.linalg.norm(P1 - P0, axis=1) / np.maximum(L1 - L0, 1e-300)
@@ -342,6 +338,44 @@ def resolve(
         qi=qi[first].astype(np.int16),
         nodes=np.stack([node0, node1], axis=1),
     )
+
+
+def _sorted_points(
+    L0: np.ndarray, L1: np.ndarray, sc: np.ndarray, sl: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The ends ``L0``, ``L1`` (n,) of every candidate and the split points (candidate ``sc``
+    (m,), parameter ``sl`` (m,)), sorted by (candidate, parameter), ties in the order ends ``L0``,
+    ends ``L1``, splits as given: ``(candidate (2n + m,), parameter, is_split)``, what a stable
+    ``lexsort`` of the concatenation gives. Only the splits are sorted: every split lies at or
+    after its candidate's ``L0`` (checked; otherwise the whole lexsort runs), so each candidate's
+    run is ``L0``, its splits before ``L1``, ``L1``, its splits at or after ``L1``."""
+    n, m = len(L0), len(sc)
+    arange = np.arange(n)
+    o = np.lexsort((sl, sc))
+    sc, sl = sc[o], sl[o]
+    l0, l1 = L0[sc], L1[sc]
+    if not (np.isfinite(sl).all() and np.isfinite(L0).all() and np.isfinite(L1).all()) or (
+        (sl < l0).any() or (L1 < L0).any()
+    ):
+        all_c = np.concatenate([arange, arange, sc])
+        all_l = np.concatenate([L0, L1, sl])
+        is_split = np.concatenate([np.zeros(2 * n, bool), np.ones(m, bool)])
+        order = np.lexsort((all_l, all_c))
+        return all_c[order], all_l[order], is_split[order]
+    count = np.bincount(sc, minlength=n)
+    before = np.bincount(sc[sl < l1], minlength=n)
+    first = np.cumsum(count) - count  # each candidate's first split in the sorted splits
+    start = 2 * arange + first  # each candidate's first point in the output
+    k = np.arange(m) - first[sc]
+    pos = start[sc] + 1 + k + (k >= before[sc])
+    all_c = np.empty(2 * n + m, dtype=np.int64)
+    all_l = np.empty(2 * n + m)
+    is_split = np.zeros(2 * n + m, dtype=bool)
+    end = start + 1 + before
+    all_c[start], all_l[start] = arange, L0
+    all_c[end], all_l[end] = arange, L1
+    all_c[pos], all_l[pos], is_split[pos] = sc, sl, True
+    return all_c, all_l, is_split
 
 
 #: Pieces decided by ignoring a grazing hit are re-decided in sub-pieces of about this many pixels.
