@@ -352,7 +352,7 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
         types[pos] = t
     keep = (types & int(DRAWN_TYPES)) != 0
     if cull:
-        keep &= ~_cullable(mesh, camera, wedge, front)
+        keep &= ~_split(lambda r: _cullable(mesh, camera, wedge[r], front), len(wedge))
     return EdgeSet(
         edge=cand[keep],
         types=types[keep],
