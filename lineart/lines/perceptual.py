@@ -130,11 +130,19 @@ def _rebuild(
     persp = camera.perspective
     t0 = lam_from_image(r_mu0, z[ro, 0], z[ro, 1], persp)
     t1 = lam_from_image(r_mu1, z[ro, 0], z[ro, 1], persp)
-    lam = strokes.lam[vis][ro]
+    vis = np.asarray(vis)
+    src = (np.flatnonzero(vis) if vis.dtype == bool else vis)[ro]  # the pieces' rows in strokes
+
+    def rows(a: np.ndarray) -> np.ndarray:  # one gather per array (take: faster than fancy rows)
+        return np.take(a, src, axis=0)
+
+    lam = rows(strokes.lam)
     new_lam = np.stack([lam[:, 0] + t0 * (lam[:, 1] - lam[:, 0]), lam[:, 0] + t1 * (lam[:, 1] - lam[:, 0])], axis=1)
-    wa = world[ro, 0] + t0[:, None] * (world[ro, 1] - world[ro, 0])
-    wb = world[ro, 0] + t1[:, None] * (world[ro, 1] - world[ro, 0])
-    nodes = strokes.nodes[vis][ro].copy()
+    w = np.take(world, ro, axis=0)
+    w0, w1 = w[:, 0], w[:, 1]
+    wa = w0 + t0[:, None] * (w1 - w0)
+    wb = w0 + t1[:, None] * (w1 - w0)
+    nodes = rows(strokes.nodes)
     # a cut inside a piece gets a fresh node id (never shared, so chains end there)
     fresh = node_base if node_base is not None else int(strokes.nodes.max()) + 1 if len(strokes.nodes) else 0
     cut0 = r_mu0 > 0
@@ -142,10 +150,10 @@ def _rebuild(
     nodes[cut0, 0] = fresh + 2 * np.flatnonzero(cut0)
     nodes[cut1, 1] = fresh + 2 * np.flatnonzero(cut1) + 1
     kept = Pieces(
-        source=strokes.source[vis][ro],
-        edge=strokes.edge[vis][ro],
-        types=strokes.types[vis][ro],
-        layer=strokes.layer[vis][ro],
+        source=rows(strokes.source),
+        edge=rows(strokes.edge),
+        types=rows(strokes.types),
+        layer=rows(strokes.layer),
         lam=new_lam,
         world=np.stack([wa, wb], axis=1),
         px=np.stack([camera.project(wa)[0], camera.project(wb)[0]], axis=1),
