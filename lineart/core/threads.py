@@ -25,10 +25,11 @@ from __future__ import annotations
 import contextlib
 import itertools
 import os
+import queue
 import threading
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ThreadPoolExecutor, wait
-from typing import TypeVar
+from concurrent.futures import Future, wait
+from typing import Any, TypeVar
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -37,7 +38,7 @@ _lock = threading.Lock()
 _embree_started = False
 _embree_threads: int | None = None
 _device = None  # the device that fixed the pool, kept alive with it
-_pools: dict[tuple[int, int], ThreadPoolExecutor] = {}
+_pools: dict[tuple[int, int], WorkerPool] = {}
 _local = threading.local()
 
 
@@ -105,7 +106,33 @@ def blas_threads(threads: int | None) -> Iterator[None]:
         yield
 
 
-def shared_pool(threads: int) -> ThreadPoolExecutor:
+class WorkerPool:
+    """``threads`` daemon worker threads taking jobs from one queue: a worker never keeps the
+    process from exiting (a pool of :mod:`concurrent.futures` is joined at exit)."""
+
+    def __init__(self, threads: int) -> None:
+        self._jobs: queue.SimpleQueue[tuple[Future[Any], Callable[[Any], Any], Any]] = queue.SimpleQueue()
+        for k in range(threads):
+            threading.Thread(target=self._work, name=f"lineart-{k}", daemon=True).start()
+
+    def _work(self) -> None:
+        while True:
+            future, fn, x = self._jobs.get()
+            if not future.set_running_or_notify_cancel():
+                continue
+            try:
+                future.set_result(fn(x))
+            except BaseException as e:  # noqa: BLE001 - the caller re-raises it
+                future.set_exception(e)
+
+    def submit(self, fn: Callable[[T], R], x: T) -> Future[R]:
+        """``fn(x)`` on a worker; its future."""
+        future: Future[R] = Future()
+        self._jobs.put((future, fn, x))
+        return future
+
+
+def shared_pool(threads: int) -> WorkerPool:
     """A process-wide pool of ``threads`` worker threads, created once per size and process and
     then kept (starting threads per call costs milliseconds on a busy machine). Keyed by the
     process id too: a forked child never reuses its parent's (dead) workers."""
@@ -113,7 +140,7 @@ def shared_pool(threads: int) -> ThreadPoolExecutor:
     with _lock:
         pool = _pools.get(key)
         if pool is None:
-            pool = _pools[key] = ThreadPoolExecutor(threads, thread_name_prefix="lineart")
+            pool = _pools[key] = WorkerPool(threads)
         return pool
 
 
