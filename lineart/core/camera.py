@@ -86,6 +86,11 @@ def _vec3(value: Any, name: str) -> np.ndarray:
     return arr
 
 
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
+
+
 @dataclass(frozen=True)
 class Camera:
     """A validated camera (``docs/camera.md``). Exactly one of ``fov_deg`` / ``ortho_height`` is set.
@@ -145,44 +150,36 @@ class Camera:
         """True for a perspective camera, False for orthographic."""
         return self.fov_deg is not None
 
+    # The frame is computed once per camera (eye, target and up are read-only) and returned as
+    # read-only arrays: the per-view stages ask for it hundreds of times.
     @cached_property
-    def _frame(self) -> np.ndarray:
-        """(3, 3) read-only rows ``r``, ``u``, ``f`` (see :attr:`rotation`), computed once: the
-        per-view stages ask for them on every projection."""
-        v = self.target - self.eye
-        f = v / np.linalg.norm(v)
-        r = np.cross(f, self.up)
-        r = r / np.linalg.norm(r)
-        frame = np.stack([r, np.cross(r, f), f])
-        frame.setflags(write=False)
-        return frame
-
-    @property
     def forward(self) -> np.ndarray:
         """(3,) unit view direction ``f``."""
-        return self._frame[2].copy()
+        v = self.target - self.eye
+        return _frozen(v / np.linalg.norm(v))
 
-    @property
+    @cached_property
     def right(self) -> np.ndarray:
         """(3,) unit image-right vector ``r = normalize(f x up)``."""
-        return self._frame[0].copy()
+        r = np.cross(self.forward, self.up)
+        return _frozen(r / np.linalg.norm(r))
 
-    @property
+    @cached_property
     def true_up(self) -> np.ndarray:
         """(3,) unit image-up vector ``u = r x f``."""
-        return self._frame[1].copy()
+        return _frozen(np.cross(self.right, self.forward))
 
-    @property
+    @cached_property
     def scale(self) -> float:
         """``s`` of ``docs/camera.md``: pixels per unit of ``x/z`` (perspective) or per world unit (ortho)."""
         if self.fov_deg is not None:
             return (self.height / 2.0) / math.tan(math.radians(self.fov_deg) / 2.0)
         return self.height / float(self.ortho_height)  # type: ignore[arg-type]
 
-    @property
+    @cached_property
     def rotation(self) -> np.ndarray:
         """(3, 3) world-to-camera rotation; rows are ``r``, ``u``, ``f``."""
-        return self._frame.copy()
+        return _frozen(np.stack([self.right, self.true_up, self.forward]))
 
     def camera_coords(self, points: np.ndarray) -> np.ndarray:
         """(N, 3) world points -> (N, 3) camera coordinates ``(x, y, z)``, z = depth."""

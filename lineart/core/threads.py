@@ -11,21 +11,36 @@ batch worker's share of the cores): a library must not change process-wide state
   once. It only works before the process's first Embree device; it says whether it did.
 * BLAS (OpenBLAS, MKL, ...): :func:`blas_threads` limits them for the duration of a ``with``
   block through ``threadpoolctl``, then restores them.
+* The per-view stages: numpy, shapely and Embree release the GIL on large arrays, so a stage
+  whose rows are independent (faces, edges, rays, pixel pairs) cuts them into contiguous parts
+  (:func:`split_rows`, :func:`split_apply`) run at once by :func:`parallel_map`: one in the
+  calling thread, the others on a pool kept per process (:func:`shared_pool`). Each row's
+  result is the same whichever part holds it, so the drawing does not depend on the thread
+  count. The count is :func:`stage_threads`'s (a ``Renderer(threads=N)`` draws inside
+  ``stage_threads(N)``), by default the usable cores, at most 4.
 """
 
 from __future__ import annotations
 
 import contextlib
+import itertools
 import os
+import queue
 import threading
 import time
-from collections.abc import Callable, Iterator
-from typing import Any
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import Future, wait
+from typing import Any, TypeVar
+
+T = TypeVar("T")
+R = TypeVar("R")
 
 _lock = threading.Lock()
 _embree_started = False
 _embree_threads: int | None = None
 _device = None  # the device that fixed the pool, kept alive with it
+_pools: dict[tuple[int, int], WorkerPool] = {}
+_local = threading.local()
 
 
 def usable_cores() -> int:
@@ -138,3 +153,104 @@ class Background:
         if self._thread is not None:
             self._thread.join()
         self._value = None
+
+
+class WorkerPool:
+    """``threads`` daemon worker threads taking jobs from one queue: a worker never keeps the
+    process from exiting (a pool of :mod:`concurrent.futures` is joined at exit)."""
+
+    def __init__(self, threads: int) -> None:
+        self._jobs: queue.SimpleQueue[tuple[Future[Any], Callable[[Any], Any], Any]] = queue.SimpleQueue()
+        for k in range(threads):
+            threading.Thread(target=self._work, name=f"lineart-{k}", daemon=True).start()
+
+    def _work(self) -> None:
+        while True:
+            future, fn, x = self._jobs.get()
+            if not future.set_running_or_notify_cancel():
+                continue
+            try:
+                future.set_result(fn(x))
+            except BaseException as e:  # noqa: BLE001 - the caller re-raises it
+                future.set_exception(e)
+
+    def submit(self, fn: Callable[[T], R], x: T) -> Future[R]:
+        """``fn(x)`` on a worker; its future."""
+        future: Future[R] = Future()
+        self._jobs.put((future, fn, x))
+        return future
+
+
+def shared_pool(threads: int) -> WorkerPool:
+    """A process-wide pool of ``threads`` worker threads, created once per size and process and
+    then kept (starting threads per call costs milliseconds on a busy machine). Keyed by the
+    process id too: a forked child never reuses its parent's (dead) workers."""
+    key = (os.getpid(), threads)
+    with _lock:
+        pool = _pools.get(key)
+        if pool is None:
+            pool = _pools[key] = WorkerPool(threads)
+        return pool
+
+
+def parallel_map(fn: Callable[[T], R], items: Sequence[T], threads: int) -> list[R]:
+    """``[fn(x) for x in items]`` in order, the first item in the calling thread and the others on
+    :func:`shared_pool` (``threads - 1`` workers) when ``threads`` > 1: numpy and Embree release
+    the GIL on large arrays. Called from a pool worker, it runs in that thread (no nesting)."""
+    if threads <= 1 or len(items) <= 1 or getattr(_local, "worker", False):
+        return [fn(x) for x in items]
+
+    def job(x: T) -> R:
+        _local.worker = True
+        try:
+            return fn(x)
+        finally:
+            _local.worker = False
+
+    futures = [shared_pool(threads - 1).submit(job, x) for x in items[1:]]
+    try:
+        first = job(items[0])  # the caller is a worker too meanwhile: nested calls stay in it
+    finally:
+        wait(futures)  # no part outlives the call, even when one fails
+    return [first, *(f.result() for f in futures)]
+
+
+def default_threads() -> int:
+    """Threads a stage splits its arrays over unless told: the usable cores, at most 4."""
+    return min(4, usable_cores())
+
+
+def work_threads() -> int:
+    """Threads the per-view stages split their arrays over: the innermost :func:`stage_threads`
+    setting, else :func:`default_threads`."""
+    work = getattr(_local, "work", None)
+    return work if work is not None else default_threads()
+
+
+@contextlib.contextmanager
+def stage_threads(threads: int | None) -> Iterator[None]:
+    """Inside the block (in this thread) the per-view stages split their arrays over ``threads``
+    threads (None: :func:`default_threads`); a ``Renderer(threads=N)`` draws inside
+    ``stage_threads(N)``."""
+    old = getattr(_local, "work", None)
+    _local.work = threads
+    try:
+        yield
+    finally:
+        _local.work = old
+
+
+def split_rows(n: int, min_rows: int) -> list[tuple[int, int]]:
+    """``[(start, stop), ...]``: ``range(n)`` cut into :func:`work_threads` contiguous parts of
+    at least ``min_rows`` rows (one part when ``n`` is smaller)."""
+    parts = max(1, min(work_threads(), n // max(1, min_rows)))
+    bounds = [n * k // parts for k in range(parts + 1)]
+    return list(itertools.pairwise(bounds))
+
+
+def split_apply(fn: Callable[[slice], R], n: int, min_rows: int) -> list[R]:
+    """``[fn(slice(a, b)), ...]`` over the parts of :func:`split_rows` ``(n, min_rows)``, in order,
+    one per thread: for ``fn`` whose rows are independent, the parts' results concatenated are
+    the result of one call over all rows."""
+    spans = split_rows(n, min_rows)
+    return parallel_map(lambda sp: fn(slice(sp[0], sp[1])), spans, len(spans))

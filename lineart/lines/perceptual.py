@@ -18,11 +18,15 @@ import numpy as np
 from lineart.core.camera import Camera
 from lineart.core.clipping import lam_from_image
 from lineart.core.proximity import points_near_any, points_near_segments
+from lineart.core.threads import split_apply
 from lineart.core.tolerances import COPLANAR_DEG, DEPTH_JUMP_FOOTPRINTS
 from lineart.lines.edges import EdgeSet, EdgeType
 from lineart.lines.visibility import Occluder, Pieces
 from lineart.mesh.cache import cached
 from lineart.mesh.model import Mesh
+
+#: Rows per thread at least when a per-row test here is split over the stage threads.
+SPLIT_ROWS = 4096
 
 
 def _pair_line(
@@ -126,11 +130,19 @@ def _rebuild(
     persp = camera.perspective
     t0 = lam_from_image(r_mu0, z[ro, 0], z[ro, 1], persp)
     t1 = lam_from_image(r_mu1, z[ro, 0], z[ro, 1], persp)
-    lam = strokes.lam[vis][ro]
+    vis = np.asarray(vis)
+    src = (np.flatnonzero(vis) if vis.dtype == bool else vis)[ro]  # the pieces' rows in strokes
+
+    def rows(a: np.ndarray) -> np.ndarray:  # one gather per array (take: faster than fancy rows)
+        return np.take(a, src, axis=0)
+
+    lam = rows(strokes.lam)
     new_lam = np.stack([lam[:, 0] + t0 * (lam[:, 1] - lam[:, 0]), lam[:, 0] + t1 * (lam[:, 1] - lam[:, 0])], axis=1)
-    wa = world[ro, 0] + t0[:, None] * (world[ro, 1] - world[ro, 0])
-    wb = world[ro, 0] + t1[:, None] * (world[ro, 1] - world[ro, 0])
-    nodes = strokes.nodes[vis][ro].copy()
+    w = np.take(world, ro, axis=0)
+    w0, w1 = w[:, 0], w[:, 1]
+    wa = w0 + t0[:, None] * (w1 - w0)
+    wb = w0 + t1[:, None] * (w1 - w0)
+    nodes = rows(strokes.nodes)
     # a cut inside a piece gets a fresh node id (never shared, so chains end there)
     fresh = node_base if node_base is not None else int(strokes.nodes.max()) + 1 if len(strokes.nodes) else 0
     cut0 = r_mu0 > 0
@@ -138,10 +150,10 @@ def _rebuild(
     nodes[cut0, 0] = fresh + 2 * np.flatnonzero(cut0)
     nodes[cut1, 1] = fresh + 2 * np.flatnonzero(cut1) + 1
     kept = Pieces(
-        source=strokes.source[vis][ro],
-        edge=strokes.edge[vis][ro],
-        types=strokes.types[vis][ro],
-        layer=strokes.layer[vis][ro],
+        source=rows(strokes.source),
+        edge=rows(strokes.edge),
+        types=rows(strokes.types),
+        layer=rows(strokes.layer),
         lam=new_lam,
         world=np.stack([wa, wb], axis=1),
         px=np.stack([camera.project(wa)[0], camera.project(wb)[0]], axis=1),
@@ -169,10 +181,10 @@ def drop_redundant_folds(strokes: Pieces, tol_px: float = 3.0) -> Pieces:
     if len(fi) == 0 or len(si) == 0:
         return strokes
     px, segs = strokes.px, strokes.px[si]
-    close = np.ones(len(fi), dtype=bool)
-    for probe in (lambda f: px[f, 0], lambda f: 0.5 * (px[f, 0] + px[f, 1]), lambda f: px[f, 1]):
-        live = np.flatnonzero(close)  # a piece is close when all three probes are: stop at a miss
-        close[live] = points_near_any(probe(fi[live]), segs, tol_px)
+    # a piece is close when all three probes are (each point's answer is its own: one query)
+    probes = np.concatenate([px[fi, 0], 0.5 * (px[fi, 0] + px[fi, 1]), px[fi, 1]])
+    near = np.concatenate(split_apply(lambda r: points_near_any(probes[r], segs, tol_px), len(probes), 2 * SPLIT_ROWS))
+    close = near.reshape(3, len(fi)).all(axis=0)
     keep = np.ones(len(strokes), dtype=bool)
     keep[fi[close]] = False
     return strokes.select(keep)
@@ -267,7 +279,12 @@ def perceptible(
     p = o + np.where(np.isfinite(t), t, 0.0)[:, None] * d
     ia, ib = inv[: len(sp)], inv[len(sp) :]
     cc = float(np.cos(np.radians(crease_deg)))
-    ok = _pair_line(mesh, camera, face[ia], p[ia], d[ia], face[ib], p[ib], d[ib], cc)
+    parts = split_apply(
+        lambda r: _pair_line(mesh, camera, face[ia[r]], p[ia[r]], d[ia[r]], face[ib[r]], p[ib[r]], d[ib[r]], cc),
+        len(ia),
+        SPLIT_ROWS,
+    )  # each pair on its own: in parts, one per stage thread
+    ok = np.concatenate(parts)
     # each pair belongs to the sub-piece holding its parameter
     sub_of = np.repeat(np.cumsum(nsub) - nsub, 1)[sp] + np.minimum((tt * nsub[sp]).astype(np.int64), nsub[sp] - 1)
     n_sub = int(nsub.sum())
@@ -390,31 +407,20 @@ def _maybe_narrow(mesh: Mesh, camera: Camera, edges: EdgeSet, st: _BevelStatics,
     return ~wide
 
 
-def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, crease_deg: float) -> EdgeSet:
-    """Add ``BEVEL`` candidates: edges of roundings and chamfers narrower than a pixel.
-
-    A rounded ridge made of several faces, each turning by less than the crease angle, shows at
-    the drawing's resolution as one crease: the surfaces half a pixel to either side differ by
-    more than the crease angle. For every edge between two faces seen from one side turning by at least
-    :data:`BEVEL_MIN_DEG` that is not a crease, two rays half a pixel to either side of its
-    image midpoint test exactly that (continuous surface, two-sided normals). The same rays find
-    ``FOLD`` edges the analytic test of :mod:`lineart.lines.edges` cannot see: a surface seen at a
-    grazing angle through several sub-pixel faces, whose depth jumps across the pixel. Several
-    edges of one bevel or fold may pass; :func:`drop_redundant_bevels` keeps the sharpest."""
+def _bevel_tests(
+    mesh: Mesh,
+    camera: Camera,
+    occluder: Occluder,
+    edges: EdgeSet,
+    st: _BevelStatics,
+    idx: np.ndarray,
+    cos_crease: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The probes of :func:`add_bevels` for the bevel candidates ``idx`` (into ``st``), each
+    decided on its own: ``(edges (n,) probed, is_bevel (n,), is_fold (n,))``."""
     pairs = mesh.edge_pairs
-    front = edges.front
-    cos_crease = np.cos(np.radians(crease_deg))
-    st = _bevel_statics(mesh, crease_deg)
-    # faces seen from the same side: front-front, or back-back on open surfaces (seen from behind)
-    seen = front | ~mesh.face_closed
-    keep = (front[st.f0] == front[st.f1]) & seen[st.f0] & seen[st.f1]
-    if len(edges.edge):  # not already a candidate (both lists ascending)
-        pos = np.minimum(np.searchsorted(edges.edge, st.edge), len(edges.edge) - 1)
-        keep &= edges.edge[pos] != st.edge
-    keep[keep] = _maybe_narrow(mesh, camera, edges, st, np.flatnonzero(keep))
-    cand = st.edge[keep]
-    if len(cand) == 0:
-        return edges
+    keep = _maybe_narrow(mesh, camera, edges, st, idx)
+    cand = st.edge[idx[keep]]
     e = mesh.edges[cand]
     a, b = np.take(mesh.vertices, e[:, 0], axis=0), np.take(mesh.vertices, e[:, 1], axis=0)
     pa, za = camera.project(a)
@@ -438,7 +444,7 @@ def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, c
         narrow |= width < 0.5
     cand, pa, pb, mid = cand[narrow], pa[narrow], pb[narrow], mid[narrow]
     if len(cand) == 0:
-        return edges
+        return cand, np.zeros(0, dtype=bool), np.zeros(0, dtype=bool)
     t = pb - pa
     t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-300)
     nrm = np.stack([-t[:, 1], t[:, 0]], axis=1)
@@ -465,13 +471,46 @@ def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, c
         bevel = line & (cos2 <= cos_crease + 1e-12)
         is_bevel[i] = bevel
         is_fold[i] = line & ~bevel & (mesh.face_material[fa[i]] == mesh.face_material[fb[i]])
-    new = np.concatenate([cand[is_bevel], cand[is_fold]])
+    return cand, is_bevel, is_fold
+
+
+def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, crease_deg: float) -> EdgeSet:
+    """Add ``BEVEL`` candidates: edges of roundings and chamfers narrower than a pixel.
+
+    A rounded ridge made of several faces, each turning by less than the crease angle, shows at
+    the drawing's resolution as one crease: the surfaces half a pixel to either side differ by
+    more than the crease angle. For every edge between two faces seen from one side turning by at least
+    :data:`BEVEL_MIN_DEG` that is not a crease, two rays half a pixel to either side of its
+    image midpoint test exactly that (continuous surface, two-sided normals). The same rays find
+    ``FOLD`` edges the analytic test of :mod:`lineart.lines.edges` cannot see: a surface seen at a
+    grazing angle through several sub-pixel faces, whose depth jumps across the pixel. Several
+    edges of one bevel or fold may pass; :func:`drop_redundant_bevels` keeps the sharpest."""
+    pairs = mesh.edge_pairs
+    front = edges.front
+    cos_crease = np.cos(np.radians(crease_deg))
+    st = _bevel_statics(mesh, crease_deg)
+    # faces seen from the same side: front-front, or back-back on open surfaces (seen from behind)
+    seen = front | ~mesh.face_closed
+    keep = (front[st.f0] == front[st.f1]) & seen[st.f0] & seen[st.f1]
+    if len(edges.edge):  # not already a candidate (both lists ascending)
+        pos = np.minimum(np.searchsorted(edges.edge, st.edge), len(edges.edge) - 1)
+        keep &= edges.edge[pos] != st.edge
+    idx = np.flatnonzero(keep)
+
+    # every candidate is decided on its own: in parts, one per stage thread
+    def tests(r: slice) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return _bevel_tests(mesh, camera, occluder, edges, st, idx[r], cos_crease)
+
+    parts = split_apply(tests, len(idx), SPLIT_ROWS)
+    bevels = np.concatenate([c[b] for c, b, _ in parts])  # ascending, as the parts are
+    folds = np.concatenate([c[f] for c, _, f in parts])
+    new = np.concatenate([bevels, folds])
     if len(new) == 0:
         return edges
     new_types = np.concatenate(
         [
-            np.full(int(is_bevel.sum()), int(EdgeType.BEVEL), dtype=np.uint8),
-            np.full(int(is_fold.sum()), int(EdgeType.FOLD), dtype=np.uint8),
+            np.full(len(bevels), int(EdgeType.BEVEL), dtype=np.uint8),
+            np.full(len(folds), int(EdgeType.FOLD), dtype=np.uint8),
         ]
     )
     order = np.argsort(np.concatenate([edges.edge, new]), kind="stable")

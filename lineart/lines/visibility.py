@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from itertools import pairwise
 from typing import Any
@@ -41,8 +40,8 @@ from lineart.lines.intersections import PierceEvents
 from lineart.mesh.model import Mesh
 
 #: Queries of at least this many rays are split over the occluder's threads (fewer: one call,
-#: the threads' start-up costs more than they save).
-PARALLEL_RAYS = 16384
+#: handing work to the kept pool costs more than it saves).
+PARALLEL_RAYS = 4096
 
 
 class Occluder:
@@ -69,6 +68,11 @@ class Occluder:
         self._scene, self._buffers = attach_triangles(self.vertices32, mesh.faces)
         self._threads = threads if threads is not None else max(1, min(4, os.cpu_count() or 1))
 
+    @property
+    def threads(self) -> int:
+        """Threads that queries are split over."""
+        return self._threads
+
     def _run(self, o: np.ndarray, d: np.ndarray, dist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         res = self._scene.run(o, d, dists=dist, output=1)
         return res["primID"], res["tfar"]
@@ -86,8 +90,11 @@ class Occluder:
         bounds = np.linspace(0, n, parts + 1).astype(np.int64)
         chunks = list(pairwise(bounds))
         if len(chunks) > 1:
-            with ThreadPoolExecutor(len(chunks)) as pool:
-                results = list(pool.map(lambda c: self._run(o[c[0] : c[1]], d[c[0] : c[1]], dist[c[0] : c[1]]), chunks))
+            from lineart.core.threads import parallel_map
+
+            results = parallel_map(
+                lambda c: self._run(o[c[0] : c[1]], d[c[0] : c[1]], dist[c[0] : c[1]]), chunks, self._threads
+            )
             return np.concatenate([r[0] for r in results]), np.concatenate([r[1] for r in results])
         return self._run(o, d, dist)
 
@@ -134,7 +141,7 @@ class Candidates:
         from lineart.lines.edges import EdgeType
 
         ev = mesh.edges[edges.edge]
-        world = mesh.vertices[ev]
+        world = np.take(mesh.vertices, ev, axis=0)  # take: faster than fancy rows
         types = edges.types
         edge = edges.edge
         verts = ev
@@ -181,8 +188,15 @@ class Pieces:
         return len(self.edge)
 
     def select(self, mask: np.ndarray) -> Pieces:
-        """The pieces where ``mask`` is true (a new :class:`Pieces`)."""
-        return Pieces(**{k: getattr(self, k)[mask] for k in self.__dataclass_fields__})
+        """The pieces where ``mask`` is true (a new :class:`Pieces`); ``mask`` may also be indices."""
+        mask = np.asarray(mask)
+        if mask.dtype == bool:
+            if mask.shape != (len(self),):
+                raise IndexError(f"mask of {mask.shape} for {len(self)} pieces")
+            idx = np.flatnonzero(mask)  # one pass, then gathers
+        else:
+            idx = mask if mask.size else np.zeros(0, dtype=np.int64)
+        return Pieces(**{k: np.take(getattr(self, k), idx, axis=0) for k in self.__dataclass_fields__})
 
     @staticmethod
     def concatenate(items: Sequence[Pieces]) -> Pieces:
@@ -207,20 +221,28 @@ def resolve(
     get ``qi = 1``); ``N > 0`` counts the sheets in front up to ``N + 1``. ``timings``: if given,
     seconds per sub-step are added to it (``split``, ``pieces``, ``rays``).
     """
+    from lineart.core.threads import split_apply
+
     clock = Clock(timings)
     a, b = cands.world[:, 0], cands.world[:, 1]
-    ca, cb = camera.camera_coords(a), camera.camera_coords(b)
     near = mesh.near_depth
-
-    # ---- 1-2. near-plane and image clip
-    cand, L0, L1 = clip_to_view(camera, cands.world, near, ca, cb)
     persp = camera.perspective
+
+    # ---- 1-2. near-plane and image clip (each candidate on its own: in parts, one per thread)
+    def clip(r: slice) -> tuple[np.ndarray, ...]:
+        ca, cb = camera.camera_coords(a[r]), camera.camera_coords(b[r])
+        cand, L0, L1 = clip_to_view(camera, cands.world[r], near, ca, cb)
+        dz = cb[:, 2] - ca[:, 2]
+        cac, cbc = np.take(ca, cand, axis=0), np.take(cb, cand, axis=0)  # take: faster than fancy rows
+        P0 = camera.project_camera(cac + L0[:, None] * (cbc - cac))
+        P1 = camera.project_camera(cac + L1[:, None] * (cbc - cac))
+        Z0 = ca[cand, 2] + L0 * dz[cand]
+        Z1 = ca[cand, 2] + L1 * dz[cand]
+        return ca, cb, cand + (r.start or 0), L0, L1, P0, P1, Z0, Z1
+
+    parts = split_apply(clip, len(cands), CLIP_PART)
+    ca, cb, cand, L0, L1, P0, P1, Z0, Z1 = (np.concatenate([p[k] for p in parts]) for k in range(9))
     dz = cb[:, 2] - ca[:, 2]
-    cac, cbc = np.take(ca, cand, axis=0), np.take(cb, cand, axis=0)  # take: faster than fancy rows
-    P0 = camera.project_camera(cac + L0[:, None] * (cbc - cac))
-    P1 = camera.project_camera(cac + L1[:, None] * (cbc - cac))
-    Z0 = ca[cand, 2] + L0 * dz[cand]
-    Z1 = ca[cand, 2] + L1 * dz[cand]
     cv = cands.verts[cand]
 
     # ---- 3. image-space crossings with occluding contours
@@ -231,11 +253,7 @@ def resolve(
     pc, pl = _event_splits(cands.edge[cand], events, L0, L1)
     clock("split")
     # ---- 5. pieces between consecutive split parameters
-    all_c = np.concatenate([np.arange(len(cand)), np.arange(len(cand)), split_c, pc])
-    all_l = np.concatenate([L0, L1, split_l, pl])
-    is_split = np.concatenate([np.zeros(2 * len(cand), bool), np.ones(len(split_c) + len(pc), bool)])
-    order = np.lexsort((all_l, all_c))
-    all_c, all_l, is_split = all_c[order], all_l[order], is_split[order]
+    all_c, all_l, is_split = _sorted_points(L0, L1, np.concatenate([split_c, pc]), np.concatenate([split_l, pl]))
     # drop split points within 1e-3 px of the previous point on the same edge (tiny pieces);
     # the clip ends of an edge are always kept, a split close to its end goes instead
     seg_px = np.linalg.norm(P1 - P0, axis=1) / np.maximum(L1 - L0, 1e-300)
@@ -322,6 +340,44 @@ def resolve(
     )
 
 
+def _sorted_points(
+    L0: np.ndarray, L1: np.ndarray, sc: np.ndarray, sl: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The ends ``L0``, ``L1`` (n,) of every candidate and the split points (candidate ``sc``
+    (m,), parameter ``sl`` (m,)), sorted by (candidate, parameter), ties in the order ends ``L0``,
+    ends ``L1``, splits as given: ``(candidate (2n + m,), parameter, is_split)``, what a stable
+    ``lexsort`` of the concatenation gives. Only the splits are sorted: every split lies at or
+    after its candidate's ``L0`` (checked; otherwise the whole lexsort runs), so each candidate's
+    run is ``L0``, its splits before ``L1``, ``L1``, its splits at or after ``L1``."""
+    n, m = len(L0), len(sc)
+    arange = np.arange(n)
+    o = np.lexsort((sl, sc))
+    sc, sl = sc[o], sl[o]
+    l0, l1 = L0[sc], L1[sc]
+    if not (np.isfinite(sl).all() and np.isfinite(L0).all() and np.isfinite(L1).all()) or (
+        (sl < l0).any() or (L1 < L0).any()
+    ):
+        all_c = np.concatenate([arange, arange, sc])
+        all_l = np.concatenate([L0, L1, sl])
+        is_split = np.concatenate([np.zeros(2 * n, bool), np.ones(m, bool)])
+        order = np.lexsort((all_l, all_c))
+        return all_c[order], all_l[order], is_split[order]
+    count = np.bincount(sc, minlength=n)
+    before = np.bincount(sc[sl < l1], minlength=n)
+    first = np.cumsum(count) - count  # each candidate's first split in the sorted splits
+    start = 2 * arange + first  # each candidate's first point in the output
+    k = np.arange(m) - first[sc]
+    pos = start[sc] + 1 + k + (k >= before[sc])
+    all_c = np.empty(2 * n + m, dtype=np.int64)
+    all_l = np.empty(2 * n + m)
+    is_split = np.zeros(2 * n + m, dtype=bool)
+    end = start + 1 + before
+    all_c[start], all_l[start] = arange, L0
+    all_c[end], all_l[end] = arange, L1
+    all_c[pos], all_l[pos], is_split[pos] = sc, sl, True
+    return all_c, all_l, is_split
+
+
 #: Pieces decided by ignoring a grazing hit are re-decided in sub-pieces of about this many pixels.
 GRAZE_STEP_PX = 1.0
 #: ... but in at most this many sub-pieces.
@@ -350,6 +406,10 @@ def _event_splits(
 
 #: Tolerance of the crossing test of candidate images with occluding contours, pixels.
 CROSS_TOL_PX = 1e-6
+#: Candidates per thread at least when the crossing test is split over threads.
+CROSS_PART = 4096
+#: Candidates per thread at least when the clip to the view is split over threads.
+CLIP_PART = 8192
 
 
 def segment_crossings(
@@ -436,20 +496,33 @@ def _crossings(
     S = segs[occ] if n_extra == 0 else np.concatenate([segs[occ], extra])
     s_id = np.concatenate([occ, np.full(n_extra, -1, dtype=np.int64)])
     s_ev = np.concatenate([ev[occ], np.full((n_extra, 2), -2, dtype=np.int64)])
-    lines = shapely.linestrings(segs)
+    from lineart.core.threads import parallel_map, split_rows
+
+    # shapely releases the GIL: geometries and queries go in parts, one per stage thread
+    spans = split_rows(len(segs), CROSS_PART)
+    lines = np.concatenate(parallel_map(lambda sp: shapely.linestrings(segs[sp[0] : sp[1]]), spans, len(spans)))
     splitters = lines[occ] if n_extra == 0 else np.concatenate([lines[occ], shapely.linestrings(extra)])
-    qi, si = shapely.STRtree(splitters).query(lines)  # bounding-box candidates
-    keep = qi != s_id[si]
-    # segments sharing a mesh vertex meet only there (unless collinear): skip them
-    e_q, e_s = np.take(ev, qi, axis=0), np.take(s_ev, si, axis=0)
-    sv = ((e_q[:, 0] == e_s[:, 0]) | (e_q[:, 0] == e_s[:, 1]) | (e_q[:, 1] == e_s[:, 0]) | (e_q[:, 1] == e_s[:, 1])) & (
-        e_q[:, 0] >= 0
-    )
-    keep &= ~sv
-    qi, si = qi[keep], si[keep]
-    ok, s = segment_crossings(np.take(P0, qi, axis=0), np.take(P1, qi, axis=0), S[si, 0], S[si, 1], CROSS_TOL_PX)
-    qi, s = qi[ok], s[ok]
-    lam = L0[qi] + lam_from_image(s, Z0[qi], Z1[qi], persp) * (L1[qi] - L0[qi])
+    tree = shapely.STRtree(splitters)
+
+    def part(sp: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+        qi, si = tree.query(lines[sp[0] : sp[1]])  # bounding-box candidates
+        qi = qi + sp[0]
+        keep = qi != s_id[si]
+        # segments sharing a mesh vertex meet only there (unless collinear): skip them
+        e_q, e_s = np.take(ev, qi, axis=0), np.take(s_ev, si, axis=0)
+        q0, q1, s0, s1 = e_q[:, 0], e_q[:, 1], e_s[:, 0], e_s[:, 1]
+        keep &= ~(((q0 == s0) | (q0 == s1) | (q1 == s0) | (q1 == s1)) & (q0 >= 0))
+        qi, si = qi[keep], si[keep]
+        ok, s = segment_crossings(np.take(P0, qi, axis=0), np.take(P1, qi, axis=0), S[si, 0], S[si, 1], CROSS_TOL_PX)
+        qi, s = qi[ok], s[ok]
+        return qi, L0[qi] + lam_from_image(s, Z0[qi], Z1[qi], persp) * (L1[qi] - L0[qi])
+
+    if len(spans) > 1:
+        tree.query(lines[:1])  # the tree is built before the threads share it
+    got = parallel_map(part, spans, len(spans))
+    # the split points of all parts (their order does not matter: resolve sorts them)
+    qi = np.concatenate([g[0] for g in got])
+    lam = np.concatenate([g[1] for g in got])
     return qi, lam
 
 
@@ -493,40 +566,64 @@ def count_sheets(
     F = mesh.faces
     V = mesh.vertices
     occluded = np.zeros(n, dtype=bool)
-    idx = np.arange(n)
-    t0 = np.zeros(n)
     eps = WALK_STEP * mesh.scale
     last = np.full(n, -1, dtype=np.int64)  # the face of the previous hit of each ray
-    for _ in range(rounds):
-        tm = tmax[idx]
-        live = tm > t0
-        idx, t0, tm = idx[live], t0[live], tm[live]
-        if len(idx) == 0:
-            break
-        d_i = np.take(dirs, idx, axis=0)
-        face, th = occluder.intersect(np.take(origins, idx, axis=0) + t0[:, None] * d_i, d_i, tm - t0)
-        hit = face >= 0
-        idx, t0, face, th = idx[hit], t0[hit], face[hit], th[hit]
-        t_hit = t0 + th
-        prev = last[idx]
-        shared = (F[face][:, :, None] == F[np.maximum(prev, 0)][:, None, :]).any(axis=2).sum(axis=1)
-        again = (prev >= 0) & (th < REHIT_STEPS * eps) & ((face == prev) | (shared >= 2))
-        last[idx] = face
-        counted = ~again & ~ignored(idx, face, t_hit)
-        nd = np.einsum("ij,ij->i", np.take(normals, face, axis=0), -d_i[hit])
-        facing = nd > 0
-        sheet = counted & (facing | ~closed[face])
-        if flat is not None:  # a face seen edge-on is no sheet in front
-            tri = V[F[face]]
-            extent = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1)
-            sheet &= np.abs(nd) * extent >= flat[idx]
-        qi[idx] += sheet
-        occluded[idx] |= counted
-        stop = counted if max_qi == 0 else qi[idx] >= need
-        idx, t0 = idx[~stop], t_hit[~stop] + eps
+
+    def walk(idx: np.ndarray) -> None:  # rays ``idx``; they write only their own entries
+        t0 = np.zeros(len(idx))
+        for _ in range(rounds):
+            tm = tmax[idx]
+            live = tm > t0
+            idx, t0, tm = idx[live], t0[live], tm[live]
+            if len(idx) == 0:
+                break
+            d_i = np.take(dirs, idx, axis=0)
+            face, th = occluder.intersect(np.take(origins, idx, axis=0) + t0[:, None] * d_i, d_i, tm - t0)
+            hit = face >= 0
+            idx, t0, face, th = idx[hit], t0[hit], face[hit], th[hit]
+            t_hit = t0 + th
+            prev = last[idx]
+            again = (prev >= 0) & (th < REHIT_STEPS * eps)
+            j = np.flatnonzero(again)  # only these can be the previous crossing again
+            if len(j):
+                fj, pj = np.take(F, face[j], axis=0), np.take(F, prev[j], axis=0)
+                shared = sum(((fj[:, k : k + 1] == pj).any(axis=1)).view(np.uint8) for k in range(3))
+                again[j] = (face[j] == prev[j]) | (shared >= 2)
+            last[idx] = face
+            counted = ~again & ~ignored(idx, face, t_hit)
+            nd = np.einsum("ij,ij->i", np.take(normals, face, axis=0), -d_i[hit])
+            facing = nd > 0
+            sheet = counted & (facing | ~closed[face])
+            if flat is not None:  # a face seen edge-on is no sheet in front
+                j = np.flatnonzero(sheet)
+                sheet[j] = np.abs(nd[j]) * _face_extent(V, np.take(F, face[j], axis=0)) >= flat[idx[j]]
+            qi[idx] += sheet
+            occluded[idx] |= counted
+            stop = counted if max_qi == 0 else qi[idx] >= need
+            idx, t0 = idx[~stop], t_hit[~stop] + eps
+
+    # rays are independent: large queries walk in parts, one per occluder thread
+    parts = occluder.threads if n >= PARALLEL_RAYS else 1
+    from lineart.core.threads import parallel_map
+
+    parallel_map(walk, np.array_split(np.arange(n), parts), parts)
     if max_qi == 0:
         return occluded.astype(np.int64)
     return np.minimum(np.where(occluded & (qi == 0), 1, qi), need)
+
+
+def _face_extent(V: np.ndarray, fv: np.ndarray) -> np.ndarray:
+    """(N,) the longest edge of the triangles ``fv`` (N, 3) vertex ids, world units (column
+    arithmetic: the sums of ``np.linalg.norm`` over rows, in the same order)."""
+    p = [np.take(V, fv[:, k], axis=0) for k in range(3)]
+    out = None
+    for a, b in ((0, 2), (1, 0), (2, 1)):
+        d = p[a] - p[b]
+        x, y, z = d[:, 0], d[:, 1], d[:, 2]
+        n = np.sqrt(x * x + y * y + z * z)
+        out = n if out is None else np.maximum(out, n)
+    assert out is not None
+    return out
 
 
 def _qi(
@@ -558,8 +655,10 @@ def _qi(
 
     def ignored(idx: np.ndarray, face: np.ndarray, t_hit: np.ndarray) -> np.ndarray:
         fv = np.take(F, face, axis=0)
-        has0 = (fv == ev[idx, 0:1]).any(1) & (ev[idx, 0] >= 0)
-        has1 = (fv == ev[idx, 1:2]).any(1) & (ev[idx, 1] >= 0)
+        f0, f1, f2 = fv[:, 0], fv[:, 1], fv[:, 2]
+        e0, e1 = ev[idx, 0], ev[idx, 1]
+        has0 = ((f0 == e0) | (f1 == e0) | (f2 == e0)) & (e0 >= 0)
+        has1 = ((f0 == e1) | (f1 == e1) | (f2 == e1)) & (e1 >= 0)
         is_own = (face == own[idx, 0]) | (face == own[idx, 1])
         grazing = (has0 | has1) & (dist[idx] - t_hit < graze[idx])
         if grazed is not None:
