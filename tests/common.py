@@ -1,10 +1,12 @@
-"""Helpers shared by the tests and tests/oracle_report.py: the shared meshes, the GL check."""
+"""Helpers shared by the tests and tests/oracle_report.py: the shared meshes, the GL check, a
+reference edge topology."""
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 DATA = Path(__file__).parent / "data"
@@ -29,3 +31,17 @@ def require_gl() -> None:
         if os.environ.get("CI") == "true":
             pytest.fail(msg)
         pytest.skip(msg)
+
+
+def reference_topology(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``build_topology``'s arrays (edges, offsets, faces, forward, face_edges) of ``faces`` (F, 3),
+    by numpy's stable lexsort of the exact (lo, hi) vertex pairs: an independent reference."""
+    start = faces.reshape(-1).astype(np.int64)
+    end = np.roll(faces, -1, axis=1).reshape(-1).astype(np.int64)
+    lo, hi = np.minimum(start, end), np.maximum(start, end)
+    order = np.lexsort((np.arange(len(lo)), hi, lo))
+    key = np.stack([lo[order], hi[order]], axis=1)
+    first = np.flatnonzero(np.concatenate([[True], (key[1:] != key[:-1]).any(axis=1)]))
+    face_edges = np.empty(len(lo), dtype=np.int64)
+    face_edges[order] = np.cumsum(np.isin(np.arange(len(lo)), first)) - 1
+    return key[first], np.append(first, len(lo)), order // 3, (start < end)[order], face_edges.reshape(-1, 3)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import trimesh
-from common import DATA, shared_meshes
+from common import DATA, reference_topology, shared_meshes
 
 import lineart.mesh.clean as clean
 import lineart.mesh.topology as topology
@@ -118,19 +118,6 @@ def test_background_runs_once_and_raises_in_the_caller():
     assert calls == [21, 0]
 
 
-def _reference_topology(faces: np.ndarray) -> tuple[np.ndarray, ...]:
-    """build_topology's arrays by numpy's stable argsort of exact (lo, hi) pairs."""
-    start = faces.reshape(-1).astype(np.int64)
-    end = np.roll(faces, -1, axis=1).reshape(-1).astype(np.int64)
-    lo, hi = np.minimum(start, end), np.maximum(start, end)
-    order = np.lexsort((np.arange(len(lo)), hi, lo))
-    key = np.stack([lo[order], hi[order]], axis=1)
-    first = np.flatnonzero(np.concatenate([[True], (key[1:] != key[:-1]).any(axis=1)]))
-    face_edges = np.empty(len(lo), dtype=np.int64)
-    face_edges[order] = np.cumsum(np.isin(np.arange(len(lo)), first)) - 1
-    return key[first], np.append(first, len(lo)), order // 3, (start < end)[order], face_edges.reshape(-1, 3)
-
-
 @pytest.mark.parametrize("threads", [1, 2])
 @pytest.mark.parametrize("n_vertices", [1 << 12, 1 << 26, 1 << 30])
 def test_topology_across_many_blocks(n_vertices, threads):
@@ -145,7 +132,7 @@ def test_topology_across_many_blocks(n_vertices, threads):
         base = base * (n_vertices >> 13) + rng.integers(0, 4, (n_faces, 3)) * (1 << 10)
     base[::97, 2] = base[::97, 0]  # a few faces repeat a vertex
     t = topology.topology_and_neighbours(base, n_vertices, threads)[0]
-    for got, want in zip((t.edges, t.offsets, t.faces, t.forward, t.face_edges), _reference_topology(base)):
+    for got, want in zip((t.edges, t.offsets, t.faces, t.forward, t.face_edges), reference_topology(base)):
         assert got.dtype == want.dtype and np.array_equal(got, want)
 
 
@@ -160,7 +147,7 @@ def test_neighbours_of_a_closed_mesh_across_many_blocks(threads):
     t, nbr = topology.topology_and_neighbours(f, len(s.vertices), threads)
     if threads == 1:
         assert np.array_equal(nbr, topology.topology_and_neighbours(f, len(s.vertices), 2)[1])
-    for got, want in zip((t.edges, t.offsets, t.faces, t.forward, t.face_edges), _reference_topology(f)):
+    for got, want in zip((t.edges, t.offsets, t.faces, t.forward, t.face_edges), reference_topology(f)):
         assert np.array_equal(got, want)
     assert nbr is not None
     for k in range(3):
@@ -175,5 +162,5 @@ def test_an_odd_number_of_half_edges_is_not_all_pairs():
     f = np.array([[0, 1, 2], [0, 2, 1], [3, 4, 5]])
     t, nbr = topology.topology_and_neighbours(f, 6)
     assert nbr is None
-    assert np.array_equal(t.offsets, _reference_topology(f)[1])
+    assert np.array_equal(t.offsets, reference_topology(f)[1])
     assert np.array_equal(t.offsets, [0, 2, 4, 6, 7, 8, 9])

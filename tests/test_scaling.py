@@ -10,7 +10,7 @@ import textwrap
 import numpy as np
 import pytest
 import trimesh
-from common import DATA
+from common import DATA, reference_topology
 
 from lineart.core.errors import OptionError
 from lineart.core.sorting import argsort_keys, argsort_u64, float_sort_keys, sort_keys
@@ -111,19 +111,6 @@ def test_threads_1_starts_no_embree_worker():
     assert counts["1"] < counts["2"]
 
 
-def _reference_topology(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """build_topology's arrays by numpy's stable argsort of exact (lo, hi) pairs."""
-    start = faces.reshape(-1).astype(np.int64)
-    end = np.roll(faces, -1, axis=1).reshape(-1).astype(np.int64)
-    lo, hi = np.minimum(start, end), np.maximum(start, end)
-    order = np.lexsort((np.arange(len(lo)), hi, lo))
-    key = np.stack([lo[order], hi[order]], axis=1)
-    first = np.flatnonzero(np.concatenate([[True], (key[1:] != key[:-1]).any(axis=1)]))
-    face_edges = np.empty(len(lo), dtype=np.int64)
-    face_edges[order] = np.cumsum(np.isin(np.arange(len(lo)), first)) - 1
-    return key[first], np.append(first, len(lo)), order // 3, (start < end)[order], face_edges.reshape(-1, 3)
-
-
 @pytest.mark.parametrize("n_vertices", [1 << 12, 1 << 30, 1 << 33])
 def test_build_topology_one_sort_matches_a_lexsort(n_vertices):
     """Small ids fit the packed key whole; ids near 2**30 leave only the low bits of hi in it:
@@ -137,7 +124,7 @@ def test_build_topology_one_sort_matches_a_lexsort(n_vertices):
         base = base * (n_vertices >> 10) + rng.integers(0, 4, (3000, 3)) * (1 << 12)
     base[::97, 2] = base[::97, 0]  # a few faces repeat a vertex
     t = build_topology(base, n_vertices)
-    edges, offsets, edge_faces, forward, face_edges = _reference_topology(base)
+    edges, offsets, edge_faces, forward, face_edges = reference_topology(base)
     assert np.array_equal(t.edges, edges) and t.edges.dtype == np.int64
     assert np.array_equal(t.offsets, offsets)
     assert np.array_equal(t.faces, edge_faces)
