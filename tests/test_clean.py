@@ -49,7 +49,7 @@ def _arrays(m: Mesh) -> dict[str, np.ndarray]:
         "face_edges": t.face_edges,
         "labels": labels,
         "closed": closed,
-        "cross": m._face_cross,
+        "cross": m.face_cross,
     }
 
 

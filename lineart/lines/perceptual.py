@@ -356,7 +356,7 @@ def _bevel_statics(mesh: Mesh, crease_deg: float) -> _BevelStatics:
         tl = np.sqrt(np.einsum("ij,ij->i", t, t))
         # a face's height over one of its edges: twice its area (the norm of its cross product,
         # which the mesh keeps for its normals: 2 * face_areas exactly) over the edge's length
-        cross = mesh._face_cross
+        cross = mesh.face_cross
         height = np.empty((2, len(edge)), dtype=np.float32)
         for k, f in enumerate((f0, f1)):
             c = np.take(cross, f, axis=0)

@@ -23,7 +23,6 @@ float32 precision is relative to the model, reused for every test and every view
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from itertools import pairwise
@@ -53,7 +52,7 @@ class Occluder:
     the process's first scene (:func:`lineart.core.threads.limit_embree_threads`)."""
 
     def __init__(self, mesh: Mesh, threads: int | None = None) -> None:
-        from lineart.core.threads import embree_started, limit_embree_threads
+        from lineart.core.threads import default_threads, embree_started, limit_embree_threads
         from lineart.lines.embree import attach_triangles, padded_vertices
 
         if threads is not None:  # asked for: fixes Embree's pool (process-wide, first scene only)
@@ -66,7 +65,7 @@ class Occluder:
         self.vertices32 = padded_vertices((mesh.vertices - self.centre) * self.unit)
         # the scene and its BVH are built here, so the cost is paid (and timed) here
         self._scene, self._buffers = attach_triangles(self.vertices32, mesh.faces)
-        self._threads = threads if threads is not None else max(1, min(4, os.cpu_count() or 1))
+        self._threads = threads if threads is not None else default_threads()
 
     @property
     def threads(self) -> int:

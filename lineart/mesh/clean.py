@@ -668,5 +668,5 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances(), threads: int |
     out = Mesh(new_vertices, new_faces, mat, part, mesh.materials, up_axis=mesh.up_axis, name=mesh.name, report=report)
     out.__dict__["_topology"] = topo  # pre-fill the cached properties
     out.__dict__["_components"] = comps
-    out.__dict__["_face_cross"] = _readonly(cross)
+    out.__dict__["face_cross"] = _readonly(cross)
     return out

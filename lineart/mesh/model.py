@@ -228,13 +228,15 @@ class Mesh:
         return 1e-4 * 2.0 * sphere[1]
 
     @cached_property
-    def _face_cross(self) -> np.ndarray:
-        return face_cross(self.vertices, self.faces)
+    def face_cross(self) -> np.ndarray:
+        """(F, 3) float64 read-only cross products ``(v1 - v0) x (v2 - v0)`` of the faces (world
+        units squared): twice the area along the unnormalized normal (:func:`face_cross`)."""
+        return _readonly(face_cross(self.vertices, self.faces))
 
     @cached_property
     def face_normals(self) -> np.ndarray:
         """(F, 3) float64 unit face normals (right-hand rule on the winding)."""
-        n = self._face_cross
+        n = self.face_cross
         length = _norms(n)
         return _readonly(n / np.where(length > 0, length, 1.0)[:, None])
 
@@ -257,7 +259,7 @@ class Mesh:
     @cached_property
     def face_areas(self) -> np.ndarray:
         """(F,) float64 face areas, world units squared."""
-        return _readonly(0.5 * _norms(self._face_cross))
+        return _readonly(0.5 * _norms(self.face_cross))
 
     @cached_property
     def vertex_normals(self) -> np.ndarray:
