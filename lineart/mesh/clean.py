@@ -556,7 +556,9 @@ def _orient(
 
 #: Meshes of at least this many faces build their topology in a second thread beside welding
 #: and the face pass, when two threads may run (below, the thread costs more than it saves).
-PARALLEL_FACES = 1 << 17
+#: Measured in side-by-side pairs on 2 cores (bumpy spheres, ms threaded / serial): 20k faces
+#: 5.3 / 5.8, 82k 14.6 / 18.5, 328k 54 / 75.
+PARALLEL_FACES = 1 << 14
 
 
 def _topology_and_components(
