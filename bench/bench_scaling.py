@@ -16,10 +16,12 @@ Reported per size: the median of the per-repeat ratios lineart / floor (the pair
 side by side, so the ratio is steadier than either time), the median times, CPU seconds (user +
 sys from ``wait4``), the median seconds per million faces of each stage, and for the stages that
 scale with the outline rather than the faces (:data:`PER_COUNT`) milliseconds per 1000 candidate
-edges, pieces or pixels drawn, with those counts; the floor's own import time (lineart's ``load`` includes
-``import trimesh``, the bulk of that import), peak RSS (the largest ``ru_maxrss`` of the lineart
-runs, also per million faces), and the **re-render** time: a new camera on a kept ``Renderer``
-(median over four views after a first iso render, in a separate process). Nothing here asserts
+edges, pieces or pixels drawn, with those counts; the floor's own import time beside lineart's
+``import`` of the mesh readers (trimesh, once per process; timed apart from ``load``), peak RSS
+(the largest ``ru_maxrss`` of the lineart runs, also per million faces), the **spread** of each
+per-face figure (its largest over its smallest value across the sizes of the run), and the
+**re-render** time: a new camera on a kept ``Renderer`` (median over four views after a first
+iso render, in a separate process). Nothing here asserts
 a time: it only measures.
 """
 
@@ -161,7 +163,7 @@ def sweep(names: list[str], repeat: int, threads: int | None) -> list[dict[str, 
                 rr_cmd += ["--threads", str(threads)]
             rr = run(rr_cmd)
             views = _json_tail(rr["stdout"]).get("views", []) if rr["returncode"] == 0 else []
-            stages = {s: statistics.median(rep["seconds"].get(s, 0.0) for rep in reports) for s in STAGES}
+            stages = {s: statistics.median(rep["seconds"].get(s, 0.0) for rep in reports) for s in ("import", *STAGES)}
             rows.append(
                 {
                     "mesh": spec.name,
@@ -198,11 +200,14 @@ def sweep(names: list[str], repeat: int, threads: int | None) -> list[dict[str, 
 
 def table(rows: list[dict[str, Any]]) -> str:
     ok = [r for r in rows if r.get("ok")]
-    head = ["", *[f"{r['faces'] / 1e6:.2f}M" for r in ok]]
+    head = ["", *[f"{r['faces'] / 1e6:.2f}M" for r in ok], "max/min"]
     lines = [head]
 
-    def add(label: str, fmt: Any) -> None:
-        lines.append([label, *[fmt(r) for r in ok]])
+    def add(label: str, fmt: Any, value: Any = None) -> None:
+        """A row of ``fmt(r)`` per size; with ``value(r)`` (a per-face figure) also its spread."""
+        values = [value(r) for r in ok] if value is not None else []
+        spread = f"{max(values) / min(values):.2f}" if values and min(values) > 0 else ""
+        lines.append([label, *[fmt(r) for r in ok], spread])
 
     add("floor wall (s, median)", lambda r: f"{r['floor_wall']:.2f}")
     add("lineart wall (s, median)", lambda r: f"{r['lineart_wall']:.2f}")
@@ -210,18 +215,24 @@ def table(rows: list[dict[str, Any]]) -> str:
     add("  the pairs", lambda r: " ".join(f"{x:.2f}" for x in r["ratios"]))
     add("lineart wall per M faces (s)", lambda r: f"{r['lineart_wall'] / (r['faces'] / 1e6):.2f}")
     add("lineart CPU (s)", lambda r: f"{r['lineart_cpu']:.2f}")
+    add("  import of the mesh readers (s, once per process)", lambda r: f"{r['stages'].get('import', 0.0):.3f}")
     for s in STAGES:
-        add(f"  {s} (s per M faces)", lambda r, s=s: f"{r['stages'][s] / (r['faces'] / 1e6):.3f}")
+
+        def per_m(r: dict[str, Any], s: str = s) -> float:
+            return float(r["stages"][s] / (r["faces"] / 1e6))
+
+        add(f"  {s} (s per M faces)", lambda r, f=per_m: f"{f(r):.3f}", per_m)
     add("floor's import of numpy, trimesh, embreex (s)", lambda r: f"{r['floor_steps']['import']:.3f}")
     add("candidate edges", lambda r: f"{r['counts']['candidate_edges']:,}")
     add("pieces", lambda r: f"{r['counts']['pieces']:,}")
     add("drawn length (px)", lambda r: f"{r['counts']['pen_down_px']:,.0f}")
     for s, count in PER_COUNT:
         name = "px drawn" if count == "pen_down_px" else count.replace("_", " ")
-        add(
-            f"  {s} (ms per 1000 {name})",
-            lambda r, s=s, c=count: "-" if not r["counts"][c] else f"{1e6 * r['stages'][s] / r['counts'][c]:.2f}",
-        )
+
+        def per_k(r: dict[str, Any], s: str = s, c: str = count) -> float:
+            return float(1e6 * r["stages"][s] / r["counts"][c]) if r["counts"][c] else 0.0
+
+        add(f"  {s} (ms per 1000 {name})", lambda r, f=per_k: f"{f(r):.2f}" if f(r) else "-", per_k)
     add("re-render, new view (s)", lambda r: "-" if r["rerender"] is None else f"{r['rerender']:.3f}")
     add("  of it classify (s)", lambda r: "-" if r["rerender"] is None else f"{r['rerender_classify']:.3f}")
     add("peak RSS lineart (MiB)", lambda r: f"{r['peak_rss_kb'] / 1024:,.0f}")

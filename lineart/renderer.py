@@ -136,6 +136,10 @@ class Scene:
             self.mesh = source
             self.warnings = [f"{source.name}: {note}" for note in source.report.notes]
         else:
+            import trimesh  # noqa: F401  (timed apart: a fixed cost per process, not per face)
+
+            self.timings["import"] = time.perf_counter() - t
+            t = time.perf_counter()
             self._say("loading mesh")
             raw = read(source, up_axis=up_axis, max_faces=max_faces, drop_nan=drop_nan)
             self.warnings = [f"{raw.name}: {note}" for note in raw.report.notes]

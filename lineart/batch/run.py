@@ -21,7 +21,7 @@ from lineart.core.errors import LineartError, OptionError
 from lineart.recipe import file_digest
 
 #: Per-mesh stages of ``drawing.stats['seconds']``: paid once per loaded mesh, not per view.
-MESH_STAGES = ("load", "clean", "embree_scene", "intersections")
+MESH_STAGES = ("import", "load", "clean", "embree_scene", "intersections")
 #: Where a worker writes its outputs: ``write`` (the worker) or ``stream`` (sent back, the caller writes).
 RESULT_MODES = ("write", "stream")
 
