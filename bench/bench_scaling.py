@@ -21,7 +21,8 @@ edges, pieces or pixels drawn, with those counts; the floor's own import time be
 (the largest ``ru_maxrss`` of the lineart runs, also per million faces), the **spread** of each
 per-face figure (its largest over its smallest value across the sizes of the run), and the
 **re-render** time: a new camera on a kept ``Renderer`` (median over four views after a first
-iso render, in a separate process). Nothing here asserts
+iso render, in a separate process, which then also times the Embree scene built alone, with
+nothing beside it: Embree's own cost per face). Nothing here asserts
 a time: it only measures.
 """
 
@@ -120,7 +121,14 @@ def rerender_worker(path: str, threads: int | None) -> None:
         wall = time.perf_counter() - t
         stages = {k: v for k, v in d.stats["seconds"].items() if k not in r.timings}
         views.append({"view": view, "wall": wall, "stages": stages})
-    print(json.dumps({"views": views}))
+    from lineart.lines.visibility import Occluder
+
+    builds = []  # the Embree scene alone (no overlap, warm process): Embree's own cost per face
+    for _ in range(3):
+        t = time.perf_counter()
+        Occluder(r.mesh)
+        builds.append(time.perf_counter() - t)
+    print(json.dumps({"views": views, "embree_alone": min(builds)}))
 
 
 def _lineart_cmd() -> list[str]:
@@ -162,7 +170,8 @@ def sweep(names: list[str], repeat: int, threads: int | None) -> list[dict[str, 
             if threads:
                 rr_cmd += ["--threads", str(threads)]
             rr = run(rr_cmd)
-            views = _json_tail(rr["stdout"]).get("views", []) if rr["returncode"] == 0 else []
+            rerender = _json_tail(rr["stdout"]) if rr["returncode"] == 0 else {}
+            views = rerender.get("views", [])
             stages = {s: statistics.median(rep["seconds"].get(s, 0.0) for rep in reports) for s in ("import", *STAGES)}
             rows.append(
                 {
@@ -189,6 +198,7 @@ def sweep(names: list[str], repeat: int, threads: int | None) -> list[dict[str, 
                         for k in ("import", "load", "embree_scene")
                     },
                     "rerender": statistics.median(v["wall"] for v in views) if views else None,
+                    "embree_alone": rerender.get("embree_alone"),
                     "rerender_classify": statistics.median(v["stages"].get("classify", 0.0) for v in views)
                     if views
                     else None,
@@ -222,6 +232,12 @@ def table(rows: list[dict[str, Any]]) -> str:
             return float(r["stages"][s] / (r["faces"] / 1e6))
 
         add(f"  {s} (s per M faces)", lambda r, f=per_m: f"{f(r):.3f}", per_m)
+        if s == "embree_scene" and all(r.get("embree_alone") for r in ok):
+
+            def alone(r: dict[str, Any]) -> float:
+                return float(r["embree_alone"] / (r["faces"] / 1e6))
+
+            add("    the same build alone, warm process", lambda r: f"{alone(r):.3f}", alone)
     add("floor's import of numpy, trimesh, embreex (s)", lambda r: f"{r['floor_steps']['import']:.3f}")
     add("candidate edges", lambda r: f"{r['counts']['candidate_edges']:,}")
     add("pieces", lambda r: f"{r['counts']['pieces']:,}")
