@@ -46,7 +46,9 @@ def test_screens_change_nothing(name, monkeypatch):
     mesh = r.mesh
     runs = [(cam, crease, cull) for cam in _cameras(mesh) for crease, cull in ((60.0, True), (30.0, False))]
     screened = [_classified(mesh, cam, r.occluder, crease, cull) for cam, crease, cull in runs]
-    # every edge to the exact tests: no pre-screen of folds, no width bound of bevel probes
+    # every edge to the exact tests: no pre-screen of folds (per face or per edge), no width
+    # bound of bevel probes
+    monkeypatch.setattr(edges_mod, "face_turn", lambda mesh: np.full(mesh.n_faces, np.inf, np.float32))
     monkeypatch.setattr(edges_mod, "_maybe_folds", lambda camera, low, cos, pair: np.ones(len(pair), bool))
     monkeypatch.setattr(edges_mod, "_surely_continuous", lambda *a: np.zeros(len(a[1]), bool))
     monkeypatch.setattr(perceptual_mod, "_maybe_narrow", lambda mesh, camera, edges, st, idx: np.ones(len(idx), bool))
@@ -61,25 +63,33 @@ def test_screens_change_nothing(name, monkeypatch):
     assert folds > 0  # the fold test had something to decide
 
 
-def test_fold_screen_rules_out_most_grazing_edges():
-    """On a finely tessellated smooth surface most grazing edges are decided without rays."""
+def test_fold_screen_rules_out_most_grazing_edges(monkeypatch):
+    """On a finely tessellated smooth surface most grazing edges are decided without rays: the
+    per-face bound leaves few of them as candidates, the per-edge one fewer still."""
     r = lineart.Renderer(str(DATA / "blobby-shuffled.off"))
     cam = r.camera(view="iso", size=(1024, 1024))
-    seen = {}
+    seen: dict[str, list[int]] = {"n": [], "kept": []}
+    screen = edges_mod._maybe_folds
 
     def spy(camera, low, cos, pair):
         out = screen(camera, low, cos, pair)
-        seen["n"], seen["kept"] = len(pair), int(out.sum())
+        seen["n"].append(len(pair))
+        seen["kept"].append(int(out.sum()))
         return out
 
-    screen = edges_mod._maybe_folds
-    edges_mod._maybe_folds = spy
-    try:
-        classify(r.mesh, cam, 60.0)
-    finally:
-        edges_mod._maybe_folds = screen
-    assert seen["n"] > 100
-    assert seen["kept"] < 0.5 * seen["n"]
+    monkeypatch.setattr(edges_mod, "_maybe_folds", spy)
+    screened = classify(r.mesh, cam, 60.0)
+    n_face, kept = sum(seen["n"]), sum(seen["kept"])
+    seen["n"].clear()
+    monkeypatch.setattr(edges_mod, "face_turn", lambda mesh: np.full(mesh.n_faces, np.inf, np.float32))
+    unscreened = classify(r.mesh, cam, 60.0)
+    n_all = sum(seen["n"])  # every grazing fold candidate
+    assert n_all > 500  # 653 measured
+    assert n_face < 0.8 * n_all  # 504
+    assert kept < 0.5 * n_all  # 296
+    assert np.array_equal(screened.edge, unscreened.edge)
+    assert np.array_equal(screened.types, unscreened.types)
+    assert np.array_equal(screened.wedge, unscreened.wedge)
 
 
 def test_kept_renderer_matches_fresh_ones():
@@ -217,3 +227,23 @@ def test_sorted_split_points_are_a_stable_lexsort():
         for want, have in zip((all_c[order], all_l[order], is_split[order]), got):
             assert np.array_equal(want, have)
     assert fallbacks > 10
+
+
+@pytest.mark.parametrize("name", ["pinion.off", "blobby-shuffled.off"])
+def test_face_pass_bounds_are_the_plain_ones(name):
+    """The per-face bounds of the facing pass (every face, in blocks) are bit for bit the plain
+    formula's, and no edge that the per-face screen settles is one _maybe_folds would keep."""
+    r = lineart.Renderer(str(DATA / name))
+    mesh = r.mesh
+    reach = edges_mod.face_reach(mesh)
+    pairs = mesh.edge_pairs
+    for cam in _cameras(mesh):
+        dot, dist, _, code, low = edges_mod._facing_dots(mesh, cam, codes=True)
+        assert np.array_equal(low, edges_mod._face_low_cos(cam, dot, dist, reach), equal_nan=True)
+        sure_face = (code & edges_mod._UNSURE) == 0
+        two = np.flatnonzero(pairs.f1 >= 0)
+        settled = two[sure_face[pairs.f0[two]] & sure_face[pairs.f1[two]]]
+        assert len(settled) > 0
+        pair = np.stack([pairs.f0[settled], pairs.f1[settled]], axis=1)
+        kept = edges_mod._maybe_folds(cam, low.take, pairs.cos[settled], pair)
+        assert not kept.any()

@@ -82,8 +82,8 @@ class EdgeSet:
     * ``wedge`` (K, 2) int64 the two faces that decide the edge (second is -1 for a border);
     * ``front`` (F,) bool per-face front-facing flag for this camera;
     * ``crease_deg`` the crease threshold used, degrees;
-    * ``facing`` (optional) ``(dot (F,), dist (F,))`` of :func:`front_facing`'s test, kept for
-      the later stages' per-face bounds.
+    * ``facing`` (optional) ``(dot (F,), dist (F,), low (F,))``: :func:`front_facing`'s test and
+      :func:`_face_low_cos`'s bounds, kept for the later stages' per-face bounds.
     """
 
     edge: np.ndarray
@@ -91,7 +91,7 @@ class EdgeSet:
     wedge: np.ndarray
     front: np.ndarray
     crease_deg: float
-    facing: tuple[np.ndarray, np.ndarray] | None = None
+    facing: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def __len__(self) -> int:
         return len(self.edge)
@@ -127,11 +127,12 @@ def _spans(n: int, run: Callable[[range], T]) -> list[T]:
 
 def _facing_dots(
     mesh: Mesh, camera: Camera, codes: bool = False
-) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None, np.ndarray | None]:
     """Per face: ``n . (eye - p)`` (``n . -f`` for ortho) and the length of ``eye - p`` (1 for
     ortho), with ``p`` the face's first vertex; with ``codes`` also the front-facing flags (the
-    test of :func:`front_facing`) and the codes of :func:`_face_codes`, computed in the same
-    blocks while they are in cache (else None, None)."""
+    test of :func:`front_facing`), the codes of :func:`_face_codes` and the lower bounds of
+    :func:`_face_low_cos`, computed in the same blocks while they are in cache (else None for
+    those three)."""
     thr = 1e-9 * (mesh.scale if camera.perspective else 1.0)
     if camera.perspective:  # columns cached on the mesh: elementwise passes only, same sums
         nx, ny, nz, px, py, pz = mesh.facing_columns
@@ -140,13 +141,16 @@ def _facing_dots(
         dot, dist = np.empty(n), np.empty(n)
         front = np.empty(n, dtype=bool) if codes else None
         code = np.empty(n, dtype=np.uint8) if codes else None
-        closed = mesh.face_closed
+        low = np.empty(n) if codes else None
+        reach, turn = (face_reach(mesh), face_turn(mesh)) if codes else (None, None)
 
         def run(starts: range) -> None:
             buf = np.empty((4, min(n, BLOCK)))
+            masks = np.empty(min(n, BLOCK), dtype=bool)
             for s in starts:
                 e = min(n, s + BLOCK)
                 vx, vy, vz, t = buf[:, : e - s]
+                mask = masks[: e - s]
                 np.subtract(ex, px[s:e], out=vx)
                 np.subtract(ey, py[s:e], out=vy)
                 np.subtract(ez, pz[s:e], out=vz)
@@ -159,17 +163,20 @@ def _facing_dots(
                 vx += vy
                 vx += vz
                 np.sqrt(vx, out=dist[s:e])
-                if front is not None and code is not None:
-                    _block_codes(np.greater(d, thr, out=front[s:e]), closed[s:e], d, dist[s:e], code[s:e])
+                if front is not None and code is not None and low is not None:
+                    assert reach is not None and turn is not None
+                    fr = np.greater(d, thr, out=front[s:e])
+                    _block_codes(camera, fr, d, dist[s:e], reach[s:e], turn[s:e], low[s:e], code[s:e], vx, vy, mask)
 
         _spans(n, run)
-        return dot, dist, front, code
+        return dot, dist, front, code, low
     dot = np.einsum("ij,j->i", mesh.face_normals, -camera.forward)
     dist = np.ones(len(dot))
     if not codes:
-        return dot, dist, None, None
+        return dot, dist, None, None, None
     front = dot > thr
-    return dot, dist, front, _face_codes(mesh, front, dot, dist)
+    low, code = _face_codes(mesh, camera, front, dot, dist)
+    return dot, dist, front, code, low
 
 
 def front_facing(mesh: Mesh, camera: Camera) -> np.ndarray:
@@ -177,7 +184,7 @@ def front_facing(mesh: Mesh, camera: Camera) -> np.ndarray:
 
     Exactly edge-on faces count as back-facing. ``eps`` is relative: ``1e-9`` of the scene
     diagonal (perspective) or ``1e-9`` (unit vectors, orthographic)."""
-    dot, _, _, _ = _facing_dots(mesh, camera)
+    dot = _facing_dots(mesh, camera)[0]
     return dot > 1e-9 * (mesh.scale if camera.perspective else 1.0)
 
 
@@ -236,13 +243,15 @@ def _wedge_pairs(mesh: Mesh, camera: Camera, edge_ids: np.ndarray) -> tuple[np.n
 class _Statics:
     """View-independent per-edge data of a mesh for classification (cached per mesh).
 
-    ``flags`` (E,) uint8: :data:`_CONSISTENT` (two faces wound consistently), :data:`_FLIPPED`
-    (two faces wound inconsistently), shifted left by 6 (the high bits of the edge table's key);
-    ``types`` (E,) uint8 the view-independent type bits at the crease angle (``BORDER``,
-    ``CREASE``, ``MATERIAL``, and ``NON_MANIFOLD`` for edges of 3+ faces, whose types each view
-    decides): an edge with any is a candidate from every camera; ``nonman`` (M,) int64 the
-    non-manifold edges; ``reach`` (F,) float32 the longest edge of each face, rounded up. One
-    byte per edge depends on the crease angle."""
+    ``flags`` (E,) uint8: :data:`_CONSISTENT` (two faces wound consistently, one of them on a
+    closed component), :data:`_FLIPPED` (two faces wound inconsistently) or :data:`_OPEN` (two
+    faces wound consistently, neither on a closed component: seen from either side), shifted
+    left by 6 (the high bits of the edge table's key); ``types`` (E,) uint8 the
+    view-independent type bits at the crease angle (``BORDER``, ``CREASE``, ``MATERIAL``, and
+    ``NON_MANIFOLD`` for edges of 3+ faces, whose types each view decides): an edge with any
+    is a candidate from every camera; ``nonman`` (M,) int64 the non-manifold edges; ``reach``
+    (F,) float32 the longest edge of each face, rounded up. One byte per edge depends on the
+    crease angle."""
 
     flags: np.ndarray
     types: np.ndarray
@@ -250,10 +259,9 @@ class _Statics:
     reach: np.ndarray
 
 
-_CONSISTENT = np.uint8(1)
-_FLIPPED = np.uint8(2)
-#: Per-face code bits of one view (see :func:`classify`).
-_FRONT, _SEEN, _GRAZING = np.uint8(1), np.uint8(2), np.uint8(4)
+_CONSISTENT, _FLIPPED, _OPEN = np.uint8(1), np.uint8(2), np.uint8(3)
+#: Per-face code bits of one view (see :func:`_face_codes`).
+_FRONT, _GRAZING, _UNSURE = np.uint8(1), np.uint8(2), np.uint8(4)
 
 
 def _face_reach(mesh: Mesh) -> np.ndarray:
@@ -288,6 +296,32 @@ def face_reach(mesh: Mesh) -> np.ndarray:
     return cached(mesh, "face_reach", lambda: _face_reach(mesh))
 
 
+def _face_turn(mesh: Mesh) -> np.ndarray:
+    """(F,) float32: per face, the largest ``sin`` of :func:`_maybe_folds` (``sqrt(1 - cos^2) +
+    1e-7``, the same operations) over its three edges, rounded up."""
+    cos = mesh.edge_pairs.cos
+    sin = np.sqrt(np.maximum(0.0, 1.0 - cos * cos)) + 1e-7
+    s32 = sin.astype(np.float32)
+    s32 = np.where(s32 < sin, np.nextafter(s32, np.float32(np.inf)), s32)
+    fe = mesh.face_edges
+    out = np.empty(len(fe), dtype=np.float32)
+    for s in range(0, len(fe), BLOCK):
+        f = fe[s : s + BLOCK]
+        t = np.take(s32, f[:, 0])
+        np.maximum(t, np.take(s32, f[:, 1]), out=t)
+        np.maximum(t, np.take(s32, f[:, 2]), out=out[s : s + BLOCK])
+    return out
+
+
+def face_turn(mesh: Mesh) -> np.ndarray:
+    """(F,) float32 (cached per mesh): an upper bound of how much the normal turns (the sine of
+    the angle between the two normals, as :func:`_maybe_folds` rounds it) across any edge of each
+    face."""
+    from lineart.mesh.cache import cached
+
+    return cached(mesh, "face_turn", lambda: _face_turn(mesh))
+
+
 def _statics(mesh: Mesh, crease_deg: float) -> _Statics:
     from lineart.mesh.cache import cached
 
@@ -298,9 +332,14 @@ def _statics(mesh: Mesh, crease_deg: float) -> _Statics:
         return mask.view(np.uint8) * np.uint8(value)
 
     def flags() -> tuple[np.ndarray, np.ndarray]:
-        two = (pairs.f1 >= 0).view(np.uint8)
-        # two faces: 1 wound consistently, 2 not; else 0 (in bits 6-7, for the edge table)
+        has2 = pairs.f1 >= 0
+        two = has2.view(np.uint8)
+        # two faces: 1 wound consistently, 2 not, 3 consistently with both faces on open
+        # components; else 0 (in bits 6-7, for the edge table)
         flags = two * (np.uint8(2) - pairs.consistent.view(np.uint8))
+        opened = ~mesh.face_closed
+        both_open = has2 & pairs.consistent & np.take(opened, pairs.f0) & np.take(opened, np.maximum(pairs.f1, 0))
+        flags += both_open.view(np.uint8) * np.uint8(2)
         return flags << np.uint8(6), np.flatnonzero(val >= 3)
 
     def types() -> np.ndarray:
@@ -329,18 +368,18 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
     """
     st = _statics(mesh, crease_deg)
     pairs = mesh.edge_pairs
-    dot, dist, front, code = _facing_dots(mesh, camera, codes=True)
-    assert front is not None and code is not None
+    dot, dist, front, code, lows = _facing_dots(mesh, camera, codes=True)
+    assert front is not None and code is not None and lows is not None
     cand, sil, maybe_fold = _edge_pass(pairs.f0, pairs.f1, st, code)
     f0, f1 = pairs.f0, pairs.f1
     types = st.types[cand]  # non-manifold edges: decided below
     types |= sil * np.uint8(EdgeType.SILHOUETTE)
-    wedge = np.stack([f0[cand], f1[cand]], axis=1)
+    wedge = np.stack([np.take(f0, cand), np.take(f1, cand)], axis=1)
     mf = np.flatnonzero(maybe_fold)
     if len(mf):
 
         def low(f: np.ndarray) -> np.ndarray:  # at the faces asked for only
-            return _face_low_cos(camera, np.take(dot, f), np.take(dist, f), np.take(st.reach, f))
+            return np.take(lows, f)
 
         mf = mf[_split(lambda r: _maybe_folds(camera, low, pairs.cos[cand[mf[r]]], wedge[mf[r]]), len(mf))]
     if len(mf):
@@ -366,7 +405,7 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
         wedge=wedge[keep],
         front=front,
         crease_deg=float(crease_deg),
-        facing=(dot, dist),
+        facing=(dot, dist, lows),
     )
 
 
@@ -380,30 +419,83 @@ def _split(fn: Callable[[slice], np.ndarray], n: int) -> np.ndarray:
     return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
 
-def _face_codes(mesh: Mesh, front: np.ndarray, dot: np.ndarray, dist: np.ndarray) -> np.ndarray:
-    """(F,) uint8 per face: ``_FRONT`` front-facing, ``_SEEN`` seen (front, or any side of an
-    open surface, seen from behind), ``_GRAZING`` seen more obliquely than
-    :data:`FOLD_GRAZING_COS` (folds need a grazing face). In blocks of :data:`BLOCK` faces."""
+def _face_codes(
+    mesh: Mesh, camera: Camera, front: np.ndarray, dot: np.ndarray, dist: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(low (F,) float64, code (F,) uint8)`` per face: :func:`_face_low_cos`'s lower bound, and
+    the code bits ``_FRONT`` front-facing, ``_GRAZING`` seen more obliquely than
+    :data:`FOLD_GRAZING_COS` (folds need a grazing face) and ``_UNSURE`` the face's fold bound
+    is not met (see :func:`_block_codes`). In blocks of :data:`BLOCK` faces."""
     n = len(front)
     code = np.empty(n, dtype=np.uint8)
-    closed = mesh.face_closed
+    low = np.empty(n)
+    reach, turn = face_reach(mesh), face_turn(mesh)
 
     def run(starts: range) -> None:
+        buf = np.empty((2, min(n, BLOCK)))
+        masks = np.empty(min(n, BLOCK), dtype=bool)
         for s in starts:
             e = min(n, s + BLOCK)
-            _block_codes(front[s:e], closed[s:e], dot[s:e], dist[s:e], code[s:e])
+            a, b = buf[:, : e - s]
+            per_face = (front[s:e], dot[s:e], dist[s:e], reach[s:e], turn[s:e], low[s:e], code[s:e])
+            _block_codes(camera, *per_face, a, b, masks[: e - s])
 
     _spans(n, run)
-    return code
+    return low, code
 
 
-def _block_codes(fr: np.ndarray, closed: np.ndarray, dot: np.ndarray, dist: np.ndarray, c: np.ndarray) -> None:
-    """:func:`_face_codes` of one block of faces, into ``c``."""
-    seen = fr | ~closed
-    np.left_shift(seen.view(np.uint8), 1, out=c)
-    c |= fr.view(np.uint8)
-    seen &= np.abs(dot) < FOLD_GRAZING_COS * dist
-    c |= seen.view(np.uint8) << 2
+def _block_codes(
+    camera: Camera,
+    fr: np.ndarray,
+    dot: np.ndarray,
+    dist: np.ndarray,
+    reach: np.ndarray,
+    turn: np.ndarray,
+    low: np.ndarray,
+    c: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+    m: np.ndarray,
+) -> None:
+    """:func:`_face_codes` of one block of faces, into ``low`` and ``c`` (``a``, ``b``: float64
+    buffers, ``m``: a bool buffer, all of the block's length). ``low`` is
+    :func:`_face_low_cos`'s bound in the same floating-point operations.
+
+    ``_UNSURE`` is clear where the face's own bound of :func:`_maybe_folds` is met with ``low``
+    on both sides: ``low > delta`` and ``6 low (low - delta) >= turn`` (the face's
+    :func:`face_turn`). An edge between two such faces is surely no fold: with ``low0 >= low1``
+    (say), ``6 low1 (low0 - delta) >= 6 low1 (low1 - delta) >= turn1 >= sin``, which is
+    :func:`_maybe_folds`'s test in the same floating-point operations (rounding is monotone),
+    so it never reaches that test."""
+    u8 = np.uint8
+    np.abs(dot, out=a)
+    np.multiply(dist, FOLD_GRAZING_COS, out=b)
+    grazing = np.less(a, b, out=m)
+    np.left_shift(grazing.view(u8), 1, out=c)
+    c |= fr.view(u8)
+    a /= dist  # the cosine |dot| / dist
+    if camera.perspective:
+        np.copyto(b, reach)  # the reach in float64
+        with np.errstate(divide="ignore", invalid="ignore"):
+            far = np.greater(dist, np.multiply(b, 2.0, out=low), out=m)
+            np.subtract(dist, b, out=low)
+            np.divide(b, low, out=low)  # eps = reach / (dist - reach)
+        if not far.all():
+            low[~far] = np.inf
+        np.subtract(a, low, out=low)
+    else:
+        np.subtract(a, 0.0, out=low)
+    low -= 1e-12
+    delta = 0.5 / camera.scale if camera.perspective else 0.0
+    with np.errstate(invalid="ignore"):
+        np.subtract(low, delta, out=a)
+        np.multiply(low, FOLD_FOOTPRINTS, out=b)
+        b *= a  # (6 low) (low - delta), as _maybe_folds rounds it
+        sure = np.greater_equal(b, turn, out=m)
+        sure &= low > delta
+    unsure = np.invert(sure, out=sure).view(u8)
+    np.left_shift(unsure, 2, out=unsure)
+    c |= unsure
 
 
 def _edge_table() -> np.ndarray:
@@ -411,11 +503,14 @@ def _edge_table() -> np.ndarray:
     edge's winding flags): bit 0 silhouette, bit 1 fold candidate (see :func:`_edge_pass`)."""
     k = np.arange(256, dtype=np.uint8)
     c0, c1, flags = k & 7, (k >> 3) & 7, k >> 6
+    consistent = ((flags == _CONSISTENT) | (flags == _OPEN)).view(np.uint8)
+    flipped = (flags == _FLIPPED).view(np.uint8)
     differ = (c0 ^ c1) & _FRONT
     same = differ ^ _FRONT
-    sil = ((flags & _CONSISTENT) & differ) | ((flags >> 1) & same)
-    both = c0 & c1
-    mf = (flags & _CONSISTENT) & same & (both >> 1) & ((c0 | c1) >> 2)
+    sil = (consistent & differ) | (flipped & same)
+    seen = (c0 & _FRONT) | (flags == _OPEN).view(np.uint8)  # both faces, as they face alike
+    either = c0 | c1
+    mf = consistent & same & seen & (either >> 1) & (either >> 2) & np.uint8(1)
     return (sil | (mf << 1)).astype(np.uint8)
 
 
@@ -459,21 +554,16 @@ def _face_low_cos(camera: Camera, dot: np.ndarray, dist: np.ndarray, reach: np.n
     and ``reach`` (N,) are given): ``|dot| / dist - eps - 1e-12``
     with ``eps = reach / (dist - reach)`` (the most the unit view vector turns between two
     points of the face; infinite within two face lengths of the eye; 0 for orthographic views,
-    whose view vector is one), the 1e-12 for rounding. In blocks of :data:`BLOCK` faces."""
-    n = len(dot)
-    out = np.empty(n)
-    for s in range(0, n, BLOCK):
-        e = min(n, s + BLOCK)
-        d = dist[s:e]
-        c = np.abs(dot[s:e]) / d
-        if camera.perspective:
-            r = reach[s:e].astype(np.float64)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                eps = np.where(d > 2.0 * r, r / (d - r), np.inf)
-        else:
-            eps = np.zeros(e - s)
-        np.subtract(c - eps, 1e-12, out=out[s:e])
-    return out
+    whose view vector is one), the 1e-12 for rounding. :func:`classify` computes it for every
+    face in :func:`_block_codes` (the same operations); this is its plain form."""
+    c = np.abs(dot) / dist
+    if camera.perspective:
+        r = reach.astype(np.float64)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            eps = np.where(dist > 2.0 * r, r / (dist - r), np.inf)
+    else:
+        eps = np.zeros(len(dot))
+    return c - eps - 1e-12
 
 
 def _maybe_folds(

@@ -389,20 +389,16 @@ def _maybe_narrow(mesh: Mesh, camera: Camera, edges: EdgeSet, st: _BevelStatics,
             return np.ones(len(idx), dtype=bool)
     from lineart.lines.edges import face_reach
 
-    dot, dist = edges.facing
+    _, dist, low = edges.facing  # low: (c - eps) - 1e-12 per face (lineart.lines.edges._face_low_cos)
     reach = face_reach(mesh)
     wide = np.ones(len(idx), dtype=bool)
-    for k, f in enumerate((st.f0[idx], st.f1[idx])):
-        d = dist[f]
-        c = np.abs(dot[f]) / d
+    for k, f in enumerate((np.take(st.f0, idx), np.take(st.f1, idx))):
         h = st.height[k, idx].astype(np.float64)
         if camera.perspective:
-            r = reach[f].astype(np.float64)
             with np.errstate(divide="ignore", invalid="ignore"):
-                eps = np.where(d > 2.0 * r, r / (d - r), np.inf)
-                width = camera.scale * h * (c - eps - 1e-12) / (d + r)
+                width = camera.scale * h * np.take(low, f) / (np.take(dist, f) + np.take(reach, f))
         else:
-            width = camera.scale * h * (c - 1e-12)
+            width = camera.scale * h * np.take(low, f)
         wide &= width > 0.5 + 1e-6
     return ~wide
 
