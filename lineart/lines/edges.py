@@ -298,18 +298,27 @@ def face_reach(mesh: Mesh) -> np.ndarray:
 
 def _face_turn(mesh: Mesh) -> np.ndarray:
     """(F,) float32: per face, the largest ``sin`` of :func:`_maybe_folds` (``sqrt(1 - cos^2) +
-    1e-7``, the same operations) over its three edges, rounded up."""
+    1e-7``, the same operations) over its three edges, plus 1e-7 and rounded to float32 (the
+    margin is more than half a float32 step of any such ``sin``, so the result is never below
+    it). In blocks: edges, then faces."""
     cos = mesh.edge_pairs.cos
-    sin = np.sqrt(np.maximum(0.0, 1.0 - cos * cos)) + 1e-7
-    s32 = sin.astype(np.float32)
-    s32 = np.where(s32 < sin, np.nextafter(s32, np.float32(np.inf)), s32)
+    sin = np.empty(len(cos), dtype=np.float32)
+    for s in range(0, len(cos), BLOCK):
+        c = cos[s : s + BLOCK]
+        t = np.multiply(c, c)
+        np.subtract(1.0, t, out=t)
+        np.maximum(t, 0.0, out=t)
+        np.sqrt(t, out=t)
+        t += 1e-7  # the sin of _maybe_folds
+        t += 1e-7  # > half a float32 step below 1.0000002: the float32 below is never smaller
+        sin[s : s + BLOCK] = t
     fe = mesh.face_edges
     out = np.empty(len(fe), dtype=np.float32)
     for s in range(0, len(fe), BLOCK):
         f = fe[s : s + BLOCK]
-        t = np.take(s32, f[:, 0])
-        np.maximum(t, np.take(s32, f[:, 1]), out=t)
-        np.maximum(t, np.take(s32, f[:, 2]), out=out[s : s + BLOCK])
+        t32 = np.take(sin, f[:, 0])
+        np.maximum(t32, np.take(sin, f[:, 1]), out=t32)
+        np.maximum(t32, np.take(sin, f[:, 2]), out=out[s : s + BLOCK])
     return out
 
 
@@ -337,9 +346,11 @@ def _statics(mesh: Mesh, crease_deg: float) -> _Statics:
         # two faces: 1 wound consistently, 2 not, 3 consistently with both faces on open
         # components; else 0 (in bits 6-7, for the edge table)
         flags = two * (np.uint8(2) - pairs.consistent.view(np.uint8))
-        opened = ~mesh.face_closed
-        both_open = has2 & pairs.consistent & np.take(opened, pairs.f0) & np.take(opened, np.maximum(pairs.f1, 0))
-        flags += both_open.view(np.uint8) * np.uint8(2)
+        closed = mesh.face_closed
+        if not closed.all():  # some open components: their consistent edges are seen from both sides
+            opened = ~closed
+            both = has2 & pairs.consistent & np.take(opened, pairs.f0) & np.take(opened, np.maximum(pairs.f1, 0))
+            flags += both.view(np.uint8) * np.uint8(2)
         return flags << np.uint8(6), np.flatnonzero(val >= 3)
 
     def types() -> np.ndarray:
@@ -622,9 +633,10 @@ def _surely_continuous(
 
 def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -> np.ndarray:
     """(N,) bool: edges between two faces seen from one side whose image shows a depth jump
-    (see module docstring)."""
+    (see module docstring). Points and rays of one kind go through the camera in one call
+    (every row on its own, as in separate calls)."""
     normals = mesh.face_normals
-    e = mesh.edges[edge_ids]
+    e = np.take(mesh.edges, edge_ids, axis=0)
     a, b = np.take(mesh.vertices, e[:, 0], axis=0), np.take(mesh.vertices, e[:, 1], axis=0)
     mid = 0.5 * (a + b)
     view = camera.view_vectors(mid)
@@ -633,40 +645,42 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
     c1 = np.abs(np.einsum("ij,ij->i", np.take(normals, pair[:, 1], axis=0), vn))
     out = np.zeros(len(edge_ids), dtype=bool)
     maybe = np.minimum(c0, c1) < FOLD_GRAZING_COS
-    maybe &= ~_surely_continuous(camera, b - a, vn, c0, c1, mesh.edge_pairs.cos[edge_ids])
+    maybe &= ~_surely_continuous(camera, b - a, vn, c0, c1, np.take(mesh.edge_pairs.cos, edge_ids))
     idx = np.flatnonzero(maybe)
-    if len(idx) == 0:
+    n = len(idx)
+    if n == 0:
         return out
-    e, a, b, mid, f = e[idx], a[idx], b[idx], mid[idx], pair[idx]
-    pa, _ = camera.project(a)
-    pb, _ = camera.project(b)
-    pm, dm = camera.project(mid)
-    ok = (dm > 0) & np.isfinite(pa).all(1) & np.isfinite(pb).all(1)
+    e, f = np.take(e, idx, axis=0), np.take(pair, idx, axis=0)
+    mid = np.take(mid, idx, axis=0)
+    # the side of the image line each face lies on: its third vertex, projected
+    fv = np.take(mesh.faces, f[:, 0], axis=0)
+    third = np.where((fv != e[:, 0:1]) & (fv != e[:, 1:2]), fv, -1).max(axis=1)
+    ends = [np.take(a, idx, axis=0), np.take(b, idx, axis=0)]
+    pxs, depth = camera.project(np.concatenate([*ends, mid, np.take(mesh.vertices, third, axis=0)]))
+    pa, pb, pm, p3 = pxs[:n], pxs[n : 2 * n], pxs[2 * n : 3 * n], pxs[3 * n :]
+    ok = (depth[2 * n : 3 * n] > 0) & np.isfinite(pa).all(1) & np.isfinite(pb).all(1)
     t = pb - pa
     t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-300)
     nrm = np.stack([-t[:, 1], t[:, 0]], axis=1)
-    # the side of the image line each face lies on: its third vertex, projected
-    fv = mesh.faces[f[:, 0]]
-    third = np.where((fv != e[:, 0:1]) & (fv != e[:, 1:2]), fv, -1).max(axis=1)
-    p3, _ = camera.project(np.take(mesh.vertices, third, axis=0))
     side = np.sign(((p3 - pm) * nrm).sum(1))
     side = np.where(side == 0, 1.0, side)
-    o0, d0 = camera.pixel_rays(pm + 0.5 * side[:, None] * nrm)  # ray on face 0's side
-    o1, d1 = camera.pixel_rays(pm - 0.5 * side[:, None] * nrm)  # ray on face 1's side
+    off = 0.5 * side[:, None] * nrm
+    o, d = camera.pixel_rays(np.concatenate([pm + off, pm - off]))  # rays on face 0's, face 1's side
+    o0, d0, o1, d1 = o[:n], d[:n], o[n:], d[n:]
     n0, n1 = np.take(normals, f[:, 0], axis=0), np.take(normals, f[:, 1], axis=0)
 
-    def hit(o: np.ndarray, d: np.ndarray, n: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def along(o: np.ndarray, d: np.ndarray, n: np.ndarray, q: np.ndarray) -> np.ndarray:
         den = np.einsum("ij,ij->i", n, d)
         with np.errstate(divide="ignore", invalid="ignore"):
-            s = np.einsum("ij,ij->i", n, q - o) / den
-            return s, o + s[:, None] * d
+            return np.einsum("ij,ij->i", n, q - o) / den
 
-    s0, h0 = hit(o0, d0, n0, mid)
-    s1, h1 = hit(o1, d1, n1, mid)
-    foot0 = np.asarray(camera.footprint(np.abs(camera.camera_coords(h0)[:, 2])))
-    foot1 = np.asarray(camera.footprint(np.abs(camera.camera_coords(h1)[:, 2])))
-    x0, _ = hit(o1, d1, n0, mid)  # face 0's plane along ray 1
-    x1, _ = hit(o0, d0, n1, mid)
+    s0, s1 = along(o0, d0, n0, mid), along(o1, d1, n1, mid)
+    with np.errstate(invalid="ignore"):
+        hits = np.concatenate([o0 + s0[:, None] * d0, o1 + s1[:, None] * d1])
+    foot = np.asarray(camera.footprint(np.abs(camera.camera_coords(hits)[:, 2])))
+    foot0, foot1 = foot[:n], foot[n:]
+    x0 = along(o1, d1, n0, mid)  # face 0's plane along ray 1
+    x1 = along(o0, d0, n1, mid)
     with np.errstate(invalid="ignore"):
         cont = (np.abs(x0 - s1) <= FOLD_FOOTPRINTS * foot1) | (np.abs(x1 - s0) <= FOLD_FOOTPRINTS * foot0)
     valid = ok & np.isfinite(s0) & np.isfinite(s1) & (s0 > 0) & (s1 > 0)

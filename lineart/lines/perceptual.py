@@ -416,26 +416,27 @@ def _bevel_tests(
     decided on its own: ``(edges (n,) probed, is_bevel (n,), is_fold (n,))``."""
     pairs = mesh.edge_pairs
     keep = _maybe_narrow(mesh, camera, edges, st, idx)
-    cand = st.edge[idx[keep]]
-    e = mesh.edges[cand]
-    a, b = np.take(mesh.vertices, e[:, 0], axis=0), np.take(mesh.vertices, e[:, 1], axis=0)
-    pa, za = camera.project(a)
-    pb, zb = camera.project(b)
+    cand = np.take(st.edge, idx[keep])
+    ev = np.take(mesh.edges, cand, axis=0)
+    m = len(cand)
+    # the edge's ends and the third vertex of each face, projected in one call (row by row)
+    corners = [ev[:, 0], ev[:, 1]]
+    for f in (np.take(pairs.f0, cand), np.take(pairs.f1, cand)):
+        fv = np.take(mesh.faces, f, axis=0)
+        corners.append(np.where((fv != ev[:, 0:1]) & (fv != ev[:, 1:2]), fv, -1).max(axis=1))
+    pxs, z = camera.project(np.take(mesh.vertices, np.concatenate(corners), axis=0))
+    pa, pb, za, zb = pxs[:m], pxs[m : 2 * m], z[:m], z[m : 2 * m]
     ok = (za > 0) & (zb > 0) & np.isfinite(pa).all(1) & np.isfinite(pb).all(1)
     mid = 0.5 * (pa + pb)
     inside = ok & (mid[:, 0] >= 0) & (mid[:, 0] <= camera.width) & (mid[:, 1] >= 0) & (mid[:, 1] <= camera.height)
     cand, pa, pb, mid = cand[inside], pa[inside], pb[inside], mid[inside]
     # the probes land beyond the edge's own faces only where one of them is less than half a
     # pixel wide across the edge: only such edges can show more than their own turn
-    f0, f1 = pairs.f0[cand], pairs.f1[cand]
-    ev = mesh.edges[cand]
     seg = pb - pa
     seg_len = np.maximum(np.linalg.norm(seg, axis=1), 1e-300)
     narrow = np.zeros(len(cand), dtype=bool)
-    for f in (f0, f1):
-        fv = mesh.faces[f]
-        third = np.where((fv != ev[:, 0:1]) & (fv != ev[:, 1:2]), fv, -1).max(axis=1)
-        p3, _ = camera.project(np.take(mesh.vertices, third, axis=0))
+    for k in (2, 3):
+        p3 = pxs[k * m : (k + 1) * m][inside]
         width = np.abs(seg[:, 0] * (p3[:, 1] - pa[:, 1]) - seg[:, 1] * (p3[:, 0] - pa[:, 0])) / seg_len
         narrow |= width < 0.5
     cand, pa, pb, mid = cand[narrow], pa[narrow], pb[narrow], mid[narrow]
