@@ -349,22 +349,27 @@ def _bevel_statics(mesh: Mesh, crease_deg: float) -> _BevelStatics:
         cos_min = np.cos(np.radians(BEVEL_MIN_DEG))
         cos_crease = np.cos(np.radians(crease_deg))
         edge = np.flatnonzero((pairs.f1 >= 0) & (pairs.cos < cos_min) & (pairs.cos > cos_crease + 1e-12))
-        f0, f1 = pairs.f0[edge], pairs.f1[edge]
-        ev = mesh.edges[edge]
+        f0, f1 = np.take(pairs.f0, edge), np.take(pairs.f1, edge)
+        ev = np.take(mesh.edges, edge, axis=0)
         V = mesh.vertices
         t = np.take(V, ev[:, 1], axis=0) - np.take(V, ev[:, 0], axis=0)
         tl = np.sqrt(np.einsum("ij,ij->i", t, t))
         # a face's height over one of its edges: twice its area (the norm of its cross product,
         # which the mesh keeps for its normals: 2 * face_areas exactly) over the edge's length
         cross = mesh.face_cross
-        height = np.empty((2, len(edge)), dtype=np.float32)
-        for k, f in enumerate((f0, f1)):
-            c = np.take(cross, f, axis=0)
-            area2 = np.sqrt(c[:, 0] * c[:, 0] + c[:, 1] * c[:, 1] + c[:, 2] * c[:, 2])
-            with np.errstate(divide="ignore", invalid="ignore"):
-                h = area2 / tl * (1.0 - 1e-9)
-            h32 = np.nan_to_num(h, nan=0.0, posinf=0.0).astype(np.float32)  # no length: no bound
-            height[k] = np.nextafter(h32, np.float32(0.0))
+
+        def area2(c: np.ndarray) -> np.ndarray:
+            return np.sqrt(c[:, 0] * c[:, 0] + c[:, 1] * c[:, 1] + c[:, 2] * c[:, 2])
+
+        faces = np.stack([f0, f1])
+        if 2 * len(edge) > len(cross):  # most faces are asked for: every face's norm, once
+            a2 = np.take(area2(cross), faces)
+        else:
+            a2 = area2(np.take(cross, faces.reshape(-1), axis=0)).reshape(2, -1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            h = a2 / tl * (1.0 - 1e-9)
+        h32 = np.nan_to_num(h, nan=0.0, posinf=0.0).astype(np.float32)  # no length: no bound
+        height = np.nextafter(h32, np.float32(0.0))
         return _BevelStatics(edge, f0, f1, height)
 
     return cached(mesh, ("bevels", float(crease_deg)), make)
