@@ -82,3 +82,14 @@ def test_sub_pixel_piece_follows_the_piece_it_continues(box_scene):
     speck.nodes[0, 0] = vis.nodes[0, 1]
     out = perceptible(r.mesh, cam, r.occluder, Pieces.concatenate([speck, vis]), 60.0)
     assert _has_speck(out)
+
+
+def test_unique_pixels_is_numpys_unique():
+    from lineart.lines.perceptual import _unique_pixels
+
+    rng = np.random.default_rng(5)
+    for n_pixels, n in ((1, 5), (640 * 480, 0), (640 * 480, 3000), (100, 5000), (1 << 26, 40)):
+        flat = rng.integers(0, n_pixels, n)
+        want_u, want_i = np.unique(flat, return_inverse=True)
+        got_u, got_i = _unique_pixels(flat, n_pixels)
+        assert np.array_equal(got_u, want_u) and np.array_equal(got_i, want_i)

@@ -56,11 +56,15 @@ def _pair_line(
     i = np.flatnonzero(both)
     if len(i) == 0:
         return line
+    m = len(i)
+    ga, gb = np.take(fa, i), np.take(fb, i)
+    pa, pb, da, db = (np.take(x, i, axis=0) for x in (pa, pb, da, db))
     N = mesh.face_normals
-    na, nb = np.take(N, fa[i], axis=0), np.take(N, fb[i], axis=0)
+    na, nb = np.take(N, ga, axis=0), np.take(N, gb, axis=0)
     V = mesh.vertices
-    qa = np.take(V, mesh.faces[fa[i], 0], axis=0)
-    qb = np.take(V, mesh.faces[fb[i], 0], axis=0)
+    first = np.take(mesh.faces, np.concatenate([ga, gb]), axis=0)[:, 0]
+    q = np.take(V, first, axis=0)
+    qa, qb = q[:m], q[m:]
 
     def plane_gap(n_plane: np.ndarray, q_plane: np.ndarray, p_hit: np.ndarray, d_ray: np.ndarray) -> np.ndarray:
         # distance along ray (through p_hit, direction d_ray) from the hit to the other plane
@@ -70,20 +74,19 @@ def _pair_line(
             t = num / den
         return np.where(np.abs(den) > 1e-12, np.abs(t), np.inf)
 
-    depth_a = np.abs(camera.camera_coords(pa[i])[:, 2])
-    depth_b = np.abs(camera.camera_coords(pb[i])[:, 2])
-    foot_a = np.asarray(camera.footprint(depth_a), dtype=np.float64)
-    foot_b = np.asarray(camera.footprint(depth_b), dtype=np.float64)
-    cont = (plane_gap(na, qa, pb[i], db[i]) <= DEPTH_JUMP_FOOTPRINTS * foot_b) | (
-        plane_gap(nb, qb, pa[i], da[i]) <= DEPTH_JUMP_FOOTPRINTS * foot_a
+    depth = np.abs(camera.camera_coords(np.concatenate([pa, pb]))[:, 2])  # row by row, one call
+    foot = np.asarray(camera.footprint(depth), dtype=np.float64)
+    foot_a, foot_b = foot[:m], foot[m:]
+    cont = (plane_gap(na, qa, pb, db) <= DEPTH_JUMP_FOOTPRINTS * foot_b) | (
+        plane_gap(nb, qb, pa, da) <= DEPTH_JUMP_FOOTPRINTS * foot_a
     )
     # two-sided normals, turned towards the viewer
-    sa = np.where(np.einsum("ij,ij->i", na, da[i]) > 0, -1.0, 1.0)
-    sb = np.where(np.einsum("ij,ij->i", nb, db[i]) > 0, -1.0, 1.0)
+    sa = np.where(np.einsum("ij,ij->i", na, da) > 0, -1.0, 1.0)
+    sb = np.where(np.einsum("ij,ij->i", nb, db) > 0, -1.0, 1.0)
     cos2 = np.einsum("ij,ij->i", na * sa[:, None], nb * sb[:, None])
     crease = cos2 <= cos_crease + 1e-12
     mat = mesh.face_material
-    diff_mat = mat[fa[i]] != mat[fb[i]]
+    diff_mat = np.take(mat, ga) != np.take(mat, gb)
     cos_cop = np.cos(np.radians(COPLANAR_DEG))
     coplanar = cos2 >= cos_cop
     # touching parts share vertex positions, not vertex indices: compare positions (only where
@@ -91,8 +94,8 @@ def _pair_line(
     copies = diff_mat & coplanar
     j = np.flatnonzero(copies)
     if len(j):
-        pa3 = V[mesh.faces[fa[i[j]]]]
-        pb3 = V[mesh.faces[fb[i[j]]]]
+        pa3 = V[mesh.faces[ga[j]]]
+        pb3 = V[mesh.faces[gb[j]]]
         gap = np.abs(pa3[:, :, None, :] - pb3[:, None, :, :]).max(axis=-1)
         copies[j] = ~(gap <= 1e-7 * mesh.scale).any(axis=(1, 2))
     back_to_back = np.einsum("ij,ij->i", na, nb) <= -cos_cop
@@ -271,7 +274,7 @@ def perceptible(
     inside = (pa >= 0).all(1) & (pb >= 0).all(1) & (pa[:, 0] < W) & (pb[:, 0] < W) & (pa[:, 1] < H) & (pb[:, 1] < H)
     sp, pa, pb, tt = sp[inside], pa[inside], pb[inside], tt[inside]
     flat = np.concatenate([pa[:, 1] * W + pa[:, 0], pb[:, 1] * W + pb[:, 0]])
-    upix, inv = np.unique(flat, return_inverse=True)
+    upix, inv = _unique_pixels(flat, W * H)
     centres = np.stack([upix % W + 0.5, upix // W + 0.5], axis=1).astype(np.float64)
     o, d = camera.pixel_rays(centres)
     far = np.full(len(o), 1e3 * mesh.scale + float(np.linalg.norm(camera.eye - occluder.centre)))
@@ -296,6 +299,19 @@ def perceptible(
     if none.any():
         keep = _follow_neighbours(keep, none, owner, strokes.nodes[vis])
     return _rebuild(strokes, vis, owner, mu0, mu1, keep, camera, world, node_base)
+
+
+def _unique_pixels(flat: np.ndarray, n_pixels: int) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(flat, return_inverse=True)`` of pixel indices ``flat`` (N,) in ``[0, n_pixels)``:
+    through a table over the image (no sort) unless the image is far larger than the list."""
+    if n_pixels > 16 * len(flat) + (1 << 20):
+        return np.unique(flat, return_inverse=True)
+    seen = np.zeros(n_pixels, dtype=bool)
+    seen[flat] = True
+    upix = np.flatnonzero(seen)
+    rank = np.empty(n_pixels, dtype=np.intp)
+    rank[upix] = np.arange(len(upix))
+    return upix, np.take(rank, flat)
 
 
 def _follow_neighbours(keep: np.ndarray, none: np.ndarray, owner: np.ndarray, nodes: np.ndarray) -> np.ndarray:
@@ -494,9 +510,9 @@ def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, c
     # faces seen from the same side: front-front, or back-back on open surfaces (seen from behind)
     seen = front | ~mesh.face_closed
     keep = (front[st.f0] == front[st.f1]) & seen[st.f0] & seen[st.f1]
-    if len(edges.edge):  # not already a candidate (both lists ascending)
-        pos = np.minimum(np.searchsorted(edges.edge, st.edge), len(edges.edge) - 1)
-        keep &= edges.edge[pos] != st.edge
+    if len(edges.edge) and len(st.edge):  # not already a candidate (both lists ascending)
+        pos = np.minimum(np.searchsorted(st.edge, edges.edge), len(st.edge) - 1)
+        keep[pos[st.edge[pos] == edges.edge]] = False
     idx = np.flatnonzero(keep)
 
     # every candidate is decided on its own: in parts, one per stage thread
