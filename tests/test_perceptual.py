@@ -3,6 +3,8 @@ own neighbours only (never a neighbouring row of the array, never wrapping aroun
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import trimesh
@@ -93,3 +95,29 @@ def test_unique_pixels_is_numpys_unique():
         want_u, want_i = np.unique(flat, return_inverse=True)
         got_u, got_i = _unique_pixels(flat, n_pixels)
         assert np.array_equal(got_u, want_u) and np.array_equal(got_i, want_i)
+
+
+def test_redundant_folds_query_each_distinct_probe_once():
+    """drop_redundant_folds asks once per distinct probe point (neighbouring pieces share ends):
+    the pieces it keeps are those a query of every probe keeps."""
+    from common import DATA
+
+    from lineart.core.proximity import points_near_any
+    from lineart.lines.perceptual import drop_redundant_folds
+
+    d = lineart.Renderer(str(DATA / "triceratops.off"), up_axis="y").render(view="iso", size=(800, 800))
+    p = d.pieces
+    outline = int(EdgeType.SILHOUETTE | EdgeType.BORDER)
+    vis = p.qi == 0
+    # every visible piece off the outline taken for a fold: some lie along the outline, some not
+    off = vis & ((p.types & outline) == 0)
+    p = dataclasses.replace(p, types=np.where(off, p.types | np.uint8(EdgeType.FOLD), p.types))
+    fi = np.flatnonzero(vis & ((p.types & int(EdgeType.FOLD)) != 0))
+    probes = np.concatenate([p.px[fi, 0], 0.5 * (p.px[fi, 0] + p.px[fi, 1]), p.px[fi, 1]])
+    assert len(np.unique(probes, axis=0)) < len(probes)  # shared ends
+    close = points_near_any(probes, p.px[vis & ((p.types & outline) != 0)], 3.0).reshape(3, -1).all(axis=0)
+    assert 0 < close.sum() < len(fi)
+    keep = np.ones(len(p), dtype=bool)
+    keep[fi[close]] = False
+    out = drop_redundant_folds(p)
+    assert np.array_equal(out.px, p.px[keep]) and np.array_equal(out.edge, p.edge[keep])

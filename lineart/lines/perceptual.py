@@ -184,9 +184,13 @@ def drop_redundant_folds(strokes: Pieces, tol_px: float = 3.0) -> Pieces:
     if len(fi) == 0 or len(si) == 0:
         return strokes
     px, segs = strokes.px, strokes.px[si]
-    # a piece is close when all three probes are (each point's answer is its own: one query)
+    # a piece is close when all three probes are (each point's answer is its own: one query per
+    # distinct point; neighbouring pieces share their ends)
     probes = np.concatenate([px[fi, 0], 0.5 * (px[fi, 0] + px[fi, 1]), px[fi, 1]])
-    near = np.concatenate(split_apply(lambda r: points_near_any(probes[r], segs, tol_px), len(probes), 2 * SPLIT_ROWS))
+    distinct, inv = np.unique(probes.view(np.complex128).ravel(), return_inverse=True, equal_nan=False)
+    points = distinct.view(np.float64).reshape(-1, 2)
+    parts = split_apply(lambda r: points_near_any(points[r], segs, tol_px), len(points), 2 * SPLIT_ROWS)
+    near = np.concatenate(parts)[inv]
     close = near.reshape(3, len(fi)).all(axis=0)
     keep = np.ones(len(strokes), dtype=bool)
     keep[fi[close]] = False
