@@ -247,3 +247,16 @@ def test_face_pass_bounds_are_the_plain_ones(name):
         pair = np.stack([pairs.f0[settled], pairs.f1[settled]], axis=1)
         kept = edges_mod._maybe_folds(cam, low.take, pairs.cos[settled], pair)
         assert not kept.any()
+
+
+@pytest.mark.parametrize("name", ["nut.ply", "blobby-shuffled.off", "three_peaks.off"])
+def test_face_turn_bounds_every_edge_sine(name):
+    """face_turn: per face at least the sine _maybe_folds computes for each of its edges (float64,
+    its operations), and within a float32 step and 2e-7 of the largest."""
+    mesh = lineart.Renderer(str(DATA / name)).mesh
+    cos = mesh.edge_pairs.cos
+    sin = np.sqrt(np.maximum(0.0, 1.0 - cos * cos)) + 1e-7
+    per_face = sin[mesh.face_edges]
+    turn = edges_mod.face_turn(mesh).astype(np.float64)
+    assert (turn[:, None] >= per_face).all()
+    assert (turn - per_face.max(axis=1) <= 2e-7 + 1.2e-7).all()

@@ -271,7 +271,7 @@ def _face_reach(mesh: Mesh) -> np.ndarray:
     cols = [np.ascontiguousarray(mesh.vertices[:, k]) for k in range(3)]
     F = mesh.faces
     out = np.empty(len(F), dtype=np.float32)
-    step = 1 << 16
+    step = 1 << 14  # nine gathered columns of a block stay in the caches
     for s in range(0, len(F), step):
         f = F[s : s + step]
         corner = [np.ascontiguousarray(f[:, k]) for k in range(3)]
