@@ -515,8 +515,12 @@ def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, c
     seen = front | ~mesh.face_closed
     keep = (front[st.f0] == front[st.f1]) & seen[st.f0] & seen[st.f1]
     if len(edges.edge) and len(st.edge):  # not already a candidate (both lists ascending)
-        pos = np.minimum(np.searchsorted(st.edge, edges.edge), len(st.edge) - 1)
-        keep[pos[st.edge[pos] == edges.edge]] = False
+        if len(st.edge) <= len(edges.edge):  # the shorter list is looked up in the longer
+            pos = np.minimum(np.searchsorted(edges.edge, st.edge), len(edges.edge) - 1)
+            keep &= edges.edge[pos] != st.edge
+        else:
+            pos = np.minimum(np.searchsorted(st.edge, edges.edge), len(st.edge) - 1)
+            keep[pos[st.edge[pos] == edges.edge]] = False
     idx = np.flatnonzero(keep)
 
     # every candidate is decided on its own: in parts, one per stage thread
