@@ -260,3 +260,13 @@ def test_face_turn_bounds_every_edge_sine(name):
     turn = edges_mod.face_turn(mesh).astype(np.float64)
     assert (turn[:, None] >= per_face).all()
     assert (turn - per_face.max(axis=1) <= 2e-7 + 1.2e-7).all()
+
+
+@pytest.mark.parametrize("name", ["pinion.off", "blobby-shuffled.off", "triceratops.off"])
+def test_manifold_edge_pairs_are_the_general_ones(name):
+    mesh = lineart.Renderer(str(DATA / name)).mesh
+    assert bool((mesh.edge_valence == 2).all())
+    fast, general = mesh._manifold_edge_pairs(), mesh._any_edge_pairs()
+    for field in ("f0", "f1", "consistent", "cos", "diff_material"):
+        a, b = getattr(fast, field), getattr(general, field)
+        assert a.dtype == b.dtype and np.array_equal(a, b), field

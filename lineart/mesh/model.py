@@ -341,6 +341,13 @@ class Mesh:
     @cached_property
     def edge_pairs(self) -> EdgePairs:
         """View-independent per-edge data for classification (see :class:`EdgePairs`)."""
+        val = self.edge_valence
+        if len(self.edge_faces) == 2 * len(val) and bool((val == 2).all()):
+            return self._manifold_edge_pairs()
+        return self._any_edge_pairs()
+
+    def _any_edge_pairs(self) -> EdgePairs:
+        """:attr:`edge_pairs` of any mesh."""
         off = self.edge_face_offsets
         val = self.edge_valence
         n = len(val)
@@ -360,6 +367,26 @@ class Mesh:
         cos[has2] = np.where(consistent[has2], c, -c)
         diff_mat = np.zeros(n, dtype=bool)
         diff_mat[has2] = self.face_material[g0] != self.face_material[g1]
+        return EdgePairs(*(_readonly(x) for x in (f0, f1, consistent, cos, diff_mat)))
+
+    def _manifold_edge_pairs(self) -> EdgePairs:
+        """:attr:`edge_pairs` when every edge has two faces (the same arrays): the pairs are the
+        even and odd CSR entries, the cosines computed in blocks whose rows stay in the caches."""
+        ef, fw = self.edge_faces, self.edge_face_forward
+        f0, f1 = ef[0::2], ef[1::2]
+        consistent = fw[0::2] != fw[1::2]
+        N = self.face_normals
+        n = len(f0)
+        cos = np.empty(n)
+        for a in range(0, n, FACE_BLOCK):
+            b = min(a + FACE_BLOCK, n)
+            c = np.take(N, f0[a:b], axis=0)
+            c *= np.take(N, f1[a:b], axis=0)
+            s = np.add(c[:, 0], c[:, 1], out=cos[a:b])  # the row sums in order, as edge_pairs
+            s += c[:, 2]
+            np.negative(s, out=s, where=~consistent[a:b])
+        mat = self.face_material
+        diff_mat = np.take(mat, f0) != np.take(mat, f1)
         return EdgePairs(*(_readonly(x) for x in (f0, f1, consistent, cos, diff_mat)))
 
     def summary(self) -> dict[str, Any]:
