@@ -313,7 +313,7 @@ def _unique_pixels(flat: np.ndarray, n_pixels: int) -> tuple[np.ndarray, np.ndar
     seen = np.zeros(n_pixels, dtype=bool)
     seen[flat] = True
     upix = np.flatnonzero(seen)
-    rank = np.empty(n_pixels, dtype=np.intp)
+    rank = np.empty(n_pixels, dtype=np.int32 if n_pixels < (1 << 31) else np.intp)  # touched where drawn
     rank[upix] = np.arange(len(upix))
     return upix, np.take(rank, flat)
 
