@@ -218,9 +218,14 @@ def resolve(
     ``events``: pierce points of mesh edges (:func:`lineart.intersections.pierce_events`); mesh
     edge candidates are split there. ``max_qi``: 0 decides visible / hidden only (hidden pieces
     get ``qi = 1``); ``N > 0`` counts the sheets in front up to ``N + 1``. ``timings``: if given,
-    seconds per sub-step are added to it (``split``, ``pieces``, ``rays``).
+    seconds per sub-step are added to it (``split``: the clip and the tree of occluding contours;
+    ``rays``: split points, pieces and their rays; ``pieces``: merging and ids).
+
+    Past the clip every candidate is split and decided on its own, so the clipped candidates go
+    in contiguous parts, one per stage thread, each from its split points to its merged pieces;
+    only the ids of split points (numbered in the order of all candidates' points) join them.
     """
-    from lineart.core.threads import split_apply
+    from lineart.core.threads import parallel_map, split_apply, split_rows
 
     clock = Clock(timings)
     a, b = cands.world[:, 0], cands.world[:, 1]
@@ -243,100 +248,144 @@ def resolve(
     ca, cb, cand, L0, L1, P0, P1, Z0, Z1 = (np.concatenate([p[k] for p in parts]) for k in range(9))
     dz = cb[:, 2] - ca[:, 2]
     cv = cands.verts[cand]
-
-    # ---- 3. image-space crossings with occluding contours
-    split_c, split_l = _crossings(
-        cands.types[cand], cv, P0, P1, Z0, Z1, L0, L1, persp, extra=_near_cuts(mesh, camera, near)
-    )
-    # ---- 4. pierce points of the mesh edges among the candidates
-    pc, pl = _event_splits(cands.edge[cand], events, L0, L1)
+    # ---- 3. the occluding contours in the image, for the crossing test of each part
+    crossings = _crossings(cands.types[cand], cv, P0, P1, Z0, Z1, L0, L1, persp, extra=_near_cuts(mesh, camera, near))
     clock("split")
-    # ---- 5. pieces between consecutive split parameters
-    all_c, all_l, is_split = _sorted_points(L0, L1, np.concatenate([split_c, pc]), np.concatenate([split_l, pl]))
-    # drop split points within 1e-3 px of the previous point on the same edge (tiny pieces);
-    # the clip ends of an edge are always kept, a split close to its end goes instead
-    seg_px = np.linalg.norm(P1 - P0, axis=1) / np.maximum(L1 - L0, 1e-300)
-    close = np.zeros(len(all_c), dtype=bool)
-    close[1:] = (all_c[1:] == all_c[:-1]) & ((all_l[1:] - all_l[:-1]) * seg_px[all_c[1:]] < 1e-3)
-    before_end = np.zeros(len(all_c), dtype=bool)
-    before_end[:-1] = close[1:] & ~is_split[1:]
-    keep = ~(is_split & (close | before_end))
-    all_c, all_l = all_c[keep], all_l[keep]
-    start = np.ones(len(all_c), dtype=bool)
-    start[1:] = all_c[1:] != all_c[:-1]
-    piece_from = np.flatnonzero(~np.append(start[1:], True))  # index i where i and i+1 share an edge
-    pcand = all_c[piece_from]
-    pl0, pl1 = all_l[piece_from], all_l[piece_from + 1]
-    # ---- 6. one ray per piece, at the image midpoint (perspective-correct parameter)
-    src = cand[pcand]
-    zi = ca[src, 2] + pl0 * dz[src]
-    zj = ca[src, 2] + pl1 * dz[src]
-    lm = pl0 + lam_from_image(np.full(len(pl0), 0.5), zi, zj, persp) * (pl1 - pl0)
-    a_s, b_s = np.take(a, src, axis=0), np.take(b, src, axis=0)
-    mid = a_s + lm[:, None] * (b_s - a_s)
-    clock("pieces")
-    grazed = np.zeros(len(mid), dtype=bool)
-    qi = _qi(mesh, occluder, camera, mid, cands.verts[src], cands.own[src], max_qi, grazed=grazed)
-    base = np.int64(cands.node_base)
-    start_id = np.where(pl0 <= 0.0, cands.nodes[src, 0], base + piece_from)
-    end_id = np.where(pl1 >= 1.0, cands.nodes[src, 1], base + piece_from + 1)
-    adjacent = np.zeros(len(pcand), dtype=bool)  # the next piece goes on from this one
-    adjacent[:-1] = (pcand[1:] == pcand[:-1]) & (piece_from[1:] == piece_from[:-1] + 1)
-    # ---- 6b. a piece decided by ignoring a grazing hit (a face around an end vertex) may sink
-    # behind that face along the way: such pieces are decided per pixel-long sub-piece
-    g = np.flatnonzero(grazed)
-    piece_px = np.zeros(len(pcand))
-    piece_px[g] = np.linalg.norm(
-        camera.project(a[src[g]] + pl1[g, None] * (b[src[g]] - a[src[g]]))[0]
-        - camera.project(a[src[g]] + pl0[g, None] * (b[src[g]] - a[src[g]]))[0],
-        axis=1,
-    )
-    sub = grazed & (piece_px > GRAZE_STEP_PX)
-    if sub.any():
-        count = np.where(sub, np.clip(np.ceil(piece_px / GRAZE_STEP_PX), 2, GRAZE_MAX_SUB), 1).astype(np.int64)
-        owner = np.repeat(np.arange(len(pcand)), count)
-        k = np.arange(len(owner)) - np.repeat(np.cumsum(count) - count, count)
-        last_k = k == count[owner] - 1
+    spans = split_rows(len(cand), RESOLVE_PART)
 
-        def par(o: np.ndarray, mu: np.ndarray) -> np.ndarray:  # image parameter in piece o -> edge parameter
-            return pl0[o] + lam_from_image(mu, zi[o], zj[o], persp) * (pl1 - pl0)[o]
+    def decide(sp: tuple[int, int]) -> dict[str, Any]:
+        r = slice(*sp)
+        l0, l1 = L0[r], L1[r]
+        split_c, split_l = crossings(*sp)
+        # ---- 4. pierce points of the mesh edges among the candidates
+        pc, pl = _event_splits(cands.edge[cand[r]], events, l0, l1)
+        # ---- 5. pieces between consecutive split parameters
+        all_c, all_l, is_split = _sorted_points(
+            l0, l1, np.concatenate([split_c - sp[0], pc]), np.concatenate([split_l, pl])
+        )
+        # drop split points within 1e-3 px of the previous point on the same edge (tiny pieces);
+        # the clip ends of an edge are always kept, a split close to its end goes instead
+        seg_px = np.linalg.norm(P1[r] - P0[r], axis=1) / np.maximum(l1 - l0, 1e-300)
+        close = np.zeros(len(all_c), dtype=bool)
+        close[1:] = (all_c[1:] == all_c[:-1]) & ((all_l[1:] - all_l[:-1]) * seg_px[all_c[1:]] < 1e-3)
+        before_end = np.zeros(len(all_c), dtype=bool)
+        before_end[:-1] = close[1:] & ~is_split[1:]
+        keep = ~(is_split & (close | before_end))
+        all_c, all_l = all_c[keep], all_l[keep]
+        start = np.ones(len(all_c), dtype=bool)
+        start[1:] = all_c[1:] != all_c[:-1]
+        piece_from = np.flatnonzero(~np.append(start[1:], True))  # index i where i and i+1 share an edge
+        pcand = all_c[piece_from]
+        pl0, pl1 = all_l[piece_from], all_l[piece_from + 1]
+        # ---- 6. one ray per piece, at the image midpoint (perspective-correct parameter)
+        src = cand[r][pcand]
+        zi = ca[src, 2] + pl0 * dz[src]
+        zj = ca[src, 2] + pl1 * dz[src]
+        lm = pl0 + lam_from_image(np.full(len(pl0), 0.5), zi, zj, persp) * (pl1 - pl0)
+        a_s, b_s = np.take(a, src, axis=0), np.take(b, src, axis=0)
+        mid = a_s + lm[:, None] * (b_s - a_s)
+        grazed = np.zeros(len(mid), dtype=bool)
+        qi = _qi(mesh, occluder, camera, mid, cands.verts[src], cands.own[src], max_qi, grazed=grazed)
+        # end ids: (kind, value), kind 0 a node id of the candidates, 1 a split point (value: its
+        # index in this part's points), 2 a sub-piece end (value: its index in this part's sub-pieces)
+        at0, at1 = pl0 <= 0.0, pl1 >= 1.0
+        start_kind, end_kind = np.where(at0, 0, 1).astype(np.int8), np.where(at1, 0, 1).astype(np.int8)
+        start_id = np.where(at0, cands.nodes[src, 0], piece_from)
+        end_id = np.where(at1, cands.nodes[src, 1], piece_from + 1)
+        adjacent = np.zeros(len(pcand), dtype=bool)  # the next piece goes on from this one
+        adjacent[:-1] = (pcand[1:] == pcand[:-1]) & (piece_from[1:] == piece_from[:-1] + 1)
+        # ---- 6b. a piece decided by ignoring a grazing hit (a face around an end vertex) may sink
+        # behind that face along the way: such pieces are decided per pixel-long sub-piece
+        g = np.flatnonzero(grazed)
+        piece_px = np.zeros(len(pcand))
+        piece_px[g] = np.linalg.norm(
+            camera.project(a[src[g]] + pl1[g, None] * (b[src[g]] - a[src[g]]))[0]
+            - camera.project(a[src[g]] + pl0[g, None] * (b[src[g]] - a[src[g]]))[0],
+            axis=1,
+        )
+        sub = grazed & (piece_px > GRAZE_STEP_PX)
+        out = {"points": len(all_l), "pieces": len(pcand), "sub": bool(sub.any()), "zi": zi, "zj": zj}
+        if out["sub"]:
+            count = np.where(sub, np.clip(np.ceil(piece_px / GRAZE_STEP_PX), 2, GRAZE_MAX_SUB), 1).astype(np.int64)
+            owner = np.repeat(np.arange(len(pcand)), count)
+            k = np.arange(len(owner)) - np.repeat(np.cumsum(count) - count, count)
+            last_k = k == count[owner] - 1
 
-        s_l0, s_l1 = par(owner, k / count[owner]), par(owner, (k + 1) / count[owner])
-        s_qi = qi[owner].copy()
-        split = np.flatnonzero(sub[owner])
-        o, so = owner[split], src[owner[split]]
-        s_mid = a[so] + par(o, (k[split] + 0.5) / count[o])[:, None] * (b[so] - a[so])
-        s_qi[split] = _qi(mesh, occluder, camera, s_mid, cands.verts[so], cands.own[so], max_qi)
-        new_id = base + len(all_l) + np.arange(len(owner))  # the end of sub-piece i, when inside
-        s_start = np.where(k == 0, start_id[owner], np.roll(new_id, 1))
-        s_end = np.where(last_k, end_id[owner], new_id)
-        adjacent = np.where(last_k, adjacent[owner], True)
-        pcand, pl0, pl1, qi, start_id, end_id = pcand[owner], s_l0, s_l1, s_qi, s_start, s_end
+            def par(o: np.ndarray, mu: np.ndarray) -> np.ndarray:  # image parameter in piece o -> edge parameter
+                return pl0[o] + lam_from_image(mu, zi[o], zj[o], persp) * (pl1 - pl0)[o]
+
+            s_l0, s_l1 = par(owner, k / count[owner]), par(owner, (k + 1) / count[owner])
+            s_qi = qi[owner].copy()
+            split = np.flatnonzero(sub[owner])
+            o, so = owner[split], src[owner[split]]
+            s_mid = a[so] + par(o, (k[split] + 0.5) / count[o])[:, None] * (b[so] - a[so])
+            s_qi[split] = _qi(mesh, occluder, camera, s_mid, cands.verts[so], cands.own[so], max_qi)
+            new_id = np.arange(len(owner))  # the end of sub-piece i, when inside
+            start_kind = np.where(k == 0, start_kind[owner], 2).astype(np.int8)
+            start_id = np.where(k == 0, start_id[owner], np.roll(new_id, 1))
+            end_kind = np.where(last_k, end_kind[owner], 2).astype(np.int8)
+            end_id = np.where(last_k, end_id[owner], new_id)
+            adjacent = np.where(last_k, adjacent[owner], True)
+            pcand, pl0, pl1, qi = pcand[owner], s_l0, s_l1, s_qi
+        out.update(
+            src=cand[r][pcand], pl0=pl0, pl1=pl1, qi=qi, adjacent=adjacent,
+            start=(start_kind, start_id), end=(end_kind, end_id),
+        )  # fmt: skip
+        return out
+
+    got = parallel_map(decide, spans, len(spans))
     clock("rays")
-    # ---- 7. merge consecutive pieces of one candidate with equal qi
-    brk = np.ones(len(pcand), dtype=bool)
-    brk[1:] = ~adjacent[:-1] | (qi[1:] != qi[:-1])
-    first = np.flatnonzero(brk)
-    lastp = (np.append(first[1:], len(pcand)) - 1)[: len(first)].astype(np.int64)
-    rsrc = cand[pcand[first]]
-    r_l0, r_l1 = pl0[first], pl1[lastp]
-    node0 = start_id[first]
-    node1 = end_id[lastp]
-    a_r, b_r = np.take(a, rsrc, axis=0), np.take(b, rsrc, axis=0)
-    wa = a_r + r_l0[:, None] * (b_r - a_r)
-    wb = a_r + r_l1[:, None] * (b_r - a_r)
-    px = np.stack([camera.project(wa)[0], camera.project(wb)[0]], axis=1)
-    return Pieces(
-        source=rsrc,
-        edge=cands.edge[rsrc],
-        types=cands.types[rsrc],
-        layer=primary_layer(cands.types[rsrc]),
-        lam=np.stack([r_l0, r_l1], axis=1),
-        world=np.stack([wa, wb], axis=1),
-        px=px,
-        qi=qi[first].astype(np.int16),
-        nodes=np.stack([node0, node1], axis=1),
-    )
+    base = np.int64(cands.node_base)
+    points = np.cumsum([0] + [x["points"] for x in got])
+    # every piece of a view is cut into sub-pieces (most in one) as soon as one piece is
+    subs = np.cumsum([0] + [x["pieces"] if not x["sub"] else len(x["pl0"]) for x in got])
+    any_sub = any(x["sub"] for x in got)
+
+    def merge(p: int) -> Pieces:
+        x = got[p]
+        pl0, pl1, src = x["pl0"], x["pl1"], x["src"]
+        if any_sub and not x["sub"]:  # one sub-piece per piece: the same ends, as computed there
+            one_0, one_1 = np.zeros(len(pl0)), np.ones(len(pl0))
+            pl0, pl1 = (
+                pl0 + lam_from_image(one_0, x["zi"], x["zj"], persp) * (pl1 - pl0),
+                pl0 + lam_from_image(one_1, x["zi"], x["zj"], persp) * (pl1 - pl0),
+            )
+
+        def ids(kind: np.ndarray, value: np.ndarray) -> np.ndarray:
+            return np.where(
+                kind == 0, value, np.where(kind == 1, base + points[p], base + points[-1] + subs[p]) + value
+            )
+
+        # ---- 7. merge consecutive pieces of one candidate with equal qi
+        qi, adjacent = x["qi"], x["adjacent"]
+        brk = np.ones(len(src), dtype=bool)
+        brk[1:] = ~adjacent[:-1] | (qi[1:] != qi[:-1])
+        first = np.flatnonzero(brk)
+        lastp = (np.append(first[1:], len(src)) - 1)[: len(first)].astype(np.int64)
+        rsrc = src[first]
+        r_l0, r_l1 = pl0[first], pl1[lastp]
+        node0 = ids(x["start"][0][first], x["start"][1][first])
+        node1 = ids(x["end"][0][lastp], x["end"][1][lastp])
+        a_r, b_r = np.take(a, rsrc, axis=0), np.take(b, rsrc, axis=0)
+        wa = a_r + r_l0[:, None] * (b_r - a_r)
+        wb = a_r + r_l1[:, None] * (b_r - a_r)
+        px = np.stack([camera.project(wa)[0], camera.project(wb)[0]], axis=1)
+        return Pieces(
+            source=rsrc,
+            edge=cands.edge[rsrc],
+            types=cands.types[rsrc],
+            layer=primary_layer(cands.types[rsrc]),
+            lam=np.stack([r_l0, r_l1], axis=1),
+            world=np.stack([wa, wb], axis=1),
+            px=px,
+            qi=qi[first].astype(np.int16),
+            nodes=np.stack([node0, node1], axis=1),
+        )
+
+    merged = parallel_map(merge, list(range(len(got))), len(got))
+    out = merged[0] if len(merged) == 1 else Pieces.concatenate(merged)
+    clock("pieces")
+    return out
 
 
 def _sorted_points(
@@ -407,6 +456,8 @@ def _event_splits(
 CROSS_TOL_PX = 1e-6
 #: Candidates per thread at least when the crossing test is split over threads.
 CROSS_PART = 4096
+#: Clipped candidates per thread at least when their splitting and rays go in parts.
+RESOLVE_PART = 4096
 #: Candidates per thread at least when the clip to the view is split over threads.
 CLIP_PART = 8192
 
@@ -477,19 +528,21 @@ def _crossings(
     L1: np.ndarray,
     persp: bool,
     extra: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> Callable[[int, int], tuple[np.ndarray, np.ndarray]]:
     """Crossings of candidate images with occluding-contour images (STR-tree over bounding boxes,
     then an exact segment test with a :data:`CROSS_TOL_PX` tolerance; a contour ending on a
     candidate counts).
     ``extra`` (S, 2, 2): more occluding boundaries in pixels (near-plane cuts).
 
-    Returns ``(candidate index (M,), edge parameter (M,))`` of interior split points."""
+    Returns ``find(start, stop)``: the interior split points ``(candidate index (M,), edge
+    parameter (M,))`` of candidates ``start:stop``, in the order of the tree's pairs; ``find``
+    may be called from several threads at once."""
     import shapely
 
     occ = np.flatnonzero((types & int(OCCLUDING_TYPES)) != 0)
     n_extra = 0 if extra is None else len(extra)
     if (len(occ) == 0 and n_extra == 0) or len(types) == 0:
-        return np.zeros(0, np.int64), np.zeros(0)
+        return lambda start, stop: (np.zeros(0, np.int64), np.zeros(0))
     segs = np.stack([P0, P1], axis=1)
     # splitters: occluding candidates, then the extra boundaries (no mesh vertices)
     S = segs[occ] if n_extra == 0 else np.concatenate([segs[occ], extra])
@@ -497,15 +550,16 @@ def _crossings(
     s_ev = np.concatenate([ev[occ], np.full((n_extra, 2), -2, dtype=np.int64)])
     from lineart.core.threads import parallel_map, split_rows
 
-    # shapely releases the GIL: geometries and queries go in parts, one per stage thread
+    # shapely releases the GIL: geometries go in parts, one per stage thread
     spans = split_rows(len(segs), CROSS_PART)
     lines = np.concatenate(parallel_map(lambda sp: shapely.linestrings(segs[sp[0] : sp[1]]), spans, len(spans)))
     splitters = lines[occ] if n_extra == 0 else np.concatenate([lines[occ], shapely.linestrings(extra)])
     tree = shapely.STRtree(splitters)
+    tree.query(lines[:1])  # the tree is built before threads share it
 
-    def part(sp: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
-        qi, si = tree.query(lines[sp[0] : sp[1]])  # bounding-box candidates
-        qi = qi + sp[0]
+    def find(start: int, stop: int) -> tuple[np.ndarray, np.ndarray]:
+        qi, si = tree.query(lines[start:stop])  # bounding-box candidates
+        qi = qi + start
         keep = qi != s_id[si]
         # segments sharing a mesh vertex meet only there (unless collinear): skip them
         e_q, e_s = np.take(ev, qi, axis=0), np.take(s_ev, si, axis=0)
@@ -516,13 +570,7 @@ def _crossings(
         qi, s = qi[ok], s[ok]
         return qi, L0[qi] + lam_from_image(s, Z0[qi], Z1[qi], persp) * (L1[qi] - L0[qi])
 
-    if len(spans) > 1:
-        tree.query(lines[:1])  # the tree is built before the threads share it
-    got = parallel_map(part, spans, len(spans))
-    # the split points of all parts (their order does not matter: resolve sorts them)
-    qi = np.concatenate([g[0] for g in got])
-    lam = np.concatenate([g[1] for g in got])
-    return qi, lam
+    return find
 
 
 #: Step of the sheet walk beyond each hit, as a fraction of the model size (its diagonal).
@@ -590,6 +638,11 @@ def count_sheets(
                 again[j] = (face[j] == prev[j]) | (shared >= 2)
             last[idx] = face
             counted = ~again & ~ignored(idx, face, t_hit)
+            occluded[idx] |= counted
+            if max_qi == 0:  # the first counted hit decides: no sheets to count
+                go = ~counted
+                idx, t0 = idx[go], t_hit[go] + eps
+                continue
             nd = np.einsum("ij,ij->i", np.take(normals, face, axis=0), -d_i[hit])
             facing = nd > 0
             sheet = counted & (facing | ~closed[face])
@@ -597,9 +650,8 @@ def count_sheets(
                 j = np.flatnonzero(sheet)
                 sheet[j] = np.abs(nd[j]) * _face_extent(V, np.take(F, face[j], axis=0)) >= flat[idx[j]]
             qi[idx] += sheet
-            occluded[idx] |= counted
-            stop = counted if max_qi == 0 else qi[idx] >= need
-            idx, t0 = idx[~stop], t_hit[~stop] + eps
+            go = qi[idx] < need
+            idx, t0 = idx[go], t_hit[go] + eps
 
     # rays are independent: large queries walk in parts, one per occluder thread
     parts = occluder.threads if n >= PARALLEL_RAYS else 1
