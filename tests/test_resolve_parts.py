@@ -94,3 +94,27 @@ def test_first_counted_hit_decides_visible_or_hidden(name):
         assert set(np.unique(q0)) <= {0, 1}
         assert 0 < q0.sum() < len(q0)
         assert np.array_equal(q0 == 1, q1 >= 1)
+
+
+def test_split_order_is_the_stable_lexsort():
+    """The split points' order by one float key, checked, is ``np.lexsort((sl, sc))``: with exact
+    ties, with parameters one ulp apart on large candidate ids (the key rounds them together, in
+    and out of order), and with parameters outside [0, 2) or not finite (the lexsort then runs)."""
+    from lineart.lines.visibility import _split_order
+
+    rng = np.random.default_rng(3)
+    kinds = set()
+    for trial in range(400):
+        m = int(rng.integers(0, 50))
+        sc = rng.integers(0, 6, m) + (10**9 if trial % 2 else 0)
+        sl = rng.choice(np.linspace(0.0, 1.0, 5), m)
+        if trial % 3 == 0 and m > 1:  # neighbours of a value: one key at 1e9
+            sl = np.where(rng.random(m) < 0.5, sl, np.nextafter(sl, 2.0))
+        if trial % 7 == 0 and m:
+            sl[0] = rng.choice([-1.5, 2.5, np.nan, 1.999999])
+        got = _split_order(sc, sl)
+        want = np.lexsort((sl, sc))
+        assert np.array_equal(got, want)
+        key = sc + 0.5 * sl
+        kinds.add(bool(m > 1 and len(np.unique(key)) < len(np.unique(np.stack([sc, sl]), axis=1))))
+    assert kinds == {False, True}  # keys that round distinct splits together were met

@@ -399,7 +399,7 @@ def _sorted_points(
     run is ``L0``, its splits before ``L1``, ``L1``, its splits at or after ``L1``."""
     n, m = len(L0), len(sc)
     arange = np.arange(n)
-    o = np.lexsort((sl, sc))
+    o = _split_order(sc, sl)
     sc, sl = sc[o], sl[o]
     l0, l1 = L0[sc], L1[sc]
     if not (np.isfinite(sl).all() and np.isfinite(L0).all() and np.isfinite(L1).all()) or (
@@ -424,6 +424,21 @@ def _sorted_points(
     all_c[end], all_l[end] = arange, L1
     all_c[pos], all_l[pos], is_split[pos] = sc, sl, True
     return all_c, all_l, is_split
+
+
+def _split_order(sc: np.ndarray, sl: np.ndarray) -> np.ndarray:
+    """``np.lexsort((sl, sc))`` for candidates ``sc`` (m,) and parameters ``sl`` (m,), by one
+    stable sort of the key ``sc + sl / 2`` (one float per split, the splits come about sorted by
+    candidate): the key keeps candidates apart when ``0 <= sl < 2`` and orders each candidate's
+    splits by parameter, but may round two near parameters to one key. The order is therefore
+    checked (candidates ascending, each candidate's parameters ascending: then it is the stable
+    lexsort's, equal pairs kept in their order) and the lexsort runs where it fails."""
+    with np.errstate(invalid="ignore"):
+        o = np.argsort(sc + 0.5 * sl, kind="stable")
+    c, v = sc[o], sl[o]
+    if len(o) < 2 or bool(((c[1:] > c[:-1]) | ((c[1:] == c[:-1]) & (v[1:] >= v[:-1]))).all()):
+        return o
+    return np.lexsort((sl, sc))
 
 
 #: Pieces decided by ignoring a grazing hit are re-decided in sub-pieces of about this many pixels.
@@ -470,10 +485,25 @@ def segment_crossings(
     Returns ``(ok (N,) bool, s (N,))``: the crossing lies strictly inside segment a (more than
     ``tol_px`` from its ends) and on segment b, ends included (a segment b ending on a counts),
     at parameter ``s`` along a. Parallel pairs never cross."""
-    rx, ry = a1[:, 0] - a0[:, 0], a1[:, 1] - a0[:, 1]  # columns: the same sums as on rows
-    ux, uy = b1[:, 0] - b0[:, 0], b1[:, 1] - b0[:, 1]
+    return _crossing_test(a0[:, 0], a0[:, 1], a1[:, 0], a1[:, 1], b0[:, 0], b0[:, 1], b1[:, 0], b1[:, 1], tol_px)
+
+
+def _crossing_test(
+    a0x: np.ndarray,
+    a0y: np.ndarray,
+    a1x: np.ndarray,
+    a1y: np.ndarray,
+    b0x: np.ndarray,
+    b0y: np.ndarray,
+    b1x: np.ndarray,
+    b1y: np.ndarray,
+    tol_px: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`segment_crossings` on coordinate columns (N,) each."""
+    rx, ry = a1x - a0x, a1y - a0y
+    ux, uy = b1x - b0x, b1y - b0y
     den = rx * uy - ry * ux
-    qx, qy = b0[:, 0] - a0[:, 0], b0[:, 1] - a0[:, 1]
+    qx, qy = b0x - a0x, b0y - a0y
     lr = np.sqrt(rx * rx + ry * ry)
     lu = np.sqrt(ux * ux + uy * uy)
     ok = np.abs(den) > 1e-12 * lr * lu
@@ -556,17 +586,21 @@ def _crossings(
     splitters = lines[occ] if n_extra == 0 else np.concatenate([lines[occ], shapely.linestrings(extra)])
     tree = shapely.STRtree(splitters)
     tree.query(lines[:1])  # the tree is built before threads share it
+    # contiguous columns: the pairs' gathers read one array each
+    q_cols = [np.ascontiguousarray(x) for x in (ev[:, 0], ev[:, 1], P0[:, 0], P0[:, 1], P1[:, 0], P1[:, 1])]
+    s_cols = [np.ascontiguousarray(x) for x in (s_ev[:, 0], s_ev[:, 1], S[:, 0, 0], S[:, 0, 1], S[:, 1, 0], S[:, 1, 1])]
 
     def find(start: int, stop: int) -> tuple[np.ndarray, np.ndarray]:
         qi, si = tree.query(lines[start:stop])  # bounding-box candidates
         qi = qi + start
-        keep = qi != s_id[si]
+        keep = qi != np.take(s_id, si)
         # segments sharing a mesh vertex meet only there (unless collinear): skip them
-        e_q, e_s = np.take(ev, qi, axis=0), np.take(s_ev, si, axis=0)
-        q0, q1, s0, s1 = e_q[:, 0], e_q[:, 1], e_s[:, 0], e_s[:, 1]
+        q0, q1, s0, s1 = (np.take(c, i) for c, i in zip((*q_cols[:2], *s_cols[:2]), (qi, qi, si, si)))
         keep &= ~(((q0 == s0) | (q0 == s1) | (q1 == s0) | (q1 == s1)) & (q0 >= 0))
         qi, si = qi[keep], si[keep]
-        ok, s = segment_crossings(np.take(P0, qi, axis=0), np.take(P1, qi, axis=0), S[si, 0], S[si, 1], CROSS_TOL_PX)
+        ok, s = _crossing_test(
+            *(np.take(c, qi) for c in q_cols[2:]), *(np.take(c, si) for c in s_cols[2:]), CROSS_TOL_PX
+        )
         qi, s = qi[ok], s[ok]
         return qi, L0[qi] + lam_from_image(s, Z0[qi], Z1[qi], persp) * (L1[qi] - L0[qi])
 
