@@ -598,9 +598,9 @@ def _crossings(
         q0, q1, s0, s1 = (np.take(c, i) for c, i in zip((*q_cols[:2], *s_cols[:2]), (qi, qi, si, si)))
         keep &= ~(((q0 == s0) | (q0 == s1) | (q1 == s0) | (q1 == s1)) & (q0 >= 0))
         qi, si = qi[keep], si[keep]
-        ok, s = _crossing_test(
-            *(np.take(c, qi) for c in q_cols[2:]), *(np.take(c, si) for c in s_cols[2:]), CROSS_TOL_PX
-        )
+        ax, ay, bx, by = (np.take(c, qi) for c in q_cols[2:])
+        cx, cy, dx, dy = (np.take(c, si) for c in s_cols[2:])
+        ok, s = _crossing_test(ax, ay, bx, by, cx, cy, dx, dy, CROSS_TOL_PX)
         qi, s = qi[ok], s[ok]
         return qi, L0[qi] + lam_from_image(s, Z0[qi], Z1[qi], persp) * (L1[qi] - L0[qi])
 
