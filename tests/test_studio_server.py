@@ -434,9 +434,19 @@ def test_geometry_is_the_cleaned_mesh(server):
     np.testing.assert_array_equal(faces, mesh.faces)
 
 
-def test_lineart_studio_command(tmp_path):
+def _default_sigint() -> None:
+    """In the child before exec: SIGINT to its default, which Python turns into Ctrl-C (a
+    runner started as a shell's background job passes SIGINT on ignored)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+@pytest.mark.parametrize("stop", ["SIGINT", "SIGTERM"])
+def test_lineart_studio_command(tmp_path, stop):
     """`lineart studio`: the render options are the panel's start values, the input ones load
-    the mesh (and reach the command), the camera ones the start camera; Ctrl-C stops it."""
+    the mesh (and reach the command), the camera ones the start camera; Ctrl-C (SIGINT) or
+    SIGTERM stops it, cleanly."""
     import os
     import signal
     import subprocess
@@ -473,6 +483,7 @@ def test_lineart_studio_command(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
         env=env,
+        preexec_fn=_default_sigint,
     )
     try:
         url = proc.stdout.readline().strip()
@@ -498,6 +509,6 @@ def test_lineart_studio_command(tmp_path):
         assert cli.main(argv + ["-q"]) == 0
         assert (tmp_path / "cli.svg").read_text() == out["svg"]
     finally:
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(getattr(signal, stop))
         _, err = proc.communicate(timeout=30)
     assert proc.returncode == 0 and "lineart studio: stopped" in err

@@ -42,7 +42,8 @@ def serve(
     quiet: bool = True,
     **changes: Any,
 ) -> None:
-    """Serve the studio for ``meshes`` (paths or :class:`lineart.Renderer`) until Ctrl-C.
+    """Serve the studio for ``meshes`` (paths or :class:`lineart.Renderer`) until Ctrl-C or
+    SIGTERM.
     ``options`` / keyword ``changes`` (:class:`~lineart.options.Options` fields): the start
     camera (``view``, ``size``, ``eye`` ...), the input options and the panel's start values.
     Prints one line with the URL (``http://127.0.0.1:PORT/?token=...``)."""
@@ -53,20 +54,36 @@ def serve(
     serve_until_stopped(server, open_browser=open_browser)
 
 
+class _Terminated(Exception):
+    """SIGTERM arrived: stop serving as on Ctrl-C."""
+
+
+def _terminate(signum: int, frame: Any) -> None:
+    raise _Terminated()
+
+
 def serve_until_stopped(server: StudioServer, open_browser: bool = True) -> None:
-    """Print ``server``'s URL, open a browser on it (unless told not to) and serve until Ctrl-C,
-    then close the socket and the mesh workers."""
+    """Print ``server``'s URL, open a browser on it (unless told not to) and serve until Ctrl-C
+    (SIGINT) or SIGTERM (``kill``, a service manager; also when the process was started with
+    SIGINT ignored, as a shell's background job is), then close the socket and the mesh workers."""
+    import signal
+    import threading
+
     print(server.url, flush=True)
     if open_browser:
-        import threading
         import webbrowser
 
         threading.Thread(target=webbrowser.open, args=(server.url,), daemon=True).start()
+    previous = None
+    if threading.current_thread() is threading.main_thread():  # handlers live in the main thread
+        previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         server.serve_forever(poll_interval=0.25)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, _Terminated):
         print("lineart studio: stopped", file=sys.stderr)
     finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
         server.server_close()
         server.session.close()
 
