@@ -45,7 +45,7 @@ def main() -> None:
             d = r.render(view="iso", **kw)
             total = time.perf_counter() - t
             sec = d.stats["seconds"]
-            lines = sum(sec.get(k, 0.0) for k in ("classify", "visibility", "perceptual"))
+            lines = sum(sec.get(k, 0.0) for k in ("classify", "bevels", "visibility", "perceptual"))
             print(
                 f"{r.mesh.n_faces:>9,d} faces  {name:12s} lines {lines:6.2f}s  curves "
                 f"{sec.get('curves', 0.0):6.2f}s  render {total:6.2f}s",

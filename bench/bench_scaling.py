@@ -16,7 +16,7 @@ Reported per size: the median of the per-repeat ratios lineart / floor (the pair
 side by side, so the ratio is steadier than either time), the median times, CPU seconds (user +
 sys from ``wait4``), the median seconds per million faces of each stage, and for the stages that
 scale with the outline rather than the faces (:data:`PER_COUNT`) milliseconds per 1000 candidate
-edges, pieces or pixels drawn, with those counts; the floor's own import time beside lineart's
+edges, bevel edges, pieces or pixels drawn, with those counts; the floor's own import time beside lineart's
 ``import`` of the mesh readers (trimesh, once per process; timed apart from ``load``), peak RSS
 (the largest ``ru_maxrss`` of the lineart runs, also per million faces), the **spread** of each
 per-face figure (its largest over its smallest value across the sizes of the run), and the
@@ -55,6 +55,7 @@ STAGES = (
     "embree_scene",
     "intersections",
     "classify",
+    "bevels",
     "embree_overlap",
     "visibility",
     "perceptual",
@@ -62,10 +63,13 @@ STAGES = (
     "outer",
 )
 #: Output-sensitive stages: seconds per 1000 of what they are linear in (``--stats`` counts):
-#: visibility splits and tests the candidate edges; the per-pixel test casts a ray per pixel
-#: centre along the visible lines (``pen_down_px``: the drawn length, pixels); the chaining and
-#: the outer-width pass work on the pieces.
+#: the bevel test works on the edges turning by 2 degrees to the crease angle (``bevel_edges``:
+#: how finely the surface's curvature is cut, not how many faces it has); visibility splits and
+#: tests the candidate edges; the per-pixel test casts a ray per pixel centre along the visible
+#: lines (``pen_down_px``: the drawn length, pixels); the chaining and the outer-width pass work
+#: on the pieces.
 PER_COUNT = (
+    ("bevels", "bevel_edges"),
     ("visibility", "candidate_edges"),
     ("perceptual", "pieces"),
     ("perceptual", "pen_down_px"),
@@ -190,6 +194,7 @@ def sweep(names: list[str], repeat: int, threads: int | None) -> list[dict[str, 
                     "stages": stages,
                     "counts": {
                         "candidate_edges": int(reports[0].get("candidate_edges", 0)),
+                        "bevel_edges": int(reports[0].get("bevel_edges", 0)),
                         "pieces": int(reports[0].get("pieces", 0)),
                         "pen_down_px": float(reports[0].get("travel", {}).get("total", {}).get("pen_down_px", 0.0)),
                     },
@@ -240,13 +245,15 @@ def table(rows: list[dict[str, Any]]) -> str:
             add("    the same build alone, warm process", lambda r: f"{alone(r):.3f}", alone)
     add("floor's import of numpy, trimesh, embreex (s)", lambda r: f"{r['floor_steps']['import']:.3f}")
     add("candidate edges", lambda r: f"{r['counts']['candidate_edges']:,}")
+    add("bevel edges (turning 2 deg to the crease angle)", lambda r: f"{r['counts'].get('bevel_edges', 0):,}")
     add("pieces", lambda r: f"{r['counts']['pieces']:,}")
     add("drawn length (px)", lambda r: f"{r['counts']['pen_down_px']:,.0f}")
     for s, count in PER_COUNT:
         name = "px drawn" if count == "pen_down_px" else count.replace("_", " ")
 
         def per_k(r: dict[str, Any], s: str = s, c: str = count) -> float:
-            return float(1e6 * r["stages"][s] / r["counts"][c]) if r["counts"][c] else 0.0
+            n = r["counts"].get(c, 0)
+            return float(1e6 * r["stages"].get(s, 0.0) / n) if n else 0.0
 
         add(f"  {s} (ms per 1000 {name})", lambda r, f=per_k: f"{f(r):.2f}" if f(r) else "-", per_k)
     add("re-render, new view (s)", lambda r: "-" if r["rerender"] is None else f"{r['rerender']:.3f}")

@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 HERE = Path(__file__).resolve().parent
-LINE_STAGES = ("classify", "visibility", "perceptual", "chain")
+LINE_STAGES = ("classify", "bevels", "visibility", "perceptual", "chain")
 
 
 def worker(path: Path, repeat: int, smooth: bool) -> dict[str, Any]:

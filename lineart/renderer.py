@@ -233,7 +233,13 @@ class Scene:
         intersections, perceptual, lines = opts.intersections, opts.perceptual, opts.lines
         light, light_camera = opts.light, opts.light_camera
         from lineart.curves.options import CurveOptions
-        from lineart.lines.perceptual import add_bevels, drop_redundant_bevels, drop_redundant_folds, perceptible
+        from lineart.lines.perceptual import (
+            add_bevels,
+            bevel_edge_count,
+            drop_redundant_bevels,
+            drop_redundant_folds,
+            perceptible,
+        )
 
         suggestive: Any = opts.suggestive_threshold if opts.suggestive_threshold is not None else opts.suggestive
         terminator: Any = opts.terminator_levels if opts.terminator_levels is not None else opts.terminator
@@ -249,12 +255,15 @@ class Scene:
         t_classified = time.perf_counter()
         occluder = self.occluder  # the first ray is cast below
         t_joined = time.perf_counter()
+        bevel_edges = 0
         if perceptual and lines:
             edges = add_bevels(self.mesh, cam, occluder, edges, crease_deg)
+            bevel_edges = bevel_edge_count(self.mesh, crease_deg)
         edges = dataclasses.replace(edges, facing=None)  # per-face arrays: not kept past here
         timings: dict[str, float] = dict(self.timings)
         timings["embree_scene"] = self.timings.get("embree_scene", 0.0)
-        timings["classify"] = (t_classified - t) + (time.perf_counter() - t_joined)
+        timings["classify"] = t_classified - t
+        timings["bevels"] = time.perf_counter() - t_joined  # linear in bevel_edges, not in the faces
         if building is not None:  # the seconds counted in both embree_scene and classify
             timings["embree_overlap"] = max(0.0, min(building.ended, t_classified) - max(building.started, t))
 
@@ -346,6 +355,7 @@ class Scene:
             stats={
                 "faces": self.mesh.n_faces,
                 "candidate_edges": len(edges),
+                "bevel_edges": bevel_edges,
                 "intersection_segments": len(segments),
                 "edge_counts": _edge_counts(edges),
                 "pieces": len(strokes),

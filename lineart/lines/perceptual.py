@@ -496,6 +496,14 @@ def _bevel_tests(
     return cand, is_bevel, is_fold
 
 
+def bevel_edge_count(mesh: Mesh, crease_deg: float) -> int:
+    """The mesh edges :func:`add_bevels` may test in a view: between two faces, turning by at
+    least :data:`BEVEL_MIN_DEG` and by less than ``crease_deg`` (degrees). Its cost per view is
+    linear in this count, which is a property of the surface (how finely its curvature is cut),
+    not of the face count."""
+    return len(_bevel_statics(mesh, crease_deg).edge)
+
+
 def add_bevels(mesh: Mesh, camera: Camera, occluder: Occluder, edges: EdgeSet, crease_deg: float) -> EdgeSet:
     """Add ``BEVEL`` candidates: edges of roundings and chamfers narrower than a pixel.
 
@@ -585,4 +593,11 @@ def _drop_alongside(mesh: Mesh, strokes: Pieces, kind: EdgeType, against: EdgeTy
     return strokes.select(keep)
 
 
-__all__ = ["perceptible", "add_bevels", "drop_redundant_folds", "drop_redundant_bevels", "BEVEL_MIN_DEG"]
+__all__ = [
+    "perceptible",
+    "add_bevels",
+    "bevel_edge_count",
+    "drop_redundant_folds",
+    "drop_redundant_bevels",
+    "BEVEL_MIN_DEG",
+]
