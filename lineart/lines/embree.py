@@ -4,9 +4,10 @@ embreex's ``TriangleMesh`` copies every coordinate and index into Embree's buffe
 Python-level array indexing: about 1.1 µs per face, 1.45 s of a 1.31M-face mesh (the BVH build
 after it takes 0.25 s). :func:`attach_triangles` instead gives Embree the numpy arrays themselves
 as *shared* buffers (``rtcSetSharedGeometryBuffer``) through the C API of the very library
-embreex has loaded, then commits the scene (ctypes releases the GIL while Embree builds). The
-rays are still traced by embreex (``EmbreeScene.run``): same library, same scene, same BVH
-builder and flags, so the hits are bit-identical (``tests/test_embree.py``).
+embreex has loaded, then commits the scene (the GIL is released while Embree builds, and kept
+through the short calls). The rays are still traced by embreex (``EmbreeScene.run``): same
+library, same scene, same BVH builder and flags, so the hits are bit-identical
+(``tests/test_embree.py``).
 
 The scene handle is read from the ``EmbreeScene`` object, whose C layout embreex declares in
 ``rtcore_scene.pxd`` (``scene_i``, ``is_committed``, ``device``). It is used only when it is
@@ -65,7 +66,11 @@ def _library() -> Any | None:
     if len(paths) != 1:
         return None
     try:
-        lib = ctypes.CDLL(paths[0])
+        # The short calls keep the GIL (PyDLL): a call that releases it has to win it back, up to
+        # the switch interval (5 ms) when another thread runs Python meanwhile, as the first
+        # view's classification does beside the build. Only the BVH build releases it (CDLL).
+        lib: Any = ctypes.PyDLL(paths[0])
+        lib.commit_scene_nogil = ctypes.CDLL(paths[0]).rtcCommitScene
         vp = ctypes.c_void_p
         lib.rtcGetSceneDevice.restype, lib.rtcGetSceneDevice.argtypes = vp, [vp]
         lib.rtcNewGeometry.restype, lib.rtcNewGeometry.argtypes = vp, [vp, ctypes.c_int]
@@ -84,7 +89,7 @@ def _library() -> Any | None:
         lib.rtcAttachGeometry.restype, lib.rtcAttachGeometry.argtypes = ctypes.c_uint, [vp, vp]
         lib.rtcReleaseGeometry.restype, lib.rtcReleaseGeometry.argtypes = None, [vp]
         lib.rtcReleaseDevice.restype, lib.rtcReleaseDevice.argtypes = None, [vp]
-        lib.rtcCommitScene.restype, lib.rtcCommitScene.argtypes = None, [vp]
+        lib.commit_scene_nogil.restype, lib.commit_scene_nogil.argtypes = None, [vp]
         lib.rtcGetDeviceError.restype, lib.rtcGetDeviceError.argtypes = ctypes.c_int, [vp]
     except (OSError, AttributeError):
         return None
@@ -143,7 +148,7 @@ def attach_triangles(vertices: np.ndarray, faces: np.ndarray) -> tuple[Any, tupl
             lib.rtcCommitGeometry(geom)
             lib.rtcAttachGeometry(handle, geom)
             lib.rtcReleaseGeometry(geom)
-            lib.rtcCommitScene(handle)  # the BVH build, with the GIL released
+            lib.commit_scene_nogil(handle)  # rtcCommitScene: the BVH build, with the GIL released
             error = lib.rtcGetDeviceError(dev)
             lib.rtcReleaseDevice(dev)
             if error == 0:
