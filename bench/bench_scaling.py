@@ -221,7 +221,7 @@ def table(rows: list[dict[str, Any]]) -> str:
     def add(label: str, fmt: Any, value: Any = None) -> None:
         """A row of ``fmt(r)`` per size; with ``value(r)`` (a per-face figure) also its spread."""
         values = [value(r) for r in ok] if value is not None else []
-        spread = f"{max(values) / min(values):.2f}" if values and min(values) > 0 else ""
+        spread = f"{max(values) / min(values):.2f}" if len(values) > 1 and min(values) > 0 else ""
         lines.append([label, *[fmt(r) for r in ok], spread])
 
     add("floor wall (s, median)", lambda r: f"{r['floor_wall']:.2f}")
