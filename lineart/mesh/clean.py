@@ -14,6 +14,7 @@ from lineart.core.ragged import ranges
 from lineart.core.sorting import argsort_keys, argsort_u64, bits_for, float_sort_keys
 from lineart.core.threads import Background, usable_cores
 from lineart.mesh.model import CleanReport, Mesh, Tolerances, _norms, _readonly, face_cross, face_pass, face_volumes
+from lineart.mesh.order import spatially_ordered
 from lineart.mesh.topology import Topology, build_topology, components, manifold_neighbours, topology_and_neighbours
 
 
@@ -573,7 +574,9 @@ def _topology_and_components(
 def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances(), threads: int | None = None) -> Mesh:
     """Return a cleaned copy of ``mesh`` and what changed in ``mesh.report`` (see module doc).
 
-    Steps: weld within parts (``tolerances.weld``); drop degenerate and duplicate faces; stitch
+    Steps: renumber a large mesh whose vertices and faces come in no spatial order
+    (:func:`lineart.mesh.order.spatially_ordered`: the same triangles, read in cache order);
+    weld within parts (``tolerances.weld``); drop degenerate and duplicate faces; stitch
     coincident border edges and T-junctions across pieces and parts (``tolerances.seam``); make
     the winding consistent and closed components outward; drop unused vertices. The topology is
     built once (again only where a step changed the faces) and handed to the new mesh. With
@@ -582,6 +585,7 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances(), threads: int |
     nothing welds and no face is degenerate (an already clean mesh); the result is the same
     either way. Raises :class:`MeshError` when nothing is left.
     """
+    mesh = spatially_ordered(mesh)  # a large mesh in no spatial order: renumbered first
     report = CleanReport(notes=list(mesh.report.notes))  # what reading changed (dropped NaN faces)
     vertices = np.asarray(mesh.vertices, dtype=np.float64)
     faces = np.asarray(mesh.faces, dtype=np.int64)
