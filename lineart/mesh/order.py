@@ -20,12 +20,12 @@ from lineart.mesh.model import Mesh
 #: Meshes with fewer faces are left as they are (their arrays fit in the caches).
 ORDER_MIN_FACES = 1 << 16
 #: A mesh is out of order when the median distance between consecutive faces' centroids, or
-#: between consecutive vertices, exceeds this fraction of its bounding-box diagonal. In file
-#: order the shared meshes measure 0.0013-0.0029 (the 1.31M sphere), 0.002-0.005 (the CAD plate,
-#: a glTF scan); shuffled, 0.38.
+#: between consecutive vertices, exceeds this fraction of the sampled points' box diagonal. In
+#: file order the bench and shared meshes measure 0.0015-0.012 (the bumpy spheres), 0.004 (the
+#: CAD plate), 0.002 (the glTF scan); the 1.31M sphere shuffled 0.38.
 INCOHERENT_STEP = 0.05
 #: Consecutive runs sampled per array, and their length.
-SAMPLE_RUNS, SAMPLE_LENGTH = 8, 4096
+SAMPLE_RUNS, SAMPLE_LENGTH = 8, 1024
 
 
 def _sample(n: int) -> np.ndarray:
@@ -37,20 +37,28 @@ def _sample(n: int) -> np.ndarray:
 
 def order_step(mesh: Mesh) -> float:
     """How far apart consecutive items lie: the larger of the median distance between the
-    centroids of consecutive faces and between consecutive vertices, over the bounding-box
-    diagonal (sampled in runs; 0 for an empty mesh)."""
+    centroids of consecutive faces and between consecutive vertices, over the diagonal of the
+    sampled points' box (sampled in :data:`SAMPLE_RUNS` runs spread over the indices, so that
+    it costs about a millisecond at any size; 0 for an empty mesh)."""
     V, F = mesh.vertices, mesh.faces
     if len(F) < 2 or len(V) < 2:
         return 0.0
-    lo, hi = _box(V)
+    f = np.take(F, _sample(len(F)), axis=0)
+    first = np.take(V, f[:, 0], axis=0)
+    corners = first + np.take(V, f[:, 1], axis=0)
+    corners += np.take(V, f[:, 2], axis=0)
+    points = np.take(V, _sample(len(V)), axis=0)
+    lo, hi = _box(np.concatenate([first, points]))  # the sampled region's box (as a whole box)
     diag = float(np.linalg.norm(hi - lo))
     if not diag > 0:
         return 0.0
     steps = []
-    for pts in (V[F[_sample(len(F))]].mean(axis=1), V[_sample(len(V))]):
-        d = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-        d = d[np.isfinite(d)]
-        steps.append(float(np.median(d)) if len(d) else 0.0)
+    for pts, weight in ((corners, 1.0 / 3.0), (points, 1.0)):
+        d = np.diff(pts, axis=0)
+        d *= d
+        dist = np.sqrt(d[:, 0] + d[:, 1] + d[:, 2])
+        dist = dist[np.isfinite(dist)]
+        steps.append(weight * float(np.median(dist)) if len(dist) else 0.0)
     return max(steps) / diag
 
 
