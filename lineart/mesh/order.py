@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from lineart.core.sorting import argsort_keys, bits_for
 from lineart.mesh.model import Mesh
 
 #: Meshes with fewer faces are left as they are (their arrays fit in the caches).
@@ -106,12 +107,12 @@ def spatially_ordered(mesh: Mesh) -> Mesh:
     with its material and part. Deterministic."""
     if mesh.n_faces < ORDER_MIN_FACES or order_step(mesh) <= INCOHERENT_STEP:
         return mesh
-    by_code = np.argsort(_morton(mesh.vertices), kind="stable")
+    by_code = argsort_keys(_morton(mesh.vertices), 30)  # stable, as np.argsort(kind="stable")
     new_index = np.empty(len(by_code), dtype=np.int64)
     new_index[by_code] = np.arange(len(by_code))
     faces = np.take(new_index, mesh.faces)
     first = np.minimum(np.minimum(faces[:, 0], faces[:, 1]), faces[:, 2])
-    by_face = np.argsort(first, kind="stable")
+    by_face = argsort_keys(first, bits_for(len(by_code)))
     return Mesh(
         np.take(mesh.vertices, by_code, axis=0),
         np.take(faces, by_face, axis=0),
