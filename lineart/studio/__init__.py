@@ -54,14 +54,6 @@ def serve(
     serve_until_stopped(server, open_browser=open_browser)
 
 
-class _Terminated(Exception):
-    """SIGTERM arrived: stop serving as on Ctrl-C."""
-
-
-def _terminate(signum: int, frame: Any) -> None:
-    raise _Terminated()
-
-
 def serve_until_stopped(server: StudioServer, open_browser: bool = True) -> None:
     """Print ``server``'s URL, open a browser on it (unless told not to) and serve until Ctrl-C
     (SIGINT) or SIGTERM (``kill``, a service manager; also when the process was started with
@@ -76,10 +68,10 @@ def serve_until_stopped(server: StudioServer, open_browser: bool = True) -> None
         threading.Thread(target=webbrowser.open, args=(server.url,), daemon=True).start()
     previous = None
     if threading.current_thread() is threading.main_thread():  # handlers live in the main thread
-        previous = signal.signal(signal.SIGTERM, _terminate)
+        previous = signal.signal(signal.SIGTERM, signal.default_int_handler)  # as Ctrl-C
     try:
         server.serve_forever(poll_interval=0.25)
-    except (KeyboardInterrupt, _Terminated):
+    except KeyboardInterrupt:
         print("lineart studio: stopped", file=sys.stderr)
     finally:
         if previous is not None:
