@@ -3,8 +3,10 @@
     python bench/bench_scaling.py [--sizes 100k,300k,1m,5m] [--with-20m] [--repeat 3] [--json OUT]
 
 For every bumpy sphere of the sweep (81,920 / 327,680 / 1,310,720 / 5,242,880 faces, and
-20,971,520 once with ``--with-20m``), ``--repeat`` times and alternating, so that drift on a
-shared machine hits both alike:
+20,971,520 once with ``--with-20m``), in ``--repeat`` rounds over all the sizes (smallest to
+largest, then again), so that a drift of the host's speed over minutes hits every size alike
+rather than biasing the per-face spread, and within a round floor and lineart alternate, so that
+it hits both alike:
 
 * the **floor**: a Python process that imports trimesh and embreex, loads the file with
   ``trimesh.load(path)``, builds one Embree scene and traces one ray (``bench_cli.py``'s
@@ -21,8 +23,8 @@ edges, bevel edges, pieces or pixels drawn, with those counts; the floor's own i
 (the largest ``ru_maxrss`` of the lineart runs, also per million faces), the **spread** of each
 per-face figure (its largest over its smallest value across the sizes of the run), and the
 **re-render** time: a new camera on a kept ``Renderer`` (median over four views after a first
-iso render, in a separate process, which then also times the Embree scene built alone, with
-nothing beside it: Embree's own cost per face). Nothing here asserts
+iso render, in a separate process per round, which then also times the Embree scene built alone,
+with nothing beside it: Embree's own cost per face, the least of the rounds). Nothing here asserts
 a time: it only measures.
 """
 
@@ -146,36 +148,47 @@ def sweep(names: list[str], repeat: int, threads: int | None) -> list[dict[str, 
     specs = [make_meshes.spec(n) for n in names]
     make_meshes.ensure_in_subprocess(specs)
     rows = []
+    Runs = dict[str, list[dict[str, Any]]]
+    runs: dict[str, Runs] = {s.name: {"floor": [], "lineart": [], "rerender": []} for s in specs}
     with tempfile.TemporaryDirectory() as tmp:
-        for spec in specs:
+
+        def one_round(spec: Any, i: int, n: int) -> None:
             path = str(spec.path)
             floor_cmd = [sys.executable, str(HERE / "bench_cli.py"), "--baseline-worker", path]
             la_cmd = _lineart_cmd() + ["render", path, "-o", str(Path(tmp) / "x.svg"), "-q", "--stats"]
+            rr_cmd = [sys.executable, str(HERE / "bench_scaling.py"), "--rerender-worker", path]
             if threads:
                 la_cmd += ["--threads", str(threads)]
-            floors, las = [], []
-            n = repeat if spec.size != "20m" else 1
-            for i in range(n):
-                print(f"[{spec.name}] run {i + 1}/{n}: floor, lineart", file=sys.stderr, flush=True)
-                floors.append(run(floor_cmd))
-                las.append(run(la_cmd))
-                for r, what in ((floors[-1], "floor"), (las[-1], "lineart")):
-                    if r["returncode"] != 0:
-                        print(f"[{spec.name}] {what} FAILED ({r['returncode']}):\n{r['stderr']}", file=sys.stderr)
-            ok = [(f, la) for f, la in zip(floors, las) if f["returncode"] == 0 and la["returncode"] == 0]
+                rr_cmd += ["--threads", str(threads)]
+            print(f"[{spec.name}] round {i + 1}/{n}: floor, lineart, re-render", file=sys.stderr, flush=True)
+            got = runs[spec.name]
+            for what, cmd in (("floor", floor_cmd), ("lineart", la_cmd), ("rerender", rr_cmd)):
+                got[what].append(run(cmd))
+                if got[what][-1]["returncode"] != 0:
+                    print(f"[{spec.name}] {what} FAILED:\n{got[what][-1]['stderr']}", file=sys.stderr)
+
+        # rounds over all sizes (0.08M, 0.33M, ... then again), so that a drift of the host's
+        # speed over minutes hits every size alike instead of biasing the per-face spread
+        swept = [s for s in specs if s.size != "20m"]
+        for i in range(repeat):
+            for spec in swept:
+                one_round(spec, i, repeat)
+        for spec in specs:
+            if spec.size == "20m":
+                one_round(spec, 0, 1)
+        for spec in specs:
+            got = runs[spec.name]
+            pairs = zip(got["floor"], got["lineart"])
+            ok = [(f, la) for f, la in pairs if f["returncode"] == 0 and la["returncode"] == 0]
             if not ok:
                 rows.append({"mesh": spec.name, "ok": False})
                 continue
             reports = [_json_tail(la["stdout"]) for _, la in ok]
             faces = int(reports[0].get("faces", 0))
             floor_steps = [_json_tail(f["stdout"]) for f, _ in ok]
-            print(f"[{spec.name}] re-render", file=sys.stderr, flush=True)
-            rr_cmd = [sys.executable, str(HERE / "bench_scaling.py"), "--rerender-worker", path]
-            if threads:
-                rr_cmd += ["--threads", str(threads)]
-            rr = run(rr_cmd)
-            rerender = _json_tail(rr["stdout"]) if rr["returncode"] == 0 else {}
-            views = rerender.get("views", [])
+            rerenders = [_json_tail(r["stdout"]) for r in got["rerender"] if r["returncode"] == 0]
+            views = [v for rr in rerenders for v in rr.get("views", [])]
+            alone = [rr["embree_alone"] for rr in rerenders if rr.get("embree_alone") is not None]
             stages = {s: statistics.median(rep["seconds"].get(s, 0.0) for rep in reports) for s in ("import", *STAGES)}
             rows.append(
                 {
@@ -203,11 +216,14 @@ def sweep(names: list[str], repeat: int, threads: int | None) -> list[dict[str, 
                         for k in ("import", "load", "embree_scene")
                     },
                     "rerender": statistics.median(v["wall"] for v in views) if views else None,
-                    "embree_alone": rerender.get("embree_alone"),
+                    "embree_alone": min(alone) if alone else None,
                     "rerender_classify": statistics.median(v["stages"].get("classify", 0.0) for v in views)
                     if views
                     else None,
                     "rerender_views": views,
+                    "rerender_rounds": [
+                        statistics.median(v["wall"] for v in rr["views"]) for rr in rerenders if rr.get("views")
+                    ],
                 }
             )
     return rows
@@ -257,6 +273,7 @@ def table(rows: list[dict[str, Any]]) -> str:
 
         add(f"  {s} (ms per 1000 {name})", lambda r, f=per_k: f"{f(r):.2f}" if f(r) else "-", per_k)
     add("re-render, new view (s)", lambda r: "-" if r["rerender"] is None else f"{r['rerender']:.3f}")
+    add("  the rounds (median of each)", lambda r: " ".join(f"{x:.3f}" for x in r.get("rerender_rounds", [])))
     add("  of it classify (s)", lambda r: "-" if r["rerender"] is None else f"{r['rerender_classify']:.3f}")
     add("peak RSS lineart (MiB)", lambda r: f"{r['peak_rss_kb'] / 1024:,.0f}")
     add("peak RSS per M faces (GiB)", lambda r: f"{r['peak_rss_kb'] / 1024**2 / (r['faces'] / 1e6):.2f}")
