@@ -9,8 +9,10 @@ view-independent arrays are then built), then draws the ``front``, ``right``, ``
 of each per-view stage (``classify``, ``add_bevels``, ``resolve``, ``perceptible``,
 ``drop_redundant_folds``, ``drop_redundant_bevels``, ``outer_pieces``, ``build_layers``).
 ``--baseline DIR`` is another lineart source tree (e.g. ``git worktree add ../lineart-old main``); its
-figures are printed beside this tree's, with the ratios. CPU seconds are steadier than wall
-seconds on a busy machine. Nothing is asserted: it only measures.
+figures are printed beside this tree's, with the ratios, and then each round's pair (the two
+trees' mean view, wall, run one after the other). CPU seconds are steadier than wall seconds on
+a busy machine; :func:`benchutil.host_probe` before each round shows whether the host's own
+speed moved. Nothing is asserted: it only measures.
 """
 
 from __future__ import annotations
@@ -130,8 +132,13 @@ def main(argv: list[str] | None = None) -> int:
 
         make_meshes.ensure_in_subprocess([make_meshes.spec(args.mesh)])
     trees = {"this": ROOT} | ({"baseline": Path(args.baseline).resolve()} if args.baseline else {})
+    sys.path.insert(0, str(HERE))
+    from benchutil import host_probe
+
     runs: dict[str, list[dict[str, Any]]] = {k: [] for k in trees}
+    probes = []
     for i in range(args.repeat):
+        probes.append(host_probe())
         for name, tree in trees.items():
             print(f"run {i + 1}/{args.repeat}: {name}", file=sys.stderr, flush=True)
             runs[name].append(run(tree, mesh))
@@ -154,8 +161,24 @@ def main(argv: list[str] | None = None) -> int:
             b = sums["baseline"] if label == "render" else sums["baseline"][label]
             line += f"{(b['cpu'] / a['cpu'] if a['cpu'] else float('nan')):10.2f}x"
         print(line)
+
+    def view_mean(run: dict[str, Any]) -> float:
+        return sum(v["wall"] for v in run["views"]) / len(run["views"])
+
+    for c in cols:
+        print(f"{c}: mean view wall per round (s): " + " ".join(f"{view_mean(r):.3f}" for r in runs[c]))
+    if "baseline" in sums:
+        pairs = [view_mean(b) / view_mean(a) for a, b in zip(runs["this"], runs["baseline"])]
+        print("pairs, baseline / this (wall, per round): " + " ".join(f"{x:.2f}" for x in pairs))
+    print(
+        "host probe before each round (ms): "
+        + " ".join(f"{x * 1e3:.1f}" for x in probes)
+        + f"; max/min {max(probes) / min(probes):.2f}"
+    )
     if args.json:
-        Path(args.json).write_text(json.dumps({"mesh": mesh, "runs": runs, "summary": sums}, indent=1))
+        Path(args.json).write_text(
+            json.dumps({"mesh": mesh, "runs": runs, "summary": sums, "host_probe_s": probes}, indent=1)
+        )
     return 0
 
 

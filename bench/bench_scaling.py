@@ -142,8 +142,11 @@ def _lineart_cmd() -> list[str]:
     return [str(exe)] if os.access(exe, os.X_OK) else [sys.executable, "-m", "lineart.cli"]
 
 
-def sweep(names: list[str], repeat: int, threads: int | None) -> list[dict[str, Any]]:
+def sweep(names: list[str], repeat: int, threads: int | None, probes: list[float]) -> list[dict[str, Any]]:
+    """The rows of the table; ``probes`` gets :func:`benchutil.host_probe` before every round
+    and after the last (seconds)."""
     import make_meshes
+    from benchutil import host_probe
 
     specs = [make_meshes.spec(n) for n in names]
     make_meshes.ensure_in_subprocess(specs)
@@ -171,8 +174,10 @@ def sweep(names: list[str], repeat: int, threads: int | None) -> list[dict[str, 
         # speed over minutes hits every size alike instead of biasing the per-face spread
         swept = [s for s in specs if s.size != "20m"]
         for i in range(repeat):
+            probes.append(host_probe())
             for spec in swept:
                 one_round(spec, i, repeat)
+        probes.append(host_probe())
         for spec in specs:
             if spec.size == "20m":
                 one_round(spec, 0, 1)
@@ -303,11 +308,18 @@ def main(argv: list[str] | None = None) -> int:
     if args.with_20m and SIZES["20m"] not in names:
         names.append(SIZES["20m"])
     version = lineart_version()
-    rows = sweep(names, max(1, args.repeat), args.threads)
+    probes: list[float] = []
+    rows = sweep(names, max(1, args.repeat), args.threads, probes)
     with open("/proc/loadavg") as fh:
         load = fh.read().split()[:3]
     print(f"{version}; {os.cpu_count()} CPUs; load average at the end {' '.join(load)}")
     print(table(rows))
+    spread = max(probes) / min(probes) if probes else float("nan")
+    print(
+        "host probe, a fixed Python workload before each round and after the last (ms): "
+        + " ".join(f"{x * 1e3:.1f}" for x in probes)
+        + f"; max/min {spread:.2f} (over about 1.05, the host's speed moved during the sweep)"
+    )
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(
@@ -317,6 +329,7 @@ def main(argv: list[str] | None = None) -> int:
                     "date": time.strftime("%Y-%m-%d %H:%M"),
                     "cpus": os.cpu_count(),
                     "loadavg_end": load,
+                    "host_probe_s": probes,
                     "rows": rows,
                 },
                 indent=2,

@@ -34,3 +34,20 @@ def lineart_version() -> str:
     except (OSError, subprocess.CalledProcessError):
         return text
     return text + f" at {head}" + (f" + uncommitted changes in {len(dirty)} file(s) of lineart/" if dirty else "")
+
+
+def host_probe(tries: int = 3) -> float:
+    """Seconds a fixed single-threaded workload takes on this host now (the least of ``tries``).
+
+    Printed beside benchmark rounds: when it moves between rounds, the host's speed moved (a
+    shared or throttled machine), and the rounds' times are not comparable as they stand."""
+    import time
+
+    best = float("inf")
+    for _ in range(tries):
+        t = time.perf_counter()
+        acc = 0
+        for i in range(400_000):
+            acc = (acc + i * i) % 1_000_003
+        best = min(best, time.perf_counter() - t)
+    return best
