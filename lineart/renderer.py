@@ -400,7 +400,7 @@ def build_layers(
     kept here and left out by the SVG writer. With ``camera`` the paths carry the ``depth``
     of every vertex, with ``outer`` ((N,) bool per piece, :func:`lineart.style.brush.outer_pieces`)
     the ``outer`` flag of every segment (:data:`lineart.core.paths.ATTRS`)."""
-    depth = None if camera is None else camera.camera_coords(strokes.world.reshape(-1, 3))[:, 2].reshape(-1, 2)
+    depth = None if camera is None else camera.depth(strokes.world.reshape(-1, 3)).reshape(-1, 2)
 
     def chain(sel: np.ndarray) -> Paths:
         ends = None if depth is None else {"depth": depth[sel]}

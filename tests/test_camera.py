@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -172,3 +173,26 @@ def test_unknown_view_and_axis():
         named_view("sideways", np.zeros((3, 3)) + np.eye(3))
     with pytest.raises(CameraError, match="up axis"):
         up_axis_rotation("w")
+
+
+def test_camera_coords_by_columns_are_einsums_bits():
+    """camera_coords (by columns where the once-per-process check allows it) and depth give the
+    bits of the einsum they stand for, signed zeros included, on a real mesh's vertices seen
+    from named views (axis-aligned rotations: many exact zeros) and an oblique one; the check
+    itself passes on this machine, so the column path is what is tested."""
+    import lineart.core.camera as camera_mod
+    from lineart.mesh.io import read
+
+    assert camera_mod._columns_match_einsum()
+    mesh = read(str(Path(__file__).parent / "data" / "triceratops.off"))
+    V = mesh.vertices
+    cams = [named_view(v, V, up_axis="z", width=640, height=480) for v in ("front", "top", "iso")]
+    cams.append(Camera(np.array([3.0, -2.0, 1.5]), V.mean(axis=0), np.array([0.1, 0.2, 1.0]), None, 2.0, 300, 200))
+    for cam in cams:
+        P = np.concatenate([V, np.broadcast_to(cam.eye, (5, 3)), V[:3] * 0.0])  # zero offsets too
+        want = np.einsum("ij,kj->ik", P - cam.eye, cam.rotation)
+        got = cam.camera_coords(P)
+        assert np.array_equal(got, want) and np.array_equal(np.signbit(got), np.signbit(want))
+        assert np.array_equal(cam.depth(P), want[:, 2])
+        with np.errstate(all="ignore"):
+            assert np.array_equal(cam.project(P)[0], cam.project_camera(want), equal_nan=True)

@@ -182,9 +182,30 @@ class Camera:
         return _frozen(np.stack([self.right, self.true_up, self.forward]))
 
     def camera_coords(self, points: np.ndarray) -> np.ndarray:
-        """(N, 3) world points -> (N, 3) camera coordinates ``(x, y, z)``, z = depth."""
-        # einsum, not @: BLAS threads on skinny (N, 3) products are slow and erratic here
-        return np.einsum("ij,kj->ik", np.asarray(points, dtype=np.float64) - self.eye, self.rotation)
+        """(N, 3) world points -> (N, 3) camera coordinates ``(x, y, z)``, z = depth.
+
+        The numbers of ``np.einsum("ij,kj->ik", points - eye, rotation)`` (einsum, not ``@``: BLAS
+        threads on skinny (N, 3) products are slow and erratic here), computed by columns where
+        :func:`_columns_match_einsum` found einsum's rounding on this machine (the array is then
+        column-major: each column contiguous)."""
+        points = np.asarray(points, dtype=np.float64)
+        if not _columns_match_einsum():
+            return np.einsum("ij,kj->ik", points - self.eye, self.rotation)
+        d = _offsets(points, self.eye)
+        out = np.empty((3, len(points)))
+        t = np.empty(len(points))
+        for k in range(3):
+            _rotated(d, self.rotation[k], out[k], t)
+        return out.T
+
+    def depth(self, points: np.ndarray) -> np.ndarray:
+        """(N,) the depth ``z`` of (N, 3) world points: ``camera_coords(points)[:, 2]``, bit for bit,
+        without the other two coordinates."""
+        points = np.asarray(points, dtype=np.float64)
+        if not _columns_match_einsum():
+            return self.camera_coords(points)[:, 2]
+        out = np.empty(len(points))
+        return _rotated(_offsets(points, self.eye), self.rotation[2], out, np.empty(len(points)))
 
     def project(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Project (N, 3) world points. Returns ``(px (N, 2) float64 pixels, depth (N,) float64)``.
@@ -321,6 +342,54 @@ class Camera:
         from lineart.core.atomic import atomic_write_text
 
         atomic_write_text(Path(path), self.to_json() + "\n")
+
+
+def _offsets(points: np.ndarray, eye: np.ndarray) -> list[np.ndarray]:
+    """The columns of ``points - eye`` (each (N,) contiguous)."""
+    return [np.subtract(points[:, j], eye[j]) for j in range(3)]
+
+
+def _rotated(d: list[np.ndarray], row: np.ndarray, out: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``d . row`` into ``out`` (N,), summed as ``np.einsum("ij,kj->ik")`` sums on this machine's
+    vector unit (two lanes: ``(d0 r0 + d2 r2) + d1 r1``, added to a zero start: never -0)."""
+    np.multiply(d[0], row[0], out=out)
+    out += np.multiply(d[2], row[2], out=t)
+    out += np.multiply(d[1], row[1], out=t)
+    out += 0.0
+    return out
+
+
+_MATCH: list[bool] = []
+
+
+def _columns_match_einsum() -> bool:
+    """Whether :func:`_rotated` gives ``np.einsum("ij,kj->ik")``'s bits (checked once per process
+    on random rows over a wide range of magnitudes, signed zeros, infinities and NaN, against
+    rotations with and without zero entries): einsum's summation order depends on the vector
+    unit numpy dispatches to, so where it differs the einsum itself is used."""
+    if not _MATCH:
+        rng = np.random.default_rng(20260)
+        rows = rng.normal(size=(1024, 3)) * np.exp2(rng.integers(-60, 60, size=(1024, 3)))
+        special = np.array([0.0, -0.0, 1.0, -1.0, 0.5, -3.0, np.inf, -np.inf, np.nan])
+        grid = np.stack(np.meshgrid(special, special, special, indexing="ij"), -1).reshape(-1, 3)
+        pts = np.concatenate([rows, grid, rows[:7]])
+        rots = [
+            np.linalg.qr(rng.normal(size=(3, 3)))[0],
+            np.array([[-1.0, 0.0, 0.0], [0.0, -0.0, 1.0], [0.0, 1.0, 0.0]]),
+        ]
+        rots.append(np.array([[0.0, -0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]))
+        ok = True
+        with np.errstate(all="ignore"):
+            for R in rots:
+                want = np.einsum("ij,kj->ik", pts, R)
+                d = [np.ascontiguousarray(pts[:, j]) for j in range(3)]
+                got = np.stack([_rotated(d, R[k], np.empty(len(pts)), np.empty(len(pts))) for k in range(3)], axis=1)
+                nan = np.isnan(want)
+                ok &= bool(np.array_equal(nan, np.isnan(got)))
+                ok &= bool(np.array_equal(want[~nan], got[~nan]))
+                ok &= bool(np.array_equal(np.signbit(want[~nan]), np.signbit(got[~nan])))
+        _MATCH.append(ok)
+    return _MATCH[0]
 
 
 def bounding_sphere(vertices: np.ndarray) -> tuple[np.ndarray, float]:

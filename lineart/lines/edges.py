@@ -677,7 +677,7 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
     s0, s1 = along(o0, d0, n0, mid), along(o1, d1, n1, mid)
     with np.errstate(invalid="ignore"):
         hits = np.concatenate([o0 + s0[:, None] * d0, o1 + s1[:, None] * d1])
-    foot = np.asarray(camera.footprint(np.abs(camera.camera_coords(hits)[:, 2])))
+    foot = np.asarray(camera.footprint(np.abs(camera.depth(hits))))
     foot0, foot1 = foot[:n], foot[n:]
     x0 = along(o1, d1, n0, mid)  # face 0's plane along ray 1
     x1 = along(o0, d0, n1, mid)

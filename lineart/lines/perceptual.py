@@ -74,7 +74,7 @@ def _pair_line(
             t = num / den
         return np.where(np.abs(den) > 1e-12, np.abs(t), np.inf)
 
-    depth = np.abs(camera.camera_coords(np.concatenate([pa, pb]))[:, 2])  # row by row, one call
+    depth = np.abs(camera.depth(np.concatenate([pa, pb])))  # row by row, one call
     foot = np.asarray(camera.footprint(depth), dtype=np.float64)
     foot_a, foot_b = foot[:m], foot[m:]
     cont = (plane_gap(na, qa, pb, db) <= DEPTH_JUMP_FOOTPRINTS * foot_b) | (
@@ -129,7 +129,7 @@ def _rebuild(
     ro = owner[first]
     r_mu0, r_mu1 = mu0[first], mu1[last]
     # image parameter -> 3D parameter on the piece (perspective-correct), then to edge parameter
-    z = camera.camera_coords(world.reshape(-1, 3))[:, 2].reshape(-1, 2)
+    z = camera.depth(world.reshape(-1, 3)).reshape(-1, 2)
     persp = camera.perspective
     t0 = lam_from_image(r_mu0, z[ro, 0], z[ro, 1], persp)
     t1 = lam_from_image(r_mu1, z[ro, 0], z[ro, 1], persp)
@@ -410,7 +410,7 @@ def _maybe_narrow(mesh: Mesh, camera: Camera, edges: EdgeSet, st: _BevelStatics,
     if camera.perspective:
         lo, hi = mesh.bounds
         corners = np.stack(np.meshgrid(*zip(lo, hi), indexing="ij"), -1).reshape(-1, 3)
-        if camera.camera_coords(corners)[:, 2].min() <= 1e-9 * mesh.scale:
+        if camera.depth(corners).min() <= 1e-9 * mesh.scale:
             return np.ones(len(idx), dtype=bool)
     from lineart.lines.edges import face_reach
 

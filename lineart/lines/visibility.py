@@ -521,9 +521,9 @@ def _near_cuts(mesh: Mesh, camera: Camera, near: float) -> np.ndarray:
     # margin far above rounding), so does every vertex, and nothing is cut
     lo, hi = mesh.bounds
     corners = np.stack(np.meshgrid(*zip(lo, hi), indexing="ij"), -1).reshape(-1, 3)
-    if camera.camera_coords(corners)[:, 2].min() >= near + 1e-9 * mesh.scale:
+    if camera.depth(corners).min() >= near + 1e-9 * mesh.scale:
         return np.zeros((0, 2, 2))
-    depth = camera.camera_coords(mesh.vertices)[:, 2]
+    depth = camera.depth(mesh.vertices)
     if depth.min() >= near:
         return np.zeros((0, 2, 2))
     z = depth[mesh.faces] - near  # (F, 3)
