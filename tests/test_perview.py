@@ -5,6 +5,8 @@ view-independent arrays (lineart.mesh.cache) and the grid proximity queries
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 import shapely
@@ -144,6 +146,42 @@ def test_points_near_segments_on_a_drawing():
     pi, si = points_near_segments(probes, sil, 3.0)
     assert len(ref) > 100
     assert set(zip(pi.tolist(), si.tolist())) == ref
+
+
+def test_segment_grid_in_parts_is_one_query():
+    """One grid for all points, queried in parts (as drop_redundant_folds does over threads),
+    gives shapely's answer per point: on random inputs (points beyond every segment, on their
+    ends, non-finite ones) and on a real drawing's fold-drop probes; the grid's extent (the
+    points of all parts, not of the part asked) changes nothing."""
+    from lineart.core.proximity import segment_grid
+
+    rng = np.random.default_rng(11)
+    cases = []
+    for trial in range(30):
+        n, m = int(rng.integers(2, 400)), int(rng.integers(1, 200))
+        scale = 10 ** rng.uniform(-1, 3)
+        pts = rng.uniform(-0.5 * scale, 1.5 * scale, (n, 2))
+        a = rng.uniform(0, scale, (m, 2))
+        segs = np.stack([a, a + rng.normal(0, 10 ** rng.uniform(-3, 0) * scale, (m, 2))], axis=1)
+        pts[: n // 4] = segs[rng.integers(0, m, n // 4), rng.integers(0, 2)]
+        if trial % 3 == 0:
+            pts[-1] = np.nan
+        cases.append((pts, segs, float(10 ** rng.uniform(-3, 0) * scale)))
+    d = lineart.render(str(DATA / "triceratops.off"), up_axis="y", size=(800, 800))
+    p = d.pieces
+    vis = p.qi == 0
+    probes = np.concatenate([p.px[vis, 0], 0.5 * (p.px[vis, 0] + p.px[vis, 1]), p.px[vis, 1]])
+    cases.append((probes, p.px[vis & ((p.types & int(EdgeType.SILHOUETTE)) != 0)], 3.0))
+    for pts, segs, tol in cases:
+        near = np.zeros(len(pts), dtype=bool)
+        ok = np.flatnonzero(np.isfinite(pts).all(axis=1))
+        near[ok[[q for q, _ in _dwithin(pts[ok], segs, tol)]]] = True
+        grid = segment_grid(segs, tol, pts)
+        bounds = np.linspace(0, len(pts), 6).astype(int)
+        parts = [points_near_any(pts[a:b], segs, tol, grid) for a, b in itertools.pairwise(bounds)]
+        assert np.array_equal(np.concatenate(parts), near)
+        assert np.array_equal(points_near_any(pts, segs, tol), near)
+    assert near.sum() > 100
 
 
 def test_points_near_segments_ignores_non_finite():

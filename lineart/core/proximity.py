@@ -10,6 +10,8 @@ along it, not in every cell of its bounding box. Units are whatever the coordina
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from lineart.core.ragged import ranges
@@ -76,16 +78,32 @@ def _entries(lo: np.ndarray, hi: np.ndarray, origin: np.ndarray, h: float, ny: i
 _Candidates = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
-def _candidates(points: np.ndarray, segs: np.ndarray, tol: float) -> _Candidates | None:
-    """Grid candidates for :func:`points_near_segments`: ``(pok, sok, pts, sg, pi, si)`` the
-    finite points and segments (indices into the inputs, and their coordinates) and the pairs
-    ``(pi, si)`` (into those) whose point lies in a cell of a piece of the segment grown by
-    ``tol``, each pair once; or None when there is nothing to pair."""
+@dataclass(frozen=True)
+class SegmentGrid:
+    """Segments entered in the cells of a uniform grid (:func:`segment_grid`): ``sok`` the finite
+    segments (indices into the input), ``sg`` (S, 2, 2) their coordinates, the grid's
+    ``origin`` (2,), cell size ``h`` and row count ``ny``, and one entry per (cell, segment):
+    ``key`` (K,) ascending, ``cell_seg`` (K,) into ``sg``. Read-only: queries may share it
+    across threads."""
+
+    sok: np.ndarray
+    sg: np.ndarray
+    origin: np.ndarray
+    h: float
+    ny: int
+    key: np.ndarray
+    cell_seg: np.ndarray
+
+
+def segment_grid(segs: np.ndarray, tol: float, points: np.ndarray) -> SegmentGrid | None:
+    """The grid of segments ``segs`` (S, 2, 2) for queries within ``tol`` of them by ``points``
+    (N, 2), which fix the grid's extent with the segments (any part of them may be asked about
+    later, :func:`points_near_any` ``grid=``); None when nothing can be paired."""
     points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     segs = np.asarray(segs, dtype=np.float64).reshape(-1, 2, 2)
-    pok = np.flatnonzero(np.isfinite(points).all(axis=1))
+    pok = np.isfinite(points).all(axis=1)
     sok = np.flatnonzero(np.isfinite(segs).all(axis=(1, 2)))
-    if len(pok) == 0 or len(sok) == 0 or not tol >= 0:
+    if not pok.any() or len(sok) == 0 or not tol >= 0:
         return None
     pts, sg = points[pok], segs[sok]
     h = _cell_size(sg, tol)
@@ -97,14 +115,34 @@ def _candidates(points: np.ndarray, segs: np.ndarray, tol: float) -> _Candidates
     top = np.maximum(hi.max(axis=0), pts.max(axis=0))
     ny = int(np.floor((top[1] - origin[1]) / h)) + 2
     key, cell_seg = _cell_table(parent, lo, hi, origin, h, ny)
-    c = np.floor((pts - origin) / h).astype(np.int64)
-    pkey = c[:, 0] * ny + c[:, 1]
-    first = np.searchsorted(key, pkey, side="left")
-    count = np.searchsorted(key, pkey, side="right") - first
+    return SegmentGrid(sok, sg, origin, h, ny, key, cell_seg)
+
+
+def _candidates(
+    points: np.ndarray, segs: np.ndarray, tol: float, grid: SegmentGrid | None = None
+) -> _Candidates | None:
+    """Grid candidates for :func:`points_near_segments`: ``(pok, sok, pts, sg, pi, si)`` the
+    finite points and segments (indices into the inputs, and their coordinates) and the pairs
+    ``(pi, si)`` (into those) whose point lies in a cell of a piece of the segment grown by
+    ``tol``, each pair once; or None when there is nothing to pair. ``grid``: the segments'
+    grid, if already built for an extent holding these points (:func:`segment_grid`). Every
+    point within ``tol`` of a segment lies in a cell of one of its grown pieces whatever the
+    grid's extent, so the pairs found near enough do not depend on it."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    pok = np.flatnonzero(np.isfinite(points).all(axis=1))
+    if grid is None:
+        grid = segment_grid(segs, tol, points)
+    if grid is None or len(pok) == 0:
+        return None
+    pts = points[pok]
+    c = np.floor((pts - grid.origin) / grid.h).astype(np.int64)
+    pkey = c[:, 0] * grid.ny + c[:, 1]
+    first = np.searchsorted(grid.key, pkey, side="left")
+    count = np.searchsorted(grid.key, pkey, side="right") - first
     # each point lies in one cell, each segment is entered once per cell: no pair twice
     pi = np.repeat(np.arange(len(pts)), count)
-    si = cell_seg[ranges(first, count)]
-    return pok, sok, pts, sg, pi, si
+    si = grid.cell_seg[ranges(first, count)]
+    return pok, grid.sok, pts, grid.sg, pi, si
 
 
 def _columns(pts: np.ndarray, sg: np.ndarray, pi: np.ndarray, si: np.ndarray) -> list[np.ndarray]:
@@ -130,13 +168,14 @@ def points_near_segments(points: np.ndarray, segs: np.ndarray, tol: float) -> tu
     return pok[pi[near]], sok[si[near]]
 
 
-def points_near_any(points: np.ndarray, segs: np.ndarray, tol: float) -> np.ndarray:
+def points_near_any(points: np.ndarray, segs: np.ndarray, tol: float, grid: SegmentGrid | None = None) -> np.ndarray:
     """(N,) bool: the point is at most ``tol`` from some segment (the points of
-    :func:`points_near_segments`). Pairs with an end surely within ``tol`` (squared distance
+    :func:`points_near_segments`); ``grid``: the segments' :func:`segment_grid` (built once for
+    queries in parts), else built here. Pairs with an end surely within ``tol`` (squared distance
     below ``tol**2 (1 - 1e-9)``, far from rounding) settle their point without the exact
     distance; only the points left are tested exactly."""
     out = np.zeros(len(np.asarray(points).reshape(-1, 2)), dtype=bool)
-    got = _candidates(points, segs, tol)
+    got = _candidates(points, segs, tol, grid)
     if got is None or len(got[4]) == 0:
         return out
     pok, _, pts, sg, pi, si = got
@@ -198,4 +237,4 @@ def _distance(
     return s
 
 
-__all__ = ["points_near_segments", "points_near_any", "point_segment_distance"]
+__all__ = ["points_near_segments", "points_near_any", "point_segment_distance", "segment_grid", "SegmentGrid"]

@@ -17,7 +17,7 @@ import numpy as np
 
 from lineart.core.camera import Camera
 from lineart.core.clipping import lam_from_image
-from lineart.core.proximity import points_near_any, points_near_segments
+from lineart.core.proximity import points_near_any, points_near_segments, segment_grid
 from lineart.core.threads import split_apply
 from lineart.core.tolerances import COPLANAR_DEG, DEPTH_JUMP_FOOTPRINTS
 from lineart.lines.edges import EdgeSet, EdgeType
@@ -189,7 +189,8 @@ def drop_redundant_folds(strokes: Pieces, tol_px: float = 3.0) -> Pieces:
     probes = np.concatenate([px[fi, 0], 0.5 * (px[fi, 0] + px[fi, 1]), px[fi, 1]])
     distinct, inv = np.unique(probes.view(np.complex128).ravel(), return_inverse=True, equal_nan=False)
     points = distinct.view(np.float64).reshape(-1, 2)
-    parts = split_apply(lambda r: points_near_any(points[r], segs, tol_px), len(points), 2 * SPLIT_ROWS)
+    grid = segment_grid(segs, tol_px, points)  # once: every part queries the same grid
+    parts = split_apply(lambda r: points_near_any(points[r], segs, tol_px, grid), len(points), 2 * SPLIT_ROWS)
     near = np.concatenate(parts)[inv]
     close = near.reshape(3, len(fi)).all(axis=0)
     keep = np.ones(len(strokes), dtype=bool)
