@@ -559,16 +559,15 @@ def _crossings(
     persp: bool,
     extra: np.ndarray | None = None,
 ) -> Callable[[int, int], tuple[np.ndarray, np.ndarray]]:
-    """Crossings of candidate images with occluding-contour images (STR-tree over bounding boxes,
-    then an exact segment test with a :data:`CROSS_TOL_PX` tolerance; a contour ending on a
-    candidate counts).
+    """Crossings of candidate images with occluding-contour images (the pairs of intersecting
+    bounding boxes, :func:`_box_pairs`, then an exact segment test with a :data:`CROSS_TOL_PX`
+    tolerance; a contour ending on a candidate counts).
     ``extra`` (S, 2, 2): more occluding boundaries in pixels (near-plane cuts).
 
     Returns ``find(start, stop)``: the interior split points ``(candidate index (M,), edge
-    parameter (M,))`` of candidates ``start:stop``, in the order of the tree's pairs; ``find``
-    may be called from several threads at once."""
-    import shapely
-
+    parameter (M,))`` of candidates ``start:stop``, in the order of the box pairs (which the sort
+    of split points makes irrelevant: equal points are equal); ``find`` may be called from
+    several threads at once."""
     occ = np.flatnonzero((types & int(OCCLUDING_TYPES)) != 0)
     n_extra = 0 if extra is None else len(extra)
     if (len(occ) == 0 and n_extra == 0) or len(types) == 0:
@@ -578,21 +577,13 @@ def _crossings(
     S = segs[occ] if n_extra == 0 else np.concatenate([segs[occ], extra])
     s_id = np.concatenate([occ, np.full(n_extra, -1, dtype=np.int64)])
     s_ev = np.concatenate([ev[occ], np.full((n_extra, 2), -2, dtype=np.int64)])
-    from lineart.core.threads import parallel_map, split_rows
-
-    # shapely releases the GIL: geometries go in parts, one per stage thread
-    spans = split_rows(len(segs), CROSS_PART)
-    lines = np.concatenate(parallel_map(lambda sp: shapely.linestrings(segs[sp[0] : sp[1]]), spans, len(spans)))
-    splitters = lines[occ] if n_extra == 0 else np.concatenate([lines[occ], shapely.linestrings(extra)])
-    tree = shapely.STRtree(splitters)
-    tree.query(lines[:1])  # the tree is built before threads share it
+    pairs = _box_pairs(segs, S)
     # contiguous columns: the pairs' gathers read one array each
     q_cols = [np.ascontiguousarray(x) for x in (ev[:, 0], ev[:, 1], P0[:, 0], P0[:, 1], P1[:, 0], P1[:, 1])]
     s_cols = [np.ascontiguousarray(x) for x in (s_ev[:, 0], s_ev[:, 1], S[:, 0, 0], S[:, 0, 1], S[:, 1, 0], S[:, 1, 1])]
 
     def find(start: int, stop: int) -> tuple[np.ndarray, np.ndarray]:
-        qi, si = tree.query(lines[start:stop])  # bounding-box candidates
-        qi = qi + start
+        qi, si = pairs(start, stop)  # bounding-box candidates
         keep = qi != np.take(s_id, si)
         # segments sharing a mesh vertex meet only there (unless collinear): skip them
         q0, q1, s0, s1 = (np.take(c, i) for c, i in zip((*q_cols[:2], *s_cols[:2]), (qi, qi, si, si)))
@@ -605,6 +596,49 @@ def _crossings(
         return qi, L0[qi] + lam_from_image(s, Z0[qi], Z1[qi], persp) * (L1[qi] - L0[qi])
 
     return find
+
+
+def _box_pairs(segs: np.ndarray, splitters: np.ndarray) -> Callable[[int, int], tuple[np.ndarray, np.ndarray]]:
+    """``pairs(start, stop)``: the pairs ``(segment (M,), splitter (M,))`` of segments
+    ``start:stop`` of ``segs`` (N, 2, 2) and ``splitters`` (S, 2, 2) whose bounding boxes
+    intersect (closed boxes), each once, in no particular order: on a uniform grid
+    (:class:`lineart.core.boxes.BoxGrid`), or where it gives up (a coordinate not finite, boxes
+    far longer than the typical one) from a shapely STR-tree over two-point linestrings, whose
+    query without a predicate returns the same pairs (the envelopes' intersection). ``pairs``
+    may be called from several threads at once."""
+    from lineart.core.boxes import BoxGrid
+
+    qlo, qhi = np.minimum(segs[:, 0], segs[:, 1]), np.maximum(segs[:, 0], segs[:, 1])
+    slo, shi = np.minimum(splitters[:, 0], splitters[:, 1]), np.maximum(splitters[:, 0], splitters[:, 1])
+    grid = BoxGrid.build(slo, shi, qlo, qhi)
+    if grid is None:
+        return _tree_pairs(segs, splitters)
+    g = grid
+
+    def on_grid(start: int, stop: int) -> tuple[np.ndarray, np.ndarray]:
+        qi, si = g.query(qlo[start:stop], qhi[start:stop])
+        return qi + start, si
+
+    return on_grid
+
+
+def _tree_pairs(segs: np.ndarray, splitters: np.ndarray) -> Callable[[int, int], tuple[np.ndarray, np.ndarray]]:
+    """:func:`_box_pairs` from a shapely STR-tree (any coordinates)."""
+    import shapely
+
+    from lineart.core.threads import parallel_map, split_rows
+
+    # shapely releases the GIL: geometries go in parts, one per stage thread
+    spans = split_rows(len(segs), CROSS_PART)
+    lines = np.concatenate(parallel_map(lambda sp: shapely.linestrings(segs[sp[0] : sp[1]]), spans, len(spans)))
+    tree = shapely.STRtree(shapely.linestrings(splitters))
+    tree.query(lines[:1])  # the tree is built before threads share it
+
+    def on_tree(start: int, stop: int) -> tuple[np.ndarray, np.ndarray]:
+        qi, si = tree.query(lines[start:stop])
+        return qi + start, si
+
+    return on_tree
 
 
 #: Step of the sheet walk beyond each hit, as a fraction of the model size (its diagonal).
