@@ -13,6 +13,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from lineart.core.vectors import finite_rows
+
 if TYPE_CHECKING:
     from lineart.core.camera import Camera
 
@@ -63,7 +65,7 @@ def clip_to_view(
     c0 = ca + lo[:, None] * (cb - ca)
     c1 = ca + hi[:, None] * (cb - ca)
     q0, q1 = camera.project_camera(c0), camera.project_camera(c1)
-    bad = ~(np.isfinite(q0).all(1) & np.isfinite(q1).all(1))
+    bad = ~(finite_rows(q0) & finite_rows(q1))
     q0[bad] = 0.0
     q1[bad] = 0.0
     alive &= ~bad

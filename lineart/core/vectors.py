@@ -29,3 +29,23 @@ def unit(a: np.ndarray) -> np.ndarray:
     """3-vectors scaled to length 1 (zero vectors stay zero)."""
     n = norm(a)[..., None]
     return a / np.where(n > 0, n, 1.0)
+
+
+def finite_rows(a: np.ndarray) -> np.ndarray:
+    """(N,) bool: every coordinate of the row of ``a`` (N, k) is finite (``np.isfinite(a).all(1)``
+    by columns: no per-row reduction)."""
+    out = np.isfinite(a[:, 0])
+    for k in range(1, a.shape[1]):
+        out &= np.isfinite(a[:, k])
+    return out
+
+
+def third_vertex(fv: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N,) the vertex of each triangle ``fv`` (N, 3) that is neither ``a`` nor ``b`` (N,), the
+    largest such if several, -1 if none (``np.where((fv != a) & (fv != b), fv, -1).max(1)`` by
+    columns)."""
+    out = np.full(len(fv), -1, dtype=fv.dtype)
+    for k in range(3):
+        c = fv[:, k]
+        np.maximum(out, np.where((c != a) & (c != b), c, -1), out=out)
+    return out

@@ -30,6 +30,7 @@ import numpy as np
 
 from lineart.core.camera import Camera
 from lineart.core.ragged import ranges
+from lineart.core.vectors import finite_rows, third_vertex
 from lineart.mesh.model import Mesh
 from lineart.options import DEFAULTS
 
@@ -654,11 +655,11 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
     mid = np.take(mid, idx, axis=0)
     # the side of the image line each face lies on: its third vertex, projected
     fv = np.take(mesh.faces, f[:, 0], axis=0)
-    third = np.where((fv != e[:, 0:1]) & (fv != e[:, 1:2]), fv, -1).max(axis=1)
+    third = third_vertex(fv, e[:, 0], e[:, 1])
     ends = [np.take(a, idx, axis=0), np.take(b, idx, axis=0)]
     pxs, depth = camera.project(np.concatenate([*ends, mid, np.take(mesh.vertices, third, axis=0)]))
     pa, pb, pm, p3 = pxs[:n], pxs[n : 2 * n], pxs[2 * n : 3 * n], pxs[3 * n :]
-    ok = (depth[2 * n : 3 * n] > 0) & np.isfinite(pa).all(1) & np.isfinite(pb).all(1)
+    ok = (depth[2 * n : 3 * n] > 0) & finite_rows(pa) & finite_rows(pb)
     t = pb - pa
     t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-300)
     nrm = np.stack([-t[:, 1], t[:, 0]], axis=1)

@@ -20,6 +20,7 @@ from lineart.core.clipping import lam_from_image
 from lineart.core.proximity import points_near_any, points_near_segments, segment_grid
 from lineart.core.threads import split_apply
 from lineart.core.tolerances import COPLANAR_DEG, DEPTH_JUMP_FOOTPRINTS
+from lineart.core.vectors import finite_rows, third_vertex
 from lineart.lines.edges import EdgeSet, EdgeType
 from lineart.lines.visibility import Occluder, Pieces
 from lineart.mesh.cache import cached
@@ -276,7 +277,16 @@ def perceptible(
     mu1 = (k + 1) / nsub[owner]
     sp, pa, pb, tt = _pixel_pairs(px)
     W, H = camera.width, camera.height
-    inside = (pa >= 0).all(1) & (pb >= 0).all(1) & (pa[:, 0] < W) & (pb[:, 0] < W) & (pa[:, 1] < H) & (pb[:, 1] < H)
+    inside = (
+        (pa[:, 0] >= 0)
+        & (pa[:, 1] >= 0)
+        & (pb[:, 0] >= 0)
+        & (pb[:, 1] >= 0)
+        & (pa[:, 0] < W)
+        & (pb[:, 0] < W)
+        & (pa[:, 1] < H)
+        & (pb[:, 1] < H)
+    )
     sp, pa, pb, tt = sp[inside], pa[inside], pb[inside], tt[inside]
     flat = np.concatenate([pa[:, 1] * W + pa[:, 0], pb[:, 1] * W + pb[:, 0]])
     upix, inv = _unique_pixels(flat, W * H)
@@ -449,10 +459,10 @@ def _bevel_tests(
     corners = [ev[:, 0], ev[:, 1]]
     for f in (np.take(pairs.f0, cand), np.take(pairs.f1, cand)):
         fv = np.take(mesh.faces, f, axis=0)
-        corners.append(np.where((fv != ev[:, 0:1]) & (fv != ev[:, 1:2]), fv, -1).max(axis=1))
+        corners.append(third_vertex(fv, ev[:, 0], ev[:, 1]))
     pxs, z = camera.project(np.take(mesh.vertices, np.concatenate(corners), axis=0))
     pa, pb, za, zb = pxs[:m], pxs[m : 2 * m], z[:m], z[m : 2 * m]
-    ok = (za > 0) & (zb > 0) & np.isfinite(pa).all(1) & np.isfinite(pb).all(1)
+    ok = (za > 0) & (zb > 0) & finite_rows(pa) & finite_rows(pb)
     mid = 0.5 * (pa + pb)
     inside = ok & (mid[:, 0] >= 0) & (mid[:, 0] <= camera.width) & (mid[:, 1] >= 0) & (mid[:, 1] <= camera.height)
     cand, pa, pb, mid = cand[inside], pa[inside], pb[inside], mid[inside]
