@@ -196,3 +196,32 @@ def test_camera_coords_by_columns_are_einsums_bits():
         assert np.array_equal(cam.depth(P), want[:, 2])
         with np.errstate(all="ignore"):
             assert np.array_equal(cam.project(P)[0], cam.project_camera(want), equal_nan=True)
+
+
+def test_row_norm_finite_rows_third_vertex_are_numpys():
+    """The column forms of core.vectors give numpy's row reductions bit for bit: lengths of 2-
+    and 3-vectors (a real mesh's edges and their projections, plus zeros, infinities and NaN;
+    the once-per-process check passes here, so the column path is what is tested), finite
+    rows, and the third vertex of triangles (-1 where none, the largest where two)."""
+    import lineart.core.vectors as vectors
+    from lineart.mesh.io import read
+
+    assert vectors._norms_match()
+    mesh = read(str(Path(__file__).parent / "data" / "triceratops.off"))
+    V, F = mesh.vertices, mesh.faces
+    d3 = V[F[:, 1]] - V[F[:, 0]]
+    cam = named_view("iso", V, up_axis="z", width=640, height=480)
+    px = cam.project(V)[0]
+    d2 = px[F[:, 1]] - px[F[:, 0]]
+    odd = np.array([[0.0, -0.0, 0.0], [np.inf, 1.0, 0.0], [np.nan, 0.0, 1.0], [1e-300, 1e300, -3.0]])
+    for a in (d3, d2, np.concatenate([d3, odd]), np.concatenate([d2, odd[:, :2]]), d3.astype(np.float32)):
+        with np.errstate(all="ignore"):
+            assert np.array_equal(vectors.row_norm(a), np.linalg.norm(a, axis=1), equal_nan=True)
+    for a in (np.concatenate([d2, odd[:, :2]]), np.concatenate([d3, odd])):
+        assert np.array_equal(vectors.finite_rows(a), np.isfinite(a).all(1))
+    e = F[:, :2].copy()
+    e[::3, 1] = F[::3, 2]  # edges of each face, in either slot
+    e[::5, 0] = -7  # no such vertex: two candidates, the largest wins
+    e[::7] = F[::7, 2:3]  # the same vertex twice
+    want = np.where((F != e[:, 0:1]) & (F != e[:, 1:2]), F, -1).max(axis=1)
+    assert np.array_equal(vectors.third_vertex(F, e[:, 0], e[:, 1]), want)

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from lineart.core.errors import CameraError
+from lineart.core.vectors import row_norm
 
 #: Named views for a +Z-up world: (eye direction from the target, image up).
 NAMED_VIEWS: dict[str, tuple[tuple[float, float, float], tuple[float, float, float]]] = {
@@ -239,7 +240,7 @@ class Camera:
         R = self.rotation
         if self.perspective:
             d = np.einsum("ij,jk->ik", np.stack([x, y, np.ones_like(x)], axis=1), R)
-            d /= np.linalg.norm(d, axis=1, keepdims=True)
+            d /= row_norm(d)[:, None]
             o = np.broadcast_to(self.eye, d.shape).copy()
         else:
             o = self.eye + np.einsum("ij,jk->ik", np.stack([x, y, np.zeros_like(x)], axis=1), R)
@@ -253,7 +254,7 @@ class Camera:
         points = np.asarray(points, dtype=np.float64)
         if self.perspective:
             vec = points - self.eye
-            dist = np.linalg.norm(vec, axis=1)
+            dist = row_norm(vec)
             dirs = vec / np.maximum(dist, 1e-300)[:, None]
             return np.broadcast_to(self.eye, points.shape).copy(), dirs, dist
         dirs = np.broadcast_to(self.forward, points.shape).copy()

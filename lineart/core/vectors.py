@@ -49,3 +49,42 @@ def third_vertex(fv: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         c = fv[:, k]
         np.maximum(out, np.where((c != a) & (c != b), c, -1), out=out)
     return out
+
+
+def row_norm(a: np.ndarray) -> np.ndarray:
+    """(N,) ``np.linalg.norm(a, axis=1)`` bit for bit, for float64 ``a`` (N, 2) or (N, 3) by
+    columns: ``sqrt(x x + y y)``, ``sqrt((x x + y y) + z z)``, the order numpy's sum over a short
+    row takes (checked once per process, :func:`_norms_match`); any other array by numpy."""
+    a = np.asarray(a)
+    if a.dtype != np.float64 or a.ndim != 2 or a.shape[1] not in (2, 3) or not _norms_match():
+        return np.linalg.norm(a, axis=1)
+    x = a[:, 0]
+    s = x * x
+    for k in range(1, a.shape[1]):
+        c = a[:, k]
+        s += c * c
+    return np.sqrt(s, out=s)
+
+
+_NORMS: list[bool] = []
+
+
+def _norms_match() -> bool:
+    """Whether :func:`row_norm`'s column sums give ``np.linalg.norm(axis=1)``'s bits here (random
+    rows over a wide range of magnitudes, zeros, infinities and NaN, 2 and 3 columns)."""
+    if not _NORMS:
+        rng = np.random.default_rng(20261)
+        rows = rng.normal(size=(1024, 3)) * np.exp2(rng.integers(-80, 80, size=(1024, 3)))
+        special = np.array([0.0, -0.0, 1.0, -2.5, 1e-200, 1e200, np.inf, np.nan])
+        grid = np.stack(np.meshgrid(special, special, special, indexing="ij"), -1).reshape(-1, 3)
+        ok = True
+        with np.errstate(all="ignore"):
+            for k in (2, 3):
+                pts = np.ascontiguousarray(np.concatenate([rows, grid])[:, :k])
+                want = np.linalg.norm(pts, axis=1)
+                s = pts[:, 0] * pts[:, 0]
+                for j in range(1, k):
+                    s += pts[:, j] * pts[:, j]
+                ok &= bool(np.array_equal(np.sqrt(s), want, equal_nan=True))
+        _NORMS.append(ok)
+    return _NORMS[0]

@@ -14,6 +14,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from lineart.core.paths import SEGMENT_ATTRS, Paths
+from lineart.core.vectors import row_norm
 
 
 def _pair_ends(node: np.ndarray, direction: np.ndarray) -> np.ndarray:
@@ -132,7 +133,7 @@ def join(
     node = nodes.reshape(-1)
     pts = px.reshape(-1, 2)
     vec = px[:, 1] - px[:, 0]
-    unit = vec / np.maximum(np.linalg.norm(vec, axis=1, keepdims=True), 1e-300)
+    unit = vec / np.maximum(row_norm(vec)[:, None], 1e-300)
     direction = np.empty((2 * n, 2))
     direction[0::2] = unit  # leaving the node into the piece
     direction[1::2] = -unit
@@ -249,7 +250,7 @@ def merge_collinear(paths: Paths, tol_px: float = 1e-6) -> Paths:
     d = v[nxt] - v[prv]
     w = v - v[prv]
     cross = np.abs(d[:, 0] * w[:, 1] - d[:, 1] * w[:, 0])
-    length = np.linalg.norm(d, axis=1)
+    length = row_norm(d)
     along = (w * d).sum(1)
     straight = candidate & (cross <= tol_px * np.maximum(length, 1e-300)) & (along > 0) & (along < length * length)
     for name in SEGMENT_ATTRS:  # where a segment attribute changes, the vertex stays
@@ -286,7 +287,7 @@ def drop_spikes(paths: Paths, max_px: float, min_turn_deg: float = 150.0, rounds
         inner = (prv >= 0) & (nxt >= 0) & (counts[path_of] >= np.where(closed, 4, 3))
         a = v[np.maximum(prv, 0)] - v
         b = v[np.maximum(nxt, 0)] - v
-        la, lb = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
+        la, lb = row_norm(a), row_norm(b)
         # turning back: the two segments leave the vertex in nearly the same direction
         back = (a * b).sum(axis=1) >= -cos_max * la * lb
         spike = inner & back & (np.minimum(la, lb) < max_px) & (la > 0) & (lb > 0)
@@ -298,7 +299,7 @@ def drop_spikes(paths: Paths, max_px: float, min_turn_deg: float = 150.0, rounds
         nn = np.where(idx == first, idx + 2, idx - 2)
         nb, nn = np.clip(nb, 0, n - 1), np.clip(nn, 0, n - 1)
         e1, e2 = v[idx] - v[nb], v[nn] - v[nb]
-        l1, l2 = np.linalg.norm(e1, axis=1), np.linalg.norm(e2, axis=1)
+        l1, l2 = row_norm(e1), row_norm(e2)
         hook = end & (l1 < max_px) & (l1 > 0) & (l2 > 0) & ((e1 * e2).sum(axis=1) >= -cos_max * l1 * l2)
         drop = spike | hook
         # never two neighbours in one round: a dropped vertex's predecessor stays
@@ -365,7 +366,7 @@ def _drop_repeats(paths: Paths, tol_px: float) -> Paths:
     _, path_of, first, last, closed = _vertex_index(paths)
     idx = np.arange(n)
     near_prev = np.zeros(n, dtype=bool)
-    near_prev[1:] = np.linalg.norm(v[1:] - v[:-1], axis=1) <= tol_px
+    near_prev[1:] = row_norm(v[1:] - v[:-1]) <= tol_px
     near_prev &= idx > first
-    wrap = closed & (idx == last) & (idx > first) & (np.linalg.norm(v - v[first], axis=1) <= tol_px)
+    wrap = closed & (idx == last) & (idx > first) & (row_norm(v - v[first]) <= tol_px)
     return _keep_vertices(paths, ~(near_prev | wrap), path_of)

@@ -30,7 +30,7 @@ import numpy as np
 
 from lineart.core.camera import Camera
 from lineart.core.ragged import ranges
-from lineart.core.vectors import finite_rows, third_vertex
+from lineart.core.vectors import finite_rows, row_norm, third_vertex
 from lineart.mesh.model import Mesh
 from lineart.options import DEFAULTS
 
@@ -641,7 +641,7 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
     a, b = np.take(mesh.vertices, e[:, 0], axis=0), np.take(mesh.vertices, e[:, 1], axis=0)
     mid = 0.5 * (a + b)
     view = camera.view_vectors(mid)
-    vn = view / np.linalg.norm(view, axis=1, keepdims=True)
+    vn = view / row_norm(view)[:, None]
     c0 = np.abs(np.einsum("ij,ij->i", np.take(normals, pair[:, 0], axis=0), vn))
     c1 = np.abs(np.einsum("ij,ij->i", np.take(normals, pair[:, 1], axis=0), vn))
     out = np.zeros(len(edge_ids), dtype=bool)
@@ -661,7 +661,7 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
     pa, pb, pm, p3 = pxs[:n], pxs[n : 2 * n], pxs[2 * n : 3 * n], pxs[3 * n :]
     ok = (depth[2 * n : 3 * n] > 0) & finite_rows(pa) & finite_rows(pb)
     t = pb - pa
-    t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-300)
+    t /= np.maximum(row_norm(t)[:, None], 1e-300)
     nrm = np.stack([-t[:, 1], t[:, 0]], axis=1)
     side = np.sign(((p3 - pm) * nrm).sum(1))
     side = np.where(side == 0, 1.0, side)

@@ -20,7 +20,7 @@ from lineart.core.clipping import lam_from_image
 from lineart.core.proximity import points_near_any, points_near_segments, segment_grid
 from lineart.core.threads import split_apply
 from lineart.core.tolerances import COPLANAR_DEG, DEPTH_JUMP_FOOTPRINTS
-from lineart.core.vectors import finite_rows, third_vertex
+from lineart.core.vectors import finite_rows, row_norm, third_vertex
 from lineart.lines.edges import EdgeSet, EdgeType
 from lineart.lines.visibility import Occluder, Pieces
 from lineart.mesh.cache import cached
@@ -269,7 +269,7 @@ def perceptible(
     px = strokes.px[vis]
     world = strokes.world[vis]
     seg = px[:, 1] - px[:, 0]
-    length = np.linalg.norm(seg, axis=1)
+    length = row_norm(seg)
     nsub = np.maximum(1, np.ceil(length / step_px)).astype(np.int64)
     owner = np.repeat(np.arange(len(vis)), nsub)
     k = np.arange(nsub.sum()) - np.repeat(np.cumsum(nsub) - nsub, nsub)
@@ -469,7 +469,7 @@ def _bevel_tests(
     # the probes land beyond the edge's own faces only where one of them is less than half a
     # pixel wide across the edge: only such edges can show more than their own turn
     seg = pb - pa
-    seg_len = np.maximum(np.linalg.norm(seg, axis=1), 1e-300)
+    seg_len = np.maximum(row_norm(seg), 1e-300)
     narrow = np.zeros(len(cand), dtype=bool)
     for k in (2, 3):
         p3 = pxs[k * m : (k + 1) * m][inside]
@@ -479,7 +479,7 @@ def _bevel_tests(
     if len(cand) == 0:
         return cand, np.zeros(0, dtype=bool), np.zeros(0, dtype=bool)
     t = pb - pa
-    t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-300)
+    t /= np.maximum(row_norm(t)[:, None], 1e-300)
     nrm = np.stack([-t[:, 1], t[:, 0]], axis=1)
     samples = np.concatenate([mid + 0.5 * nrm, mid - 0.5 * nrm])
     o, d = camera.pixel_rays(samples)

@@ -34,6 +34,7 @@ from lineart.core.camera import Camera
 from lineart.core.clipping import clip_to_view, lam_from_image
 from lineart.core.timing import Clock
 from lineart.core.tolerances import EDGE_ON_PX, GRAZE_FOOTPRINTS
+from lineart.core.vectors import row_norm
 from lineart.lines.edges import OCCLUDING_TYPES, EdgeSet, primary_layer
 from lineart.lines.intersections import PierceEvents
 from lineart.mesh.model import Mesh
@@ -265,7 +266,7 @@ def resolve(
         )
         # drop split points within 1e-3 px of the previous point on the same edge (tiny pieces);
         # the clip ends of an edge are always kept, a split close to its end goes instead
-        seg_px = np.linalg.norm(P1[r] - P0[r], axis=1) / np.maximum(l1 - l0, 1e-300)
+        seg_px = row_norm(P1[r] - P0[r]) / np.maximum(l1 - l0, 1e-300)
         close = np.zeros(len(all_c), dtype=bool)
         close[1:] = (all_c[1:] == all_c[:-1]) & ((all_l[1:] - all_l[:-1]) * seg_px[all_c[1:]] < 1e-3)
         before_end = np.zeros(len(all_c), dtype=bool)
@@ -298,10 +299,9 @@ def resolve(
         # behind that face along the way: such pieces are decided per pixel-long sub-piece
         g = np.flatnonzero(grazed)
         piece_px = np.zeros(len(pcand))
-        piece_px[g] = np.linalg.norm(
+        piece_px[g] = row_norm(
             camera.project(a[src[g]] + pl1[g, None] * (b[src[g]] - a[src[g]]))[0]
-            - camera.project(a[src[g]] + pl0[g, None] * (b[src[g]] - a[src[g]]))[0],
-            axis=1,
+            - camera.project(a[src[g]] + pl0[g, None] * (b[src[g]] - a[src[g]]))[0]
         )
         sub = grazed & (piece_px > GRAZE_STEP_PX)
         out = {"points": len(all_l), "pieces": len(pcand), "sub": bool(sub.any()), "zi": zi, "zj": zj}

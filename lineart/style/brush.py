@@ -32,6 +32,7 @@ import numpy as np
 from lineart.core.polylines import Lines, cut, insert_crossings, subdivide
 from lineart.core.ragged import offsets as _offsets
 from lineart.core.ragged import ranges as _ranges
+from lineart.core.vectors import row_norm
 
 if TYPE_CHECKING:  # pragma: no cover
     from lineart.core.camera import Camera
@@ -741,7 +742,7 @@ def outer_pieces(
     px = strokes.px[sel]
     mid = px.mean(axis=1)
     d = px[:, 1] - px[:, 0]
-    ln = np.linalg.norm(d, axis=1)
+    ln = row_norm(d)
     good = ln > 0
     nrm = np.zeros_like(d)
     nrm[good] = np.stack([-d[good, 1], d[good, 0]], axis=1) / ln[good, None]
