@@ -196,6 +196,15 @@ def test_camera_coords_by_columns_are_einsums_bits():
         assert np.array_equal(cam.depth(P), want[:, 2])
         with np.errstate(all="ignore"):
             assert np.array_equal(cam.project(P)[0], cam.project_camera(want), equal_nan=True)
+        # pixel rays: pixel centres, corners and the image centre (x = y = 0 exactly)
+        px = np.concatenate([cam.project(V)[0], [[cam.width / 2, cam.height / 2], [0.0, 0.0], [cam.width, 0.0]]])
+        _, d = cam.pixel_rays(px)
+        if cam.perspective:
+            x = (px[:, 0] - cam.width / 2.0) / cam.scale
+            y = (cam.height / 2.0 - px[:, 1]) / cam.scale
+            ref = np.einsum("ij,jk->ik", np.stack([x, y, np.ones_like(x)], axis=1), cam.rotation)
+            ref /= np.linalg.norm(ref, axis=1, keepdims=True)
+            assert np.array_equal(d, ref) and np.array_equal(np.signbit(d), np.signbit(ref))
 
 
 def test_row_norm_finite_rows_third_vertex_are_numpys():

@@ -239,8 +239,13 @@ class Camera:
         y = (self.height / 2.0 - px[:, 1]) / s
         R = self.rotation
         if self.perspective:
-            d = np.einsum("ij,jk->ik", np.stack([x, y, np.ones_like(x)], axis=1), R)
-            d /= row_norm(d)[:, None]
+            if _columns_match_einsum():  # by columns, einsum's bits: no (N, 3) product and norm
+                cols = [_ray_column(x, y, R[:, k]) for k in range(3)]
+                n = np.sqrt((cols[0] * cols[0] + cols[1] * cols[1]) + cols[2] * cols[2])
+                d = np.stack([np.divide(c, n, out=c) for c in cols], axis=1)
+            else:
+                d = np.einsum("ij,jk->ik", np.stack([x, y, np.ones_like(x)], axis=1), R)
+                d /= np.linalg.norm(d, axis=1, keepdims=True)
             o = np.broadcast_to(self.eye, d.shape).copy()
         else:
             o = self.eye + np.einsum("ij,jk->ik", np.stack([x, y, np.zeros_like(x)], axis=1), R)
@@ -360,12 +365,23 @@ def _rotated(d: list[np.ndarray], row: np.ndarray, out: np.ndarray, t: np.ndarra
     return out
 
 
+def _ray_column(x: np.ndarray, y: np.ndarray, col: np.ndarray) -> np.ndarray:
+    """One column of ``np.einsum("ij,jk->ik", [x, y, 1], R)`` (``col`` = ``R[:, k]``), summed as
+    einsum sums it here: ``(x r0 + y r1) + r2``, added to a zero start."""
+    out = x * col[0]
+    out += y * col[1]
+    out += col[2]
+    out += 0.0
+    return out
+
+
 _MATCH: list[bool] = []
 
 
 def _columns_match_einsum() -> bool:
-    """Whether :func:`_rotated` gives ``np.einsum("ij,kj->ik")``'s bits (checked once per process
-    on random rows over a wide range of magnitudes, signed zeros, infinities and NaN, against
+    """Whether :func:`_rotated` gives ``np.einsum("ij,kj->ik")``'s bits, :func:`_ray_column`
+    ``np.einsum("ij,jk->ik")``'s and a sum of three squares ``np.linalg.norm(axis=1)``'s
+    (checked once per process on random rows over a wide range of magnitudes, signed zeros, infinities and NaN, against
     rotations with and without zero entries): einsum's summation order depends on the vector
     unit numpy dispatches to, so where it differs the einsum itself is used."""
     if not _MATCH:
@@ -385,10 +401,15 @@ def _columns_match_einsum() -> bool:
                 want = np.einsum("ij,kj->ik", pts, R)
                 d = [np.ascontiguousarray(pts[:, j]) for j in range(3)]
                 got = np.stack([_rotated(d, R[k], np.empty(len(pts)), np.empty(len(pts))) for k in range(3)], axis=1)
-                nan = np.isnan(want)
-                ok &= bool(np.array_equal(nan, np.isnan(got)))
-                ok &= bool(np.array_equal(want[~nan], got[~nan]))
-                ok &= bool(np.array_equal(np.signbit(want[~nan]), np.signbit(got[~nan])))
+                xy1 = np.stack([pts[:, 0], pts[:, 1], np.ones(len(pts))], axis=1)
+                ray = np.einsum("ij,jk->ik", xy1, R)
+                by_columns = np.stack([_ray_column(pts[:, 0], pts[:, 1], R[:, k]) for k in range(3)], axis=1)
+                n = np.sqrt((ray[:, 0] * ray[:, 0] + ray[:, 1] * ray[:, 1]) + ray[:, 2] * ray[:, 2])
+                for w, g in ((want, got), (ray, by_columns), (np.linalg.norm(ray, axis=1), n)):
+                    nan = np.isnan(w)
+                    ok &= bool(np.array_equal(nan, np.isnan(g)))
+                    ok &= bool(np.array_equal(w[~nan], g[~nan]))
+                    ok &= bool(np.array_equal(np.signbit(w[~nan]), np.signbit(g[~nan])))
         _MATCH.append(ok)
     return _MATCH[0]
 
