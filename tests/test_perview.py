@@ -308,3 +308,23 @@ def test_manifold_edge_pairs_are_the_general_ones(name):
     for field in ("f0", "f1", "consistent", "cos", "diff_material"):
         a, b = getattr(fast, field), getattr(general, field)
         assert a.dtype == b.dtype and np.array_equal(a, b), field
+
+
+@pytest.mark.parametrize("name", ["nut.ply", "blobby-shuffled.off", "airplane.ply"])
+def test_edge_pass_on_int32_faces_is_the_int64_pass(name):
+    """The edge pass gathers the faces' codes through the cached int32 face pairs: the same
+    candidates, silhouettes and fold candidates as through the int64 pairs (open edges, whose
+    second face is -1, included), on every camera."""
+    r = lineart.Renderer(str(DATA / name))
+    mesh = r.mesh
+    pairs = mesh.edge_pairs
+    f0, f1 = edges_mod._face_pairs32(mesh)
+    assert f0.dtype == np.int32 and np.array_equal(f0, pairs.f0) and np.array_equal(f1, pairs.f1)
+    st = edges_mod._statics(mesh, 60.0)
+    for cam in _cameras(mesh):
+        code = edges_mod._facing_dots(mesh, cam, codes=True)[3]
+        want = edges_mod._edge_pass(pairs.f0, pairs.f1, st, code)
+        got = edges_mod._edge_pass(f0, f1, st, code)
+        assert len(want[0]) > 0
+        for a, b in zip(want, got):
+            assert a.dtype == b.dtype and np.array_equal(a, b)

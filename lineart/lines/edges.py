@@ -368,6 +368,17 @@ def _statics(mesh: Mesh, crease_deg: float) -> _Statics:
     return _Statics(fl, cached(mesh, ("classify_types", float(crease_deg)), types), nonman, face_reach(mesh))
 
 
+def _face_pairs32(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
+    """The two faces of every edge (``mesh.edge_pairs.f0``, ``f1``; -1: none) as int32 when the
+    faces fit (cached per mesh): the edge pass's gathers read half the index bytes."""
+    from lineart.mesh.cache import cached
+
+    pairs = mesh.edge_pairs
+    if mesh.n_faces >= 1 << 31:
+        return pairs.f0, pairs.f1
+    return cached(mesh, "face_pairs32", lambda: (pairs.f0.astype(np.int32), pairs.f1.astype(np.int32)))
+
+
 def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg, *, cull: bool = True) -> EdgeSet:
     """Classify every edge of ``mesh`` for ``camera``; keep those of a drawn type.
 
@@ -382,7 +393,7 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
     pairs = mesh.edge_pairs
     dot, dist, front, code, lows = _facing_dots(mesh, camera, codes=True)
     assert front is not None and code is not None and lows is not None
-    cand, sil, maybe_fold = _edge_pass(pairs.f0, pairs.f1, st, code)
+    cand, sil, maybe_fold = _edge_pass(*_face_pairs32(mesh), st, code)
     f0, f1 = pairs.f0, pairs.f1
     types = st.types[cand]  # non-manifold edges: decided below
     types |= sil * np.uint8(EdgeType.SILHOUETTE)
