@@ -4,9 +4,10 @@ The visibility of an edge can only change where its image crosses an occluding c
 (silhouette, border or non-manifold edge) or where the edge pierces a surface. ``resolve``
 
 1. clips each candidate edge at the near plane and to the image rectangle;
-2. splits it at every image-space crossing with an occluding contour (pairs found with a
-   shapely STR-tree over the projected segments, never all pairs) and at every point where it
-   pierces the mesh (rays cast along the edge, bounded by its length);
+2. splits it at every image-space crossing with an occluding contour (the pairs of projected
+   segments whose boxes intersect, from a uniform grid, :mod:`lineart.core.boxes`, never all
+   pairs) and at every point where it pierces the mesh (rays cast along the edge, bounded by
+   its length);
 3. decides each piece with one ray from the eye to the piece's image midpoint (perspective
    correct), ignoring hits on the edge's own faces and grazing hits on faces around its ends
    within a small depth tolerance (a silhouette lies on its own surface);
