@@ -209,9 +209,10 @@ def test_camera_coords_by_columns_are_einsums_bits():
 
 def test_row_norm_finite_rows_third_vertex_are_numpys():
     """The column forms of core.vectors give numpy's row reductions bit for bit: lengths of 2-
-    and 3-vectors (a real mesh's edges and their projections, plus zeros, infinities and NaN;
-    the once-per-process check passes here, so the column path is what is tested), finite
-    rows, and the third vertex of triangles (-1 where none, the largest where two)."""
+    and 3-vectors, dot products of 2-vectors and means of two points (a real mesh's edges and
+    their projections, plus zeros, infinities and NaN; the once-per-process check passes here,
+    so the column path is what is tested), finite rows, and the third vertex of triangles (-1
+    where none, the largest where two)."""
     import lineart.core.vectors as vectors
     from lineart.mesh.io import read
 
@@ -228,6 +229,17 @@ def test_row_norm_finite_rows_third_vertex_are_numpys():
             assert np.array_equal(vectors.row_norm(a), np.linalg.norm(a, axis=1), equal_nan=True)
     for a in (np.concatenate([d2, odd[:, :2]]), np.concatenate([d3, odd])):
         assert np.array_equal(vectors.finite_rows(a), np.isfinite(a).all(1))
+        with np.errstate(all="ignore"):
+            b = a[::-1].copy()
+            want = (a * b).sum(axis=1)
+            got = vectors.row_dot(a, b)
+            num = ~np.isnan(want)  # a NaN's sign bit means nothing
+            assert np.array_equal(got, want, equal_nan=True)
+            assert np.array_equal(np.signbit(got[num]), np.signbit(want[num]))
+    seg = np.stack([px[F[:, 0]], px[F[:, 1]]], axis=1)
+    seg[:5] = -0.0
+    mid = ((seg[:, 0] + seg[:, 1]) + 0.0) / 2.0  # as outer_pieces computes it
+    assert np.array_equal(mid, seg.mean(axis=1)) and np.array_equal(np.signbit(mid), np.signbit(seg.mean(axis=1)))
     e = F[:, :2].copy()
     e[::3, 1] = F[::3, 2]  # edges of each face, in either slot
     e[::5, 0] = -7  # no such vertex: two candidates, the largest wins

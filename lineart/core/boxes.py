@@ -96,11 +96,12 @@ class BoxGrid:
             return None
         if not (np.isfinite(lo).all() and np.isfinite(hi).all() and np.isfinite(qlo).all() and np.isfinite(qhi).all()):
             return None
-        origin = np.minimum(lo.min(axis=0), qlo.min(axis=0))
-        top = np.maximum(hi.max(axis=0), qhi.max(axis=0))
+        # by columns: no reductions over the 2-long rows
+        origin = np.array([min(lo[:, k].min(), qlo[:, k].min()) for k in (0, 1)])
+        top = np.array([max(hi[:, k].max(), qhi[:, k].max()) for k in (0, 1)])
         span = float((top - origin).max())
         if h is None:
-            ext = np.concatenate([(hi - lo).max(axis=1), (qhi - qlo).max(axis=1)])
+            ext = np.concatenate([np.maximum(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]) for a, b in ((lo, hi), (qlo, qhi))])
             h = 2.0 * float(np.median(ext))
         h = max(float(h), span * 2.0**-30, 1e-300)  # at most 2**30 cells a side: keys fit in int64
         if not np.isfinite(h):
@@ -130,18 +131,21 @@ class BoxGrid:
             count = np.searchsorted(self._keys, qkey, side="right") - first
         pos = ranges(first, count)
         # reported where the cell is the first of the query box or of the other one, per axis
+        # (bytes first: the coordinates are then read for those pairs only)
         keep = np.repeat(_first_bits(qkey, np.take(q0[:, 0], qbox), np.take(q0[:, 1], qbox), self.ny), count)
         keep |= np.take(self._first, pos)
-        ok = keep == 3
+        sel = np.flatnonzero(keep == 3)
+        pos = np.take(pos, sel)
+        qi = np.take(np.repeat(qbox, count), sel)
         lx, hx, ly, hy = (np.take(c, pos) for c in self._cols)
         cols = (qlo[:, 0], qhi[:, 0], qlo[:, 1], qhi[:, 1])
-        qlx, qhx, qly, qhy = (np.repeat(np.take(np.ascontiguousarray(x), qbox), count) for x in cols)
-        ok &= qlx <= hx
+        qlx, qhx, qly, qhy = (np.take(np.ascontiguousarray(x), qi) for x in cols)
+        ok = qlx <= hx
         ok &= lx <= qhx
         ok &= qly <= hy
         ok &= ly <= qhy
         idx = np.flatnonzero(ok)
-        return np.take(np.repeat(qbox, count), idx), np.take(np.take(self._box, pos), idx)
+        return np.take(qi, idx), np.take(np.take(self._box, pos), idx)
 
 
 def _first_bits(key: np.ndarray, c0x: np.ndarray, c0y: np.ndarray, ny: int) -> np.ndarray:

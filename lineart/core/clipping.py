@@ -107,7 +107,7 @@ def clip_project(camera: Camera, world: np.ndarray, near: float) -> np.ndarray:
     w, h = float(camera.width), float(camera.height)
     d = q1 - q0
     mu0, mu1 = liang_barsky(q0, q1, w, h)
-    ok = (mu1 > mu0) & np.isfinite(q0).all(1) & np.isfinite(q1).all(1)
+    ok = (mu1 > mu0) & finite_rows(q0) & finite_rows(q1)
     q0, q1, d, mu0, mu1 = q0[ok], q1[ok], d[ok], mu0[ok], mu1[ok]
     # clipped ends land exactly on the rectangle (clip), unclipped ones stay as projected
     a = np.where((mu0 > 0)[:, None], np.clip(q0 + mu0[:, None] * d, 0.0, [w, h]), q0)

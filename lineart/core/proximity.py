@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lineart.core.ragged import ranges
+from lineart.core.vectors import finite_rows
 
 
 def _cell_size(segs: np.ndarray, tol: float) -> float:
@@ -101,8 +102,8 @@ def segment_grid(segs: np.ndarray, tol: float, points: np.ndarray) -> SegmentGri
     later, :func:`points_near_any` ``grid=``); None when nothing can be paired."""
     points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     segs = np.asarray(segs, dtype=np.float64).reshape(-1, 2, 2)
-    pok = np.isfinite(points).all(axis=1)
-    sok = np.flatnonzero(np.isfinite(segs).all(axis=(1, 2)))
+    pok = finite_rows(points)
+    sok = np.flatnonzero(finite_rows(segs.reshape(-1, 4)))
     if not pok.any() or len(sok) == 0 or not tol >= 0:
         return None
     pts, sg = points[pok], segs[sok]
@@ -111,8 +112,8 @@ def segment_grid(segs: np.ndarray, tol: float, points: np.ndarray) -> SegmentGri
     pad = float(tol) + 1e-9 * h  # boxes grown by the tolerance (and a hair, for the cut points)
     lo -= pad
     hi += pad
-    origin = np.minimum(lo.min(axis=0), pts.min(axis=0))
-    top = np.maximum(hi.max(axis=0), pts.max(axis=0))
+    origin = np.array([min(lo[:, k].min(), pts[:, k].min()) for k in (0, 1)])  # by columns
+    top = np.array([max(hi[:, k].max(), pts[:, k].max()) for k in (0, 1)])
     ny = int(np.floor((top[1] - origin[1]) / h)) + 2
     key, cell_seg = _cell_table(parent, lo, hi, origin, h, ny)
     return SegmentGrid(sok, sg, origin, h, ny, key, cell_seg)
@@ -129,7 +130,7 @@ def _candidates(
     point within ``tol`` of a segment lies in a cell of one of its grown pieces whatever the
     grid's extent, so the pairs found near enough do not depend on it."""
     points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    pok = np.flatnonzero(np.isfinite(points).all(axis=1))
+    pok = np.flatnonzero(finite_rows(points))
     if grid is None:
         grid = segment_grid(segs, tol, points)
     if grid is None or len(pok) == 0:

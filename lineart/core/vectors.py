@@ -88,3 +88,16 @@ def _norms_match() -> bool:
                 ok &= bool(np.array_equal(np.sqrt(s), want, equal_nan=True))
         _NORMS.append(ok)
     return _NORMS[0]
+
+
+def row_dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N,) ``(a * b).sum(axis=1)`` bit for bit: for float64 (N, 2) rows by columns (one sum,
+    ``a0 b0 + a1 b1``, then ``+ 0.0``: numpy's sum over a short row starts from a zero, so it
+    never gives -0); any other shape by numpy."""
+    a, b = np.asarray(a), np.asarray(b)
+    if a.dtype != np.float64 or b.dtype != np.float64 or a.ndim != 2 or a.shape[1] != 2 or a.shape != b.shape:
+        return (a * b).sum(axis=1)
+    out = a[:, 0] * b[:, 0]
+    out += a[:, 1] * b[:, 1]
+    out += 0.0
+    return out

@@ -14,7 +14,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from lineart.core.paths import SEGMENT_ATTRS, Paths
-from lineart.core.vectors import row_norm
+from lineart.core.vectors import row_dot, row_norm
 
 
 def _pair_ends(node: np.ndarray, direction: np.ndarray) -> np.ndarray:
@@ -251,7 +251,7 @@ def merge_collinear(paths: Paths, tol_px: float = 1e-6) -> Paths:
     w = v - v[prv]
     cross = np.abs(d[:, 0] * w[:, 1] - d[:, 1] * w[:, 0])
     length = row_norm(d)
-    along = (w * d).sum(1)
+    along = row_dot(w, d)
     straight = candidate & (cross <= tol_px * np.maximum(length, 1e-300)) & (along > 0) & (along < length * length)
     for name in SEGMENT_ATTRS:  # where a segment attribute changes, the vertex stays
         if name in paths.attrs:
@@ -289,7 +289,7 @@ def drop_spikes(paths: Paths, max_px: float, min_turn_deg: float = 150.0, rounds
         b = v[np.maximum(nxt, 0)] - v
         la, lb = row_norm(a), row_norm(b)
         # turning back: the two segments leave the vertex in nearly the same direction
-        back = (a * b).sum(axis=1) >= -cos_max * la * lb
+        back = row_dot(a, b) >= -cos_max * la * lb
         spike = inner & back & (np.minimum(la, lb) < max_px) & (la > 0) & (lb > 0)
         # a short last segment is dropped as an end hook instead (the line keeps its extent)
         spike &= ~(~closed & (((prv == first) & (la < max_px)) | ((nxt == last) & (lb < max_px))))
@@ -300,7 +300,7 @@ def drop_spikes(paths: Paths, max_px: float, min_turn_deg: float = 150.0, rounds
         nb, nn = np.clip(nb, 0, n - 1), np.clip(nn, 0, n - 1)
         e1, e2 = v[idx] - v[nb], v[nn] - v[nb]
         l1, l2 = row_norm(e1), row_norm(e2)
-        hook = end & (l1 < max_px) & (l1 > 0) & (l2 > 0) & ((e1 * e2).sum(axis=1) >= -cos_max * l1 * l2)
+        hook = end & (l1 < max_px) & (l1 > 0) & (l2 > 0) & (row_dot(e1, e2) >= -cos_max * l1 * l2)
         drop = spike | hook
         # never two neighbours in one round: a dropped vertex's predecessor stays
         drop[1:] &= ~(drop[:-1] & (path_of[1:] == path_of[:-1]))

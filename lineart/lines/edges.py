@@ -30,7 +30,7 @@ import numpy as np
 
 from lineart.core.camera import Camera
 from lineart.core.ragged import ranges
-from lineart.core.vectors import finite_rows, row_norm, third_vertex
+from lineart.core.vectors import finite_rows, row_dot, row_norm, third_vertex
 from lineart.mesh.model import Mesh
 from lineart.options import DEFAULTS
 
@@ -674,7 +674,7 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
     t = pb - pa
     t /= np.maximum(row_norm(t)[:, None], 1e-300)
     nrm = np.stack([-t[:, 1], t[:, 0]], axis=1)
-    side = np.sign(((p3 - pm) * nrm).sum(1))
+    side = np.sign(row_dot(p3 - pm, nrm))
     side = np.where(side == 0, 1.0, side)
     off = 0.5 * side[:, None] * nrm
     o, d = camera.pixel_rays(np.concatenate([pm + off, pm - off]))  # rays on face 0's, face 1's side

@@ -740,7 +740,7 @@ def outer_pieces(
     if len(sel) == 0:
         return out
     px = strokes.px[sel]
-    mid = px.mean(axis=1)
+    mid = ((px[:, 0] + px[:, 1]) + 0.0) / 2.0  # px.mean(axis=1) by columns (its sum starts at 0: no -0)
     d = px[:, 1] - px[:, 0]
     ln = row_norm(d)
     good = ln > 0
