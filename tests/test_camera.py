@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -172,3 +173,76 @@ def test_unknown_view_and_axis():
         named_view("sideways", np.zeros((3, 3)) + np.eye(3))
     with pytest.raises(CameraError, match="up axis"):
         up_axis_rotation("w")
+
+
+def test_camera_coords_by_columns_are_einsums_bits():
+    """camera_coords (by columns where the once-per-process check allows it) and depth give the
+    bits of the einsum they stand for, signed zeros included, on a real mesh's vertices seen
+    from named views (axis-aligned rotations: many exact zeros) and an oblique one; the check
+    itself passes on this machine, so the column path is what is tested."""
+    import lineart.core.camera as camera_mod
+    from lineart.mesh.io import read
+
+    assert camera_mod._columns_match_einsum()
+    mesh = read(str(Path(__file__).parent / "data" / "triceratops.off"))
+    V = mesh.vertices
+    cams = [named_view(v, V, up_axis="z", width=640, height=480) for v in ("front", "top", "iso")]
+    cams.append(Camera(np.array([3.0, -2.0, 1.5]), V.mean(axis=0), np.array([0.1, 0.2, 1.0]), None, 2.0, 300, 200))
+    for cam in cams:
+        P = np.concatenate([V, np.broadcast_to(cam.eye, (5, 3)), V[:3] * 0.0])  # zero offsets too
+        want = np.einsum("ij,kj->ik", P - cam.eye, cam.rotation)
+        got = cam.camera_coords(P)
+        assert np.array_equal(got, want) and np.array_equal(np.signbit(got), np.signbit(want))
+        assert np.array_equal(cam.depth(P), want[:, 2])
+        with np.errstate(all="ignore"):
+            assert np.array_equal(cam.project(P)[0], cam.project_camera(want), equal_nan=True)
+        # pixel rays: pixel centres, corners and the image centre (x = y = 0 exactly)
+        px = np.concatenate([cam.project(V)[0], [[cam.width / 2, cam.height / 2], [0.0, 0.0], [cam.width, 0.0]]])
+        _, d = cam.pixel_rays(px)
+        if cam.perspective:
+            x = (px[:, 0] - cam.width / 2.0) / cam.scale
+            y = (cam.height / 2.0 - px[:, 1]) / cam.scale
+            ref = np.einsum("ij,jk->ik", np.stack([x, y, np.ones_like(x)], axis=1), cam.rotation)
+            ref /= np.linalg.norm(ref, axis=1, keepdims=True)
+            assert np.array_equal(d, ref) and np.array_equal(np.signbit(d), np.signbit(ref))
+
+
+def test_row_norm_finite_rows_third_vertex_are_numpys():
+    """The column forms of core.vectors give numpy's row reductions bit for bit: lengths of 2-
+    and 3-vectors, dot products of 2-vectors and means of two points (a real mesh's edges and
+    their projections, plus zeros, infinities and NaN; the once-per-process check passes here,
+    so the column path is what is tested), finite rows, and the third vertex of triangles (-1
+    where none, the largest where two)."""
+    import lineart.core.vectors as vectors
+    from lineart.mesh.io import read
+
+    assert vectors._norms_match()
+    mesh = read(str(Path(__file__).parent / "data" / "triceratops.off"))
+    V, F = mesh.vertices, mesh.faces
+    d3 = V[F[:, 1]] - V[F[:, 0]]
+    cam = named_view("iso", V, up_axis="z", width=640, height=480)
+    px = cam.project(V)[0]
+    d2 = px[F[:, 1]] - px[F[:, 0]]
+    odd = np.array([[0.0, -0.0, 0.0], [np.inf, 1.0, 0.0], [np.nan, 0.0, 1.0], [1e-300, 1e300, -3.0]])
+    for a in (d3, d2, np.concatenate([d3, odd]), np.concatenate([d2, odd[:, :2]]), d3.astype(np.float32)):
+        with np.errstate(all="ignore"):
+            assert np.array_equal(vectors.row_norm(a), np.linalg.norm(a, axis=1), equal_nan=True)
+    for a in (np.concatenate([d2, odd[:, :2]]), np.concatenate([d3, odd])):
+        assert np.array_equal(vectors.finite_rows(a), np.isfinite(a).all(1))
+        with np.errstate(all="ignore"):
+            b = a[::-1].copy()
+            want = (a * b).sum(axis=1)
+            got = vectors.row_dot(a, b)
+            num = ~np.isnan(want)  # a NaN's sign bit means nothing
+            assert np.array_equal(got, want, equal_nan=True)
+            assert np.array_equal(np.signbit(got[num]), np.signbit(want[num]))
+    seg = np.stack([px[F[:, 0]], px[F[:, 1]]], axis=1)
+    seg[:5] = -0.0
+    mid = ((seg[:, 0] + seg[:, 1]) + 0.0) / 2.0  # as outer_pieces computes it
+    assert np.array_equal(mid, seg.mean(axis=1)) and np.array_equal(np.signbit(mid), np.signbit(seg.mean(axis=1)))
+    e = F[:, :2].copy()
+    e[::3, 1] = F[::3, 2]  # edges of each face, in either slot
+    e[::5, 0] = -7  # no such vertex: two candidates, the largest wins
+    e[::7] = F[::7, 2:3]  # the same vertex twice
+    want = np.where((F != e[:, 0:1]) & (F != e[:, 1:2]), F, -1).max(axis=1)
+    assert np.array_equal(vectors.third_vertex(F, e[:, 0], e[:, 1]), want)

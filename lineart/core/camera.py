@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from lineart.core.errors import CameraError
+from lineart.core.vectors import row_norm
 
 #: Named views for a +Z-up world: (eye direction from the target, image up).
 NAMED_VIEWS: dict[str, tuple[tuple[float, float, float], tuple[float, float, float]]] = {
@@ -182,9 +183,30 @@ class Camera:
         return _frozen(np.stack([self.right, self.true_up, self.forward]))
 
     def camera_coords(self, points: np.ndarray) -> np.ndarray:
-        """(N, 3) world points -> (N, 3) camera coordinates ``(x, y, z)``, z = depth."""
-        # einsum, not @: BLAS threads on skinny (N, 3) products are slow and erratic here
-        return np.einsum("ij,kj->ik", np.asarray(points, dtype=np.float64) - self.eye, self.rotation)
+        """(N, 3) world points -> (N, 3) camera coordinates ``(x, y, z)``, z = depth.
+
+        The numbers of ``np.einsum("ij,kj->ik", points - eye, rotation)`` (einsum, not ``@``: BLAS
+        threads on skinny (N, 3) products are slow and erratic here), computed by columns where
+        :func:`_columns_match_einsum` found einsum's rounding on this machine (the array is then
+        column-major: each column contiguous)."""
+        points = np.asarray(points, dtype=np.float64)
+        if not _columns_match_einsum():
+            return np.einsum("ij,kj->ik", points - self.eye, self.rotation)
+        d = _offsets(points, self.eye)
+        out = np.empty((3, len(points)))
+        t = np.empty(len(points))
+        for k in range(3):
+            _rotated(d, self.rotation[k], out[k], t)
+        return out.T
+
+    def depth(self, points: np.ndarray) -> np.ndarray:
+        """(N,) the depth ``z`` of (N, 3) world points: ``camera_coords(points)[:, 2]``, bit for bit,
+        without the other two coordinates."""
+        points = np.asarray(points, dtype=np.float64)
+        if not _columns_match_einsum():
+            return self.camera_coords(points)[:, 2]
+        out = np.empty(len(points))
+        return _rotated(_offsets(points, self.eye), self.rotation[2], out, np.empty(len(points)))
 
     def project(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Project (N, 3) world points. Returns ``(px (N, 2) float64 pixels, depth (N,) float64)``.
@@ -217,8 +239,13 @@ class Camera:
         y = (self.height / 2.0 - px[:, 1]) / s
         R = self.rotation
         if self.perspective:
-            d = np.einsum("ij,jk->ik", np.stack([x, y, np.ones_like(x)], axis=1), R)
-            d /= np.linalg.norm(d, axis=1, keepdims=True)
+            if _columns_match_einsum():  # by columns, einsum's bits: no (N, 3) product and norm
+                cols = [_ray_column(x, y, R[:, k]) for k in range(3)]
+                n = np.sqrt((cols[0] * cols[0] + cols[1] * cols[1]) + cols[2] * cols[2])
+                d = np.stack([np.divide(c, n, out=c) for c in cols], axis=1)
+            else:
+                d = np.einsum("ij,jk->ik", np.stack([x, y, np.ones_like(x)], axis=1), R)
+                d /= np.linalg.norm(d, axis=1, keepdims=True)
             o = np.broadcast_to(self.eye, d.shape).copy()
         else:
             o = self.eye + np.einsum("ij,jk->ik", np.stack([x, y, np.zeros_like(x)], axis=1), R)
@@ -232,7 +259,7 @@ class Camera:
         points = np.asarray(points, dtype=np.float64)
         if self.perspective:
             vec = points - self.eye
-            dist = np.linalg.norm(vec, axis=1)
+            dist = row_norm(vec)
             dirs = vec / np.maximum(dist, 1e-300)[:, None]
             return np.broadcast_to(self.eye, points.shape).copy(), dirs, dist
         dirs = np.broadcast_to(self.forward, points.shape).copy()
@@ -321,6 +348,70 @@ class Camera:
         from lineart.core.atomic import atomic_write_text
 
         atomic_write_text(Path(path), self.to_json() + "\n")
+
+
+def _offsets(points: np.ndarray, eye: np.ndarray) -> list[np.ndarray]:
+    """The columns of ``points - eye`` (each (N,) contiguous)."""
+    return [np.subtract(points[:, j], eye[j]) for j in range(3)]
+
+
+def _rotated(d: list[np.ndarray], row: np.ndarray, out: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``d . row`` into ``out`` (N,), summed as ``np.einsum("ij,kj->ik")`` sums on this machine's
+    vector unit (two lanes: ``(d0 r0 + d2 r2) + d1 r1``, added to a zero start: never -0)."""
+    np.multiply(d[0], row[0], out=out)
+    out += np.multiply(d[2], row[2], out=t)
+    out += np.multiply(d[1], row[1], out=t)
+    out += 0.0
+    return out
+
+
+def _ray_column(x: np.ndarray, y: np.ndarray, col: np.ndarray) -> np.ndarray:
+    """One column of ``np.einsum("ij,jk->ik", [x, y, 1], R)`` (``col`` = ``R[:, k]``), summed as
+    einsum sums it here: ``(x r0 + y r1) + r2``, added to a zero start."""
+    out = x * col[0]
+    out += y * col[1]
+    out += col[2]
+    out += 0.0
+    return out
+
+
+_MATCH: list[bool] = []
+
+
+def _columns_match_einsum() -> bool:
+    """Whether :func:`_rotated` gives ``np.einsum("ij,kj->ik")``'s bits, :func:`_ray_column`
+    ``np.einsum("ij,jk->ik")``'s and a sum of three squares ``np.linalg.norm(axis=1)``'s
+    (checked once per process on random rows over a wide range of magnitudes, signed zeros, infinities and NaN, against
+    rotations with and without zero entries): einsum's summation order depends on the vector
+    unit numpy dispatches to, so where it differs the einsum itself is used."""
+    if not _MATCH:
+        rng = np.random.default_rng(20260)
+        rows = rng.normal(size=(1024, 3)) * np.exp2(rng.integers(-60, 60, size=(1024, 3)))
+        special = np.array([0.0, -0.0, 1.0, -1.0, 0.5, -3.0, np.inf, -np.inf, np.nan])
+        grid = np.stack(np.meshgrid(special, special, special, indexing="ij"), -1).reshape(-1, 3)
+        pts = np.concatenate([rows, grid, rows[:7]])
+        rots = [
+            np.linalg.qr(rng.normal(size=(3, 3)))[0],
+            np.array([[-1.0, 0.0, 0.0], [0.0, -0.0, 1.0], [0.0, 1.0, 0.0]]),
+        ]
+        rots.append(np.array([[0.0, -0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]))
+        ok = True
+        with np.errstate(all="ignore"):
+            for R in rots:
+                want = np.einsum("ij,kj->ik", pts, R)
+                d = [np.ascontiguousarray(pts[:, j]) for j in range(3)]
+                got = np.stack([_rotated(d, R[k], np.empty(len(pts)), np.empty(len(pts))) for k in range(3)], axis=1)
+                xy1 = np.stack([pts[:, 0], pts[:, 1], np.ones(len(pts))], axis=1)
+                ray = np.einsum("ij,jk->ik", xy1, R)
+                by_columns = np.stack([_ray_column(pts[:, 0], pts[:, 1], R[:, k]) for k in range(3)], axis=1)
+                n = np.sqrt((ray[:, 0] * ray[:, 0] + ray[:, 1] * ray[:, 1]) + ray[:, 2] * ray[:, 2])
+                for w, g in ((want, got), (ray, by_columns), (np.linalg.norm(ray, axis=1), n)):
+                    nan = np.isnan(w)
+                    ok &= bool(np.array_equal(nan, np.isnan(g)))
+                    ok &= bool(np.array_equal(w[~nan], g[~nan]))
+                    ok &= bool(np.array_equal(np.signbit(w[~nan]), np.signbit(g[~nan])))
+        _MATCH.append(ok)
+    return _MATCH[0]
 
 
 def bounding_sphere(vertices: np.ndarray) -> tuple[np.ndarray, float]:

@@ -30,6 +30,7 @@ import numpy as np
 
 from lineart.core.camera import Camera
 from lineart.core.ragged import ranges
+from lineart.core.vectors import finite_rows, row_dot, row_norm, third_vertex
 from lineart.mesh.model import Mesh
 from lineart.options import DEFAULTS
 
@@ -367,6 +368,17 @@ def _statics(mesh: Mesh, crease_deg: float) -> _Statics:
     return _Statics(fl, cached(mesh, ("classify_types", float(crease_deg)), types), nonman, face_reach(mesh))
 
 
+def _face_pairs32(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
+    """The two faces of every edge (``mesh.edge_pairs.f0``, ``f1``; -1: none) as int32 when the
+    faces fit (cached per mesh): the edge pass's gathers read half the index bytes."""
+    from lineart.mesh.cache import cached
+
+    pairs = mesh.edge_pairs
+    if mesh.n_faces >= 1 << 31:
+        return pairs.f0, pairs.f1
+    return cached(mesh, "face_pairs32", lambda: (pairs.f0.astype(np.int32), pairs.f1.astype(np.int32)))
+
+
 def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg, *, cull: bool = True) -> EdgeSet:
     """Classify every edge of ``mesh`` for ``camera``; keep those of a drawn type.
 
@@ -381,7 +393,7 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
     pairs = mesh.edge_pairs
     dot, dist, front, code, lows = _facing_dots(mesh, camera, codes=True)
     assert front is not None and code is not None and lows is not None
-    cand, sil, maybe_fold = _edge_pass(pairs.f0, pairs.f1, st, code)
+    cand, sil, maybe_fold = _edge_pass(*_face_pairs32(mesh), st, code)
     f0, f1 = pairs.f0, pairs.f1
     types = st.types[cand]  # non-manifold edges: decided below
     types |= sil * np.uint8(EdgeType.SILHOUETTE)
@@ -640,7 +652,7 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
     a, b = np.take(mesh.vertices, e[:, 0], axis=0), np.take(mesh.vertices, e[:, 1], axis=0)
     mid = 0.5 * (a + b)
     view = camera.view_vectors(mid)
-    vn = view / np.linalg.norm(view, axis=1, keepdims=True)
+    vn = view / row_norm(view)[:, None]
     c0 = np.abs(np.einsum("ij,ij->i", np.take(normals, pair[:, 0], axis=0), vn))
     c1 = np.abs(np.einsum("ij,ij->i", np.take(normals, pair[:, 1], axis=0), vn))
     out = np.zeros(len(edge_ids), dtype=bool)
@@ -654,15 +666,15 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
     mid = np.take(mid, idx, axis=0)
     # the side of the image line each face lies on: its third vertex, projected
     fv = np.take(mesh.faces, f[:, 0], axis=0)
-    third = np.where((fv != e[:, 0:1]) & (fv != e[:, 1:2]), fv, -1).max(axis=1)
+    third = third_vertex(fv, e[:, 0], e[:, 1])
     ends = [np.take(a, idx, axis=0), np.take(b, idx, axis=0)]
     pxs, depth = camera.project(np.concatenate([*ends, mid, np.take(mesh.vertices, third, axis=0)]))
     pa, pb, pm, p3 = pxs[:n], pxs[n : 2 * n], pxs[2 * n : 3 * n], pxs[3 * n :]
-    ok = (depth[2 * n : 3 * n] > 0) & np.isfinite(pa).all(1) & np.isfinite(pb).all(1)
+    ok = (depth[2 * n : 3 * n] > 0) & finite_rows(pa) & finite_rows(pb)
     t = pb - pa
-    t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-300)
+    t /= np.maximum(row_norm(t)[:, None], 1e-300)
     nrm = np.stack([-t[:, 1], t[:, 0]], axis=1)
-    side = np.sign(((p3 - pm) * nrm).sum(1))
+    side = np.sign(row_dot(p3 - pm, nrm))
     side = np.where(side == 0, 1.0, side)
     off = 0.5 * side[:, None] * nrm
     o, d = camera.pixel_rays(np.concatenate([pm + off, pm - off]))  # rays on face 0's, face 1's side
@@ -677,7 +689,7 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
     s0, s1 = along(o0, d0, n0, mid), along(o1, d1, n1, mid)
     with np.errstate(invalid="ignore"):
         hits = np.concatenate([o0 + s0[:, None] * d0, o1 + s1[:, None] * d1])
-    foot = np.asarray(camera.footprint(np.abs(camera.camera_coords(hits)[:, 2])))
+    foot = np.asarray(camera.footprint(np.abs(camera.depth(hits))))
     foot0, foot1 = foot[:n], foot[n:]
     x0 = along(o1, d1, n0, mid)  # face 0's plane along ray 1
     x1 = along(o0, d0, n1, mid)

@@ -17,9 +17,10 @@ import numpy as np
 
 from lineart.core.camera import Camera
 from lineart.core.clipping import lam_from_image
-from lineart.core.proximity import points_near_any, points_near_segments
+from lineart.core.proximity import points_near_any, points_near_segments, segment_grid
 from lineart.core.threads import split_apply
 from lineart.core.tolerances import COPLANAR_DEG, DEPTH_JUMP_FOOTPRINTS
+from lineart.core.vectors import finite_rows, row_norm, third_vertex
 from lineart.lines.edges import EdgeSet, EdgeType
 from lineart.lines.visibility import Occluder, Pieces
 from lineart.mesh.cache import cached
@@ -74,7 +75,7 @@ def _pair_line(
             t = num / den
         return np.where(np.abs(den) > 1e-12, np.abs(t), np.inf)
 
-    depth = np.abs(camera.camera_coords(np.concatenate([pa, pb]))[:, 2])  # row by row, one call
+    depth = np.abs(camera.depth(np.concatenate([pa, pb])))  # row by row, one call
     foot = np.asarray(camera.footprint(depth), dtype=np.float64)
     foot_a, foot_b = foot[:m], foot[m:]
     cont = (plane_gap(na, qa, pb, db) <= DEPTH_JUMP_FOOTPRINTS * foot_b) | (
@@ -129,7 +130,7 @@ def _rebuild(
     ro = owner[first]
     r_mu0, r_mu1 = mu0[first], mu1[last]
     # image parameter -> 3D parameter on the piece (perspective-correct), then to edge parameter
-    z = camera.camera_coords(world.reshape(-1, 3))[:, 2].reshape(-1, 2)
+    z = camera.depth(world.reshape(-1, 3)).reshape(-1, 2)
     persp = camera.perspective
     t0 = lam_from_image(r_mu0, z[ro, 0], z[ro, 1], persp)
     t1 = lam_from_image(r_mu1, z[ro, 0], z[ro, 1], persp)
@@ -189,7 +190,8 @@ def drop_redundant_folds(strokes: Pieces, tol_px: float = 3.0) -> Pieces:
     probes = np.concatenate([px[fi, 0], 0.5 * (px[fi, 0] + px[fi, 1]), px[fi, 1]])
     distinct, inv = np.unique(probes.view(np.complex128).ravel(), return_inverse=True, equal_nan=False)
     points = distinct.view(np.float64).reshape(-1, 2)
-    parts = split_apply(lambda r: points_near_any(points[r], segs, tol_px), len(points), 2 * SPLIT_ROWS)
+    grid = segment_grid(segs, tol_px, points)  # once: every part queries the same grid
+    parts = split_apply(lambda r: points_near_any(points[r], segs, tol_px, grid), len(points), 2 * SPLIT_ROWS)
     near = np.concatenate(parts)[inv]
     close = near.reshape(3, len(fi)).all(axis=0)
     keep = np.ones(len(strokes), dtype=bool)
@@ -267,7 +269,7 @@ def perceptible(
     px = strokes.px[vis]
     world = strokes.world[vis]
     seg = px[:, 1] - px[:, 0]
-    length = np.linalg.norm(seg, axis=1)
+    length = row_norm(seg)
     nsub = np.maximum(1, np.ceil(length / step_px)).astype(np.int64)
     owner = np.repeat(np.arange(len(vis)), nsub)
     k = np.arange(nsub.sum()) - np.repeat(np.cumsum(nsub) - nsub, nsub)
@@ -275,7 +277,16 @@ def perceptible(
     mu1 = (k + 1) / nsub[owner]
     sp, pa, pb, tt = _pixel_pairs(px)
     W, H = camera.width, camera.height
-    inside = (pa >= 0).all(1) & (pb >= 0).all(1) & (pa[:, 0] < W) & (pb[:, 0] < W) & (pa[:, 1] < H) & (pb[:, 1] < H)
+    inside = (
+        (pa[:, 0] >= 0)
+        & (pa[:, 1] >= 0)
+        & (pb[:, 0] >= 0)
+        & (pb[:, 1] >= 0)
+        & (pa[:, 0] < W)
+        & (pb[:, 0] < W)
+        & (pa[:, 1] < H)
+        & (pb[:, 1] < H)
+    )
     sp, pa, pb, tt = sp[inside], pa[inside], pb[inside], tt[inside]
     flat = np.concatenate([pa[:, 1] * W + pa[:, 0], pb[:, 1] * W + pb[:, 0]])
     upix, inv = _unique_pixels(flat, W * H)
@@ -410,7 +421,7 @@ def _maybe_narrow(mesh: Mesh, camera: Camera, edges: EdgeSet, st: _BevelStatics,
     if camera.perspective:
         lo, hi = mesh.bounds
         corners = np.stack(np.meshgrid(*zip(lo, hi), indexing="ij"), -1).reshape(-1, 3)
-        if camera.camera_coords(corners)[:, 2].min() <= 1e-9 * mesh.scale:
+        if camera.depth(corners).min() <= 1e-9 * mesh.scale:
             return np.ones(len(idx), dtype=bool)
     from lineart.lines.edges import face_reach
 
@@ -448,17 +459,17 @@ def _bevel_tests(
     corners = [ev[:, 0], ev[:, 1]]
     for f in (np.take(pairs.f0, cand), np.take(pairs.f1, cand)):
         fv = np.take(mesh.faces, f, axis=0)
-        corners.append(np.where((fv != ev[:, 0:1]) & (fv != ev[:, 1:2]), fv, -1).max(axis=1))
+        corners.append(third_vertex(fv, ev[:, 0], ev[:, 1]))
     pxs, z = camera.project(np.take(mesh.vertices, np.concatenate(corners), axis=0))
     pa, pb, za, zb = pxs[:m], pxs[m : 2 * m], z[:m], z[m : 2 * m]
-    ok = (za > 0) & (zb > 0) & np.isfinite(pa).all(1) & np.isfinite(pb).all(1)
+    ok = (za > 0) & (zb > 0) & finite_rows(pa) & finite_rows(pb)
     mid = 0.5 * (pa + pb)
     inside = ok & (mid[:, 0] >= 0) & (mid[:, 0] <= camera.width) & (mid[:, 1] >= 0) & (mid[:, 1] <= camera.height)
     cand, pa, pb, mid = cand[inside], pa[inside], pb[inside], mid[inside]
     # the probes land beyond the edge's own faces only where one of them is less than half a
     # pixel wide across the edge: only such edges can show more than their own turn
     seg = pb - pa
-    seg_len = np.maximum(np.linalg.norm(seg, axis=1), 1e-300)
+    seg_len = np.maximum(row_norm(seg), 1e-300)
     narrow = np.zeros(len(cand), dtype=bool)
     for k in (2, 3):
         p3 = pxs[k * m : (k + 1) * m][inside]
@@ -468,7 +479,7 @@ def _bevel_tests(
     if len(cand) == 0:
         return cand, np.zeros(0, dtype=bool), np.zeros(0, dtype=bool)
     t = pb - pa
-    t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-300)
+    t /= np.maximum(row_norm(t)[:, None], 1e-300)
     nrm = np.stack([-t[:, 1], t[:, 0]], axis=1)
     samples = np.concatenate([mid + 0.5 * nrm, mid - 0.5 * nrm])
     o, d = camera.pixel_rays(samples)

@@ -4,9 +4,10 @@ The visibility of an edge can only change where its image crosses an occluding c
 (silhouette, border or non-manifold edge) or where the edge pierces a surface. ``resolve``
 
 1. clips each candidate edge at the near plane and to the image rectangle;
-2. splits it at every image-space crossing with an occluding contour (pairs found with a
-   shapely STR-tree over the projected segments, never all pairs) and at every point where it
-   pierces the mesh (rays cast along the edge, bounded by its length);
+2. splits it at every image-space crossing with an occluding contour (the pairs of projected
+   segments whose boxes intersect, from a uniform grid, :mod:`lineart.core.boxes`, never all
+   pairs) and at every point where it pierces the mesh (rays cast along the edge, bounded by
+   its length);
 3. decides each piece with one ray from the eye to the piece's image midpoint (perspective
    correct), ignoring hits on the edge's own faces and grazing hits on faces around its ends
    within a small depth tolerance (a silhouette lies on its own surface);
@@ -34,6 +35,7 @@ from lineart.core.camera import Camera
 from lineart.core.clipping import clip_to_view, lam_from_image
 from lineart.core.timing import Clock
 from lineart.core.tolerances import EDGE_ON_PX, GRAZE_FOOTPRINTS
+from lineart.core.vectors import row_norm
 from lineart.lines.edges import OCCLUDING_TYPES, EdgeSet, primary_layer
 from lineart.lines.intersections import PierceEvents
 from lineart.mesh.model import Mesh
@@ -265,7 +267,7 @@ def resolve(
         )
         # drop split points within 1e-3 px of the previous point on the same edge (tiny pieces);
         # the clip ends of an edge are always kept, a split close to its end goes instead
-        seg_px = np.linalg.norm(P1[r] - P0[r], axis=1) / np.maximum(l1 - l0, 1e-300)
+        seg_px = row_norm(P1[r] - P0[r]) / np.maximum(l1 - l0, 1e-300)
         close = np.zeros(len(all_c), dtype=bool)
         close[1:] = (all_c[1:] == all_c[:-1]) & ((all_l[1:] - all_l[:-1]) * seg_px[all_c[1:]] < 1e-3)
         before_end = np.zeros(len(all_c), dtype=bool)
@@ -298,10 +300,9 @@ def resolve(
         # behind that face along the way: such pieces are decided per pixel-long sub-piece
         g = np.flatnonzero(grazed)
         piece_px = np.zeros(len(pcand))
-        piece_px[g] = np.linalg.norm(
+        piece_px[g] = row_norm(
             camera.project(a[src[g]] + pl1[g, None] * (b[src[g]] - a[src[g]]))[0]
-            - camera.project(a[src[g]] + pl0[g, None] * (b[src[g]] - a[src[g]]))[0],
-            axis=1,
+            - camera.project(a[src[g]] + pl0[g, None] * (b[src[g]] - a[src[g]]))[0]
         )
         sub = grazed & (piece_px > GRAZE_STEP_PX)
         out = {"points": len(all_l), "pieces": len(pcand), "sub": bool(sub.any()), "zi": zi, "zj": zj}
@@ -521,9 +522,9 @@ def _near_cuts(mesh: Mesh, camera: Camera, near: float) -> np.ndarray:
     # margin far above rounding), so does every vertex, and nothing is cut
     lo, hi = mesh.bounds
     corners = np.stack(np.meshgrid(*zip(lo, hi), indexing="ij"), -1).reshape(-1, 3)
-    if camera.camera_coords(corners)[:, 2].min() >= near + 1e-9 * mesh.scale:
+    if camera.depth(corners).min() >= near + 1e-9 * mesh.scale:
         return np.zeros((0, 2, 2))
-    depth = camera.camera_coords(mesh.vertices)[:, 2]
+    depth = camera.depth(mesh.vertices)
     if depth.min() >= near:
         return np.zeros((0, 2, 2))
     z = depth[mesh.faces] - near  # (F, 3)
@@ -559,16 +560,15 @@ def _crossings(
     persp: bool,
     extra: np.ndarray | None = None,
 ) -> Callable[[int, int], tuple[np.ndarray, np.ndarray]]:
-    """Crossings of candidate images with occluding-contour images (STR-tree over bounding boxes,
-    then an exact segment test with a :data:`CROSS_TOL_PX` tolerance; a contour ending on a
-    candidate counts).
+    """Crossings of candidate images with occluding-contour images (the pairs of intersecting
+    bounding boxes, :func:`_box_pairs`, then an exact segment test with a :data:`CROSS_TOL_PX`
+    tolerance; a contour ending on a candidate counts).
     ``extra`` (S, 2, 2): more occluding boundaries in pixels (near-plane cuts).
 
     Returns ``find(start, stop)``: the interior split points ``(candidate index (M,), edge
-    parameter (M,))`` of candidates ``start:stop``, in the order of the tree's pairs; ``find``
-    may be called from several threads at once."""
-    import shapely
-
+    parameter (M,))`` of candidates ``start:stop``, in the order of the box pairs (which the sort
+    of split points makes irrelevant: equal points are equal); ``find`` may be called from
+    several threads at once."""
     occ = np.flatnonzero((types & int(OCCLUDING_TYPES)) != 0)
     n_extra = 0 if extra is None else len(extra)
     if (len(occ) == 0 and n_extra == 0) or len(types) == 0:
@@ -578,21 +578,13 @@ def _crossings(
     S = segs[occ] if n_extra == 0 else np.concatenate([segs[occ], extra])
     s_id = np.concatenate([occ, np.full(n_extra, -1, dtype=np.int64)])
     s_ev = np.concatenate([ev[occ], np.full((n_extra, 2), -2, dtype=np.int64)])
-    from lineart.core.threads import parallel_map, split_rows
-
-    # shapely releases the GIL: geometries go in parts, one per stage thread
-    spans = split_rows(len(segs), CROSS_PART)
-    lines = np.concatenate(parallel_map(lambda sp: shapely.linestrings(segs[sp[0] : sp[1]]), spans, len(spans)))
-    splitters = lines[occ] if n_extra == 0 else np.concatenate([lines[occ], shapely.linestrings(extra)])
-    tree = shapely.STRtree(splitters)
-    tree.query(lines[:1])  # the tree is built before threads share it
+    pairs = _box_pairs(segs, S)
     # contiguous columns: the pairs' gathers read one array each
     q_cols = [np.ascontiguousarray(x) for x in (ev[:, 0], ev[:, 1], P0[:, 0], P0[:, 1], P1[:, 0], P1[:, 1])]
     s_cols = [np.ascontiguousarray(x) for x in (s_ev[:, 0], s_ev[:, 1], S[:, 0, 0], S[:, 0, 1], S[:, 1, 0], S[:, 1, 1])]
 
     def find(start: int, stop: int) -> tuple[np.ndarray, np.ndarray]:
-        qi, si = tree.query(lines[start:stop])  # bounding-box candidates
-        qi = qi + start
+        qi, si = pairs(start, stop)  # bounding-box candidates
         keep = qi != np.take(s_id, si)
         # segments sharing a mesh vertex meet only there (unless collinear): skip them
         q0, q1, s0, s1 = (np.take(c, i) for c, i in zip((*q_cols[:2], *s_cols[:2]), (qi, qi, si, si)))
@@ -605,6 +597,49 @@ def _crossings(
         return qi, L0[qi] + lam_from_image(s, Z0[qi], Z1[qi], persp) * (L1[qi] - L0[qi])
 
     return find
+
+
+def _box_pairs(segs: np.ndarray, splitters: np.ndarray) -> Callable[[int, int], tuple[np.ndarray, np.ndarray]]:
+    """``pairs(start, stop)``: the pairs ``(segment (M,), splitter (M,))`` of segments
+    ``start:stop`` of ``segs`` (N, 2, 2) and ``splitters`` (S, 2, 2) whose bounding boxes
+    intersect (closed boxes), each once, in no particular order: on a uniform grid
+    (:class:`lineart.core.boxes.BoxGrid`), or where it gives up (a coordinate not finite, boxes
+    far longer than the typical one) from a shapely STR-tree over two-point linestrings, whose
+    query without a predicate returns the same pairs (the envelopes' intersection). ``pairs``
+    may be called from several threads at once."""
+    from lineart.core.boxes import BoxGrid
+
+    qlo, qhi = np.minimum(segs[:, 0], segs[:, 1]), np.maximum(segs[:, 0], segs[:, 1])
+    slo, shi = np.minimum(splitters[:, 0], splitters[:, 1]), np.maximum(splitters[:, 0], splitters[:, 1])
+    grid = BoxGrid.build(slo, shi, qlo, qhi)
+    if grid is None:
+        return _tree_pairs(segs, splitters)
+    g = grid
+
+    def on_grid(start: int, stop: int) -> tuple[np.ndarray, np.ndarray]:
+        qi, si = g.query(qlo[start:stop], qhi[start:stop])
+        return qi + start, si
+
+    return on_grid
+
+
+def _tree_pairs(segs: np.ndarray, splitters: np.ndarray) -> Callable[[int, int], tuple[np.ndarray, np.ndarray]]:
+    """:func:`_box_pairs` from a shapely STR-tree (any coordinates)."""
+    import shapely
+
+    from lineart.core.threads import parallel_map, split_rows
+
+    # shapely releases the GIL: geometries go in parts, one per stage thread
+    spans = split_rows(len(segs), CROSS_PART)
+    lines = np.concatenate(parallel_map(lambda sp: shapely.linestrings(segs[sp[0] : sp[1]]), spans, len(spans)))
+    tree = shapely.STRtree(shapely.linestrings(splitters))
+    tree.query(lines[:1])  # the tree is built before threads share it
+
+    def on_tree(start: int, stop: int) -> tuple[np.ndarray, np.ndarray]:
+        qi, si = tree.query(lines[start:stop])
+        return qi + start, si
+
+    return on_tree
 
 
 #: Step of the sheet walk beyond each hit, as a fraction of the model size (its diagonal).
