@@ -175,15 +175,18 @@ def test_unknown_view_and_axis():
         up_axis_rotation("w")
 
 
-def test_camera_coords_by_columns_are_einsums_bits():
+@pytest.mark.parametrize("path", ["this machine's", "einsum fallback"])
+def test_camera_coords_by_columns_are_einsums_bits(path, monkeypatch):
     """camera_coords (by columns where the once-per-process check allows it) and depth give the
     bits of the einsum they stand for, signed zeros included, on a real mesh's vertices seen
-    from named views (axis-aligned rotations: many exact zeros) and an oblique one; the check
-    itself passes on this machine, so the column path is what is tested."""
+    from named views (axis-aligned rotations: many exact zeros) and an oblique one. Both ways
+    are tested: the path this machine's check chose (the column path wherever numpy's einsum
+    sums as the columns do) and the einsum fallback taken where it does not."""
     import lineart.core.camera as camera_mod
     from lineart.mesh.io import read
 
-    assert camera_mod._columns_match_einsum()
+    if path == "einsum fallback":
+        monkeypatch.setattr(camera_mod, "_MATCH", [False])
     mesh = read(str(Path(__file__).parent / "data" / "triceratops.off"))
     V = mesh.vertices
     cams = [named_view(v, V, up_axis="z", width=640, height=480) for v in ("front", "top", "iso")]
@@ -207,16 +210,18 @@ def test_camera_coords_by_columns_are_einsums_bits():
             assert np.array_equal(d, ref) and np.array_equal(np.signbit(d), np.signbit(ref))
 
 
-def test_row_norm_finite_rows_third_vertex_are_numpys():
+@pytest.mark.parametrize("path", ["this machine's", "numpy fallback"])
+def test_row_norm_finite_rows_third_vertex_are_numpys(path, monkeypatch):
     """The column forms of core.vectors give numpy's row reductions bit for bit: lengths of 2-
     and 3-vectors, dot products of 2-vectors and means of two points (a real mesh's edges and
-    their projections, plus zeros, infinities and NaN; the once-per-process check passes here,
-    so the column path is what is tested), finite rows, and the third vertex of triangles (-1
-    where none, the largest where two)."""
+    their projections, plus zeros, infinities and NaN; both the path this machine's
+    once-per-process check chose and numpy's own, taken where the check fails), finite rows,
+    and the third vertex of triangles (-1 where none, the largest where two)."""
     import lineart.core.vectors as vectors
     from lineart.mesh.io import read
 
-    assert vectors._norms_match()
+    if path == "numpy fallback":
+        monkeypatch.setattr(vectors, "_NORMS", [False])
     mesh = read(str(Path(__file__).parent / "data" / "triceratops.off"))
     V, F = mesh.vertices, mesh.faces
     d3 = V[F[:, 1]] - V[F[:, 0]]
