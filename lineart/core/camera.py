@@ -390,8 +390,12 @@ def _columns_match_einsum() -> bool:
         special = np.array([0.0, -0.0, 1.0, -1.0, 0.5, -3.0, np.inf, -np.inf, np.nan])
         grid = np.stack(np.meshgrid(special, special, special, indexing="ij"), -1).reshape(-1, 3)
         pts = np.concatenate([rows, grid, rows[:7]])
+        # an oblique rotation (Rodrigues, axis (1, 2, 3), 0.7 rad; np.linalg.qr would cost a
+        # LAPACK start-up of about 10 ms in every process) and two with exact zeros
+        k = np.array([1.0, 2.0, 3.0]) / np.sqrt(14.0)
+        cross = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
         rots = [
-            np.linalg.qr(rng.normal(size=(3, 3)))[0],
+            np.cos(0.7) * np.eye(3) + np.sin(0.7) * cross + (1.0 - np.cos(0.7)) * np.outer(k, k),
             np.array([[-1.0, 0.0, 0.0], [0.0, -0.0, 1.0], [0.0, 1.0, 0.0]]),
         ]
         rots.append(np.array([[0.0, -0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]))
