@@ -1,10 +1,11 @@
 """Helpers shared by the tests and tests/oracle_report.py: the shared meshes, the GL check, a
-reference edge topology."""
+reference edge topology, a varied set of cameras."""
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -45,3 +46,19 @@ def reference_topology(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nd
     face_edges = np.empty(len(lo), dtype=np.int64)
     face_edges[order] = np.cumsum(np.isin(np.arange(len(lo)), first)) - 1
     return key[first], np.append(first, len(lo)), order // 3, (start < end)[order], face_edges.reshape(-1, 3)
+
+
+def varied_cameras(mesh: Any) -> list[Any]:
+    """Four cameras around a mesh: a perspective view, a close-up, an orthographic one and a
+    rolled telephoto one (up not along z)."""
+    from lineart.core.camera import Camera
+
+    c = (mesh.bounds[0] + mesh.bounds[1]) / 2
+    R = mesh.scale
+    up = np.array([0.0, 0.0, 1.0])
+    return [
+        Camera(c + R * np.array([1.2, -1.5, 0.9]), c, up, 35.0, None, 800, 600),
+        Camera(c + R * np.array([0.31, 0.42, 0.2]), c, up, 70.0, None, 1500, 900),
+        Camera(c + R * np.array([-2.0, 0.7, 1.1]), c, up, None, 0.6 * R, 640, 480),
+        Camera(c + R * np.array([0.0, 0.05, 3.0]), c, np.array([0.7, 0.7, 0.1]), 20.0, None, 300, 300),
+    ]

@@ -8,12 +8,11 @@ import itertools
 import numpy as np
 import pytest
 import shapely
-from common import DATA
+from common import DATA, varied_cameras
 
 import lineart
 import lineart.lines.visibility as visibility_mod
 from lineart.core.boxes import BoxGrid
-from lineart.core.camera import Camera
 from lineart.lines.edges import OCCLUDING_TYPES, classify
 from lineart.lines.visibility import Candidates, resolve
 
@@ -84,17 +83,6 @@ def test_long_boxes_give_up_and_non_finite():
 MESHES = ["nut.ply", "pinion.off", "triceratops.off", "airplane.ply", "three_peaks.off"]
 
 
-def _cameras(mesh: lineart.mesh.Mesh) -> list[Camera]:
-    c = (mesh.bounds[0] + mesh.bounds[1]) / 2
-    R = mesh.scale
-    up = np.array([0.0, 0.0, 1.0])
-    return [
-        Camera(c + R * np.array([1.2, -1.5, 0.9]), c, up, 35.0, None, 800, 600),
-        Camera(c + R * np.array([0.31, 0.42, 0.2]), c, up, 70.0, None, 1500, 900),
-        Camera(c + R * np.array([-2.0, 0.7, 1.1]), c, up, None, 0.6 * R, 640, 480),
-    ]
-
-
 @pytest.mark.parametrize("name", MESHES)
 def test_resolve_on_grid_is_resolve_on_tree(name, monkeypatch):
     """On real meshes and cameras: the grid's pairs of the projected candidates and occluding
@@ -104,7 +92,7 @@ def test_resolve_on_grid_is_resolve_on_tree(name, monkeypatch):
     mesh = r.mesh
     events, segments = r.intersections
     crossed = 0
-    for cam in _cameras(mesh):
+    for cam in varied_cameras(mesh)[:3]:
         for hidden, depth in ((False, 0), (True, 2)):
             edges = classify(mesh, cam, 40.0, cull=not hidden)
             cands = Candidates.build(mesh, edges, segments, len(events))

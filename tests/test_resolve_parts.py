@@ -7,35 +7,21 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from common import DATA
+from common import DATA, varied_cameras
 
 import lineart
 import lineart.lines.visibility as visibility_mod
-from lineart.core.camera import Camera
 from lineart.core.threads import stage_threads
 from lineart.lines.visibility import Candidates, Pieces, resolve
 
 MESHES = ["nut.ply", "pinion.off", "triceratops.off", "blobby-shuffled.off", "three_peaks.off"]
 
 
-def _cameras(mesh: lineart.mesh.Mesh) -> list[Camera]:
-    """A perspective view, a close-up, an orthographic one and a rolled one."""
-    c = (mesh.bounds[0] + mesh.bounds[1]) / 2
-    R = mesh.scale
-    up = np.array([0.0, 0.0, 1.0])
-    return [
-        Camera(c + R * np.array([1.2, -1.5, 0.9]), c, up, 35.0, None, 800, 600),
-        Camera(c + R * np.array([0.31, 0.42, 0.2]), c, up, 70.0, None, 1500, 900),
-        Camera(c + R * np.array([-2.0, 0.7, 1.1]), c, up, None, 0.6 * R, 640, 480),
-        Camera(c + R * np.array([0.0, 0.05, 3.0]), c, np.array([0.7, 0.7, 0.1]), 20.0, None, 300, 300),
-    ]
-
-
 def _inputs(name: str, cam_index: int, hidden: bool):
     from lineart.lines.edges import classify
 
     r = lineart.Renderer(str(DATA / name))
-    cam = _cameras(r.mesh)[cam_index]
+    cam = varied_cameras(r.mesh)[cam_index]
     edges = classify(r.mesh, cam, 40.0, cull=not hidden)
     events, segments = r.intersections
     cands = Candidates.build(r.mesh, edges, segments, len(events))
