@@ -215,6 +215,25 @@ def parallel_map(fn: Callable[[T], R], items: Sequence[T], threads: int) -> list
     return [first, *(f.result() for f in futures)]
 
 
+def parallel_blocks(fn: Callable[[int], R], n: int, threads: int) -> list[R]:
+    """``[fn(0), ..., fn(n - 1)]`` in order, computed by ``threads`` lanes (as :func:`parallel_map`:
+    the calling thread and the shared pool) that each take the next block not yet taken, so that
+    blocks of uneven cost keep every lane busy. Each result goes to its own index: the list is
+    the same whichever lane computed what."""
+    lanes = max(1, min(threads, n))
+    if lanes == 1:
+        return [fn(k) for k in range(n)]
+    out: list[Any] = [None] * n
+    taken = itertools.count()  # next() on it is atomic under the GIL
+
+    def lane(_: int) -> None:
+        while (k := next(taken)) < n:
+            out[k] = fn(k)
+
+    parallel_map(lane, range(lanes), lanes)
+    return out
+
+
 def default_threads() -> int:
     """Threads a stage splits its arrays over unless told: the usable cores, at most 4."""
     return min(4, usable_cores())

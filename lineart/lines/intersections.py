@@ -41,17 +41,60 @@ class PierceEvents:
         return len(self.edge)
 
 
-def pierce_events(mesh: Mesh, occluder: Any, edge_ids: np.ndarray | None = None, rounds: int = 32) -> PierceEvents:
+#: Edges per block of :func:`pierce_events`: a block's rays, lifts, gathers and refinement stay
+#: in the caches; the blocks are shared out over the occluder's threads.
+PIERCE_BLOCK = 1 << 15
+#: Smaller meshes still share their edges out, in blocks of at least this many.
+MIN_BLOCK = 1 << 12
+
+
+def pierce_events(
+    mesh: Mesh, occluder: Any, edge_ids: np.ndarray | None = None, rounds: int = 32, block: int = PIERCE_BLOCK
+) -> PierceEvents:
     """Every point where an edge (all of them, or ``edge_ids``) passes through a face.
 
     ``occluder``: the mesh's :class:`lineart.visibility.Occluder`. Each edge's ray runs a hair
     (4e-6 of the model size) above its own faces, along their mean normal, so it is not in
     their plane: in-plane rays make Embree report hits on the edge's own fan. Hits are refined
-    in float64 against the pierced face's plane."""
-    all_edges = edge_ids is None
-    ids = np.arange(len(mesh.edges)) if all_edges else np.asarray(edge_ids, dtype=np.int64)
-    E = mesh.edges if all_edges else mesh.edges[ids]
-    # rays in Embree's normalized frame, float32 throughout (2 rays' worth of memory per edge)
+    in float64 against the pierced face's plane.
+
+    The edges go ``block`` at a time (each block's arrays stay in the caches; smaller blocks for
+    small meshes, so each thread has several), the blocks shared out over ``occluder.threads``
+    threads. Every row's result is its own, so the events are the
+    same whatever the block size or thread count: sorted by edge, then ``lam``, then the round
+    (hit after hit along the ray) that found them."""
+    from lineart.core.threads import parallel_blocks
+
+    ids = np.arange(len(mesh.edges)) if edge_ids is None else np.asarray(edge_ids, dtype=np.int64)
+    _ = mesh.edge_pairs, mesh.face_normals  # cached here, not raced for by the threads
+    n = len(ids)
+    block = max(1, min(block, max(MIN_BLOCK, -(-n // (4 * occluder.threads)))))  # 4 per thread at least
+    starts = list(range(0, n, block))
+    parts = parallel_blocks(
+        lambda k: _pierce_block(mesh, occluder, ids, edge_ids is None, starts[k], min(starts[k] + block, n), rounds),
+        len(starts),
+        occluder.threads,
+    )
+    if sum(len(p[0]) for p in parts) == 0:
+        z = np.zeros(0, dtype=np.int64)
+        return PierceEvents(z, z, np.zeros(0), np.zeros((0, 3)))
+    i, f, lam, k = (np.concatenate([p[c] for p in parts]) for c in range(4))
+    if n > 1 and not bool((ids[1:] > ids[:-1]).all()):
+        # each block is sorted; across blocks only strictly increasing ids are: the order of one
+        # pass over all rows (edge, lam, round, then row), as the blocks' own sort has it
+        order = np.lexsort((i, k, lam, ids[i]))
+        i, f, lam = i[order], f[order], lam[order]
+    V, E = mesh.vertices, mesh.edges[ids[i]]
+    return PierceEvents(ids[i], f, lam, V[E[:, 0]] + lam[:, None] * (V[E[:, 1]] - V[E[:, 0]]))
+
+
+def _pierce_block(
+    mesh: Mesh, occluder: Any, ids: np.ndarray, all_edges: bool, a: int, b: int, rounds: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The pierce events of rows ``a:b`` of ``ids``: ``(row, face, lam, round)``, sorted by row,
+    then ``lam`` (ties in round order); rows are indices into ``ids``."""
+    E = mesh.edges[a:b] if all_edges else mesh.edges[ids[a:b]]
+    # rays in Embree's normalized frame, float32 throughout
     vn = occluder.vertices32
     a32 = np.take(vn, E[:, 0], axis=0)  # take: several times faster than fancy row indexing
     d32 = np.take(vn, E[:, 1], axis=0)
@@ -60,16 +103,16 @@ def pierce_events(mesh: Mesh, occluder: Any, edge_ids: np.ndarray | None = None,
     d32 /= np.maximum(len32, np.float32(1e-30))[:, None]
     eps = np.float32(1e-6)  # normalized units: 1e-6 of the bounding-box diagonal
     pairs = mesh.edge_pairs
-    f0 = pairs.f0 if all_edges else pairs.f0[ids]
-    f1 = pairs.f1 if all_edges else pairs.f1[ids]
-    N32 = mesh.face_normals.astype(np.float32)
-    two = f1 >= 0
-    lift = np.take(N32, f0, axis=0)
-    lift += np.take(N32, np.where(two, f1, f0), axis=0)  # twice n0 where there is one face: same direction
+    f0 = pairs.f0[a:b] if all_edges else pairs.f0[ids[a:b]]
+    f1 = pairs.f1[a:b] if all_edges else pairs.f1[ids[a:b]]
+    N = mesh.face_normals
+    lift = np.take(N, f0, axis=0).astype(np.float32)
+    # twice n0 where there is one face: same direction
+    lift += np.take(N, np.where(f1 >= 0, f1, f0), axis=0).astype(np.float32)
     lift_len = np.sqrt(np.einsum("ij,ij->i", lift, lift))
     flat = lift_len <= 1e-3  # a knife edge: its two faces back to back
     if flat.any():
-        lift[flat] = N32[f0[flat]]
+        lift[flat] = N[f0[flat]].astype(np.float32)
         lift_len[flat] = 1.0
     lift /= lift_len[:, None]
     a32 += (4 * eps) * lift
@@ -79,6 +122,7 @@ def pierce_events(mesh: Mesh, occluder: Any, edge_ids: np.ndarray | None = None,
     F = mesh.faces
     out_i: list[np.ndarray] = []
     out_f: list[np.ndarray] = []
+    out_k: list[np.ndarray] = []
     for k in range(rounds):
         whole = k == 0 and len(idx) == len(len32)  # the first round, every edge: no gathers
         tmax = (len32 if whole else len32[idx]) - eps
@@ -89,32 +133,33 @@ def pierce_events(mesh: Mesh, occluder: Any, edge_ids: np.ndarray | None = None,
         if len(idx) == 0:
             break
         a_i, d_i = (a32, d32) if whole else (a32[idx], d32[idx])
-        prim, th = occluder.cast_normalized(a_i + t0[:, None] * d_i, d_i, tmax - t0)
+        o = a_i + t0[:, None] * d_i
+        prim, th = occluder._run(o, np.ascontiguousarray(d_i), np.ascontiguousarray(tmax - t0))
         hit = prim >= 0
         idx, t0, face, th = idx[hit], t0[hit], prim[hit].astype(np.int64), th[hit]
         fv = F[face]
         touches = (fv == E[idx, 0:1]).any(1) | (fv == E[idx, 1:2]).any(1)
         out_i.append(idx[~touches])
         out_f.append(face[~touches])
+        out_k.append(np.full(len(out_i[-1]), k, dtype=np.int64))
         t0 = t0 + th + eps
-    if not out_i or sum(len(x) for x in out_i) == 0:
+    i = np.concatenate(out_i) if out_i else np.zeros(0, dtype=np.int64)
+    if len(i) == 0:
         z = np.zeros(0, dtype=np.int64)
-        return PierceEvents(z, z, np.zeros(0), np.zeros((0, 3)))
-    i = np.concatenate(out_i)
-    f = np.concatenate(out_f)
+        return z, z, np.zeros(0), z
+    f, rnd = np.concatenate(out_f), np.concatenate(out_k)
     # exact, in float64: the edge's line against the pierced face's plane
     V = mesh.vertices
-    a = V[E[i, 0]]
-    d = V[E[i, 1]] - a
-    n = mesh.face_normals[f]
+    p = V[E[i, 0]]
+    d = V[E[i, 1]] - p
+    n = N[f]
     den = np.einsum("ij,ij->i", n, d)
     with np.errstate(divide="ignore", invalid="ignore"):
-        lam = np.einsum("ij,ij->i", n, V[F[f, 0]] - a) / den
+        lam = np.einsum("ij,ij->i", n, V[F[f, 0]] - p) / den
     ok = np.isfinite(lam) & (lam > 0) & (lam < 1)
-    i, f, lam = i[ok], f[ok], lam[ok]
-    order = np.lexsort((lam, ids[i]))
-    i, f, lam = i[order], f[order], lam[order]
-    return PierceEvents(ids[i], f, lam, V[E[i, 0]] + lam[:, None] * (V[E[i, 1]] - V[E[i, 0]]))
+    i, f, lam, rnd = i[ok], f[ok], lam[ok], rnd[ok]
+    order = np.lexsort((lam, i))
+    return i[order] + a, f[order], lam[order], rnd[order]
 
 
 @dataclass(frozen=True)
