@@ -236,18 +236,30 @@ class Mesh:
     @cached_property
     def face_normals(self) -> np.ndarray:
         """(F, 3) float64 unit face normals (right-hand rule on the winding)."""
-        n = self.face_cross
-        length = _norms(n)
-        return _readonly(n / np.where(length > 0, length, 1.0)[:, None])
+        cross = self.face_cross
+        out = np.empty(cross.shape, dtype=np.float64)
+        for a in range(0, len(cross), FACE_BLOCK):  # in blocks: no full-size temporaries
+            c = cross[a : a + FACE_BLOCK]
+            length = _norms(c)
+            np.divide(c, np.where(length > 0, length, 1.0)[:, None], out=out[a : a + FACE_BLOCK])
+        return _readonly(out)
 
     @cached_property
     def facing_columns(self) -> tuple[np.ndarray, ...]:
         """View-independent columns for per-view facing tests, each (F,) float64 contiguous:
         the unit normal's x, y, z and the face's first vertex x, y, z (world units). Kept so a
-        new camera costs elementwise passes only, no gathers."""
-        n = self.face_normals
-        p = self.vertices[self.faces[:, 0]]
-        return tuple(_readonly(c) for c in (n[:, 0], n[:, 1], n[:, 2], p[:, 0], p[:, 1], p[:, 2]))
+        new camera costs elementwise passes only, no gathers. Written in blocks of faces."""
+        N, F = self.face_normals, self.faces
+        n = len(F)
+        cols = [np.empty(n, dtype=np.float64) for _ in range(6)]
+        vc = [np.ascontiguousarray(self.vertices[:, k]) for k in range(3)]
+        for a in range(0, n, FACE_BLOCK):
+            b = min(a + FACE_BLOCK, n)
+            first = np.ascontiguousarray(F[a:b, 0])
+            for k in range(3):
+                cols[k][a:b] = N[a:b, k]
+                np.take(vc[k], first, out=cols[3 + k][a:b])
+        return tuple(_readonly(c) for c in cols)
 
     @cached_property
     def bounding_sphere(self) -> tuple[np.ndarray, float]:
@@ -371,22 +383,26 @@ class Mesh:
 
     def _manifold_edge_pairs(self) -> EdgePairs:
         """:attr:`edge_pairs` when every edge has two faces (the same arrays): the pairs are the
-        even and odd CSR entries, the cosines computed in blocks whose rows stay in the caches."""
+        even and odd CSR entries. One pass in blocks of edges, every array written in place: a
+        block's rows stay in the caches."""
         ef, fw = self.edge_faces, self.edge_face_forward
-        f0, f1 = ef[0::2], ef[1::2]
-        consistent = fw[0::2] != fw[1::2]
-        N = self.face_normals
-        n = len(f0)
+        N, mat = self.face_normals, self.face_material
+        n = len(ef) // 2
+        f0, f1 = np.empty(n, dtype=ef.dtype), np.empty(n, dtype=ef.dtype)
+        consistent, diff_mat = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
         cos = np.empty(n)
         for a in range(0, n, FACE_BLOCK):
             b = min(a + FACE_BLOCK, n)
-            c = np.take(N, f0[a:b], axis=0)
-            c *= np.take(N, f1[a:b], axis=0)
+            g0, g1 = f0[a:b], f1[a:b]
+            g0[:] = ef[2 * a : 2 * b : 2]
+            g1[:] = ef[2 * a + 1 : 2 * b : 2]
+            ok = np.not_equal(fw[2 * a : 2 * b : 2], fw[2 * a + 1 : 2 * b : 2], out=consistent[a:b])
+            c = np.take(N, g0, axis=0)
+            c *= np.take(N, g1, axis=0)
             s = np.add(c[:, 0], c[:, 1], out=cos[a:b])  # the row sums in order, as edge_pairs
             s += c[:, 2]
-            np.negative(s, out=s, where=~consistent[a:b])
-        mat = self.face_material
-        diff_mat = np.take(mat, f0) != np.take(mat, f1)
+            np.negative(s, out=s, where=~ok)
+            np.not_equal(np.take(mat, g0), np.take(mat, g1), out=diff_mat[a:b])
         return EdgePairs(*(_readonly(x) for x in (f0, f1, consistent, cos, diff_mat)))
 
     def summary(self) -> dict[str, Any]:
