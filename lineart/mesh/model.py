@@ -252,13 +252,12 @@ class Mesh:
         N, F = self.face_normals, self.faces
         n = len(F)
         cols = [np.empty(n, dtype=np.float64) for _ in range(6)]
-        vc = [np.ascontiguousarray(self.vertices[:, k]) for k in range(3)]
         for a in range(0, n, FACE_BLOCK):
             b = min(a + FACE_BLOCK, n)
-            first = np.ascontiguousarray(F[a:b, 0])
+            p = np.take(self.vertices, F[a:b, 0], axis=0)  # take: faster than fancy row indexing
             for k in range(3):
                 cols[k][a:b] = N[a:b, k]
-                np.take(vc[k], first, out=cols[3 + k][a:b])
+                cols[3 + k][a:b] = p[:, k]
         return tuple(_readonly(c) for c in cols)
 
     @cached_property
