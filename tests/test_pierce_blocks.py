@@ -57,3 +57,31 @@ def test_subsets_in_any_order(scene: tuple[str, lineart.Renderer]) -> None:
     assert len(one) == len(expected) + int(np.isin(expected.edge, pick[: len(pick) // 3]).sum())
     for block in (1, 29):
         _same(pierce_events(mesh, occ, twice, block=block), one)
+
+
+def test_parallel_blocks_in_order_each_once_on_every_lane() -> None:
+    import threading
+    import time
+
+    from lineart.core.threads import parallel_blocks
+
+    seen: list[tuple[int, int]] = []
+
+    def block(k: int) -> int:
+        seen.append((k, threading.get_ident()))
+        time.sleep(0.002 * (k % 3))  # uneven costs: the lanes take what is left
+        return k * k
+
+    assert parallel_blocks(block, 20, 2) == [k * k for k in range(20)]
+    assert sorted(k for k, _ in seen) == list(range(20))  # every block once
+    assert len({t for _, t in seen}) == 2  # both lanes took blocks
+    assert parallel_blocks(block, 0, 2) == []
+    assert parallel_blocks(block, 3, 1) == [0, 1, 4]
+
+    def failing(k: int) -> int:
+        if k == 5:
+            raise ValueError("block 5")
+        return k
+
+    with pytest.raises(ValueError, match="block 5"):
+        parallel_blocks(failing, 12, 2)

@@ -14,7 +14,8 @@ batch worker's share of the cores): a library must not change process-wide state
 * The per-view stages: numpy, shapely and Embree release the GIL on large arrays, so a stage
   whose rows are independent (faces, edges, rays, pixel pairs) cuts them into contiguous parts
   (:func:`split_rows`, :func:`split_apply`) run at once by :func:`parallel_map`: one in the
-  calling thread, the others on a pool kept per process (:func:`shared_pool`). Each row's
+  calling thread, the others on a pool kept per process (:func:`shared_pool`); many blocks of
+  uneven cost (the pierce pass's) are taken in turn by :func:`parallel_blocks`'s lanes. Each row's
   result is the same whichever part holds it, so the drawing does not depend on the thread
   count. The count is :func:`stage_threads`'s (a ``Renderer(threads=N)`` draws inside
   ``stage_threads(N)``), by default the usable cores, at most 4.
