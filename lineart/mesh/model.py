@@ -390,6 +390,9 @@ class Mesh:
         f0, f1 = np.empty(n, dtype=ef.dtype), np.empty(n, dtype=ef.dtype)
         consistent, diff_mat = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
         cos = np.empty(n)
+        one_material = len(mat) == 0 or int(mat.min()) == int(mat.max())  # no edge between two
+        if one_material:
+            diff_mat[:] = False
         for a in range(0, n, FACE_BLOCK):
             b = min(a + FACE_BLOCK, n)
             g0, g1 = f0[a:b], f1[a:b]
@@ -401,7 +404,8 @@ class Mesh:
             s = np.add(c[:, 0], c[:, 1], out=cos[a:b])  # the row sums in order, as edge_pairs
             s += c[:, 2]
             np.negative(s, out=s, where=~ok)
-            np.not_equal(np.take(mat, g0), np.take(mat, g1), out=diff_mat[a:b])
+            if not one_material:
+                np.not_equal(np.take(mat, g0), np.take(mat, g1), out=diff_mat[a:b])
         return EdgePairs(*(_readonly(x) for x in (f0, f1, consistent, cos, diff_mat)))
 
     def summary(self) -> dict[str, Any]:
