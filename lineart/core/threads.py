@@ -14,7 +14,8 @@ batch worker's share of the cores): a library must not change process-wide state
 * The per-view stages: numpy, shapely and Embree release the GIL on large arrays, so a stage
   whose rows are independent (faces, edges, rays, pixel pairs) cuts them into contiguous parts
   (:func:`split_rows`, :func:`split_apply`) run at once by :func:`parallel_map`: one in the
-  calling thread, the others on a pool kept per process (:func:`shared_pool`). Each row's
+  calling thread, the others on a pool kept per process (:func:`shared_pool`); many blocks of
+  uneven cost (the pierce pass's) are taken in turn by :func:`parallel_blocks`'s lanes. Each row's
   result is the same whichever part holds it, so the drawing does not depend on the thread
   count. The count is :func:`stage_threads`'s (a ``Renderer(threads=N)`` draws inside
   ``stage_threads(N)``), by default the usable cores, at most 4.
@@ -213,6 +214,25 @@ def parallel_map(fn: Callable[[T], R], items: Sequence[T], threads: int) -> list
     finally:
         wait(futures)  # no part outlives the call, even when one fails
     return [first, *(f.result() for f in futures)]
+
+
+def parallel_blocks(fn: Callable[[int], R], n: int, threads: int) -> list[R]:
+    """``[fn(0), ..., fn(n - 1)]`` in order, computed by ``threads`` lanes (as :func:`parallel_map`:
+    the calling thread and the shared pool) that each take the next block not yet taken, so that
+    blocks of uneven cost keep every lane busy. Each result goes to its own index: the list is
+    the same whichever lane computed what."""
+    lanes = max(1, min(threads, n))
+    if lanes == 1:
+        return [fn(k) for k in range(n)]
+    out: list[Any] = [None] * n
+    taken = itertools.count()  # next() on it is atomic under the GIL
+
+    def lane(_: int) -> None:
+        while (k := next(taken)) < n:
+            out[k] = fn(k)
+
+    parallel_map(lane, range(lanes), lanes)
+    return out
 
 
 def default_threads() -> int:
