@@ -161,9 +161,10 @@ def main(argv: list[str] | None = None) -> int:
         return 0
 
     import make_meshes
-    from benchutil import lineart_version
+    from benchutil import allow_bytecode, lineart_version
 
     version = lineart_version()
+    allow_bytecode()
     spec = make_meshes.spec(args.mesh)
     make_meshes.ensure_in_subprocess([spec])
     path = str(spec.path)

@@ -284,9 +284,10 @@ def main(argv: list[str] | None = None) -> int:
         return 0
 
     import make_meshes  # parent only (the worker times every import itself)
-    from benchutil import lineart_version
+    from benchutil import allow_bytecode, lineart_version
 
     version = lineart_version()
+    allow_bytecode()
 
     specs = make_meshes.select(args.sizes.split(","))
     make_meshes.ensure_in_subprocess(specs)

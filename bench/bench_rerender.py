@@ -133,7 +133,9 @@ def main(argv: list[str] | None = None) -> int:
         make_meshes.ensure_in_subprocess([make_meshes.spec(args.mesh)])
     trees = {"this": ROOT} | ({"baseline": Path(args.baseline).resolve()} if args.baseline else {})
     sys.path.insert(0, str(HERE))
-    from benchutil import host_probe
+    from benchutil import allow_bytecode, host_probe
+
+    allow_bytecode(*trees.values())
 
     runs: dict[str, list[dict[str, Any]]] = {k: [] for k in trees}
     probes = []

@@ -302,7 +302,9 @@ def main(argv: list[str] | None = None) -> int:
         rerender_worker(args.rerender_worker, args.threads)
         return 0
     sys.path.insert(0, str(HERE))
-    from benchutil import lineart_version
+    from benchutil import allow_bytecode, lineart_version
+
+    allow_bytecode()
 
     names = [SIZES.get(s.strip(), s.strip()) for s in args.sizes.split(",") if s.strip()]
     if args.with_20m and SIZES["20m"] not in names:

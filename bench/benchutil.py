@@ -51,3 +51,22 @@ def host_probe(tries: int = 3) -> float:
             acc = (acc + i * i) % 1_000_003
         best = min(best, time.perf_counter() - t)
     return best
+
+
+def allow_bytecode(*trees: Path) -> None:
+    """Let the measured child processes use compiled bytecode, as an installed lineart does
+    (pip compiles every module when it installs a package), and compile ``trees`` (default: this
+    checkout's ``lineart/``) now, untimed.
+
+    Where ``PYTHONDONTWRITEBYTECODE`` is set (some containers and CI images set it), every
+    process would otherwise compile lineart's sources again: about 0.17 s per process on the
+    machine of ``bench/README.md``, charged to whatever stage imports a module first, while the
+    floor's libraries come precompiled from their wheels. The cache goes to
+    ``bench/results/pycache`` (``PYTHONPYCACHEPREFIX``), never into the source tree."""
+    import os
+    import sys
+
+    os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
+    os.environ["PYTHONPYCACHEPREFIX"] = str(ROOT / "bench" / "results" / "pycache")
+    for tree in trees or (ROOT,):
+        subprocess.run([sys.executable, "-m", "compileall", "-q", str(Path(tree) / "lineart")], check=False)
