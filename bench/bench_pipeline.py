@@ -93,13 +93,15 @@ def worker(path: Path, view: str, size: tuple[int, int]) -> dict[str, Any]:
     rss["clean"] = _maxrss_kb()
     renderer.occluder
     rss["embree_scene"] = _maxrss_kb()
-    before = dict(renderer.timings)  # load, clean, embree_scene: stages before render()
+    # load, clean, embree_scene: the stages before render(); not the renderer's own "import" of
+    # the mesh readers (about 0 here: imported above) over the libraries' import timed above
+    before = {k: v for k, v in renderer.timings.items() if k != "import"}
 
     t = time.perf_counter()
     drawing = renderer.render(view=view, size=size)
     render_wall = time.perf_counter() - t
     rss["render"] = _maxrss_kb()
-    st = {k: float(v) for k, v in drawing.stats["seconds"].items() if k != "total"}
+    st = {k: float(v) for k, v in drawing.stats["seconds"].items() if k not in ("total", "import")}
     stages = list(before)
     seconds.update(before)
     render_stages = [k for k in st if k not in before and k not in VISIBILITY_STEPS]
