@@ -82,6 +82,7 @@ nav:
       - Preview and comparison: compare.md
       - Studio (live, in the browser): studio.md
       - Bad and messy input: robustness.md
+      - Speed and memory: performance.md
       - How it works: how-it-works.md
       - Architecture: architecture.md
   - Reference:
