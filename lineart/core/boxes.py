@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from lineart.core.ragged import ranges
+from lineart.core.sorting import bits_for, sort_keys
 
 #: Grid entries allowed per box on average (both sides): past that the cells grow, then
 #: :meth:`BoxGrid.build` gives up (boxes far longer than the typical one: a tree does better).
@@ -22,13 +23,13 @@ ENTRIES_PER_BOX = 16
 GROW_TRIES = 3
 
 
-def _cells(lo: np.ndarray, hi: np.ndarray, origin: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+def cell_span(lo: np.ndarray, hi: np.ndarray, origin: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
     """Cell coordinates of the low and high corners of boxes ``lo``..``hi`` (N, 2): (N, 2) int64
     each (``floor((x - origin) / h)``, monotone in ``x``)."""
     return np.floor((lo - origin) / h).astype(np.int64), np.floor((hi - origin) / h).astype(np.int64)
 
 
-def _entries(c0: np.ndarray, c1: np.ndarray, ny: int) -> tuple[np.ndarray, np.ndarray]:
+def cell_entries(c0: np.ndarray, c1: np.ndarray, ny: int) -> tuple[np.ndarray, np.ndarray]:
     """Every cell each box with corner cells ``c0``..``c1`` (N, 2) covers: ``(box (K,), key
     (K,))``, ``key = cx * ny + cy``."""
     wx = c1[:, 0] - c0[:, 0] + 1
@@ -43,7 +44,7 @@ def _entries(c0: np.ndarray, c1: np.ndarray, ny: int) -> tuple[np.ndarray, np.nd
 
 
 def _entry_count(lo: np.ndarray, hi: np.ndarray, origin: np.ndarray, h: float) -> float:
-    c0, c1 = _cells(lo, hi, origin, h)
+    c0, c1 = cell_span(lo, hi, origin, h)
     return float(((c1[:, 0] - c0[:, 0] + 1).astype(np.float64) * (c1[:, 1] - c0[:, 1] + 1)).sum())
 
 
@@ -60,10 +61,10 @@ class BoxGrid:
 
     def __init__(self, lo: np.ndarray, hi: np.ndarray, origin: np.ndarray, h: float, nx: int, ny: int) -> None:
         self.origin, self.h, self.ny = origin, h, ny
-        c0, c1 = _cells(lo, hi, origin, h)
-        box, key = _entries(c0, c1, ny)
-        order = np.argsort(key, kind="stable")
-        key, box = key[order], box[order]
+        c0, c1 = cell_span(lo, hi, origin, h)
+        box, key = cell_entries(c0, c1, ny)
+        order, key = sort_keys(key, bits_for(nx * ny))  # stable: np.argsort's order, faster
+        box = box[order]
         # per entry (in cell order): the box's coordinates, and whether the cell is the box's
         # first in x (bit 0) and in y (bit 1): a pair is reported in the cell of the lower
         # corner of the intersection, which is the first cell of one box or the other per axis
@@ -120,8 +121,8 @@ class BoxGrid:
         ``qhi`` (Q, 2) finite, within the extent given to :meth:`build`."""
         qlo = np.asarray(qlo, dtype=np.float64).reshape(-1, 2)
         qhi = np.asarray(qhi, dtype=np.float64).reshape(-1, 2)
-        q0, q1 = _cells(qlo, qhi, self.origin, self.h)
-        qbox, qkey = _entries(q0, q1, self.ny)
+        q0, q1 = cell_span(qlo, qhi, self.origin, self.h)
+        qbox, qkey = cell_entries(q0, q1, self.ny)
         if self._table is not None:
             first = np.take(self._table, qkey)
             count = np.take(self._table, qkey + 1) - first
@@ -157,4 +158,4 @@ def _first_bits(key: np.ndarray, c0x: np.ndarray, c0y: np.ndarray, ny: int) -> n
     return out
 
 
-__all__ = ["BoxGrid", "ENTRIES_PER_BOX"]
+__all__ = ["BoxGrid", "ENTRIES_PER_BOX", "cell_entries", "cell_span"]

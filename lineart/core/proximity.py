@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lineart.core.boxes import cell_entries, cell_span
 from lineart.core.ragged import ranges
 from lineart.core.vectors import finite_rows
 
@@ -63,17 +64,7 @@ def _cell_table(
 
 def _entries(lo: np.ndarray, hi: np.ndarray, origin: np.ndarray, h: float, ny: int) -> tuple[np.ndarray, np.ndarray]:
     """Every grid cell each box ``lo``..``hi`` (P, 2) touches: ``(box (K,), cell key (K,))``."""
-    c0 = np.floor((lo - origin) / h).astype(np.int64)
-    c1 = np.floor((hi - origin) / h).astype(np.int64)
-    wx = c1[:, 0] - c0[:, 0] + 1
-    wy = c1[:, 1] - c0[:, 1] + 1
-    count = wx * wy
-    box = np.repeat(np.arange(len(lo)), count)
-    k = np.arange(len(box)) - np.repeat(np.cumsum(count) - count, count)
-    w = wy[box]
-    cx = c0[box, 0] + k // w
-    cy = c0[box, 1] + k % w
-    return box, cx * ny + cy
+    return cell_entries(*cell_span(lo, hi, origin, h), ny)
 
 
 _Candidates = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
