@@ -186,7 +186,7 @@ def test_camera_coords_by_columns_are_einsums_bits(path, monkeypatch):
     from lineart.mesh.io import read
 
     if path == "einsum fallback":
-        monkeypatch.setattr(camera_mod, "_MATCH", [False])
+        monkeypatch.setattr(camera_mod, "_columns_match_einsum", lambda: False)
     mesh = read(str(Path(__file__).parent / "data" / "triceratops.off"))
     V = mesh.vertices
     cams = [named_view(v, V, up_axis="z", width=640, height=480) for v in ("front", "top", "iso")]
@@ -221,7 +221,7 @@ def test_row_norm_finite_rows_third_vertex_are_numpys(path, monkeypatch):
     from lineart.mesh.io import read
 
     if path == "numpy fallback":
-        monkeypatch.setattr(vectors, "_NORMS", [False])
+        monkeypatch.setattr(vectors, "_norms_match", lambda: False)
     mesh = read(str(Path(__file__).parent / "data" / "triceratops.off"))
     V, F = mesh.vertices, mesh.faces
     d3 = V[F[:, 1]] - V[F[:, 0]]

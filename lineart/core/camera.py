@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cache, cached_property
 from pathlib import Path
 from typing import Any
 
@@ -375,47 +375,43 @@ def _ray_column(x: np.ndarray, y: np.ndarray, col: np.ndarray) -> np.ndarray:
     return out
 
 
-_MATCH: list[bool] = []
-
-
+@cache
 def _columns_match_einsum() -> bool:
     """Whether :func:`_rotated` gives ``np.einsum("ij,kj->ik")``'s bits, :func:`_ray_column`
     ``np.einsum("ij,jk->ik")``'s and a sum of three squares ``np.linalg.norm(axis=1)``'s
     (checked once per process on random rows over a wide range of magnitudes, signed zeros, infinities and NaN, against
     rotations with and without zero entries): einsum's summation order depends on the vector
     unit numpy dispatches to, so where it differs the einsum itself is used."""
-    if not _MATCH:
-        rng = np.random.default_rng(20260)
-        rows = rng.normal(size=(1024, 3)) * np.exp2(rng.integers(-60, 60, size=(1024, 3)))
-        special = np.array([0.0, -0.0, 1.0, -1.0, 0.5, -3.0, np.inf, -np.inf, np.nan])
-        grid = np.stack(np.meshgrid(special, special, special, indexing="ij"), -1).reshape(-1, 3)
-        pts = np.concatenate([rows, grid, rows[:7]])
-        # an oblique rotation (Rodrigues, axis (1, 2, 3), 0.7 rad; np.linalg.qr would cost a
-        # LAPACK start-up of about 10 ms in every process) and two with exact zeros
-        k = np.array([1.0, 2.0, 3.0]) / np.sqrt(14.0)
-        cross = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-        rots = [
-            np.cos(0.7) * np.eye(3) + np.sin(0.7) * cross + (1.0 - np.cos(0.7)) * np.outer(k, k),
-            np.array([[-1.0, 0.0, 0.0], [0.0, -0.0, 1.0], [0.0, 1.0, 0.0]]),
-        ]
-        rots.append(np.array([[0.0, -0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]))
-        ok = True
-        with np.errstate(all="ignore"):
-            for R in rots:
-                want = np.einsum("ij,kj->ik", pts, R)
-                d = [np.ascontiguousarray(pts[:, j]) for j in range(3)]
-                got = np.stack([_rotated(d, R[k], np.empty(len(pts)), np.empty(len(pts))) for k in range(3)], axis=1)
-                xy1 = np.stack([pts[:, 0], pts[:, 1], np.ones(len(pts))], axis=1)
-                ray = np.einsum("ij,jk->ik", xy1, R)
-                by_columns = np.stack([_ray_column(pts[:, 0], pts[:, 1], R[:, k]) for k in range(3)], axis=1)
-                n = np.sqrt((ray[:, 0] * ray[:, 0] + ray[:, 1] * ray[:, 1]) + ray[:, 2] * ray[:, 2])
-                for w, g in ((want, got), (ray, by_columns), (np.linalg.norm(ray, axis=1), n)):
-                    nan = np.isnan(w)
-                    ok &= bool(np.array_equal(nan, np.isnan(g)))
-                    ok &= bool(np.array_equal(w[~nan], g[~nan]))
-                    ok &= bool(np.array_equal(np.signbit(w[~nan]), np.signbit(g[~nan])))
-        _MATCH.append(ok)
-    return _MATCH[0]
+    rng = np.random.default_rng(20260)
+    rows = rng.normal(size=(1024, 3)) * np.exp2(rng.integers(-60, 60, size=(1024, 3)))
+    special = np.array([0.0, -0.0, 1.0, -1.0, 0.5, -3.0, np.inf, -np.inf, np.nan])
+    grid = np.stack(np.meshgrid(special, special, special, indexing="ij"), -1).reshape(-1, 3)
+    pts = np.concatenate([rows, grid, rows[:7]])
+    # an oblique rotation (Rodrigues, axis (1, 2, 3), 0.7 rad; np.linalg.qr would cost a
+    # LAPACK start-up of about 10 ms in every process) and two with exact zeros
+    k = np.array([1.0, 2.0, 3.0]) / np.sqrt(14.0)
+    cross = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    rots = [
+        np.cos(0.7) * np.eye(3) + np.sin(0.7) * cross + (1.0 - np.cos(0.7)) * np.outer(k, k),
+        np.array([[-1.0, 0.0, 0.0], [0.0, -0.0, 1.0], [0.0, 1.0, 0.0]]),
+    ]
+    rots.append(np.array([[0.0, -0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]))
+    ok = True
+    with np.errstate(all="ignore"):
+        for R in rots:
+            want = np.einsum("ij,kj->ik", pts, R)
+            d = [np.ascontiguousarray(pts[:, j]) for j in range(3)]
+            got = np.stack([_rotated(d, R[k], np.empty(len(pts)), np.empty(len(pts))) for k in range(3)], axis=1)
+            xy1 = np.stack([pts[:, 0], pts[:, 1], np.ones(len(pts))], axis=1)
+            ray = np.einsum("ij,jk->ik", xy1, R)
+            by_columns = np.stack([_ray_column(pts[:, 0], pts[:, 1], R[:, k]) for k in range(3)], axis=1)
+            n = np.sqrt((ray[:, 0] * ray[:, 0] + ray[:, 1] * ray[:, 1]) + ray[:, 2] * ray[:, 2])
+            for w, g in ((want, got), (ray, by_columns), (np.linalg.norm(ray, axis=1), n)):
+                nan = np.isnan(w)
+                ok &= bool(np.array_equal(nan, np.isnan(g)))
+                ok &= bool(np.array_equal(w[~nan], g[~nan]))
+                ok &= bool(np.array_equal(np.signbit(w[~nan]), np.signbit(g[~nan])))
+    return ok
 
 
 def bounding_sphere(vertices: np.ndarray) -> tuple[np.ndarray, float]:

@@ -5,6 +5,8 @@ Written out component by component: on (N, 3) arrays this is several times faste
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 
 
@@ -66,28 +68,24 @@ def row_norm(a: np.ndarray) -> np.ndarray:
     return np.sqrt(s, out=s)
 
 
-_NORMS: list[bool] = []
-
-
+@cache
 def _norms_match() -> bool:
     """Whether :func:`row_norm`'s column sums give ``np.linalg.norm(axis=1)``'s bits here (random
     rows over a wide range of magnitudes, zeros, infinities and NaN, 2 and 3 columns)."""
-    if not _NORMS:
-        rng = np.random.default_rng(20261)
-        rows = rng.normal(size=(1024, 3)) * np.exp2(rng.integers(-80, 80, size=(1024, 3)))
-        special = np.array([0.0, -0.0, 1.0, -2.5, 1e-200, 1e200, np.inf, np.nan])
-        grid = np.stack(np.meshgrid(special, special, special, indexing="ij"), -1).reshape(-1, 3)
-        ok = True
-        with np.errstate(all="ignore"):
-            for k in (2, 3):
-                pts = np.ascontiguousarray(np.concatenate([rows, grid])[:, :k])
-                want = np.linalg.norm(pts, axis=1)
-                s = pts[:, 0] * pts[:, 0]
-                for j in range(1, k):
-                    s += pts[:, j] * pts[:, j]
-                ok &= bool(np.array_equal(np.sqrt(s), want, equal_nan=True))
-        _NORMS.append(ok)
-    return _NORMS[0]
+    rng = np.random.default_rng(20261)
+    rows = rng.normal(size=(1024, 3)) * np.exp2(rng.integers(-80, 80, size=(1024, 3)))
+    special = np.array([0.0, -0.0, 1.0, -2.5, 1e-200, 1e200, np.inf, np.nan])
+    grid = np.stack(np.meshgrid(special, special, special, indexing="ij"), -1).reshape(-1, 3)
+    ok = True
+    with np.errstate(all="ignore"):
+        for k in (2, 3):
+            pts = np.ascontiguousarray(np.concatenate([rows, grid])[:, :k])
+            want = np.linalg.norm(pts, axis=1)
+            s = pts[:, 0] * pts[:, 0]
+            for j in range(1, k):
+                s += pts[:, j] * pts[:, j]
+            ok &= bool(np.array_equal(np.sqrt(s), want, equal_nan=True))
+    return ok
 
 
 def row_dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
