@@ -16,7 +16,8 @@ from lineart.mesh.model import Mesh
 
 
 def _variants(m: Mesh) -> dict[str, Mesh]:
-    """The mesh as read, with some faces flipped, with doubled faces, and with a hole."""
+    """The mesh as read, with some faces flipped, with doubled faces, with a hole, and as a soup
+    (every corner its own vertex, as STL files store them)."""
 
     def remade(faces: np.ndarray, rows: np.ndarray) -> Mesh:
         return Mesh(m.vertices, faces, m.face_material[rows], m.part[rows], m.materials, up_axis=m.up_axis, name=m.name)
@@ -31,6 +32,15 @@ def _variants(m: Mesh) -> dict[str, Mesh]:
         "flipped": remade(flipped, np.arange(n)),
         "doubled": remade(m.faces[doubled], doubled),
         "holed": remade(m.faces[holed], holed),
+        "soup": Mesh(
+            m.vertices[m.faces.reshape(-1)],
+            np.arange(3 * n).reshape(-1, 3),
+            m.face_material,
+            m.part,
+            m.materials,
+            up_axis=m.up_axis,
+            name=m.name,
+        ),
     }
 
 
@@ -55,9 +65,10 @@ def _arrays(m: Mesh) -> dict[str, np.ndarray]:
 
 @pytest.mark.parametrize("name", shared_meshes())
 def test_the_second_thread_gives_the_serial_arrays(name, monkeypatch):
-    """With two threads the topology of the faces as read is built beside welding and used when
-    nothing welds and no face is degenerate: every array and the report are those of the
-    serial clean, on every shared mesh (clean, flipped, doubled, holed)."""
+    """With two threads the topology of the faces as read is built beside welding (unless the
+    corners repeat: more vertices than faces), or that of the welded faces beside the face
+    pass, and used when no face is degenerate: every array and the report are those of the
+    serial clean, on every shared mesh (clean, flipped, doubled, holed, a soup)."""
     monkeypatch.setattr(clean, "PARALLEL_FACES", 1)  # small meshes take the threaded path too
     started = []
     real = clean.Background
@@ -68,13 +79,19 @@ def test_the_second_thread_gives_the_serial_arrays(name, monkeypatch):
 
     monkeypatch.setattr(clean, "Background", recording)
     for label, m in _variants(read(DATA / name)).items():
+        started.clear()
         serial = clean_mesh(m, threads=1)
+        assert started and not any(started), label  # one thread: nothing beside
+        started.clear()
         threaded = clean_mesh(m, threads=2)
+        dense = len(m.vertices) > m.n_faces
+        welded = serial.report.welded_vertices > 0
+        # the faces as given (not for a soup), then the welded faces (when something welded)
+        assert started == [not dense] + ([True] if welded else []), label
         assert str(threaded.report) == str(serial.report), label
         a, b = _arrays(serial), _arrays(threaded)
         for key in a:
             assert a[key].dtype == b[key].dtype and np.array_equal(a[key], b[key]), (label, key)
-    assert started == [False, True] * 4
 
 
 def test_a_clean_mesh_builds_its_topology_and_components_once(monkeypatch):

@@ -183,3 +183,44 @@ def test_cluster_all_with_colliding_hash_bits(monkeypatch):
     weak = clean._column_hash
     monkeypatch.setattr(clean, "_column_hash", lambda cols: (weak(cols) & np.uint64(3)) << np.uint64(62))
     assert np.array_equal(_cluster_all(pts, group, tol), want)
+
+
+def _lowest_equal(pts: np.ndarray, group: np.ndarray) -> np.ndarray:
+    """The lowest index of the points equal to each one (coordinates and group): numpy's
+    unique rows, an independent reference for the exact-duplicate classes."""
+    rows = np.column_stack([pts + 0.0, group.astype(np.float64)])  # -0.0 as 0.0
+    _, inverse = np.unique(rows, axis=0, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    lowest = np.full(inverse.max() + 1, len(pts), dtype=np.int64)
+    np.minimum.at(lowest, inverse, np.arange(len(pts)))
+    return lowest[inverse]
+
+
+@pytest.mark.parametrize("name", ["diplodocus.off", "yxa.glb"])
+def test_soup_duplicates_in_threads_are_numpys_unique_rows(name, monkeypatch):
+    """A soup (every corner its own vertex, as STL stores them) of a shared mesh, in three
+    groups, some corners shifted by less than the weld tolerance: the classes of exact
+    duplicates are those of numpy's unique rows whether the passes over the points run in one
+    thread or two, with the usual hash or one so weak that every run holds different points;
+    and the dense path (no candidate filter) gives the filtered path's result."""
+    import lineart.mesh.clean as clean
+
+    m = read(DATA / name)
+    pts = m.vertices[m.faces.reshape(-1)].copy()
+    assert len(pts) > 4 * clean.POINT_BLOCK  # several blocks per thread
+    group = (np.arange(len(pts)) // 3 % 3).astype(np.int64)
+    want = _lowest_equal(pts, group)
+    assert (want != np.arange(len(pts))).sum() > len(pts) // 2  # mostly duplicates
+    for threads in (1, 2):
+        assert np.array_equal(_cluster_all(pts, group, 0.0, threads), want), threads
+    near = pts.copy()
+    near[::11] += 1e-9 * m.scale  # within the weld tolerance below: joined to their class
+    tol = 1e-7 * m.scale
+    one = _cluster_all(near, group, tol, 1)
+    assert np.array_equal(_cluster_all(near, group, tol, 2), one)
+    assert np.array_equal(_cluster_points(near, group, tol, dense=True, threads=2), _cluster_points(near, group, tol))
+    assert np.array_equal(one, want)  # the shifted corners weld back to their classes
+    weak = clean._column_hash
+    monkeypatch.setattr(clean, "_column_hash", lambda cols: (weak(cols) & np.uint64(7)) << np.uint64(61))
+    for threads in (1, 2):
+        assert np.array_equal(_cluster_all(pts, group, 0.0, threads), want), threads

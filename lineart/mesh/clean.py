@@ -7,12 +7,14 @@ making the winding consistent. Every tolerance is relative to the model's boundi
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 
 from lineart.core.errors import MeshError
 from lineart.core.ragged import ranges
 from lineart.core.sorting import argsort_keys, argsort_u64, bits_for, float_sort_keys
-from lineart.core.threads import Background, usable_cores
+from lineart.core.threads import Background, parallel_map, usable_cores
 from lineart.mesh.model import CleanReport, Mesh, Tolerances, _norms, _readonly, face_cross, face_pass, face_volumes
 from lineart.mesh.order import spatially_ordered
 from lineart.mesh.topology import Topology, build_topology, components, manifold_neighbours, topology_and_neighbours
@@ -37,16 +39,70 @@ def _row_hash(rows: np.ndarray) -> np.ndarray:
     return _column_hash([rows[:, k] for k in range(rows.shape[1])])
 
 
+#: Rows per block of the passes over every point (:func:`_column_hash`, :func:`_rows_match`):
+#: a block's temporaries stay in the caches.
+POINT_BLOCK = 1 << 14
+
+
 def _column_hash(columns: list[np.ndarray]) -> np.ndarray:
     """:func:`_row_hash` of the rows whose columns (each (N,) float64) are ``columns``, without
-    building the (N, k) array (a strided column of a tall array reads all of its rows)."""
-    h = np.full(len(columns[0]), np.uint64(0x9E3779B97F4A7C15))
+    building the (N, k) array (a strided column of a tall array reads all of its rows), block by
+    block of :data:`POINT_BLOCK` rows (the temporaries stay in the caches)."""
+    n = len(columns[0])
+    h = np.full(n, np.uint64(0x9E3779B97F4A7C15))
     mult = np.uint64(0xBF58476D1CE4E5B9)
-    for col in columns:
-        h ^= (np.asarray(col, dtype=np.float64) + 0.0).view(np.uint64)
-        h *= mult
-        h ^= h >> np.uint64(31)
+    shift = np.uint64(31)
+    cols = [np.asarray(col, dtype=np.float64) for col in columns]
+    for a in range(0, n, POINT_BLOCK):
+        b = min(a + POINT_BLOCK, n)
+        hb = h[a:b]
+        for col in cols:
+            hb ^= (col[a:b] + 0.0).view(np.uint64)
+            hb *= mult
+            hb ^= hb >> shift
     return h
+
+
+def _rows_match(
+    pts: np.ndarray, group: np.ndarray | None, other: np.ndarray, out: np.ndarray, span: tuple[int, int]
+) -> None:
+    """``out[i]`` for ``i`` in ``span`` (start, stop): point ``i`` of ``pts`` (N, 3) equals point
+    ``other[i]`` in every coordinate (-0.0 equals 0.0) and, when ``group`` (N,) is given, in its
+    group. Block by block: where ``other`` is near ``i`` (a point's duplicates in a soup come
+    from nearby faces) the reads stay in the caches."""
+    for a in range(span[0], span[1], POINT_BLOCK):
+        b = min(a + POINT_BLOCK, span[1])
+        o = other[a:b]
+        mine, theirs = pts[a:b], np.take(pts, o, axis=0)
+        s = np.equal(mine[:, 0], theirs[:, 0], out=out[a:b])
+        s &= mine[:, 1] == theirs[:, 1]
+        s &= mine[:, 2] == theirs[:, 2]
+        if group is not None:
+            s &= group[a:b] == np.take(group, o)
+
+
+def _pack_hashes(cols: list[np.ndarray], ib: int, packed: np.ndarray, span: tuple[int, int]) -> None:
+    """``packed[i]`` for ``i`` in ``span``: the top ``63 - ib`` bits of the :func:`_column_hash`
+    of row ``i`` of ``cols``, then ``i`` in the low ``ib`` bits."""
+    a0, b0 = span
+    h = _column_hash([c[a0:b0] for c in cols])
+    h >>= np.uint64(ib + 1)
+    hv = h.view(np.int64)
+    for a in range(a0, b0, POINT_BLOCK):
+        b = min(a + POINT_BLOCK, b0)
+        blk = np.left_shift(hv[a - a0 : b - a0], np.int64(ib), out=packed[a:b])
+        blk |= np.arange(a, b, dtype=np.int64)
+
+
+def _scatter_span(out: np.ndarray, index: np.ndarray, values: np.ndarray, span: tuple[int, int]) -> None:
+    """``out[index[i]] = values[i]`` for ``i`` in ``span``."""
+    out[index[span[0] : span[1]]] = values[span[0] : span[1]]
+
+
+def _halves(n: int, threads: int) -> list[tuple[int, int]]:
+    """``range(n)`` as ``threads`` contiguous spans (one when ``n`` is small)."""
+    parts = max(1, min(threads, n // POINT_BLOCK))
+    return [(n * k // parts, n * (k + 1) // parts) for k in range(parts)]
 
 
 #: Weld cells are this many weld tolerances wide: a point closer than the tolerance to a cell's
@@ -105,40 +161,44 @@ def _weld_candidates(
 
 
 def _cluster_points(
-    pts: np.ndarray, group: np.ndarray, tol: float, lo: list[float] | None = None, hi: list[float] | None = None
+    pts: np.ndarray,
+    group: np.ndarray,
+    tol: float,
+    lo: list[float] | None = None,
+    hi: list[float] | None = None,
+    dense: bool = False,
+    threads: int = 1,
 ) -> np.ndarray:
     """Representative (lowest index) of each point among those of its ``group`` closer than
     ``tol``. ``pts`` (N, 3) float64, ``group`` (N,) int. Only the candidates of
-    :func:`_weld_candidates` are searched (:func:`_cluster_all`). Returns (N,) int64."""
+    :func:`_weld_candidates` are searched (:func:`_cluster_all`); ``dense``: the points are
+    expected to repeat (more points than faces use them: a soup, split normals), so every point
+    is searched without the filter, which would keep them all. ``threads``: as
+    :func:`_cluster_all`'s. Returns (N,) int64."""
     n = len(pts)
     root = np.arange(n, dtype=np.int64)
     if n < 2:
         return root
+    if dense:
+        return _cluster_all(pts, group, tol, threads)
     cand = _weld_candidates(pts, tol, lo, hi)
     if len(cand) == 0:
         return root
     if len(cand) == n:
-        return _cluster_all(pts, group, tol)
-    root[cand] = cand[_cluster_all(pts[cand], group[cand], tol)]
+        return _cluster_all(pts, group, tol, threads)
+    root[cand] = cand[_cluster_all(pts[cand], group[cand], tol, threads)]
     return root
 
 
-def _equal_neighbours(same_key: np.ndarray, cols: list[np.ndarray]) -> np.ndarray:
-    """(N - 1,) bool: element i + 1 equals element i in ``same_key`` and in every column."""
-    eq = same_key.copy()
-    for c in cols:
-        eq &= c[1:] == c[:-1]
-    return eq
-
-
-def _cluster_all(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarray:
+def _cluster_all(pts: np.ndarray, group: np.ndarray, tol: float, threads: int = 1) -> np.ndarray:
     """:func:`_cluster_points` on every point (no candidate filter). ``pts`` (N, 3) float64,
-    ``group`` (N,) int. Returns (N,) int64.
+    ``group`` (N,) int. Returns (N,) int64. ``threads``: the passes over every point run in
+    that many threads, a contiguous part of the points each (the result is the same).
 
     Exact duplicates (same coordinates and group): one ``np.sort`` of the row hashes' high bits
-    packed with the index; runs of equal rows in that order are the duplicate classes (rows
-    are compared, so a hash collision never merges; the rare runs of equal high bits holding
-    different rows are sorted by their rows first). Near ones: among one point per class, the
+    packed with the index; each run of equal bits is a class, whose lowest index every point
+    of it is compared with, in index order (so a hash collision never merges: the rare runs
+    holding different rows are sorted by their rows). Near ones: among one point per class, the
     :func:`_weld_candidates` filter and then a sweep along x (only points within ``tol`` in x
     can be within ``tol``), checked with a KD-tree. Linear apart from that small search."""
     from scipy.spatial import cKDTree
@@ -147,39 +207,54 @@ def _cluster_all(pts: np.ndarray, group: np.ndarray, tol: float) -> np.ndarray:
     if n < 2:
         return np.arange(n, dtype=np.int64)
     ib = bits_for(n)
-    h = _column_hash([pts[:, 0], pts[:, 1], pts[:, 2], group.astype(np.float64)])
-    packed = (h >> np.uint64(ib + 1)).astype(np.int64)  # the hash's top 63 - ib bits
-    del h
-    packed <<= np.int64(ib)
-    packed |= np.arange(n, dtype=np.int64)
+    varied = group.min() != group.max()  # one group: nothing to hash or compare but the points
+    cols = [pts[:, 0], pts[:, 1], pts[:, 2]] + ([group.astype(np.float64)] if varied else [])
+    spans = _halves(n, threads)
+    packed = np.empty(n, dtype=np.int64)
+
+    parallel_map(partial(_pack_hashes, cols, ib, packed), spans, len(spans))
+    del cols
     packed.sort()
     order = packed & np.int64((1 << ib) - 1)
     packed >>= np.int64(ib)
-    cols = [np.take(np.ascontiguousarray(pts[:, k]), order) for k in range(3)] + [np.take(group, order)]
-    same_key = packed[1:] == packed[:-1]
+    new_run = np.empty(n, dtype=bool)  # where a run of equal high hash bits starts
+    new_run[0] = True
+    np.not_equal(packed[1:], packed[:-1], out=new_run[1:])
     del packed
-
-    eq = _equal_neighbours(same_key, cols)
-    mixed = np.flatnonzero(same_key & ~eq)
-    if len(mixed):  # runs of equal high bits holding different rows: sort those runs by row
-        starts = np.flatnonzero(np.concatenate([[True], ~same_key]))
-        run = np.searchsorted(starts, mixed, side="right") - 1
-        run = np.unique(run)
-        ends = np.append(starts[1:], n)
-        pos = ranges(starts[run], ends[run] - starts[run])
-        run_of = np.repeat(np.arange(len(run)), ends[run] - starts[run])
-        sub = [c[pos] for c in cols]
-        perm = pos[np.lexsort((order[pos], sub[3], sub[2], sub[1], sub[0], run_of))]
-        order[pos] = order[perm]
-        for c in cols:
-            c[pos] = c[perm]
-        eq = _equal_neighbours(same_key, cols)
-    del same_key, cols
-    start = np.flatnonzero(np.concatenate([[True], ~eq]))  # the exact-duplicate classes
-    rep = np.minimum.reduceat(order, start)  # each class's lowest index
+    start = np.flatnonzero(new_run)
+    # each run's lowest index, for every point of the run; then each point checked against it in
+    # index order (no gather of the coordinates in hash order). A run holding different points
+    # (equal high bits, a hash collision) has a point unlike its lowest: only those runs are
+    # sorted by the points themselves
+    rep = np.minimum.reduceat(order, start)
     root = np.empty(n, dtype=np.int64)
-    root[order] = np.repeat(rep, np.diff(np.append(start, n)))
-    del order
+    spread = np.repeat(rep, np.diff(np.append(start, n)))  # each sorted position's lowest
+
+    parallel_map(partial(_scatter_span, root, order, spread), spans, len(spans))
+    del spread
+    same = np.empty(n, dtype=bool)
+    parallel_map(partial(_rows_match, pts, group if varied else None, root, same), spans, len(spans))
+    differ = np.flatnonzero(~same)
+    del same
+    if len(differ):
+        at = np.empty(n, dtype=np.int64)  # sorted position of each point
+        at[order] = np.arange(n, dtype=np.int64)
+        run = np.unique(np.searchsorted(start, at[differ], side="right") - 1)
+        del at
+        ends = np.append(start[1:], n)
+        pos = ranges(start[run], ends[run] - start[run])
+        run_of = np.repeat(np.arange(len(run)), ends[run] - start[run])
+        ids = order[pos]
+        sub = [np.take(pts[:, k], ids) for k in range(3)] + [np.take(group, ids)]
+        perm = np.lexsort((ids, sub[3], sub[2], sub[1], sub[0], run_of))
+        ids, run_of = ids[perm], run_of[perm]
+        sub = [c[perm] for c in sub]
+        eq = run_of[1:] == run_of[:-1]
+        for c in sub:
+            eq &= c[1:] == c[:-1]
+        first = np.flatnonzero(np.concatenate([[True], ~eq]))  # the classes of those runs
+        root[ids] = np.repeat(np.minimum.reduceat(ids, first), np.diff(np.append(first, len(ids))))
+        rep = np.flatnonzero(root == np.arange(n))  # one point per class, its lowest
     if tol > 0 and len(rep) > 1:
         rep.sort()
         cand = rep[_weld_candidates(pts[rep], tol)]  # one point per class; both ends of a near pair pass
@@ -207,6 +282,7 @@ def _weld(
     tol: float,
     used: np.ndarray | None = None,
     bounds: tuple[list[float], list[float]] | None = None,
+    threads: int = 1,
 ) -> tuple[np.ndarray, int]:
     """Weld vertices closer than ``tol`` (world units) that are used by faces of one ``group``.
 
@@ -214,7 +290,8 @@ def _weld(
     nothing merges) and the number of vertices merged away. ``group`` (F,) gives each face's
     part: a vertex shared by two parts is welded separately in each (see
     :func:`_cluster_points`). ``used``: the (V,) mask of the vertices ``faces`` use, if known;
-    ``bounds``: the per-axis ``(min, max)`` of the used vertices, if known.
+    ``bounds``: the per-axis ``(min, max)`` of the used vertices, if known; ``threads``: as
+    :func:`_cluster_all`'s.
     """
     n_v = np.int64(len(vertices))
     vid = faces.reshape(-1)
@@ -224,7 +301,8 @@ def _weld(
             used[vid] = True
         if used.all():  # every vertex: no renumbering
             lo, hi = bounds if bounds is not None else (None, None)
-            root = _cluster_points(vertices, np.zeros(len(vertices), dtype=np.int64), tol, lo, hi)
+            dense = len(vertices) > len(faces)  # more points than faces: shared corners repeated
+            root = _cluster_points(vertices, np.zeros(len(vertices), dtype=np.int64), tol, lo, hi, dense, threads)
             merged = int((root != np.arange(len(root))).sum())
             return (root[faces] if merged else faces), merged
         uv = np.flatnonzero(used)
@@ -242,7 +320,7 @@ def _weld(
         inverse = np.empty(len(key), dtype=np.int64)
         inverse[order] = np.cumsum(first) - 1
         uv, ug = ukey % n_v, ukey // n_v
-    root = _cluster_points(vertices[uv], ug, tol)
+    root = _cluster_points(vertices[uv], ug, tol, dense=len(uv) > len(faces), threads=threads)
     merged = int((root != np.arange(len(root))).sum())  # each cluster keeps its lowest index
     if not merged:
         return faces, 0
@@ -562,6 +640,36 @@ def _orient(
 PARALLEL_FACES = 1 << 14
 
 
+def _bounds(points: np.ndarray) -> tuple[list[float], list[float]]:
+    """Per-axis minimum and maximum of ``points`` (N, 3) (zeros when empty), per column and
+    block by block (an axis-0 reduction of (N, 3) rows is slow, and a whole strided column
+    reads every row)."""
+    if len(points) == 0:
+        return [0.0] * 3, [0.0] * 3
+    lows, highs = [], []
+    for a in range(0, len(points), POINT_BLOCK):
+        blk = points[a : a + POINT_BLOCK]
+        lows.append([blk[:, k].min() for k in range(3)])
+        highs.append([blk[:, k].max() for k in range(3)])
+    low, high = np.min(lows, axis=0), np.max(highs, axis=0)
+    return [float(v) for v in low], [float(v) for v in high]
+
+
+def _compact(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """``(vertices, faces, remap)``: the vertices ``faces`` use, in their order; the faces
+    renumbered to them; and the (V,) int64 new index of each used vertex (None, and the
+    arrays themselves, when every vertex is used)."""
+    used = np.zeros(len(vertices), dtype=bool)
+    used[faces.reshape(-1)] = True
+    kept = np.flatnonzero(used)
+    if len(kept) == len(vertices):
+        return vertices, faces, None
+    del used
+    remap = np.zeros(len(vertices), dtype=np.int64)  # read only where used
+    remap[kept] = np.arange(len(kept), dtype=np.int64)
+    return np.take(vertices, kept, axis=0), np.take(remap, faces), remap
+
+
 def _topology_and_components(
     faces: np.ndarray, n_vertices: int, threads: int = 1
 ) -> tuple[Topology, np.ndarray | None, tuple[np.ndarray, np.ndarray] | None]:
@@ -590,16 +698,19 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances(), threads: int |
     vertices = np.asarray(mesh.vertices, dtype=np.float64)
     faces = np.asarray(mesh.faces, dtype=np.int64)
     parallel = len(faces) >= PARALLEL_FACES and (usable_cores() if threads is None else threads) >= 2
-    early = Background(_topology_and_components, faces, len(vertices), 2 if parallel else 1, start=parallel)
+    n_threads = 2 if parallel else 1
+    # more vertices than faces (a soup, split normals): the corners repeat and will weld, so the
+    # topology of the faces as given would be thrown away; it is built after welding instead
+    dense = len(vertices) > len(faces)
+    early = Background(_topology_and_components, faces, len(vertices), n_threads, start=parallel and not dense)
     mat = np.asarray(mesh.face_material)
     part = np.asarray(mesh.part)
     used = np.zeros(len(vertices), dtype=bool)
     used[faces.reshape(-1)] = True
     all_used = bool(used.all())
     pts = vertices if all_used else vertices[used]
-    with np.errstate(over="ignore", invalid="ignore"):  # per column: an axis-0 reduction is slow
-        lo = [float(pts[:, k].min()) for k in range(3)] if len(pts) else [0.0] * 3
-        hi = [float(pts[:, k].max()) for k in range(3)] if len(pts) else [0.0] * 3
+    with np.errstate(over="ignore", invalid="ignore"):
+        lo, hi = _bounds(pts)
         diag = float(np.linalg.norm(np.subtract(hi, lo)))
         centre = 0.5 * np.add(lo, hi)
     del pts
@@ -610,13 +721,20 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances(), threads: int |
         early.discard()
         raise MeshError(f"{mesh.name}: coordinates are too large to compute with (bounding box {diag:.3g} across)")
     weld_tol = tolerances.weld * diag
-    welded, report.welded_vertices = _weld(vertices, faces, part, weld_tol, used, (lo, hi))
+    # with the topology's thread running (not dense), welding keeps to one thread
+    weld_threads = n_threads if dense else 1
+    welded, report.welded_vertices = _weld(vertices, faces, part, weld_tol, used, (lo, hi), weld_threads)
     del used
+    if welded is not faces:  # welded: the vertices left unused dropped now (the order kept, so
+        early.discard()  # every later choice of the lowest index is the same), and the welded
+        vertices, welded, _ = _compact(vertices, welded)  # faces' topology built beside the face pass
+        all_used = True
+        early = Background(_topology_and_components, welded, len(vertices), n_threads, start=parallel)
     area_tol = (1e-6 * weld_tol) ** 2 if weld_tol > 0 else 0.0
     cross, degenerate, volume = face_pass(vertices, welded, area_tol, centre)
     assert degenerate is not None and volume is not None
     known = None
-    if welded is faces and not degenerate.any():  # the faces as given: their topology is the one
+    if not degenerate.any():  # the faces after welding: their topology is the one
         topo, neighbours, comps = early.result()
         known = (topo, neighbours)
     else:
@@ -631,8 +749,8 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances(), threads: int |
     del degenerate
     if known is None or topo is not known[0]:
         comps = None
-    # only welding, dropping and stitching can leave a vertex unused
-    maybe_unused = not all_used or report.welded_vertices > 0 or keep is not None
+    # only dropping and stitching can leave a vertex unused (welding's are dropped already)
+    maybe_unused = not all_used or keep is not None
     if keep is not None:
         faces, mat, part, cross, volume = faces[keep], mat[keep], part[keep], cross[keep], volume[keep]
     if tolerances.seam > 0 and neighbours is None:  # with neighbours: no border edge to stitch
@@ -655,15 +773,8 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances(), threads: int |
     )
     # compact vertices (drop the unused ones); the renumbering keeps order, so the topology's
     # sorted edges stay sorted and only need their ids mapped
-    used_mask = np.ones(len(vertices), dtype=bool)
-    if maybe_unused:
-        used_mask[:] = False
-        used_mask[faces.reshape(-1)] = True
-    if used_mask.all():
-        new_vertices, new_faces = vertices, faces
-    else:
-        remap = np.cumsum(used_mask) - 1
-        new_vertices, new_faces = vertices[used_mask], remap[faces]
+    new_vertices, new_faces, remap = _compact(vertices, faces) if maybe_unused else (vertices, faces, None)
+    if remap is not None:
         topo = Topology(
             edges=_readonly(remap[topo.edges]),
             offsets=topo.offsets,
