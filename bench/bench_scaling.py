@@ -14,6 +14,10 @@ it hits both alike:
 * **lineart**: ``lineart render MESH -o OUT.svg -q --stats`` (iso, 1024x1024), whose stage
   seconds come from its ``--stats`` JSON.
 
+``--sizes 100k-stl,300k-stl,1m-stl,5m-stl`` runs the same spheres written as binary STL, which
+stores every triangle with its own three corners: a soup, whose every vertex lineart welds back
+(``clean``) and trimesh's default load merges (the floor).
+
 Reported per size: the median of the per-repeat ratios lineart / floor (the pairs are measured
 side by side, so the ratio is steadier than either time), the median times, CPU seconds (user +
 sys from ``wait4``), the median seconds per million faces of each stage, and for the stages that
@@ -48,6 +52,11 @@ SIZES = {
     "1m": "bumpy_sphere_1m",
     "5m": "bumpy_sphere_5m",
     "20m": "bumpy_sphere_20m",
+    # the same spheres as binary STL soups (every corner its own vertex: all of them weld)
+    "100k-stl": "bumpy_sphere_80k.stl",
+    "300k-stl": "bumpy_sphere_330k.stl",
+    "1m-stl": "bumpy_sphere_1m.stl",
+    "5m-stl": "bumpy_sphere_5m.stl",
 }
 #: Stages shown per million faces, in pipeline order (``lineart render --stats`` names).
 #: ``embree_overlap``: the seconds the Embree build ran beside the classification, counted in both.
@@ -291,7 +300,11 @@ def table(rows: list[dict[str, Any]]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--sizes", default="100k,300k,1m,5m", help="size classes (100k 300k 1m 5m 20m) or mesh names")
+    p.add_argument(
+        "--sizes",
+        default="100k,300k,1m,5m",
+        help="size classes (100k 300k 1m 5m 20m; 100k-stl .. 5m-stl: the same as STL soups) or mesh names",
+    )
     p.add_argument("--with-20m", action="store_true", help="add the 20M-face sphere (one run)")
     p.add_argument("--repeat", type=int, default=3, help="floor/lineart pairs per size (default 3; 20m: 1)")
     p.add_argument("--threads", type=int, help="pass --threads N to lineart")

@@ -12,7 +12,10 @@ Two families cover the two hard cases of the pipeline:
   concatenated (no booleans, so the solids interpenetrate: edges pierce faces). About 100k faces,
   almost every edge of the boxes and the cylinder caps is a crease.
 
-Every mesh is written as binary PLY. Run ``python bench/make_meshes.py`` (``--force`` to
+* **soups** of the same spheres: binary STL, which stores every triangle with its own three
+  corners, so lineart has to weld every vertex back (size classes ``100k-stl`` to ``5m-stl``).
+
+Every other mesh is written as binary PLY. Run ``python bench/make_meshes.py`` (``--force`` to
 rebuild, ``--list`` to see the names). The benchmark scripts call :func:`ensure_in_subprocess`,
 which builds missing meshes in a child process: trimesh and the mesh arrays then never enter
 the benchmark parent, whose memory would otherwise leak into its children's ``ru_maxrss``
@@ -156,15 +159,19 @@ MESHES: tuple[MeshSpec, ...] = (
     MeshSpec("bumpy_sphere_1m.ply", "1m", "silhouette-heavy", lambda: bumpy_sphere(8)),
     MeshSpec("bumpy_sphere_5m.ply", "5m", "silhouette-heavy", lambda: bumpy_sphere(9)),
     MeshSpec("bumpy_sphere_20m.ply", "20m", "silhouette-heavy", lambda: bumpy_sphere(10)),
+    MeshSpec("bumpy_sphere_80k.stl", "100k-stl", "soup (STL)", lambda: bumpy_sphere(6)),
+    MeshSpec("bumpy_sphere_330k.stl", "300k-stl", "soup (STL)", lambda: bumpy_sphere(7)),
+    MeshSpec("bumpy_sphere_1m.stl", "1m-stl", "soup (STL)", lambda: bumpy_sphere(8)),
+    MeshSpec("bumpy_sphere_5m.stl", "5m-stl", "soup (STL)", lambda: bumpy_sphere(9)),
 )
 
 
-#: Size classes built only when asked for by name (minutes and gigabytes to build).
-BIG_SIZES = ("5m", "20m")
+#: Size classes built only when asked for by name (minutes and gigabytes to build, or soups).
+BIG_SIZES = ("5m", "20m", "100k-stl", "300k-stl", "1m-stl", "5m-stl")
 
 
 def spec(name: str) -> MeshSpec:
-    """The :class:`MeshSpec` called ``name`` (with or without ``.ply``)."""
+    """The :class:`MeshSpec` called ``name`` (``.ply`` may be left out)."""
     for s in MESHES:
         if name in (s.name, s.name.removesuffix(".ply")):
             return s
@@ -191,8 +198,12 @@ def ensure(specs: Iterable[MeshSpec], force: bool = False, verbose: bool = True)
         if force or not s.path.exists():
             t = time.perf_counter()
             mesh = s.build()
-            tmp = s.path.with_suffix(".ply.tmp")
-            mesh.export(str(tmp), file_type="ply", encoding="binary")
+            kind = s.path.suffix.lstrip(".")
+            tmp = s.path.with_suffix(f".{kind}.tmp")
+            if kind == "stl":
+                mesh.export(str(tmp), file_type="stl")  # binary STL: three corners per triangle
+            else:
+                mesh.export(str(tmp), file_type="ply", encoding="binary")
             tmp.replace(s.path)
             if verbose:
                 print(
