@@ -237,10 +237,10 @@ def _cluster_all(pts: np.ndarray, group: np.ndarray, tol: float, threads: int = 
     differ = np.flatnonzero(~same)
     del same
     if len(differ):
-        at = np.empty(n, dtype=np.int64)  # sorted position of each point
-        at[order] = np.arange(n, dtype=np.int64)
-        run = np.unique(np.searchsorted(start, at[differ], side="right") - 1)
-        del at
+        flagged = np.zeros(n, dtype=bool)  # the lowest points of the runs holding a differing point
+        flagged[root[differ]] = True
+        run = np.flatnonzero(flagged[rep])
+        del flagged
         ends = np.append(start[1:], n)
         pos = ranges(start[run], ends[run] - start[run])
         run_of = np.repeat(np.arange(len(run)), ends[run] - start[run])
