@@ -94,9 +94,18 @@ def _pack_hashes(cols: list[np.ndarray], ib: int, packed: np.ndarray, span: tupl
         blk |= np.arange(a, b, dtype=np.int64)
 
 
-def _scatter_span(out: np.ndarray, index: np.ndarray, values: np.ndarray, span: tuple[int, int]) -> None:
-    """``out[index[i]] = values[i]`` for ``i`` in ``span``."""
-    out[index[span[0] : span[1]]] = values[span[0] : span[1]]
+def _scatter_runs(
+    out: np.ndarray, index: np.ndarray, new_run: np.ndarray, values: np.ndarray, span: tuple[int, int]
+) -> None:
+    """``out[index[i]] = values[r]`` for ``i`` in ``span``, where ``r`` is the run holding ``i``
+    (runs start where ``new_run`` is True), block by block."""
+    run = int(np.count_nonzero(new_run[: span[0]])) - 1  # the run before the span's first
+    for a in range(span[0], span[1], POINT_BLOCK):
+        b = min(a + POINT_BLOCK, span[1])
+        at = np.cumsum(new_run[a:b], dtype=np.int64)
+        at += run
+        out[index[a:b]] = values[at]
+        run = int(at[-1])
 
 
 def _halves(n: int, threads: int) -> list[tuple[int, int]]:
@@ -215,11 +224,13 @@ def _cluster_all(pts: np.ndarray, group: np.ndarray, tol: float, threads: int = 
     parallel_map(partial(_pack_hashes, cols, ib, packed), spans, len(spans))
     del cols
     packed.sort()
-    order = packed & np.int64((1 << ib) - 1)
-    packed >>= np.int64(ib)
     new_run = np.empty(n, dtype=bool)  # where a run of equal high hash bits starts
     new_run[0] = True
-    np.not_equal(packed[1:], packed[:-1], out=new_run[1:])
+    for a in range(1, n, POINT_BLOCK):
+        high = packed[a - 1 : a + POINT_BLOCK] >> np.int64(ib)
+        np.not_equal(high[1:], high[:-1], out=new_run[a : a + POINT_BLOCK])
+    order = packed  # the indices, in the sorted values' buffer
+    order &= np.int64((1 << ib) - 1)
     del packed
     start = np.flatnonzero(new_run)
     # each run's lowest index, for every point of the run; then each point checked against it in
@@ -228,10 +239,8 @@ def _cluster_all(pts: np.ndarray, group: np.ndarray, tol: float, threads: int = 
     # sorted by the points themselves
     rep = np.minimum.reduceat(order, start)
     root = np.empty(n, dtype=np.int64)
-    spread = np.repeat(rep, np.diff(np.append(start, n)))  # each sorted position's lowest
-
-    parallel_map(partial(_scatter_span, root, order, spread), spans, len(spans))
-    del spread
+    parallel_map(partial(_scatter_runs, root, order, new_run, rep), spans, len(spans))
+    del new_run
     same = np.empty(n, dtype=bool)
     parallel_map(partial(_rows_match, pts, group if varied else None, root, same), spans, len(spans))
     differ = np.flatnonzero(~same)
