@@ -20,6 +20,7 @@ from lineart.core.camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, Camera, named_vie
 from lineart.core.paths import Paths
 from lineart.core.threads import Background
 from lineart.drawing import Drawing, Layer
+from lineart.lines.cuts import near_cuts
 from lineart.lines.edges import LINE_LAYERS, EdgeSet, classify
 from lineart.lines.intersections import IntersectionSegments, PierceEvents, intersection_segments, pierce_events
 from lineart.lines.visibility import Candidates, Occluder, Pieces, resolve
@@ -273,7 +274,10 @@ class Scene:
         drawn = edges if lines else edges.select(np.zeros(len(edges), dtype=bool))
         if not lines:
             curve_opts = None
-        cands = Candidates.build(self.mesh, drawn, segments if (intersections and lines) else None, len(events))
+        cuts = near_cuts(self.mesh, cam) if lines else None
+        cands = Candidates.build(
+            self.mesh, drawn, segments if (intersections and lines) else None, len(events), cuts=cuts
+        )
 
         t = time.perf_counter()
         self._say(f"resolving visibility of {len(cands)} lines")

@@ -137,8 +137,9 @@ class Candidates:
         return len(self.types)
 
     @staticmethod
-    def build(mesh: Mesh, edges: EdgeSet, segments: Any = None, events_count: int = 0) -> Candidates:
-        """Candidates from classified mesh edges and (optionally) intersection segments."""
+    def build(mesh: Mesh, edges: EdgeSet, segments: Any = None, events_count: int = 0, cuts: Any = None) -> Candidates:
+        """Candidates from classified mesh edges and (optionally) intersection segments and
+        near-plane cuts (:class:`lineart.lines.cuts.NearCuts`, drawn as silhouettes)."""
         from lineart.lines.edges import EdgeType
 
         ev = mesh.edges[edges.edge]
@@ -157,7 +158,17 @@ class Candidates:
             verts = np.concatenate([verts, np.full((s, 2), -1, dtype=np.int64)])
             own = np.concatenate([own, segments.faces])
             nodes = np.concatenate([nodes, n_v + segments.events])
-        return Candidates(world, types, edge, verts, own, nodes, n_v + int(events_count))
+        base = n_v + int(events_count)
+        if cuts is not None and len(cuts):
+            s = len(cuts)
+            world = np.concatenate([world, cuts.world])
+            types = np.concatenate([types, np.full(s, int(EdgeType.SILHOUETTE), dtype=np.uint8)])
+            edge = np.concatenate([edge, np.full(s, -1, dtype=np.int64)])
+            verts = np.concatenate([verts, np.full((s, 2), -1, dtype=np.int64)])
+            own = np.concatenate([own, np.stack([cuts.faces, np.full(s, -1, dtype=np.int64)], axis=1)])
+            nodes = np.concatenate([nodes, base + cuts.edges])  # ends on one mesh edge share an id
+            base += len(mesh.edges)
+        return Candidates(world, types, edge, verts, own, nodes, base)
 
 
 @dataclass(frozen=True)

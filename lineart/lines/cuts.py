@@ -1,0 +1,76 @@
+"""Near-plane cuts: where the near plane clips a face, the edge of its visible part is a line.
+
+``CAMERA.md`` clips geometry in front of the near plane (depth ``Mesh.near_depth``). A face
+crossing that plane keeps only its part beyond it, so the image shows an occluding boundary
+along the cut, exactly like a silhouette: the face on one side, whatever lies behind the
+clipped part on the other. It matters where the near plane passes through the mesh: an
+orthographic camera whose image plane lies inside the model (a plan section of a building, a
+camera inside a part), or a perspective camera within the near distance of a surface.
+
+:func:`near_cuts` returns these cut segments, one per face crossing the plane, at a depth a
+hair beyond the near plane (so that the clip to the view keeps them). Segments of neighbouring
+faces meet on the mesh edge both cross and share its node id, so they chain into the closed
+(or border-ended) cut curve.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from lineart.core.camera import Camera
+from lineart.mesh.model import Mesh
+
+#: The cut plane lies this fraction of the near depth beyond the near plane (a rounding margin).
+CUT_MARGIN = 1e-6
+
+
+@dataclass(frozen=True)
+class NearCuts:
+    """Cut segments: ``world`` (S, 2, 3) float64 end points, ``faces`` (S,) int64 the cut face,
+    ``edges`` (S, 2) int64 the mesh edge each end lies on."""
+
+    world: np.ndarray
+    faces: np.ndarray
+    edges: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.faces)
+
+
+def _empty() -> NearCuts:
+    return NearCuts(np.zeros((0, 2, 3)), np.zeros(0, dtype=np.int64), np.zeros((0, 2), dtype=np.int64))
+
+
+def near_cuts(mesh: Mesh, camera: Camera) -> NearCuts:
+    """The segments where the plane just beyond the near plane cuts the mesh's faces (see the
+    module docstring). Faces with a corner on the plane or cut at one point give no segment."""
+    depth_plane = mesh.near_depth * (1.0 + CUT_MARGIN)
+    lo, hi = mesh.bounds
+    corners = np.stack(np.meshgrid(*zip(lo, hi), indexing="ij"), -1).reshape(-1, 3)
+    if camera.depth(corners).min() >= depth_plane + 1e-9 * mesh.scale:  # nothing reaches the plane
+        return _empty()
+    z = camera.depth(mesh.vertices)[mesh.faces] - depth_plane  # (F, 3)
+    cross = np.flatnonzero((z.min(axis=1) < 0) & (z.max(axis=1) > 0))
+    if len(cross) == 0:
+        return _empty()
+    f = mesh.faces[cross]
+    zc = z[cross]
+    zn = np.roll(zc, -1, axis=1)
+    hit = (zc < 0) != (zn < 0)  # side k (corner k -> k + 1) crosses the plane
+    two = hit.sum(axis=1) == 2
+    rows = np.flatnonzero(two)
+    if len(rows) == 0:
+        return _empty()
+    f, zc, zn, hit = f[rows], zc[rows], zn[rows], hit[rows]
+    side = np.argsort(~hit, axis=1, kind="stable")[:, :2]  # the two crossed sides
+    pick = np.arange(len(rows))[:, None]
+    z0, z1 = zc[pick, side], zn[pick, side]
+    t = z0 / (z0 - z1)  # both sides cross: z0 and z1 have opposite signs
+    v0 = f[pick, side]
+    v1 = f[pick, (side + 1) % 3]
+    V = mesh.vertices
+    world = V[v0] + t[..., None] * (V[v1] - V[v0])  # (S, 2, 3)
+    edges = mesh.face_edges[cross[rows][:, None], side]
+    return NearCuts(world, cross[rows].astype(np.int64), edges.astype(np.int64))
