@@ -67,3 +67,19 @@ def test_ortho_eye_inside_matches_oracle(target: list[float], up: list[float]) -
     drawn = oracle.rasterize_lines(svg, 512, 512)
     res = oracle.compare(drawn, reference, tol=1.5)
     assert res["precision"] >= 0.98 and res["recall"] >= 0.98, res
+
+
+def test_pixel_test_ignores_clipped_geometry() -> None:
+    """A floor slab under a slightly tilted orthographic plan view whose image plane cuts the
+    slab's bottom: the per-pixel test of lineart.lines.perceptual cast its rays from the eye's
+    plane, hit the clipped sliver of the bottom face in front of the near plane on both sides
+    of the cut and dropped the cut (recall 0.972 before)."""
+    slab = trimesh.creation.box(extents=[100.0, 60.0, 0.3])
+    wall = trimesh.creation.box(extents=[100.0, 0.1, 3.0])
+    wall.apply_translation([0.0, 10.0, 1.65])
+    mesh = trimesh.util.concatenate([slab, wall])
+    cam = {**_ortho([0.0, 0.0, 1.5], [0.3, 0.2, -10.0], [0.0, 1.0, 0.0], 70.0, 0), "width": 1024, "height": 768}
+    svg = lineart.render(mesh, camera=cam).svg_string()
+    reference = oracle.reference_lines(oracle.load_mesh(mesh), cam, crease_deg=60.0)
+    res = oracle.compare(oracle.rasterize_lines(svg, 1024, 768), reference, tol=1.5)
+    assert res["precision"] >= 0.98 and res["recall"] >= 0.995, res

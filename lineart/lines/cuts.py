@@ -43,14 +43,29 @@ def _empty() -> NearCuts:
     return NearCuts(np.zeros((0, 2, 3)), np.zeros(0, dtype=np.int64), np.zeros((0, 2), dtype=np.int64))
 
 
+def reaches_near(mesh: Mesh, camera: Camera) -> bool:
+    """Whether some of the mesh may lie in front of (a hair beyond) the near plane: False when
+    every corner of its bounding box lies beyond it (depth is linear, so every vertex does)."""
+    lo, hi = mesh.bounds
+    corners = np.stack(np.meshgrid(*zip(lo, hi), indexing="ij"), -1).reshape(-1, 3)
+    return bool(camera.depth(corners).min() < mesh.near_depth * (1.0 + CUT_MARGIN) + 1e-9 * mesh.scale)
+
+
+def from_near(mesh: Mesh, camera: Camera, origins: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+    """(N, 3) origins of the rays ``origins + t dirs`` (from :meth:`Camera.pixel_rays`) moved onto
+    the near plane, so that clipped geometry is not hit, when the mesh reaches it
+    (:func:`reaches_near`); else ``origins`` itself (the same rays, bit for bit)."""
+    if not reaches_near(mesh, camera):
+        return origins
+    return origins + dirs * (mesh.near_depth / np.maximum(dirs @ camera.forward, 1e-12))[:, None]
+
+
 def near_cuts(mesh: Mesh, camera: Camera) -> NearCuts:
     """The segments where the plane just beyond the near plane cuts the mesh's faces (see the
     module docstring). Faces with a corner on the plane or cut at one point give no segment."""
-    depth_plane = mesh.near_depth * (1.0 + CUT_MARGIN)
-    lo, hi = mesh.bounds
-    corners = np.stack(np.meshgrid(*zip(lo, hi), indexing="ij"), -1).reshape(-1, 3)
-    if camera.depth(corners).min() >= depth_plane + 1e-9 * mesh.scale:  # nothing reaches the plane
+    if not reaches_near(mesh, camera):
         return _empty()
+    depth_plane = mesh.near_depth * (1.0 + CUT_MARGIN)
     z = camera.depth(mesh.vertices)[mesh.faces] - depth_plane  # (F, 3)
     cross = np.flatnonzero((z.min(axis=1) < 0) & (z.max(axis=1) > 0))
     if len(cross) == 0:

@@ -21,6 +21,7 @@ from lineart.core.proximity import points_near_any, points_near_segments, segmen
 from lineart.core.threads import split_apply
 from lineart.core.tolerances import COPLANAR_DEG, DEPTH_JUMP_FOOTPRINTS
 from lineart.core.vectors import finite_rows, row_norm, third_vertex
+from lineart.lines.cuts import from_near
 from lineart.lines.edges import EdgeSet, EdgeType
 from lineart.lines.visibility import Occluder, Pieces
 from lineart.mesh.cache import cached
@@ -292,6 +293,7 @@ def perceptible(
     upix, inv = _unique_pixels(flat, W * H)
     centres = np.stack([upix % W + 0.5, upix // W + 0.5], axis=1).astype(np.float64)
     o, d = camera.pixel_rays(centres)
+    o = from_near(mesh, camera, o, d)  # clipped geometry hides nothing (CAMERA.md)
     far = np.full(len(o), 1e3 * mesh.scale + float(np.linalg.norm(camera.eye - occluder.centre)))
     face, t = occluder.intersect(o, d, far)
     p = o + np.where(np.isfinite(t), t, 0.0)[:, None] * d
@@ -483,6 +485,7 @@ def _bevel_tests(
     nrm = np.stack([-t[:, 1], t[:, 0]], axis=1)
     samples = np.concatenate([mid + 0.5 * nrm, mid - 0.5 * nrm])
     o, d = camera.pixel_rays(samples)
+    o = from_near(mesh, camera, o, d)
     far = np.full(len(o), 1e3 * mesh.scale + float(np.linalg.norm(camera.eye - occluder.centre)))
     face, tt = occluder.intersect(o, d, far)
     p = o + np.where(np.isfinite(tt), tt, 0.0)[:, None] * d

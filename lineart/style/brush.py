@@ -33,6 +33,7 @@ from lineart.core.polylines import Lines, cut, insert_crossings, subdivide
 from lineart.core.ragged import offsets as _offsets
 from lineart.core.ragged import ranges as _ranges
 from lineart.core.vectors import row_norm
+from lineart.lines.cuts import from_near
 
 if TYPE_CHECKING:  # pragma: no cover
     from lineart.core.camera import Camera
@@ -748,6 +749,7 @@ def outer_pieces(
     nrm[good] = np.stack([-d[good, 1], d[good, 0]], axis=1) / ln[good, None]
     pts = np.concatenate([mid + probe_px * nrm, mid - probe_px * nrm])
     origins, dirs = camera.pixel_rays(pts)
+    origins = from_near(occluder.mesh, camera, origins, dirs)  # clipped geometry is no object
     face, _ = occluder.intersect(origins, dirs, np.full(len(pts), np.inf))
     miss = face < 0
     m = len(sel)
