@@ -877,3 +877,21 @@ def test_real_disk_full(tmp_path, capsys):
         assert out.read_text() == "old" and leftovers(small) == ["o.svg"]
     finally:
         subprocess.run(["umount", str(small)], check=True)
+
+
+def test_edges_behind_the_eye_raise_no_numpy_warnings():
+    """An open box (no lid) off to the side of a perspective eye, some of its edges passing
+    behind it: the fold test of lineart.lines.edges projected those edges to NaN pixels and
+    numpy printed 'invalid value encountered in divide' on stderr (an error under ``-W error``).
+    Nothing of the box is in view: the drawing is empty, with lineart's own warning."""
+    import warnings
+
+    box = trimesh.creation.box(extents=[5.0, 5.0, 3.0])
+    box.apply_translation([20.0, -10.0, 1.65])
+    open_box = trimesh.Trimesh(box.vertices, box.faces[box.face_normals[:, 2] < 0.5], process=False)
+    cam = {"eye": [0.0, -25.0, 1.5], "target": [5.0, -30.0, 1.5], "up": [0, 0, 1], "fov_deg": 60.0}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        drawing = lineart.render(open_box, camera={**cam, "ortho_height": None, "width": 512, "height": 512})
+    assert sum(len(layer.paths) for layer in drawing.layers if layer.kind == "lines") == 0
+    assert any("nothing of the mesh is visible" in w for w in drawing.warnings)

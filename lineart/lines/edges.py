@@ -670,7 +670,9 @@ def _folds(mesh: Mesh, camera: Camera, edge_ids: np.ndarray, pair: np.ndarray) -
     ends = [np.take(a, idx, axis=0), np.take(b, idx, axis=0)]
     pxs, depth = camera.project(np.concatenate([*ends, mid, np.take(mesh.vertices, third, axis=0)]))
     pa, pb, pm, p3 = pxs[:n], pxs[n : 2 * n], pxs[2 * n : 3 * n], pxs[3 * n :]
-    ok = (depth[2 * n : 3 * n] > 0) & finite_rows(pa) & finite_rows(pb)
+    ok = (depth[2 * n : 3 * n] > 0) & finite_rows(pa) & finite_rows(pb) & finite_rows(p3)
+    if not ok.all():  # an end or the third vertex behind the eye: no fold (no NaN past here)
+        pa, pb, pm, p3 = (np.where(ok[:, None], q, 0.0) for q in (pa, pb, pm, p3))
     t = pb - pa
     t /= np.maximum(row_norm(t)[:, None], 1e-300)
     nrm = np.stack([-t[:, 1], t[:, 0]], axis=1)
