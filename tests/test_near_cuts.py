@@ -83,3 +83,22 @@ def test_pixel_test_ignores_clipped_geometry() -> None:
     reference = oracle.reference_lines(oracle.load_mesh(mesh), cam, crease_deg=60.0)
     res = oracle.compare(oracle.rasterize_lines(svg, 1024, 768), reference, tol=1.5)
     assert res["precision"] >= 0.98 and res["recall"] >= 0.995, res
+
+
+@pytest.mark.parametrize("dz", [0.0, 1e-6, -1e-3])
+def test_eye_on_a_face_plane_matches_oracle(dz: float) -> None:
+    """A perspective eye in (or a hair off) the plane of a plate's top face, over the plate: the
+    rays deciding visibility started at the eye, so the edge-on top face, clipped by the near
+    plane, still hid the cut's outline (recall 0.08 and 0.15 before for dz 0 and 1e-6)."""
+    plate = trimesh.creation.box(extents=[2.0, 2.0, 0.2])
+    plate.apply_translation([0.0, 0.0, 0.2])
+    pad = trimesh.creation.box(extents=[1.0, 1.0, 0.2])
+    pad.apply_translation([0.3, 0.3, 0.2])  # its top face is coplanar with the plate's
+    mesh = trimesh.util.concatenate([plate, pad])
+    cam = {"eye": [0.3, 0.9, 0.3 + dz], "target": [0.0, 0.3, -0.3], "up": [0.0, 1.0, 0.0], "fov_deg": 70.0}
+    cam = {**cam, "ortho_height": None, "width": 512, "height": 512}
+    svg = lineart.render(mesh, camera=cam).svg_string()
+    reference = oracle.reference_lines(oracle.load_mesh(mesh), cam, crease_deg=60.0)
+    res = oracle.compare(oracle.rasterize_lines(svg, 512, 512), reference, tol=1.5)
+    assert reference.sum() > 300
+    assert res["precision"] >= 0.98 and res["recall"] >= 0.98, res

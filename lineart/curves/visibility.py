@@ -44,6 +44,7 @@ from lineart.core.clipping import clip_to_view, lam_from_image
 from lineart.core.graph import components, pair_nodes
 from lineart.core.tolerances import EDGE_ON_PX, GRAZE_FOOTPRINTS
 from lineart.curves.zerosets import IsoSegments
+from lineart.lines.cuts import rays_from_near
 from lineart.mesh.model import Mesh
 
 if TYPE_CHECKING:
@@ -100,6 +101,7 @@ def _curve_qi(
         return np.zeros(0, dtype=np.int64)
     origins, dirs, dist = camera.rays_to(points)
     foot = np.asarray(camera.footprint(np.abs(dist)), dtype=np.float64)
+    origins, dist = rays_from_near(mesh, camera, origins, dirs, dist)  # clipped geometry hides nothing
 
     def ignored(idx: np.ndarray, face: np.ndarray, t_hit: np.ndarray) -> np.ndarray:
         near = np.zeros(len(idx), dtype=bool)

@@ -60,6 +60,19 @@ def from_near(mesh: Mesh, camera: Camera, origins: np.ndarray, dirs: np.ndarray)
     return origins + dirs * (mesh.near_depth / np.maximum(dirs @ camera.forward, 1e-12))[:, None]
 
 
+def rays_from_near(
+    mesh: Mesh, camera: Camera, origins: np.ndarray, dirs: np.ndarray, dist: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Rays to points (:meth:`Camera.rays_to`: ``origins``, unit ``dirs``, distance ``dist`` to
+    each point, all world units) started on the near plane, never past their point, with the
+    distance shortened to match, when the mesh reaches the plane (:func:`reaches_near`): then
+    clipped geometry hides nothing. Else ``(origins, dist)`` themselves (the same rays)."""
+    if not reaches_near(mesh, camera):
+        return origins, dist
+    shift = np.clip(mesh.near_depth / np.maximum(dirs @ camera.forward, 1e-12), 0.0, np.maximum(dist, 0.0))
+    return origins + shift[:, None] * dirs, dist - shift
+
+
 def near_cuts(mesh: Mesh, camera: Camera) -> NearCuts:
     """The segments where the plane just beyond the near plane cuts the mesh's faces (see the
     module docstring). Faces with a corner on the plane or cut at one point give no segment."""

@@ -36,6 +36,7 @@ from lineart.core.clipping import clip_to_view, lam_from_image
 from lineart.core.timing import Clock
 from lineart.core.tolerances import EDGE_ON_PX, GRAZE_FOOTPRINTS
 from lineart.core.vectors import row_norm
+from lineart.lines.cuts import rays_from_near
 from lineart.lines.edges import OCCLUDING_TYPES, EdgeSet, primary_layer
 from lineart.lines.intersections import PierceEvents
 from lineart.mesh.model import Mesh
@@ -143,31 +144,22 @@ class Candidates:
         from lineart.lines.edges import EdgeType
 
         ev = mesh.edges[edges.edge]
-        world = np.take(mesh.vertices, ev, axis=0)  # take: faster than fancy rows
-        types = edges.types
-        edge = edges.edge
-        verts = ev
-        own = edges.wedge
-        nodes = ev
+        parts = [(np.take(mesh.vertices, ev, axis=0), edges.types, edges.edge, ev, edges.wedge, ev)]  # take: fast
         n_v = len(mesh.vertices)
-        if segments is not None and len(segments):
-            s = len(segments)
-            world = np.concatenate([world, segments.world])
-            types = np.concatenate([types, np.full(s, int(EdgeType.INTERSECTION), dtype=np.uint8)])
-            edge = np.concatenate([edge, np.full(s, -1, dtype=np.int64)])
-            verts = np.concatenate([verts, np.full((s, 2), -1, dtype=np.int64)])
-            own = np.concatenate([own, segments.faces])
-            nodes = np.concatenate([nodes, n_v + segments.events])
         base = n_v + int(events_count)
-        if cuts is not None and len(cuts):
-            s = len(cuts)
-            world = np.concatenate([world, cuts.world])
-            types = np.concatenate([types, np.full(s, int(EdgeType.SILHOUETTE), dtype=np.uint8)])
-            edge = np.concatenate([edge, np.full(s, -1, dtype=np.int64)])
-            verts = np.concatenate([verts, np.full((s, 2), -1, dtype=np.int64)])
-            own = np.concatenate([own, np.stack([cuts.faces, np.full(s, -1, dtype=np.int64)], axis=1)])
-            nodes = np.concatenate([nodes, base + cuts.edges])  # ends on one mesh edge share an id
+
+        def more(world: np.ndarray, kind: int, own: np.ndarray, nodes: np.ndarray) -> None:
+            s = len(world)
+            none = np.full((s, 2), -1, dtype=np.int64)
+            parts.append((world, np.full(s, kind, dtype=np.uint8), none[:, 0], none, own, nodes))
+
+        if segments is not None and len(segments):
+            more(segments.world, int(EdgeType.INTERSECTION), segments.faces, n_v + segments.events)
+        if cuts is not None and len(cuts):  # the ends on one mesh edge share a node id
+            own = np.stack([cuts.faces, np.full(len(cuts), -1, dtype=np.int64)], axis=1)
+            more(cuts.world, int(EdgeType.SILHOUETTE), own, base + cuts.edges)
             base += len(mesh.edges)
+        world, types, edge, verts, own, nodes = (np.concatenate(c) if len(parts) > 1 else c[0] for c in zip(*parts))
         return Candidates(world, types, edge, verts, own, nodes, base)
 
 
@@ -782,6 +774,7 @@ def _qi(
     origins, dirs, dist = camera.rays_to(points)
     foot = np.asarray(camera.footprint(np.abs(dist)), dtype=np.float64)
     graze = GRAZE_FOOTPRINTS * foot
+    origins, dist = rays_from_near(mesh, camera, origins, dirs, dist)  # clipped geometry hides nothing
     F = mesh.faces
 
     def ignored(idx: np.ndarray, face: np.ndarray, t_hit: np.ndarray) -> np.ndarray:
