@@ -419,8 +419,9 @@ def build_layers(
         layers.append(Layer(name, chain(visible & (strokes.layer == index))))
     if hidden:
         sel = hidden_lines.hidden_mask(strokes.qi, strokes.types, max_qi)
-        # one hidden layer; pieces of different types chain separately (types stay apart)
-        parts = [chain(sel & (strokes.layer == index)) for index in range(len(LINE_LAYERS))]
+        # one hidden layer; pieces of different types chain separately (types stay apart); -1:
+        # non-manifold edges of no drawn type (hidden_lines.GEOMETRIC_TYPES), after the others
+        parts = [chain(sel & (strokes.layer == index)) for index in (*range(len(LINE_LAYERS)), -1)]
         layers.append(Layer("hidden", Paths.concatenate(parts)))
     return layers
 

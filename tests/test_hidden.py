@@ -377,3 +377,29 @@ def test_visible_wins_interpolates_vertex_attributes_where_it_cuts() -> None:
         assert (
             x.min() == 0.0 and x.max() == 10.0 and np.all(np.abs(x[(x > 0) & (x < 10)] - 5.0) >= VISIBLE_WINS_PX - 0.5)
         )
+
+
+def test_hidden_non_manifold_junction_drawn() -> None:
+    """A fin standing on the diagonal of a flat square plate, seen from below through a bigger
+    plate: the diagonal, a junction of three faces, is hidden. The wedge the eye looks into is
+    the flat plate (no crease), so lineart left the junction out, while a junction of 3+ faces
+    is a line wherever it is hidden (tests/hidden_oracle.py: non-manifold edges are always
+    features)."""
+    v = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0], [0, 0, 0.8]], dtype=float)
+    below = np.array([[-3, -3, -0.5], [3, -3, -0.5], [3, 3, -0.5], [-3, 3, -0.5]], dtype=float)
+    v = np.concatenate([v, below])
+    # plate (two faces on the diagonal 0-2), fin, the plate below
+    f = np.array([[0, 1, 2], [0, 2, 3], [0, 2, 4], [5, 6, 7], [5, 7, 8]])
+    mesh = trimesh.Trimesh(v, f, process=False)
+    cam = {"eye": [0.3, -0.4, -5.0], "target": [0.0, 0.0, 0.0], "up": [0.0, 1.0, 0.0], "fov_deg": 40.0}
+    cam = {**cam, "ortho_height": None, "width": 400, "height": 400}
+    renderer = lineart.Renderer(mesh)
+    drawing = renderer.render(cam, hidden=True, hidden_under_visible=True)
+    p, _ = drawing.camera.project(v[[0, 2]])
+    pts = ho.paths_ink(drawing.paths("hidden"))
+    along = p[0] + np.linspace(0.0, 1.0, 101)[:, None] * (p[1] - p[0])
+    assert ho.near_fraction(along, pts, 0.5) == 1.0  # the whole diagonal, in the hidden layer
+    m = renderer.mesh
+    ref = ho.reference(m.vertices, m.faces, m.face_material, drawing.camera.to_dict())
+    pr = ho.precision_recall(pts, ref.samples.px[ref.hidden(visible_wins=False)], TOL)
+    assert pr["precision"] >= MIN_PR and pr["recall"] >= MIN_PR, pr

@@ -385,7 +385,9 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
     ``crease_deg``: crease threshold in degrees, the angle between the two face normals
     (Blender's crease setting is 180 minus this). ``cull``: drop edges whose deciding faces are
     both back-facing on a closed, consistently wound component whose bounding box does not hold
-    the eye (they cannot be visible); pass ``False`` to keep them (``--hidden``).
+    the eye (they cannot be visible); pass ``False`` to keep them (``--hidden``), and then every
+    non-manifold edge too, whatever its wedge: a junction of 3+ faces is a line where hidden
+    (the hidden layer draws it; its visible pieces are drawn only by the wedge's types).
     The view-independent part (face pairs, normal angles, materials, static types) is cached
     per mesh; a view costs a few passes over the faces and two byte gathers per edge.
     """
@@ -420,6 +422,8 @@ def classify(mesh: Mesh, camera: Camera, crease_deg: float = DEFAULTS.crease_deg
         t[mat[pair[:, 0]] != mat[pair[:, 1]]] |= np.uint8(EdgeType.MATERIAL)
         types[pos] = t
     keep = (types & int(DRAWN_TYPES)) != 0
+    if not cull:
+        keep |= (types & int(EdgeType.NON_MANIFOLD)) != 0
     if cull:
         keep &= ~_split(lambda r: _cullable(mesh, camera, wedge[r], front), len(wedge))
     return EdgeSet(

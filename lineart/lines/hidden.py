@@ -29,9 +29,15 @@ from lineart.lines.edges import EdgeType
 STEP_PX = 0.5
 #: Hidden ink within this distance (pixels) of a visible line is not drawn.
 VISIBLE_WINS_PX = 1.5
-#: Types that make a hidden piece a line of the object (folds and bevels alone do not).
+#: Types that make a hidden piece a line of the object (folds and bevels alone do not; a
+#: junction of 3+ faces does, whatever the wedge the eye looks into).
 GEOMETRIC_TYPES = int(
-    EdgeType.SILHOUETTE | EdgeType.BORDER | EdgeType.CREASE | EdgeType.MATERIAL | EdgeType.INTERSECTION
+    EdgeType.SILHOUETTE
+    | EdgeType.BORDER
+    | EdgeType.CREASE
+    | EdgeType.MATERIAL
+    | EdgeType.INTERSECTION
+    | EdgeType.NON_MANIFOLD
 )
 
 
