@@ -103,7 +103,7 @@ def test_redundant_folds_query_each_distinct_probe_once():
     from common import DATA
 
     from lineart.core.proximity import points_near_any
-    from lineart.lines.perceptual import drop_redundant_folds
+    from lineart.lines.perceptual import FOLD_DOUBLE_PX, drop_redundant_folds
 
     d = lineart.Renderer(str(DATA / "triceratops.off"), up_axis="y").render(view="iso", size=(800, 800))
     p = d.pieces
@@ -115,9 +115,24 @@ def test_redundant_folds_query_each_distinct_probe_once():
     fi = np.flatnonzero(vis & ((p.types & int(EdgeType.FOLD)) != 0))
     probes = np.concatenate([p.px[fi, 0], 0.5 * (p.px[fi, 0] + p.px[fi, 1]), p.px[fi, 1]])
     assert len(np.unique(probes, axis=0)) < len(probes)  # shared ends
-    close = points_near_any(probes, p.px[vis & ((p.types & outline) != 0)], 3.0).reshape(3, -1).all(axis=0)
+    tol = FOLD_DOUBLE_PX
+    close = points_near_any(probes, p.px[vis & ((p.types & outline) != 0)], tol).reshape(3, -1).all(axis=0)
     assert 0 < close.sum() < len(fi)
     keep = np.ones(len(p), dtype=bool)
     keep[fi[close]] = False
     out = drop_redundant_folds(p)
     assert np.array_equal(out.px, p.px[keep]) and np.array_equal(out.edge, p.edge[keep])
+
+
+def test_folds_beyond_a_pixel_inside_the_outline_are_drawn():
+    """A coarse icosphere (1280 faces) at the iso view: the grazing faces next to its outline
+    show a depth jump 2-3 px inside it, which the per-pixel reference draws. Folds within 3 px
+    of the outline were dropped as doubles: recall 0.957 before (precision 1.000)."""
+    import oracle
+
+    sphere = trimesh.creation.icosphere(subdivisions=3)
+    d = lineart.render(sphere, view="iso", size=(1024, 1024))
+    cam = d.camera.to_dict()
+    reference = oracle.reference_lines(oracle.load_mesh(sphere), cam, crease_deg=60.0)
+    res = oracle.compare(oracle.rasterize_lines(d.svg_string(), 1024, 1024), reference, tol=1.5)
+    assert res["precision"] >= 0.99 and res["recall"] >= 0.98, res

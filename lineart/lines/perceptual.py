@@ -29,6 +29,10 @@ from lineart.mesh.model import Mesh
 
 #: Rows per thread at least when a per-row test here is split over the stage threads.
 SPLIT_ROWS = 4096
+#: A visible fold whose probes all lie within this many pixels of a visible outline only doubles
+#: it (:func:`drop_redundant_folds`). Farther than 1.5 px, the per-pixel reference shows it as a
+#: line of its own (the grazing faces of a coarse sphere's outline, 2-3 px inside it).
+FOLD_DOUBLE_PX = 1.5
 
 
 def _pair_line(
@@ -169,13 +173,14 @@ def _rebuild(
     return Pieces.concatenate([kept, hidden])
 
 
-def drop_redundant_folds(strokes: Pieces, tol_px: float = 3.0) -> Pieces:
+def drop_redundant_folds(strokes: Pieces, tol_px: float = FOLD_DOUBLE_PX) -> Pieces:
     """Drop visible fold pieces that run alongside a visible silhouette within ``tol_px``.
 
     On a finely tessellated smooth surface the faces next to the outline are seen so obliquely
     that their edges pass the fold test too; drawn, they would double the outline a pixel
-    inside it. A fold that continues a silhouette (past a cusp) touches it only at one end and
-    is kept: the test is on the piece's midpoint and both ends."""
+    inside it (within :data:`FOLD_DOUBLE_PX`; farther inside, the image shows them). A fold
+    that continues a silhouette (past a cusp) touches it only at one end and is kept: the test
+    is on the piece's midpoint and both ends."""
     fold = (
         (strokes.qi == 0)
         & ((strokes.types & int(EdgeType.FOLD)) != 0)
