@@ -649,6 +649,7 @@ def _cam_file(d: Path, **kw) -> Path:
         (["--eye", "3,3,3", "--ortho-height", "-1"], ["ortho_height", "positive"]),
         (["--eye", "nan,0,0"], ["finite"]),
         (["--eye", "1e400,0,0"], ["finite"]),
+        (["--eye", "1e300,0,5"], ["within 1e\\+100 of the origin"]),  # was "up ... parallel", a numpy warning
         (["--eye", "0,0,5", "--target", "0,0,0", "--up", "0,0,-2"], ["parallel"]),
         (["--eye", "1,2,3", "--target", "1,2,3"], ["eye equals its target"]),
         (["--eye", "0,0,5", "--up", "0,0,0"], ["up vector is zero"]),

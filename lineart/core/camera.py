@@ -41,6 +41,8 @@ NAMED_VIEWS: dict[str, tuple[tuple[float, float, float], tuple[float, float, flo
 DEFAULT_FOV_DEG = 30.0
 #: Default image size of named views, pixels.
 DEFAULT_SIZE = (1024, 1024)
+#: Largest camera coordinate magnitude accepted (world units; squares of larger ones overflow).
+MAX_COORDINATE = 1e100
 #: Framing margin: the bounding sphere leaves this fraction of the shorter side free on each side.
 FRAME_MARGIN = 0.05
 
@@ -117,6 +119,8 @@ class Camera:
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
         scale = max(1.0, float(np.abs(eye).max()), float(np.abs(target).max()))
+        if scale > MAX_COORDINATE:  # squares would overflow: every norm below would be inf
+            raise CameraError(f"camera eye and target must lie within {MAX_COORDINATE:g} of the origin")
         view = target - eye
         if np.linalg.norm(view) <= 1e-12 * scale:
             raise CameraError("camera eye equals its target: there is no view direction")
