@@ -20,6 +20,7 @@ from lineart.core.camera import DEFAULT_FOV_DEG, DEFAULT_SIZE, Camera, named_vie
 from lineart.core.paths import Paths
 from lineart.core.threads import Background
 from lineart.drawing import Drawing, Layer
+from lineart.lines.cuts import near_cuts
 from lineart.lines.edges import LINE_LAYERS, EdgeSet, classify
 from lineart.lines.intersections import IntersectionSegments, PierceEvents, intersection_segments, pierce_events
 from lineart.lines.visibility import Candidates, Occluder, Pieces, resolve
@@ -273,7 +274,10 @@ class Scene:
         drawn = edges if lines else edges.select(np.zeros(len(edges), dtype=bool))
         if not lines:
             curve_opts = None
-        cands = Candidates.build(self.mesh, drawn, segments if (intersections and lines) else None, len(events))
+        cuts = near_cuts(self.mesh, cam) if lines else None
+        cands = Candidates.build(
+            self.mesh, drawn, segments if (intersections and lines) else None, len(events), cuts=cuts
+        )
 
         t = time.perf_counter()
         self._say(f"resolving visibility of {len(cands)} lines")
@@ -415,8 +419,9 @@ def build_layers(
         layers.append(Layer(name, chain(visible & (strokes.layer == index))))
     if hidden:
         sel = hidden_lines.hidden_mask(strokes.qi, strokes.types, max_qi)
-        # one hidden layer; pieces of different types chain separately (types stay apart)
-        parts = [chain(sel & (strokes.layer == index)) for index in range(len(LINE_LAYERS))]
+        # one hidden layer; pieces of different types chain separately (types stay apart); -1:
+        # non-manifold edges of no drawn type (hidden_lines.GEOMETRIC_TYPES), after the others
+        parts = [chain(sel & (strokes.layer == index)) for index in (*range(len(LINE_LAYERS)), -1)]
         layers.append(Layer("hidden", Paths.concatenate(parts)))
     return layers
 

@@ -21,6 +21,7 @@ from lineart.core.proximity import points_near_any, points_near_segments, segmen
 from lineart.core.threads import split_apply
 from lineart.core.tolerances import COPLANAR_DEG, DEPTH_JUMP_FOOTPRINTS
 from lineart.core.vectors import finite_rows, row_norm, third_vertex
+from lineart.lines.cuts import from_near
 from lineart.lines.edges import EdgeSet, EdgeType
 from lineart.lines.visibility import Occluder, Pieces
 from lineart.mesh.cache import cached
@@ -28,6 +29,10 @@ from lineart.mesh.model import Mesh
 
 #: Rows per thread at least when a per-row test here is split over the stage threads.
 SPLIT_ROWS = 4096
+#: A visible fold whose probes all lie within this many pixels of a visible outline only doubles
+#: it (:func:`drop_redundant_folds`). Farther than 1.5 px, the per-pixel reference shows it as a
+#: line of its own (the grazing faces of a coarse sphere's outline, 2-3 px inside it).
+FOLD_DOUBLE_PX = 1.5
 
 
 def _pair_line(
@@ -168,13 +173,14 @@ def _rebuild(
     return Pieces.concatenate([kept, hidden])
 
 
-def drop_redundant_folds(strokes: Pieces, tol_px: float = 3.0) -> Pieces:
+def drop_redundant_folds(strokes: Pieces, tol_px: float = FOLD_DOUBLE_PX) -> Pieces:
     """Drop visible fold pieces that run alongside a visible silhouette within ``tol_px``.
 
     On a finely tessellated smooth surface the faces next to the outline are seen so obliquely
     that their edges pass the fold test too; drawn, they would double the outline a pixel
-    inside it. A fold that continues a silhouette (past a cusp) touches it only at one end and
-    is kept: the test is on the piece's midpoint and both ends."""
+    inside it (within :data:`FOLD_DOUBLE_PX`; farther inside, the image shows them). A fold
+    that continues a silhouette (past a cusp) touches it only at one end and is kept: the test
+    is on the piece's midpoint and both ends."""
     fold = (
         (strokes.qi == 0)
         & ((strokes.types & int(EdgeType.FOLD)) != 0)
@@ -292,6 +298,7 @@ def perceptible(
     upix, inv = _unique_pixels(flat, W * H)
     centres = np.stack([upix % W + 0.5, upix // W + 0.5], axis=1).astype(np.float64)
     o, d = camera.pixel_rays(centres)
+    o = from_near(mesh, camera, o, d)  # clipped geometry hides nothing (CAMERA.md)
     far = np.full(len(o), 1e3 * mesh.scale + float(np.linalg.norm(camera.eye - occluder.centre)))
     face, t = occluder.intersect(o, d, far)
     p = o + np.where(np.isfinite(t), t, 0.0)[:, None] * d
@@ -483,6 +490,7 @@ def _bevel_tests(
     nrm = np.stack([-t[:, 1], t[:, 0]], axis=1)
     samples = np.concatenate([mid + 0.5 * nrm, mid - 0.5 * nrm])
     o, d = camera.pixel_rays(samples)
+    o = from_near(mesh, camera, o, d)
     far = np.full(len(o), 1e3 * mesh.scale + float(np.linalg.norm(camera.eye - occluder.centre)))
     face, tt = occluder.intersect(o, d, far)
     p = o + np.where(np.isfinite(tt), tt, 0.0)[:, None] * d
