@@ -108,7 +108,7 @@ def _scatter_runs(
         run = int(at[-1])
 
 
-def _halves(n: int, threads: int) -> list[tuple[int, int]]:
+def _point_spans(n: int, threads: int) -> list[tuple[int, int]]:
     """``range(n)`` as ``threads`` contiguous spans (one when ``n`` is small)."""
     parts = max(1, min(threads, n // POINT_BLOCK))
     return [(n * k // parts, n * (k + 1) // parts) for k in range(parts)]
@@ -218,7 +218,7 @@ def _cluster_all(pts: np.ndarray, group: np.ndarray, tol: float, threads: int = 
     ib = bits_for(n)
     varied = group.min() != group.max()  # one group: nothing to hash or compare but the points
     cols = [pts[:, 0], pts[:, 1], pts[:, 2]] + ([group.astype(np.float64)] if varied else [])
-    spans = _halves(n, threads)
+    spans = _point_spans(n, threads)
     packed = np.empty(n, dtype=np.int64)
 
     parallel_map(partial(_pack_hashes, cols, ib, packed), spans, len(spans))
