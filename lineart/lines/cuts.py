@@ -39,16 +39,25 @@ class NearCuts:
         return len(self.faces)
 
 
-def _empty() -> NearCuts:
-    return NearCuts(np.zeros((0, 2, 3)), np.zeros(0, dtype=np.int64), np.zeros((0, 2), dtype=np.int64))
+def _reaches(mesh: Mesh, camera: Camera, plane: float) -> bool:
+    """Whether some of the mesh may lie in front of the plane at depth ``plane`` (world units):
+    False when every corner of its bounding box lies beyond it (with a margin far above
+    rounding; depth is linear, so then every vertex does)."""
+    lo, hi = mesh.bounds
+    corners = np.stack(np.meshgrid(*zip(lo, hi), indexing="ij"), -1).reshape(-1, 3)
+    return bool(camera.depth(corners).min() < plane + 1e-9 * mesh.scale)
 
 
 def reaches_near(mesh: Mesh, camera: Camera) -> bool:
     """Whether some of the mesh may lie in front of (a hair beyond) the near plane: False when
     every corner of its bounding box lies beyond it (depth is linear, so every vertex does)."""
-    lo, hi = mesh.bounds
-    corners = np.stack(np.meshgrid(*zip(lo, hi), indexing="ij"), -1).reshape(-1, 3)
-    return bool(camera.depth(corners).min() < mesh.near_depth * (1.0 + CUT_MARGIN) + 1e-9 * mesh.scale)
+    return _reaches(mesh, camera, mesh.near_depth * (1.0 + CUT_MARGIN))
+
+
+def _near_shift(mesh: Mesh, camera: Camera, dirs: np.ndarray) -> np.ndarray:
+    """(N,) distance along each unit ray direction ``dirs`` (N, 3) from the eye (its plane,
+    orthographic) to the near plane."""
+    return mesh.near_depth / np.maximum(dirs @ camera.forward, 1e-12)
 
 
 def from_near(mesh: Mesh, camera: Camera, origins: np.ndarray, dirs: np.ndarray) -> np.ndarray:
@@ -57,7 +66,7 @@ def from_near(mesh: Mesh, camera: Camera, origins: np.ndarray, dirs: np.ndarray)
     (:func:`reaches_near`); else ``origins`` itself (the same rays, bit for bit)."""
     if not reaches_near(mesh, camera):
         return origins
-    return origins + dirs * (mesh.near_depth / np.maximum(dirs @ camera.forward, 1e-12))[:, None]
+    return origins + dirs * _near_shift(mesh, camera, dirs)[:, None]
 
 
 def rays_from_near(
@@ -69,28 +78,29 @@ def rays_from_near(
     clipped geometry hides nothing. Else ``(origins, dist)`` themselves (the same rays)."""
     if not reaches_near(mesh, camera):
         return origins, dist
-    shift = np.clip(mesh.near_depth / np.maximum(dirs @ camera.forward, 1e-12), 0.0, np.maximum(dist, 0.0))
+    shift = np.clip(_near_shift(mesh, camera, dirs), 0.0, np.maximum(dist, 0.0))
     return origins + shift[:, None] * dirs, dist - shift
 
 
-def near_cuts(mesh: Mesh, camera: Camera) -> NearCuts:
-    """The segments where the plane just beyond the near plane cuts the mesh's faces (see the
-    module docstring). Faces with a corner on the plane or cut at one point give no segment."""
-    if not reaches_near(mesh, camera):
-        return _empty()
-    depth_plane = mesh.near_depth * (1.0 + CUT_MARGIN)
-    z = camera.depth(mesh.vertices)[mesh.faces] - depth_plane  # (F, 3)
+def plane_cuts(mesh: Mesh, camera: Camera, plane: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where the plane at depth ``plane`` (world units) cuts the mesh's faces: ``(world (S, 2, 3)
+    float64 end points, faces (S,) int64 the cut faces, sides (S, 2) int64 the face side, 0-2,
+    each end lies on)``, one segment per face with corners on both sides of it (faces with a
+    corner on the plane or cut at one point give none)."""
+    empty = (np.zeros((0, 2, 3)), np.zeros(0, dtype=np.int64), np.zeros((0, 2), dtype=np.int64))
+    if not _reaches(mesh, camera, plane):
+        return empty
+    z = camera.depth(mesh.vertices)[mesh.faces] - plane  # (F, 3)
     cross = np.flatnonzero((z.min(axis=1) < 0) & (z.max(axis=1) > 0))
     if len(cross) == 0:
-        return _empty()
+        return empty
     f = mesh.faces[cross]
     zc = z[cross]
     zn = np.roll(zc, -1, axis=1)
     hit = (zc < 0) != (zn < 0)  # side k (corner k -> k + 1) crosses the plane
-    two = hit.sum(axis=1) == 2
-    rows = np.flatnonzero(two)
+    rows = np.flatnonzero(hit.sum(axis=1) == 2)
     if len(rows) == 0:
-        return _empty()
+        return empty
     f, zc, zn, hit = f[rows], zc[rows], zn[rows], hit[rows]
     side = np.argsort(~hit, axis=1, kind="stable")[:, :2]  # the two crossed sides
     pick = np.arange(len(rows))[:, None]
@@ -100,5 +110,12 @@ def near_cuts(mesh: Mesh, camera: Camera) -> NearCuts:
     v1 = f[pick, (side + 1) % 3]
     V = mesh.vertices
     world = V[v0] + t[..., None] * (V[v1] - V[v0])  # (S, 2, 3)
-    edges = mesh.face_edges[cross[rows][:, None], side]
-    return NearCuts(world, cross[rows].astype(np.int64), edges.astype(np.int64))
+    return world, cross[rows].astype(np.int64), side.astype(np.int64)
+
+
+def near_cuts(mesh: Mesh, camera: Camera) -> NearCuts:
+    """The segments where the plane just beyond the near plane cuts the mesh's faces (see the
+    module docstring). Faces with a corner on the plane or cut at one point give no segment."""
+    world, faces, sides = plane_cuts(mesh, camera, mesh.near_depth * (1.0 + CUT_MARGIN))
+    edges = mesh.face_edges[faces[:, None], sides]
+    return NearCuts(world, faces, edges.astype(np.int64))

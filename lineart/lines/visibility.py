@@ -36,7 +36,7 @@ from lineart.core.clipping import clip_to_view, lam_from_image
 from lineart.core.timing import Clock
 from lineart.core.tolerances import EDGE_ON_PX, GRAZE_FOOTPRINTS
 from lineart.core.vectors import row_norm
-from lineart.lines.cuts import rays_from_near
+from lineart.lines.cuts import plane_cuts, rays_from_near
 from lineart.lines.edges import OCCLUDING_TYPES, EdgeSet, primary_layer
 from lineart.lines.intersections import PierceEvents
 from lineart.mesh.model import Mesh
@@ -519,34 +519,13 @@ def _crossing_test(
 
 
 def _near_cuts(mesh: Mesh, camera: Camera, near: float) -> np.ndarray:
-    """(S, 2, 2) pixel segments where faces crossing the near plane are cut by it: the edge of
-    their visible part, an occluding boundary in the image like a silhouette."""
-    # depth is linear: if every corner of the bounding box lies beyond the near plane (with a
-    # margin far above rounding), so does every vertex, and nothing is cut
-    lo, hi = mesh.bounds
-    corners = np.stack(np.meshgrid(*zip(lo, hi), indexing="ij"), -1).reshape(-1, 3)
-    if camera.depth(corners).min() >= near + 1e-9 * mesh.scale:
+    """(S, 2, 2) pixel segments where faces crossing the near plane are cut by it
+    (:func:`lineart.lines.cuts.plane_cuts`): the edge of their visible part, an occluding
+    boundary in the image like a silhouette."""
+    world, _, _ = plane_cuts(mesh, camera, near)
+    if len(world) == 0:
         return np.zeros((0, 2, 2))
-    depth = camera.depth(mesh.vertices)
-    if depth.min() >= near:
-        return np.zeros((0, 2, 2))
-    z = depth[mesh.faces] - near  # (F, 3)
-    cross = np.flatnonzero((z.min(axis=1) < 0) & (z.max(axis=1) > 0))
-    if len(cross) == 0:
-        return np.zeros((0, 2, 2))
-    f = mesh.faces[cross]
-    zc = z[cross]
-    zn = np.roll(zc, -1, axis=1)
-    hit = (zc < 0) != (zn < 0)  # the edge k -> k+1 crosses the plane
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.where(hit, zc / np.where(hit, zc - zn, 1.0), 0.0)
-    V = mesh.vertices
-    p = V[f] + t[..., None] * (V[np.roll(f, -1, axis=1)] - V[f])  # (n, 3, 3) crossing points
-    two = hit.sum(axis=1) == 2
-    order = np.argsort(~hit, axis=1, kind="stable")[:, :2]  # the two crossed edges
-    rows = np.flatnonzero(two)
-    ends = p[rows[:, None], order[rows]]  # (m, 2, 3)
-    px, _ = camera.project(ends.reshape(-1, 3))
+    px, _ = camera.project(world.reshape(-1, 3))
     segs = px.reshape(-1, 2, 2)
     return segs[np.isfinite(segs).all(axis=(1, 2))]
 
