@@ -88,6 +88,25 @@ def _norms_match() -> bool:
     return ok
 
 
+#: Rows per block of :func:`column_bounds`.
+BOUNDS_BLOCK = 1 << 14
+
+
+def column_bounds(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(lo (k,), hi (k,))``: the minimum and maximum of each column of ``points`` (N, k) float
+    (zeros when empty; a NaN makes its column's NaN), per column and block by block (an axis-0
+    reduction of (N, 3) rows is slow, and a whole strided column reads every row)."""
+    k = points.shape[1]
+    if len(points) == 0:
+        return np.zeros(k), np.zeros(k)
+    lows, highs = [], []
+    for a in range(0, len(points), BOUNDS_BLOCK):
+        blk = points[a : a + BOUNDS_BLOCK]
+        lows.append([blk[:, j].min() for j in range(k)])
+        highs.append([blk[:, j].max() for j in range(k)])
+    return np.min(lows, axis=0).astype(np.float64), np.max(highs, axis=0).astype(np.float64)
+
+
 def row_dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(N,) ``(a * b).sum(axis=1)`` bit for bit: for float64 (N, 2) rows by columns (one sum,
     ``a0 b0 + a1 b1``, then ``+ 0.0``: numpy's sum over a short row starts from a zero, so it

@@ -15,6 +15,7 @@ from lineart.core.errors import MeshError
 from lineart.core.ragged import ranges
 from lineart.core.sorting import argsort_keys, argsort_u64, bits_for, float_sort_keys
 from lineart.core.threads import Background, parallel_map, usable_cores
+from lineart.core.vectors import column_bounds
 from lineart.mesh.model import CleanReport, Mesh, Tolerances, _norms, _readonly, face_cross, face_pass, face_volumes
 from lineart.mesh.order import spatially_ordered
 from lineart.mesh.topology import Topology, build_topology, components, manifold_neighbours, topology_and_neighbours
@@ -649,21 +650,6 @@ def _orient(
 PARALLEL_FACES = 1 << 14
 
 
-def _bounds(points: np.ndarray) -> tuple[list[float], list[float]]:
-    """Per-axis minimum and maximum of ``points`` (N, 3) (zeros when empty), per column and
-    block by block (an axis-0 reduction of (N, 3) rows is slow, and a whole strided column
-    reads every row)."""
-    if len(points) == 0:
-        return [0.0] * 3, [0.0] * 3
-    lows, highs = [], []
-    for a in range(0, len(points), POINT_BLOCK):
-        blk = points[a : a + POINT_BLOCK]
-        lows.append([blk[:, k].min() for k in range(3)])
-        highs.append([blk[:, k].max() for k in range(3)])
-    low, high = np.min(lows, axis=0), np.max(highs, axis=0)
-    return [float(v) for v in low], [float(v) for v in high]
-
-
 def _compact(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """``(vertices, faces, remap)``: the vertices ``faces`` use, in their order; the faces
     renumbered to them; and the (V,) int64 new index of each used vertex (None, and the
@@ -719,7 +705,8 @@ def clean_mesh(mesh: Mesh, tolerances: Tolerances = Tolerances(), threads: int |
     all_used = bool(used.all())
     pts = vertices if all_used else vertices[used]
     with np.errstate(over="ignore", invalid="ignore"):
-        lo, hi = _bounds(pts)
+        low, high = column_bounds(pts)
+        lo, hi = [float(v) for v in low], [float(v) for v in high]
         diag = float(np.linalg.norm(np.subtract(hi, lo)))
         centre = 0.5 * np.add(lo, hi)
     del pts

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from lineart.core.sorting import argsort_keys, bits_for
+from lineart.core.vectors import column_bounds
 from lineart.mesh.model import Mesh
 
 #: Meshes with fewer faces are left as they are (their arrays fit in the caches).
@@ -64,16 +65,12 @@ def order_step(mesh: Mesh) -> float:
 
 
 def _box(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per-axis minimum and maximum of the finite coordinates of ``vertices`` (0 where none),
-    per column (an axis-0 reduction of (V, 3) is slow)."""
-    lo, hi = np.zeros(3), np.zeros(3)
-    for k in range(3):
+    """Per-axis minimum and maximum of the finite coordinates of ``vertices`` (0 where none)."""
+    lo, hi = column_bounds(vertices)
+    for k in np.flatnonzero(~(np.isfinite(lo) & np.isfinite(hi))):  # NaN or infinite (unused)
         col = vertices[:, k]
-        a, b = float(col.min()), float(col.max())
-        if not (np.isfinite(a) and np.isfinite(b)):  # NaN or infinite coordinates (unused)
-            col = col[np.isfinite(col)]
-            a, b = (float(col.min()), float(col.max())) if len(col) else (0.0, 0.0)
-        lo[k], hi[k] = a, b
+        col = col[np.isfinite(col)]
+        lo[k], hi[k] = (float(col.min()), float(col.max())) if len(col) else (0.0, 0.0)
     return lo, hi
 
 
